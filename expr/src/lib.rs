@@ -1,0 +1,1 @@
+//! Expressions in x, y, z (placeholder: being written).
