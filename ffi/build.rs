@@ -70,7 +70,13 @@ fn main() {
     println!("cargo::rerun-if-changed={}", header.display());
 
     let bindings = bindgen::Builder::default()
-        .header(header.to_string_lossy())
+        // RTC_INVALID_GEOMETRY_ID is a cast macro that bindgen cannot evaluate; a typed
+        // constant with the macro as its initializer comes through with its value.
+        .header_contents(
+            "metarender_embree.h",
+            "#include <embree4/rtcore.h>\n\
+             const unsigned int RTC_INVALID_ID = RTC_INVALID_GEOMETRY_ID;\n",
+        )
         .clang_arg(format!("-I{}", embree.include.display()))
         .allowlist_function("rtc.*")
         .allowlist_type("RTC.*")

@@ -1,0 +1,388 @@
+//! Scenes: building (triangles, instances, user geometry) and single-ray queries.
+
+use std::sync::{Arc, Mutex};
+
+use embree4_sys as sys;
+use glam::{Affine3A, Vec3};
+
+use super::device::{Device, EmbreeError};
+use super::user::{
+    QueryCtx, UserGeometry, UserSlot, bounds_trampoline, intersect_trampoline,
+    occluded_trampoline, user_ptr,
+};
+use crate::accel::{Accel, Hit, QueryError, Ray};
+use crate::geometry::TriangleMesh;
+
+/// Embree's BVH build quality.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BuildQuality {
+    /// Fastest build, slower traversal.
+    Low,
+    /// Embree's default.
+    #[default]
+    Medium,
+    /// Spatial splits: slowest build, fastest traversal.
+    High,
+}
+
+impl BuildQuality {
+    fn raw(self) -> sys::RTCBuildQuality {
+        match self {
+            BuildQuality::Low => sys::RTCBuildQuality::RTC_BUILD_QUALITY_LOW,
+            BuildQuality::Medium => sys::RTCBuildQuality::RTC_BUILD_QUALITY_MEDIUM,
+            BuildQuality::High => sys::RTCBuildQuality::RTC_BUILD_QUALITY_HIGH,
+        }
+    }
+}
+
+/// What a scene keeps alive for Embree: the buffers and user data it reads, and the scenes its
+/// instances point at.
+#[derive(Default)]
+struct Owned {
+    meshes: Vec<Arc<TriangleMesh>>,
+    users: Vec<Box<UserSlot>>,
+    children: Vec<Scene>,
+}
+
+/// A scene under construction.
+pub struct SceneBuilder {
+    device: Device,
+    raw: sys::RTCScene,
+    owned: Owned,
+}
+
+/// A committed, immutable scene. Cloning is cheap (the scene is shared), which is how one scene
+/// is instanced many times.
+#[derive(Clone)]
+pub struct Scene {
+    inner: Arc<SceneInner>,
+}
+
+struct SceneInner {
+    device: Device,
+    raw: sys::RTCScene,
+    _owned: Owned,
+}
+
+// SAFETY: a committed Embree scene is immutable and may be queried from any number of threads
+// at once (Embree's API documentation on rtcIntersect1); the owned buffers are read-only.
+unsafe impl Send for SceneInner {}
+// SAFETY: as above.
+unsafe impl Sync for SceneInner {}
+
+impl Drop for SceneBuilder {
+    fn drop(&mut self) {
+        if !self.raw.is_null() {
+            // SAFETY: the builder owns this reference to the scene.
+            unsafe { sys::rtcReleaseScene(self.raw) };
+        }
+    }
+}
+
+impl Drop for SceneInner {
+    fn drop(&mut self) {
+        // SAFETY: the scene owns this reference; `_owned` is dropped after it, so Embree never
+        // sees freed buffers or user data.
+        unsafe { sys::rtcReleaseScene(self.raw) };
+    }
+}
+
+impl SceneBuilder {
+    /// Starts a scene. `robust` selects Embree's robust (watertight, slower) traversal.
+    ///
+    /// # Errors
+    /// [`EmbreeError::Api`] when Embree rejects the scene.
+    pub fn new(
+        device: &Device,
+        quality: BuildQuality,
+        robust: bool,
+    ) -> Result<SceneBuilder, EmbreeError> {
+        // SAFETY: the device is live.
+        let raw = unsafe { sys::rtcNewScene(device.raw()) };
+        device.check()?;
+        let flags = if robust {
+            sys::RTCSceneFlags::RTC_SCENE_FLAG_ROBUST
+        } else {
+            sys::RTCSceneFlags::RTC_SCENE_FLAG_NONE
+        };
+        // SAFETY: `raw` is a live scene of this device.
+        unsafe {
+            sys::rtcSetSceneFlags(raw, flags);
+            sys::rtcSetSceneBuildQuality(raw, quality.raw());
+        }
+        device.check()?;
+        Ok(SceneBuilder { device: device.clone(), raw, owned: Owned::default() })
+    }
+
+    /// Adds a geometry of `kind`, configured by `setup`, and returns its id.
+    fn attach(
+        &mut self,
+        kind: sys::RTCGeometryType,
+        mask: u32,
+        setup: impl FnOnce(sys::RTCGeometry),
+    ) -> Result<u32, EmbreeError> {
+        // SAFETY: the device is live.
+        let geom = unsafe { sys::rtcNewGeometry(self.device.raw(), kind) };
+        self.device.check()?;
+        setup(geom);
+        // SAFETY: `geom` is a live geometry and `self.raw` a live scene; the scene takes its own
+        // reference, so ours is released.
+        let id = unsafe {
+            sys::rtcSetGeometryMask(geom, mask);
+            sys::rtcCommitGeometry(geom);
+            let id = sys::rtcAttachGeometry(self.raw, geom);
+            sys::rtcReleaseGeometry(geom);
+            id
+        };
+        self.device.check()?;
+        Ok(id)
+    }
+
+    /// Adds a triangle mesh whose buffers Embree reads in place (no copy), and returns its
+    /// geometry id. `mask` is the geometry's ray mask.
+    ///
+    /// # Errors
+    /// [`EmbreeError::Api`] when Embree rejects the mesh.
+    pub fn add_triangles(&mut self, mesh: Arc<TriangleMesh>, mask: u32) -> Result<u32, EmbreeError> {
+        let id = self.attach(sys::RTCGeometryType::RTC_GEOMETRY_TYPE_TRIANGLE, mask, |geom| {
+            // SAFETY: `TriangleMesh` guarantees every index is in range and that its position
+            // buffer has one float of padding for Embree's 16-byte loads; `self.owned` keeps the
+            // mesh alive as long as the scene.
+            unsafe {
+                sys::rtcSetSharedGeometryBuffer(
+                    geom,
+                    sys::RTCBufferType::RTC_BUFFER_TYPE_VERTEX,
+                    0,
+                    sys::RTCFormat::RTC_FORMAT_FLOAT3,
+                    mesh.padded_positions().as_ptr().cast(),
+                    0,
+                    12,
+                    mesh.vertex_count(),
+                );
+                sys::rtcSetSharedGeometryBuffer(
+                    geom,
+                    sys::RTCBufferType::RTC_BUFFER_TYPE_INDEX,
+                    0,
+                    sys::RTCFormat::RTC_FORMAT_UINT3,
+                    mesh.indices().as_ptr().cast(),
+                    0,
+                    12,
+                    mesh.triangle_count(),
+                );
+            }
+        })?;
+        self.owned.meshes.push(mesh);
+        Ok(id)
+    }
+
+    /// Adds an instance of a committed scene placed by `world_from_child`, and returns its
+    /// geometry id (which hits report as [`Hit::inst`]).
+    ///
+    /// # Errors
+    /// [`EmbreeError::Api`] when Embree rejects the instance.
+    pub fn add_instance(
+        &mut self,
+        child: &Scene,
+        world_from_child: Affine3A,
+        mask: u32,
+    ) -> Result<u32, EmbreeError> {
+        let m = world_from_child.matrix3;
+        let t = world_from_child.translation;
+        let xfm: [f32; 12] =
+            [m.x_axis.x, m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.y, m.y_axis.z, m.z_axis.x,
+                m.z_axis.y, m.z_axis.z, t.x, t.y, t.z];
+        let id = self.attach(sys::RTCGeometryType::RTC_GEOMETRY_TYPE_INSTANCE, mask, |geom| {
+            // SAFETY: `child` is committed and kept alive in `self.owned`; Embree copies `xfm`.
+            unsafe {
+                sys::rtcSetGeometryInstancedScene(geom, child.inner.raw);
+                sys::rtcSetGeometryTransform(
+                    geom,
+                    0,
+                    sys::RTCFormat::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                    xfm.as_ptr().cast(),
+                );
+            }
+        })?;
+        self.owned.children.push(child.clone());
+        Ok(id)
+    }
+
+    /// Adds user geometry whose callbacks run `geometry`, and returns its geometry id.
+    ///
+    /// # Errors
+    /// [`EmbreeError::Api`] when Embree rejects the geometry.
+    pub fn add_user(
+        &mut self,
+        geometry: Box<dyn UserGeometry>,
+        mask: u32,
+    ) -> Result<u32, EmbreeError> {
+        let count = geometry.count();
+        let slot = Box::new(UserSlot { geometry, bounds_panic: Mutex::new(None) });
+        let ptr = user_ptr(&slot);
+        let id = self.attach(sys::RTCGeometryType::RTC_GEOMETRY_TYPE_USER, mask, |geom| {
+            // SAFETY: `ptr` points at the boxed slot, which `self.owned` keeps at a fixed address
+            // for the scene's whole life; the trampolines treat it as a `UserSlot`.
+            unsafe {
+                sys::rtcSetGeometryUserPrimitiveCount(geom, count);
+                sys::rtcSetGeometryUserData(geom, ptr);
+                sys::rtcSetGeometryBoundsFunction(geom, Some(bounds_trampoline), ptr);
+                sys::rtcSetGeometryIntersectFunction(geom, Some(intersect_trampoline));
+                sys::rtcSetGeometryOccludedFunction(geom, Some(occluded_trampoline));
+            }
+        })?;
+        self.owned.users.push(slot);
+        Ok(id)
+    }
+
+    /// Builds the BVH and returns the immutable scene.
+    ///
+    /// # Errors
+    /// [`EmbreeError::Api`] when the build fails; [`EmbreeError::CallbackPanicked`] when a
+    /// bounds callback panicked.
+    pub fn commit(mut self) -> Result<Scene, EmbreeError> {
+        // SAFETY: `self.raw` is a live scene; everything it references is in `self.owned`.
+        unsafe { sys::rtcCommitScene(self.raw) };
+        self.device.check()?;
+        for slot in &self.owned.users {
+            if let Some(p) = slot.bounds_panic.lock().ok().and_then(|mut p| p.take()) {
+                return Err(EmbreeError::CallbackPanicked(p));
+            }
+        }
+        let raw = std::mem::replace(&mut self.raw, std::ptr::null_mut());
+        let owned = std::mem::take(&mut self.owned);
+        Ok(Scene {
+            inner: Arc::new(SceneInner { device: self.device.clone(), raw, _owned: owned }),
+        })
+    }
+}
+
+fn raw_ray(ray: &Ray, mask: u32) -> sys::RTCRay {
+    sys::RTCRay {
+        org_x: ray.origin.x,
+        org_y: ray.origin.y,
+        org_z: ray.origin.z,
+        tnear: ray.t_min,
+        dir_x: ray.dir.x,
+        dir_y: ray.dir.y,
+        dir_z: ray.dir.z,
+        time: 0.0,
+        tfar: ray.t_max,
+        mask,
+        id: 0,
+        flags: 0,
+    }
+}
+
+/// `rtcInitIntersectArguments`, inline-only in C, with our context.
+fn intersect_args(ctx: &mut QueryCtx) -> sys::RTCIntersectArguments {
+    sys::RTCIntersectArguments {
+        flags: sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,
+        feature_mask: sys::RTCFeatureFlags::RTC_FEATURE_FLAG_ALL,
+        context: (&raw mut *ctx).cast(),
+        filter: None,
+        intersect: None,
+    }
+}
+
+/// `rtcInitOccludedArguments`, inline-only in C, with our context.
+fn occluded_args(ctx: &mut QueryCtx) -> sys::RTCOccludedArguments {
+    sys::RTCOccludedArguments {
+        flags: sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,
+        feature_mask: sys::RTCFeatureFlags::RTC_FEATURE_FLAG_ALL,
+        context: (&raw mut *ctx).cast(),
+        filter: None,
+        occluded: None,
+    }
+}
+
+impl Scene {
+    /// The device the scene was built on.
+    pub fn device(&self) -> &Device {
+        &self.inner.device
+    }
+
+    /// The bounds of everything in the scene.
+    pub fn bounds(&self) -> crate::accel::Aabb {
+        let mut b = sys::RTCBounds::default();
+        // SAFETY: the scene is committed; `b` is a valid output struct.
+        unsafe { sys::rtcGetSceneBounds(self.inner.raw, &mut b) };
+        crate::accel::Aabb {
+            min: Vec3::new(b.lower_x, b.lower_y, b.lower_z),
+            max: Vec3::new(b.upper_x, b.upper_y, b.upper_z),
+        }
+    }
+
+    /// The closest hit on the segment among geometry whose mask shares a bit with `mask`.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    pub fn intersect_masked(&self, ray: &Ray, mask: u32) -> Result<Option<Hit>, QueryError> {
+        let mut ctx = QueryCtx::new();
+        let mut args = intersect_args(&mut ctx);
+        let mut rh = sys::RTCRayHit { ray: raw_ray(ray, mask), hit: sys::RTCHit::default() };
+        rh.hit.geomID = sys::RTC_INVALID_ID;
+        rh.hit.instID[0] = sys::RTC_INVALID_ID;
+        // SAFETY: the scene is committed; `rh`, `args` and the context they point at live for
+        // the whole call, and the context is a QueryCtx as the trampolines expect.
+        unsafe { sys::rtcIntersect1(self.inner.raw, &mut rh, &mut args) };
+        if let Some(p) = ctx.panic {
+            return Err(QueryError::CallbackPanicked(p));
+        }
+        if rh.hit.geomID == sys::RTC_INVALID_ID {
+            return Ok(None);
+        }
+        let inst = rh.hit.instID[0];
+        Ok(Some(Hit {
+            t: rh.ray.tfar,
+            ng: Vec3::new(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z),
+            u: rh.hit.u,
+            v: rh.hit.v,
+            prim: rh.hit.primID,
+            geom: rh.hit.geomID,
+            inst: (inst != sys::RTC_INVALID_ID).then_some(inst),
+        }))
+    }
+
+    /// Whether geometry whose mask shares a bit with `mask` lies on the segment.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    pub fn occluded_masked(&self, ray: &Ray, mask: u32) -> Result<bool, QueryError> {
+        let mut ctx = QueryCtx::new();
+        let mut args = occluded_args(&mut ctx);
+        let mut r = raw_ray(ray, mask);
+        // SAFETY: as in `intersect_masked`.
+        unsafe { sys::rtcOccluded1(self.inner.raw, &mut r, &mut args) };
+        if let Some(p) = ctx.panic {
+            return Err(QueryError::CallbackPanicked(p));
+        }
+        Ok(r.tfar == f32::NEG_INFINITY)
+    }
+
+    /// Closest hits of `rays` through raw `rtcIntersect1` calls with no wrapper in between: the
+    /// baseline the benchmark compares [`Accel::intersect`] against. Returns how many hit.
+    #[doc(hidden)]
+    pub fn raw_intersect_count(&self, rays: &[Ray]) -> usize {
+        let mut hits = 0;
+        let mut ctx = QueryCtx::new();
+        let mut args = intersect_args(&mut ctx);
+        for ray in rays {
+            let mut rh = sys::RTCRayHit { ray: raw_ray(ray, u32::MAX), hit: sys::RTCHit::default() };
+            rh.hit.geomID = sys::RTC_INVALID_ID;
+            // SAFETY: the scene is committed; `rh`, `args` and `ctx` live for the call.
+            unsafe { sys::rtcIntersect1(self.inner.raw, &mut rh, &mut args) };
+            hits += usize::from(rh.hit.geomID != sys::RTC_INVALID_ID);
+        }
+        hits
+    }
+}
+
+impl Accel for Scene {
+    fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
+        self.intersect_masked(ray, u32::MAX)
+    }
+
+    fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
+        self.occluded_masked(ray, u32::MAX)
+    }
+}

@@ -1,0 +1,220 @@
+//! User geometry: Embree callbacks that dispatch into Rust, with panics caught.
+//!
+//! Follows Embree's `user_geometry` tutorial: each geometry gets bounds, intersect and occluded
+//! functions set on the geometry; `geometryUserPtr` points at a [`UserSlot`] that the scene owns
+//! and that outlives the `RTCScene`. Per-query data travels in [`QueryCtx`], whose first field is
+//! Embree's `RTCRayQueryContext`, so a callback can reach the whole struct from the pointer
+//! Embree hands it.
+
+use std::ffi::c_void;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Mutex;
+
+use embree4_sys as sys;
+use glam::Vec3;
+
+use crate::accel::{Aabb, Ray, panic_message};
+
+/// A user-defined primitive set, intersected by Rust code that Embree calls back.
+pub trait UserGeometry: Send + Sync {
+    /// How many primitives the geometry has.
+    fn count(&self) -> u32;
+
+    /// The bounding box of primitive `prim`.
+    fn bounds(&self, prim: u32) -> Aabb;
+
+    /// The closest intersection of primitive `prim` with the ray, strictly inside
+    /// `(ray.t_min, ray.t_max)`: its parameter `t`, geometric normal and surface coordinates.
+    fn intersect(&self, prim: u32, ray: &Ray) -> Option<UserHit>;
+
+    /// Whether primitive `prim` meets the ray segment. Defaults to [`UserGeometry::intersect`].
+    fn occluded(&self, prim: u32, ray: &Ray) -> bool {
+        self.intersect(prim, ray).is_some()
+    }
+}
+
+/// What a user geometry reports for a hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UserHit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Geometric normal (need not be unit length).
+    pub ng: Vec3,
+    /// Surface coordinate.
+    pub u: f32,
+    /// Surface coordinate.
+    pub v: f32,
+}
+
+/// What `geometryUserPtr` points at: the Rust geometry and the place a panic in its bounds
+/// callback (which runs on Embree's build threads) is kept until `rtcCommitScene` returns.
+pub(super) struct UserSlot {
+    pub geometry: Box<dyn UserGeometry>,
+    pub bounds_panic: Mutex<Option<String>>,
+}
+
+/// The per-query context: Embree's struct first, then ours.
+#[repr(C)]
+pub(super) struct QueryCtx {
+    pub base: sys::RTCRayQueryContext,
+    /// The first panic a callback caught during this query.
+    pub panic: Option<String>,
+}
+
+impl QueryCtx {
+    /// A context with no instance on the stack and no panic recorded (`rtcInitRayQueryContext`,
+    /// which is inline-only in C).
+    pub fn new() -> Self {
+        QueryCtx {
+            base: sys::RTCRayQueryContext {
+                instID: [sys::RTC_INVALID_ID; 1],
+                instPrimID: [sys::RTC_INVALID_ID; 1],
+            },
+            panic: None,
+        }
+    }
+}
+
+/// Index helpers for Embree's SOA ray layout (`RTCRayN_*`, inline-only in C): field `k` of ray
+/// `i` in a packet of `n` is at `k * n + i` (in 4-byte words); the hit starts at word `12 * n`.
+mod layout {
+    pub const ORG: usize = 0;
+    pub const TNEAR: usize = 3;
+    pub const DIR: usize = 4;
+    pub const TFAR: usize = 8;
+    pub const HIT: usize = 12;
+    pub const NG: usize = 0;
+    pub const U: usize = 3;
+    pub const V: usize = 4;
+    pub const PRIM_ID: usize = 5;
+    pub const GEOM_ID: usize = 6;
+    pub const INST_ID: usize = 7;
+    pub const INST_PRIM_ID: usize = 8;
+}
+
+/// Reads ray `i` of a packet of `n` at `base`.
+///
+/// # Safety
+/// `base` must point at an `RTCRayN` (or `RTCRayHitN`) of width `n`, with `i < n`.
+unsafe fn read_ray(base: *const f32, n: usize, i: usize) -> Ray {
+    // SAFETY: the caller guarantees the packet layout; every index is below 12 * n.
+    let f = |k: usize| unsafe { *base.add(k * n + i) };
+    Ray {
+        origin: Vec3::new(f(layout::ORG), f(layout::ORG + 1), f(layout::ORG + 2)),
+        dir: Vec3::new(f(layout::DIR), f(layout::DIR + 1), f(layout::DIR + 2)),
+        t_min: f(layout::TNEAR),
+        t_max: f(layout::TFAR),
+    }
+}
+
+/// Runs a callback body, recording a panic in the query context instead of unwinding.
+///
+/// # Safety
+/// `ctx` must be the `base` field of a live [`QueryCtx`] (every query this module's scenes
+/// issue passes one), used by no one else during the call.
+unsafe fn guarded<T>(ctx: *mut sys::RTCRayQueryContext, f: impl FnOnce() -> T) -> Option<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(v) => Some(v),
+        Err(payload) => {
+            // SAFETY: `base` is the first field of the #[repr(C)] QueryCtx the caller passed.
+            let ctx = unsafe { &mut *ctx.cast::<QueryCtx>() };
+            ctx.panic.get_or_insert_with(|| panic_message(&*payload));
+            None
+        }
+    }
+}
+
+pub(super) unsafe extern "C" fn bounds_trampoline(args: *const sys::RTCBoundsFunctionArguments) {
+    // SAFETY: Embree passes valid arguments whose user pointer is the UserSlot we registered.
+    let args = unsafe { &*args };
+    // SAFETY: the slot is owned by the scene, which outlives every build.
+    let slot = unsafe { &*(args.geometryUserPtr as *const UserSlot) };
+    let b = match catch_unwind(AssertUnwindSafe(|| slot.geometry.bounds(args.primID))) {
+        Ok(b) => b,
+        Err(payload) => {
+            if let Ok(mut p) = slot.bounds_panic.lock() {
+                p.get_or_insert_with(|| panic_message(&*payload));
+            }
+            Aabb { min: Vec3::ZERO, max: Vec3::ZERO }
+        }
+    };
+    // SAFETY: `bounds_o` points at an RTCBounds that Embree owns for this call.
+    let out = unsafe { &mut *args.bounds_o };
+    (out.lower_x, out.lower_y, out.lower_z) = (b.min.x, b.min.y, b.min.z);
+    (out.upper_x, out.upper_y, out.upper_z) = (b.max.x, b.max.y, b.max.z);
+}
+
+pub(super) unsafe extern "C" fn intersect_trampoline(
+    args: *const sys::RTCIntersectFunctionNArguments,
+) {
+    // SAFETY: Embree passes valid arguments for the duration of the call.
+    let args = unsafe { &*args };
+    // SAFETY: the user pointer is the scene-owned UserSlot registered with this geometry.
+    let slot = unsafe { &*(args.geometryUserPtr as *const UserSlot) };
+    let n = args.N as usize;
+    let base = args.rayhit as *mut f32;
+    for i in 0..n {
+        // SAFETY: `valid` has `n` entries.
+        if unsafe { *args.valid.add(i) } != -1 {
+            continue;
+        }
+        // SAFETY: `rayhit` is an RTCRayHitN of width `n`.
+        let ray = unsafe { read_ray(base, n, i) };
+        // SAFETY: our scenes always query with a QueryCtx.
+        let Some(Some(hit)) =
+            (unsafe { guarded(args.context, || slot.geometry.intersect(args.primID, &ray)) })
+        else {
+            continue;
+        };
+        if !(hit.t > ray.t_min && hit.t < ray.t_max) {
+            continue;
+        }
+        // SAFETY: `context` is live for the call; the writes stay inside the RTCRayHitN.
+        unsafe {
+            let ctx = &*args.context;
+            let w = |k: usize| base.add(k * n + i);
+            let h = |k: usize| base.add((layout::HIT + k) * n + i);
+            *w(layout::TFAR) = hit.t;
+            *h(layout::NG) = hit.ng.x;
+            *h(layout::NG + 1) = hit.ng.y;
+            *h(layout::NG + 2) = hit.ng.z;
+            *h(layout::U) = hit.u;
+            *h(layout::V) = hit.v;
+            *h(layout::PRIM_ID).cast::<u32>() = args.primID;
+            *h(layout::GEOM_ID).cast::<u32>() = args.geomID;
+            *h(layout::INST_ID).cast::<u32>() = ctx.instID[0];
+            *h(layout::INST_PRIM_ID).cast::<u32>() = ctx.instPrimID[0];
+            *args.valid.add(i) = -1;
+        }
+    }
+}
+
+pub(super) unsafe extern "C" fn occluded_trampoline(
+    args: *const sys::RTCOccludedFunctionNArguments,
+) {
+    // SAFETY: Embree passes valid arguments for the duration of the call.
+    let args = unsafe { &*args };
+    // SAFETY: the user pointer is the scene-owned UserSlot registered with this geometry.
+    let slot = unsafe { &*(args.geometryUserPtr as *const UserSlot) };
+    let n = args.N as usize;
+    let base = args.ray as *mut f32;
+    for i in 0..n {
+        // SAFETY: `valid` has `n` entries.
+        if unsafe { *args.valid.add(i) } != -1 {
+            continue;
+        }
+        // SAFETY: `ray` is an RTCRayN of width `n`.
+        let ray = unsafe { read_ray(base, n, i) };
+        // SAFETY: our scenes always query with a QueryCtx.
+        let hit = unsafe { guarded(args.context, || slot.geometry.occluded(args.primID, &ray)) };
+        if hit == Some(true) {
+            // SAFETY: the write stays inside the RTCRayN; -inf marks the ray occluded.
+            unsafe { *base.add(layout::TFAR * n + i) = f32::NEG_INFINITY };
+        }
+    }
+}
+
+/// The user pointer to register for a slot.
+pub(super) fn user_ptr(slot: &UserSlot) -> *mut c_void {
+    slot as *const UserSlot as *mut c_void
+}
