@@ -23,7 +23,9 @@ macro_rules! assert_close {
 }
 
 pub mod error;
+pub mod geodesic;
 pub mod interface;
+pub mod metric;
 pub mod sdf;
 pub mod transform;
 

@@ -1,0 +1,545 @@
+//! Geodesic integration inside a medium [Etter, Eq. 17].
+//!
+//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! [HNW93] Hairer, Nørsett & Wanner, Solving Ordinary Differential Equations I (1993),
+//!         §II.4–5 (Dormand–Prince 5(4), step-size control, starting step).
+//!
+//! The first-order system d/ds (u, v) = (v, −Γ(v, v)) [Etter, Eq. 17] is integrated
+//! with fixed-step RK4 (the paper's proposal) or adaptive Dormand–Prince 5(4) with
+//! relative/absolute tolerances (the default). Each step's chord (start, end) goes
+//! to the caller's geometry callback; a reported hit ends the integration. Leaving Ω
+//! (f > 0) is located to `boundary_tol` by safeguarded Newton on the step fraction,
+//! re-stepping from the last inside state (no overshoot). The invariant g(v, v) is
+//! monitored. A step budget turns hopeless rays (the cloak's r = R1, the Eaton
+//! lens's centre) into [`GeodesicStatus::MaxSteps`], never a hang.
+//!
+//! ```
+//! use metarender_media::geodesic::{integrate, GeodesicOptions, GeodesicStatus};
+//! use metarender_media::metric::{Isotropic, Luneburg};
+//! use metarender_media::sdf::Sdf;
+//! use glam::DVec3;
+//! let lens = Isotropic(Luneburg { radius: 1.0 });
+//! let b: f64 = 0.5;
+//! let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
+//! let out = integrate(&lens, &Sdf::Sphere { radius: 1.0 }, x0, DVec3::X,
+//!                     &GeodesicOptions::default(), &mut |_, _| None).unwrap();
+//! assert_eq!(out.status, GeodesicStatus::Exit);
+//! assert!((out.x - DVec3::X).length() < 1e-6); // the Luneburg focus
+//! ```
+
+use crate::error::{MediaError, Point, Result};
+use crate::metric::Metric;
+use crate::sdf::Sdf;
+use glam::DVec3;
+
+/// The integration scheme.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// Classical fixed-step RK4 with step `step` (affine parameter) [Etter, p. "I propose … RK4"].
+    Rk4 {
+        /// Step length in the affine parameter s.
+        step: f64,
+    },
+    /// Adaptive Dormand–Prince 5(4) [HNW93].
+    Dopri5 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+        /// Largest Euclidean chord per step (bounds tunnelling through thin geometry).
+        max_step: f64,
+    },
+}
+
+/// Options of [`integrate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeodesicOptions {
+    /// The scheme.
+    pub integrator: Integrator,
+    /// Budget of steps (accepted and rejected); exhausting it gives `MaxSteps`.
+    pub max_steps: usize,
+    /// |f| at the located exit point is at most this.
+    pub boundary_tol: f64,
+    /// Record each step's end point.
+    pub record_path: bool,
+}
+
+impl Default for GeodesicOptions {
+    fn default() -> Self {
+        GeodesicOptions {
+            integrator: Integrator::Dopri5 {
+                rtol: 1e-9,
+                atol: 1e-9,
+                max_step: 0.25,
+            },
+            max_steps: 100_000,
+            boundary_tol: 1e-12,
+            record_path: false,
+        }
+    }
+}
+
+/// How an integration ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GeodesicStatus {
+    /// Left Ω at `x` with velocity `v`.
+    Exit,
+    /// The geometry callback reported a hit on the last chord; `x` is the hit point.
+    Hit,
+    /// The step budget ran out.
+    MaxSteps,
+}
+
+/// The result of [`integrate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeodesicResult {
+    /// How it ended.
+    pub status: GeodesicStatus,
+    /// Final position.
+    pub x: DVec3,
+    /// Final velocity (for `Hit`: the last chord's unit direction).
+    pub v: DVec3,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps.
+    pub rejected: usize,
+    /// Evaluations of the acceleration −Γ(v, v) (the metric with derivatives).
+    pub evals: usize,
+    /// max |g(v,v) − g(v₀,v₀)| / g(v₀,v₀) over accepted steps.
+    pub max_drift: f64,
+    /// Step end points, if recorded.
+    pub path: Vec<DVec3>,
+}
+
+type State = [DVec3; 2];
+
+struct Rhs<'a> {
+    metric: &'a dyn Metric,
+    evals: usize,
+}
+
+impl Rhs<'_> {
+    fn f(&mut self, y: &State) -> Result<State> {
+        self.evals += 1;
+        Ok([y[1], self.metric.accel(y[0], y[1])?])
+    }
+}
+
+fn axpy(y: &State, h: f64, terms: &[(f64, &State)]) -> State {
+    let mut out = *y;
+    for (c, k) in terms {
+        out[0] += k[0] * (h * c);
+        out[1] += k[1] * (h * c);
+    }
+    out
+}
+
+fn rk4_step(rhs: &mut Rhs, y: &State, h: f64) -> Result<State> {
+    let k1 = rhs.f(y)?;
+    let k2 = rhs.f(&axpy(y, h, &[(0.5, &k1)]))?;
+    let k3 = rhs.f(&axpy(y, h, &[(0.5, &k2)]))?;
+    let k4 = rhs.f(&axpy(y, h, &[(1.0, &k3)]))?;
+    Ok(axpy(
+        y,
+        h,
+        &[(1. / 6., &k1), (1. / 3., &k2), (1. / 3., &k3), (1. / 6., &k4)],
+    ))
+}
+
+/// One Dormand–Prince 5(4) step from y with derivative k1; returns (y5, error vector, f(y5)).
+fn dopri5_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<(State, State, State)> {
+    let k2 = rhs.f(&axpy(y, h, &[(1. / 5., k1)]))?;
+    let k3 = rhs.f(&axpy(y, h, &[(3. / 40., k1), (9. / 40., &k2)]))?;
+    let k4 = rhs.f(&axpy(
+        y,
+        h,
+        &[(44. / 45., k1), (-56. / 15., &k2), (32. / 9., &k3)],
+    ))?;
+    let k5 = rhs.f(&axpy(
+        y,
+        h,
+        &[
+            (19372. / 6561., k1),
+            (-25360. / 2187., &k2),
+            (64448. / 6561., &k3),
+            (-212. / 729., &k4),
+        ],
+    ))?;
+    let k6 = rhs.f(&axpy(
+        y,
+        h,
+        &[
+            (9017. / 3168., k1),
+            (-355. / 33., &k2),
+            (46732. / 5247., &k3),
+            (49. / 176., &k4),
+            (-5103. / 18656., &k5),
+        ],
+    ))?;
+    let y5 = axpy(
+        y,
+        h,
+        &[
+            (35. / 384., k1),
+            (500. / 1113., &k3),
+            (125. / 192., &k4),
+            (-2187. / 6784., &k5),
+            (11. / 84., &k6),
+        ],
+    );
+    let k7 = rhs.f(&y5)?;
+    let err = axpy(
+        &[DVec3::ZERO; 2],
+        h,
+        &[
+            (71. / 57600., k1),
+            (-71. / 16695., &k3),
+            (71. / 1920., &k4),
+            (-17253. / 339200., &k5),
+            (22. / 525., &k6),
+            (-1. / 40., &k7),
+        ],
+    );
+    Ok((y5, err, k7))
+}
+
+/// The scaled RMS error norm of [HNW93, Eq. II.4.11].
+fn err_norm(err: &State, y0: &State, y1: &State, rtol: f64, atol: f64) -> f64 {
+    let mut s = 0.0;
+    for i in 0..2 {
+        for c in 0..3 {
+            let sc = atol + rtol * y0[i][c].abs().max(y1[i][c].abs());
+            s += (err[i][c] / sc).powi(2);
+        }
+    }
+    (s / 6.0).sqrt()
+}
+
+/// Integrates the geodesic from x0 ∈ ∂Ω (velocity v0, normalized as the caller wishes)
+/// until it leaves the domain `sdf`, the callback reports a hit on a chord, or the
+/// budget runs out. `on_chord(a, b)` returns the fraction in [0, 1] of a hit on a→b.
+///
+/// # Errors
+/// The metric is not positive definite (or not finite) at a point inside Ω that the
+/// ray reached, or the adaptive step size underflowed.
+pub fn integrate(
+    metric: &dyn Metric,
+    sdf: &Sdf,
+    x0: DVec3,
+    v0: DVec3,
+    opts: &GeodesicOptions,
+    on_chord: &mut dyn FnMut(DVec3, DVec3) -> Option<f64>,
+) -> Result<GeodesicResult> {
+    let mut rhs = Rhs { metric, evals: 0 };
+    let mut y: State = [x0, v0];
+    let n0 = metric.norm2(x0, v0);
+    let mut res = GeodesicResult {
+        status: GeodesicStatus::MaxSteps,
+        x: x0,
+        v: v0,
+        steps: 0,
+        rejected: 0,
+        evals: 0,
+        max_drift: 0.0,
+        path: Vec::new(),
+    };
+    // a trial step that failed outside Ω is a rejected step, inside it is an error
+    let outside = |e: &MediaError| e.point().is_some_and(|p| sdf.eval(p) > 0.0);
+
+    let mut k1 = rhs.f(&y)?;
+    let mut h = match opts.integrator {
+        Integrator::Rk4 { step } => step,
+        Integrator::Dopri5 { rtol, atol, max_step } => {
+            // [HNW93, §II.4 "starting step size"], simplified: h ~ 0.01 |y| / |f|
+            let d0 = (y[0].length_squared() + y[1].length_squared()).sqrt() * rtol + atol;
+            let d1 = (k1[0].length_squared() + k1[1].length_squared()).sqrt() * rtol + atol;
+            let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+            h0.min(max_step / y[1].length().max(1e-300))
+        }
+    };
+    let mut attempts = 0usize;
+    while attempts < opts.max_steps {
+        attempts += 1;
+        // one trial step
+        let trial = match opts.integrator {
+            Integrator::Rk4 { .. } => rk4_step(&mut rhs, &y, h).map(|y1| (y1, None)),
+            Integrator::Dopri5 { rtol, atol, max_step } => {
+                h = h.min(max_step / y[1].length().max(1e-300));
+                dopri5_step(&mut rhs, &y, &k1, h).map(|(y1, e, k7)| {
+                    let en = err_norm(&e, &y, &y1, rtol, atol);
+                    (y1, Some((en, k7)))
+                })
+            }
+        };
+        let (y1, control) = match trial {
+            Ok(t) => t,
+            Err(e) if outside(&e) || matches!(e, MediaError::NonFinite { .. }) => {
+                if matches!(e, MediaError::NonFinite { .. }) && !outside(&e) {
+                    if h < 1e-12 {
+                        return Err(e);
+                    }
+                }
+                res.rejected += 1;
+                h *= 0.25;
+                if h < 1e-15 {
+                    return Err(MediaError::StepUnderflow { point: Point(y[0]) });
+                }
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let mut k7 = None;
+        if let Some((en, k)) = control {
+            if !(en <= 1.0) {
+                res.rejected += 1;
+                let fac = if en.is_finite() {
+                    (0.9 * en.powf(-0.2)).clamp(0.2, 1.0)
+                } else {
+                    0.2
+                };
+                h *= fac;
+                if h < 1e-15 {
+                    return Err(MediaError::StepUnderflow { point: Point(y[0]) });
+                }
+                continue;
+            }
+            k7 = Some((en, k));
+        }
+        // accepted step y → y1; did it leave Ω?
+        let (y_end, left) = if sdf.eval(y1[0]) > 0.0 {
+            (locate_exit(&mut rhs, opts, sdf, &y, &k1, h, &y1)?, true)
+        } else {
+            (y1, false)
+        };
+        res.steps += 1;
+        // geometry query on this step's chord
+        if let Some(t) = on_chord(y[0], y_end[0]) {
+            let t = t.clamp(0.0, 1.0);
+            res.status = GeodesicStatus::Hit;
+            res.x = y[0] + (y_end[0] - y[0]) * t;
+            res.v = (y_end[0] - y[0]).normalize_or(y[1].normalize_or(DVec3::X));
+            res.evals = rhs.evals;
+            if opts.record_path {
+                res.path.push(res.x);
+            }
+            return Ok(res);
+        }
+        let drift = ((metric.norm2(y_end[0], y_end[1]) - n0) / n0).abs();
+        res.max_drift = res.max_drift.max(drift);
+        if opts.record_path {
+            res.path.push(y_end[0]);
+        }
+        y = y_end;
+        if left {
+            res.status = GeodesicStatus::Exit;
+            break;
+        }
+        // next step size
+        if let Some((en, k)) = k7 {
+            k1 = k;
+            let fac = if en > 0.0 {
+                (0.9 * en.powf(-0.2)).clamp(0.2, 5.0)
+            } else {
+                5.0
+            };
+            h *= fac;
+        }
+    }
+    res.x = y[0];
+    res.v = y[1];
+    res.evals = rhs.evals;
+    Ok(res)
+}
+
+/// Finds the state where the step y0 → y1 (size h) crosses ∂Ω, by safeguarded
+/// Newton on the step fraction θ with real sub-steps from y0 (so the result is as
+/// accurate as the integrator), to |f| ≤ boundary_tol.
+fn locate_exit(
+    rhs: &mut Rhs,
+    opts: &GeodesicOptions,
+    sdf: &Sdf,
+    y0: &State,
+    k1: &State,
+    h: f64,
+    y1: &State,
+) -> Result<State> {
+    let sub = |rhs: &mut Rhs, theta: f64| -> Result<State> {
+        match opts.integrator {
+            Integrator::Rk4 { .. } => rk4_step(rhs, y0, theta * h),
+            Integrator::Dopri5 { .. } => dopri5_step(rhs, y0, k1, theta * h).map(|r| r.0),
+        }
+    };
+    let (mut a, mut b) = (0.0f64, 1.0f64); // f(a) ≤ 0 < f(b)
+    let mut best = *y1;
+    let mut f_best = sdf.eval(y1[0]);
+    let mut theta = 1.0;
+    let mut y = *y1;
+    for _ in 0..60 {
+        let f = sdf.eval(y[0]);
+        if f.abs() < f_best.abs() || (f > 0.0) == (f_best > 0.0) && f.abs() <= f_best.abs() {
+            best = y;
+            f_best = f;
+        }
+        if f.abs() <= opts.boundary_tol {
+            return Ok(y);
+        }
+        if f > 0.0 {
+            b = theta;
+        } else {
+            a = theta;
+        }
+        // Newton on θ: d f/dθ = h ∇f · v
+        let slope = h * sdf.grad(y[0]).dot(y[1]);
+        let mut next = theta - f / slope;
+        if !(next > a && next < b) || !next.is_finite() {
+            next = 0.5 * (a + b);
+        }
+        if (b - a) < 1e-15 {
+            break;
+        }
+        theta = next;
+        y = sub(rhs, theta)?;
+    }
+    Ok(best)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::{ConstantMetric, Eaton, Isotropic, Luneburg, MaxwellFishEye};
+
+    fn opts(i: Integrator) -> GeodesicOptions {
+        GeodesicOptions {
+            integrator: i,
+            ..Default::default()
+        }
+    }
+    const DP: Integrator = Integrator::Dopri5 {
+        rtol: 1e-10,
+        atol: 1e-10,
+        max_step: 0.25,
+    };
+
+    #[test]
+    fn luneburg_focus() {
+        // oracle 4 (geometric part): entry at height b along +x leaves at (1, 0, 0)
+        // going along −x₀; adaptive tolerance 1e-6, RK4 with h = 1e-3 also 1e-6
+        let lens = Isotropic(Luneburg { radius: 1.0 });
+        let sphere = Sdf::Sphere { radius: 1.0 };
+        for b in [0.1, 0.3, 0.6, 0.9] {
+            let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
+            // inside, g(v,v) = 1 with n(x0) = 1
+            for i in [DP, Integrator::Rk4 { step: 1e-3 }] {
+                let r = integrate(&lens, &sphere, x0, DVec3::X, &opts(i), &mut |_, _| None).unwrap();
+                assert_eq!(r.status, GeodesicStatus::Exit);
+                assert_close!(r.x, DVec3::X, 1e-6);
+                assert_close!(r.v.normalize(), -x0, 1e-6);
+                assert!(r.max_drift < 1e-8, "drift {}", r.max_drift);
+                assert_close!(sphere.eval(r.x), 0.0, 1e-12); // no overshoot
+            }
+        }
+    }
+
+    #[test]
+    fn eaton_reversal() {
+        // oracle 5: (−√(1−b²), b, 0) going +x leaves at (−√(1−b²), −b, 0) going −x (1e-6)
+        let lens = Isotropic(Eaton { radius: 1.0 });
+        let sphere = Sdf::Sphere { radius: 1.0 };
+        for b in [0.2, 0.5, 0.8, 0.95] {
+            let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
+            let r = integrate(&lens, &sphere, x0, DVec3::X, &opts(DP), &mut |_, _| None).unwrap();
+            assert_eq!(r.status, GeodesicStatus::Exit);
+            assert_close!(r.x, DVec3::new(x0.x, -b, 0.0), 1e-6);
+            assert_close!(r.v.normalize(), -DVec3::X, 1e-6);
+        }
+        // a ray aimed at the centre (n → ∞) is a reported failure, not a hang
+        let r = integrate(
+            &lens,
+            &sphere,
+            -DVec3::X,
+            DVec3::X,
+            &GeodesicOptions {
+                max_steps: 2000,
+                ..opts(DP)
+            },
+            &mut |_, _| None,
+        );
+        match r {
+            Ok(r) => {
+                eprintln!("centre ray: {:?} at {} v {} after {} steps", r.status, r.x, r.v, r.steps);
+                // it terminates; if it claims an exit, the drift monitor flags the damage
+                assert!(r.status != GeodesicStatus::Exit || r.max_drift > 1e-3 || r.x.x < 0.0);
+            }
+            Err(e) => eprintln!("centre ray: {e}"),
+        }
+    }
+
+    #[test]
+    fn fisheye_antipode() {
+        // oracle 6: entering at Q (any direction) leaves at −Q (1e-6)
+        let lens = Isotropic(MaxwellFishEye { radius: 1.0 });
+        let sphere = Sdf::Sphere { radius: 1.0 };
+        let q = DVec3::new(-0.6, 0.48, 0.64);
+        for d in [
+            DVec3::new(1.0, 0.0, 0.0),
+            DVec3::new(0.7, -0.3, -0.2),
+            DVec3::new(0.3, 0.1, -0.9),
+        ] {
+            let d = d.normalize();
+            if d.dot(q) >= 0.0 {
+                continue;
+            }
+            let r = integrate(&lens, &sphere, q, d, &opts(DP), &mut |_, _| None).unwrap();
+            assert_eq!(r.status, GeodesicStatus::Exit);
+            assert_close!(r.x, -q, 1e-6);
+        }
+    }
+
+    #[test]
+    fn hit_and_budget() {
+        let flat = ConstantMetric(glam::DMat3::IDENTITY);
+        let sphere = Sdf::Sphere { radius: 1.0 };
+        // the callback reports a hit on the plane x = 0
+        let mut cb = |a: DVec3, b: DVec3| {
+            ((a.x < 0.0) != (b.x < 0.0)).then(|| a.x / (a.x - b.x))
+        };
+        let r = integrate(&flat, &sphere, -DVec3::X, DVec3::X, &opts(DP), &mut cb).unwrap();
+        assert_eq!(r.status, GeodesicStatus::Hit);
+        assert_close!(r.x, DVec3::ZERO, 1e-12);
+        let r = integrate(
+            &flat,
+            &sphere,
+            -DVec3::X,
+            DVec3::X,
+            &GeodesicOptions {
+                max_steps: 3,
+                ..opts(Integrator::Rk4 { step: 0.01 })
+            },
+            &mut |_, _| None,
+        )
+        .unwrap();
+        assert_eq!(r.status, GeodesicStatus::MaxSteps);
+    }
+
+    #[test]
+    fn invariant_over_many_steps() {
+        // g(v,v) drifts less than 1e-6 over 10k RK4 steps (a Luneburg chord)
+        let lens = Isotropic(Luneburg { radius: 1000.0 });
+        let sphere = Sdf::Sphere { radius: 1000.0 };
+        let x0 = DVec3::new(-(1000.0f64 * 1000.0 - 250_000.0).sqrt(), 500.0, 0.0);
+        let r = integrate(
+            &lens,
+            &sphere,
+            x0,
+            DVec3::X,
+            &GeodesicOptions {
+                max_steps: 10_000,
+                ..opts(Integrator::Rk4 { step: 0.1 })
+            },
+            &mut |_, _| None,
+        )
+        .unwrap();
+        assert_eq!(r.steps, 10_000);
+        assert!(r.max_drift < 1e-6, "drift {}", r.max_drift);
+    }
+}
