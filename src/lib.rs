@@ -7,4 +7,7 @@
 #![warn(clippy::undocumented_unsafe_blocks)]
 
 pub mod accel;
+pub mod cli;
 pub mod geometry;
+pub mod render;
+pub mod scene;

@@ -25,12 +25,21 @@ pub struct Ray {
 impl Ray {
     /// A ray over `[0, ∞)`.
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
-        Ray { origin, dir, t_min: 0.0, t_max: f32::INFINITY }
+        Ray {
+            origin,
+            dir,
+            t_min: 0.0,
+            t_max: f32::INFINITY,
+        }
     }
 
     /// The same ray restricted to `[t_min, t_max]`.
     pub fn segment(self, t_min: f32, t_max: f32) -> Self {
-        Ray { t_min, t_max, ..self }
+        Ray {
+            t_min,
+            t_max,
+            ..self
+        }
     }
 
     /// The point at parameter `t`.

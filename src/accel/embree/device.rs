@@ -50,7 +50,9 @@ unsafe extern "C" fn on_error(user: *mut c_void, code: sys::RTCError, message: *
         String::new()
     } else {
         // SAFETY: Embree passes a NUL-terminated string valid for the duration of the call.
-        unsafe { CStr::from_ptr(message) }.to_string_lossy().into_owned()
+        unsafe { CStr::from_ptr(message) }
+            .to_string_lossy()
+            .into_owned()
     };
     if let Ok(mut last) = slot.0.lock() {
         *last = Some((code.0, text));
@@ -68,7 +70,10 @@ impl Device {
         if raw.is_null() {
             // SAFETY: rtcGetDeviceError accepts a null device and reports the creation error.
             let code = unsafe { sys::rtcGetDeviceError(std::ptr::null_mut()) };
-            return Err(EmbreeError::Api { code: code.0, message: "cannot create a device".into() });
+            return Err(EmbreeError::Api {
+                code: code.0,
+                message: "cannot create a device".into(),
+            });
         }
         let errors = Box::new(ErrorSlot(Mutex::new(None)));
         // SAFETY: `errors` is heap-allocated and owned by the returned Device, which releases
@@ -80,7 +85,9 @@ impl Device {
                 &*errors as *const ErrorSlot as *mut c_void,
             )
         };
-        Ok(Device { inner: Arc::new(DeviceInner { raw, errors }) })
+        Ok(Device {
+            inner: Arc::new(DeviceInner { raw, errors }),
+        })
     }
 
     /// The raw handle, for the scene module.
@@ -92,7 +99,10 @@ impl Device {
     pub fn version(&self) -> isize {
         // SAFETY: `self.raw()` is a live device.
         unsafe {
-            sys::rtcGetDeviceProperty(self.raw(), sys::RTCDeviceProperty::RTC_DEVICE_PROPERTY_VERSION)
+            sys::rtcGetDeviceProperty(
+                self.raw(),
+                sys::RTCDeviceProperty::RTC_DEVICE_PROPERTY_VERSION,
+            )
         }
     }
 
@@ -109,7 +119,10 @@ impl Device {
             Some((_, m)) if !m.is_empty() => m,
             _ => format!("{code:?}"),
         };
-        Err(EmbreeError::Api { code: code.0, message })
+        Err(EmbreeError::Api {
+            code: code.0,
+            message,
+        })
     }
 }
 

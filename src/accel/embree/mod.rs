@@ -29,8 +29,7 @@ mod user;
 
 pub use device::{Device, EmbreeError};
 pub use scene::{BuildQuality, Scene, SceneBuilder};
-pub use user::UserGeometry;
-
+pub use user::{UserGeometry, UserHit};
 
 /// Sets flush-to-zero and denormals-are-zero on the calling thread, as Embree recommends for
 /// every thread that traces rays.

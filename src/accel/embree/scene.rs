@@ -7,8 +7,8 @@ use glam::{Affine3A, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::user::{
-    QueryCtx, UserGeometry, UserSlot, bounds_trampoline, intersect_trampoline,
-    occluded_trampoline, user_ptr,
+    QueryCtx, UserGeometry, UserSlot, bounds_trampoline, intersect_trampoline, occluded_trampoline,
+    user_ptr,
 };
 use crate::accel::{Accel, Hit, QueryError, Ray};
 use crate::geometry::TriangleMesh;
@@ -111,7 +111,11 @@ impl SceneBuilder {
             sys::rtcSetSceneBuildQuality(raw, quality.raw());
         }
         device.check()?;
-        Ok(SceneBuilder { device: device.clone(), raw, owned: Owned::default() })
+        Ok(SceneBuilder {
+            device: device.clone(),
+            raw,
+            owned: Owned::default(),
+        })
     }
 
     /// Adds a geometry of `kind`, configured by `setup`, and returns its id.
@@ -143,34 +147,42 @@ impl SceneBuilder {
     ///
     /// # Errors
     /// [`EmbreeError::Api`] when Embree rejects the mesh.
-    pub fn add_triangles(&mut self, mesh: Arc<TriangleMesh>, mask: u32) -> Result<u32, EmbreeError> {
-        let id = self.attach(sys::RTCGeometryType::RTC_GEOMETRY_TYPE_TRIANGLE, mask, |geom| {
-            // SAFETY: `TriangleMesh` guarantees every index is in range and that its position
-            // buffer has one float of padding for Embree's 16-byte loads; `self.owned` keeps the
-            // mesh alive as long as the scene.
-            unsafe {
-                sys::rtcSetSharedGeometryBuffer(
-                    geom,
-                    sys::RTCBufferType::RTC_BUFFER_TYPE_VERTEX,
-                    0,
-                    sys::RTCFormat::RTC_FORMAT_FLOAT3,
-                    mesh.padded_positions().as_ptr().cast(),
-                    0,
-                    12,
-                    mesh.vertex_count(),
-                );
-                sys::rtcSetSharedGeometryBuffer(
-                    geom,
-                    sys::RTCBufferType::RTC_BUFFER_TYPE_INDEX,
-                    0,
-                    sys::RTCFormat::RTC_FORMAT_UINT3,
-                    mesh.indices().as_ptr().cast(),
-                    0,
-                    12,
-                    mesh.triangle_count(),
-                );
-            }
-        })?;
+    pub fn add_triangles(
+        &mut self,
+        mesh: Arc<TriangleMesh>,
+        mask: u32,
+    ) -> Result<u32, EmbreeError> {
+        let id = self.attach(
+            sys::RTCGeometryType::RTC_GEOMETRY_TYPE_TRIANGLE,
+            mask,
+            |geom| {
+                // SAFETY: `TriangleMesh` guarantees every index is in range and that its position
+                // buffer has one float of padding for Embree's 16-byte loads; `self.owned` keeps the
+                // mesh alive as long as the scene.
+                unsafe {
+                    sys::rtcSetSharedGeometryBuffer(
+                        geom,
+                        sys::RTCBufferType::RTC_BUFFER_TYPE_VERTEX,
+                        0,
+                        sys::RTCFormat::RTC_FORMAT_FLOAT3,
+                        mesh.padded_positions().as_ptr().cast(),
+                        0,
+                        12,
+                        mesh.vertex_count(),
+                    );
+                    sys::rtcSetSharedGeometryBuffer(
+                        geom,
+                        sys::RTCBufferType::RTC_BUFFER_TYPE_INDEX,
+                        0,
+                        sys::RTCFormat::RTC_FORMAT_UINT3,
+                        mesh.indices().as_ptr().cast(),
+                        0,
+                        12,
+                        mesh.triangle_count(),
+                    );
+                }
+            },
+        )?;
         self.owned.meshes.push(mesh);
         Ok(id)
     }
@@ -188,21 +200,26 @@ impl SceneBuilder {
     ) -> Result<u32, EmbreeError> {
         let m = world_from_child.matrix3;
         let t = world_from_child.translation;
-        let xfm: [f32; 12] =
-            [m.x_axis.x, m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.y, m.y_axis.z, m.z_axis.x,
-                m.z_axis.y, m.z_axis.z, t.x, t.y, t.z];
-        let id = self.attach(sys::RTCGeometryType::RTC_GEOMETRY_TYPE_INSTANCE, mask, |geom| {
-            // SAFETY: `child` is committed and kept alive in `self.owned`; Embree copies `xfm`.
-            unsafe {
-                sys::rtcSetGeometryInstancedScene(geom, child.inner.raw);
-                sys::rtcSetGeometryTransform(
-                    geom,
-                    0,
-                    sys::RTCFormat::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
-                    xfm.as_ptr().cast(),
-                );
-            }
-        })?;
+        let xfm: [f32; 12] = [
+            m.x_axis.x, m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.y, m.y_axis.z, m.z_axis.x,
+            m.z_axis.y, m.z_axis.z, t.x, t.y, t.z,
+        ];
+        let id = self.attach(
+            sys::RTCGeometryType::RTC_GEOMETRY_TYPE_INSTANCE,
+            mask,
+            |geom| {
+                // SAFETY: `child` is committed and kept alive in `self.owned`; Embree copies `xfm`.
+                unsafe {
+                    sys::rtcSetGeometryInstancedScene(geom, child.inner.raw);
+                    sys::rtcSetGeometryTransform(
+                        geom,
+                        0,
+                        sys::RTCFormat::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                        xfm.as_ptr().cast(),
+                    );
+                }
+            },
+        )?;
         self.owned.children.push(child.clone());
         Ok(id)
     }
@@ -217,7 +234,10 @@ impl SceneBuilder {
         mask: u32,
     ) -> Result<u32, EmbreeError> {
         let count = geometry.count();
-        let slot = Box::new(UserSlot { geometry, bounds_panic: Mutex::new(None) });
+        let slot = Box::new(UserSlot {
+            geometry,
+            bounds_panic: Mutex::new(None),
+        });
         let ptr = user_ptr(&slot);
         let id = self.attach(sys::RTCGeometryType::RTC_GEOMETRY_TYPE_USER, mask, |geom| {
             // SAFETY: `ptr` points at the boxed slot, which `self.owned` keeps at a fixed address
@@ -251,7 +271,11 @@ impl SceneBuilder {
         let raw = std::mem::replace(&mut self.raw, std::ptr::null_mut());
         let owned = std::mem::take(&mut self.owned);
         Ok(Scene {
-            inner: Arc::new(SceneInner { device: self.device.clone(), raw, _owned: owned }),
+            inner: Arc::new(SceneInner {
+                device: self.device.clone(),
+                raw,
+                _owned: owned,
+            }),
         })
     }
 }
@@ -319,7 +343,10 @@ impl Scene {
     pub fn intersect_masked(&self, ray: &Ray, mask: u32) -> Result<Option<Hit>, QueryError> {
         let mut ctx = QueryCtx::new();
         let mut args = intersect_args(&mut ctx);
-        let mut rh = sys::RTCRayHit { ray: raw_ray(ray, mask), hit: sys::RTCHit::default() };
+        let mut rh = sys::RTCRayHit {
+            ray: raw_ray(ray, mask),
+            hit: sys::RTCHit::default(),
+        };
         rh.hit.geomID = sys::RTC_INVALID_ID;
         rh.hit.instID[0] = sys::RTC_INVALID_ID;
         // SAFETY: the scene is committed; `rh`, `args` and the context they point at live for
@@ -367,7 +394,10 @@ impl Scene {
         let mut ctx = QueryCtx::new();
         let mut args = intersect_args(&mut ctx);
         for ray in rays {
-            let mut rh = sys::RTCRayHit { ray: raw_ray(ray, u32::MAX), hit: sys::RTCHit::default() };
+            let mut rh = sys::RTCRayHit {
+                ray: raw_ray(ray, u32::MAX),
+                hit: sys::RTCHit::default(),
+            };
             rh.hit.geomID = sys::RTC_INVALID_ID;
             // SAFETY: the scene is committed; `rh`, `args` and `ctx` live for the call.
             unsafe { sys::rtcIntersect1(self.inner.raw, &mut rh, &mut args) };

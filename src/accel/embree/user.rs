@@ -135,7 +135,10 @@ pub(super) unsafe extern "C" fn bounds_trampoline(args: *const sys::RTCBoundsFun
             if let Ok(mut p) = slot.bounds_panic.lock() {
                 p.get_or_insert_with(|| panic_message(&*payload));
             }
-            Aabb { min: Vec3::ZERO, max: Vec3::ZERO }
+            Aabb {
+                min: Vec3::ZERO,
+                max: Vec3::ZERO,
+            }
         }
     };
     // SAFETY: `bounds_o` points at an RTCBounds that Embree owns for this call.

@@ -1,0 +1,54 @@
+//! `metarender render SCENE [-o OUT.exr]`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use crate::accel::embree::Device;
+
+/// A checked `render` command line.
+#[derive(Debug, Clone)]
+pub struct RenderConfig {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// The EXR to write; the PNG preview goes beside it.
+    pub output: PathBuf,
+    /// Overrides `render.spp`.
+    pub spp: Option<u32>,
+    /// Overrides `render.threads` (0 = one per core).
+    pub threads: Option<usize>,
+}
+
+/// Loads, renders and writes the image, then prints a summary on stderr.
+///
+/// # Errors
+/// Any load, render or write error, with its cause.
+pub fn render(cfg: &RenderConfig) -> Result<()> {
+    let device = Device::new().context("cannot start Embree")?;
+    let mut world = crate::scene::load(&cfg.scene, &device)?;
+    if let Some(spp) = cfg.spp {
+        anyhow::ensure!(spp > 0, "--spp must be positive");
+        world.settings.spp = spp;
+    }
+    let threads = cfg.threads.unwrap_or(world.settings.threads);
+    let (film, stats) = crate::render::render(&world, threads)?;
+    film.write_exr(&cfg.output)?;
+    let png = cfg.output.with_extension("png");
+    film.write_png(&png)?;
+    let secs = stats.time.as_secs_f64().max(1e-9);
+    eprintln!(
+        "{} triangles, BVH built in {:.3} s; {}x{} at {} spp rendered in {:.3} s \
+         ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}",
+        world.stats.triangles,
+        world.stats.build_time.as_secs_f64(),
+        world.settings.width,
+        world.settings.height,
+        world.settings.spp,
+        secs,
+        stats.samples as f64 / secs / 1e6,
+        stats.rays as f64 / secs / 1e6,
+        cfg.output.display(),
+        png.display()
+    );
+    Ok(())
+}

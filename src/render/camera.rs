@@ -1,0 +1,58 @@
+//! The perspective camera.
+
+use glam::{Vec2, Vec3};
+
+use crate::accel::Ray;
+
+/// A pinhole camera looking from `eye` towards a point, with a vertical field of view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    eye: Vec3,
+    /// World-space image-plane axes at unit distance: right and up scaled by the half extents.
+    right: Vec3,
+    up: Vec3,
+    forward: Vec3,
+}
+
+impl Camera {
+    /// A camera at `eye` looking at `look_at` with `up` as the image's up direction, a vertical
+    /// field of view of `fov_deg` degrees and image aspect `width / height`.
+    pub fn new(eye: Vec3, look_at: Vec3, up: Vec3, fov_deg: f32, aspect: f32) -> Camera {
+        let forward = (look_at - eye).normalize();
+        let right = forward.cross(up).normalize();
+        let up = right.cross(forward);
+        let half_h = (0.5 * fov_deg.to_radians()).tan();
+        Camera {
+            eye,
+            right: right * half_h * aspect,
+            up: up * half_h,
+            forward,
+        }
+    }
+
+    /// The ray through film position `p`, with (0, 0) the top-left corner and (1, 1) the
+    /// bottom-right; its direction is unit length.
+    pub fn ray(&self, p: Vec2) -> Ray {
+        let ndc = Vec2::new(2.0 * p.x - 1.0, 1.0 - 2.0 * p.y);
+        let dir = (self.forward + ndc.x * self.right + ndc.y * self.up).normalize();
+        Ray::new(self.eye, dir)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centre_ray_looks_at_target_and_corners_span_the_fov() {
+        let cam = Camera::new(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 90.0, 2.0);
+        let c = cam.ray(Vec2::splat(0.5));
+        assert!((c.dir - Vec3::NEG_Z).length() < 1e-6);
+        // The top edge is 45° above the axis for a 90° vertical field of view.
+        let top = cam.ray(Vec2::new(0.5, 0.0)).dir;
+        assert!((top.y.atan2(-top.z).to_degrees() - 45.0).abs() < 1e-4);
+        // The right edge is atan(aspect · tan 45°) to the side.
+        let right = cam.ray(Vec2::new(1.0, 0.5)).dir;
+        assert!((right.x.atan2(-right.z) - 2f32.atan()).abs() < 1e-5);
+    }
+}
