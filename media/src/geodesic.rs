@@ -142,7 +142,12 @@ fn rk4_step(rhs: &mut Rhs, y: &State, h: f64) -> Result<State> {
     Ok(axpy(
         y,
         h,
-        &[(1. / 6., &k1), (1. / 3., &k2), (1. / 3., &k3), (1. / 6., &k4)],
+        &[
+            (1. / 6., &k1),
+            (1. / 3., &k2),
+            (1. / 3., &k3),
+            (1. / 6., &k4),
+        ],
     ))
 }
 
@@ -249,11 +254,19 @@ pub fn integrate(
     let mut k1 = rhs.f(&y)?;
     let mut h = match opts.integrator {
         Integrator::Rk4 { step } => step,
-        Integrator::Dopri5 { rtol, atol, max_step } => {
+        Integrator::Dopri5 {
+            rtol,
+            atol,
+            max_step,
+        } => {
             // [HNW93, §II.4 "starting step size"], simplified: h ~ 0.01 |y| / |f|
             let d0 = (y[0].length_squared() + y[1].length_squared()).sqrt() * rtol + atol;
             let d1 = (k1[0].length_squared() + k1[1].length_squared()).sqrt() * rtol + atol;
-            let h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+            let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+                1e-6
+            } else {
+                0.01 * d0 / d1
+            };
             h0.min(max_step / y[1].length().max(1e-300))
         }
     };
@@ -263,7 +276,11 @@ pub fn integrate(
         // one trial step
         let trial = match opts.integrator {
             Integrator::Rk4 { .. } => rk4_step(&mut rhs, &y, h).map(|y1| (y1, None)),
-            Integrator::Dopri5 { rtol, atol, max_step } => {
+            Integrator::Dopri5 {
+                rtol,
+                atol,
+                max_step,
+            } => {
                 h = h.min(max_step / y[1].length().max(1e-300));
                 dopri5_step(&mut rhs, &y, &k1, h).map(|(y1, e, k7)| {
                     let en = err_norm(&e, &y, &y1, rtol, atol);
@@ -430,7 +447,8 @@ mod tests {
             let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
             // inside, g(v,v) = 1 with n(x0) = 1
             for i in [DP, Integrator::Rk4 { step: 1e-3 }] {
-                let r = integrate(&lens, &sphere, x0, DVec3::X, &opts(i), &mut |_, _| None).unwrap();
+                let r =
+                    integrate(&lens, &sphere, x0, DVec3::X, &opts(i), &mut |_, _| None).unwrap();
                 assert_eq!(r.status, GeodesicStatus::Exit);
                 assert_close!(r.x, DVec3::X, 1e-6);
                 assert_close!(r.v.normalize(), -x0, 1e-6);
@@ -466,7 +484,10 @@ mod tests {
         );
         match r {
             Ok(r) => {
-                eprintln!("centre ray: {:?} at {} v {} after {} steps", r.status, r.x, r.v, r.steps);
+                eprintln!(
+                    "centre ray: {:?} at {} v {} after {} steps",
+                    r.status, r.x, r.v, r.steps
+                );
                 // it terminates; if it claims an exit, the drift monitor flags the damage
                 assert!(r.status != GeodesicStatus::Exit || r.max_drift > 1e-3 || r.x.x < 0.0);
             }
@@ -500,9 +521,7 @@ mod tests {
         let flat = ConstantMetric(glam::DMat3::IDENTITY);
         let sphere = Sdf::Sphere { radius: 1.0 };
         // the callback reports a hit on the plane x = 0
-        let mut cb = |a: DVec3, b: DVec3| {
-            ((a.x < 0.0) != (b.x < 0.0)).then(|| a.x / (a.x - b.x))
-        };
+        let mut cb = |a: DVec3, b: DVec3| ((a.x < 0.0) != (b.x < 0.0)).then(|| a.x / (a.x - b.x));
         let r = integrate(&flat, &sphere, -DVec3::X, DVec3::X, &opts(DP), &mut cb).unwrap();
         assert_eq!(r.status, GeodesicStatus::Hit);
         assert_close!(r.x, DVec3::ZERO, 1e-12);

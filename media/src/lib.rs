@@ -23,10 +23,15 @@ macro_rules! assert_close {
 }
 
 pub mod error;
+pub mod expr_media;
 pub mod geodesic;
 pub mod interface;
+pub mod march;
+pub mod medium;
 pub mod metric;
 pub mod sdf;
+pub mod spec;
+pub mod trace;
 pub mod transform;
 
 pub use error::MediaError;

@@ -358,11 +358,7 @@ mod tests {
         let xv = DVec3::new(0.2, 0.3, -0.1);
         let j = c.jacobian(xv);
         let ji = j.inverse();
-        assert_close!(
-            PushForward(c).g(c.forward(xv)),
-            ji.transpose() * ji,
-            1e-12
-        );
+        assert_close!(PushForward(c).g(c.forward(xv)), ji.transpose() * ji, 1e-12);
     }
 
     #[test]

@@ -218,7 +218,11 @@ impl Sdf {
                 let (mut a, mut b) = (t, t_next);
                 for _ in 0..100 {
                     let m = 0.5 * (a + b);
-                    if self.eval(o + d * m) > 0.0 { a = m } else { b = m }
+                    if self.eval(o + d * m) > 0.0 {
+                        a = m
+                    } else {
+                        b = m
+                    }
                     if b - a < 1e-13 {
                         break;
                     }

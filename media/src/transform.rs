@@ -457,7 +457,11 @@ mod tests {
         assert_close!(t.inverse(xp), xv, 1e-10);
         assert_close!(t.jacobian(xv), fd_jac(|p| t.forward(p), xv), 1e-6);
         assert_close!(t.inverse_jacobian(xp), fd_jac(|p| t.inverse(p), xp), 1e-6);
-        assert_close!(t.jacobian(xv) * t.inverse_jacobian(xp), DMat3::IDENTITY, 1e-10);
+        assert_close!(
+            t.jacobian(xv) * t.inverse_jacobian(xp),
+            DMat3::IDENTITY,
+            1e-10
+        );
         let h = t.hessian(xv);
         let hi = t.inverse_hessian(xp);
         for i in 0..3 {
@@ -509,6 +513,10 @@ mod tests {
         }
         // smooth: ρ′(R2) = 1 so DΦ = I on the boundary
         let s = RadialCloak::smooth(0.5, 1.0);
-        assert_close!(s.jacobian(DVec3::new(0.0, 0.0, 1.0)), DMat3::IDENTITY, 1e-12);
+        assert_close!(
+            s.jacobian(DVec3::new(0.0, 0.0, 1.0)),
+            DMat3::IDENTITY,
+            1e-12
+        );
     }
 }

@@ -1,0 +1,150 @@
+//! User-defined media from expressions: an index n(x, y, z), a metric (six
+//! components) or a transform (Φ, Φ⁻¹); derivatives by forward-mode dual numbers
+//! (`metarender_expr`'s `eval_grad` / `eval_hessian`), never finite differences.
+//!
+//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper):
+//! the paper's claim is a *general-purpose* algorithm — any metric a user can write
+//! down ([Etter, Eq. 2–5, 17]) or any transform with a distance estimator
+//! ([Etter, Eq. 8–14]).
+//!
+//! ```
+//! use metarender_media::expr_media::ExprIndex;
+//! use metarender_media::metric::IndexField;
+//! use metarender_expr::Expr;
+//! let n = ExprIndex(Expr::parse("sqrt(2 - x^2 - y^2 - z^2)").unwrap());
+//! assert!((n.n(glam::DVec3::ZERO) - 2f64.sqrt()).abs() < 1e-15);
+//! ```
+
+use crate::metric::{IndexField, Metric, MetricGrad};
+use crate::transform::{Hessian, Transform};
+use glam::{DMat3, DVec3};
+use metarender_expr::Expr;
+
+/// A refractive index n(x, y, z) given as an expression.
+#[derive(Debug, Clone)]
+pub struct ExprIndex(pub Expr);
+
+impl IndexField for ExprIndex {
+    fn n(&self, x: DVec3) -> f64 {
+        self.0.eval(x)
+    }
+    fn n_grad(&self, x: DVec3) -> (f64, DVec3) {
+        self.0.eval_grad(x)
+    }
+}
+
+/// A metric given by six expressions `xx, xy, xz, yy, yz, zz`.
+#[derive(Debug, Clone)]
+pub struct ExprMetric {
+    /// Components in the order xx, xy, xz, yy, yz, zz.
+    pub c: [Expr; 6],
+}
+
+/// The symmetric matrix of six components (xx, xy, xz, yy, yz, zz).
+fn sym(c: [f64; 6]) -> DMat3 {
+    DMat3::from_cols(
+        DVec3::new(c[0], c[1], c[2]),
+        DVec3::new(c[1], c[3], c[4]),
+        DVec3::new(c[2], c[4], c[5]),
+    )
+}
+
+impl Metric for ExprMetric {
+    fn g(&self, x: DVec3) -> DMat3 {
+        sym(self.c.each_ref().map(|e| e.eval(x)))
+    }
+    fn g_grad(&self, x: DVec3) -> (DMat3, MetricGrad) {
+        let vg = self.c.each_ref().map(|e| e.eval_grad(x));
+        let g = sym(vg.map(|(v, _)| v));
+        let dg = [0, 1, 2].map(|k| sym(vg.map(|(_, d)| d[k])));
+        (g, dg)
+    }
+}
+
+/// A transform given by expressions for Φ (virtual → physical) and Φ⁻¹.
+#[derive(Debug, Clone)]
+pub struct ExprTransform {
+    /// Φ's components.
+    pub phi: [Expr; 3],
+    /// Φ⁻¹'s components.
+    pub phi_inverse: [Expr; 3],
+}
+
+fn value(e: &[Expr; 3], p: DVec3) -> DVec3 {
+    DVec3::new(e[0].eval(p), e[1].eval(p), e[2].eval(p))
+}
+
+fn jac(e: &[Expr; 3], p: DVec3) -> DMat3 {
+    // rows are the components' gradients
+    DMat3::from_cols(
+        e[0].eval_grad(p).1,
+        e[1].eval_grad(p).1,
+        e[2].eval_grad(p).1,
+    )
+    .transpose()
+}
+
+fn all(e: &[Expr; 3], p: DVec3) -> (DVec3, DMat3, Hessian) {
+    let h = e.each_ref().map(|c| c.eval_hessian(p));
+    (
+        DVec3::new(h[0].0, h[1].0, h[2].0),
+        DMat3::from_cols(h[0].1, h[1].1, h[2].1).transpose(),
+        [h[0].2, h[1].2, h[2].2],
+    )
+}
+
+impl Transform for ExprTransform {
+    fn forward(&self, xv: DVec3) -> DVec3 {
+        value(&self.phi, xv)
+    }
+    fn inverse(&self, xp: DVec3) -> DVec3 {
+        value(&self.phi_inverse, xp)
+    }
+    fn jacobian(&self, xv: DVec3) -> DMat3 {
+        jac(&self.phi, xv)
+    }
+    fn inverse_jacobian(&self, xp: DVec3) -> DMat3 {
+        jac(&self.phi_inverse, xp)
+    }
+    fn hessian(&self, xv: DVec3) -> Hessian {
+        all(&self.phi, xv).2
+    }
+    fn inverse_hessian(&self, xp: DVec3) -> Hessian {
+        all(&self.phi_inverse, xp).2
+    }
+    fn inverse_all(&self, xp: DVec3) -> (DVec3, DMat3, Hessian) {
+        all(&self.phi_inverse, xp)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::{Isotropic, Luneburg, PushForward};
+    use crate::transform::SineShear;
+
+    #[test]
+    fn expression_media_equal_builtins() {
+        let x = DVec3::new(0.3, -0.2, 0.5);
+        let v = DVec3::new(0.1, 0.9, -0.4);
+        let e = Isotropic(ExprIndex(Expr::parse("sqrt(2 - x^2 - y^2 - z^2)").unwrap()));
+        let b = Isotropic(Luneburg { radius: 1.0 });
+        assert_close!(e.accel(x, v).unwrap(), b.accel(x, v).unwrap(), 1e-14);
+        let p = |s: &str| Expr::parse(s).unwrap();
+        let t = ExprTransform {
+            phi: [p("x + 0.3*sin(2*y)"), p("y"), p("z")],
+            phi_inverse: [p("x - 0.3*sin(2*y)"), p("y"), p("z")],
+        };
+        let s = SineShear { a: 0.3, k: 2.0 };
+        assert_close!(
+            PushForward(t.clone()).accel(x, v).unwrap(),
+            PushForward(s).accel(x, v).unwrap(),
+            1e-13
+        );
+        assert_close!(t.jacobian(x), s.jacobian(x), 1e-14);
+        let m = ExprMetric {
+            c: ["2 - r^2", "0", "0", "2 - r^2", "0", "2 - r^2"].map(p),
+        };
+        assert_close!(m.accel(x, v).unwrap(), b.accel(x, v).unwrap(), 1e-13);
+    }
+}

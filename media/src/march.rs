@@ -1,0 +1,301 @@
+//! Transformed distance-estimator marching [Etter, Eq. 8–16].
+//!
+//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//!
+//! In the virtual space Φ⁻¹(Ω) the metric is Euclidean and rays are straight lines;
+//! h = −f(Φ(x′))/‖DΦ(x′)‖ is an approximate distance estimator there [Etter, Eq. 12]
+//! (‖·‖ the Frobenius norm by default, √(‖·‖₁‖·‖∞) or the 2-norm as options [Etter,
+//! Eq. 15], or the second-order bound of [Etter, Eq. 16]). The march stops on a
+//! *sign change* of f∘Φ (after at least `min_step`), then bisects: the cloak's inner
+//! sphere is the image of the single point x′ = 0, where h → 0, and an `h < ε` stop
+//! would report a false exit there (DESIGN.md §3). The caller refracts into Ω first
+//! and maps the direction with ω′ = DΦ⁻¹ ω [Etter, Eq. 13]; the exit is mapped back
+//! with [Etter, Eq. 14].
+//!
+//! ```
+//! use metarender_media::march::{march, MarchOptions, MarchStatus};
+//! use metarender_media::transform::RadialCloak;
+//! use metarender_media::sdf::Sdf;
+//! use glam::DVec3;
+//! let cloak = RadialCloak::pendry(0.5, 1.0);
+//! let shell = Sdf::Shell { inner: 0.5, outer: 1.0 };
+//! let x0 = DVec3::new(-0.8, 0.6, 0.0); // on r = R2 where Φ = I
+//! let out = march(&cloak, &shell, x0, DVec3::X, &MarchOptions::default(), &mut |_, _| None).unwrap();
+//! assert_eq!(out.status, MarchStatus::Exit);
+//! assert!((out.x - DVec3::new(0.8, 0.6, 0.0)).length() < 1e-9); // invisible
+//! ```
+
+use crate::error::{MediaError, Point, Result};
+use crate::sdf::Sdf;
+use crate::transform::Transform;
+use glam::{DMat3, DVec3};
+
+/// The matrix norm bounding ‖DΦ‖₂ [Etter, Eq. 15].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum JacobianNorm {
+    /// ‖J‖_F (the paper's choice).
+    #[default]
+    Frobenius,
+    /// √(‖J‖₁ ‖J‖∞).
+    L1Linf,
+    /// ‖J‖₂ (power iteration on JᵀJ).
+    Spectral,
+}
+
+impl JacobianNorm {
+    /// The norm of `j`.
+    pub fn of(self, j: &DMat3) -> f64 {
+        match self {
+            JacobianNorm::Frobenius => j.to_cols_array().iter().map(|v| v * v).sum::<f64>().sqrt(),
+            JacobianNorm::L1Linf => {
+                let col = (0..3)
+                    .map(|c| j.col(c).abs().element_sum())
+                    .fold(0.0, f64::max);
+                let row = (0..3)
+                    .map(|r| j.row(r).abs().element_sum())
+                    .fold(0.0, f64::max);
+                (col * row).sqrt()
+            }
+            JacobianNorm::Spectral => {
+                let m = j.transpose() * *j;
+                let mut v = DVec3::new(0.577, 0.578, 0.579);
+                let mut lam = 0.0;
+                for _ in 0..50 {
+                    let w = m * v;
+                    let l = w.length();
+                    if l == 0.0 {
+                        return 0.0;
+                    }
+                    v = w / l;
+                    lam = l;
+                }
+                lam.sqrt()
+            }
+        }
+    }
+}
+
+/// Options of [`march`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MarchOptions {
+    /// Matrix norm for the distance estimator.
+    pub norm: JacobianNorm,
+    /// Use the second-order bound of [Etter, Eq. 16] (D²Φ available).
+    pub second_order: bool,
+    /// Smallest virtual step (crosses the cloak's singular point).
+    pub min_step: f64,
+    /// Largest virtual step (bounds the physical chord for geometry queries).
+    pub max_step: f64,
+    /// Width of the final bisection bracket (virtual units).
+    pub tolerance: f64,
+    /// Step budget; exhausting it gives `MaxSteps`.
+    pub max_steps: usize,
+    /// Record each step's physical end point.
+    pub record_path: bool,
+}
+
+impl Default for MarchOptions {
+    fn default() -> Self {
+        MarchOptions {
+            norm: JacobianNorm::Frobenius,
+            second_order: false,
+            min_step: 1e-4,
+            max_step: 0.1,
+            tolerance: 1e-13,
+            max_steps: 100_000,
+            record_path: false,
+        }
+    }
+}
+
+/// How a march ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MarchStatus {
+    /// Reached ∂Φ⁻¹(Ω).
+    Exit,
+    /// The geometry callback reported a hit on a chord.
+    Hit,
+    /// Budget exhausted.
+    MaxSteps,
+}
+
+/// The result of [`march`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct MarchResult {
+    /// How it ended.
+    pub status: MarchStatus,
+    /// Final virtual point x′.
+    pub x_virtual: DVec3,
+    /// Final physical point Φ(x′) (for `Hit`, the hit point on the chord).
+    pub x: DVec3,
+    /// Final physical direction DΦ(x′) ω′ [Etter, Eq. 14] (not normalized).
+    pub direction: DVec3,
+    /// Steps taken.
+    pub steps: usize,
+    /// Physical step end points, if recorded.
+    pub path: Vec<DVec3>,
+}
+
+/// Marches the virtual ray x′₀ + s ω′ (x′₀ = Φ⁻¹(entry)) through Φ⁻¹(Ω) until f∘Φ
+/// changes sign. `on_chord(a, b)` receives each step's physical chord and returns the
+/// fraction of a hit on it.
+///
+/// # Errors
+/// Non-finite f∘Φ or a singular DΦ at a point the ray reached (the error names the
+/// physical point).
+pub fn march(
+    phi: &dyn Transform,
+    sdf: &Sdf,
+    xv0: DVec3,
+    wv: DVec3,
+    opts: &MarchOptions,
+    on_chord: &mut dyn FnMut(DVec3, DVec3) -> Option<f64>,
+) -> Result<MarchResult> {
+    let wv = wv.try_normalize().ok_or(MediaError::ZeroDirection)?;
+    let at = |s: f64| xv0 + wv * s;
+    let f_at = |s: f64| {
+        let xp = phi.forward(at(s));
+        (sdf.eval(xp), xp)
+    };
+    let mut res = MarchResult {
+        status: MarchStatus::MaxSteps,
+        x_virtual: xv0,
+        x: phi.forward(xv0),
+        direction: DVec3::ZERO,
+        steps: 0,
+        path: Vec::new(),
+    };
+    let mut s = 0.0;
+    let (mut f, mut xp) = f_at(0.0);
+    for _ in 0..opts.max_steps {
+        let xv = at(s);
+        let j = phi.jacobian(xv);
+        if !f.is_finite() || !j.is_finite() {
+            return Err(MediaError::NonFinite {
+                what: "transformed distance estimate",
+                point: Point(xp),
+            });
+        }
+        if j.determinant() == 0.0 {
+            return Err(MediaError::SingularJacobian { point: Point(xp) });
+        }
+        // [Etter, Eq. 12]: h = −f(Φ(x′))/‖DΦ(x′)‖
+        let nj = opts.norm.of(&j);
+        let d = (-f).max(0.0);
+        let mut h = if opts.second_order {
+            // [Etter, Eq. 16]: ‖J‖h + ½‖D²Φ‖h² = −f, solved stably for h
+            let hs = phi.hessian(xv);
+            let n2 = hs
+                .iter()
+                .map(|m| m.to_cols_array().iter().map(|v| v * v).sum::<f64>())
+                .sum::<f64>()
+                .sqrt();
+            2.0 * d / (nj + (nj * nj + 2.0 * n2 * d).sqrt())
+        } else {
+            d / nj
+        };
+        h = h.clamp(opts.min_step, opts.max_step);
+        let s1 = s + h;
+        let (f1, xp1) = f_at(s1);
+        res.steps += 1;
+        if f1 > 0.0 {
+            // sign change: bisect [s, s1] to the crossing
+            let (mut a, mut b) = (s, s1);
+            while b - a > opts.tolerance {
+                let m = 0.5 * (a + b);
+                if m <= a || m >= b {
+                    break;
+                }
+                if f_at(m).0 > 0.0 { b = m } else { a = m }
+            }
+            let se = 0.5 * (a + b);
+            let xe = phi.forward(at(se));
+            if let Some(t) = on_chord(xp, xe) {
+                return Ok(hit(res, xp, xe, t, opts));
+            }
+            res.status = MarchStatus::Exit;
+            res.x_virtual = at(se);
+            res.x = xe;
+            // [Etter, Eq. 14]: ω_o = DΦ(x′_o) ω′
+            res.direction = phi.jacobian(at(se)) * wv;
+            if opts.record_path {
+                res.path.push(xe);
+            }
+            return Ok(res);
+        }
+        if let Some(t) = on_chord(xp, xp1) {
+            return Ok(hit(res, xp, xp1, t, opts));
+        }
+        if opts.record_path {
+            res.path.push(xp1);
+        }
+        s = s1;
+        f = f1;
+        xp = xp1;
+    }
+    res.x_virtual = at(s);
+    res.x = xp;
+    res.direction = phi.jacobian(at(s)) * wv;
+    Ok(res)
+}
+
+fn hit(mut res: MarchResult, a: DVec3, b: DVec3, t: f64, opts: &MarchOptions) -> MarchResult {
+    let t = t.clamp(0.0, 1.0);
+    res.status = MarchStatus::Hit;
+    res.x = a + (b - a) * t;
+    res.direction = (b - a).normalize_or(DVec3::X);
+    if opts.record_path {
+        res.path.push(res.x);
+    }
+    res
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::transform::RadialCloak;
+
+    #[test]
+    fn cloak_centre_is_crossed_not_hit() {
+        // a virtual ray passing at d = 1e-3 from x′ = 0 (physically grazing r = R1)
+        // must exit on the far side, never "into the cavity"
+        let cloak = RadialCloak::pendry(0.5, 1.0);
+        let shell = Sdf::Shell {
+            inner: 0.5,
+            outer: 1.0,
+        };
+        for norm in [
+            JacobianNorm::Frobenius,
+            JacobianNorm::L1Linf,
+            JacobianNorm::Spectral,
+        ] {
+            for second_order in [false, true] {
+                let o = MarchOptions {
+                    norm,
+                    second_order,
+                    ..Default::default()
+                };
+                let b = 1e-3;
+                let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
+                let r = march(&cloak, &shell, x0, DVec3::X, &o, &mut |_, _| None).unwrap();
+                assert_eq!(r.status, MarchStatus::Exit);
+                assert_close!(r.x, DVec3::new(-x0.x, b, 0.0), 1e-10);
+                // (the direction inside, DΦ ω′, is refracted out by the medium; tested there)
+            }
+        }
+    }
+
+    #[test]
+    fn norms_bound_the_spectral_norm() {
+        let j = crate::transform::Linear::etter_eq37().a;
+        let s = JacobianNorm::Spectral.of(&j);
+        assert!(JacobianNorm::Frobenius.of(&j) >= s - 1e-12);
+        assert!(JacobianNorm::L1Linf.of(&j) >= s - 1e-12);
+        // the 2-norm of a rotation is 1
+        assert_close!(
+            JacobianNorm::Spectral.of(&DMat3::from_rotation_y(0.4)),
+            1.0,
+            1e-12
+        );
+    }
+}

@@ -1,0 +1,390 @@
+//! A placed metamaterial: domain Ω, metric and/or transform, method and interface law.
+//!
+//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//!
+//! [`Medium::transport`] is the one entry point the renderer calls: given a world-space
+//! point on ∂Ω and an incoming direction, it refracts in ([Etter, Eq. 19–31], outside
+//! metric I, inside g(x_i)), runs the medium's method — transformed distance-estimator
+//! marching ([`crate::march`]) or geodesic integration ([`crate::geodesic`]) — passes
+//! every chord inside Ω to the caller's geometry callback, and refracts out (or
+//! reflects, [Etter, Eq. 23], and continues). `interface = none` skips both
+//! refractions (the paper's fig. 7).
+//!
+//! Coordinates: a medium lives in its local frame, world = center + scale · rotation ·
+//! local. The metric is given in local coordinates (a rigid motion and a uniform
+//! scale leave the optics unchanged: geodesics of s²g are those of g).
+//!
+//! ```
+//! use metarender_media::medium::{Medium, Status};
+//! use metarender_media::spec::MediumSpec;
+//! let spec: MediumSpec = serde_json::from_str(
+//!     r#"{"type": "medium", "medium": "luneburg", "radius": 1.0, "center": [0, 0, 5]}"#).unwrap();
+//! let lens = spec.build().unwrap();
+//! let b = 0.5f64;
+//! let entry = glam::DVec3::new(-(1.0 - b * b).sqrt(), b, 5.0);
+//! let out = lens.transport(entry, glam::DVec3::X, &mut |_chord| None).unwrap();
+//! assert_eq!(out.status, Status::Exited);
+//! assert!((out.position - glam::DVec3::new(1.0, 0.0, 5.0)).length() < 1e-6);
+//! ```
+
+use crate::error::{MediaError, Point, Result};
+use crate::geodesic::{GeodesicOptions, GeodesicStatus, integrate};
+use crate::interface::{Interaction, cholesky, refract};
+use crate::march::{MarchOptions, MarchStatus, march};
+use crate::metric::Metric;
+use crate::sdf::Sdf;
+use crate::transform::Transform;
+use glam::{DMat3, DVec3};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// The algorithm used inside a medium.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Transformed distance-estimator marching [Etter, Eq. 8–16] (needs a transform).
+    TransformedSdf,
+    /// Numerical integration of geodesics [Etter, Eq. 17].
+    Geodesic,
+}
+
+/// What happens at ∂Ω.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InterfaceMode {
+    /// The generalized Snell's law at entry and exit (default).
+    Physical,
+    /// No refraction at ∂Ω (reproduces the paper's fig. 7).
+    None,
+}
+
+/// A straight segment inside the medium, in world space, for geometry queries.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Chord {
+    /// Start.
+    pub start: DVec3,
+    /// End.
+    pub end: DVec3,
+}
+
+/// The kind of an event along a ray (DESIGN.md §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EventKind {
+    /// Crossed into Ω (direction: inside, after refraction).
+    Enter,
+    /// Left Ω (direction: outside, after refraction).
+    Exit,
+    /// Refracted at an internal discontinuity.
+    Refract,
+    /// Reflected at ∂Ω (total internal or external reflection).
+    Reflect,
+    /// Hit scene geometry (reported by the callback).
+    Hit,
+    /// Left the scene.
+    Escape,
+}
+
+/// One event, in world space, with a unit direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Event {
+    /// What happened.
+    pub kind: EventKind,
+    /// Where.
+    pub position: DVec3,
+    /// The (Euclidean unit) direction after the event.
+    pub direction: DVec3,
+}
+
+/// How a transport ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Left Ω (possibly by reflection at the entry point).
+    Exited,
+    /// Hit geometry inside Ω.
+    Hit,
+    /// A step budget ran out.
+    MaxSteps,
+}
+
+/// The result of [`Medium::transport`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Transport {
+    /// How it ended.
+    pub status: Status,
+    /// World position: exit point, hit point, or where the budget ran out.
+    pub position: DVec3,
+    /// World unit direction leaving that point.
+    pub direction: DVec3,
+    /// Events in order (enter, reflect, exit, hit).
+    pub events: Vec<Event>,
+    /// World points along the path inside Ω (entry, each step, exit).
+    pub path: Vec<DVec3>,
+    /// Marching or integration steps taken.
+    pub steps: usize,
+    /// Metric (acceleration) evaluations (geodesic method).
+    pub evals: usize,
+    /// Largest relative drift of g(v, v) (geodesic method).
+    pub max_drift: f64,
+}
+
+/// A metamaterial placed in the world.
+#[derive(Debug, Clone)]
+pub struct Medium {
+    /// Object name (for events).
+    pub name: String,
+    /// The medium kind (e.g. `pendry-cloak`).
+    pub kind: String,
+    /// World position of the local origin.
+    pub center: DVec3,
+    /// Local → world rotation.
+    pub rotation: DMat3,
+    /// Local → world uniform scale.
+    pub scale: f64,
+    /// Ω in local coordinates.
+    pub domain: Sdf,
+    /// Radius of a local ball around the origin containing Ω.
+    pub bound_radius: f64,
+    /// The metric inside Ω (local coordinates).
+    pub metric: Arc<dyn Metric>,
+    /// Φ (virtual → local physical), when the metric comes from one.
+    pub transform: Option<Arc<dyn Transform>>,
+    /// The algorithm.
+    pub method: Method,
+    /// The interface law at ∂Ω.
+    pub interface: InterfaceMode,
+    /// Geodesic options (local units).
+    pub geodesic: GeodesicOptions,
+    /// Marching options (virtual units).
+    pub march: MarchOptions,
+    /// Most internal reflections before giving up with `MaxSteps`.
+    pub max_bounces: usize,
+    /// Record the path inside Ω.
+    pub record_path: bool,
+}
+
+impl Medium {
+    /// A medium at the origin with default options; `method` must be `Geodesic`
+    /// unless a transform is given.
+    pub fn new(
+        kind: &str,
+        domain: Sdf,
+        bound_radius: f64,
+        metric: Arc<dyn Metric>,
+        transform: Option<Arc<dyn Transform>>,
+        method: Method,
+    ) -> Self {
+        Medium {
+            name: kind.to_string(),
+            kind: kind.to_string(),
+            center: DVec3::ZERO,
+            rotation: DMat3::IDENTITY,
+            scale: 1.0,
+            domain,
+            bound_radius,
+            metric,
+            transform,
+            method,
+            interface: InterfaceMode::Physical,
+            geodesic: GeodesicOptions::default(),
+            march: MarchOptions::default(),
+            max_bounces: 16,
+            record_path: true,
+        }
+    }
+
+    /// World → local point.
+    pub fn to_local(&self, p: DVec3) -> DVec3 {
+        self.rotation.transpose() * (p - self.center) / self.scale
+    }
+    /// Local → world point.
+    pub fn to_world(&self, p: DVec3) -> DVec3 {
+        self.center + self.rotation * p * self.scale
+    }
+
+    /// World-space axis-aligned bounds (of the bounding ball).
+    pub fn bounds(&self) -> (DVec3, DVec3) {
+        let r = DVec3::splat(self.bound_radius * self.scale);
+        (self.center - r, self.center + r)
+    }
+
+    /// Whether the world point is inside Ω.
+    pub fn contains(&self, p: DVec3) -> bool {
+        self.domain.eval(self.to_local(p)) < 0.0
+    }
+
+    /// The first t ∈ (t_min, t_max) where the world ray o + t d (d unit) enters Ω.
+    pub fn intersect(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<f64> {
+        let ol = self.to_local(o);
+        let dl = self.rotation.transpose() * d;
+        self.domain
+            .intersect(ol, dl, t_min / self.scale, t_max / self.scale)
+            .map(|t| t * self.scale)
+    }
+
+    /// The outward unit normal of ∂Ω at a world point.
+    pub fn normal(&self, p: DVec3) -> DVec3 {
+        self.rotation * self.domain.normal(self.to_local(p))
+    }
+
+    fn g_checked(&self, x: DVec3) -> Result<DMat3> {
+        let g = self.metric.g(x);
+        if cholesky(&g).is_none() {
+            return Err(MediaError::NotPositiveDefinite { point: Point(x) });
+        }
+        Ok(g)
+    }
+
+    /// Carries a ray that meets ∂Ω at the world point `entry` with world direction
+    /// `dir` through the medium. `geometry` receives each chord inside Ω and returns
+    /// the fraction along it of the closest scene hit, if any.
+    ///
+    /// # Errors
+    /// A metric that is not positive definite, a singular Jacobian or a non-finite
+    /// value at a point the ray reached (named in world coordinates).
+    pub fn transport(
+        &self,
+        entry: DVec3,
+        dir: DVec3,
+        geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
+    ) -> Result<Transport> {
+        let d = (self.rotation.transpose() * dir)
+            .try_normalize()
+            .ok_or(MediaError::ZeroDirection)?;
+        self.transport_local(self.to_local(entry), d, geometry)
+            .map_err(|e| e.map_point(|p| self.to_world(p)))
+    }
+
+    fn world_dir(&self, d: DVec3) -> DVec3 {
+        (self.rotation * d).normalize_or(DVec3::X)
+    }
+
+    fn event(&self, kind: EventKind, x: DVec3, d: DVec3) -> Event {
+        Event {
+            kind,
+            position: self.to_world(x),
+            direction: self.world_dir(d),
+        }
+    }
+
+    fn transport_local(
+        &self,
+        x_in: DVec3,
+        d: DVec3,
+        geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
+    ) -> Result<Transport> {
+        let mut out = Transport {
+            status: Status::Exited,
+            position: self.to_world(x_in),
+            direction: self.world_dir(d),
+            events: Vec::new(),
+            path: vec![self.to_world(x_in)],
+            steps: 0,
+            evals: 0,
+            max_drift: 0.0,
+        };
+        let n = self.domain.normal(x_in);
+        if d.dot(n) >= 0.0 {
+            return Ok(out); // not entering: pass by
+        }
+        let g_in = self.g_checked(x_in)?;
+        // refract into Ω: outside I, inside g(x_i) [Etter, Eq. 21]
+        let mut w = match self.interface {
+            InterfaceMode::Physical => match refract(&DMat3::IDENTITY, &g_in, -n, d)? {
+                Interaction::Transmitted(w) => w,
+                Interaction::Reflected(r) => {
+                    out.events.push(self.event(EventKind::Reflect, x_in, r));
+                    out.direction = self.world_dir(r);
+                    return Ok(out);
+                }
+            },
+            InterfaceMode::None => d / d.dot(g_in * d).sqrt(),
+        };
+        out.events.push(self.event(EventKind::Enter, x_in, w));
+        let mut x = x_in;
+        let mut chord = |a: DVec3, b: DVec3| {
+            geometry(&Chord {
+                start: self.to_world(a),
+                end: self.to_world(b),
+            })
+        };
+        for _ in 0..=self.max_bounces {
+            // run the method from (x, w) to ∂Ω
+            let (status, x_o, w_o, path) = match (self.method, &self.transform) {
+                (Method::TransformedSdf, Some(phi)) => {
+                    // [Etter, Eq. 13]: x′ = Φ⁻¹(x), ω′ = DΦ⁻¹ ω (after refraction)
+                    let xv = phi.inverse(x);
+                    let wv = phi.inverse_jacobian(x) * w;
+                    let mo = MarchOptions {
+                        record_path: self.record_path,
+                        ..self.march
+                    };
+                    let r = march(phi.as_ref(), &self.domain, xv, wv, &mo, &mut chord)?;
+                    out.steps += r.steps;
+                    let st = match r.status {
+                        MarchStatus::Exit => Status::Exited,
+                        MarchStatus::Hit => Status::Hit,
+                        MarchStatus::MaxSteps => Status::MaxSteps,
+                    };
+                    (st, r.x, r.direction, r.path)
+                }
+                _ => {
+                    let go = GeodesicOptions {
+                        record_path: self.record_path,
+                        ..self.geodesic
+                    };
+                    let r = integrate(self.metric.as_ref(), &self.domain, x, w, &go, &mut chord)?;
+                    out.steps += r.steps;
+                    out.evals += r.evals;
+                    out.max_drift = out.max_drift.max(r.max_drift);
+                    let st = match r.status {
+                        GeodesicStatus::Exit => Status::Exited,
+                        GeodesicStatus::Hit => Status::Hit,
+                        GeodesicStatus::MaxSteps => Status::MaxSteps,
+                    };
+                    (st, r.x, r.v, r.path)
+                }
+            };
+            out.path.extend(path.iter().map(|p| self.to_world(*p)));
+            out.position = self.to_world(x_o);
+            out.direction = self.world_dir(w_o);
+            match status {
+                Status::Hit => {
+                    out.status = Status::Hit;
+                    out.events.push(self.event(EventKind::Hit, x_o, w_o));
+                    return Ok(out);
+                }
+                Status::MaxSteps => {
+                    out.status = Status::MaxSteps;
+                    return Ok(out);
+                }
+                Status::Exited => {}
+            }
+            let n = self.domain.normal(x_o);
+            match self.interface {
+                InterfaceMode::Physical => {
+                    let g_o = self.g_checked(x_o)?;
+                    match refract(&g_o, &DMat3::IDENTITY, n, w_o)? {
+                        Interaction::Transmitted(t) => {
+                            out.events.push(self.event(EventKind::Exit, x_o, t));
+                            out.direction = self.world_dir(t);
+                            return Ok(out);
+                        }
+                        Interaction::Reflected(r) => {
+                            // total internal reflection: continue inside
+                            out.events.push(self.event(EventKind::Reflect, x_o, r));
+                            x = x_o;
+                            w = r;
+                        }
+                    }
+                }
+                InterfaceMode::None => {
+                    out.events.push(self.event(EventKind::Exit, x_o, w_o));
+                    return Ok(out);
+                }
+            }
+        }
+        out.status = Status::MaxSteps;
+        Ok(out)
+    }
+}
