@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use glam::DVec3;
 
 /// A renderer for optical metamaterials inside large ordinary scenes.
 #[derive(Debug, Parser)]
@@ -29,6 +30,37 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Check a scene file and everything it refers to, without rendering.
+    Validate {
+        /// The scene file (TOML).
+        scene: PathBuf,
+    },
+    /// Trace one ray through the scene's media and print its path as JSON.
+    Trace {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Ray origin as X,Y,Z.
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+        origin: DVec3,
+        /// Ray direction as X,Y,Z (need not be unit length).
+        #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+        direction: DVec3,
+    },
+}
+
+/// Parses `X,Y,Z`.
+fn parse_vec3(s: &str) -> Result<DVec3, String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    let [x, y, z] = parts.as_slice() else {
+        return Err(format!("expected X,Y,Z, got {s:?}"));
+    };
+    let num = |t: &str| t.trim().parse::<f64>().map_err(|e| format!("{t:?}: {e}"));
+    let v = DVec3::new(num(x)?, num(y)?, num(z)?);
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{s:?} is not finite"))
+    }
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
@@ -48,6 +80,21 @@ fn run(args: Args) -> anyhow::Result<()> {
                 output,
                 spp,
                 threads,
+            })
+        }
+        Command::Validate { scene } => {
+            metarender::cli::validate(&metarender::cli::ValidateConfig { scene })
+        }
+        Command::Trace {
+            scene,
+            origin,
+            direction,
+        } => {
+            anyhow::ensure!(direction.length() > 0.0, "--direction must not be zero");
+            metarender::cli::trace(&metarender::cli::TraceConfig {
+                scene,
+                origin,
+                direction,
             })
         }
     }

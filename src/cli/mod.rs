@@ -1,5 +1,9 @@
 //! One function per subcommand; `main.rs` turns the command line into their configs.
 
 mod render;
+mod trace;
+mod validate;
 
 pub use render::{RenderConfig, render};
+pub use trace::{TraceConfig, trace};
+pub use validate::{ValidateConfig, validate};

@@ -1,0 +1,5 @@
+//! The integration tests: one binary, one module per area.
+
+mod common;
+mod embree;
+mod render;
