@@ -34,6 +34,9 @@
 //! tie. Derivatives of `sqrt` at 0, `ln` at 0 and so on are infinite or NaN,
 //! as the maths says.
 
+// the product and quotient rules use `+`, `-` and `*` inside `Mul` and `Div`
+#![allow(clippy::suspicious_arithmetic_impl)]
+
 use std::fmt::Debug;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
@@ -413,29 +416,61 @@ impl Scalar for f64 {
 }
 
 /// A value and its gradient with respect to (x, y, z).
+///
+/// Stored as four lanes `[v, ∂/∂x, ∂/∂y, ∂/∂z]`, aligned, and every operation
+/// is written lane-wise, so the compiler moves a `Dual3` as two 16-byte
+/// vectors. (With `v: f64, g: DVec3` fields the stores came out as
+/// 8 + 16 + 8 bytes and the tape's 16-byte loads missed store-to-load
+/// forwarding: `eval_grad` ran several times slower.)
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C, align(16))]
 pub struct Dual3 {
-    /// The value.
-    pub v: f64,
-    /// The gradient (∂/∂x, ∂/∂y, ∂/∂z).
-    pub g: DVec3,
+    d: [f64; 4],
 }
 
 impl Dual3 {
     /// The value `v` with gradient `g`.
     #[inline]
     pub const fn new(v: f64, g: DVec3) -> Self {
-        Self { v, g }
+        Self {
+            d: [v, g.x, g.y, g.z],
+        }
+    }
+
+    /// The gradient (∂/∂x, ∂/∂y, ∂/∂z).
+    #[inline]
+    pub fn grad(self) -> DVec3 {
+        DVec3::new(self.d[1], self.d[2], self.d[3])
+    }
+
+    #[inline]
+    fn lanes(self) -> [f64; 4] {
+        self.d
+    }
+
+    #[inline]
+    fn from_lanes(d: [f64; 4]) -> Self {
+        Self { d }
+    }
+
+    /// Coordinate variable `i` (0 = x, 1 = y, 2 = z) with value `v`: unit gradient along axis `i`.
+    ///
+    /// # Panics
+    /// If `i > 2`.
+    #[inline]
+    pub fn variable(v: f64, i: usize) -> Self {
+        assert!(i < 3, "variable index {i} out of range 0..3");
+        // built in registers, not by a store into one lane (see the type's docs)
+        let unit = |k: usize| if i == k { 1.0 } else { 0.0 };
+        Self {
+            d: [v, unit(0), unit(1), unit(2)],
+        }
     }
 
     /// The three coordinate variables at `p`: x, y, z with unit gradients.
     #[inline]
     pub fn variables(p: DVec3) -> [Self; 3] {
-        [
-            Self::new(p.x, DVec3::X),
-            Self::new(p.y, DVec3::Y),
-            Self::new(p.z, DVec3::Z),
-        ]
+        [0, 1, 2].map(|i| Self::variable(p[i], i))
     }
 }
 
@@ -446,24 +481,33 @@ impl Scalar for Dual3 {
     }
     #[inline]
     fn value(self) -> f64 {
-        self.v
+        self.d[0]
     }
+    // Written lane-wise over [v, gx, gy, gz] so the compiler keeps the four
+    // lanes in two vector registers; mixing scalar and vector stores of one
+    // tape register defeats store-to-load forwarding and costs ~3x.
     #[inline]
     fn chain(self, f0: f64, f1: f64, _f2: f64) -> Self {
-        Self::new(f0, self.g * f1)
+        let m = [0.0, f1, f1, f1];
+        let c = [f0, 0.0, 0.0, 0.0];
+        let a = self.lanes();
+        Self::from_lanes(std::array::from_fn(|i| a[i] * m[i] + c[i]))
     }
     #[inline]
     fn chain2(a: Self, b: Self, f0: f64, fa: f64, fb: f64, _: f64, _: f64, _: f64) -> Self {
-        Self::new(f0, a.g * fa + b.g * fb)
+        let (ma, mb) = ([0.0, fa, fa, fa], [0.0, fb, fb, fb]);
+        let c = [f0, 0.0, 0.0, 0.0];
+        let (a, b) = (a.lanes(), b.lanes());
+        Self::from_lanes(std::array::from_fn(|i| a[i] * ma[i] + b[i] * mb[i] + c[i]))
     }
     #[inline]
     fn rsub(self, c: f64) -> Self {
-        Self::new(c - self.v, -self.g)
+        Self::from_lanes(lanes_map2([c, 0.0, 0.0, 0.0], self.lanes(), |a, b| a - b))
     }
     #[inline]
     fn rdiv(self, c: f64) -> Self {
-        let q = c / self.v;
-        Self::new(q, self.g * (-q / self.v))
+        let q = c / self.d[0];
+        self.chain(q, -q / self.d[0], 0.0)
     }
 }
 
@@ -523,14 +567,22 @@ impl HyperDual3 {
         Self { v, g, h }
     }
 
+    /// Coordinate variable `i` (0 = x, 1 = y, 2 = z) with value `v`: unit
+    /// gradient along axis `i`, zero Hessian.
+    ///
+    /// # Panics
+    /// If `i > 2`.
+    #[inline]
+    pub fn variable(v: f64, i: usize) -> Self {
+        let mut g = DVec3::ZERO;
+        g[i] = 1.0;
+        Self::new(v, g, [0.0; 6])
+    }
+
     /// The three coordinate variables at `p`: x, y, z with unit gradients, zero Hessians.
     #[inline]
     pub fn variables(p: DVec3) -> [Self; 3] {
-        [
-            Self::new(p.x, DVec3::X, [0.0; 6]),
-            Self::new(p.y, DVec3::Y, [0.0; 6]),
-            Self::new(p.z, DVec3::Z, [0.0; 6]),
-        ]
+        [0, 1, 2].map(|i| Self::variable(p[i], i))
     }
 
     /// The full symmetric Hessian matrix.
@@ -578,66 +630,77 @@ impl Add for Dual3 {
     type Output = Self;
     #[inline]
     fn add(self, b: Self) -> Self {
-        Self::new(self.v + b.v, self.g + b.g)
+        Self::from_lanes(lanes_map2(self.lanes(), b.lanes(), |a, b| a + b))
     }
 }
 impl Sub for Dual3 {
     type Output = Self;
     #[inline]
     fn sub(self, b: Self) -> Self {
-        Self::new(self.v - b.v, self.g - b.g)
+        Self::from_lanes(lanes_map2(self.lanes(), b.lanes(), |a, b| a - b))
     }
 }
 impl Mul for Dual3 {
     type Output = Self;
     #[inline]
     fn mul(self, b: Self) -> Self {
-        Self::new(self.v * b.v, self.g * b.v + b.g * self.v)
+        // (ab)' = a' b + b' a, lane-wise: [a b, a_g b + b_g a]
+        let av = [0.0, self.d[0], self.d[0], self.d[0]];
+        let (a, b4) = (self.lanes(), b.lanes());
+        Self::from_lanes(std::array::from_fn(|i| a[i] * b.d[0] + b4[i] * av[i]))
     }
 }
 impl Div for Dual3 {
     type Output = Self;
     #[inline]
     fn div(self, b: Self) -> Self {
-        // (a/b)' = (a' - q b') / b
-        let q = self.v / b.v;
-        Self::new(q, (self.g - b.g * q) / b.v)
+        // (a/b)' = (a' - q b') / b, lane-wise (the value lane gives a / b)
+        let q = self.d[0] / b.d[0];
+        let qs = [0.0, q, q, q];
+        let (a, b4) = (self.lanes(), b.lanes());
+        Self::from_lanes(std::array::from_fn(|i| (a[i] - b4[i] * qs[i]) / b.d[0]))
     }
 }
 impl Neg for Dual3 {
     type Output = Self;
     #[inline]
     fn neg(self) -> Self {
-        Self::new(-self.v, -self.g)
+        Self::from_lanes(self.lanes().map(|a| -a))
     }
 }
 impl Add<f64> for Dual3 {
     type Output = Self;
     #[inline]
     fn add(self, c: f64) -> Self {
-        Self::new(self.v + c, self.g)
+        Self::from_lanes(lanes_map2(self.lanes(), [c, 0.0, 0.0, 0.0], |a, b| a + b))
     }
 }
 impl Sub<f64> for Dual3 {
     type Output = Self;
     #[inline]
     fn sub(self, c: f64) -> Self {
-        Self::new(self.v - c, self.g)
+        Self::from_lanes(lanes_map2(self.lanes(), [c, 0.0, 0.0, 0.0], |a, b| a - b))
     }
 }
 impl Mul<f64> for Dual3 {
     type Output = Self;
     #[inline]
     fn mul(self, c: f64) -> Self {
-        Self::new(self.v * c, self.g * c)
+        Self::from_lanes(self.lanes().map(|a| a * c))
     }
 }
 impl Div<f64> for Dual3 {
     type Output = Self;
     #[inline]
     fn div(self, c: f64) -> Self {
-        Self::new(self.v / c, self.g / c)
+        Self::from_lanes(self.lanes().map(|a| a / c))
     }
+}
+
+/// `f(a[i], b[i])` for each of four lanes.
+#[inline]
+fn lanes_map2(a: [f64; 4], b: [f64; 4], f: impl Fn(f64, f64) -> f64) -> [f64; 4] {
+    std::array::from_fn(|i| f(a[i], b[i]))
 }
 
 impl Add for HyperDual3 {

@@ -69,7 +69,7 @@ mod tests;
 
 use glam::{DMat3, DVec3};
 
-use crate::dual::{Dual3, HyperDual3};
+use crate::dual::{Dual3, HyperDual3, Scalar};
 use crate::tape::{Output, Tape};
 
 /// A parse or compile error, with the 1-based character column in the source.
@@ -116,20 +116,20 @@ impl Expr {
     /// The value at `p`.
     #[inline]
     pub fn eval(&self, p: DVec3) -> f64 {
-        self.tape.run(p.to_array())
+        self.tape.run(|i| p[i])
     }
 
     /// The value and gradient at `p`.
     #[inline]
     pub fn eval_grad(&self, p: DVec3) -> (f64, DVec3) {
-        let u = self.tape.run(Dual3::variables(p));
-        (u.v, u.g)
+        let u = self.tape.run(|i| Dual3::variable(p[i], i));
+        (u.value(), u.grad())
     }
 
     /// The value, gradient and Hessian (symmetric) at `p`.
     #[inline]
     pub fn eval_hessian(&self, p: DVec3) -> (f64, DVec3, DMat3) {
-        let u = self.tape.run(HyperDual3::variables(p));
+        let u = self.tape.run(|i| HyperDual3::variable(p[i], i));
         (u.v, u.g, u.hessian())
     }
 
@@ -137,7 +137,8 @@ impl Expr {
     /// seed their own derivative directions.
     #[inline]
     pub fn eval_scalar<T: dual::Scalar>(&self, x: T, y: T, z: T) -> T {
-        self.tape.run([x, y, z])
+        let xyz = [x, y, z];
+        self.tape.run(|i| xyz[i])
     }
 
     /// The source text, as given to [`Expr::parse`].

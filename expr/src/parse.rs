@@ -271,7 +271,12 @@ impl Parser {
                 Ok(inner)
             }
             Tok::Name(name) => self.name(&t, name),
-            Tok::Star if self.pos >= 2 && self.toks[self.pos - 2].tok == Tok::Star => {
+            // `x**2`: two adjacent stars
+            Tok::Star
+                if self.pos >= 2
+                    && self.toks[self.pos - 2].tok == Tok::Star
+                    && self.toks[self.pos - 2].col + 1 == t.col =>
+            {
                 Err(err(t.col, "unexpected `*`: write powers as x^2, not x**2"))
             }
             Tok::RParen if self.pos >= 2 && self.toks[self.pos - 2].tok == Tok::LParen => {

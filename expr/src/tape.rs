@@ -14,7 +14,7 @@ use crate::dual::Scalar;
 pub(crate) type Reg = u16;
 
 /// The largest register file kept on the stack.
-pub(crate) const MAX_STACK_REGS: usize = 128;
+pub(crate) const MAX_STACK_REGS: usize = 64;
 
 /// One tape operation; `Reg` fields are operand registers, `f64` fields immediates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -87,27 +87,43 @@ pub(crate) struct Tape {
 }
 
 impl Tape {
-    /// Run the tape with the variables `xyz`.
+    /// Run the tape with x, y, z set to `var(0)`, `var(1)`, `var(2)`.
+    ///
+    /// The variables are built straight into the register file (not passed
+    /// in as an array) so no register is read with a wider load than the
+    /// stores that wrote it, which would miss store-to-load forwarding.
     #[inline]
-    pub fn run<T: Scalar>(&self, xyz: [T; 3]) -> T {
+    pub fn run<T: Scalar>(&self, var: impl Fn(usize) -> T) -> T {
         let r = match self.out {
             Output::Const(c) => return T::constant(c),
             Output::Reg(r) => r as usize,
         };
         // pick the smallest stack register file that fits
         match self.n_regs {
-            0..=4 => self.run_in(&mut [T::constant(0.0); 4], xyz, r),
-            5..=8 => self.run_in(&mut [T::constant(0.0); 8], xyz, r),
-            9..=16 => self.run_in(&mut [T::constant(0.0); 16], xyz, r),
-            17..=32 => self.run_in(&mut [T::constant(0.0); 32], xyz, r),
-            33..=MAX_STACK_REGS => self.run_in(&mut [T::constant(0.0); MAX_STACK_REGS], xyz, r),
-            n => self.run_in(&mut vec![T::constant(0.0); n], xyz, r),
+            0..=8 => self.run_on_stack::<T, 8>(var, r),
+            9..=32 => self.run_on_stack::<T, 32>(var, r),
+            33..=MAX_STACK_REGS => self.run_on_stack::<T, MAX_STACK_REGS>(var, r),
+            n => {
+                let mut regs = vec![T::constant(0.0); n];
+                for (i, reg) in regs[..3].iter_mut().enumerate() {
+                    *reg = var(i);
+                }
+                self.exec(&mut regs, r)
+            }
         }
     }
 
-    #[inline]
-    fn run_in<T: Scalar>(&self, regs: &mut [T], xyz: [T; 3], out: usize) -> T {
-        regs[..3].copy_from_slice(&xyz);
+    #[inline(always)]
+    fn run_on_stack<T: Scalar, const N: usize>(&self, var: impl Fn(usize) -> T, out: usize) -> T {
+        let mut regs = [T::constant(0.0); N];
+        for (i, reg) in regs[..3].iter_mut().enumerate() {
+            *reg = var(i);
+        }
+        self.exec(&mut regs, out)
+    }
+
+    #[inline(always)]
+    fn exec<T: Scalar>(&self, regs: &mut [T], out: usize) -> T {
         for inst in self.insts.iter() {
             let v = match inst.op {
                 Op::Const(c) => T::constant(c),

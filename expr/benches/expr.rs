@@ -1,0 +1,99 @@
+//! Expression tape against hand-written Rust, side by side in one run.
+//!
+//! `cargo bench -p metarender-expr --bench expr`. Each case evaluates the same
+//! 1024 points (seeded, inside the ball |p| < 0.9) many times and reports the
+//! best of several rounds, in ns per evaluation.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use glam::{DMat3, DVec3};
+use metarender_expr::Expr;
+
+const POINTS: usize = 1024;
+const ROUNDS: usize = 7;
+const REPS: usize = 2000;
+
+fn points() -> Vec<DVec3> {
+    // xorshift64*, seeded: the same points every run
+    let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = || {
+        s ^= s >> 12;
+        s ^= s << 25;
+        s ^= s >> 27;
+        (s.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..POINTS)
+        .map(|_| DVec3::new(next(), next(), next()) * 1.04 - 0.52)
+        .collect()
+}
+
+/// Best-of-`ROUNDS` ns per call of `f` over `pts`.
+fn time<R>(pts: &[DVec3], mut f: impl FnMut(DVec3) -> R) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..ROUNDS {
+        let t = Instant::now();
+        for _ in 0..REPS {
+            for &p in pts {
+                black_box(f(black_box(p)));
+            }
+        }
+        let ns = t.elapsed().as_nanos() as f64 / (REPS * pts.len()) as f64;
+        best = best.min(ns);
+    }
+    best
+}
+
+fn native_value(p: DVec3) -> f64 {
+    (2.0 - p.length_squared()).sqrt()
+}
+
+fn native_grad(p: DVec3) -> (f64, DVec3) {
+    // ∇n = -p / n
+    let n = (2.0 - p.length_squared()).sqrt();
+    (n, -p / n)
+}
+
+fn native_hessian(p: DVec3) -> (f64, DVec3, DMat3) {
+    // H = -(I/n + p pᵀ/n³)
+    let n = (2.0 - p.length_squared()).sqrt();
+    let inv = 1.0 / n;
+    let h = DMat3::from_diagonal(DVec3::splat(-inv))
+        - DMat3::from_cols(p * p.x, p * p.y, p * p.z) * (inv * inv * inv);
+    (n, -p * inv, h)
+}
+
+fn row(name: &str, native: f64, expr: f64) {
+    println!(
+        "{name:<34} {native:>8.2} {expr:>8.2} {:>7.2}",
+        expr / native
+    );
+}
+
+fn main() {
+    let pts = points();
+    let src = "sqrt(2 - x^2 - y^2 - z^2)";
+    let e = Expr::parse(src).expect("benchmark expression parses");
+    let er = Expr::parse("sqrt(2 - r^2)").expect("benchmark expression parses");
+    println!("expression: {src} ({} tape instructions)", e.tape_len());
+    println!(
+        "{:<34} {:>8} {:>8} {:>7}",
+        "case (ns/eval)", "native", "expr", "ratio"
+    );
+    row("eval", time(&pts, native_value), time(&pts, |p| e.eval(p)));
+    row(
+        "eval_grad",
+        time(&pts, native_grad),
+        time(&pts, |p| e.eval_grad(p)),
+    );
+    row(
+        "eval_grad, written sqrt(2 - r^2)",
+        time(&pts, native_grad),
+        time(&pts, |p| er.eval_grad(p)),
+    );
+    row(
+        "eval_hessian",
+        time(&pts, native_hessian),
+        time(&pts, |p| e.eval_hessian(p)),
+    );
+}
