@@ -291,15 +291,12 @@ pub fn integrate(
         let (y1, control) = match trial {
             Ok(t) => t,
             Err(e) if outside(&e) || matches!(e, MediaError::NonFinite { .. }) => {
-                if matches!(e, MediaError::NonFinite { .. }) && !outside(&e) {
-                    if h < 1e-12 {
-                        return Err(e);
-                    }
-                }
+                // a stage probed outside Ω or into a singularity: shrink and retry;
+                // if that never helps, report the original error (it names the point)
                 res.rejected += 1;
                 h *= 0.25;
                 if h < 1e-15 {
-                    return Err(MediaError::StepUnderflow { point: Point(y[0]) });
+                    return Err(e);
                 }
                 continue;
             }
@@ -408,7 +405,7 @@ fn locate_exit(
         // Newton on θ: d f/dθ = h ∇f · v
         let slope = h * sdf.grad(y[0]).dot(y[1]);
         let mut next = theta - f / slope;
-        if !(next > a && next < b) || !next.is_finite() {
+        if !(next > a && next < b && next.is_finite()) {
             next = 0.5 * (a + b);
         }
         if (b - a) < 1e-15 {

@@ -265,8 +265,8 @@ mod tests {
     #[test]
     fn snell_reduction_and_critical_angle() {
         // oracle 1: g = n²I both sides → n_i sin θ_i = n_o sin θ_t (tolerance 1e-12)
-        let (ni, no) = (1.5, 1.0);
-        let crit = (no / ni as f64).asin();
+        let (ni, no) = (1.5f64, 1.0f64);
+        let crit = (no / ni).asin();
         for k in 0..200 {
             let th = (k as f64 + 0.5) / 200.0 * std::f64::consts::FRAC_PI_2;
             let w = DVec3::new(th.sin(), 0.0, th.cos());

@@ -4,6 +4,8 @@
 //! ../shared/paper).
 
 #![deny(unsafe_code)]
+// `!(x > 0.0)` is deliberate throughout: it is true for NaN, which must be rejected too.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 #[cfg(test)]
 macro_rules! assert_close {
@@ -62,3 +64,6 @@ pub(crate) mod test_util {
         }
     }
 }
+
+#[cfg(test)]
+mod oracles;

@@ -183,7 +183,8 @@ pub struct MediumSpec {
     /// `integrator` (geodesic method).
     #[serde(default)]
     pub integrator: Option<IntegratorKind>,
-    /// `tolerance`: DOPRI5 relative tolerance (and absolute unless `atol`).
+    /// `tolerance`: DOPRI5 relative tolerance (and absolute unless `atol`); for
+    /// marching, the width of the exit bisection (relative to the medium's size).
     #[serde(default)]
     pub tolerance: Option<f64>,
     /// `atol`: DOPRI5 absolute tolerance.
@@ -296,10 +297,8 @@ impl MediumSpec {
     /// A missing or invalid key, a key the medium does not use, a method the medium
     /// does not support, or an expression that does not parse (with its column).
     pub fn build(&self) -> Result<Medium, SpecError> {
-        if let Some(t) = &self.object_type {
-            if t != "medium" {
-                return err("type", format!("expected \"medium\", got \"{t}\""));
-            }
+        if let Some(t) = self.object_type.as_ref().filter(|t| *t != "medium") {
+            return err("type", format!("expected \"medium\", got \"{t}\""));
         }
         let Some(kind) = self.medium else {
             return err(
@@ -337,11 +336,11 @@ impl MediumSpec {
                 ),
             );
         }
-        let geodesic_keys = ["integrator", "tolerance", "atol", "step"];
+        let geodesic_keys = ["integrator", "atol", "step"];
         let march_keys = ["min_step", "norm", "second_order"];
         for key in self.present() {
             let used = shape.contains(&key)
-                || ["max_step", "max_steps"].contains(&key)
+                || ["max_step", "max_steps", "tolerance"].contains(&key)
                 || (method == Method::Geodesic && geodesic_keys.contains(&key))
                 || (method == Method::TransformedSdf && march_keys.contains(&key));
             if !used {
@@ -361,12 +360,7 @@ impl MediumSpec {
         }
 
         // domain, metric and transform in local coordinates
-        let (domain, bound, metric, transform): (
-            Sdf,
-            f64,
-            Arc<dyn Metric>,
-            Option<Arc<dyn Transform>>,
-        ) = match kind {
+        let (domain, bound, metric, transform): Parts = match kind {
             MediumKind::PendryCloak | MediumKind::SmoothCloak => {
                 let r1 = positive("inner_radius", self.inner_radius, None)?;
                 let r2 = positive("outer_radius", self.outer_radius, None)?;
@@ -552,7 +546,7 @@ impl MediumSpec {
             second_order: self.second_order.unwrap_or(false),
             min_step: positive("min_step", self.min_step, Some(size * 1e-4))?,
             max_step: positive("max_step", self.max_step, Some(size * 0.1))?,
-            tolerance: 1e-13 * size,
+            tolerance: positive("tolerance", self.tolerance, Some(1e-13))? * size,
             max_steps,
             record_path: true,
         };
@@ -582,6 +576,9 @@ impl MediumSpec {
         Ok(m)
     }
 }
+
+/// Domain, bounding radius, metric and transform of a medium.
+type Parts = (Sdf, f64, Arc<dyn Metric>, Option<Arc<dyn Transform>>);
 
 /// Checks Φ(Φ⁻¹(x)) = x and a nonsingular D(Φ⁻¹) at sample points of Ω.
 fn check_inverse(t: &ExprTransform, domain: &Sdf, r: f64) -> Result<(), SpecError> {
