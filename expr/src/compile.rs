@@ -318,15 +318,8 @@ impl Builder {
             Node::Const(bits) => {
                 return Ok(Tape {
                     insts: Box::new([]),
-                    n_regs: 3,
+                    n_regs: 0,
                     out: Output::Const(f64::from_bits(bits)),
-                });
-            }
-            Node::Var(i) => {
-                return Ok(Tape {
-                    insts: Box::new([]),
-                    n_regs: 3,
-                    out: Output::Reg(Reg::from(i)),
                 });
             }
             _ => {}
@@ -354,9 +347,7 @@ impl Builder {
             }
         }
         // the nodes that become instructions, in order, and each one's last reader
-        let order: Vec<usize> = (0..nodes.len())
-            .filter(|&id| live[id] && !matches!(nodes[id], Node::Var(_)))
-            .collect();
+        let order: Vec<usize> = (0..nodes.len()).filter(|&id| live[id]).collect();
         let mut last_use = vec![usize::MAX; nodes.len()];
         for (i, &id) in order.iter().enumerate() {
             match nodes[id] {
@@ -370,13 +361,8 @@ impl Builder {
         }
 
         let mut reg_of = vec![Reg::MAX; nodes.len()];
-        for (id, n) in nodes.iter().enumerate() {
-            if let Node::Var(i) = n {
-                reg_of[id] = Reg::from(*i);
-            }
-        }
         let mut free: Vec<Reg> = Vec::new();
-        let mut n_regs: usize = 3;
+        let mut n_regs: usize = 0;
         let mut insts = Vec::with_capacity(order.len());
         for (i, &id) in order.iter().enumerate() {
             let r = |o: Id| reg_of[o as usize];
@@ -426,9 +412,9 @@ impl Builder {
                     (Bin::Max, ..) => Op::Max(r(x), r(y)),
                     (Bin::Hypot, ..) => Op::Hypot(r(x), r(y)),
                 },
-                Node::Var(_) => unreachable!("variables are not in `order`"),
+                Node::Var(i) => Op::Var(i),
             };
-            // operands read for the last time free their registers (never x, y, z)
+            // operands read for the last time free their registers
             let mut operands = match nodes[id] {
                 Node::Un(_, a) => [Some(a), None],
                 Node::Bin(_, a, b) if a == b => [Some(a), None],
@@ -437,7 +423,7 @@ impl Builder {
             };
             for o in operands.iter_mut().flatten() {
                 let reg = reg_of[*o as usize];
-                if last_use[*o as usize] == i && reg != Reg::MAX && reg >= 3 {
+                if last_use[*o as usize] == i && reg != Reg::MAX {
                     free.push(reg);
                 }
             }

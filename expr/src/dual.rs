@@ -152,8 +152,15 @@ pub trait Scalar:
     fn sqrt(self) -> Self {
         let v = self.value();
         let s = v.sqrt();
-        let f1 = 0.5 / s;
-        self.chain(s, f1, -0.5 * f1 / v)
+        // f' = ½/√v, as (½/v)·√v so the division overlaps the square root
+        // (exact to an ulp; v = 0 keeps f' = +inf)
+        let half_inv = 0.5 / v;
+        let f1 = if v == 0.0 {
+            f64::INFINITY
+        } else {
+            half_inv * s
+        };
+        self.chain(s, f1, -half_inv * f1)
     }
 
     /// `e^self`.

@@ -162,7 +162,8 @@ impl Expr {
         }
     }
 
-    /// The number of tape instructions (0 for a constant or a bare variable).
+    /// The number of tape instructions, counting one load per variable used
+    /// (0 for a constant).
     pub fn tape_len(&self) -> usize {
         self.tape.insts.len()
     }

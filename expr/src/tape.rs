@@ -1,7 +1,11 @@
 //! The compiled tape: a straight-line register program run over any [`Scalar`].
 //!
-//! Registers 0, 1, 2 hold x, y, z; each [`Inst`] reads its operand registers
-//! and then writes `dst`, so `dst` may reuse an operand's register. Constants
+//! Each [`Inst`] reads its operand registers and then writes `dst`, so `dst`
+//! may reuse an operand's register. The variables are loaded by `Var`
+//! instructions, inside the loop, through the same store as every other
+//! result: written before the loop, the compiler merged their constant
+//! gradient lanes into stores that straddled the 16-byte lane pairs the tape
+//! loads, and every such load missed store-to-load forwarding. Constants
 //! are immediates inside the instructions (`AddC`, `MulC`, …), so a constant
 //! never costs a dual-number register. Evaluation uses a stack array sized to
 //! the tape's register count and allocates nothing (tapes needing more than
@@ -19,6 +23,8 @@ pub(crate) const MAX_STACK_REGS: usize = 64;
 /// One tape operation; `Reg` fields are operand registers, `f64` fields immediates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Op {
+    /// Load variable 0 (x), 1 (y) or 2 (z).
+    Var(u8),
     /// Load a constant (only for constant operands of two-argument functions).
     Const(f64),
     Add(Reg, Reg),
@@ -81,17 +87,13 @@ pub(crate) enum Output {
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Tape {
     pub insts: Box<[Inst]>,
-    /// Registers used, at least 3 (x, y, z).
+    /// Registers used.
     pub n_regs: usize,
     pub out: Output,
 }
 
 impl Tape {
     /// Run the tape with x, y, z set to `var(0)`, `var(1)`, `var(2)`.
-    ///
-    /// The variables are built straight into the register file (not passed
-    /// in as an array) so no register is read with a wider load than the
-    /// stores that wrote it, which would miss store-to-load forwarding.
     #[inline]
     pub fn run<T: Scalar>(&self, var: impl Fn(usize) -> T) -> T {
         let r = match self.out {
@@ -100,15 +102,13 @@ impl Tape {
         };
         // pick the smallest stack register file that fits
         match self.n_regs {
-            0..=8 => self.run_on_stack::<T, 8>(var, r),
+            0..=4 => self.run_on_stack::<T, 4>(var, r),
+            5..=8 => self.run_on_stack::<T, 8>(var, r),
             9..=32 => self.run_on_stack::<T, 32>(var, r),
             33..=MAX_STACK_REGS => self.run_on_stack::<T, MAX_STACK_REGS>(var, r),
             n => {
                 let mut regs = vec![T::constant(0.0); n];
-                for (i, reg) in regs[..3].iter_mut().enumerate() {
-                    *reg = var(i);
-                }
-                self.exec(&mut regs, r)
+                self.exec(&mut regs, var, r)
             }
         }
     }
@@ -116,16 +116,14 @@ impl Tape {
     #[inline(always)]
     fn run_on_stack<T: Scalar, const N: usize>(&self, var: impl Fn(usize) -> T, out: usize) -> T {
         let mut regs = [T::constant(0.0); N];
-        for (i, reg) in regs[..3].iter_mut().enumerate() {
-            *reg = var(i);
-        }
-        self.exec(&mut regs, out)
+        self.exec(&mut regs, var, out)
     }
 
     #[inline(always)]
-    fn exec<T: Scalar>(&self, regs: &mut [T], out: usize) -> T {
+    fn exec<T: Scalar>(&self, regs: &mut [T], var: impl Fn(usize) -> T, out: usize) -> T {
         for inst in self.insts.iter() {
             let v = match inst.op {
+                Op::Var(i) => var(usize::from(i)),
                 Op::Const(c) => T::constant(c),
                 Op::Add(a, b) => regs[a as usize] + regs[b as usize],
                 Op::Sub(a, b) => regs[a as usize] - regs[b as usize],

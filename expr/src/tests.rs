@@ -486,28 +486,34 @@ fn constants_fold() {
         assert!(parse(src).eval(DVec3::splat(f64::INFINITY)).is_nan());
     }
     assert!(!parse("x").is_constant());
-    assert_eq!(parse("x").tape_len(), 0);
+    assert_eq!(parse("x").tape_len(), 1, "just the load of x");
     assert_eq!(
         parse("z").eval_grad(DVec3::new(1.0, 2.0, 3.0)),
         (3.0, DVec3::Z)
     );
     // constants fold inside larger expressions: one instruction, an immediate
     let e = parse("x * (2 + 3) * sqrt(4)");
-    assert_eq!(e.tape_len(), 2);
+    assert_eq!(ops("x * (2 + 3) * sqrt(4)").len(), 2);
     assert_eq!(e.eval(DVec3::X), 10.0);
 }
 
-/// The compiled operations of `src`.
+/// The compiled operations of `src`, without the variable loads.
 fn ops(src: &str) -> Vec<Op> {
-    parse(src).tape.insts.iter().map(|i| i.op).collect()
+    parse(src)
+        .tape
+        .insts
+        .iter()
+        .map(|i| i.op)
+        .filter(|op| !matches!(op, Op::Var(_)))
+        .collect()
 }
 
 #[test]
 fn integer_powers_compile_to_multiplies() {
     assert_eq!(ops("x^2"), vec![Op::Square(0)]);
     assert_eq!(ops("x*x"), vec![Op::Square(0)]);
-    assert_eq!(ops("pow(y, 2)"), vec![Op::Square(1)]);
-    assert_eq!(ops("z^3"), vec![Op::PowI(2, 3)]);
+    assert_eq!(ops("pow(y, 2)"), vec![Op::Square(0)]);
+    assert_eq!(ops("z^3"), vec![Op::PowI(0, 3)]);
     assert_eq!(ops("x^-1"), vec![Op::Recip(0)]);
     assert_eq!(ops("x^0.5"), vec![Op::Sqrt(0)]);
     assert_eq!(ops("x^1"), vec![]);
@@ -541,7 +547,8 @@ fn integer_powers_compile_to_multiplies() {
 fn r_is_shared_and_even_powers_skip_the_root() {
     // r^2 is x²+y²+z²: three squares and two adds, no sqrt, smooth at 0
     let e = parse("r^2");
-    assert_eq!(e.tape_len(), 5);
+    assert_eq!(ops("r^2").len(), 5);
+    assert_eq!(e.tape_len(), 8, "with the loads of x, y, z");
     assert!(!ops("r^2").iter().any(|op| matches!(op, Op::Sqrt(_))));
     let (v, g, h) = e.eval_hessian(DVec3::ZERO);
     assert_eq!((v, g), (0.0, DVec3::ZERO));
@@ -552,11 +559,11 @@ fn r_is_shared_and_even_powers_skip_the_root() {
         .filter(|op| matches!(op, Op::Sqrt(_)))
         .count();
     assert_eq!(sqrts, 1);
-    assert_eq!(parse("r^4").tape_len(), 6); // (x²+y²+z²)², not sqrt then powi
+    assert_eq!(ops("r^4").len(), 6); // (x²+y²+z²)², not sqrt then powi
     // r has no derivative at the origin: NaN, as documented
     assert!(parse("r").eval_grad(DVec3::ZERO).1.x.is_nan());
     // and common subexpressions are shared in general
-    assert_eq!(parse("sin(x*y) + sin(y*x)").tape_len(), 3);
+    assert_eq!(ops("sin(x*y) + sin(y*x)").len(), 3);
 }
 
 #[test]
