@@ -314,15 +314,12 @@ impl Builder {
             Node::Const(bits) => Some(f64::from_bits(bits)),
             _ => None,
         };
-        match nodes[root as usize] {
-            Node::Const(bits) => {
-                return Ok(Tape {
-                    insts: Box::new([]),
-                    n_regs: 0,
-                    out: Output::Const(f64::from_bits(bits)),
-                });
-            }
-            _ => {}
+        if let Some(c) = constant(root) {
+            return Ok(Tape {
+                insts: Box::new([]),
+                n_regs: 0,
+                out: Output::Const(c),
+            });
         }
         // arithmetic takes a constant operand as an immediate
         let inlines = |op: Bin| matches!(op, Bin::Add | Bin::Sub | Bin::Mul | Bin::Div);
