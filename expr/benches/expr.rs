@@ -28,20 +28,30 @@ fn points() -> Vec<DVec3> {
         .collect()
 }
 
-/// Best-of-`ROUNDS` ns per call of `f` over `pts`.
-fn time<R>(pts: &[DVec3], mut f: impl FnMut(DVec3) -> R) -> f64 {
-    let mut best = f64::INFINITY;
-    for _ in 0..ROUNDS {
-        let t = Instant::now();
-        for _ in 0..REPS {
-            for &p in pts {
-                black_box(f(black_box(p)));
-            }
+/// ns per call of `f` over `pts`, one round.
+fn round<R>(pts: &[DVec3], f: &mut impl FnMut(DVec3) -> R) -> f64 {
+    let t = Instant::now();
+    for _ in 0..REPS {
+        for &p in pts {
+            black_box(f(black_box(p)));
         }
-        let ns = t.elapsed().as_nanos() as f64 / (REPS * pts.len()) as f64;
-        best = best.min(ns);
     }
-    best
+    t.elapsed().as_nanos() as f64 / (REPS * pts.len()) as f64
+}
+
+/// Best-of-`ROUNDS` ns per call of `native` and of `expr`, rounds interleaved
+/// so load from other processes hits both alike.
+fn pair<R, S>(
+    pts: &[DVec3],
+    mut native: impl FnMut(DVec3) -> R,
+    mut expr: impl FnMut(DVec3) -> S,
+) -> (f64, f64) {
+    let (mut a, mut b) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..ROUNDS {
+        a = a.min(round(pts, &mut native));
+        b = b.min(round(pts, &mut expr));
+    }
+    (a, b)
 }
 
 fn native_value(p: DVec3) -> f64 {
@@ -63,7 +73,7 @@ fn native_hessian(p: DVec3) -> (f64, DVec3, DMat3) {
     (n, -p * inv, h)
 }
 
-fn row(name: &str, native: f64, expr: f64) {
+fn row(name: &str, (native, expr): (f64, f64)) {
     println!(
         "{name:<34} {native:>8.2} {expr:>8.2} {:>7.2}",
         expr / native
@@ -80,20 +90,14 @@ fn main() {
         "{:<34} {:>8} {:>8} {:>7}",
         "case (ns/eval)", "native", "expr", "ratio"
     );
-    row("eval", time(&pts, native_value), time(&pts, |p| e.eval(p)));
-    row(
-        "eval_grad",
-        time(&pts, native_grad),
-        time(&pts, |p| e.eval_grad(p)),
-    );
+    row("eval", pair(&pts, native_value, |p| e.eval(p)));
+    row("eval_grad", pair(&pts, native_grad, |p| e.eval_grad(p)));
     row(
         "eval_grad, written sqrt(2 - r^2)",
-        time(&pts, native_grad),
-        time(&pts, |p| er.eval_grad(p)),
+        pair(&pts, native_grad, |p| er.eval_grad(p)),
     );
     row(
         "eval_hessian",
-        time(&pts, native_hessian),
-        time(&pts, |p| e.eval_hessian(p)),
+        pair(&pts, native_hessian, |p| e.eval_hessian(p)),
     );
 }

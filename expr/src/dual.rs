@@ -581,9 +581,10 @@ impl HyperDual3 {
     /// If `i > 2`.
     #[inline]
     pub fn variable(v: f64, i: usize) -> Self {
-        let mut g = DVec3::ZERO;
-        g[i] = 1.0;
-        Self::new(v, g, [0.0; 6])
+        assert!(i < 3, "variable index {i} out of range 0..3");
+        // built in registers, not by a store into one lane (see `Dual3`)
+        let unit = |k: usize| if i == k { 1.0 } else { 0.0 };
+        Self::new(v, DVec3::new(unit(0), unit(1), unit(2)), [0.0; 6])
     }
 
     /// The three coordinate variables at `p`: x, y, z with unit gradients, zero Hessians.
