@@ -2,4 +2,5 @@
 
 mod common;
 mod embree;
+mod cli;
 mod render;
