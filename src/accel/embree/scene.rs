@@ -280,6 +280,7 @@ impl SceneBuilder {
     }
 }
 
+#[inline]
 fn raw_ray(ray: &Ray, mask: u32) -> sys::RTCRay {
     sys::RTCRay {
         org_x: ray.origin.x,
@@ -298,6 +299,7 @@ fn raw_ray(ray: &Ray, mask: u32) -> sys::RTCRay {
 }
 
 /// `rtcInitIntersectArguments`, inline-only in C, with our context.
+#[inline]
 fn intersect_args(ctx: &mut QueryCtx) -> sys::RTCIntersectArguments {
     sys::RTCIntersectArguments {
         flags: sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,
@@ -309,6 +311,7 @@ fn intersect_args(ctx: &mut QueryCtx) -> sys::RTCIntersectArguments {
 }
 
 /// `rtcInitOccludedArguments`, inline-only in C, with our context.
+#[inline]
 fn occluded_args(ctx: &mut QueryCtx) -> sys::RTCOccludedArguments {
     sys::RTCOccludedArguments {
         flags: sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,
@@ -340,6 +343,7 @@ impl Scene {
     ///
     /// # Errors
     /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    #[inline]
     pub fn intersect_masked(&self, ray: &Ray, mask: u32) -> Result<Option<Hit>, QueryError> {
         let mut ctx = QueryCtx::new();
         let mut args = intersect_args(&mut ctx);
@@ -374,6 +378,7 @@ impl Scene {
     ///
     /// # Errors
     /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    #[inline]
     pub fn occluded_masked(&self, ray: &Ray, mask: u32) -> Result<bool, QueryError> {
         let mut ctx = QueryCtx::new();
         let mut args = occluded_args(&mut ctx);
@@ -408,10 +413,12 @@ impl Scene {
 }
 
 impl Accel for Scene {
+    #[inline]
     fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
         self.intersect_masked(ray, u32::MAX)
     }
 
+    #[inline]
     fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
         self.occluded_masked(ray, u32::MAX)
     }

@@ -64,6 +64,7 @@ pub(super) struct QueryCtx {
 impl QueryCtx {
     /// A context with no instance on the stack and no panic recorded (`rtcInitRayQueryContext`,
     /// which is inline-only in C).
+    #[inline]
     pub fn new() -> Self {
         QueryCtx {
             base: sys::RTCRayQueryContext {
