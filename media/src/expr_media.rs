@@ -34,10 +34,39 @@ impl IndexField for ExprIndex {
 }
 
 /// A metric given by six expressions `xx, xy, xz, yy, yz, zz`.
+///
+/// Constant components are folded and components with the same source are
+/// evaluated once per point (`xx = yy = zz = "2 - r^2"` costs one gradient).
 #[derive(Debug, Clone)]
 pub struct ExprMetric {
-    /// Components in the order xx, xy, xz, yy, yz, zz.
-    pub c: [Expr; 6],
+    /// The distinct non-constant expressions.
+    exprs: Vec<Expr>,
+    /// Per component (xx, xy, xz, yy, yz, zz): a constant or an index into `exprs`.
+    slots: [Slot; 6],
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Slot {
+    Const(f64),
+    Expr(usize),
+}
+
+impl ExprMetric {
+    /// The metric of components in the order xx, xy, xz, yy, yz, zz.
+    pub fn new(c: [Expr; 6]) -> Self {
+        let mut exprs: Vec<Expr> = Vec::new();
+        let slots = c.map(|e| {
+            if e.is_constant() {
+                Slot::Const(e.eval(DVec3::ZERO))
+            } else if let Some(i) = exprs.iter().position(|u| u.source() == e.source()) {
+                Slot::Expr(i)
+            } else {
+                exprs.push(e);
+                Slot::Expr(exprs.len() - 1)
+            }
+        });
+        ExprMetric { exprs, slots }
+    }
 }
 
 /// The symmetric matrix of six components (xx, xy, xz, yy, yz, zz).
@@ -51,13 +80,34 @@ fn sym(c: [f64; 6]) -> DMat3 {
 
 impl Metric for ExprMetric {
     fn g(&self, x: DVec3) -> DMat3 {
-        sym(self.c.each_ref().map(|e| e.eval(x)))
+        let mut vals = [0.0; 6];
+        for (i, e) in self.exprs.iter().enumerate().take(6) {
+            vals[i] = e.eval(x);
+        }
+        sym(self.slots.map(|s| match s {
+            Slot::Const(c) => c,
+            Slot::Expr(i) => vals[i],
+        }))
     }
     fn g_grad(&self, x: DVec3) -> (DMat3, MetricGrad) {
-        let vg = self.c.each_ref().map(|e| e.eval_grad(x));
-        let g = sym(vg.map(|(v, _)| v));
-        let dg = [0, 1, 2].map(|k| sym(vg.map(|(_, d)| d[k])));
-        (g, dg)
+        let mut val = [0.0; 6];
+        let mut grad = [DVec3::ZERO; 6];
+        for (i, e) in self.exprs.iter().enumerate() {
+            (val[i], grad[i]) = e.eval_grad(x);
+        }
+        let mut v = [0.0; 6];
+        let mut d = [DVec3::ZERO; 6];
+        for (c, s) in self.slots.iter().enumerate() {
+            match *s {
+                Slot::Const(k) => v[c] = k,
+                Slot::Expr(i) => {
+                    v[c] = val[i];
+                    d[c] = grad[i];
+                }
+            }
+        }
+        let dg = |k: usize| sym([d[0][k], d[1][k], d[2][k], d[3][k], d[4][k], d[5][k]]);
+        (sym(v), [dg(0), dg(1), dg(2)])
     }
 }
 
@@ -142,9 +192,8 @@ mod tests {
             1e-13
         );
         assert_close!(t.jacobian(x), s.jacobian(x), 1e-14);
-        let m = ExprMetric {
-            c: ["2 - r^2", "0", "0", "2 - r^2", "0", "2 - r^2"].map(p),
-        };
+        let m = ExprMetric::new(["2 - r^2", "0", "0", "2 - r^2", "0", "2 - r^2"].map(p));
+        assert_eq!(m.exprs.len(), 1);
         assert_close!(m.accel(x, v).unwrap(), b.accel(x, v).unwrap(), 1e-13);
     }
 }

@@ -116,12 +116,16 @@ type State = [DVec3; 2];
 struct Rhs<'a> {
     metric: &'a dyn Metric,
     evals: usize,
+    /// g(v, v) at the last evaluated state (the invariant comes free with the metric).
+    last_norm2: f64,
 }
 
 impl Rhs<'_> {
     fn f(&mut self, y: &State) -> Result<State> {
         self.evals += 1;
-        Ok([y[1], self.metric.accel(y[0], y[1])?])
+        let (a, n2) = self.metric.accel_norm2(y[0], y[1])?;
+        self.last_norm2 = n2;
+        Ok([y[1], a])
     }
 }
 
@@ -134,9 +138,8 @@ fn axpy(y: &State, h: f64, terms: &[(f64, &State)]) -> State {
     out
 }
 
-fn rk4_step(rhs: &mut Rhs, y: &State, h: f64) -> Result<State> {
-    let k1 = rhs.f(y)?;
-    let k2 = rhs.f(&axpy(y, h, &[(0.5, &k1)]))?;
+fn rk4_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<State> {
+    let k2 = rhs.f(&axpy(y, h, &[(0.5, k1)]))?;
     let k3 = rhs.f(&axpy(y, h, &[(0.5, &k2)]))?;
     let k4 = rhs.f(&axpy(y, h, &[(1.0, &k3)]))?;
     Ok(axpy(
@@ -235,7 +238,11 @@ pub fn integrate(
     opts: &GeodesicOptions,
     on_chord: &mut dyn FnMut(DVec3, DVec3) -> Option<f64>,
 ) -> Result<GeodesicResult> {
-    let mut rhs = Rhs { metric, evals: 0 };
+    let mut rhs = Rhs {
+        metric,
+        evals: 0,
+        last_norm2: 0.0,
+    };
     let mut y: State = [x0, v0];
     let n0 = metric.norm2(x0, v0);
     let mut res = GeodesicResult {
@@ -275,7 +282,7 @@ pub fn integrate(
         attempts += 1;
         // one trial step
         let trial = match opts.integrator {
-            Integrator::Rk4 { .. } => rk4_step(&mut rhs, &y, h).map(|y1| (y1, None)),
+            Integrator::Rk4 { .. } => rk4_step(&mut rhs, &y, &k1, h).map(|y1| (y1, None)),
             Integrator::Dopri5 {
                 rtol,
                 atol,
@@ -338,16 +345,22 @@ pub fn integrate(
             }
             return Ok(res);
         }
-        let drift = ((metric.norm2(y_end[0], y_end[1]) - n0) / n0).abs();
-        res.max_drift = res.max_drift.max(drift);
         if opts.record_path {
             res.path.push(y_end[0]);
         }
         y = y_end;
         if left {
+            let drift = ((metric.norm2(y[0], y[1]) - n0) / n0).abs();
+            res.max_drift = res.max_drift.max(drift);
             res.status = GeodesicStatus::Exit;
             break;
         }
+        // the derivative at the new state (FSAL for DOPRI5) also gives g(v, v)
+        if k7.is_none() {
+            k1 = rhs.f(&y)?;
+        }
+        let drift = ((rhs.last_norm2 - n0) / n0).abs();
+        res.max_drift = res.max_drift.max(drift);
         // next step size
         if let Some((en, k)) = k7 {
             k1 = k;
@@ -379,7 +392,7 @@ fn locate_exit(
 ) -> Result<State> {
     let sub = |rhs: &mut Rhs, theta: f64| -> Result<State> {
         match opts.integrator {
-            Integrator::Rk4 { .. } => rk4_step(rhs, y0, theta * h),
+            Integrator::Rk4 { .. } => rk4_step(rhs, y0, k1, theta * h),
             Integrator::Dopri5 { .. } => dopri5_step(rhs, y0, k1, theta * h).map(|r| r.0),
         }
     };

@@ -48,6 +48,16 @@ pub trait Metric: Send + Sync + Debug {
     fn norm2(&self, x: DVec3, v: DVec3) -> f64 {
         v.dot(self.g(x) * v)
     }
+    /// [`Metric::accel`] and [`Metric::norm2`] from one evaluation of the metric
+    /// (the integrator monitors the invariant at no extra cost). Override together
+    /// with `accel` when that has a fast path.
+    ///
+    /// # Errors
+    /// As [`Metric::accel`].
+    fn accel_norm2(&self, x: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
+        let (g, dg) = self.g_grad(x);
+        Ok((geodesic_accel(&g, &dg, x, v)?, v.dot(g * v)))
+    }
 }
 
 impl<M: Metric + ?Sized> Metric for std::sync::Arc<M> {
@@ -62,6 +72,9 @@ impl<M: Metric + ?Sized> Metric for std::sync::Arc<M> {
     }
     fn norm2(&self, x: DVec3, v: DVec3) -> f64 {
         (**self).norm2(x, v)
+    }
+    fn accel_norm2(&self, x: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
+        (**self).accel_norm2(x, v)
     }
 }
 
@@ -136,6 +149,9 @@ impl Metric for Euclidean {
     fn accel(&self, _: DVec3, _: DVec3) -> Result<DVec3> {
         Ok(DVec3::ZERO)
     }
+    fn accel_norm2(&self, _: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
+        Ok((DVec3::ZERO, v.length_squared()))
+    }
 }
 
 /// A constant (anisotropic) metric G.
@@ -162,6 +178,9 @@ impl Metric for ConstantMetric {
     }
     fn accel(&self, _: DVec3, _: DVec3) -> Result<DVec3> {
         Ok(DVec3::ZERO)
+    }
+    fn accel_norm2(&self, _: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
+        Ok((DVec3::ZERO, v.dot(self.0 * v)))
     }
 }
 
@@ -191,6 +210,9 @@ impl<F: IndexField> Metric for Isotropic<F> {
         )
     }
     fn accel(&self, x: DVec3, v: DVec3) -> Result<DVec3> {
+        self.accel_norm2(x, v).map(|r| r.0)
+    }
+    fn accel_norm2(&self, x: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
         let (n, dn) = self.0.n_grad(x);
         if !(n > 0.0) || !n.is_finite() {
             return Err(if n.is_finite() {
@@ -211,7 +233,7 @@ impl<F: IndexField> Metric for Isotropic<F> {
                 point: Point(x),
             });
         }
-        Ok(a)
+        Ok((a, n * n * v.length_squared()))
     }
     fn norm2(&self, x: DVec3, v: DVec3) -> f64 {
         let n = self.0.n(x);
@@ -298,6 +320,9 @@ impl<T: Transform> Metric for PushForward<T> {
         (jt * j, dg)
     }
     fn accel(&self, x: DVec3, v: DVec3) -> Result<DVec3> {
+        self.accel_norm2(x, v).map(|r| r.0)
+    }
+    fn accel_norm2(&self, x: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
         let (_, j, h) = self.0.inverse_all(x);
         let det = j.determinant();
         if !(det.abs() > 1e-300) || !det.is_finite() {
@@ -309,7 +334,8 @@ impl<T: Transform> Metric for PushForward<T> {
             let dj = d_jacobian(&h, k);
             dj.transpose() * j + jt * dj
         });
-        geodesic_accel(&(jt * j), &dg, x, v)
+        let g = jt * j;
+        Ok((geodesic_accel(&g, &dg, x, v)?, v.dot(g * v)))
     }
 }
 
@@ -348,6 +374,9 @@ mod tests {
             let gam = christoffel(m.as_ref(), x).unwrap();
             let want = -DVec3::new(v.dot(gam[0] * v), v.dot(gam[1] * v), v.dot(gam[2] * v));
             assert_close!(m.accel(x, v).unwrap(), want, 1e-12);
+            let (a, n2) = m.accel_norm2(x, v).unwrap();
+            assert_close!(a, want, 1e-12);
+            assert_close!(n2, m.norm2(x, v), 1e-14);
         }
     }
 

@@ -461,7 +461,7 @@ impl MediumSpec {
                     }
                     // invariant: exactly six were pushed
                     let c: [Expr; 6] = exprs.try_into().expect("six components");
-                    Arc::new(ExprMetric { c })
+                    Arc::new(ExprMetric::new(c))
                 };
                 (Sdf::Sphere { radius: r }, r, m, None)
             }
