@@ -40,6 +40,8 @@ impl BuildQuality {
 #[derive(Default)]
 struct Owned {
     meshes: Vec<Arc<TriangleMesh>>,
+    // Boxed on purpose: Embree holds pointers to the slots, which must not move as this grows.
+    #[allow(clippy::vec_box)]
     users: Vec<Box<UserSlot>>,
     children: Vec<Scene>,
 }
