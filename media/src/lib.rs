@@ -1,7 +1,60 @@
 //! Metamaterial optics for metarender, independent of any ray-tracing back-end.
 //!
 //! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (the paper in
-//! ../shared/paper).
+//! ../shared/paper). [LP09] Leonhardt & Philbin, Transformation optics and the
+//! geometry of light, Progress in Optics 53 (2009). DESIGN.md §3 fixes the paper's
+//! loose ends; §4 lists the oracles this crate is tested against (`oracles.rs`).
+//!
+//! Modules, one per concept: [`transform`] (Φ, Φ⁻¹, DΦ, D²Φ), [`sdf`] (domains Ω),
+//! [`metric`] (g(x), ∂g, Christoffel symbols), [`geodesic`] (RK4 / DOPRI5 on
+//! [Etter, Eq. 17]), [`march`] (transformed distance estimators, [Etter, Eq. 8–16]),
+//! [`interface`] (generalized Snell's law, [Etter, Eq. 19–31]), [`expr_media`]
+//! (user expressions), [`medium`] (a placed medium and its single entry point),
+//! [`spec`] (the scene-file table) and [`trace`] (`metarender trace`).
+//!
+//! # Using it from the renderer / CLI
+//!
+//! 1. Deserialize each `[[objects]]` table with `type = "medium"` into a
+//!    [`spec::MediumSpec`] (serde, `deny_unknown_fields`) and call
+//!    [`spec::MediumSpec::build`]; a [`spec::SpecError`] names the offending key.
+//! 2. For rendering, put [`medium::Medium::bounds`] into the acceleration structure,
+//!    find entries with [`medium::Medium::intersect`], and call
+//!    [`medium::Medium::transport`] with a geometry callback that intersects each
+//!    chord inside Ω with the scene's triangles and returns the hit's fraction along
+//!    the chord (keep the hit record in the closure).
+//! 3. For `metarender trace`, call [`trace::trace`] and print the result with
+//!    `serde_json`: it serializes to exactly DESIGN.md §5's JSON.
+//!
+//! ```
+//! use glam::DVec3;
+//! use metarender_media::medium::{Chord, Status};
+//! use metarender_media::spec::MediumSpec;
+//! use metarender_media::trace::trace;
+//!
+//! // (the CLI deserializes from TOML; any serde format works)
+//! let spec: MediumSpec = serde_json::from_str(r#"{
+//!     "type": "medium", "name": "cloak", "medium": "pendry-cloak",
+//!     "inner_radius": 0.5, "outer_radius": 1.0, "center": [0, 0, 0]
+//! }"#).unwrap();
+//! let cloak = spec.build().map_err(|e| e.to_string()).unwrap();
+//!
+//! // renderer: entry point, then transport with a geometry callback
+//! let (o, d) = (DVec3::new(-3.0, 0.3, 0.0), DVec3::X);
+//! let t = cloak.intersect(o, d, 1e-9, f64::INFINITY).unwrap();
+//! let out = cloak
+//!     .transport(o + d * t, d, &mut |chord: &Chord| {
+//!         // intersect chord.start → chord.end with the scene; Some(fraction) on a hit
+//!         let _ = chord;
+//!         None
+//!     })
+//!     .unwrap();
+//! assert_eq!(out.status, Status::Exited);
+//! assert!((out.direction - d).length() < 1e-9); // the cloak is invisible
+//!
+//! // CLI: the §5 JSON
+//! let json = serde_json::to_string(&trace(&[cloak], o, d).unwrap()).unwrap();
+//! assert!(json.starts_with(r#"{"events":[{"kind":"enter","object":"cloak""#));
+//! ```
 
 #![deny(unsafe_code)]
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN, which must be rejected too.
