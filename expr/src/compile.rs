@@ -20,7 +20,7 @@
 use std::collections::HashMap;
 
 use crate::dual::Scalar;
-use crate::tape::{Inst, Op, Output, Reg, Tape};
+use crate::tape::{FIRST_REG, Inst, Op, Output, Reg, Tape};
 
 /// A node index; operands always have smaller indices than their users.
 pub(crate) type Id = u32;
@@ -344,104 +344,140 @@ impl Builder {
             }
         }
         // the nodes that become instructions, in order, and each one's last reader
-        let order: Vec<usize> = (0..nodes.len()).filter(|&id| live[id]).collect();
-        let mut last_use = vec![usize::MAX; nodes.len()];
-        for (i, &id) in order.iter().enumerate() {
-            match nodes[id] {
-                Node::Un(_, a) => last_use[a as usize] = i,
-                Node::Bin(_, a, b) => {
-                    last_use[a as usize] = i;
-                    last_use[b as usize] = i;
-                }
-                Node::Var(_) | Node::Const(_) => {}
-            }
+        // variables are operands `VAR_REGS[i]`, read from the point itself,
+        // and become an instruction only when the whole expression is one
+        let root_is_var = matches!(nodes[root as usize], Node::Var(_));
+        let order: Vec<usize> = (0..nodes.len())
+            .filter(|&id| live[id] && (root_is_var || !matches!(nodes[id], Node::Var(_))))
+            .collect();
+        // schedule by depth (longest path from the variables), so independent
+        // operations sit next to each other and overlap in the CPU: the tape's
+        // registers live in memory, and a chain of dependent instructions costs
+        // a store-to-load round trip each; fall back to parse order if that
+        // would need many more registers
+        let mut depth = vec![0u32; nodes.len()];
+        for &id in &order {
+            depth[id] = 1 + match nodes[id] {
+                Node::Un(_, a) => depth[a as usize],
+                Node::Bin(_, a, b) => depth[a as usize].max(depth[b as usize]),
+                Node::Var(_) | Node::Const(_) => 0,
+            };
         }
+        let mut by_depth = order.clone();
+        by_depth.sort_by_key(|&id| (depth[id], id));
+        let emit = |order: &[usize]| -> Result<Tape, String> {
+            let mut last_use = vec![usize::MAX; nodes.len()];
+            for (i, &id) in order.iter().enumerate() {
+                match nodes[id] {
+                    Node::Un(_, a) => last_use[a as usize] = i,
+                    Node::Bin(_, a, b) => {
+                        last_use[a as usize] = i;
+                        last_use[b as usize] = i;
+                    }
+                    Node::Var(_) | Node::Const(_) => {}
+                }
+            }
 
-        let mut reg_of = vec![Reg::MAX; nodes.len()];
-        let mut free: Vec<Reg> = Vec::new();
-        let mut n_regs: usize = 0;
-        let mut insts = Vec::with_capacity(order.len());
-        for (i, &id) in order.iter().enumerate() {
-            let r = |o: Id| reg_of[o as usize];
-            let op = match nodes[id] {
-                Node::Const(bits) => Op::Const(f64::from_bits(bits)),
-                Node::Un(u, a) => {
-                    let a = r(a);
-                    match u {
-                        Un::Neg => Op::Neg(a),
-                        Un::Sqrt => Op::Sqrt(a),
-                        Un::Exp => Op::Exp(a),
-                        Un::Ln => Op::Ln(a),
-                        Un::Log10 => Op::Log10(a),
-                        Un::Sin => Op::Sin(a),
-                        Un::Cos => Op::Cos(a),
-                        Un::Tan => Op::Tan(a),
-                        Un::Asin => Op::Asin(a),
-                        Un::Acos => Op::Acos(a),
-                        Un::Atan => Op::Atan(a),
-                        Un::Sinh => Op::Sinh(a),
-                        Un::Cosh => Op::Cosh(a),
-                        Un::Tanh => Op::Tanh(a),
-                        Un::Abs => Op::Abs(a),
-                        Un::Square => Op::Square(a),
-                        Un::Recip => Op::Recip(a),
-                        Un::PowI(n) => Op::PowI(a, n),
-                        Un::PowC(c) => Op::PowC(a, f64::from_bits(c)),
+            let mut reg_of = vec![Reg::MAX; nodes.len()];
+            if !root_is_var {
+                for (id, n) in nodes.iter().enumerate() {
+                    if let Node::Var(i) = n {
+                        reg_of[id] = Reg::from(*i);
                     }
                 }
-                Node::Bin(b, x, y) => match (b, constant(x), constant(y)) {
-                    (Bin::Add, Some(c), None) => Op::AddC(r(y), c),
-                    (Bin::Add, None, Some(c)) => Op::AddC(r(x), c),
-                    (Bin::Sub, Some(c), None) => Op::RSubC(c, r(y)),
-                    // a - c = a + (-c) exactly
-                    (Bin::Sub, None, Some(c)) => Op::AddC(r(x), -c),
-                    (Bin::Mul, Some(c), None) => Op::MulC(r(y), c),
-                    (Bin::Mul, None, Some(c)) => Op::MulC(r(x), c),
-                    (Bin::Div, Some(c), None) => Op::RDivC(c, r(y)),
-                    (Bin::Div, None, Some(c)) => Op::DivC(r(x), c),
-                    (Bin::Add, ..) => Op::Add(r(x), r(y)),
-                    (Bin::Sub, ..) => Op::Sub(r(x), r(y)),
-                    (Bin::Mul, ..) => Op::Mul(r(x), r(y)),
-                    (Bin::Div, ..) => Op::Div(r(x), r(y)),
-                    (Bin::Pow, ..) => Op::Pow(r(x), r(y)),
-                    (Bin::Atan2, ..) => Op::Atan2(r(x), r(y)),
-                    (Bin::Min, ..) => Op::Min(r(x), r(y)),
-                    (Bin::Max, ..) => Op::Max(r(x), r(y)),
-                    (Bin::Hypot, ..) => Op::Hypot(r(x), r(y)),
-                },
-                Node::Var(i) => Op::Var(i),
-            };
-            // operands read for the last time free their registers
-            let mut operands = match nodes[id] {
-                Node::Un(_, a) => [Some(a), None],
-                Node::Bin(_, a, b) if a == b => [Some(a), None],
-                Node::Bin(_, a, b) => [Some(a), Some(b)],
-                Node::Var(_) | Node::Const(_) => [None, None],
-            };
-            for o in operands.iter_mut().flatten() {
-                let reg = reg_of[*o as usize];
-                if last_use[*o as usize] == i && reg != Reg::MAX {
-                    free.push(reg);
-                }
             }
-            let dst = match free.pop() {
-                Some(reg) => reg,
-                None => {
-                    let reg = Reg::try_from(n_regs)
-                        .ok()
-                        .filter(|&reg| reg != Reg::MAX)
-                        .ok_or_else(|| "expression too large to compile".to_string())?;
-                    n_regs += 1;
-                    reg
+            let mut free: Vec<Reg> = Vec::new();
+            let mut n_regs: usize = FIRST_REG;
+            let mut insts = Vec::with_capacity(order.len());
+            for (i, &id) in order.iter().enumerate() {
+                let r = |o: Id| reg_of[o as usize];
+                let op = match nodes[id] {
+                    Node::Const(bits) => Op::Const(f64::from_bits(bits)),
+                    Node::Un(u, a) => {
+                        let a = r(a);
+                        match u {
+                            Un::Neg => Op::Neg(a),
+                            Un::Sqrt => Op::Sqrt(a),
+                            Un::Exp => Op::Exp(a),
+                            Un::Ln => Op::Ln(a),
+                            Un::Log10 => Op::Log10(a),
+                            Un::Sin => Op::Sin(a),
+                            Un::Cos => Op::Cos(a),
+                            Un::Tan => Op::Tan(a),
+                            Un::Asin => Op::Asin(a),
+                            Un::Acos => Op::Acos(a),
+                            Un::Atan => Op::Atan(a),
+                            Un::Sinh => Op::Sinh(a),
+                            Un::Cosh => Op::Cosh(a),
+                            Un::Tanh => Op::Tanh(a),
+                            Un::Abs => Op::Abs(a),
+                            Un::Square => Op::Square(a),
+                            Un::Recip => Op::Recip(a),
+                            Un::PowI(n) => Op::PowI(a, n),
+                            Un::PowC(c) => Op::PowC(a, f64::from_bits(c)),
+                        }
+                    }
+                    Node::Bin(b, x, y) => match (b, constant(x), constant(y)) {
+                        (Bin::Add, Some(c), None) => Op::AddC(r(y), c),
+                        (Bin::Add, None, Some(c)) => Op::AddC(r(x), c),
+                        (Bin::Sub, Some(c), None) => Op::RSubC(c, r(y)),
+                        // a - c = a + (-c) exactly
+                        (Bin::Sub, None, Some(c)) => Op::AddC(r(x), -c),
+                        (Bin::Mul, Some(c), None) => Op::MulC(r(y), c),
+                        (Bin::Mul, None, Some(c)) => Op::MulC(r(x), c),
+                        (Bin::Div, Some(c), None) => Op::RDivC(c, r(y)),
+                        (Bin::Div, None, Some(c)) => Op::DivC(r(x), c),
+                        (Bin::Add, ..) => Op::Add(r(x), r(y)),
+                        (Bin::Sub, ..) => Op::Sub(r(x), r(y)),
+                        (Bin::Mul, ..) => Op::Mul(r(x), r(y)),
+                        (Bin::Div, ..) => Op::Div(r(x), r(y)),
+                        (Bin::Pow, ..) => Op::Pow(r(x), r(y)),
+                        (Bin::Atan2, ..) => Op::Atan2(r(x), r(y)),
+                        (Bin::Min, ..) => Op::Min(r(x), r(y)),
+                        (Bin::Max, ..) => Op::Max(r(x), r(y)),
+                        (Bin::Hypot, ..) => Op::Hypot(r(x), r(y)),
+                    },
+                    Node::Var(i) => Op::Var(i),
+                };
+                // operands read for the last time free their registers
+                let mut operands = match nodes[id] {
+                    Node::Un(_, a) => [Some(a), None],
+                    Node::Bin(_, a, b) if a == b => [Some(a), None],
+                    Node::Bin(_, a, b) => [Some(a), Some(b)],
+                    Node::Var(_) | Node::Const(_) => [None, None],
+                };
+                for o in operands.iter_mut().flatten() {
+                    let reg = reg_of[*o as usize];
+                    if last_use[*o as usize] == i
+                        && reg != Reg::MAX
+                        && usize::from(reg) >= FIRST_REG
+                    {
+                        free.push(reg);
+                    }
                 }
-            };
-            reg_of[id] = dst;
-            insts.push(Inst { dst, op });
+                let dst = match free.pop() {
+                    Some(reg) => reg,
+                    None => {
+                        let reg = Reg::try_from(n_regs)
+                            .ok()
+                            .filter(|&reg| reg != Reg::MAX)
+                            .ok_or_else(|| "expression too large to compile".to_string())?;
+                        n_regs += 1;
+                        reg
+                    }
+                };
+                reg_of[id] = dst;
+                insts.push(Inst { dst, op });
+            }
+            Ok(Tape {
+                insts: insts.into_boxed_slice(),
+                n_regs,
+                out: Output::Reg(reg_of[root as usize]),
+            })
+        };
+        match emit(&by_depth)? {
+            t if t.n_regs <= 32 => Ok(t),
+            _ => emit(&order),
         }
-        Ok(Tape {
-            insts: insts.into_boxed_slice(),
-            n_regs,
-            out: Output::Reg(reg_of[root as usize]),
-        })
     }
 }

@@ -38,13 +38,16 @@
 //!
 //! # Compilation
 //! The parser builds a hash-consed DAG (shared subexpressions are computed
-//! once), folds constants and simplifies while it reads (see the `compile`
-//! module: `x^2` becomes one multiply, integer powers `powi`, `x^0.5` `sqrt`),
-//! then allocates registers and emits a flat tape of `Copy` instructions with
-//! constants as immediates. Evaluation is one `match` per instruction over a
-//! stack register file: no allocation, no hashing, no dynamic dispatch.
-//! `crate::tape` documents the details.
-//!
+//! once), folds constants and simplifies while it reads (`x^2` becomes one
+//! multiply, other integer powers `powi`, `x^0.5` `sqrt`; nothing that could
+//! change a value, so `x*0` stays). The compiler then orders the operations by
+//! depth, so independent ones sit together and overlap in the CPU, allocates
+//! registers with reuse, and emits a flat tape of `Copy` instructions with
+//! constants as immediates and x, y, z as direct operands. Evaluation is one
+//! `match` per instruction over a stack register file: no allocation, no
+//! hashing, no dynamic dispatch, no tree walking. `BENCHMARKS.md` gives the
+//! cost against hand-written Rust.
+
 //! # Why not a parsing crate
 //! `exmex` (the obvious candidate: parsing plus symbolic `partial`) was
 //! considered and not used. Its `FlatEx` orders variables alphabetically by

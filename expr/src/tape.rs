@@ -1,11 +1,12 @@
 //! The compiled tape: a straight-line register program run over any [`Scalar`].
 //!
-//! Each [`Inst`] reads its operand registers and then writes `dst`, so `dst`
-//! may reuse an operand's register. The variables are loaded by `Var`
-//! instructions, inside the loop, through the same store as every other
-//! result: written before the loop, the compiler merged their constant
-//! gradient lanes into stores that straddled the 16-byte lane pairs the tape
-//! loads, and every such load missed store-to-load forwarding. Constants
+//! Each [`Inst`] reads its operands and then writes register `dst`, so `dst`
+//! may reuse an operand's register. Operands 0, 1, 2 are the variables x, y,
+//! z: they are built from the point where they are read, never stored. (Stored
+//! in the register file before the loop, their constant gradient lanes were
+//! merged by the compiler into stores that straddled the 16-byte lane pairs
+//! the tape loads, and every such load missed store-to-load forwarding;
+//! loading them with instructions cost three dispatches.) Constants
 //! are immediates inside the instructions (`AddC`, `MulC`, …), so a constant
 //! never costs a dual-number register. Evaluation uses a stack array sized to
 //! the tape's register count and allocates nothing (tapes needing more than
@@ -17,13 +18,16 @@ use crate::dual::Scalar;
 /// Register index.
 pub(crate) type Reg = u16;
 
+/// Operands below this are the variables x, y, z; registers start here.
+pub(crate) const FIRST_REG: usize = 3;
+
 /// The largest register file kept on the stack.
 pub(crate) const MAX_STACK_REGS: usize = 64;
 
 /// One tape operation; `Reg` fields are operand registers, `f64` fields immediates.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Op {
-    /// Load variable 0 (x), 1 (y) or 2 (z).
+    /// Load variable 0 (x), 1 (y) or 2 (z): only when the expression is one variable.
     Var(u8),
     /// Load a constant (only for constant operands of two-argument functions).
     Const(f64),
@@ -122,42 +126,46 @@ impl Tape {
     #[inline(always)]
     fn exec<T: Scalar>(&self, regs: &mut [T], var: impl Fn(usize) -> T, out: usize) -> T {
         for inst in self.insts.iter() {
+            let ld = |a: Reg| {
+                let a = usize::from(a);
+                if a < FIRST_REG { var(a) } else { regs[a] }
+            };
             let v = match inst.op {
                 Op::Var(i) => var(usize::from(i)),
                 Op::Const(c) => T::constant(c),
-                Op::Add(a, b) => regs[a as usize] + regs[b as usize],
-                Op::Sub(a, b) => regs[a as usize] - regs[b as usize],
-                Op::Mul(a, b) => regs[a as usize] * regs[b as usize],
-                Op::Div(a, b) => regs[a as usize] / regs[b as usize],
-                Op::AddC(a, c) => regs[a as usize] + c,
-                Op::RSubC(c, a) => regs[a as usize].rsub(c),
-                Op::MulC(a, c) => regs[a as usize] * c,
-                Op::DivC(a, c) => regs[a as usize] / c,
-                Op::RDivC(c, a) => regs[a as usize].rdiv(c),
-                Op::Neg(a) => -regs[a as usize],
-                Op::Square(a) => regs[a as usize].square(),
-                Op::Recip(a) => regs[a as usize].recip(),
-                Op::PowI(a, n) => regs[a as usize].powi(n),
-                Op::PowC(a, c) => regs[a as usize].powf(c),
-                Op::Pow(a, b) => regs[a as usize].pow(regs[b as usize]),
-                Op::Sqrt(a) => regs[a as usize].sqrt(),
-                Op::Exp(a) => regs[a as usize].exp(),
-                Op::Ln(a) => regs[a as usize].ln(),
-                Op::Log10(a) => regs[a as usize].log10(),
-                Op::Sin(a) => regs[a as usize].sin(),
-                Op::Cos(a) => regs[a as usize].cos(),
-                Op::Tan(a) => regs[a as usize].tan(),
-                Op::Asin(a) => regs[a as usize].asin(),
-                Op::Acos(a) => regs[a as usize].acos(),
-                Op::Atan(a) => regs[a as usize].atan(),
-                Op::Sinh(a) => regs[a as usize].sinh(),
-                Op::Cosh(a) => regs[a as usize].cosh(),
-                Op::Tanh(a) => regs[a as usize].tanh(),
-                Op::Abs(a) => regs[a as usize].abs(),
-                Op::Atan2(a, b) => regs[a as usize].atan2(regs[b as usize]),
-                Op::Min(a, b) => regs[a as usize].min(regs[b as usize]),
-                Op::Max(a, b) => regs[a as usize].max(regs[b as usize]),
-                Op::Hypot(a, b) => regs[a as usize].hypot(regs[b as usize]),
+                Op::Add(a, b) => ld(a) + ld(b),
+                Op::Sub(a, b) => ld(a) - ld(b),
+                Op::Mul(a, b) => ld(a) * ld(b),
+                Op::Div(a, b) => ld(a) / ld(b),
+                Op::AddC(a, c) => ld(a) + c,
+                Op::RSubC(c, a) => ld(a).rsub(c),
+                Op::MulC(a, c) => ld(a) * c,
+                Op::DivC(a, c) => ld(a) / c,
+                Op::RDivC(c, a) => ld(a).rdiv(c),
+                Op::Neg(a) => -ld(a),
+                Op::Square(a) => ld(a).square(),
+                Op::Recip(a) => ld(a).recip(),
+                Op::PowI(a, n) => ld(a).powi(n),
+                Op::PowC(a, c) => ld(a).powf(c),
+                Op::Pow(a, b) => ld(a).pow(ld(b)),
+                Op::Sqrt(a) => ld(a).sqrt(),
+                Op::Exp(a) => ld(a).exp(),
+                Op::Ln(a) => ld(a).ln(),
+                Op::Log10(a) => ld(a).log10(),
+                Op::Sin(a) => ld(a).sin(),
+                Op::Cos(a) => ld(a).cos(),
+                Op::Tan(a) => ld(a).tan(),
+                Op::Asin(a) => ld(a).asin(),
+                Op::Acos(a) => ld(a).acos(),
+                Op::Atan(a) => ld(a).atan(),
+                Op::Sinh(a) => ld(a).sinh(),
+                Op::Cosh(a) => ld(a).cosh(),
+                Op::Tanh(a) => ld(a).tanh(),
+                Op::Abs(a) => ld(a).abs(),
+                Op::Atan2(a, b) => ld(a).atan2(ld(b)),
+                Op::Min(a, b) => ld(a).min(ld(b)),
+                Op::Max(a, b) => ld(a).max(ld(b)),
+                Op::Hypot(a, b) => ld(a).hypot(ld(b)),
             };
             regs[inst.dst as usize] = v;
         }

@@ -486,7 +486,7 @@ fn constants_fold() {
         assert!(parse(src).eval(DVec3::splat(f64::INFINITY)).is_nan());
     }
     assert!(!parse("x").is_constant());
-    assert_eq!(parse("x").tape_len(), 1, "just the load of x");
+    assert_eq!(parse("x").tape_len(), 1, "a bare variable is one load");
     assert_eq!(
         parse("z").eval_grad(DVec3::new(1.0, 2.0, 3.0)),
         (3.0, DVec3::Z)
@@ -497,7 +497,7 @@ fn constants_fold() {
     assert_eq!(e.eval(DVec3::X), 10.0);
 }
 
-/// The compiled operations of `src`, without the variable loads.
+/// The compiled operations of `src`, without variable loads (only a bare variable has one).
 fn ops(src: &str) -> Vec<Op> {
     parse(src)
         .tape
@@ -512,8 +512,8 @@ fn ops(src: &str) -> Vec<Op> {
 fn integer_powers_compile_to_multiplies() {
     assert_eq!(ops("x^2"), vec![Op::Square(0)]);
     assert_eq!(ops("x*x"), vec![Op::Square(0)]);
-    assert_eq!(ops("pow(y, 2)"), vec![Op::Square(0)]);
-    assert_eq!(ops("z^3"), vec![Op::PowI(0, 3)]);
+    assert_eq!(ops("pow(y, 2)"), vec![Op::Square(1)]);
+    assert_eq!(ops("z^3"), vec![Op::PowI(2, 3)]);
     assert_eq!(ops("x^-1"), vec![Op::Recip(0)]);
     assert_eq!(ops("x^0.5"), vec![Op::Sqrt(0)]);
     assert_eq!(ops("x^1"), vec![]);
@@ -548,7 +548,7 @@ fn r_is_shared_and_even_powers_skip_the_root() {
     // r^2 is x²+y²+z²: three squares and two adds, no sqrt, smooth at 0
     let e = parse("r^2");
     assert_eq!(ops("r^2").len(), 5);
-    assert_eq!(e.tape_len(), 8, "with the loads of x, y, z");
+    assert_eq!(e.tape_len(), 5, "variables are operands, not loads");
     assert!(!ops("r^2").iter().any(|op| matches!(op, Op::Sqrt(_))));
     let (v, g, h) = e.eval_hessian(DVec3::ZERO);
     assert_eq!((v, g), (0.0, DVec3::ZERO));
@@ -711,4 +711,12 @@ proptest! {
             prop_assert!(column >= 1 && column <= s.chars().count() + 1);
         }
     }
+}
+
+#[test]
+fn independent_operations_are_scheduled_first() {
+    // the three squares do not depend on each other; they come before the chain
+    let o = ops("sqrt(2 - x^2 - y^2 - z^2)");
+    assert!(o[..3].iter().all(|op| matches!(op, Op::Square(_))), "{o:?}");
+    assert!(matches!(o[6], Op::Sqrt(_)), "{o:?}");
 }
