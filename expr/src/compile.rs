@@ -12,7 +12,8 @@
 //!   other integers → `powi` (repeated multiplication), ½ → `sqrt`, −1 → reciprocal,
 //!   anything else → `powf` with an immediate exponent; `e^b` → `exp(b)`;
 //! - `r^(2k)` → `(x²+y²+z²)^k`, so `r^2` costs no square root and is smooth at 0;
-//! - operands of `+` and `*` are put in a canonical order so `x*y` and `y*x` share.
+//! - operands of `+` and `*` are put in a canonical order so `x*y` and `y*x` share;
+//! - at emission, `a ± b²` becomes one instruction that squares `b` itself.
 //!
 //! Nothing that could change a result's value is done: `x*0` and `x-x` are
 //! left alone, because they are NaN where `x` is.
@@ -71,6 +72,19 @@ enum Node {
     Const(u64),
     Un(Un, Id),
     Bin(Bin, Id, Id),
+}
+
+/// An instruction that squares one operand inside it.
+#[derive(Debug, Clone, Copy)]
+enum Fused {
+    /// `a + b²`.
+    AddSq(Id, Id),
+    /// `a - b²`.
+    SubSq(Id, Id),
+    /// `c - b²`.
+    CSubSq(f64, Id),
+    /// `b² + c`.
+    SqAddC(Id, f64),
 }
 
 /// The largest integer exponent compiled to `powi`.
@@ -324,23 +338,60 @@ impl Builder {
         // arithmetic takes a constant operand as an immediate
         let inlines = |op: Bin| matches!(op, Bin::Add | Bin::Sub | Bin::Mul | Bin::Div);
 
+        // `a ± b²` reads b and squares it inside the instruction (the same
+        // two roundings as two instructions, one dispatch and one store fewer)
+        let square_of = |id: Id| match nodes[id as usize] {
+            Node::Un(Un::Square, b) => Some(b),
+            _ => None,
+        };
+        let fused = |id: usize| -> Option<Fused> {
+            match nodes[id] {
+                Node::Bin(Bin::Sub, a, s) => {
+                    let b = square_of(s)?;
+                    Some(match constant(a) {
+                        Some(c) => Fused::CSubSq(c, b),
+                        None => Fused::SubSq(a, b),
+                    })
+                }
+                Node::Bin(Bin::Add, a, s) => {
+                    let (other, b) = match square_of(s) {
+                        Some(b) => (a, b),
+                        None => (s, square_of(a)?),
+                    };
+                    Some(match constant(other) {
+                        Some(c) => Fused::SqAddC(b, c),
+                        None => Fused::AddSq(other, b),
+                    })
+                }
+                _ => None,
+            }
+        };
+        // the nodes an instruction reads from registers
+        let reads = |id: usize| -> [Option<Id>; 2] {
+            if let Some(f) = fused(id) {
+                return match f {
+                    Fused::AddSq(a, b) | Fused::SubSq(a, b) => [Some(a), Some(b)],
+                    Fused::CSubSq(_, b) | Fused::SqAddC(b, _) => [Some(b), None],
+                };
+            }
+            match nodes[id] {
+                Node::Un(_, a) => [Some(a), None],
+                Node::Bin(op, a, b) => {
+                    let reg = |o: Id| (!(inlines(op) && constant(o).is_some())).then_some(o);
+                    [reg(a), reg(b)]
+                }
+                Node::Var(_) | Node::Const(_) => [None, None],
+            }
+        };
+
         // mark what the root needs; operands precede users, so one backward sweep
         let mut live = vec![false; nodes.len()];
         live[root as usize] = true;
         for id in (0..nodes.len()).rev() {
-            if !live[id] {
-                continue;
-            }
-            match nodes[id] {
-                Node::Un(_, a) => live[a as usize] = true,
-                Node::Bin(op, a, b) => {
-                    for o in [a, b] {
-                        if !(inlines(op) && constant(o).is_some()) {
-                            live[o as usize] = true;
-                        }
-                    }
+            if live[id] {
+                for o in reads(id).into_iter().flatten() {
+                    live[o as usize] = true;
                 }
-                Node::Var(_) | Node::Const(_) => {}
             }
         }
         // the nodes that become instructions, in order, and each one's last reader
@@ -357,24 +408,20 @@ impl Builder {
         // would need many more registers
         let mut depth = vec![0u32; nodes.len()];
         for &id in &order {
-            depth[id] = 1 + match nodes[id] {
-                Node::Un(_, a) => depth[a as usize],
-                Node::Bin(_, a, b) => depth[a as usize].max(depth[b as usize]),
-                Node::Var(_) | Node::Const(_) => 0,
-            };
+            depth[id] = 1 + reads(id)
+                .into_iter()
+                .flatten()
+                .map(|o| depth[o as usize])
+                .max()
+                .unwrap_or(0);
         }
         let mut by_depth = order.clone();
         by_depth.sort_by_key(|&id| (depth[id], id));
         let emit = |order: &[usize]| -> Result<Tape, String> {
             let mut last_use = vec![usize::MAX; nodes.len()];
             for (i, &id) in order.iter().enumerate() {
-                match nodes[id] {
-                    Node::Un(_, a) => last_use[a as usize] = i,
-                    Node::Bin(_, a, b) => {
-                        last_use[a as usize] = i;
-                        last_use[b as usize] = i;
-                    }
-                    Node::Var(_) | Node::Const(_) => {}
+                for o in reads(id).into_iter().flatten() {
+                    last_use[o as usize] = i;
                 }
             }
 
@@ -391,62 +438,66 @@ impl Builder {
             let mut insts = Vec::with_capacity(order.len());
             for (i, &id) in order.iter().enumerate() {
                 let r = |o: Id| reg_of[o as usize];
-                let op = match nodes[id] {
-                    Node::Const(bits) => Op::Const(f64::from_bits(bits)),
-                    Node::Un(u, a) => {
-                        let a = r(a);
-                        match u {
-                            Un::Neg => Op::Neg(a),
-                            Un::Sqrt => Op::Sqrt(a),
-                            Un::Exp => Op::Exp(a),
-                            Un::Ln => Op::Ln(a),
-                            Un::Log10 => Op::Log10(a),
-                            Un::Sin => Op::Sin(a),
-                            Un::Cos => Op::Cos(a),
-                            Un::Tan => Op::Tan(a),
-                            Un::Asin => Op::Asin(a),
-                            Un::Acos => Op::Acos(a),
-                            Un::Atan => Op::Atan(a),
-                            Un::Sinh => Op::Sinh(a),
-                            Un::Cosh => Op::Cosh(a),
-                            Un::Tanh => Op::Tanh(a),
-                            Un::Abs => Op::Abs(a),
-                            Un::Square => Op::Square(a),
-                            Un::Recip => Op::Recip(a),
-                            Un::PowI(n) => Op::PowI(a, n),
-                            Un::PowC(c) => Op::PowC(a, f64::from_bits(c)),
+                let op = match (fused(id), nodes[id]) {
+                    (Some(Fused::AddSq(a, b)), _) => Op::AddSq(r(a), r(b)),
+                    (Some(Fused::SubSq(a, b)), _) => Op::SubSq(r(a), r(b)),
+                    (Some(Fused::CSubSq(c, b)), _) => Op::CSubSq(c, r(b)),
+                    (Some(Fused::SqAddC(b, c)), _) => Op::SqAddC(r(b), c),
+                    (None, n) => match n {
+                        Node::Const(bits) => Op::Const(f64::from_bits(bits)),
+                        Node::Un(u, a) => {
+                            let a = r(a);
+                            match u {
+                                Un::Neg => Op::Neg(a),
+                                Un::Sqrt => Op::Sqrt(a),
+                                Un::Exp => Op::Exp(a),
+                                Un::Ln => Op::Ln(a),
+                                Un::Log10 => Op::Log10(a),
+                                Un::Sin => Op::Sin(a),
+                                Un::Cos => Op::Cos(a),
+                                Un::Tan => Op::Tan(a),
+                                Un::Asin => Op::Asin(a),
+                                Un::Acos => Op::Acos(a),
+                                Un::Atan => Op::Atan(a),
+                                Un::Sinh => Op::Sinh(a),
+                                Un::Cosh => Op::Cosh(a),
+                                Un::Tanh => Op::Tanh(a),
+                                Un::Abs => Op::Abs(a),
+                                Un::Square => Op::Square(a),
+                                Un::Recip => Op::Recip(a),
+                                Un::PowI(n) => Op::PowI(a, n),
+                                Un::PowC(c) => Op::PowC(a, f64::from_bits(c)),
+                            }
                         }
-                    }
-                    Node::Bin(b, x, y) => match (b, constant(x), constant(y)) {
-                        (Bin::Add, Some(c), None) => Op::AddC(r(y), c),
-                        (Bin::Add, None, Some(c)) => Op::AddC(r(x), c),
-                        (Bin::Sub, Some(c), None) => Op::RSubC(c, r(y)),
-                        // a - c = a + (-c) exactly
-                        (Bin::Sub, None, Some(c)) => Op::AddC(r(x), -c),
-                        (Bin::Mul, Some(c), None) => Op::MulC(r(y), c),
-                        (Bin::Mul, None, Some(c)) => Op::MulC(r(x), c),
-                        (Bin::Div, Some(c), None) => Op::RDivC(c, r(y)),
-                        (Bin::Div, None, Some(c)) => Op::DivC(r(x), c),
-                        (Bin::Add, ..) => Op::Add(r(x), r(y)),
-                        (Bin::Sub, ..) => Op::Sub(r(x), r(y)),
-                        (Bin::Mul, ..) => Op::Mul(r(x), r(y)),
-                        (Bin::Div, ..) => Op::Div(r(x), r(y)),
-                        (Bin::Pow, ..) => Op::Pow(r(x), r(y)),
-                        (Bin::Atan2, ..) => Op::Atan2(r(x), r(y)),
-                        (Bin::Min, ..) => Op::Min(r(x), r(y)),
-                        (Bin::Max, ..) => Op::Max(r(x), r(y)),
-                        (Bin::Hypot, ..) => Op::Hypot(r(x), r(y)),
+                        Node::Bin(b, x, y) => match (b, constant(x), constant(y)) {
+                            (Bin::Add, Some(c), None) => Op::AddC(r(y), c),
+                            (Bin::Add, None, Some(c)) => Op::AddC(r(x), c),
+                            (Bin::Sub, Some(c), None) => Op::RSubC(c, r(y)),
+                            // a - c = a + (-c) exactly
+                            (Bin::Sub, None, Some(c)) => Op::AddC(r(x), -c),
+                            (Bin::Mul, Some(c), None) => Op::MulC(r(y), c),
+                            (Bin::Mul, None, Some(c)) => Op::MulC(r(x), c),
+                            (Bin::Div, Some(c), None) => Op::RDivC(c, r(y)),
+                            (Bin::Div, None, Some(c)) => Op::DivC(r(x), c),
+                            (Bin::Add, ..) => Op::Add(r(x), r(y)),
+                            (Bin::Sub, ..) => Op::Sub(r(x), r(y)),
+                            (Bin::Mul, ..) => Op::Mul(r(x), r(y)),
+                            (Bin::Div, ..) => Op::Div(r(x), r(y)),
+                            (Bin::Pow, ..) => Op::Pow(r(x), r(y)),
+                            (Bin::Atan2, ..) => Op::Atan2(r(x), r(y)),
+                            (Bin::Min, ..) => Op::Min(r(x), r(y)),
+                            (Bin::Max, ..) => Op::Max(r(x), r(y)),
+                            (Bin::Hypot, ..) => Op::Hypot(r(x), r(y)),
+                        },
+                        Node::Var(i) => Op::Var(i),
                     },
-                    Node::Var(i) => Op::Var(i),
                 };
                 // operands read for the last time free their registers
-                let mut operands = match nodes[id] {
-                    Node::Un(_, a) => [Some(a), None],
-                    Node::Bin(_, a, b) if a == b => [Some(a), None],
-                    Node::Bin(_, a, b) => [Some(a), Some(b)],
-                    Node::Var(_) | Node::Const(_) => [None, None],
-                };
-                for o in operands.iter_mut().flatten() {
+                let mut operands = reads(id);
+                if operands[0] == operands[1] {
+                    operands[1] = None;
+                }
+                for o in operands.iter().flatten() {
                     let reg = reg_of[*o as usize];
                     if last_use[*o as usize] == i
                         && reg != Reg::MAX

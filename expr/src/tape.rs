@@ -45,6 +45,14 @@ pub(crate) enum Op {
     DivC(Reg, f64),
     /// `c / a`.
     RDivC(f64, Reg),
+    /// `a + b²`.
+    AddSq(Reg, Reg),
+    /// `a - b²`.
+    SubSq(Reg, Reg),
+    /// `c - b²`.
+    CSubSq(f64, Reg),
+    /// `b² + c`.
+    SqAddC(Reg, f64),
     Neg(Reg),
     Square(Reg),
     Recip(Reg),
@@ -142,6 +150,10 @@ impl Tape {
                 Op::MulC(a, c) => ld(a) * c,
                 Op::DivC(a, c) => ld(a) / c,
                 Op::RDivC(c, a) => ld(a).rdiv(c),
+                Op::AddSq(a, b) => ld(a) + ld(b).square(),
+                Op::SubSq(a, b) => ld(a) - ld(b).square(),
+                Op::CSubSq(c, b) => ld(b).square().rsub(c),
+                Op::SqAddC(b, c) => ld(b).square() + c,
                 Op::Neg(a) => -ld(a),
                 Op::Square(a) => ld(a).square(),
                 Op::Recip(a) => ld(a).recip(),

@@ -520,19 +520,30 @@ fn integer_powers_compile_to_multiplies() {
     assert!(parse("x^0").is_constant());
     assert_eq!(ops("x^1.5"), vec![Op::PowC(0, 1.5)]);
     assert_eq!(ops("e^x"), vec![Op::Exp(0)]);
-    // no powf anywhere in the Luneburg index
+    // the Luneburg index: (((2 - x²) - y²) - z²), squares fused, then one sqrt
     let lun = ops("sqrt(2 - x^2 - y^2 - z^2)");
-    assert_eq!(lun.len(), 7, "{lun:?}");
+    assert_eq!(
+        lun,
+        vec![
+            Op::CSubSq(2.0, 0),
+            Op::SubSq(3, 1),
+            Op::SubSq(3, 2),
+            Op::Sqrt(3)
+        ]
+    );
     assert!(
         lun.iter()
             .all(|op| !matches!(op, Op::Pow(..) | Op::PowC(..) | Op::PowI(..)))
     );
     // the constant 2 is an immediate, not a register
-    assert!(
-        lun.iter()
-            .any(|op| matches!(op, Op::RSubC(c, _) if *c == 2.0))
-    );
     assert!(!lun.iter().any(|op| matches!(op, Op::Const(_))));
+    // a square used twice is fused into both users (a multiply is cheaper
+    // than a register round trip), and each result is the same as unfused
+    assert_eq!(ops("x^2 + y - x^2"), vec![Op::AddSq(1, 0), Op::SubSq(3, 0)]);
+    assert_eq!(
+        parse("x^2 + y - x^2").eval(DVec3::new(0.1, 0.3, 0.0)),
+        (0.3 + 0.1 * 0.1) - 0.1 * 0.1
+    );
     // values agree with powi at negative bases too
     let e = parse("x^3 + x^2 + x^-2");
     let x = -1.7f64;
@@ -547,8 +558,11 @@ fn integer_powers_compile_to_multiplies() {
 fn r_is_shared_and_even_powers_skip_the_root() {
     // r^2 is x²+y²+z²: three squares and two adds, no sqrt, smooth at 0
     let e = parse("r^2");
-    assert_eq!(ops("r^2").len(), 5);
-    assert_eq!(e.tape_len(), 5, "variables are operands, not loads");
+    assert_eq!(
+        ops("r^2"),
+        vec![Op::Square(0), Op::AddSq(3, 1), Op::AddSq(3, 2)]
+    );
+    assert_eq!(e.tape_len(), 3, "variables are operands, not loads");
     assert!(!ops("r^2").iter().any(|op| matches!(op, Op::Sqrt(_))));
     let (v, g, h) = e.eval_hessian(DVec3::ZERO);
     assert_eq!((v, g), (0.0, DVec3::ZERO));
@@ -559,7 +573,7 @@ fn r_is_shared_and_even_powers_skip_the_root() {
         .filter(|op| matches!(op, Op::Sqrt(_)))
         .count();
     assert_eq!(sqrts, 1);
-    assert_eq!(ops("r^4").len(), 6); // (x²+y²+z²)², not sqrt then powi
+    assert_eq!(ops("r^4").len(), 4); // (x²+y²+z²)², not sqrt then powi
     // r has no derivative at the origin: NaN, as documented
     assert!(parse("r").eval_grad(DVec3::ZERO).1.x.is_nan());
     // and common subexpressions are shared in general
@@ -715,8 +729,13 @@ proptest! {
 
 #[test]
 fn independent_operations_are_scheduled_first() {
-    // the three squares do not depend on each other; they come before the chain
-    let o = ops("sqrt(2 - x^2 - y^2 - z^2)");
-    assert!(o[..3].iter().all(|op| matches!(op, Op::Square(_))), "{o:?}");
-    assert!(matches!(o[6], Op::Sqrt(_)), "{o:?}");
+    // sin, cos, exp do not depend on each other; they come before the chain
+    let o = ops("sin(x) * cos(y) + exp(z)");
+    assert!(
+        matches!(
+            o[..],
+            [Op::Sin(0), Op::Cos(1), Op::Exp(2), Op::Mul(..), Op::Add(..)]
+        ),
+        "{o:?}"
+    );
 }
