@@ -2,6 +2,8 @@
 //! side by side in one run (alternating in chunks of 16k rays), on the Killeroo (33k triangles) and the Stanford dragon (871k, if
 //! `../shared/data` is beside the checkout).
 //!
+//! It also compares single rays with 8-wide `rtcIntersect8` packets of neighbouring primary rays.
+//!
 //! `cargo bench --bench embree`. Prints Mrays/s of each path over 5 passes and their ratio
 //! (wrapper / raw); the wrapper should keep ≥ 95 % of raw throughput.
 
@@ -85,6 +87,47 @@ fn compare(label: &str, scene: &Scene, rays: &[Ray]) {
     );
 }
 
+/// Single rays against 8-wide packets of neighbouring primary rays (4×2 pixel blocks).
+fn compare_packets(label: &str, scene: &Scene, side: usize, rays: &[Ray]) {
+    const ROUNDS: usize = 5;
+    // Reorder the row-major grid into 4×2 blocks so that each packet is coherent.
+    let mut blocks = Vec::with_capacity(rays.len());
+    for by in (0..side).step_by(2) {
+        for bx in (0..side).step_by(4) {
+            for y in by..(by + 2).min(side) {
+                for x in bx..(bx + 4).min(side) {
+                    blocks.push(rays[y * side + x]);
+                }
+            }
+        }
+    }
+    let (mut single, mut packet) = (0.0, 0.0);
+    let mut hits = (0, 0);
+    let mut out = [None; 8];
+    for _ in 0..ROUNDS {
+        for chunk in blocks.chunks(1 << 14) {
+            let t = Instant::now();
+            hits.0 += black_box(wrapper_count(scene, black_box(chunk)));
+            single += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            for p in chunk.chunks(8) {
+                scene.intersect8(black_box(p), &mut out).expect("no callbacks here");
+                hits.1 += out[..p.len()].iter().filter(|h| h.is_some()).count();
+            }
+            packet += t.elapsed().as_secs_f64();
+        }
+    }
+    assert_eq!(hits.0, hits.1, "packets and single rays must find the same hits");
+    let n = (ROUNDS * blocks.len()) as f64 / 1e6;
+    println!(
+        "{label:<32} {:>8} rays  single {:6.2} Mrays/s  packet8 {:6.2} Mrays/s  packet8/single {:.3}",
+        blocks.len(),
+        n / single,
+        n / packet,
+        single / packet
+    );
+}
+
 fn bench_mesh(device: &Device, name: &str, path: &Path) {
     let Ok(obj) = metarender::scene::obj::load(path) else {
         println!("{name}: {} not found, skipped", path.display());
@@ -98,6 +141,7 @@ fn bench_mesh(device: &Device, name: &str, path: &Path) {
     let secondary = secondary_rays(&scene, &primary);
     compare(&format!("{name} ({triangles} tris) primary"), &scene, &primary);
     compare(&format!("{name} ({triangles} tris) diffuse"), &scene, &secondary);
+    compare_packets(&format!("{name} ({triangles} tris) primary"), &scene, 1 << 10, &primary);
 }
 
 fn main() {

@@ -393,6 +393,52 @@ impl Scene {
         Ok(r.tfar == f32::NEG_INFINITY)
     }
 
+    /// Closest hits of up to 8 rays traced together as one `rtcIntersect8` packet (for
+    /// coherent rays such as a tile's primary rays); `out[i]` answers `rays[i]`.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    ///
+    /// # Panics
+    /// If `rays` holds more than 8 rays or `out` fewer than `rays`.
+    pub fn intersect8(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+        assert!(rays.len() <= 8 && out.len() >= rays.len(), "at most 8 rays, and room for them");
+        let mut valid = [0i32; 8];
+        let mut rh = sys::RTCRayHit8::default();
+        for (i, r) in rays.iter().enumerate() {
+            valid[i] = -1;
+            let (ray, hit) = (&mut rh.ray, &mut rh.hit);
+            (ray.org_x[i], ray.org_y[i], ray.org_z[i]) = (r.origin.x, r.origin.y, r.origin.z);
+            (ray.dir_x[i], ray.dir_y[i], ray.dir_z[i]) = (r.dir.x, r.dir.y, r.dir.z);
+            (ray.tnear[i], ray.tfar[i], ray.mask[i]) = (r.t_min, r.t_max, u32::MAX);
+            hit.geomID[i] = sys::RTC_INVALID_ID;
+            hit.instID[0][i] = sys::RTC_INVALID_ID;
+        }
+        let mut ctx = QueryCtx::new();
+        let mut args = intersect_args(&mut ctx);
+        args.flags = sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT;
+        // SAFETY: the scene is committed; `valid`, `rh` (32-byte aligned by its type), `args`
+        // and the QueryCtx it points at live for the whole call.
+        unsafe { sys::rtcIntersect8(valid.as_ptr(), self.inner.raw, &mut rh, &mut args) };
+        if let Some(p) = ctx.panic {
+            return Err(QueryError::CallbackPanicked(p));
+        }
+        let h = &rh.hit;
+        for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
+            let inst = h.instID[0][i];
+            *o = (h.geomID[i] != sys::RTC_INVALID_ID).then(|| Hit {
+                t: rh.ray.tfar[i],
+                ng: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]),
+                u: h.u[i],
+                v: h.v[i],
+                prim: h.primID[i],
+                geom: h.geomID[i],
+                inst: (inst != sys::RTC_INVALID_ID).then_some(inst),
+            });
+        }
+        Ok(())
+    }
+
     /// Closest hits of `rays` through raw `rtcIntersect1` calls with no wrapper in between: the
     /// baseline the benchmark compares [`Accel::intersect`] against. Returns how many hit.
     #[doc(hidden)]
