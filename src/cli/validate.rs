@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
+use crate::scene::MediaPolicy;
+
 /// A checked `validate` command line.
 #[derive(Debug, Clone)]
 pub struct ValidateConfig {
@@ -11,17 +13,29 @@ pub struct ValidateConfig {
     pub scene: PathBuf,
 }
 
-/// Loads the scene and everything it refers to, reporting the first problem.
+/// The scene has a problem: `validate` found it (STYLE §4: exit status 1, not 2).
+///
+/// `main` can tell it apart with `err.downcast_ref::<Invalid>()`.
+#[derive(Debug, thiserror::Error)]
+#[error(transparent)]
+pub struct Invalid(#[from] pub crate::scene::file::SceneError);
+
+/// Loads the scene and everything it refers to (meshes, images; media are checked with the
+/// media crate), reporting the first problem.
 ///
 /// # Errors
-/// The first problem found, located in its file.
+/// [`Invalid`] for the first problem found, located in its file; other errors (Embree
+/// cannot start) as they come.
 pub fn validate(cfg: &ValidateConfig) -> Result<()> {
     let device = crate::accel::embree::Device::new()?;
-    let world = crate::scene::load(&cfg.scene, &device)?;
+    let world =
+        crate::scene::load_with(&cfg.scene, &device, MediaPolicy::Check).map_err(Invalid)?;
     eprintln!(
-        "{}: ok ({} triangles)",
+        "{}: ok ({} triangles, {} lights, {} materials)",
         cfg.scene.display(),
-        world.stats.triangles
+        world.stats.triangles,
+        world.lights.len(),
+        world.materials.len().saturating_sub(2)
     );
     Ok(())
 }

@@ -1,13 +1,17 @@
-//! The perspective camera.
+//! The perspective camera, a pinhole or a thin lens ([PBR4] pbrt-v4 §5.2.3).
 
 use glam::{Vec2, Vec3};
 
+use super::sampling::concentric_disk;
 use crate::accel::Ray;
 
-/// A pinhole camera looking from `eye` towards a point, with a vertical field of view.
+/// A camera looking from `eye` towards a point, with a vertical field of view and an optional
+/// thin lens (radius and focus distance).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Camera {
     eye: Vec3,
+    lens_radius: f32,
+    focus_distance: f32,
     /// World-space image-plane axes at unit distance: right and up scaled by the half extents.
     right: Vec3,
     up: Vec3,
@@ -24,18 +28,47 @@ impl Camera {
         let half_h = (0.5 * fov_deg.to_radians()).tan();
         Camera {
             eye,
+            lens_radius: 0.0,
+            focus_distance: 1.0,
             right: right * half_h * aspect,
             up: up * half_h,
             forward,
         }
     }
 
+    /// The same camera with a thin lens of `radius` focused at `focus_distance` along the
+    /// view axis (radius 0 keeps a pinhole).
+    pub fn with_lens(self, radius: f32, focus_distance: f32) -> Camera {
+        Camera {
+            lens_radius: radius,
+            focus_distance,
+            ..self
+        }
+    }
+
+    /// The unit view direction.
+    pub fn forward(&self) -> Vec3 {
+        self.forward
+    }
+
     /// The ray through film position `p`, with (0, 0) the top-left corner and (1, 1) the
     /// bottom-right; its direction is unit length.
     pub fn ray(&self, p: Vec2) -> Ray {
+        self.ray_lens(p, Vec2::splat(0.5))
+    }
+
+    /// The ray through film position `p` and lens sample `u_lens` ∈ [0, 1)².
+    pub fn ray_lens(&self, p: Vec2, u_lens: Vec2) -> Ray {
         let ndc = Vec2::new(2.0 * p.x - 1.0, 1.0 - 2.0 * p.y);
-        let dir = (self.forward + ndc.x * self.right + ndc.y * self.up).normalize();
-        Ray::new(self.eye, dir)
+        let dir = self.forward + ndc.x * self.right + ndc.y * self.up;
+        if self.lens_radius == 0.0 {
+            return Ray::new(self.eye, dir.normalize());
+        }
+        // The point in focus lies where the pinhole ray crosses the plane of focus.
+        let focus = self.eye + dir * self.focus_distance;
+        let lens = self.lens_radius * concentric_disk(u_lens);
+        let origin = self.eye + lens.x * self.right.normalize() + lens.y * self.up.normalize();
+        Ray::new(origin, (focus - origin).normalize())
     }
 }
 

@@ -1,8 +1,15 @@
-//! Rendering: the camera, the film, and the parallel tile loop.
+//! Rendering: camera, sampler, BSDFs, materials, lights, integrators, film, and the parallel
+//! tile loop.
 
+pub mod bsdf;
 pub mod camera;
 pub mod film;
+pub mod integrator;
+pub mod light;
+pub mod material;
+pub mod microfacet;
 pub mod sampler;
+pub mod sampling;
 
 use std::time::{Duration, Instant};
 
@@ -10,7 +17,7 @@ use glam::{UVec2, Vec2, Vec3};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::accel::{Accel, QueryError, Ray};
+use crate::accel::QueryError;
 use crate::scene::World;
 use film::Film;
 use sampler::Sampler;
@@ -25,8 +32,17 @@ pub struct RenderStats {
     pub time: Duration,
     /// Camera samples taken.
     pub samples: u64,
-    /// Rays traced (camera and shadow rays).
+    /// Rays traced (camera, bounce and shadow rays).
     pub rays: u64,
+}
+
+/// One pixel's result: radiance and the extra channels.
+#[derive(Debug, Clone, Copy, Default)]
+struct PixelValue {
+    l: Vec3,
+    albedo: Vec3,
+    normal: Vec3,
+    depth: f32,
 }
 
 /// Why a render failed.
@@ -73,7 +89,7 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
         .progress_chars("=> "),
     );
     let start = Instant::now();
-    let results: Vec<(UVec2, Vec<Vec3>, u64)> = pool.install(|| {
+    let results: Vec<(UVec2, Vec<PixelValue>, u64)> = pool.install(|| {
         tiles
             .par_iter()
             .map(|&origin| {
@@ -84,14 +100,24 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
             .collect::<Result<_, _>>()
     })?;
     bar.finish_and_clear();
-    let mut film = Film::new(s.width, s.height);
+    let mut film = Film::with_aovs(s.width, s.height, s.aovs);
     let mut rays = 0;
     for (origin, pixels, n) in results {
         rays += n;
         let w = TILE.min(s.width - origin.x);
         for (i, p) in pixels.into_iter().enumerate() {
             let (x, y) = (origin.x + i as u32 % w, origin.y + i as u32 / w);
-            film.pixels[(y * s.width + x) as usize] = p;
+            let k = (y * s.width + x) as usize;
+            film.pixels[k] = p.l;
+            if let Some(a) = &mut film.albedo {
+                a[k] = p.albedo;
+            }
+            if let Some(n) = &mut film.normal {
+                n[k] = p.normal;
+            }
+            if let Some(d) = &mut film.depth {
+                d[k] = p.depth;
+            }
         }
     }
     let samples = u64::from(s.width) * u64::from(s.height) * u64::from(s.spp);
@@ -106,60 +132,46 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
 }
 
 /// The pixels of the tile at `origin` (row-major within the tile) and the rays traced.
-fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<Vec3>, u64), QueryError> {
+fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<PixelValue>, u64), QueryError> {
     let s = &world.settings;
     let (w, h) = (TILE.min(s.width - origin.x), TILE.min(s.height - origin.y));
     let mut out = Vec::with_capacity((w * h) as usize);
     let mut rays = 0;
     let size = Vec2::new(s.width as f32, s.height as f32);
+    let forward = world.camera.forward();
     for y in origin.y..origin.y + h {
         for x in origin.x..origin.x + w {
-            let mut sum = Vec3::ZERO;
+            let mut px = PixelValue::default();
+            let mut hits = 0u32;
             for i in 0..s.spp {
                 let mut sampler = Sampler::new(s.seed, x, y, i);
                 let film = (Vec2::new(x as f32, y as f32) + sampler.next_2d()) / size;
-                let (l, n) = shade(world, &world.camera.ray(film))?;
-                sum += l;
-                rays += n;
+                let lens = sampler.next_2d();
+                let ray = world.camera.ray_lens(film, lens);
+                let r = integrator::li(world, s.integrator, s.max_depth, ray, &mut sampler)?;
+                // A NaN or infinite sample would poison the pixel: drop it (counted as black).
+                if r.l.is_finite() {
+                    px.l += r.l;
+                }
+                px.albedo += r.albedo;
+                px.normal += r.normal;
+                if let Some(t) = r.t {
+                    px.depth += t * ray.dir.dot(forward);
+                    hits += 1;
+                }
+                rays += r.rays;
             }
-            out.push(sum / s.spp as f32);
+            let n = s.spp as f32;
+            px.l /= n;
+            px.albedo /= n;
+            px.normal = px.normal.normalize_or_zero();
+            px.depth = if hits > 0 {
+                px.depth / hits as f32
+            } else {
+                0.0
+            };
+            out.push(px);
         }
     }
     Ok((out, rays))
-}
-
-/// Radiance along a camera ray under the scene's point lights (with shadow rays), or under an
-/// eye light when the scene has none; returns it and the number of rays traced.
-fn shade(world: &World, ray: &Ray) -> Result<(Vec3, u64), QueryError> {
-    let Some(hit) = world.accel.intersect(ray)? else {
-        return Ok((Vec3::ZERO, 1));
-    };
-    let p = ray.at(hit.t);
-    let mut n = hit.ng.normalize_or_zero();
-    if n.dot(ray.dir) > 0.0 {
-        n = -n;
-    }
-    let albedo = world.surfaces[hit.geom as usize].albedo(hit.prim);
-    if world.lights.is_empty() {
-        return Ok((albedo * n.dot(-ray.dir).max(0.0), 1));
-    }
-    let mut l = Vec3::ZERO;
-    let mut rays = 1;
-    let eps = 1e-4 * (1.0 + p.abs().max_element());
-    for light in &world.lights {
-        let to = light.position - p;
-        let d2 = to.length_squared();
-        let wi = to / d2.sqrt();
-        let cos = n.dot(wi);
-        if cos <= 0.0 {
-            continue;
-        }
-        rays += 1;
-        let shadow = Ray::new(p + eps * n, to).segment(0.0, 1.0 - 1e-4);
-        if !world.accel.occluded(&shadow)? {
-            // Lambertian BSDF albedo/π times E = I cosθ / d².
-            l += albedo * std::f32::consts::FRAC_1_PI * light.intensity * cos / d2;
-        }
-    }
-    Ok((l, rays))
 }

@@ -1,16 +1,21 @@
 //! Per-sample random numbers that depend only on (seed, pixel, sample index).
 //!
-//! Each camera sample owns a small PCG32 stream seeded by hashing its coordinates, so the image
-//! is the same whatever the number of threads or the order tiles finish in.
+//! [`Sampler`] draws each dimension pair from a shuffled, Owen-scrambled Sobol (0,2)-sequence
+//! [Burley20]: sample `i` of a pixel takes point `shuffle(i)` of the sequence, scrambled with a
+//! hash of (seed, pixel, dimension). Any power-of-two prefix of a pixel's samples is then a
+//! stratified (0,m,2)-net in every dimension pair, dimensions are decorrelated from each other,
+//! and the image is the same whatever the number of threads or the order tiles finish in.
+//!
+//! [Burley20] B. Burley, "Practical Hash-based Owen Scrambling", JCGT 9(4), 2020.
+//!
+//! ```
+//! use metarender::render::sampler::Sampler;
+//! let mut s = Sampler::new(1, 10, 20, 0);
+//! let u = s.next_2d();
+//! assert!(u.x >= 0.0 && u.x < 1.0 && u.y >= 0.0 && u.y < 1.0);
+//! ```
 
 use glam::Vec2;
-
-/// A PCG32 generator (O'Neill 2014, XSH-RR output).
-#[derive(Debug, Clone)]
-pub struct Sampler {
-    state: u64,
-    inc: u64,
-}
 
 /// SplitMix64's finalizer: a good 64-bit mix.
 fn mix(mut z: u64) -> u64 {
@@ -19,38 +24,87 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
+/// [Burley20, Listing 2]: the Laine–Karras permutation, where each bit depends only on the
+/// bits below it.
+fn laine_karras(mut x: u32, seed: u32) -> u32 {
+    x = x.wrapping_add(seed);
+    x ^= x.wrapping_mul(0x6c50_b47c);
+    x ^= x.wrapping_mul(0xb82f_1e52);
+    x ^= x.wrapping_mul(0xc7af_e638);
+    x ^= x.wrapping_mul(0x8d22_f6e6);
+    x
+}
+
+/// [Burley20, Listing 3]: nested uniform (Owen) scrambling of a 32-bit fixed-point number.
+fn owen_scramble(x: u32, seed: u32) -> u32 {
+    laine_karras(x.reverse_bits(), seed).reverse_bits()
+}
+
+/// The second Sobol dimension (the first is the bit-reversed index).
+fn sobol_1(mut i: u32) -> u32 {
+    let mut r = 0;
+    let mut v = 1u32 << 31;
+    while i != 0 {
+        if i & 1 != 0 {
+            r ^= v;
+        }
+        i >>= 1;
+        v ^= v >> 1;
+    }
+    r
+}
+
+/// 2⁻³² as f32, and the largest f32 below one.
+const TO_UNIT: f32 = 1.0 / 4_294_967_296.0;
+const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
+
+/// The sample stream of one camera sample: dimension after dimension, each pair stratified.
+#[derive(Debug, Clone)]
+pub struct Sampler {
+    /// Hash of (seed, pixel).
+    pixel: u64,
+    /// Sample index within the pixel.
+    index: u32,
+    /// Next dimension (pair) to draw.
+    dim: u32,
+}
+
 impl Sampler {
     /// The stream of sample `index` of pixel (x, y) under `seed`.
     pub fn new(seed: u64, x: u32, y: u32, index: u32) -> Sampler {
-        let key = mix(seed ^ mix((u64::from(x) << 32) | u64::from(y)) ^ mix(u64::from(index) + 1));
-        let mut s = Sampler {
-            state: 0,
-            inc: (mix(key) << 1) | 1,
-        };
-        s.next_u32();
-        s.state = s.state.wrapping_add(key);
-        s.next_u32();
-        s
+        Sampler {
+            pixel: mix(seed ^ mix((u64::from(x) << 32) | u64::from(y))),
+            index,
+            dim: 0,
+        }
     }
 
-    /// The next 32 random bits.
-    pub fn next_u32(&mut self) -> u32 {
-        let old = self.state;
-        self.state = old
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(self.inc);
-        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
-        xorshifted.rotate_right((old >> 59) as u32)
+    /// Two 32-bit seeds for the current dimension, and advance it.
+    fn seeds(&mut self) -> (u32, u32) {
+        let h = mix(self.pixel ^ mix(u64::from(self.dim) + 0x9e37_79b9));
+        self.dim += 1;
+        (h as u32, (h >> 32) as u32)
     }
 
-    /// A uniform number in [0, 1).
+    /// A stratified number in [0, 1).
     pub fn next_1d(&mut self) -> f32 {
-        (self.next_u32() >> 8) as f32 * (1.0 / (1u32 << 24) as f32)
+        let (s0, s1) = self.seeds();
+        let i = owen_scramble(self.index, s0);
+        let x = owen_scramble(i.reverse_bits(), s1);
+        (x as f32 * TO_UNIT).min(ONE_MINUS_EPSILON)
     }
 
-    /// A uniform point in [0, 1)².
+    /// A point in [0, 1)², stratified as a (0,2)-sequence over the pixel's samples.
     pub fn next_2d(&mut self) -> Vec2 {
-        Vec2::new(self.next_1d(), self.next_1d())
+        let (s0, s1) = self.seeds();
+        // Shuffle the index ([Burley20, §4]), take the Sobol point, scramble each coordinate.
+        let i = owen_scramble(self.index, s0);
+        let x = owen_scramble(i.reverse_bits(), s1);
+        let y = owen_scramble(sobol_1(i), s1 ^ 0x5bd1_e995);
+        Vec2::new(
+            (x as f32 * TO_UNIT).min(ONE_MINUS_EPSILON),
+            (y as f32 * TO_UNIT).min(ONE_MINUS_EPSILON),
+        )
     }
 }
 
@@ -59,24 +113,57 @@ mod tests {
     use super::*;
 
     #[test]
-    fn uniform_mean_and_variance() {
-        let mut s = Sampler::new(7, 3, 4, 0);
-        let n = 100_000;
-        let xs: Vec<f64> = (0..n).map(|_| f64::from(s.next_1d())).collect();
-        let mean = xs.iter().sum::<f64>() / n as f64;
-        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+    fn uniform_mean_and_variance_over_pixels() {
+        // One sample from each of many pixels: independent scrambles, so plain Monte Carlo.
+        let n = 100_000u32;
+        let xs: Vec<f64> = (0..n)
+            .map(|k| f64::from(Sampler::new(7, k % 317, k / 317, 0).next_1d()))
+            .collect();
+        let mean = xs.iter().sum::<f64>() / f64::from(n);
+        let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / f64::from(n);
         // Standard error of the mean is sqrt(1/12 / n) ≈ 0.0009; allow 5σ.
         assert!((mean - 0.5).abs() < 0.0046, "mean {mean}");
         assert!((var - 1.0 / 12.0).abs() < 0.002, "var {var}");
     }
 
     #[test]
+    fn power_of_two_prefix_is_a_0_m_2_net() {
+        // 64 samples of one pixel, dimension pair 3: every elementary interval of area 1/64
+        // (1×64, 2×32, …, 64×1 strata) holds exactly one point.
+        let pts: Vec<Vec2> = (0..64)
+            .map(|i| {
+                let mut s = Sampler::new(3, 5, 9, i);
+                for _ in 0..3 {
+                    s.next_2d();
+                }
+                s.next_2d()
+            })
+            .collect();
+        for k in 0..=6 {
+            let (nx, ny) = (1usize << k, 64usize >> k);
+            let mut cells = vec![0; 64];
+            for p in &pts {
+                let cx = (p.x * nx as f32) as usize;
+                let cy = (p.y * ny as f32) as usize;
+                cells[cy * nx + cx] += 1;
+            }
+            assert!(cells.iter().all(|&c| c == 1), "{nx}x{ny} strata: {cells:?}");
+        }
+        // And the 1-D dimensions are stratified too.
+        let mut cells = [0; 64];
+        for i in 0..64 {
+            cells[(Sampler::new(3, 5, 9, i).next_1d() * 64.0) as usize] += 1;
+        }
+        assert!(cells.iter().all(|&c| c == 1));
+    }
+
+    #[test]
     fn streams_differ_by_pixel_and_index_and_repeat_by_key() {
-        let a = Sampler::new(1, 0, 0, 0).next_u32();
-        assert_eq!(a, Sampler::new(1, 0, 0, 0).next_u32());
-        assert_ne!(a, Sampler::new(1, 1, 0, 0).next_u32());
-        assert_ne!(a, Sampler::new(1, 0, 1, 0).next_u32());
-        assert_ne!(a, Sampler::new(1, 0, 0, 1).next_u32());
-        assert_ne!(a, Sampler::new(2, 0, 0, 0).next_u32());
+        let a = Sampler::new(1, 0, 0, 0).next_2d();
+        assert_eq!(a, Sampler::new(1, 0, 0, 0).next_2d());
+        assert_ne!(a, Sampler::new(1, 1, 0, 0).next_2d());
+        assert_ne!(a, Sampler::new(1, 0, 1, 0).next_2d());
+        assert_ne!(a, Sampler::new(1, 0, 0, 1).next_2d());
+        assert_ne!(a, Sampler::new(2, 0, 0, 0).next_2d());
     }
 }

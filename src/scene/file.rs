@@ -33,14 +33,14 @@ pub struct SceneFile {
     pub render: RenderSection,
     /// The camera; required to render, not to trace.
     pub camera: Option<Spanned<CameraSection>>,
-    /// Named materials.
+    /// Named materials: read one by one by [`Locator::tables`], since each `type` has keys
+    /// of its own.
     #[serde(default)]
-    pub materials: Vec<Spanned<MaterialSection>>,
-    /// Light sources.
+    pub materials: Vec<serde::de::IgnoredAny>,
+    /// Light sources, read like `materials`.
     #[serde(default)]
-    pub lights: Vec<Spanned<LightSection>>,
-    /// Everything else in the scene: read one by one by [`Locator::objects`], since each
-    /// `type` has keys of its own.
+    pub lights: Vec<serde::de::IgnoredAny>,
+    /// Everything else in the scene, read like `materials`.
     #[serde(default)]
     pub objects: Vec<serde::de::IgnoredAny>,
 }
@@ -55,10 +55,20 @@ pub struct RenderSection {
     pub height: Spanned<u32>,
     /// Samples per pixel.
     pub spp: Spanned<u32>,
+    /// Longest path, in bounces (`direct`: longest specular chain).
+    pub max_depth: Spanned<u32>,
     /// Seed of the sample sequence.
     pub seed: u64,
+    /// `path` or `direct`.
+    pub integrator: Spanned<String>,
     /// Worker threads; 0 means one per core.
     pub threads: usize,
+    /// Extra EXR channels: any of `albedo`, `normal`, `depth`.
+    pub aovs: Vec<Spanned<String>>,
+    /// PNG tone mapping: `clamp`, `reinhard` or `aces`.
+    pub tonemap: Spanned<String>,
+    /// PNG exposure in stops.
+    pub exposure: f32,
 }
 
 impl Default for RenderSection {
@@ -66,14 +76,19 @@ impl Default for RenderSection {
         RenderSection {
             width: Spanned::new(0..0, 640),
             height: Spanned::new(0..0, 480),
-            spp: Spanned::new(0..0, 4),
+            spp: Spanned::new(0..0, 16),
+            max_depth: Spanned::new(0..0, 5),
             seed: 0,
+            integrator: Spanned::new(0..0, "path".into()),
             threads: 0,
+            aovs: Vec::new(),
+            tonemap: Spanned::new(0..0, "clamp".into()),
+            exposure: 0.0,
         }
     }
 }
 
-/// `[camera]`: a perspective camera.
+/// `[camera]`: a perspective camera, optionally with a thin lens.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraSection {
@@ -87,6 +102,11 @@ pub struct CameraSection {
     /// Vertical field of view in degrees.
     #[serde(default = "default_fov")]
     pub fov: Spanned<f32>,
+    /// Radius of the thin lens (0: a pinhole).
+    #[serde(default = "zero")]
+    pub lens_radius: Spanned<f32>,
+    /// Distance of the plane in focus [default: |look_at − eye|].
+    pub focus_distance: Option<Spanned<f32>>,
 }
 
 fn default_up() -> Vec3 {
@@ -97,39 +117,244 @@ fn default_fov() -> Spanned<f32> {
     Spanned::new(0..0, 40.0)
 }
 
-/// `[[materials]]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, tag = "type", rename_all = "kebab-case")]
-pub enum MaterialSection {
-    /// Lambertian reflection.
-    Diffuse {
-        /// The name objects refer to.
-        name: String,
-        /// Albedo per channel, each in [0, 1].
-        reflectance: Vec3,
-    },
-}
+/// An RGB colour: one number (grey) or `[r, g, b]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rgb(pub Vec3);
 
-impl MaterialSection {
-    /// The material's name.
-    pub fn name(&self) -> &str {
-        match self {
-            MaterialSection::Diffuse { name, .. } => name,
+impl<'de> Deserialize<'de> for Rgb {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged, expecting = "a number or an [r, g, b] array")]
+        enum Repr {
+            Grey(f32),
+            Rgb([f32; 3]),
         }
+        Ok(Rgb(match Repr::deserialize(d)? {
+            Repr::Grey(g) => Vec3::splat(g),
+            Repr::Rgb(c) => Vec3::from(c),
+        }))
     }
 }
 
-/// `[[lights]]`.
+/// `type = "diffuse"`.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, tag = "type", rename_all = "kebab-case")]
-pub enum LightSection {
-    /// An isotropic point light with radiant intensity `intensity` (W/sr per channel).
-    Point {
-        /// Where it is.
-        position: Vec3,
-        /// Radiant intensity.
-        intensity: Vec3,
-    },
+#[serde(deny_unknown_fields)]
+pub struct DiffuseSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Albedo per channel, each in [0, 1].
+    pub reflectance: Spanned<Rgb>,
+}
+
+/// `type = "conductor"`: a metal by complex index, or by angle-independent reflectance.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConductorSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Real part of the index (with `k`).
+    pub eta: Option<Spanned<Rgb>>,
+    /// Imaginary part of the index (with `eta`).
+    pub k: Option<Spanned<Rgb>>,
+    /// Reflectance, instead of `eta` and `k`.
+    pub reflectance: Option<Spanned<Rgb>>,
+    /// pbrt roughness (α = √roughness); 0 is a perfect mirror.
+    #[serde(default = "zero")]
+    pub roughness: Spanned<f32>,
+}
+
+/// `type = "mirror"`: a perfect specular reflector.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MirrorSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Reflectance [default: 1].
+    pub reflectance: Option<Spanned<Rgb>>,
+}
+
+/// `type = "dielectric"`: smooth glass.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DielectricSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Index of refraction [default: 1.5].
+    #[serde(default = "default_eta")]
+    pub eta: Spanned<f32>,
+}
+
+/// `type = "coated-diffuse"`: pbrt-v4's `coateddiffuse`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoatedDiffuseSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Base albedo, each channel in [0, 1].
+    pub reflectance: Spanned<Rgb>,
+    /// pbrt roughness of the coat (α = √roughness) [default: 0].
+    #[serde(default = "zero")]
+    pub roughness: Spanned<f32>,
+    /// Coat index [default: 1.5].
+    #[serde(default = "default_eta")]
+    pub eta: Spanned<f32>,
+}
+
+/// `type = "emissive"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmissiveSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Emitted radiance.
+    pub radiance: Spanned<Rgb>,
+    /// Whether the back side emits too [default: false].
+    #[serde(default)]
+    pub two_sided: bool,
+}
+
+fn zero() -> Spanned<f32> {
+    Spanned::new(0..0, 0.0)
+}
+
+fn default_eta() -> Spanned<f32> {
+    Spanned::new(0..0, 1.5)
+}
+
+/// `type = "point"` light.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Where it is.
+    pub position: Vec3,
+    /// Radiant intensity (W/sr per channel).
+    pub intensity: Spanned<Rgb>,
+}
+
+/// `type = "spot"` light.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpotLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Where it is.
+    pub position: Vec3,
+    /// The point it shines at.
+    pub look_at: Spanned<Vec3>,
+    /// Radiant intensity on the axis.
+    pub intensity: Spanned<Rgb>,
+    /// Half angle of the cone, degrees [default: 30].
+    #[serde(default = "default_cone")]
+    pub cone_angle: Spanned<f32>,
+    /// Width of the smooth falloff at the edge, degrees [default: 5].
+    #[serde(default = "default_cone_delta")]
+    pub cone_delta: Spanned<f32>,
+}
+
+fn default_cone() -> Spanned<f32> {
+    Spanned::new(0..0, 30.0)
+}
+
+fn default_cone_delta() -> Spanned<f32> {
+    Spanned::new(0..0, 5.0)
+}
+
+/// `type = "sphere"` light: a visible emitting sphere.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Centre.
+    pub center: Vec3,
+    /// Radius (> 0).
+    pub radius: Spanned<f32>,
+    /// Emitted radiance.
+    pub radiance: Spanned<Rgb>,
+}
+
+/// `type = "quad"` light: a visible emitting parallelogram.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// One corner.
+    pub corner: Vec3,
+    /// First edge from the corner.
+    pub edge1: Vec3,
+    /// Second edge; light leaves on the side of edge1 × edge2.
+    pub edge2: Vec3,
+    /// Emitted radiance.
+    pub radiance: Spanned<Rgb>,
+    /// Whether the back emits too [default: false].
+    #[serde(default)]
+    pub two_sided: bool,
+}
+
+/// `type = "environment"`: constant radiance from all directions.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Radiance.
+    pub radiance: Spanned<Rgb>,
+}
+
+/// `type = "environment-map"`: an equirectangular EXR.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentMapSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// The EXR file, relative to the scene file.
+    pub file: Spanned<PathBuf>,
+    /// Multiplier [default: 1].
+    pub scale: Option<Spanned<Rgb>>,
+    /// The direction of the image's top row [default: +y].
+    #[serde(default = "default_up")]
+    pub up: Vec3,
+}
+
+/// One step of an object's transform, composed like pbrt's (the first listed is outermost).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "lowercase")]
+pub enum TransformOp {
+    /// Move by a vector.
+    Translate(Vec3),
+    /// `[angle_degrees, axis_x, axis_y, axis_z]`.
+    Rotate([f32; 4]),
+    /// A uniform factor or one per axis.
+    Scale(Rgb),
+    /// A 4×4 matrix, row-major (the last row must be 0 0 0 1).
+    Matrix([f32; 16]),
 }
 
 /// A `type = "mesh"` object.
@@ -144,6 +369,50 @@ pub struct MeshObject {
     /// The OBJ file, relative to the scene file.
     pub file: Spanned<PathBuf>,
     /// A material from `[[materials]]`; without one, MTL colours (or grey) apply.
+    pub material: Option<Spanned<String>>,
+    /// Object-to-world transform steps.
+    #[serde(default)]
+    pub transform: Option<Spanned<Vec<TransformOp>>>,
+    /// `smooth` (interpolated vertex normals, computed when the file has none) or `flat`.
+    #[serde(default = "default_shading")]
+    pub shading: Spanned<String>,
+}
+
+fn default_shading() -> Spanned<String> {
+    Spanned::new(0..0, "smooth".into())
+}
+
+/// A `type = "sphere"` object.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereObject {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Centre.
+    pub center: Vec3,
+    /// Radius (> 0).
+    pub radius: Spanned<f32>,
+    /// A material from `[[materials]]` [default: grey diffuse].
+    pub material: Option<Spanned<String>>,
+}
+
+/// A `type = "quad"` object: the parallelogram `corner + s·edge1 + t·edge2`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadObject {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// One corner.
+    pub corner: Vec3,
+    /// First edge.
+    pub edge1: Vec3,
+    /// Second edge (the normal is edge1 × edge2).
+    pub edge2: Vec3,
+    /// A material from `[[materials]]` [default: grey diffuse].
     pub material: Option<Spanned<String>>,
 }
 
@@ -196,15 +465,24 @@ impl Locator<'_> {
     /// # Errors
     /// [`SceneError`] when an object has no string `type`.
     pub fn objects(&self) -> Result<Vec<(String, Spanned<DeValue<'_>>)>, SceneError> {
+        self.tables("objects")
+    }
+
+    /// The tables of the array `key` (`objects`, `materials`, `lights`), each with its
+    /// `type`, keeping their positions in the file.
+    ///
+    /// # Errors
+    /// [`SceneError`] when a table has no string `type`.
+    pub fn tables(&self, key: &str) -> Result<Vec<(String, Spanned<DeValue<'_>>)>, SceneError> {
         let doc = DeTable::parse(self.text)
             .map_err(|e| self.error(e.span().unwrap_or(0..0), e.message()))?;
-        let Some(objects) = doc.get_ref().get("objects") else {
+        let Some(objects) = doc.get_ref().get(key) else {
             return Ok(Vec::new());
         };
         let Some(array) = objects.get_ref().as_array() else {
             return Err(self.error(
                 objects.span(),
-                "`objects` must be an array of tables ([[objects]])",
+                format!("`{key}` must be an array of tables ([[{key}]])"),
             ));
         };
         array
@@ -214,8 +492,14 @@ impl Locator<'_> {
                 match kind {
                     Some(k) => Ok((k.to_owned(), o.clone())),
                     None => {
-                        Err(self
-                            .error(o.span(), "object has no `type` (mesh, sphere, medium, ...)"))
+                        let known = match key {
+                            "materials" => {
+                                "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive"
+                            }
+                            "lights" => "point, spot, sphere, quad, environment, environment-map",
+                            _ => "mesh, sphere, quad, medium",
+                        };
+                        Err(self.error(o.span(), format!("{key}: table has no `type` ({known})")))
                     }
                 }
             })

@@ -18,6 +18,8 @@ pub struct ObjMesh {
     pub material_ids: Vec<Option<u32>>,
     /// The MTL `Kd` colours by material index.
     pub diffuse: Vec<Vec3>,
+    /// Vertex normals from the file (one per vertex), or empty when it has none.
+    pub normals: Vec<Vec3>,
 }
 
 /// An OBJ file that could not be loaded.
@@ -69,10 +71,21 @@ pub fn load(path: &Path) -> Result<ObjMesh, ObjError> {
     let mut positions = Vec::new();
     let mut indices = Vec::new();
     let mut material_ids = Vec::new();
+    let mut normals = Vec::new();
+    let all_have_normals = models
+        .iter()
+        .all(|m| m.mesh.normals.len() == m.mesh.positions.len());
     for model in &models {
         let m = &model.mesh;
         let base = u32::try_from(positions.len())
             .map_err(|_| err(None, "too many vertices for 32-bit indices".into()))?;
+        if all_have_normals {
+            normals.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|n| Vec3::new(n[0], n[1], n[2])),
+            );
+        }
         positions.extend(
             m.positions
                 .chunks_exact(3)
@@ -97,10 +110,14 @@ pub fn load(path: &Path) -> Result<ObjMesh, ObjError> {
         ),
         other => err(None, other.to_string()),
     })?;
+    if normals.iter().any(|n| !n.is_finite()) {
+        normals.clear();
+    }
     Ok(ObjMesh {
         mesh,
         material_ids,
         diffuse,
+        normals,
     })
 }
 

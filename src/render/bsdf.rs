@@ -1,0 +1,444 @@
+//! BSDFs in the local shading frame (normal = +z): `f`, `sample_f` and `pdf`, pbrt's verbs.
+//!
+//! [PBR4] pbrt-v4 ch. 9. [Weidlich07] A. Weidlich, A. Wilkie, "Arbitrarily layered micro-facet
+//! surfaces", GRAPHITE 2007 (the coated-diffuse approximation below is in its spirit: a
+//! rough dielectric coat over a Lambertian base, with the base's internal inter-reflections
+//! summed in closed form).
+//!
+//! Both directions point away from the surface. Radiance is transported (camera paths), so
+//! refraction into a denser medium scales radiance by 1/η².
+
+use std::f32::consts::FRAC_1_PI;
+
+use glam::{Vec2, Vec3};
+
+use super::microfacet::{TrowbridgeReitz, fr_complex, fr_dielectric, refract};
+use super::sampling::{cosine_hemisphere, cosine_hemisphere_pdf};
+
+/// How a conductor's Fresnel reflectance is given.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConductorFresnel {
+    /// A complex index of refraction per channel.
+    Complex {
+        /// Real part.
+        eta: Vec3,
+        /// Imaginary part (absorption).
+        k: Vec3,
+    },
+    /// Reflectance that does not depend on angle (a tinted mirror).
+    Constant(Vec3),
+}
+
+impl ConductorFresnel {
+    fn eval(&self, cos_theta: f32) -> Vec3 {
+        match *self {
+            ConductorFresnel::Complex { eta, k } => Vec3::new(
+                fr_complex(cos_theta, eta.x, k.x),
+                fr_complex(cos_theta, eta.y, k.y),
+                fr_complex(cos_theta, eta.z, k.z),
+            ),
+            ConductorFresnel::Constant(r) => r,
+        }
+    }
+}
+
+/// A BSDF at one shading point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Bsdf {
+    /// Lambertian reflection.
+    Diffuse {
+        /// Albedo.
+        reflectance: Vec3,
+    },
+    /// A conductor: a perfect mirror when `alpha` is zero, else Trowbridge–Reitz.
+    Conductor {
+        /// Fresnel reflectance.
+        fresnel: ConductorFresnel,
+        /// Microfacet width; 0 for a specular mirror.
+        alpha: f32,
+    },
+    /// A smooth dielectric interface (glass) with relative index `eta` (inside / outside).
+    Dielectric {
+        /// Index of the inside (the side opposite the normal) relative to the outside.
+        eta: f32,
+    },
+    /// A rough dielectric coat of index `eta` over a Lambertian base.
+    CoatedDiffuse {
+        /// The base's albedo.
+        reflectance: Vec3,
+        /// The coat's microfacet distribution.
+        distrib: TrowbridgeReitz,
+        /// The coat's index.
+        eta: f32,
+        /// The coat's internal diffuse reflectance, 1 − (1 − F_dr)/η².
+        fdr_internal: f32,
+    },
+}
+
+/// A sampled direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BsdfSample {
+    /// The BSDF value for (wo, wi).
+    pub f: Vec3,
+    /// The sampled incident direction (local).
+    pub wi: Vec3,
+    /// Its pdf in solid angle (for a delta lobe, the discrete probability of the lobe).
+    pub pdf: f32,
+    /// Whether it came from a delta (specular) lobe.
+    pub specular: bool,
+}
+
+fn same_hemisphere(a: Vec3, b: Vec3) -> bool {
+    a.z * b.z > 0.0
+}
+
+fn reflect(wo: Vec3, n: Vec3) -> Vec3 {
+    -wo + 2.0 * wo.dot(n) * n
+}
+
+impl Bsdf {
+    /// Whether every lobe is a delta distribution (then `f` and `pdf` are zero and only
+    /// `sample_f` gives directions).
+    pub fn is_specular(&self) -> bool {
+        match self {
+            Bsdf::Diffuse { .. } | Bsdf::CoatedDiffuse { .. } => false,
+            Bsdf::Conductor { alpha, .. } => *alpha == 0.0,
+            Bsdf::Dielectric { .. } => true,
+        }
+    }
+
+    /// The albedo a denoiser should see.
+    pub fn albedo(&self) -> Vec3 {
+        match self {
+            Bsdf::Diffuse { reflectance } | Bsdf::CoatedDiffuse { reflectance, .. } => *reflectance,
+            Bsdf::Conductor { fresnel, .. } => fresnel.eval(1.0),
+            Bsdf::Dielectric { .. } => Vec3::ONE,
+        }
+    }
+
+    /// The BSDF value for the pair of directions.
+    pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        match *self {
+            Bsdf::Diffuse { reflectance } => {
+                if same_hemisphere(wo, wi) {
+                    reflectance * FRAC_1_PI
+                } else {
+                    Vec3::ZERO
+                }
+            }
+            Bsdf::Conductor { fresnel, alpha } => {
+                if alpha == 0.0 || !same_hemisphere(wo, wi) {
+                    return Vec3::ZERO;
+                }
+                let Some(wm) = half_vector(wo, wi) else {
+                    return Vec3::ZERO;
+                };
+                let d = TrowbridgeReitz { alpha };
+                fresnel.eval(wo.dot(wm).abs()) * d.d(wm) * d.g(wo, wi)
+                    / (4.0 * wo.z.abs() * wi.z.abs())
+            }
+            Bsdf::Dielectric { .. } => Vec3::ZERO,
+            Bsdf::CoatedDiffuse {
+                reflectance,
+                distrib,
+                eta,
+                fdr_internal,
+            } => {
+                if !same_hemisphere(wo, wi) || wo.z < 0.0 {
+                    return Vec3::ZERO;
+                }
+                coat_specular(distrib, eta, wo, wi)
+                    + coat_diffuse(reflectance, eta, fdr_internal, wo, wi)
+            }
+        }
+    }
+
+    /// The probability of choosing the specular coat in [`Bsdf::CoatedDiffuse`].
+    fn coat_probability(reflectance: Vec3, eta: f32, wo: Vec3) -> f32 {
+        let fs = fr_dielectric(wo.z.abs(), eta);
+        let fd = (1.0 - fs) * reflectance.max_element();
+        (fs / (fs + fd).max(1e-6)).clamp(0.1, 1.0)
+    }
+
+    /// Samples wi given wo and two uniform numbers (`uc` picks the lobe, `u` the direction).
+    pub fn sample_f(&self, wo: Vec3, uc: f32, u: Vec2) -> Option<BsdfSample> {
+        match *self {
+            Bsdf::Diffuse { .. } => {
+                let mut wi = cosine_hemisphere(u);
+                if wo.z < 0.0 {
+                    wi.z = -wi.z;
+                }
+                let pdf = cosine_hemisphere_pdf(wi.z.abs());
+                (pdf > 0.0).then(|| BsdfSample {
+                    f: self.f(wo, wi),
+                    wi,
+                    pdf,
+                    specular: false,
+                })
+            }
+            Bsdf::Conductor { fresnel, alpha } => {
+                if alpha == 0.0 {
+                    // A perfect mirror.
+                    let wi = Vec3::new(-wo.x, -wo.y, wo.z);
+                    let cos = wi.z.abs();
+                    return (cos > 0.0).then(|| BsdfSample {
+                        f: fresnel.eval(cos) / cos,
+                        wi,
+                        pdf: 1.0,
+                        specular: true,
+                    });
+                }
+                let d = TrowbridgeReitz { alpha };
+                let flip = if wo.z < 0.0 { -1.0 } else { 1.0 };
+                let wm = d.sample_wm(wo * flip, u) * flip;
+                let wi = reflect(wo, wm);
+                if !same_hemisphere(wo, wi) {
+                    return None;
+                }
+                let pdf = self.pdf(wo, wi);
+                (pdf > 0.0).then(|| BsdfSample {
+                    f: self.f(wo, wi),
+                    wi,
+                    pdf,
+                    specular: false,
+                })
+            }
+            Bsdf::Dielectric { eta } => {
+                // Choose reflection or transmission by the Fresnel reflectance.
+                let r = fr_dielectric(wo.z, eta);
+                let t = 1.0 - r;
+                if uc < r / (r + t) {
+                    let wi = Vec3::new(-wo.x, -wo.y, wo.z);
+                    return Some(BsdfSample {
+                        f: Vec3::splat(r / wi.z.abs()),
+                        wi,
+                        pdf: r / (r + t),
+                        specular: true,
+                    });
+                }
+                // Refract: eta' is the index of the side wi enters relative to wo's side.
+                let (n, etap) = if wo.z > 0.0 {
+                    (Vec3::Z, eta)
+                } else {
+                    (-Vec3::Z, 1.0 / eta)
+                };
+                let wi = refract(wo, n, etap)?;
+                Some(BsdfSample {
+                    f: Vec3::splat(t / wi.z.abs() / (etap * etap)),
+                    wi,
+                    pdf: t / (r + t),
+                    specular: true,
+                })
+            }
+            Bsdf::CoatedDiffuse {
+                reflectance,
+                distrib,
+                eta,
+                ..
+            } => {
+                if wo.z <= 0.0 {
+                    return None;
+                }
+                let p_spec = Self::coat_probability(reflectance, eta, wo);
+                let wi = if uc < p_spec {
+                    reflect(wo, distrib.sample_wm(wo, u))
+                } else {
+                    cosine_hemisphere(u)
+                };
+                if wi.z <= 0.0 {
+                    return None;
+                }
+                let pdf = self.pdf(wo, wi);
+                (pdf > 0.0).then(|| BsdfSample {
+                    f: self.f(wo, wi),
+                    wi,
+                    pdf,
+                    specular: false,
+                })
+            }
+        }
+    }
+
+    /// The pdf with which `sample_f` returns `wi` (zero for delta lobes).
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match *self {
+            Bsdf::Diffuse { .. } => {
+                if same_hemisphere(wo, wi) {
+                    cosine_hemisphere_pdf(wi.z.abs())
+                } else {
+                    0.0
+                }
+            }
+            Bsdf::Conductor { alpha, .. } => {
+                if alpha == 0.0 || !same_hemisphere(wo, wi) {
+                    return 0.0;
+                }
+                let Some(wm) = half_vector(wo, wi) else {
+                    return 0.0;
+                };
+                let wm = if wm.z < 0.0 { -wm } else { wm };
+                let d = TrowbridgeReitz { alpha };
+                d.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
+            }
+            Bsdf::Dielectric { .. } => 0.0,
+            Bsdf::CoatedDiffuse {
+                reflectance,
+                distrib,
+                eta,
+                ..
+            } => {
+                if wo.z <= 0.0 || wi.z <= 0.0 {
+                    return 0.0;
+                }
+                let p_spec = Self::coat_probability(reflectance, eta, wo);
+                let spec = half_vector(wo, wi).map_or(0.0, |wm| {
+                    distrib.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
+                });
+                p_spec * spec + (1.0 - p_spec) * cosine_hemisphere_pdf(wi.z)
+            }
+        }
+    }
+}
+
+/// The normalized half vector of a reflection pair, oriented to +z, if defined.
+fn half_vector(wo: Vec3, wi: Vec3) -> Option<Vec3> {
+    let wm = wo + wi;
+    if wm.length_squared() == 0.0 || wo.z == 0.0 || wi.z == 0.0 {
+        return None;
+    }
+    let wm = wm.normalize();
+    Some(if wm.z < 0.0 { -wm } else { wm })
+}
+
+/// The coat's microfacet reflection: D F G / (4 cos θo cos θi).
+fn coat_specular(d: TrowbridgeReitz, eta: f32, wo: Vec3, wi: Vec3) -> Vec3 {
+    let Some(wm) = half_vector(wo, wi) else {
+        return Vec3::ZERO;
+    };
+    Vec3::splat(fr_dielectric(wo.dot(wm), eta) * d.d(wm) * d.g(wo, wi) / (4.0 * wo.z * wi.z))
+}
+
+/// The base seen through the coat: light enters with 1 − F(θi), bounces between the base
+/// (albedo ρ) and the coat's underside (diffuse reflectance F_int) — a geometric series,
+/// 1/(1 − ρ F_int) — and leaves with 1 − F(θo), compressed into the outer hemisphere by 1/η².
+/// For ρ = 1 the outgoing energy is exactly 1 − F(θi).
+fn coat_diffuse(rho: Vec3, eta: f32, fdr_internal: f32, wo: Vec3, wi: Vec3) -> Vec3 {
+    let t = (1.0 - fr_dielectric(wi.z, eta)) * (1.0 - fr_dielectric(wo.z, eta));
+    rho * (t * FRAC_1_PI / (eta * eta)) / (Vec3::ONE - rho * fdr_internal)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::microfacet::fresnel_diffuse_reflectance;
+    use super::super::sampler::Sampler;
+    use super::*;
+
+    /// The directional albedo ∫ f cos / pdf by sampling, and its standard error.
+    fn albedo(b: &Bsdf, wo: Vec3, n: u32) -> (Vec3, f32) {
+        let (mut sum, mut sum2) = (Vec3::ZERO, 0.0f64);
+        for i in 0..n {
+            let mut s = Sampler::new(11, 0, 0, i);
+            let (uc, u) = (s.next_1d(), s.next_2d());
+            if let Some(bs) = b.sample_f(wo, uc, u) {
+                let w = bs.f * bs.wi.z.abs() / bs.pdf;
+                sum += w;
+                sum2 += f64::from(w.x) * f64::from(w.x);
+            }
+        }
+        let mean = sum / n as f32;
+        let var = (sum2 / f64::from(n) - f64::from(mean.x).powi(2)).max(0.0);
+        (mean, (var / f64::from(n)).sqrt() as f32)
+    }
+
+    fn coated(rho: f32, roughness: f32) -> Bsdf {
+        let eta = 1.5;
+        Bsdf::CoatedDiffuse {
+            reflectance: Vec3::splat(rho),
+            distrib: TrowbridgeReitz {
+                alpha: super::super::microfacet::roughness_to_alpha(roughness),
+            },
+            eta,
+            fdr_internal: 1.0 - (1.0 - fresnel_diffuse_reflectance(eta)) / (eta * eta),
+        }
+    }
+
+    #[test]
+    fn glass_conserves_energy_and_reflects_totally_beyond_the_critical_angle() {
+        let glass = Bsdf::Dielectric { eta: 1.5 };
+        // From outside: the weights f·cos/pdf are exactly 1 for reflection and 1/η² for
+        // transmission (radiance compression), so E[w] = R + T/η².
+        for theta in [0.0f32, 0.5, 1.0, 1.4] {
+            let wo = Vec3::new(theta.sin(), 0.0, theta.cos());
+            let r = fr_dielectric(wo.z, 1.5);
+            let (a, se) = albedo(&glass, wo, 4096);
+            let want = r + (1.0 - r) / 2.25;
+            assert!(
+                (a.x - want).abs() < 5.0 * se + 1e-4,
+                "θ={theta}: {a} vs {want} ± {se}"
+            );
+            // Energy (flux, without the 1/η² radiance factor): R + T = 1 exactly.
+            assert!((r + (1.0 - r) - 1.0).abs() < 1e-6);
+        }
+        // From inside, past the critical angle arcsin(1/1.5): all light is reflected.
+        let crit = (1.0f32 / 1.5).asin();
+        for theta in [crit + 0.01, crit + 0.3] {
+            let wo = Vec3::new(theta.sin(), 0.0, -theta.cos());
+            for i in 0..64 {
+                let bs = glass
+                    .sample_f(wo, i as f32 / 64.0, Vec2::splat(0.5))
+                    .unwrap();
+                assert!(bs.wi.z < 0.0, "θ={theta}: transmitted");
+                assert!((bs.f.x * bs.wi.z.abs() / bs.pdf - 1.0).abs() < 1e-6);
+            }
+        }
+        // Just inside the critical angle some light leaves, refracted to near grazing.
+        let wo = Vec3::new((crit - 0.01).sin(), 0.0, -(crit - 0.01).cos());
+        let out = (0..64)
+            .filter_map(|i| glass.sample_f(wo, i as f32 / 64.0, Vec2::splat(0.5)))
+            .find(|bs| bs.wi.z > 0.0)
+            .expect("some transmission below the critical angle");
+        assert!(out.wi.z < 0.3, "{}", out.wi);
+        // Snell: sin θt = η sin θi.
+        let sin_t = (1.0 - out.wi.z * out.wi.z).sqrt();
+        assert!((sin_t - 1.5 * (crit - 0.01).sin()).abs() < 1e-4);
+    }
+
+    #[test]
+    fn sampling_matches_pdf_and_albedo_stays_below_one() {
+        let cases = [
+            Bsdf::Diffuse {
+                reflectance: Vec3::splat(0.8),
+            },
+            Bsdf::Conductor {
+                fresnel: ConductorFresnel::Constant(Vec3::ONE),
+                alpha: 0.3,
+            },
+            coated(1.0, 0.025),
+            coated(1.0, 0.15),
+            coated(0.5, 0.5),
+        ];
+        for b in &cases {
+            for theta in [0.1f32, 0.7, 1.2] {
+                let wo = Vec3::new(theta.sin(), 0.0, theta.cos());
+                let (a, se) = albedo(b, wo, 8192);
+                assert!(
+                    a.x < 1.0 + 5.0 * se + 1e-3,
+                    "{b:?} θ={theta}: albedo {a} ± {se}"
+                );
+                // sample_f's pdf is the pdf() of the same pair.
+                let mut s = Sampler::new(5, 1, 1, 0);
+                for _ in 0..32 {
+                    let (uc, u) = (s.next_1d(), s.next_2d());
+                    if let Some(bs) = b.sample_f(wo, uc, u) {
+                        let p = b.pdf(wo, bs.wi);
+                        assert!((bs.pdf - p).abs() <= 1e-3 * p.max(1.0), "{b:?}");
+                    }
+                }
+            }
+        }
+        // The white coated base returns 1 − F(θ) from the base plus the coat's reflection:
+        // close to 1 at normal incidence for a smooth-ish coat.
+        let (a, se) = albedo(&coated(1.0, 0.025), Vec3::Z, 16384);
+        assert!((a.x - 1.0).abs() < 0.03 + 5.0 * se, "{a}");
+    }
+}

@@ -1,0 +1,404 @@
+//! Light sources: `sample_li` (a direction towards the light, for next-event estimation),
+//! `pdf_li` (the density of that strategy, for MIS) and the radiance rays see when they reach
+//! an area light or escape to the environment.
+//!
+//! [PBR4] pbrt-v4 ch. 12 (point, spot, diffuse area, uniform and image infinite lights).
+
+use std::f32::consts::PI;
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3};
+
+use super::sampling::{Distribution2D, Frame, uniform_cone, uniform_sphere};
+
+/// An equirectangular (latitude–longitude) environment image in linear RGB.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvImage {
+    /// Width in pixels (longitude).
+    pub width: usize,
+    /// Height in pixels (latitude, top row = the `up` pole).
+    pub height: usize,
+    /// Row-major pixels.
+    pub pixels: Vec<Vec3>,
+}
+
+/// An environment map, importance sampled by luminance · sin θ.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvMap {
+    image: Arc<EnvImage>,
+    distribution: Distribution2D,
+    scale: Vec3,
+    /// z = the image's pole.
+    frame: Frame,
+}
+
+impl EnvMap {
+    /// The map of `image` scaled by `scale`, its top row towards `up`.
+    pub fn new(image: Arc<EnvImage>, scale: Vec3, up: Vec3) -> EnvMap {
+        let (w, h) = (image.width, image.height);
+        let func: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let theta = PI * ((i / w) as f32 + 0.5) / h as f32;
+                let p = image.pixels[i];
+                (0.2126 * p.x + 0.7152 * p.y + 0.0722 * p.z).max(0.0) * theta.sin()
+            })
+            .collect();
+        EnvMap {
+            distribution: Distribution2D::new(&func, w, h),
+            image,
+            scale,
+            frame: Frame::from_z(up.normalize()),
+        }
+    }
+
+    fn uv(&self, w: Vec3) -> Vec2 {
+        let d = self.frame.to_local(w);
+        let theta = d.z.clamp(-1.0, 1.0).acos();
+        let phi = d.y.atan2(d.x).rem_euclid(2.0 * PI);
+        Vec2::new(phi / (2.0 * PI), theta / PI)
+    }
+
+    fn lookup(&self, uv: Vec2) -> Vec3 {
+        let x = ((uv.x * self.image.width as f32) as usize).min(self.image.width - 1);
+        let y = ((uv.y * self.image.height as f32) as usize).min(self.image.height - 1);
+        self.image.pixels[y * self.image.width + x] * self.scale
+    }
+
+    fn direction(&self, uv: Vec2) -> Vec3 {
+        let (phi, theta) = (uv.x * 2.0 * PI, uv.y * PI);
+        self.frame.from_local(Vec3::new(
+            theta.sin() * phi.cos(),
+            theta.sin() * phi.sin(),
+            theta.cos(),
+        ))
+    }
+
+    /// [PBR4, Eq. 12.19]: the pdf in solid angle of a map pdf over the unit square.
+    fn pdf_dir(&self, uv: Vec2, pdf_uv: f32) -> f32 {
+        let sin_theta = (uv.y * PI).sin();
+        if sin_theta <= 0.0 {
+            0.0
+        } else {
+            pdf_uv / (2.0 * PI * PI * sin_theta)
+        }
+    }
+}
+
+/// A light source.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Light {
+    /// An isotropic point light of radiant intensity `intensity` (W/sr).
+    Point {
+        /// Position.
+        position: Vec3,
+        /// Radiant intensity.
+        intensity: Vec3,
+    },
+    /// A spot light: intensity inside a cone, smoothly falling off at its edge.
+    Spot {
+        /// Position.
+        position: Vec3,
+        /// z = where it points.
+        frame: Frame,
+        /// Radiant intensity on the axis.
+        intensity: Vec3,
+        /// cos of the angle where falloff starts.
+        cos_falloff_start: f32,
+        /// cos of the cone's half angle.
+        cos_falloff_end: f32,
+    },
+    /// A spherical area light (visible in the scene as a sphere).
+    Sphere {
+        /// Centre.
+        center: Vec3,
+        /// Radius.
+        radius: f32,
+        /// Emitted radiance.
+        radiance: Vec3,
+    },
+    /// A parallelogram area light `corner + s·edge1 + t·edge2`, s, t ∈ [0, 1].
+    Quad {
+        /// One corner.
+        corner: Vec3,
+        /// First edge.
+        edge1: Vec3,
+        /// Second edge.
+        edge2: Vec3,
+        /// Unit normal edge1 × edge2: the emitting side.
+        normal: Vec3,
+        /// Emitted radiance.
+        radiance: Vec3,
+        /// Whether the back emits too.
+        two_sided: bool,
+    },
+    /// Uniform radiance from every direction.
+    Constant {
+        /// Radiance.
+        radiance: Vec3,
+    },
+    /// Radiance from an environment image.
+    Map(Box<EnvMap>),
+}
+
+/// A direction sampled towards a light.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightSample {
+    /// Incident radiance along `wi` (before visibility).
+    pub li: Vec3,
+    /// Unit direction from the shading point to the light.
+    pub wi: Vec3,
+    /// Solid-angle pdf (1 for delta lights).
+    pub pdf: f32,
+    /// Distance to the sampled point (∞ for the environment).
+    pub distance: f32,
+}
+
+impl Light {
+    /// Whether the light is a delta distribution (point, spot): BSDF sampling cannot find it.
+    pub fn is_delta(&self) -> bool {
+        matches!(self, Light::Point { .. } | Light::Spot { .. })
+    }
+
+    /// Whether rays that escape the scene see it.
+    pub fn is_infinite(&self) -> bool {
+        matches!(self, Light::Constant { .. } | Light::Map(_))
+    }
+
+    /// Samples a direction from `p` towards the light.
+    pub fn sample_li(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
+        match self {
+            Light::Point {
+                position,
+                intensity,
+            } => {
+                let to = *position - p;
+                let d2 = to.length_squared();
+                (d2 > 0.0).then(|| LightSample {
+                    li: *intensity / d2,
+                    wi: to / d2.sqrt(),
+                    pdf: 1.0,
+                    distance: d2.sqrt(),
+                })
+            }
+            Light::Spot {
+                position,
+                frame,
+                intensity,
+                cos_falloff_start,
+                cos_falloff_end,
+            } => {
+                let to = *position - p;
+                let d2 = to.length_squared();
+                let wi = to / d2.sqrt();
+                let cos = frame.n.dot(-wi);
+                let falloff = smoothstep(*cos_falloff_end, *cos_falloff_start, cos);
+                (d2 > 0.0 && falloff > 0.0).then(|| LightSample {
+                    li: *intensity * falloff / d2,
+                    wi,
+                    pdf: 1.0,
+                    distance: d2.sqrt(),
+                })
+            }
+            Light::Sphere {
+                center,
+                radius,
+                radiance,
+            } => {
+                let to = *center - p;
+                let d2 = to.length_squared();
+                let r2 = radius * radius;
+                if d2 <= r2 * 1.0001 {
+                    // Inside (or on) the sphere: sample its surface uniformly by area.
+                    let q = *center + *radius * uniform_sphere(u);
+                    let v = q - p;
+                    let dist2 = v.length_squared();
+                    if dist2 == 0.0 {
+                        return None;
+                    }
+                    let wi = v / dist2.sqrt();
+                    let cos = ((q - *center) / *radius).dot(-wi).abs();
+                    let pdf = dist2 / (cos * 4.0 * PI * r2);
+                    return (pdf.is_finite()).then(|| LightSample {
+                        li: *radiance,
+                        wi,
+                        pdf,
+                        distance: dist2.sqrt(),
+                    });
+                }
+                // Outside: sample the cone the sphere subtends ([PBR4, §6.2.4]).
+                let sin2_theta_max = r2 / d2;
+                let cos_theta_max = (1.0 - sin2_theta_max).max(0.0).sqrt();
+                let frame = Frame::from_z(to / d2.sqrt());
+                let wi = frame.from_local(uniform_cone(u, cos_theta_max));
+                // Distance to the sphere along wi (the near root).
+                let b = wi.dot(to);
+                let disc = (b * b - (d2 - r2)).max(0.0);
+                let distance = b - disc.sqrt();
+                Some(LightSample {
+                    li: *radiance,
+                    wi,
+                    pdf: 1.0 / (2.0 * PI * (1.0 - cos_theta_max)),
+                    distance,
+                })
+            }
+            Light::Quad {
+                corner,
+                edge1,
+                edge2,
+                normal,
+                radiance,
+                two_sided,
+            } => {
+                let q = *corner + u.x * *edge1 + u.y * *edge2;
+                let v = q - p;
+                let dist2 = v.length_squared();
+                let wi = v / dist2.sqrt();
+                let cos = normal.dot(-wi);
+                if cos <= 0.0 && !two_sided {
+                    return None;
+                }
+                let area = edge1.cross(*edge2).length();
+                let pdf = dist2 / (cos.abs() * area);
+                (pdf.is_finite() && pdf > 0.0).then(|| LightSample {
+                    li: *radiance,
+                    wi,
+                    pdf,
+                    distance: dist2.sqrt(),
+                })
+            }
+            Light::Constant { radiance } => {
+                let wi = uniform_sphere(u);
+                Some(LightSample {
+                    li: *radiance,
+                    wi,
+                    pdf: 1.0 / (4.0 * PI),
+                    distance: f32::INFINITY,
+                })
+            }
+            Light::Map(map) => {
+                let (uv, pdf_uv) = map.distribution.sample(u);
+                let pdf = map.pdf_dir(uv, pdf_uv);
+                (pdf > 0.0).then(|| LightSample {
+                    li: map.lookup(uv),
+                    wi: map.direction(uv),
+                    pdf,
+                    distance: f32::INFINITY,
+                })
+            }
+        }
+    }
+
+    /// The solid-angle pdf with which `sample_li(p, ·)` returns `wi`, given that the ray from
+    /// `p` along `wi` reaches the light at `q` with normal `n` (ignored for infinite lights).
+    pub fn pdf_li(&self, p: Vec3, wi: Vec3, q: Vec3, n: Vec3) -> f32 {
+        match self {
+            Light::Point { .. } | Light::Spot { .. } => 0.0,
+            Light::Sphere { center, radius, .. } => {
+                let d2 = (*center - p).length_squared();
+                let r2 = radius * radius;
+                if d2 <= r2 * 1.0001 {
+                    let dist2 = (q - p).length_squared();
+                    let cos = n.dot(-wi).abs();
+                    return dist2 / (cos * 4.0 * PI * r2);
+                }
+                let cos_theta_max = (1.0 - r2 / d2).max(0.0).sqrt();
+                1.0 / (2.0 * PI * (1.0 - cos_theta_max))
+            }
+            Light::Quad {
+                edge1,
+                edge2,
+                normal,
+                two_sided,
+                ..
+            } => {
+                let cos = normal.dot(-wi);
+                if cos <= 0.0 && !two_sided {
+                    return 0.0;
+                }
+                let dist2 = (q - p).length_squared();
+                dist2 / (cos.abs() * edge1.cross(*edge2).length())
+            }
+            Light::Constant { .. } => 1.0 / (4.0 * PI),
+            Light::Map(map) => {
+                let uv = map.uv(wi);
+                map.pdf_dir(uv, map.distribution.pdf(uv))
+            }
+        }
+    }
+
+    /// Radiance an escaping ray along `w` receives from an infinite light (zero otherwise).
+    pub fn le(&self, w: Vec3) -> Vec3 {
+        match self {
+            Light::Constant { radiance } => *radiance,
+            Light::Map(map) => map.lookup(map.uv(w)),
+            _ => Vec3::ZERO,
+        }
+    }
+
+    /// Radiance leaving the area light's point with normal `n` towards `w`.
+    pub fn l(&self, n: Vec3, w: Vec3) -> Vec3 {
+        match self {
+            Light::Sphere { radiance, .. } => *radiance,
+            Light::Quad {
+                radiance,
+                two_sided,
+                ..
+            } => {
+                if *two_sided || n.dot(w) > 0.0 {
+                    *radiance
+                } else {
+                    Vec3::ZERO
+                }
+            }
+            _ => Vec3::ZERO,
+        }
+    }
+}
+
+fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
+    if a == b {
+        return if x < a { 0.0 } else { 1.0 };
+    }
+    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn env_map_sampling_pdf_matches_pdf_li_and_integrates_to_one() {
+        let (w, h) = (16, 8);
+        let pixels = (0..w * h)
+            .map(|i| Vec3::splat(1.0 + (i % 7) as f32))
+            .collect();
+        let map = Light::Map(Box::new(EnvMap::new(
+            Arc::new(EnvImage {
+                width: w,
+                height: h,
+                pixels,
+            }),
+            Vec3::ONE,
+            Vec3::Z,
+        )));
+        // E[1/pdf] over samples = 4π.
+        let n = 20_000;
+        let mut acc = 0.0f64;
+        for i in 0..n {
+            let u = Vec2::new(
+                (i as f32 * 0.754_877_7) % 1.0,
+                (i as f32 * 0.569_840_3) % 1.0,
+            );
+            let s = map.sample_li(Vec3::ZERO, u).unwrap();
+            let p = map.pdf_li(Vec3::ZERO, s.wi, Vec3::ZERO, Vec3::ZERO);
+            assert!((p - s.pdf).abs() < 2e-3 * s.pdf, "{p} vs {}", s.pdf);
+            acc += 1.0 / f64::from(s.pdf);
+        }
+        let est = acc / f64::from(n);
+        assert!(
+            (est / (4.0 * std::f64::consts::PI) - 1.0).abs() < 0.02,
+            "{est}"
+        );
+    }
+}
