@@ -1,8 +1,11 @@
 //! Expression tape against hand-written Rust, side by side in one run.
 //!
 //! `cargo bench -p metarender-expr --bench expr`. Each case evaluates the same
-//! 1024 points (seeded, inside the ball |p| < 0.9) many times and reports the
-//! best of several rounds, in ns per evaluation.
+//! 1024 seeded points in [-0.52, 0.52]³ many times and reports the best of
+//! several rounds, in ns per evaluation, native and expression rounds
+//! interleaved. Most rows feed independent points (throughput); the
+//! "dependent chain" row makes each input depend on the previous gradient, as
+//! the stages of a geodesic integrator do (latency).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -54,6 +57,34 @@ fn pair<R, S>(
     (a, b)
 }
 
+/// ns per call when each call's input depends on the previous gradient, as in
+/// an integrator (latency, not throughput), best of `ROUNDS`, interleaved.
+fn chained(
+    pts: &[DVec3],
+    mut native: impl FnMut(DVec3) -> (f64, DVec3),
+    mut expr: impl FnMut(DVec3) -> (f64, DVec3),
+) -> (f64, f64) {
+    let one = |f: &mut dyn FnMut(DVec3) -> (f64, DVec3)| {
+        let mut carry = DVec3::ZERO;
+        let t = Instant::now();
+        for _ in 0..REPS {
+            for &p in pts {
+                // the next point moves by ~1e-12 along the last gradient
+                let (v, g) = f(p + carry);
+                carry = g * 1e-12 + DVec3::splat(v * 1e-15);
+            }
+        }
+        black_box(carry);
+        t.elapsed().as_nanos() as f64 / (REPS * pts.len()) as f64
+    };
+    let (mut a, mut b) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..ROUNDS {
+        a = a.min(one(&mut native));
+        b = b.min(one(&mut expr));
+    }
+    (a, b)
+}
+
 fn native_value(p: DVec3) -> f64 {
     (2.0 - p.length_squared()).sqrt()
 }
@@ -95,6 +126,10 @@ fn main() {
     row(
         "eval_grad, written sqrt(2 - r^2)",
         pair(&pts, native_grad, |p| er.eval_grad(p)),
+    );
+    row(
+        "eval_grad, dependent chain",
+        chained(&pts, native_grad, |p| e.eval_grad(p)),
     );
     row(
         "eval_hessian",
