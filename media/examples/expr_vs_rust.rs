@@ -72,8 +72,8 @@ fn ns_per_step(metric: &dyn Metric) -> (f64, usize) {
     };
     let t0 = Instant::now();
     let mut steps = 0;
-    for i in 0..100 {
-        let b = (i as f64 + 0.5) / 100.0 * 0.9;
+    for i in 0..16 {
+        let b = (i as f64 + 0.5) / 16.0 * 0.9;
         let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
         let r =
             integrate(metric, &sphere, x0, DVec3::X, &opts, &mut |_, _| None).expect("integrates");
@@ -83,10 +83,10 @@ fn ns_per_step(metric: &dyn Metric) -> (f64, usize) {
     (t0.elapsed().as_nanos() as f64 / steps as f64, steps)
 }
 
-/// Interleaved runs (so machine load hits both alike); the minimum of each.
+/// Many short interleaved runs (so machine load hits both alike); the minimum of each.
 fn compare(e: &dyn Metric, r: &dyn Metric) -> (f64, f64, usize) {
     let (mut be, mut br, mut n) = (f64::INFINITY, f64::INFINITY, 0);
-    for _ in 0..15 {
+    for _ in 0..150 {
         let (te, steps) = ns_per_step(e);
         let (tr, _) = ns_per_step(r);
         be = be.min(te);
@@ -105,9 +105,24 @@ fn main() {
             Box::new(Isotropic(Luneburg { radius: 1.0 })),
         ),
         (
-            "metric: xx = yy = zz = 2 - r^2 (six expressions) vs the same in Rust",
+            "metric: xx = yy = zz = 2 - r^2, off-diagonals 0 vs built-in luneburg",
             Box::new(ExprMetric::new(
                 ["2 - r^2", "0", "0", "2 - r^2", "0", "2 - r^2"].map(p),
+            )),
+            Box::new(Isotropic(Luneburg { radius: 1.0 })),
+        ),
+        (
+            "metric: g = (2 - r^2) I as a general metric (1 + 2 + 3 expressions) vs the same in Rust",
+            Box::new(ExprMetric::new(
+                [
+                    "2 - r^2",
+                    "0",
+                    "0",
+                    "2 - x^2 - y^2 - z^2",
+                    "0",
+                    "2 - (x^2 + y^2 + z^2)",
+                ]
+                .map(p),
             )),
             Box::new(RustLuneburgMetric),
         ),

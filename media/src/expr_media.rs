@@ -15,7 +15,8 @@
 //! assert!((n.n(glam::DVec3::ZERO) - 2f64.sqrt()).abs() < 1e-15);
 //! ```
 
-use crate::metric::{IndexField, Metric, MetricGrad};
+use crate::error::{MediaError, Point, Result};
+use crate::metric::{IndexField, Metric, MetricGrad, geodesic_accel};
 use crate::transform::{Hessian, Transform};
 use glam::{DMat3, DVec3};
 use metarender_expr::Expr;
@@ -36,13 +37,17 @@ impl IndexField for ExprIndex {
 /// A metric given by six expressions `xx, xy, xz, yy, yz, zz`.
 ///
 /// Constant components are folded and components with the same source are
-/// evaluated once per point (`xx = yy = zz = "2 - r^2"` costs one gradient).
+/// evaluated once per point (`xx = yy = zz = "2 - r^2"` costs one gradient); a
+/// conformal metric m(x) I (equal diagonal expressions, zero off-diagonals) takes
+/// the isotropic fast path with n² = m.
 #[derive(Debug, Clone)]
 pub struct ExprMetric {
     /// The distinct non-constant expressions.
     exprs: Vec<Expr>,
     /// Per component (xx, xy, xz, yy, yz, zz): a constant or an index into `exprs`.
     slots: [Slot; 6],
+    /// `Some(i)` when g = exprs[i] · I.
+    conformal: Option<usize>,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -65,7 +70,20 @@ impl ExprMetric {
                 Slot::Expr(exprs.len() - 1)
             }
         });
-        ExprMetric { exprs, slots }
+        let zero = |s: Slot| matches!(s, Slot::Const(c) if c == 0.0);
+        let conformal = match slots {
+            [Slot::Expr(a), xy, xz, Slot::Expr(b), yz, Slot::Expr(c)]
+                if a == b && b == c && zero(xy) && zero(xz) && zero(yz) =>
+            {
+                Some(a)
+            }
+            _ => None,
+        };
+        ExprMetric {
+            exprs,
+            slots,
+            conformal,
+        }
     }
 }
 
@@ -108,6 +126,29 @@ impl Metric for ExprMetric {
         }
         let dg = |k: usize| sym([d[0][k], d[1][k], d[2][k], d[3][k], d[4][k], d[5][k]]);
         (sym(v), [dg(0), dg(1), dg(2)])
+    }
+    fn accel(&self, x: DVec3, v: DVec3) -> Result<DVec3> {
+        self.accel_norm2(x, v).map(|r| r.0)
+    }
+    fn accel_norm2(&self, x: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
+        let Some(i) = self.conformal else {
+            let (g, dg) = self.g_grad(x);
+            return Ok((geodesic_accel(&g, &dg, x, v)?, v.dot(g * v)));
+        };
+        // g = m I = n² I: ∇ln n = ∇m / 2m, then the conformal formula of `metric`
+        let (m, dm) = self.exprs[i].eval_grad(x);
+        if !(m > 0.0) || !m.is_finite() {
+            return Err(MediaError::NotPositiveDefinite { point: Point(x) });
+        }
+        let dphi = dm / (2.0 * m);
+        let a = dphi * v.length_squared() - v * (2.0 * v.dot(dphi));
+        if !a.is_finite() {
+            return Err(MediaError::NonFinite {
+                what: "metric gradient",
+                point: Point(x),
+            });
+        }
+        Ok((a, m * v.length_squared()))
     }
 }
 
@@ -194,6 +235,17 @@ mod tests {
         assert_close!(t.jacobian(x), s.jacobian(x), 1e-14);
         let m = ExprMetric::new(["2 - r^2", "0", "0", "2 - r^2", "0", "2 - r^2"].map(p));
         assert_eq!(m.exprs.len(), 1);
+        assert_eq!(m.conformal, Some(0));
+        let (a, n2) = m.accel_norm2(x, v).unwrap();
+        assert_close!(n2, m.norm2(x, v), 1e-14);
+        assert_close!(
+            a,
+            crate::metric::geodesic_accel(&m.g_grad(x).0, &m.g_grad(x).1, x, v).unwrap(),
+            1e-13
+        );
+        let aniso = ExprMetric::new(["1 + x^2", "0.1*y", "0", "2", "0", "1 + z^2"].map(p));
+        assert_eq!(aniso.conformal, None);
+        assert_eq!(aniso.exprs.len(), 3);
         assert_close!(m.accel(x, v).unwrap(), b.accel(x, v).unwrap(), 1e-13);
     }
 }

@@ -176,7 +176,7 @@ pub fn march(
                 point: Point(xp),
             });
         }
-        if j.determinant() == 0.0 {
+        if crate::transform::is_singular(&j) {
             return Err(MediaError::SingularJacobian { point: Point(xp) });
         }
         // [Etter, Eq. 12]: h = −f(Φ(x′))/‖DΦ(x′)‖

@@ -324,8 +324,7 @@ impl<T: Transform> Metric for PushForward<T> {
     }
     fn accel_norm2(&self, x: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
         let (_, j, h) = self.0.inverse_all(x);
-        let det = j.determinant();
-        if !(det.abs() > 1e-300) || !det.is_finite() {
+        if crate::transform::is_singular(&j) {
             return Err(MediaError::SingularJacobian { point: Point(x) });
         }
         // assemble ∂g from the Hessians of Φ⁻¹ and use the general formula

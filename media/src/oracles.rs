@@ -486,3 +486,92 @@ fn errors_name_keys_and_points() {
     .unwrap_err();
     assert_eq!(e.to_string(), "trace: origin is inside medium \"bad\"");
 }
+
+/// Φ⁻¹(x) = (x³, y, z): D(Φ⁻¹) is singular on the plane x = 0.
+#[derive(Debug)]
+struct Cube;
+
+impl Transform for Cube {
+    fn forward(&self, xv: DVec3) -> DVec3 {
+        DVec3::new(xv.x.cbrt(), xv.y, xv.z)
+    }
+    fn inverse(&self, xp: DVec3) -> DVec3 {
+        DVec3::new(xp.x.powi(3), xp.y, xp.z)
+    }
+    fn jacobian(&self, xv: DVec3) -> DMat3 {
+        DMat3::from_diagonal(DVec3::new(xv.x.cbrt().powi(-2) / 3.0, 1.0, 1.0))
+    }
+    fn inverse_jacobian(&self, xp: DVec3) -> DMat3 {
+        DMat3::from_diagonal(DVec3::new(3.0 * xp.x * xp.x, 1.0, 1.0))
+    }
+    fn hessian(&self, _: DVec3) -> crate::transform::Hessian {
+        crate::transform::ZERO_HESSIAN
+    }
+    fn inverse_hessian(&self, xp: DVec3) -> crate::transform::Hessian {
+        let mut h = crate::transform::ZERO_HESSIAN;
+        h[0].x_axis.x = 6.0 * xp.x;
+        h
+    }
+}
+
+#[test]
+fn singular_jacobian_names_the_point() {
+    use std::sync::Arc;
+    for method in [Method::TransformedSdf, Method::Geodesic] {
+        let mut m = Medium::new(
+            "cube",
+            crate::sdf::Sdf::Sphere { radius: 1.0 },
+            1.0,
+            Arc::new(crate::metric::PushForward(Cube)),
+            Some(Arc::new(Cube)),
+            method,
+        );
+        m.center = DVec3::new(0.0, 0.0, 5.0);
+        // enters at (0, 0, 4), on the singular plane
+        let e = trace(
+            std::slice::from_ref(&m),
+            DVec3::new(0.0, 0.0, 2.0),
+            DVec3::Z,
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "medium \"cube\": transform Jacobian is singular at (0, 0, 4)"
+        );
+    }
+}
+
+#[test]
+fn pendry_cloak_random_rays() {
+    // oracle 3 over 400 seeded random rays per method: exit on the incident line with
+    // the incident direction (marching 1e-9; DOPRI5 at the default tolerance 1e-6)
+    let mut seed = 99u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut worst = [0.0f64; 2];
+    let mut min_h = [f64::INFINITY; 2];
+    for (k, method) in METHODS.iter().enumerate() {
+        let m = build(json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0,
+            "method": method}));
+        for _ in 0..400 {
+            let d = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize();
+            let u = d.any_orthonormal_vector();
+            let w = d.cross(u);
+            let (h, phi) = (rnd().sqrt(), rnd() * std::f64::consts::TAU);
+            let o = -d * 3.0 + (u * phi.cos() + w * phi.sin()) * h;
+            let r = run(std::slice::from_ref(&m), o, d);
+            assert_eq!(r.final_state.status, FinalStatus::Escaped, "{method} h = {h}");
+            let (x, dir) = final_pd(&r);
+            let err = line_dist(x, o, d).max((dir - d).length());
+            if err > worst[k] {
+                worst[k] = err;
+                min_h[k] = h;
+            }
+        }
+    }
+    eprintln!("worst error: marching {:.2e} (h = {:.3}), geodesic {:.2e} (h = {:.3})", worst[0], min_h[0], worst[1], min_h[1]);
+    assert!(worst[0] < 1e-9);
+    assert!(worst[1] < 1e-6);
+}

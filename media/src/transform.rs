@@ -55,6 +55,13 @@ pub trait Transform: Send + Sync + Debug {
     }
 }
 
+/// Whether a Jacobian is numerically singular: |det J| ≤ 1e-14 ‖J‖_max³ (or not finite).
+pub fn is_singular(j: &DMat3) -> bool {
+    let scale = j.to_cols_array().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let det = j.determinant();
+    !(det.abs() > 1e-14 * scale * scale * scale) || !det.is_finite()
+}
+
 /// Entry (i, j) of a glam matrix (column-major storage).
 #[inline]
 pub(crate) fn at(m: &DMat3, i: usize, j: usize) -> f64 {
