@@ -146,7 +146,7 @@ fn rk4_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<State> {
         y,
         h,
         &[
-            (1. / 6., &k1),
+            (1. / 6., k1),
             (1. / 3., &k2),
             (1. / 3., &k3),
             (1. / 6., &k4),

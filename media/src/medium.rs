@@ -287,10 +287,10 @@ impl Medium {
         if d.dot(n) >= 0.0 {
             return Ok(out); // not entering: pass by
         }
-        if let Some(phi) = &self.transform {
-            if crate::transform::is_singular(&phi.inverse_jacobian(x_in)) {
-                return Err(MediaError::SingularJacobian { point: Point(x_in) });
-            }
+        if let Some(phi) = &self.transform
+            && crate::transform::is_singular(&phi.inverse_jacobian(x_in))
+        {
+            return Err(MediaError::SingularJacobian { point: Point(x_in) });
         }
         let g_in = self.g_checked(x_in)?;
         // refract into Ω: outside I, inside g(x_i) [Etter, Eq. 21]

@@ -547,14 +547,18 @@ fn pendry_cloak_random_rays() {
     // the incident direction (marching 1e-9; DOPRI5 at the default tolerance 1e-6)
     let mut seed = 99u64;
     let mut rnd = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (seed >> 11) as f64 / (1u64 << 53) as f64
     };
     let mut worst = [0.0f64; 2];
     let mut min_h = [f64::INFINITY; 2];
     for (k, method) in METHODS.iter().enumerate() {
-        let m = build(json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0,
-            "method": method}));
+        let m = build(
+            json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0,
+            "method": method}),
+        );
         for _ in 0..400 {
             let d = DVec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5).normalize();
             let u = d.any_orthonormal_vector();
@@ -562,7 +566,11 @@ fn pendry_cloak_random_rays() {
             let (h, phi) = (rnd().sqrt(), rnd() * std::f64::consts::TAU);
             let o = -d * 3.0 + (u * phi.cos() + w * phi.sin()) * h;
             let r = run(std::slice::from_ref(&m), o, d);
-            assert_eq!(r.final_state.status, FinalStatus::Escaped, "{method} h = {h}");
+            assert_eq!(
+                r.final_state.status,
+                FinalStatus::Escaped,
+                "{method} h = {h}"
+            );
             let (x, dir) = final_pd(&r);
             let err = line_dist(x, o, d).max((dir - d).length());
             if err > worst[k] {
@@ -571,7 +579,10 @@ fn pendry_cloak_random_rays() {
             }
         }
     }
-    eprintln!("worst error: marching {:.2e} (h = {:.3}), geodesic {:.2e} (h = {:.3})", worst[0], min_h[0], worst[1], min_h[1]);
+    eprintln!(
+        "worst error: marching {:.2e} (h = {:.3}), geodesic {:.2e} (h = {:.3})",
+        worst[0], min_h[0], worst[1], min_h[1]
+    );
     assert!(worst[0] < 1e-9);
     assert!(worst[1] < 1e-6);
 }
