@@ -96,9 +96,12 @@ fn compare(e: &dyn Metric, r: &dyn Metric) -> (f64, f64, usize) {
     (be, br, n)
 }
 
+/// (description, expression medium, Rust medium)
+type Pair = (&'static str, Box<dyn Metric>, Box<dyn Metric>);
+
 fn main() {
     let p = |s: &str| Expr::parse(s).expect("valid expression");
-    let pairs: Vec<(&str, Box<dyn Metric>, Box<dyn Metric>)> = vec![
+    let pairs: Vec<Pair> = vec![
         (
             "index: n = sqrt(2 - x^2 - y^2 - z^2) vs built-in luneburg",
             Box::new(Isotropic(ExprIndex(p("sqrt(2 - x^2 - y^2 - z^2)")))),
