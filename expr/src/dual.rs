@@ -107,6 +107,9 @@ pub trait Scalar:
     fn powi(self, n: i32) -> Self {
         let v = self.value();
         let nf = f64::from(n);
+        if n == 0 {
+            return Self::constant(1.0);
+        }
         if n >= 2 {
             // v^(n-2) · v · v keeps v = 0 finite
             let p2 = v.powi(n - 2);

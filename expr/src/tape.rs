@@ -9,9 +9,10 @@
 //! loading them with instructions cost three dispatches.) Constants
 //! are immediates inside the instructions (`AddC`, `MulC`, …), so a constant
 //! never costs a dual-number register. Evaluation uses a stack array sized to
-//! the tape's register count and allocates nothing (tapes needing more than
-//! [`MAX_STACK_REGS`] registers, which takes thousands of nodes, fall back to
-//! one heap buffer per call).
+//! the tape's register count and allocates nothing. Only a tape with more
+//! than [`MAX_STACK_REGS`] values live at once (say a product of 80 distinct
+//! subexpressions that are each used again later) falls back to one heap
+//! buffer per call; no medium formula comes near that.
 
 use crate::dual::Scalar;
 

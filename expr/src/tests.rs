@@ -739,3 +739,17 @@ fn independent_operations_are_scheduled_first() {
         "{o:?}"
     );
 }
+
+#[test]
+fn dual_powi_edge_exponents() {
+    // x^0 = 1 with zero derivatives even at 0; x^1 = x; x^-2 at 2
+    let [x, _, _] = HyperDual3::variables(DVec3::ZERO);
+    assert_eq!(x.powi(0), HyperDual3::constant(1.0));
+    let [x, _, _] = Dual3::variables(DVec3::new(2.0, 0.0, 0.0));
+    assert_eq!(x.powi(1), x);
+    let u = x.powi(-2);
+    assert_close!(u.value(), 0.25, 1e-16);
+    assert_close!(u.grad().x, -0.25, 1e-16);
+    let [x, _, _] = HyperDual3::variables(DVec3::new(2.0, 0.0, 0.0));
+    assert_close!(x.powi(-2).h[0], 6.0 / 16.0, 1e-16);
+}
