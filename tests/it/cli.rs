@@ -33,8 +33,16 @@ fn read_exr(path: &std::path::Path) -> (usize, usize, Vec<[f32; 3]>) {
     use exr::prelude::*;
     let image = read_first_rgba_layer_from_file(
         path,
-        |res, _| (res.width(), res.height(), vec![[0.0f32; 3]; res.width() * res.height()]),
-        |(w, _, px), pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * *w + pos.x()] = [r, g, b],
+        |res, _| {
+            (
+                res.width(),
+                res.height(),
+                vec![[0.0f32; 3]; res.width() * res.height()],
+            )
+        },
+        |(w, _, px), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+            px[pos.y() * *w + pos.x()] = [r, g, b]
+        },
     )
     .expect("read EXR back");
     image.layer_data.channel_data.pixels
@@ -45,8 +53,15 @@ fn renders_exr_and_png_that_read_back() {
     let dir = Dir::new();
     dir.write("tri.obj", TRIANGLE_OBJ);
     dir.write("s.toml", &scene("tri.obj"));
-    let out = metarender(dir.path("").as_path(), &["render", "s.toml", "-o", "img.exr"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = metarender(
+        dir.path("").as_path(),
+        &["render", "s.toml", "-o", "img.exr"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(dir.files(), ["img.exr", "img.png", "s.toml", "tri.obj"]);
 
     let (w, h, px) = read_exr(&dir.path("img.exr"));
@@ -55,16 +70,26 @@ fn renders_exr_and_png_that_read_back() {
     // The triangle faces the light at distance 3 straight on: L = ρ/π · I/d² with ρ = 0.5.
     let centre = px[12 * 32 + 16];
     let want = 0.5 / std::f32::consts::PI * 9.0 / 9.0;
-    assert!((centre[1] - want).abs() < 1e-3 * want.max(1.0), "centre {centre:?}, want {want}");
+    assert!(
+        (centre[1] - want).abs() < 1e-3 * want.max(1.0),
+        "centre {centre:?}, want {want}"
+    );
     assert_eq!(px[0], [0.0; 3], "corner sees the black background");
 
     let png = std::fs::read(dir.path("img.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
 
     // OpenEXR's own tool must accept the file. CI installs it; elsewhere it may be missing.
-    match std::process::Command::new("exrheader").arg(dir.path("img.exr")).output() {
+    match std::process::Command::new("exrheader")
+        .arg(dir.path("img.exr"))
+        .output()
+    {
         Ok(o) => {
-            assert!(o.status.success(), "exrheader: {}", String::from_utf8_lossy(&o.stderr));
+            assert!(
+                o.status.success(),
+                "exrheader: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
             let text = String::from_utf8_lossy(&o.stdout);
             assert!(text.contains("(0 0) - (31 23)"), "{text}");
         }
@@ -76,9 +101,16 @@ fn renders_exr_and_png_that_read_back() {
 /// Runs a render expected to fail and checks that nothing was written.
 fn render_fails(dir: &Dir, needles: &[&str]) {
     let before = dir.files();
-    let out = metarender(dir.path("").as_path(), &["render", "s.toml", "-o", "img.exr"]);
+    let out = metarender(
+        dir.path("").as_path(),
+        &["render", "s.toml", "-o", "img.exr"],
+    );
     assert_error(&out, needles);
-    assert_eq!(dir.files(), before, "a failed render must leave no file behind");
+    assert_eq!(
+        dir.files(),
+        before,
+        "a failed render must leave no file behind"
+    );
 }
 
 #[test]
@@ -101,7 +133,10 @@ fn face_index_out_of_range_names_file_and_line() {
     let dir = Dir::new();
     dir.write("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n");
     dir.write("s.toml", &scene("bad.obj"));
-    render_fails(&dir, &["bad.obj:5: face refers to a vertex that does not exist (9)"]);
+    render_fails(
+        &dir,
+        &["bad.obj:5: face refers to a vertex that does not exist (9)"],
+    );
 }
 
 #[test]
@@ -109,7 +144,10 @@ fn nan_vertex_names_file_and_line() {
     let dir = Dir::new();
     dir.write("bad.obj", "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n");
     dir.write("s.toml", &scene("bad.obj"));
-    render_fails(&dir, &["bad.obj:3: vertex coordinate is not a finite number"]);
+    render_fails(
+        &dir,
+        &["bad.obj:3: vertex coordinate is not a finite number"],
+    );
 }
 
 #[test]
@@ -117,7 +155,10 @@ fn unwritable_output_is_named_and_leaves_nothing() {
     let dir = Dir::new();
     dir.write("tri.obj", TRIANGLE_OBJ);
     dir.write("s.toml", &scene("tri.obj"));
-    let out = metarender(dir.path("").as_path(), &["render", "s.toml", "-o", "no/such/dir/img.exr"]);
+    let out = metarender(
+        dir.path("").as_path(),
+        &["render", "s.toml", "-o", "no/such/dir/img.exr"],
+    );
     assert_error(&out, &["no/such/dir/img.exr", "cannot write"]);
     assert_eq!(dir.files(), ["s.toml", "tri.obj"]);
 }

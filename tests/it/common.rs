@@ -12,7 +12,9 @@ pub struct Dir {
 impl Dir {
     /// A fresh directory.
     pub fn new() -> Dir {
-        Dir { tmp: tempfile::tempdir().expect("temp dir") }
+        Dir {
+            tmp: tempfile::tempdir().expect("temp dir"),
+        }
     }
 
     /// The path of `name` inside it.

@@ -26,15 +26,28 @@ fn triangle_hit_where_expected() {
     let mut b = SceneBuilder::new(&device, BuildQuality::High, true).unwrap();
     let id = b.add_triangles(triangle(), u32::MAX).unwrap();
     let scene = b.commit().unwrap();
-    let hit = scene.intersect(&Ray::new(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z)).unwrap().unwrap();
+    let hit = scene
+        .intersect(&Ray::new(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z))
+        .unwrap()
+        .unwrap();
     assert!((hit.t - 2.0).abs() < 1e-6, "t = {}", hit.t);
     assert_eq!((hit.geom, hit.prim, hit.inst), (id, 0, None));
     // Embree's barycentrics: p = (1-u-v) v0 + u v1 + v v2.
     assert!((hit.u - 0.25).abs() < 1e-6 && (hit.v - 0.5).abs() < 1e-6);
     assert!(hit.ng.normalize().abs_diff_eq(Vec3::Z, 1e-6));
     // Outside the triangle, behind the origin, and beyond t_max: no hit.
-    assert!(scene.intersect(&Ray::new(Vec3::new(0.75, 0.75, 2.0), -Vec3::Z)).unwrap().is_none());
-    assert!(scene.intersect(&Ray::new(Vec3::new(0.25, 0.5, 2.0), Vec3::Z)).unwrap().is_none());
+    assert!(
+        scene
+            .intersect(&Ray::new(Vec3::new(0.75, 0.75, 2.0), -Vec3::Z))
+            .unwrap()
+            .is_none()
+    );
+    assert!(
+        scene
+            .intersect(&Ray::new(Vec3::new(0.25, 0.5, 2.0), Vec3::Z))
+            .unwrap()
+            .is_none()
+    );
     let short = Ray::new(Vec3::new(0.25, 0.5, 2.0), -Vec3::Z).segment(0.0, 1.9);
     assert!(!scene.occluded(&short).unwrap());
     assert!(scene.occluded(&short.segment(0.0, 2.1)).unwrap());
@@ -55,19 +68,37 @@ fn masks_select_geometry() {
 fn user_sphere_hit_where_expected() {
     let device = Device::new().unwrap();
     let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-    let spheres = Spheres { spheres: vec![(Vec3::new(0.0, 0.0, -5.0), 1.0), (Vec3::new(3.0, 0.0, -5.0), 0.5)] };
+    let spheres = Spheres {
+        spheres: vec![
+            (Vec3::new(0.0, 0.0, -5.0), 1.0),
+            (Vec3::new(3.0, 0.0, -5.0), 0.5),
+        ],
+    };
     let id = b.add_user(Box::new(spheres), u32::MAX).unwrap();
     let scene = b.commit().unwrap();
-    let hit = scene.intersect(&Ray::new(Vec3::ZERO, -Vec3::Z)).unwrap().unwrap();
+    let hit = scene
+        .intersect(&Ray::new(Vec3::ZERO, -Vec3::Z))
+        .unwrap()
+        .unwrap();
     assert!((hit.t - 4.0).abs() < 1e-5, "t = {}", hit.t);
     assert_eq!((hit.geom, hit.prim), (id, 0));
     assert!(hit.ng.normalize().abs_diff_eq(Vec3::Z, 1e-5));
     // Grazing the second sphere at height 0.3 from its centre: t = 5 − √(0.25 − 0.09).
-    let hit = scene.intersect(&Ray::new(Vec3::new(3.0, 0.3, 0.0), -Vec3::Z)).unwrap().unwrap();
-    assert!((hit.t - (5.0 - 0.16f32.sqrt())).abs() < 1e-5, "t = {}", hit.t);
+    let hit = scene
+        .intersect(&Ray::new(Vec3::new(3.0, 0.3, 0.0), -Vec3::Z))
+        .unwrap()
+        .unwrap();
+    assert!(
+        (hit.t - (5.0 - 0.16f32.sqrt())).abs() < 1e-5,
+        "t = {}",
+        hit.t
+    );
     assert_eq!(hit.prim, 1);
     // From inside, the far wall: t = 1.
-    let inside = scene.intersect(&Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::X)).unwrap().unwrap();
+    let inside = scene
+        .intersect(&Ray::new(Vec3::new(0.0, 0.0, -5.0), Vec3::X))
+        .unwrap()
+        .unwrap();
     assert!((inside.t - 1.0).abs() < 1e-5);
     assert!(scene.occluded(&Ray::new(Vec3::ZERO, -Vec3::Z)).unwrap());
     assert!(!scene.occluded(&Ray::new(Vec3::ZERO, Vec3::Z)).unwrap());
@@ -80,16 +111,28 @@ fn instances_are_placed_and_reported() {
     child.add_triangles(triangle(), u32::MAX).unwrap();
     let child = child.commit().unwrap();
     let mut top = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-    let a = top.add_instance(&child, Affine3A::from_translation(Vec3::new(10.0, 0.0, 0.0)), u32::MAX).unwrap();
+    let a = top
+        .add_instance(
+            &child,
+            Affine3A::from_translation(Vec3::new(10.0, 0.0, 0.0)),
+            u32::MAX,
+        )
+        .unwrap();
     let b = top
         .add_instance(&child, Affine3A::from_scale(Vec3::splat(2.0)), u32::MAX)
         .unwrap();
     let scene = top.commit().unwrap();
-    let hit = scene.intersect(&Ray::new(Vec3::new(10.25, 0.25, 1.0), -Vec3::Z)).unwrap().unwrap();
+    let hit = scene
+        .intersect(&Ray::new(Vec3::new(10.25, 0.25, 1.0), -Vec3::Z))
+        .unwrap()
+        .unwrap();
     assert_eq!(hit.inst, Some(a));
     assert!((hit.t - 1.0).abs() < 1e-6);
     // (1.5, 0.2) lies only in the scaled copy.
-    let hit = scene.intersect(&Ray::new(Vec3::new(1.5, 0.2, 1.0), -Vec3::Z)).unwrap().unwrap();
+    let hit = scene
+        .intersect(&Ray::new(Vec3::new(1.5, 0.2, 1.0), -Vec3::Z))
+        .unwrap()
+        .unwrap();
     assert_eq!(hit.inst, Some(b));
     assert_eq!(hit.geom, 0);
 }
@@ -104,7 +147,10 @@ impl UserGeometry for Panicky {
     }
     fn bounds(&self, _: u32) -> Aabb {
         assert!(!self.in_bounds, "bounds exploded");
-        Aabb { min: Vec3::splat(-1.0), max: Vec3::splat(1.0) }
+        Aabb {
+            min: Vec3::splat(-1.0),
+            max: Vec3::splat(1.0),
+        }
     }
     fn intersect(&self, _: u32, _: &Ray) -> Option<UserHit> {
         panic!("intersect exploded")
@@ -115,24 +161,36 @@ impl UserGeometry for Panicky {
 fn callback_panics_become_errors() {
     let device = Device::new().unwrap();
     let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-    b.add_user(Box::new(Panicky { in_bounds: false }), u32::MAX).unwrap();
+    b.add_user(Box::new(Panicky { in_bounds: false }), u32::MAX)
+        .unwrap();
     let scene = b.commit().unwrap();
     let ray = Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
     assert_eq!(
         scene.intersect(&ray),
         Err(QueryError::CallbackPanicked("intersect exploded".into()))
     );
-    assert_eq!(scene.occluded(&ray), Err(QueryError::CallbackPanicked("intersect exploded".into())));
+    assert_eq!(
+        scene.occluded(&ray),
+        Err(QueryError::CallbackPanicked("intersect exploded".into()))
+    );
     // The panic left no state behind: the next query reports its own panic the same way, and
     // other scenes on the device still answer.
-    assert!(matches!(scene.intersect(&ray), Err(QueryError::CallbackPanicked(_))));
+    assert!(matches!(
+        scene.intersect(&ray),
+        Err(QueryError::CallbackPanicked(_))
+    ));
     let mut ok = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
     ok.add_triangles(triangle(), u32::MAX).unwrap();
     let ok = ok.commit().unwrap();
-    assert!(ok.intersect(&Ray::new(Vec3::new(0.25, 0.25, 1.0), -Vec3::Z)).unwrap().is_some());
+    assert!(
+        ok.intersect(&Ray::new(Vec3::new(0.25, 0.25, 1.0), -Vec3::Z))
+            .unwrap()
+            .is_some()
+    );
 
     let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-    b.add_user(Box::new(Panicky { in_bounds: true }), u32::MAX).unwrap();
+    b.add_user(Box::new(Panicky { in_bounds: true }), u32::MAX)
+        .unwrap();
     let err = b.commit().err().expect("bounds panic must fail the commit");
     assert!(err.to_string().contains("bounds exploded"), "{err}");
 }
@@ -191,7 +249,9 @@ fn closest_hits_match_brute_force_on_the_killeroo() {
         let d = (target - o).normalize();
         let (o, d) = (o.as_vec3().as_dvec3(), d.as_vec3().as_dvec3());
         rays += 1;
-        let got = scene.intersect(&Ray::new(o.as_vec3(), d.as_vec3())).unwrap();
+        let got = scene
+            .intersect(&Ray::new(o.as_vec3(), d.as_vec3()))
+            .unwrap();
         let want = brute_force(&mesh, o, d);
         match (got, want) {
             (None, None) => {}
@@ -220,7 +280,10 @@ fn closest_hits_match_brute_force_on_the_killeroo() {
             }
         }
     }
-    assert!(hits > 3_000, "only {hits} of {rays} rays hit: the test would prove little");
+    assert!(
+        hits > 3_000,
+        "only {hits} of {rays} rays hit: the test would prove little"
+    );
     assert!(ambiguous < 20, "{ambiguous} edge cases out of {rays}");
 }
 

@@ -1,6 +1,7 @@
 //! The integration tests: one binary, one module per area.
 
+mod cli;
 mod common;
 mod embree;
-mod cli;
 mod render;
+mod trace;

@@ -1,1 +1,285 @@
+//! Renderer physics and determinism, through the library (small images, few samples).
+//!
+//! Tolerances come from the data: a pixel mean over M pixels is compared with its expected
+//! value within 5 standard errors (σ̂/√M, σ̂ the pixels' spread), plus a small allowance
+//! stated per test.
 
+use std::path::Path;
+
+use metarender::accel::embree::Device;
+use metarender::render::film::Film;
+use metarender::scene::World;
+
+use crate::common::Dir;
+
+// The scene-format error tests live in their own file; until tests/it/main.rs declares
+// `mod scene_errors;`, they are compiled from here.
+#[path = "scene_errors.rs"]
+mod scene_errors;
+
+fn load(path: &Path) -> World {
+    let device = Device::new().expect("embree");
+    metarender::scene::load(path, &device).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn render(world: &World, threads: usize) -> Film {
+    metarender::render::render(world, threads).expect("render").0
+}
+
+/// Mean and standard error of the mean of `xs`.
+fn mean_se(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, (var / n).sqrt())
+}
+
+/// Whether pixel (x, y) of a w×h image from a camera at distance `dist` looking at the origin
+/// with vertical fov `fov` sees a sphere of radius `r` at the origin over its whole footprint.
+fn inside_sphere(x: u32, y: u32, w: u32, h: u32, fov: f32, dist: f32, r: f32) -> bool {
+    let t = (0.5 * fov.to_radians()).tan();
+    // The sphere's silhouette subtends asin(r/dist) from the eye; test the pixel's corners.
+    let lim = (r / dist).asin().tan() * 0.97;
+    [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)]
+        .iter()
+        .all(|(dx, dy)| {
+            let ndc_x = (2.0 * (x as f32 + dx) / w as f32 - 1.0) * t * w as f32 / h as f32;
+            let ndc_y = (1.0 - 2.0 * (y as f32 + dy) / h as f32) * t;
+            (ndc_x * ndc_x + ndc_y * ndc_y).sqrt() < lim
+        })
+}
+
+fn furnace_scene(dir: &Dir, integrator: &str, material: &str) -> std::path::PathBuf {
+    dir.write(
+        "furnace.toml",
+        &format!(
+            r#"
+[render]
+width = 32
+height = 32
+spp = 16
+max_depth = 50
+integrator = "{integrator}"
+seed = 3
+
+[camera]
+eye = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 30.0
+
+[[materials]]
+name = "m"
+{material}
+
+[[lights]]
+type = "environment"
+radiance = 2.0
+
+[[objects]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "m"
+"#
+        ),
+    )
+}
+
+/// Sphere pixels and background pixels (red channel).
+fn split(film: &Film) -> (Vec<f64>, Vec<f64>) {
+    let (mut inside, mut outside) = (Vec::new(), Vec::new());
+    for y in 0..film.height {
+        for x in 0..film.width {
+            let v = f64::from(film.get(x, y).x);
+            if inside_sphere(x, y, film.width, film.height, 30.0, 4.0, 1.0) {
+                inside.push(v);
+            } else if !inside_sphere(x, y, film.width, film.height, 30.0, 4.0, 1.3) {
+                outside.push(v);
+            }
+        }
+    }
+    (inside, outside)
+}
+
+#[test]
+fn white_furnace_diffuse_sphere_returns_albedo_times_environment() {
+    // A convex diffuse object never sees itself: under uniform radiance L it reflects exactly
+    // ρL. Both integrators, ρ = 0.5 and 0.9, L = 2.
+    for integrator in ["path", "direct"] {
+        for rho in [0.5, 0.9] {
+            let dir = Dir::new();
+            let path = furnace_scene(
+                &dir,
+                integrator,
+                &format!("type = \"diffuse\"\nreflectance = {rho}"),
+            );
+            let film = render(&load(&path), 2);
+            let (inside, outside) = split(&film);
+            assert!(inside.len() > 150, "{} sphere pixels", inside.len());
+            let (mean, se) = mean_se(&inside);
+            let want = rho * 2.0;
+            assert!(
+                (mean - want).abs() < 5.0 * se + 2e-3 * want,
+                "{integrator} ρ={rho}: {mean} vs {want} (σ_mean {se})"
+            );
+            assert!(outside.iter().all(|&v| (v - 2.0).abs() < 1e-6));
+        }
+    }
+}
+
+#[test]
+fn glass_furnace_conserves_energy() {
+    // Smooth glass absorbs nothing and, in a sphere, never traps light by total internal
+    // reflection: under uniform radiance L every pixel sees L (up to paths cut at max_depth,
+    // whose weight after 50 bounces is negligible).
+    let dir = Dir::new();
+    let path = furnace_scene(&dir, "path", "type = \"dielectric\"\neta = 1.5");
+    let mut world = load(&path);
+    world.settings.spp = 64;
+    let film = render(&world, 2);
+    let (inside, _) = split(&film);
+    let (mean, se) = mean_se(&inside);
+    assert!(
+        (mean - 2.0).abs() < 5.0 * se + 4e-3,
+        "glass: {mean} vs 2 (σ_mean {se})"
+    );
+}
+
+const PLANE: &str = r#"
+[camera]
+eye = [0.0, 0.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov = 60.0
+
+[[materials]]
+name = "white"
+type = "diffuse"
+reflectance = 0.5
+
+[[objects]]
+type = "quad"
+corner = [-10.0, -10.0, 0.0]
+edge1 = [20.0, 0.0, 0.0]
+edge2 = [0.0, 20.0, 0.0]
+material = "white"
+"#;
+
+#[test]
+fn diffuse_plane_under_point_light_matches_inverse_square_cosine_law() {
+    // L = ρ/π · E with E = I cosθ / d², averaged over each pixel's footprint (8×8 grid).
+    let dir = Dir::new();
+    let (w, h, i_light, height, rho) = (48u32, 48u32, 10.0f64, 2.0f64, 0.5f64);
+    let path = dir.write(
+        "plane.toml",
+        &format!(
+            "[render]\nwidth = {w}\nheight = {h}\nspp = 64\nintegrator = \"direct\"\n{PLANE}\n\
+             [[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, {height}]\nintensity = {i_light}\n"
+        ),
+    );
+    let film = render(&load(&path), 2);
+    let t = (30f64).to_radians().tan();
+    let mut worst = 0.0f64;
+    for y in (0..h).step_by(3) {
+        for x in (0..w).step_by(3) {
+            let mut want = 0.0;
+            for k in 0..64 {
+                let (sx, sy) = ((k % 8) as f64 + 0.5, (k / 8) as f64 + 0.5);
+                let nx = (2.0 * (f64::from(x) + sx / 8.0) / f64::from(w) - 1.0) * t;
+                let ny = (1.0 - 2.0 * (f64::from(y) + sy / 8.0) / f64::from(h)) * t;
+                // The ray from (0, 0, 5) along (nx, ny, −1) meets z = 0 at 5·(nx, ny).
+                let (px, py) = (5.0 * nx, 5.0 * ny);
+                let d2 = px * px + py * py + height * height;
+                let cos = height / d2.sqrt();
+                want += rho / std::f64::consts::PI * i_light * cos / d2 / 64.0;
+            }
+            let got = f64::from(film.get(x, y).x);
+            worst = worst.max((got - want).abs() / want);
+        }
+    }
+    // Only the pixel-filter integration differs (stratified 64 samples vs an 8×8 grid).
+    assert!(worst < 5e-3, "worst relative error {worst}");
+}
+
+#[test]
+fn direct_and_path_agree_without_indirect_light() {
+    // A plane under a downward quad light: the plane cannot see itself and the light's back
+    // is dark, so all light is direct.
+    let dir = Dir::new();
+    let scene = |integrator: &str| {
+        dir.write(
+            &format!("{integrator}.toml"),
+            &format!(
+                "[render]\nwidth = 24\nheight = 24\nspp = 32\nmax_depth = 8\nintegrator = \"{integrator}\"\n{PLANE}\n\
+                 [[lights]]\ntype = \"quad\"\ncorner = [-1.0, -1.0, 2.0]\nedge1 = [0.0, 2.0, 0.0]\n\
+                 edge2 = [2.0, 0.0, 0.0]\nradiance = 5.0\n"
+            ),
+        )
+    };
+    let fp = render(&load(&scene("path")), 2);
+    let fd = render(&load(&scene("direct")), 2);
+    let (mut dsum, mut var) = (0.0f64, 0.0f64);
+    let n = fp.pixels.len() as f64;
+    let diffs: Vec<f64> = fp
+        .pixels
+        .iter()
+        .zip(&fd.pixels)
+        .map(|(p, d)| f64::from(p.x - d.x))
+        .collect();
+    for d in &diffs {
+        dsum += d;
+    }
+    let mean = dsum / n;
+    for d in &diffs {
+        var += (d - mean).powi(2) / (n - 1.0);
+    }
+    let total: f64 = fd.pixels.iter().map(|p| f64::from(p.x)).sum::<f64>() / n;
+    assert!(total > 0.05, "scene too dark: {total}");
+    let se = (var / n).sqrt();
+    assert!(mean.abs() < 5.0 * se + 1e-4 * total, "path − direct = {mean} ± {se}");
+}
+
+#[test]
+fn same_seed_gives_bit_identical_images_at_one_and_two_threads() {
+    let mut world = load(&crate::common::repo().join("scenes/killeroo.toml"));
+    world.settings.width = 40;
+    world.settings.height = 40;
+    world.settings.spp = 4;
+    let a = render(&world, 1);
+    let b = render(&world, 2);
+    assert!(
+        a.pixels
+            .iter()
+            .zip(&b.pixels)
+            .all(|(p, q)| p.to_array().map(f32::to_bits) == q.to_array().map(f32::to_bits)),
+        "images differ"
+    );
+    assert!(a.pixels.iter().any(|p| p.x > 0.0));
+    // And another seed gives another image.
+    world.settings.seed += 1;
+    assert_ne!(render(&world, 2).pixels, a.pixels);
+}
+
+#[test]
+fn aovs_are_written_to_the_exr() {
+    let dir = Dir::new();
+    let path = furnace_scene(&dir, "path", "type = \"diffuse\"\nreflectance = 0.5");
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "seed = 3",
+        "seed = 3\naovs = [\"albedo\", \"normal\", \"depth\"]\nspp = 1",
+    ).replace("spp = 16\n", "");
+    std::fs::write(&path, text).unwrap();
+    let out = crate::common::metarender(&dir.path(""), &["render", "furnace.toml", "-o", "f.exr"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let image = exr::prelude::read_all_flat_layers_from_file(dir.path("f.exr")).unwrap();
+    let names: Vec<String> = image.layer_data[0]
+        .channel_data
+        .list
+        .iter()
+        .map(|c| c.name.to_string())
+        .collect();
+    for want in ["R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "Z"] {
+        assert!(names.iter().any(|n| n == want), "{want} missing from {names:?}");
+    }
+    assert!(dir.path("f.png").exists());
+}

@@ -1,0 +1,213 @@
+//! Every error class of the scene format: the message names FILE:LINE:COL and the cause, the
+//! exit status is 2, and no output is written.
+
+use crate::common::{Dir, assert_error, metarender};
+
+/// A valid scene; each test breaks one thing in it.
+const BASE: &str = r#"[render]
+width = 8
+height = 8
+spp = 1
+
+[camera]
+eye = [0.0, 0.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+
+[[materials]]
+name = "white"
+type = "diffuse"
+reflectance = 0.8
+
+[[lights]]
+type = "point"
+position = [0.0, 3.0, 3.0]
+intensity = 10.0
+
+[[objects]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "white"
+"#;
+
+/// Renders `text` as `s.toml` and checks the one-line error contains `s.toml:LINE:COL: ` and
+/// every needle, and that nothing was written.
+fn fails(text: &str, line_col: Option<(usize, usize)>, needles: &[&str]) {
+    let dir = Dir::new();
+    dir.write("s.toml", text);
+    let out = metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
+    let mut all = needles.to_vec();
+    let loc = line_col.map(|(l, c)| format!("s.toml:{l}:{c}: "));
+    if let Some(loc) = &loc {
+        all.push(loc);
+    }
+    assert_error(&out, &all);
+    assert_eq!(dir.files(), vec!["s.toml".to_string()], "output was written");
+}
+
+/// `BASE` with `from` replaced by `to` (which must occur).
+fn edit(from: &str, to: &str) -> String {
+    assert!(BASE.contains(from), "{from}");
+    BASE.replacen(from, to, 1)
+}
+
+#[test]
+fn base_scene_renders() {
+    let dir = Dir::new();
+    dir.write("s.toml", BASE);
+    let out = metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+#[test]
+fn missing_scene_file() {
+    let dir = Dir::new();
+    let out = metarender(&dir.path(""), &["render", "nope.toml", "-o", "o.exr"]);
+    assert_error(&out, &["nope.toml", "No such file"]);
+}
+
+#[test]
+fn missing_mesh_file() {
+    let text = format!(
+        "{BASE}\n[[objects]]\ntype = \"mesh\"\nfile = \"gone.obj\"\n"
+    );
+    fails(&text, Some((32, 8)), &["gone.obj", "No such file"]);
+}
+
+#[test]
+fn unknown_material() {
+    fails(
+        &edit("material = \"white\"", "material = \"whit\""),
+        Some((27, 12)),
+        &["unknown material \"whit\" (known: white)"],
+    );
+}
+
+#[test]
+fn negative_radius() {
+    fails(
+        &edit("radius = 1.0", "radius = -1.0"),
+        Some((26, 10)),
+        &["sphere radius must be positive, not -1"],
+    );
+}
+
+#[test]
+fn zero_area_light() {
+    let text = format!(
+        "{BASE}\n[[lights]]\ntype = \"quad\"\ncorner = [0.0, 2.0, 0.0]\nedge1 = [1.0, 0.0, 0.0]\nedge2 = [2.0, 0.0, 0.0]\nradiance = 1.0\n"
+    );
+    fails(&text, Some((30, 1)), &["quad light: edge1 and edge2 span zero area"]);
+    let text = format!(
+        "{BASE}\n[[lights]]\ntype = \"sphere\"\ncenter = [0.0, 2.0, 0.0]\nradius = 0.0\nradiance = 1.0\n"
+    );
+    fails(&text, Some((33, 10)), &["sphere light radius must be positive, not 0"]);
+}
+
+#[test]
+fn fov_out_of_range() {
+    fails(
+        &edit("fov = 40.0", "fov = 180.0"),
+        Some((9, 7)),
+        &["camera.fov must be in (0, 180) degrees, not 180"],
+    );
+}
+
+#[test]
+fn malformed_environment_map() {
+    let dir = Dir::new();
+    dir.write("env.exr", "this is not an EXR file");
+    let text = format!(
+        "{BASE}\n[[lights]]\ntype = \"environment-map\"\nfile = \"env.exr\"\n"
+    );
+    dir.write("s.toml", &text);
+    let out = metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
+    assert_error(&out, &["s.toml:32:8: ", "env.exr", "not a readable RGB OpenEXR image"]);
+    assert!(!dir.path("o.exr").exists());
+}
+
+#[test]
+fn unknown_key_and_wrong_type() {
+    fails(
+        &edit("radius = 1.0", "radius = 1.0\nradiu = 2.0"),
+        Some((27, 1)),
+        &["unknown field `radiu`"],
+    );
+    fails(
+        &edit("spp = 1", "spp = \"many\""),
+        Some((4, 7)),
+        &["invalid type: string \"many\", expected u32"],
+    );
+    fails(
+        &edit("reflectance = 0.8", "reflectance = \"white\""),
+        Some((14, 15)),
+        &["a number or an [r, g, b] array"],
+    );
+}
+
+#[test]
+fn unknown_kinds() {
+    fails(
+        &edit("type = \"diffuse\"", "type = \"plastic\""),
+        Some((11, 1)),
+        &["unknown material type \"plastic\""],
+    );
+    fails(
+        &edit("type = \"point\"", "type = \"laser\""),
+        Some((17, 1)),
+        &["unknown light type \"laser\""],
+    );
+    fails(
+        &edit("type = \"sphere\"", "type = \"torus\""),
+        Some((23, 1)),
+        &["unknown object type \"torus\""],
+    );
+    fails(
+        &edit("[render]", "[render]\nintegrator = \"bdpt\""),
+        Some((2, 14)),
+        &["unknown integrator \"bdpt\" (known: path, direct)"],
+    );
+}
+
+#[test]
+fn bad_values() {
+    fails(
+        &edit("reflectance = 0.8", "reflectance = 1.5"),
+        Some((14, 15)),
+        &["reflectance must be in [0, 1]"],
+    );
+    let mesh = "\n[[objects]]\ntype = \"mesh\"\nfile = \"m.obj\"\ntransform = [{ scale = 0.0 }]\n";
+    let dir = Dir::new();
+    dir.write("m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    dir.write("s.toml", &format!("{BASE}{mesh}"));
+    let out = metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
+    assert_error(&out, &["s.toml:33:13: ", "transform is singular"]);
+}
+
+#[test]
+fn medium_objects_are_not_rendered_yet() {
+    let text = format!(
+        "{BASE}\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 1.0\n"
+    );
+    fails(&text, Some((30, 1)), &["medium objects are not rendered yet"]);
+}
+
+#[test]
+fn validate_checks_without_rendering() {
+    let dir = Dir::new();
+    let good = format!(
+        "{BASE}\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 1.0\n"
+    );
+    dir.write("good.toml", &good);
+    let out = metarender(&dir.path(""), &["validate", "good.toml"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bad = good.replace("radius = 1.0\n", "radius = -1.0\n");
+    let bad = bad.replacen("radius = -1.0", "radius = 1.0", 1);
+    dir.write("bad.toml", &bad);
+    let out = metarender(&dir.path(""), &["validate", "bad.toml"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stderr.contains("bad.toml:34:10: medium: radius"), "{stderr}");
+    assert_eq!(dir.files(), vec!["bad.toml".to_string(), "good.toml".to_string()]);
+}
