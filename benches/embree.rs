@@ -28,7 +28,10 @@ fn primary_rays(scene: &Scene, n: usize) -> Vec<Ray> {
     let side = (n as f64).sqrt() as usize;
     (0..side * side)
         .map(|i| {
-            let (x, y) = ((i % side) as f32 / side as f32, (i / side) as f32 / side as f32);
+            let (x, y) = (
+                (i % side) as f32 / side as f32,
+                (i / side) as f32 / side as f32,
+            );
             let d = forward + 0.35 * (2.0 * x - 1.0) * right + 0.35 * (1.0 - 2.0 * y) * up;
             Ray::new(eye, d.normalize())
         })
@@ -57,7 +60,9 @@ fn secondary_rays(scene: &Scene, primary: &[Ray]) -> Vec<Ray> {
 }
 
 fn wrapper_count(scene: &Scene, rays: &[Ray]) -> usize {
-    rays.iter().filter(|r| matches!(scene.intersect(r), Ok(Some(_)))).count()
+    rays.iter()
+        .filter(|r| matches!(scene.intersect(r), Ok(Some(_))))
+        .count()
 }
 
 /// Times both paths over the same rays, alternating chunk by chunk so that a change in the
@@ -111,13 +116,18 @@ fn compare_packets(label: &str, scene: &Scene, side: usize, rays: &[Ray]) {
             single += t.elapsed().as_secs_f64();
             let t = Instant::now();
             for p in chunk.chunks(8) {
-                scene.intersect8(black_box(p), &mut out).expect("no callbacks here");
+                scene
+                    .intersect8(black_box(p), &mut out)
+                    .expect("no callbacks here");
                 hits.1 += out[..p.len()].iter().filter(|h| h.is_some()).count();
             }
             packet += t.elapsed().as_secs_f64();
         }
     }
-    assert_eq!(hits.0, hits.1, "packets and single rays must find the same hits");
+    assert_eq!(
+        hits.0, hits.1,
+        "packets and single rays must find the same hits"
+    );
     let n = (ROUNDS * blocks.len()) as f64 / 1e6;
     println!(
         "{label:<32} {:>8} rays  single {:6.2} Mrays/s  packet8 {:6.2} Mrays/s  packet8/single {:.3}",
@@ -139,16 +149,36 @@ fn bench_mesh(device: &Device, name: &str, path: &Path) {
     let scene = b.commit().expect("commit");
     let primary = primary_rays(&scene, 1 << 20);
     let secondary = secondary_rays(&scene, &primary);
-    compare(&format!("{name} ({triangles} tris) primary"), &scene, &primary);
-    compare(&format!("{name} ({triangles} tris) diffuse"), &scene, &secondary);
-    compare_packets(&format!("{name} ({triangles} tris) primary"), &scene, 1 << 10, &primary);
+    compare(
+        &format!("{name} ({triangles} tris) primary"),
+        &scene,
+        &primary,
+    );
+    compare(
+        &format!("{name} ({triangles} tris) diffuse"),
+        &scene,
+        &secondary,
+    );
+    compare_packets(
+        &format!("{name} ({triangles} tris) primary"),
+        &scene,
+        1 << 10,
+        &primary,
+    );
 }
 
 fn main() {
     metarender::accel::embree::set_flush_denormals();
     let device = Device::new().expect("Embree device");
-    println!("Embree {} — one thread, single-ray rtcIntersect1, 5 passes, alternating in chunks", device.version());
+    println!(
+        "Embree {} — one thread, single-ray rtcIntersect1, 5 passes, alternating in chunks",
+        device.version()
+    );
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     bench_mesh(&device, "killeroo", &root.join("scenes/killeroo.obj"));
-    bench_mesh(&device, "dragon", &root.join("../shared/data/stanford-dragon.obj"));
+    bench_mesh(
+        &device,
+        "dragon",
+        &root.join("../shared/data/stanford-dragon.obj"),
+    );
 }

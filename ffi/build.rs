@@ -27,11 +27,16 @@ fn from_prefix(prefix: &Path) -> Option<Embree> {
     if !include.join("embree4/rtcore.h").exists() {
         return None;
     }
-    ["lib", "lib64", "lib/x86_64-linux-gnu", "lib/aarch64-linux-gnu"]
-        .iter()
-        .map(|l| prefix.join(l))
-        .find(|l| has_library(l))
-        .map(|lib| Embree { include, lib })
+    [
+        "lib",
+        "lib64",
+        "lib/x86_64-linux-gnu",
+        "lib/aarch64-linux-gnu",
+    ]
+    .iter()
+    .map(|l| prefix.join(l))
+    .find(|l| has_library(l))
+    .map(|lib| Embree { include, lib })
 }
 
 fn find() -> Result<Embree, String> {

@@ -402,7 +402,10 @@ impl Scene {
     /// # Panics
     /// If `rays` holds more than 8 rays or `out` fewer than `rays`.
     pub fn intersect8(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
-        assert!(rays.len() <= 8 && out.len() >= rays.len(), "at most 8 rays, and room for them");
+        assert!(
+            rays.len() <= 8 && out.len() >= rays.len(),
+            "at most 8 rays, and room for them"
+        );
         let mut valid = [0i32; 8];
         let mut rh = sys::RTCRayHit8::default();
         for (i, r) in rays.iter().enumerate() {
