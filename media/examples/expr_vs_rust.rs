@@ -61,11 +61,11 @@ impl Metric for RustAnisotropic {
     }
 }
 
-/// Nanoseconds per accepted RK4 step (4 metric evaluations) over a fan of rays, one run.
-fn ns_per_step(metric: &dyn Metric) -> (f64, usize) {
+/// Nanoseconds per accepted step over a fan of rays, one run.
+fn ns_per_step(metric: &dyn Metric, integrator: Integrator) -> (f64, usize) {
     let sphere = Sdf::Sphere { radius: 1.0 };
     let opts = GeodesicOptions {
-        integrator: Integrator::Rk4 { step: 2e-3 },
+        integrator,
         max_steps: 1_000_000,
         boundary_tol: 1e-12,
         record_path: false,
@@ -83,17 +83,20 @@ fn ns_per_step(metric: &dyn Metric) -> (f64, usize) {
     (t0.elapsed().as_nanos() as f64 / steps as f64, steps)
 }
 
-/// Many short interleaved runs (so machine load hits both alike); the minimum of each.
-fn compare(e: &dyn Metric, r: &dyn Metric) -> (f64, f64, usize) {
-    let (mut be, mut br, mut n) = (f64::INFINITY, f64::INFINITY, 0);
-    for _ in 0..150 {
-        let (te, steps) = ns_per_step(e);
-        let (tr, _) = ns_per_step(r);
+/// Many short interleaved runs (so machine load hits both alike): the minimum time
+/// of each and the median of the paired ratios (robust to load bursts).
+fn compare(e: &dyn Metric, r: &dyn Metric, i: Integrator) -> (f64, f64, f64) {
+    let (mut be, mut br) = (f64::INFINITY, f64::INFINITY);
+    let mut ratios = Vec::new();
+    for _ in 0..151 {
+        let (te, _) = ns_per_step(e, i);
+        let (tr, _) = ns_per_step(r, i);
         be = be.min(te);
         br = br.min(tr);
-        n = steps;
+        ratios.push(te / tr);
     }
-    (be, br, n)
+    ratios.sort_by(f64::total_cmp);
+    (be, br, ratios[ratios.len() / 2])
 }
 
 /// (description, expression medium, Rust medium)
@@ -184,10 +187,23 @@ fn main() {
         v + g.x
     });
     println!("n and ∇n of the Luneburg index: expression {te:.1} ns, Rust {tr:.1} ns per call\n");
-    println!("| medium | expression ns/step | Rust ns/step | ratio | steps per run |");
-    println!("|---|---|---|---|---|");
+    let rk4 = Integrator::Rk4 { step: 2e-3 };
+    let dp = Integrator::Dopri5 {
+        rtol: 1e-10,
+        atol: 1e-10,
+        max_step: 0.25,
+    };
+    println!(
+        "| medium | RK4 expr ns/step | RK4 Rust ns/step | ratio of minima | median paired ratio | DOPRI5 expr ns/step | DOPRI5 Rust ns/step | ratio of minima | median paired ratio |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|");
     for (name, e, r) in &pairs {
-        let (te, tr, n) = compare(e.as_ref(), r.as_ref());
-        println!("| {name} | {te:.1} | {tr:.1} | {:.2}× | {n} |", te / tr);
+        let (te, tr, qr) = compare(e.as_ref(), r.as_ref(), rk4);
+        let (de, dr, qd) = compare(e.as_ref(), r.as_ref(), dp);
+        println!(
+            "| {name} | {te:.0} | {tr:.0} | {:.2}× | {qr:.2}× | {de:.0} | {dr:.0} | {:.2}× | {qd:.2}× |",
+            te / tr,
+            de / dr
+        );
     }
 }

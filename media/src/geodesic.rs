@@ -9,7 +9,7 @@
 //! relative/absolute tolerances (the default). Each step's chord (start, end) goes
 //! to the caller's geometry callback; a reported hit ends the integration. Leaving Ω
 //! (f > 0) is located to `boundary_tol` by safeguarded Newton on the step fraction,
-//! re-stepping from the last inside state (no overshoot). The invariant g(v, v) is
+//! re-stepping from the last inside state (RK4) or on DOPRI5's continuous extension (no overshoot). The invariant g(v, v) is
 //! monitored. A step budget turns hopeless rays (the cloak's r = R1, the Eaton
 //! lens's centre) into [`GeodesicStatus::MaxSteps`], never a hang.
 //!
@@ -154,8 +154,12 @@ fn rk4_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<State> {
     ))
 }
 
-/// One Dormand–Prince 5(4) step from y with derivative k1; returns (y5, error vector, f(y5)).
-fn dopri5_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<(State, State, State)> {
+/// The stages k1, k3, k4, k5, k6, k7 of a DOPRI5 step (k2 is not needed by the dense output).
+type Stages = [State; 6];
+
+/// One Dormand–Prince 5(4) step from y with derivative k1; returns (y5, error vector,
+/// stages, with f(y5) = k7 last).
+fn dopri5_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<(State, State, Stages)> {
     let k2 = rhs.f(&axpy(y, h, &[(1. / 5., k1)]))?;
     let k3 = rhs.f(&axpy(y, h, &[(3. / 40., k1), (9. / 40., &k2)]))?;
     let k4 = rhs.f(&axpy(
@@ -208,7 +212,35 @@ fn dopri5_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<(State, S
             (-1. / 40., &k7),
         ],
     );
-    Ok((y5, err, k7))
+    Ok((y5, err, [*k1, k3, k4, k5, k6, k7]))
+}
+
+/// The continuous extension of a DOPRI5 step at θ ∈ [0, 1] [HNW93, §II.6, "contd5"].
+fn dopri5_dense(y0: &State, y1: &State, h: f64, k: &Stages, theta: f64) -> State {
+    const D: [f64; 6] = [
+        -12715105075. / 11282082432.,
+        87487479700. / 32700410799.,
+        -10690763975. / 1880347072.,
+        701980252875. / 199316789632.,
+        -1453857185. / 822651844.,
+        69997945. / 29380423.,
+    ];
+    let t1 = 1.0 - theta;
+    let mut out = *y0;
+    for i in 0..2 {
+        let r2 = y1[i] - y0[i];
+        let r3 = k[0][i] * h - r2;
+        let r4 = r2 - k[5][i] * h - r3;
+        let r5 = (k[0][i] * D[0]
+            + k[1][i] * D[1]
+            + k[2][i] * D[2]
+            + k[3][i] * D[3]
+            + k[4][i] * D[4]
+            + k[5][i] * D[5])
+            * h;
+        out[i] = y0[i] + (r2 + (r3 + (r4 + r5 * t1) * theta) * t1) * theta;
+    }
+    out
 }
 
 /// The scaled RMS error norm of [HNW93, Eq. II.4.11].
@@ -266,14 +298,40 @@ pub fn integrate(
             atol,
             max_step,
         } => {
-            // [HNW93, §II.4 "starting step size"], simplified: h ~ 0.01 |y| / |f|
-            let d0 = (y[0].length_squared() + y[1].length_squared()).sqrt() * rtol + atol;
-            let d1 = (k1[0].length_squared() + k1[1].length_squared()).sqrt() * rtol + atol;
+            // [HNW93, §II.4 "starting step size"]: d0 = ‖y0‖, d1 = ‖f(y0)‖ in the
+            // scaled norm, an Euler trial step for d2 ≈ ‖f′‖, then h = min(100 h0, h1)
+            let scaled = |a: &State, y: &State| -> f64 {
+                let mut s = 0.0;
+                for i in 0..2 {
+                    for c in 0..3 {
+                        let sc = atol + rtol * y[i][c].abs();
+                        s += (a[i][c] / sc).powi(2);
+                    }
+                }
+                (s / 6.0).sqrt()
+            };
+            let d0 = scaled(&y, &y);
+            let d1 = scaled(&k1, &y);
             let h0 = if d0 < 1e-5 || d1 < 1e-5 {
                 1e-6
             } else {
                 0.01 * d0 / d1
             };
+            let h0 = h0.min(max_step / y[1].length().max(1e-300));
+            let d2 = match rhs.f(&axpy(&y, h0, &[(1.0, &k1)])) {
+                Ok(k) => {
+                    let diff = [k[0] - k1[0], k[1] - k1[1]];
+                    scaled(&diff, &y) / h0
+                }
+                Err(_) => f64::INFINITY, // the probe left the valid region: stay small
+            };
+            let m = d1.max(d2);
+            let h1 = if m <= 1e-15 {
+                (h0 * 1e-3).max(1e-6)
+            } else {
+                (0.01 / m).powf(0.2)
+            };
+            let h0 = (100.0 * h0).min(h1);
             h0.min(max_step / y[1].length().max(1e-300))
         }
     };
@@ -289,9 +347,9 @@ pub fn integrate(
                 max_step,
             } => {
                 h = h.min(max_step / y[1].length().max(1e-300));
-                dopri5_step(&mut rhs, &y, &k1, h).map(|(y1, e, k7)| {
+                dopri5_step(&mut rhs, &y, &k1, h).map(|(y1, e, ks)| {
                     let en = err_norm(&e, &y, &y1, rtol, atol);
-                    (y1, Some((en, k7)))
+                    (y1, Some((en, ks)))
                 })
             }
         };
@@ -328,7 +386,11 @@ pub fn integrate(
         }
         // accepted step y → y1; did it leave Ω?
         let (y_end, left) = if sdf.eval(y1[0]) > 0.0 {
-            (locate_exit(&mut rhs, opts, sdf, &y, &k1, h, &y1)?, true)
+            let dense = k7.as_ref().map(|(_, ks)| ks);
+            (
+                locate_exit(&mut rhs, opts, sdf, &y, &k1, h, &y1, dense)?,
+                true,
+            )
         } else {
             (y1, false)
         };
@@ -362,8 +424,8 @@ pub fn integrate(
         let drift = ((rhs.last_norm2 - n0) / n0).abs();
         res.max_drift = res.max_drift.max(drift);
         // next step size
-        if let Some((en, k)) = k7 {
-            k1 = k;
+        if let Some((en, ks)) = k7 {
+            k1 = ks[5];
             let fac = if en > 0.0 {
                 (0.9 * en.powf(-0.2)).clamp(0.2, 5.0)
             } else {
@@ -381,6 +443,7 @@ pub fn integrate(
 /// Finds the state where the step y0 → y1 (size h) crosses ∂Ω, by safeguarded
 /// Newton on the step fraction θ with real sub-steps from y0 (so the result is as
 /// accurate as the integrator), to |f| ≤ boundary_tol.
+#[allow(clippy::too_many_arguments)]
 fn locate_exit(
     rhs: &mut Rhs,
     opts: &GeodesicOptions,
@@ -389,33 +452,56 @@ fn locate_exit(
     k1: &State,
     h: f64,
     y1: &State,
+    dense: Option<&Stages>,
 ) -> Result<State> {
-    let sub = |rhs: &mut Rhs, theta: f64| -> Result<State> {
+    let real = |rhs: &mut Rhs, theta: f64| -> Result<State> {
         match opts.integrator {
             Integrator::Rk4 { .. } => rk4_step(rhs, y0, k1, theta * h),
             Integrator::Dopri5 { .. } => dopri5_step(rhs, y0, k1, theta * h).map(|r| r.0),
         }
     };
+    let (theta, y) = match dense {
+        // DOPRI5: find θ on the continuous extension (free), then take one real
+        // sub-step there so the exit state has the integrator's full accuracy
+        Some(ks) => {
+            let (theta, _) = newton_on_fraction(opts, sdf, h, 1.0, *y1, |t| {
+                Ok(dopri5_dense(y0, y1, h, ks, t))
+            })?;
+            (theta, real(rhs, theta)?)
+        }
+        None => (1.0, *y1),
+    };
+    newton_on_fraction(opts, sdf, h, theta, y, |t| real(rhs, t)).map(|r| r.1)
+}
+
+/// Safeguarded Newton on the step fraction θ for f(x(θ)) = 0, starting from the
+/// state `y` at `theta`; d f/dθ = h ∇f · v. Returns (θ, state) with |f| ≤ boundary_tol,
+/// or the best state found.
+fn newton_on_fraction(
+    opts: &GeodesicOptions,
+    sdf: &Sdf,
+    h: f64,
+    mut theta: f64,
+    mut y: State,
+    mut at: impl FnMut(f64) -> Result<State>,
+) -> Result<(f64, State)> {
     let (mut a, mut b) = (0.0f64, 1.0f64); // f(a) ≤ 0 < f(b)
-    let mut best = *y1;
-    let mut f_best = sdf.eval(y1[0]);
-    let mut theta = 1.0;
-    let mut y = *y1;
+    let mut best = (theta, y);
+    let mut f_best = f64::INFINITY;
     for _ in 0..60 {
         let f = sdf.eval(y[0]);
-        if f.abs() < f_best.abs() || (f > 0.0) == (f_best > 0.0) && f.abs() <= f_best.abs() {
-            best = y;
+        if f.abs() < f_best.abs() {
+            best = (theta, y);
             f_best = f;
         }
         if f.abs() <= opts.boundary_tol {
-            return Ok(y);
+            return Ok((theta, y));
         }
         if f > 0.0 {
-            b = theta;
+            b = b.min(theta);
         } else {
-            a = theta;
+            a = a.max(theta);
         }
-        // Newton on θ: d f/dθ = h ∇f · v
         let slope = h * sdf.grad(y[0]).dot(y[1]);
         let mut next = theta - f / slope;
         if !(next > a && next < b && next.is_finite()) {
@@ -425,7 +511,7 @@ fn locate_exit(
             break;
         }
         theta = next;
-        y = sub(rhs, theta)?;
+        y = at(theta)?;
     }
     Ok(best)
 }
