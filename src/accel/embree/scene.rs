@@ -161,27 +161,25 @@ impl SceneBuilder {
                 // SAFETY: `TriangleMesh` guarantees every index is in range and that its position
                 // buffer has one float of padding for Embree's 16-byte loads; `self.owned` keeps the
                 // mesh alive as long as the scene.
-                unsafe {
-                    sys::rtcSetSharedGeometryBuffer(
-                        geom,
+                let buffers = [
+                    (
                         sys::RTCBufferType::RTC_BUFFER_TYPE_VERTEX,
-                        0,
                         sys::RTCFormat::RTC_FORMAT_FLOAT3,
                         mesh.padded_positions().as_ptr().cast(),
-                        0,
-                        12,
                         mesh.vertex_count(),
-                    );
-                    sys::rtcSetSharedGeometryBuffer(
-                        geom,
+                    ),
+                    (
                         sys::RTCBufferType::RTC_BUFFER_TYPE_INDEX,
-                        0,
                         sys::RTCFormat::RTC_FORMAT_UINT3,
                         mesh.indices().as_ptr().cast(),
-                        0,
-                        12,
                         mesh.triangle_count(),
-                    );
+                    ),
+                ];
+                for (kind, format, ptr, count) in buffers {
+                    // 12-byte items: three f32 coordinates, or three u32 indices.
+                    unsafe {
+                        sys::rtcSetSharedGeometryBuffer(geom, kind, 0, format, ptr, 0, 12, count)
+                    };
                 }
             },
         )?;

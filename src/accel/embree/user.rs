@@ -148,30 +148,42 @@ pub(super) unsafe extern "C" fn bounds_trampoline(args: *const sys::RTCBoundsFun
     (out.upper_x, out.upper_y, out.upper_z) = (b.max.x, b.max.y, b.max.z);
 }
 
+/// The active lanes of a packet callback: calls `f(i, ray)` for each lane `i` whose `valid`
+/// entry is -1, with the geometry's slot and the ray read from the packet.
+///
+/// # Safety
+/// `user` must be a scene-owned [`UserSlot`], `valid` must have `n` entries and `base` must
+/// point at an `RTCRayN` (or `RTCRayHitN`) of width `n`, all live for the call.
+unsafe fn for_each_active(
+    user: *mut c_void,
+    valid: *mut i32,
+    base: *mut f32,
+    n: u32,
+    mut f: impl FnMut(&UserSlot, usize, Ray),
+) {
+    // SAFETY: the caller guarantees the slot is live.
+    let slot = unsafe { &*(user as *const UserSlot) };
+    let n = n as usize;
+    for i in 0..n {
+        // SAFETY: `valid` has `n` entries; the packet has width `n`.
+        if unsafe { *valid.add(i) } == -1 {
+            f(slot, i, unsafe { read_ray(base, n, i) });
+        }
+    }
+}
+
 pub(super) unsafe extern "C" fn intersect_trampoline(
     args: *const sys::RTCIntersectFunctionNArguments,
 ) {
     // SAFETY: Embree passes valid arguments for the duration of the call.
     let args = unsafe { &*args };
-    // SAFETY: the user pointer is the scene-owned UserSlot registered with this geometry.
-    let slot = unsafe { &*(args.geometryUserPtr as *const UserSlot) };
-    let n = args.N as usize;
-    let base = args.rayhit as *mut f32;
-    for i in 0..n {
-        // SAFETY: `valid` has `n` entries.
-        if unsafe { *args.valid.add(i) } != -1 {
-            continue;
-        }
-        // SAFETY: `rayhit` is an RTCRayHitN of width `n`.
-        let ray = unsafe { read_ray(base, n, i) };
+    let (n, base) = (args.N as usize, args.rayhit as *mut f32);
+    let on_ray = |slot: &UserSlot, i: usize, ray: Ray| {
         // SAFETY: our scenes always query with a QueryCtx.
-        let Some(Some(hit)) =
-            (unsafe { guarded(args.context, || slot.geometry.intersect(args.primID, &ray)) })
-        else {
-            continue;
-        };
+        let hit = unsafe { guarded(args.context, || slot.geometry.intersect(args.primID, &ray)) };
+        let Some(Some(hit)) = hit else { return };
         if !(hit.t > ray.t_min && hit.t < ray.t_max) {
-            continue;
+            return;
         }
         // SAFETY: `context` is live for the call; the writes stay inside the RTCRayHitN.
         unsafe {
@@ -188,9 +200,11 @@ pub(super) unsafe extern "C" fn intersect_trampoline(
             *h(layout::GEOM_ID).cast::<u32>() = args.geomID;
             *h(layout::INST_ID).cast::<u32>() = ctx.instID[0];
             *h(layout::INST_PRIM_ID).cast::<u32>() = ctx.instPrimID[0];
-            *args.valid.add(i) = -1;
         }
-    }
+    };
+    // SAFETY: Embree's arguments satisfy for_each_active's contract; the user pointer is the
+    // UserSlot registered with this geometry.
+    unsafe { for_each_active(args.geometryUserPtr, args.valid, base, args.N, on_ray) };
 }
 
 pub(super) unsafe extern "C" fn occluded_trampoline(
@@ -198,24 +212,17 @@ pub(super) unsafe extern "C" fn occluded_trampoline(
 ) {
     // SAFETY: Embree passes valid arguments for the duration of the call.
     let args = unsafe { &*args };
-    // SAFETY: the user pointer is the scene-owned UserSlot registered with this geometry.
-    let slot = unsafe { &*(args.geometryUserPtr as *const UserSlot) };
-    let n = args.N as usize;
-    let base = args.ray as *mut f32;
-    for i in 0..n {
-        // SAFETY: `valid` has `n` entries.
-        if unsafe { *args.valid.add(i) } != -1 {
-            continue;
-        }
-        // SAFETY: `ray` is an RTCRayN of width `n`.
-        let ray = unsafe { read_ray(base, n, i) };
+    let (n, base) = (args.N as usize, args.ray as *mut f32);
+    let on_ray = |slot: &UserSlot, i: usize, ray: Ray| {
         // SAFETY: our scenes always query with a QueryCtx.
         let hit = unsafe { guarded(args.context, || slot.geometry.occluded(args.primID, &ray)) };
         if hit == Some(true) {
             // SAFETY: the write stays inside the RTCRayN; -inf marks the ray occluded.
             unsafe { *base.add(layout::TFAR * n + i) = f32::NEG_INFINITY };
         }
-    }
+    };
+    // SAFETY: as in `intersect_trampoline`, with an RTCRayN.
+    unsafe { for_each_active(args.geometryUserPtr, args.valid, base, args.N, on_ray) };
 }
 
 /// The user pointer to register for a slot.
