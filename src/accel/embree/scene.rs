@@ -158,7 +158,7 @@ impl SceneBuilder {
             sys::RTCGeometryType::RTC_GEOMETRY_TYPE_TRIANGLE,
             mask,
             |geom| {
-                // SAFETY: `TriangleMesh` guarantees every index is in range and that its position
+                // `TriangleMesh` guarantees every index is in range and that its position
                 // buffer has one float of padding for Embree's 16-byte loads; `self.owned` keeps the
                 // mesh alive as long as the scene.
                 let buffers = [
@@ -176,7 +176,8 @@ impl SceneBuilder {
                     ),
                 ];
                 for (kind, format, ptr, count) in buffers {
-                    // 12-byte items: three f32 coordinates, or three u32 indices.
+                    // SAFETY: see above; items are 12 bytes: three f32 coordinates, or three
+                    // u32 indices.
                     unsafe {
                         sys::rtcSetSharedGeometryBuffer(geom, kind, 0, format, ptr, 0, 12, count)
                     };

@@ -165,9 +165,11 @@ unsafe fn for_each_active(
     let slot = unsafe { &*(user as *const UserSlot) };
     let n = n as usize;
     for i in 0..n {
-        // SAFETY: `valid` has `n` entries; the packet has width `n`.
+        // SAFETY: `valid` has `n` entries.
         if unsafe { *valid.add(i) } == -1 {
-            f(slot, i, unsafe { read_ray(base, n, i) });
+            // SAFETY: the packet at `base` has width `n` and `i < n`.
+            let ray = unsafe { read_ray(base, n, i) };
+            f(slot, i, ray);
         }
     }
 }
