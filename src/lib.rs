@@ -11,3 +11,4 @@ pub mod cli;
 pub mod geometry;
 pub mod render;
 pub mod scene;
+pub mod volume;

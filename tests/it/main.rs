@@ -5,3 +5,4 @@ mod common;
 mod embree;
 mod render;
 mod trace;
+mod volume;

@@ -1,0 +1,130 @@
+//! Metamaterial volumes in the Embree scene.
+//!
+//! A medium is Embree user geometry ([`Volumes`]): its bounds are the medium's bounding ball, and
+//! a ray "hits" it where it enters Ω. What happens inside is a deterministic (delta) event
+//! (DESIGN.md §3, "Rendering through media"): [`transport`] carries the ray through with the
+//! medium's own algorithm (transformed-SDF marching or geodesic integration, [Etter, Eq. 8–17]),
+//! querying the scene's *surfaces* along every chord so that geometry inside the medium is hit,
+//! and reports where and in which direction the ray leaves, or what it hit.
+//!
+//! Masks keep the two apart: media carry [`MEDIUM_MASK`], and chord queries ask for
+//! [`SURFACES`], every bit but that one.
+
+use std::sync::Arc;
+
+use glam::DVec3;
+use metarender_media::medium::{Chord, Medium, Transport};
+
+use crate::accel::embree::{Scene, UserGeometry, UserHit};
+use crate::accel::{Aabb, Hit, QueryError, Ray};
+
+/// The ray-mask bit of metamaterial volumes.
+pub const MEDIUM_MASK: u32 = 1 << 1;
+
+/// The ray mask that sees every geometry except metamaterial volumes.
+pub const SURFACES: u32 = !MEDIUM_MASK;
+
+/// A set of media as one Embree user geometry; primitive `i` is `media[i]`.
+#[derive(Debug, Clone)]
+pub struct Volumes {
+    /// The media, shared with whoever transports rays through them.
+    pub media: Arc<[Medium]>,
+}
+
+impl UserGeometry for Volumes {
+    fn count(&self) -> u32 {
+        u32::try_from(self.media.len()).unwrap_or(u32::MAX)
+    }
+
+    fn bounds(&self, prim: u32) -> Aabb {
+        let (lo, hi) = self.media[prim as usize].bounds();
+        // Round outwards so that the f32 box still contains the f64 ball.
+        let pad = |v: DVec3| 1e-6 * (1.0 + v.abs().max_element());
+        Aabb {
+            min: (lo - pad(lo)).as_vec3(),
+            max: (hi + pad(hi)).as_vec3(),
+        }
+    }
+
+    fn intersect(&self, prim: u32, ray: &Ray) -> Option<UserHit> {
+        let m = &self.media[prim as usize];
+        let len = f64::from(ray.dir.length());
+        let (o, d) = (ray.origin.as_dvec3(), ray.dir.as_dvec3() / len);
+        let t_max = if ray.t_max.is_finite() {
+            f64::from(ray.t_max) * len
+        } else {
+            f64::INFINITY
+        };
+        let t = m.intersect(o, d, f64::from(ray.t_min) * len, t_max)?;
+        let ng = m.normal(o + t * d).as_vec3();
+        Some(UserHit {
+            t: (t / len) as f32,
+            ng,
+            u: 0.0,
+            v: 0.0,
+        })
+    }
+}
+
+/// Why a ray could not be carried through a medium.
+#[derive(Debug, thiserror::Error)]
+pub enum TransportError {
+    /// A geometry query inside the medium failed.
+    #[error(transparent)]
+    Query(#[from] QueryError),
+    /// The medium failed at a point the ray reached (named in the message).
+    #[error("medium {name:?}: {source}")]
+    Medium {
+        /// The medium's name.
+        name: String,
+        /// What went wrong, and where.
+        #[source]
+        source: metarender_media::MediaError,
+    },
+}
+
+/// Carries a ray that enters `medium` at `entry` going `dir` through it, querying the surfaces
+/// of `scene` along each chord. Returns the transport and, when it ended on a surface, that hit
+/// (with `t` measured along the last chord, whose start and end are returned too).
+///
+/// # Errors
+/// [`TransportError`] when a chord query fails or the medium reports an error.
+pub fn transport(
+    scene: &Scene,
+    medium: &Medium,
+    entry: DVec3,
+    dir: DVec3,
+) -> Result<(Transport, Option<Hit>), TransportError> {
+    let mut last: Option<Hit> = None;
+    let mut failure: Option<QueryError> = None;
+    let mut chord_query = |c: &Chord| -> Option<f64> {
+        if failure.is_some() {
+            return None;
+        }
+        let span = (c.end - c.start).as_vec3();
+        let ray = Ray::new(c.start.as_vec3(), span).segment(0.0, 1.0);
+        match scene.intersect_masked(&ray, SURFACES) {
+            Ok(Some(hit)) => {
+                last = Some(hit);
+                Some(f64::from(hit.t))
+            }
+            Ok(None) => None,
+            Err(e) => {
+                failure = Some(e);
+                None
+            }
+        }
+    };
+    let result = medium.transport(entry, dir, &mut chord_query);
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    let t = result.map_err(|source| TransportError::Medium {
+        name: medium.name.clone(),
+        source,
+    })?;
+    let hit = (t.status == metarender_media::medium::Status::Hit)
+        .then_some(last)
+        .flatten();
+    Ok((t, hit))
+}

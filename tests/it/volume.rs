@@ -1,0 +1,136 @@
+//! Metamaterial volumes inside an Embree scene: entry through user geometry, transport with
+//! chord queries against the scene's surfaces.
+
+use std::sync::Arc;
+
+use glam::{DVec3, Vec3};
+use metarender::accel::embree::{BuildQuality, Device, Scene, SceneBuilder};
+use metarender::accel::{Accel, Ray};
+use metarender::geometry::TriangleMesh;
+use metarender::volume::{MEDIUM_MASK, SURFACES, Volumes, transport};
+use metarender_media::medium::{Medium, Status};
+use metarender_media::spec::MediumSpec;
+
+fn medium(json: &str) -> Medium {
+    serde_json::from_str::<MediumSpec>(json)
+        .unwrap()
+        .build()
+        .unwrap()
+}
+
+/// A square of side `2·half` in the plane x = `x`, facing ±x.
+fn square_x(x: f32, half: f32) -> Arc<TriangleMesh> {
+    let v = [
+        Vec3::new(x, -half, -half),
+        Vec3::new(x, half, -half),
+        Vec3::new(x, half, half),
+        Vec3::new(x, -half, half),
+    ];
+    Arc::new(TriangleMesh::new(&v, vec![[0, 1, 2], [0, 2, 3]]).unwrap())
+}
+
+fn scene(media: Vec<Medium>, surfaces: &[Arc<TriangleMesh>]) -> (Scene, Arc<[Medium]>, u32) {
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
+    for s in surfaces {
+        b.add_triangles(s.clone(), SURFACES).unwrap();
+    }
+    let media: Arc<[Medium]> = media.into();
+    let id = b
+        .add_user(
+            Box::new(Volumes {
+                media: media.clone(),
+            }),
+            MEDIUM_MASK,
+        )
+        .unwrap();
+    (b.commit().unwrap(), media, id)
+}
+
+#[test]
+fn luneburg_entry_comes_from_embree_and_focuses_on_the_pole() {
+    let (scene, media, id) = scene(
+        vec![medium(r#"{"medium": "luneburg", "radius": 1.0}"#)],
+        &[],
+    );
+    for b in [0.2f64, 0.6] {
+        let ray = Ray::new(Vec3::new(-3.0, b as f32, 0.0), Vec3::X);
+        let hit = scene
+            .intersect(&ray)
+            .unwrap()
+            .expect("the ray meets the lens");
+        assert_eq!(hit.geom, id);
+        let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
+        let entry = ray.at(hit.t).as_dvec3();
+        assert!((entry - x0).length() < 1e-5, "entry {entry} vs {x0}");
+        // Continue from the exact entry point (f32 hits are only good to ~1e-7 relative).
+        let (t, surface) = transport(&scene, &media[hit.prim as usize], x0, DVec3::X).unwrap();
+        assert_eq!(t.status, Status::Exited);
+        assert!(surface.is_none());
+        assert!(
+            (t.position - DVec3::X).length() < 1e-6,
+            "exit {}",
+            t.position
+        );
+        assert!(
+            (t.direction + x0).length() < 1e-6,
+            "direction {}",
+            t.direction
+        );
+    }
+}
+
+#[test]
+fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
+    // A screen at x = 0.5 inside a Luneburg lens of radius 1: the bent ray hits it.
+    let (scene, media, _) = scene(
+        vec![medium(r#"{"medium": "luneburg", "radius": 1.0}"#)],
+        &[square_x(0.5, 0.4)],
+    );
+    let b = 0.5f64;
+    let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
+    let (t, surface) = transport(&scene, &media[0], x0, DVec3::X).unwrap();
+    assert_eq!(t.status, Status::Hit);
+    let hit = surface.expect("the screen's hit");
+    assert!((t.position.x - 0.5).abs() < 1e-5, "hit at {}", t.position);
+    // The Luneburg ray from height b crosses x = 0.5 below b (it bends towards the axis).
+    assert!(
+        t.position.y < b && t.position.y > 0.0,
+        "hit at {}",
+        t.position
+    );
+    assert!(hit.prim < 2, "one of the screen's two triangles");
+}
+
+#[test]
+fn pendry_cloak_hides_what_is_inside_and_shows_what_is_behind() {
+    for method in ["transformed-sdf", "geodesic"] {
+        let cloak = medium(&format!(
+            r#"{{"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "{method}"}}"#
+        ));
+        // A square hidden in the cavity, and a wall behind the cloak.
+        let hidden = square_x(0.0, 0.3);
+        let wall = square_x(5.0, 10.0);
+        let (scene, media, id) = scene(vec![cloak], &[hidden, wall]);
+        let ray = Ray::new(Vec3::new(-3.0, 0.2, 0.1), Vec3::X);
+        let hit = scene.intersect(&ray).unwrap().unwrap();
+        assert_eq!(hit.geom, id, "{method}: the cloak is met first");
+        let entry = DVec3::new(-(1.0f64 - 0.05).sqrt(), 0.2, 0.1);
+        let (t, surface) = transport(&scene, &media[0], entry, DVec3::X).unwrap();
+        assert_eq!(
+            t.status,
+            Status::Exited,
+            "{method}: the hidden square is never reached"
+        );
+        assert!(surface.is_none());
+        // Leaving on the incident line, the ray meets the wall where it would without the cloak.
+        let out =
+            Ray::new(t.position.as_vec3(), t.direction.as_vec3()).segment(1e-4, f32::INFINITY);
+        let wall_hit = scene.intersect_masked(&out, SURFACES).unwrap().unwrap();
+        let p = out.at(wall_hit.t);
+        assert!(
+            (p - Vec3::new(5.0, 0.2, 0.1)).length() < 1e-5,
+            "{method}: wall hit at {p}"
+        );
+    }
+}
