@@ -79,6 +79,7 @@ fn main() {
             let h = 0.1 / 2f64.powi(k);
             let mut m = case.medium.clone();
             m.geodesic.integrator = Integrator::Rk4 { step: h };
+            m.geodesic.max_drift = f64::INFINITY; // measure inaccurate runs too
             m.record_path = false;
             let (err, evals, steps) = measure(&m, &case.rays);
             let order = prev
@@ -98,6 +99,7 @@ fn main() {
                 atol: tol,
                 max_step: 0.25,
             };
+            m.geodesic.max_drift = f64::INFINITY;
             m.record_path = false;
             let (err, evals, steps) = measure(&m, &case.rays);
             println!("| 1e-{k} | {steps:.0} | {evals:.0} | {err:.2e} |");

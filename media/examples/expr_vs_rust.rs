@@ -69,6 +69,7 @@ fn ns_per_step(metric: &dyn Metric, integrator: Integrator) -> (f64, usize) {
         max_steps: 1_000_000,
         boundary_tol: 1e-12,
         record_path: false,
+        max_drift: f64::INFINITY,
     };
     let t0 = Instant::now();
     let mut steps = 0;

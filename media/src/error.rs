@@ -45,6 +45,19 @@ pub enum MediaError {
         /// Where the integrator stalled.
         point: Point,
     },
+    /// The geodesic invariant g(v, v) drifted beyond the allowed bound: the integration
+    /// lost accuracy (a ray too close to a singularity, or too coarse a step).
+    #[error(
+        "geodesic invariant g(v, v) drifted by {drift:.1e} at {point} (allowed {allowed:.0e}; tighten `tolerance` or `step`)"
+    )]
+    InvariantDrift {
+        /// Relative drift reached.
+        drift: f64,
+        /// The allowed relative drift.
+        allowed: f64,
+        /// Where.
+        point: Point,
+    },
     /// A direction of zero length was given.
     #[error("direction has zero length")]
     ZeroDirection,
@@ -57,7 +70,8 @@ impl MediaError {
             MediaError::NotPositiveDefinite { point }
             | MediaError::SingularJacobian { point }
             | MediaError::NonFinite { point, .. }
-            | MediaError::StepUnderflow { point } => Some(point.0),
+            | MediaError::StepUnderflow { point }
+            | MediaError::InvariantDrift { point, .. } => Some(point.0),
             MediaError::ZeroDirection => None,
         }
     }
@@ -76,6 +90,15 @@ impl MediaError {
                 point: Point(f(point.0)),
             },
             MediaError::StepUnderflow { point } => MediaError::StepUnderflow {
+                point: Point(f(point.0)),
+            },
+            MediaError::InvariantDrift {
+                drift,
+                allowed,
+                point,
+            } => MediaError::InvariantDrift {
+                drift,
+                allowed,
                 point: Point(f(point.0)),
             },
             MediaError::ZeroDirection => MediaError::ZeroDirection,

@@ -62,6 +62,8 @@ pub struct GeodesicOptions {
     pub boundary_tol: f64,
     /// Record each step's end point.
     pub record_path: bool,
+    /// Largest allowed relative drift of g(v, v); beyond it the integration is an error.
+    pub max_drift: f64,
 }
 
 impl Default for GeodesicOptions {
@@ -75,6 +77,7 @@ impl Default for GeodesicOptions {
             max_steps: 100_000,
             boundary_tol: 1e-12,
             record_path: false,
+            max_drift: 1e-3,
         }
     }
 }
@@ -411,9 +414,20 @@ pub fn integrate(
             res.path.push(y_end[0]);
         }
         y = y_end;
-        if left {
-            let drift = ((metric.norm2(y[0], y[1]) - n0) / n0).abs();
+        let check = |res: &mut GeodesicResult, n2: f64| {
+            let drift = ((n2 - n0) / n0).abs();
             res.max_drift = res.max_drift.max(drift);
+            if !(drift <= opts.max_drift) {
+                return Err(MediaError::InvariantDrift {
+                    drift,
+                    allowed: opts.max_drift,
+                    point: Point(y[0]),
+                });
+            }
+            Ok(())
+        };
+        if left {
+            check(&mut res, metric.norm2(y[0], y[1]))?;
             res.status = GeodesicStatus::Exit;
             break;
         }
@@ -421,8 +435,7 @@ pub fn integrate(
         if k7.is_none() {
             k1 = rhs.f(&y)?;
         }
-        let drift = ((rhs.last_norm2 - n0) / n0).abs();
-        res.max_drift = res.max_drift.max(drift);
+        check(&mut res, rhs.last_norm2)?;
         // next step size
         if let Some((en, ks)) = k7 {
             k1 = ks[5];
@@ -511,7 +524,17 @@ fn newton_on_fraction(
             break;
         }
         theta = next;
-        y = at(theta)?;
+        y = loop {
+            match at(theta) {
+                Ok(y) => break y,
+                // a sub-step that fails beyond ∂Ω (e.g. in a cloak's cavity) is outside
+                Err(e) if e.point().is_some_and(|p| sdf.eval(p) > 0.0) && b - a > 1e-15 => {
+                    b = theta;
+                    theta = 0.5 * (a + b);
+                }
+                Err(e) => return Err(e),
+            }
+        };
     }
     Ok(best)
 }

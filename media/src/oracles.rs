@@ -586,3 +586,35 @@ fn pendry_cloak_random_rays() {
     assert!(worst[0] < 1e-9);
     assert!(worst[1] < 1e-6);
 }
+
+#[test]
+fn centre_rays_terminate() {
+    // a ray aimed exactly at the cloak's or the Eaton lens's centre must end (any status
+    // or a clear error), never hang
+    for spec in [
+        json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0}),
+        json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "geodesic", "max_steps": 20000}),
+        json!({"medium": "eaton", "max_steps": 20000}),
+    ] {
+        let m = build(spec.clone());
+        let r = trace(
+            std::slice::from_ref(&m),
+            DVec3::new(-3.0, 0.0, 0.0),
+            DVec3::X,
+        );
+        match r {
+            Ok(r) => eprintln!(
+                "{spec}: {:?} at {:?} dir {:?}",
+                r.final_state.status, r.final_state.position, r.final_state.direction
+            ),
+            Err(e) => eprintln!("{spec}: error {e}"),
+        }
+    }
+}
+
+#[test]
+fn media_are_send_and_sync() {
+    fn check<T: Send + Sync>() {}
+    check::<Medium>();
+    check::<MediumSpec>();
+}

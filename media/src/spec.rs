@@ -202,6 +202,9 @@ pub struct MediumSpec {
     /// `max_steps`: step budget.
     #[serde(default)]
     pub max_steps: Option<usize>,
+    /// `max_drift`: allowed relative drift of g(v, v) (geodesic method).
+    #[serde(default)]
+    pub max_drift: Option<f64>,
     /// `norm`: `frobenius`, `l1-linf` or `spectral` (marching).
     #[serde(default)]
     pub norm: Option<NormKind>,
@@ -336,7 +339,7 @@ impl MediumSpec {
                 ),
             );
         }
-        let geodesic_keys = ["integrator", "atol", "step"];
+        let geodesic_keys = ["integrator", "atol", "step", "max_drift"];
         let march_keys = ["min_step", "norm", "second_order"];
         for key in self.present() {
             let used = shape.contains(&key)
@@ -536,6 +539,7 @@ impl MediumSpec {
             max_steps,
             boundary_tol: 1e-12 * size,
             record_path: true,
+            max_drift: positive("max_drift", self.max_drift, Some(1e-3))?,
         };
         let march = MarchOptions {
             norm: match self.norm.unwrap_or(NormKind::Frobenius) {
