@@ -618,3 +618,40 @@ fn media_are_send_and_sync() {
     check::<Medium>();
     check::<MediumSpec>();
 }
+
+#[test]
+fn critical_angle_through_trace() {
+    // oracle 1, TIR: a bar of n = 1.2 (an `index` medium with a box `sdf`); a ray entering
+    // the face x = −3 at θ_i meets the face y = 1 at 90° − θ_t, which reflects totally iff
+    // θ_i < asin(√(n² − 1)); tested 1e-6 rad either side, both media forms
+    let n = 1.2f64;
+    let crit = (n * n - 1.0).sqrt().asin();
+    let sdf = "max(max(abs(x) - 3, abs(y) - 1), abs(z) - 1)";
+    for m in [
+        build(json!({"medium": "index", "name": "bar", "n": "1.2", "sdf": sdf, "radius": 3.5})),
+        build(
+            json!({"medium": "metric", "name": "bar", "xx": 1.44, "xy": 0, "xz": 0, "yy": 1.44,
+            "yz": 0, "zz": 1.44, "sdf": sdf, "radius": 3.5}),
+        ),
+    ] {
+        for (th, tir) in [(crit - 1e-6, true), (crit + 1e-6, false)] {
+            let d = DVec3::new(th.cos(), th.sin(), 0.0);
+            let o = DVec3::new(-3.0, -0.9, 0.0) - d;
+            let r = run(std::slice::from_ref(&m), o, d);
+            let second = &r.events[1];
+            assert_close!(second.position[1], 1.0, 1e-9);
+            if tir {
+                assert_eq!(
+                    second.kind,
+                    EventKind::Reflect,
+                    "θ = crit − 1e-6 must reflect"
+                );
+                assert!(second.direction[1] < 0.0);
+            } else {
+                assert_eq!(second.kind, EventKind::Exit, "θ = crit + 1e-6 must leave");
+                // almost grazing: sin of the exit angle from the normal ≈ 1
+                assert!(second.direction[0] > 0.999);
+            }
+        }
+    }
+}

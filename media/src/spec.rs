@@ -294,6 +294,22 @@ impl MediumSpec {
         k
     }
 
+    /// Ω: the `sdf` expression if given (it must have points inside the ball of
+    /// `radius`), else that ball.
+    fn domain(&self, r: f64) -> Result<Sdf, SpecError> {
+        let Some(src) = &self.sdf else {
+            return Ok(Sdf::Sphere { radius: r });
+        };
+        let d = Sdf::Expr(parse("sdf", src)?);
+        if sample_points(r).all(|p| !(d.eval(p) < 0.0)) {
+            return err(
+                "sdf",
+                "the domain contains no sample point inside the ball of `radius`",
+            );
+        }
+        Ok(d)
+    }
+
     /// Validates the table and builds the medium.
     ///
     /// # Errors
@@ -315,8 +331,8 @@ impl MediumSpec {
             MediumKind::PendryCloak | MediumKind::SmoothCloak => &["inner_radius", "outer_radius"],
             MediumKind::Linear => &["radius", "matrix"],
             MediumKind::Luneburg | MediumKind::Eaton | MediumKind::MaxwellFisheye => &["radius"],
-            MediumKind::Index => &["radius", "n"],
-            MediumKind::Metric => &["radius", "xx", "xy", "xz", "yy", "yz", "zz"],
+            MediumKind::Index => &["radius", "n", "sdf"],
+            MediumKind::Metric => &["radius", "xx", "xy", "xz", "yy", "yz", "zz", "sdf"],
             MediumKind::Transform => &["radius", "phi", "phi_inverse", "sdf"],
         };
         let has_transform = matches!(
@@ -422,12 +438,7 @@ impl MediumSpec {
                     return err("n", "required (an expression in x, y, z)");
                 };
                 let e = parse("n", n)?;
-                (
-                    Sdf::Sphere { radius: r },
-                    r,
-                    Arc::new(Isotropic(ExprIndex(e))),
-                    None,
-                )
+                (self.domain(r)?, r, Arc::new(Isotropic(ExprIndex(e))), None)
             }
             MediumKind::Metric => {
                 let r = positive("radius", self.radius, Some(1.0))?;
@@ -466,7 +477,7 @@ impl MediumSpec {
                     let c: [Expr; 6] = exprs.try_into().expect("six components");
                     Arc::new(ExprMetric::new(c))
                 };
-                (Sdf::Sphere { radius: r }, r, m, None)
+                (self.domain(r)?, r, m, None)
             }
             MediumKind::Transform => {
                 let r = positive("radius", self.radius, Some(1.0))?;
@@ -489,10 +500,7 @@ impl MediumSpec {
                     phi: p3("phi", phi)?,
                     phi_inverse: p3("phi_inverse", inv)?,
                 };
-                let domain = match &self.sdf {
-                    Some(s) => Sdf::Expr(parse("sdf", s)?),
-                    None => Sdf::Sphere { radius: r },
-                };
+                let domain = self.domain(r)?;
                 check_inverse(&t, &domain, r)?;
                 let t = Arc::new(t);
                 (
@@ -584,42 +592,33 @@ impl MediumSpec {
 /// Domain, bounding radius, metric and transform of a medium.
 type Parts = (Sdf, f64, Arc<dyn Metric>, Option<Arc<dyn Transform>>);
 
+/// A 7×7×7 grid over the cube of half-width 0.97 r.
+fn sample_points(r: f64) -> impl Iterator<Item = DVec3> {
+    (0..343).map(move |n| {
+        let (i, j, k) = (n % 7, (n / 7) % 7, n / 49);
+        (DVec3::new(i as f64, j as f64, k as f64) / 3.0 - 1.0) * r * 0.97
+    })
+}
+
 /// Checks Φ(Φ⁻¹(x)) = x and a nonsingular D(Φ⁻¹) at sample points of Ω.
 fn check_inverse(t: &ExprTransform, domain: &Sdf, r: f64) -> Result<(), SpecError> {
-    let mut checked = 0;
-    for i in 0..7 {
-        for j in 0..7 {
-            for k in 0..7 {
-                let p = (DVec3::new(i as f64, j as f64, k as f64) / 3.0 - 1.0) * r * 0.97;
-                if domain.eval(p) >= 0.0 {
-                    continue;
-                }
-                checked += 1;
-                let back = t.forward(t.inverse(p));
-                if !((back - p).length() <= 1e-8 * r) {
-                    return err(
-                        "phi_inverse",
-                        format!(
-                            "is not the inverse of phi at ({}, {}, {}): phi(phi_inverse(x)) = ({}, {}, {})",
-                            p.x, p.y, p.z, back.x, back.y, back.z
-                        ),
-                    );
-                }
-                let d = t.inverse_jacobian(p).determinant();
-                if !(d.abs() > 1e-12) {
-                    return err(
-                        "phi_inverse",
-                        format!("Jacobian is singular at ({}, {}, {})", p.x, p.y, p.z),
-                    );
-                }
-            }
+    for p in sample_points(r).filter(|p| domain.eval(*p) < 0.0) {
+        let back = t.forward(t.inverse(p));
+        if !((back - p).length() <= 1e-8 * r) {
+            return err(
+                "phi_inverse",
+                format!(
+                    "is not the inverse of phi at ({}, {}, {}): phi(phi_inverse(x)) = ({}, {}, {})",
+                    p.x, p.y, p.z, back.x, back.y, back.z
+                ),
+            );
         }
-    }
-    if checked == 0 {
-        return err(
-            "sdf",
-            "the domain contains no sample point inside the ball of `radius`",
-        );
+        if crate::transform::is_singular(&t.inverse_jacobian(p)) {
+            return err(
+                "phi_inverse",
+                format!("Jacobian is singular at ({}, {}, {})", p.x, p.y, p.z),
+            );
+        }
     }
     Ok(())
 }
