@@ -655,3 +655,65 @@ fn critical_angle_through_trace() {
         }
     }
 }
+
+#[test]
+fn placement_rotate_scale() {
+    // a placed medium equals the unplaced one seen through the placement (1e-9)
+    let rot = DMat3::from_euler(
+        glam::EulerRot::ZYX,
+        40f64.to_radians(),
+        -25f64.to_radians(),
+        10f64.to_radians(),
+    );
+    let (c, s) = (DVec3::new(1.0, -2.0, 0.5), 2.0);
+    let to_world = |p: DVec3| c + rot * p * s;
+    for kind in [
+        json!({"medium": "linear", "matrix": [0.75, 0.0, 0.1, 0.1, 0.85, 0.0, 0.7, -0.1, 0.85]}),
+        json!({"medium": "luneburg", "tolerance": 1e-11}),
+        json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "geodesic", "tolerance": 1e-11}),
+    ] {
+        let base = build(kind.clone());
+        let mut placed = kind.clone();
+        placed["center"] = json!(c.to_array());
+        placed["rotate"] = json!([10.0, -25.0, 40.0]);
+        placed["scale"] = json!(s);
+        let placed = build(placed);
+        let (o, d) = (
+            DVec3::new(-3.0, 0.3, 0.2),
+            DVec3::new(1.0, 0.05, -0.1).normalize(),
+        );
+        let a = run(std::slice::from_ref(&base), o, d);
+        let b = run(std::slice::from_ref(&placed), to_world(o), rot * d);
+        let (pa, da) = final_pd(&a);
+        let (pb, db) = final_pd(&b);
+        assert_close!(pb, to_world(pa), 1e-9);
+        assert_close!(db, rot * da, 1e-9);
+    }
+}
+
+#[test]
+fn marching_options_agree() {
+    // every norm and the second-order bound give the same exit (1e-10) for eq. 37 and the cloak
+    for kind in [
+        json!({"medium": "linear", "matrix": [0.75, 0.0, 0.1, 0.1, 0.85, 0.0, 0.7, -0.1, 0.85]}),
+        json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0}),
+    ] {
+        let mut exits = Vec::new();
+        for (norm, second) in [
+            ("frobenius", false),
+            ("l1-linf", false),
+            ("spectral", false),
+            ("frobenius", true),
+        ] {
+            let mut k = kind.clone();
+            k["norm"] = json!(norm);
+            k["second_order"] = json!(second);
+            let r = run(&[build(k)], DVec3::new(-3.0, 0.4, 0.3), DVec3::X);
+            exits.push(final_pd(&r));
+        }
+        for e in &exits[1..] {
+            assert_close!(e.0, exits[0].0, 1e-10);
+            assert_close!(e.1, exits[0].1, 1e-10);
+        }
+    }
+}
