@@ -53,7 +53,8 @@ impl EnvMap {
 
     fn uv(&self, w: Vec3) -> Vec2 {
         let d = self.frame.to_local(w);
-        let theta = d.z.clamp(-1.0, 1.0).acos();
+        // atan2 keeps its digits near the poles, where acos(z) loses them.
+        let theta = (d.x * d.x + d.y * d.y).sqrt().atan2(d.z);
         let phi = d.y.atan2(d.x).rem_euclid(2.0 * PI);
         Vec2::new(phi / (2.0 * PI), theta / PI)
     }
@@ -387,8 +388,8 @@ mod tests {
         let mut acc = 0.0f64;
         for i in 0..n {
             let u = Vec2::new(
-                (i as f32 * 0.754_877_7) % 1.0,
-                (i as f32 * 0.569_840_3) % 1.0,
+                ((0.5 + f64::from(i) * 0.754_877_666) % 1.0) as f32,
+                ((0.5 + f64::from(i) * 0.569_840_29) % 1.0) as f32,
             );
             let s = map.sample_li(Vec3::ZERO, u).unwrap();
             let p = map.pdf_li(Vec3::ZERO, s.wi, Vec3::ZERO, Vec3::ZERO);

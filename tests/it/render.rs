@@ -23,7 +23,9 @@ fn load(path: &Path) -> World {
 }
 
 fn render(world: &World, threads: usize) -> Film {
-    metarender::render::render(world, threads).expect("render").0
+    metarender::render::render(world, threads)
+        .expect("render")
+        .0
 }
 
 /// Mean and standard error of the mean of `xs`.
@@ -118,6 +120,10 @@ fn white_furnace_diffuse_sphere_returns_albedo_times_environment() {
             assert!(inside.len() > 150, "{} sphere pixels", inside.len());
             let (mean, se) = mean_se(&inside);
             let want = rho * 2.0;
+            eprintln!(
+                "furnace {integrator} ρ={rho}: {mean:.5} vs {want} (σ_mean {se:.5}, {} px)",
+                inside.len()
+            );
             assert!(
                 (mean - want).abs() < 5.0 * se + 2e-3 * want,
                 "{integrator} ρ={rho}: {mean} vs {want} (σ_mean {se})"
@@ -139,6 +145,10 @@ fn glass_furnace_conserves_energy() {
     let film = render(&world, 2);
     let (inside, _) = split(&film);
     let (mean, se) = mean_se(&inside);
+    eprintln!(
+        "glass furnace: {mean:.5} vs 2 (σ_mean {se:.5}, {} px)",
+        inside.len()
+    );
     assert!(
         (mean - 2.0).abs() < 5.0 * se + 4e-3,
         "glass: {mean} vs 2 (σ_mean {se})"
@@ -197,6 +207,7 @@ fn diffuse_plane_under_point_light_matches_inverse_square_cosine_law() {
             worst = worst.max((got - want).abs() / want);
         }
     }
+    eprintln!("point light: worst relative error {worst:.2e}");
     // Only the pixel-filter integration differs (stratified 64 samples vs an 8×8 grid).
     assert!(worst < 5e-3, "worst relative error {worst}");
 }
@@ -206,11 +217,13 @@ fn direct_and_path_agree_without_indirect_light() {
     // A plane under a downward quad light: the plane cannot see itself and the light's back
     // is dark, so all light is direct.
     let dir = Dir::new();
+    // Different seeds, so the two estimates are independent.
     let scene = |integrator: &str| {
+        let seed = if integrator == "path" { 11 } else { 12 };
         dir.write(
             &format!("{integrator}.toml"),
             &format!(
-                "[render]\nwidth = 24\nheight = 24\nspp = 32\nmax_depth = 8\nintegrator = \"{integrator}\"\n{PLANE}\n\
+                "[render]\nwidth = 24\nheight = 24\nspp = 32\nmax_depth = 8\nseed = {seed}\nintegrator = \"{integrator}\"\n{PLANE}\n\
                  [[lights]]\ntype = \"quad\"\ncorner = [-1.0, -1.0, 2.0]\nedge1 = [0.0, 2.0, 0.0]\n\
                  edge2 = [2.0, 0.0, 0.0]\nradiance = 5.0\n"
             ),
@@ -236,7 +249,11 @@ fn direct_and_path_agree_without_indirect_light() {
     let total: f64 = fd.pixels.iter().map(|p| f64::from(p.x)).sum::<f64>() / n;
     assert!(total > 0.05, "scene too dark: {total}");
     let se = (var / n).sqrt();
-    assert!(mean.abs() < 5.0 * se + 1e-4 * total, "path − direct = {mean} ± {se}");
+    eprintln!("path − direct: {mean:.2e} ± {se:.2e} (mean radiance {total:.4})");
+    assert!(
+        mean.abs() < 5.0 * se + 1e-4 * total,
+        "path − direct = {mean} ± {se}"
+    );
 }
 
 #[test]
@@ -264,13 +281,20 @@ fn same_seed_gives_bit_identical_images_at_one_and_two_threads() {
 fn aovs_are_written_to_the_exr() {
     let dir = Dir::new();
     let path = furnace_scene(&dir, "path", "type = \"diffuse\"\nreflectance = 0.5");
-    let text = std::fs::read_to_string(&path).unwrap().replace(
-        "seed = 3",
-        "seed = 3\naovs = [\"albedo\", \"normal\", \"depth\"]\nspp = 1",
-    ).replace("spp = 16\n", "");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace(
+            "seed = 3",
+            "seed = 3\naovs = [\"albedo\", \"normal\", \"depth\"]\nspp = 1",
+        )
+        .replace("spp = 16\n", "");
     std::fs::write(&path, text).unwrap();
     let out = crate::common::metarender(&dir.path(""), &["render", "furnace.toml", "-o", "f.exr"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let image = exr::prelude::read_all_flat_layers_from_file(dir.path("f.exr")).unwrap();
     let names: Vec<String> = image.layer_data[0]
         .channel_data
@@ -278,8 +302,13 @@ fn aovs_are_written_to_the_exr() {
         .iter()
         .map(|c| c.name.to_string())
         .collect();
-    for want in ["R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "Z"] {
-        assert!(names.iter().any(|n| n == want), "{want} missing from {names:?}");
+    for want in [
+        "R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "Z",
+    ] {
+        assert!(
+            names.iter().any(|n| n == want),
+            "{want} missing from {names:?}"
+        );
     }
     assert!(dir.path("f.png").exists());
 }

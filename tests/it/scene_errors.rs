@@ -43,7 +43,11 @@ fn fails(text: &str, line_col: Option<(usize, usize)>, needles: &[&str]) {
         all.push(loc);
     }
     assert_error(&out, &all);
-    assert_eq!(dir.files(), vec!["s.toml".to_string()], "output was written");
+    assert_eq!(
+        dir.files(),
+        vec!["s.toml".to_string()],
+        "output was written"
+    );
 }
 
 /// `BASE` with `from` replaced by `to` (which must occur).
@@ -57,7 +61,11 @@ fn base_scene_renders() {
     let dir = Dir::new();
     dir.write("s.toml", BASE);
     let out = metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 #[test]
@@ -69,17 +77,15 @@ fn missing_scene_file() {
 
 #[test]
 fn missing_mesh_file() {
-    let text = format!(
-        "{BASE}\n[[objects]]\ntype = \"mesh\"\nfile = \"gone.obj\"\n"
-    );
-    fails(&text, Some((32, 8)), &["gone.obj", "No such file"]);
+    let text = format!("{BASE}\n[[objects]]\ntype = \"mesh\"\nfile = \"gone.obj\"\n");
+    fails(&text, Some((29, 8)), &["gone.obj", "No such file"]);
 }
 
 #[test]
 fn unknown_material() {
     fails(
         &edit("material = \"white\"", "material = \"whit\""),
-        Some((27, 12)),
+        Some((25, 12)),
         &["unknown material \"whit\" (known: white)"],
     );
 }
@@ -88,7 +94,7 @@ fn unknown_material() {
 fn negative_radius() {
     fails(
         &edit("radius = 1.0", "radius = -1.0"),
-        Some((26, 10)),
+        Some((24, 10)),
         &["sphere radius must be positive, not -1"],
     );
 }
@@ -98,11 +104,19 @@ fn zero_area_light() {
     let text = format!(
         "{BASE}\n[[lights]]\ntype = \"quad\"\ncorner = [0.0, 2.0, 0.0]\nedge1 = [1.0, 0.0, 0.0]\nedge2 = [2.0, 0.0, 0.0]\nradiance = 1.0\n"
     );
-    fails(&text, Some((30, 1)), &["quad light: edge1 and edge2 span zero area"]);
+    fails(
+        &text,
+        Some((27, 1)),
+        &["quad light: edge1 and edge2 span zero area"],
+    );
     let text = format!(
         "{BASE}\n[[lights]]\ntype = \"sphere\"\ncenter = [0.0, 2.0, 0.0]\nradius = 0.0\nradiance = 1.0\n"
     );
-    fails(&text, Some((33, 10)), &["sphere light radius must be positive, not 0"]);
+    fails(
+        &text,
+        Some((30, 10)),
+        &["sphere light radius must be positive, not 0"],
+    );
 }
 
 #[test]
@@ -118,12 +132,17 @@ fn fov_out_of_range() {
 fn malformed_environment_map() {
     let dir = Dir::new();
     dir.write("env.exr", "this is not an EXR file");
-    let text = format!(
-        "{BASE}\n[[lights]]\ntype = \"environment-map\"\nfile = \"env.exr\"\n"
-    );
+    let text = format!("{BASE}\n[[lights]]\ntype = \"environment-map\"\nfile = \"env.exr\"\n");
     dir.write("s.toml", &text);
     let out = metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
-    assert_error(&out, &["s.toml:32:8: ", "env.exr", "not a readable RGB OpenEXR image"]);
+    assert_error(
+        &out,
+        &[
+            "s.toml:29:8: ",
+            "env.exr",
+            "not a readable RGB OpenEXR image",
+        ],
+    );
     assert!(!dir.path("o.exr").exists());
 }
 
@@ -131,7 +150,7 @@ fn malformed_environment_map() {
 fn unknown_key_and_wrong_type() {
     fails(
         &edit("radius = 1.0", "radius = 1.0\nradiu = 2.0"),
-        Some((27, 1)),
+        Some((25, 1)),
         &["unknown field `radiu`"],
     );
     fails(
@@ -155,12 +174,12 @@ fn unknown_kinds() {
     );
     fails(
         &edit("type = \"point\"", "type = \"laser\""),
-        Some((17, 1)),
+        Some((16, 1)),
         &["unknown light type \"laser\""],
     );
     fails(
         &edit("type = \"sphere\"", "type = \"torus\""),
-        Some((23, 1)),
+        Some((21, 1)),
         &["unknown object type \"torus\""],
     );
     fails(
@@ -182,32 +201,44 @@ fn bad_values() {
     dir.write("m.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     dir.write("s.toml", &format!("{BASE}{mesh}"));
     let out = metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
-    assert_error(&out, &["s.toml:33:13: ", "transform is singular"]);
+    assert_error(&out, &["s.toml:30:13: ", "transform is singular"]);
 }
 
 #[test]
 fn medium_objects_are_not_rendered_yet() {
-    let text = format!(
-        "{BASE}\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 1.0\n"
+    let text =
+        format!("{BASE}\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 1.0\n");
+    fails(
+        &text,
+        Some((27, 1)),
+        &["medium objects are not rendered yet"],
     );
-    fails(&text, Some((30, 1)), &["medium objects are not rendered yet"]);
 }
 
 #[test]
 fn validate_checks_without_rendering() {
     let dir = Dir::new();
-    let good = format!(
-        "{BASE}\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 1.0\n"
-    );
+    let good =
+        format!("{BASE}\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 1.0\n");
     dir.write("good.toml", &good);
     let out = metarender(&dir.path(""), &["validate", "good.toml"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let bad = good.replace("radius = 1.0\n", "radius = -1.0\n");
     let bad = bad.replacen("radius = -1.0", "radius = 1.0", 1);
     dir.write("bad.toml", &bad);
     let out = metarender(&dir.path(""), &["validate", "bad.toml"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success());
-    assert!(stderr.contains("bad.toml:34:10: medium: radius"), "{stderr}");
-    assert_eq!(dir.files(), vec!["bad.toml".to_string(), "good.toml".to_string()]);
+    assert!(
+        stderr.contains("bad.toml:30:10: medium: radius"),
+        "{stderr}"
+    );
+    assert_eq!(
+        dir.files(),
+        vec!["bad.toml".to_string(), "good.toml".to_string()]
+    );
 }
