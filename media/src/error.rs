@@ -2,7 +2,7 @@
 //!
 //! Every error that depends on where a ray went names the point (in the
 //! medium's local coordinates inside the maths, in world coordinates once a
-//! [`crate::Medium`] hands it back).
+//! [`crate::medium::Medium`] hands it back).
 
 use glam::DVec3;
 

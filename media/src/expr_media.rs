@@ -2,7 +2,7 @@
 //! components) or a transform (Φ, Φ⁻¹); derivatives by forward-mode dual numbers
 //! (`metarender_expr`'s `eval_grad` / `eval_hessian`), never finite differences.
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper):
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper):
 //! the paper's claim is a *general-purpose* algorithm — any metric a user can write
 //! down ([Etter, Eq. 2–5, 17]) or any transform with a distance estimator
 //! ([Etter, Eq. 8–14]).

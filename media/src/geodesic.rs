@@ -1,7 +1,7 @@
 //! Geodesic integration inside a medium [Etter, Eq. 17].
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
-//! [HNW93] Hairer, Nørsett & Wanner, Solving Ordinary Differential Equations I (1993),
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! \[HNW93\] Hairer, Nørsett & Wanner, Solving Ordinary Differential Equations I (1993),
 //!         §II.4–5 (Dormand–Prince 5(4), step-size control, starting step).
 //!
 //! The first-order system d/ds (u, v) = (v, −Γ(v, v)) [Etter, Eq. 17] is integrated
@@ -40,7 +40,7 @@ pub enum Integrator {
         /// Step length in the affine parameter s.
         step: f64,
     },
-    /// Adaptive Dormand–Prince 5(4) [HNW93].
+    /// Adaptive Dormand–Prince 5(4) \[HNW93\].
     Dopri5 {
         /// Relative tolerance.
         rtol: f64,

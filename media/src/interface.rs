@@ -1,7 +1,7 @@
 //! The generalized Snell's law and law of reflection at a metric discontinuity.
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
-//! [LP09] Leonhardt & Philbin, Transformation optics and the geometry of light,
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! \[LP09\] Leonhardt & Philbin, Transformation optics and the geometry of light,
 //!        Progress in Optics 53 (2009).
 //!
 //! Directions ω are ray directions (vectors); `p = G ω / ‖ω‖_G` is the covector.

@@ -1,7 +1,7 @@
 //! Metamaterial optics for metarender, independent of any ray-tracing back-end.
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (the paper in
-//! ../shared/paper). [LP09] Leonhardt & Philbin, Transformation optics and the
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (the paper in
+//! ../shared/paper). \[LP09\] Leonhardt & Philbin, Transformation optics and the
 //! geometry of light, Progress in Optics 53 (2009). DESIGN.md §3 fixes the paper's
 //! loose ends; §4 lists the oracles this crate is tested against (`oracles.rs`).
 //!

@@ -1,6 +1,6 @@
 //! Transformed distance-estimator marching [Etter, Eq. 8–16].
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
 //!
 //! In the virtual space Φ⁻¹(Ω) the metric is Euclidean and rays are straight lines;
 //! h = −f(Φ(x′))/‖DΦ(x′)‖ is an approximate distance estimator there [Etter, Eq. 12]

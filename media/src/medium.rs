@@ -1,6 +1,6 @@
 //! A placed metamaterial: domain Ω, metric and/or transform, method and interface law.
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
 //!
 //! [`Medium::transport`] is the one entry point the renderer calls: given a world-space
 //! point on ∂Ω and an incoming direction, it refracts in ([Etter, Eq. 19–31], outside

@@ -1,7 +1,7 @@
 //! Riemannian metrics g(x) of media, their derivatives and Christoffel symbols.
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
-//! [LP09] Leonhardt & Philbin, Transformation optics and the geometry of light (2009).
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! \[LP09\] Leonhardt & Philbin, Transformation optics and the geometry of light (2009).
 //!
 //! A [`Metric`] gives g(x) and ∂ₖg(x); the geodesic acceleration −Γ^μ_αβ vᵅvᵝ
 //! [Etter, Eq. 4–5] follows generically ([`geodesic_accel`]), with a fast path for

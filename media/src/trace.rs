@@ -1,6 +1,6 @@
 //! Tracing one ray through media in otherwise empty space (`metarender trace`).
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
 //!
 //! [`trace`] follows a straight ray to the nearest medium, lets [`Medium::transport`]
 //! carry it through, and repeats until it escapes, hits, or a budget runs out. The

@@ -1,7 +1,7 @@
 //! Coordinate transforms Φ: virtual (Euclidean preimage) space → physical space.
 //!
-//! [Etter] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
-//! [Pendry06] Pendry, Schurig & Smith, Controlling electromagnetic fields, Science 312 (2006).
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! \[Pendry06\] Pendry, Schurig & Smith, Controlling electromagnetic fields, Science 312 (2006).
 //!
 //! A [`Transform`] supplies Φ, Φ⁻¹, their Jacobians DΦ, DΦ⁻¹ and their second
 //! derivatives; the physical metric it induces is the push-forward of the identity,
