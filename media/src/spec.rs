@@ -622,3 +622,77 @@ fn check_inverse(t: &ExprTransform, domain: &Sdf, r: f64) -> Result<(), SpecErro
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Deserialize)]
+    struct Scene {
+        objects: Vec<MediumSpec>,
+    }
+
+    #[test]
+    fn scene_toml_objects() {
+        // the way the CLI reads a scene: TOML integers are accepted where floats are expected
+        let scene: Scene = toml::from_str(
+            r#"
+            [[objects]]
+            type = "medium"
+            name = "cloak"
+            medium = "pendry-cloak"
+            center = [0, 1, 0]
+            inner_radius = 0.5
+            outer_radius = 1
+            method = "geodesic"
+            integrator = "rk4"
+            step = 0.002
+
+            [[objects]]
+            type = "medium"
+            medium = "metric"
+            xx = "2 - r^2"
+            xy = 0
+            xz = 0
+            yy = "2 - r^2"
+            yz = 0
+            zz = "2 - r^2"
+            radius = 1
+            center = [5, 0, 0]
+
+            [[objects]]
+            type = "medium"
+            medium = "linear"
+            matrix = [[0.75, 0, 0.1], [0.1, 0.85, 0], [0.7, -0.1, 0.85]]
+            interface = "none"
+            "#,
+        )
+        .unwrap();
+        let media: Vec<Medium> = scene.objects.iter().map(|s| s.build().unwrap()).collect();
+        assert_eq!(media[0].name, "cloak");
+        assert_eq!(media[0].center, DVec3::Y);
+        assert_eq!(media[1].name, "metric");
+        assert_eq!(media[2].interface, InterfaceMode::None);
+        assert_eq!(
+            media[2].transform.as_ref().unwrap().inverse(DVec3::X),
+            DVec3::new(0.75, 0.1, 0.7)
+        );
+        // unknown keys and kinds are deserialization errors (the CLI adds line:column)
+        let e = toml::from_str::<Scene>("[[objects]]\nmedium = \"luneburg\"\nradiu = 1\n")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("unknown field `radiu`"), "{e}");
+        let e = toml::from_str::<Scene>("[[objects]]\nmedium = \"luneberg\"\n")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("unknown variant `luneberg`"), "{e}");
+        // a wrong type key
+        let s: MediumSpec = toml::from_str("type = \"mesh\"\nmedium = \"eaton\"").unwrap();
+        assert_eq!(
+            s.build().unwrap_err().to_string(),
+            "type: expected \"medium\", got \"mesh\""
+        );
+    }
+}
