@@ -118,7 +118,8 @@ pub struct Transport {
     pub direction: DVec3,
     /// Events in order (enter, reflect, exit, hit).
     pub events: Vec<Event>,
-    /// World points along the path inside Ω (entry, each step, exit).
+    /// World points along the path inside Ω (entry, each step, exit), when the medium's
+    /// `record_path` is set (else empty: no allocation on the render path).
     pub path: Vec<DVec3>,
     /// Marching or integration steps taken.
     pub steps: usize,
@@ -159,7 +160,8 @@ pub struct Medium {
     pub march: MarchOptions,
     /// Most internal reflections before giving up with `MaxSteps`.
     pub max_bounces: usize,
-    /// Record the path inside Ω.
+    /// Record the path inside Ω in [`Transport::path`] (off by default; [`crate::trace::trace`]
+    /// turns it on for its own copy).
     pub record_path: bool,
 }
 
@@ -189,7 +191,7 @@ impl Medium {
             geodesic: GeodesicOptions::default(),
             march: MarchOptions::default(),
             max_bounces: 16,
-            record_path: true,
+            record_path: false,
         }
     }
 
@@ -278,7 +280,11 @@ impl Medium {
             position: self.to_world(x_in),
             direction: self.world_dir(d),
             events: Vec::new(),
-            path: vec![self.to_world(x_in)],
+            path: if self.record_path {
+                vec![self.to_world(x_in)]
+            } else {
+                Vec::new()
+            },
             steps: 0,
             evals: 0,
             max_drift: 0.0,

@@ -546,7 +546,7 @@ impl MediumSpec {
             integrator,
             max_steps,
             boundary_tol: 1e-12 * size,
-            record_path: true,
+            record_path: false,
             max_drift: positive("max_drift", self.max_drift, Some(1e-3))?,
         };
         let march = MarchOptions {
@@ -560,7 +560,7 @@ impl MediumSpec {
             max_step: positive("max_step", self.max_step, Some(size * 0.1))?,
             tolerance: positive("tolerance", self.tolerance, Some(1e-13))? * size,
             max_steps,
-            record_path: true,
+            record_path: false,
         };
 
         let mut m = Medium::new(ks, domain, bound, metric, transform, method);

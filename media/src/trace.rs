@@ -113,6 +113,14 @@ pub fn trace(media: &[Medium], origin: DVec3, direction: DVec3) -> Result<TraceR
             object: m.name.clone(),
         });
     }
+    // record the path inside each medium (a cheap copy: the fields are shared)
+    let media: Vec<Medium> = media
+        .iter()
+        .map(|m| Medium {
+            record_path: true,
+            ..m.clone()
+        })
+        .collect();
     let arr = |v: DVec3| v.to_array();
     let mut pos = origin;
     let mut events = Vec::new();
