@@ -219,8 +219,17 @@ impl Medium {
     pub fn intersect(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<f64> {
         let ol = self.to_local(o);
         let dl = self.rotation.transpose() * d;
+        // clip to the bounding ball first (Ω lies inside it): misses cost nothing and
+        // sphere tracing an expression SDF gets a finite interval
+        let b = ol.dot(dl);
+        let r = self.bound_radius * (1.0 + 1e-9);
+        let disc = b * b - (ol.length_squared() - r * r);
+        if disc < 0.0 {
+            return None;
+        }
+        let t_far = (-b + disc.sqrt()).min(t_max / self.scale);
         self.domain
-            .intersect(ol, dl, t_min / self.scale, t_max / self.scale)
+            .intersect(ol, dl, t_min / self.scale, t_far)
             .map(|t| t * self.scale)
     }
 
