@@ -539,7 +539,8 @@ impl Loader<'_> {
         what: &str,
     ) -> Result<(), SceneError> {
         let area = e1.cross(e2).length();
-        if !(corner.is_finite() && e1.is_finite() && e2.is_finite()) || !(area > 0.0) {
+        let finite = corner.is_finite() && e1.is_finite() && e2.is_finite();
+        if !finite || area.is_nan() || area <= 0.0 {
             return Err(self.loc.error(
                 span,
                 format!("{what}: edge1 and edge2 span zero area (area {area})"),

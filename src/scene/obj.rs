@@ -105,7 +105,7 @@ pub fn load(path: &Path) -> Result<ObjMesh, ObjError> {
     }
     let mesh = TriangleMesh::new(&positions, indices).map_err(|e| match e {
         MeshError::NonFiniteVertex { .. } => err(
-            first_line(&text, |s| bad_vertex(s)),
+            first_line(&text, bad_vertex),
             "vertex coordinate is not a finite number".into(),
         ),
         other => err(None, other.to_string()),
@@ -126,7 +126,7 @@ fn locate(text: &str, e: &tobj::LoadError) -> (Option<usize>, String) {
     use tobj::LoadError as E;
     match e {
         E::PositionParseError => (
-            first_line(text, |s| bad_vertex(s)),
+            first_line(text, bad_vertex),
             "malformed vertex (expected `v x y z`)".into(),
         ),
         E::NormalParseError => (
