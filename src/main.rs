@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use glam::DVec3;
+use metarender::render::integrator::IntegratorKind;
 
 /// A renderer for optical metamaterials inside large ordinary scenes.
 #[derive(Debug, Parser)]
@@ -29,6 +30,12 @@ enum Command {
         /// Worker threads, 0 for one per core (overrides render.threads).
         #[arg(long)]
         threads: Option<usize>,
+        /// Light transport: path or direct (overrides render.integrator).
+        #[arg(long, value_enum)]
+        integrator: Option<Integrator>,
+        /// Longest path in bounces (overrides render.max_depth).
+        #[arg(long)]
+        max_depth: Option<u32>,
     },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
@@ -46,6 +53,15 @@ enum Command {
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         direction: DVec3,
     },
+}
+
+/// The `--integrator` values.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum Integrator {
+    /// Unidirectional path tracing with next-event estimation and MIS.
+    Path,
+    /// Direct lighting with shadow rays; specular chains followed (the paper's figures).
+    Direct,
 }
 
 /// Parses `X,Y,Z`.
@@ -70,6 +86,8 @@ fn run(args: Args) -> anyhow::Result<()> {
             output,
             spp,
             threads,
+            integrator,
+            max_depth,
         } => {
             let output = output.unwrap_or_else(|| {
                 let stem = scene.file_stem().unwrap_or_default();
@@ -80,6 +98,11 @@ fn run(args: Args) -> anyhow::Result<()> {
                 output,
                 spp,
                 threads,
+                integrator: integrator.map(|i| match i {
+                    Integrator::Path => IntegratorKind::Path,
+                    Integrator::Direct => IntegratorKind::Direct,
+                }),
+                max_depth,
             })
         }
         Command::Validate { scene } => {
@@ -105,7 +128,12 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::from(2)
+            // STYLE §4: 1 when `validate` finds problems in the scene, 2 for every other error.
+            if e.downcast_ref::<metarender::cli::Invalid>().is_some() {
+                ExitCode::from(1)
+            } else {
+                ExitCode::from(2)
+            }
         }
     }
 }

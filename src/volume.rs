@@ -73,13 +73,12 @@ pub enum TransportError {
     #[error(transparent)]
     Query(#[from] QueryError),
     /// The medium failed at a point the ray reached (named in the message).
-    #[error("medium {name:?}: {source}")]
+    #[error("medium {name:?}: {cause}")]
     Medium {
         /// The medium's name.
         name: String,
-        /// What went wrong, and where.
-        #[source]
-        source: metarender_media::MediaError,
+        /// What went wrong, and where (part of the message, so not also a `source`).
+        cause: metarender_media::MediaError,
     },
 }
 
@@ -119,9 +118,9 @@ pub fn transport(
     if let Some(e) = failure {
         return Err(e.into());
     }
-    let t = result.map_err(|source| TransportError::Medium {
+    let t = result.map_err(|cause| TransportError::Medium {
         name: medium.name.clone(),
-        source,
+        cause,
     })?;
     let hit = (t.status == metarender_media::medium::Status::Hit)
         .then_some(last)

@@ -86,12 +86,12 @@ pub enum TraceError {
     #[error("trace: direction must be a nonzero finite vector")]
     BadDirection,
     /// A medium failed.
-    #[error("medium \"{object}\": {source}")]
+    #[error("medium \"{object}\": {cause}")]
     Medium {
         /// Its name.
         object: String,
         /// The cause.
-        source: MediaError,
+        cause: MediaError,
     },
 }
 
@@ -149,9 +149,9 @@ pub fn trace(media: &[Medium], origin: DVec3, direction: DVec3) -> Result<TraceR
         let entry = pos + dir * t;
         let tr = m
             .transport(entry, dir, &mut |_| None)
-            .map_err(|source| TraceError::Medium {
+            .map_err(|cause| TraceError::Medium {
                 object: m.name.clone(),
-                source,
+                cause,
             })?;
         events.extend(tr.events.iter().map(|e| TraceEvent {
             kind: e.kind,

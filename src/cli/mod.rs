@@ -6,4 +6,4 @@ mod validate;
 
 pub use render::{RenderConfig, render};
 pub use trace::{TraceConfig, trace};
-pub use validate::{ValidateConfig, validate};
+pub use validate::{Invalid, ValidateConfig, validate};

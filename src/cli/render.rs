@@ -18,11 +18,6 @@ pub struct RenderConfig {
     pub spp: Option<u32>,
     /// Overrides `render.threads` (0 = one per core).
     pub threads: Option<usize>,
-}
-
-/// Overrides a caller may apply beyond [`RenderConfig`] (for a future `--integrator` flag).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct RenderOverrides {
     /// Overrides `render.integrator`.
     pub integrator: Option<IntegratorKind>,
     /// Overrides `render.max_depth`.
@@ -34,24 +29,16 @@ pub struct RenderOverrides {
 /// # Errors
 /// Any load, render or write error, with its cause.
 pub fn render(cfg: &RenderConfig) -> Result<()> {
-    render_with(cfg, RenderOverrides::default())
-}
-
-/// [`render`] with extra overrides.
-///
-/// # Errors
-/// Any load, render or write error, with its cause.
-pub fn render_with(cfg: &RenderConfig, over: RenderOverrides) -> Result<()> {
     let device = Device::new().context("cannot start Embree")?;
     let mut world = crate::scene::load(&cfg.scene, &device)?;
     if let Some(spp) = cfg.spp {
         anyhow::ensure!(spp > 0, "--spp must be positive");
         world.settings.spp = spp;
     }
-    if let Some(k) = over.integrator {
+    if let Some(k) = cfg.integrator {
         world.settings.integrator = k;
     }
-    if let Some(d) = over.max_depth {
+    if let Some(d) = cfg.max_depth {
         world.settings.max_depth = d;
     }
     let threads = cfg.threads.unwrap_or(world.settings.threads);

@@ -4,5 +4,6 @@ mod cli;
 mod common;
 mod embree;
 mod render;
+mod scene_errors;
 mod trace;
 mod volume;

@@ -12,11 +12,6 @@ use metarender::scene::World;
 
 use crate::common::Dir;
 
-// The scene-format error tests live in their own file; until tests/it/main.rs declares
-// `mod scene_errors;`, they are compiled from here.
-#[path = "scene_errors.rs"]
-mod scene_errors;
-
 fn load(path: &Path) -> World {
     let device = Device::new().expect("embree");
     metarender::scene::load(path, &device).unwrap_or_else(|e| panic!("{e}"))

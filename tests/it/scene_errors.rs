@@ -232,7 +232,11 @@ fn validate_checks_without_rendering() {
     dir.write("bad.toml", &bad);
     let out = metarender(&dir.path(""), &["validate", "bad.toml"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success());
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "validate exits 1 on a scene problem: {stderr}"
+    );
     assert!(
         stderr.contains("bad.toml:30:10: medium: radius"),
         "{stderr}"

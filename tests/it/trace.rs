@@ -26,18 +26,33 @@ impl Trace {
             .as_array()
             .expect("events")
             .iter()
-            .map(|e| (e["kind"].as_str().unwrap().to_owned(), vec3(&e["position"]), vec3(&e["direction"])))
+            .map(|e| {
+                (
+                    e["kind"].as_str().unwrap().to_owned(),
+                    vec3(&e["position"]),
+                    vec3(&e["direction"]),
+                )
+            })
             .collect()
     }
     fn path(&self) -> Vec<DVec3> {
-        self.json["path"].as_array().expect("path").iter().map(vec3).collect()
+        self.json["path"]
+            .as_array()
+            .expect("path")
+            .iter()
+            .map(vec3)
+            .collect()
     }
 }
 
 fn vec3(v: &Value) -> DVec3 {
     let a = v.as_array().expect("[x, y, z]");
     assert_eq!(a.len(), 3);
-    DVec3::new(a[0].as_f64().unwrap(), a[1].as_f64().unwrap(), a[2].as_f64().unwrap())
+    DVec3::new(
+        a[0].as_f64().unwrap(),
+        a[1].as_f64().unwrap(),
+        a[2].as_f64().unwrap(),
+    )
 }
 
 fn fmt(v: DVec3) -> String {
@@ -49,7 +64,10 @@ fn trace(objects: &str, origin: DVec3, direction: DVec3) -> Trace {
     let dir = Dir::new();
     dir.write("s.toml", objects);
     let (o, d) = (fmt(origin), fmt(direction));
-    let out = metarender(&dir.path(""), &["trace", "s.toml", "--origin", &o, "--direction", &d]);
+    let out = metarender(
+        &dir.path(""),
+        &["trace", "s.toml", "--origin", &o, "--direction", &d],
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "trace failed: {stderr}");
     let json: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
@@ -59,7 +77,10 @@ fn trace(objects: &str, origin: DVec3, direction: DVec3) -> Trace {
             ["enter", "exit", "refract", "reflect", "hit", "escape"].contains(&kind.as_str()),
             "{kind}"
         );
-        assert!((d.length() - 1.0).abs() < 1e-12, "directions are unit length: {d}");
+        assert!(
+            (d.length() - 1.0).abs() < 1e-12,
+            "directions are unit length: {d}"
+        );
     }
     assert!((t.final_direction().length() - 1.0).abs() < 1e-12);
     t
@@ -83,18 +104,34 @@ const METHODS: [&str; 2] = ["transformed-sdf", "geodesic"];
 fn pendry_cloak_exits_on_the_incident_line_with_the_r_min_law() {
     let (r1, r2) = (0.5, 1.0);
     for method in METHODS {
-        let scene = medium("pendry-cloak", &format!("inner_radius = {r1}\nouter_radius = {r2}\nmethod = \"{method}\""));
+        let scene = medium(
+            "pendry-cloak",
+            &format!("inner_radius = {r1}\nouter_radius = {r2}\nmethod = \"{method}\""),
+        );
         for h in [0.05, 0.3, 0.6, 0.95] {
             let t = trace(&scene, DVec3::new(-3.0, h, 0.0), DVec3::X);
             assert_eq!(t.status(), "escaped");
             let (p, d) = (t.final_position(), t.final_direction());
             assert_close!(d, DVec3::X, 1e-6, "{method} h={h} exit direction");
-            assert!((p.y - h).abs() < 1e-6 && p.z.abs() < 1e-6, "{method} h={h}: exit {p} off the line");
+            assert!(
+                (p.y - h).abs() < 1e-6 && p.z.abs() < 1e-6,
+                "{method} h={h}: exit {p} off the line"
+            );
             // Closest approach r_min = R1 + h (R2 − R1) / R2 [DESIGN.md §4.3], sampled by the path.
-            let r_min = t.path().iter().map(|p| p.length()).fold(f64::INFINITY, f64::min);
+            let r_min = t
+                .path()
+                .iter()
+                .map(|p| p.length())
+                .fold(f64::INFINITY, f64::min);
             let want = r1 + h * (r2 - r1) / r2;
-            assert!(r_min >= want - 1e-6, "{method} h={h}: r_min {r_min} below {want}");
-            assert!(r_min - want < 2e-3, "{method} h={h}: r_min {r_min} vs {want}");
+            assert!(
+                r_min >= want - 1e-6,
+                "{method} h={h}: r_min {r_min} below {want}"
+            );
+            assert!(
+                r_min - want < 2e-3,
+                "{method} h={h}: r_min {r_min} vs {want}"
+            );
         }
     }
 }
@@ -105,7 +142,11 @@ fn luneburg_focuses_on_the_far_pole() {
     for b in [0.1, 0.4, 0.7, 0.9] {
         let t = trace(&scene, DVec3::new(-3.0, b, 0.0), DVec3::X);
         let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
-        let exit = t.events().into_iter().find(|e| e.0 == "exit").expect("an exit event");
+        let exit = t
+            .events()
+            .into_iter()
+            .find(|e| e.0 == "exit")
+            .expect("an exit event");
         assert_close!(exit.1, DVec3::X, 1e-6, "b={b} exit point");
         assert_close!(exit.2, -x0, 1e-6, "b={b} exit direction");
     }
@@ -118,7 +159,11 @@ fn eaton_lens_turns_every_ray_back() {
         let t = trace(&scene, DVec3::new(-3.0, b, 0.0), DVec3::X);
         let x = -(1.0f64 - b * b).sqrt();
         assert_eq!(t.status(), "escaped");
-        let exit = t.events().into_iter().find(|e| e.0 == "exit").expect("an exit event");
+        let exit = t
+            .events()
+            .into_iter()
+            .find(|e| e.0 == "exit")
+            .expect("an exit event");
         assert_close!(exit.1, DVec3::new(x, -b, 0.0), 1e-6, "b={b} exit point");
         assert_close!(exit.2, -DVec3::X, 1e-6, "b={b} exit direction");
     }
@@ -149,20 +194,36 @@ fn constant_index_obeys_snell_and_its_critical_angle() {
         let (_, p, d) = ev.iter().find(|e| e.0 == "enter").expect("enter").clone();
         let n_in = -p.normalize();
         let sin_t = d.cross(n_in).length();
-        assert!((sin_t - b / 1.5).abs() < 1e-9, "b={b}: sin θt {sin_t} vs {}", b / 1.5);
+        assert!(
+            (sin_t - b / 1.5).abs() < 1e-9,
+            "b={b}: sin θt {sin_t} vs {}",
+            b / 1.5
+        );
         let (_, q, e) = ev.iter().find(|e| e.0 == "exit").expect("exit").clone();
-        assert!((e.cross(q.normalize()).length() - b).abs() < 1e-6, "b={b}: exit angle");
+        assert!(
+            (e.cross(q.normalize()).length() - b).abs() < 1e-6,
+            "b={b}: exit angle"
+        );
     }
     // n = 0.5 < 1: external reflection beyond the critical angle arcsin(0.5) = 30°.
     let thin = medium("index", "n = \"0.5\"\nradius = 1.0");
     let enters = trace(&thin, DVec3::new(-3.0, 0.45, 0.0), DVec3::X);
-    assert_eq!(enters.events()[0].0, "enter", "sin θi = 0.45 < 0.5 refracts");
+    assert_eq!(
+        enters.events()[0].0,
+        "enter",
+        "sin θi = 0.45 < 0.5 refracts"
+    );
     let reflects = trace(&thin, DVec3::new(-3.0, 0.55, 0.0), DVec3::X);
     let (kind, p, d) = reflects.events()[0].clone();
     assert_eq!(kind, "reflect", "sin θi = 0.55 > 0.5 reflects");
     // The mirror direction about the normal at p.
     let n = p.normalize();
-    assert_close!(d, DVec3::X - 2.0 * DVec3::X.dot(n) * n, 1e-9, "mirror direction");
+    assert_close!(
+        d,
+        DVec3::X - 2.0 * DVec3::X.dot(n) * n,
+        1e-9,
+        "mirror direction"
+    );
 }
 
 #[test]
@@ -173,7 +234,13 @@ fn flat_space_in_disguise_both_methods_follow_phi_of_a_line() {
     let (o, d) = (DVec3::new(-3.0, 0.2, 0.1), DVec3::new(1.0, 0.15, -0.05));
     let runs: Vec<Trace> = METHODS
         .iter()
-        .map(|m| trace(&medium("transform", &format!("{keys}\nmethod = \"{m}\"")), o, d))
+        .map(|m| {
+            trace(
+                &medium("transform", &format!("{keys}\nmethod = \"{m}\"")),
+                o,
+                d,
+            )
+        })
         .collect();
     for (m, t) in METHODS.iter().zip(&runs) {
         // Inside Ω the path is Φ of a straight virtual line: Φ⁻¹ of its points are collinear.
@@ -188,8 +255,18 @@ fn flat_space_in_disguise_both_methods_follow_phi_of_a_line() {
             assert!(off < 1e-6, "{m}: Φ⁻¹({p}) is {off:e} off the virtual line");
         }
     }
-    assert_close!(runs[0].final_position(), runs[1].final_position(), 1e-6, "methods agree on the exit");
-    assert_close!(runs[0].final_direction(), runs[1].final_direction(), 1e-6, "methods agree on the direction");
+    assert_close!(
+        runs[0].final_position(),
+        runs[1].final_position(),
+        1e-6,
+        "methods agree on the exit"
+    );
+    assert_close!(
+        runs[0].final_direction(),
+        runs[1].final_direction(),
+        1e-6,
+        "methods agree on the direction"
+    );
 }
 
 #[test]
@@ -202,15 +279,36 @@ fn anisotropic_linear_map_methods_agree() {
     ] {
         let runs: Vec<Trace> = METHODS
             .iter()
-            .map(|m| trace(&medium("linear", &format!("{keys}\nmethod = \"{m}\"")), o, d))
+            .map(|m| {
+                trace(
+                    &medium("linear", &format!("{keys}\nmethod = \"{m}\"")),
+                    o,
+                    d,
+                )
+            })
             .collect();
-        assert_close!(runs[0].final_position(), runs[1].final_position(), 1e-6, "exit from {o}");
-        assert_close!(runs[0].final_direction(), runs[1].final_direction(), 1e-6, "direction from {o}");
+        assert_close!(
+            runs[0].final_position(),
+            runs[1].final_position(),
+            1e-6,
+            "exit from {o}"
+        );
+        assert_close!(
+            runs[0].final_direction(),
+            runs[1].final_direction(),
+            1e-6,
+            "direction from {o}"
+        );
         // Inside a constant metric the ray is straight: g = AᵀA has no Christoffel symbols.
         let ev = runs[1].events();
         let enter = ev.iter().find(|e| e.0 == "enter").expect("enter").clone();
         let exit = ev.iter().find(|e| e.0 == "exit").expect("exit").1;
-        assert_close!((exit - enter.1).normalize(), enter.2, 1e-6, "straight chord from {o}");
+        assert_close!(
+            (exit - enter.1).normalize(),
+            enter.2,
+            1e-6,
+            "straight chord from {o}"
+        );
     }
 }
 
@@ -218,8 +316,14 @@ fn anisotropic_linear_map_methods_agree() {
 fn tracing_back_from_the_exit_returns_to_the_origin() {
     for scene in [
         medium("luneburg", "radius = 1.0"),
-        medium("pendry-cloak", "inner_radius = 0.5\nouter_radius = 1.0\nmethod = \"geodesic\""),
-        medium("linear", "radius = 1.0\nmatrix = [[0.75, 0.0, 0.1], [0.1, 0.85, 0.0], [0.7, -0.1, 0.85]]"),
+        medium(
+            "pendry-cloak",
+            "inner_radius = 0.5\nouter_radius = 1.0\nmethod = \"geodesic\"",
+        ),
+        medium(
+            "linear",
+            "radius = 1.0\nmatrix = [[0.75, 0.0, 0.1], [0.1, 0.85, 0.0], [0.7, -0.1, 0.85]]",
+        ),
     ] {
         let (o, d) = (DVec3::new(-3.0, 0.35, 0.1), DVec3::X);
         let fwd = trace(&scene, o, d);
@@ -229,7 +333,10 @@ fn tracing_back_from_the_exit_returns_to_the_origin() {
         assert_close!(back.final_direction(), -d, 1e-6, "reversed direction");
         let v = o - back.final_position();
         let off = (v - v.dot(d) * d).length();
-        assert!(off < 1e-6, "returning ray misses the origin by {off:e}\n{scene}");
+        assert!(
+            off < 1e-6,
+            "returning ray misses the origin by {off:e}\n{scene}"
+        );
     }
 }
 
@@ -238,25 +345,87 @@ fn non_positive_definite_metric_names_the_point() {
     let dir = Dir::new();
     dir.write(
         "s.toml",
-        &medium("metric", "radius = 1.0\nxx = \"1 - 2*y\"\nxy = 0\nxz = 0\nyy = 1\nyz = 0\nzz = 1"),
+        &medium(
+            "metric",
+            "radius = 1.0\nxx = \"1 - 2*y\"\nxy = 0\nxz = 0\nyy = 1\nyz = 0\nzz = 1",
+        ),
     );
     // The ray enters at (−0.6, 0.8, 0), where g_xx = 1 − 1.6 < 0.
-    let out = metarender(&dir.path(""), &["trace", "s.toml", "--origin", "-3,0.8,0", "--direction", "1,0,0"]);
-    assert_error(&out, &["medium \"m\": metric is not positive definite at (-0.", ", 0.8, 0)"]);
+    let out = metarender(
+        &dir.path(""),
+        &[
+            "trace",
+            "s.toml",
+            "--origin",
+            "-3,0.8,0",
+            "--direction",
+            "1,0,0",
+        ],
+    );
+    assert_error(
+        &out,
+        &[
+            "medium \"m\": metric is not positive definite at (-0.",
+            ", 0.8, 0)",
+        ],
+    );
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(stderr.matches("positive definite").count(), 1, "said once: {stderr}");
+    assert_eq!(
+        stderr.matches("positive definite").count(),
+        1,
+        "said once: {stderr}"
+    );
 }
 
 #[test]
 fn medium_key_errors_are_located() {
     let dir = Dir::new();
-    dir.write("s.toml", &medium("pendry-cloak", "inner_radius = 2.0\nouter_radius = 1.0"));
-    let out = metarender(&dir.path(""), &["trace", "s.toml", "--origin", "-3,0,0", "--direction", "1,0,0"]);
-    assert_error(&out, &["s.toml:5:16:", "inner_radius: must be less than outer_radius"]);
+    dir.write(
+        "s.toml",
+        &medium("pendry-cloak", "inner_radius = 2.0\nouter_radius = 1.0"),
+    );
+    let out = metarender(
+        &dir.path(""),
+        &[
+            "trace",
+            "s.toml",
+            "--origin",
+            "-3,0,0",
+            "--direction",
+            "1,0,0",
+        ],
+    );
+    assert_error(
+        &out,
+        &[
+            "s.toml:5:16:",
+            "inner_radius: must be less than outer_radius",
+        ],
+    );
     dir.write("s.toml", &medium("index", "n = \"sqr(2)\""));
-    let out = metarender(&dir.path(""), &["trace", "s.toml", "--origin", "-3,0,0", "--direction", "1,0,0"]);
+    let out = metarender(
+        &dir.path(""),
+        &[
+            "trace",
+            "s.toml",
+            "--origin",
+            "-3,0,0",
+            "--direction",
+            "1,0,0",
+        ],
+    );
     assert_error(&out, &["s.toml:5:5:", "n: "]);
     dir.write("s.toml", &medium("luneberg", ""));
-    let out = metarender(&dir.path(""), &["trace", "s.toml", "--origin", "-3,0,0", "--direction", "1,0,0"]);
+    let out = metarender(
+        &dir.path(""),
+        &[
+            "trace",
+            "s.toml",
+            "--origin",
+            "-3,0,0",
+            "--direction",
+            "1,0,0",
+        ],
+    );
     assert_error(&out, &["s.toml:4:10:", "luneberg"]);
 }

@@ -12,12 +12,14 @@
 //! Embree) and come back as [`QueryError::CallbackPanicked`] or [`EmbreeError::CallbackPanicked`].
 //!
 //! ```no_run
+//! use std::sync::Arc;
 //! use metarender::accel::{Accel, Ray, embree::{Device, SceneBuilder, BuildQuality}};
+//! use metarender::geometry::TriangleMesh;
 //! use glam::Vec3;
 //! let device = Device::new().unwrap();
 //! let mut builder = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-//! let vertices = vec![Vec3::ZERO, Vec3::X, Vec3::Y];
-//! builder.add_triangles(vertices.into(), vec![[0, 1, 2]].into(), u32::MAX).unwrap();
+//! let mesh = TriangleMesh::new(&[Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
+//! builder.add_triangles(Arc::new(mesh), u32::MAX).unwrap();
 //! let scene = builder.commit().unwrap();
 //! let hit = scene.intersect(&Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z)).unwrap();
 //! assert!((hit.unwrap().t - 1.0).abs() < 1e-6);
