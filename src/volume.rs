@@ -84,7 +84,7 @@ pub enum TransportError {
 
 /// Carries a ray that enters `medium` at `entry` going `dir` through it, querying the surfaces
 /// of `scene` along each chord. Returns the transport and, when it ended on a surface, that hit
-/// (with `t` measured along the last chord, whose start and end are returned too).
+/// with the chord ray it was found on (`t` is measured along that ray).
 ///
 /// # Errors
 /// [`TransportError`] when a chord query fails or the medium reports an error.
@@ -93,8 +93,8 @@ pub fn transport(
     medium: &Medium,
     entry: DVec3,
     dir: DVec3,
-) -> Result<(Transport, Option<Hit>), TransportError> {
-    let mut last: Option<Hit> = None;
+) -> Result<(Transport, Option<(Ray, Hit)>), TransportError> {
+    let mut last: Option<(Ray, Hit)> = None;
     let mut failure: Option<QueryError> = None;
     let mut chord_query = |c: &Chord| -> Option<f64> {
         if failure.is_some() {
@@ -104,7 +104,7 @@ pub fn transport(
         let ray = Ray::new(c.start.as_vec3(), span).segment(0.0, 1.0);
         match scene.intersect_masked(&ray, SURFACES) {
             Ok(Some(hit)) => {
-                last = Some(hit);
+                last = Some((ray, hit));
                 Some(f64::from(hit.t))
             }
             Ok(None) => None,

@@ -9,9 +9,6 @@ use std::path::PathBuf;
 use anyhow::Result;
 use glam::DVec3;
 use metarender_media::medium::Medium;
-use metarender_media::spec::{MediumSpec, SpecError};
-use toml::Spanned;
-use toml::de::DeValue;
 
 use crate::scene::file::{self, Locator, SceneError};
 
@@ -57,23 +54,9 @@ pub fn load_media(path: &std::path::Path) -> Result<Vec<Medium>, SceneError> {
                 format!("trace follows rays through media only; this object is a {kind:?}"),
             ));
         }
-        let spec: MediumSpec = loc.object(&value)?;
-        let medium = spec.build().map_err(|e| spec_error(&loc, &value, &e))?;
-        media.push(medium);
+        media.push(crate::scene::medium(&loc, &value)?);
     }
     // The rest of the file must still be a valid scene file.
     file::parse(path)?;
     Ok(media)
-}
-
-/// Locates a medium's key error at the key's value (or the table when the key is missing).
-fn spec_error(loc: &Locator<'_>, table: &Spanned<DeValue<'_>>, e: &SpecError) -> SceneError {
-    let (name, index) = match e.key.split_once('[') {
-        Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
-        None => (e.key.as_str(), None),
-    };
-    let value = table.get_ref().get(name);
-    let element = value.and_then(|v| index.and_then(|i| v.get_ref().as_array()?.get(i)));
-    let span = element.or(value).map_or(table.span(), |v| v.span());
-    loc.error(span, e.to_string())
 }

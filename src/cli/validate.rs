@@ -4,8 +4,6 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use crate::scene::MediaPolicy;
-
 /// A checked `validate` command line.
 #[derive(Debug, Clone)]
 pub struct ValidateConfig {
@@ -28,8 +26,7 @@ pub struct Invalid(#[from] pub crate::scene::file::SceneError);
 /// cannot start) as they come.
 pub fn validate(cfg: &ValidateConfig) -> Result<()> {
     let device = crate::accel::embree::Device::new()?;
-    let world =
-        crate::scene::load_with(&cfg.scene, &device, MediaPolicy::Check).map_err(Invalid)?;
+    let world = crate::scene::load(&cfg.scene, &device).map_err(Invalid)?;
     eprintln!(
         "{}: ok ({} triangles, {} lights, {} materials)",
         cfg.scene.display(),

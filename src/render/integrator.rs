@@ -6,10 +6,13 @@
 //! - [`IntegratorKind::Path`]: unidirectional path tracing with next-event estimation, multiple
 //!   importance sampling (power heuristic) and Russian roulette ([PBR4] pbrt-v4 §13.4).
 //!
-//! A ray meets an [`Event`]: a surface to shade, or — for metamaterial volumes later — a
-//! delta "transport" event that moves the ray to an exit point and direction without changing
-//! its throughput (DESIGN.md §3, "Rendering through media"). Both integrators already handle
-//! the second kind by continuing the path with the transported ray.
+//! Metamaterial volumes are delta events (DESIGN.md §3, "Rendering through media"): a ray that
+//! meets one is carried through it (`crate::volume::transport`) and goes on from the exit with
+//! its throughput unchanged, so a ray's [`Arrival`] is what it reaches after every medium on
+//! its way. Next-event estimation evaluates the sampled light direction ω by that transported
+//! ray, and both MIS strategies weigh ω by the pdfs of sampling ω itself: the light's
+//! straight-line pdf (`Light::pdf_li_straight`) and the BSDF's. Through a perfect cloak the
+//! transported ray is the straight one, so the estimator equals the empty scene's.
 
 use glam::Vec3;
 
@@ -17,8 +20,11 @@ use super::bsdf::Bsdf;
 use super::sampler::Sampler;
 use super::sampling::{Frame, power_heuristic};
 use crate::accel::{Accel, QueryError, Ray};
+use crate::render::light::{Light, LightSample};
 use crate::scene::World;
 use crate::scene::primitive::SurfaceInteraction;
+use crate::volume::{self, TransportError};
+use metarender_media::medium::Status;
 
 /// The light transport algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -30,14 +36,29 @@ pub enum IntegratorKind {
     Direct,
 }
 
-/// What a ray meets.
+/// What a ray reaches once the media on its way have carried it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Event {
-    /// A surface.
+enum Reach {
+    /// A surface to shade.
     Surface(SurfaceInteraction),
-    /// A delta volume event: the ray continues as this one, throughput unchanged.
-    Transport(Ray),
+    /// Nothing: the ray left the scene.
+    Escaped,
+    /// A medium used up its step budget on the ray (it carries no light).
+    Absorbed,
 }
+
+/// The end of a ray's journey through the media it meets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Arrival {
+    reach: Reach,
+    /// The last straight segment: its direction is the direction of arrival.
+    ray: Ray,
+    /// Whether a medium carried the ray, so that it is no longer its own straight line.
+    bent: bool,
+}
+
+/// Most media one ray may cross before it counts as absorbed.
+const MAX_CROSSINGS: usize = 64;
 
 /// Radiance and first-hit data of one camera sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -95,29 +116,133 @@ fn spawn(p: Vec3, ng: Vec3, w: Vec3) -> Ray {
     Ray::new(p + off, w)
 }
 
+/// Where a shadow ray from `p` to a light sample at distance `dist` stops short of the light.
+fn shadow_t_max(p: Vec3, dist: f32) -> f32 {
+    if dist.is_finite() {
+        dist * (1.0 - 1e-3) - epsilon(p)
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// The last scattering event: where, with what BSDF pdf, and the direction it sent the ray
+/// (before any medium bent it).
+struct Prev {
+    p: Vec3,
+    pdf: f32,
+    w: Vec3,
+}
+
 struct Tracer<'a> {
     world: &'a World,
     rays: u64,
 }
 
 impl Tracer<'_> {
-    fn event(&mut self, ray: &Ray) -> Result<Option<Event>, QueryError> {
-        self.rays += 1;
-        Ok(self
-            .world
-            .accel
-            .intersect(ray)?
-            .map(|hit| Event::Surface(self.world.interaction(ray, &hit))))
+    /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
+    /// to the surface it reaches, or out of the scene.
+    fn trace(&mut self, ray: &Ray, t_max: f32) -> Result<Arrival, TransportError> {
+        let mut ray = ray.segment(ray.t_min, t_max);
+        let mut bent = false;
+        for _ in 0..MAX_CROSSINGS {
+            self.rays += 1;
+            let Some(hit) = self.world.accel.intersect(&ray)? else {
+                return Ok(Arrival {
+                    reach: Reach::Escaped,
+                    ray,
+                    bent,
+                });
+            };
+            if hit.inst.is_some() || Some(hit.geom) != self.world.media_geom {
+                let si = self.world.interaction(&ray, &hit);
+                return Ok(Arrival {
+                    reach: Reach::Surface(si),
+                    ray,
+                    bent,
+                });
+            }
+            let medium = &self.world.media[hit.prim as usize];
+            let (entry, dir) = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
+            let (t, surface) = volume::transport(&self.world.accel, medium, entry, dir)?;
+            self.rays += t.steps as u64;
+            bent = true;
+            match (t.status, surface) {
+                (Status::Hit, Some((chord, hit))) => {
+                    let si = self.world.interaction(&chord, &hit);
+                    return Ok(Arrival {
+                        reach: Reach::Surface(si),
+                        ray: chord,
+                        bent,
+                    });
+                }
+                (Status::Exited, _) => {
+                    let p = t.position.as_vec3();
+                    ray = Ray::new(p, t.direction.as_vec3()).segment(epsilon(p), f32::INFINITY);
+                }
+                _ => {
+                    return Ok(Arrival {
+                        reach: Reach::Absorbed,
+                        ray,
+                        bent,
+                    });
+                }
+            }
+        }
+        Ok(Arrival {
+            reach: Reach::Absorbed,
+            ray,
+            bent,
+        })
+    }
+
+    /// The radiance that light `k`'s sample `ls` delivers at `p`: `ls.li` when the straight
+    /// shadow ray is clear. Through media, what the transported ray reaches of light `k`: its
+    /// surface, the environment, or (for a point or spot light) its position on the last
+    /// straight segment.
+    fn arriving(
+        &mut self,
+        k: usize,
+        ls: &LightSample,
+        p: Vec3,
+        ng: Vec3,
+    ) -> Result<Vec3, TransportError> {
+        if self.world.media_geom.is_none() {
+            let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
+            return Ok(if clear { ls.li } else { Vec3::ZERO });
+        }
+        let a = self.trace(&spawn(p, ng, ls.wi), shadow_t_max(p, ls.distance))?;
+        let light: &Light = &self.world.lights[k];
+        let dir = a.ray.dir.normalize();
+        Ok(match (a.reach, a.bent) {
+            (Reach::Escaped, false) => ls.li,
+            (Reach::Escaped, true) if light.is_infinite() => light.le(dir),
+            (Reach::Surface(si), true) if si.light == Some(k) => light.l(si.ng, -dir),
+            (reach, true) => match light.delta_position() {
+                // The last segment must pass through the light before anything blocks it.
+                Some(q) => {
+                    let t_q = (q - a.ray.origin).dot(dir);
+                    let off = (a.ray.origin + t_q * dir - q).length();
+                    let blocked = match reach {
+                        Reach::Surface(si) => (si.p - a.ray.origin).length() < t_q,
+                        Reach::Escaped => false,
+                        Reach::Absorbed => true,
+                    };
+                    if t_q > 0.0 && off <= 1e-4 * (1.0 + t_q) && !blocked {
+                        ls.li
+                    } else {
+                        Vec3::ZERO
+                    }
+                }
+                None => Vec3::ZERO,
+            },
+            _ => Vec3::ZERO,
+        })
     }
 
     fn unoccluded(&mut self, p: Vec3, ng: Vec3, wi: Vec3, dist: f32) -> Result<bool, QueryError> {
         self.rays += 1;
         let ray = spawn(p, ng, wi);
-        let t_max = if dist.is_finite() {
-            dist * (1.0 - 1e-3) - epsilon(p)
-        } else {
-            f32::INFINITY
-        };
+        let t_max = shadow_t_max(p, dist);
         if t_max <= 0.0 {
             return Ok(true);
         }
@@ -146,12 +271,18 @@ impl Tracer<'_> {
     }
 
     /// Radiance an emitter at `si` sends back along `wo`, and the pdf with which light
-    /// sampling from `prev` would have chosen the direction `-wo` (before light selection).
-    fn emitted(&self, si: &SurfaceInteraction, wo: Vec3, prev: Vec3) -> (Vec3, f32) {
+    /// sampling from `prev` would have chosen the ray's departure direction (before light
+    /// selection): `-wo` itself for a straight ray, the straight-line pdf of `prev.w` for one
+    /// that media bent on the way.
+    fn emitted(&self, si: &SurfaceInteraction, wo: Vec3, prev: &Prev, bent: bool) -> (Vec3, f32) {
         if let Some(j) = si.light {
             let light = &self.world.lights[j];
             let le = light.l(si.ng, wo);
-            let pdf = light.pdf_li(prev, -wo, si.p, si.ng);
+            let pdf = if bent {
+                light.pdf_li_straight(prev.p, prev.w)
+            } else {
+                light.pdf_li(prev.p, -wo, si.p, si.ng)
+            };
             (le, pdf)
         } else if let Some(e) = self.world.materials[si.material as usize].emission() {
             (e.l(si.ng, wo), 0.0)
@@ -170,7 +301,7 @@ impl Tracer<'_> {
         sh: &Shading,
         wo: Vec3,
         u: glam::Vec2,
-    ) -> Result<Vec3, QueryError> {
+    ) -> Result<Vec3, TransportError> {
         let light = &self.world.lights[k];
         let Some(ls) = light.sample_li(si.p, u) else {
             return Ok(Vec3::ZERO);
@@ -184,20 +315,26 @@ impl Tracer<'_> {
         }
         let (wo_l, wi_l) = (sh.frame.to_local(wo), sh.frame.to_local(ls.wi));
         let f = sh.bsdf.f(wo_l, wi_l) * wi_l.z.abs();
-        if f == Vec3::ZERO || !self.unoccluded(si.p, sh.ng, ls.wi, ls.distance)? {
+        if f == Vec3::ZERO {
             return Ok(Vec3::ZERO);
         }
+        let li = self.arriving(k, &ls, si.p, sh.ng)?;
+        if li == Vec3::ZERO {
+            return Ok(Vec3::ZERO);
+        }
+        let light = &self.world.lights[k];
         let w = if light.is_delta() {
             1.0
         } else {
             power_heuristic(pl * ls.pdf, sh.bsdf.pdf(wo_l, wi_l))
         };
-        Ok(f * ls.li * w / (pl * ls.pdf))
+        Ok(f * li * w / (pl * ls.pdf))
     }
 
-    /// Radiance from the environment along an escaping ray, MIS-weighted against light
-    /// sampling from `prev` (unless the previous bounce was specular).
-    fn escaped(&self, dir: Vec3, specular: bool, prev: Vec3, pdf_bsdf: f32, pl: f32) -> Vec3 {
+    /// Radiance from the environment along an escaping ray arriving from `dir`, MIS-weighted
+    /// against light sampling of the departure direction `prev.w` (unless that bounce was
+    /// specular).
+    fn escaped(&self, dir: Vec3, specular: bool, prev: &Prev, pl: f32) -> Vec3 {
         let mut l = Vec3::ZERO;
         for &j in &self.world.infinite_lights {
             let light = &self.world.lights[j];
@@ -205,7 +342,7 @@ impl Tracer<'_> {
             l += if specular {
                 le
             } else {
-                le * power_heuristic(pdf_bsdf, pl * light.pdf_li(prev, dir, prev, dir))
+                le * power_heuristic(prev.pdf, pl * light.pdf_li(prev.p, prev.w, prev.p, prev.w))
             };
         }
         l
@@ -215,20 +352,24 @@ impl Tracer<'_> {
 /// Radiance along `ray` by `kind`, following at most `max_depth` bounces.
 ///
 /// # Errors
-/// [`QueryError`] when a ray query fails.
+/// [`TransportError`] when a ray query fails or a medium fails on a ray.
 pub fn li(
     world: &World,
     kind: IntegratorKind,
     max_depth: u32,
     ray: Ray,
     sampler: &mut Sampler,
-) -> Result<Radiance, QueryError> {
+) -> Result<Radiance, TransportError> {
     let mut tr = Tracer { world, rays: 0 };
     let mut out = Radiance::default();
     let mut ray = ray;
     let mut beta = Vec3::ONE;
     let mut specular = true;
-    let mut prev = (ray.origin, 0.0f32);
+    let mut prev = Prev {
+        p: ray.origin,
+        pdf: 0.0,
+        w: ray.dir,
+    };
     let mut depth = 0u32;
     let n_lights = world.lights.len();
     let pl = match kind {
@@ -237,29 +378,23 @@ pub fn li(
     };
     loop {
         let us = BounceSamples::draw(sampler);
-        let si = match tr.event(&ray)? {
-            None => {
-                out.l += beta * tr.escaped(ray.dir, specular, prev.0, prev.1, pl);
+        let a = tr.trace(&ray, f32::INFINITY)?;
+        let si = match a.reach {
+            Reach::Escaped => {
+                out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, pl);
                 break;
             }
-            Some(Event::Transport(next)) => {
-                ray = next;
-                depth += 1;
-                if depth > max_depth {
-                    break;
-                }
-                continue;
-            }
-            Some(Event::Surface(si)) => si,
+            Reach::Absorbed => break,
+            Reach::Surface(si) => si,
         };
-        let wo = -ray.dir.normalize();
+        let wo = -a.ray.dir.normalize();
         // Emission seen by this ray.
-        let (le, pdf_light) = tr.emitted(&si, wo, prev.0);
+        let (le, pdf_light) = tr.emitted(&si, wo, &prev, a.bent);
         if le != Vec3::ZERO {
             let w = if specular || pdf_light == 0.0 {
                 1.0
             } else {
-                power_heuristic(prev.1, pl * pdf_light)
+                power_heuristic(prev.pdf, pl * pdf_light)
             };
             out.l += beta * le * w;
         }
@@ -301,24 +436,30 @@ pub fn li(
             break;
         }
         specular = bs.specular;
-        prev = (si.p, bs.pdf);
+        prev = Prev {
+            p: si.p,
+            pdf: bs.pdf,
+            w: wi,
+        };
         ray = spawn(si.p, sh.ng, wi);
         depth += 1;
         if kind == IntegratorKind::Direct && !specular {
             // The BSDF strategy of direct lighting: this ray's emission only, then stop.
-            match tr.event(&ray)? {
-                None => out.l += beta * tr.escaped(ray.dir, false, prev.0, prev.1, pl),
-                Some(Event::Surface(s2)) => {
-                    let wo2 = -ray.dir.normalize();
-                    let (le, pdf_light) = tr.emitted(&s2, wo2, prev.0);
+            let a = tr.trace(&ray, f32::INFINITY)?;
+            match a.reach {
+                Reach::Escaped => {
+                    out.l += beta * tr.escaped(a.ray.dir.normalize(), false, &prev, pl);
+                }
+                Reach::Surface(s2) => {
+                    let (le, pdf_light) = tr.emitted(&s2, -a.ray.dir.normalize(), &prev, a.bent);
                     let w = if pdf_light == 0.0 {
                         1.0
                     } else {
-                        power_heuristic(prev.1, pl * pdf_light)
+                        power_heuristic(prev.pdf, pl * pdf_light)
                     };
                     out.l += beta * le * w;
                 }
-                Some(Event::Transport(_)) => {}
+                Reach::Absorbed => {}
             }
             break;
         }

@@ -327,6 +327,68 @@ impl Light {
         }
     }
 
+    /// The position of a point or spot light.
+    pub fn delta_position(&self) -> Option<Vec3> {
+        match self {
+            Light::Point { position, .. } | Light::Spot { position, .. } => Some(*position),
+            _ => None,
+        }
+    }
+
+    /// The solid-angle pdf with which `sample_li(p, ·)` returns `wi`, found by intersecting the
+    /// *straight* ray from `p` along `wi` with the light itself (zero if it misses). This is the
+    /// light strategy's pdf in the MIS weight of a BSDF-sampled ray that media carried to an
+    /// emitter: both strategies sample the departure direction ω (DESIGN.md §3).
+    pub fn pdf_li_straight(&self, p: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Light::Point { .. } | Light::Spot { .. } => 0.0,
+            Light::Sphere { center, radius, .. } => {
+                // Nearest t > 0 of |p + t wi − c| = r (wi unit).
+                let oc = p - *center;
+                let b = oc.dot(wi);
+                let disc = b * b - (oc.length_squared() - radius * radius);
+                if disc < 0.0 {
+                    return 0.0;
+                }
+                let sq = disc.sqrt();
+                let t = if -b - sq > 0.0 { -b - sq } else { -b + sq };
+                if t <= 0.0 {
+                    return 0.0;
+                }
+                let q = p + t * wi;
+                self.pdf_li(p, wi, q, (q - *center) / *radius)
+            }
+            Light::Quad {
+                corner,
+                edge1,
+                edge2,
+                normal,
+                ..
+            } => {
+                let denom = wi.dot(*normal);
+                if denom == 0.0 {
+                    return 0.0;
+                }
+                let t = (*corner - p).dot(*normal) / denom;
+                if t <= 0.0 {
+                    return 0.0;
+                }
+                let q = p + t * wi;
+                // Parallelogram coordinates of q: solve d = s·e1 + t·e2 by the normal equations.
+                let d = q - *corner;
+                let (e11, e12, e22) = (edge1.dot(*edge1), edge1.dot(*edge2), edge2.dot(*edge2));
+                let (d1, d2) = (d.dot(*edge1), d.dot(*edge2));
+                let det = e11 * e22 - e12 * e12;
+                let (a, b) = ((d1 * e22 - d2 * e12) / det, (d2 * e11 - d1 * e12) / det);
+                if !((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)) {
+                    return 0.0;
+                }
+                self.pdf_li(p, wi, q, *normal)
+            }
+            Light::Constant { .. } | Light::Map(_) => self.pdf_li(p, wi, p, wi),
+        }
+    }
+
     /// Radiance an escaping ray along `w` receives from an infinite light (zero otherwise).
     pub fn le(&self, w: Vec3) -> Vec3 {
         match self {
@@ -401,5 +463,45 @@ mod tests {
             (est / (4.0 * std::f64::consts::PI) - 1.0).abs() < 0.02,
             "{est}"
         );
+    }
+
+    #[test]
+    fn straight_line_pdf_matches_the_sampled_pdf_and_is_zero_off_the_light() {
+        let lights = [
+            Light::Sphere {
+                center: Vec3::new(0.0, 3.0, 0.0),
+                radius: 0.7,
+                radiance: Vec3::ONE,
+            },
+            Light::Quad {
+                corner: Vec3::new(-0.5, 2.0, -0.3),
+                edge1: Vec3::new(1.0, 0.0, 0.2),
+                edge2: Vec3::new(0.3, 0.4, 0.8),
+                normal: Vec3::new(1.0, 0.0, 0.2)
+                    .cross(Vec3::new(0.3, 0.4, 0.8))
+                    .normalize(),
+                radiance: Vec3::ONE,
+                two_sided: true,
+            },
+        ];
+        let p = Vec3::new(0.1, -0.2, 0.05);
+        for light in &lights {
+            for i in 0..200 {
+                let u = Vec2::new(
+                    ((0.5 + i as f64 * 0.754_877_666) % 1.0) as f32,
+                    ((0.5 + i as f64 * 0.569_840_29) % 1.0) as f32,
+                );
+                let s = light.sample_li(p, u).unwrap();
+                let straight = light.pdf_li_straight(p, s.wi);
+                assert!(
+                    (straight - s.pdf).abs() < 1e-3 * s.pdf,
+                    "{light:?}: {straight} vs {}",
+                    s.pdf
+                );
+            }
+            // Away from the light, and straight behind the shading point: zero.
+            assert_eq!(light.pdf_li_straight(p, Vec3::new(0.0, -1.0, 0.0)), 0.0);
+            assert_eq!(light.pdf_li_straight(p, Vec3::X), 0.0);
+        }
     }
 }

@@ -17,8 +17,8 @@ use glam::{UVec2, Vec2, Vec3};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::accel::QueryError;
 use crate::scene::World;
+use crate::volume::TransportError;
 use film::Film;
 use sampler::Sampler;
 
@@ -48,9 +48,9 @@ struct PixelValue {
 /// Why a render failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
-    /// A ray query failed.
+    /// A ray query failed, or a medium failed on a ray.
     #[error(transparent)]
-    Query(#[from] QueryError),
+    Transport(#[from] TransportError),
     /// The thread pool could not be started.
     #[error("cannot start {threads} render threads: {message}")]
     Threads {
@@ -132,7 +132,7 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
 }
 
 /// The pixels of the tile at `origin` (row-major within the tile) and the rays traced.
-fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<PixelValue>, u64), QueryError> {
+fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<PixelValue>, u64), TransportError> {
     let s = &world.settings;
     let (w, h) = (TILE.min(s.width - origin.x), TILE.min(s.height - origin.y));
     let mut out = Vec::with_capacity((w * h) as usize);

@@ -31,7 +31,10 @@ use crate::render::integrator::IntegratorKind;
 use crate::render::light::{EnvMap, Light};
 use crate::render::material::{Emission, Material};
 use crate::render::sampling::Frame;
+use crate::volume::{MEDIUM_MASK, Volumes};
 use file::{Locator, SceneError};
+use metarender_media::medium::Medium;
+use metarender_media::spec::MediumSpec;
 use primitive::{MeshData, Primitive, Shape, SurfaceInteraction};
 
 /// Render settings after validation.
@@ -70,15 +73,6 @@ pub struct LoadStats {
     pub build_time: Duration,
 }
 
-/// What to do with `type = "medium"` objects.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MediaPolicy {
-    /// Reject them: the renderer cannot draw them yet.
-    Reject,
-    /// Check them with the media crate and leave them out of the scene (`validate`).
-    Check,
-}
-
 /// A loaded scene, ready to render.
 pub struct World {
     /// Embree's scene of everything visible.
@@ -95,6 +89,10 @@ pub struct World {
     pub infinite_lights: Vec<usize>,
     /// Shading data by top-level Embree geometry id.
     pub primitives: Vec<Primitive>,
+    /// The metamaterial volumes, primitive `i` of the user geometry `media_geom`.
+    pub media: Arc<[Medium]>,
+    /// The Embree geometry id of the volumes, when there are any.
+    pub media_geom: Option<u32>,
     /// Load statistics.
     pub stats: LoadStats,
 }
@@ -109,19 +107,13 @@ impl World {
 
 const GREY: Vec3 = Vec3::splat(0.5);
 
-/// Loads a scene file for rendering (media are rejected).
+/// Loads a scene file and everything it refers to, and builds the Embree scene: surfaces, and
+/// the media as one user geometry of metamaterial volumes (added last, so that the surfaces'
+/// geometry ids index `primitives`).
 ///
 /// # Errors
 /// [`SceneError`] naming the file, line and column of the first problem.
 pub fn load(path: &Path, device: &Device) -> Result<World, SceneError> {
-    load_with(path, device, MediaPolicy::Reject)
-}
-
-/// Loads a scene file and everything it refers to, and builds the Embree scene.
-///
-/// # Errors
-/// [`SceneError`] naming the file, line and column of the first problem.
-pub fn load_with(path: &Path, device: &Device, media: MediaPolicy) -> Result<World, SceneError> {
     let (file, text) = file::parse(path)?;
     let loc = Locator { path, text: &text };
     let dir = path
@@ -142,6 +134,7 @@ pub fn load_with(path: &Path, device: &Device, media: MediaPolicy) -> Result<Wor
         meshes: HashMap::new(),
         stats: LoadStats::default(),
         mtl: HashMap::new(),
+        media: Vec::new(),
     };
     // Index 0: the default grey; 1: black (light geometry).
     loader
@@ -159,17 +152,31 @@ pub fn load_with(path: &Path, device: &Device, media: MediaPolicy) -> Result<Wor
         loader.light(&kind, &value)?;
     }
     for (kind, value) in loc.objects()? {
-        loader.object(&kind, &value, media)?;
+        loader.object(&kind, &value)?;
     }
     let start = Instant::now();
     let Loader {
-        builder,
+        mut builder,
         materials,
         lights,
         primitives,
         mut stats,
+        media,
         ..
     } = loader;
+    let media: Arc<[Medium]> = media.into();
+    let media_geom = if media.is_empty() {
+        None
+    } else {
+        let volumes = Volumes {
+            media: media.clone(),
+        };
+        let id = builder
+            .add_user(Box::new(volumes), MEDIUM_MASK)
+            .map_err(|e| loc.error(0..0, e.to_string()))?;
+        debug_assert_eq!(id as usize, primitives.len());
+        Some(id)
+    };
     let accel = builder
         .commit()
         .map_err(|e| loc.error(0..0, e.to_string()))?;
@@ -185,7 +192,28 @@ pub fn load_with(path: &Path, device: &Device, media: MediaPolicy) -> Result<Wor
         lights,
         infinite_lights,
         primitives,
+        media,
+        media_geom,
         stats,
+    })
+}
+
+/// Builds one `type = "medium"` object, locating a bad key at its value in the file.
+///
+/// # Errors
+/// [`SceneError`] for unknown keys, wrong types, or values the medium rejects.
+pub fn medium(loc: &Locator<'_>, table: &Spanned<DeValue<'_>>) -> Result<Medium, SceneError> {
+    let spec: MediumSpec = loc.object(table)?;
+    spec.build().map_err(|e| {
+        // A key like `phi[1]` points at that element of the array.
+        let (name, index) = match e.key.split_once('[') {
+            Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
+            None => (e.key.as_str(), None),
+        };
+        let value = table.get_ref().get(name);
+        let element = value.and_then(|v| index.and_then(|i| v.get_ref().as_array()?.get(i)));
+        let span = element.or(value).map_or(table.span(), |v| v.span());
+        loc.error(span, format!("medium: {e}"))
     })
 }
 
@@ -312,6 +340,8 @@ struct Loader<'a> {
     /// MTL colours already turned into materials.
     mtl: HashMap<[u32; 3], u32>,
     stats: LoadStats,
+    /// The `type = "medium"` objects, in file order.
+    media: Vec<Medium>,
 }
 
 fn check_rgb(
@@ -647,12 +677,7 @@ impl Loader<'_> {
         Ok(())
     }
 
-    fn object(
-        &mut self,
-        kind: &str,
-        value: &Spanned<DeValue<'_>>,
-        media: MediaPolicy,
-    ) -> Result<(), SceneError> {
+    fn object(&mut self, kind: &str, value: &Spanned<DeValue<'_>>) -> Result<(), SceneError> {
         let loc = self.loc;
         match kind {
             "mesh" => {
@@ -719,26 +744,7 @@ impl Loader<'_> {
                 });
                 self.add_quad(s.corner, s.edge1, s.edge2, material, light)?;
             }
-            "medium" => match media {
-                MediaPolicy::Reject => {
-                    return Err(loc.error(
-                        value.span(),
-                        "medium objects are not rendered yet (`metarender validate` checks them)",
-                    ));
-                }
-                MediaPolicy::Check => {
-                    let spec: metarender_media::spec::MediumSpec = loc.object(value)?;
-                    if let Err(e) = spec.build() {
-                        let key = e.key.split('[').next().unwrap_or("").to_string();
-                        let span = value
-                            .get_ref()
-                            .as_table()
-                            .and_then(|t| t.get(key.as_str()))
-                            .map_or(value.span(), |v| v.span());
-                        return Err(loc.error(span, format!("medium: {e}")));
-                    }
-                }
-            },
+            "medium" => self.media.push(medium(loc, value)?),
             other => {
                 return Err(loc.error(
                     value.span(),

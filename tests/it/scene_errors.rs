@@ -205,13 +205,15 @@ fn bad_values() {
 }
 
 #[test]
-fn medium_objects_are_not_rendered_yet() {
-    let text =
-        format!("{BASE}\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 1.0\n");
+fn bad_medium_key_fails_the_render() {
+    let text = format!(
+        "{BASE}\n[[objects]]\ntype = \"medium\"\nmedium = \"pendry-cloak\"\n\
+         inner_radius = 2.0\nouter_radius = 1.0\n"
+    );
     fails(
         &text,
-        Some((27, 1)),
-        &["medium objects are not rendered yet"],
+        Some((30, 16)),
+        &["medium: inner_radius: must be less than outer_radius"],
     );
 }
 

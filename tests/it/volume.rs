@@ -91,7 +91,7 @@ fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
     let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
     let (t, surface) = transport(&scene, &media[0], x0, DVec3::X).unwrap();
     assert_eq!(t.status, Status::Hit);
-    let hit = surface.expect("the screen's hit");
+    let (_, hit) = surface.expect("the screen's hit");
     assert!((t.position.x - 0.5).abs() < 1e-5, "hit at {}", t.position);
     // The Luneburg ray from height b crosses x = 0.5 below b (it bends towards the axis).
     assert!(
