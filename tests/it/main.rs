@@ -3,6 +3,7 @@
 mod cli;
 mod common;
 mod embree;
+mod media_render;
 mod render;
 mod scene_errors;
 mod trace;
