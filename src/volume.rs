@@ -94,6 +94,33 @@ pub fn transport(
     entry: DVec3,
     dir: DVec3,
 ) -> Result<(Transport, Option<(Ray, Hit)>), TransportError> {
+    carry(scene, medium, |chords| medium.transport(entry, dir, chords))
+}
+
+/// As [`transport`], for a ray that starts at `start` inside the medium (it left a surface
+/// within it).
+///
+/// # Errors
+/// [`TransportError`] when a chord query fails or the medium reports an error.
+pub fn transport_from(
+    scene: &Scene,
+    medium: &Medium,
+    start: DVec3,
+    dir: DVec3,
+) -> Result<(Transport, Option<(Ray, Hit)>), TransportError> {
+    carry(scene, medium, |chords| {
+        medium.transport_from(start, dir, chords)
+    })
+}
+
+/// Runs `run` with a chord callback that queries the surfaces of `scene`, and keeps the hit.
+fn carry(
+    scene: &Scene,
+    medium: &Medium,
+    run: impl FnOnce(
+        &mut dyn FnMut(&Chord) -> Option<f64>,
+    ) -> Result<Transport, metarender_media::MediaError>,
+) -> Result<(Transport, Option<(Ray, Hit)>), TransportError> {
     let mut last: Option<(Ray, Hit)> = None;
     let mut failure: Option<QueryError> = None;
     let mut chord_query = |c: &Chord| -> Option<f64> {
@@ -114,7 +141,7 @@ pub fn transport(
             }
         }
     };
-    let result = medium.transport(entry, dir, &mut chord_query);
+    let result = run(&mut chord_query);
     if let Some(e) = failure {
         return Err(e.into());
     }

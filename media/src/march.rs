@@ -92,6 +92,9 @@ pub struct MarchOptions {
     pub max_steps: usize,
     /// Record each step's physical end point.
     pub record_path: bool,
+    /// How far (physical units) a chord given to the geometry callback may stray from the
+    /// curved path Φ(x′(s)) it stands for; longer steps are split until their midpoints agree.
+    pub chord_tolerance: f64,
 }
 
 impl Default for MarchOptions {
@@ -104,6 +107,7 @@ impl Default for MarchOptions {
             tolerance: 1e-13,
             max_steps: 100_000,
             record_path: false,
+            chord_tolerance: 1e-3,
         }
     }
 }
@@ -210,8 +214,10 @@ pub fn march(
             }
             let se = 0.5 * (a + b);
             let xe = phi.forward(at(se));
-            if let Some(t) = on_chord(xp, xe) {
-                return Ok(hit(res, xp, xe, t, opts));
+            if let Some((a, b, t)) =
+                chords(&|s| phi.forward(at(s)), (s, xp), (se, xe), opts, on_chord)
+            {
+                return Ok(hit(res, a, b, t, opts));
             }
             res.status = MarchStatus::Exit;
             res.x_virtual = at(se);
@@ -223,8 +229,9 @@ pub fn march(
             }
             return Ok(res);
         }
-        if let Some(t) = on_chord(xp, xp1) {
-            return Ok(hit(res, xp, xp1, t, opts));
+        if let Some((a, b, t)) = chords(&|s| phi.forward(at(s)), (s, xp), (s1, xp1), opts, on_chord)
+        {
+            return Ok(hit(res, a, b, t, opts));
         }
         if opts.record_path {
             res.path.push(xp1);
@@ -237,6 +244,38 @@ pub fn march(
     res.x = xp;
     res.direction = phi.jacobian(at(s)) * wv;
     Ok(res)
+}
+
+/// Hands the physical image of the virtual segment between `(s0, x0)` and `(s1, x1)` to
+/// `on_chord` as straight chords, split in half until each chord's midpoint lies within
+/// `opts.chord_tolerance` of the curve `curve(s)` (at most 2¹² pieces). Near the cloak's
+/// singular centre one virtual step is a long arc around the cavity: a single straight chord
+/// would cut through the cavity and hit what the cloak hides. Returns the first hit: the chord
+/// it lies on and the fraction along it.
+fn chords(
+    curve: &dyn Fn(f64) -> DVec3,
+    (s0, x0): (f64, DVec3),
+    (s1, x1): (f64, DVec3),
+    opts: &MarchOptions,
+    on_chord: &mut dyn FnMut(DVec3, DVec3) -> Option<f64>,
+) -> Option<(DVec3, DVec3, f64)> {
+    fn split(
+        curve: &dyn Fn(f64) -> DVec3,
+        (s0, x0): (f64, DVec3),
+        (s1, x1): (f64, DVec3),
+        tol: f64,
+        depth: u32,
+        on_chord: &mut dyn FnMut(DVec3, DVec3) -> Option<f64>,
+    ) -> Option<(DVec3, DVec3, f64)> {
+        let sm = 0.5 * (s0 + s1);
+        let xm = curve(sm);
+        if depth < 12 && (xm - 0.5 * (x0 + x1)).length() > tol {
+            return split(curve, (s0, x0), (sm, xm), tol, depth + 1, on_chord)
+                .or_else(|| split(curve, (sm, xm), (s1, x1), tol, depth + 1, on_chord));
+        }
+        on_chord(x0, x1).map(|t| (x0, x1, t))
+    }
+    split(curve, (s0, x0), (s1, x1), opts.chord_tolerance, 0, on_chord)
 }
 
 fn hit(mut res: MarchResult, a: DVec3, b: DVec3, t: f64, opts: &MarchOptions) -> MarchResult {
@@ -282,6 +321,38 @@ mod tests {
                 assert_close!(r.x, DVec3::new(-x0.x, b, 0.0), 1e-10);
                 // (the direction inside, DΦ ω′, is refracted out by the medium; tested there)
             }
+        }
+    }
+
+    #[test]
+    fn chords_follow_the_arc_around_the_cloak_cavity() {
+        // Regression: passing the singular centre with a minimum step, one virtual step is a
+        // long arc around the cavity r < R1; its straight chord cut through the cavity and hit
+        // the object the cloak hides. Every chord must now stay within the chord tolerance of
+        // the path, so none comes closer to the centre than R1 − tolerance.
+        let cloak = RadialCloak::pendry(0.5, 1.0);
+        let shell = Sdf::Shell {
+            inner: 0.5,
+            outer: 1.0,
+        };
+        let o = MarchOptions::default();
+        for b in [1e-2, 1e-3, 1e-5] {
+            let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
+            let mut closest = f64::INFINITY;
+            let mut chords = 0;
+            let mut segment = |a: DVec3, c: DVec3| {
+                chords += 1;
+                let d = c - a;
+                let t = (-a.dot(d) / d.length_squared()).clamp(0.0, 1.0);
+                closest = closest.min((a + t * d).length());
+                None
+            };
+            let r = march(&cloak, &shell, x0, DVec3::X, &o, &mut segment).unwrap();
+            assert_eq!(r.status, MarchStatus::Exit);
+            assert!(
+                closest >= 0.5 - 2.0 * o.chord_tolerance,
+                "b = {b}: a chord came within {closest} of the centre ({chords} chords)"
+            );
         }
     }
 

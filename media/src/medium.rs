@@ -266,6 +266,48 @@ impl Medium {
             .map_err(|e| e.map_point(|p| self.to_world(p)))
     }
 
+    /// Carries a ray that starts at the world point `start` *inside* Ω (on a surface within the
+    /// medium) going `dir` out of the medium: no entry refraction, the same method and exit
+    /// law as [`Medium::transport`].
+    ///
+    /// # Errors
+    /// As [`Medium::transport`].
+    pub fn transport_from(
+        &self,
+        start: DVec3,
+        dir: DVec3,
+        geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
+    ) -> Result<Transport> {
+        let d = (self.rotation.transpose() * dir)
+            .try_normalize()
+            .ok_or(MediaError::ZeroDirection)?;
+        let x = self.to_local(start);
+        let result = self.g_checked(x).and_then(|g| {
+            // Unit speed in the metric, as after an entry with `interface = "none"`.
+            let w = d / d.dot(g * d).sqrt();
+            self.carry(self.transport_start(x, d), x, w, geometry)
+        });
+        result.map_err(|e| e.map_point(|p| self.to_world(p)))
+    }
+
+    /// A transport that has not moved yet from local `x` along local `d`.
+    fn transport_start(&self, x: DVec3, d: DVec3) -> Transport {
+        Transport {
+            status: Status::Exited,
+            position: self.to_world(x),
+            direction: self.world_dir(d),
+            events: Vec::new(),
+            path: if self.record_path {
+                vec![self.to_world(x)]
+            } else {
+                Vec::new()
+            },
+            steps: 0,
+            evals: 0,
+            max_drift: 0.0,
+        }
+    }
+
     fn world_dir(&self, d: DVec3) -> DVec3 {
         (self.rotation * d).normalize_or(DVec3::X)
     }
@@ -284,20 +326,7 @@ impl Medium {
         d: DVec3,
         geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
     ) -> Result<Transport> {
-        let mut out = Transport {
-            status: Status::Exited,
-            position: self.to_world(x_in),
-            direction: self.world_dir(d),
-            events: Vec::new(),
-            path: if self.record_path {
-                vec![self.to_world(x_in)]
-            } else {
-                Vec::new()
-            },
-            steps: 0,
-            evals: 0,
-            max_drift: 0.0,
-        };
+        let mut out = self.transport_start(x_in, d);
         let n = self.domain.normal(x_in);
         if d.dot(n) >= 0.0 {
             return Ok(out); // not entering: pass by
@@ -309,7 +338,7 @@ impl Medium {
         }
         let g_in = self.g_checked(x_in)?;
         // refract into Ω: outside I, inside g(x_i) [Etter, Eq. 21]
-        let mut w = match self.interface {
+        let w = match self.interface {
             InterfaceMode::Physical => match refract(&DMat3::IDENTITY, &g_in, -n, d)? {
                 Interaction::Transmitted(w) => w,
                 Interaction::Reflected(r) => {
@@ -321,7 +350,18 @@ impl Medium {
             InterfaceMode::None => d / d.dot(g_in * d).sqrt(),
         };
         out.events.push(self.event(EventKind::Enter, x_in, w));
-        let mut x = x_in;
+        self.carry(out, x_in, w, geometry)
+    }
+
+    /// Runs the medium's method from local `(x, w)` inside Ω to ∂Ω, then refracts out or
+    /// reflects and goes on, appending to `out`.
+    fn carry(
+        &self,
+        mut out: Transport,
+        mut x: DVec3,
+        mut w: DVec3,
+        geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
+    ) -> Result<Transport> {
         let mut chord = |a: DVec3, b: DVec3| {
             geometry(&Chord {
                 start: self.to_world(a),

@@ -561,6 +561,7 @@ impl MediumSpec {
             tolerance: positive("tolerance", self.tolerance, Some(1e-13))? * size,
             max_steps,
             record_path: false,
+            chord_tolerance: 1e-3 * size,
         };
 
         let mut m = Medium::new(ks, domain, bound, metric, transform, method);

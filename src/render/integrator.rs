@@ -144,26 +144,34 @@ impl Tracer<'_> {
     fn trace(&mut self, ray: &Ray, t_max: f32) -> Result<Arrival, TransportError> {
         let mut ray = ray.segment(ray.t_min, t_max);
         let mut bent = false;
+        // A ray leaving a surface inside a medium is carried out of it first.
+        let o = ray.origin.as_dvec3();
+        let mut inside = self.world.media.iter().position(|m| m.contains(o));
         for _ in 0..MAX_CROSSINGS {
-            self.rays += 1;
-            let Some(hit) = self.world.accel.intersect(&ray)? else {
-                return Ok(Arrival {
-                    reach: Reach::Escaped,
-                    ray,
-                    bent,
-                });
+            let (t, surface) = if let Some(i) = inside.take() {
+                let m = &self.world.media[i];
+                volume::transport_from(&self.world.accel, m, o, ray.dir.as_dvec3())?
+            } else {
+                self.rays += 1;
+                let Some(hit) = self.world.accel.intersect(&ray)? else {
+                    return Ok(Arrival {
+                        reach: Reach::Escaped,
+                        ray,
+                        bent,
+                    });
+                };
+                if hit.inst.is_some() || Some(hit.geom) != self.world.media_geom {
+                    let si = self.world.interaction(&ray, &hit);
+                    return Ok(Arrival {
+                        reach: Reach::Surface(si),
+                        ray,
+                        bent,
+                    });
+                }
+                let m = &self.world.media[hit.prim as usize];
+                let (entry, dir) = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
+                volume::transport(&self.world.accel, m, entry, dir)?
             };
-            if hit.inst.is_some() || Some(hit.geom) != self.world.media_geom {
-                let si = self.world.interaction(&ray, &hit);
-                return Ok(Arrival {
-                    reach: Reach::Surface(si),
-                    ray,
-                    bent,
-                });
-            }
-            let medium = &self.world.media[hit.prim as usize];
-            let (entry, dir) = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
-            let (t, surface) = volume::transport(&self.world.accel, medium, entry, dir)?;
             self.rays += t.steps as u64;
             bent = true;
             match (t.status, surface) {

@@ -134,3 +134,40 @@ fn pendry_cloak_hides_what_is_inside_and_shows_what_is_behind() {
         );
     }
 }
+
+#[test]
+fn a_ray_leaving_a_surface_inside_the_cloak_follows_the_cloaks_path_out() {
+    // Pendry cloak R1 = 0.5, R2 = 1: the ray at height b = 0.4 along +x is Φ of the virtual line
+    // through x′ = (−0.3, 0.4, 0), where r′ = 0.5, Φ(x′) = 1.5 x′ = (−0.45, 0.6, 0) and the
+    // tangent DΦ e_x = α e_x + x′ ∂α/∂x = (1.14, 0.48, 0) (α = R1/r′ + ½ = 1.5, ∂α/∂x = 1.2).
+    // Started there, it must leave where the whole ray leaves: (√0.84, 0.4, 0), going +x.
+    for method in ["transformed-sdf", "geodesic"] {
+        let (scene, media, _) = scene(
+            vec![medium(&format!(
+                r#"{{"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "{method}"}}"#
+            ))],
+            &[],
+        );
+        let start = DVec3::new(-0.45, 0.6, 0.0);
+        assert!(media[0].contains(start));
+        let (t, _) = metarender::volume::transport_from(
+            &scene,
+            &media[0],
+            start,
+            DVec3::new(1.14, 0.48, 0.0),
+        )
+        .unwrap();
+        assert_eq!(t.status, Status::Exited);
+        let want = DVec3::new(0.84f64.sqrt(), 0.4, 0.0);
+        assert!(
+            (t.position - want).length() < 1e-6,
+            "{method}: exit {}",
+            t.position
+        );
+        assert!(
+            (t.direction - DVec3::X).length() < 1e-6,
+            "{method}: direction {}",
+            t.direction
+        );
+    }
+}
