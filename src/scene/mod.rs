@@ -744,7 +744,28 @@ impl Loader<'_> {
                 });
                 self.add_quad(s.corner, s.edge1, s.edge2, material, light)?;
             }
-            "medium" => self.media.push(medium(loc, value)?),
+            "medium" => {
+                let m = medium(loc, value)?;
+                // The tracer carries a ray through one medium at a time.
+                let ball = |m: &Medium| {
+                    let (lo, hi) = m.bounds();
+                    ((lo + hi) / 2.0, (hi.x - lo.x) / 2.0)
+                };
+                let (c, r) = ball(&m);
+                if let Some(other) = self.media.iter().find(|o| {
+                    let (c2, r2) = ball(o);
+                    c.distance(c2) < r + r2
+                }) {
+                    return Err(loc.error(
+                        value.span(),
+                        format!(
+                            "medium {:?} overlaps medium {:?}: media may not overlap",
+                            m.name, other.name
+                        ),
+                    ));
+                }
+                self.media.push(m);
+            }
             other => {
                 return Err(loc.error(
                     value.span(),

@@ -218,6 +218,21 @@ fn bad_medium_key_fails_the_render() {
 }
 
 #[test]
+fn overlapping_media_are_refused() {
+    let lens = |x: f32| {
+        format!(
+            "\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\ncenter = [{x}, 0.0, 0.0]\n"
+        )
+    };
+    let text = format!("{BASE}{}{}", lens(0.0), lens(1.5));
+    fails(
+        &text,
+        Some((32, 1)),
+        &["medium \"luneburg\" overlaps medium \"luneburg\": media may not overlap"],
+    );
+}
+
+#[test]
 fn validate_checks_without_rendering() {
     let dir = Dir::new();
     let good =
