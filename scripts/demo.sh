@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# The README's render command: set up (idempotent), build, and render the demo scene to
-# out/demo.exr with a PNG preview beside it.
+# The README's render command: set up (idempotent), build, and render the demo scene (the
+# paper's figure 8: negative anisotropic refraction in front of the Killeroo) to out/demo.exr,
+# with a PNG preview beside it. Another scene may be given as the first argument.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 bash scripts/setup.sh
 cargo build --release --locked
 mkdir -p out
-./target/release/metarender render "${1:-scenes/demo.toml}" -o out/demo.exr
+./target/release/metarender render "${1:-scenes/killeroo-linear.toml}" -o out/demo.exr
