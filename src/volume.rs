@@ -12,7 +12,7 @@
 
 use std::sync::Arc;
 
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 use metarender_media::medium::{Chord, Medium, Transport};
 
 use crate::accel::embree::{Scene, UserGeometry, UserHit};
@@ -82,19 +82,30 @@ pub enum TransportError {
     },
 }
 
+/// Where a transport that ended inside the medium stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stop {
+    /// On a surface: the hit, with the chord ray it was found on (`t` is along that ray).
+    Surface(Ray, Hit),
+    /// At the target point (a point light) that the path passed through.
+    Target,
+}
+
 /// Carries a ray that enters `medium` at `entry` going `dir` through it, querying the surfaces
-/// of `scene` along each chord. Returns the transport and, when it ended on a surface, that hit
-/// with the chord ray it was found on (`t` is measured along that ray).
+/// of `scene` along each chord, and stopping at `target` if the path passes through it first.
+/// Returns the transport and, when it ended inside the medium, where.
 ///
 /// # Errors
 /// [`TransportError`] when a chord query fails or the medium reports an error.
 pub fn transport(
     scene: &Scene,
     medium: &Medium,
-    entry: DVec3,
-    dir: DVec3,
-) -> Result<(Transport, Option<(Ray, Hit)>), TransportError> {
-    carry(scene, medium, |chords| medium.transport(entry, dir, chords))
+    (entry, dir): (DVec3, DVec3),
+    target: Option<Vec3>,
+) -> Result<(Transport, Option<Stop>), TransportError> {
+    carry(scene, medium, target, |chords| {
+        medium.transport(entry, dir, chords)
+    })
 }
 
 /// As [`transport`], for a ray that starts at `start` inside the medium (it left a surface
@@ -105,23 +116,37 @@ pub fn transport(
 pub fn transport_from(
     scene: &Scene,
     medium: &Medium,
-    start: DVec3,
-    dir: DVec3,
-) -> Result<(Transport, Option<(Ray, Hit)>), TransportError> {
-    carry(scene, medium, |chords| {
+    (start, dir): (DVec3, DVec3),
+    target: Option<Vec3>,
+) -> Result<(Transport, Option<Stop>), TransportError> {
+    carry(scene, medium, target, |chords| {
         medium.transport_from(start, dir, chords)
     })
 }
 
-/// Runs `run` with a chord callback that queries the surfaces of `scene`, and keeps the hit.
+/// The parameter `t` in `(ray.t_min, t_end)` at which `ray` passes through `q`, if it does, to
+/// 1e-3 of the distance: a shadow ray starts a small offset off its surface point, so it misses
+/// the light it was aimed at by about that offset.
+pub fn passes_through(ray: &Ray, q: Vec3, t_end: f32) -> Option<f32> {
+    let len = ray.dir.length();
+    let d = ray.dir / len;
+    let s = (q - ray.origin).dot(d);
+    let off = (ray.origin + s * d - q).length();
+    let t = s / len;
+    (t > ray.t_min && t < t_end && off <= 1e-3 * (1.0 + s)).then_some(t)
+}
+
+/// Runs `run` with a chord callback that queries the surfaces of `scene` (and looks for
+/// `target`), and keeps where the path stopped.
 fn carry(
     scene: &Scene,
     medium: &Medium,
+    target: Option<Vec3>,
     run: impl FnOnce(
         &mut dyn FnMut(&Chord) -> Option<f64>,
     ) -> Result<Transport, metarender_media::MediaError>,
-) -> Result<(Transport, Option<(Ray, Hit)>), TransportError> {
-    let mut last: Option<(Ray, Hit)> = None;
+) -> Result<(Transport, Option<Stop>), TransportError> {
+    let mut last: Option<Stop> = None;
     let mut failure: Option<QueryError> = None;
     let mut chord_query = |c: &Chord| -> Option<f64> {
         if failure.is_some() {
@@ -129,17 +154,21 @@ fn carry(
         }
         let span = (c.end - c.start).as_vec3();
         let ray = Ray::new(c.start.as_vec3(), span).segment(0.0, 1.0);
-        match scene.intersect_masked(&ray, SURFACES) {
-            Ok(Some(hit)) => {
-                last = Some((ray, hit));
-                Some(f64::from(hit.t))
-            }
-            Ok(None) => None,
+        let hit = match scene.intersect_masked(&ray, SURFACES) {
+            Ok(hit) => hit,
             Err(e) => {
                 failure = Some(e);
-                None
+                return None;
             }
+        };
+        let t_end = hit.map_or(1.0, |h| h.t);
+        if let Some(t) = target.and_then(|q| passes_through(&ray, q, t_end)) {
+            last = Some(Stop::Target);
+            return Some(f64::from(t));
         }
+        let hit = hit?;
+        last = Some(Stop::Surface(ray, hit));
+        Some(f64::from(hit.t))
     };
     let result = run(&mut chord_query);
     if let Some(e) = failure {

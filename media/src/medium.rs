@@ -334,6 +334,14 @@ impl Medium {
         if let Some(phi) = &self.transform
             && crate::transform::is_singular(&phi.inverse_jacobian(x_in))
         {
+            // A cloak's inner sphere is the image of the single virtual point x′ = 0: the cavity
+            // is sealed, and a ray from inside it is trapped there (reported as `MaxSteps`).
+            if let Sdf::Shell { inner, .. } = self.domain
+                && (x_in.length() - inner).abs() <= 1e-6 * inner
+            {
+                out.status = Status::MaxSteps;
+                return Ok(out);
+            }
             return Err(MediaError::SingularJacobian { point: Point(x_in) });
         }
         let g_in = self.g_checked(x_in)?;

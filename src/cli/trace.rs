@@ -40,11 +40,7 @@ pub fn trace(cfg: &TraceConfig) -> Result<()> {
 /// # Errors
 /// [`SceneError`] for a syntax error, a bad medium key, or a non-medium object.
 pub fn load_media(path: &std::path::Path) -> Result<Vec<Medium>, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
-        path: path.to_owned(),
-        position: None,
-        message: e.to_string(),
-    })?;
+    let (_, text) = file::parse(path)?;
     let loc = Locator { path, text: &text };
     let mut media = Vec::new();
     for (kind, value) in loc.objects()? {
@@ -56,7 +52,5 @@ pub fn load_media(path: &std::path::Path) -> Result<Vec<Medium>, SceneError> {
         }
         media.push(crate::scene::medium(&loc, &value)?);
     }
-    // The rest of the file must still be a valid scene file.
-    file::parse(path)?;
     Ok(media)
 }

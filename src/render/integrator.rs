@@ -23,7 +23,7 @@ use crate::accel::{Accel, QueryError, Ray};
 use crate::render::light::{Light, LightSample};
 use crate::scene::World;
 use crate::scene::primitive::SurfaceInteraction;
-use crate::volume::{self, TransportError};
+use crate::volume::{self, Stop, TransportError};
 use metarender_media::medium::Status;
 
 /// The light transport algorithm.
@@ -43,8 +43,10 @@ enum Reach {
     Surface(SurfaceInteraction),
     /// Nothing: the ray left the scene.
     Escaped,
-    /// A medium used up its step budget on the ray (it carries no light).
+    /// A medium used up its step budget on the ray, or trapped it (it carries no light).
     Absorbed,
+    /// The target point asked for (a point light's position), before anything else.
+    Target,
 }
 
 /// The end of a ray's journey through the media it meets.
@@ -141,19 +143,36 @@ struct Tracer<'a> {
 impl Tracer<'_> {
     /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
     /// to the surface it reaches, or out of the scene.
-    fn trace(&mut self, ray: &Ray, t_max: f32) -> Result<Arrival, TransportError> {
+    /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
+    /// to the surface it reaches, or out of the scene; with a `target`, stops there if the ray
+    /// passes through it first.
+    fn trace(
+        &mut self,
+        ray: &Ray,
+        t_max: f32,
+        target: Option<Vec3>,
+    ) -> Result<Arrival, TransportError> {
         let mut ray = ray.segment(ray.t_min, t_max);
         let mut bent = false;
         // A ray leaving a surface inside a medium is carried out of it first.
         let o = ray.origin.as_dvec3();
         let mut inside = self.world.media.iter().position(|m| m.contains(o));
         for _ in 0..MAX_CROSSINGS {
-            let (t, surface) = if let Some(i) = inside.take() {
+            let (t, stop) = if let Some(i) = inside.take() {
                 let m = &self.world.media[i];
-                volume::transport_from(&self.world.accel, m, o, ray.dir.as_dvec3())?
+                volume::transport_from(&self.world.accel, m, (o, ray.dir.as_dvec3()), target)?
             } else {
                 self.rays += 1;
-                let Some(hit) = self.world.accel.intersect(&ray)? else {
+                let hit = self.world.accel.intersect(&ray)?;
+                let t_end = hit.map_or(ray.t_max, |h| h.t);
+                if target.is_some_and(|q| volume::passes_through(&ray, q, t_end).is_some()) {
+                    return Ok(Arrival {
+                        reach: Reach::Target,
+                        ray,
+                        bent,
+                    });
+                }
+                let Some(hit) = hit else {
                     return Ok(Arrival {
                         reach: Reach::Escaped,
                         ray,
@@ -169,17 +188,24 @@ impl Tracer<'_> {
                     });
                 }
                 let m = &self.world.media[hit.prim as usize];
-                let (entry, dir) = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
-                volume::transport(&self.world.accel, m, entry, dir)?
+                let entry = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
+                volume::transport(&self.world.accel, m, entry, target)?
             };
             self.rays += t.steps as u64;
             bent = true;
-            match (t.status, surface) {
-                (Status::Hit, Some((chord, hit))) => {
+            match (t.status, stop) {
+                (Status::Hit, Some(Stop::Surface(chord, hit))) => {
                     let si = self.world.interaction(&chord, &hit);
                     return Ok(Arrival {
                         reach: Reach::Surface(si),
                         ray: chord,
+                        bent,
+                    });
+                }
+                (Status::Hit, Some(Stop::Target)) => {
+                    return Ok(Arrival {
+                        reach: Reach::Target,
+                        ray,
                         bent,
                     });
                 }
@@ -205,8 +231,8 @@ impl Tracer<'_> {
 
     /// The radiance that light `k`'s sample `ls` delivers at `p`: `ls.li` when the straight
     /// shadow ray is clear. Through media, what the transported ray reaches of light `k`: its
-    /// surface, the environment, or (for a point or spot light) its position on the last
-    /// straight segment.
+    /// surface, the environment, or (for a point or spot light) its position, on a straight
+    /// segment or inside a medium.
     fn arriving(
         &mut self,
         k: usize,
@@ -218,31 +244,21 @@ impl Tracer<'_> {
             let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
             return Ok(if clear { ls.li } else { Vec3::ZERO });
         }
-        let a = self.trace(&spawn(p, ng, ls.wi), shadow_t_max(p, ls.distance))?;
         let light: &Light = &self.world.lights[k];
+        let target = light.delta_position();
+        // A delta light is looked for along the whole way; an area light is hit as a surface.
+        let t_max = if target.is_some() {
+            f32::INFINITY
+        } else {
+            shadow_t_max(p, ls.distance)
+        };
+        let a = self.trace(&spawn(p, ng, ls.wi), t_max, target)?;
         let dir = a.ray.dir.normalize();
         Ok(match (a.reach, a.bent) {
-            (Reach::Escaped, false) => ls.li,
+            (Reach::Target, _) => ls.li,
+            (Reach::Escaped, false) if target.is_none() => ls.li,
             (Reach::Escaped, true) if light.is_infinite() => light.le(dir),
             (Reach::Surface(si), true) if si.light == Some(k) => light.l(si.ng, -dir),
-            (reach, true) => match light.delta_position() {
-                // The last segment must pass through the light before anything blocks it.
-                Some(q) => {
-                    let t_q = (q - a.ray.origin).dot(dir);
-                    let off = (a.ray.origin + t_q * dir - q).length();
-                    let blocked = match reach {
-                        Reach::Surface(si) => (si.p - a.ray.origin).length() < t_q,
-                        Reach::Escaped => false,
-                        Reach::Absorbed => true,
-                    };
-                    if t_q > 0.0 && off <= 1e-4 * (1.0 + t_q) && !blocked {
-                        ls.li
-                    } else {
-                        Vec3::ZERO
-                    }
-                }
-                None => Vec3::ZERO,
-            },
             _ => Vec3::ZERO,
         })
     }
@@ -386,13 +402,14 @@ pub fn li(
     };
     loop {
         let us = BounceSamples::draw(sampler);
-        let a = tr.trace(&ray, f32::INFINITY)?;
+        let a = tr.trace(&ray, f32::INFINITY, None)?;
         let si = match a.reach {
             Reach::Escaped => {
                 out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, pl);
                 break;
             }
-            Reach::Absorbed => break,
+            // (Camera and BSDF rays ask for no target.)
+            Reach::Absorbed | Reach::Target => break,
             Reach::Surface(si) => si,
         };
         let wo = -a.ray.dir.normalize();
@@ -453,7 +470,7 @@ pub fn li(
         depth += 1;
         if kind == IntegratorKind::Direct && !specular {
             // The BSDF strategy of direct lighting: this ray's emission only, then stop.
-            let a = tr.trace(&ray, f32::INFINITY)?;
+            let a = tr.trace(&ray, f32::INFINITY, None)?;
             match a.reach {
                 Reach::Escaped => {
                     out.l += beta * tr.escaped(a.ray.dir.normalize(), false, &prev, pl);
@@ -467,7 +484,7 @@ pub fn li(
                     };
                     out.l += beta * le * w;
                 }
-                Reach::Absorbed => {}
+                Reach::Absorbed | Reach::Target => {}
             }
             break;
         }

@@ -431,7 +431,33 @@ pub fn parse(path: &Path) -> Result<(SceneFile, String), SceneError> {
         position: e.span().map(|s| line_col(&text, s.start)),
         message: e.message().trim_end().replace('\n', "; "),
     })?;
+    // TOML has `nan` and `inf`; no scene value may be either.
+    if let Some(span) = DeTable::parse(&text)
+        .ok()
+        .and_then(|doc| non_finite(doc.get_ref().values()))
+    {
+        return Err(SceneError {
+            path: path.into(),
+            position: Some(line_col(&text, span.start)),
+            message: "not a finite number".into(),
+        });
+    }
     Ok((file, text))
+}
+
+/// The span of the first `nan` or `inf` among `values` and everything inside them.
+fn non_finite<'a, 'i: 'a>(
+    values: impl IntoIterator<Item = &'a Spanned<DeValue<'i>>>,
+) -> Option<Range<usize>> {
+    values.into_iter().find_map(|v| match v.get_ref() {
+        DeValue::Float(f) => {
+            let digits = f.as_str().trim_start_matches(['+', '-']);
+            (digits == "nan" || digits == "inf").then(|| v.span())
+        }
+        DeValue::Array(a) => non_finite(a.iter()),
+        DeValue::Table(t) => non_finite(t.values()),
+        _ => None,
+    })
 }
 
 /// 1-based line and column of byte `offset` in `text`.

@@ -148,6 +148,31 @@ fn a_euclidean_metric_renders_as_no_medium() {
 }
 
 #[test]
+fn point_lights_and_surfaces_inside_euclidean_media_render_as_without_them() {
+    // A point light inside one g = I ball and near another, and the floor cutting through a
+    // third: the transported rays are the straight ones, so nothing may change.
+    let light = "\n[[lights]]\ntype = \"point\"\nposition = [1.5, 1.0, 1.0]\nintensity = 4.0\n";
+    let flat = |c: &str, r: f32| {
+        format!(
+            "\n[[objects]]\ntype = \"medium\"\nmedium = \"metric\"\ncenter = {c}\nradius = {r}\n\
+             xx = 1\nxy = 0\nxz = 0\nyy = 1\nyz = 0\nzz = 1\n"
+        )
+    };
+    let empty = render(&scene(light));
+    let media = format!(
+        "{light}{}{}{}",
+        flat("[1.5, 1.0, 1.0]", 0.5),
+        flat("[-1.0, 1.0, 1.0]", 0.6),
+        flat("[0.0, -1.0, 1.5]", 0.8)
+    );
+    let d = relative_difference(&empty, &render(&scene(&media)));
+    assert!(
+        d < 1e-5,
+        "g = I media around a light and the floor change the image by {d:.2e}"
+    );
+}
+
+#[test]
 fn a_glass_like_index_ball_bends_the_view() {
     // The same ball as a constant-index medium refracts the room behind it.
     let empty = render(&scene(""));

@@ -218,6 +218,14 @@ fn bad_medium_key_fails_the_render() {
 }
 
 #[test]
+fn nan_and_inf_are_refused_where_they_stand() {
+    let text = BASE.replace("position = [0.0, 3.0, 3.0]", "position = [nan, 3.0, 3.0]");
+    fails(&text, Some((18, 13)), &["not a finite number"]);
+    let text = BASE.replace("radius = 1.0", "radius = -inf");
+    fails(&text, Some((24, 10)), &["not a finite number"]);
+}
+
+#[test]
 fn overlapping_media_are_refused() {
     let lens = |x: f32| {
         format!(

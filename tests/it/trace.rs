@@ -341,6 +341,23 @@ fn tracing_back_from_the_exit_returns_to_the_origin() {
 }
 
 #[test]
+fn a_ray_from_inside_the_cloaks_cavity_stays_there() {
+    // The inner sphere r = R1 is the image of the one virtual point x′ = 0: the cavity is sealed.
+    for method in METHODS {
+        let scene = medium(
+            "pendry-cloak",
+            &format!("inner_radius = 0.5\nouter_radius = 1.0\nmethod = \"{method}\""),
+        );
+        let t = trace(&scene, DVec3::new(0.1, 0.0, 0.0), DVec3::new(1.0, 0.3, 0.0));
+        assert_eq!(t.status(), "max_steps", "{method}");
+        assert!(
+            t.final_position().length() <= 0.5 + 1e-9,
+            "{method}: left the cavity"
+        );
+    }
+}
+
+#[test]
 fn non_positive_definite_metric_names_the_point() {
     let dir = Dir::new();
     dir.write(

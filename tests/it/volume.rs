@@ -7,7 +7,7 @@ use glam::{DVec3, Vec3};
 use metarender::accel::embree::{BuildQuality, Device, Scene, SceneBuilder};
 use metarender::accel::{Accel, Ray};
 use metarender::geometry::TriangleMesh;
-use metarender::volume::{MEDIUM_MASK, SURFACES, Volumes, transport};
+use metarender::volume::{MEDIUM_MASK, SURFACES, Stop, Volumes, transport};
 use metarender_media::medium::{Medium, Status};
 use metarender_media::spec::MediumSpec;
 
@@ -64,7 +64,8 @@ fn luneburg_entry_comes_from_embree_and_focuses_on_the_pole() {
         let entry = ray.at(hit.t).as_dvec3();
         assert!((entry - x0).length() < 1e-5, "entry {entry} vs {x0}");
         // Continue from the exact entry point (f32 hits are only good to ~1e-7 relative).
-        let (t, surface) = transport(&scene, &media[hit.prim as usize], x0, DVec3::X).unwrap();
+        let (t, surface) =
+            transport(&scene, &media[hit.prim as usize], (x0, DVec3::X), None).unwrap();
         assert_eq!(t.status, Status::Exited);
         assert!(surface.is_none());
         assert!(
@@ -89,9 +90,11 @@ fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
     );
     let b = 0.5f64;
     let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
-    let (t, surface) = transport(&scene, &media[0], x0, DVec3::X).unwrap();
+    let (t, surface) = transport(&scene, &media[0], (x0, DVec3::X), None).unwrap();
     assert_eq!(t.status, Status::Hit);
-    let (_, hit) = surface.expect("the screen's hit");
+    let Some(Stop::Surface(_, hit)) = surface else {
+        panic!("the screen's hit, not {surface:?}")
+    };
     assert!((t.position.x - 0.5).abs() < 1e-5, "hit at {}", t.position);
     // The Luneburg ray from height b crosses x = 0.5 below b (it bends towards the axis).
     assert!(
@@ -116,7 +119,7 @@ fn pendry_cloak_hides_what_is_inside_and_shows_what_is_behind() {
         let hit = scene.intersect(&ray).unwrap().unwrap();
         assert_eq!(hit.geom, id, "{method}: the cloak is met first");
         let entry = DVec3::new(-(1.0f64 - 0.05).sqrt(), 0.2, 0.1);
-        let (t, surface) = transport(&scene, &media[0], entry, DVec3::X).unwrap();
+        let (t, surface) = transport(&scene, &media[0], (entry, DVec3::X), None).unwrap();
         assert_eq!(
             t.status,
             Status::Exited,
@@ -153,8 +156,8 @@ fn a_ray_leaving_a_surface_inside_the_cloak_follows_the_cloaks_path_out() {
         let (t, _) = metarender::volume::transport_from(
             &scene,
             &media[0],
-            start,
-            DVec3::new(1.14, 0.48, 0.0),
+            (start, DVec3::new(1.14, 0.48, 0.0)),
+            None,
         )
         .unwrap();
         assert_eq!(t.status, Status::Exited);

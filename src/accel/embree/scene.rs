@@ -120,7 +120,9 @@ impl SceneBuilder {
         })
     }
 
-    /// Adds a geometry of `kind`, configured by `setup`, and returns its id.
+    /// Adds a geometry of `kind`, configured by `setup`, and returns its id. Whatever the
+    /// geometry reads must already be in `self.owned`, so that no error path can free it while
+    /// the scene holds a pointer to it.
     fn attach(
         &mut self,
         kind: sys::RTCGeometryType,
@@ -131,6 +133,11 @@ impl SceneBuilder {
         let geom = unsafe { sys::rtcNewGeometry(self.device.raw(), kind) };
         self.device.check()?;
         setup(geom);
+        if let Err(e) = self.device.check() {
+            // SAFETY: `geom` is live and not attached: this releases it.
+            unsafe { sys::rtcReleaseGeometry(geom) };
+            return Err(e);
+        }
         // SAFETY: `geom` is a live geometry and `self.raw` a live scene; the scene takes its own
         // reference, so ours is released.
         let id = unsafe {
@@ -154,7 +161,8 @@ impl SceneBuilder {
         mesh: Arc<TriangleMesh>,
         mask: u32,
     ) -> Result<u32, EmbreeError> {
-        let id = self.attach(
+        self.owned.meshes.push(mesh.clone());
+        self.attach(
             sys::RTCGeometryType::RTC_GEOMETRY_TYPE_TRIANGLE,
             mask,
             |geom| {
@@ -183,9 +191,7 @@ impl SceneBuilder {
                     };
                 }
             },
-        )?;
-        self.owned.meshes.push(mesh);
-        Ok(id)
+        )
     }
 
     /// Adds an instance of a committed scene placed by `world_from_child`, and returns its
@@ -205,7 +211,8 @@ impl SceneBuilder {
             m.x_axis.x, m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.y, m.y_axis.z, m.z_axis.x,
             m.z_axis.y, m.z_axis.z, t.x, t.y, t.z,
         ];
-        let id = self.attach(
+        self.owned.children.push(child.clone());
+        self.attach(
             sys::RTCGeometryType::RTC_GEOMETRY_TYPE_INSTANCE,
             mask,
             |geom| {
@@ -220,9 +227,7 @@ impl SceneBuilder {
                     );
                 }
             },
-        )?;
-        self.owned.children.push(child.clone());
-        Ok(id)
+        )
     }
 
     /// Adds user geometry whose callbacks run `geometry`, and returns its geometry id.
@@ -240,7 +245,9 @@ impl SceneBuilder {
             bounds_panic: Mutex::new(None),
         });
         let ptr = user_ptr(&slot);
-        let id = self.attach(sys::RTCGeometryType::RTC_GEOMETRY_TYPE_USER, mask, |geom| {
+        // Moving the Box into the Vec leaves the slot where it is.
+        self.owned.users.push(slot);
+        self.attach(sys::RTCGeometryType::RTC_GEOMETRY_TYPE_USER, mask, |geom| {
             // SAFETY: `ptr` points at the boxed slot, which `self.owned` keeps at a fixed address
             // for the scene's whole life; the trampolines treat it as a `UserSlot`.
             unsafe {
@@ -250,9 +257,7 @@ impl SceneBuilder {
                 sys::rtcSetGeometryIntersectFunction(geom, Some(intersect_trampoline));
                 sys::rtcSetGeometryOccludedFunction(geom, Some(occluded_trampoline));
             }
-        })?;
-        self.owned.users.push(slot);
-        Ok(id)
+        })
     }
 
     /// Builds the BVH and returns the immutable scene.
