@@ -259,11 +259,16 @@ impl Medium {
         dir: DVec3,
         geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
     ) -> Result<Transport> {
-        let d = (self.rotation.transpose() * dir)
-            .try_normalize()
-            .ok_or(MediaError::ZeroDirection)?;
+        let d = self.local_dir(dir)?;
         self.transport_local(self.to_local(entry), d, geometry)
             .map_err(|e| e.map_point(|p| self.to_world(p)))
+    }
+
+    /// World → local unit direction.
+    fn local_dir(&self, dir: DVec3) -> Result<DVec3> {
+        (self.rotation.transpose() * dir)
+            .try_normalize()
+            .ok_or(MediaError::ZeroDirection)
     }
 
     /// Carries a ray that starts at the world point `start` *inside* Ω (on a surface within the
@@ -278,9 +283,7 @@ impl Medium {
         dir: DVec3,
         geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
     ) -> Result<Transport> {
-        let d = (self.rotation.transpose() * dir)
-            .try_normalize()
-            .ok_or(MediaError::ZeroDirection)?;
+        let d = self.local_dir(dir)?;
         let x = self.to_local(start);
         let result = self.g_checked(x).and_then(|g| {
             // Unit speed in the metric, as after an entry with `interface = "none"`.
