@@ -45,7 +45,7 @@
 //! registers with reuse, and emits a flat tape of `Copy` instructions with
 //! constants as immediates and x, y, z as direct operands. Evaluation is one
 //! `match` per instruction over a stack register file: no allocation, no
-//! hashing, no dynamic dispatch, no tree walking. `BENCHMARKS.md` gives the
+//! hashing, no dynamic dispatch, no tree walking. `docs/benchmarks.md` gives the
 //! cost against hand-written Rust.
 
 //! # Why not a parsing crate

@@ -3,7 +3,7 @@
 //! [`MediumSpec`] deserializes one `[[objects]]` table with `type = "medium"`
 //! (unknown keys are errors); [`MediumSpec::build`] checks it and returns a
 //! [`Medium`]. Errors name the key ([`SpecError::key`]) so the scene loader can
-//! point at its line and column. The keys are documented in `SCENE-FORMAT-media.md`.
+//! point at its line and column. The keys are documented in `docs/scene-format.md`.
 //!
 //! ```
 //! use metarender_media::spec::MediumSpec;
