@@ -42,7 +42,8 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         world.settings.max_depth = d;
     }
     let threads = cfg.threads.unwrap_or(world.settings.threads);
-    let (film, stats) = crate::render::render(&world, threads)?;
+    let (film, stats) = crate::render::render(&world, threads)
+        .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;
     let png = cfg.output.with_extension("png");
     film.write_exr(&cfg.output)?;
     film.write_png(&png, world.settings.tonemap, world.settings.exposure)?;

@@ -186,3 +186,23 @@ fn a_glass_like_index_ball_bends_the_view() {
         "an n = 1.5 ball changes the image by only {d:.2e}"
     );
 }
+
+#[test]
+fn a_medium_failing_on_a_ray_stops_the_render_naming_scene_medium_and_point() {
+    // g_xx = 1 − 2y is not positive definite above y = 0.5, inside the ball the camera sees.
+    let dir = crate::common::Dir::new();
+    dir.write(
+        "s.toml",
+        &scene(
+            "\n[[objects]]\ntype = \"medium\"\nname = \"bad\"\nmedium = \"metric\"\n\
+             center = [0.0, 0.6, 0.0]\nradius = 0.8\nxx = \"1 - 2*y\"\nxy = 0\nxz = 0\n\
+             yy = 1\nyz = 0\nzz = 1\n",
+        ),
+    );
+    let out = crate::common::metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
+    crate::common::assert_error(
+        &out,
+        &["s.toml: rendering failed: medium \"bad\": metric is not positive definite at ("],
+    );
+    assert_eq!(dir.files(), ["s.toml"], "nothing written");
+}
