@@ -255,17 +255,25 @@ fn flat_space_in_disguise_both_methods_follow_phi_of_a_line() {
             assert!(off < 1e-6, "{m}: Φ⁻¹({p}) is {off:e} off the virtual line");
         }
     }
+    assert_methods_agree(&runs, "the sine shear");
+}
+
+/// The two algorithms' traces end at the same point going the same way (1e-6).
+fn assert_methods_agree(runs: &[Trace], what: &str) {
+    let [a, b] = runs else {
+        panic!("one trace per method")
+    };
     assert_close!(
-        runs[0].final_position(),
-        runs[1].final_position(),
+        a.final_position(),
+        b.final_position(),
         1e-6,
-        "methods agree on the exit"
+        "{what}: exit point"
     );
     assert_close!(
-        runs[0].final_direction(),
-        runs[1].final_direction(),
+        a.final_direction(),
+        b.final_direction(),
         1e-6,
-        "methods agree on the direction"
+        "{what}: exit direction"
     );
 }
 
@@ -287,18 +295,7 @@ fn anisotropic_linear_map_methods_agree() {
                 )
             })
             .collect();
-        assert_close!(
-            runs[0].final_position(),
-            runs[1].final_position(),
-            1e-6,
-            "exit from {o}"
-        );
-        assert_close!(
-            runs[0].final_direction(),
-            runs[1].final_direction(),
-            1e-6,
-            "direction from {o}"
-        );
+        assert_methods_agree(&runs, &format!("eq. 37 from {o}"));
         // Inside a constant metric the ray is straight: g = AᵀA has no Christoffel symbols.
         let ev = runs[1].events();
         let enter = ev.iter().find(|e| e.0 == "enter").expect("enter").clone();
