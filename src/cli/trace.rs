@@ -1,16 +1,20 @@
-//! `metarender trace SCENE --origin X,Y,Z --direction X,Y,Z`: one ray through the media, as JSON.
+//! `metarender trace SCENE --origin X,Y,Z --direction X,Y,Z`: one ray through the scene, as JSON.
 //!
-//! Reads the scene's `[[objects]]` of `type = "medium"` (DESIGN.md §5), builds them with
-//! `metarender_media::spec`, and prints `metarender_media::trace`'s result on stdout. Errors in
-//! a medium's keys point at the key's line and column in the scene file.
+//! Loads the scene as the renderer does (a `[camera]` is not needed) and follows the ray with
+//! `metarender_media::trace::trace_among`: through the media by their own algorithms, and
+//! against the scene's surfaces through Embree, on straight segments and on every chord inside a
+//! medium. Prints the JSON of DESIGN.md §5; a surface hit is a `hit` event naming its object.
 
 use std::path::PathBuf;
 
 use anyhow::Result;
 use glam::DVec3;
-use metarender_media::medium::Medium;
+use metarender_media::trace::{Surfaces, trace_among};
 
-use crate::scene::file::{self, Locator, SceneError};
+use crate::accel::Ray;
+use crate::accel::embree::Device;
+use crate::scene::{Purpose, World};
+use crate::volume::SURFACES;
 
 /// A checked `trace` command line.
 #[derive(Debug, Clone)]
@@ -26,31 +30,28 @@ pub struct TraceConfig {
 /// Traces the ray and prints the JSON of DESIGN.md §5 on stdout.
 ///
 /// # Errors
-/// A scene error (located in the file), an object that `trace` cannot follow a ray through,
-/// or a medium that fails on this ray (naming the point).
+/// A scene error (located in the file), or a medium that fails on this ray (naming the point).
 pub fn trace(cfg: &TraceConfig) -> Result<()> {
-    let media = load_media(&cfg.scene)?;
-    let result = metarender_media::trace::trace(&media, cfg.origin, cfg.direction)?;
+    let device = Device::new()?;
+    let world = crate::scene::load_for(&cfg.scene, &device, Purpose::Trace)?;
+    let mut surfaces = SceneSurfaces { world: &world };
+    let result = trace_among(&world.media, &mut surfaces, cfg.origin, cfg.direction)?;
     println!("{}", serde_json::to_string(&result)?);
     Ok(())
 }
 
-/// The scene's media, built and validated.
-///
-/// # Errors
-/// [`SceneError`] for a syntax error, a bad medium key, or a non-medium object.
-pub fn load_media(path: &std::path::Path) -> Result<Vec<Medium>, SceneError> {
-    let (_, text) = file::parse(path)?;
-    let loc = Locator { path, text: &text };
-    let mut media = Vec::new();
-    for (kind, value) in loc.objects()? {
-        if kind != "medium" {
-            return Err(loc.error(
-                value.span(),
-                format!("trace follows rays through media only; this object is a {kind:?}"),
-            ));
-        }
-        media.push(crate::scene::medium(&loc, &value)?);
+/// The scene's surfaces, queried through Embree (media excluded by mask).
+struct SceneSurfaces<'a> {
+    world: &'a World,
+}
+
+impl Surfaces for SceneSurfaces<'_> {
+    fn hit(&mut self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<(f64, String)> {
+        let ray = Ray::new(o.as_vec3(), d.as_vec3()).segment(t_min as f32, t_max as f32);
+        // Surfaces run no Rust callbacks that could panic but analytic spheres; a failed
+        // query counts as no hit.
+        let hit = self.world.accel.intersect_masked(&ray, SURFACES).ok()??;
+        let name = &self.world.names[hit.inst.unwrap_or(hit.geom) as usize];
+        Some((f64::from(hit.t), name.clone()))
     }
-    Ok(media)
 }

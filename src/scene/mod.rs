@@ -89,6 +89,8 @@ pub struct World {
     pub infinite_lights: Vec<usize>,
     /// Shading data by top-level Embree geometry id.
     pub primitives: Vec<Primitive>,
+    /// The object name of each primitive (its `name`, else `KIND #INDEX`), for `trace`.
+    pub names: Vec<String>,
     /// The metamaterial volumes, primitive `i` of the user geometry `media_geom`.
     pub media: Arc<[Medium]>,
     /// The Embree geometry id of the volumes, when there are any.
@@ -114,13 +116,33 @@ const GREY: Vec3 = Vec3::splat(0.5);
 /// # Errors
 /// [`SceneError`] naming the file, line and column of the first problem.
 pub fn load(path: &Path, device: &Device) -> Result<World, SceneError> {
+    load_for(path, device, Purpose::Render)
+}
+
+/// What a scene is loaded for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Purpose {
+    /// Rendering: the scene needs a `[camera]`.
+    Render,
+    /// Tracing single rays: a missing `[camera]` is replaced by a default one.
+    Trace,
+}
+
+/// [`load`], for `purpose`.
+///
+/// # Errors
+/// [`SceneError`] naming the file, line and column of the first problem.
+pub fn load_for(path: &Path, device: &Device, purpose: Purpose) -> Result<World, SceneError> {
     let (file, text) = file::parse(path)?;
     let loc = Locator { path, text: &text };
     let dir = path
         .parent()
         .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
     let settings = settings(&loc, &file.render)?;
-    let camera = camera(&loc, file.camera.as_ref(), &settings)?;
+    let camera = match (&file.camera, purpose) {
+        (None, Purpose::Trace) => Camera::new(Vec3::Z, Vec3::ZERO, Vec3::Y, 40.0, 1.0),
+        (cam, _) => camera(&loc, cam.as_ref(), &settings)?,
+    };
     let mut loader = Loader {
         loc: &loc,
         dir,
@@ -135,6 +157,7 @@ pub fn load(path: &Path, device: &Device) -> Result<World, SceneError> {
         stats: LoadStats::default(),
         mtl: HashMap::new(),
         media: Vec::new(),
+        object_names: Vec::new(),
     };
     // Index 0: the default grey; 1: black (light geometry).
     loader
@@ -148,11 +171,13 @@ pub fn load(path: &Path, device: &Device) -> Result<World, SceneError> {
     for (kind, value) in loc.tables("materials")? {
         loader.material(&kind, &value)?;
     }
-    for (kind, value) in loc.tables("lights")? {
+    for (i, (kind, value)) in loc.tables("lights")?.into_iter().enumerate() {
         loader.light(&kind, &value)?;
+        loader.name_new_primitives(&value, || format!("light #{i}"));
     }
-    for (kind, value) in loc.objects()? {
+    for (i, (kind, value)) in loc.objects()?.into_iter().enumerate() {
         loader.object(&kind, &value)?;
+        loader.name_new_primitives(&value, || format!("{kind} #{i}"));
     }
     let start = Instant::now();
     let Loader {
@@ -162,6 +187,7 @@ pub fn load(path: &Path, device: &Device) -> Result<World, SceneError> {
         primitives,
         mut stats,
         media,
+        object_names: names,
         ..
     } = loader;
     let media: Arc<[Medium]> = media.into();
@@ -192,6 +218,7 @@ pub fn load(path: &Path, device: &Device) -> Result<World, SceneError> {
         lights,
         infinite_lights,
         primitives,
+        names,
         media,
         media_geom,
         stats,
@@ -342,6 +369,8 @@ struct Loader<'a> {
     stats: LoadStats,
     /// The `type = "medium"` objects, in file order.
     media: Vec<Medium>,
+    /// One object name per primitive.
+    object_names: Vec<String>,
 }
 
 fn check_rgb(
@@ -577,6 +606,17 @@ impl Loader<'_> {
             ));
         }
         Ok(())
+    }
+
+    /// Names the primitives the last table added: its `name` key, else `fallback()`.
+    fn name_new_primitives(&mut self, table: &Spanned<DeValue<'_>>, fallback: impl Fn() -> String) {
+        let name = table
+            .get_ref()
+            .get("name")
+            .and_then(|v| v.get_ref().as_str());
+        let name = name.map_or_else(&fallback, str::to_owned);
+        let n = self.primitives.len() - self.object_names.len();
+        self.object_names.extend(std::iter::repeat_n(name, n));
     }
 
     fn light(&mut self, kind: &str, value: &Spanned<DeValue<'_>>) -> Result<(), SceneError> {

@@ -355,6 +355,49 @@ fn a_ray_from_inside_the_cloaks_cavity_stays_there() {
 }
 
 #[test]
+fn surfaces_behind_and_inside_a_lens_are_hit_through_embree() {
+    // Behind a Luneburg lens the ray leaves the far pole (1, 0, 0) going −x₀ and meets a screen
+    // at x = 1.5 at y = −b · 0.5 / √(1 − b²).
+    let lens = medium("luneburg", "radius = 1.0");
+    let screen = "[[objects]]\ntype = \"quad\"\nname = \"screen\"\ncorner = [1.5, -5.0, -5.0]\n\
+                  edge1 = [0.0, 10.0, 0.0]\nedge2 = [0.0, 0.0, 10.0]\n";
+    for b in [0.3f64, 0.6] {
+        let t = trace(
+            &format!("{lens}\n{screen}"),
+            DVec3::new(-3.0, b, 0.0),
+            DVec3::X,
+        );
+        assert_eq!(t.status(), "hit");
+        let ev = t.events();
+        let last = ev.last().expect("events");
+        assert_eq!(last.0, "hit");
+        assert_eq!(t.json["events"][ev.len() - 1]["object"], "screen");
+        let want = DVec3::new(1.5, -b * 0.5 / (1.0 - b * b).sqrt(), 0.0);
+        assert_close!(t.final_position(), want, 1e-5, "b={b} screen hit");
+    }
+    // A ball inside the lens is hit on the curved path, and named.
+    let ball = "[[objects]]\ntype = \"sphere\"\nname = \"pearl\"\ncenter = [0.3, 0.0, 0.0]\nradius = 0.2\n";
+    let t = trace(
+        &format!("{lens}\n{ball}"),
+        DVec3::new(-3.0, 0.3, 0.0),
+        DVec3::X,
+    );
+    assert_eq!(t.status(), "hit");
+    let n = t.events().len();
+    assert_eq!(t.json["events"][n - 1]["object"], "pearl");
+    assert!(
+        ((t.final_position() - DVec3::new(0.3, 0.0, 0.0)).length() - 0.2).abs() < 1e-5,
+        "the hit lies on the pearl: {}",
+        t.final_position()
+    );
+    // Without the lens the same ray passes the pearl (height 0.3 > 0.2) and escapes.
+    assert_eq!(
+        trace(ball, DVec3::new(-3.0, 0.3, 0.0), DVec3::X).status(),
+        "escaped"
+    );
+}
+
+#[test]
 fn non_positive_definite_metric_names_the_point() {
     let dir = Dir::new();
     dir.write(
