@@ -1,8 +1,8 @@
 //! Ray queries against scene geometry, behind one interface for every back-end.
 //!
-//! The default back-end is Embree 4 ([`embree`]); a build with the `obvhs` feature adds a second
-//! one so that both can be benchmarked on the same rays. Both answer the same two questions
-//! through [`Accel`]: the closest hit along a ray segment, and whether anything lies on it.
+//! The back-end is Embree 4 ([`embree`]). [`Accel`] asks the two questions every back-end
+//! answers, the closest hit along a ray segment and whether anything lies on it, so that a
+//! second one (the planned `obvhs` build) can be benchmarked against it on the same rays.
 
 #[allow(unsafe_code)]
 pub mod embree;
