@@ -21,6 +21,15 @@ impl Trace {
     fn status(&self) -> &str {
         self.json["final"]["status"].as_str().expect("status")
     }
+    /// Position and direction of the first event of `kind`.
+    fn event(&self, kind: &str) -> (DVec3, DVec3) {
+        let (_, p, d) = self
+            .events()
+            .into_iter()
+            .find(|e| e.0 == kind)
+            .unwrap_or_else(|| panic!("no {kind} event"));
+        (p, d)
+    }
     fn events(&self) -> Vec<(String, DVec3, DVec3)> {
         self.json["events"]
             .as_array()
@@ -142,13 +151,9 @@ fn luneburg_focuses_on_the_far_pole() {
     for b in [0.1, 0.4, 0.7, 0.9] {
         let t = trace(&scene, DVec3::new(-3.0, b, 0.0), DVec3::X);
         let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
-        let exit = t
-            .events()
-            .into_iter()
-            .find(|e| e.0 == "exit")
-            .expect("an exit event");
-        assert_close!(exit.1, DVec3::X, 1e-6, "b={b} exit point");
-        assert_close!(exit.2, -x0, 1e-6, "b={b} exit direction");
+        let (p, d) = t.event("exit");
+        assert_close!(p, DVec3::X, 1e-6, "b={b} exit point");
+        assert_close!(d, -x0, 1e-6, "b={b} exit direction");
     }
 }
 
@@ -159,13 +164,9 @@ fn eaton_lens_turns_every_ray_back() {
         let t = trace(&scene, DVec3::new(-3.0, b, 0.0), DVec3::X);
         let x = -(1.0f64 - b * b).sqrt();
         assert_eq!(t.status(), "escaped");
-        let exit = t
-            .events()
-            .into_iter()
-            .find(|e| e.0 == "exit")
-            .expect("an exit event");
-        assert_close!(exit.1, DVec3::new(x, -b, 0.0), 1e-6, "b={b} exit point");
-        assert_close!(exit.2, -DVec3::X, 1e-6, "b={b} exit direction");
+        let (p, d) = t.event("exit");
+        assert_close!(p, DVec3::new(x, -b, 0.0), 1e-6, "b={b} exit point");
+        assert_close!(d, -DVec3::X, 1e-6, "b={b} exit direction");
     }
 }
 
@@ -177,9 +178,7 @@ fn maxwell_fisheye_images_entry_to_antipode() {
         (DVec3::new(-2.0, -1.0, 0.5), DVec3::new(1.0, 0.6, -0.2)),
     ] {
         let t = trace(&scene, o, d);
-        let ev = t.events();
-        let enter = ev.iter().find(|e| e.0 == "enter").expect("enter").1;
-        let exit = ev.iter().find(|e| e.0 == "exit").expect("exit").1;
+        let (enter, exit) = (t.event("enter").0, t.event("exit").0);
         assert_close!(exit, -enter, 1e-6, "antipode of {enter}");
     }
 }
@@ -190,8 +189,7 @@ fn constant_index_obeys_snell_and_its_critical_angle() {
     let glass = medium("index", "n = \"1.5\"\nradius = 1.0");
     for b in [0.2, 0.6, 0.9] {
         let t = trace(&glass, DVec3::new(-3.0, b, 0.0), DVec3::X);
-        let ev = t.events();
-        let (_, p, d) = ev.iter().find(|e| e.0 == "enter").expect("enter").clone();
+        let (p, d) = t.event("enter");
         let n_in = -p.normalize();
         let sin_t = d.cross(n_in).length();
         assert!(
@@ -199,7 +197,7 @@ fn constant_index_obeys_snell_and_its_critical_angle() {
             "b={b}: sin θt {sin_t} vs {}",
             b / 1.5
         );
-        let (_, q, e) = ev.iter().find(|e| e.0 == "exit").expect("exit").clone();
+        let (q, e) = t.event("exit");
         assert!(
             (e.cross(q.normalize()).length() - b).abs() < 1e-6,
             "b={b}: exit angle"
@@ -232,22 +230,10 @@ fn flat_space_in_disguise_both_methods_follow_phi_of_a_line() {
                 phi_inverse = [\"x - 0.3*sin(2*y)\", \"y\", \"z\"]";
     let phi_inv = |p: DVec3| DVec3::new(p.x - 0.3 * (2.0 * p.y).sin(), p.y, p.z);
     let (o, d) = (DVec3::new(-3.0, 0.2, 0.1), DVec3::new(1.0, 0.15, -0.05));
-    let runs: Vec<Trace> = METHODS
-        .iter()
-        .map(|m| {
-            trace(
-                &medium("transform", &format!("{keys}\nmethod = \"{m}\"")),
-                o,
-                d,
-            )
-        })
-        .collect();
+    let runs = trace_both("transform", keys, o, d);
     for (m, t) in METHODS.iter().zip(&runs) {
         // Inside Ω the path is Φ of a straight virtual line: Φ⁻¹ of its points are collinear.
-        let ev = t.events();
-        let enter = ev.iter().find(|e| e.0 == "enter").expect("enter").1;
-        let exit = ev.iter().find(|e| e.0 == "exit").expect("exit").1;
-        let (a, b) = (phi_inv(enter), phi_inv(exit));
+        let (a, b) = (phi_inv(t.event("enter").0), phi_inv(t.event("exit").0));
         let axis = (b - a).normalize();
         for p in t.path().iter().filter(|p| p.length() < 1.0 - 1e-9) {
             let v = phi_inv(*p) - a;
@@ -256,6 +242,14 @@ fn flat_space_in_disguise_both_methods_follow_phi_of_a_line() {
         }
     }
     assert_methods_agree(&runs, "the sine shear");
+}
+
+/// One trace per method of a `kind` medium with `keys`.
+fn trace_both(kind: &str, keys: &str, o: DVec3, d: DVec3) -> Vec<Trace> {
+    METHODS
+        .iter()
+        .map(|m| trace(&medium(kind, &format!("{keys}\nmethod = \"{m}\"")), o, d))
+        .collect()
 }
 
 /// The two algorithms' traces end at the same point going the same way (1e-6).
@@ -285,24 +279,14 @@ fn anisotropic_linear_map_methods_agree() {
         (DVec3::new(-3.0, 0.1, 0.2), DVec3::X),
         (DVec3::new(0.3, -3.0, -0.2), DVec3::new(0.1, 1.0, 0.05)),
     ] {
-        let runs: Vec<Trace> = METHODS
-            .iter()
-            .map(|m| {
-                trace(
-                    &medium("linear", &format!("{keys}\nmethod = \"{m}\"")),
-                    o,
-                    d,
-                )
-            })
-            .collect();
+        let runs = trace_both("linear", keys, o, d);
         assert_methods_agree(&runs, &format!("eq. 37 from {o}"));
         // Inside a constant metric the ray is straight: g = AᵀA has no Christoffel symbols.
-        let ev = runs[1].events();
-        let enter = ev.iter().find(|e| e.0 == "enter").expect("enter").clone();
-        let exit = ev.iter().find(|e| e.0 == "exit").expect("exit").1;
+        let (entry, inside) = runs[1].event("enter");
+        let exit = runs[1].event("exit").0;
         assert_close!(
-            (exit - enter.1).normalize(),
-            enter.2,
+            (exit - entry).normalize(),
+            inside,
             1e-6,
             "straight chord from {o}"
         );
