@@ -1,4 +1,4 @@
-//! Wrapper overhead: the same rays through `Accel::intersect` and through raw `rtcIntersect1`,
+//! Wrapper overhead: the same rays through `Scene::intersect` and through raw `rtcIntersect1`,
 //! side by side in one run (alternating in chunks of 16k rays), on the Killeroo (33k triangles) and the Stanford dragon (871k, if
 //! `../shared/data` is beside the checkout).
 //!
@@ -13,8 +13,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
-use metarender::accel::embree::{BuildQuality, Device, Scene, SceneBuilder};
-use metarender::accel::{Accel, Ray};
+use metarender::accel::Ray;
+use metarender::accel::embree::{BuildQuality, Device, Scene, SceneBuilder, SceneFlags};
 
 /// Primary rays: a pinhole camera on a sphere around the mesh, looking at its centre.
 fn primary_rays(scene: &Scene, n: usize) -> Vec<Ray> {
@@ -144,7 +144,8 @@ fn bench_mesh(device: &Device, name: &str, path: &Path) {
         return;
     };
     let triangles = obj.mesh.triangle_count();
-    let mut b = SceneBuilder::new(device, BuildQuality::High, false).expect("scene");
+    let mut b =
+        SceneBuilder::new(device, BuildQuality::High, SceneFlags::default()).expect("scene");
     b.add_triangles(Arc::new(obj.mesh), u32::MAX).expect("mesh");
     let scene = b.commit().expect("commit");
     let primary = primary_rays(&scene, 1 << 20);

@@ -1,7 +1,10 @@
 //! metarender: a renderer for optical metamaterials inside large ordinary scenes.
 //!
-//! Embree 4 does all triangle intersection ([`accel`]); metamaterial volumes are Embree user
-//! geometry whose callbacks run the algorithms of the paper (crate `metarender-media`).
+//! Loading a scene file gives a back-end-neutral description ([`scene`]); a back-end builds its
+//! acceleration structure from it ([`accel`]: Embree 4 by default), and the two together make a
+//! [`world::World`] that the integrators render ([`integrator`]). Metamaterial volumes are the
+//! back-end's custom primitives, whose intersection and transport run the algorithms of the
+//! paper (crate `metarender-media`, bridged in [`media_bridge`]).
 
 #![deny(unsafe_code)]
 #![warn(clippy::undocumented_unsafe_blocks)]
@@ -9,6 +12,8 @@
 pub mod accel;
 pub mod cli;
 pub mod geometry;
+pub mod integrator;
+pub mod media_bridge;
 pub mod render;
 pub mod scene;
-pub mod volume;
+pub mod world;

@@ -5,7 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use glam::DVec3;
-use metarender::render::integrator::IntegratorKind;
+use metarender::accel::AccelKind;
+use metarender::scene::IntegratorKind;
 
 /// A renderer for optical metamaterials inside large ordinary scenes.
 #[derive(Debug, Parser)]
@@ -36,11 +37,17 @@ enum Command {
         /// Longest path in bounces (overrides render.max_depth).
         #[arg(long)]
         max_depth: Option<u32>,
+        /// The ray-tracing back-end (overrides render.accel) [default: embree].
+        #[arg(long, value_parser = parse_accel)]
+        accel: Option<AccelKind>,
     },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
         /// The scene file (TOML).
         scene: PathBuf,
+        /// The ray-tracing back-end (overrides render.accel) [default: embree].
+        #[arg(long, value_parser = parse_accel)]
+        accel: Option<AccelKind>,
     },
     /// Trace one ray through the scene's media and print its path as JSON.
     Trace {
@@ -52,6 +59,9 @@ enum Command {
         /// Ray direction as X,Y,Z (need not be unit length).
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         direction: DVec3,
+        /// The ray-tracing back-end (overrides render.accel) [default: embree].
+        #[arg(long, value_parser = parse_accel)]
+        accel: Option<AccelKind>,
     },
 }
 
@@ -62,6 +72,11 @@ enum Integrator {
     Path,
     /// Direct lighting with shadow rays; specular chains followed (the paper's figures).
     Direct,
+}
+
+/// Parses a back-end name.
+fn parse_accel(s: &str) -> Result<AccelKind, String> {
+    s.parse()
 }
 
 /// Parses `X,Y,Z`.
@@ -88,6 +103,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             threads,
             integrator,
             max_depth,
+            accel,
         } => {
             let output = output.unwrap_or_else(|| {
                 let stem = scene.file_stem().unwrap_or_default();
@@ -103,21 +119,24 @@ fn run(args: Args) -> anyhow::Result<()> {
                     Integrator::Direct => IntegratorKind::Direct,
                 }),
                 max_depth,
+                accel,
             })
         }
-        Command::Validate { scene } => {
-            metarender::cli::validate(&metarender::cli::ValidateConfig { scene })
+        Command::Validate { scene, accel } => {
+            metarender::cli::validate(&metarender::cli::ValidateConfig { scene, accel })
         }
         Command::Trace {
             scene,
             origin,
             direction,
+            accel,
         } => {
             anyhow::ensure!(direction.length() > 0.0, "--direction must not be zero");
             metarender::cli::trace(&metarender::cli::TraceConfig {
                 scene,
                 origin,
                 direction,
+                accel,
             })
         }
     }

@@ -1,102 +1,270 @@
-//! Ray queries against scene geometry, behind one interface for every back-end.
+//! Ray queries against a scene's geometry, behind one interface for every back-end.
 //!
-//! The back-end is Embree 4 ([`embree`]). [`Accel`] asks the two questions every back-end
-//! answers, the closest hit along a ray segment and whether anything lies on it, so that a
-//! second one (the planned `obvhs` build) can be benchmarked against it on the same rays.
+//! A back-end builds its acceleration structure from the back-end-neutral geometry of a scene
+//! description ([`SceneGeometry`]: meshes, and the surfaces that place them) alone, plus the custom primitives (the metamaterial volumes)
+//! whose intersection is Rust code ([`CustomPrimitives`]), and answers the questions of
+//! [`Accel`]. [`Accelerator`] is the one place that names the back-ends: the renderer holds an
+//! `Accelerator` and every query is a `match` on it (static dispatch, no `dyn` per ray).
+//!
+//! - [`embree`]: Embree 4 (the default), through a small safe wrapper: the only `unsafe` code
+//!   outside `ffi/`.
 
 #[allow(unsafe_code)]
 pub mod embree;
 
+use std::fmt;
+use std::str::FromStr;
+use std::sync::Arc;
+use std::time::Duration;
+
 use glam::Vec3;
 
-/// A ray segment `origin + t·dir` for `t` in `[t_min, t_max]`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ray {
-    /// Where the ray starts.
-    pub origin: Vec3,
-    /// Its direction; need not be unit length (then `t` is measured in units of `|dir|`).
-    pub dir: Vec3,
-    /// The start of the segment.
-    pub t_min: f32,
-    /// The end of the segment.
-    pub t_max: f32,
-}
-
-impl Ray {
-    /// A ray over `[0, ∞)`.
-    pub fn new(origin: Vec3, dir: Vec3) -> Self {
-        Ray {
-            origin,
-            dir,
-            t_min: 0.0,
-            t_max: f32::INFINITY,
-        }
-    }
-
-    /// The same ray restricted to `[t_min, t_max]`.
-    pub fn segment(self, t_min: f32, t_max: f32) -> Self {
-        Ray {
-            t_min,
-            t_max,
-            ..self
-        }
-    }
-
-    /// The point at parameter `t`.
-    pub fn at(&self, t: f32) -> Vec3 {
-        self.origin + t * self.dir
-    }
-}
-
-/// The closest intersection found along a ray.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Hit {
-    /// Ray parameter of the hit.
-    pub t: f32,
-    /// Unnormalized geometric normal, in world space.
-    pub ng: Vec3,
-    /// Barycentric (or user-defined) surface coordinates.
-    pub u: f32,
-    /// Barycentric (or user-defined) surface coordinates.
-    pub v: f32,
-    /// Primitive index within its geometry.
-    pub prim: u32,
-    /// Geometry index within the scene that holds it.
-    pub geom: u32,
-    /// Index of the instance the geometry was reached through, if any.
-    pub inst: Option<u32>,
-}
+use crate::geometry::SceneGeometry;
+pub use crate::geometry::{Aabb, Hit, Ray, Target};
 
 /// Why a ray query could not be answered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum QueryError {
-    /// A user-geometry callback panicked; the panic was caught before it reached Embree.
-    #[error("a user geometry callback panicked: {0}")]
+    /// A custom-primitive callback panicked; the panic was caught before it reached the
+    /// back-end's traversal.
+    #[error("a custom primitive's intersection panicked: {0}")]
     CallbackPanicked(String),
 }
 
-/// Closest-hit and any-hit queries over a built scene.
-pub trait Accel: Send + Sync {
-    /// The closest hit on the segment, if any.
-    ///
-    /// # Errors
-    /// [`QueryError::CallbackPanicked`] when a user-geometry callback panicked.
-    fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError>;
-
-    /// Whether anything lies on the segment.
-    ///
-    /// # Errors
-    /// [`QueryError::CallbackPanicked`] when a user-geometry callback panicked.
-    fn occluded(&self, ray: &Ray) -> Result<bool, QueryError>;
+/// A back-end could not build its structure.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{backend}: {message}")]
+pub struct BuildError {
+    /// Which back-end.
+    pub backend: AccelKind,
+    /// What went wrong.
+    pub message: String,
 }
 
-/// An axis-aligned box.
+/// What a custom primitive reports for a hit.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Aabb {
-    /// The corner with the smallest coordinates.
-    pub min: Vec3,
-    /// The corner with the largest coordinates.
-    pub max: Vec3,
+pub struct CustomHit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Geometric normal (need not be unit length).
+    pub ng: Vec3,
+}
+
+/// A set of primitives intersected by Rust code: bounds for the BVH, and the intersection
+/// the traversal calls for each primitive whose box the ray meets.
+pub trait CustomPrimitives: Send + Sync {
+    /// How many primitives there are.
+    fn count(&self) -> u32;
+
+    /// The bounding box of primitive `prim`.
+    fn bounds(&self, prim: u32) -> Aabb;
+
+    /// The closest intersection of primitive `prim` with the ray, strictly inside
+    /// `(ray.t_min, ray.t_max)`.
+    fn intersect(&self, prim: u32, ray: &Ray) -> Option<CustomHit>;
+
+    /// Whether primitive `prim` meets the ray segment. Defaults to
+    /// [`CustomPrimitives::intersect`].
+    fn occluded(&self, prim: u32, ray: &Ray) -> bool {
+        self.intersect(prim, ray).is_some()
+    }
+}
+
+/// The questions every back-end answers.
+pub trait Accel: Send + Sync {
+    /// The closest hit on the segment among surfaces and custom primitives.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a custom primitive's code panicked.
+    fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError>;
+
+    /// Whether any surface or custom primitive lies on the segment.
+    ///
+    /// # Errors
+    /// As [`Accel::intersect`].
+    fn occluded(&self, ray: &Ray) -> Result<bool, QueryError>;
+
+    /// The closest hit on the segment among the surfaces only (the chord queries inside a
+    /// medium, which must not see the medium itself).
+    ///
+    /// # Errors
+    /// As [`Accel::intersect`] (analytic surfaces run Rust code too).
+    fn intersect_surfaces(&self, ray: &Ray) -> Result<Option<Hit>, QueryError>;
+
+    /// Closest hits of a packet of rays (coherent camera rays); `out[i]` answers `rays[i]`.
+    /// Defaults to one [`Accel::intersect`] per ray.
+    ///
+    /// # Errors
+    /// As [`Accel::intersect`].
+    ///
+    /// # Panics
+    /// If `out` is shorter than `rays`.
+    fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+        for (ray, o) in rays.iter().zip(out.iter_mut()) {
+            *o = self.intersect(ray)?;
+        }
+        Ok(())
+    }
+}
+
+/// The back-ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum AccelKind {
+    /// Embree 4.
+    #[default]
+    Embree,
+}
+
+impl AccelKind {
+    /// Every back-end, in the order `bench` runs them.
+    pub const ALL: [AccelKind; 1] = [AccelKind::Embree];
+
+    /// The name used on the command line and in `[render] accel`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AccelKind::Embree => "embree",
+        }
+    }
+}
+
+impl fmt::Display for AccelKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for AccelKind {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        AccelKind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| {
+                let known: Vec<&str> = AccelKind::ALL.iter().map(|k| k.as_str()).collect();
+                format!("unknown accelerator {s:?} (known: {})", known.join(", "))
+            })
+    }
+}
+
+/// The flavour of BVH to build: what to trade between build time, memory and traversal speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum BvhFlavor {
+    /// Fastest build (Embree's low quality; obvhs's fastest preset).
+    Fast,
+    /// The default balance (Embree's medium quality).
+    #[default]
+    Balanced,
+    /// Least memory (Embree's compact scene flag).
+    Compact,
+}
+
+impl BvhFlavor {
+    /// Every flavour.
+    pub const ALL: [BvhFlavor; 3] = [BvhFlavor::Fast, BvhFlavor::Balanced, BvhFlavor::Compact];
+
+    /// The name used in scene files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BvhFlavor::Fast => "fast",
+            BvhFlavor::Balanced => "balanced",
+            BvhFlavor::Compact => "compact",
+        }
+    }
+}
+
+impl FromStr for BvhFlavor {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        BvhFlavor::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| format!("unknown bvh {s:?} (known: fast, balanced, compact)"))
+    }
+}
+
+/// How a back-end's build went.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BuildStats {
+    /// Wall-clock time of the build.
+    pub time: Duration,
+}
+
+/// A built back-end: the renderer's one handle on ray queries.
+pub enum Accelerator {
+    /// Embree 4.
+    Embree(embree::EmbreeAccel),
+}
+
+impl Accelerator {
+    /// Builds the `kind` back-end over the surfaces of `geometry` and the custom primitives
+    /// `custom` (the metamaterial volumes), if any, as a BVH of `flavor`.
+    ///
+    /// # Errors
+    /// [`BuildError`] when the back-end cannot start or rejects the geometry.
+    pub fn build(
+        kind: AccelKind,
+        geometry: &SceneGeometry,
+        custom: Option<Arc<dyn CustomPrimitives>>,
+        flavor: BvhFlavor,
+    ) -> Result<Accelerator, BuildError> {
+        match kind {
+            AccelKind::Embree => {
+                embree::EmbreeAccel::build(geometry, custom, flavor).map(Accelerator::Embree)
+            }
+        }
+    }
+
+    /// Which back-end this is.
+    pub fn kind(&self) -> AccelKind {
+        match self {
+            Accelerator::Embree(_) => AccelKind::Embree,
+        }
+    }
+
+    /// How the build went.
+    pub fn build_stats(&self) -> BuildStats {
+        match self {
+            Accelerator::Embree(a) => a.build_stats(),
+        }
+    }
+}
+
+impl Accel for Accelerator {
+    #[inline]
+    fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.intersect(ray),
+        }
+    }
+
+    #[inline]
+    fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.occluded(ray),
+        }
+    }
+
+    #[inline]
+    fn intersect_surfaces(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.intersect_surfaces(ray),
+        }
+    }
+
+    #[inline]
+    fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.intersect_packet(rays, out),
+        }
+    }
+}
+
+/// Prepares the calling thread for tracing rays: flush-to-zero and denormals-are-zero, as
+/// Embree recommends for every render thread (harmless for the other back-ends).
+pub fn prepare_thread() {
+    embree::set_flush_denormals();
 }
 
 /// Renders a caught panic payload as text.

@@ -4,8 +4,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::accel::embree::Device;
-use crate::render::integrator::IntegratorKind;
+use crate::accel::AccelKind;
+use crate::scene::{IntegratorKind, Purpose};
+use crate::world::World;
 
 /// A checked `render` command line.
 #[derive(Debug, Clone)]
@@ -22,6 +23,8 @@ pub struct RenderConfig {
     pub integrator: Option<IntegratorKind>,
     /// Overrides `render.max_depth`.
     pub max_depth: Option<u32>,
+    /// Overrides `render.accel`.
+    pub accel: Option<AccelKind>,
 }
 
 /// Loads, renders and writes the image, then prints a summary on stderr.
@@ -29,32 +32,38 @@ pub struct RenderConfig {
 /// # Errors
 /// Any load, render or write error, with its cause.
 pub fn render(cfg: &RenderConfig) -> Result<()> {
-    let device = Device::new().context("cannot start Embree")?;
-    let mut world = crate::scene::load(&cfg.scene, &device)?;
+    let mut scene = crate::scene::load(&cfg.scene, Purpose::Render)?;
+    let s = &mut scene.settings;
     if let Some(spp) = cfg.spp {
         anyhow::ensure!(spp > 0, "--spp must be positive");
-        world.settings.spp = spp;
+        s.spp = spp;
     }
     if let Some(k) = cfg.integrator {
-        world.settings.integrator = k;
+        s.integrator = k;
     }
     if let Some(d) = cfg.max_depth {
-        world.settings.max_depth = d;
+        s.max_depth = d;
     }
-    let threads = cfg.threads.unwrap_or(world.settings.threads);
-    let (film, stats) = crate::render::render(&world, threads)
+    if let Some(a) = cfg.accel {
+        s.accel = a;
+    }
+    let threads = cfg.threads.unwrap_or(s.threads);
+    let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
+    let (film, stats) = crate::integrator::render(&world, threads)
         .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;
+    let s = &world.scene.settings;
     let png = cfg.output.with_extension("png");
     film.write_exr(&cfg.output)?;
-    film.write_png(&png, world.settings.tonemap, world.settings.exposure)?;
+    film.write_png(&png, s.tonemap, s.exposure)?;
     let secs = stats.time.as_secs_f64().max(1e-9);
-    let s = &world.settings;
+    let g = &world.scene.geometry;
     eprintln!(
-        "{} triangles ({} unique), BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
+        "{} triangles ({} unique), {} BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
          max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}",
-        world.stats.triangles,
-        world.stats.unique_triangles,
-        world.stats.build_time.as_secs_f64(),
+        g.triangles(),
+        g.unique_triangles(),
+        world.accel.kind(),
+        world.accel.build_stats().time.as_secs_f64(),
         s.width,
         s.height,
         s.spp,

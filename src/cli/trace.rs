@@ -2,19 +2,18 @@
 //!
 //! Loads the scene as the renderer does (a `[camera]` is not needed) and follows the ray with
 //! `metarender_media::trace::trace_among`: through the media by their own algorithms, and
-//! against the scene's surfaces through Embree, on straight segments and on every chord inside a
+//! against the scene's surfaces through the back-end, on straight segments and on every chord inside a
 //! medium. Prints the JSON of DESIGN.md §5; a surface hit is a `hit` event naming its object.
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use glam::DVec3;
 use metarender_media::trace::{Surfaces, trace_among};
 
-use crate::accel::Ray;
-use crate::accel::embree::Device;
-use crate::scene::{Purpose, World};
-use crate::volume::SURFACES;
+use crate::accel::{Accel, AccelKind, Ray, Target};
+use crate::scene::Purpose;
+use crate::world::World;
 
 /// A checked `trace` command line.
 #[derive(Debug, Clone)]
@@ -25,6 +24,8 @@ pub struct TraceConfig {
     pub origin: DVec3,
     /// Its direction (normalized by the tracer).
     pub direction: DVec3,
+    /// Overrides `render.accel`.
+    pub accel: Option<AccelKind>,
 }
 
 /// Traces the ray and prints the JSON of DESIGN.md §5 on stdout.
@@ -32,15 +33,18 @@ pub struct TraceConfig {
 /// # Errors
 /// A scene error (located in the file), or a medium that fails on this ray (naming the point).
 pub fn trace(cfg: &TraceConfig) -> Result<()> {
-    let device = Device::new()?;
-    let world = crate::scene::load_for(&cfg.scene, &device, Purpose::Trace)?;
+    let mut scene = crate::scene::load(&cfg.scene, Purpose::Trace)?;
+    if let Some(a) = cfg.accel {
+        scene.settings.accel = a;
+    }
+    let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let mut surfaces = SceneSurfaces { world: &world };
-    let result = trace_among(&world.media, &mut surfaces, cfg.origin, cfg.direction)?;
+    let result = trace_among(&world.scene.media, &mut surfaces, cfg.origin, cfg.direction)?;
     println!("{}", serde_json::to_string(&result)?);
     Ok(())
 }
 
-/// The scene's surfaces, queried through Embree (media excluded by mask).
+/// The scene's surfaces, queried through the back-end (media excluded).
 struct SceneSurfaces<'a> {
     world: &'a World,
 }
@@ -50,8 +54,11 @@ impl Surfaces for SceneSurfaces<'_> {
         let ray = Ray::new(o.as_vec3(), d.as_vec3()).segment(t_min as f32, t_max as f32);
         // Surfaces run no Rust callbacks that could panic but analytic spheres; a failed
         // query counts as no hit.
-        let hit = self.world.accel.intersect_masked(&ray, SURFACES).ok()??;
-        let name = &self.world.names[hit.inst.unwrap_or(hit.geom) as usize];
+        let hit = self.world.accel.intersect_surfaces(&ray).ok()??;
+        let Target::Surface(i) = hit.target else {
+            return None;
+        };
+        let name = &self.world.scene.geometry.surfaces[i as usize].name;
         Some((f64::from(hit.t), name.clone()))
     }
 }

@@ -2,13 +2,18 @@
 
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+
+use crate::scene::Purpose;
+use crate::world::World;
 
 /// A checked `validate` command line.
 #[derive(Debug, Clone)]
 pub struct ValidateConfig {
     /// The scene file.
     pub scene: PathBuf,
+    /// Overrides `render.accel`: the back-end that must accept the scene.
+    pub accel: Option<crate::accel::AccelKind>,
 }
 
 /// The scene has a problem: `validate` found it (STYLE §4: exit status 1, not 2).
@@ -19,20 +24,24 @@ pub struct ValidateConfig {
 pub struct Invalid(#[from] pub crate::scene::file::SceneError);
 
 /// Loads the scene and everything it refers to (meshes, images; media are checked with the
-/// media crate), reporting the first problem.
+/// media crate), and builds the back-end over it, reporting the first problem.
 ///
 /// # Errors
-/// [`Invalid`] for the first problem found, located in its file; other errors (Embree
-/// cannot start) as they come.
+/// [`Invalid`] for the first problem found, located in its file; other errors (the back-end
+/// cannot start or rejects the geometry) as they come.
 pub fn validate(cfg: &ValidateConfig) -> Result<()> {
-    let device = crate::accel::embree::Device::new()?;
-    let world = crate::scene::load(&cfg.scene, &device).map_err(Invalid)?;
+    let mut scene = crate::scene::load(&cfg.scene, Purpose::Render).map_err(Invalid)?;
+    if let Some(a) = cfg.accel {
+        scene.settings.accel = a;
+    }
+    let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
+    let s = &world.scene;
     eprintln!(
         "{}: ok ({} triangles, {} lights, {} materials)",
         cfg.scene.display(),
-        world.stats.triangles,
-        world.lights.len(),
-        world.materials.len().saturating_sub(2)
+        s.geometry.triangles(),
+        s.lights.len(),
+        s.material_names.len()
     );
     Ok(())
 }

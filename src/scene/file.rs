@@ -69,6 +69,10 @@ pub struct RenderSection {
     pub tonemap: Spanned<String>,
     /// PNG exposure in stops.
     pub exposure: f32,
+    /// The ray-tracing back-end: `embree` (default) or `obvhs`.
+    pub accel: Spanned<String>,
+    /// The BVH flavour: `fast`, `balanced` (default) or `compact`.
+    pub bvh: Spanned<String>,
 }
 
 impl Default for RenderSection {
@@ -84,6 +88,8 @@ impl Default for RenderSection {
             aovs: Vec::new(),
             tonemap: Spanned::new(0..0, "clamp".into()),
             exposure: 0.0,
+            accel: Spanned::new(0..0, "embree".into()),
+            bvh: Spanned::new(0..0, "balanced".into()),
         }
     }
 }

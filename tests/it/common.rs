@@ -79,3 +79,10 @@ impl Rng {
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+/// Loads a scene for rendering and builds its default back-end, panicking with the message.
+pub fn world(path: &Path) -> metarender::world::World {
+    let scene = metarender::scene::load(path, metarender::scene::Purpose::Render)
+        .unwrap_or_else(|e| panic!("{e}"));
+    metarender::world::World::build(scene).unwrap_or_else(|e| panic!("{e}"))
+}

@@ -3,9 +3,13 @@
 use std::sync::Arc;
 
 use glam::{Affine3A, DVec3, Vec3};
-use metarender::accel::embree::{BuildQuality, Device, SceneBuilder, UserGeometry, UserHit};
-use metarender::accel::{Aabb, Accel, QueryError, Ray};
-use metarender::geometry::{Spheres, TriangleMesh};
+use metarender::accel::embree::{BuildQuality, Device, SceneBuilder, SceneFlags};
+use metarender::accel::{
+    Aabb, Accel, AccelKind, Accelerator, BvhFlavor, CustomHit, CustomPrimitives, QueryError, Ray,
+    Target,
+};
+use metarender::geometry::shape::intersect_sphere;
+use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface, TriangleMesh};
 
 use crate::common::{Rng, repo};
 
@@ -23,7 +27,15 @@ fn device_is_embree_4() {
 #[test]
 fn triangle_hit_where_expected() {
     let device = Device::new().unwrap();
-    let mut b = SceneBuilder::new(&device, BuildQuality::High, true).unwrap();
+    let mut b = SceneBuilder::new(
+        &device,
+        BuildQuality::High,
+        SceneFlags {
+            robust: true,
+            ..SceneFlags::default()
+        },
+    )
+    .unwrap();
     let id = b.add_triangles(triangle(), u32::MAX).unwrap();
     let scene = b.commit().unwrap();
     let hit = scene
@@ -56,7 +68,7 @@ fn triangle_hit_where_expected() {
 #[test]
 fn masks_select_geometry() {
     let device = Device::new().unwrap();
-    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
+    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, SceneFlags::default()).unwrap();
     b.add_triangles(triangle(), 0b10).unwrap();
     let scene = b.commit().unwrap();
     let ray = Ray::new(Vec3::new(0.25, 0.25, 1.0), -Vec3::Z);
@@ -64,17 +76,35 @@ fn masks_select_geometry() {
     assert!(scene.intersect_masked(&ray, 0b01).unwrap().is_none());
 }
 
+/// Analytic spheres as custom primitives.
+struct Spheres(Vec<(Vec3, f32)>);
+
+impl CustomPrimitives for Spheres {
+    fn count(&self) -> u32 {
+        self.0.len() as u32
+    }
+    fn bounds(&self, prim: u32) -> Aabb {
+        let (c, r) = self.0[prim as usize];
+        Aabb {
+            min: c - Vec3::splat(r),
+            max: c + Vec3::splat(r),
+        }
+    }
+    fn intersect(&self, prim: u32, ray: &Ray) -> Option<CustomHit> {
+        let (c, r) = self.0[prim as usize];
+        intersect_sphere(c, r, ray).map(|(t, ng)| CustomHit { t, ng })
+    }
+}
+
 #[test]
 fn user_sphere_hit_where_expected() {
     let device = Device::new().unwrap();
-    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-    let spheres = Spheres {
-        spheres: vec![
-            (Vec3::new(0.0, 0.0, -5.0), 1.0),
-            (Vec3::new(3.0, 0.0, -5.0), 0.5),
-        ],
-    };
-    let id = b.add_user(Box::new(spheres), u32::MAX).unwrap();
+    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, SceneFlags::default()).unwrap();
+    let spheres = Spheres(vec![
+        (Vec3::new(0.0, 0.0, -5.0), 1.0),
+        (Vec3::new(3.0, 0.0, -5.0), 0.5),
+    ]);
+    let id = b.add_user(Arc::new(spheres), u32::MAX).unwrap();
     let scene = b.commit().unwrap();
     let hit = scene
         .intersect(&Ray::new(Vec3::ZERO, -Vec3::Z))
@@ -107,10 +137,11 @@ fn user_sphere_hit_where_expected() {
 #[test]
 fn instances_are_placed_and_reported() {
     let device = Device::new().unwrap();
-    let mut child = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
+    let mut child =
+        SceneBuilder::new(&device, BuildQuality::Medium, SceneFlags::default()).unwrap();
     child.add_triangles(triangle(), u32::MAX).unwrap();
     let child = child.commit().unwrap();
-    let mut top = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
+    let mut top = SceneBuilder::new(&device, BuildQuality::Medium, SceneFlags::default()).unwrap();
     let a = top
         .add_instance(
             &child,
@@ -141,7 +172,7 @@ struct Panicky {
     in_bounds: bool,
 }
 
-impl UserGeometry for Panicky {
+impl CustomPrimitives for Panicky {
     fn count(&self) -> u32 {
         1
     }
@@ -152,7 +183,7 @@ impl UserGeometry for Panicky {
             max: Vec3::splat(1.0),
         }
     }
-    fn intersect(&self, _: u32, _: &Ray) -> Option<UserHit> {
+    fn intersect(&self, _: u32, _: &Ray) -> Option<CustomHit> {
         panic!("intersect exploded")
     }
 }
@@ -160,8 +191,8 @@ impl UserGeometry for Panicky {
 #[test]
 fn callback_panics_become_errors() {
     let device = Device::new().unwrap();
-    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-    b.add_user(Box::new(Panicky { in_bounds: false }), u32::MAX)
+    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, SceneFlags::default()).unwrap();
+    b.add_user(Arc::new(Panicky { in_bounds: false }), u32::MAX)
         .unwrap();
     let scene = b.commit().unwrap();
     let ray = Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
@@ -179,7 +210,7 @@ fn callback_panics_become_errors() {
         scene.intersect(&ray),
         Err(QueryError::CallbackPanicked(_))
     ));
-    let mut ok = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
+    let mut ok = SceneBuilder::new(&device, BuildQuality::Medium, SceneFlags::default()).unwrap();
     ok.add_triangles(triangle(), u32::MAX).unwrap();
     let ok = ok.commit().unwrap();
     assert!(
@@ -188,8 +219,8 @@ fn callback_panics_become_errors() {
             .is_some()
     );
 
-    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-    b.add_user(Box::new(Panicky { in_bounds: true }), u32::MAX)
+    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, SceneFlags::default()).unwrap();
+    b.add_user(Arc::new(Panicky { in_bounds: true }), u32::MAX)
         .unwrap();
     let err = b.commit().err().expect("bounds panic must fail the commit");
     assert!(err.to_string().contains("bounds exploded"), "{err}");
@@ -225,15 +256,37 @@ fn brute_force(mesh: &TriangleMesh, o: DVec3, d: DVec3) -> Option<(f64, u32)> {
     best
 }
 
+/// The Killeroo as the one surface of a scene.
+fn killeroo() -> SceneGeometry {
+    let obj = metarender::scene::obj::load(&repo().join("scenes/killeroo.obj")).unwrap();
+    SceneGeometry {
+        meshes: vec![Arc::new(Mesh {
+            triangles: Arc::new(obj.mesh),
+            normals: Vec::new(),
+            material_ids: Vec::new(),
+        })],
+        surfaces: vec![Surface {
+            shape: Shape::mesh(0, Affine3A::IDENTITY),
+            material: None,
+            light: None,
+            name: "killeroo".into(),
+        }],
+    }
+}
+
 #[test]
 fn closest_hits_match_brute_force_on_the_killeroo() {
-    let obj = metarender::scene::obj::load(&repo().join("scenes/killeroo.obj")).unwrap();
-    let mesh = Arc::new(obj.mesh);
-    let device = Device::new().unwrap();
-    let mut b = SceneBuilder::new(&device, BuildQuality::High, true).unwrap();
-    b.add_triangles(mesh.clone(), u32::MAX).unwrap();
-    let scene = b.commit().unwrap();
-    let bounds = scene.bounds();
+    for kind in AccelKind::ALL {
+        closest_hits_match_brute_force(kind);
+    }
+}
+
+/// 10,000 random rays into the Killeroo through back-end `kind`, against double precision.
+fn closest_hits_match_brute_force(kind: AccelKind) {
+    let geometry = killeroo();
+    let mesh = geometry.meshes[0].triangles.clone();
+    let scene = Accelerator::build(kind, &geometry, None, BvhFlavor::Balanced).unwrap();
+    let bounds = geometry.surfaces[0].shape.bounds(&geometry.meshes);
     let (lo, hi) = (bounds.min.as_dvec3(), bounds.max.as_dvec3());
     let (centre, radius) = ((lo + hi) / 2.0, (hi - lo).length());
 
@@ -257,14 +310,19 @@ fn closest_hits_match_brute_force_on_the_killeroo() {
             (None, None) => {}
             (Some(g), Some((t, prim))) => {
                 hits += 1;
+                assert_eq!(g.target, Target::Surface(0), "{kind}");
                 let rel = (f64::from(g.t) - t).abs() / t;
-                assert!(rel < 1e-4, "ray {rays}: t {} vs {t} (rel {rel:e})", g.t);
+                assert!(
+                    rel < 1e-4,
+                    "{kind} ray {rays}: t {} vs {t} (rel {rel:e})",
+                    g.t
+                );
                 if g.prim != prim {
                     // Only a tie (a shared edge or vertex) may pick another triangle.
                     let other = brute_force_single(&mesh, o, d, g.prim);
                     assert!(
                         other.is_some_and(|t2| (t2 - t).abs() / t < 1e-4),
-                        "ray {rays}: primitive {} vs {prim}",
+                        "{kind} ray {rays}: primitive {} vs {prim}",
                         g.prim
                     );
                     ambiguous += 1;
@@ -275,16 +333,19 @@ fn closest_hits_match_brute_force_on_the_killeroo() {
                 // if the brute-force hit lies within float precision of a triangle edge.
                 let near_edge = w.map(|(_, p)| grazes_edge(&mesh, o, d, p)).unwrap_or(true)
                     && g.map(|h| grazes_edge(&mesh, o, d, h.prim)).unwrap_or(true);
-                assert!(near_edge, "ray {rays}: embree {g:?} vs brute force {w:?}");
+                assert!(near_edge, "{kind} ray {rays}: {g:?} vs brute force {w:?}");
                 ambiguous += 1;
             }
         }
     }
     assert!(
         hits > 3_000,
-        "only {hits} of {rays} rays hit: the test would prove little"
+        "{kind}: only {hits} of {rays} rays hit: the test would prove little"
     );
-    assert!(ambiguous < 20, "{ambiguous} edge cases out of {rays}");
+    assert!(
+        ambiguous < 20,
+        "{kind}: {ambiguous} edge cases out of {rays}"
+    );
 }
 
 /// The intersection distance with triangle `t` alone, with a small tolerance on the edges.

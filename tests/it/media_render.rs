@@ -5,7 +5,6 @@
 //! so both images see the same samples and agree far below their Monte Carlo noise; a medium
 //! that bends light changes the image by far more than that noise.
 
-use metarender::accel::embree::Device;
 use metarender::render::film::Film;
 
 use crate::common::Dir;
@@ -82,9 +81,8 @@ fn cloak(extra_keys: &str) -> String {
 fn render(text: &str) -> Film {
     let dir = Dir::new();
     let path = dir.write("s.toml", text);
-    let device = Device::new().expect("embree");
-    let world = metarender::scene::load(&path, &device).unwrap_or_else(|e| panic!("{e}"));
-    metarender::render::render(&world, 2).expect("render").0
+    let world = crate::common::world(&path);
+    metarender::integrator::render(&world, 2).expect("render").0
 }
 
 /// Mean absolute difference between two images, relative to the first one's mean.

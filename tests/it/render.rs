@@ -6,19 +6,17 @@
 
 use std::path::Path;
 
-use metarender::accel::embree::Device;
 use metarender::render::film::Film;
-use metarender::scene::World;
+use metarender::world::World;
 
 use crate::common::Dir;
 
 fn load(path: &Path) -> World {
-    let device = Device::new().expect("embree");
-    metarender::scene::load(path, &device).unwrap_or_else(|e| panic!("{e}"))
+    crate::common::world(path)
 }
 
 fn render(world: &World, threads: usize) -> Film {
-    metarender::render::render(world, threads)
+    metarender::integrator::render(world, threads)
         .expect("render")
         .0
 }
@@ -136,7 +134,7 @@ fn glass_furnace_conserves_energy() {
     let dir = Dir::new();
     let path = furnace_scene(&dir, "path", "type = \"dielectric\"\neta = 1.5");
     let mut world = load(&path);
-    world.settings.spp = 64;
+    world.scene.settings.spp = 64;
     let film = render(&world, 2);
     let (inside, _) = split(&film);
     let (mean, se) = mean_se(&inside);
@@ -254,9 +252,9 @@ fn direct_and_path_agree_without_indirect_light() {
 #[test]
 fn same_seed_gives_bit_identical_images_at_one_and_two_threads() {
     let mut world = load(&crate::common::repo().join("scenes/killeroo.toml"));
-    world.settings.width = 40;
-    world.settings.height = 40;
-    world.settings.spp = 4;
+    world.scene.settings.width = 40;
+    world.scene.settings.height = 40;
+    world.scene.settings.spp = 4;
     let a = render(&world, 1);
     let b = render(&world, 2);
     assert!(
@@ -268,7 +266,7 @@ fn same_seed_gives_bit_identical_images_at_one_and_two_threads() {
     );
     assert!(a.pixels.iter().any(|p| p.x > 0.0));
     // And another seed gives another image.
-    world.settings.seed += 1;
+    world.scene.settings.seed += 1;
     assert_ne!(render(&world, 2).pixels, a.pixels);
 }
 

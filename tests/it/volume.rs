@@ -1,13 +1,12 @@
-//! Metamaterial volumes inside an Embree scene: entry through user geometry, transport with
-//! chord queries against the scene's surfaces.
+//! Metamaterial volumes as a back-end's custom primitives: entry through the back-end,
+//! transport with chord queries against the scene's surfaces.
 
 use std::sync::Arc;
 
-use glam::{DVec3, Vec3};
-use metarender::accel::embree::{BuildQuality, Device, Scene, SceneBuilder};
-use metarender::accel::{Accel, Ray};
-use metarender::geometry::TriangleMesh;
-use metarender::volume::{MEDIUM_MASK, SURFACES, Stop, Volumes, transport};
+use glam::{Affine3A, DVec3, Vec3};
+use metarender::accel::{Accel, AccelKind, Accelerator, BvhFlavor, Ray, Target};
+use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface, TriangleMesh};
+use metarender::media_bridge::{Stop, Volumes, transport};
 use metarender_media::medium::{Medium, Status};
 use metarender_media::spec::MediumSpec;
 
@@ -29,27 +28,49 @@ fn square_x(x: f32, half: f32) -> Arc<TriangleMesh> {
     Arc::new(TriangleMesh::new(&v, vec![[0, 1, 2], [0, 2, 3]]).unwrap())
 }
 
-fn scene(media: Vec<Medium>, surfaces: &[Arc<TriangleMesh>]) -> (Scene, Arc<[Medium]>, u32) {
-    let device = Device::new().unwrap();
-    let mut b = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
-    for s in surfaces {
-        b.add_triangles(s.clone(), SURFACES).unwrap();
-    }
+/// The back-end `kind` over `surfaces` (each a mesh placed once) with `media` as its custom
+/// primitives.
+fn scene_with(
+    kind: AccelKind,
+    media: Vec<Medium>,
+    surfaces: &[Arc<TriangleMesh>],
+) -> (Accelerator, Arc<[Medium]>) {
+    let geometry = SceneGeometry {
+        meshes: surfaces
+            .iter()
+            .map(|m| {
+                Arc::new(Mesh {
+                    triangles: m.clone(),
+                    normals: Vec::new(),
+                    material_ids: Vec::new(),
+                })
+            })
+            .collect(),
+        surfaces: (0..surfaces.len())
+            .map(|i| Surface {
+                shape: Shape::mesh(i, Affine3A::IDENTITY),
+                material: None,
+                light: None,
+                name: format!("square {i}"),
+            })
+            .collect(),
+    };
     let media: Arc<[Medium]> = media.into();
-    let id = b
-        .add_user(
-            Box::new(Volumes {
-                media: media.clone(),
-            }),
-            MEDIUM_MASK,
-        )
-        .unwrap();
-    (b.commit().unwrap(), media, id)
+    let volumes = Arc::new(Volumes {
+        media: media.clone(),
+    });
+    let accel = Accelerator::build(kind, &geometry, Some(volumes), BvhFlavor::Balanced).unwrap();
+    (accel, media)
+}
+
+/// [`scene_with`] on the default back-end.
+fn scene(media: Vec<Medium>, surfaces: &[Arc<TriangleMesh>]) -> (Accelerator, Arc<[Medium]>) {
+    scene_with(AccelKind::default(), media, surfaces)
 }
 
 #[test]
 fn luneburg_entry_comes_from_embree_and_focuses_on_the_pole() {
-    let (scene, media, id) = scene(
+    let (scene, media) = scene(
         vec![medium(r#"{"medium": "luneburg", "radius": 1.0}"#)],
         &[],
     );
@@ -59,7 +80,7 @@ fn luneburg_entry_comes_from_embree_and_focuses_on_the_pole() {
             .intersect(&ray)
             .unwrap()
             .expect("the ray meets the lens");
-        assert_eq!(hit.geom, id);
+        assert_eq!(hit.target, Target::Custom);
         let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
         let entry = ray.at(hit.t).as_dvec3();
         assert!((entry - x0).length() < 1e-5, "entry {entry} vs {x0}");
@@ -84,7 +105,7 @@ fn luneburg_entry_comes_from_embree_and_focuses_on_the_pole() {
 #[test]
 fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
     // A screen at x = 0.5 inside a Luneburg lens of radius 1: the bent ray hits it.
-    let (scene, media, _) = scene(
+    let (scene, media) = scene(
         vec![medium(r#"{"medium": "luneburg", "radius": 1.0}"#)],
         &[square_x(0.5, 0.4)],
     );
@@ -92,7 +113,7 @@ fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
     let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
     let (t, surface) = transport(&scene, &media[0], (x0, DVec3::X), None).unwrap();
     assert_eq!(t.status, Status::Hit);
-    let Some(Stop::Surface(_, hit)) = surface else {
+    let Some(Stop::Surface(_, hit, 0)) = surface else {
         panic!("the screen's hit, not {surface:?}")
     };
     assert!((t.position.x - 0.5).abs() < 1e-5, "hit at {}", t.position);
@@ -114,10 +135,14 @@ fn pendry_cloak_hides_what_is_inside_and_shows_what_is_behind() {
         // A square hidden in the cavity, and a wall behind the cloak.
         let hidden = square_x(0.0, 0.3);
         let wall = square_x(5.0, 10.0);
-        let (scene, media, id) = scene(vec![cloak], &[hidden, wall]);
+        let (scene, media) = scene(vec![cloak], &[hidden, wall]);
         let ray = Ray::new(Vec3::new(-3.0, 0.2, 0.1), Vec3::X);
         let hit = scene.intersect(&ray).unwrap().unwrap();
-        assert_eq!(hit.geom, id, "{method}: the cloak is met first");
+        assert_eq!(
+            hit.target,
+            Target::Custom,
+            "{method}: the cloak is met first"
+        );
         let entry = DVec3::new(-(1.0f64 - 0.05).sqrt(), 0.2, 0.1);
         let (t, surface) = transport(&scene, &media[0], (entry, DVec3::X), None).unwrap();
         assert_eq!(
@@ -129,7 +154,7 @@ fn pendry_cloak_hides_what_is_inside_and_shows_what_is_behind() {
         // Leaving on the incident line, the ray meets the wall where it would without the cloak.
         let out =
             Ray::new(t.position.as_vec3(), t.direction.as_vec3()).segment(1e-4, f32::INFINITY);
-        let wall_hit = scene.intersect_masked(&out, SURFACES).unwrap().unwrap();
+        let wall_hit = scene.intersect_surfaces(&out).unwrap().unwrap();
         let p = out.at(wall_hit.t);
         assert!(
             (p - Vec3::new(5.0, 0.2, 0.1)).length() < 1e-5,
@@ -145,7 +170,7 @@ fn a_ray_leaving_a_surface_inside_the_cloak_follows_the_cloaks_path_out() {
     // tangent DΦ e_x = α e_x + x′ ∂α/∂x = (1.14, 0.48, 0) (α = R1/r′ + ½ = 1.5, ∂α/∂x = 1.2).
     // Started there, it must leave where the whole ray leaves: (√0.84, 0.4, 0), going +x.
     for method in ["transformed-sdf", "geodesic"] {
-        let (scene, media, _) = scene(
+        let (scene, media) = scene(
             vec![medium(&format!(
                 r#"{{"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "{method}"}}"#
             ))],
@@ -153,7 +178,7 @@ fn a_ray_leaving_a_surface_inside_the_cloak_follows_the_cloaks_path_out() {
         );
         let start = DVec3::new(-0.45, 0.6, 0.0);
         assert!(media[0].contains(start));
-        let (t, _) = metarender::volume::transport_from(
+        let (t, _) = metarender::media_bridge::transport_from(
             &scene,
             &media[0],
             (start, DVec3::new(1.14, 0.48, 0.0)),

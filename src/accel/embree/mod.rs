@@ -4,20 +4,23 @@
 //!   Embree's own message.
 //! - [`SceneBuilder`] adds triangle meshes (shared vertex and index buffers), instances of other
 //!   committed scenes, and user geometry whose bounds/intersect/occluded callbacks are a Rust
-//!   [`UserGeometry`] trait object; [`SceneBuilder::commit`] returns an immutable [`Scene`].
-//! - [`Scene`] answers single-ray closest-hit and occlusion queries; it implements
-//!   [`crate::accel::Accel`].
+//!   [`crate::accel::CustomPrimitives`] trait object; [`SceneBuilder::commit`] returns an
+//!   immutable [`Scene`].
+//! - [`Scene`] answers closest-hit and occlusion queries in Embree's terms ([`RawHit`]: geometry
+//!   and instance ids), single rays and 8-wide packets.
+//! - [`EmbreeAccel`] builds a scene description's geometry into such scenes and implements
+//!   [`crate::accel::Accel`]: the Embree back-end.
 //!
 //! Panics inside user callbacks are caught in the trampolines (a panic must never unwind through
 //! Embree) and come back as [`QueryError::CallbackPanicked`] or [`EmbreeError::CallbackPanicked`].
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use metarender::accel::{Accel, Ray, embree::{Device, SceneBuilder, BuildQuality}};
+//! use metarender::accel::{Ray, embree::{Device, SceneBuilder, SceneFlags, BuildQuality}};
 //! use metarender::geometry::TriangleMesh;
 //! use glam::Vec3;
 //! let device = Device::new().unwrap();
-//! let mut builder = SceneBuilder::new(&device, BuildQuality::Medium, false).unwrap();
+//! let mut builder = SceneBuilder::new(&device, BuildQuality::Medium, SceneFlags::default()).unwrap();
 //! let mesh = TriangleMesh::new(&[Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
 //! builder.add_triangles(Arc::new(mesh), u32::MAX).unwrap();
 //! let scene = builder.commit().unwrap();
@@ -25,13 +28,14 @@
 //! assert!((hit.unwrap().t - 1.0).abs() < 1e-6);
 //! ```
 
+mod accel;
 mod device;
 mod scene;
 mod user;
 
+pub use accel::EmbreeAccel;
 pub use device::{Device, EmbreeError};
-pub use scene::{BuildQuality, Scene, SceneBuilder};
-pub use user::{UserGeometry, UserHit};
+pub use scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
 
 /// Sets flush-to-zero and denormals-are-zero on the calling thread, as Embree recommends for
 /// every thread that traces rays.

@@ -7,11 +7,29 @@ use glam::{Affine3A, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::user::{
-    QueryCtx, UserGeometry, UserSlot, bounds_trampoline, intersect_trampoline, occluded_trampoline,
-    user_ptr,
+    QueryCtx, UserSlot, bounds_trampoline, intersect_trampoline, occluded_trampoline, user_ptr,
 };
-use crate::accel::{Accel, Hit, QueryError, Ray};
+use crate::accel::{CustomPrimitives, QueryError, Ray};
 use crate::geometry::TriangleMesh;
+
+/// A hit as Embree reports it: geometry and instance ids of this scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RawHit {
+    /// Ray parameter of the hit.
+    pub t: f32,
+    /// Unnormalized geometric normal, in world space.
+    pub ng: Vec3,
+    /// Barycentric surface coordinates (0 for user geometry).
+    pub u: f32,
+    /// Barycentric surface coordinates (0 for user geometry).
+    pub v: f32,
+    /// Primitive index within its geometry.
+    pub prim: u32,
+    /// Geometry id within the scene that holds it.
+    pub geom: u32,
+    /// Geometry id of the instance the geometry was reached through, if any.
+    pub inst: Option<u32>,
+}
 
 /// Embree's BVH build quality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -33,6 +51,15 @@ impl BuildQuality {
             BuildQuality::High => sys::RTCBuildQuality::RTC_BUILD_QUALITY_HIGH,
         }
     }
+}
+
+/// Embree scene flags.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SceneFlags {
+    /// Robust (watertight, slower) traversal.
+    pub robust: bool,
+    /// Compact BVH nodes: about half the memory, slightly slower traversal.
+    pub compact: bool,
 }
 
 /// What a scene keeps alive for Embree: the buffers and user data it reads, and the scenes its
@@ -90,23 +117,26 @@ impl Drop for SceneInner {
 }
 
 impl SceneBuilder {
-    /// Starts a scene. `robust` selects Embree's robust (watertight, slower) traversal.
+    /// Starts a scene with the given build quality and flags.
     ///
     /// # Errors
     /// [`EmbreeError::Api`] when Embree rejects the scene.
     pub fn new(
         device: &Device,
         quality: BuildQuality,
-        robust: bool,
+        flags: SceneFlags,
     ) -> Result<SceneBuilder, EmbreeError> {
         // SAFETY: the device is live.
         let raw = unsafe { sys::rtcNewScene(device.raw()) };
         device.check()?;
-        let flags = if robust {
-            sys::RTCSceneFlags::RTC_SCENE_FLAG_ROBUST
-        } else {
-            sys::RTCSceneFlags::RTC_SCENE_FLAG_NONE
-        };
+        let mut bits = sys::RTCSceneFlags::RTC_SCENE_FLAG_NONE.0;
+        if flags.robust {
+            bits |= sys::RTCSceneFlags::RTC_SCENE_FLAG_ROBUST.0;
+        }
+        if flags.compact {
+            bits |= sys::RTCSceneFlags::RTC_SCENE_FLAG_COMPACT.0;
+        }
+        let flags = sys::RTCSceneFlags(bits);
         // SAFETY: `raw` is a live scene of this device.
         unsafe {
             sys::rtcSetSceneFlags(raw, flags);
@@ -236,7 +266,7 @@ impl SceneBuilder {
     /// [`EmbreeError::Api`] when Embree rejects the geometry.
     pub fn add_user(
         &mut self,
-        geometry: Box<dyn UserGeometry>,
+        geometry: Arc<dyn CustomPrimitives>,
         mask: u32,
     ) -> Result<u32, EmbreeError> {
         let count = geometry.count();
@@ -345,12 +375,30 @@ impl Scene {
         }
     }
 
+    /// The closest hit on the segment among all geometry.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Result<Option<RawHit>, QueryError> {
+        self.intersect_masked(ray, u32::MAX)
+    }
+
+    /// Whether any geometry lies on the segment.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
+        self.occluded_masked(ray, u32::MAX)
+    }
+
     /// The closest hit on the segment among geometry whose mask shares a bit with `mask`.
     ///
     /// # Errors
     /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
     #[inline]
-    pub fn intersect_masked(&self, ray: &Ray, mask: u32) -> Result<Option<Hit>, QueryError> {
+    pub fn intersect_masked(&self, ray: &Ray, mask: u32) -> Result<Option<RawHit>, QueryError> {
         let mut ctx = QueryCtx::new();
         let mut args = intersect_args(&mut ctx);
         let mut rh = sys::RTCRayHit {
@@ -369,7 +417,7 @@ impl Scene {
             return Ok(None);
         }
         let inst = rh.hit.instID[0];
-        Ok(Some(Hit {
+        Ok(Some(RawHit {
             t: rh.ray.tfar,
             ng: Vec3::new(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z),
             u: rh.hit.u,
@@ -405,7 +453,7 @@ impl Scene {
     ///
     /// # Panics
     /// If `rays` holds more than 8 rays or `out` fewer than `rays`.
-    pub fn intersect8(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+    pub fn intersect8(&self, rays: &[Ray], out: &mut [Option<RawHit>]) -> Result<(), QueryError> {
         assert!(
             rays.len() <= 8 && out.len() >= rays.len(),
             "at most 8 rays, and room for them"
@@ -433,7 +481,7 @@ impl Scene {
         let h = &rh.hit;
         for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
             let inst = h.instID[0][i];
-            *o = (h.geomID[i] != sys::RTC_INVALID_ID).then(|| Hit {
+            *o = (h.geomID[i] != sys::RTC_INVALID_ID).then(|| RawHit {
                 t: rh.ray.tfar[i],
                 ng: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]),
                 u: h.u[i],
@@ -447,7 +495,7 @@ impl Scene {
     }
 
     /// Closest hits of `rays` through raw `rtcIntersect1` calls with no wrapper in between: the
-    /// baseline the benchmark compares [`Accel::intersect`] against. Returns how many hit.
+    /// baseline the benchmark compares the wrapper against. Returns how many hit.
     #[doc(hidden)]
     pub fn raw_intersect_count(&self, rays: &[Ray]) -> usize {
         let mut hits = 0;
@@ -464,17 +512,5 @@ impl Scene {
             hits += usize::from(rh.hit.geomID != sys::RTC_INVALID_ID);
         }
         hits
-    }
-}
-
-impl Accel for Scene {
-    #[inline]
-    fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
-        self.intersect_masked(ray, u32::MAX)
-    }
-
-    #[inline]
-    fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
-        self.occluded_masked(ray, u32::MAX)
     }
 }

@@ -1,4 +1,5 @@
-//! User geometry: Embree callbacks that dispatch into Rust, with panics caught.
+//! User geometry: Embree callbacks that dispatch into Rust ([`CustomPrimitives`]), with panics
+//! caught.
 //!
 //! Follows Embree's `user_geometry` tutorial: each geometry gets bounds, intersect and occluded
 //! functions set on the geometry; `geometryUserPtr` points at a [`UserSlot`] that the scene owns
@@ -8,48 +9,17 @@
 
 use std::ffi::c_void;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use embree4_sys as sys;
 use glam::Vec3;
 
-use crate::accel::{Aabb, Ray, panic_message};
-
-/// A user-defined primitive set, intersected by Rust code that Embree calls back.
-pub trait UserGeometry: Send + Sync {
-    /// How many primitives the geometry has.
-    fn count(&self) -> u32;
-
-    /// The bounding box of primitive `prim`.
-    fn bounds(&self, prim: u32) -> Aabb;
-
-    /// The closest intersection of primitive `prim` with the ray, strictly inside
-    /// `(ray.t_min, ray.t_max)`: its parameter `t`, geometric normal and surface coordinates.
-    fn intersect(&self, prim: u32, ray: &Ray) -> Option<UserHit>;
-
-    /// Whether primitive `prim` meets the ray segment. Defaults to [`UserGeometry::intersect`].
-    fn occluded(&self, prim: u32, ray: &Ray) -> bool {
-        self.intersect(prim, ray).is_some()
-    }
-}
-
-/// What a user geometry reports for a hit.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct UserHit {
-    /// Ray parameter.
-    pub t: f32,
-    /// Geometric normal (need not be unit length).
-    pub ng: Vec3,
-    /// Surface coordinate.
-    pub u: f32,
-    /// Surface coordinate.
-    pub v: f32,
-}
+use crate::accel::{Aabb, CustomPrimitives, Ray, panic_message};
 
 /// What `geometryUserPtr` points at: the Rust geometry and the place a panic in its bounds
 /// callback (which runs on Embree's build threads) is kept until `rtcCommitScene` returns.
 pub(super) struct UserSlot {
-    pub geometry: Box<dyn UserGeometry>,
+    pub geometry: Arc<dyn CustomPrimitives>,
     pub bounds_panic: Mutex<Option<String>>,
 }
 
@@ -196,8 +166,8 @@ pub(super) unsafe extern "C" fn intersect_trampoline(
             *h(layout::NG) = hit.ng.x;
             *h(layout::NG + 1) = hit.ng.y;
             *h(layout::NG + 2) = hit.ng.z;
-            *h(layout::U) = hit.u;
-            *h(layout::V) = hit.v;
+            *h(layout::U) = 0.0;
+            *h(layout::V) = 0.0;
             *h(layout::PRIM_ID).cast::<u32>() = args.primID;
             *h(layout::GEOM_ID).cast::<u32>() = args.geomID;
             *h(layout::INST_ID).cast::<u32>() = ctx.instID[0];

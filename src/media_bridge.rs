@@ -1,37 +1,28 @@
-//! Metamaterial volumes in the Embree scene.
+//! Metamaterial volumes in the scene: carrying rays through them against the surfaces.
 //!
-//! A medium is Embree user geometry ([`Volumes`]): its bounds are the medium's bounding ball, and
-//! a ray "hits" it where it enters Ω. What happens inside is a deterministic (delta) event
+//! The media are the back-end's custom primitives ([`Volumes`]): a medium's bounds are its
+//! bounding ball, and a ray "hits" it where it enters Ω. What happens inside is a deterministic (delta) event
 //! (DESIGN.md §3, "Rendering through media"): [`transport`] carries the ray through with the
 //! medium's own algorithm (transformed-SDF marching or geodesic integration, [Etter, Eq. 8–17]),
 //! querying the scene's *surfaces* along every chord so that geometry inside the medium is hit,
 //! and reports where and in which direction the ray leaves, or what it hit.
-//!
-//! Masks keep the two apart: media carry [`MEDIUM_MASK`], and chord queries ask for
-//! [`SURFACES`], every bit but that one.
+//! Chord queries see the surfaces only ([`Accel::intersect_surfaces`]), never the media.
 
 use std::sync::Arc;
 
 use glam::{DVec3, Vec3};
 use metarender_media::medium::{Chord, Medium, Transport};
 
-use crate::accel::embree::{Scene, UserGeometry, UserHit};
-use crate::accel::{Aabb, Hit, QueryError, Ray};
+use crate::accel::{Aabb, Accel, CustomHit, CustomPrimitives, Hit, QueryError, Ray, Target};
 
-/// The ray-mask bit of metamaterial volumes.
-pub const MEDIUM_MASK: u32 = 1 << 1;
-
-/// The ray mask that sees every geometry except metamaterial volumes.
-pub const SURFACES: u32 = !MEDIUM_MASK;
-
-/// A set of media as one Embree user geometry; primitive `i` is `media[i]`.
+/// A set of media as the back-end's custom primitives; primitive `i` is `media[i]`.
 #[derive(Debug, Clone)]
 pub struct Volumes {
     /// The media, shared with whoever transports rays through them.
     pub media: Arc<[Medium]>,
 }
 
-impl UserGeometry for Volumes {
+impl CustomPrimitives for Volumes {
     fn count(&self) -> u32 {
         u32::try_from(self.media.len()).unwrap_or(u32::MAX)
     }
@@ -46,7 +37,7 @@ impl UserGeometry for Volumes {
         }
     }
 
-    fn intersect(&self, prim: u32, ray: &Ray) -> Option<UserHit> {
+    fn intersect(&self, prim: u32, ray: &Ray) -> Option<CustomHit> {
         let m = &self.media[prim as usize];
         let len = f64::from(ray.dir.length());
         let (o, d) = (ray.origin.as_dvec3(), ray.dir.as_dvec3() / len);
@@ -57,11 +48,9 @@ impl UserGeometry for Volumes {
         };
         let t = m.intersect(o, d, f64::from(ray.t_min) * len, t_max)?;
         let ng = m.normal(o + t * d).as_vec3();
-        Some(UserHit {
+        Some(CustomHit {
             t: (t / len) as f32,
             ng,
-            u: 0.0,
-            v: 0.0,
         })
     }
 }
@@ -85,25 +74,26 @@ pub enum TransportError {
 /// Where a transport that ended inside the medium stopped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Stop {
-    /// On a surface: the hit, with the chord ray it was found on (`t` is along that ray).
-    Surface(Ray, Hit),
+    /// On a surface: the hit, with the chord ray it was found on (`t` is along that ray), and
+    /// the surface's index.
+    Surface(Ray, Hit, u32),
     /// At the target point (a point light) that the path passed through.
     Target,
 }
 
 /// Carries a ray that enters `medium` at `entry` going `dir` through it, querying the surfaces
-/// of `scene` along each chord, and stopping at `target` if the path passes through it first.
+/// of `accel` along each chord, and stopping at `target` if the path passes through it first.
 /// Returns the transport and, when it ended inside the medium, where.
 ///
 /// # Errors
 /// [`TransportError`] when a chord query fails or the medium reports an error.
 pub fn transport(
-    scene: &Scene,
+    accel: &impl Accel,
     medium: &Medium,
     (entry, dir): (DVec3, DVec3),
     target: Option<Vec3>,
 ) -> Result<(Transport, Option<Stop>), TransportError> {
-    carry(scene, medium, target, |chords| {
+    carry(accel, medium, target, |chords| {
         medium.transport(entry, dir, chords)
     })
 }
@@ -114,12 +104,12 @@ pub fn transport(
 /// # Errors
 /// [`TransportError`] when a chord query fails or the medium reports an error.
 pub fn transport_from(
-    scene: &Scene,
+    accel: &impl Accel,
     medium: &Medium,
     (start, dir): (DVec3, DVec3),
     target: Option<Vec3>,
 ) -> Result<(Transport, Option<Stop>), TransportError> {
-    carry(scene, medium, target, |chords| {
+    carry(accel, medium, target, |chords| {
         medium.transport_from(start, dir, chords)
     })
 }
@@ -136,10 +126,10 @@ pub fn passes_through(ray: &Ray, q: Vec3, t_end: f32) -> Option<f32> {
     (t > ray.t_min && t < t_end && off <= 1e-3 * (1.0 + s)).then_some(t)
 }
 
-/// Runs `run` with a chord callback that queries the surfaces of `scene` (and looks for
+/// Runs `run` with a chord callback that queries the surfaces of `accel` (and looks for
 /// `target`), and keeps where the path stopped.
 fn carry(
-    scene: &Scene,
+    accel: &impl Accel,
     medium: &Medium,
     target: Option<Vec3>,
     run: impl FnOnce(
@@ -154,7 +144,7 @@ fn carry(
         }
         let span = (c.end - c.start).as_vec3();
         let ray = Ray::new(c.start.as_vec3(), span).segment(0.0, 1.0);
-        let hit = match scene.intersect_masked(&ray, SURFACES) {
+        let hit = match accel.intersect_surfaces(&ray) {
             Ok(hit) => hit,
             Err(e) => {
                 failure = Some(e);
@@ -167,7 +157,11 @@ fn carry(
             return Some(f64::from(t));
         }
         let hit = hit?;
-        last = Some(Stop::Surface(ray, hit));
+        // Surface-only queries report surfaces only.
+        let Target::Surface(surface) = hit.target else {
+            return None;
+        };
+        last = Some(Stop::Surface(ray, hit, surface));
         Some(f64::from(hit.t))
     };
     let result = run(&mut chord_query);

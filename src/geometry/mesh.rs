@@ -1,4 +1,7 @@
-//! Triangle meshes as the accelerators read them.
+//! Triangle meshes: the validated buffers the accelerators read ([`TriangleMesh`]) and the
+//! shading data that goes with them ([`Mesh`]).
+
+use std::sync::Arc;
 
 use glam::Vec3;
 
@@ -115,56 +118,32 @@ impl TriangleMesh {
     }
 }
 
-/// Analytic spheres, intersected in Rust through Embree's user-geometry callbacks.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Spheres {
-    /// Centre and radius of each sphere.
-    pub spheres: Vec<(Vec3, f32)>,
+/// A mesh as loaded once per file and shared by every instance of it: the triangles, with
+/// their shading data.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    /// The triangles, in object space (shared with the back-ends, which read them in place).
+    pub triangles: Arc<TriangleMesh>,
+    /// One unit normal per vertex (object space), or empty for flat shading.
+    pub normals: Vec<Vec3>,
+    /// Per-triangle material index (into the scene's materials), used where the surface that
+    /// places the mesh names no material of its own.
+    pub material_ids: Vec<u32>,
 }
 
-impl crate::accel::embree::UserGeometry for Spheres {
-    fn count(&self) -> u32 {
-        u32::try_from(self.spheres.len()).unwrap_or(u32::MAX)
-    }
-
-    fn bounds(&self, prim: u32) -> crate::accel::Aabb {
-        let (c, r) = self.spheres[prim as usize];
-        crate::accel::Aabb {
-            min: c - Vec3::splat(r),
-            max: c + Vec3::splat(r),
+impl Mesh {
+    /// Area-weighted vertex normals of `mesh`, following the triangles' winding.
+    pub fn smooth_normals(mesh: &TriangleMesh) -> Vec<Vec3> {
+        let mut n = vec![Vec3::ZERO; mesh.vertex_count()];
+        for (t, tri) in mesh.indices().iter().enumerate() {
+            let [a, b, c] = mesh.triangle(t as u32);
+            let face = (b - a).cross(c - a);
+            for &i in tri {
+                n[i as usize] += face;
+            }
         }
-    }
-
-    fn intersect(
-        &self,
-        prim: u32,
-        ray: &crate::accel::Ray,
-    ) -> Option<crate::accel::embree::UserHit> {
-        let (c, r) = self.spheres[prim as usize];
-        // Solve |o + t d − c|² = r² in the numerically stable form (pbrt-v4 §6.2.2).
-        let o = ray.origin - c;
-        let a = ray.dir.length_squared();
-        let b = o.dot(ray.dir);
-        let f = o - (b / a) * ray.dir;
-        let disc = r * r - f.length_squared();
-        if disc < 0.0 {
-            return None;
-        }
-        let q = -(b + b.signum() * (a * disc).sqrt());
-        let (t0, t1) = {
-            let (x, y) = (q / a, o.length_squared() - r * r);
-            let y = if q != 0.0 { y / q } else { x };
-            (x.min(y), x.max(y))
-        };
-        let t = [t0, t1]
-            .into_iter()
-            .find(|&t| t > ray.t_min && t < ray.t_max)?;
-        let ng = ray.at(t) - c;
-        Some(crate::accel::embree::UserHit {
-            t,
-            ng,
-            u: 0.0,
-            v: 0.0,
-        })
+        n.into_iter()
+            .map(|v| v.try_normalize().unwrap_or(Vec3::Z))
+            .collect()
     }
 }

@@ -7,7 +7,7 @@
 //!   importance sampling (power heuristic) and Russian roulette ([PBR4] pbrt-v4 §13.4).
 //!
 //! Metamaterial volumes are delta events (DESIGN.md §3, "Rendering through media"): a ray that
-//! meets one is carried through it (`crate::volume::transport`) and goes on from the exit with
+//! meets one is carried through it (`crate::media_bridge::transport`) and goes on from the exit with
 //! its throughput unchanged, so a ray's [`Arrival`] is what it reaches after every medium on
 //! its way. Next-event estimation evaluates the sampled light direction ω by that transported
 //! ray, and both MIS strategies weigh ω by the pdfs of sampling ω itself: the light's
@@ -16,25 +16,16 @@
 
 use glam::Vec3;
 
-use super::bsdf::Bsdf;
-use super::sampler::Sampler;
-use super::sampling::{Frame, power_heuristic};
-use crate::accel::{Accel, QueryError, Ray};
+use crate::accel::{Accel, QueryError, Ray, Target};
+use crate::geometry::SurfaceInteraction;
+use crate::media_bridge::{self as volume, Stop, TransportError};
+use crate::render::bsdf::Bsdf;
 use crate::render::light::{Light, LightSample};
-use crate::scene::World;
-use crate::scene::primitive::SurfaceInteraction;
-use crate::volume::{self, Stop, TransportError};
+use crate::render::sampler::Sampler;
+use crate::render::sampling::{Frame, power_heuristic};
+pub use crate::scene::IntegratorKind;
+use crate::world::World;
 use metarender_media::medium::Status;
-
-/// The light transport algorithm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum IntegratorKind {
-    /// Path tracing with NEE, MIS and Russian roulette.
-    #[default]
-    Path,
-    /// Direct lighting with shadow rays and specular chains.
-    Direct,
-}
 
 /// What a ray reaches once the media on its way have carried it.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -142,8 +133,6 @@ struct Tracer<'a> {
 
 impl Tracer<'_> {
     /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
-    /// to the surface it reaches, or out of the scene.
-    /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
     /// to the surface it reaches, or out of the scene; with a `target`, stops there if the ray
     /// passes through it first.
     fn trace(
@@ -156,10 +145,10 @@ impl Tracer<'_> {
         let mut bent = false;
         // A ray leaving a surface inside a medium is carried out of it first.
         let o = ray.origin.as_dvec3();
-        let mut inside = self.world.media.iter().position(|m| m.contains(o));
+        let mut inside = self.world.scene.media.iter().position(|m| m.contains(o));
         for _ in 0..MAX_CROSSINGS {
             let (t, stop) = if let Some(i) = inside.take() {
-                let m = &self.world.media[i];
+                let m = &self.world.scene.media[i];
                 volume::transport_from(&self.world.accel, m, (o, ray.dir.as_dvec3()), target)?
             } else {
                 self.rays += 1;
@@ -179,23 +168,23 @@ impl Tracer<'_> {
                         bent,
                     });
                 };
-                if hit.inst.is_some() || Some(hit.geom) != self.world.media_geom {
-                    let si = self.world.interaction(&ray, &hit);
+                if let Target::Surface(i) = hit.target {
+                    let si = self.world.interaction(i, &ray, &hit);
                     return Ok(Arrival {
                         reach: Reach::Surface(si),
                         ray,
                         bent,
                     });
                 }
-                let m = &self.world.media[hit.prim as usize];
+                let m = &self.world.scene.media[hit.prim as usize];
                 let entry = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
                 volume::transport(&self.world.accel, m, entry, target)?
             };
             self.rays += t.steps as u64;
             bent = true;
             match (t.status, stop) {
-                (Status::Hit, Some(Stop::Surface(chord, hit))) => {
-                    let si = self.world.interaction(&chord, &hit);
+                (Status::Hit, Some(Stop::Surface(chord, hit, surface))) => {
+                    let si = self.world.interaction(surface, &chord, &hit);
                     return Ok(Arrival {
                         reach: Reach::Surface(si),
                         ray: chord,
@@ -240,11 +229,11 @@ impl Tracer<'_> {
         p: Vec3,
         ng: Vec3,
     ) -> Result<Vec3, TransportError> {
-        if self.world.media_geom.is_none() {
+        if !self.world.has_media() {
             let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
             return Ok(if clear { ls.li } else { Vec3::ZERO });
         }
-        let light: &Light = &self.world.lights[k];
+        let light: &Light = &self.world.scene.lights[k];
         let target = light.delta_position();
         // A delta light is looked for along the whole way; an area light is hit as a surface.
         let t_max = if target.is_some() {
@@ -274,7 +263,7 @@ impl Tracer<'_> {
     }
 
     fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {
-        let material = &self.world.materials[si.material as usize];
+        let material = &self.world.scene.materials[si.material as usize];
         let bsdf = material.bsdf()?;
         let (mut ng, mut ns) = (si.ng, si.ns);
         if !material.has_interior() {
@@ -300,7 +289,7 @@ impl Tracer<'_> {
     /// that media bent on the way.
     fn emitted(&self, si: &SurfaceInteraction, wo: Vec3, prev: &Prev, bent: bool) -> (Vec3, f32) {
         if let Some(j) = si.light {
-            let light = &self.world.lights[j];
+            let light = &self.world.scene.lights[j];
             let le = light.l(si.ng, wo);
             let pdf = if bent {
                 light.pdf_li_straight(prev.p, prev.w)
@@ -308,7 +297,7 @@ impl Tracer<'_> {
                 light.pdf_li(prev.p, -wo, si.p, si.ng)
             };
             (le, pdf)
-        } else if let Some(e) = self.world.materials[si.material as usize].emission() {
+        } else if let Some(e) = self.world.scene.materials[si.material as usize].emission() {
             (e.l(si.ng, wo), 0.0)
         } else {
             (Vec3::ZERO, 0.0)
@@ -326,7 +315,7 @@ impl Tracer<'_> {
         wo: Vec3,
         u: glam::Vec2,
     ) -> Result<Vec3, TransportError> {
-        let light = &self.world.lights[k];
+        let light = &self.world.scene.lights[k];
         let Some(ls) = light.sample_li(si.p, u) else {
             return Ok(Vec3::ZERO);
         };
@@ -346,7 +335,7 @@ impl Tracer<'_> {
         if li == Vec3::ZERO {
             return Ok(Vec3::ZERO);
         }
-        let light = &self.world.lights[k];
+        let light = &self.world.scene.lights[k];
         let w = if light.is_delta() {
             1.0
         } else {
@@ -360,8 +349,8 @@ impl Tracer<'_> {
     /// specular).
     fn escaped(&self, dir: Vec3, specular: bool, prev: &Prev, pl: f32) -> Vec3 {
         let mut l = Vec3::ZERO;
-        for &j in &self.world.infinite_lights {
-            let light = &self.world.lights[j];
+        for &j in &self.world.scene.infinite_lights {
+            let light = &self.world.scene.lights[j];
             let le = light.le(dir);
             l += if specular {
                 le
@@ -395,7 +384,7 @@ pub fn li(
         w: ray.dir,
     };
     let mut depth = 0u32;
-    let n_lights = world.lights.len();
+    let n_lights = world.scene.lights.len();
     let pl = match kind {
         IntegratorKind::Path => 1.0 / n_lights.max(1) as f32,
         IntegratorKind::Direct => 1.0,

@@ -1,0 +1,208 @@
+//! The Embree back-end: a scene description built into Embree scenes.
+//!
+//! Each mesh of the description is one Embree scene, built once however many surfaces place
+//! it; the top-level scene holds, in the description's order, an instance per mesh surface, a
+//! user geometry per sphere and two triangles per quad, so that a top-level geometry id is the
+//! surface's index. The custom primitives (the media) are one more user geometry, last, with a
+//! mask bit of their own ([`CUSTOM_MASK`]) so that surface-only queries skip them.
+
+use std::sync::{Arc, OnceLock};
+use std::time::Instant;
+
+use glam::Vec3;
+
+use super::device::{Device, EmbreeError};
+use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
+use crate::accel::{
+    Aabb, Accel, AccelKind, BuildError, BuildStats, BvhFlavor, CustomHit, CustomPrimitives, Hit,
+    QueryError, Ray, Target,
+};
+use crate::geometry::SceneGeometry;
+use crate::geometry::shape::{Shape, intersect_sphere};
+
+/// The ray-mask bit of the custom primitives.
+const CUSTOM_MASK: u32 = 1 << 1;
+
+/// The ray mask that sees every geometry except the custom primitives.
+const SURFACES_MASK: u32 = !CUSTOM_MASK;
+
+/// A scene description built into Embree.
+pub struct EmbreeAccel {
+    scene: Scene,
+    /// The top-level geometry id of the custom primitives, when there are any.
+    custom_geom: Option<u32>,
+    stats: BuildStats,
+}
+
+/// The process's Embree device, started on first use (Embree recommends one per process).
+fn shared_device() -> Result<Device, EmbreeError> {
+    static DEVICE: OnceLock<Result<Device, EmbreeError>> = OnceLock::new();
+    DEVICE.get_or_init(Device::new).clone()
+}
+
+impl BvhFlavor {
+    /// Embree's build quality and scene flags for this flavour.
+    fn embree(self) -> (BuildQuality, SceneFlags) {
+        let compact = SceneFlags {
+            compact: true,
+            ..SceneFlags::default()
+        };
+        match self {
+            BvhFlavor::Fast => (BuildQuality::Low, SceneFlags::default()),
+            BvhFlavor::Balanced => (BuildQuality::Medium, SceneFlags::default()),
+            BvhFlavor::Compact => (BuildQuality::Medium, compact),
+        }
+    }
+}
+
+/// An analytic sphere as Embree user geometry.
+struct SphereGeometry {
+    center: Vec3,
+    radius: f32,
+}
+
+impl CustomPrimitives for SphereGeometry {
+    fn count(&self) -> u32 {
+        1
+    }
+
+    fn bounds(&self, _prim: u32) -> Aabb {
+        Aabb {
+            min: self.center - Vec3::splat(self.radius),
+            max: self.center + Vec3::splat(self.radius),
+        }
+    }
+
+    fn intersect(&self, _prim: u32, ray: &Ray) -> Option<CustomHit> {
+        intersect_sphere(self.center, self.radius, ray).map(|(t, ng)| CustomHit { t, ng })
+    }
+}
+
+impl EmbreeAccel {
+    /// Builds the surfaces of `desc` and the custom primitives `custom` as a BVH of `flavor`.
+    ///
+    /// # Errors
+    /// [`BuildError`] when Embree cannot start or rejects the geometry.
+    pub fn build(
+        desc: &SceneGeometry,
+        custom: Option<Arc<dyn CustomPrimitives>>,
+        flavor: BvhFlavor,
+    ) -> Result<EmbreeAccel, BuildError> {
+        let err = |e: EmbreeError| BuildError {
+            backend: AccelKind::Embree,
+            message: e.to_string(),
+        };
+        let start = Instant::now();
+        let device = shared_device().map_err(err)?;
+        let (quality, flags) = flavor.embree();
+        // One child scene per mesh that some surface places.
+        let mut children: Vec<Option<Scene>> = vec![None; desc.meshes.len()];
+        let mut top = SceneBuilder::new(&device, quality, flags).map_err(err)?;
+        for (i, surface) in desc.surfaces.iter().enumerate() {
+            let id = match &surface.shape {
+                Shape::Mesh {
+                    mesh,
+                    world_from_object,
+                    ..
+                } => {
+                    let child = match &children[*mesh] {
+                        Some(c) => c.clone(),
+                        None => {
+                            let mut b = SceneBuilder::new(&device, quality, flags).map_err(err)?;
+                            b.add_triangles(desc.meshes[*mesh].triangles.clone(), u32::MAX)
+                                .map_err(err)?;
+                            let c = b.commit().map_err(err)?;
+                            children[*mesh] = Some(c.clone());
+                            c
+                        }
+                    };
+                    top.add_instance(&child, *world_from_object, SURFACES_MASK)
+                }
+                Shape::Sphere { center, radius } => top.add_user(
+                    Arc::new(SphereGeometry {
+                        center: *center,
+                        radius: *radius,
+                    }),
+                    SURFACES_MASK,
+                ),
+                Shape::Quad { .. } => {
+                    let Some(tris) = surface.shape.quad_triangles() else {
+                        return Err(BuildError {
+                            backend: AccelKind::Embree,
+                            message: format!("quad {:?} has a non-finite corner", surface.name),
+                        });
+                    };
+                    top.add_triangles(Arc::new(tris), SURFACES_MASK)
+                }
+            }
+            .map_err(err)?;
+            debug_assert_eq!(id as usize, i, "top-level geometry ids follow the surfaces");
+        }
+        let custom_geom = match custom {
+            Some(c) if c.count() > 0 => Some(top.add_user(c, CUSTOM_MASK).map_err(err)?),
+            _ => None,
+        };
+        let scene = top.commit().map_err(err)?;
+        Ok(EmbreeAccel {
+            scene,
+            custom_geom,
+            stats: BuildStats {
+                time: start.elapsed(),
+            },
+        })
+    }
+
+    /// How the build went.
+    pub fn build_stats(&self) -> BuildStats {
+        self.stats
+    }
+
+    /// The neutral hit of an Embree hit.
+    #[inline]
+    fn hit(&self, h: RawHit) -> Hit {
+        let target = match h.inst {
+            Some(inst) => Target::Surface(inst),
+            None if Some(h.geom) == self.custom_geom => Target::Custom,
+            None => Target::Surface(h.geom),
+        };
+        Hit {
+            t: h.t,
+            ng: h.ng,
+            u: h.u,
+            v: h.v,
+            prim: h.prim,
+            target,
+        }
+    }
+}
+
+impl Accel for EmbreeAccel {
+    #[inline]
+    fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
+        Ok(self.scene.intersect(ray)?.map(|h| self.hit(h)))
+    }
+
+    #[inline]
+    fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
+        self.scene.occluded(ray)
+    }
+
+    #[inline]
+    fn intersect_surfaces(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
+        Ok(self
+            .scene
+            .intersect_masked(ray, SURFACES_MASK)?
+            .map(|h| self.hit(h)))
+    }
+
+    fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+        let mut raw = [None; 8];
+        for (rays, out) in rays.chunks(8).zip(out.chunks_mut(8)) {
+            self.scene.intersect8(rays, &mut raw[..rays.len()])?;
+            for (o, h) in out.iter_mut().zip(&raw) {
+                *o = h.map(|h| self.hit(h));
+            }
+        }
+        Ok(())
+    }
+}

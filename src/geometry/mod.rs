@@ -1,0 +1,58 @@
+//! Back-end-neutral geometry: rays and hits ([`ray`]), triangle meshes ([`mesh`]), and the
+//! shapes a scene is made of with the surface interaction of a hit ([`shape`]).
+//!
+//! Nothing here knows about a ray-tracing back-end: both accelerators build from these types
+//! and report hits in their terms.
+
+pub mod mesh;
+pub mod ray;
+pub mod shape;
+
+use std::sync::Arc;
+
+pub use mesh::{Mesh, MeshError, TriangleMesh};
+pub use ray::{Aabb, Hit, Ray, Target};
+pub use shape::{Shape, Surface, SurfaceInteraction};
+
+/// Everything a back-end builds from: the unique meshes, and the surfaces that place them
+/// (and the analytic shapes). A hit's [`Target::Surface`] indexes `surfaces`.
+#[derive(Debug, Clone, Default)]
+pub struct SceneGeometry {
+    /// Each mesh once, however many surfaces place it.
+    pub meshes: Vec<Arc<Mesh>>,
+    /// The surfaces, in scene-file order.
+    pub surfaces: Vec<Surface>,
+}
+
+impl SceneGeometry {
+    /// The interaction of `ray` with surface `surface` at `hit`.
+    pub fn interaction(&self, surface: u32, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        self.surfaces[surface as usize].interaction(&self.meshes, ray, hit)
+    }
+
+    /// Triangles drawn, counting each placement of a mesh.
+    pub fn triangles(&self) -> usize {
+        self.surfaces
+            .iter()
+            .map(|s| match &s.shape {
+                Shape::Mesh { mesh, .. } => self.meshes[*mesh].triangles.triangle_count(),
+                Shape::Quad { .. } => 2,
+                Shape::Sphere { .. } => 0,
+            })
+            .sum()
+    }
+
+    /// Triangles stored: each mesh once, and each quad.
+    pub fn unique_triangles(&self) -> usize {
+        let quads = self
+            .surfaces
+            .iter()
+            .filter(|s| matches!(s.shape, Shape::Quad { .. }))
+            .count();
+        self.meshes
+            .iter()
+            .map(|m| m.triangles.triangle_count())
+            .sum::<usize>()
+            + 2 * quads
+    }
+}

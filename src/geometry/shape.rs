@@ -1,0 +1,227 @@
+//! The surfaces a scene is made of, and the surface interaction of a hit on one.
+
+use glam::{Affine3A, Mat3, Vec3};
+
+use super::mesh::{Mesh, TriangleMesh};
+use super::ray::{Aabb, Hit, Ray};
+
+/// The shape of a surface.
+#[derive(Debug, Clone)]
+pub enum Shape {
+    /// An instance of a shared mesh.
+    Mesh {
+        /// Index of the mesh in the scene description's meshes.
+        mesh: usize,
+        /// Object to world.
+        world_from_object: Affine3A,
+        /// Inverse transpose of its linear part, for normals.
+        normal_matrix: Mat3,
+    },
+    /// An analytic sphere.
+    Sphere {
+        /// Centre.
+        center: Vec3,
+        /// Radius.
+        radius: f32,
+    },
+    /// A parallelogram `corner + s·edge1 + t·edge2`, s, t ∈ [0, 1] (two triangles).
+    Quad {
+        /// One corner.
+        corner: Vec3,
+        /// The first edge.
+        edge1: Vec3,
+        /// The second edge.
+        edge2: Vec3,
+    },
+}
+
+impl Shape {
+    /// An instance of mesh `mesh` placed by `world_from_object`.
+    pub fn mesh(mesh: usize, world_from_object: Affine3A) -> Shape {
+        Shape::Mesh {
+            mesh,
+            world_from_object,
+            normal_matrix: world_from_object.matrix3.inverse().transpose().into(),
+        }
+    }
+
+    /// A quad's two triangles, `[corner, +e1, +e1+e2]` and `[corner, +e1+e2, +e2]`, whose
+    /// winding gives the normal `edge1 × edge2`; `None` for other shapes, and for a quad with
+    /// a non-finite corner (which the loader refuses).
+    pub fn quad_triangles(&self) -> Option<TriangleMesh> {
+        let Shape::Quad {
+            corner,
+            edge1,
+            edge2,
+        } = *self
+        else {
+            return None;
+        };
+        let verts = [
+            corner,
+            corner + edge1,
+            corner + edge1 + edge2,
+            corner + edge2,
+        ];
+        TriangleMesh::new(&verts, vec![[0, 1, 2], [0, 2, 3]]).ok()
+    }
+
+    /// World-space bounds (meshes need their mesh, from `meshes`).
+    pub fn bounds(&self, meshes: &[std::sync::Arc<Mesh>]) -> Aabb {
+        match self {
+            Shape::Mesh {
+                mesh,
+                world_from_object,
+                ..
+            } => {
+                let m = &meshes[*mesh].triangles;
+                (0..m.vertex_count() as u32).fold(Aabb::EMPTY, |b, i| {
+                    b.include(world_from_object.transform_point3(m.position(i)))
+                })
+            }
+            Shape::Sphere { center, radius } => Aabb {
+                min: *center - Vec3::splat(*radius),
+                max: *center + Vec3::splat(*radius),
+            },
+            Shape::Quad {
+                corner,
+                edge1,
+                edge2,
+            } => [
+                *corner + *edge1,
+                *corner + *edge1 + *edge2,
+                *corner + *edge2,
+            ]
+            .into_iter()
+            .fold(Aabb::EMPTY.include(*corner), Aabb::include),
+        }
+    }
+}
+
+/// The closest intersection of `ray` with the sphere of `center` and `radius` strictly inside
+/// `(ray.t_min, ray.t_max)`: its parameter and the (unnormalized) outward normal there.
+///
+/// Solves |o + t d − c|² = r² in the numerically stable form of [PBR4] pbrt-v4 §6.2.2.
+pub fn intersect_sphere(center: Vec3, radius: f32, ray: &Ray) -> Option<(f32, Vec3)> {
+    let o = ray.origin - center;
+    let a = ray.dir.length_squared();
+    let b = o.dot(ray.dir);
+    let f = o - (b / a) * ray.dir;
+    let disc = radius * radius - f.length_squared();
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -(b + b.signum() * (a * disc).sqrt());
+    let (t0, t1) = {
+        let (x, y) = (q / a, o.length_squared() - radius * radius);
+        let y = if q != 0.0 { y / q } else { x };
+        (x.min(y), x.max(y))
+    };
+    let t = [t0, t1]
+        .into_iter()
+        .find(|&t| t > ray.t_min && t < ray.t_max)?;
+    Some((t, ray.at(t) - center))
+}
+
+/// One surface of the scene: a shape with its appearance.
+#[derive(Debug, Clone)]
+pub struct Surface {
+    /// Its shape.
+    pub shape: Shape,
+    /// Material index; `None` for a mesh that uses its file's materials per triangle.
+    pub material: Option<u32>,
+    /// The area light it is, if any.
+    pub light: Option<usize>,
+    /// The object's name (its `name`, else `KIND #INDEX`), for `trace`.
+    pub name: String,
+}
+
+/// A ray's hit, ready to shade.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SurfaceInteraction {
+    /// The point.
+    pub p: Vec3,
+    /// Unit geometric normal, outward (sphere) or by winding (triangles).
+    pub ng: Vec3,
+    /// Unit shading normal, on the same side as `ng`.
+    pub ns: Vec3,
+    /// Material index.
+    pub material: u32,
+    /// The area light hit, if any.
+    pub light: Option<usize>,
+}
+
+impl Surface {
+    /// The interaction of `ray` with this surface at `hit` (`meshes` are the scene's).
+    pub fn interaction(
+        &self,
+        meshes: &[std::sync::Arc<Mesh>],
+        ray: &Ray,
+        hit: &Hit,
+    ) -> SurfaceInteraction {
+        // Spheres and quads always carry their own material (the loader guarantees it).
+        let own = || {
+            debug_assert!(
+                self.material.is_some(),
+                "a non-mesh surface without a material"
+            );
+            self.material.unwrap_or_default()
+        };
+        let (p, ng, ns, material) = match &self.shape {
+            Shape::Mesh {
+                mesh,
+                world_from_object,
+                normal_matrix,
+            } => {
+                let data = &meshes[*mesh];
+                let idx = data.triangles.indices()[hit.prim as usize];
+                let [a, b, c] = data.triangles.triangle(hit.prim);
+                let (u, v) = (hit.u, hit.v);
+                let w = 1.0 - u - v;
+                let (a, b, c) = (
+                    world_from_object.transform_point3(a),
+                    world_from_object.transform_point3(b),
+                    world_from_object.transform_point3(c),
+                );
+                let p = w * a + u * b + v * c;
+                let ng = (b - a).cross(c - a).normalize_or_zero();
+                let ns = if data.normals.is_empty() {
+                    ng
+                } else {
+                    let n = w * data.normals[idx[0] as usize]
+                        + u * data.normals[idx[1] as usize]
+                        + v * data.normals[idx[2] as usize];
+                    (*normal_matrix * n).try_normalize().unwrap_or(ng)
+                };
+                // Follow the shading normal's side (pbrt's convention for vertex normals).
+                let ng = if ng.dot(ns) < 0.0 { -ng } else { ng };
+                let material = self
+                    .material
+                    .unwrap_or_else(|| data.material_ids[hit.prim as usize]);
+                (p, ng, ns, material)
+            }
+            Shape::Sphere { center, radius } => {
+                let p0 = ray.at(hit.t);
+                let n = (p0 - *center).normalize_or_zero();
+                // Reproject onto the surface to remove the intersection's error.
+                (*center + *radius * n, n, n, own())
+            }
+            Shape::Quad { edge1, edge2, .. } => {
+                let n = edge1.cross(*edge2).normalize();
+                (ray.at(hit.t), n, n, own())
+            }
+        };
+        let ng = if ng == Vec3::ZERO {
+            -ray.dir.normalize()
+        } else {
+            ng
+        };
+        SurfaceInteraction {
+            p,
+            ng,
+            ns: if ns == Vec3::ZERO { ng } else { ns },
+            material,
+            light: self.light,
+        }
+    }
+}

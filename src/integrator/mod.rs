@@ -1,0 +1,169 @@
+//! Rendering an image: the parallel tile loop ([`render`]) over the integrators of
+//! [`radiance`].
+
+pub mod radiance;
+
+use std::time::{Duration, Instant};
+
+use glam::{UVec2, Vec2, Vec3};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::media_bridge::TransportError;
+use crate::render::film::Film;
+use crate::render::sampler::Sampler;
+use crate::world::World;
+
+/// Side of the square tiles the image is cut into for the worker threads.
+const TILE: u32 = 16;
+
+/// How a render went.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RenderStats {
+    /// Wall-clock time of the tile loop.
+    pub time: Duration,
+    /// Camera samples taken.
+    pub samples: u64,
+    /// Rays traced (camera, bounce and shadow rays).
+    pub rays: u64,
+}
+
+/// One pixel's result: radiance and the extra channels.
+#[derive(Debug, Clone, Copy, Default)]
+struct PixelValue {
+    l: Vec3,
+    albedo: Vec3,
+    normal: Vec3,
+    depth: f32,
+}
+
+/// Why a render failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// A ray query failed, or a medium failed on a ray.
+    #[error(transparent)]
+    Transport(#[from] TransportError),
+    /// The thread pool could not be started.
+    #[error("cannot start {threads} render threads: {message}")]
+    Threads {
+        /// How many were asked for.
+        threads: usize,
+        /// Why not.
+        message: String,
+    },
+}
+
+/// Renders `world` with a progress bar on stderr (hidden when stderr is not a terminal).
+///
+/// The image depends only on the scene and its seed: each pixel's samples come from its own
+/// sampler, so the number of threads changes nothing.
+///
+/// # Errors
+/// [`RenderError`] when a ray query fails or the threads cannot start.
+pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), RenderError> {
+    let s = &world.scene.settings;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .start_handler(|_| crate::accel::prepare_thread())
+        .build()
+        .map_err(|e| RenderError::Threads {
+            threads,
+            message: e.to_string(),
+        })?;
+    let tiles: Vec<UVec2> = (0..s.height.div_ceil(TILE))
+        .flat_map(|ty| (0..s.width.div_ceil(TILE)).map(move |tx| UVec2::new(tx, ty) * TILE))
+        .collect();
+    let bar = ProgressBar::new(tiles.len() as u64).with_style(
+        ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {percent}% {elapsed}/{duration}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let results: Vec<(UVec2, Vec<PixelValue>, u64)> = pool.install(|| {
+        tiles
+            .par_iter()
+            .map(|&origin| {
+                let r = render_tile(world, origin);
+                bar.inc(1);
+                r.map(|(pixels, rays)| (origin, pixels, rays))
+            })
+            .collect::<Result<_, _>>()
+    })?;
+    bar.finish_and_clear();
+    let mut film = Film::with_aovs(s.width, s.height, s.aovs);
+    let mut rays = 0;
+    for (origin, pixels, n) in results {
+        rays += n;
+        let w = TILE.min(s.width - origin.x);
+        for (i, p) in pixels.into_iter().enumerate() {
+            let (x, y) = (origin.x + i as u32 % w, origin.y + i as u32 / w);
+            let k = (y * s.width + x) as usize;
+            film.pixels[k] = p.l;
+            if let Some(a) = &mut film.albedo {
+                a[k] = p.albedo;
+            }
+            if let Some(n) = &mut film.normal {
+                n[k] = p.normal;
+            }
+            if let Some(d) = &mut film.depth {
+                d[k] = p.depth;
+            }
+        }
+    }
+    let samples = u64::from(s.width) * u64::from(s.height) * u64::from(s.spp);
+    Ok((
+        film,
+        RenderStats {
+            time: start.elapsed(),
+            samples,
+            rays,
+        },
+    ))
+}
+
+/// The pixels of the tile at `origin` (row-major within the tile) and the rays traced.
+fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<PixelValue>, u64), TransportError> {
+    let s = &world.scene.settings;
+    let (w, h) = (TILE.min(s.width - origin.x), TILE.min(s.height - origin.y));
+    let mut out = Vec::with_capacity((w * h) as usize);
+    let mut rays = 0;
+    let size = Vec2::new(s.width as f32, s.height as f32);
+    let forward = world.scene.camera.forward();
+    for y in origin.y..origin.y + h {
+        for x in origin.x..origin.x + w {
+            let mut px = PixelValue::default();
+            let mut hits = 0u32;
+            for i in 0..s.spp {
+                let mut sampler = Sampler::new(s.seed, x, y, i);
+                let film = (Vec2::new(x as f32, y as f32) + sampler.next_2d()) / size;
+                let lens = sampler.next_2d();
+                let ray = world.scene.camera.ray_lens(film, lens);
+                let r = radiance::li(world, s.integrator, s.max_depth, ray, &mut sampler)?;
+                // A NaN or infinite sample would poison the pixel: drop it (counted as black).
+                if r.l.is_finite() {
+                    px.l += r.l;
+                }
+                px.albedo += r.albedo;
+                px.normal += r.normal;
+                if let Some(t) = r.t {
+                    px.depth += t * ray.dir.dot(forward);
+                    hits += 1;
+                }
+                rays += r.rays;
+            }
+            let n = s.spp as f32;
+            px.l /= n;
+            px.albedo /= n;
+            px.normal = px.normal.normalize_or_zero();
+            px.depth = if hits > 0 {
+                px.depth / hits as f32
+            } else {
+                0.0
+            };
+            out.push(px);
+        }
+    }
+    Ok((out, rays))
+}

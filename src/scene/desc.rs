@@ -1,0 +1,33 @@
+//! The back-end-neutral scene description: what loading a scene file produces, and all that a
+//! back-end and the renderer need (as pbrt-v4's `BasicScene`).
+
+use std::sync::Arc;
+
+use metarender_media::medium::Medium;
+
+use super::settings::RenderSettings;
+use crate::geometry::SceneGeometry;
+use crate::render::camera::Camera;
+use crate::render::light::Light;
+use crate::render::material::Material;
+
+/// A loaded scene, as plain data.
+pub struct SceneDesc {
+    /// The meshes and the surfaces that place them: what the back-ends build.
+    pub geometry: SceneGeometry,
+    /// The metamaterial volumes, in file order (the back-ends' custom primitives).
+    pub media: Arc<[Medium]>,
+    /// Materials by index (surfaces and mesh triangles refer to them by index).
+    pub materials: Vec<Material>,
+    /// The names of the scene file's `[[materials]]`, in the order they were defined (MTL
+    /// colours and the defaults the loader adds have none).
+    pub material_names: Vec<String>,
+    /// All lights.
+    pub lights: Vec<Light>,
+    /// Indices of the lights escaping rays see.
+    pub infinite_lights: Vec<usize>,
+    /// The camera.
+    pub camera: Camera,
+    /// Settings from `[render]`.
+    pub settings: RenderSettings,
+}

@@ -1,0 +1,209 @@
+//! `[[materials]]`: named materials, the MTL colours of meshes, and the defaults.
+
+use glam::Vec3;
+use toml::Spanned;
+use toml::de::DeValue;
+
+use super::file::{self, SceneError};
+use super::{Loader, check};
+use crate::render::bsdf::ConductorFresnel;
+use crate::render::material::{Emission, Material};
+
+/// The known `type`s of `[[materials]]`.
+pub const KINDS: &str = "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive";
+
+/// The materials of a scene being loaded: each with its name where the file gave one.
+#[derive(Default)]
+pub(super) struct Materials {
+    pub list: Vec<Material>,
+    names: Vec<Option<String>>,
+    /// MTL colours already turned into materials.
+    mtl: std::collections::HashMap<[u32; 3], u32>,
+    /// The grey diffuse of surfaces that name no material, once needed.
+    default: Option<u32>,
+    /// The black surface of light geometry, once needed.
+    black: Option<u32>,
+}
+
+impl Materials {
+    fn push(&mut self, m: Material, name: Option<String>) -> u32 {
+        self.list.push(m);
+        self.names.push(name);
+        (self.list.len() - 1) as u32
+    }
+
+    /// The names given in the file, in order.
+    pub fn names(&self) -> Vec<String> {
+        self.names.iter().flatten().cloned().collect()
+    }
+
+    /// The grey diffuse of surfaces that name no material.
+    pub fn default_diffuse(&mut self) -> u32 {
+        match self.default {
+            Some(i) => i,
+            None => {
+                let i = self.push(
+                    Material::Diffuse {
+                        reflectance: Vec3::splat(0.5),
+                    },
+                    None,
+                );
+                *self.default.insert(i)
+            }
+        }
+    }
+
+    /// The black (non-reflecting) surface of a light's own geometry.
+    pub fn light_surface(&mut self) -> u32 {
+        match self.black {
+            Some(i) => i,
+            None => {
+                let i = self.push(
+                    Material::Diffuse {
+                        reflectance: Vec3::ZERO,
+                    },
+                    None,
+                );
+                *self.black.insert(i)
+            }
+        }
+    }
+
+    /// The diffuse material of an MTL colour (shared between equal colours).
+    pub fn mtl_diffuse(&mut self, kd: Vec3) -> u32 {
+        let kd = kd.clamp(Vec3::ZERO, Vec3::ONE);
+        let key = kd.to_array().map(f32::to_bits);
+        if let Some(&i) = self.mtl.get(&key) {
+            return i;
+        }
+        let i = self.push(Material::Diffuse { reflectance: kd }, None);
+        self.mtl.insert(key, i);
+        i
+    }
+
+    /// The index of the material named `name`.
+    pub fn find(&self, name: &str) -> Option<u32> {
+        self.names
+            .iter()
+            .position(|n| n.as_deref() == Some(name))
+            .map(|i| i as u32)
+    }
+}
+
+impl Loader<'_> {
+    /// Reads one `[[materials]]` table.
+    pub(super) fn material(
+        &mut self,
+        kind: &str,
+        value: &Spanned<DeValue<'_>>,
+    ) -> Result<(), SceneError> {
+        let loc = self.loc;
+        let (name, m) = match kind {
+            "diffuse" => {
+                let s: file::DiffuseSection = loc.object(value)?;
+                let r = check::rgb(loc, &s.reflectance, "reflectance", Some(1.0))?;
+                (s.name, Material::Diffuse { reflectance: r })
+            }
+            "conductor" => {
+                let s: file::ConductorSection = loc.object(value)?;
+                let fresnel = match (&s.eta, &s.k, &s.reflectance) {
+                    (Some(eta), Some(k), None) => ConductorFresnel::Complex {
+                        eta: check::rgb(loc, eta, "eta", None)?.max(Vec3::splat(1e-3)),
+                        k: check::rgb(loc, k, "k", None)?,
+                    },
+                    (None, None, Some(r)) => {
+                        ConductorFresnel::Constant(check::rgb(loc, r, "reflectance", Some(1.0))?)
+                    }
+                    _ => {
+                        return Err(loc.error(
+                            value.span(),
+                            format!(
+                                "material {:?}: a conductor needs either `eta` and `k`, or `reflectance`",
+                                s.name.get_ref()
+                            ),
+                        ));
+                    }
+                };
+                let rough = check::roughness(loc, &s.roughness)?;
+                let alpha = crate::render::microfacet::roughness_to_alpha(rough);
+                (s.name, Material::Conductor { fresnel, alpha })
+            }
+            "mirror" => {
+                let s: file::MirrorSection = loc.object(value)?;
+                let r = match &s.reflectance {
+                    Some(r) => check::rgb(loc, r, "reflectance", Some(1.0))?,
+                    None => Vec3::ONE,
+                };
+                (
+                    s.name,
+                    Material::Conductor {
+                        fresnel: ConductorFresnel::Constant(r),
+                        alpha: 0.0,
+                    },
+                )
+            }
+            "dielectric" => {
+                let s: file::DielectricSection = loc.object(value)?;
+                let eta = check::positive(loc, &s.eta, "eta")?;
+                (s.name, Material::Dielectric { eta })
+            }
+            "coated-diffuse" => {
+                let s: file::CoatedDiffuseSection = loc.object(value)?;
+                let r = check::rgb(loc, &s.reflectance, "reflectance", Some(1.0))?;
+                let rough = check::roughness(loc, &s.roughness)?;
+                let eta = check::positive(loc, &s.eta, "eta")?;
+                (s.name, Material::coated_diffuse(r, rough, eta))
+            }
+            "emissive" => {
+                let s: file::EmissiveSection = loc.object(value)?;
+                let radiance = check::rgb(loc, &s.radiance, "radiance", None)?;
+                (
+                    s.name,
+                    Material::Emissive(Emission {
+                        radiance,
+                        two_sided: s.two_sided,
+                    }),
+                )
+            }
+            other => {
+                return Err(loc.error(
+                    value.span(),
+                    format!("unknown material type {other:?} (known: {KINDS})"),
+                ));
+            }
+        };
+        if name.get_ref().is_empty() {
+            return Err(loc.error(name.span(), "material name must not be empty"));
+        }
+        if self.materials.find(name.get_ref()).is_some() {
+            return Err(loc.error(
+                name.span(),
+                format!("material {:?} is defined twice", name.get_ref()),
+            ));
+        }
+        self.materials.push(m, Some(name.into_inner()));
+        Ok(())
+    }
+
+    /// The material a surface names, or the default grey diffuse when it names none.
+    pub(super) fn lookup(&mut self, name: Option<&Spanned<String>>) -> Result<u32, SceneError> {
+        let Some(name) = name else {
+            return Ok(self.materials.default_diffuse());
+        };
+        self.materials.find(name.get_ref()).ok_or_else(|| {
+            let known = self.materials.names();
+            self.loc.error(
+                name.span(),
+                format!(
+                    "unknown material {:?} (known: {})",
+                    name.get_ref(),
+                    if known.is_empty() {
+                        "none defined".to_string()
+                    } else {
+                        known.join(", ")
+                    }
+                ),
+            )
+        })
+    }
+}

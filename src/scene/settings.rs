@@ -1,0 +1,179 @@
+//! `[render]` and `[camera]`: render settings and the camera, checked.
+
+use glam::Vec3;
+use toml::Spanned;
+
+use super::file::{self, Locator, SceneError};
+use crate::accel::{AccelKind, BvhFlavor};
+use crate::render::camera::Camera;
+use crate::render::film::{Aovs, ToneMap};
+
+/// The light transport algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum IntegratorKind {
+    /// Path tracing with NEE, MIS and Russian roulette.
+    #[default]
+    Path,
+    /// Direct lighting with shadow rays and specular chains.
+    Direct,
+}
+
+/// Render settings after validation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Longest path in bounces.
+    pub max_depth: u32,
+    /// Seed of the sample sequence.
+    pub seed: u64,
+    /// The light transport algorithm.
+    pub integrator: IntegratorKind,
+    /// Worker threads; 0 = one per core.
+    pub threads: usize,
+    /// Extra EXR channels.
+    pub aovs: Aovs,
+    /// PNG tone mapping.
+    pub tonemap: ToneMap,
+    /// PNG exposure in stops.
+    pub exposure: f32,
+    /// The ray-tracing back-end.
+    pub accel: AccelKind,
+    /// The BVH flavour the back-end builds.
+    pub bvh: BvhFlavor,
+}
+
+/// Checks `[render]`.
+///
+/// # Errors
+/// [`SceneError`] at the first value out of range or unknown name.
+pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSettings, SceneError> {
+    for (v, key) in [(&r.width, "width"), (&r.height, "height"), (&r.spp, "spp")] {
+        if *v.get_ref() == 0 {
+            return Err(loc.error(v.span(), format!("render.{key} must be positive")));
+        }
+    }
+    if *r.max_depth.get_ref() > 1000 {
+        return Err(loc.error(r.max_depth.span(), "render.max_depth must be at most 1000"));
+    }
+    let integrator = match r.integrator.get_ref().as_str() {
+        "path" => IntegratorKind::Path,
+        "direct" => IntegratorKind::Direct,
+        other => {
+            return Err(loc.error(
+                r.integrator.span(),
+                format!("unknown integrator {other:?} (known: path, direct)"),
+            ));
+        }
+    };
+    let mut aovs = Aovs::default();
+    for a in &r.aovs {
+        match a.get_ref().as_str() {
+            "albedo" => aovs.albedo = true,
+            "normal" => aovs.normal = true,
+            "depth" => aovs.depth = true,
+            other => {
+                return Err(loc.error(
+                    a.span(),
+                    format!("unknown aov {other:?} (known: albedo, normal, depth)"),
+                ));
+            }
+        }
+    }
+    let tonemap = match r.tonemap.get_ref().as_str() {
+        "clamp" => ToneMap::Clamp,
+        "reinhard" => ToneMap::Reinhard,
+        "aces" => ToneMap::Aces,
+        other => {
+            return Err(loc.error(
+                r.tonemap.span(),
+                format!("unknown tonemap {other:?} (known: clamp, reinhard, aces)"),
+            ));
+        }
+    };
+    if !r.exposure.is_finite() {
+        return Err(loc.error(0..0, "render.exposure must be finite"));
+    }
+    Ok(RenderSettings {
+        width: *r.width.get_ref(),
+        height: *r.height.get_ref(),
+        spp: *r.spp.get_ref(),
+        max_depth: *r.max_depth.get_ref(),
+        seed: r.seed,
+        integrator,
+        threads: r.threads,
+        aovs,
+        tonemap,
+        exposure: r.exposure,
+        accel: r
+            .accel
+            .get_ref()
+            .parse()
+            .map_err(|e| loc.error(r.accel.span(), e))?,
+        bvh: r
+            .bvh
+            .get_ref()
+            .parse()
+            .map_err(|e| loc.error(r.bvh.span(), e))?,
+    })
+}
+
+/// Checks `[camera]` (required to render).
+///
+/// # Errors
+/// [`SceneError`] when there is none, or a value is out of range.
+pub fn camera(
+    loc: &Locator<'_>,
+    cam: Option<&Spanned<file::CameraSection>>,
+    s: &RenderSettings,
+) -> Result<Camera, SceneError> {
+    let cam = cam.ok_or_else(|| loc.error(0..0, "no [camera]: rendering needs one"))?;
+    let c = cam.get_ref();
+    let fov = *c.fov.get_ref();
+    if !(fov > 0.0 && fov < 180.0) {
+        return Err(loc.error(
+            c.fov.span(),
+            format!("camera.fov must be in (0, 180) degrees, not {fov}"),
+        ));
+    }
+    if !(c.eye.is_finite() && c.look_at.is_finite() && c.up.is_finite())
+        || (c.look_at - c.eye).length() == 0.0
+        || (c.look_at - c.eye).cross(c.up).length() == 0.0
+    {
+        return Err(loc.error(
+            cam.span(),
+            "camera: eye, look_at and up must be finite and span a frame",
+        ));
+    }
+    let lens = *c.lens_radius.get_ref();
+    if !(lens >= 0.0 && lens.is_finite()) {
+        return Err(loc.error(
+            c.lens_radius.span(),
+            format!("camera.lens_radius must be ≥ 0, not {lens}"),
+        ));
+    }
+    let focus = match &c.focus_distance {
+        Some(f) => {
+            let d = *f.get_ref();
+            if !(d > 0.0 && d.is_finite()) {
+                return Err(loc.error(
+                    f.span(),
+                    format!("camera.focus_distance must be positive, not {d}"),
+                ));
+            }
+            d
+        }
+        None => (c.look_at - c.eye).length(),
+    };
+    let aspect = s.width as f32 / s.height as f32;
+    Ok(Camera::new(c.eye, c.look_at, c.up, fov, aspect).with_lens(lens, focus))
+}
+
+/// The camera `trace` uses when the scene has none (it never renders).
+pub fn default_camera() -> Camera {
+    Camera::new(Vec3::Z, Vec3::ZERO, Vec3::Y, 40.0, 1.0)
+}
