@@ -37,7 +37,7 @@ enum Command {
         /// Longest path in bounces (overrides render.max_depth).
         #[arg(long)]
         max_depth: Option<u32>,
-        /// The ray-tracing back-end (overrides render.accel) [default: embree].
+        /// The ray-tracing back-end (overrides render.accel).
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
     },
@@ -45,7 +45,7 @@ enum Command {
     Validate {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// The ray-tracing back-end (overrides render.accel) [default: embree].
+        /// The ray-tracing back-end (overrides render.accel).
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
     },
@@ -59,7 +59,7 @@ enum Command {
         /// Ray direction as X,Y,Z (need not be unit length).
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         direction: DVec3,
-        /// The ray-tracing back-end (overrides render.accel) [default: embree].
+        /// The ray-tracing back-end (overrides render.accel).
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
     },

@@ -69,8 +69,8 @@ pub struct RenderSection {
     pub tonemap: Spanned<String>,
     /// PNG exposure in stops.
     pub exposure: f32,
-    /// The ray-tracing back-end: `embree` (default) or `obvhs`.
-    pub accel: Spanned<String>,
+    /// The ray-tracing back-end [default: `crate::accel::AccelKind::default()`].
+    pub accel: Option<Spanned<String>>,
     /// The BVH flavour: `fast`, `balanced` (default) or `compact`.
     pub bvh: Spanned<String>,
 }
@@ -88,7 +88,7 @@ impl Default for RenderSection {
             aovs: Vec::new(),
             tonemap: Spanned::new(0..0, "clamp".into()),
             exposure: 0.0,
-            accel: Spanned::new(0..0, "embree".into()),
+            accel: None,
             bvh: Spanned::new(0..0, "balanced".into()),
         }
     }

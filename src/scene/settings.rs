@@ -109,11 +109,10 @@ pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSett
         aovs,
         tonemap,
         exposure: r.exposure,
-        accel: r
-            .accel
-            .get_ref()
-            .parse()
-            .map_err(|e| loc.error(r.accel.span(), e))?,
+        accel: match &r.accel {
+            Some(a) => a.get_ref().parse().map_err(|e| loc.error(a.span(), e))?,
+            None => AccelKind::default(),
+        },
         bvh: r
             .bvh
             .get_ref()
