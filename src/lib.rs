@@ -9,6 +9,10 @@
 pub mod accel;
 pub mod cli;
 pub mod geometry;
+pub mod input;
+pub mod limits;
+pub mod msg;
+pub mod output;
 pub mod render;
 pub mod scene;
 pub mod volume;

@@ -24,17 +24,17 @@ enum Command {
         /// The EXR file to write [default: the scene's name with .exr, in the current directory].
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// Samples per pixel (overrides the scene's render.spp).
-        #[arg(long)]
+        /// Samples per pixel, at least 1 (overrides the scene's render.spp).
+        #[arg(long, value_parser = parse_spp)]
         spp: Option<u32>,
-        /// Worker threads, 0 for one per core (overrides render.threads).
+        /// Worker threads, 0 for one per core, at most 4 per core (overrides render.threads).
         #[arg(long)]
         threads: Option<usize>,
         /// Light transport: path or direct (overrides render.integrator).
         #[arg(long, value_enum)]
         integrator: Option<Integrator>,
-        /// Longest path in bounces (overrides render.max_depth).
-        #[arg(long)]
+        /// Longest path in bounces, 0 to 1000 (overrides render.max_depth).
+        #[arg(long, value_parser = parse_max_depth)]
         max_depth: Option<u32>,
     },
     /// Check a scene file and everything it refers to, without rendering.
@@ -77,6 +77,25 @@ fn parse_vec3(s: &str) -> Result<DVec3, String> {
     } else {
         Err(format!("{s:?} is not finite"))
     }
+}
+
+/// Parses a whole number in `lo..=hi`, saying the range when it is not one.
+fn whole(s: &str, lo: u32, hi: u32, same_as: &str) -> Result<u32, String> {
+    s.trim()
+        .parse::<u32>()
+        .ok()
+        .filter(|n| (lo..=hi).contains(n))
+        .ok_or_else(|| format!("must be a whole number from {lo} to {hi} (as {same_as})"))
+}
+
+/// `--spp`: the range of `render.spp`.
+fn parse_spp(s: &str) -> Result<u32, String> {
+    whole(s, 1, u32::MAX, "render.spp")
+}
+
+/// `--max-depth`: the range of `render.max_depth`.
+fn parse_max_depth(s: &str) -> Result<u32, String> {
+    whole(s, 0, metarender::limits::MAX_DEPTH, "render.max_depth")
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
@@ -123,11 +142,56 @@ fn run(args: Args) -> anyhow::Result<()> {
     }
 }
 
+/// Prints a command-line error as one line (clap's own take several), or help and version
+/// text on stdout; exit status 2 for errors, as for every other error.
+fn clap_exit(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    let text = e.render().to_string();
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        return match metarender::cli::print(text.trim_end()) {
+            Err(metarender::cli::StdoutError::Io(_)) => ExitCode::from(2),
+            _ => ExitCode::SUCCESS,
+        };
+    }
+    let lines: Vec<&str> = text.lines().map(str::trim).collect();
+    let what = lines
+        .iter()
+        .find_map(|l| l.strip_prefix("error: "))
+        .unwrap_or("a subcommand is needed (render, validate or trace)");
+    let usage = lines
+        .iter()
+        .find_map(|l| l.strip_prefix("Usage: "))
+        .map_or(" (see --help)".to_string(), |u| {
+            format!(" (usage: {u}; see --help)")
+        });
+    metarender::cli::note(&format!(
+        "error: {}{usage}",
+        metarender::msg::one_line(what)
+    ));
+    ExitCode::from(2)
+}
+
 fn main() -> ExitCode {
-    match run(Args::parse()) {
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        Err(e) => return clap_exit(&e),
+    };
+    match run(args) {
         Ok(()) => ExitCode::SUCCESS,
+        // A reader that went away is not a failure (as in ripgrep).
+        Err(e)
+            if matches!(
+                e.downcast_ref(),
+                Some(metarender::cli::StdoutError::BrokenPipe)
+            ) =>
+        {
+            ExitCode::SUCCESS
+        }
         Err(e) => {
-            eprintln!("error: {e:#}");
+            metarender::cli::note(&format!(
+                "error: {}",
+                metarender::msg::one_line(&format!("{e:#}"))
+            ));
             // STYLE §4: 1 when `validate` finds problems in the scene, 2 for every other error.
             if e.downcast_ref::<metarender::cli::Invalid>().is_some() {
                 ExitCode::from(1)

@@ -1,9 +1,11 @@
 //! One function per subcommand; `main.rs` turns the command line into their configs.
 
+mod io;
 mod render;
 mod trace;
 mod validate;
 
+pub use io::{StdoutError, note, print};
 pub use render::{RenderConfig, render};
 pub use trace::{TraceConfig, trace};
 pub use validate::{Invalid, ValidateConfig, validate};

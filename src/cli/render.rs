@@ -4,7 +4,10 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
+use super::note;
 use crate::accel::embree::Device;
+use crate::limits;
+use crate::output::OutputPair;
 use crate::render::integrator::IntegratorKind;
 
 /// A checked `render` command line.
@@ -12,27 +15,35 @@ use crate::render::integrator::IntegratorKind;
 pub struct RenderConfig {
     /// The scene file.
     pub scene: PathBuf,
-    /// The EXR to write; the PNG preview goes beside it.
+    /// The EXR to write (ending in `.exr`); the PNG preview goes beside it.
     pub output: PathBuf,
-    /// Overrides `render.spp`.
+    /// Overrides `render.spp` (at least 1).
     pub spp: Option<u32>,
     /// Overrides `render.threads` (0 = one per core).
     pub threads: Option<usize>,
     /// Overrides `render.integrator`.
     pub integrator: Option<IntegratorKind>,
-    /// Overrides `render.max_depth`.
+    /// Overrides `render.max_depth` (at most [`limits::MAX_DEPTH`]).
     pub max_depth: Option<u32>,
 }
 
-/// Loads, renders and writes the image, then prints a summary on stderr.
+/// Checks the output, loads the scene, checks its limits, renders, commits the EXR and PNG as
+/// one pair, then prints a summary on stderr.
+///
+/// SIGINT and SIGTERM remove the temporary files and exit with 130 or 143 (see
+/// [`crate::output`]); the previous pair is left as it was.
 ///
 /// # Errors
-/// Any load, render or write error, with its cause.
+/// A bad output path (checked before loading), any load error, a render that does not fit in
+/// memory, a render or write error, with its cause.
 pub fn render(cfg: &RenderConfig) -> Result<()> {
+    let pair = OutputPair::new(&cfg.output)?;
+    pair.check_inputs([cfg.scene.as_path()])?;
+    crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
     let device = Device::new().context("cannot start Embree")?;
     let mut world = crate::scene::load(&cfg.scene, &device)?;
+    pair.check_inputs(world.inputs.iter().map(PathBuf::as_path))?;
     if let Some(spp) = cfg.spp {
-        anyhow::ensure!(spp > 0, "--spp must be positive");
         world.settings.spp = spp;
     }
     if let Some(k) = cfg.integrator {
@@ -41,17 +52,26 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     if let Some(d) = cfg.max_depth {
         world.settings.max_depth = d;
     }
-    let threads = cfg.threads.unwrap_or(world.settings.threads);
+    let (threads, warning) = limits::threads(cfg.threads.unwrap_or(world.settings.threads));
+    if let Some(w) = warning {
+        note(&w);
+    }
+    limits::check_memory(&world, &cfg.scene, threads)?;
     let (film, stats) = crate::render::render(&world, threads)
         .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;
-    let png = cfg.output.with_extension("png");
-    film.write_exr(&cfg.output)?;
-    film.write_png(&png, world.settings.tonemap, world.settings.exposure)?;
-    let secs = stats.time.as_secs_f64().max(1e-9);
     let s = &world.settings;
-    eprintln!(
+    pair.commit(
+        |w| film.encode_exr(w),
+        |w| film.encode_png(w, s.tonemap, s.exposure),
+    )?;
+    let secs = stats.time.as_secs_f64().max(1e-9);
+    let dropped = match stats.dropped {
+        0 => String::new(),
+        n => format!("; dropped {n} non-finite samples (counted as black)"),
+    };
+    note(&format!(
         "{} triangles ({} unique), BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
-         max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}",
+         max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}{dropped}",
         world.stats.triangles,
         world.stats.unique_triangles,
         world.stats.build_time.as_secs_f64(),
@@ -63,8 +83,8 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         secs,
         stats.samples as f64 / secs / 1e6,
         stats.rays as f64 / secs / 1e6,
-        cfg.output.display(),
-        png.display()
-    );
+        pair.exr().display(),
+        pair.png().display()
+    ));
     Ok(())
 }

@@ -30,13 +30,14 @@ pub struct TraceConfig {
 /// Traces the ray and prints the JSON of DESIGN.md §5 on stdout.
 ///
 /// # Errors
-/// A scene error (located in the file), or a medium that fails on this ray (naming the point).
+/// A scene error (located in the file), a medium that fails on this ray (naming the point), or
+/// [`super::StdoutError`] when stdout cannot be written (a broken pipe is told apart).
 pub fn trace(cfg: &TraceConfig) -> Result<()> {
     let device = Device::new()?;
     let world = crate::scene::load_for(&cfg.scene, &device, Purpose::Trace)?;
     let mut surfaces = SceneSurfaces { world: &world };
     let result = trace_among(&world.media, &mut surfaces, cfg.origin, cfg.direction)?;
-    println!("{}", serde_json::to_string(&result)?);
+    super::print(&serde_json::to_string(&result)?)?;
     Ok(())
 }
 

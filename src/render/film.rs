@@ -1,19 +1,9 @@
-//! The film: an RGB float image, written as EXR (with an sRGB PNG preview), atomically.
+//! The film: an RGB float image, encoded as EXR and as an sRGB PNG preview (written as one
+//! pair by `crate::output`).
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::io::{Seek, Write};
 
 use glam::Vec3;
-
-/// Why an image could not be written.
-#[derive(Debug, thiserror::Error)]
-#[error("{}: {message}", path.display())]
-pub struct WriteError {
-    /// The file that was to be written.
-    pub path: PathBuf,
-    /// What went wrong.
-    pub message: String,
-}
 
 /// Which extra channels (arbitrary output variables) the EXR gets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -94,21 +84,21 @@ impl Film {
         self.pixels[(y * self.width + x) as usize]
     }
 
-    /// Writes a 32-bit float EXR (`R`, `G`, `B` and any extra channels) to `path`, through a
-    /// temporary file in the same directory renamed into place, so a failure never leaves a
-    /// partial file.
+    /// Encodes a 32-bit float EXR (`R`, `G`, `B` and any extra channels) into `out`.
+    /// A non-finite value (which the renderer never produces) is written as 0.
     ///
     /// # Errors
-    /// [`WriteError`] when the directory is not writable or encoding fails.
-    pub fn write_exr(&self, path: &Path) -> Result<(), WriteError> {
+    /// A message when encoding or writing fails.
+    pub fn encode_exr(&self, out: impl Write + Seek) -> Result<(), String> {
         use exr::prelude::*;
         let (w, h) = (self.width as usize, self.height as usize);
+        let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
         let mut channels: Vec<AnyChannel<FlatSamples>> = Vec::new();
         let mut rgb = |prefix: &str, names: [&str; 3], data: &[Vec3]| {
             for (c, n) in names.iter().enumerate() {
                 channels.push(AnyChannel::new(
                     format!("{prefix}{n}").as_str(),
-                    FlatSamples::F32(data.iter().map(|p| p[c]).collect()),
+                    FlatSamples::F32(data.iter().map(|p| finite(p[c])).collect()),
                 ));
             }
         };
@@ -120,7 +110,10 @@ impl Film {
             rgb("normal.", ["X", "Y", "Z"], n);
         }
         if let Some(z) = &self.depth {
-            channels.push(AnyChannel::new("Z", FlatSamples::F32(z.clone())));
+            channels.push(AnyChannel::new(
+                "Z",
+                FlatSamples::F32(z.iter().map(|&d| finite(d)).collect()),
+            ));
         }
         let layer = Layer::new(
             (w, h),
@@ -128,27 +121,24 @@ impl Film {
             Encoding::FAST_LOSSLESS,
             AnyChannels::sort(channels.into()),
         );
-        let image = Image::from_layer(layer);
-        write_atomically(path, |file| {
-            image
-                .write()
-                .non_parallel()
-                .to_buffered(file)
-                .map_err(|e| e.to_string())
-        })
+        Image::from_layer(layer)
+            .write()
+            .non_parallel()
+            .to_buffered(out)
+            .map_err(|e| e.to_string())
     }
 
-    /// Writes an 8-bit sRGB PNG preview: scaled by 2^`exposure`, tone mapped, then the sRGB
-    /// curve.
+    /// Encodes an 8-bit sRGB PNG preview into `out`: scaled by 2^`exposure`, tone mapped,
+    /// then the sRGB curve.
     ///
     /// # Errors
-    /// [`WriteError`] when the directory is not writable or encoding fails.
-    pub fn write_png(
+    /// A message when encoding or writing fails.
+    pub fn encode_png(
         &self,
-        path: &Path,
+        out: impl Write,
         tonemap: ToneMap,
         exposure: f32,
-    ) -> Result<(), WriteError> {
+    ) -> Result<(), String> {
         let scale = exposure.exp2();
         let bytes: Vec<u8> = self
             .pixels
@@ -156,14 +146,12 @@ impl Film {
             .flat_map(|p| p.to_array())
             .map(|c| (255.0 * srgb_encode(tonemap.map(c * scale)) + 0.5) as u8)
             .collect();
-        write_atomically(path, |file| {
-            let mut enc = png::Encoder::new(file, self.width, self.height);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            let mut w = enc.write_header().map_err(|e| e.to_string())?;
-            w.write_image_data(&bytes).map_err(|e| e.to_string())?;
-            w.finish().map_err(|e| e.to_string())
-        })
+        let mut enc = png::Encoder::new(out, self.width, self.height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().map_err(|e| e.to_string())?;
+        w.write_image_data(&bytes).map_err(|e| e.to_string())?;
+        w.finish().map_err(|e| e.to_string())
     }
 }
 
@@ -174,32 +162,4 @@ pub fn srgb_encode(c: f32) -> f32 {
     } else {
         1.055 * c.powf(1.0 / 2.4) - 0.055
     }
-}
-
-/// Runs `write` on a temporary file beside `path` and renames it onto `path` on success.
-fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&mut std::io::BufWriter<&std::fs::File>) -> Result<(), String>,
-) -> Result<(), WriteError> {
-    let err = |message: String| WriteError {
-        path: path.to_owned(),
-        message,
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let tmp = tempfile::Builder::new()
-        .prefix(".metarender-")
-        .suffix(".tmp")
-        .permissions(std::os::unix::fs::PermissionsExt::from_mode(0o644))
-        .tempfile_in(dir)
-        .map_err(|e| err(format!("cannot write here: {e}")))?;
-    {
-        let mut buf = std::io::BufWriter::new(tmp.as_file());
-        write(&mut buf).map_err(err)?;
-        buf.flush().map_err(|e| err(e.to_string()))?;
-    }
-    tmp.persist(path).map_err(|e| err(e.error.to_string()))?;
-    Ok(())
 }

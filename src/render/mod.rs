@@ -13,7 +13,7 @@ pub mod sampling;
 
 use std::time::{Duration, Instant};
 
-use glam::{UVec2, Vec2, Vec3};
+use glam::{DVec3, UVec2, Vec2, Vec3};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -34,6 +34,8 @@ pub struct RenderStats {
     pub samples: u64,
     /// Rays traced (camera, bounce and shadow rays).
     pub rays: u64,
+    /// Samples whose radiance was NaN or infinite, dropped (counted as black).
+    pub dropped: u64,
 }
 
 /// One pixel's result: radiance and the extra channels.
@@ -89,21 +91,22 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
         .progress_chars("=> "),
     );
     let start = Instant::now();
-    let results: Vec<(UVec2, Vec<PixelValue>, u64)> = pool.install(|| {
+    let results: Vec<(UVec2, Vec<PixelValue>, TileCounts)> = pool.install(|| {
         tiles
             .par_iter()
             .map(|&origin| {
                 let r = render_tile(world, origin);
                 bar.inc(1);
-                r.map(|(pixels, rays)| (origin, pixels, rays))
+                r.map(|(pixels, counts)| (origin, pixels, counts))
             })
             .collect::<Result<_, _>>()
     })?;
     bar.finish_and_clear();
     let mut film = Film::with_aovs(s.width, s.height, s.aovs);
-    let mut rays = 0;
+    let (mut rays, mut dropped) = (0, 0);
     for (origin, pixels, n) in results {
-        rays += n;
+        rays += n.rays;
+        dropped += n.dropped;
         let w = TILE.min(s.width - origin.x);
         for (i, p) in pixels.into_iter().enumerate() {
             let (x, y) = (origin.x + i as u32 % w, origin.y + i as u32 / w);
@@ -127,21 +130,35 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
             time: start.elapsed(),
             samples,
             rays,
+            dropped,
         },
     ))
 }
 
-/// The pixels of the tile at `origin` (row-major within the tile) and the rays traced.
-fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<PixelValue>, u64), TransportError> {
+/// What one tile counted.
+#[derive(Debug, Clone, Copy, Default)]
+struct TileCounts {
+    rays: u64,
+    dropped: u64,
+}
+
+/// The pixels of the tile at `origin` (row-major within the tile), the rays traced and the
+/// samples dropped.
+fn render_tile(
+    world: &World,
+    origin: UVec2,
+) -> Result<(Vec<PixelValue>, TileCounts), TransportError> {
     let s = &world.settings;
     let (w, h) = (TILE.min(s.width - origin.x), TILE.min(s.height - origin.y));
     let mut out = Vec::with_capacity((w * h) as usize);
-    let mut rays = 0;
+    let mut counts = TileCounts::default();
     let size = Vec2::new(s.width as f32, s.height as f32);
     let forward = world.camera.forward();
     for y in origin.y..origin.y + h {
         for x in origin.x..origin.x + w {
             let mut px = PixelValue::default();
+            // Summed in f64: finite f32 samples near f32::MAX would overflow an f32 sum.
+            let mut l = DVec3::ZERO;
             let mut hits = 0u32;
             for i in 0..s.spp {
                 let mut sampler = Sampler::new(s.seed, x, y, i);
@@ -151,7 +168,9 @@ fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<PixelValue>, u64), T
                 let r = integrator::li(world, s.integrator, s.max_depth, ray, &mut sampler)?;
                 // A NaN or infinite sample would poison the pixel: drop it (counted as black).
                 if r.l.is_finite() {
-                    px.l += r.l;
+                    l += r.l.as_dvec3();
+                } else {
+                    counts.dropped += 1;
                 }
                 px.albedo += r.albedo;
                 px.normal += r.normal;
@@ -159,10 +178,11 @@ fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<PixelValue>, u64), T
                     px.depth += t * ray.dir.dot(forward);
                     hits += 1;
                 }
-                rays += r.rays;
+                counts.rays += r.rays;
             }
             let n = s.spp as f32;
-            px.l /= n;
+            // The mean of finite f32 values is a finite f32.
+            px.l = (l / f64::from(s.spp)).as_vec3();
             px.albedo /= n;
             px.normal = px.normal.normalize_or_zero();
             px.depth = if hits > 0 {
@@ -173,5 +193,5 @@ fn render_tile(world: &World, origin: UVec2) -> Result<(Vec<PixelValue>, u64), T
             out.push(px);
         }
     }
-    Ok((out, rays))
+    Ok((out, counts))
 }

@@ -421,17 +421,18 @@ pub struct QuadObject {
 /// # Errors
 /// [`SceneError`] for an unreadable file or any syntax, key or type error.
 pub fn parse(path: &Path) -> Result<(SceneFile, String), SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
-        path: path.into(),
-        position: None,
-        message: e.to_string(),
+    let text = crate::input::read_text(path).map_err(|e| SceneError {
+        path: e.path,
+        position: e.position,
+        message: e.message,
     })?;
     let file = toml::from_str::<SceneFile>(&text).map_err(|e| SceneError {
         path: path.into(),
         position: e.span().map(|s| line_col(&text, s.start)),
         message: e.message().trim_end().replace('\n', "; "),
     })?;
-    // TOML has `nan` and `inf`; no scene value may be either.
+    // TOML has `nan` and `inf`; no scene value may be either, nor beyond f32's range (which
+    // the conversion to f32 would turn into an infinity).
     if let Some(span) = DeTable::parse(&text)
         .ok()
         .and_then(|doc| non_finite(doc.get_ref().values()))
@@ -439,20 +440,31 @@ pub fn parse(path: &Path) -> Result<(SceneFile, String), SceneError> {
         return Err(SceneError {
             path: path.into(),
             position: Some(line_col(&text, span.start)),
-            message: "not a finite number".into(),
+            message: match &text[span] {
+                lit if lit.trim_start_matches(['+', '-']).starts_with(['i', 'n']) => {
+                    "not a finite number".into()
+                }
+                lit => format!(
+                    "{} is not a finite number in 32-bit floating point (at most {:e} in magnitude)",
+                    crate::msg::clip(lit),
+                    f32::MAX
+                ),
+            },
         });
     }
     Ok((file, text))
 }
 
-/// The span of the first `nan` or `inf` among `values` and everything inside them.
+/// The span of the first `nan`, `inf` or float beyond f32's range among `values` and
+/// everything inside them.
 fn non_finite<'a, 'i: 'a>(
     values: impl IntoIterator<Item = &'a Spanned<DeValue<'i>>>,
 ) -> Option<Range<usize>> {
     values.into_iter().find_map(|v| match v.get_ref() {
         DeValue::Float(f) => {
-            let digits = f.as_str().trim_start_matches(['+', '-']);
-            (digits == "nan" || digits == "inf").then(|| v.span())
+            let digits = f.as_str().replace('_', "");
+            let finite = digits.parse::<f64>().is_ok_and(|x| (x as f32).is_finite());
+            (!finite).then(|| v.span())
         }
         DeValue::Array(a) => non_finite(a.iter()),
         DeValue::Table(t) => non_finite(t.values()),

@@ -13,6 +13,8 @@ use crate::render::light::EnvImage;
 /// channels, or one with non-finite or negative pixels.
 pub fn read_env_exr(path: &Path) -> Result<EnvImage, String> {
     use exr::prelude::*;
+    // exr opens the file itself: refuse devices, FIFOs and directories first.
+    crate::input::check_regular(path).map_err(|e| e.message)?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

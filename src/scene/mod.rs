@@ -8,6 +8,7 @@
 
 pub mod file;
 pub mod image;
+pub mod mtl;
 pub mod obj;
 pub mod primitive;
 pub mod transform;
@@ -97,6 +98,8 @@ pub struct World {
     pub media_geom: Option<u32>,
     /// Load statistics.
     pub stats: LoadStats,
+    /// Every file the scene was read from: the scene file, meshes, MTL files, images.
+    pub inputs: Vec<PathBuf>,
 }
 
 impl World {
@@ -158,6 +161,7 @@ pub fn load_for(path: &Path, device: &Device, purpose: Purpose) -> Result<World,
         mtl: HashMap::new(),
         media: Vec::new(),
         object_names: Vec::new(),
+        inputs: vec![path.to_owned()],
     };
     // Index 0: the default grey; 1: black (light geometry).
     loader
@@ -188,6 +192,7 @@ pub fn load_for(path: &Path, device: &Device, purpose: Purpose) -> Result<World,
         mut stats,
         media,
         object_names: names,
+        inputs,
         ..
     } = loader;
     let media: Arc<[Medium]> = media.into();
@@ -222,6 +227,7 @@ pub fn load_for(path: &Path, device: &Device, purpose: Purpose) -> Result<World,
         media,
         media_geom,
         stats,
+        inputs,
     })
 }
 
@@ -250,8 +256,14 @@ fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSettings
             return Err(loc.error(v.span(), format!("render.{key} must be positive")));
         }
     }
-    if *r.max_depth.get_ref() > 1000 {
-        return Err(loc.error(r.max_depth.span(), "render.max_depth must be at most 1000"));
+    if *r.max_depth.get_ref() > crate::limits::MAX_DEPTH {
+        return Err(loc.error(
+            r.max_depth.span(),
+            format!(
+                "render.max_depth must be at most {}",
+                crate::limits::MAX_DEPTH
+            ),
+        ));
     }
     let integrator = match r.integrator.get_ref().as_str() {
         "path" => IntegratorKind::Path,
@@ -371,6 +383,8 @@ struct Loader<'a> {
     media: Vec<Medium>,
     /// One object name per primitive.
     object_names: Vec<String>,
+    /// The files read so far.
+    inputs: Vec<PathBuf>,
 }
 
 fn check_rgb(
@@ -693,6 +707,7 @@ impl Loader<'_> {
             "environment-map" => {
                 let s: file::EnvironmentMapSection = loc.object(value)?;
                 let path = self.dir.join(s.file.get_ref());
+                self.inputs.push(path.clone());
                 let image = image::read_env_exr(&path)
                     .map_err(|e| loc.error(s.file.span(), format!("{}: {e}", path.display())))?;
                 let scale = match &s.scale {
@@ -860,6 +875,8 @@ impl Loader<'_> {
             return Ok(hit.clone());
         }
         let obj = obj::load(path).map_err(|e| self.loc.error(span.span(), e.to_string()))?;
+        self.inputs.push(path.to_owned());
+        self.inputs.extend(obj.mtl_files.iter().cloned());
         let material_ids = obj
             .material_ids
             .iter()

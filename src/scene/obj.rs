@@ -20,6 +20,8 @@ pub struct ObjMesh {
     pub diffuse: Vec<Vec3>,
     /// Vertex normals from the file (one per vertex), or empty when it has none.
     pub normals: Vec<Vec3>,
+    /// The MTL files it names (read, or missing).
+    pub mtl_files: Vec<PathBuf>,
 }
 
 /// An OBJ file that could not be loaded.
@@ -32,6 +34,8 @@ pub struct ObjError {
     pub line: Option<usize>,
     /// What is wrong.
     pub message: String,
+    /// The file does not exist.
+    pub missing_file: bool,
 }
 
 /// Loads every object of an OBJ file into one triangle mesh.
@@ -44,22 +48,44 @@ pub fn load(path: &Path) -> Result<ObjMesh, ObjError> {
         path: path.to_owned(),
         line,
         message,
+        missing_file: false,
     };
-    let text = std::fs::read_to_string(path).map_err(|e| err(None, e.to_string()))?;
+    let text =
+        crate::input::read_text(path).map_err(|e| err(e.position.map(|(l, _)| l), e.message))?;
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ignore_points: true,
         ignore_lines: true,
     };
-    let (models, materials) = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
-        tobj::load_mtl(path.parent().unwrap_or(Path::new(".")).join(mtl))
-    })
-    .map_err(|e| {
+    // MTL files go through `mtl::load` (regular files only, values checked); tobj's loader
+    // callback can only return tobj's error, so the first real one is kept here.
+    let mtl_files = std::cell::RefCell::new(Vec::new());
+    let mtl_error = std::cell::RefCell::new(None);
+    let loaded = tobj::load_obj_buf(&mut text.as_bytes(), &options, |mtl| {
+        let mtl_path = path.parent().unwrap_or(Path::new(".")).join(mtl);
+        let result = super::mtl::load(&mtl_path);
+        mtl_files.borrow_mut().push(mtl_path);
+        match result {
+            Ok(materials) => {
+                let by_name = materials.iter().enumerate();
+                let by_name = by_name.map(|(i, m)| (m.name.clone(), i)).collect();
+                Ok((materials, by_name))
+            }
+            Err(e) => {
+                mtl_error.borrow_mut().get_or_insert(e);
+                Err(tobj::LoadError::GenericFailure)
+            }
+        }
+    });
+    // A missing MTL file loses only the colours: the geometry is still right.
+    if let Some(e) = mtl_error.into_inner().filter(|e| !e.missing_file) {
+        return Err(e);
+    }
+    let (models, materials) = loaded.map_err(|e| {
         let (line, what) = locate(&text, &e);
         err(line, what)
     })?;
-    // A missing or broken MTL file loses only the colours: the geometry is still right.
     let diffuse: Vec<Vec3> = materials
         .map(|ms| {
             ms.iter()
@@ -118,6 +144,7 @@ pub fn load(path: &Path) -> Result<ObjMesh, ObjError> {
         material_ids,
         diffuse,
         normals,
+        mtl_files: mtl_files.into_inner(),
     })
 }
 
@@ -141,12 +168,23 @@ fn locate(text: &str, e: &tobj::LoadError) -> (Option<usize>, String) {
             first_line(text, |s| face_indices(s).is_some_and(|ix| ix.is_err())),
             "malformed face (expected `f` and at least three vertex indices)".into(),
         ),
+        E::ColorParseError => (
+            first_line(text, |s| {
+                statement(s, "v") && matches!(s.split_whitespace().count(), 3 | 6 | 8..)
+            }),
+            "malformed vertex (expected `v x y z [w]` or `v x y z r g b`)".into(),
+        ),
         E::FaceVertexOutOfBounds | E::FaceTexCoordOutOfBounds | E::FaceNormalOutOfBounds => {
-            let (line, index) = first_out_of_range(text);
+            let (keyword, slot, noun) = match e {
+                E::FaceVertexOutOfBounds => ("v", 0, "vertex"),
+                E::FaceTexCoordOutOfBounds => ("vt", 1, "texture coordinate"),
+                _ => ("vn", 2, "normal"),
+            };
+            let (line, index) = first_out_of_range(text, keyword, slot);
             let which = index.map(|i| format!(" ({i})")).unwrap_or_default();
             (
                 line,
-                format!("face refers to a vertex that does not exist{which}"),
+                format!("face refers to a {noun} that does not exist{which}"),
             )
         }
         other => (None, other.to_string()),
@@ -183,18 +221,21 @@ fn bad_floats(line: &str, keyword: &str, n: usize) -> bool {
 
 /// For an `f` line, its position indices (1-based, negative = relative), or `Err` if malformed.
 fn face_indices(line: &str) -> Option<Result<Vec<i64>, ()>> {
+    face_slot(line, 0)
+}
+
+/// For an `f` line, its indices in `slot` (0 position, 1 texture coordinate, 2 normal) where
+/// given, or `Err` if malformed.
+fn face_slot(line: &str, slot: usize) -> Option<Result<Vec<i64>, ()>> {
     if !statement(line, "f") {
         return None;
     }
     let parsed: Result<Vec<i64>, ()> = line
         .split_whitespace()
         .skip(1)
-        .map(|t| {
-            t.split('/')
-                .next()
-                .unwrap_or("")
-                .parse::<i64>()
-                .map_err(|_| ())
+        .filter_map(|t| match t.split('/').nth(slot) {
+            Some("") | None if slot > 0 => None,
+            s => Some(s.unwrap_or("").parse::<i64>().map_err(|_| ())),
         })
         .collect();
     Some(parsed.and_then(|ix| {
@@ -206,14 +247,15 @@ fn face_indices(line: &str) -> Option<Result<Vec<i64>, ()>> {
     }))
 }
 
-/// The first face line naming a position that has not been defined, and that index.
-fn first_out_of_range(text: &str) -> (Option<usize>, Option<i64>) {
+/// The first face line naming a `keyword` element (`v`, `vt`, `vn`: index `slot` of a face
+/// corner) that has not been defined, and that index.
+fn first_out_of_range(text: &str, keyword: &str, slot: usize) -> (Option<usize>, Option<i64>) {
     let mut vertices = 0i64;
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
-        if statement(line, "v") {
+        if statement(line, keyword) {
             vertices += 1;
-        } else if let Some(Ok(ix)) = face_indices(line) {
+        } else if let Some(Ok(ix)) = face_slot(line, slot) {
             if let Some(&bad) = ix.iter().find(|&&k| {
                 let abs = if k < 0 { vertices + 1 + k } else { k };
                 abs < 1 || abs > vertices

@@ -159,7 +159,10 @@ fn unwritable_output_is_named_and_leaves_nothing() {
         dir.path("").as_path(),
         &["render", "s.toml", "-o", "no/such/dir/img.exr"],
     );
-    assert_error(&out, &["no/such/dir/img.exr", "cannot write"]);
+    assert_error(
+        &out,
+        &["no/such/dir/img.exr: directory no/such/dir does not exist"],
+    );
     assert_eq!(dir.files(), ["s.toml", "tri.obj"]);
 }
 

@@ -4,6 +4,7 @@ mod cli;
 mod common;
 mod embree;
 mod media_render;
+mod reliability;
 mod render;
 mod scene_errors;
 mod trace;

@@ -1,0 +1,429 @@
+//! The outputs of a render: an EXR and its PNG preview, committed as one pair.
+//!
+//! The main type is [`OutputPair`]. Its rules:
+//! - `-o NAME.exr` writes `NAME.exr` and `NAME.png`; any other extension, a directory, or a
+//!   path where either file would replace an input (by canonical path or by inode) is refused
+//!   before anything is rendered, as is a directory that does not exist or cannot be written
+//!   (checked by creating and removing a temporary file there).
+//! - Both files are written in full to temporary files beside the outputs
+//!   (`.metarender-PID-N.tmp`), flushed to disk, and only then renamed into place, one after
+//!   the other, while holding an exclusive `flock` on the directory (so two renders to the same
+//!   name commit one after the other and never end with a mixed pair) and with SIGINT and
+//!   SIGTERM deferred (see [`install_signal_cleanup`]). A failed or interrupted run removes its
+//!   temporary files and leaves the previous pair as it was.
+//! - Temporary files of our naming left by a process that no longer exists (or older than
+//!   [`STALE_AGE`]) are swept from the output directory when a render starts.
+//!
+//! ```no_run
+//! use metarender::output::OutputPair;
+//! let pair = OutputPair::new(std::path::Path::new("out.exr"))?;
+//! pair.commit(|exr| Ok(()), |png| Ok(()))?;
+//! # Ok::<(), metarender::output::OutputError>(())
+//! ```
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::os::unix::fs::{MetadataExt, OpenOptionsExt};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, MutexGuard, OnceLock};
+use std::time::Duration;
+
+/// Prefix of our temporary files.
+const PREFIX: &str = ".metarender-";
+/// Suffix of our temporary files.
+const SUFFIX: &str = ".tmp";
+/// Temporary files of our naming older than this are stale whoever made them: a temporary
+/// file lives only while one image is being encoded.
+pub const STALE_AGE: Duration = Duration::from_secs(3600);
+
+/// An output that cannot be planned or written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {message}", path.display())]
+pub struct OutputError {
+    /// The file (or directory) concerned.
+    pub path: PathBuf,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn error(path: &Path, message: impl Into<String>) -> OutputError {
+    OutputError {
+        path: path.to_owned(),
+        message: message.into(),
+    }
+}
+
+/// The EXR and PNG a render writes, checked and ready to be committed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OutputPair {
+    exr: PathBuf,
+    png: PathBuf,
+    dir: PathBuf,
+}
+
+impl OutputPair {
+    /// Plans the pair for `-o exr`: checks the name, that the directory exists and can be
+    /// written, and sweeps stale temporary files there.
+    ///
+    /// # Errors
+    /// [`OutputError`] for a name that is a directory or does not end in `.exr`, an existing
+    /// output that is not a regular file, or a directory that is missing or not writable.
+    pub fn new(exr: &Path) -> Result<OutputPair, OutputError> {
+        let as_dir = std::fs::metadata(exr).is_ok_and(|m| m.is_dir())
+            || exr.file_name().is_none()
+            || exr.as_os_str().to_string_lossy().ends_with('/');
+        if as_dir {
+            return Err(error(
+                exr,
+                format!(
+                    "is a directory: give the EXR file's name, e.g. -o {}",
+                    exr.join("out.exr").display()
+                ),
+            ));
+        }
+        if !exr
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+        {
+            let stem = exr.with_extension("");
+            return Err(error(
+                exr,
+                format!(
+                    "the output must end in .exr; the PNG preview is written beside it \
+                     (-o {0}.exr writes {0}.exr and {0}.png)",
+                    stem.display()
+                ),
+            ));
+        }
+        let png = exr.with_extension("png");
+        for p in [exr, png.as_path()] {
+            if let Ok(m) = std::fs::symlink_metadata(p) {
+                if !(m.is_file() || m.file_type().is_symlink()) {
+                    return Err(error(p, "exists and is not a regular file"));
+                }
+            }
+        }
+        let dir = match exr.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+            _ => PathBuf::from("."),
+        };
+        if !std::fs::metadata(&dir).is_ok_and(|m| m.is_dir()) {
+            return Err(error(
+                exr,
+                format!("directory {} does not exist", dir.display()),
+            ));
+        }
+        drop(Temp::create(&dir).map_err(|e| {
+            error(
+                &dir,
+                format!("cannot write in this directory: {}", e.kind()),
+            )
+        })?);
+        sweep_stale(&dir);
+        Ok(OutputPair {
+            exr: exr.to_owned(),
+            png,
+            dir,
+        })
+    }
+
+    /// The EXR file.
+    pub fn exr(&self) -> &Path {
+        &self.exr
+    }
+
+    /// The PNG preview.
+    pub fn png(&self) -> &Path {
+        &self.png
+    }
+
+    /// Refuses the pair when either file is one of `inputs`, by canonical path or by inode
+    /// (a hard link or a symlink to an input counts as that input).
+    ///
+    /// # Errors
+    /// [`OutputError`] naming the output and the input it would replace.
+    pub fn check_inputs<'a>(
+        &self,
+        inputs: impl IntoIterator<Item = &'a Path>,
+    ) -> Result<(), OutputError> {
+        let outs = [&self.exr, &self.png].map(|p| (p, identity(p)));
+        for input in inputs {
+            let id = identity(input);
+            for (out, out_id) in &outs {
+                if out_id.same(&id) {
+                    return Err(error(
+                        out,
+                        format!(
+                            "is the input {}: choose another -o, inputs are never overwritten",
+                            input.display()
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes both files to temporary files, then renames them into place together.
+    ///
+    /// `exr` and `png` encode into the writer they are given. On any error, and on SIGINT or
+    /// SIGTERM before the renames, the temporary files are removed and the previous pair
+    /// stays as it was.
+    ///
+    /// # Errors
+    /// [`OutputError`] naming the file for an encoding error, a full disk, or a failed rename.
+    pub fn commit(
+        &self,
+        exr: impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>,
+        png: impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>,
+    ) -> Result<(), OutputError> {
+        let mut exr_tmp = self.write_temp(&self.exr, exr)?;
+        let mut png_tmp = self.write_temp(&self.png, png)?;
+        // Signals wait for the registry, so both renames happen or neither does.
+        let mut temps = registry();
+        let dir = File::open(&self.dir).map_err(|e| error(&self.dir, e.to_string()))?;
+        rustix::fs::flock(&dir, rustix::fs::FlockOperation::LockExclusive)
+            .map_err(|e| error(&self.dir, format!("cannot lock: {e}")))?;
+        for (tmp, path) in [(&mut exr_tmp, &self.exr), (&mut png_tmp, &self.png)] {
+            std::fs::rename(&tmp.path, path).map_err(|e| error(path, e.to_string()))?;
+            temps.retain(|p| *p != tmp.path);
+            tmp.committed = true;
+        }
+        // The renames are durable once the directory is; an error here changes nothing.
+        let _ = dir.sync_all();
+        Ok(())
+    }
+
+    /// A temporary file beside `path` with what `write` put in it, flushed to disk.
+    fn write_temp(
+        &self,
+        path: &Path,
+        write: impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>,
+    ) -> Result<Temp, OutputError> {
+        let err = |m: String| error(path, m);
+        let tmp = Temp::create(&self.dir).map_err(|e| err(format!("cannot write: {e}")))?;
+        let mut buf = BufWriter::new(&tmp.file);
+        write(&mut buf).map_err(err)?;
+        buf.flush().map_err(|e| err(e.to_string()))?;
+        drop(buf);
+        tmp.file.sync_all().map_err(|e| err(e.to_string()))?;
+        Ok(tmp)
+    }
+}
+
+/// A file's identity: its canonical path (the directory's, for a file not yet there) and,
+/// when it exists, its device and inode.
+struct Identity {
+    path: Option<PathBuf>,
+    inode: Option<(u64, u64)>,
+}
+
+impl Identity {
+    fn same(&self, other: &Identity) -> bool {
+        (self.path.is_some() && self.path == other.path)
+            || (self.inode.is_some() && self.inode == other.inode)
+    }
+}
+
+fn identity(p: &Path) -> Identity {
+    let path = std::fs::canonicalize(p).ok().or_else(|| {
+        let dir = match p.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        Some(std::fs::canonicalize(dir).ok()?.join(p.file_name()?))
+    });
+    let inode = std::fs::metadata(p).ok().map(|m| (m.dev(), m.ino()));
+    Identity { path, inode }
+}
+
+/// Our temporary files that exist now, removed by the signal handler.
+fn registry() -> MutexGuard<'static, Vec<PathBuf>> {
+    static TEMPS: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+    // A panic while the lock was held cannot leave the list inconsistent (pushes and
+    // retains are single calls), so a poisoned lock is still usable.
+    TEMPS
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// A temporary file of our naming, removed on drop unless committed.
+struct Temp {
+    path: PathBuf,
+    file: File,
+    committed: bool,
+}
+
+impl Temp {
+    /// Creates `.metarender-PID-N.tmp` in `dir`, registered for removal on a signal.
+    fn create(dir: &Path) -> std::io::Result<Temp> {
+        static COUNTER: AtomicU64 = AtomicU64::new(0);
+        let mut temps = registry();
+        loop {
+            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+            let name = format!("{PREFIX}{}-{n}{SUFFIX}", std::process::id());
+            let path = dir.join(name);
+            match OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .mode(0o644)
+                .open(&path)
+            {
+                Ok(file) => {
+                    temps.push(path.clone());
+                    return Ok(Temp {
+                        path,
+                        file,
+                        committed: false,
+                    });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+                Err(e) => return Err(e),
+            }
+        }
+    }
+}
+
+impl Drop for Temp {
+    fn drop(&mut self) {
+        if !self.committed {
+            let mut temps = registry();
+            let _ = std::fs::remove_file(&self.path);
+            temps.retain(|p| *p != self.path);
+        }
+    }
+}
+
+/// Removes from `dir` the temporary files of our naming whose process is gone, or that are
+/// older than [`STALE_AGE`]; returns how many.
+pub fn sweep_stale(dir: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(middle) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(PREFIX)?.strip_suffix(SUFFIX))
+        else {
+            continue;
+        };
+        let pid = middle.split('-').next().and_then(|p| p.parse::<i32>().ok());
+        let old = entry
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.elapsed().ok())
+            .is_some_and(|age| age > STALE_AGE);
+        let dead = pid.is_some_and(|p| {
+            p != std::process::id() as i32
+                && rustix::process::Pid::from_raw(p).is_some_and(|pid| {
+                    rustix::process::test_kill_process(pid) == Err(rustix::io::Errno::SRCH)
+                })
+        });
+        if (old || dead) && std::fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
+/// Makes SIGINT and SIGTERM remove our temporary files and exit with 130 or 143, after any
+/// commit in progress has finished. Idempotent.
+///
+/// # Errors
+/// A message when the handler cannot be installed.
+pub fn install_signal_cleanup() -> Result<(), String> {
+    static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
+    INSTALLED
+        .get_or_init(|| {
+            use signal_hook::consts::{SIGINT, SIGTERM};
+            let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM])
+                .map_err(|e| format!("cannot handle signals: {e}"))?;
+            std::thread::Builder::new()
+                .name("signals".into())
+                .spawn(move || {
+                    if let Some(sig) = signals.forever().next() {
+                        // Held until exit: no temporary file is created or renamed after this.
+                        let temps = registry();
+                        for p in temps.iter() {
+                            let _ = std::fs::remove_file(p);
+                        }
+                        let name = if sig == SIGINT { "SIGINT" } else { "SIGTERM" };
+                        crate::cli::note(&format!("error: interrupted by {name}"));
+                        signal_hook::low_level::exit(128 + sig);
+                    }
+                })
+                .map(drop)
+                .map_err(|e| format!("cannot handle signals: {e}"))
+        })
+        .clone()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_and_directories_are_checked() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let e = OutputPair::new(d).unwrap_err();
+        assert!(e.message.starts_with("is a directory"), "{e}");
+        let e = OutputPair::new(&d.join("x.png")).unwrap_err();
+        assert!(e.message.contains("must end in .exr"), "{e}");
+        let e = OutputPair::new(Path::new("/nonexistent/out.exr")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "/nonexistent/out.exr: directory /nonexistent does not exist"
+        );
+        let pair = OutputPair::new(&d.join("x.EXR")).unwrap();
+        assert_eq!(pair.png(), d.join("x.png"));
+        assert_eq!(std::fs::read_dir(d).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn inputs_are_found_by_path_and_inode() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::write(d.join("scene.png"), "x").unwrap();
+        std::fs::hard_link(d.join("scene.png"), d.join("link.toml")).unwrap();
+        let pair = OutputPair::new(&d.join("scene.exr")).unwrap();
+        assert!(pair.check_inputs([d.join("scene.png").as_path()]).is_err());
+        assert!(pair.check_inputs([d.join("link.toml").as_path()]).is_err());
+        assert!(pair.check_inputs([d.join("other").as_path()]).is_ok());
+    }
+
+    #[test]
+    fn failed_commit_keeps_the_old_pair() {
+        let dir = tempfile::tempdir().unwrap();
+        let pair = OutputPair::new(&dir.path().join("o.exr")).unwrap();
+        let put = |s: &'static str| {
+            move |w: &mut BufWriter<&File>| w.write_all(s.as_bytes()).map_err(|e| e.to_string())
+        };
+        pair.commit(put("exr1"), put("png1")).unwrap();
+        let e = pair
+            .commit(put("exr2"), |_| Err("no space left".to_string()))
+            .unwrap_err();
+        assert_eq!(e.path, pair.png());
+        assert_eq!(std::fs::read_to_string(pair.exr()).unwrap(), "exr1");
+        assert_eq!(std::fs::read_to_string(pair.png()).unwrap(), "png1");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+        assert!(registry().is_empty());
+    }
+
+    #[test]
+    fn stale_temps_are_swept() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        // A pid above the kernel's maximum (2^22) is never alive.
+        std::fs::write(d.join(".metarender-99999999-0.tmp"), "").unwrap();
+        let live = d.join(format!(".metarender-{}-77.tmp", std::process::id()));
+        std::fs::write(&live, "").unwrap();
+        std::fs::write(d.join("keep.tmp"), "").unwrap();
+        assert_eq!(sweep_stale(d), 1);
+        assert!(live.exists() && d.join("keep.tmp").exists());
+    }
+}

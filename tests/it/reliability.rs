@@ -1,0 +1,628 @@
+//! Issue 8's classes, one regression test or more each: outputs, signals, inputs, stdio,
+//! limits, silently wrong results, messages (docs/reliability.md lists them).
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use crate::common::{Dir, assert_error, metarender};
+
+const TRIANGLE_OBJ: &str = "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n";
+
+/// A scene of `[render]` settings `render`, a camera, a point light, `extra` tables and one
+/// triangle mesh `tri.obj` (written into `dir`).
+fn scene(dir: &Dir, render: &str, extra: &str) -> String {
+    dir.write("tri.obj", TRIANGLE_OBJ);
+    let text = format!(
+        "[render]\n{render}\n\n[camera]\neye = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+         fov = 60.0\n\n[[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 3.0]\n\
+         intensity = [9.0, 9.0, 9.0]\n\n[[objects]]\ntype = \"mesh\"\nfile = \"tri.obj\"\n{extra}"
+    );
+    dir.write("s.toml", &text);
+    text
+}
+
+const SMALL: &str = "width = 32\nheight = 24\nspp = 2";
+
+fn run(dir: &Dir, args: &[&str]) -> Output {
+    metarender(dir.path("").as_path(), args)
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn assert_ok(out: &Output) {
+    assert_eq!(out.status.code(), Some(0), "stderr:\n{}", stderr(out));
+}
+
+/// Exit status 1 (`validate` found a problem) and one located line.
+fn assert_invalid(out: &Output, needles: &[&str]) {
+    let err = stderr(out);
+    assert_eq!(out.status.code(), Some(1), "stderr:\n{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    for n in needles {
+        assert!(err.contains(n), "missing {n:?} in:\n{err}");
+    }
+}
+
+fn no_temp_files(dir: &Dir) {
+    let temps: Vec<String> = dir
+        .files()
+        .into_iter()
+        .filter(|f| f.ends_with(".tmp"))
+        .collect();
+    assert!(temps.is_empty(), "temporary files left: {temps:?}");
+}
+
+/// Width and height of an EXR and of a PNG.
+fn exr_size(p: &Path) -> (usize, usize) {
+    let meta = exr::meta::MetaData::read_from_file(p, false).expect("read EXR header");
+    let size = meta.headers[0].layer_size;
+    (size.width(), size.height())
+}
+
+fn png_size(p: &Path) -> (usize, usize) {
+    let bytes = std::fs::read(p).expect("read PNG");
+    // The IHDR chunk: width and height, big-endian, at bytes 16..24.
+    let be = |i: usize| u32::from_be_bytes(bytes[i..i + 4].try_into().unwrap()) as usize;
+    (be(16), be(20))
+}
+
+// ---- 1, 2: outputs that are inputs; what an extension means --------------------------------
+
+#[test]
+fn output_that_is_an_input_is_refused() {
+    let dir = Dir::new();
+    let text = scene(&dir, SMALL, "");
+    // The preview of -o img.exr would be the scene file.
+    dir.write("img.png", &text);
+    let out = run(&dir, &["render", "img.png", "-o", "img.exr"]);
+    assert_error(
+        &out,
+        &[
+            "img.png: is the input img.png",
+            "inputs are never overwritten",
+        ],
+    );
+    assert_eq!(std::fs::read_to_string(dir.path("img.png")).unwrap(), text);
+    // A mesh reached through a symlink, and through a hard link.
+    std::os::unix::fs::symlink(dir.path("tri.obj"), dir.path("sym.exr")).unwrap();
+    assert_error(
+        &run(&dir, &["render", "s.toml", "-o", "sym.exr"]),
+        &["is the input"],
+    );
+    std::fs::hard_link(dir.path("tri.obj"), dir.path("hard.png")).unwrap();
+    assert_error(
+        &run(&dir, &["render", "s.toml", "-o", "hard.exr"]),
+        &["is the input"],
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.path("tri.obj")).unwrap(),
+        TRIANGLE_OBJ
+    );
+}
+
+#[test]
+fn output_must_end_in_exr() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    for o in ["out.png", "s.toml", "out"] {
+        let out = run(&dir, &["render", "s.toml", "-o", o]);
+        assert_error(&out, &[o, "the output must end in .exr", "writes"]);
+    }
+    assert_eq!(dir.files(), ["s.toml", "tri.obj"]);
+    assert_ok(&run(&dir, &["render", "s.toml", "-o", "out.EXR"]));
+    assert_eq!(dir.files(), ["out.EXR", "out.png", "s.toml", "tri.obj"]);
+}
+
+// ---- 3, 4: the pair is one unit; signals; stale temporary files ----------------------------
+
+#[test]
+fn concurrent_renders_never_mix_a_pair() {
+    let dir = Dir::new();
+    scene(&dir, "width = 96\nheight = 64\nspp = 1", "");
+    let other = std::fs::read_to_string(dir.path("s.toml"))
+        .unwrap()
+        .replace("width = 96\nheight = 64", "width = 64\nheight = 96");
+    dir.write("t.toml", &other);
+    for _ in 0..4 {
+        let spawn = |scene: &str| {
+            Command::new(env!("CARGO_BIN_EXE_metarender"))
+                .current_dir(dir.path(""))
+                .args(["render", scene, "-o", "o.exr"])
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap()
+        };
+        let (mut a, mut b) = (spawn("s.toml"), spawn("t.toml"));
+        assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+        assert_eq!(exr_size(&dir.path("o.exr")), png_size(&dir.path("o.png")));
+        no_temp_files(&dir);
+    }
+}
+
+/// Starts a render of a scene that takes about a second, to be interrupted.
+fn slow_render(dir: &Dir) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_metarender"))
+        .current_dir(dir.path(""))
+        .args(["render", "slow.toml", "-o", "o.exr", "--threads", "1"])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn signals_clean_up_and_keep_the_previous_pair() {
+    let dir = Dir::new();
+    let text = scene(&dir, "width = 640\nheight = 480\nspp = 4", "");
+    dir.write("slow.toml", &text);
+    assert_ok(&run(&dir, &["render", "slow.toml", "-o", "o.exr"]));
+    let start = Instant::now();
+    assert_ok(&run(
+        &dir,
+        &["render", "slow.toml", "-o", "o.exr", "--threads", "1"],
+    ));
+    let full = start.elapsed();
+    let old = (
+        std::fs::read(dir.path("o.exr")).unwrap(),
+        std::fs::read(dir.path("o.png")).unwrap(),
+    );
+    // Moments spread over the whole run, the writing at the end included.
+    let mut rng = crate::common::Rng(8);
+    let mut interrupted = 0;
+    for (i, signal) in ["INT", "TERM", "INT", "TERM", "INT", "TERM"]
+        .iter()
+        .enumerate()
+    {
+        let child = slow_render(&dir);
+        let frac = (i as f64 + rng.next_f64()) / 6.0;
+        std::thread::sleep(full.mul_f64(frac * 1.1));
+        let status = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let out = child.wait_with_output().unwrap();
+        let code = out.status.code();
+        let want = if *signal == "INT" { 130 } else { 143 };
+        assert!(
+            code == Some(want) || code == Some(0),
+            "{code:?}: {}",
+            stderr(&out)
+        );
+        if code == Some(want) {
+            interrupted += 1;
+            assert_eq!(
+                stderr(&out).trim(),
+                format!("error: interrupted by SIG{signal}")
+            );
+        }
+        no_temp_files(&dir);
+        // The images are the same each run (a fixed seed), so either pair equals the old one.
+        let now = (
+            std::fs::read(dir.path("o.exr")).unwrap(),
+            std::fs::read(dir.path("o.png")).unwrap(),
+        );
+        assert!(now == old, "the pair changed after SIG{signal}");
+    }
+    assert!(interrupted >= 3, "only {interrupted} of 6 runs were interrupted");
+}
+
+#[test]
+fn stale_temporary_files_are_swept() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    dir.write(".metarender-99999999-3.tmp", "dead process");
+    dir.write(".metarender-aB3xY9.tmp", "old naming, old file");
+    let fresh = format!(".metarender-{}-0.tmp", std::process::id());
+    dir.write(&fresh, "a live process");
+    let status = Command::new("touch")
+        .args(["-d", "3 hours ago", ".metarender-aB3xY9.tmp"])
+        .current_dir(dir.path(""))
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert_ok(&run(&dir, &["render", "s.toml", "-o", "o.exr"]));
+    assert_eq!(
+        dir.files(),
+        [fresh.as_str(), "o.exr", "o.png", "s.toml", "tri.obj"]
+    );
+}
+
+/// A tmpfs of `kb` KiB at `at`, unmounted on drop; `None` when mounting is not allowed.
+struct Tmpfs(std::path::PathBuf);
+
+impl Tmpfs {
+    fn mount(at: &Path, kb: u32) -> Option<Tmpfs> {
+        std::fs::create_dir_all(at).ok()?;
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kb}k"), "tmpfs"])
+            .arg(at)
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
+        ok.then(|| Tmpfs(at.to_owned()))
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn full_disk_keeps_the_previous_pair() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    let Some(fs) = Tmpfs::mount(&dir.path("disk"), 200) else {
+        // The in-process test output::tests::failed_commit_keeps_the_old_pair covers it.
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI runs as root and must mount a tmpfs"
+        );
+        eprintln!("cannot mount a tmpfs: skipped");
+        return;
+    };
+    let disk = fs.0.clone();
+    assert_ok(&run(&dir, &["render", "s.toml", "-o", "disk/o.exr"]));
+    let old = (
+        std::fs::read(disk.join("o.exr")).unwrap(),
+        std::fs::read(disk.join("o.png")).unwrap(),
+    );
+    // Fill the disk: the write stops when it is full.
+    assert!(std::fs::write(disk.join("filler"), vec![0u8; 400 * 1024]).is_err());
+    let out = run(&dir, &["render", "s.toml", "-o", "disk/o.exr"]);
+    assert_error(&out, &["disk/o.", "No space left on device"]);
+    assert_eq!(std::fs::read(disk.join("o.exr")).unwrap(), old.0);
+    assert_eq!(std::fs::read(disk.join("o.png")).unwrap(), old.1);
+    let mut left: Vec<_> = std::fs::read_dir(&disk)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["filler", "o.exr", "o.png"]);
+}
+
+// ---- 5: the output is checked before rendering ---------------------------------------------
+
+#[test]
+fn unwritable_output_fails_before_rendering() {
+    let dir = Dir::new();
+    // Minutes of rendering, if it started.
+    scene(&dir, "width = 4000\nheight = 4000\nspp = 1024", "");
+    let start = Instant::now();
+    let out = run(&dir, &["render", "s.toml", "-o", "/nonexistent/out.exr"]);
+    assert_error(
+        &out,
+        &["/nonexistent/out.exr: directory /nonexistent does not exist"],
+    );
+    let out = run(&dir, &["render", "s.toml", "-o", "."]);
+    assert_error(
+        &out,
+        &[".: is a directory: give the EXR file's name, e.g. -o ./out.exr"],
+    );
+    assert!(start.elapsed() < Duration::from_secs(10));
+    assert_eq!(dir.files(), ["s.toml", "tri.obj"]);
+}
+
+// ---- 6: non-regular input files -------------------------------------------------------------
+
+#[test]
+fn devices_fifos_and_directories_are_refused() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    let out = run(&dir, &["validate", "/dev/zero"]);
+    assert_invalid(
+        &out,
+        &["/dev/zero: is a character device, not a regular file"],
+    );
+    let out = run(&dir, &["render", ".", "-o", "x.exr"]);
+    assert_error(&out, &[".: is a directory, not a regular file"]);
+    // An OBJ whose MTL is /dev/zero once aborted the process.
+    dir.write("tri.obj", &format!("mtllib /dev/zero\n{TRIANGLE_OBJ}"));
+    let out = run(&dir, &["render", "s.toml", "-o", "x.exr"]);
+    assert_error(
+        &out,
+        &[
+            "s.toml:",
+            "/dev/zero: is a character device, not a regular file",
+        ],
+    );
+    // A FIFO would block forever.
+    assert!(
+        Command::new("mkfifo")
+            .arg(dir.path("fifo.obj"))
+            .status()
+            .unwrap()
+            .success()
+    );
+    let text = std::fs::read_to_string(dir.path("s.toml"))
+        .unwrap()
+        .replace("tri.obj", "fifo.obj");
+    dir.write("s.toml", &text);
+    let out = run(&dir, &["validate", "s.toml"]);
+    assert_invalid(&out, &["fifo.obj: is a FIFO, not a regular file"]);
+}
+
+// ---- 7: stdout and stderr that cannot be written --------------------------------------------
+
+fn dev_full() -> std::fs::File {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap()
+}
+
+#[test]
+fn trace_into_a_full_disk_or_a_closed_pipe() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    let trace = [
+        "trace",
+        "s.toml",
+        "--origin",
+        "0,0,3",
+        "--direction",
+        "0,0,-1",
+    ];
+    let cmd = || {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_metarender"));
+        c.current_dir(dir.path("")).args(trace);
+        c
+    };
+    let out = cmd().stdout(dev_full()).output().unwrap();
+    assert_error(
+        &out,
+        &["cannot write to standard output: No space left on device"],
+    );
+    // The reader is gone before anything is written: a quiet success, as in ripgrep.
+    let mut child = cmd()
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert_eq!(stderr(&out), "");
+}
+
+#[test]
+fn stderr_on_a_full_disk_changes_nothing() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    let status = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_metarender"))
+            .current_dir(dir.path(""))
+            .args(args)
+            .stderr(dev_full())
+            .status()
+            .unwrap()
+            .code()
+    };
+    assert_eq!(status(&["validate", "s.toml"]), Some(0));
+    assert_eq!(status(&["render", "s.toml", "-o", "o.exr"]), Some(0));
+    assert_eq!(status(&["render", "none.toml"]), Some(2));
+    assert_eq!(status(&["render", "--bogus"]), Some(2));
+}
+
+// ---- 8, 9: memory and threads ---------------------------------------------------------------
+
+#[test]
+fn a_render_that_cannot_fit_is_refused_with_the_estimate() {
+    let dir = Dir::new();
+    scene(&dir, "width = 100000\nheight = 100000\nspp = 1", "");
+    let out = run(&dir, &["validate", "s.toml"]);
+    assert_invalid(
+        &out,
+        &[
+            "s.toml:2:9: render: needs about",
+            "for the 100000×100000 image",
+            "available",
+        ],
+    );
+    let start = Instant::now();
+    let out = run(&dir, &["render", "s.toml", "-o", "o.exr"]);
+    assert_error(&out, &["s.toml:2:9: render: needs about", "GB of memory"]);
+    assert!(start.elapsed() < Duration::from_secs(10));
+    // The limit can be set; validate reports the same estimate it checks.
+    scene(&dir, SMALL, "");
+    let out = run(&dir, &["validate", "s.toml"]);
+    assert_ok(&out);
+    assert!(
+        stderr(&out).contains("a render needs about"),
+        "{}",
+        stderr(&out)
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_metarender"))
+        .current_dir(dir.path(""))
+        .args(["render", "s.toml", "-o", "o.exr"])
+        .env("METARENDER_MEMORY_LIMIT", "64K")
+        .output()
+        .unwrap();
+    assert_error(
+        &out,
+        &["more than the 65.5 kB available", "METARENDER_MEMORY_LIMIT"],
+    );
+    assert_eq!(dir.files(), ["s.toml", "tri.obj"]);
+}
+
+#[test]
+fn too_many_threads_are_clamped_with_a_warning() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    let start = Instant::now();
+    let out = run(
+        &dir,
+        &["render", "s.toml", "-o", "o.exr", "--threads", "10000"],
+    );
+    assert_ok(&out);
+    assert!(start.elapsed() < Duration::from_secs(20));
+    let err = stderr(&out);
+    assert!(
+        err.starts_with("warning: 10000 threads asked for, more than 4 per core"),
+        "{err}"
+    );
+}
+
+// ---- 14, 15, 16: values that were silently wrong --------------------------------------------
+
+#[test]
+fn numbers_beyond_f32_are_refused_with_a_location() {
+    let dir = Dir::new();
+    let cases = [
+        (
+            "[[objects]]\ntype = \"sphere\"\ncenter = [0, 1e39, 0]\nradius = 1.0\n",
+            "21:14",
+        ),
+        (
+            "[[lights]]\ntype = \"point\"\nposition = [2, 1e39, 3]\nintensity = 1.0\n",
+            "21:16",
+        ),
+        (
+            "[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1e308\n",
+            "22:10",
+        ),
+    ];
+    for (extra, at) in cases {
+        scene(&dir, SMALL, extra);
+        let out = run(&dir, &["validate", "s.toml"]);
+        assert_invalid(
+            &out,
+            &[
+                &format!("s.toml:{at}: "),
+                "not a finite number in 32-bit floating point",
+            ],
+        );
+    }
+    scene(&dir, &format!("{SMALL}\nexposure = 1e39"), "");
+    let out = run(&dir, &["validate", "s.toml"]);
+    assert_invalid(
+        &out,
+        &["s.toml:5:12: 1e39 is not a finite number in 32-bit floating point"],
+    );
+}
+
+#[test]
+fn mtl_values_are_checked_at_their_line() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    dir.write("m.mtl", "newmtl red\nKd nan 2 -1\n");
+    dir.write(
+        "tri.obj",
+        &format!("mtllib m.mtl\nusemtl red\n{TRIANGLE_OBJ}"),
+    );
+    let out = run(&dir, &["render", "s.toml", "-o", "o.exr"]);
+    assert_error(
+        &out,
+        &["m.mtl:2: Kd must be three finite numbers in [0, 1], not \"nan 2 -1\""],
+    );
+}
+
+#[test]
+fn huge_radiance_writes_only_finite_pixels() {
+    let dir = Dir::new();
+    let extra = "\n[[materials]]\ntype = \"emissive\"\nname = \"hot\"\nradiance = 3e38\n\n\
+                 [[objects]]\ntype = \"quad\"\ncorner = [-0.5, -0.5, 0.5]\nedge1 = [1, 0, 0]\n\
+                 edge2 = [0, 1, 0]\nmaterial = \"hot\"\n";
+    scene(&dir, SMALL, extra);
+    let out = run(&dir, &["render", "s.toml", "-o", "o.exr"]);
+    assert_ok(&out);
+    use exr::prelude::*;
+    let image = read_all_flat_layers_from_file(dir.path("o.exr")).unwrap();
+    for ch in &image.layer_data[0].channel_data.list {
+        assert!(
+            ch.sample_data.values_as_f32().all(f32::is_finite),
+            "{}",
+            ch.name
+        );
+    }
+}
+
+// ---- 17: messages -----------------------------------------------------------------------------
+
+#[test]
+fn messages_are_one_short_located_line() {
+    let dir = Dir::new();
+    // A determinant in a readable form.
+    scene(&dir, SMALL, "transform = [{ scale = [1e-30, 1, 1] }]\n");
+    let out = run(&dir, &["validate", "s.toml"]);
+    assert_invalid(&out, &["s.toml:19:13: ", "(determinant 1e-30)"]);
+    // OBJ: texture coordinates and normals have their own nouns; vertex colours a line.
+    for (obj, want) in [
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/5 3/1\n",
+            "tri.obj:5: face refers to a texture coordinate that does not exist (5)",
+        ),
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//2\n",
+            "tri.obj:5: face refers to a normal that does not exist (2)",
+        ),
+        (
+            "v 0 0 0\nv 1 0 0 1 2\nv 0 1 0\nf 1 2 3\n",
+            "tri.obj:2: malformed vertex",
+        ),
+    ] {
+        scene(&dir, SMALL, "");
+        dir.write("tri.obj", obj);
+        assert_invalid(&run(&dir, &["validate", "s.toml"]), &[want]);
+    }
+    // A 5 MB string is not echoed.
+    scene(
+        &dir,
+        &format!("{SMALL}\nintegrator = \"{}\"", "p".repeat(5_000_000)),
+        "",
+    );
+    let out = run(&dir, &["validate", "s.toml"]);
+    assert_invalid(
+        &out,
+        &[
+            "s.toml:5:14: unknown integrator \"pppp",
+            "…\" (known: path, direct)",
+        ],
+    );
+    assert!(out.stderr.len() < 300, "{} bytes", out.stderr.len());
+    // One byte that is not UTF-8, in a comment.
+    let mut bytes = std::fs::read(dir.path("s.toml")).unwrap();
+    scene(&dir, SMALL, "");
+    bytes.clear();
+    bytes.extend_from_slice(b"[render]\nwidth = 32\n# caf\xe9\n");
+    std::fs::write(dir.path("s.toml"), &bytes).unwrap();
+    assert_invalid(
+        &run(&dir, &["validate", "s.toml"]),
+        &["s.toml:3:6: not valid UTF-8 (byte 0xe9)"],
+    );
+}
+
+#[test]
+fn command_line_errors_are_one_line_with_the_real_range() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, "");
+    let out = run(&dir, &["render", "s.toml", "--spp", "0"]);
+    assert_error(
+        &out,
+        &[
+            "invalid value '0' for '--spp <SPP>': must be a whole number from 1 to 4294967295 (as render.spp) (see --help)",
+        ],
+    );
+    let out = run(&dir, &["render", "s.toml", "--max-depth", "1000000"]);
+    assert_error(
+        &out,
+        &["must be a whole number from 0 to 1000 (as render.max_depth)"],
+    );
+    let out = run(&dir, &["render", "s.toml", "--bogus"]);
+    assert_error(
+        &out,
+        &[
+            "unexpected argument '--bogus' found",
+            "(usage: metarender render",
+        ],
+    );
+    let out = run(&dir, &[]);
+    assert_error(&out, &["a subcommand is needed"]);
+    let out = run(&dir, &["--help"]);
+    assert_ok(&out);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("Usage: metarender"));
+}
