@@ -37,9 +37,10 @@ pub struct RenderConfig {
 /// A bad output path (checked before loading), any load error, a render that does not fit in
 /// memory, a render or write error, with its cause.
 pub fn render(cfg: &RenderConfig) -> Result<()> {
+    // First, so that no temporary file (not even the writability probe) can outlive a signal.
+    crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
     let pair = OutputPair::new(&cfg.output)?;
     pair.check_inputs([cfg.scene.as_path()])?;
-    crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
     let device = Device::new().context("cannot start Embree")?;
     let mut world = crate::scene::load(&cfg.scene, &device)?;
     pair.check_inputs(world.inputs.iter().map(PathBuf::as_path))?;

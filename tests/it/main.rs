@@ -3,6 +3,7 @@
 mod cli;
 mod common;
 mod embree;
+mod fuzz;
 mod media_render;
 mod reliability;
 mod render;

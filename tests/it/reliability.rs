@@ -206,7 +206,10 @@ fn signals_clean_up_and_keep_the_previous_pair() {
         );
         assert!(now == old, "the pair changed after SIG{signal}");
     }
-    assert!(interrupted >= 3, "only {interrupted} of 6 runs were interrupted");
+    assert!(
+        interrupted >= 3,
+        "only {interrupted} of 6 runs were interrupted"
+    );
 }
 
 #[test]
