@@ -435,7 +435,7 @@ pub fn parse(path: &Path) -> Result<(SceneFile, String), SceneError> {
     // the conversion to f32 would turn into an infinity).
     if let Some(span) = DeTable::parse(&text)
         .ok()
-        .and_then(|doc| non_finite(doc.get_ref().values()))
+        .and_then(|doc| non_finite(doc.get_ref().values(), true))
     {
         return Err(SceneError {
             path: path.into(),
@@ -455,19 +455,24 @@ pub fn parse(path: &Path) -> Result<(SceneFile, String), SceneError> {
     Ok((file, text))
 }
 
-/// The span of the first `nan`, `inf` or float beyond f32's range among `values` and
-/// everything inside them.
+/// The span of the first `nan` or `inf` among `values` and everything inside them, or of a
+/// float beyond f32's range where `f32_range` holds: everywhere but in media, which compute
+/// in f64 (a `max_drift = 1e300` is meaningful there).
 fn non_finite<'a, 'i: 'a>(
     values: impl IntoIterator<Item = &'a Spanned<DeValue<'i>>>,
+    f32_range: bool,
 ) -> Option<Range<usize>> {
     values.into_iter().find_map(|v| match v.get_ref() {
         DeValue::Float(f) => {
-            let digits = f.as_str().replace('_', "");
-            let finite = digits.parse::<f64>().is_ok_and(|x| (x as f32).is_finite());
+            let x = f.as_str().replace('_', "").parse::<f64>();
+            let finite = x.is_ok_and(|x| x.is_finite() && (!f32_range || (x as f32).is_finite()));
             (!finite).then(|| v.span())
         }
-        DeValue::Array(a) => non_finite(a.iter()),
-        DeValue::Table(t) => non_finite(t.values()),
+        DeValue::Array(a) => non_finite(a.iter(), f32_range),
+        DeValue::Table(t) => {
+            let medium = t.get("type").and_then(|k| k.get_ref().as_str()) == Some("medium");
+            non_finite(t.values(), f32_range && !medium)
+        }
         _ => None,
     })
 }
