@@ -12,8 +12,12 @@
 pub mod accel;
 pub mod cli;
 pub mod geometry;
+pub mod input;
 pub mod integrator;
+pub mod limits;
 pub mod media_bridge;
+pub mod msg;
+pub mod output;
 pub mod render;
 pub mod scene;
 pub mod world;

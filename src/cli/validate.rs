@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
+use crate::limits;
 use crate::scene::Purpose;
 use crate::world::World;
 
@@ -24,7 +25,8 @@ pub struct ValidateConfig {
 pub struct Invalid(#[from] pub crate::scene::file::SceneError);
 
 /// Loads the scene and everything it refers to (meshes, images; media are checked with the
-/// media crate), and builds the back-end over it, reporting the first problem.
+/// media crate) and checks that a render fits in memory, reporting the first problem, or the
+/// memory estimate on success.
 ///
 /// # Errors
 /// [`Invalid`] for the first problem found, located in its file; other errors (the back-end
@@ -34,14 +36,20 @@ pub fn validate(cfg: &ValidateConfig) -> Result<()> {
     if let Some(a) = cfg.accel {
         scene.settings.accel = a;
     }
+    let threads = limits::threads(scene.settings.threads).0;
+    let (estimate, limit) = limits::check_memory(&scene, &cfg.scene, threads).map_err(Invalid)?;
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let s = &world.scene;
-    eprintln!(
-        "{}: ok ({} triangles, {} lights, {} materials)",
+    let available = limit.map_or(String::new(), |l| {
+        format!(", {} available", limits::bytes(l))
+    });
+    super::note(&format!(
+        "{}: ok ({} triangles, {} lights, {} materials; a render needs about {} of memory{available})",
         cfg.scene.display(),
         s.geometry.triangles(),
         s.lights.len(),
-        s.material_names.len()
-    );
+        s.material_names.len(),
+        limits::bytes(estimate.total()),
+    ));
     Ok(())
 }

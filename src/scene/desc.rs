@@ -30,4 +30,7 @@ pub struct SceneDesc {
     pub camera: Camera,
     /// Settings from `[render]`.
     pub settings: RenderSettings,
+    /// Every file the scene was read from: the scene file, meshes, MTL files, images (an
+    /// output may be none of them).
+    pub inputs: Vec<std::path::PathBuf>,
 }

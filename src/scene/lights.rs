@@ -111,6 +111,7 @@ impl Loader<'_> {
             "environment-map" => {
                 let s: file::EnvironmentMapSection = loc.object(value)?;
                 let path = self.dir.join(s.file.get_ref());
+                self.inputs.push(path.clone());
                 let image = image::read_env_exr(&path)
                     .map_err(|e| loc.error(s.file.span(), format!("{}: {e}", path.display())))?;
                 let scale = match &s.scale {

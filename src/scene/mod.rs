@@ -15,6 +15,7 @@ pub mod file;
 pub mod image;
 pub mod lights;
 pub mod materials;
+pub mod mtl;
 pub mod obj;
 pub mod objects;
 pub mod settings;
@@ -66,6 +67,7 @@ pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
         geometry: SceneGeometry::default(),
         media: Vec::new(),
         meshes: HashMap::new(),
+        inputs: vec![path.to_owned()],
     };
     for (kind, value) in loc.tables("materials")? {
         loader.material(&kind, &value)?;
@@ -83,6 +85,7 @@ pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
         lights,
         geometry,
         media,
+        inputs,
         ..
     } = loader;
     let infinite_lights = (0..lights.len())
@@ -97,6 +100,7 @@ pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
         infinite_lights,
         camera,
         settings,
+        inputs,
     })
 }
 
@@ -121,6 +125,8 @@ struct Loader<'a> {
     media: Vec<Medium>,
     /// Mesh files already loaded: (canonical path, flat) → index in `geometry.meshes`.
     meshes: HashMap<(PathBuf, bool), usize>,
+    /// The files read so far.
+    inputs: Vec<PathBuf>,
 }
 
 impl Loader<'_> {

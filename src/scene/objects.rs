@@ -168,6 +168,8 @@ impl Loader<'_> {
             return Ok(i);
         }
         let obj = obj::load(path).map_err(|e| self.loc.error(span.span(), e.to_string()))?;
+        self.inputs.push(path.to_owned());
+        self.inputs.extend(obj.mtl_files.iter().cloned());
         let material_ids = obj
             .material_ids
             .iter()

@@ -57,8 +57,14 @@ pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSett
             return Err(loc.error(v.span(), format!("render.{key} must be positive")));
         }
     }
-    if *r.max_depth.get_ref() > 1000 {
-        return Err(loc.error(r.max_depth.span(), "render.max_depth must be at most 1000"));
+    if *r.max_depth.get_ref() > crate::limits::MAX_DEPTH {
+        return Err(loc.error(
+            r.max_depth.span(),
+            format!(
+                "render.max_depth must be at most {}",
+                crate::limits::MAX_DEPTH
+            ),
+        ));
     }
     let integrator = match r.integrator.get_ref().as_str() {
         "path" => IntegratorKind::Path,

@@ -3,7 +3,9 @@
 mod cli;
 mod common;
 mod embree;
+mod fuzz;
 mod media_render;
+mod reliability;
 mod render;
 mod scene_errors;
 mod trace;
