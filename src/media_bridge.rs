@@ -15,6 +15,12 @@ use metarender_media::medium::{Chord, Medium, Transport};
 
 use crate::accel::{Aabb, Accel, CustomHit, CustomPrimitives, Hit, QueryError, Ray, Target};
 
+/// The bounding ball (centre, radius) of a medium in world space.
+pub fn medium_ball(m: &Medium) -> (DVec3, f64) {
+    let (lo, hi) = m.bounds();
+    ((lo + hi) / 2.0, (hi.x - lo.x) / 2.0)
+}
+
 /// A set of media as the back-end's custom primitives; primitive `i` is `media[i]`.
 #[derive(Debug, Clone)]
 pub struct Volumes {

@@ -2,9 +2,12 @@
 
 use std::sync::Arc;
 
+use glam::DVec3;
+
 use crate::accel::{AccelKind, Accelerator, BuildError, CustomPrimitives, Hit, Ray};
 use crate::geometry::SurfaceInteraction;
-use crate::media_bridge::Volumes;
+use crate::geometry::ball_grid::BallGrid;
+use crate::media_bridge::{Volumes, medium_ball};
 use crate::scene::SceneDesc;
 
 /// A loaded scene and its acceleration structure.
@@ -13,6 +16,8 @@ pub struct World {
     pub scene: SceneDesc,
     /// The back-end built over its surfaces and media.
     pub accel: Accelerator,
+    /// The media's bounding balls, for finding the medium a point is in.
+    media_grid: BallGrid,
 }
 
 impl World {
@@ -37,12 +42,26 @@ impl World {
             }) as Arc<dyn CustomPrimitives>
         });
         let accel = Accelerator::build(kind, &scene.geometry, custom, scene.settings.bvh)?;
-        Ok(World { scene, accel })
+        let media_grid = BallGrid::new(scene.media.iter().map(medium_ball).collect());
+        Ok(World {
+            scene,
+            accel,
+            media_grid,
+        })
     }
 
     /// Whether the scene has any metamaterial volume.
     pub fn has_media(&self) -> bool {
         !self.scene.media.is_empty()
+    }
+
+    /// The index of the medium whose domain Ω contains `p`, if any (media do not overlap).
+    pub fn medium_containing(&self, p: DVec3) -> Option<usize> {
+        self.media_grid
+            .candidates(p)
+            .iter()
+            .map(|&i| i as usize)
+            .find(|&i| self.scene.media[i].contains(p))
     }
 
     /// The interaction of `ray` with surface `surface` at `hit`.

@@ -1,9 +1,11 @@
 //! Back-end-neutral geometry: rays and hits ([`ray`]), triangle meshes ([`mesh`]), and the
-//! shapes a scene is made of with the surface interaction of a hit ([`shape`]).
+//! shapes a scene is made of with the surface interaction of a hit ([`shape`]), and a grid over
+//! balls for questions about many media ([`ball_grid`]).
 //!
 //! Nothing here knows about a ray-tracing back-end: both accelerators build from these types
 //! and report hits in their terms.
 
+pub mod ball_grid;
 pub mod mesh;
 pub mod ray;
 pub mod shape;

@@ -145,7 +145,7 @@ impl Tracer<'_> {
         let mut bent = false;
         // A ray leaving a surface inside a medium is carried out of it first.
         let o = ray.origin.as_dvec3();
-        let mut inside = self.world.scene.media.iter().position(|m| m.contains(o));
+        let mut inside = self.world.medium_containing(o);
         for _ in 0..MAX_CROSSINGS {
             let (t, stop) = if let Some(i) = inside.take() {
                 let m = &self.world.scene.media[i];

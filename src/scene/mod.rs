@@ -66,6 +66,7 @@ pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
         lights: Vec::new(),
         geometry: SceneGeometry::default(),
         media: Vec::new(),
+        media_spans: Vec::new(),
         meshes: HashMap::new(),
         inputs: vec![path.to_owned()],
     };
@@ -80,6 +81,7 @@ pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
         let name = object_name(&value, || format!("{kind} #{i}"));
         loader.object(&kind, &value, name)?;
     }
+    loader.check_media_overlap()?;
     let Loader {
         materials,
         lights,
@@ -123,6 +125,8 @@ struct Loader<'a> {
     geometry: SceneGeometry,
     /// The `type = "medium"` objects, in file order.
     media: Vec<Medium>,
+    /// Where each medium's table stands in the file.
+    media_spans: Vec<std::ops::Range<usize>>,
     /// Mesh files already loaded: (canonical path, flat) → index in `geometry.meshes`.
     meshes: HashMap<(PathBuf, bool), usize>,
     /// The files read so far.

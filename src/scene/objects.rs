@@ -9,7 +9,9 @@ use toml::de::DeValue;
 
 use super::file::{self, Locator, SceneError};
 use super::{Loader, check, obj, transform};
+use crate::geometry::ball_grid::BallGrid;
 use crate::geometry::{Mesh, Shape};
+use crate::media_bridge::medium_ball;
 use crate::render::light::Light;
 use metarender_media::medium::Medium;
 use metarender_media::spec::MediumSpec;
@@ -87,8 +89,8 @@ impl Loader<'_> {
                 self.add_surface(shape, Some(material), light, name);
             }
             "medium" => {
-                let m = medium(loc, value)?;
-                self.add_medium(m, value)?;
+                self.media.push(medium(loc, value)?);
+                self.media_spans.push(value.span());
             }
             other => {
                 return Err(loc.error(
@@ -100,28 +102,21 @@ impl Loader<'_> {
         Ok(())
     }
 
-    /// Adds a medium unless it overlaps one already added (the tracer carries a ray through
-    /// one medium at a time).
-    fn add_medium(&mut self, m: Medium, value: &Spanned<DeValue<'_>>) -> Result<(), SceneError> {
-        let ball = |m: &Medium| {
-            let (lo, hi) = m.bounds();
-            ((lo + hi) / 2.0, (hi.x - lo.x) / 2.0)
+    /// Refuses the first medium that overlaps an earlier one (the tracer carries a ray
+    /// through one medium at a time), in near-linear time over the media.
+    pub(super) fn check_media_overlap(&self) -> Result<(), SceneError> {
+        let grid = BallGrid::new(self.media.iter().map(medium_ball).collect());
+        let Some((first, second)) = grid.first_overlap() else {
+            return Ok(());
         };
-        let (c, r) = ball(&m);
-        if let Some(other) = self.media.iter().find(|o| {
-            let (c2, r2) = ball(o);
-            c.distance(c2) < r + r2
-        }) {
-            return Err(self.loc.error(
-                value.span(),
-                format!(
-                    "medium {:?} overlaps medium {:?}: media may not overlap",
-                    m.name, other.name
-                ),
-            ));
-        }
-        self.media.push(m);
-        Ok(())
+        let (a, b) = (&self.media[first], &self.media[second]);
+        Err(self.loc.error(
+            self.media_spans[second].clone(),
+            format!(
+                "medium {:?} overlaps medium {:?}: media may not overlap",
+                b.name, a.name
+            ),
+        ))
     }
 
     /// Registers an emissive sphere or quad as an area light (so it is sampled).

@@ -629,3 +629,60 @@ fn command_line_errors_are_one_line_with_the_real_range() {
     assert_ok(&out);
     assert!(String::from_utf8_lossy(&out.stdout).contains("Usage: metarender"));
 }
+
+/// `n` Luneburg lenses of radius 0.004 on a lattice of spacing 0.01 in the plane z = 0.5,
+/// in front of the triangle; with `overlap`, the last one is moved onto its neighbour.
+fn many_media(n: usize, overlap: bool) -> String {
+    let side = (n as f64).sqrt().ceil() as usize;
+    let mut text = String::new();
+    for i in 0..n {
+        let (x, y) = ((i % side) as f64, (i / side) as f64);
+        let x = if overlap && i == n - 1 { x - 0.5 } else { x };
+        let (x, y) = (
+            0.01 * (x - side as f64 / 2.0),
+            0.01 * (y - side as f64 / 2.0),
+        );
+        text += &format!(
+            "\n[[objects]]\ntype = \"medium\"\nname = \"lens {i}\"\nmedium = \"luneburg\"\n\
+             radius = 0.004\ncenter = [{x}, {y}, 0.5]\n"
+        );
+    }
+    text
+}
+
+/// The shortest of three loads of `path`, in seconds.
+fn load_seconds(path: &Path) -> f64 {
+    (0..3)
+        .map(|_| {
+            let start = Instant::now();
+            let scene = metarender::scene::load(path, metarender::scene::Purpose::Render)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let world = metarender::world::World::build(scene).expect("build");
+            drop(world);
+            start.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Class 10: many media load (overlap check) in near-linear time, render, and a late overlap is
+/// still found and located. Ten times the media must cost well under the hundred times a
+/// quadratic check would (it was 3.2 s against 0.08 s for 20,000 and 2,000).
+#[test]
+fn many_media_load_in_near_linear_time() {
+    let dir = Dir::new();
+    scene(&dir, SMALL, &many_media(2_000, false));
+    let small = load_seconds(&dir.path("s.toml"));
+    scene(&dir, SMALL, &many_media(20_000, false));
+    let large = load_seconds(&dir.path("s.toml"));
+    eprintln!("2,000 media {small:.3} s, 20,000 media {large:.3} s");
+    assert!(
+        large < 30.0 * small + 0.5,
+        "20,000 media took {large:.3} s against {small:.3} s for 2,000"
+    );
+    let out = run(&dir, &["render", "s.toml", "-o", "m.exr", "--spp", "1"]);
+    assert_ok(&out);
+    scene(&dir, SMALL, &many_media(20_000, true));
+    let out = run(&dir, &["validate", "s.toml"]);
+    // The moved lens is the last table: 7 lines each, after the 14-line base scene.
+    assert_invalid(&out, &["overlaps medium", "\"lens 19999\"", "s.toml:"]);
+}
