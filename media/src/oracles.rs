@@ -446,9 +446,9 @@ fn errors_name_keys_and_points() {
         bad(json!({"medium": "luneburg", "method": "transformed-sdf"})),
         "method: transformed-sdf needs a transform; medium luneburg has only a metric (use \"geodesic\")"
     );
-    assert_eq!(
-        bad(json!({"medium": "luneburg", "inner_radius": 1})),
-        "inner_radius: not used by medium luneburg"
+    assert!(
+        bad(json!({"medium": "luneburg", "inner_radius": 1}))
+            .starts_with("unknown field `inner_radius`, expected one of `type`, `name`")
     );
     assert_eq!(
         bad(json!({"medium": "luneburg", "integrator": "rk4", "tolerance": 1e-3})),

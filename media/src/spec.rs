@@ -23,55 +23,14 @@ use crate::metric::{
     ConstantMetric, Eaton, Isotropic, Luneburg, MaxwellFishEye, Metric, PushForward,
 };
 use crate::sdf::Sdf;
-use crate::transform::{Linear, RadialCloak, Transform};
+use crate::transform::{CloakProfile, Linear, RadialCloak, Transform};
 use glam::{DMat3, DVec3, EulerRot};
 use metarender_expr::Expr;
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use std::sync::Arc;
 
-/// The built-in and user-defined medium kinds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum MediumKind {
-    /// Pendry's linear cloak [Etter, Eq. 34].
-    PendryCloak,
-    /// The smooth cloak (r(0) = R1, r(R2) = R2, r′(R2) = 1).
-    SmoothCloak,
-    /// Φ⁻¹ = `matrix` inside a ball [Etter, Eq. 37].
-    Linear,
-    /// Luneburg lens.
-    Luneburg,
-    /// Eaton lens.
-    Eaton,
-    /// Maxwell's fish-eye.
-    MaxwellFisheye,
-    /// An index expression `n`.
-    Index,
-    /// Six metric components.
-    Metric,
-    /// Expressions for Φ, Φ⁻¹ and the SDF.
-    Transform,
-}
-
-impl MediumKind {
-    /// The scene-file name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            MediumKind::PendryCloak => "pendry-cloak",
-            MediumKind::SmoothCloak => "smooth-cloak",
-            MediumKind::Linear => "linear",
-            MediumKind::Luneburg => "luneburg",
-            MediumKind::Eaton => "eaton",
-            MediumKind::MaxwellFisheye => "maxwell-fisheye",
-            MediumKind::Index => "index",
-            MediumKind::Metric => "metric",
-            MediumKind::Transform => "transform",
-        }
-    }
-}
-
 /// A metric component: a number or an expression in x, y, z.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(untagged)]
 pub enum Component {
     /// A constant.
@@ -81,7 +40,7 @@ pub enum Component {
 }
 
 /// A 3×3 matrix, as three rows or nine numbers (row-major).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(untagged)]
 pub enum MatrixSpec {
     /// `[[a, b, c], [d, e, f], [g, h, i]]`.
@@ -102,7 +61,7 @@ impl MatrixSpec {
 }
 
 /// The geodesic integrator named in a scene file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum IntegratorKind {
     /// Fixed-step RK4.
@@ -111,110 +70,230 @@ pub enum IntegratorKind {
     Dopri5,
 }
 
-/// One `[[objects]]` table with `type = "medium"` (DESIGN.md §5).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MediumSpec {
-    /// `type`: must be `"medium"` when present.
-    #[serde(rename = "type", default, skip_serializing_if = "Option::is_none")]
-    pub object_type: Option<String>,
-    /// `name` (defaults to the medium kind).
-    #[serde(default)]
-    pub name: Option<String>,
-    /// `medium`: the kind.
-    pub medium: Option<MediumKind>,
-    /// `center` (world position; expressions see coordinates relative to it).
-    #[serde(default)]
-    pub center: Option<[f64; 3]>,
-    /// `rotate`: Euler angles in degrees about x, then y, then z.
-    #[serde(default)]
-    pub rotate: Option<[f64; 3]>,
-    /// `scale`: uniform scale (> 0).
-    #[serde(default)]
-    pub scale: Option<f64>,
-    /// `radius` of the ball Ω (lenses, linear, index, metric; the bound for transform).
-    #[serde(default)]
-    pub radius: Option<f64>,
-    /// `inner_radius` R1 (cloaks).
-    #[serde(default)]
-    pub inner_radius: Option<f64>,
-    /// `outer_radius` R2 (cloaks).
-    #[serde(default)]
-    pub outer_radius: Option<f64>,
-    /// `matrix`: Φ⁻¹ of the linear medium, row-major.
-    #[serde(default)]
-    pub matrix: Option<MatrixSpec>,
-    /// `n`: index expression.
-    #[serde(default)]
-    pub n: Option<String>,
-    /// Metric component xx.
-    #[serde(default)]
-    pub xx: Option<Component>,
-    /// Metric component xy.
-    #[serde(default)]
-    pub xy: Option<Component>,
-    /// Metric component xz.
-    #[serde(default)]
-    pub xz: Option<Component>,
-    /// Metric component yy.
-    #[serde(default)]
-    pub yy: Option<Component>,
-    /// Metric component yz.
-    #[serde(default)]
-    pub yz: Option<Component>,
-    /// Metric component zz.
-    #[serde(default)]
-    pub zz: Option<Component>,
-    /// `phi`: Φ (virtual → physical) as three expressions.
-    #[serde(default)]
-    pub phi: Option<[String; 3]>,
-    /// `phi_inverse`: Φ⁻¹ as three expressions.
-    #[serde(default)]
-    pub phi_inverse: Option<[String; 3]>,
-    /// `sdf`: the domain's signed distance (negative inside; defaults to the ball of `radius`).
-    #[serde(default)]
-    pub sdf: Option<String>,
-    /// `method`.
-    #[serde(default)]
-    pub method: Option<Method>,
-    /// `interface`.
-    #[serde(default)]
-    pub interface: Option<InterfaceMode>,
-    /// `integrator` (geodesic method).
-    #[serde(default)]
-    pub integrator: Option<IntegratorKind>,
-    /// `tolerance`: DOPRI5 relative tolerance (and absolute unless `atol`); for
-    /// marching, the width of the exit bisection (relative to the medium's size).
-    #[serde(default)]
-    pub tolerance: Option<f64>,
-    /// `atol`: DOPRI5 absolute tolerance.
-    #[serde(default)]
-    pub atol: Option<f64>,
-    /// `step`: the RK4 step.
-    #[serde(default)]
-    pub step: Option<f64>,
-    /// `max_step`: largest chord (DOPRI5) or virtual step (marching).
-    #[serde(default)]
-    pub max_step: Option<f64>,
-    /// `min_step`: smallest marching step.
-    #[serde(default)]
-    pub min_step: Option<f64>,
-    /// `max_steps`: step budget.
-    #[serde(default)]
-    pub max_steps: Option<usize>,
-    /// `max_drift`: allowed relative drift of g(v, v) (geodesic method).
-    #[serde(default)]
-    pub max_drift: Option<f64>,
-    /// `norm`: `frobenius`, `l1-linf` or `spectral` (marching).
-    #[serde(default)]
-    pub norm: Option<NormKind>,
-    /// `second_order`: the [Etter, Eq. 16] bound (marching).
-    #[serde(default)]
-    pub second_order: Option<bool>,
+/// One `[[objects]]` table with `type = "medium"` (DESIGN.md §5), tagged by its `medium` kind.
+///
+/// Each kind is a struct of exactly the keys it takes, so an unknown key is a deserialization
+/// error that lists the kind's keys, and an unknown kind lists the known ones.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(tag = "medium", rename_all = "kebab-case")]
+pub enum MediumSpec {
+    /// Pendry's linear cloak [Etter, Eq. 34].
+    PendryCloak(CloakSpec),
+    /// The smooth cloak (r(0) = R1, r(R2) = R2, r′(R2) = 1).
+    SmoothCloak(CloakSpec),
+    /// Φ⁻¹ = `matrix` inside a ball [Etter, Eq. 37].
+    Linear(LinearSpec),
+    /// Luneburg lens.
+    Luneburg(LensSpec),
+    /// Eaton lens.
+    Eaton(LensSpec),
+    /// Maxwell's fish-eye.
+    MaxwellFisheye(LensSpec),
+    /// An index expression `n`.
+    Index(IndexSpec),
+    /// Six metric components.
+    Metric(MetricSpec),
+    /// Expressions for Φ, Φ⁻¹ and the SDF.
+    Transform(TransformSpec),
 }
 
+/// Declares the spec struct of one kind: the keys every medium takes (placement, method,
+/// interface, geodesic options), the marching options if the kind has a transform (`march`),
+/// then the kind's own keys. serde's `flatten` does not combine with `deny_unknown_fields`, so
+/// the shared keys are repeated by this macro rather than embedded.
+macro_rules! medium_spec {
+    ($(#[$doc:meta])* $spec:ident, march { $($(#[$fdoc:meta])* $field:ident: $ty:ty),* $(,)? }) => {
+        medium_spec!(@struct $(#[$doc])* $spec {
+            /// `min_step`: smallest marching step.
+            min_step: Option<f64>,
+            /// `norm`: `frobenius`, `l1-linf` or `spectral` (marching).
+            norm: Option<NormKind>,
+            /// `second_order`: the [Etter, Eq. 16] bound (marching).
+            second_order: Option<bool>,
+            $($(#[$fdoc])* $field: $ty),*
+        } |s| MarchKeys { min_step: s.min_step, norm: s.norm, second_order: s.second_order });
+    };
+    ($(#[$doc:meta])* $spec:ident { $($(#[$fdoc:meta])* $field:ident: $ty:ty),* $(,)? }) => {
+        medium_spec!(@struct $(#[$doc])* $spec { $($(#[$fdoc])* $field: $ty),* }
+            |_s| MarchKeys::default());
+    };
+    (@struct $(#[$doc:meta])* $spec:ident { $($(#[$fdoc:meta])* $field:ident: $ty:ty),* }
+        |$s:ident| $march:expr) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $spec {
+            /// `type`: must be `"medium"` when present.
+            #[serde(rename = "type", default)]
+            pub object_type: Option<String>,
+            /// `name` (defaults to the medium kind).
+            #[serde(default)]
+            pub name: Option<String>,
+            /// `center` (world position; expressions see coordinates relative to it).
+            #[serde(default)]
+            pub center: Option<[f64; 3]>,
+            /// `rotate`: Euler angles in degrees about x, then y, then z.
+            #[serde(default)]
+            pub rotate: Option<[f64; 3]>,
+            /// `scale`: uniform scale (> 0).
+            #[serde(default)]
+            pub scale: Option<f64>,
+            /// `method`.
+            #[serde(default)]
+            pub method: Option<Method>,
+            /// `interface`.
+            #[serde(default)]
+            pub interface: Option<InterfaceMode>,
+            /// `max_steps`: step budget.
+            #[serde(default)]
+            pub max_steps: Option<usize>,
+            /// `max_step`: largest chord (DOPRI5) or virtual step (marching).
+            #[serde(default)]
+            pub max_step: Option<f64>,
+            /// `tolerance`: DOPRI5 relative tolerance (and absolute unless `atol`); for
+            /// marching, the width of the exit bisection (relative to the medium's size).
+            #[serde(default)]
+            pub tolerance: Option<f64>,
+            /// `integrator` (geodesic method).
+            #[serde(default)]
+            pub integrator: Option<IntegratorKind>,
+            /// `atol`: DOPRI5 absolute tolerance.
+            #[serde(default)]
+            pub atol: Option<f64>,
+            /// `step`: the RK4 step.
+            #[serde(default)]
+            pub step: Option<f64>,
+            /// `max_drift`: allowed relative drift of g(v, v) (geodesic method).
+            #[serde(default)]
+            pub max_drift: Option<f64>,
+            $($(#[$fdoc])* #[serde(default)] pub $field: $ty,)*
+        }
+
+        impl $spec {
+            /// The keys shared by all kinds.
+            fn common(&self) -> Common<'_> {
+                let $s = self;
+                Common {
+                    object_type: self.object_type.as_deref(),
+                    name: self.name.as_deref(),
+                    center: self.center,
+                    rotate: self.rotate,
+                    scale: self.scale,
+                    method: self.method,
+                    interface: self.interface,
+                    max_steps: self.max_steps,
+                    max_step: self.max_step,
+                    tolerance: self.tolerance,
+                    integrator: self.integrator,
+                    atol: self.atol,
+                    step: self.step,
+                    max_drift: self.max_drift,
+                    march: $march,
+                }
+            }
+        }
+    };
+}
+
+medium_spec!(
+    /// `pendry-cloak` and `smooth-cloak`.
+    CloakSpec, march {
+        /// `inner_radius` R1.
+        inner_radius: Option<f64>,
+        /// `outer_radius` R2.
+        outer_radius: Option<f64>,
+    }
+);
+medium_spec!(
+    /// `linear`: Φ⁻¹ = `matrix` inside the ball of `radius` [Etter, Eq. 37].
+    LinearSpec, march {
+        /// `radius` of the ball Ω.
+        radius: Option<f64>,
+        /// `matrix`: Φ⁻¹, row-major.
+        matrix: Option<MatrixSpec>,
+    }
+);
+medium_spec!(
+    /// `luneburg`, `eaton` and `maxwell-fisheye`.
+    LensSpec {
+        /// `radius` of the lens.
+        radius: Option<f64>,
+    }
+);
+medium_spec!(
+    /// `index`: g = n² I.
+    IndexSpec {
+        /// `radius` of the ball Ω (the bound when `sdf` is given).
+        radius: Option<f64>,
+        /// `n`: index expression.
+        n: Option<String>,
+        /// `sdf`: the domain's signed distance (negative inside).
+        sdf: Option<String>,
+    }
+);
+medium_spec!(
+    /// `metric`: six components of g.
+    MetricSpec {
+        /// `radius` of the ball Ω (the bound when `sdf` is given).
+        radius: Option<f64>,
+        /// Metric component xx.
+        xx: Option<Component>,
+        /// Metric component xy.
+        xy: Option<Component>,
+        /// Metric component xz.
+        xz: Option<Component>,
+        /// Metric component yy.
+        yy: Option<Component>,
+        /// Metric component yz.
+        yz: Option<Component>,
+        /// Metric component zz.
+        zz: Option<Component>,
+        /// `sdf`: the domain's signed distance (negative inside).
+        sdf: Option<String>,
+    }
+);
+medium_spec!(
+    /// `transform`: expressions for Φ, Φ⁻¹ and the SDF.
+    TransformSpec, march {
+        /// `radius` of the ball Ω (the bound when `sdf` is given).
+        radius: Option<f64>,
+        /// `phi`: Φ (virtual → physical) as three expressions.
+        phi: Option<[String; 3]>,
+        /// `phi_inverse`: Φ⁻¹ as three expressions.
+        phi_inverse: Option<[String; 3]>,
+        /// `sdf`: the domain's signed distance (negative inside; defaults to the ball).
+        sdf: Option<String>,
+    }
+);
+
+/// The keys every kind takes, borrowed from its spec.
+struct Common<'a> {
+    object_type: Option<&'a str>,
+    name: Option<&'a str>,
+    center: Option<[f64; 3]>,
+    rotate: Option<[f64; 3]>,
+    scale: Option<f64>,
+    method: Option<Method>,
+    interface: Option<InterfaceMode>,
+    max_steps: Option<usize>,
+    max_step: Option<f64>,
+    tolerance: Option<f64>,
+    integrator: Option<IntegratorKind>,
+    atol: Option<f64>,
+    step: Option<f64>,
+    max_drift: Option<f64>,
+    march: MarchKeys,
+}
+
+/// The marching options (only kinds with a transform have them).
+#[derive(Debug, Clone, Copy, Default)]
+struct MarchKeys {
+    min_step: Option<f64>,
+    norm: Option<NormKind>,
+    second_order: Option<bool>,
+}
 /// The Jacobian norm named in a scene file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum NormKind {
     /// Frobenius.
@@ -258,266 +337,296 @@ fn parse(key: &str, src: &str) -> Result<Expr, SpecError> {
 }
 
 impl MediumSpec {
-    /// The keys that are present.
-    fn present(&self) -> Vec<&'static str> {
-        let mut k = Vec::new();
-        macro_rules! p {
-            ($($f:ident),*) => { $( if self.$f.is_some() { k.push(stringify!($f)); } )* };
+    /// The scene-file name of the kind (the value of `medium`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            MediumSpec::PendryCloak(_) => "pendry-cloak",
+            MediumSpec::SmoothCloak(_) => "smooth-cloak",
+            MediumSpec::Linear(_) => "linear",
+            MediumSpec::Luneburg(_) => "luneburg",
+            MediumSpec::Eaton(_) => "eaton",
+            MediumSpec::MaxwellFisheye(_) => "maxwell-fisheye",
+            MediumSpec::Index(_) => "index",
+            MediumSpec::Metric(_) => "metric",
+            MediumSpec::Transform(_) => "transform",
         }
-        p!(
-            radius,
-            inner_radius,
-            outer_radius,
-            matrix,
-            n,
-            xx,
-            xy,
-            xz,
-            yy,
-            yz,
-            zz,
-            phi,
-            phi_inverse,
-            sdf
-        );
-        p!(
-            integrator,
-            tolerance,
-            atol,
-            step,
-            max_step,
-            min_step,
-            max_steps,
-            norm,
-            second_order
-        );
-        k
-    }
-
-    /// Ω: the `sdf` expression if given (it must have points inside the ball of
-    /// `radius`), else that ball.
-    fn domain(&self, r: f64) -> Result<Sdf, SpecError> {
-        let Some(src) = &self.sdf else {
-            return Ok(Sdf::Sphere { radius: r });
-        };
-        let d = Sdf::Expr(parse("sdf", src)?);
-        if sample_points(r).all(|p| !(d.eval(p) < 0.0)) {
-            return err(
-                "sdf",
-                "the domain contains no sample point inside the ball of `radius`",
-            );
-        }
-        Ok(d)
     }
 
     /// Validates the table and builds the medium.
     ///
     /// # Errors
-    /// A missing or invalid key, a key the medium does not use, a method the medium
+    /// A missing or invalid key, an option of the method not chosen, a method the medium
     /// does not support, or an expression that does not parse (with its column).
     pub fn build(&self) -> Result<Medium, SpecError> {
-        if let Some(t) = self.object_type.as_ref().filter(|t| *t != "medium") {
-            return err("type", format!("expected \"medium\", got \"{t}\""));
+        let kind = self.kind();
+        match self {
+            MediumSpec::PendryCloak(s) => s.common().build(kind, || s.parts(CloakProfile::Pendry)),
+            MediumSpec::SmoothCloak(s) => s.common().build(kind, || s.parts(CloakProfile::Smooth)),
+            MediumSpec::Linear(s) => s.common().build(kind, || s.parts()),
+            MediumSpec::Luneburg(s) => s.common().build(kind, || {
+                s.parts(|radius| Arc::new(Isotropic(Luneburg { radius })))
+            }),
+            MediumSpec::Eaton(s) => s.common().build(kind, || {
+                s.parts(|radius| Arc::new(Isotropic(Eaton { radius })))
+            }),
+            MediumSpec::MaxwellFisheye(s) => s.common().build(kind, || {
+                s.parts(|radius| Arc::new(Isotropic(MaxwellFishEye { radius })))
+            }),
+            MediumSpec::Index(s) => s.common().build(kind, || s.parts()),
+            MediumSpec::Metric(s) => s.common().build(kind, || s.parts()),
+            MediumSpec::Transform(s) => s.common().build(kind, || s.parts()),
         }
-        let Some(kind) = self.medium else {
+    }
+}
+
+/// Domain, bounding radius, metric and transform of a medium, in local coordinates.
+struct Parts {
+    domain: Sdf,
+    bound: f64,
+    metric: Arc<dyn Metric>,
+    transform: Option<Arc<dyn Transform>>,
+}
+
+impl CloakSpec {
+    fn parts(&self, profile: CloakProfile) -> Result<Parts, SpecError> {
+        let r1 = positive("inner_radius", self.inner_radius, None)?;
+        let r2 = positive("outer_radius", self.outer_radius, None)?;
+        if r1 >= r2 {
             return err(
-                "medium",
-                "required (one of pendry-cloak, smooth-cloak, linear, luneburg, eaton, maxwell-fisheye, index, metric, transform)",
+                "inner_radius",
+                format!("must be less than outer_radius ({r1} ≥ {r2})"),
+            );
+        }
+        let c = RadialCloak { r1, r2, profile };
+        Ok(Parts {
+            domain: Sdf::Shell {
+                inner: r1,
+                outer: r2,
+            },
+            bound: r2,
+            metric: Arc::new(PushForward(c)),
+            transform: Some(Arc::new(c)),
+        })
+    }
+}
+
+impl LinearSpec {
+    fn parts(&self) -> Result<Parts, SpecError> {
+        let r = positive("radius", self.radius, Some(1.0))?;
+        let Some(m) = &self.matrix else {
+            return err("matrix", "required (Φ⁻¹ as 3 rows of 3 numbers)");
+        };
+        let a = m.to_mat();
+        if !a.is_finite() {
+            return err("matrix", "entries must be finite");
+        }
+        let Some(l) = Linear::from_inverse(a) else {
+            return err(
+                "matrix",
+                format!("is singular (det = {:.3e})", a.determinant()),
             );
         };
-        let ks = kind.as_str();
-        // keys each kind uses (besides placement, method, interface and options)
-        let shape: &[&str] = match kind {
-            MediumKind::PendryCloak | MediumKind::SmoothCloak => &["inner_radius", "outer_radius"],
-            MediumKind::Linear => &["radius", "matrix"],
-            MediumKind::Luneburg | MediumKind::Eaton | MediumKind::MaxwellFisheye => &["radius"],
-            MediumKind::Index => &["radius", "n", "sdf"],
-            MediumKind::Metric => &["radius", "xx", "xy", "xz", "yy", "yz", "zz", "sdf"],
-            MediumKind::Transform => &["radius", "phi", "phi_inverse", "sdf"],
+        Ok(Parts {
+            domain: Sdf::Sphere { radius: r },
+            bound: r,
+            metric: Arc::new(PushForward(l)),
+            transform: Some(Arc::new(l)),
+        })
+    }
+}
+
+impl LensSpec {
+    fn parts(&self, lens: impl FnOnce(f64) -> Arc<dyn Metric>) -> Result<Parts, SpecError> {
+        let r = positive("radius", self.radius, Some(1.0))?;
+        Ok(Parts {
+            domain: Sdf::Sphere { radius: r },
+            bound: r,
+            metric: lens(r),
+            transform: None,
+        })
+    }
+}
+
+impl IndexSpec {
+    fn parts(&self) -> Result<Parts, SpecError> {
+        let r = positive("radius", self.radius, Some(1.0))?;
+        let Some(n) = &self.n else {
+            return err("n", "required (an expression in x, y, z)");
         };
-        let has_transform = matches!(
-            kind,
-            MediumKind::PendryCloak
-                | MediumKind::SmoothCloak
-                | MediumKind::Linear
-                | MediumKind::Transform
+        let e = parse("n", n)?;
+        Ok(Parts {
+            domain: domain(self.sdf.as_deref(), r)?,
+            bound: r,
+            metric: Arc::new(Isotropic(ExprIndex(e))),
+            transform: None,
+        })
+    }
+}
+
+impl MetricSpec {
+    fn parts(&self) -> Result<Parts, SpecError> {
+        let r = positive("radius", self.radius, Some(1.0))?;
+        let names = ["xx", "xy", "xz", "yy", "yz", "zz"];
+        let comps = [&self.xx, &self.xy, &self.xz, &self.yy, &self.yz, &self.zz];
+        let mut nums = [0.0; 6];
+        let mut all_numbers = true;
+        for (i, c) in comps.iter().enumerate() {
+            match c {
+                None => return err(names[i], "required (a number or an expression)"),
+                Some(Component::Number(v)) => nums[i] = *v,
+                Some(Component::Expr(_)) => all_numbers = false,
+            }
+        }
+        let metric: Arc<dyn Metric> = if all_numbers {
+            let g = DMat3::from_cols(
+                DVec3::new(nums[0], nums[1], nums[2]),
+                DVec3::new(nums[1], nums[3], nums[4]),
+                DVec3::new(nums[2], nums[4], nums[5]),
+            );
+            match ConstantMetric::new(g) {
+                Some(c) => Arc::new(c),
+                None => return err("xx", "the constant metric is not positive definite"),
+            }
+        } else {
+            let mut exprs = Vec::with_capacity(6);
+            for (i, c) in comps.iter().enumerate() {
+                let src = match c {
+                    Some(Component::Expr(s)) => s.clone(),
+                    Some(Component::Number(v)) => format!("{v:e}"),
+                    None => unreachable!("checked above"),
+                };
+                exprs.push(parse(names[i], &src)?);
+            }
+            // invariant: exactly six were pushed
+            let c: [Expr; 6] = exprs.try_into().expect("six components");
+            Arc::new(ExprMetric::new(c))
+        };
+        Ok(Parts {
+            domain: domain(self.sdf.as_deref(), r)?,
+            bound: r,
+            metric,
+            transform: None,
+        })
+    }
+}
+
+impl TransformSpec {
+    fn parts(&self) -> Result<Parts, SpecError> {
+        let r = positive("radius", self.radius, Some(1.0))?;
+        let (Some(phi), Some(inv)) = (&self.phi, &self.phi_inverse) else {
+            let k = if self.phi.is_none() {
+                "phi"
+            } else {
+                "phi_inverse"
+            };
+            return err(k, "required (three expressions in x, y, z)");
+        };
+        let p3 = |key: &str, s: &[String; 3]| -> Result<[Expr; 3], SpecError> {
+            Ok([
+                parse(&format!("{key}[0]"), &s[0])?,
+                parse(&format!("{key}[1]"), &s[1])?,
+                parse(&format!("{key}[2]"), &s[2])?,
+            ])
+        };
+        let t = ExprTransform {
+            phi: p3("phi", phi)?,
+            phi_inverse: p3("phi_inverse", inv)?,
+        };
+        let domain = domain(self.sdf.as_deref(), r)?;
+        check_inverse(&t, &domain, r)?;
+        let t = Arc::new(t);
+        Ok(Parts {
+            domain,
+            bound: r,
+            metric: Arc::new(PushForward(t.clone())),
+            transform: Some(t as Arc<dyn Transform>),
+        })
+    }
+}
+
+/// Ω: the `sdf` expression if given (it must have points inside the ball of `radius`), else
+/// that ball.
+fn domain(sdf: Option<&str>, r: f64) -> Result<Sdf, SpecError> {
+    let Some(src) = sdf else {
+        return Ok(Sdf::Sphere { radius: r });
+    };
+    let d = Sdf::Expr(parse("sdf", src)?);
+    if sample_points(r).all(|p| !(d.eval(p) < 0.0)) {
+        return err(
+            "sdf",
+            "the domain contains no sample point inside the ball of `radius`",
         );
-        let method = self.method.unwrap_or(if has_transform {
+    }
+    Ok(d)
+}
+
+impl Common<'_> {
+    /// Checks the shared keys and places the medium built from `parts`.
+    fn build(
+        self,
+        kind: &'static str,
+        parts: impl FnOnce() -> Result<Parts, SpecError>,
+    ) -> Result<Medium, SpecError> {
+        if let Some(t) = self.object_type.filter(|t| *t != "medium") {
+            return err("type", format!("expected \"medium\", got \"{t}\""));
+        }
+        let Parts {
+            domain,
+            bound,
+            metric,
+            transform,
+        } = parts()?;
+        let method = self.method.unwrap_or(if transform.is_some() {
             Method::TransformedSdf
         } else {
             Method::Geodesic
         });
-        if method == Method::TransformedSdf && !has_transform {
+        if method == Method::TransformedSdf && transform.is_none() {
             return err(
                 "method",
                 format!(
-                    "transformed-sdf needs a transform; medium {ks} has only a metric (use \"geodesic\")"
+                    "transformed-sdf needs a transform; medium {kind} has only a metric (use \"geodesic\")"
                 ),
             );
         }
-        let geodesic_keys = ["integrator", "atol", "step", "max_drift"];
-        let march_keys = ["min_step", "norm", "second_order"];
-        for key in self.present() {
-            let used = shape.contains(&key)
-                || ["max_step", "max_steps", "tolerance"].contains(&key)
-                || (method == Method::Geodesic && geodesic_keys.contains(&key))
-                || (method == Method::TransformedSdf && march_keys.contains(&key));
-            if !used {
-                let why = if geodesic_keys.contains(&key) || march_keys.contains(&key) {
-                    format!(
-                        "not used with method = \"{}\"",
-                        match method {
-                            Method::Geodesic => "geodesic",
-                            Method::TransformedSdf => "transformed-sdf",
-                        }
-                    )
-                } else {
-                    format!("not used by medium {ks}")
-                };
-                return err(key, why);
-            }
-        }
-
-        // domain, metric and transform in local coordinates
-        let (domain, bound, metric, transform): Parts = match kind {
-            MediumKind::PendryCloak | MediumKind::SmoothCloak => {
-                let r1 = positive("inner_radius", self.inner_radius, None)?;
-                let r2 = positive("outer_radius", self.outer_radius, None)?;
-                if r1 >= r2 {
-                    return err(
-                        "inner_radius",
-                        format!("must be less than outer_radius ({r1} ≥ {r2})"),
-                    );
-                }
-                let c = if kind == MediumKind::PendryCloak {
-                    RadialCloak::pendry(r1, r2)
-                } else {
-                    RadialCloak::smooth(r1, r2)
-                };
-                (
-                    Sdf::Shell {
-                        inner: r1,
-                        outer: r2,
-                    },
-                    r2,
-                    Arc::new(PushForward(c)),
-                    Some(Arc::new(c)),
-                )
-            }
-            MediumKind::Linear => {
-                let r = positive("radius", self.radius, Some(1.0))?;
-                let Some(m) = &self.matrix else {
-                    return err("matrix", "required (Φ⁻¹ as 3 rows of 3 numbers)");
-                };
-                let a = m.to_mat();
-                if !a.is_finite() {
-                    return err("matrix", "entries must be finite");
-                }
-                let Some(l) = Linear::from_inverse(a) else {
-                    return err("matrix", format!("is singular (det = {})", a.determinant()));
-                };
-                (
-                    Sdf::Sphere { radius: r },
-                    r,
-                    Arc::new(PushForward(l)),
-                    Some(Arc::new(l)),
-                )
-            }
-            MediumKind::Luneburg | MediumKind::Eaton | MediumKind::MaxwellFisheye => {
-                let r = positive("radius", self.radius, Some(1.0))?;
-                let m: Arc<dyn Metric> = match kind {
-                    MediumKind::Luneburg => Arc::new(Isotropic(Luneburg { radius: r })),
-                    MediumKind::Eaton => Arc::new(Isotropic(Eaton { radius: r })),
-                    _ => Arc::new(Isotropic(MaxwellFishEye { radius: r })),
-                };
-                (Sdf::Sphere { radius: r }, r, m, None)
-            }
-            MediumKind::Index => {
-                let r = positive("radius", self.radius, Some(1.0))?;
-                let Some(n) = &self.n else {
-                    return err("n", "required (an expression in x, y, z)");
-                };
-                let e = parse("n", n)?;
-                (self.domain(r)?, r, Arc::new(Isotropic(ExprIndex(e))), None)
-            }
-            MediumKind::Metric => {
-                let r = positive("radius", self.radius, Some(1.0))?;
-                let names = ["xx", "xy", "xz", "yy", "yz", "zz"];
-                let comps = [&self.xx, &self.xy, &self.xz, &self.yy, &self.yz, &self.zz];
-                let mut nums = [0.0; 6];
-                let mut all_numbers = true;
-                for (i, c) in comps.iter().enumerate() {
-                    match c {
-                        None => return err(names[i], "required (a number or an expression)"),
-                        Some(Component::Number(v)) => nums[i] = *v,
-                        Some(Component::Expr(_)) => all_numbers = false,
-                    }
-                }
-                let m: Arc<dyn Metric> = if all_numbers {
-                    let g = DMat3::from_cols(
-                        DVec3::new(nums[0], nums[1], nums[2]),
-                        DVec3::new(nums[1], nums[3], nums[4]),
-                        DVec3::new(nums[2], nums[4], nums[5]),
-                    );
-                    match ConstantMetric::new(g) {
-                        Some(c) => Arc::new(c),
-                        None => return err("xx", "the constant metric is not positive definite"),
-                    }
-                } else {
-                    let mut exprs = Vec::with_capacity(6);
-                    for (i, c) in comps.iter().enumerate() {
-                        let src = match c {
-                            Some(Component::Expr(s)) => s.clone(),
-                            Some(Component::Number(v)) => format!("{v:e}"),
-                            None => unreachable!("checked above"),
-                        };
-                        exprs.push(parse(names[i], &src)?);
-                    }
-                    // invariant: exactly six were pushed
-                    let c: [Expr; 6] = exprs.try_into().expect("six components");
-                    Arc::new(ExprMetric::new(c))
-                };
-                (self.domain(r)?, r, m, None)
-            }
-            MediumKind::Transform => {
-                let r = positive("radius", self.radius, Some(1.0))?;
-                let (Some(phi), Some(inv)) = (&self.phi, &self.phi_inverse) else {
-                    let k = if self.phi.is_none() {
-                        "phi"
-                    } else {
-                        "phi_inverse"
-                    };
-                    return err(k, "required (three expressions in x, y, z)");
-                };
-                let p3 = |key: &str, s: &[String; 3]| -> Result<[Expr; 3], SpecError> {
-                    Ok([
-                        parse(&format!("{key}[0]"), &s[0])?,
-                        parse(&format!("{key}[1]"), &s[1])?,
-                        parse(&format!("{key}[2]"), &s[2])?,
-                    ])
-                };
-                let t = ExprTransform {
-                    phi: p3("phi", phi)?,
-                    phi_inverse: p3("phi_inverse", inv)?,
-                };
-                let domain = self.domain(r)?;
-                check_inverse(&t, &domain, r)?;
-                let t = Arc::new(t);
-                (
-                    domain,
-                    r,
-                    Arc::new(PushForward(t.clone())),
-                    Some(t as Arc<dyn Transform>),
-                )
-            }
+        // the options of the other method
+        let (other, unused): (&str, [(&str, bool); 4]) = match method {
+            Method::Geodesic => (
+                "geodesic",
+                [
+                    ("min_step", self.march.min_step.is_some()),
+                    ("norm", self.march.norm.is_some()),
+                    ("second_order", self.march.second_order.is_some()),
+                    ("", false),
+                ],
+            ),
+            Method::TransformedSdf => (
+                "transformed-sdf",
+                [
+                    ("integrator", self.integrator.is_some()),
+                    ("atol", self.atol.is_some()),
+                    ("step", self.step.is_some()),
+                    ("max_drift", self.max_drift.is_some()),
+                ],
+            ),
         };
+        if let Some((key, _)) = unused.iter().find(|(_, present)| *present) {
+            return err(key, format!("not used with method = \"{other}\""));
+        }
 
         // size for default steps
         let size = bound;
         let integrator = match self.integrator.unwrap_or(IntegratorKind::Dopri5) {
-            IntegratorKind::Rk4 => Integrator::Rk4 {
-                step: positive("step", self.step, Some(size * 1e-3))?,
-            },
+            IntegratorKind::Rk4 => {
+                for (k, v) in [("tolerance", self.tolerance), ("atol", self.atol)] {
+                    if v.is_some() {
+                        return err(k, "only used with integrator = \"dopri5\"");
+                    }
+                }
+                Integrator::Rk4 {
+                    step: positive("step", self.step, Some(size * 1e-3))?,
+                }
+            }
             IntegratorKind::Dopri5 => {
                 if self.step.is_some() {
                     return err("step", "only used with integrator = \"rk4\"");
@@ -530,13 +639,6 @@ impl MediumSpec {
                 }
             }
         };
-        if self.integrator == Some(IntegratorKind::Rk4) {
-            for (k, v) in [("tolerance", self.tolerance), ("atol", self.atol)] {
-                if v.is_some() {
-                    return err(k, "only used with integrator = \"dopri5\"");
-                }
-            }
-        }
         let max_steps = match self.max_steps {
             Some(0) => return err("max_steps", "must be positive"),
             Some(n) => n,
@@ -550,13 +652,13 @@ impl MediumSpec {
             max_drift: positive("max_drift", self.max_drift, Some(1e-3))?,
         };
         let march = MarchOptions {
-            norm: match self.norm.unwrap_or(NormKind::Frobenius) {
+            norm: match self.march.norm.unwrap_or(NormKind::Frobenius) {
                 NormKind::Frobenius => JacobianNorm::Frobenius,
                 NormKind::L1Linf => JacobianNorm::L1Linf,
                 NormKind::Spectral => JacobianNorm::Spectral,
             },
-            second_order: self.second_order.unwrap_or(false),
-            min_step: positive("min_step", self.min_step, Some(size * 1e-4))?,
+            second_order: self.march.second_order.unwrap_or(false),
+            min_step: positive("min_step", self.march.min_step, Some(size * 1e-4))?,
             max_step: positive("max_step", self.max_step, Some(size * 0.1))?,
             tolerance: positive("tolerance", self.tolerance, Some(1e-13))? * size,
             max_steps,
@@ -564,9 +666,9 @@ impl MediumSpec {
             chord_tolerance: 1e-3 * size,
         };
 
-        let mut m = Medium::new(ks, domain, bound, metric, transform, method);
-        if let Some(name) = &self.name {
-            m.name = name.clone();
+        let mut m = Medium::new(kind, domain, bound, metric, transform, method);
+        if let Some(name) = self.name {
+            m.name = name.to_string();
         }
         if let Some(c) = self.center {
             if !DVec3::from_array(c).is_finite() {
@@ -589,9 +691,6 @@ impl MediumSpec {
         Ok(m)
     }
 }
-
-/// Domain, bounding radius, metric and transform of a medium.
-type Parts = (Sdf, f64, Arc<dyn Metric>, Option<Arc<dyn Transform>>);
 
 /// A 7×7×7 grid over the cube of half-width 0.97 r.
 fn sample_points(r: f64) -> impl Iterator<Item = DVec3> {
@@ -684,11 +783,47 @@ mod tests {
             .unwrap()
             .to_string();
         assert!(e.contains("unknown field `radiu`"), "{e}");
+        // a key of another kind is unknown to this one, and the message lists this kind's keys
+        let e = toml::from_str::<Scene>("[[objects]]\nmedium = \"luneburg\"\ninner_radius = 1\n")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("unknown field `inner_radius`, expected one of `type`, `name`")
+                && e.ends_with("`max_drift`, `radius`\n"),
+            "{e}"
+        );
+        // marching options belong to the kinds with a transform only
+        let e = toml::from_str::<Scene>("[[objects]]\nmedium = \"eaton\"\nnorm = \"spectral\"\n")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("unknown field `norm`"), "{e}");
         let e = toml::from_str::<Scene>("[[objects]]\nmedium = \"luneberg\"\n")
             .err()
             .unwrap()
             .to_string();
-        assert!(e.contains("unknown variant `luneberg`"), "{e}");
+        assert!(
+            e.contains(
+                "unknown variant `luneberg`, expected one of `pendry-cloak`, `smooth-cloak`, \
+                 `linear`, `luneburg`, `eaton`, `maxwell-fisheye`, `index`, `metric`, `transform`"
+            ),
+            "{e}"
+        );
+        let e = toml::from_str::<Scene>("[[objects]]\nradius = 1\n")
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("missing field `medium`"), "{e}");
+        // an option of the other method names the key
+        let s: MediumSpec = toml::from_str(
+            "medium = \"pendry-cloak\"\ninner_radius = 0.5\nouter_radius = 1\nstep = 0.1",
+        )
+        .unwrap();
+        assert_eq!(
+            s.build().unwrap_err().to_string(),
+            "step: not used with method = \"transformed-sdf\""
+        );
         // a wrong type key
         let s: MediumSpec = toml::from_str("type = \"mesh\"\nmedium = \"eaton\"").unwrap();
         assert_eq!(
