@@ -61,6 +61,15 @@ pub enum MediaError {
     /// A direction of zero length was given.
     #[error("direction has zero length")]
     ZeroDirection,
+    /// An error caused by the scene-file key `key` of the medium (an expression that is not
+    /// finite, or a metric that is not positive definite, where a ray went).
+    #[error("{key}: {cause}")]
+    Key {
+        /// The key, as [`crate::spec::SpecError::key`] names keys (`n`, `xx`, `phi[1]`, `sdf`).
+        key: &'static str,
+        /// What went wrong there.
+        cause: Box<MediaError>,
+    },
 }
 
 impl MediaError {
@@ -73,11 +82,20 @@ impl MediaError {
             | MediaError::StepUnderflow { point }
             | MediaError::InvariantDrift { point, .. } => Some(point.0),
             MediaError::ZeroDirection => None,
+            MediaError::Key { cause, .. } => cause.point(),
+        }
+    }
+
+    /// The scene-file key responsible, if known (the loader can point at its line and column).
+    pub fn key(&self) -> Option<&'static str> {
+        match self {
+            MediaError::Key { key, .. } => Some(key),
+            _ => None,
         }
     }
 
     /// The same error with its point mapped by `f` (local → world).
-    pub fn map_point(self, f: impl Fn(DVec3) -> DVec3) -> Self {
+    pub fn map_point(self, f: impl Fn(DVec3) -> DVec3 + Copy) -> Self {
         match self {
             MediaError::NotPositiveDefinite { point } => MediaError::NotPositiveDefinite {
                 point: Point(f(point.0)),
@@ -102,6 +120,10 @@ impl MediaError {
                 point: Point(f(point.0)),
             },
             MediaError::ZeroDirection => MediaError::ZeroDirection,
+            MediaError::Key { key, cause } => MediaError::Key {
+                key,
+                cause: Box::new(cause.map_point(f)),
+            },
         }
     }
 }

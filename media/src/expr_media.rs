@@ -137,7 +137,13 @@ impl Metric for ExprMetric {
         };
         // g = m I = n² I: ∇ln n = ∇m / 2m, then the conformal formula of `metric`
         let (m, dm) = self.exprs[i].eval_grad(x);
-        if !(m > 0.0) || !m.is_finite() {
+        if !m.is_finite() {
+            return Err(MediaError::NonFinite {
+                what: "metric",
+                point: Point(x),
+            });
+        }
+        if !(m > 0.0) {
             return Err(MediaError::NotPositiveDefinite { point: Point(x) });
         }
         let dphi = dm / (2.0 * m);

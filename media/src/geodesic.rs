@@ -388,7 +388,14 @@ pub fn integrate(
             k7 = Some((en, k));
         }
         // accepted step y → y1; did it leave Ω?
-        let (y_end, left) = if sdf.eval(y1[0]) > 0.0 {
+        let f1 = sdf.eval(y1[0]);
+        if !f1.is_finite() {
+            return Err(MediaError::NonFinite {
+                what: "sdf",
+                point: Point(y1[0]),
+            });
+        }
+        let (y_end, left) = if f1 > 0.0 {
             let dense = k7.as_ref().map(|(_, ks)| ks);
             (
                 locate_exit(&mut rhs, opts, sdf, &y, &k1, h, &y1, dense)?,

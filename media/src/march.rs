@@ -175,8 +175,14 @@ pub fn march(
         let xv = at(s);
         let j = phi.jacobian(xv);
         if !f.is_finite() || !j.is_finite() {
+            // blame Φ if it (or DΦ) is not finite, else the SDF at the finite Φ(x′)
+            let what = if xp.is_finite() && j.is_finite() {
+                "sdf"
+            } else {
+                "phi"
+            };
             return Err(MediaError::NonFinite {
-                what: "transformed distance estimate",
+                what,
                 point: Point(xp),
             });
         }

@@ -105,6 +105,11 @@ pub enum Status {
     Hit,
     /// A step budget ran out.
     MaxSteps,
+    /// The ray is in a cloak's hidden cavity and cannot leave it: the inner sphere r = R1 is
+    /// the image of the single virtual point x′ = 0 [Etter, Eq. 32–35], so no path leads from
+    /// the cavity into the shell. The renderer treats it as absorbed (black); `trace` reports
+    /// the status `trapped`.
+    Trapped,
 }
 
 /// The result of [`Medium::transport`].
@@ -227,9 +232,11 @@ impl Medium {
         if disc < 0.0 {
             return None;
         }
+        // (start a little outside the ball: sphere tracing steps off a surface it starts on)
+        let t_near = (-b - disc.sqrt() - 1e-3 * r).max(t_min / self.scale);
         let t_far = (-b + disc.sqrt()).min(t_max / self.scale);
         self.domain
-            .intersect(ol, dl, t_min / self.scale, t_far)
+            .intersect(ol, dl, t_near, t_far)
             .map(|t| t * self.scale)
     }
 
@@ -240,6 +247,12 @@ impl Medium {
 
     fn g_checked(&self, x: DVec3) -> Result<DMat3> {
         let g = self.metric.g(x);
+        if !g.is_finite() {
+            return Err(MediaError::NonFinite {
+                what: "metric",
+                point: Point(x),
+            });
+        }
         if cholesky(&g).is_none() {
             return Err(MediaError::NotPositiveDefinite { point: Point(x) });
         }
@@ -261,7 +274,50 @@ impl Medium {
     ) -> Result<Transport> {
         let d = self.local_dir(dir)?;
         self.transport_local(self.to_local(entry), d, geometry)
-            .map_err(|e| e.map_point(|p| self.to_world(p)))
+            .map_err(|e| self.world_error(e))
+    }
+
+    /// A local error in world coordinates, with the scene-file key that caused it when the
+    /// medium's kind tells: the expression behind the metric, the transform or the SDF.
+    fn world_error(&self, e: MediaError) -> MediaError {
+        let key = match (&e, self.kind.as_str()) {
+            (MediaError::NonFinite { what: "sdf", .. }, _) => {
+                matches!(self.domain, Sdf::Expr(_)).then_some("sdf")
+            }
+            (MediaError::NonFinite { what: "phi", .. }, "transform") => Some("phi"),
+            (
+                MediaError::NonFinite { .. }
+                | MediaError::NotPositiveDefinite { .. }
+                | MediaError::SingularJacobian { .. },
+                kind,
+            ) => match kind {
+                "index" => Some("n"),
+                "metric" => Some("xx"),
+                "transform" => Some("phi_inverse"),
+                _ => None,
+            },
+            _ => None,
+        };
+        let e = e.map_point(|p| self.to_world(p));
+        match key {
+            Some(key) => MediaError::Key {
+                key,
+                cause: Box::new(e),
+            },
+            None => e,
+        }
+    }
+
+    /// Fails unless the SDF is finite at local `x` (a NaN distance is an error at run time as
+    /// well as at load time).
+    fn sdf_finite(&self, x: DVec3) -> Result<()> {
+        if self.domain.eval(x).is_finite() {
+            return Ok(());
+        }
+        Err(MediaError::NonFinite {
+            what: "sdf",
+            point: Point(x),
+        })
     }
 
     /// World → local unit direction.
@@ -285,12 +341,15 @@ impl Medium {
     ) -> Result<Transport> {
         let d = self.local_dir(dir)?;
         let x = self.to_local(start);
-        let result = self.g_checked(x).and_then(|g| {
-            // Unit speed in the metric, as after an entry with `interface = "none"`.
-            let w = d / d.dot(g * d).sqrt();
-            self.carry(self.transport_start(x, d), x, w, geometry)
-        });
-        result.map_err(|e| e.map_point(|p| self.to_world(p)))
+        let result = self
+            .sdf_finite(x)
+            .and_then(|()| self.g_checked(x))
+            .and_then(|g| {
+                // Unit speed in the metric, as after an entry with `interface = "none"`.
+                let w = d / d.dot(g * d).sqrt();
+                self.carry(self.transport_start(x, d), x, w, geometry)
+            });
+        result.map_err(|e| self.world_error(e))
     }
 
     /// A transport that has not moved yet from local `x` along local `d`.
@@ -330,21 +389,23 @@ impl Medium {
         geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
     ) -> Result<Transport> {
         let mut out = self.transport_start(x_in, d);
+        self.sdf_finite(x_in)?;
         let n = self.domain.normal(x_in);
         if d.dot(n) >= 0.0 {
             return Ok(out); // not entering: pass by
         }
+        // A cloak's inner sphere is the image of the single virtual point x′ = 0: the cavity is
+        // sealed, and a ray entering the shell from inside it (nearer R1 than R2, whatever the
+        // rounding of the entry point) is trapped there.
+        if let (Some(_), Sdf::Shell { inner, outer }) = (&self.transform, &self.domain)
+            && x_in.length() < 0.5 * (inner + outer)
+        {
+            out.status = Status::Trapped;
+            return Ok(out);
+        }
         if let Some(phi) = &self.transform
             && crate::transform::is_singular(&phi.inverse_jacobian(x_in))
         {
-            // A cloak's inner sphere is the image of the single virtual point x′ = 0: the cavity
-            // is sealed, and a ray from inside it is trapped there (reported as `MaxSteps`).
-            if let Sdf::Shell { inner, .. } = self.domain
-                && (x_in.length() - inner).abs() <= 1e-6 * inner
-            {
-                out.status = Status::MaxSteps;
-                return Ok(out);
-            }
             return Err(MediaError::SingularJacobian { point: Point(x_in) });
         }
         let g_in = self.g_checked(x_in)?;
@@ -425,8 +486,8 @@ impl Medium {
                     out.events.push(self.event(EventKind::Hit, x_o, w_o));
                     return Ok(out);
                 }
-                Status::MaxSteps => {
-                    out.status = Status::MaxSteps;
+                Status::MaxSteps | Status::Trapped => {
+                    out.status = status;
                     return Ok(out);
                 }
                 Status::Exited => {}

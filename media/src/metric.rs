@@ -82,8 +82,14 @@ impl<M: Metric + ?Sized> Metric for std::sync::Arc<M> {
 /// Γ^μ_αβ vᵅvᵝ = g^{μm}(w_m − z_m/2) [Etter, Eq. 5].
 ///
 /// # Errors
-/// g not positive definite (the error names `x`) or a non-finite result.
+/// g or ∂g not finite, g not positive definite (the error names `x`), or a non-finite result.
 pub fn geodesic_accel(g: &DMat3, dg: &MetricGrad, x: DVec3, v: DVec3) -> Result<DVec3> {
+    if !g.is_finite() || !dg.iter().all(DMat3::is_finite) {
+        return Err(MediaError::NonFinite {
+            what: "metric",
+            point: Point(x),
+        });
+    }
     if cholesky(g).is_none() {
         return Err(MediaError::NotPositiveDefinite { point: Point(x) });
     }

@@ -4,7 +4,7 @@
 use crate::interface::{Interaction, refract};
 use crate::medium::{EventKind, Medium, Method};
 use crate::spec::MediumSpec;
-use crate::trace::{FinalStatus, TraceResult, trace};
+use crate::trace::{FinalStatus, TraceError, TraceResult, trace};
 use crate::transform::Transform;
 use glam::{DMat3, DVec3};
 use serde_json::{Value, json};
@@ -461,12 +461,30 @@ fn errors_name_keys_and_points() {
         )
         .starts_with("phi_inverse: is not the inverse of phi at")
     );
-    // a metric that stops being positive definite where the ray goes: named point
-    // (xx = 3r² − 1 is positive at the entry r = 1 and negative for r < 0.577)
-    let m = build(
-        json!({"medium": "metric", "name": "bad", "xx": "3*r^2 - 1", "xy": 0, "xz": 0,
-        "yy": 1, "yz": 0, "zz": 1, "center": [0, 0, 10]}),
+    // a metric that stops being positive definite inside the ball (xx = 3r² − 1 is positive
+    // at r = 1 and negative for r < 0.577): refused when built, at the first sample point
+    let bad_metric = json!({"medium": "metric", "name": "bad", "xx": "3*r^2 - 1", "xy": 0,
+        "xz": 0, "yy": 1, "yz": 0, "zz": 1, "center": [0, 0, 10]});
+    assert!(
+        bad(bad_metric.clone())
+            .starts_with("xx: the metric is not positive definite at (-0.323333"),
+        "{}",
+        bad(bad_metric)
     );
+    // at run time (a medium built without the spec's sampling) the point and the key are named
+    let p = |s: &str| metarender_expr::Expr::parse(s).unwrap();
+    let mut m = Medium::new(
+        "metric",
+        crate::sdf::Sdf::Sphere { radius: 1.0 },
+        1.0,
+        std::sync::Arc::new(crate::expr_media::ExprMetric::new(
+            ["3*r^2 - 1", "0", "0", "1", "0", "1"].map(p),
+        )),
+        None,
+        Method::Geodesic,
+    );
+    m.name = "bad".into();
+    m.center = DVec3::new(0.0, 0.0, 10.0);
     let e = trace(
         std::slice::from_ref(&m),
         DVec3::new(0.0, 0.0, 7.0),
@@ -475,7 +493,7 @@ fn errors_name_keys_and_points() {
     .unwrap_err();
     let s = e.to_string();
     assert!(
-        s.starts_with("medium \"bad\": metric is not positive definite at (0, 0, 9.4"),
+        s.starts_with("medium \"bad\": xx: metric is not positive definite at (0, 0, 9.4"),
         "{s}"
     );
     let e = trace(
@@ -714,6 +732,166 @@ fn marching_options_agree() {
         for e in &exits[1..] {
             assert_close!(e.0, exits[0].0, 1e-10);
             assert_close!(e.1, exits[0].1, 1e-10);
+        }
+    }
+}
+
+/// A medium built without the spec's load-time sampling, so that run-time checks are reached.
+fn unchecked(
+    kind: &str,
+    domain: &str,
+    metric: std::sync::Arc<dyn crate::metric::Metric>,
+) -> Medium {
+    let sdf = crate::sdf::Sdf::Expr(metarender_expr::Expr::parse(domain).unwrap());
+    let mut m = Medium::new(kind, sdf, 1.0, metric, None, Method::Geodesic);
+    m.name = "m".into();
+    m
+}
+
+fn index(n: &str) -> std::sync::Arc<dyn crate::metric::Metric> {
+    let e = metarender_expr::Expr::parse(n).unwrap();
+    std::sync::Arc::new(crate::metric::Isotropic(crate::expr_media::ExprIndex(e)))
+}
+
+/// The point an error message names after "at (".
+fn named_point(message: &str) -> DVec3 {
+    let s = &message[message.find("at (").unwrap() + 4..];
+    let v: Vec<f64> = s[..s.find(')').unwrap()]
+        .split(", ")
+        .map(|t| t.parse().unwrap())
+        .collect();
+    DVec3::new(v[0], v[1], v[2])
+}
+
+#[test]
+fn a_nan_distance_is_an_error_at_run_time() {
+    // Regression: NaN for x < 0 made sphere tracing crawl with 1e-6 steps (54 s for a 32×24
+    // image) and then miss the medium, so rays passed straight through its NaN half.
+    let m = unchecked("index", "r - 0.8 + 0*sqrt(x)", index("1.5"));
+    let start = std::time::Instant::now();
+    // from the NaN side: the error names where sphere tracing starts, 1e-3 · radius before the
+    // bounding ball, x = −√(1 − 0.3²) − 1e-3
+    let e = trace(
+        std::slice::from_ref(&m),
+        DVec3::new(-3.0, 0.3, 0.0),
+        DVec3::X,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
+        "{e}"
+    );
+    assert_close!(
+        named_point(&e),
+        DVec3::new(-(0.91f64.sqrt()) - 1e-3, 0.3, 0.0),
+        1e-8 // the bounding ball is padded by 1e-9 · radius
+    );
+    // from the finite side: the geodesic enters at x = √(0.8² − 0.3²) and fails at x ≤ 0
+    let e = trace(
+        std::slice::from_ref(&m),
+        DVec3::new(3.0, 0.3, 0.0),
+        -DVec3::X,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
+        "{e}"
+    );
+    assert!(named_point(&e).x <= 0.0 && named_point(&e).x > -0.8, "{e}");
+    // marching: the same SDF around an identity transform
+    let mut t = unchecked("transform", "r - 0.8 + 0*sqrt(x)", index("1"));
+    let id = std::sync::Arc::new(crate::transform::Linear::from_inverse(DMat3::IDENTITY).unwrap());
+    t.metric = std::sync::Arc::new(crate::metric::PushForward(id.clone()));
+    t.transform = Some(id);
+    t.method = Method::TransformedSdf;
+    let e = trace(
+        std::slice::from_ref(&t),
+        DVec3::new(3.0, 0.3, 0.0),
+        -DVec3::X,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
+        "{e}"
+    );
+    assert!(named_point(&e).x <= 0.0, "{e}");
+    let secs = start.elapsed().as_secs_f64();
+    assert!(secs < 0.5, "{secs} s");
+}
+
+#[test]
+fn a_value_that_is_not_finite_is_reported_as_such_with_its_key() {
+    // NaN for x < 0; the ray enters at x = √(1 − 0.3²) where everything is finite
+    let n = unchecked("index", "r - 1", index("1 + 0*sqrt(x)"));
+    let p = |s: &str| metarender_expr::Expr::parse(s).unwrap();
+    let g = crate::expr_media::ExprMetric::new(["1 + 0*sqrt(x)", "0.1", "0", "1", "0", "1"].map(p));
+    let g = unchecked("metric", "r - 1", std::sync::Arc::new(g));
+    for (m, want) in [
+        (&n, "medium \"m\": n: refractive index is not finite at ("),
+        (&g, "medium \"m\": xx: metric is not finite at ("),
+    ] {
+        let e = trace(
+            std::slice::from_ref(m),
+            DVec3::new(3.0, 0.3, 0.0),
+            -DVec3::X,
+        )
+        .unwrap_err();
+        let s = e.to_string();
+        assert!(
+            s.starts_with(want) && !s.contains("positive definite"),
+            "{s}"
+        );
+        let TraceError::Medium { cause, .. } = e else {
+            panic!("{s}")
+        };
+        assert_eq!(cause.key(), Some(want.split(": ").nth(1).unwrap()));
+        assert!(cause.point().unwrap().x <= 0.0, "{s}");
+    }
+}
+
+#[test]
+fn a_ray_in_the_cloaks_cavity_is_trapped() {
+    // Regression: `max_steps` after one step from trace, "transform Jacobian is singular" from
+    // a render whose entry point was rounded off the inner sphere.
+    for kind in ["pendry-cloak", "smooth-cloak"] {
+        for method in ["transformed-sdf", "geodesic"] {
+            let m = build(
+                json!({"medium": kind, "inner_radius": 0.5, "outer_radius": 1.0,
+                "method": method, "name": "c"}),
+            );
+            let r = trace(
+                std::slice::from_ref(&m),
+                DVec3::new(0.1, 0.0, 0.0),
+                DVec3::new(1.0, 0.3, 0.0),
+            )
+            .unwrap();
+            assert_eq!(
+                r.final_state.status,
+                FinalStatus::Trapped,
+                "{kind} {method}"
+            );
+            assert!(r.events.is_empty());
+            assert_close!(
+                DVec3::from_array(r.final_state.position).length(),
+                0.5,
+                1e-12
+            );
+            let json = serde_json::to_value(&r).unwrap();
+            assert_eq!(json["final"]["status"], "trapped");
+            // the renderer's entry points carry f32 rounding (relative 6e-8) on either side
+            for s in [1.0 - 3e-7, 1.0, 1.0 + 3e-7] {
+                let d = DVec3::new(0.6, 0.8, 0.0);
+                let t = m.transport(d * 0.5 * s, d, &mut |_| None).unwrap();
+                assert_eq!(
+                    t.status,
+                    crate::medium::Status::Trapped,
+                    "{kind} {method} {s}"
+                );
+                assert!(t.events.is_empty());
+            }
         }
     }
 }

@@ -194,7 +194,9 @@ impl Sdf {
     }
 
     /// Sphere tracing [Etter, Eq. 8] from outside Ω to its first entry, for SDFs
-    /// without a closed-form intersection.
+    /// without a closed-form intersection. A distance that is not finite is reported as an
+    /// entry at that point, so that the medium's transport fails there naming the point
+    /// (never a crawl with minimum steps, nor a silent miss).
     pub fn sphere_trace(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<f64> {
         let eps = 1e-10;
         let mut t = t_min.max(0.0);
@@ -203,6 +205,9 @@ impl Sdf {
             t += 1e-7;
         }
         let mut f_prev = self.eval(o + d * t);
+        if !f_prev.is_finite() {
+            return (t < t_max).then_some(t);
+        }
         if f_prev < 0.0 {
             return None; // the origin is inside
         }
@@ -213,6 +218,9 @@ impl Sdf {
                 return None;
             }
             let f = self.eval(o + d * t_next);
+            if !f.is_finite() {
+                return Some(t_next);
+            }
             if f < eps {
                 // bisect to the crossing
                 let (mut a, mut b) = (t, t_next);

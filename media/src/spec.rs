@@ -15,8 +15,10 @@
 //! assert_eq!(err.to_string(), "inner_radius: must be less than outer_radius (1 ≥ 0.5)");
 //! ```
 
+use crate::error::Point;
 use crate::expr_media::{ExprIndex, ExprMetric, ExprTransform};
 use crate::geodesic::{GeodesicOptions, Integrator};
+use crate::interface::cholesky;
 use crate::march::{JacobianNorm, MarchOptions};
 use crate::medium::{InterfaceMode, Medium, Method};
 use crate::metric::{
@@ -454,8 +456,16 @@ impl IndexSpec {
             return err("n", "required (an expression in x, y, z)");
         };
         let e = parse("n", n)?;
+        let domain = domain(self.sdf.as_deref(), r)?;
+        sample(&domain, r, |p, random| {
+            let n = finite("n", &e, p, random)?;
+            if !(n > 0.0) {
+                return err("n", format!("must be positive (n = {n} at {})", Point(p)));
+            }
+            Ok(())
+        })?;
         Ok(Parts {
-            domain: domain(self.sdf.as_deref(), r)?,
+            domain,
             bound: r,
             metric: Arc::new(Isotropic(ExprIndex(e))),
             transform: None,
@@ -477,7 +487,11 @@ impl MetricSpec {
                 Some(Component::Expr(_)) => all_numbers = false,
             }
         }
+        let domain = domain(self.sdf.as_deref(), r)?;
         let metric: Arc<dyn Metric> = if all_numbers {
+            if let Some(i) = nums.iter().position(|v| !v.is_finite()) {
+                return err(names[i], format!("not finite ({})", nums[i]));
+            }
             let g = DMat3::from_cols(
                 DVec3::new(nums[0], nums[1], nums[2]),
                 DVec3::new(nums[1], nums[3], nums[4]),
@@ -499,10 +513,31 @@ impl MetricSpec {
             }
             // invariant: exactly six were pushed
             let c: [Expr; 6] = exprs.try_into().expect("six components");
+            sample(&domain, r, |p, random| {
+                let mut v = [0.0; 6];
+                for (i, e) in c.iter().enumerate() {
+                    v[i] = finite(names[i], e, p, random)?;
+                }
+                let g = DMat3::from_cols(
+                    DVec3::new(v[0], v[1], v[2]),
+                    DVec3::new(v[1], v[3], v[4]),
+                    DVec3::new(v[2], v[4], v[5]),
+                );
+                if cholesky(&g).is_none() {
+                    return err(
+                        "xx",
+                        format!(
+                            "the metric is not positive definite at {} (xx, xy, xz, yy, yz, zz = {v:?})",
+                            Point(p)
+                        ),
+                    );
+                }
+                Ok(())
+            })?;
             Arc::new(ExprMetric::new(c))
         };
         Ok(Parts {
-            domain: domain(self.sdf.as_deref(), r)?,
+            domain,
             bound: r,
             metric,
             transform: None,
@@ -550,7 +585,13 @@ fn domain(sdf: Option<&str>, r: f64) -> Result<Sdf, SpecError> {
     let Some(src) = sdf else {
         return Ok(Sdf::Sphere { radius: r });
     };
-    let d = Sdf::Expr(parse("sdf", src)?);
+    let e = parse("sdf", src)?;
+    // the whole bounding ball, where rays look for Ω (values only: a distance may have a
+    // kink, e.g. on a cylinder's axis)
+    check_points(r)
+        .filter(|(p, _)| p.length() <= r)
+        .try_for_each(|(p, _)| finite("sdf", &e, p, false).map(drop))?;
+    let d = Sdf::Expr(e);
     if sample_points(r).all(|p| !(d.eval(p) < 0.0)) {
         return err(
             "sdf",
@@ -700,27 +741,97 @@ fn sample_points(r: f64) -> impl Iterator<Item = DVec3> {
     })
 }
 
-/// Checks Φ(Φ⁻¹(x)) = x and a nonsingular D(Φ⁻¹) at sample points of Ω.
+/// 256 seeded random points in the cube of half-width r (SplitMix64 with a fixed seed, so a
+/// scene is refused the same way every time).
+fn random_points(r: f64) -> impl Iterator<Item = DVec3> {
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut unit = move || {
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    (0..256).map(move |_| DVec3::new(unit(), unit(), unit()) * r)
+}
+
+/// The points where a medium's expressions are checked: the grid of [`sample_points`], then
+/// [`random_points`] (flagged `true`). Values are checked everywhere; derivatives only at the
+/// random points, which miss the sets of measure zero where a derivative may legitimately
+/// fail (`r` at the origin, `hypot(x, y)` on the z axis) and no ray goes.
+fn check_points(r: f64) -> impl Iterator<Item = (DVec3, bool)> {
+    sample_points(r)
+        .map(|p| (p, false))
+        .chain(random_points(r).map(|p| (p, true)))
+}
+
+/// Runs `check` at the [`check_points`] inside Ω, stopping at the first failure.
+fn sample(
+    domain: &Sdf,
+    r: f64,
+    check: impl FnMut(DVec3, bool) -> Result<(), SpecError>,
+) -> Result<(), SpecError> {
+    let mut check = check;
+    check_points(r)
+        .filter(|(p, _)| domain.eval(*p) < 0.0)
+        .try_for_each(|(p, random)| check(p, random))
+}
+
+/// The value of the expression of `key` at `p`, failing unless it (and, if `derivatives`,
+/// its gradient and Hessian) is finite.
+fn finite(key: &str, e: &Expr, p: DVec3, derivatives: bool) -> Result<f64, SpecError> {
+    let (v, ok) = if derivatives {
+        let (v, g, h) = e.eval_hessian(p);
+        (v, v.is_finite() && g.is_finite() && h.is_finite())
+    } else {
+        let v = e.eval(p);
+        (v, v.is_finite())
+    };
+    if ok {
+        return Ok(v);
+    }
+    let what = if v.is_finite() {
+        "its derivative"
+    } else {
+        "value"
+    };
+    err(
+        key,
+        format!("not finite at {} ({what}; value {v})", Point(p)),
+    )
+}
+
+/// Checks that Φ⁻¹ and Φ are finite, Φ(Φ⁻¹(x)) = x and D(Φ⁻¹) is nonsingular at the
+/// [`check_points`] of Ω.
 fn check_inverse(t: &ExprTransform, domain: &Sdf, r: f64) -> Result<(), SpecError> {
-    for p in sample_points(r).filter(|p| domain.eval(*p) < 0.0) {
-        let back = t.forward(t.inverse(p));
+    sample(domain, r, |p, random| {
+        let mut xv = DVec3::ZERO;
+        for (i, e) in t.phi_inverse.iter().enumerate() {
+            xv[i] = finite(&format!("phi_inverse[{i}]"), e, p, random)?;
+        }
+        for (i, e) in t.phi.iter().enumerate() {
+            finite(&format!("phi[{i}]"), e, xv, random)?;
+        }
+        let back = t.forward(xv);
         if !((back - p).length() <= 1e-8 * r) {
             return err(
                 "phi_inverse",
                 format!(
-                    "is not the inverse of phi at ({}, {}, {}): phi(phi_inverse(x)) = ({}, {}, {})",
-                    p.x, p.y, p.z, back.x, back.y, back.z
+                    "is not the inverse of phi at {}: phi(phi_inverse(x)) = {}",
+                    Point(p),
+                    Point(back)
                 ),
             );
         }
         if crate::transform::is_singular(&t.inverse_jacobian(p)) {
             return err(
                 "phi_inverse",
-                format!("Jacobian is singular at ({}, {}, {})", p.x, p.y, p.z),
+                format!("Jacobian is singular at {}", Point(p)),
             );
         }
-    }
-    Ok(())
+        Ok(())
+    })
 }
 
 #[cfg(test)]
@@ -830,5 +941,134 @@ mod tests {
             s.build().unwrap_err().to_string(),
             "type: expected \"medium\", got \"mesh\""
         );
+    }
+}
+
+#[cfg(test)]
+mod sampling_tests {
+    use super::*;
+    use serde_json::json;
+
+    /// The build error of a spec given as JSON.
+    fn refused(v: serde_json::Value) -> SpecError {
+        serde_json::from_value::<MediumSpec>(v)
+            .unwrap()
+            .build()
+            .unwrap_err()
+    }
+
+    /// The first three numbers of a message's "at (x, y, z)".
+    fn point(message: &str) -> DVec3 {
+        let s = &message[message.find("at (").unwrap() + 4..];
+        let v: Vec<f64> = s[..s.find(')').unwrap()]
+            .split(", ")
+            .map(|t| t.parse().unwrap())
+            .collect();
+        DVec3::new(v[0], v[1], v[2])
+    }
+
+    #[test]
+    fn an_index_that_is_not_finite_or_not_positive_is_refused() {
+        // (case, the message's start); the first grid point inside the unit ball is (0, 0, −0.97)
+        for (n, want) in [
+            ("1/0", "not finite at (0, 0, -0.97) (value; value inf)"),
+            ("sqrt(-1)", "not finite at (0, 0, -0.97) (value; value NaN)"),
+            ("-1.5", "must be positive (n = -1.5 at (0, 0, -0.97))"),
+            ("0", "must be positive (n = 0 at (0, 0, -0.97))"),
+            ("1e999", "not finite at (0, 0, -0.97) (value; value inf)"),
+        ] {
+            let e = refused(json!({"medium": "index", "n": n}));
+            assert_eq!(e.key, "n", "{n}");
+            assert!(e.message.starts_with(want), "{n}: {}", e.message);
+        }
+        // exp(1000 x) overflows for x > ln(f64::MAX)/1000 = 0.7098 and underflows to 0 for
+        // x < ln(4.9e-324)/1000 = −0.7451; the grid meets the underflow first
+        let e = refused(json!({"medium": "index", "n": "exp(1000*x)"}));
+        assert_eq!(e.key, "n");
+        assert!(e.message.starts_with("must be positive (n = 0 at"), "{e}");
+        assert!(point(&e.message).x < -0.7451, "{e}");
+        let e = refused(json!({"medium": "index", "n": "1 + exp(1000*x)"}));
+        assert!(e.message.contains("value inf"), "{e}");
+        assert!(point(&e.message).x > 0.7098, "{e}");
+    }
+
+    #[test]
+    fn a_metric_that_is_not_finite_or_not_positive_definite_is_refused() {
+        let metric = |xx: &str, xy: &str, yy: &str| json!({"medium": "metric", "xx": xx, "xy": xy, "xz": "0", "yy": yy, "yz": "0", "zz": "1"});
+        // NaN in the half x < 0: named at the component's key
+        let e = refused(metric("1", "0", "1 + sqrt(x)"));
+        assert_eq!(e.key, "yy");
+        assert!(
+            e.message.contains("value NaN") && point(&e.message).x < 0.0,
+            "{e}"
+        );
+        // not positive definite for x > 0.5 only
+        let e = refused(metric("1 - 2*x", "0", "1"));
+        assert_eq!(e.key, "xx");
+        assert!(
+            e.message.starts_with("the metric is not positive definite"),
+            "{e}"
+        );
+        assert!(point(&e.message).x > 0.5, "{e}");
+        // the constant metric xx = 1, xy = 2, yy = 1 (eigenvalues 3 and −1) written as strings;
+        // zz has no default (all six components are required)
+        let e = refused(metric("1", "2", "1"));
+        assert_eq!(e.key, "xx");
+        assert!(
+            e.message.starts_with("the metric is not positive definite"),
+            "{e}"
+        );
+        let e = refused(json!({"medium": "metric", "xx": "1", "xy": "2", "yy": "1"}));
+        assert_eq!(e.to_string(), "xz: required (a number or an expression)");
+        // the same as numbers goes through the constant metric
+        let e = refused(
+            json!({"medium": "metric", "xx": 1, "xy": 2, "xz": 0, "yy": 1, "yz": 0, "zz": 1}),
+        );
+        assert_eq!(
+            e.to_string(),
+            "xx: the constant metric is not positive definite"
+        );
+    }
+
+    #[test]
+    fn an_sdf_that_is_not_finite_is_refused() {
+        for sdf in ["sqrt(x) - 0.5", "r - 0.8 + 0*sqrt(x)"] {
+            let e = refused(json!({"medium": "index", "n": "1.5", "sdf": sdf}));
+            assert_eq!(e.key, "sdf");
+            assert!(e.message.contains("value NaN"), "{sdf}: {e}");
+            assert!(point(&e.message).x < 0.0, "{sdf}: {e}");
+        }
+        // a distance with a kink on a line (a cylinder's axis) is accepted
+        let ok: MediumSpec = serde_json::from_value(json!({"medium": "index", "n": "1.5",
+            "sdf": "max(hypot(x, y) - 0.5, abs(z) - 0.5)"}))
+        .unwrap();
+        ok.build().unwrap();
+    }
+
+    #[test]
+    fn a_transform_that_is_not_finite_is_refused() {
+        let e = refused(json!({"medium": "transform", "phi": ["x", "y", "z"],
+            "phi_inverse": ["x", "y + 0*ln(z)", "z"]}));
+        assert_eq!(e.key, "phi_inverse[1]");
+        assert!(point(&e.message).z <= 0.0, "{e}");
+        let e = refused(
+            json!({"medium": "transform", "phi": ["x", "y", "z + 0*sqrt(x)"],
+            "phi_inverse": ["x", "y", "z"]}),
+        );
+        assert_eq!(e.key, "phi[2]");
+    }
+
+    #[test]
+    fn sampling_is_fast() {
+        // the spec's checks must not slow down loading: well under 20 ms per medium (a few ms
+        // in an optimized build)
+        let spec: MediumSpec = serde_json::from_value(json!({"medium": "transform",
+            "phi": ["x + 0.3*sin(2*y)", "y", "z"], "phi_inverse": ["x - 0.3*sin(2*y)", "y", "z"],
+            "sdf": "r - 1"}))
+        .unwrap();
+        let t = std::time::Instant::now();
+        spec.build().unwrap();
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        assert!(ms < 20.0, "{ms} ms");
     }
 }

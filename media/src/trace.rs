@@ -8,7 +8,9 @@
 //! serialized [`TraceResult`] is exactly DESIGN.md §5's JSON:
 //! `{"events": [{"kind", "object", "position", "direction"}], "final": {"position",
 //! "direction", "status"}, "path": [[x, y, z], …]}` with unit directions in world space.
-//! The `escape` event has `"object": null`.
+//! The `escape` event has `"object": null`. `status` is `escaped`, `hit`, `max_steps`, or
+//! `trapped` (the one addition to §5): the ray started in a cloak's sealed cavity
+//! ([`Status::Trapped`]); its events are then empty and `final` is where it met the inner sphere.
 //!
 //! ```
 //! use metarender_media::{spec::MediumSpec, trace::{trace, FinalStatus}};
@@ -49,6 +51,8 @@ pub enum FinalStatus {
     Hit,
     /// A step or event budget ran out.
     MaxSteps,
+    /// The ray is sealed in a cloak's cavity ([`Status::Trapped`]).
+    Trapped,
 }
 
 /// The `final` object of the §5 JSON.
@@ -226,6 +230,10 @@ pub fn trace_among(
             }
             Status::MaxSteps => {
                 status = FinalStatus::MaxSteps;
+                break;
+            }
+            Status::Trapped => {
+                status = FinalStatus::Trapped;
                 break;
             }
         }
