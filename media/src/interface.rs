@@ -81,6 +81,21 @@ pub fn cholesky(g: &DMat3) -> Option<DMat3> {
     ))
 }
 
+/// Solves L Lᵀ x = b for the Cholesky factor L of [`cholesky`] (forward, then back
+/// substitution): G⁻¹ b without forming G⁻¹.
+pub fn cholesky_solve(l: &DMat3, b: DVec3) -> DVec3 {
+    let a = |i: usize, j: usize| crate::transform::at(l, i, j);
+    // L y = b
+    let y0 = b.x / a(0, 0);
+    let y1 = (b.y - a(1, 0) * y0) / a(1, 1);
+    let y2 = (b.z - a(2, 0) * y0 - a(2, 1) * y1) / a(2, 2);
+    // Lᵀ x = y
+    let x2 = y2 / a(2, 2);
+    let x1 = (y1 - a(2, 1) * x2) / a(1, 1);
+    let x0 = (y0 - a(1, 0) * x1 - a(2, 0) * x2) / a(0, 0);
+    DVec3::new(x0, x1, x2)
+}
+
 /// G⁻¹ after checking that G is positive definite (error names `at`).
 pub fn checked_inverse(g: &DMat3, at: DVec3) -> Result<DMat3> {
     if cholesky(g).is_none() {

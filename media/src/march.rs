@@ -38,7 +38,7 @@ pub enum JacobianNorm {
     Frobenius,
     /// √(‖J‖₁ ‖J‖∞).
     L1Linf,
-    /// ‖J‖₂ (power iteration on JᵀJ).
+    /// ‖J‖₂ (the largest eigenvalue of JᵀJ, in closed form).
     Spectral,
 }
 
@@ -56,23 +56,25 @@ impl JacobianNorm {
                     .fold(0.0, f64::max);
                 (col * row).sqrt()
             }
-            JacobianNorm::Spectral => {
-                let m = j.transpose() * *j;
-                let mut v = DVec3::new(0.577, 0.578, 0.579);
-                let mut lam = 0.0;
-                for _ in 0..50 {
-                    let w = m * v;
-                    let l = w.length();
-                    if l == 0.0 {
-                        return 0.0;
-                    }
-                    v = w / l;
-                    lam = l;
-                }
-                lam.sqrt()
-            }
+            JacobianNorm::Spectral => max_eigenvalue_sym(&(j.transpose() * *j)).max(0.0).sqrt(),
         }
     }
+}
+
+/// The largest eigenvalue of a symmetric 3×3 matrix, in closed form (the trigonometric
+/// solution of the characteristic cubic, O. K. Smith, Comm. ACM 4 (1961) 168): no iteration.
+fn max_eigenvalue_sym(m: &DMat3) -> f64 {
+    let a = |i: usize, jj: usize| crate::transform::at(m, i, jj);
+    let p1 = a(0, 1).powi(2) + a(0, 2).powi(2) + a(1, 2).powi(2);
+    let q = (a(0, 0) + a(1, 1) + a(2, 2)) / 3.0;
+    let p2 = (a(0, 0) - q).powi(2) + (a(1, 1) - q).powi(2) + (a(2, 2) - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if !(p > 0.0) {
+        return q; // m = q I
+    }
+    let b = (*m - DMat3::from_diagonal(DVec3::splat(q))) * (1.0 / p);
+    let r = (0.5 * b.determinant()).clamp(-1.0, 1.0);
+    q + 2.0 * p * (r.acos() / 3.0).cos()
 }
 
 /// Options of [`march`].
@@ -359,6 +361,36 @@ mod tests {
                 closest >= 0.5 - 2.0 * o.chord_tolerance,
                 "b = {b}: a chord came within {closest} of the centre ({chords} chords)"
             );
+        }
+    }
+
+    #[test]
+    fn spectral_norm_equals_power_iteration() {
+        // the closed form against 500 power iterations on JᵀJ, for 1000 seeded random J
+        let mut state = 7u64;
+        let mut unit = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..1000 {
+            let j = DMat3::from_cols_array(&std::array::from_fn(|_| unit()));
+            let m = j.transpose() * j;
+            let mut v = DVec3::new(0.577, 0.578, 0.579);
+            let mut lam = 0.0;
+            for _ in 0..500 {
+                let w = m * v;
+                lam = w.length();
+                v = w / lam;
+            }
+            // power iteration converges from below, slowly when the top two eigenvalues are
+            // close: the closed form is an eigenvalue (det(m − λI) = 0) and not below it
+            let s = JacobianNorm::Spectral.of(&j);
+            let l = s * s;
+            let det = (m - DMat3::from_diagonal(DVec3::splat(l))).determinant();
+            assert!(det.abs() <= 1e-12 * l.powi(3), "det {det:e} at λ = {l}");
+            assert!(l >= lam - 1e-12 * l, "{l} < {lam}");
         }
     }
 

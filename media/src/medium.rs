@@ -121,7 +121,8 @@ pub struct Transport {
     pub position: DVec3,
     /// World unit direction leaving that point.
     pub direction: DVec3,
-    /// Events in order (enter, reflect, exit, hit).
+    /// Events in order (enter, reflect, exit, hit), when the medium's `record_events` is set
+    /// (else empty: no allocation on the render path).
     pub events: Vec<Event>,
     /// World points along the path inside Ω (entry, each step, exit), when the medium's
     /// `record_path` is set (else empty: no allocation on the render path).
@@ -168,6 +169,9 @@ pub struct Medium {
     /// Record the path inside Ω in [`Transport::path`] (off by default; [`crate::trace::trace`]
     /// turns it on for its own copy).
     pub record_path: bool,
+    /// Record [`Transport::events`] (off by default, so that a crossing on the render path
+    /// allocates nothing; [`crate::trace::trace`] turns it on for its own copy).
+    pub record_events: bool,
 }
 
 impl Medium {
@@ -197,6 +201,7 @@ impl Medium {
             march: MarchOptions::default(),
             max_bounces: 16,
             record_path: false,
+            record_events: false,
         }
     }
 
@@ -374,11 +379,14 @@ impl Medium {
         (self.rotation * d).normalize_or(DVec3::X)
     }
 
-    fn event(&self, kind: EventKind, x: DVec3, d: DVec3) -> Event {
-        Event {
-            kind,
-            position: self.to_world(x),
-            direction: self.world_dir(d),
+    /// Appends an event at local `(x, d)` to `out` if events are recorded.
+    fn push_event(&self, out: &mut Transport, kind: EventKind, x: DVec3, d: DVec3) {
+        if self.record_events {
+            out.events.push(Event {
+                kind,
+                position: self.to_world(x),
+                direction: self.world_dir(d),
+            });
         }
     }
 
@@ -414,14 +422,14 @@ impl Medium {
             InterfaceMode::Physical => match refract(&DMat3::IDENTITY, &g_in, -n, d)? {
                 Interaction::Transmitted(w) => w,
                 Interaction::Reflected(r) => {
-                    out.events.push(self.event(EventKind::Reflect, x_in, r));
+                    self.push_event(&mut out, EventKind::Reflect, x_in, r);
                     out.direction = self.world_dir(r);
                     return Ok(out);
                 }
             },
             InterfaceMode::None => d / d.dot(g_in * d).sqrt(),
         };
-        out.events.push(self.event(EventKind::Enter, x_in, w));
+        self.push_event(&mut out, EventKind::Enter, x_in, w);
         self.carry(out, x_in, w, geometry)
     }
 
@@ -483,7 +491,7 @@ impl Medium {
             match status {
                 Status::Hit => {
                     out.status = Status::Hit;
-                    out.events.push(self.event(EventKind::Hit, x_o, w_o));
+                    self.push_event(&mut out, EventKind::Hit, x_o, w_o);
                     return Ok(out);
                 }
                 Status::MaxSteps | Status::Trapped => {
@@ -498,20 +506,20 @@ impl Medium {
                     let g_o = self.g_checked(x_o)?;
                     match refract(&g_o, &DMat3::IDENTITY, n, w_o)? {
                         Interaction::Transmitted(t) => {
-                            out.events.push(self.event(EventKind::Exit, x_o, t));
+                            self.push_event(&mut out, EventKind::Exit, x_o, t);
                             out.direction = self.world_dir(t);
                             return Ok(out);
                         }
                         Interaction::Reflected(r) => {
                             // total internal reflection: continue inside
-                            out.events.push(self.event(EventKind::Reflect, x_o, r));
+                            self.push_event(&mut out, EventKind::Reflect, x_o, r);
                             x = x_o;
                             w = r;
                         }
                     }
                 }
                 InterfaceMode::None => {
-                    out.events.push(self.event(EventKind::Exit, x_o, w_o));
+                    self.push_event(&mut out, EventKind::Exit, x_o, w_o);
                     return Ok(out);
                 }
             }

@@ -22,7 +22,7 @@
 //! ```
 
 use crate::error::{MediaError, Point, Result};
-use crate::interface::cholesky;
+use crate::interface::{cholesky, cholesky_solve};
 use crate::transform::Transform;
 use glam::{DMat3, DVec3};
 use std::fmt::Debug;
@@ -90,12 +90,13 @@ pub fn geodesic_accel(g: &DMat3, dg: &MetricGrad, x: DVec3, v: DVec3) -> Result<
             point: Point(x),
         });
     }
-    if cholesky(g).is_none() {
+    // one factorization both checks positive definiteness and solves for g^{μm}(…)
+    let Some(l) = cholesky(g) else {
         return Err(MediaError::NotPositiveDefinite { point: Point(x) });
-    }
+    };
     let w = (dg[0] * v) * v.x + (dg[1] * v) * v.y + (dg[2] * v) * v.z;
     let z = DVec3::new(v.dot(dg[0] * v), v.dot(dg[1] * v), v.dot(dg[2] * v));
-    let a = -(g.inverse() * (w - z * 0.5));
+    let a = -cholesky_solve(&l, w - z * 0.5);
     if !a.is_finite() {
         return Err(MediaError::NonFinite {
             what: "geodesic acceleration",

@@ -409,22 +409,31 @@ fn reversibility_and_identity_metric() {
 #[test]
 fn geometry_callback_ends_in_hit() {
     // a triangle-like plane x = 0.2 inside the cloak: the chord callback reports it
-    let m = build(
+    let mut m = build(
         json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "geodesic"}),
     );
     let entry = DVec3::new(-(1.0f64 - 0.81).sqrt(), 0.9, 0.0);
+    let mut plane = |c: &crate::medium::Chord| {
+        ((c.start.x - 0.2) * (c.end.x - 0.2) <= 0.0)
+            .then(|| (0.2 - c.start.x) / (c.end.x - c.start.x))
+    };
+    // the render path records no events: nothing is allocated for them
+    let t = m.transport(entry, DVec3::X, &mut plane).unwrap();
+    assert_eq!(t.status, crate::medium::Status::Hit);
+    assert_eq!(t.events.capacity(), 0);
+    m.record_events = true;
     let mut calls = 0;
     let t = m
         .transport(entry, DVec3::X, &mut |c| {
             calls += 1;
-            ((c.start.x - 0.2) * (c.end.x - 0.2) <= 0.0)
-                .then(|| (0.2 - c.start.x) / (c.end.x - c.start.x))
+            plane(c)
         })
         .unwrap();
     assert_eq!(t.status, crate::medium::Status::Hit);
     assert_close!(t.position.x, 0.2, 1e-12);
     assert!(calls > 1);
-    assert_eq!(t.events.last().unwrap().kind, EventKind::Hit);
+    let kinds: Vec<EventKind> = t.events.iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, [EventKind::Enter, EventKind::Hit]);
     assert!(m.method == Method::Geodesic);
 }
 

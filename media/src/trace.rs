@@ -148,11 +148,12 @@ pub fn trace_among(
             object: m.name.clone(),
         });
     }
-    // record the path inside each medium (a cheap copy: the fields are shared)
+    // record the path and events inside each medium (a cheap copy: the fields are shared)
     let media: Vec<Medium> = media
         .iter()
         .map(|m| Medium {
             record_path: true,
+            record_events: true,
             ..m.clone()
         })
         .collect();
