@@ -308,13 +308,7 @@ mod tests {
     #[test]
     fn linear_map_law() {
         // oracle 7: Φ = M = I + u nᵀ beyond the plane n·x = 0 sends d to M d (1e-12)
-        let mut seed = 12345u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::test_util::uniform(12345);
         for _ in 0..2000 {
             let n = DVec3::new(rnd(), rnd(), rnd()).normalize();
             let u = DVec3::new(rnd(), rnd(), rnd()) * 0.9;

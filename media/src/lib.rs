@@ -94,6 +94,27 @@ pub use error::MediaError;
 #[cfg(test)]
 pub(crate) mod test_util {
     use glam::{DMat3, DVec3};
+    /// The point a message names after "at (" (errors print points as `(x, y, z)`).
+    pub fn named_point(message: &str) -> DVec3 {
+        let s = &message[message.find("at (").expect("a point") + 4..];
+        let v: Vec<f64> = s[..s.find(')').expect("a closing parenthesis")]
+            .split(", ")
+            .map(|t| t.parse().expect("a number"))
+            .collect();
+        DVec3::new(v[0], v[1], v[2])
+    }
+
+    /// A seeded generator of uniform numbers in [−1, 1) (an LCG: reproducible test cases).
+    pub fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut state = seed;
+        move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
     /// Distance between a computed and an expected value (max-abs for vectors/matrices).
     pub trait Diff {
         fn diff(&self, other: &Self) -> f64;

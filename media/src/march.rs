@@ -367,13 +367,7 @@ mod tests {
     #[test]
     fn spectral_norm_equals_power_iteration() {
         // the closed form against 500 power iterations on JᵀJ, for 1000 seeded random J
-        let mut state = 7u64;
-        let mut unit = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut unit = crate::test_util::uniform(7);
         for _ in 0..1000 {
             let j = DMat3::from_cols_array(&std::array::from_fn(|_| unit()));
             let m = j.transpose() * j;

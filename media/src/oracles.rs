@@ -4,6 +4,7 @@
 use crate::interface::{Interaction, refract};
 use crate::medium::{EventKind, Medium, Method};
 use crate::spec::MediumSpec;
+use crate::test_util::named_point;
 use crate::trace::{FinalStatus, TraceError, TraceResult, trace};
 use crate::transform::Transform;
 use glam::{DMat3, DVec3};
@@ -762,14 +763,11 @@ fn index(n: &str) -> std::sync::Arc<dyn crate::metric::Metric> {
     std::sync::Arc::new(crate::metric::Isotropic(crate::expr_media::ExprIndex(e)))
 }
 
-/// The point an error message names after "at (".
-fn named_point(message: &str) -> DVec3 {
-    let s = &message[message.find("at (").unwrap() + 4..];
-    let v: Vec<f64> = s[..s.find(')').unwrap()]
-        .split(", ")
-        .map(|t| t.parse().unwrap())
-        .collect();
-    DVec3::new(v[0], v[1], v[2])
+/// The message of the error tracing `o + t d` through `m` ends with.
+fn trace_error(m: &Medium, o: DVec3, d: DVec3) -> String {
+    trace(std::slice::from_ref(m), o, d)
+        .unwrap_err()
+        .to_string()
 }
 
 #[test]
@@ -780,13 +778,7 @@ fn a_nan_distance_is_an_error_at_run_time() {
     let start = std::time::Instant::now();
     // from the NaN side: the error names where sphere tracing starts, 1e-3 · radius before the
     // bounding ball, x = −√(1 − 0.3²) − 1e-3
-    let e = trace(
-        std::slice::from_ref(&m),
-        DVec3::new(-3.0, 0.3, 0.0),
-        DVec3::X,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = trace_error(&m, DVec3::new(-3.0, 0.3, 0.0), DVec3::X);
     assert!(
         e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
         "{e}"
@@ -797,13 +789,7 @@ fn a_nan_distance_is_an_error_at_run_time() {
         1e-8 // the bounding ball is padded by 1e-9 · radius
     );
     // from the finite side: the geodesic enters at x = √(0.8² − 0.3²) and fails at x ≤ 0
-    let e = trace(
-        std::slice::from_ref(&m),
-        DVec3::new(3.0, 0.3, 0.0),
-        -DVec3::X,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = trace_error(&m, DVec3::new(3.0, 0.3, 0.0), -DVec3::X);
     assert!(
         e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
         "{e}"
@@ -815,13 +801,7 @@ fn a_nan_distance_is_an_error_at_run_time() {
     t.metric = std::sync::Arc::new(crate::metric::PushForward(id.clone()));
     t.transform = Some(id);
     t.method = Method::TransformedSdf;
-    let e = trace(
-        std::slice::from_ref(&t),
-        DVec3::new(3.0, 0.3, 0.0),
-        -DVec3::X,
-    )
-    .unwrap_err()
-    .to_string();
+    let e = trace_error(&t, DVec3::new(3.0, 0.3, 0.0), -DVec3::X);
     assert!(
         e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
         "{e}"

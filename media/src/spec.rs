@@ -947,6 +947,7 @@ mod tests {
 #[cfg(test)]
 mod sampling_tests {
     use super::*;
+    use crate::test_util::named_point as point;
     use serde_json::json;
 
     /// The build error of a spec given as JSON.
@@ -955,16 +956,6 @@ mod sampling_tests {
             .unwrap()
             .build()
             .unwrap_err()
-    }
-
-    /// The first three numbers of a message's "at (x, y, z)".
-    fn point(message: &str) -> DVec3 {
-        let s = &message[message.find("at (").unwrap() + 4..];
-        let v: Vec<f64> = s[..s.find(')').unwrap()]
-            .split(", ")
-            .map(|t| t.parse().unwrap())
-            .collect();
-        DVec3::new(v[0], v[1], v[2])
     }
 
     #[test]
