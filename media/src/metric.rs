@@ -22,7 +22,7 @@
 //! ```
 
 use crate::error::{MediaError, Point, Result};
-use crate::interface::cholesky;
+use crate::interface::{cholesky, cholesky_solve};
 use crate::transform::Transform;
 use glam::{DMat3, DVec3};
 use std::fmt::Debug;
@@ -82,14 +82,21 @@ impl<M: Metric + ?Sized> Metric for std::sync::Arc<M> {
 /// Γ^μ_αβ vᵅvᵝ = g^{μm}(w_m − z_m/2) [Etter, Eq. 5].
 ///
 /// # Errors
-/// g not positive definite (the error names `x`) or a non-finite result.
+/// g or ∂g not finite, g not positive definite (the error names `x`), or a non-finite result.
 pub fn geodesic_accel(g: &DMat3, dg: &MetricGrad, x: DVec3, v: DVec3) -> Result<DVec3> {
-    if cholesky(g).is_none() {
-        return Err(MediaError::NotPositiveDefinite { point: Point(x) });
+    if !g.is_finite() || !dg.iter().all(DMat3::is_finite) {
+        return Err(MediaError::NonFinite {
+            what: "metric",
+            point: Point(x),
+        });
     }
+    // one factorization both checks positive definiteness and solves for g^{μm}(…)
+    let Some(l) = cholesky(g) else {
+        return Err(MediaError::NotPositiveDefinite { point: Point(x) });
+    };
     let w = (dg[0] * v) * v.x + (dg[1] * v) * v.y + (dg[2] * v) * v.z;
     let z = DVec3::new(v.dot(dg[0] * v), v.dot(dg[1] * v), v.dot(dg[2] * v));
-    let a = -(g.inverse() * (w - z * 0.5));
+    let a = -cholesky_solve(&l, w - z * 0.5);
     if !a.is_finite() {
         return Err(MediaError::NonFinite {
             what: "geodesic acceleration",

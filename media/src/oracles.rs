@@ -4,7 +4,8 @@
 use crate::interface::{Interaction, refract};
 use crate::medium::{EventKind, Medium, Method};
 use crate::spec::MediumSpec;
-use crate::trace::{FinalStatus, TraceResult, trace};
+use crate::test_util::named_point;
+use crate::trace::{FinalStatus, TraceError, TraceResult, trace};
 use crate::transform::Transform;
 use glam::{DMat3, DVec3};
 use serde_json::{Value, json};
@@ -409,22 +410,31 @@ fn reversibility_and_identity_metric() {
 #[test]
 fn geometry_callback_ends_in_hit() {
     // a triangle-like plane x = 0.2 inside the cloak: the chord callback reports it
-    let m = build(
+    let mut m = build(
         json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "geodesic"}),
     );
     let entry = DVec3::new(-(1.0f64 - 0.81).sqrt(), 0.9, 0.0);
+    let mut plane = |c: &crate::medium::Chord| {
+        ((c.start.x - 0.2) * (c.end.x - 0.2) <= 0.0)
+            .then(|| (0.2 - c.start.x) / (c.end.x - c.start.x))
+    };
+    // the render path records no events: nothing is allocated for them
+    let t = m.transport(entry, DVec3::X, &mut plane).unwrap();
+    assert_eq!(t.status, crate::medium::Status::Hit);
+    assert_eq!(t.events.capacity(), 0);
+    m.record_events = true;
     let mut calls = 0;
     let t = m
         .transport(entry, DVec3::X, &mut |c| {
             calls += 1;
-            ((c.start.x - 0.2) * (c.end.x - 0.2) <= 0.0)
-                .then(|| (0.2 - c.start.x) / (c.end.x - c.start.x))
+            plane(c)
         })
         .unwrap();
     assert_eq!(t.status, crate::medium::Status::Hit);
     assert_close!(t.position.x, 0.2, 1e-12);
     assert!(calls > 1);
-    assert_eq!(t.events.last().unwrap().kind, EventKind::Hit);
+    let kinds: Vec<EventKind> = t.events.iter().map(|e| e.kind).collect();
+    assert_eq!(kinds, [EventKind::Enter, EventKind::Hit]);
     assert!(m.method == Method::Geodesic);
 }
 
@@ -446,9 +456,9 @@ fn errors_name_keys_and_points() {
         bad(json!({"medium": "luneburg", "method": "transformed-sdf"})),
         "method: transformed-sdf needs a transform; medium luneburg has only a metric (use \"geodesic\")"
     );
-    assert_eq!(
-        bad(json!({"medium": "luneburg", "inner_radius": 1})),
-        "inner_radius: not used by medium luneburg"
+    assert!(
+        bad(json!({"medium": "luneburg", "inner_radius": 1}))
+            .starts_with("unknown field `inner_radius`, expected one of `type`, `medium`, `name`")
     );
     assert_eq!(
         bad(json!({"medium": "luneburg", "integrator": "rk4", "tolerance": 1e-3})),
@@ -461,12 +471,30 @@ fn errors_name_keys_and_points() {
         )
         .starts_with("phi_inverse: is not the inverse of phi at")
     );
-    // a metric that stops being positive definite where the ray goes: named point
-    // (xx = 3r² − 1 is positive at the entry r = 1 and negative for r < 0.577)
-    let m = build(
-        json!({"medium": "metric", "name": "bad", "xx": "3*r^2 - 1", "xy": 0, "xz": 0,
-        "yy": 1, "yz": 0, "zz": 1, "center": [0, 0, 10]}),
+    // a metric that stops being positive definite inside the ball (xx = 3r² − 1 is positive
+    // at r = 1 and negative for r < 0.577): refused when built, at the first sample point
+    let bad_metric = json!({"medium": "metric", "name": "bad", "xx": "3*r^2 - 1", "xy": 0,
+        "xz": 0, "yy": 1, "yz": 0, "zz": 1, "center": [0, 0, 10]});
+    assert!(
+        bad(bad_metric.clone())
+            .starts_with("xx: the metric is not positive definite at (-0.323333"),
+        "{}",
+        bad(bad_metric)
     );
+    // at run time (a medium built without the spec's sampling) the point and the key are named
+    let p = |s: &str| metarender_expr::Expr::parse(s).unwrap();
+    let mut m = Medium::new(
+        "metric",
+        crate::sdf::Sdf::Sphere { radius: 1.0 },
+        1.0,
+        std::sync::Arc::new(crate::expr_media::ExprMetric::new(
+            ["3*r^2 - 1", "0", "0", "1", "0", "1"].map(p),
+        )),
+        None,
+        Method::Geodesic,
+    );
+    m.name = "bad".into();
+    m.center = DVec3::new(0.0, 0.0, 10.0);
     let e = trace(
         std::slice::from_ref(&m),
         DVec3::new(0.0, 0.0, 7.0),
@@ -475,7 +503,7 @@ fn errors_name_keys_and_points() {
     .unwrap_err();
     let s = e.to_string();
     assert!(
-        s.starts_with("medium \"bad\": metric is not positive definite at (0, 0, 9.4"),
+        s.starts_with("medium \"bad\": xx: metric is not positive definite at (0, 0, 9.4"),
         "{s}"
     );
     let e = trace(
@@ -714,6 +742,145 @@ fn marching_options_agree() {
         for e in &exits[1..] {
             assert_close!(e.0, exits[0].0, 1e-10);
             assert_close!(e.1, exits[0].1, 1e-10);
+        }
+    }
+}
+
+/// A medium built without the spec's load-time sampling, so that run-time checks are reached.
+fn unchecked(
+    kind: &str,
+    domain: &str,
+    metric: std::sync::Arc<dyn crate::metric::Metric>,
+) -> Medium {
+    let sdf = crate::sdf::Sdf::Expr(metarender_expr::Expr::parse(domain).unwrap());
+    let mut m = Medium::new(kind, sdf, 1.0, metric, None, Method::Geodesic);
+    m.name = "m".into();
+    m
+}
+
+fn index(n: &str) -> std::sync::Arc<dyn crate::metric::Metric> {
+    let e = metarender_expr::Expr::parse(n).unwrap();
+    std::sync::Arc::new(crate::metric::Isotropic(crate::expr_media::ExprIndex(e)))
+}
+
+/// The message of the error tracing `o + t d` through `m` ends with.
+fn trace_error(m: &Medium, o: DVec3, d: DVec3) -> String {
+    trace(std::slice::from_ref(m), o, d)
+        .unwrap_err()
+        .to_string()
+}
+
+#[test]
+fn a_nan_distance_is_an_error_at_run_time() {
+    // Regression: NaN for x < 0 made sphere tracing crawl with 1e-6 steps (54 s for a 32×24
+    // image) and then miss the medium, so rays passed straight through its NaN half.
+    let m = unchecked("index", "r - 0.8 + 0*sqrt(x)", index("1.5"));
+    let start = std::time::Instant::now();
+    // from the NaN side: the error names where sphere tracing starts, 1e-3 · radius before the
+    // bounding ball, x = −√(1 − 0.3²) − 1e-3
+    let e = trace_error(&m, DVec3::new(-3.0, 0.3, 0.0), DVec3::X);
+    assert!(
+        e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
+        "{e}"
+    );
+    assert_close!(
+        named_point(&e),
+        DVec3::new(-(0.91f64.sqrt()) - 1e-3, 0.3, 0.0),
+        1e-6 // messages print six significant digits
+    );
+    // from the finite side: the geodesic enters at x = √(0.8² − 0.3²) and fails at x ≤ 0
+    let e = trace_error(&m, DVec3::new(3.0, 0.3, 0.0), -DVec3::X);
+    assert!(
+        e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
+        "{e}"
+    );
+    assert!(named_point(&e).x <= 0.0 && named_point(&e).x > -0.8, "{e}");
+    // marching: the same SDF around an identity transform
+    let mut t = unchecked("transform", "r - 0.8 + 0*sqrt(x)", index("1"));
+    let id = std::sync::Arc::new(crate::transform::Linear::from_inverse(DMat3::IDENTITY).unwrap());
+    t.metric = std::sync::Arc::new(crate::metric::PushForward(id.clone()));
+    t.transform = Some(id);
+    t.method = Method::TransformedSdf;
+    let e = trace_error(&t, DVec3::new(3.0, 0.3, 0.0), -DVec3::X);
+    assert!(
+        e.starts_with("medium \"m\": sdf: sdf is not finite at ("),
+        "{e}"
+    );
+    assert!(named_point(&e).x <= 0.0, "{e}");
+    let secs = start.elapsed().as_secs_f64();
+    assert!(secs < 0.5, "{secs} s");
+}
+
+#[test]
+fn a_value_that_is_not_finite_is_reported_as_such_with_its_key() {
+    // NaN for x < 0; the ray enters at x = √(1 − 0.3²) where everything is finite
+    let n = unchecked("index", "r - 1", index("1 + 0*sqrt(x)"));
+    let p = |s: &str| metarender_expr::Expr::parse(s).unwrap();
+    let g = crate::expr_media::ExprMetric::new(["1 + 0*sqrt(x)", "0.1", "0", "1", "0", "1"].map(p));
+    let g = unchecked("metric", "r - 1", std::sync::Arc::new(g));
+    for (m, want) in [
+        (&n, "medium \"m\": n: refractive index is not finite at ("),
+        (&g, "medium \"m\": xx: metric is not finite at ("),
+    ] {
+        let e = trace(
+            std::slice::from_ref(m),
+            DVec3::new(3.0, 0.3, 0.0),
+            -DVec3::X,
+        )
+        .unwrap_err();
+        let s = e.to_string();
+        assert!(
+            s.starts_with(want) && !s.contains("positive definite"),
+            "{s}"
+        );
+        let TraceError::Medium { cause, .. } = e else {
+            panic!("{s}")
+        };
+        assert_eq!(cause.key(), Some(want.split(": ").nth(1).unwrap()));
+        assert!(cause.point().unwrap().x <= 0.0, "{s}");
+    }
+}
+
+#[test]
+fn a_ray_in_the_cloaks_cavity_is_trapped() {
+    // Regression: `max_steps` after one step from trace, "transform Jacobian is singular" from
+    // a render whose entry point was rounded off the inner sphere.
+    for kind in ["pendry-cloak", "smooth-cloak"] {
+        for method in ["transformed-sdf", "geodesic"] {
+            let m = build(
+                json!({"medium": kind, "inner_radius": 0.5, "outer_radius": 1.0,
+                "method": method, "name": "c"}),
+            );
+            let r = trace(
+                std::slice::from_ref(&m),
+                DVec3::new(0.1, 0.0, 0.0),
+                DVec3::new(1.0, 0.3, 0.0),
+            )
+            .unwrap();
+            assert_eq!(
+                r.final_state.status,
+                FinalStatus::Trapped,
+                "{kind} {method}"
+            );
+            assert!(r.events.is_empty());
+            assert_close!(
+                DVec3::from_array(r.final_state.position).length(),
+                0.5,
+                1e-12
+            );
+            let json = serde_json::to_value(&r).unwrap();
+            assert_eq!(json["final"]["status"], "trapped");
+            // the renderer's entry points carry f32 rounding (relative 6e-8) on either side
+            for s in [1.0 - 3e-7, 1.0, 1.0 + 3e-7] {
+                let d = DVec3::new(0.6, 0.8, 0.0);
+                let t = m.transport(d * 0.5 * s, d, &mut |_| None).unwrap();
+                assert_eq!(
+                    t.status,
+                    crate::medium::Status::Trapped,
+                    "{kind} {method} {s}"
+                );
+                assert!(t.events.is_empty());
+            }
         }
     }
 }

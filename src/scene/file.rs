@@ -563,7 +563,20 @@ impl Locator<'_> {
         &self,
         table: &Spanned<DeValue<'_>>,
     ) -> Result<T, SceneError> {
-        T::deserialize(ValueDeserializer::from(table.clone())).map_err(|e| {
+        self.object_with(table, T::deserialize)
+    }
+
+    /// Deserializes one table with `read`, locating errors in the file as [`Locator::object`]
+    /// does.
+    ///
+    /// # Errors
+    /// [`SceneError`] for whatever `read` refuses.
+    pub fn object_with<'a, T>(
+        &self,
+        table: &Spanned<DeValue<'a>>,
+        read: impl FnOnce(ValueDeserializer<'a>) -> Result<T, toml::de::Error>,
+    ) -> Result<T, SceneError> {
+        read(ValueDeserializer::from(table.clone())).map_err(|e| {
             self.error(
                 e.span().unwrap_or(table.span()),
                 e.message().trim_end().replace('\n', "; "),

@@ -196,7 +196,28 @@ impl Loader<'_> {
 /// # Errors
 /// [`SceneError`] for unknown keys, wrong types, or values the medium rejects.
 pub fn medium(loc: &Locator<'_>, table: &Spanned<DeValue<'_>>) -> Result<Medium, SceneError> {
-    let spec: MediumSpec = loc.object(table)?;
+    let Some(kind) = table.get_ref().get("medium") else {
+        return Err(loc.error(
+            table.span(),
+            format!(
+                "medium: no `medium` kind (known: {})",
+                metarender_media::spec::KINDS.join(", ")
+            ),
+        ));
+    };
+    let Some(name) = kind.get_ref().as_str() else {
+        return Err(loc.error(kind.span(), "medium: `medium` must be a string"));
+    };
+    let spec = loc
+        .object_with(table, |d| MediumSpec::deserialize_kind(name, d))
+        .map_err(|e| {
+            // An unknown kind points at its value.
+            if e.message.starts_with("unknown variant") {
+                loc.error(kind.span(), e.message)
+            } else {
+                e
+            }
+        })?;
     spec.build().map_err(|e| {
         // A key like `phi[1]` points at that element of the array.
         let (name, index) = match e.key.split_once('[') {

@@ -186,8 +186,9 @@ fn a_glass_like_index_ball_bends_the_view() {
 }
 
 #[test]
-fn a_medium_failing_on_a_ray_stops_the_render_naming_scene_medium_and_point() {
-    // g_xx = 1 − 2y is not positive definite above y = 0.5, inside the ball the camera sees.
+fn a_medium_that_cannot_render_is_refused_before_rendering_at_its_key() {
+    // g_xx = 1 − 2y is not positive definite above y = 0.5, inside the ball: the load-time
+    // sampling of the medium finds it, so nothing is rendered.
     let dir = crate::common::Dir::new();
     dir.write(
         "s.toml",
@@ -200,7 +201,10 @@ fn a_medium_failing_on_a_ray_stops_the_render_naming_scene_medium_and_point() {
     let out = crate::common::metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
     crate::common::assert_error(
         &out,
-        &["s.toml: rendering failed: medium \"bad\": metric is not positive definite at ("],
+        &[
+            "s.toml:",
+            ": medium: xx: the metric is not positive definite at (",
+        ],
     );
     assert_eq!(dir.files(), ["s.toml"], "nothing written");
 }

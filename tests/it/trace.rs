@@ -330,7 +330,7 @@ fn a_ray_from_inside_the_cloaks_cavity_stays_there() {
             &format!("inner_radius = 0.5\nouter_radius = 1.0\nmethod = \"{method}\""),
         );
         let t = trace(&scene, DVec3::new(0.1, 0.0, 0.0), DVec3::new(1.0, 0.3, 0.0));
-        assert_eq!(t.status(), "max_steps", "{method}");
+        assert_eq!(t.status(), "trapped", "{method}");
         assert!(
             t.final_position().length() <= 0.5 + 1e-9,
             "{method}: left the cavity"
@@ -391,7 +391,7 @@ fn non_positive_definite_metric_names_the_point() {
             "radius = 1.0\nxx = \"1 - 2*y\"\nxy = 0\nxz = 0\nyy = 1\nyz = 0\nzz = 1",
         ),
     );
-    // The ray enters at (−0.6, 0.8, 0), where g_xx = 1 − 1.6 < 0.
+    // g_xx = 1 − 2y < 0 above y = 0.5: the load-time sampling finds it, before any ray.
     let out = metarender(
         &dir.path(""),
         &[
@@ -406,8 +406,8 @@ fn non_positive_definite_metric_names_the_point() {
     assert_error(
         &out,
         &[
-            "medium \"m\": metric is not positive definite at (-0.",
-            ", 0.8, 0)",
+            "s.toml:6:6: medium: xx: the metric is not positive definite at (",
+            "xx, xy, xz, yy, yz, zz = [-0.",
         ],
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
