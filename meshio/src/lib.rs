@@ -1,0 +1,35 @@
+//! Mesh ingestion for metarender, independent of Embree and of the renderer.
+//!
+//! Every reader writes one copy of a mesh, straight into the plain buffers of [`MeshBuffers`]
+//! that the triangle back-ends share:
+//! - [`load_obj`]: Wavefront OBJ, memory-mapped and parsed in parallel (the `obj` module);
+//! - [`load_mtl`]: its MTL material libraries, values checked (the `mtl` module);
+//! - [`load_ply`] / [`write_ply`]: PLY, pbrt's mesh format, binary or ASCII (the `ply` module);
+//! - [`subdivide`]: pbrt-v4's Loop subdivision with the limit-surface projection;
+//! - the `generate` module: large benchmark meshes written on demand.
+//!
+//! Files are read only if they are regular files, and never past their size; every error names
+//! the file and, in text files, the 1-based line ([`MeshError`]).
+//!
+//! ```no_run
+//! let mesh = metarender_meshio::load_obj("scene/dragon.obj".as_ref())?;
+//! println!("{} triangles", mesh.triangle_count());
+//! # Ok::<(), metarender_meshio::MeshError>(())
+//! ```
+#![deny(unsafe_code)]
+#![warn(missing_docs, clippy::undocumented_unsafe_blocks)]
+
+mod buffers;
+mod error;
+mod lex;
+mod mtl;
+mod obj;
+mod source;
+mod subdivide;
+
+pub use buffers::{GroupStart, MeshBuffers, NO_MATERIAL, Positions};
+pub use error::{Element, MeshError, Problem};
+pub use mtl::{Material, load_mtl, parse_mtl};
+pub use obj::{load_obj, parse_obj};
+pub use source::Source;
+pub use subdivide::{SubdivideError, subdivide};
