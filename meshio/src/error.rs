@@ -78,6 +78,18 @@ pub enum Element {
     Material,
 }
 
+impl Element {
+    /// The plural, for messages.
+    pub fn plural(self) -> &'static str {
+        match self {
+            Element::Vertex => "vertices",
+            Element::TexCoord => "texture coordinates",
+            Element::Normal => "normals",
+            Element::Material => "materials",
+        }
+    }
+}
+
 impl fmt::Display for Element {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
@@ -172,7 +184,7 @@ pub enum Problem {
         keyword: String,
     },
     /// More elements than 32-bit indices can address.
-    #[error("{count} {what}s do not fit 32-bit indices")]
+    #[error("{count} {} do not fit 32-bit indices", what.plural())]
     TooMany {
         /// What there are too many of.
         what: Element,
@@ -194,9 +206,9 @@ fn available(what: Element, index: i64, count: u64) -> String {
     match (index < 0, count) {
         (false, 0) => "the file has none".into(),
         (false, 1) => format!("the file has only 1 {what}"),
-        (false, n) => format!("the file has only {n} {what}s"),
+        (false, n) => format!("the file has only {n} {}", what.plural()),
         (true, 0) => format!("no {what} precedes this line"),
         (true, 1) => format!("only 1 {what} precedes this line"),
-        (true, n) => format!("only {n} {what}s precede this line"),
+        (true, n) => format!("only {n} {} precede this line", what.plural()),
     }
 }

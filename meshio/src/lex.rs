@@ -208,8 +208,12 @@ pub fn parse_slashed(token: &[u8]) -> Option<[Option<i64>; 3]> {
     for &b in token {
         match b {
             b'0'..=b'9' => {
-                value = value.checked_mul(10)?.checked_add(i64::from(b - b'0'))?;
+                // At most 18 digits: no overflow of i64.
                 digits += 1;
+                if digits > 18 {
+                    return None;
+                }
+                value = value * 10 + i64::from(b - b'0');
                 sign_allowed = false;
             }
             b'-' | b'+' if sign_allowed => {

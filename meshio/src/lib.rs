@@ -21,9 +21,11 @@
 
 mod buffers;
 mod error;
+pub mod generate;
 mod lex;
 mod mtl;
 mod obj;
+mod ply;
 mod source;
 mod subdivide;
 
@@ -31,5 +33,6 @@ pub use buffers::{GroupStart, MeshBuffers, NO_MATERIAL, Positions};
 pub use error::{Element, MeshError, Problem};
 pub use mtl::{Material, load_mtl, parse_mtl};
 pub use obj::{load_obj, parse_obj};
+pub use ply::{PlyEncoding, PlyLayout, PlyWriter, load_ply, parse_ply, write_ply};
 pub use source::Source;
 pub use subdivide::{SubdivideError, subdivide};

@@ -64,13 +64,6 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
         .collect();
     let plan = Plan::new(path, &census)?;
 
-    let file_err = |problem| MeshError::File {
-        path: path.to_owned(),
-        problem,
-    };
-    if plan.totals.tris == 0 {
-        return Err(file_err(Problem::NoTriangles));
-    }
     let len = |n: u64| usize::try_from(n).expect("counts fit the address space of the mapped file");
     let tris = len(plan.totals.tris);
     let mut positions = Positions::zeroed(len(plan.totals.v));
@@ -102,6 +95,12 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
         .map(|(text, start, out)| Chunk::parse(text, start, out, &plan))
         .collect();
     results.into_iter().collect::<Result<(), _>>()?;
+    if tris == 0 {
+        return Err(MeshError::File {
+            path: path.to_owned(),
+            problem: Problem::NoTriangles,
+        });
+    }
 
     let mut mesh = MeshBuffers::new(positions, indices);
     mesh.face_material = face_material;

@@ -1,0 +1,109 @@
+//! OBJ parsing speed: this crate's parallel parser against single-threaded `tobj` (with the
+//! options the renderer used), on the same file, warm in the page cache.
+//!
+//! ```text
+//! cargo run --release -p metarender-meshio --example obj_speed -- FILE.obj
+//! cargo run --release -p metarender-meshio --example obj_speed -- --generate 10000000 [DIR]
+//! ```
+//! `--generate N` first writes copies of the Stanford dragon (from the shared test data) with at
+//! least N triangles into DIR (default: a temporary folder, removed afterwards).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let _keep;
+    let path: PathBuf = match args.as_slice() {
+        [flag, n, rest @ ..] if flag == "--generate" => {
+            let triangles: u64 = n.parse()?;
+            let dir = match rest.first() {
+                Some(d) => PathBuf::from(d),
+                None => {
+                    let t = tempfile::tempdir()?;
+                    let p = t.path().to_owned();
+                    _keep = t;
+                    p
+                }
+            };
+            let dragon = metarender_meshio::generate::shared_data("stanford-dragon.obj")
+                .ok_or("stanford-dragon.obj not found (set METARENDER_SHARED_DATA)")?;
+            let base = metarender_meshio::load_obj(&dragon)?;
+            let out = dir.join(format!("dragons-{triangles}.obj"));
+            let t0 = Instant::now();
+            let written = metarender_meshio::generate::write_obj_copies(&base, triangles, &out)?;
+            eprintln!(
+                "wrote {} ({written} triangles) in {:.1} s",
+                out.display(),
+                t0.elapsed().as_secs_f64()
+            );
+            out
+        }
+        [file] => PathBuf::from(file),
+        _ => return Err("usage: obj_speed FILE.obj | --generate TRIANGLES [DIR]".into()),
+    };
+    run(&path)
+}
+
+fn run(path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    let mb = std::fs::metadata(path)?.len() as f64 / 1e6;
+    // Warm the page cache so both parsers read from memory.
+    std::fs::read(path)?;
+    let threads = rayon::current_num_threads();
+
+    let (t0, cpu0) = (Instant::now(), cpu_seconds());
+    let mesh = metarender_meshio::load_obj(path)?;
+    let (ours, ours_cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
+
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let (t0, cpu0) = (Instant::now(), cpu_seconds());
+    let (models, _) = tobj::load_obj(path, &options)?;
+    let (theirs, theirs_cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
+    let tobj_tris: usize = models.iter().map(|m| m.mesh.indices.len() / 3).sum();
+    assert_eq!(
+        tobj_tris,
+        mesh.triangle_count(),
+        "both parsers read the same triangles"
+    );
+
+    println!(
+        "file: {} ({mb:.1} MB, {} triangles)",
+        path.display(),
+        mesh.triangle_count()
+    );
+    let report = |name: &str, wall: f64, cpu: f64| {
+        println!(
+            "{name:<32} {wall:.3} s, {:>4.0} MB/s   (CPU {cpu:.2} s: {:.0} MB per CPU-second)",
+            mb / wall,
+            mb / cpu
+        );
+    };
+    report(
+        &format!("metarender-meshio ({threads} threads):"),
+        ours,
+        ours_cpu,
+    );
+    report("tobj (1 thread):", theirs, theirs_cpu);
+    println!("ratio: {:.1}x (wall clock)", theirs / ours);
+    Ok(())
+}
+
+/// User plus system time of this process so far (Linux `/proc/self/stat`, 100 ticks a second),
+/// which shows the per-core rate when other work shares the cores.
+fn cpu_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // The fields after the parenthesised command name; utime and stime are the 12th and 13th.
+    let after = stat.rsplit_once(')').map_or("", |(_, rest)| rest);
+    let ticks: f64 = after
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|t| t.parse::<f64>().ok())
+        .sum();
+    ticks / 100.0
+}

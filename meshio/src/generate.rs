@@ -1,0 +1,199 @@
+//! Benchmark meshes made on demand, so that no large file is committed: copies of a mesh (the
+//! Stanford dragon from the shared test data, or a subdivided sphere) on a grid, written as OBJ
+//! or binary PLY with at least a requested number of triangles.
+//!
+//! ```no_run
+//! use metarender_meshio::generate::{icosphere, shared_data, write_obj_copies};
+//! let dragon = metarender_meshio::load_obj(&shared_data("stanford-dragon.obj").unwrap())?;
+//! let triangles = write_obj_copies(&dragon, 10_000_000, "/tmp/dragons-10M.obj".as_ref())?;
+//! # let _ = icosphere(3);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+
+use crate::buffers::{MeshBuffers, Positions};
+use crate::ply::{PlyEncoding, PlyLayout, PlyWriter};
+use crate::subdivide::subdivide;
+
+/// A file of the project's shared test data (`shared/data/NAME` beside the repository, or
+/// under `$METARENDER_SHARED_DATA`), if it exists.
+pub fn shared_data(name: &str) -> Option<PathBuf> {
+    if let Some(dir) = std::env::var_os("METARENDER_SHARED_DATA") {
+        return Some(Path::new(&dir).join(name)).filter(|p| p.is_file());
+    }
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .map(|a| a.join("shared/data").join(name))
+        .find(|p| p.is_file())
+}
+
+/// A unit sphere: an icosahedron refined by `levels` of Loop subdivision, projected onto the
+/// sphere (20 · 4^levels triangles, normals radial).
+///
+/// # Panics
+/// For more than 13 levels (beyond 32-bit indices).
+pub fn icosphere(levels: u32) -> MeshBuffers {
+    let t = (1.0 + 5f32.sqrt()) / 2.0;
+    let p = [
+        [-1., t, 0.],
+        [1., t, 0.],
+        [-1., -t, 0.],
+        [1., -t, 0.],
+        [0., -1., t],
+        [0., 1., t],
+        [0., -1., -t],
+        [0., 1., -t],
+        [t, 0., -1.],
+        [t, 0., 1.],
+        [-t, 0., -1.],
+        [-t, 0., 1.],
+    ];
+    let tris = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let ico = MeshBuffers::new(Positions::from_points(&p), tris);
+    // The icosahedron is closed, manifold and consistently oriented.
+    let mut sphere = subdivide(&ico, levels).expect("an icosahedron subdivides");
+    let unit = |q: &[f32; 3]| {
+        let len = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+        q.map(|x| x / len)
+    };
+    sphere
+        .positions
+        .points_mut()
+        .par_iter_mut()
+        .for_each(|q| *q = unit(q));
+    sphere.normals = Some(sphere.positions.points().to_vec());
+    sphere
+}
+
+/// Where the copies of `base` go: enough copies for `min_triangles`, on a cubic grid with
+/// spacing 1.1 × the largest extent.
+fn grid(base: &MeshBuffers, min_triangles: u64) -> Vec<[f32; 3]> {
+    let per = base.triangle_count().max(1) as u64;
+    let copies = min_triangles.div_ceil(per).max(1);
+    let side = (copies as f64).cbrt().ceil() as u64;
+    let (lo, hi) = base.bounds().unwrap_or(([0.0; 3], [1.0; 3]));
+    let step = 1.1
+        * (0..3)
+            .map(|i| hi[i] - lo[i])
+            .fold(0.0f32, f32::max)
+            .max(1e-3);
+    (0..copies)
+        .map(|c| [c % side, (c / side) % side, c / (side * side)].map(|k| k as f32 * step))
+        .collect()
+}
+
+/// Writes copies of `base` (positions and triangles) as one OBJ file with at least
+/// `min_triangles` triangles; returns the number written.
+///
+/// # Errors
+/// What creating or writing `path` fails with.
+pub fn write_obj_copies(
+    base: &MeshBuffers,
+    min_triangles: u64,
+    path: &Path,
+) -> std::io::Result<u64> {
+    let offsets = grid(base, min_triangles);
+    let mut out = BufWriter::with_capacity(1 << 20, File::create(path)?);
+    writeln!(
+        out,
+        "# {} copies of a {}-triangle mesh",
+        offsets.len(),
+        base.triangle_count()
+    )?;
+    let n = base.positions.len() as u64;
+    // Format a few copies at a time in parallel, write them in order.
+    for batch in offsets.chunks(2 * rayon::current_num_threads()).enumerate() {
+        let (b, offsets) = batch;
+        let first = b * 2 * rayon::current_num_threads();
+        let texts: Vec<Vec<u8>> = offsets
+            .par_iter()
+            .enumerate()
+            .map(|(i, o)| obj_copy(base, *o, (first + i) as u64 * n))
+            .collect::<std::io::Result<_>>()?;
+        for t in texts {
+            out.write_all(&t)?;
+        }
+    }
+    out.flush()?;
+    Ok(offsets.len() as u64 * base.triangle_count() as u64)
+}
+
+/// One copy as OBJ text, its vertices numbered after `before` others.
+fn obj_copy(base: &MeshBuffers, o: [f32; 3], before: u64) -> std::io::Result<Vec<u8>> {
+    let mut text = Vec::with_capacity(40 * (base.positions.len() + base.triangle_count()));
+    for p in base.positions.points() {
+        writeln!(text, "v {} {} {}", p[0] + o[0], p[1] + o[1], p[2] + o[2])?;
+    }
+    for t in &base.indices {
+        let [a, b, c] = t.map(|i| u64::from(i) + before + 1);
+        writeln!(text, "f {a} {b} {c}")?;
+    }
+    Ok(text)
+}
+
+/// Writes copies of `base` (positions, normals if it has them, triangles) as one binary PLY
+/// file with at least `min_triangles` triangles; returns the number written.
+///
+/// # Errors
+/// What creating or writing `path` fails with, and `InvalidInput` past 32-bit indices.
+pub fn write_ply_copies(
+    base: &MeshBuffers,
+    min_triangles: u64,
+    path: &Path,
+) -> std::io::Result<u64> {
+    let offsets = grid(base, min_triangles);
+    let n = base.positions.len();
+    let too_big =
+        || std::io::Error::new(std::io::ErrorKind::InvalidInput, "more than 2^32 vertices");
+    let vertices = n
+        .checked_mul(offsets.len())
+        .filter(|&v| v < u32::MAX as usize)
+        .ok_or_else(too_big)?;
+    let layout = PlyLayout {
+        vertices,
+        faces: base.triangle_count() * offsets.len(),
+        normals: base.normals.is_some(),
+        uvs: false,
+    };
+    let mut w = PlyWriter::new(File::create(path)?, PlyEncoding::BinaryLittleEndian, layout)?;
+    for o in &offsets {
+        for (i, p) in base.positions.points().iter().enumerate() {
+            let q = [p[0] + o[0], p[1] + o[1], p[2] + o[2]];
+            w.vertex(q, base.normals.as_ref().map(|v| v[i]), None)?;
+        }
+    }
+    for c in 0..offsets.len() {
+        let before = (c * n) as u32;
+        for t in &base.indices {
+            w.face(t.map(|i| i + before))?;
+        }
+    }
+    w.finish()?;
+    Ok(layout.faces as u64)
+}
