@@ -31,7 +31,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let base = metarender_meshio::load_obj(&dragon)?;
             let out = dir.join(format!("dragons-{triangles}.obj"));
             let t0 = Instant::now();
-            let written = metarender_meshio::generate::write_obj_copies(&base, triangles, &out)?;
+            let written = metarender_meshio::generate::write_copies(
+                &base,
+                triangles,
+                &out,
+                metarender_meshio::generate::Format::Obj,
+            )?;
             eprintln!(
                 "wrote {} ({written} triangles) in {:.1} s",
                 out.display(),

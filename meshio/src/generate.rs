@@ -3,9 +3,10 @@
 //! or binary PLY with at least a requested number of triangles.
 //!
 //! ```no_run
-//! use metarender_meshio::generate::{icosphere, shared_data, write_obj_copies};
+//! use metarender_meshio::generate::{Format, icosphere, shared_data, write_copies};
 //! let dragon = metarender_meshio::load_obj(&shared_data("stanford-dragon.obj").unwrap())?;
-//! let triangles = write_obj_copies(&dragon, 10_000_000, "/tmp/dragons-10M.obj".as_ref())?;
+//! let path = "/tmp/dragons-10M.obj".as_ref();
+//! let triangles = write_copies(&dragon, 10_000_000, path, Format::Obj)?;
 //! # let _ = icosphere(3);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -108,40 +109,58 @@ fn grid(base: &MeshBuffers, min_triangles: u64) -> Vec<[f32; 3]> {
         .collect()
 }
 
-/// Writes copies of `base` (positions and triangles) as one OBJ file with at least
-/// `min_triangles` triangles; returns the number written.
+/// The file format of [`write_copies`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Wavefront OBJ: `v` and `f` statements.
+    Obj,
+    /// Binary little-endian PLY (normals too, when the mesh has them).
+    Ply,
+}
+
+/// Writes copies of `base` on a grid as one file with at least `min_triangles` triangles;
+/// returns the number written.
 ///
 /// # Errors
-/// What creating or writing `path` fails with.
-pub fn write_obj_copies(
+/// What creating or writing `path` fails with, and `InvalidInput` for a PLY file past 32-bit
+/// indices.
+pub fn write_copies(
     base: &MeshBuffers,
     min_triangles: u64,
     path: &Path,
+    format: Format,
 ) -> std::io::Result<u64> {
     let offsets = grid(base, min_triangles);
-    let mut out = BufWriter::with_capacity(1 << 20, File::create(path)?);
+    let file = File::create(path)?;
+    match format {
+        Format::Obj => obj_copies(base, &offsets, file)?,
+        Format::Ply => ply_copies(base, &offsets, file)?,
+    }
+    Ok(offsets.len() as u64 * base.triangle_count() as u64)
+}
+
+/// The copies as OBJ text, a few formatted in parallel at a time and written in order.
+fn obj_copies(base: &MeshBuffers, offsets: &[[f32; 3]], file: File) -> std::io::Result<()> {
+    let mut out = BufWriter::with_capacity(1 << 20, file);
+    let n = base.positions.len() as u64;
     writeln!(
         out,
         "# {} copies of a {}-triangle mesh",
         offsets.len(),
         base.triangle_count()
     )?;
-    let n = base.positions.len() as u64;
-    // Format a few copies at a time in parallel, write them in order.
-    for batch in offsets.chunks(2 * rayon::current_num_threads()).enumerate() {
-        let (b, offsets) = batch;
-        let first = b * 2 * rayon::current_num_threads();
+    let batch = 2 * rayon::current_num_threads();
+    for (b, offsets) in offsets.chunks(batch).enumerate() {
         let texts: Vec<Vec<u8>> = offsets
             .par_iter()
             .enumerate()
-            .map(|(i, o)| obj_copy(base, *o, (first + i) as u64 * n))
+            .map(|(i, o)| obj_copy(base, *o, (b * batch + i) as u64 * n))
             .collect::<std::io::Result<_>>()?;
         for t in texts {
             out.write_all(&t)?;
         }
     }
-    out.flush()?;
-    Ok(offsets.len() as u64 * base.triangle_count() as u64)
+    out.flush()
 }
 
 /// One copy as OBJ text, its vertices numbered after `before` others.
@@ -157,32 +176,23 @@ fn obj_copy(base: &MeshBuffers, o: [f32; 3], before: u64) -> std::io::Result<Vec
     Ok(text)
 }
 
-/// Writes copies of `base` (positions, normals if it has them, triangles) as one binary PLY
-/// file with at least `min_triangles` triangles; returns the number written.
-///
-/// # Errors
-/// What creating or writing `path` fails with, and `InvalidInput` past 32-bit indices.
-pub fn write_ply_copies(
-    base: &MeshBuffers,
-    min_triangles: u64,
-    path: &Path,
-) -> std::io::Result<u64> {
-    let offsets = grid(base, min_triangles);
+/// The copies as binary PLY: every copy's vertices, then every copy's triangles.
+fn ply_copies(base: &MeshBuffers, offsets: &[[f32; 3]], file: File) -> std::io::Result<()> {
     let n = base.positions.len();
-    let too_big =
-        || std::io::Error::new(std::io::ErrorKind::InvalidInput, "more than 2^32 vertices");
     let vertices = n
         .checked_mul(offsets.len())
         .filter(|&v| v < u32::MAX as usize)
-        .ok_or_else(too_big)?;
+        .ok_or_else(|| {
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "more than 2^32 vertices")
+        })?;
     let layout = PlyLayout {
         vertices,
         faces: base.triangle_count() * offsets.len(),
         normals: base.normals.is_some(),
         uvs: false,
     };
-    let mut w = PlyWriter::new(File::create(path)?, PlyEncoding::BinaryLittleEndian, layout)?;
-    for o in &offsets {
+    let mut w = PlyWriter::new(file, PlyEncoding::BinaryLittleEndian, layout)?;
+    for o in offsets {
         for (i, p) in base.positions.points().iter().enumerate() {
             let q = [p[0] + o[0], p[1] + o[1], p[2] + o[2]];
             w.vertex(q, base.normals.as_ref().map(|v| v[i]), None)?;
@@ -194,6 +204,60 @@ pub fn write_ply_copies(
             w.face(t.map(|i| i + before))?;
         }
     }
-    w.finish()?;
-    Ok(layout.faces as u64)
+    w.finish()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{load_obj, load_ply};
+
+    #[test]
+    fn icosphere_is_a_closed_outward_unit_sphere() {
+        let s = icosphere(2);
+        assert_eq!(s.triangle_count(), 20 * 16);
+        let p = s.positions.points();
+        assert!(
+            p.iter()
+                .all(|q| ((q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt() - 1.0).abs() < 1e-6)
+        );
+        for t in &s.indices {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            let (e1, e2) = (
+                [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+            );
+            let n = [
+                e1[1] * e2[2] - e1[2] * e2[1],
+                e1[2] * e2[0] - e1[0] * e2[2],
+                e1[0] * e2[1] - e1[1] * e2[0],
+            ];
+            assert!(
+                n[0] * a[0] + n[1] * a[1] + n[2] * a[2] > 0.0,
+                "counter-clockwise seen from outside"
+            );
+        }
+    }
+
+    #[test]
+    fn copies_read_back_in_both_formats() {
+        let base = icosphere(1);
+        let dir = tempfile::tempdir().unwrap();
+        let obj = dir.path().join("s.obj");
+        let ply = dir.path().join("s.ply");
+        let n = write_copies(&base, 1000, &obj, Format::Obj).unwrap();
+        assert_eq!(n, 13 * 80, "enough copies for 1000 triangles");
+        assert_eq!(write_copies(&base, 1000, &ply, Format::Ply).unwrap(), n);
+        let (a, b) = (load_obj(&obj).unwrap(), load_ply(&ply).unwrap());
+        assert_eq!(a.triangle_count() as u64, n);
+        assert_eq!((&a.positions, &a.indices), (&b.positions, &b.indices));
+        // Copy 5 is copy 0 moved by whole grid steps.
+        let m = base.positions.len();
+        let (p, q) = (a.positions.points()[0], a.positions.points()[5 * m]);
+        assert_eq!(
+            a.indices[5 * base.triangle_count()],
+            base.indices[0].map(|i| i + 5 * m as u32)
+        );
+        assert!(q[0] - p[0] > 2.0 || q[1] - p[1] > 2.0 || q[2] - p[2] > 2.0);
+    }
 }

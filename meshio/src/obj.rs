@@ -327,21 +327,18 @@ impl<'a, 'p> Chunk<'a, 'p> {
                 self.at.v += 1;
             }
             b"vt" => {
-                let mut uv = [0.0; 2];
-                let n = numbers(rest, Element::TexCoord, &mut uv)?;
-                if !(1..=3).contains(&n) {
-                    return Err(arity("vt", "1 to 3 values (u [v [w]])", n));
-                }
+                let uv = fixed(
+                    rest,
+                    Element::TexCoord,
+                    ("vt", "1 to 3 values (u [v [w]])"),
+                    1..=3,
+                )?;
                 self.out.texcoords[self.done.vt as usize] = uv;
                 self.done.vt += 1;
                 self.at.vt += 1;
             }
             b"vn" => {
-                let mut n = [0.0; 3];
-                let found = numbers(rest, Element::Normal, &mut n)?;
-                if found != 3 {
-                    return Err(arity("vn", "3 values", found));
-                }
+                let n = fixed(rest, Element::Normal, ("vn", "3 values"), 3..=3)?;
                 self.out.normals[self.done.vn as usize] = n;
                 self.done.vn += 1;
                 self.at.vn += 1;
@@ -446,6 +443,22 @@ fn numbers(text: &[u8], what: Element, out: &mut [f32]) -> Result<usize, Problem
         n += 1;
     }
     Ok(n)
+}
+
+/// The first `N` of a statement's numbers (missing ones 0), whose count must lie in `allowed`.
+fn fixed<const N: usize>(
+    text: &[u8],
+    what: Element,
+    (keyword, expected): (&'static str, &'static str),
+    allowed: std::ops::RangeInclusive<usize>,
+) -> Result<[f32; N], Problem> {
+    let mut values = [0.0; N];
+    let n = numbers(text, what, &mut values)?;
+    if allowed.contains(&n) {
+        Ok(values)
+    } else {
+        Err(arity(keyword, expected, n))
+    }
 }
 
 /// One finite number.

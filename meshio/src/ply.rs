@@ -188,7 +188,13 @@ fn crate_err(
     e: &ply_rs_bw::parser::ParseError,
     (element, record): (&str, usize),
 ) -> MeshError {
-    let problem = Problem::Ply(e.to_string());
+    // One line: the crate's messages span several, with tabs.
+    let problem = Problem::Ply(
+        e.to_string()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" "),
+    );
     match e.line() {
         Some(line) => MeshError::Line {
             path: path.to_owned(),
@@ -292,52 +298,29 @@ fn is_index_list(name: &str) -> bool {
     name == "vertex_indices" || name == "vertex_index"
 }
 
+/// The `PropertyAccess` setters of [`Record`]: every scalar type as `f32`, every integer list
+/// as indices.
+macro_rules! record_setters {
+    ($($scalar:ident: $s:ty),* ; $($list:ident: $l:ty),*) => {
+        $(fn $scalar(&mut self, name: &str, value: $s) -> PropertyAccessResult {
+            self.set(name, value as f32)
+        })*
+        $(fn $list(&mut self, name: &str, value: Vec<$l>) -> PropertyAccessResult {
+            self.set_indices(name, value)
+        })*
+    };
+}
+
 impl PropertyAccess for Record {
     fn new() -> Self {
         Record::default()
     }
-    fn set_float(&mut self, name: &str, value: f32) -> PropertyAccessResult {
-        self.set(name, value)
-    }
-    fn set_double(&mut self, name: &str, value: f64) -> PropertyAccessResult {
-        self.set(name, value as f32)
-    }
-    fn set_char(&mut self, name: &str, value: i8) -> PropertyAccessResult {
-        self.set(name, f32::from(value))
-    }
-    fn set_uchar(&mut self, name: &str, value: u8) -> PropertyAccessResult {
-        self.set(name, f32::from(value))
-    }
-    fn set_short(&mut self, name: &str, value: i16) -> PropertyAccessResult {
-        self.set(name, f32::from(value))
-    }
-    fn set_ushort(&mut self, name: &str, value: u16) -> PropertyAccessResult {
-        self.set(name, f32::from(value))
-    }
-    fn set_int(&mut self, name: &str, value: i32) -> PropertyAccessResult {
-        self.set(name, value as f32)
-    }
-    fn set_uint(&mut self, name: &str, value: u32) -> PropertyAccessResult {
-        self.set(name, value as f32)
-    }
-    fn set_list_char(&mut self, name: &str, value: Vec<i8>) -> PropertyAccessResult {
-        self.set_indices(name, value)
-    }
-    fn set_list_uchar(&mut self, name: &str, value: Vec<u8>) -> PropertyAccessResult {
-        self.set_indices(name, value)
-    }
-    fn set_list_short(&mut self, name: &str, value: Vec<i16>) -> PropertyAccessResult {
-        self.set_indices(name, value)
-    }
-    fn set_list_ushort(&mut self, name: &str, value: Vec<u16>) -> PropertyAccessResult {
-        self.set_indices(name, value)
-    }
-    fn set_list_int(&mut self, name: &str, value: Vec<i32>) -> PropertyAccessResult {
-        self.set_indices(name, value)
-    }
-    fn set_list_uint(&mut self, name: &str, value: Vec<u32>) -> PropertyAccessResult {
-        self.set_indices(name, value)
-    }
+    record_setters!(
+        set_float: f32, set_double: f64, set_char: i8, set_uchar: u8,
+        set_short: i16, set_ushort: u16, set_int: i32, set_uint: u32;
+        set_list_char: i8, set_list_uchar: u8, set_list_short: i16,
+        set_list_ushort: u16, set_list_int: i32, set_list_uint: u32
+    );
     fn get_float(&self, name: &str) -> Option<f32> {
         Some(self.scalar(name))
     }

@@ -2,15 +2,14 @@
 //! `killeroo-loop1.obj` vertex for vertex (nearest counterpart, both ways).
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use metarender_meshio::{MeshBuffers, load_obj, subdivide};
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data")
-        .join(name)
+    metarender_meshio::generate::shared_data(name)
+        .expect("the shared test data beside the repository")
 }
 
 /// The bounding-box diagonal.
