@@ -30,6 +30,7 @@
 use std::collections::HashMap;
 use std::ops::Range;
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 
 use rayon::prelude::*;
 
@@ -90,9 +91,18 @@ pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
             jobs.push((&bytes[range.clone()], *start, out.split_off_front(c)));
         }
     }
+    // The index of the first chunk known to fail: the chunks after it need not finish.
+    let first_failed = AtomicUsize::new(usize::MAX);
     let results: Vec<Result<(), MeshError>> = jobs
         .into_par_iter()
-        .map(|(text, start, out)| Chunk::parse(text, start, out, &plan))
+        .enumerate()
+        .map(|(i, (text, start, out))| {
+            let r = Chunk::parse(text, start, out, &plan, || first_failed.load(Relaxed) < i);
+            if r.is_err() {
+                first_failed.fetch_min(i, Relaxed);
+            }
+            r
+        })
         .collect();
     results.into_iter().collect::<Result<(), _>>()?;
     if tris == 0 {
@@ -294,7 +304,15 @@ struct Chunk<'a, 'p> {
 }
 
 impl<'a, 'p> Chunk<'a, 'p> {
-    fn parse(text: &[u8], start: Start, out: Out<'a>, plan: &'a Plan<'p>) -> Result<(), MeshError> {
+    /// Parses the chunk, or stops early (its result is then moot) once `moot()` says that an
+    /// earlier chunk failed.
+    fn parse(
+        text: &[u8],
+        start: Start,
+        out: Out<'a>,
+        plan: &'a Plan<'p>,
+        moot: impl Fn() -> bool,
+    ) -> Result<(), MeshError> {
         let mut chunk = Chunk {
             plan,
             out,
@@ -304,6 +322,9 @@ impl<'a, 'p> Chunk<'a, 'p> {
             corners: Vec::new(),
         };
         for line in Lines::new(text, start.before.lines) {
+            if line.number % 4096 == 0 && moot() {
+                return Ok(());
+            }
             chunk
                 .statement(&line.text)
                 .map_err(|problem| MeshError::Line {
@@ -348,6 +369,7 @@ impl<'a, 'p> Chunk<'a, 'p> {
                 if rest.is_empty() {
                     return Err(Problem::MissingName { keyword: "usemtl" });
                 }
+                // The first pass entered every `usemtl` name, converted the same way.
                 self.material = self.plan.material_slots[&*String::from_utf8_lossy(rest)];
             }
             b"mtllib" if rest.is_empty() => {

@@ -223,3 +223,20 @@ fn a_bad_line_deep_in_a_large_file_is_found() {
         mesh.positions.len() as u64
     );
 }
+
+#[test]
+fn of_errors_in_several_chunks_the_first_is_reported() {
+    let block = "v 1 2 3\nv 4 5 6\nv 7 8 9\nf -3 -2 -1\n";
+    let mut text = block.repeat(200_000);
+    // Bad lines in three chunks (near the end, the middle, a third of the way): the earliest wins.
+    for (fraction, bad) in [(0.9, "f 1 2 0\n"), (0.5, "vn 1 2\n"), (0.33, "v 1 2 nan\n")] {
+        let at = (text.len() as f64 * fraction) as usize / block.len() * block.len();
+        text.insert_str(at, bad);
+    }
+    let first = text.find("v 1 2 nan").unwrap();
+    let line = text[..first].matches('\n').count() + 1;
+    assert_eq!(
+        err(&text),
+        format!("m.obj:{line}: vertex value `nan` is not a finite number")
+    );
+}
