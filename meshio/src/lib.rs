@@ -2,11 +2,11 @@
 //!
 //! Every reader writes one copy of a mesh, straight into the plain buffers of [`MeshBuffers`]
 //! that the triangle back-ends share:
-//! - [`load_obj`]: Wavefront OBJ, memory-mapped and parsed in parallel (the `obj` module);
-//! - [`load_mtl`]: its MTL material libraries, values checked (the `mtl` module);
-//! - [`load_ply`] / [`write_ply`]: PLY, pbrt's mesh format, binary or ASCII (the `ply` module);
-//! - [`subdivide`]: pbrt-v4's Loop subdivision with the limit-surface projection;
-//! - the `generate` module: large benchmark meshes written on demand.
+//! - [`load_obj`]: Wavefront OBJ, memory-mapped and parsed in parallel ([`obj`]);
+//! - [`load_mtl`]: its MTL material libraries, values checked ([`mtl`]);
+//! - [`load_ply`] / [`write_ply`]: PLY, pbrt's mesh format, binary or ASCII ([`ply`]);
+//! - [`subdivide()`]: pbrt-v4's Loop subdivision with the limit-surface projection ([`subdivide`](mod@subdivide));
+//! - [`generate`]: large benchmark meshes written on demand.
 //!
 //! Files are read only if they are regular files, and never past their size; every error names
 //! the file and, in text files, the 1-based line ([`MeshError`]).
@@ -19,15 +19,15 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs, clippy::undocumented_unsafe_blocks)]
 
-mod buffers;
-mod error;
+pub mod buffers;
+pub mod error;
 pub mod generate;
 mod lex;
-mod mtl;
-mod obj;
-mod ply;
-mod source;
-mod subdivide;
+pub mod mtl;
+pub mod obj;
+pub mod ply;
+pub mod source;
+pub mod subdivide;
 
 pub use buffers::{GroupStart, MeshBuffers, NO_MATERIAL, Positions};
 pub use error::{Element, MeshError, Problem};

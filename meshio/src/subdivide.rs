@@ -1,7 +1,7 @@
 //! Loop subdivision with pbrt-v4's rules, the limit-surface projection and limit normals.
 //!
-//! [Loop87] C. Loop, Smooth Subdivision Surfaces Based on Triangles, MSc thesis, Utah, 1987.
-//! [PBR4] Pharr, Jakob, Humphreys, Physically Based Rendering, 4th ed., `loopsubdiv` (the rules
+//! \[Loop87\] C. Loop, Smooth Subdivision Surfaces Based on Triangles, MSc thesis, Utah, 1987.
+//! \[PBR4\] Pharr, Jakob, Humphreys, Physically Based Rendering, 4th ed., `loopsubdiv` (the rules
 //!        and their order, read from pbrt-v4's `util/loopsubdiv.cpp`).
 //!
 //! Each level splits every triangle into four. Even (old) vertices move by the one-ring rule,
@@ -243,10 +243,6 @@ impl Level {
         self.nbr[f as usize][self.vnum(f, v)]
     }
 
-    fn prev_face(&self, f: u32, v: u32) -> u32 {
-        self.nbr[f as usize][prev(self.vnum(f, v))]
-    }
-
     /// Whether walking around `v` from its start face ends at a missing neighbour.
     fn is_boundary(&self, v: u32) -> bool {
         let first = self.start[v as usize];
@@ -273,21 +269,28 @@ impl Level {
         let mut f = first;
         if !self.boundary[v as usize] {
             loop {
-                let tri = self.tris[f as usize];
-                ring.push(tri[next(self.vnum(f, v))]);
-                f = self.next_face(f, v);
+                let k = self.vnum(f, v);
+                ring.push(self.tris[f as usize][next(k)]);
+                f = self.nbr[f as usize][k];
                 if f == first {
                     return;
                 }
             }
         }
-        while self.next_face(f, v) != NONE {
-            f = self.next_face(f, v);
+        // Walk forward to the boundary, then back across every face to the other boundary.
+        let mut k = self.vnum(f, v);
+        while self.nbr[f as usize][k] != NONE {
+            f = self.nbr[f as usize][k];
+            k = self.vnum(f, v);
         }
-        ring.push(self.tris[f as usize][next(self.vnum(f, v))]);
-        while f != NONE {
-            ring.push(self.tris[f as usize][prev(self.vnum(f, v))]);
-            f = self.prev_face(f, v);
+        ring.push(self.tris[f as usize][next(k)]);
+        loop {
+            ring.push(self.tris[f as usize][prev(k)]);
+            f = self.nbr[f as usize][prev(k)];
+            if f == NONE {
+                return;
+            }
+            k = self.vnum(f, v);
         }
     }
 
@@ -512,7 +515,7 @@ impl Level {
     }
 }
 
-/// [PBR4] β(n): the one-ring weight of an even vertex of valence n.
+/// \[PBR4\] β(n): the one-ring weight of an even vertex of valence n.
 fn beta(n: usize) -> f32 {
     if n == 3 {
         3.0 / 16.0
@@ -521,7 +524,7 @@ fn beta(n: usize) -> f32 {
     }
 }
 
-/// [PBR4] γ(n): the one-ring weight of the limit position.
+/// \[PBR4\] γ(n): the one-ring weight of the limit position.
 fn loop_gamma(n: usize) -> f32 {
     1.0 / (n as f32 + 3.0 / (8.0 * beta(n)))
 }
