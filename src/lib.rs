@@ -10,6 +10,7 @@
 #![warn(clippy::undocumented_unsafe_blocks)]
 
 pub mod accel;
+pub mod batch;
 pub mod cli;
 pub mod geometry;
 pub mod input;

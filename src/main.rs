@@ -6,7 +6,10 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use glam::DVec3;
 use metarender::accel::AccelKind;
+use metarender::batch::progress::Mode;
+use metarender::batch::shard::Shard;
 use metarender::scene::IntegratorKind;
+use metarender::scene::overrides::Override;
 
 /// A renderer for optical metamaterials inside large ordinary scenes.
 #[derive(Debug, Parser)]
@@ -40,6 +43,9 @@ enum Command {
         /// The ray-tracing back-end (overrides render.accel).
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
+        /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
+        set: Vec<Override>,
     },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
@@ -48,6 +54,9 @@ enum Command {
         /// The ray-tracing back-end (overrides render.accel).
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
+        /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
+        set: Vec<Override>,
     },
     /// Trace one ray through the scene's media and print its path as JSON.
     Trace {
@@ -62,7 +71,55 @@ enum Command {
         /// The ray-tracing back-end (overrides render.accel).
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
+        /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
+        set: Vec<Override>,
     },
+    /// Render the jobs of a batch manifest (animations, sweeps), resumably (see docs/batch.md).
+    Batch {
+        /// The manifest (TOML).
+        manifest: PathBuf,
+        /// List the expanded jobs of this shard and whether each is finished, render nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Render the jobs whose index is I modulo N (default: from SLURM_ARRAY_TASK_*, else all).
+        #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+        shard: Option<Shard>,
+        /// Stop at the first failed job.
+        #[arg(long)]
+        fail_fast: bool,
+        /// Progress on the terminal (bars) or as NDJSON events on stdout (json).
+        #[arg(long, value_enum, default_value = "bars")]
+        progress: ProgressArg,
+        /// Append one JSON line per job to this file.
+        #[arg(long, value_name = "FILE")]
+        log: Option<PathBuf>,
+        /// Worker threads per render, 0 for one per core (overrides render.threads).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
+        set: Vec<Override>,
+    },
+}
+
+/// The `--progress` values.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum ProgressArg {
+    /// An overall and a per-image bar on stderr (hidden when it is not a terminal).
+    Bars,
+    /// NDJSON events on stdout.
+    Json,
+}
+
+/// Parses `--set KEY=VALUE`.
+fn parse_set(s: &str) -> Result<Override, String> {
+    Override::parse(s).map_err(|e| e.message)
+}
+
+/// Parses `--shard I/N`.
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    s.parse()
 }
 
 /// The `--integrator` values.
@@ -123,6 +180,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             integrator,
             max_depth,
             accel,
+            set,
         } => {
             let output = output.unwrap_or_else(|| {
                 let stem = scene.file_stem().unwrap_or_default();
@@ -139,16 +197,22 @@ fn run(args: Args) -> anyhow::Result<()> {
                 }),
                 max_depth,
                 accel,
+                overrides: set,
             })
         }
-        Command::Validate { scene, accel } => {
-            metarender::cli::validate(&metarender::cli::ValidateConfig { scene, accel })
+        Command::Validate { scene, accel, set } => {
+            metarender::cli::validate(&metarender::cli::ValidateConfig {
+                scene,
+                accel,
+                overrides: set,
+            })
         }
         Command::Trace {
             scene,
             origin,
             direction,
             accel,
+            set,
         } => {
             anyhow::ensure!(direction.length() > 0.0, "--direction must not be zero");
             metarender::cli::trace(&metarender::cli::TraceConfig {
@@ -156,8 +220,31 @@ fn run(args: Args) -> anyhow::Result<()> {
                 origin,
                 direction,
                 accel,
+                overrides: set,
             })
         }
+        Command::Batch {
+            manifest,
+            dry_run,
+            shard,
+            fail_fast,
+            progress,
+            log,
+            threads,
+            set,
+        } => metarender::cli::batch(&metarender::cli::BatchConfig {
+            manifest,
+            dry_run,
+            shard,
+            fail_fast,
+            progress: match progress {
+                ProgressArg::Bars => Mode::Bars,
+                ProgressArg::Json => Mode::Json,
+            },
+            log,
+            threads,
+            overrides: set,
+        }),
     }
 }
 
@@ -176,7 +263,7 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
     let what = lines
         .iter()
         .find_map(|l| l.strip_prefix("error: "))
-        .unwrap_or("a subcommand is needed (render, validate or trace)");
+        .unwrap_or("a subcommand is needed (render, validate, trace or batch)");
     let usage = lines
         .iter()
         .find_map(|l| l.strip_prefix("Usage: "))
@@ -211,8 +298,11 @@ fn main() -> ExitCode {
                 "error: {}",
                 metarender::msg::one_line(&format!("{e:#}"))
             ));
-            // STYLE §4: 1 when `validate` finds problems in the scene, 2 for every other error.
-            if e.downcast_ref::<metarender::cli::Invalid>().is_some() {
+            // STYLE §4: 1 when `validate` finds problems in the scene or batch jobs failed
+            // (each told on its own line), 2 for every other error.
+            if e.downcast_ref::<metarender::cli::Invalid>().is_some()
+                || e.downcast_ref::<metarender::cli::JobsFailed>().is_some()
+            {
                 ExitCode::from(1)
             } else {
                 ExitCode::from(2)

@@ -185,7 +185,9 @@ impl OutputPair {
         let dir = File::open(&self.dir).map_err(|e| error(&self.dir, e.to_string()))?;
         rustix::fs::flock(&dir, rustix::fs::FlockOperation::LockExclusive)
             .map_err(|e| error(&self.dir, format!("cannot lock: {e}")))?;
-        for (tmp, path) in [(&mut exr_tmp, &self.exr), (&mut png_tmp, &self.png)] {
+        // The PNG first: the EXR, which records the settings hash, is renamed last, so an EXR
+        // with a job's hash means its PNG is in place too (what a resumed batch relies on).
+        for (tmp, path) in [(&mut png_tmp, &self.png), (&mut exr_tmp, &self.exr)] {
             std::fs::rename(&tmp.path, path).map_err(|e| error(path, e.to_string()))?;
             temps.retain(|p| *p != tmp.path);
             tmp.committed = true;

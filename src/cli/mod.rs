@@ -1,10 +1,12 @@
 //! One function per subcommand; `main.rs` turns the command line into their configs.
 
+mod batch;
 mod io;
 mod render;
 mod trace;
 mod validate;
 
+pub use batch::{BatchConfig, JobsFailed, batch};
 pub use io::{StdoutError, note, print};
 pub use render::{RenderConfig, render};
 pub use trace::{TraceConfig, trace};

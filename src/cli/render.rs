@@ -8,6 +8,9 @@ use super::note;
 use crate::accel::AccelKind;
 use crate::limits;
 use crate::output::OutputPair;
+use crate::render::film::Film;
+use crate::scene::cache::MeshCache;
+use crate::scene::overrides::Override;
 use crate::scene::{IntegratorKind, Purpose};
 use crate::world::World;
 
@@ -28,6 +31,34 @@ pub struct RenderConfig {
     pub max_depth: Option<u32>,
     /// Overrides `render.accel`.
     pub accel: Option<AccelKind>,
+    /// `--set KEY=VALUE` overrides, applied before the options above.
+    pub overrides: Vec<Override>,
+}
+
+impl RenderConfig {
+    /// The overrides: `--set`, then the options that name a scene setting (as
+    /// `render.spp` and so on, so they are checked, and hashed, like the file's values).
+    fn all_overrides(&self) -> Vec<Override> {
+        let mut all = self.overrides.clone();
+        let mut add = |key: &str, flag: &str, value: toml::Value| {
+            let origin = format!("--{flag} {value}");
+            // Keys written here are dotted keys with no empty part.
+            all.extend(Override::new(key, &value, origin));
+        };
+        if let Some(n) = self.spp {
+            add("render.spp", "spp", n.into());
+        }
+        if let Some(k) = self.integrator {
+            add("render.integrator", "integrator", k.as_str().into());
+        }
+        if let Some(d) = self.max_depth {
+            add("render.max_depth", "max-depth", d.into());
+        }
+        if let Some(a) = self.accel {
+            add("render.accel", "accel", a.as_str().into());
+        }
+        all
+    }
 }
 
 /// Checks the output, loads the scene, checks its limits, renders, commits the EXR and PNG as
@@ -44,22 +75,14 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
     let pair = OutputPair::new(&cfg.output)?;
     pair.check_inputs([cfg.scene.as_path()])?;
-    let mut scene = crate::scene::load(&cfg.scene, Purpose::Render)?;
+    let (scene, source) = crate::scene::load_with(
+        &cfg.scene,
+        Purpose::Render,
+        &cfg.all_overrides(),
+        &mut MeshCache::default(),
+    )?;
     pair.check_inputs(scene.inputs.iter().map(PathBuf::as_path))?;
-    let s = &mut scene.settings;
-    if let Some(spp) = cfg.spp {
-        s.spp = spp;
-    }
-    if let Some(k) = cfg.integrator {
-        s.integrator = k;
-    }
-    if let Some(d) = cfg.max_depth {
-        s.max_depth = d;
-    }
-    if let Some(a) = cfg.accel {
-        s.accel = a;
-    }
-    let (threads, warning) = limits::threads(cfg.threads.unwrap_or(s.threads));
+    let (threads, warning) = limits::threads(cfg.threads.unwrap_or(scene.settings.threads));
     if let Some(w) = warning {
         note(&w);
     }
@@ -67,11 +90,8 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let (film, stats) = crate::integrator::render(&world, threads)
         .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;
+    commit(&pair, &film, &world, &source.hash())?;
     let s = &world.scene.settings;
-    pair.commit(
-        |w| film.encode_exr(w),
-        |w| film.encode_png(w, s.tonemap, s.exposure),
-    )?;
     let secs = stats.time.as_secs_f64().max(1e-9);
     let dropped = match stats.dropped {
         0 => String::new(),
@@ -97,4 +117,21 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         pair.png().display()
     ));
     Ok(())
+}
+
+/// Commits `film` as `pair`, both files recording the settings hash `hash`.
+///
+/// # Errors
+/// As [`OutputPair::commit`].
+pub(crate) fn commit(
+    pair: &OutputPair,
+    film: &Film,
+    world: &World,
+    hash: &str,
+) -> Result<(), crate::output::OutputError> {
+    let s = &world.scene.settings;
+    pair.commit(
+        |w| film.encode_exr(w, hash),
+        |w| film.encode_png(w, s.tonemap, s.exposure, hash),
+    )
 }

@@ -13,6 +13,8 @@ use metarender_media::trace::{Surfaces, trace_among};
 
 use crate::accel::{Accel, AccelKind, Ray, Target};
 use crate::scene::Purpose;
+use crate::scene::cache::MeshCache;
+use crate::scene::overrides::Override;
 use crate::world::World;
 
 /// A checked `trace` command line.
@@ -26,6 +28,8 @@ pub struct TraceConfig {
     pub direction: DVec3,
     /// Overrides `render.accel`.
     pub accel: Option<AccelKind>,
+    /// `--set KEY=VALUE` overrides.
+    pub overrides: Vec<Override>,
 }
 
 /// Traces the ray and prints the JSON of DESIGN.md §5 on stdout.
@@ -34,7 +38,12 @@ pub struct TraceConfig {
 /// A scene error (located in the file), a medium that fails on this ray (naming the point), or
 /// [`super::StdoutError`] when stdout cannot be written (a broken pipe is told apart).
 pub fn trace(cfg: &TraceConfig) -> Result<()> {
-    let mut scene = crate::scene::load(&cfg.scene, Purpose::Trace)?;
+    let (mut scene, _) = crate::scene::load_with(
+        &cfg.scene,
+        Purpose::Trace,
+        &cfg.overrides,
+        &mut MeshCache::default(),
+    )?;
     if let Some(a) = cfg.accel {
         scene.settings.accel = a;
     }

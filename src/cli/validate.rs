@@ -6,6 +6,8 @@ use anyhow::{Context, Result};
 
 use crate::limits;
 use crate::scene::Purpose;
+use crate::scene::cache::MeshCache;
+use crate::scene::overrides::Override;
 use crate::world::World;
 
 /// A checked `validate` command line.
@@ -15,6 +17,8 @@ pub struct ValidateConfig {
     pub scene: PathBuf,
     /// Overrides `render.accel`: the back-end that must accept the scene.
     pub accel: Option<crate::accel::AccelKind>,
+    /// `--set KEY=VALUE` overrides.
+    pub overrides: Vec<Override>,
 }
 
 /// The scene has a problem: `validate` found it (STYLE §4: exit status 1, not 2).
@@ -32,7 +36,13 @@ pub struct Invalid(#[from] pub crate::scene::file::SceneError);
 /// [`Invalid`] for the first problem found, located in its file; other errors (the back-end
 /// cannot start or rejects the geometry) as they come.
 pub fn validate(cfg: &ValidateConfig) -> Result<()> {
-    let mut scene = crate::scene::load(&cfg.scene, Purpose::Render).map_err(Invalid)?;
+    let (mut scene, _) = crate::scene::load_with(
+        &cfg.scene,
+        Purpose::Render,
+        &cfg.overrides,
+        &mut MeshCache::default(),
+    )
+    .map_err(Invalid)?;
     if let Some(a) = cfg.accel {
         scene.settings.accel = a;
     }

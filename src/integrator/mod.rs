@@ -3,6 +3,7 @@
 
 pub mod radiance;
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use glam::{DVec3, UVec2, Vec2, Vec3};
@@ -63,6 +64,31 @@ pub enum RenderError {
 /// # Errors
 /// [`RenderError`] when a ray query fails or the threads cannot start.
 pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), RenderError> {
+    let bar = ProgressBar::new(0).with_style(
+        ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {percent}% {elapsed}/{duration}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let result = render_observed(world, threads, &|done, total| {
+        bar.set_length(total);
+        bar.set_position(done);
+    });
+    bar.finish_and_clear();
+    result
+}
+
+/// [`render`] without a progress bar: `on_tile(done, total)` is called after each tile, from
+/// the render threads.
+///
+/// # Errors
+/// As [`render`].
+pub fn render_observed(
+    world: &World,
+    threads: usize,
+    on_tile: &(dyn Fn(u64, u64) + Sync),
+) -> Result<(Film, RenderStats), RenderError> {
     let s = &world.scene.settings;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -75,25 +101,19 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
     let tiles: Vec<UVec2> = (0..s.height.div_ceil(TILE))
         .flat_map(|ty| (0..s.width.div_ceil(TILE)).map(move |tx| UVec2::new(tx, ty) * TILE))
         .collect();
-    let bar = ProgressBar::new(tiles.len() as u64).with_style(
-        ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {percent}% {elapsed}/{duration}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
+    let done = AtomicU64::new(0);
+    let total = tiles.len() as u64;
     let start = Instant::now();
     let results: Vec<(UVec2, Vec<PixelValue>, TileCounts)> = pool.install(|| {
         tiles
             .par_iter()
             .map(|&origin| {
                 let r = render_tile(world, origin);
-                bar.inc(1);
+                on_tile(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 r.map(|(pixels, counts)| (origin, pixels, counts))
             })
             .collect::<Result<_, _>>()
     })?;
-    bar.finish_and_clear();
     let mut film = Film::with_aovs(s.width, s.height, s.aovs);
     let (mut rays, mut dropped) = (0, 0);
     for (origin, pixels, n) in results {

@@ -16,6 +16,10 @@ pub struct Aovs {
     pub depth: bool,
 }
 
+/// The key under which the EXR header (a string attribute) and the PNG (a `tEXt` chunk) record
+/// the hash of the settings that made the image (see `crate::scene::overrides::Resolved::hash`).
+pub const SETTINGS_KEY: &str = "metarenderSettings";
+
 /// How the PNG preview maps linear radiance to [0, 1] before the sRGB curve.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum ToneMap {
@@ -84,12 +88,14 @@ impl Film {
         self.pixels[(y * self.width + x) as usize]
     }
 
-    /// Encodes a 32-bit float EXR (`R`, `G`, `B` and any extra channels) into `out`.
-    /// A non-finite value (which the renderer never produces) is written as 0.
+    /// Encodes a 32-bit float EXR (`R`, `G`, `B` and any extra channels) into `out`, with
+    /// `settings` (the settings hash) as the header's [`SETTINGS_KEY`] string attribute.
+    /// A non-finite value (which the renderer never produces) is written as 0. Nothing in the
+    /// file depends on the time: the same image and settings give the same bytes.
     ///
     /// # Errors
     /// A message when encoding or writing fails.
-    pub fn encode_exr(&self, out: impl Write + Seek) -> Result<(), String> {
+    pub fn encode_exr(&self, out: impl Write + Seek, settings: &str) -> Result<(), String> {
         use exr::prelude::*;
         let (w, h) = (self.width as usize, self.height as usize);
         let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
@@ -115,9 +121,14 @@ impl Film {
                 FlatSamples::F32(z.iter().map(|&d| finite(d)).collect()),
             ));
         }
+        let mut attributes = LayerAttributes::named("metarender");
+        attributes.other.insert(
+            Text::from(SETTINGS_KEY),
+            AttributeValue::Text(Text::from(settings)),
+        );
         let layer = Layer::new(
             (w, h),
-            LayerAttributes::named("metarender"),
+            attributes,
             Encoding::FAST_LOSSLESS,
             AnyChannels::sort(channels.into()),
         );
@@ -129,7 +140,7 @@ impl Film {
     }
 
     /// Encodes an 8-bit sRGB PNG preview into `out`: scaled by 2^`exposure`, tone mapped,
-    /// then the sRGB curve.
+    /// then the sRGB curve; `settings` goes in a [`SETTINGS_KEY`] `tEXt` chunk (and no time).
     ///
     /// # Errors
     /// A message when encoding or writing fails.
@@ -138,6 +149,7 @@ impl Film {
         out: impl Write,
         tonemap: ToneMap,
         exposure: f32,
+        settings: &str,
     ) -> Result<(), String> {
         let scale = exposure.exp2();
         let bytes: Vec<u8> = self
@@ -149,6 +161,8 @@ impl Film {
         let mut enc = png::Encoder::new(out, self.width, self.height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
+        enc.add_text_chunk(SETTINGS_KEY.into(), settings.into())
+            .map_err(|e| e.to_string())?;
         let mut w = enc.write_header().map_err(|e| e.to_string())?;
         w.write_image_data(&bytes).map_err(|e| e.to_string())?;
         w.finish().map_err(|e| e.to_string())

@@ -12,6 +12,8 @@ use serde::Deserialize;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 
+use super::overrides::{Override, Resolved};
+
 /// A scene file problem, located in the file.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{}{}: {message}", path.display(), position.map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default())]
@@ -422,43 +424,37 @@ pub struct QuadObject {
     pub material: Option<Spanned<String>>,
 }
 
-/// Reads and parses a scene file.
+/// Reads a scene file, applies `overrides` (see [`super::overrides`]) and parses the result.
 ///
 /// # Errors
-/// [`SceneError`] for an unreadable file or any syntax, key or type error.
-pub fn parse(path: &Path) -> Result<(SceneFile, String), SceneError> {
-    let text = crate::input::read_text(path).map_err(|e| SceneError {
-        path: e.path,
-        position: e.position,
-        message: e.message,
-    })?;
-    let file = toml::from_str::<SceneFile>(&text).map_err(|e| SceneError {
-        path: path.into(),
-        position: e.span().map(|s| line_col(&text, s.start)),
-        message: e.message().trim_end().replace('\n', "; "),
+/// [`SceneError`] for an unreadable file, an override that does not fit, or any syntax, key or
+/// type error (located in the file, or naming the override that caused it).
+pub fn parse(path: &Path, overrides: &[Override]) -> Result<(SceneFile, Resolved), SceneError> {
+    let source = super::overrides::resolve(path, overrides)?;
+    let text = source.text.as_str();
+    let file = toml::from_str::<SceneFile>(text).map_err(|e| {
+        let message = e.message().trim_end().replace('\n', "; ");
+        source.error(path, e.span().unwrap_or(0..0), message)
     })?;
     // TOML has `nan` and `inf`; no scene value may be either, nor beyond f32's range (which
     // the conversion to f32 would turn into an infinity).
-    if let Some(span) = DeTable::parse(&text)
+    if let Some(span) = DeTable::parse(text)
         .ok()
         .and_then(|doc| non_finite(doc.get_ref().values(), true))
     {
-        return Err(SceneError {
-            path: path.into(),
-            position: Some(line_col(&text, span.start)),
-            message: match &text[span] {
-                lit if lit.trim_start_matches(['+', '-']).starts_with(['i', 'n']) => {
-                    "not a finite number".into()
-                }
-                lit => format!(
-                    "{} is not a finite number in 32-bit floating point (at most {:e} in magnitude)",
-                    crate::msg::clip(lit),
-                    f32::MAX
-                ),
-            },
-        });
+        let message = match &text[span.clone()] {
+            lit if lit.trim_start_matches(['+', '-']).starts_with(['i', 'n']) => {
+                "not a finite number".into()
+            }
+            lit => format!(
+                "{} is not a finite number in 32-bit floating point (at most {:e} in magnitude)",
+                crate::msg::clip(lit),
+                f32::MAX
+            ),
+        };
+        return Err(source.error(path, span, message));
     }
-    Ok((file, text))
+    Ok((file, source))
 }
 
 /// The span of the first `nan` or `inf` among `values` and everything inside them, or of a
@@ -495,18 +491,14 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
 pub struct Locator<'a> {
     /// The file.
     pub path: &'a Path,
-    /// Its text.
-    pub text: &'a str,
+    /// Its text with the overrides applied, and where each part came from.
+    pub source: &'a Resolved,
 }
 
 impl Locator<'_> {
     /// An error at `span` (or at no position for an empty span, i.e. a default value).
     pub fn error(&self, span: Range<usize>, message: impl Into<String>) -> SceneError {
-        SceneError {
-            path: self.path.to_owned(),
-            position: (span.end > 0).then(|| line_col(self.text, span.start)),
-            message: message.into(),
-        }
+        self.source.error(self.path, span, message)
     }
 
     /// The `[[objects]]` tables, each with its `type`, keeping their positions in the file.
@@ -523,7 +515,7 @@ impl Locator<'_> {
     /// # Errors
     /// [`SceneError`] when a table has no string `type`.
     pub fn tables(&self, key: &str) -> Result<Vec<(String, Spanned<DeValue<'_>>)>, SceneError> {
-        let doc = DeTable::parse(self.text)
+        let doc = DeTable::parse(&self.source.text)
             .map_err(|e| self.error(e.span().unwrap_or(0..0), e.message()))?;
         let Some(objects) = doc.get_ref().get(key) else {
             return Ok(Vec::new());

@@ -9,6 +9,7 @@
 //! Each OBJ file is loaded once into one [`crate::geometry::Mesh`]; every `mesh` object is a
 //! surface that places it (so the Killeroo drawn twice is stored once).
 
+pub mod cache;
 pub mod check;
 pub mod desc;
 pub mod file;
@@ -18,6 +19,7 @@ pub mod materials;
 pub mod mtl;
 pub mod obj;
 pub mod objects;
+pub mod overrides;
 pub mod settings;
 pub mod transform;
 
@@ -27,9 +29,11 @@ use std::path::{Path, PathBuf};
 use toml::Spanned;
 use toml::de::DeValue;
 
+use cache::MeshCache;
 pub use desc::SceneDesc;
 use file::{Locator, SceneError};
 use materials::Materials;
+use overrides::{Override, Resolved};
 pub use settings::{IntegratorKind, RenderSettings};
 
 use crate::geometry::{SceneGeometry, Shape, Surface};
@@ -50,8 +54,25 @@ pub enum Purpose {
 /// # Errors
 /// [`SceneError`] naming the file, line and column of the first problem.
 pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
-    let (file, text) = file::parse(path)?;
-    let loc = Locator { path, text: &text };
+    load_with(path, purpose, &[], &mut MeshCache::default()).map(|(desc, _)| desc)
+}
+
+/// [`load`] with `overrides` applied to the file first, taking meshes from `cache` (and
+/// adding those it reads); also returns the resolved text, whose hash outputs record.
+///
+/// # Errors
+/// As [`load`]; a problem in an override's value names the override.
+pub fn load_with(
+    path: &Path,
+    purpose: Purpose,
+    overrides: &[Override],
+    cache: &mut MeshCache,
+) -> Result<(SceneDesc, Resolved), SceneError> {
+    let (file, source) = file::parse(path, overrides)?;
+    let loc = Locator {
+        path,
+        source: &source,
+    };
     let settings = settings::settings(&loc, &file.render)?;
     let camera = match (&file.camera, purpose) {
         (None, Purpose::Trace) => settings::default_camera(),
@@ -67,6 +88,7 @@ pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
         geometry: SceneGeometry::default(),
         media: Vec::new(),
         meshes: HashMap::new(),
+        cache,
         inputs: vec![path.to_owned()],
     };
     for (kind, value) in loc.tables("materials")? {
@@ -91,7 +113,7 @@ pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].is_infinite())
         .collect();
-    Ok(SceneDesc {
+    let desc = SceneDesc {
         geometry,
         media: media.into(),
         material_names: materials.names(),
@@ -101,7 +123,8 @@ pub fn load(path: &Path, purpose: Purpose) -> Result<SceneDesc, SceneError> {
         camera,
         settings,
         inputs,
-    })
+    };
+    Ok((desc, source))
 }
 
 /// A table's `name` key, else `fallback()`.
@@ -125,6 +148,8 @@ struct Loader<'a> {
     media: Vec<Medium>,
     /// Mesh files already loaded: (canonical path, flat) → index in `geometry.meshes`.
     meshes: HashMap<(PathBuf, bool), usize>,
+    /// Meshes read by earlier loads.
+    cache: &'a mut MeshCache,
     /// The files read so far.
     inputs: Vec<PathBuf>,
 }

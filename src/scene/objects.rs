@@ -7,6 +7,7 @@ use glam::{Affine3A, Vec3};
 use toml::Spanned;
 use toml::de::DeValue;
 
+use super::cache::CachedMesh;
 use super::file::{self, Locator, SceneError};
 use super::{Loader, check, obj, transform};
 use crate::geometry::{Mesh, Shape};
@@ -167,30 +168,38 @@ impl Loader<'_> {
         if let Some(&i) = self.meshes.get(&key) {
             return Ok(i);
         }
-        let obj = obj::load(path).map_err(|e| self.loc.error(span.span(), e.to_string()))?;
+        let loc = self.loc;
+        let cached = self.cache.get_or_read(key.clone(), || {
+            let obj = obj::load(path).map_err(|e| loc.error(span.span(), e.to_string()))?;
+            let normals = if flat {
+                Vec::new()
+            } else if obj.normals.is_empty() {
+                Mesh::smooth_normals(&obj.mesh)
+            } else {
+                obj.normals.iter().map(|n| n.normalize_or_zero()).collect()
+            };
+            Ok(CachedMesh {
+                triangles: Arc::new(obj.mesh),
+                material_ids: obj.material_ids,
+                diffuse: obj.diffuse,
+                normals,
+                mtl_files: obj.mtl_files,
+                last: None,
+            })
+        })?;
         self.inputs.push(path.to_owned());
-        self.inputs.extend(obj.mtl_files.iter().cloned());
-        let material_ids = obj
+        self.inputs.extend(cached.mtl_files.iter().cloned());
+        let material_ids = cached
             .material_ids
             .iter()
             .map(|id| match id {
-                Some(i) => self.materials.mtl_diffuse(obj.diffuse[*i as usize]),
+                Some(i) => self.materials.mtl_diffuse(cached.diffuse[*i as usize]),
                 None => self.materials.default_diffuse(),
             })
             .collect();
-        let normals = if flat {
-            Vec::new()
-        } else if obj.normals.is_empty() {
-            Mesh::smooth_normals(&obj.mesh)
-        } else {
-            obj.normals.iter().map(|n| n.normalize_or_zero()).collect()
-        };
+        let mesh = cached.mesh(material_ids);
         let i = self.geometry.meshes.len();
-        self.geometry.meshes.push(Arc::new(Mesh {
-            triangles: Arc::new(obj.mesh),
-            normals,
-            material_ids,
-        }));
+        self.geometry.meshes.push(mesh);
         self.meshes.insert(key, i);
         Ok(i)
     }

@@ -18,6 +18,16 @@ pub enum IntegratorKind {
     Direct,
 }
 
+impl IntegratorKind {
+    /// The name `render.integrator` gives it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            IntegratorKind::Path => "path",
+            IntegratorKind::Direct => "direct",
+        }
+    }
+}
+
 /// Render settings after validation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderSettings {

@@ -1,0 +1,240 @@
+//! Expanding a manifest into jobs: one per job, sweep combination and frame, numbered in that
+//! order (a sweep's first key varies slowest; frames innermost, so consecutive jobs differ
+//! least and reuse the most).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use toml::Value;
+
+use super::keyframe::Track;
+use super::manifest::{JobSpec, Manifest, located};
+use crate::scene::file::SceneError;
+use crate::scene::overrides::Override;
+
+/// One render of an expanded batch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// Its place in the expanded batch, from 0 (what shards split).
+    pub index: usize,
+    /// The manifest job's name.
+    pub name: String,
+    /// The frame.
+    pub frame: i64,
+    /// The scene file.
+    pub scene: PathBuf,
+    /// The overrides: the command line's, the job's `set`, the sweep's, the keyed values.
+    pub overrides: Vec<Override>,
+    /// The EXR to write (the PNG goes beside it).
+    pub output: PathBuf,
+}
+
+/// Expands `manifest` (read from `path`, text `text`), with `global` overrides first in every
+/// job. Relative paths are relative to the manifest's directory.
+///
+/// # Errors
+/// [`SceneError`] located in the manifest: a bad override, key or template, or two jobs that
+/// would write the same output.
+pub fn expand(
+    path: &Path,
+    text: &str,
+    manifest: &Manifest,
+    global: &[Override],
+) -> Result<Vec<Job>, SceneError> {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let err = |span, m: String| located(path, text, Some(span), m);
+    let mut jobs: Vec<Job> = Vec::new();
+    let mut outputs: HashMap<PathBuf, String> = HashMap::new();
+    let mut names: HashMap<&str, ()> = HashMap::new();
+    for spec in &manifest.jobs {
+        let name = spec.name.get_ref();
+        if names.insert(name, ()).is_some() {
+            return Err(err(
+                spec.name.span(),
+                format!("a second job named {name:?}"),
+            ));
+        }
+        let mut fixed = global.to_vec();
+        for s in &spec.set {
+            let o = Override::parse(s.get_ref()).map_err(|e| err(s.span(), e.message))?;
+            fixed.push(Override {
+                origin: format!("job {name:?} set {}", s.get_ref()),
+                ..o
+            });
+        }
+        let (start, end) = spec
+            .frames
+            .as_ref()
+            .map_or((0, 0), |f| (f.start, *f.end.get_ref()));
+        if end < start {
+            let span = spec.frames.as_ref().map_or(0..0, |f| f.end.span());
+            return Err(err(
+                span,
+                format!("frames: end {end} is before start {start}"),
+            ));
+        }
+        let tracks = tracks(spec).map_err(|(span, m)| err(span, m))?;
+        for combo in sweep(spec).map_err(|(span, m)| err(span, m))? {
+            for frame in start..=end {
+                let mut overrides = fixed.clone();
+                for (key, value) in &combo {
+                    let origin = format!("job {name:?} sweep {key}={value}");
+                    overrides.push(Override::new(key, value, origin).map_err(|e| {
+                        err(spec.sweep.as_ref().map_or(0..0, |s| s.span()), e.message)
+                    })?);
+                }
+                let interpolation = spec.frames.as_ref().map(|f| f.interpolation);
+                for (key, (track, span)) in &tracks {
+                    let value = track.at(frame as f64, interpolation.unwrap_or_default());
+                    let origin = format!("job {name:?} frame {frame} {key}={value}");
+                    overrides.push(
+                        Override::new(key, &value, origin)
+                            .map_err(|e| err(span.clone(), e.message))?,
+                    );
+                }
+                let index = jobs.len();
+                let output = fill(spec, name, frame, index, &combo)
+                    .map_err(|m| err(spec.output.span(), m))?;
+                let output = dir.join(output);
+                let label = format!("job {name:?} frame {frame}");
+                if let Some(other) = outputs.insert(output.clone(), label.clone()) {
+                    return Err(err(
+                        spec.output.span(),
+                        format!(
+                            "{label} and {other} both write {}: put {{frame}} or the sweep's keys in the template",
+                            output.display()
+                        ),
+                    ));
+                }
+                jobs.push(Job {
+                    index,
+                    name: name.clone(),
+                    frame,
+                    scene: dir.join(&spec.scene),
+                    overrides,
+                    output,
+                });
+            }
+        }
+    }
+    Ok(jobs)
+}
+
+/// A keyed value's track and the span of its first key.
+type Keyed = (Track, std::ops::Range<usize>);
+
+/// The job's keyed values by key, in the order they first appear.
+fn tracks(spec: &JobSpec) -> Result<Vec<(String, Keyed)>, (std::ops::Range<usize>, String)> {
+    let mut out: Vec<(String, Keyed)> = Vec::new();
+    let Some(frames) = &spec.frames else {
+        return Ok(out);
+    };
+    for key in &frames.keys {
+        let span = key.span();
+        let frame = match key.get_ref().get("frame") {
+            Some(Value::Integer(f)) => *f as f64,
+            Some(Value::Float(f)) => *f,
+            _ => return Err((span, "a key needs a `frame` number".into())),
+        };
+        for (k, v) in key.get_ref().iter().filter(|(k, _)| *k != "frame") {
+            let at = match out.iter().position(|(name, _)| name == k) {
+                Some(i) => i,
+                None => {
+                    out.push((k.clone(), (Track::default(), span.clone())));
+                    out.len() - 1
+                }
+            };
+            out[at]
+                .1
+                .0
+                .push(frame, v.clone())
+                .map_err(|m| (span.clone(), format!("{k}: {m}")))?;
+        }
+    }
+    Ok(out)
+}
+
+/// Every combination of the sweep's values, the first key varying slowest (one empty
+/// combination without a sweep).
+fn sweep(spec: &JobSpec) -> Result<Vec<Vec<(String, Value)>>, (std::ops::Range<usize>, String)> {
+    let mut combos: Vec<Vec<(String, Value)>> = vec![Vec::new()];
+    let Some(sweep) = &spec.sweep else {
+        return Ok(combos);
+    };
+    for (key, values) in sweep.get_ref() {
+        let values = match values {
+            Value::Array(a) if !a.is_empty() => a,
+            _ => {
+                return Err((
+                    sweep.span(),
+                    format!("sweep: {key} needs a non-empty list of values"),
+                ));
+            }
+        };
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                values.iter().map(move |v| {
+                    let mut c = c.clone();
+                    c.push((key.clone(), v.clone()));
+                    c
+                })
+            })
+            .collect();
+    }
+    Ok(combos)
+}
+
+/// The output template filled in.
+fn fill(
+    spec: &JobSpec,
+    name: &str,
+    frame: i64,
+    index: usize,
+    combo: &[(String, Value)],
+) -> Result<String, String> {
+    let template = spec.output.get_ref();
+    let mut out = String::new();
+    let mut rest = template.as_str();
+    while let Some(open) = rest.find('{') {
+        out.push_str(&rest[..open]);
+        let Some(close) = rest[open..].find('}') else {
+            return Err(format!("output: unclosed {{ in {template:?}"));
+        };
+        let field = &rest[open + 1..open + close];
+        let (key, width) = match field.split_once(':') {
+            Some((k, w)) => {
+                let w = w.parse::<usize>().map_err(|_| {
+                    format!("output: {{{field}}}: the width must be a number such as 04")
+                })?;
+                (k, w)
+            }
+            None => (field, 0),
+        };
+        let text = match key {
+            "job" => name.to_owned(),
+            "frame" => frame.to_string(),
+            "index" => index.to_string(),
+            k => match combo.iter().find(|(c, _)| c == k) {
+                Some((_, Value::String(s))) => s.clone(),
+                Some((_, v)) => v.to_string().replace(['[', ']', ' '], "").replace(',', "_"),
+                None => {
+                    return Err(format!(
+                        "output: unknown placeholder {{{k}}} (known: job, frame, index{})",
+                        combo
+                            .iter()
+                            .map(|(c, _)| format!(", {c}"))
+                            .collect::<String>()
+                    ));
+                }
+            },
+        };
+        if text.contains('/') {
+            return Err(format!("output: {{{key}}} is {text:?}, which has a /"));
+        }
+        out.push_str(&format!("{text:0>width$}"));
+        rest = &rest[open + close + 1..];
+    }
+    out.push_str(rest);
+    Ok(out)
+}

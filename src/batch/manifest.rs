@@ -1,0 +1,108 @@
+//! The batch manifest (TOML, documented in `docs/batch.md`): a list of `[[job]]` tables.
+//!
+//! ```toml
+//! [[job]]
+//! name = "orbit"                          # the {job} of the output template
+//! scene = "scenes/cloak.toml"             # relative to the manifest
+//! output = "out/{job}/{frame:04}.exr"     # relative to the manifest
+//! set = ["render.spp=4"]                  # overrides, as --set
+//! [job.frames]                            # frames start..=end, keyed values interpolated
+//! start = 0
+//! end = 23
+//! interpolation = "catmull-rom"           # or "linear" (the default)
+//! keys = [{ frame = 0, "camera.eye" = [0, 1, 6] }, { frame = 23, "camera.eye" = [6, 1, 0] }]
+//! [job.sweep]                             # every combination of these values
+//! "objects.cloak.outer_radius" = [1.0, 1.5]
+//! ```
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use super::keyframe::Interpolation;
+use crate::scene::file::{SceneError, line_col};
+
+/// A manifest as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// The jobs, in order.
+    #[serde(rename = "job")]
+    pub jobs: Vec<JobSpec>,
+}
+
+/// One `[[job]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobSpec {
+    /// The job's name (`{job}` in the output template); unique in the manifest.
+    pub name: Spanned<String>,
+    /// The scene file, relative to the manifest.
+    pub scene: PathBuf,
+    /// The output template: `{job}`, `{frame}`, `{frame:04}` (zero-padded), `{index}` and the
+    /// sweep's keys (`{objects.cloak.outer_radius}`).
+    pub output: Spanned<String>,
+    /// Overrides as `KEY=VALUE`, applied to every frame.
+    #[serde(default)]
+    pub set: Vec<Spanned<String>>,
+    /// The frames and their keyed values [default: one frame, 0].
+    pub frames: Option<Frames>,
+    /// Keys with lists of values: one job per combination.
+    pub sweep: Option<Spanned<toml::Table>>,
+}
+
+/// `[job.frames]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Frames {
+    /// The first frame [default: 0].
+    #[serde(default)]
+    pub start: i64,
+    /// The last frame (included).
+    pub end: Spanned<i64>,
+    /// How keyed numbers are interpolated.
+    #[serde(default)]
+    pub interpolation: Interpolation,
+    /// Keys: each a table with a `frame` and values by dotted key.
+    #[serde(default)]
+    pub keys: Vec<Spanned<toml::Table>>,
+}
+
+impl Manifest {
+    /// Reads and parses the manifest at `path`.
+    ///
+    /// # Errors
+    /// [`SceneError`] located in the manifest.
+    pub fn read(path: &Path) -> Result<(Manifest, String), SceneError> {
+        let text = crate::input::read_text(path).map_err(|e| SceneError {
+            path: e.path,
+            position: e.position,
+            message: e.message,
+        })?;
+        let m = toml::from_str::<Manifest>(&text).map_err(|e| {
+            located(
+                path,
+                &text,
+                e.span(),
+                e.message().trim_end().replace('\n', "; "),
+            )
+        })?;
+        Ok((m, text))
+    }
+}
+
+/// An error in the manifest `path` (text `text`) at `span`.
+pub fn located(
+    path: &Path,
+    text: &str,
+    span: Option<Range<usize>>,
+    message: impl Into<String>,
+) -> SceneError {
+    SceneError {
+        path: path.to_owned(),
+        position: span.map(|s| line_col(text, s.start)),
+        message: message.into(),
+    }
+}

@@ -1,0 +1,147 @@
+//! Batch progress: bars on the terminal, or NDJSON events on stdout.
+//!
+//! On a terminal ([`Mode::Bars`]) an overall bar counts jobs and a second one follows the image
+//! being rendered, each with an ETA (indicatif's `MultiProgress`; both hidden when stderr is
+//! not a terminal). With `--progress json` ([`Mode::Json`]) each line on stdout is one event:
+//! `{"event":"start","index":3,"job":"orbit","frame":3,"output":"…"}`,
+//! `{"event":"progress","index":3,"fraction":0.5}` (at most every tenth of an image),
+//! `{"event":"end","index":3,"status":"rendered"}` and at last
+//! `{"event":"batch","jobs":8,"rendered":6,"skipped":1,"failed":1}`.
+
+use std::sync::Mutex;
+
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use super::expand::Job;
+use super::log::Status;
+use crate::cli::StdoutError;
+
+/// Where progress goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Mode {
+    /// Progress bars on stderr.
+    #[default]
+    Bars,
+    /// NDJSON events on stdout.
+    Json,
+}
+
+/// Reports a batch's progress.
+pub struct Progress {
+    mode: Mode,
+    overall: ProgressBar,
+    image: ProgressBar,
+    /// The tenth of the current image last reported as JSON.
+    reported: Mutex<u64>,
+    _bars: MultiProgress,
+}
+
+/// A bar style, falling back to the default one if the template were rejected.
+fn style(template: &str) -> ProgressStyle {
+    ProgressStyle::with_template(template)
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> ")
+}
+
+impl Progress {
+    /// Progress over `jobs` jobs.
+    pub fn new(mode: Mode, jobs: usize) -> Progress {
+        let bars = MultiProgress::new();
+        if mode == Mode::Json {
+            bars.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        }
+        let overall = bars.add(ProgressBar::new(jobs as u64).with_style(style(
+            "batch  [{bar:30}] {pos}/{len} jobs, {elapsed} elapsed, ETA {eta}",
+        )));
+        let image = bars.add(
+            ProgressBar::new(1).with_style(style("{msg:20} [{bar:30}] {percent:>3}% ETA {eta}")),
+        );
+        Progress {
+            mode,
+            overall,
+            image,
+            reported: Mutex::new(0),
+            _bars: bars,
+        }
+    }
+
+    /// A job starts.
+    ///
+    /// # Errors
+    /// [`StdoutError`] when a JSON event cannot be written.
+    pub fn start(&self, job: &Job) -> Result<(), StdoutError> {
+        self.image.reset();
+        self.image.set_length(1);
+        self.image
+            .set_message(format!("{} {}", job.name, job.frame));
+        *self.lock() = 0;
+        self.event(json!({
+            "event": "start",
+            "index": job.index,
+            "job": job.name,
+            "frame": job.frame,
+            "output": job.output.display().to_string(),
+        }))
+    }
+
+    /// `done` of `total` tiles of job `index` are rendered (called from render threads; a
+    /// JSON event that cannot be written is dropped: the job's end reports it).
+    pub fn tiles(&self, index: usize, done: u64, total: u64) {
+        self.image.set_length(total);
+        self.image.set_position(done);
+        let tenth = done * 10 / total.max(1);
+        let mut last = self.lock();
+        if tenth > *last {
+            *last = tenth;
+            drop(last);
+            let fraction = done as f64 / total.max(1) as f64;
+            let _ = self.event(json!({"event": "progress", "index": index, "fraction": fraction}));
+        }
+    }
+
+    /// A job ended with `status`.
+    ///
+    /// # Errors
+    /// [`StdoutError`] when a JSON event cannot be written.
+    pub fn end(&self, job: &Job, status: Status) -> Result<(), StdoutError> {
+        self.overall.inc(1);
+        self.event(json!({"event": "end", "index": job.index, "status": status}))
+    }
+
+    /// The batch ended: the bars go, the summary event is written.
+    ///
+    /// # Errors
+    /// [`StdoutError`] when a JSON event cannot be written.
+    pub fn finish(&self, counts: [usize; 3]) -> Result<(), StdoutError> {
+        self.image.finish_and_clear();
+        self.overall.finish_and_clear();
+        let [rendered, skipped, failed] = counts;
+        self.event(json!({
+            "event": "batch",
+            "jobs": rendered + skipped + failed,
+            "rendered": rendered,
+            "skipped": skipped,
+            "failed": failed,
+        }))
+    }
+
+    /// Prints a diagnostic line above the bars.
+    pub fn note(&self, line: &str) {
+        self.image.suspend(|| crate::cli::note(line));
+    }
+
+    fn event(&self, e: serde_json::Value) -> Result<(), StdoutError> {
+        match self.mode {
+            Mode::Json => crate::cli::print(&e.to_string()),
+            Mode::Bars => Ok(()),
+        }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, u64> {
+        // A counter stays consistent whatever panicked while holding it.
+        self.reported
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}

@@ -1,0 +1,230 @@
+//! `metarender batch MANIFEST.toml`: render the jobs of a manifest (see `docs/batch.md`).
+//!
+//! Jobs run one after the other in one process, keeping meshes and the built back-end
+//! ([`crate::batch::reuse`]); finished outputs are skipped ([`crate::batch::resume`]); a failed
+//! job is logged and the others go on (unless `fail_fast`). Outputs are committed as pairs
+//! ([`crate::output`]): SIGINT and SIGTERM leave nothing half-written, and temporary files of
+//! a killed run are swept from every output directory before the first job.
+
+use std::path::PathBuf;
+use std::time::{Instant, SystemTime};
+
+use anyhow::{Context, Result};
+
+use crate::batch::expand::{Job, expand};
+use crate::batch::log::{Log, Record, Status, rfc3339};
+use crate::batch::manifest::Manifest;
+use crate::batch::progress::{Mode, Progress};
+use crate::batch::reuse::{Rebuilt, Reuse};
+use crate::batch::shard::Shard;
+use crate::limits;
+use crate::output::OutputPair;
+use crate::scene::overrides::{Override, resolve};
+
+/// A checked `batch` command line.
+#[derive(Debug, Clone)]
+pub struct BatchConfig {
+    /// The manifest.
+    pub manifest: PathBuf,
+    /// List the expanded jobs (of this shard) instead of rendering them.
+    pub dry_run: bool,
+    /// The share of the jobs to render [default: from Slurm's array variables, else all].
+    pub shard: Option<Shard>,
+    /// Stop at the first failed job.
+    pub fail_fast: bool,
+    /// Progress bars or NDJSON events.
+    pub progress: Mode,
+    /// The JSON-lines log to append to.
+    pub log: Option<PathBuf>,
+    /// Worker threads per render (0: one per core).
+    pub threads: Option<usize>,
+    /// `--set` overrides for every job (before the manifest's own).
+    pub overrides: Vec<Override>,
+}
+
+/// Some jobs failed (each is in the log and on stderr): exit status 1.
+#[derive(Debug, thiserror::Error)]
+#[error("{failed} of {jobs} jobs failed")]
+pub struct JobsFailed {
+    /// How many failed.
+    pub failed: usize,
+    /// How many were run.
+    pub jobs: usize,
+}
+
+/// Runs the batch.
+///
+/// # Errors
+/// A manifest problem (located), an unreadable Slurm shard, an unwritable log or stdout, or
+/// [`JobsFailed`] when any job failed.
+pub fn batch(cfg: &BatchConfig) -> Result<()> {
+    crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
+    let (manifest, text) = Manifest::read(&cfg.manifest)?;
+    let all = expand(&cfg.manifest, &text, &manifest, &cfg.overrides)?;
+    let shard = match cfg.shard {
+        Some(s) => s,
+        None => Shard::from_slurm(|k| std::env::var(k).ok())
+            .map_err(anyhow::Error::msg)?
+            .unwrap_or(Shard::ALL),
+    };
+    let jobs: Vec<&Job> = all.iter().filter(|j| shard.contains(j.index)).collect();
+    if cfg.dry_run {
+        return dry_run(&jobs, all.len(), shard);
+    }
+    let mut log = Log::open(cfg.log.as_deref())
+        .with_context(|| format!("{}: cannot open the log", display(cfg.log.as_ref())))?;
+    let progress = Progress::new(cfg.progress, jobs.len());
+    // Plan every output first: this creates the directories and sweeps the temporary files a
+    // killed run left in them.
+    let pairs: Vec<Result<OutputPair, String>> = jobs.iter().map(|j| plan(j)).collect();
+    let mut reuse = Reuse::default();
+    let mut counts = [0usize; 3];
+    for (job, pair) in jobs.iter().zip(pairs) {
+        progress.start(job)?;
+        let (start, clock) = (SystemTime::now(), Instant::now());
+        let outcome = pair.and_then(|pair| run(cfg, job, &pair, &mut reuse, &progress));
+        let (status, settings, rate, error) = match outcome {
+            Ok(Outcome::Skipped(h)) => (Status::Skipped, Some(h), None, None),
+            Ok(Outcome::Rendered(h, rate)) => (Status::Rendered, Some(h), Some(rate), None),
+            Err(e) => (Status::Failed, None, None, Some(e)),
+        };
+        if let Some(e) = &error {
+            progress.note(&format!(
+                "error: job {:?} frame {}: {e}",
+                job.name, job.frame
+            ));
+        }
+        log.write(&Record {
+            job: job.name.clone(),
+            index: job.index,
+            frame: job.frame,
+            output: job.output.display().to_string(),
+            settings,
+            status,
+            start: rfc3339(start),
+            end: rfc3339(SystemTime::now()),
+            seconds: clock.elapsed().as_secs_f64(),
+            samples_per_second: rate,
+            error,
+        })
+        .with_context(|| format!("{}: cannot write the log", display(cfg.log.as_ref())))?;
+        progress.end(job, status)?;
+        counts[status as usize] += 1;
+        if status == Status::Failed && cfg.fail_fast {
+            break;
+        }
+    }
+    progress.finish(counts)?;
+    let [rendered, skipped, failed] = counts;
+    progress.note(&format!(
+        "batch: {} of {} jobs (shard {shard}): {rendered} rendered, {skipped} skipped \
+         (already finished), {failed} failed",
+        jobs.len(),
+        all.len()
+    ));
+    if failed > 0 {
+        return Err(JobsFailed {
+            failed,
+            jobs: rendered + skipped + failed,
+        }
+        .into());
+    }
+    Ok(())
+}
+
+/// How a job went.
+enum Outcome {
+    /// Already finished (its settings hash).
+    Skipped(String),
+    /// Rendered (its settings hash, samples per second).
+    Rendered(String, f64),
+}
+
+/// Creates the job's output directory and plans its pair.
+fn plan(job: &Job) -> Result<OutputPair, String> {
+    if let Some(dir) = job.output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    OutputPair::new(&job.output).map_err(|e| e.to_string())
+}
+
+/// Renders one job unless its output is finished; errors are one line.
+fn run(
+    cfg: &BatchConfig,
+    job: &Job,
+    pair: &OutputPair,
+    reuse: &mut Reuse,
+    progress: &Progress,
+) -> Result<Outcome, String> {
+    let line = |e: &dyn std::fmt::Display| crate::msg::one_line(&e.to_string());
+    let hash = resolve(&job.scene, &job.overrides)
+        .map_err(|e| line(&e))?
+        .hash();
+    if crate::batch::resume::is_done(pair.exr(), &hash) {
+        return Ok(Outcome::Skipped(hash));
+    }
+    pair.check_inputs([job.scene.as_path()])
+        .map_err(|e| line(&e))?;
+    let mut threads = 0;
+    let (world, source, rebuilt) = reuse
+        .world(&job.scene, &job.overrides, |desc| {
+            threads = limits::threads(cfg.threads.unwrap_or(desc.settings.threads)).0;
+            limits::check_memory(desc, &job.scene, threads).map(drop)
+        })
+        .map_err(|e| line(&e))?;
+    pair.check_inputs(world.scene.inputs.iter().map(PathBuf::as_path))
+        .map_err(|e| line(&e))?;
+    debug_assert_eq!(source.hash(), hash);
+    let (film, stats) = crate::integrator::render_observed(world, threads, &|done, total| {
+        progress.tiles(job.index, done, total);
+    })
+    .map_err(|e| line(&format!("{}: rendering failed: {e}", job.scene.display())))?;
+    super::render::commit(pair, &film, world, &hash).map_err(|e| line(&e))?;
+    if rebuilt != Rebuilt::Nothing {
+        progress.note(&format!(
+            "batch: {} built ({rebuilt:?} rebuilt) in {:.3} s",
+            job.scene.display(),
+            world.accel.build_stats().time.as_secs_f64()
+        ));
+    }
+    Ok(Outcome::Rendered(
+        hash,
+        stats.samples as f64 / stats.time.as_secs_f64().max(1e-9),
+    ))
+}
+
+/// Lists the jobs, one per line: index, job, frame, output, whether it is finished, overrides.
+fn dry_run(jobs: &[&Job], total: usize, shard: Shard) -> Result<()> {
+    for job in jobs {
+        let pair_done = resolve(&job.scene, &job.overrides)
+            .map(|r| crate::batch::resume::is_done(&job.output, &r.hash()));
+        let state = match pair_done {
+            Ok(true) => "done".to_string(),
+            Ok(false) => "todo".to_string(),
+            Err(e) => format!("error: {}", crate::msg::one_line(&e.to_string())),
+        };
+        let sets: Vec<String> = job
+            .overrides
+            .iter()
+            .map(|o| format!("{}={}", o.key(), o.value))
+            .collect();
+        super::print(&format!(
+            "{}\t{}\t{}\t{}\t{state}\t{}",
+            job.index,
+            job.name,
+            job.frame,
+            job.output.display(),
+            sets.join(" ")
+        ))?;
+    }
+    super::note(&format!(
+        "batch: {} of {total} jobs in shard {shard}",
+        jobs.len()
+    ));
+    Ok(())
+}
+
+/// A log path for messages.
+fn display(p: Option<&PathBuf>) -> String {
+    p.map_or_else(String::new, |p| p.display().to_string())
+}

@@ -1,0 +1,546 @@
+//! `--set KEY=VALUE`: overrides spliced into a scene file's TOML text before it is read.
+//!
+//! A key is a dotted path into the scene: `render.spp`, `camera.eye`, and, in the arrays of
+//! tables, an element by its `name` (or its 0-based index): `objects.cloak.outer_radius`,
+//! `lights.key.intensity`, `materials.red.reflectance`. The value is a TOML value (`64`,
+//! `[1, 2, 3]`, `"direct"`); a bare word such as `direct` is taken as a string.
+//!
+//! Each override replaces the value that is there, or inserts `key = value` into the deepest
+//! table of its path that exists. The resulting text is then read like any scene file, so every
+//! check applies; [`Resolved::error`] maps a position back to the file, or names the override
+//! when the position lies in text an override wrote:
+//! `scene.toml: --set render.spp=0: render.spp must be positive`.
+//!
+//! [`Resolved::hash`] hashes the resolved document's values (not its layout or comments), the
+//! settings hash that outputs record.
+//!
+//! ```
+//! use metarender::scene::overrides::{Override, resolve_text};
+//! let set = Override::parse("render.spp=64").unwrap();
+//! let r = resolve_text("s.toml".as_ref(), "[render]\nspp = 4\n".into(), &[set]).unwrap();
+//! assert_eq!(r.text, "[render]\nspp = 64\n");
+//! ```
+
+use std::ops::Range;
+use std::path::Path;
+
+use sha2::{Digest, Sha256};
+use toml::de::{DeTable, DeValue};
+
+use super::file::{SceneError, line_col};
+
+/// The arrays of tables whose elements a key addresses by name, with the noun for one element.
+const NAMED: [(&str, &str); 3] = [
+    ("objects", "object"),
+    ("lights", "light"),
+    ("materials", "material"),
+];
+
+/// One `KEY=VALUE` override.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Override {
+    /// The dotted key, split.
+    pub key: Vec<String>,
+    /// The value, as TOML text.
+    pub value: String,
+    /// How messages name it: `--set render.spp=64`, or where a batch job took it from.
+    pub origin: String,
+}
+
+/// An override that cannot be read.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{origin}: {message}")]
+pub struct OverrideError {
+    /// The argument, as messages name it.
+    pub origin: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl Override {
+    /// Reads a command line's `KEY=VALUE`.
+    ///
+    /// # Errors
+    /// [`OverrideError`] when there is no `=`, the key has an empty part, or the value is not
+    /// a TOML value.
+    pub fn parse(arg: &str) -> Result<Override, OverrideError> {
+        let origin = format!("--set {arg}");
+        let Some((key, value)) = arg.split_once('=') else {
+            return Err(OverrideError {
+                origin,
+                message: "expected KEY=VALUE, e.g. render.spp=64".into(),
+            });
+        };
+        let value = parse_value(value.trim()).map_err(|message| OverrideError {
+            origin: origin.clone(),
+            message,
+        })?;
+        Override::new(key.trim(), &value, origin)
+    }
+
+    /// An override of `key` by `value`, named `origin` in messages.
+    ///
+    /// # Errors
+    /// [`OverrideError`] when the key has an empty part.
+    pub fn new(key: &str, value: &toml::Value, origin: String) -> Result<Override, OverrideError> {
+        let parts: Vec<String> = key.split('.').map(str::to_owned).collect();
+        if parts.iter().any(String::is_empty) {
+            return Err(OverrideError {
+                origin,
+                message: format!("{key:?} is not a dotted key such as render.spp"),
+            });
+        }
+        Ok(Override {
+            key: parts,
+            value: value.to_string(),
+            origin,
+        })
+    }
+
+    /// The dotted key.
+    pub fn key(&self) -> String {
+        self.key.join(".")
+    }
+}
+
+/// Reads a TOML value; a bare word that is not one is a string.
+///
+/// # Errors
+/// A message when `text` is neither.
+pub fn parse_value(text: &str) -> Result<toml::Value, String> {
+    match toml::from_str::<toml::Table>(&format!("v = {text}")) {
+        Ok(mut t) => t.remove("v").ok_or_else(|| "no value".to_string()),
+        Err(_)
+            if !text.is_empty()
+                && text
+                    .chars()
+                    .all(|c| c.is_alphanumeric() || c == '-' || c == '_') =>
+        {
+            Ok(toml::Value::String(text.to_owned()))
+        }
+        Err(e) => Err(format!(
+            "{:?} is not a TOML value ({})",
+            crate::msg::clip(text),
+            e.message().trim_end()
+        )),
+    }
+}
+
+/// A scene file's text with the overrides applied, and where each part of it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    /// The text as read, overrides applied.
+    pub text: String,
+    /// The file as written.
+    original: String,
+    /// The parts of `text`, in order, covering it.
+    parts: Vec<Part>,
+    /// The overrides' names, indexed by [`Origin::Set`].
+    origins: Vec<String>,
+}
+
+/// A stretch of the resolved text.
+#[derive(Debug, Clone, PartialEq)]
+struct Part {
+    /// Where it is in the resolved text.
+    range: Range<usize>,
+    origin: Origin,
+}
+
+/// Where a stretch of resolved text came from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Origin {
+    /// The file, from this offset on.
+    File(usize),
+    /// The override with this index.
+    Set(usize),
+}
+
+impl Resolved {
+    /// A scene error at `span` of the resolved text: at its line and column in the file, or
+    /// naming the override that wrote it (no position for an empty span: a default value).
+    pub fn error(&self, path: &Path, span: Range<usize>, message: impl Into<String>) -> SceneError {
+        let message = message.into();
+        let at = span.start;
+        let part = self
+            .parts
+            .iter()
+            .find(|p| p.range.contains(&at))
+            .or(self.parts.last());
+        let (position, message) = match part.map(|p| (p.range.start, p.origin)) {
+            _ if span.end == 0 => (None, message),
+            Some((_, Origin::Set(i))) => (None, format!("{}: {message}", self.origins[i])),
+            Some((start, Origin::File(o))) => {
+                (Some(line_col(&self.original, o + at - start)), message)
+            }
+            None => (Some(line_col(&self.original, at)), message),
+        };
+        SceneError {
+            path: path.to_owned(),
+            position,
+            message,
+        }
+    }
+
+    /// The settings hash: SHA-256 (hex) of the resolved document's values in a canonical
+    /// form (keys sorted, numbers by value), so layout, comments and the order of overrides
+    /// change nothing.
+    pub fn hash(&self) -> String {
+        let mut h = Sha256::new();
+        h.update(b"metarender settings v1\n");
+        match toml::from_str::<toml::Table>(&self.text) {
+            Ok(t) => canonical(&mut h, &toml::Value::Table(t)),
+            Err(_) => h.update(self.text.as_bytes()),
+        }
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+}
+
+/// Feeds `v` to `h` in a canonical form: a type tag, then the value; tables by sorted key.
+fn canonical(h: &mut Sha256, v: &toml::Value) {
+    use toml::Value as V;
+    match v {
+        V::String(s) => {
+            h.update(format!("s{}:", s.len()));
+            h.update(s.as_bytes());
+        }
+        V::Integer(i) => h.update(format!("i{i};")),
+        V::Float(f) => h.update(format!("f{:016x};", f.to_bits())),
+        V::Boolean(b) => h.update(format!("b{b};")),
+        V::Datetime(d) => h.update(format!("d{d};")),
+        V::Array(a) => {
+            h.update(format!("a{}[", a.len()));
+            a.iter().for_each(|x| canonical(h, x));
+            h.update("]");
+        }
+        V::Table(t) => {
+            let mut keys: Vec<&String> = t.keys().collect();
+            keys.sort();
+            h.update(format!("t{}{{", t.len()));
+            for k in keys {
+                h.update(format!("{}:", k.len()));
+                h.update(k.as_bytes());
+                canonical(h, &t[k]);
+            }
+            h.update("}");
+        }
+    }
+}
+
+/// Reads the scene file `path` and applies `overrides` (the last of two with the same key
+/// wins).
+///
+/// # Errors
+/// [`SceneError`] for an unreadable file, or an override whose key does not fit the file.
+pub fn resolve(path: &Path, overrides: &[Override]) -> Result<Resolved, SceneError> {
+    let text = crate::input::read_text(path).map_err(|e| SceneError {
+        path: e.path,
+        position: e.position,
+        message: e.message,
+    })?;
+    resolve_text(path, text, overrides)
+}
+
+/// [`resolve`] on the text of `path`.
+///
+/// # Errors
+/// As [`resolve`].
+pub fn resolve_text(
+    path: &Path,
+    original: String,
+    overrides: &[Override],
+) -> Result<Resolved, SceneError> {
+    let unchanged = |original: String| Resolved {
+        parts: vec![Part {
+            range: 0..original.len(),
+            origin: Origin::File(0),
+        }],
+        text: original.clone(),
+        original,
+        origins: Vec::new(),
+    };
+    // A file that does not parse gets its syntax error from the reader, at its position.
+    let Ok(doc) = DeTable::parse(&original) else {
+        return Ok(unchanged(original));
+    };
+    let fail = |o: &Override, message: String| SceneError {
+        path: path.to_owned(),
+        position: None,
+        message: format!("{}: {message}", o.origin),
+    };
+    let mut kept: Vec<&Override> = Vec::new();
+    for o in overrides {
+        kept.retain(|k| k.key != o.key);
+        if let Some(k) = kept.iter().find(|k| is_prefix(&k.key, &o.key)) {
+            return Err(fail(o, format!("overlaps {}", k.origin)));
+        }
+        kept.push(o);
+    }
+    let mut edits = Vec::with_capacity(kept.len());
+    for (i, o) in kept.iter().enumerate() {
+        let (at, insert) = splice(&original, doc.get_ref(), o).map_err(|m| fail(o, m))?;
+        edits.push((at, insert, i));
+    }
+    edits.sort_by_key(|(at, _, i)| (at.start, *i));
+    let mut text = String::with_capacity(original.len() + 64);
+    let mut parts = Vec::new();
+    let mut from = 0;
+    let mut push = |text: &mut String, s: &str, origin: Origin| {
+        let start = text.len();
+        text.push_str(s);
+        if !s.is_empty() {
+            parts.push(Part {
+                range: start..text.len(),
+                origin,
+            });
+        }
+    };
+    for (at, insert, i) in &edits {
+        push(&mut text, &original[from..at.start], Origin::File(from));
+        push(&mut text, insert, Origin::Set(*i));
+        from = at.end;
+    }
+    push(&mut text, &original[from..], Origin::File(from));
+    Ok(Resolved {
+        text,
+        original,
+        parts,
+        origins: kept.iter().map(|o| o.origin.clone()).collect(),
+    })
+}
+
+/// Whether `a` is a proper prefix of `b` or `b` of `a`.
+fn is_prefix(a: &[String], b: &[String]) -> bool {
+    a.len() != b.len() && a.iter().zip(b).all(|(x, y)| x == y)
+}
+
+/// Where in `text` override `o` goes (a range to replace, empty for an insertion) and what is
+/// written there.
+fn splice(text: &str, root: &DeTable<'_>, o: &Override) -> Result<(Range<usize>, String), String> {
+    let key = &o.key;
+    let mut table = root;
+    let mut table_span: Option<Range<usize>> = None;
+    let mut i = 0;
+    while i < key.len() {
+        let seg = key[i].as_str();
+        let last = i + 1 == key.len();
+        let named = NAMED.iter().find(|(k, _)| *k == seg);
+        if let (Some((_, noun)), None) = (named, &table_span) {
+            let Some(name) = key.get(i + 1).filter(|_| i + 2 < key.len()) else {
+                return Err(format!("give a key inside the {noun}, e.g. {seg}.NAME.KEY"));
+            };
+            let (elem, span) = element(root, seg, noun, name)?;
+            table = elem;
+            table_span = Some(span);
+            i += 2;
+            continue;
+        }
+        let path = key[..=i].join(".");
+        match table.get(seg) {
+            Some(v) if last => {
+                if v.get_ref().is_table() && !text[v.span()].starts_with('{') {
+                    return Err(format!("{path} is a table: set its keys one by one"));
+                }
+                return Ok((v.span(), o.value.clone()));
+            }
+            Some(v) => match v.get_ref() {
+                DeValue::Table(t) => {
+                    table = t;
+                    table_span = Some(v.span());
+                }
+                other => return Err(format!("{path} is a {}, not a table", other.type_str())),
+            },
+            None => return insertion(text, table, table_span, &key[i..], &o.value),
+        }
+        i += 1;
+    }
+    Err("the key names no value".into())
+}
+
+/// The table of the element of array `array` whose `name` is `name` (else whose index it is),
+/// and its span.
+fn element<'t, 'i>(
+    root: &'t DeTable<'i>,
+    array: &str,
+    noun: &str,
+    name: &str,
+) -> Result<(&'t DeTable<'i>, Range<usize>), String> {
+    let elems: &[toml::Spanned<DeValue<'i>>] = match root.get(array).map(|a| a.get_ref()) {
+        Some(DeValue::Array(a)) => a,
+        _ => &[],
+    };
+    let name_of = |e: &toml::Spanned<DeValue<'_>>| {
+        e.get_ref()
+            .get("name")
+            .and_then(|n| n.get_ref().as_str())
+            .map(str::to_owned)
+    };
+    let found = elems
+        .iter()
+        .find(|e| name_of(e).as_deref() == Some(name))
+        .or_else(|| elems.get(name.parse::<usize>().ok()?));
+    match found.map(|e| (e.get_ref().as_table(), e.span())) {
+        Some((Some(t), span)) => Ok((t, span)),
+        _ => {
+            let known: Vec<String> = elems.iter().filter_map(name_of).collect();
+            Err(format!(
+                "no {noun} named {name:?} (known: {})",
+                if known.is_empty() {
+                    "none".to_string()
+                } else {
+                    known.join(", ")
+                }
+            ))
+        }
+    }
+}
+
+/// Inserts `rest = value` (a dotted key) into `table`, whose span is `span` (`None`: the root).
+fn insertion(
+    text: &str,
+    table: &DeTable<'_>,
+    span: Option<Range<usize>>,
+    rest: &[String],
+    value: &str,
+) -> Result<(Range<usize>, String), String> {
+    let key: Vec<String> = rest.iter().map(|k| quote_key(k)).collect();
+    let line = format!("{} = {value}", key.join("."));
+    let Some(span) = span else {
+        return Ok((0..0, format!("{line}\n")));
+    };
+    let header = &text[span.clone()];
+    if header.starts_with('{') {
+        let at = span.start + 1;
+        let sep = if table.is_empty() { " " } else { ", " };
+        return Ok((at..at, format!(" {line}{sep}")));
+    }
+    if !header.starts_with('[') {
+        return Err(format!(
+            "cannot add {} here: the table is written with dotted keys",
+            rest.join(".")
+        ));
+    }
+    // After the header's line.
+    Ok(match text[span.end..].find('\n') {
+        Some(n) => {
+            let at = span.end + n + 1;
+            (at..at, format!("{line}\n"))
+        }
+        None => (text.len()..text.len(), format!("\n{line}\n")),
+    })
+}
+
+/// A TOML key, quoted unless it is a bare key.
+fn quote_key(k: &str) -> String {
+    if k.chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        k.to_owned()
+    } else {
+        toml::Value::String(k.to_owned()).to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SCENE: &str = "[render]\nspp = 4\n\n[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n\n\
+        [[objects]]\ntype = \"sphere\"\nname = \"ball\"\ncenter = [0, 0, 0]\nradius = 1\n";
+
+    fn apply(sets: &[&str]) -> Result<Resolved, SceneError> {
+        let o: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+        resolve_text(Path::new("s.toml"), SCENE.into(), &o)
+    }
+
+    #[test]
+    fn values_are_replaced_and_keys_inserted() {
+        let r = apply(&["render.spp=64", "objects.ball.radius=1.5", "camera.fov=30"]).unwrap();
+        let t: toml::Table = toml::from_str(&r.text).unwrap();
+        assert_eq!(t["render"]["spp"].as_integer(), Some(64));
+        assert_eq!(t["camera"]["fov"].as_integer(), Some(30));
+        assert_eq!(t["objects"][0]["radius"].as_float(), Some(1.5));
+        // Untouched text keeps its place: the camera's eye is still on line 5.
+        let at = r.text.find("eye").unwrap();
+        assert_eq!(
+            r.error(Path::new("s.toml"), at..at + 3, "x").position,
+            Some((5, 1))
+        );
+    }
+
+    #[test]
+    fn missing_tables_and_inline_tables_get_keys() {
+        let o = [Override::parse("render.width=32").unwrap()];
+        let r = resolve_text(
+            Path::new("s.toml"),
+            "[camera]\neye = [1, 2, 3]\n".into(),
+            &o,
+        )
+        .unwrap();
+        assert_eq!(r.text, "render.width = 32\n[camera]\neye = [1, 2, 3]\n");
+        let o = [Override::parse("render.x.y=1").unwrap()];
+        let r = resolve_text(Path::new("s.toml"), "render = { a = 1 }\n".into(), &o).unwrap();
+        assert_eq!(r.text, "render = { x.y = 1, a = 1 }\n");
+    }
+
+    #[test]
+    fn unknown_names_and_bad_values_are_named() {
+        let e = apply(&["objects.bal.radius=2"]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "s.toml: --set objects.bal.radius=2: no object named \"bal\" (known: ball)"
+        );
+        let e = Override::parse("render.spp=[1,").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("--set render.spp=[1,: \"[1,\" is not a TOML value"),
+            "{e}"
+        );
+        let e = apply(&["render.spp.x=1"]).unwrap_err();
+        assert!(
+            e.message.ends_with("render.spp is a integer, not a table"),
+            "{e}"
+        );
+        let e = apply(&["render=1"]).unwrap_err();
+        assert!(
+            e.message
+                .ends_with("render is a table: set its keys one by one"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn errors_in_an_override_name_it() {
+        let r = apply(&["render.spq=3"]).unwrap();
+        let at = r.text.find("spq").unwrap();
+        let e = r.error(Path::new("s.toml"), at..at + 3, "unknown field `spq`");
+        assert_eq!(
+            e.to_string(),
+            "s.toml: --set render.spq=3: unknown field `spq`"
+        );
+    }
+
+    #[test]
+    fn the_hash_ignores_layout_and_order_but_not_values() {
+        let a = apply(&["render.spp=8", "camera.fov=30"]).unwrap();
+        let b = apply(&["camera.fov=30", "render.spp=8"]).unwrap();
+        let c = apply(&["render.spp=9", "camera.fov=30"]).unwrap();
+        assert_ne!(a.text, b.text);
+        assert_eq!(a.hash(), b.hash());
+        assert_ne!(a.hash(), c.hash());
+        assert_eq!(a.hash().len(), 64);
+        assert_eq!(
+            apply(&["render.spp=8", "render.spp=4"]).unwrap().hash(),
+            apply(&[]).unwrap().hash()
+        );
+    }
+
+    #[test]
+    fn bare_words_are_strings() {
+        assert_eq!(
+            parse_value("direct"),
+            Ok(toml::Value::String("direct".into()))
+        );
+        assert_eq!(parse_value("1.5"), Ok(toml::Value::Float(1.5)));
+    }
+}
