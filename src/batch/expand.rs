@@ -96,7 +96,13 @@ pub fn expand(
                 let output = fill(spec, name, frame, index, &combo)
                     .map_err(|m| err(spec.output.span(), m))?;
                 let output = dir.join(output);
-                let label = format!("job {name:?} frame {frame}");
+                let label = format!(
+                    "job {name:?} frame {frame}{}",
+                    combo
+                        .iter()
+                        .map(|(k, v)| format!(" {k}={v}"))
+                        .collect::<String>()
+                );
                 if let Some(other) = outputs.insert(output.clone(), label.clone()) {
                     return Err(err(
                         spec.output.span(),
