@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# A real single-node Slurm cluster on this machine, running a 4-task job array over a batch
+# manifest: the array must write exactly the outputs of one `metarender batch` run, byte for
+# byte. Needs root (CI is a fresh Debian 12 as root); installs slurm-wlm and munge if missing.
+# Everything (key, config, state, logs, pid files) lives in a temporary directory; the daemons
+# this script started are stopped by their pid files on exit. Fails loudly if Slurm cannot start.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+repo=$PWD
+
+if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq slurm-wlm munge >/dev/null
+fi
+# The binary the tests use (the test profile: no rebuild after `cargo test`).
+cargo build --locked --profile test --bin metarender -q
+bin=$repo/target/debug/metarender
+
+tmp=$(mktemp -d /tmp/metarender-slurm.XXXXXX)
+chmod 755 "$tmp"
+stop() {
+    for pid in "$tmp/slurmd.pid" "$tmp/slurmctld.pid" "$tmp/munge/munged.pid"; do
+        if [[ -s $pid ]]; then kill "$(cat "$pid")" 2>/dev/null || true; fi
+    done
+    sleep 1
+    rm -rf "$tmp"
+}
+trap stop EXIT
+fail() {
+    echo "slurm-test: FAILED: $*" >&2
+    for log in "$tmp"/*.log "$tmp"/munge/munged.log; do
+        [[ -f $log ]] && { echo "--- $log" >&2; tail -n 20 "$log" >&2; }
+    done
+    exit 1
+}
+
+# munge, as the munge user, with its own key and socket.
+mkdir -p "$tmp/munge"
+dd if=/dev/urandom bs=1 count=1024 of="$tmp/munge/munge.key" status=none
+chown -R munge:munge "$tmp/munge"
+chmod 700 "$tmp/munge"
+chmod 400 "$tmp/munge/munge.key"
+runuser -u munge -- munged --force \
+    --key-file="$tmp/munge/munge.key" --socket="$tmp/munge/munge.socket" \
+    --pid-file="$tmp/munge/munged.pid" --log-file="$tmp/munge/munged.log" \
+    --seed-file="$tmp/munge/munged.seed" || fail "munged did not start"
+
+# Slurm: one node with this machine's real CPUs and memory (slurmd -C).
+host=$(hostname -s)
+node=$(slurmd -C | head -n 1 | sed 's/ UpTime=.*//')
+[[ $node == NodeName=$host* ]] || fail "slurmd -C says '$node', hostname -s says '$host'"
+mkdir -p "$tmp/state" "$tmp/spool"
+export SLURM_CONF=$tmp/slurm.conf
+cat >"$SLURM_CONF" <<CONF
+ClusterName=metarender-ci
+SlurmctldHost=$host
+SlurmUser=root
+SlurmdUser=root
+AuthType=auth/munge
+AuthInfo=socket=$tmp/munge/munge.socket
+CredType=cred/munge
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+MpiDefault=none
+ReturnToService=2
+StateSaveLocation=$tmp/state
+SlurmdSpoolDir=$tmp/spool
+SlurmctldPidFile=$tmp/slurmctld.pid
+SlurmdPidFile=$tmp/slurmd.pid
+SlurmctldLogFile=$tmp/slurmctld.log
+SlurmdLogFile=$tmp/slurmd.log
+$node State=UNKNOWN
+PartitionName=ci Nodes=$host Default=YES MaxTime=INFINITE State=UP
+CONF
+slurmctld -f "$SLURM_CONF" || fail "slurmctld did not start"
+slurmd -f "$SLURM_CONF" || fail "slurmd did not start"
+for _ in $(seq 60); do
+    state=$(sinfo -h -o %T 2>/dev/null || true)
+    [[ $state == idle ]] && break
+    sleep 0.5
+done
+[[ ${state:-} == idle ]] || fail "the node is '${state:-unknown}', not idle, after 30 s"
+
+# A tiny manifest: 2 sweep values × 5 frames = 10 jobs.
+work=$tmp/work
+mkdir -p "$work/single" "$work/array"
+cat >"$work/s.toml" <<'TOML'
+[render]
+width = 16
+height = 12
+spp = 1
+integrator = "direct"
+[camera]
+eye = [0, 1, 4]
+look_at = [0, 0.5, 0]
+[[lights]]
+type = "point"
+position = [2, 4, 3]
+intensity = 30
+[[objects]]
+type = "quad"
+corner = [-5, 0, -5]
+edge1 = [0, 0, 10]
+edge2 = [10, 0, 0]
+[[objects]]
+type = "sphere"
+name = "ball"
+center = [0, 0.5, 0]
+radius = 0.5
+TOML
+for d in single array; do
+    cat >"$work/$d/m.toml" <<'TOML'
+[[job]]
+name = "orbit"
+scene = "../s.toml"
+output = "out/{job}/r{objects.ball.radius}-{frame:02}.exr"
+[job.frames]
+end = 4
+interpolation = "catmull-rom"
+keys = [{ frame = 0, "camera.eye" = [-3.0, 1.0, 3.0] }, { frame = 4, "camera.eye" = [3.0, 2.0, 3.0] }]
+[job.sweep]
+"objects.ball.radius" = [0.4, 0.7]
+TOML
+done
+
+start=$(date +%s)
+(cd "$work/single" && "$bin" batch m.toml --threads 1 2>/dev/null) || fail "the single batch failed"
+# IDs 1-4: the shard index comes from SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN.
+sbatch --wait --array=1-4 --chdir="$work/array" --output="$tmp/task-%a.out" \
+    --wrap="'$bin' batch m.toml --threads 1 --log log-\$SLURM_ARRAY_TASK_ID.jsonl" >/dev/null \
+    || fail "the job array failed: $(cat "$tmp"/task-*.out 2>/dev/null)"
+(cd "$work/single/out" && find . -type f | sort) >"$tmp/single.list"
+(cd "$work/array/out" && find . -type f | sort) >"$tmp/array.list"
+[[ $(wc -l <"$tmp/single.list") -eq 20 ]] || fail "the single run wrote $(wc -l <"$tmp/single.list") files, not 20"
+diff "$tmp/single.list" "$tmp/array.list" >&2 || fail "the array wrote other files"
+diff -r "$work/single/out" "$work/array/out" >&2 || fail "the array's outputs differ"
+tasks=$(cat "$work"/array/log-*.jsonl | wc -l)
+[[ $tasks -eq 10 ]] || fail "the 4 tasks logged $tasks jobs, not 10 (each exactly once)"
+echo "slurm-test: ok: a 4-task array wrote the 20 files of one batch run, byte for byte ($(($(date +%s) - start)) s)"
