@@ -129,8 +129,14 @@ pub fn expand(
 /// A keyed value's track and the span of its first key.
 type Keyed = (Track, std::ops::Range<usize>);
 
+/// A problem at a span of the manifest.
+type Located = (std::ops::Range<usize>, String);
+
+/// One sweep combination: (key, value) pairs.
+type Combo = Vec<(String, Value)>;
+
 /// The job's keyed values by key, in the order they first appear.
-fn tracks(spec: &JobSpec) -> Result<Vec<(String, Keyed)>, (std::ops::Range<usize>, String)> {
+fn tracks(spec: &JobSpec) -> Result<Vec<(String, Keyed)>, Located> {
     let mut out: Vec<(String, Keyed)> = Vec::new();
     let Some(frames) = &spec.frames else {
         return Ok(out);
@@ -162,8 +168,8 @@ fn tracks(spec: &JobSpec) -> Result<Vec<(String, Keyed)>, (std::ops::Range<usize
 
 /// Every combination of the sweep's values, the first key varying slowest (one empty
 /// combination without a sweep).
-fn sweep(spec: &JobSpec) -> Result<Vec<Vec<(String, Value)>>, (std::ops::Range<usize>, String)> {
-    let mut combos: Vec<Vec<(String, Value)>> = vec![Vec::new()];
+fn sweep(spec: &JobSpec) -> Result<Vec<Combo>, Located> {
+    let mut combos: Vec<Combo> = vec![Vec::new()];
     let Some(sweep) = &spec.sweep else {
         return Ok(combos);
     };

@@ -156,7 +156,7 @@ mod tests {
         let a = doc(base);
         let camera = doc(&base.replace("eye = [0, 0, 1]", "eye = [0, 1, 1]"));
         let spp = doc(&base.replace("spp = 1", "spp = 9"));
-        let medium = doc(&base.replace("medium\"\nradius = 1", "medium\"\nradius = 2"));
+        let medium = doc(&base.replace("luneburg\"\nradius = 1", "luneburg\"\nradius = 2"));
         let sphere = doc(&base.replacen("radius = 1", "radius = 3", 1));
         let bvh = doc(&base.replace("spp = 1", "spp = 1\nbvh = \"fast\""));
         assert_eq!(change(&a, &camera), Rebuilt::Nothing);

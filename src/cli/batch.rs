@@ -78,6 +78,7 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
     // killed run left in them.
     let pairs: Vec<Result<OutputPair, String>> = jobs.iter().map(|j| plan(j)).collect();
     let mut reuse = Reuse::default();
+    // Rendered, skipped, failed.
     let mut counts = [0usize; 3];
     for (job, pair) in jobs.iter().zip(pairs) {
         progress.start(job)?;
@@ -109,7 +110,11 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
         })
         .with_context(|| format!("{}: cannot write the log", display(cfg.log.as_ref())))?;
         progress.end(job, status)?;
-        counts[status as usize] += 1;
+        counts[match status {
+            Status::Rendered => 0,
+            Status::Skipped => 1,
+            Status::Failed => 2,
+        }] += 1;
         if status == Status::Failed && cfg.fail_fast {
             break;
         }
@@ -193,7 +198,8 @@ fn run(
     ))
 }
 
-/// Lists the jobs, one per line: index, job, frame, output, whether it is finished, overrides.
+/// Lists the jobs, one per line, tab-separated: index, job, frame, output, whether it is
+/// finished (`done`, `todo`), then each override as `KEY=VALUE`.
 fn dry_run(jobs: &[&Job], total: usize, shard: Shard) -> Result<()> {
     for job in jobs {
         let pair_done = resolve(&job.scene, &job.overrides)
@@ -214,7 +220,7 @@ fn dry_run(jobs: &[&Job], total: usize, shard: Shard) -> Result<()> {
             job.name,
             job.frame,
             job.output.display(),
-            sets.join(" ")
+            sets.join("\t")
         ))?;
     }
     super::note(&format!(

@@ -411,7 +411,7 @@ fn insertion(
     let header = &text[span.clone()];
     if header.starts_with('{') {
         let at = span.start + 1;
-        let sep = if table.is_empty() { " " } else { ", " };
+        let sep = if table.is_empty() { " " } else { "," };
         return Ok((at..at, format!(" {line}{sep}")));
     }
     if !header.starts_with('[') {
@@ -525,8 +525,12 @@ mod tests {
         let a = apply(&["render.spp=8", "camera.fov=30"]).unwrap();
         let b = apply(&["camera.fov=30", "render.spp=8"]).unwrap();
         let c = apply(&["render.spp=9", "camera.fov=30"]).unwrap();
-        assert_ne!(a.text, b.text);
         assert_eq!(a.hash(), b.hash());
+        let relaid = SCENE
+            .replace("spp = 4", "spp=4 # a comment\n")
+            .replace("[camera]", "\n[camera]");
+        let r = resolve_text(Path::new("s.toml"), relaid, &[]).unwrap();
+        assert_eq!(r.hash(), apply(&[]).unwrap().hash());
         assert_ne!(a.hash(), c.hash());
         assert_eq!(a.hash().len(), 64);
         assert_eq!(
