@@ -50,6 +50,12 @@ impl World {
         })
     }
 
+    /// The same back-end with another description whose geometry and media are those it was
+    /// built over (a batch job that moved the camera or changed a material).
+    pub fn with_scene(self, scene: SceneDesc) -> World {
+        World { scene, ..self }
+    }
+
     /// Whether the scene has any metamaterial volume.
     pub fn has_media(&self) -> bool {
         !self.scene.media.is_empty()
