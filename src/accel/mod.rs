@@ -8,9 +8,11 @@
 //!
 //! - [`embree`]: Embree 4 (the default), through a small safe wrapper: the only `unsafe` code
 //!   outside `ffi/`.
+//! - [`obvhs`]: compressed wide BVHs from the `obvhs` crate's PLOC builder, in safe Rust.
 
 #[allow(unsafe_code)]
 pub mod embree;
+pub mod obvhs;
 
 use std::fmt;
 use std::str::FromStr;
@@ -113,16 +115,19 @@ pub enum AccelKind {
     /// Embree 4.
     #[default]
     Embree,
+    /// obvhs 0.4 (CWBVH).
+    Obvhs,
 }
 
 impl AccelKind {
     /// Every back-end, in the order `bench` runs them.
-    pub const ALL: [AccelKind; 1] = [AccelKind::Embree];
+    pub const ALL: [AccelKind; 2] = [AccelKind::Embree, AccelKind::Obvhs];
 
     /// The name used on the command line and in `[render] accel`.
     pub fn as_str(self) -> &'static str {
         match self {
             AccelKind::Embree => "embree",
+            AccelKind::Obvhs => "obvhs",
         }
     }
 }
@@ -150,12 +155,13 @@ impl FromStr for AccelKind {
 /// The flavour of BVH to build: what to trade between build time, memory and traversal speed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
 pub enum BvhFlavor {
-    /// Fastest build (Embree's low quality; obvhs's fastest preset).
+    /// Fastest build (Embree's low quality; obvhs's `fastest_build` preset).
     Fast,
-    /// The default balance (Embree's medium quality).
+    /// The default balance (Embree's medium quality; obvhs's `medium_build`).
     #[default]
     Balanced,
-    /// Least memory (Embree's compact scene flag).
+    /// Least memory (Embree's compact scene flag; obvhs's `medium_build`, whose nodes are
+    /// compressed already).
     Compact,
 }
 
@@ -195,6 +201,8 @@ pub struct BuildStats {
 pub enum Accelerator {
     /// Embree 4.
     Embree(embree::EmbreeAccel),
+    /// obvhs.
+    Obvhs(obvhs::ObvhsAccel),
 }
 
 impl Accelerator {
@@ -213,6 +221,9 @@ impl Accelerator {
             AccelKind::Embree => {
                 embree::EmbreeAccel::build(geometry, custom, flavor).map(Accelerator::Embree)
             }
+            AccelKind::Obvhs => {
+                obvhs::ObvhsAccel::build(geometry, custom, flavor).map(Accelerator::Obvhs)
+            }
         }
     }
 
@@ -220,6 +231,7 @@ impl Accelerator {
     pub fn kind(&self) -> AccelKind {
         match self {
             Accelerator::Embree(_) => AccelKind::Embree,
+            Accelerator::Obvhs(_) => AccelKind::Obvhs,
         }
     }
 
@@ -227,6 +239,7 @@ impl Accelerator {
     pub fn build_stats(&self) -> BuildStats {
         match self {
             Accelerator::Embree(a) => a.build_stats(),
+            Accelerator::Obvhs(a) => a.build_stats(),
         }
     }
 }
@@ -236,6 +249,7 @@ impl Accel for Accelerator {
     fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
         match self {
             Accelerator::Embree(a) => a.intersect(ray),
+            Accelerator::Obvhs(a) => a.intersect(ray),
         }
     }
 
@@ -243,6 +257,7 @@ impl Accel for Accelerator {
     fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
         match self {
             Accelerator::Embree(a) => a.occluded(ray),
+            Accelerator::Obvhs(a) => a.occluded(ray),
         }
     }
 
@@ -250,6 +265,7 @@ impl Accel for Accelerator {
     fn intersect_surfaces(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
         match self {
             Accelerator::Embree(a) => a.intersect_surfaces(ray),
+            Accelerator::Obvhs(a) => a.intersect_surfaces(ray),
         }
     }
 
@@ -257,6 +273,7 @@ impl Accel for Accelerator {
     fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
         match self {
             Accelerator::Embree(a) => a.intersect_packet(rays, out),
+            Accelerator::Obvhs(a) => a.intersect_packet(rays, out),
         }
     }
 }

@@ -4,6 +4,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use glam::Vec3;
+use metarender::accel::{Aabb, CustomHit, CustomPrimitives, Ray};
+
 /// A test's scratch directory, removed when the test ends.
 pub struct Dir {
     tmp: tempfile::TempDir,
@@ -85,4 +88,27 @@ pub fn world(path: &Path) -> metarender::world::World {
     let scene = metarender::scene::load(path, metarender::scene::Purpose::Render)
         .unwrap_or_else(|e| panic!("{e}"));
     metarender::world::World::build(scene).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// A custom primitive whose code panics: in `bounds` if `in_bounds`, else in `intersect`
+/// ("bounds exploded", "intersect exploded").
+pub struct Panicky {
+    /// Whether `bounds` panics.
+    pub in_bounds: bool,
+}
+
+impl CustomPrimitives for Panicky {
+    fn count(&self) -> u32 {
+        1
+    }
+    fn bounds(&self, _: u32) -> Aabb {
+        assert!(!self.in_bounds, "bounds exploded");
+        Aabb {
+            min: Vec3::splat(-1.0),
+            max: Vec3::splat(1.0),
+        }
+    }
+    fn intersect(&self, _: u32, _: &Ray) -> Option<CustomHit> {
+        panic!("intersect exploded")
+    }
 }

@@ -11,7 +11,7 @@ use metarender::accel::{
 use metarender::geometry::shape::intersect_sphere;
 use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface, TriangleMesh};
 
-use crate::common::{Rng, repo};
+use crate::common::{Panicky, Rng, repo};
 
 fn triangle() -> Arc<TriangleMesh> {
     let v = [Vec3::ZERO, Vec3::X, Vec3::Y];
@@ -166,26 +166,6 @@ fn instances_are_placed_and_reported() {
         .unwrap();
     assert_eq!(hit.inst, Some(b));
     assert_eq!(hit.geom, 0);
-}
-
-struct Panicky {
-    in_bounds: bool,
-}
-
-impl CustomPrimitives for Panicky {
-    fn count(&self) -> u32 {
-        1
-    }
-    fn bounds(&self, _: u32) -> Aabb {
-        assert!(!self.in_bounds, "bounds exploded");
-        Aabb {
-            min: Vec3::splat(-1.0),
-            max: Vec3::splat(1.0),
-        }
-    }
-    fn intersect(&self, _: u32, _: &Ray) -> Option<CustomHit> {
-        panic!("intersect exploded")
-    }
 }
 
 #[test]

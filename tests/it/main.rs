@@ -1,5 +1,6 @@
 //! The integration tests: one binary, one module per area.
 
+mod backends;
 mod cli;
 mod common;
 mod embree;

@@ -5,7 +5,10 @@
 //! so both images see the same samples and agree far below their Monte Carlo noise; a medium
 //! that bends light changes the image by far more than that noise.
 
+use metarender::accel::AccelKind;
 use metarender::render::film::Film;
+use metarender::scene::Purpose;
+use metarender::world::World;
 
 use crate::common::Dir;
 
@@ -78,10 +81,17 @@ fn cloak(extra_keys: &str) -> String {
     )
 }
 
+/// Renders a scene on the default back-end.
 fn render(text: &str) -> Film {
+    render_on(AccelKind::default(), text)
+}
+
+/// Renders a scene on back-end `kind`.
+fn render_on(kind: AccelKind, text: &str) -> Film {
     let dir = Dir::new();
     let path = dir.write("s.toml", text);
-    let world = crate::common::world(&path);
+    let scene = metarender::scene::load(&path, Purpose::Render).unwrap_or_else(|e| panic!("{e}"));
+    let world = World::build_with(scene, kind).unwrap_or_else(|e| panic!("{e}"));
     metarender::integrator::render(&world, 2).expect("render").0
 }
 
@@ -99,21 +109,28 @@ fn relative_difference(a: &Film, b: &Film) -> f64 {
 
 #[test]
 fn a_pendry_cloak_hides_the_ball_inside_it() {
-    let empty = render(&scene(""));
-    for method in ["transformed-sdf", "geodesic"] {
-        let cloaked = render(&scene(&format!(
-            "{HIDDEN_BALL}{}",
-            cloak(&format!("method = \"{method}\""))
-        )));
-        let d = relative_difference(&empty, &cloaked);
-        // Different samples of this scene differ by ~10 % per pixel at 8 spp; the same samples
-        // through a perfect cloak differ only by f32 rounding of the exit rays (seen: 1e-7).
-        assert!(
-            d < 1e-5,
-            "{method}: cloaked image differs from the empty scene by {d:.2e}"
-        );
+    for kind in AccelKind::ALL {
+        let empty = render_on(kind, &scene(""));
+        for method in ["transformed-sdf", "geodesic"] {
+            let cloaked = render_on(
+                kind,
+                &scene(&format!(
+                    "{HIDDEN_BALL}{}",
+                    cloak(&format!("method = \"{method}\""))
+                )),
+            );
+            let d = relative_difference(&empty, &cloaked);
+            // Different samples of this scene differ by ~10 % per pixel at 8 spp; the same
+            // samples through a perfect cloak differ only by f32 rounding of the exit rays
+            // (seen: 1e-7).
+            assert!(
+                d < 1e-5,
+                "{kind}, {method}: cloaked image differs from the empty scene by {d:.2e}"
+            );
+        }
     }
     // Without the cloak the ball is plainly there: the oracle can fail.
+    let empty = render(&scene(""));
     let ball = render(&scene(HIDDEN_BALL));
     let d = relative_difference(&empty, &ball);
     assert!(d > 2e-2, "the bare ball changes the image by only {d:.2e}");
@@ -156,18 +173,20 @@ fn point_lights_and_surfaces_inside_euclidean_media_render_as_without_them() {
              xx = 1\nxy = 0\nxz = 0\nyy = 1\nyz = 0\nzz = 1\n"
         )
     };
-    let empty = render(&scene(light));
     let media = format!(
         "{light}{}{}{}",
         flat("[1.5, 1.0, 1.0]", 0.5),
         flat("[-1.0, 1.0, 1.0]", 0.6),
         flat("[0.0, -1.0, 1.5]", 0.8)
     );
-    let d = relative_difference(&empty, &render(&scene(&media)));
-    assert!(
-        d < 1e-5,
-        "g = I media around a light and the floor change the image by {d:.2e}"
-    );
+    for kind in AccelKind::ALL {
+        let empty = render_on(kind, &scene(light));
+        let d = relative_difference(&empty, &render_on(kind, &scene(&media)));
+        assert!(
+            d < 1e-5,
+            "{kind}: g = I media around a light and the floor change the image by {d:.2e}"
+        );
+    }
 }
 
 #[test]

@@ -1,7 +1,8 @@
 //! `metarender trace` against the analytic oracles of DESIGN.md §4, through the binary and its
-//! JSON (DESIGN.md §5), with both algorithms where both apply.
+//! JSON (DESIGN.md §5), with both algorithms where both apply, and on every back-end.
 
 use glam::DVec3;
+use metarender::accel::AccelKind;
 use serde_json::Value;
 
 use crate::common::{Dir, assert_error, metarender};
@@ -68,17 +69,70 @@ fn fmt(v: DVec3) -> String {
     format!("{:.17e},{:.17e},{:.17e}", v.x, v.y, v.z)
 }
 
-/// Traces one ray through a scene made of `objects` (TOML `[[objects]]` text).
+macro_rules! assert_close {
+    ($got:expr, $want:expr, $eps:expr, $($ctx:tt)*) => {{
+        let (got, want): (DVec3, DVec3) = ($got, $want);
+        let diff = (got - want).length();
+        assert!(diff <= $eps, "{}: got {got}, want {want}, |diff| {diff:e} > {:e}", format!($($ctx)*), $eps);
+    }};
+}
+
+/// Traces one ray through a scene made of `objects` (TOML `[[objects]]` text) on every
+/// back-end (`--accel`), checks that they agree, and returns the first one's trace.
+///
+/// The media are the same Rust code on both; only the f32 surface hits differ (~1e-7 of the
+/// distance), so the back-ends' traces must name the same events and objects and end within
+/// 1e-5 of each other.
 fn trace(objects: &str, origin: DVec3, direction: DVec3) -> Trace {
+    let runs = AccelKind::ALL.map(|kind| trace_on(kind, objects, origin, direction));
+    let names = |t: &Trace| -> Vec<(String, String)> {
+        t.events()
+            .into_iter()
+            .enumerate()
+            .map(|(i, (kind, _, _))| (kind, t.json["events"][i]["object"].to_string()))
+            .collect()
+    };
+    let (first, rest) = runs.split_first().expect("at least one back-end");
+    for (kind, other) in AccelKind::ALL[1..].iter().zip(rest) {
+        assert_eq!(names(first), names(other), "{kind}: events");
+        assert_eq!(first.status(), other.status(), "{kind}: status");
+        assert_close!(
+            other.final_position(),
+            first.final_position(),
+            1e-5,
+            "{kind}: end"
+        );
+        assert_close!(
+            other.final_direction(),
+            first.final_direction(),
+            1e-5,
+            "{kind}: direction"
+        );
+    }
+    let [first, ..] = runs;
+    first
+}
+
+/// Traces one ray through a scene made of `objects` with back-end `kind`.
+fn trace_on(kind: AccelKind, objects: &str, origin: DVec3, direction: DVec3) -> Trace {
     let dir = Dir::new();
     dir.write("s.toml", objects);
     let (o, d) = (fmt(origin), fmt(direction));
     let out = metarender(
         &dir.path(""),
-        &["trace", "s.toml", "--origin", &o, "--direction", &d],
+        &[
+            "trace",
+            "s.toml",
+            "--origin",
+            &o,
+            "--direction",
+            &d,
+            "--accel",
+            kind.as_str(),
+        ],
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "trace failed: {stderr}");
+    assert!(out.status.success(), "{kind}: trace failed: {stderr}");
     let json: Value = serde_json::from_slice(&out.stdout).expect("stdout is one JSON object");
     let t = Trace { json };
     for (kind, _, d) in t.events() {
@@ -97,14 +151,6 @@ fn trace(objects: &str, origin: DVec3, direction: DVec3) -> Trace {
 
 fn medium(kind: &str, keys: &str) -> String {
     format!("[[objects]]\ntype = \"medium\"\nname = \"m\"\nmedium = \"{kind}\"\n{keys}\n")
-}
-
-macro_rules! assert_close {
-    ($got:expr, $want:expr, $eps:expr, $($ctx:tt)*) => {{
-        let (got, want): (DVec3, DVec3) = ($got, $want);
-        let diff = (got - want).length();
-        assert!(diff <= $eps, "{}: got {got}, want {want}, |diff| {diff:e} > {:e}", format!($($ctx)*), $eps);
-    }};
 }
 
 const METHODS: [&str; 2] = ["transformed-sdf", "geodesic"];

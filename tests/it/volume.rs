@@ -63,67 +63,71 @@ fn scene_with(
     (accel, media)
 }
 
-/// [`scene_with`] on the default back-end.
-fn scene(media: Vec<Medium>, surfaces: &[Arc<TriangleMesh>]) -> (Accelerator, Arc<[Medium]>) {
-    scene_with(AccelKind::default(), media, surfaces)
+/// [`scene_with`] on every back-end.
+fn scenes(media: Vec<Medium>, surfaces: &[Arc<TriangleMesh>]) -> Vec<(Accelerator, Arc<[Medium]>)> {
+    AccelKind::ALL
+        .map(|kind| scene_with(kind, media.clone(), surfaces))
+        .into()
 }
 
 #[test]
 fn luneburg_entry_comes_from_embree_and_focuses_on_the_pole() {
-    let (scene, media) = scene(
+    for (scene, media) in scenes(
         vec![medium(r#"{"medium": "luneburg", "radius": 1.0}"#)],
         &[],
-    );
-    for b in [0.2f64, 0.6] {
-        let ray = Ray::new(Vec3::new(-3.0, b as f32, 0.0), Vec3::X);
-        let hit = scene
-            .intersect(&ray)
-            .unwrap()
-            .expect("the ray meets the lens");
-        assert_eq!(hit.target, Target::Custom);
-        let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
-        let entry = ray.at(hit.t).as_dvec3();
-        assert!((entry - x0).length() < 1e-5, "entry {entry} vs {x0}");
-        // Continue from the exact entry point (f32 hits are only good to ~1e-7 relative).
-        let (t, surface) =
-            transport(&scene, &media[hit.prim as usize], (x0, DVec3::X), None).unwrap();
-        assert_eq!(t.status, Status::Exited);
-        assert!(surface.is_none());
-        assert!(
-            (t.position - DVec3::X).length() < 1e-6,
-            "exit {}",
-            t.position
-        );
-        assert!(
-            (t.direction + x0).length() < 1e-6,
-            "direction {}",
-            t.direction
-        );
+    ) {
+        for b in [0.2f64, 0.6] {
+            let ray = Ray::new(Vec3::new(-3.0, b as f32, 0.0), Vec3::X);
+            let hit = scene
+                .intersect(&ray)
+                .unwrap()
+                .expect("the ray meets the lens");
+            assert_eq!(hit.target, Target::Custom);
+            let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
+            let entry = ray.at(hit.t).as_dvec3();
+            assert!((entry - x0).length() < 1e-5, "entry {entry} vs {x0}");
+            // Continue from the exact entry point (f32 hits are only good to ~1e-7 relative).
+            let (t, surface) =
+                transport(&scene, &media[hit.prim as usize], (x0, DVec3::X), None).unwrap();
+            assert_eq!(t.status, Status::Exited);
+            assert!(surface.is_none());
+            assert!(
+                (t.position - DVec3::X).length() < 1e-6,
+                "exit {}",
+                t.position
+            );
+            assert!(
+                (t.direction + x0).length() < 1e-6,
+                "direction {}",
+                t.direction
+            );
+        }
     }
 }
 
 #[test]
 fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
     // A screen at x = 0.5 inside a Luneburg lens of radius 1: the bent ray hits it.
-    let (scene, media) = scene(
+    for (scene, media) in scenes(
         vec![medium(r#"{"medium": "luneburg", "radius": 1.0}"#)],
         &[square_x(0.5, 0.4)],
-    );
-    let b = 0.5f64;
-    let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
-    let (t, surface) = transport(&scene, &media[0], (x0, DVec3::X), None).unwrap();
-    assert_eq!(t.status, Status::Hit);
-    let Some(Stop::Surface(_, hit, 0)) = surface else {
-        panic!("the screen's hit, not {surface:?}")
-    };
-    assert!((t.position.x - 0.5).abs() < 1e-5, "hit at {}", t.position);
-    // The Luneburg ray from height b crosses x = 0.5 below b (it bends towards the axis).
-    assert!(
-        t.position.y < b && t.position.y > 0.0,
-        "hit at {}",
-        t.position
-    );
-    assert!(hit.prim < 2, "one of the screen's two triangles");
+    ) {
+        let b = 0.5f64;
+        let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
+        let (t, surface) = transport(&scene, &media[0], (x0, DVec3::X), None).unwrap();
+        assert_eq!(t.status, Status::Hit);
+        let Some(Stop::Surface(_, hit, 0)) = surface else {
+            panic!("the screen's hit, not {surface:?}")
+        };
+        assert!((t.position.x - 0.5).abs() < 1e-5, "hit at {}", t.position);
+        // The Luneburg ray from height b crosses x = 0.5 below b (it bends towards the axis).
+        assert!(
+            t.position.y < b && t.position.y > 0.0,
+            "hit at {}",
+            t.position
+        );
+        assert!(hit.prim < 2, "one of the screen's two triangles");
+    }
 }
 
 #[test]
@@ -135,31 +139,32 @@ fn pendry_cloak_hides_what_is_inside_and_shows_what_is_behind() {
         // A square hidden in the cavity, and a wall behind the cloak.
         let hidden = square_x(0.0, 0.3);
         let wall = square_x(5.0, 10.0);
-        let (scene, media) = scene(vec![cloak], &[hidden, wall]);
-        let ray = Ray::new(Vec3::new(-3.0, 0.2, 0.1), Vec3::X);
-        let hit = scene.intersect(&ray).unwrap().unwrap();
-        assert_eq!(
-            hit.target,
-            Target::Custom,
-            "{method}: the cloak is met first"
-        );
-        let entry = DVec3::new(-(1.0f64 - 0.05).sqrt(), 0.2, 0.1);
-        let (t, surface) = transport(&scene, &media[0], (entry, DVec3::X), None).unwrap();
-        assert_eq!(
-            t.status,
-            Status::Exited,
-            "{method}: the hidden square is never reached"
-        );
-        assert!(surface.is_none());
-        // Leaving on the incident line, the ray meets the wall where it would without the cloak.
-        let out =
-            Ray::new(t.position.as_vec3(), t.direction.as_vec3()).segment(1e-4, f32::INFINITY);
-        let wall_hit = scene.intersect_surfaces(&out).unwrap().unwrap();
-        let p = out.at(wall_hit.t);
-        assert!(
-            (p - Vec3::new(5.0, 0.2, 0.1)).length() < 1e-5,
-            "{method}: wall hit at {p}"
-        );
+        for (scene, media) in scenes(vec![cloak], &[hidden, wall]) {
+            let ray = Ray::new(Vec3::new(-3.0, 0.2, 0.1), Vec3::X);
+            let hit = scene.intersect(&ray).unwrap().unwrap();
+            assert_eq!(
+                hit.target,
+                Target::Custom,
+                "{method}: the cloak is met first"
+            );
+            let entry = DVec3::new(-(1.0f64 - 0.05).sqrt(), 0.2, 0.1);
+            let (t, surface) = transport(&scene, &media[0], (entry, DVec3::X), None).unwrap();
+            assert_eq!(
+                t.status,
+                Status::Exited,
+                "{method}: the hidden square is never reached"
+            );
+            assert!(surface.is_none());
+            // Leaving on the incident line, the ray meets the wall where it would without the cloak.
+            let out =
+                Ray::new(t.position.as_vec3(), t.direction.as_vec3()).segment(1e-4, f32::INFINITY);
+            let wall_hit = scene.intersect_surfaces(&out).unwrap().unwrap();
+            let p = out.at(wall_hit.t);
+            assert!(
+                (p - Vec3::new(5.0, 0.2, 0.1)).length() < 1e-5,
+                "{method}: wall hit at {p}"
+            );
+        }
     }
 }
 
@@ -170,32 +175,33 @@ fn a_ray_leaving_a_surface_inside_the_cloak_follows_the_cloaks_path_out() {
     // tangent DΦ e_x = α e_x + x′ ∂α/∂x = (1.14, 0.48, 0) (α = R1/r′ + ½ = 1.5, ∂α/∂x = 1.2).
     // Started there, it must leave where the whole ray leaves: (√0.84, 0.4, 0), going +x.
     for method in ["transformed-sdf", "geodesic"] {
-        let (scene, media) = scene(
+        for (scene, media) in scenes(
             vec![medium(&format!(
                 r#"{{"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "{method}"}}"#
             ))],
             &[],
-        );
-        let start = DVec3::new(-0.45, 0.6, 0.0);
-        assert!(media[0].contains(start));
-        let (t, _) = metarender::media_bridge::transport_from(
-            &scene,
-            &media[0],
-            (start, DVec3::new(1.14, 0.48, 0.0)),
-            None,
-        )
-        .unwrap();
-        assert_eq!(t.status, Status::Exited);
-        let want = DVec3::new(0.84f64.sqrt(), 0.4, 0.0);
-        assert!(
-            (t.position - want).length() < 1e-6,
-            "{method}: exit {}",
-            t.position
-        );
-        assert!(
-            (t.direction - DVec3::X).length() < 1e-6,
-            "{method}: direction {}",
-            t.direction
-        );
+        ) {
+            let start = DVec3::new(-0.45, 0.6, 0.0);
+            assert!(media[0].contains(start));
+            let (t, _) = metarender::media_bridge::transport_from(
+                &scene,
+                &media[0],
+                (start, DVec3::new(1.14, 0.48, 0.0)),
+                None,
+            )
+            .unwrap();
+            assert_eq!(t.status, Status::Exited);
+            let want = DVec3::new(0.84f64.sqrt(), 0.4, 0.0);
+            assert!(
+                (t.position - want).length() < 1e-6,
+                "{method}: exit {}",
+                t.position
+            );
+            assert!(
+                (t.direction - DVec3::X).length() < 1e-6,
+                "{method}: direction {}",
+                t.direction
+            );
+        }
     }
 }

@@ -9,7 +9,7 @@
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use glam::Vec3;
+use glam::{Mat3, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
@@ -29,6 +29,9 @@ const SURFACES_MASK: u32 = !CUSTOM_MASK;
 /// A scene description built into Embree.
 pub struct EmbreeAccel {
     scene: Scene,
+    /// Per surface, the matrix that takes an instance's object-space normal (which Embree
+    /// reports for instance hits) to world space: the inverse transpose of its placement.
+    normal_matrices: Vec<Mat3>,
     /// The top-level geometry id of the custom primitives, when there are any.
     custom_geom: Option<u32>,
     stats: BuildStats,
@@ -98,13 +101,15 @@ impl EmbreeAccel {
         // One child scene per mesh that some surface places.
         let mut children: Vec<Option<Scene>> = vec![None; desc.meshes.len()];
         let mut top = SceneBuilder::new(&device, quality, flags).map_err(err)?;
+        let mut normal_matrices = Vec::with_capacity(desc.surfaces.len());
         for (i, surface) in desc.surfaces.iter().enumerate() {
             let id = match &surface.shape {
                 Shape::Mesh {
                     mesh,
                     world_from_object,
-                    ..
+                    normal_matrix,
                 } => {
+                    normal_matrices.push(*normal_matrix);
                     let child = match &children[*mesh] {
                         Some(c) => c.clone(),
                         None => {
@@ -118,14 +123,18 @@ impl EmbreeAccel {
                     };
                     top.add_instance(&child, *world_from_object, SURFACES_MASK)
                 }
-                Shape::Sphere { center, radius } => top.add_user(
-                    Arc::new(SphereGeometry {
-                        center: *center,
-                        radius: *radius,
-                    }),
-                    SURFACES_MASK,
-                ),
+                Shape::Sphere { center, radius } => {
+                    normal_matrices.push(Mat3::IDENTITY);
+                    top.add_user(
+                        Arc::new(SphereGeometry {
+                            center: *center,
+                            radius: *radius,
+                        }),
+                        SURFACES_MASK,
+                    )
+                }
                 Shape::Quad { .. } => {
+                    normal_matrices.push(Mat3::IDENTITY);
                     let Some(tris) = surface.shape.quad_triangles() else {
                         return Err(BuildError {
                             backend: AccelKind::Embree,
@@ -145,6 +154,7 @@ impl EmbreeAccel {
         let scene = top.commit().map_err(err)?;
         Ok(EmbreeAccel {
             scene,
+            normal_matrices,
             custom_geom,
             stats: BuildStats {
                 time: start.elapsed(),
@@ -160,14 +170,17 @@ impl EmbreeAccel {
     /// The neutral hit of an Embree hit.
     #[inline]
     fn hit(&self, h: RawHit) -> Hit {
-        let target = match h.inst {
-            Some(inst) => Target::Surface(inst),
-            None if Some(h.geom) == self.custom_geom => Target::Custom,
-            None => Target::Surface(h.geom),
+        let (target, ng) = match h.inst {
+            Some(inst) => (
+                Target::Surface(inst),
+                self.normal_matrices[inst as usize] * h.ng,
+            ),
+            None if Some(h.geom) == self.custom_geom => (Target::Custom, h.ng),
+            None => (Target::Surface(h.geom), h.ng),
         };
         Hit {
             t: h.t,
-            ng: h.ng,
+            ng,
             u: h.u,
             v: h.v,
             prim: h.prim,

@@ -17,7 +17,8 @@ use crate::geometry::TriangleMesh;
 pub struct RawHit {
     /// Ray parameter of the hit.
     pub t: f32,
-    /// Unnormalized geometric normal, in world space.
+    /// Unnormalized geometric normal, in the space of the geometry hit (object space for a
+    /// hit through an instance: Embree does not transform it).
     pub ng: Vec3,
     /// Barycentric surface coordinates (0 for user geometry).
     pub u: f32,

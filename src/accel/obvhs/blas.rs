@@ -1,0 +1,116 @@
+//! A bottom-level structure: one mesh's triangles in a CWBVH, in object space.
+//!
+//! The triangles are stored in the BVH's primitive order (as obvhs's `cornell_box_cwbvh`
+//! example does), so that traversal reads them without an indirection; `original` maps a
+//! stored triangle back to its index in the mesh, which is what a hit reports.
+
+use std::time::Duration;
+
+use glam::{Vec3, Vec3A};
+use obvhs::BvhBuildParams;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::builder::build_cwbvh_from_tris;
+use obvhs::ray::{Ray as ObRay, RayHit};
+use obvhs::rt_triangle::RtTriangle;
+use obvhs::triangle::Triangle;
+
+use super::ob_ray;
+use crate::geometry::TriangleMesh;
+
+/// A triangle hit in object space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriangleHit {
+    /// Ray parameter.
+    pub t: f32,
+    /// `(b − a) × (c − a)` of the triangle hit, in object space.
+    pub ng: Vec3,
+    /// Barycentric coordinates: p = (1 − u − v) a + u b + v c.
+    pub u: f32,
+    /// See `u`.
+    pub v: f32,
+    /// The triangle's index in its mesh.
+    pub prim: u32,
+}
+
+/// One mesh's triangles and their CWBVH.
+pub struct Blas {
+    bvh: CwBvh,
+    /// The triangles in BVH primitive order.
+    tris: Vec<RtTriangle>,
+    /// `original[i]`: the mesh's index of `tris[i]`.
+    original: Vec<u32>,
+}
+
+impl Blas {
+    /// Builds the CWBVH of `mesh` with obvhs's PLOC builder and `params`; `None` for a mesh
+    /// without triangles (obvhs needs at least one primitive).
+    pub fn build(mesh: &TriangleMesh, params: BvhBuildParams) -> Option<Blas> {
+        if mesh.triangle_count() == 0 {
+            return None;
+        }
+        let tris: Vec<Triangle> = (0..mesh.triangle_count() as u32)
+            .map(|t| {
+                let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
+                Triangle { v0, v1, v2 }
+            })
+            .collect();
+        let bvh = build_cwbvh_from_tris(&tris, params, &mut Duration::default());
+        let original = bvh.primitive_indices.clone();
+        let tris = original
+            .iter()
+            .map(|&i| RtTriangle::from(&tris[i as usize]))
+            .collect();
+        Some(Blas {
+            bvh,
+            tris,
+            original,
+        })
+    }
+
+    /// The closest triangle hit on `ray` (in object space).
+    #[inline]
+    pub fn intersect(&self, ray: &ObRay) -> Option<TriangleHit> {
+        let mut hit = RayHit::none();
+        if !self
+            .bvh
+            .ray_traverse(*ray, &mut hit, |r, i| self.tris[i].intersect(r))
+        {
+            return None;
+        }
+        let i = hit.primitive_id as usize;
+        let tri = &self.tris[i];
+        let uv = tri.compute_barycentric(ray);
+        Some(TriangleHit {
+            t: hit.t,
+            // RtTriangle keeps (a − b) × (c − a), the opposite of the winding normal.
+            ng: -Vec3::from(tri.ng),
+            u: uv.x,
+            v: uv.y,
+            prim: self.original[i],
+        })
+    }
+
+    /// Whether any triangle lies on `ray` (in object space).
+    #[inline]
+    pub fn occluded(&self, ray: &ObRay) -> bool {
+        !self
+            .bvh
+            .ray_traverse_miss(*ray, |r, i| self.tris[i].intersect(r))
+    }
+}
+
+impl Blas {
+    /// Closest hits of `rays` through obvhs's own traversal and triangle test, with nothing of
+    /// this back-end in between (no instances, no barycentrics, no hit conversion): the
+    /// baseline `bench` compares the back-end against. Returns how many hit.
+    pub fn raw_intersect_count(&self, rays: &[crate::accel::Ray]) -> usize {
+        rays.iter()
+            .filter(|r| {
+                let ray = ob_ray(r.origin.into(), r.dir.into(), r.t_min, r.t_max);
+                let mut hit = RayHit::none();
+                self.bvh
+                    .ray_traverse(ray, &mut hit, |r, i| self.tris[i].intersect(r))
+            })
+            .count()
+    }
+}

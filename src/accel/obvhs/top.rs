@@ -1,0 +1,315 @@
+//! The top level: a CWBVH over the placed meshes, the quads, the spheres and the custom
+//! primitives, and the closest-hit and occlusion traversals through it.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::sync::Arc;
+use std::time::Duration;
+
+use glam::{Affine3A, Mat3, Vec3, Vec3A};
+use obvhs::BvhBuildParams;
+use obvhs::cwbvh::CwBvh;
+use obvhs::cwbvh::builder::build_cwbvh;
+use obvhs::ray::{Ray as ObRay, RayHit};
+
+use super::blas::Blas;
+use super::ob_ray;
+use crate::accel::{CustomPrimitives, Hit, QueryError, Ray, Target, panic_message};
+use crate::geometry::SceneGeometry;
+use crate::geometry::shape::{Shape, intersect_sphere};
+
+/// What a closest-hit query leaves out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Skip {
+    /// Nothing: surfaces and custom primitives.
+    Nothing,
+    /// The custom primitives (surface-only queries).
+    Custom,
+}
+
+/// A primitive of the top-level BVH.
+#[derive(Clone, Copy)]
+enum Prim {
+    /// A mesh surface or a quad: bottom-level structure `blas` placed in the world.
+    Placed {
+        /// Index into [`Top::blases`].
+        blas: usize,
+        /// World to object space, for rays.
+        object_from_world: Affine3A,
+        /// Object to world for normals (the inverse transpose of the placement).
+        normal_matrix: Mat3,
+        /// The surface's index in the description.
+        surface: u32,
+    },
+    /// An analytic sphere.
+    Sphere {
+        /// Centre.
+        center: Vec3,
+        /// Radius.
+        radius: f32,
+        /// The surface's index in the description.
+        surface: u32,
+    },
+    /// Custom primitive `prim`.
+    Custom(u32),
+}
+
+/// The top-level structure and everything it places.
+pub(super) struct Top {
+    /// `None` when there is nothing to hit (obvhs needs at least one primitive).
+    bvh: Option<CwBvh>,
+    /// The primitives, in BVH primitive order.
+    prims: Vec<Prim>,
+    /// One per mesh that some surface places, and one per quad.
+    blases: Vec<Blas>,
+    custom: Option<Arc<dyn CustomPrimitives>>,
+}
+
+/// A ray of ours as obvhs's.
+#[inline]
+fn world_ray(r: &Ray) -> ObRay {
+    ob_ray(r.origin.into(), r.dir.into(), r.t_min, r.t_max)
+}
+
+/// obvhs's ray as ours.
+#[inline]
+fn our_ray(r: &ObRay) -> Ray {
+    Ray {
+        origin: r.origin.into(),
+        dir: r.direction.into(),
+        t_min: r.tmin,
+        t_max: r.tmax,
+    }
+}
+
+/// `r` in the object space of `object_from_world`; the direction is transformed unnormalized,
+/// so a parameter `t` names the same point in both spaces.
+#[inline]
+fn object_ray(object_from_world: &Affine3A, r: &ObRay) -> ObRay {
+    ob_ray(
+        object_from_world.transform_point3a(r.origin),
+        object_from_world.transform_vector3a(r.direction),
+        r.tmin,
+        r.tmax,
+    )
+}
+
+/// Keeps `blas`, if any, in `blases` and returns its index.
+fn place(blases: &mut Vec<Blas>, blas: Option<Blas>) -> Option<usize> {
+    blas.map(|b| {
+        blases.push(b);
+        blases.len() - 1
+    })
+}
+
+/// Runs custom code, keeping the first panic's message in `panic` instead of unwinding.
+#[inline]
+fn guarded<T>(panic: &mut Option<String>, f: impl FnOnce() -> T) -> Option<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(v) => Some(v),
+        Err(payload) => {
+            panic.get_or_insert_with(|| panic_message(&*payload));
+            None
+        }
+    }
+}
+
+impl Top {
+    /// Builds the bottom-level structures and the top-level BVH with `params`.
+    ///
+    /// # Errors
+    /// A message for a quad with a non-finite corner, or a panic in the custom primitives'
+    /// `bounds`.
+    pub(super) fn build(
+        desc: &SceneGeometry,
+        custom: Option<Arc<dyn CustomPrimitives>>,
+        params: BvhBuildParams,
+    ) -> Result<Top, String> {
+        let mut blases = Vec::new();
+        // The structure of each mesh, built when a surface first places it (`Some(None)`: no
+        // triangles).
+        let mut of_mesh: Vec<Option<Option<usize>>> = vec![None; desc.meshes.len()];
+        let mut prims = Vec::new();
+        let mut boxes = Vec::new();
+        for (i, surface) in desc.surfaces.iter().enumerate() {
+            let id = i as u32;
+            let prim = match &surface.shape {
+                Shape::Mesh {
+                    mesh,
+                    world_from_object,
+                    normal_matrix,
+                } => {
+                    let blas = *of_mesh[*mesh].get_or_insert_with(|| {
+                        place(
+                            &mut blases,
+                            Blas::build(&desc.meshes[*mesh].triangles, params),
+                        )
+                    });
+                    blas.map(|blas| Prim::Placed {
+                        blas,
+                        object_from_world: world_from_object.inverse(),
+                        normal_matrix: *normal_matrix,
+                        surface: id,
+                    })
+                }
+                Shape::Sphere { center, radius } => Some(Prim::Sphere {
+                    center: *center,
+                    radius: *radius,
+                    surface: id,
+                }),
+                Shape::Quad { .. } => {
+                    let tris = surface.shape.quad_triangles().ok_or_else(|| {
+                        format!("quad {:?} has a non-finite corner", surface.name)
+                    })?;
+                    place(&mut blases, Blas::build(&tris, params)).map(|blas| Prim::Placed {
+                        blas,
+                        object_from_world: Affine3A::IDENTITY,
+                        normal_matrix: Mat3::IDENTITY,
+                        surface: id,
+                    })
+                }
+            };
+            if let Some(prim) = prim {
+                prims.push(prim);
+                boxes.push(surface.shape.bounds(&desc.meshes));
+            }
+        }
+        if let Some(c) = &custom {
+            for p in 0..c.count() {
+                let b = catch_unwind(AssertUnwindSafe(|| c.bounds(p))).map_err(|payload| {
+                    format!(
+                        "custom primitive {p}: bounds panicked: {}",
+                        panic_message(&*payload)
+                    )
+                })?;
+                prims.push(Prim::Custom(p));
+                boxes.push(b);
+            }
+        }
+        let boxes: Vec<obvhs::aabb::Aabb> = boxes
+            .iter()
+            .map(|b| obvhs::aabb::Aabb::new(Vec3A::from(b.min), Vec3A::from(b.max)))
+            .collect();
+        let bvh =
+            (!boxes.is_empty()).then(|| build_cwbvh(&boxes, params, &mut Duration::default()));
+        // Store the primitives in BVH order, so traversal indexes them directly.
+        let prims = bvh.as_ref().map_or_else(Vec::new, |bvh| {
+            bvh.primitive_indices
+                .iter()
+                .map(|&i| prims[i as usize])
+                .collect()
+        });
+        Ok(Top {
+            bvh,
+            prims,
+            blases,
+            custom,
+        })
+    }
+
+    /// The closest hit on `ray`, leaving out what `skip` names.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a custom primitive's code panicked.
+    pub(super) fn intersect(&self, ray: &Ray, skip: Skip) -> Result<Option<Hit>, QueryError> {
+        let Some(bvh) = &self.bvh else {
+            return Ok(None);
+        };
+        let mut best = None;
+        let mut panic = None;
+        let mut found = RayHit::none();
+        bvh.ray_traverse(world_ray(ray), &mut found, |r, i| {
+            let hit = match &self.prims[i] {
+                Prim::Placed {
+                    blas,
+                    object_from_world,
+                    normal_matrix,
+                    surface,
+                } => self.blases[*blas]
+                    .intersect(&object_ray(object_from_world, r))
+                    .map(|h| Hit {
+                        t: h.t,
+                        ng: *normal_matrix * h.ng,
+                        u: h.u,
+                        v: h.v,
+                        prim: h.prim,
+                        target: Target::Surface(*surface),
+                    }),
+                Prim::Sphere {
+                    center,
+                    radius,
+                    surface,
+                } => intersect_sphere(*center, *radius, &our_ray(r)).map(|(t, ng)| Hit {
+                    t,
+                    ng,
+                    u: 0.0,
+                    v: 0.0,
+                    prim: 0,
+                    target: Target::Surface(*surface),
+                }),
+                Prim::Custom(_) if skip == Skip::Custom => None,
+                Prim::Custom(prim) => self.custom.as_ref().and_then(|c| {
+                    let ray = our_ray(r);
+                    guarded(&mut panic, || c.intersect(*prim, &ray))
+                        .flatten()
+                        .filter(|h| h.t > ray.t_min && h.t < ray.t_max)
+                        .map(|h| Hit {
+                            t: h.t,
+                            ng: h.ng,
+                            u: 0.0,
+                            v: 0.0,
+                            prim: *prim,
+                            target: Target::Custom,
+                        })
+                }),
+            };
+            match hit {
+                Some(h) if h.t < r.tmax => {
+                    best = Some(h);
+                    h.t
+                }
+                _ => f32::INFINITY,
+            }
+        });
+        match panic {
+            Some(p) => Err(QueryError::CallbackPanicked(p)),
+            None => Ok(best),
+        }
+    }
+
+    /// Whether anything lies on `ray`.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a custom primitive's code panicked.
+    pub(super) fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
+        let Some(bvh) = &self.bvh else {
+            return Ok(false);
+        };
+        let mut panic = None;
+        let miss = bvh.ray_traverse_miss(world_ray(ray), |r, i| {
+            let hit = match &self.prims[i] {
+                Prim::Placed {
+                    blas,
+                    object_from_world,
+                    ..
+                } => self.blases[*blas].occluded(&object_ray(object_from_world, r)),
+                Prim::Sphere { center, radius, .. } => {
+                    intersect_sphere(*center, *radius, &our_ray(r)).is_some()
+                }
+                Prim::Custom(prim) => self.custom.as_ref().is_some_and(|c| {
+                    let ray = our_ray(r);
+                    guarded(&mut panic, || c.occluded(*prim, &ray)) == Some(true)
+                }),
+            };
+            // Any parameter below the segment's end stops the traversal.
+            if hit {
+                f32::NEG_INFINITY
+            } else {
+                f32::INFINITY
+            }
+        });
+        match panic {
+            Some(p) => Err(QueryError::CallbackPanicked(p)),
+            None => Ok(!miss),
+        }
+    }
+}
