@@ -63,6 +63,20 @@ enum Command {
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
     },
+    /// Measure the back-ends side by side: builds, memory, ray throughput, path samples/s.
+    Bench {
+        /// Scene files [default: the built-in suite; run from the repository root].
+        scenes: Vec<PathBuf>,
+        /// The back-ends to measure, comma-separated [default: all].
+        #[arg(long, value_parser = parse_accel, value_delimiter = ',')]
+        accel: Vec<AccelKind>,
+        /// Write every measurement as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Draw the scaling plot (throughput against triangles) as PNG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
 }
 
 /// The `--integrator` values.
@@ -139,6 +153,17 @@ fn run(args: Args) -> anyhow::Result<()> {
                 accel,
             })
         }
+        Command::Bench {
+            scenes,
+            accel,
+            json,
+            plot,
+        } => metarender::cli::bench(&metarender::cli::BenchConfig {
+            scenes,
+            accels: accel,
+            json,
+            plot,
+        }),
     }
 }
 

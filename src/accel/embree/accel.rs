@@ -17,8 +17,8 @@ use crate::accel::{
     Aabb, Accel, AccelKind, BuildError, BuildStats, BvhFlavor, CustomHit, CustomPrimitives, Hit,
     QueryError, Ray, Target,
 };
-use crate::geometry::SceneGeometry;
 use crate::geometry::shape::{Shape, intersect_sphere};
+use crate::geometry::{SceneGeometry, TriangleMesh};
 
 /// The ray-mask bit of the custom primitives.
 const CUSTOM_MASK: u32 = 1 << 1;
@@ -160,6 +160,23 @@ impl EmbreeAccel {
                 time: start.elapsed(),
             },
         })
+    }
+
+    /// Embree alone over one triangle mesh, as a BVH of `flavor`: the raw engine that `bench`
+    /// measures the back-end against (query it with [`Scene::raw_intersect_count`]).
+    ///
+    /// # Errors
+    /// [`BuildError`] when Embree cannot start or rejects the mesh.
+    pub fn raw_scene(mesh: Arc<TriangleMesh>, flavor: BvhFlavor) -> Result<Scene, BuildError> {
+        let err = |e: EmbreeError| BuildError {
+            backend: AccelKind::Embree,
+            message: e.to_string(),
+        };
+        let device = shared_device().map_err(err)?;
+        let (quality, flags) = flavor.embree();
+        let mut b = SceneBuilder::new(&device, quality, flags).map_err(err)?;
+        b.add_triangles(mesh, u32::MAX).map_err(err)?;
+        b.commit().map_err(err)
     }
 
     /// How the build went.

@@ -97,9 +97,7 @@ impl Blas {
             .bvh
             .ray_traverse_miss(*ray, |r, i| self.tris[i].intersect(r))
     }
-}
 
-impl Blas {
     /// Closest hits of `rays` through obvhs's own traversal and triangle test, with nothing of
     /// this back-end in between (no instances, no barycentrics, no hit conversion): the
     /// baseline `bench` compares the back-end against. Returns how many hit.
