@@ -66,7 +66,13 @@ fn report(s: &SceneRuns) {
         .iter()
         .map(|r| format!("{:>28}", r.backend))
         .collect();
-    println!("{:<30}{}  embree/obvhs", "", header.join(""));
+    println!(
+        "{:<30}{}  {}/{}",
+        "",
+        header.join(""),
+        AccelKind::Embree,
+        AccelKind::Obvhs
+    );
     type Metric = (&'static str, f64, fn(&Runs) -> Vec<f64>);
     let metrics: [Metric; 9] = [
         ("build (ms)", 1e3, |r| r.build_s.clone()),

@@ -1,6 +1,6 @@
 //! The scaling plot: closest-hit throughput against triangle count, log-log, per back-end.
 //!
-//! Drawn with `plotters` into a bitmap and written with the `png` crate. Labels use DejaVu
+//! The first back-end of [`AccelKind::ALL`] is red, the others blue. Drawn with `plotters` into a bitmap and written with the `png` crate. Labels use DejaVu
 //! Sans when the system has it (`FONT`); without it the plot is drawn unlabelled, and
 //! `docs/benchmarks.md` carries the legend.
 
@@ -11,6 +11,7 @@ use plotters::prelude::*;
 
 use super::measure::SceneRuns;
 use super::median;
+use crate::accel::AccelKind;
 
 /// Where labels come from, if present.
 const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
@@ -68,7 +69,11 @@ pub fn scaling_plot(path: &Path, scenes: &[SceneRuns]) -> Result<()> {
             .map(|r| r.backend.as_str())
             .collect();
         for (b, name) in backends.iter().enumerate() {
-            let color = if *name == "embree" { RED } else { BLUE };
+            let color = if *name == AccelKind::ALL[0].as_str() {
+                RED
+            } else {
+                BLUE
+            };
             for (diffuse, what) in [(false, "primary"), (true, "diffuse")] {
                 let points: Vec<(f64, f64)> = scenes
                     .iter()
