@@ -101,6 +101,20 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
         set: Vec<Override>,
     },
+    /// Measure the back-ends side by side: builds, memory, ray throughput, path samples/s.
+    Bench {
+        /// Scene files [default: the built-in suite; run from the repository root].
+        scenes: Vec<PathBuf>,
+        /// The back-ends to measure, comma-separated [default: all].
+        #[arg(long, value_parser = parse_accel, value_delimiter = ',')]
+        accel: Vec<AccelKind>,
+        /// Write every measurement as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Draw the scaling plot (throughput against triangles) as PNG.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+    },
 }
 
 /// The `--progress` values.
@@ -244,6 +258,17 @@ fn run(args: Args) -> anyhow::Result<()> {
             log,
             threads,
             overrides: set,
+        }),
+        Command::Bench {
+            scenes,
+            accel,
+            json,
+            plot,
+        } => metarender::cli::bench(&metarender::cli::BenchConfig {
+            scenes,
+            accels: accel,
+            json,
+            plot,
         }),
     }
 }

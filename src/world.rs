@@ -42,12 +42,17 @@ impl World {
             }) as Arc<dyn CustomPrimitives>
         });
         let accel = Accelerator::build(kind, &scene.geometry, custom, scene.settings.bvh)?;
+        Ok(World::new(scene, accel))
+    }
+
+    /// A world of `scene` and a back-end already built over its geometry and media.
+    pub fn new(scene: SceneDesc, accel: Accelerator) -> World {
         let media_grid = BallGrid::new(scene.media.iter().map(medium_ball).collect());
-        Ok(World {
+        World {
             scene,
             accel,
             media_grid,
-        })
+        }
     }
 
     /// The same back-end with another description whose geometry and media are those it was

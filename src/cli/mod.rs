@@ -1,12 +1,14 @@
 //! One function per subcommand; `main.rs` turns the command line into their configs.
 
 mod batch;
+mod bench;
 mod io;
 mod render;
 mod trace;
 mod validate;
 
 pub use batch::{BatchConfig, JobsFailed, batch};
+pub use bench::{BenchConfig, bench};
 pub use io::{StdoutError, note, print};
 pub use render::{RenderConfig, render};
 pub use trace::{TraceConfig, trace};
