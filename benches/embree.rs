@@ -15,6 +15,7 @@ use std::time::Instant;
 use glam::Vec3;
 use metarender::accel::Ray;
 use metarender::accel::embree::{BuildQuality, Device, Scene, SceneBuilder, SceneFlags};
+use metarender::geometry::TriangleMesh;
 
 /// Primary rays: a pinhole camera on a sphere around the mesh, looking at its centre.
 fn primary_rays(scene: &Scene, n: usize) -> Vec<Ray> {
@@ -139,14 +140,15 @@ fn compare_packets(label: &str, scene: &Scene, side: usize, rays: &[Ray]) {
 }
 
 fn bench_mesh(device: &Device, name: &str, path: &Path) {
-    let Ok(obj) = metarender::scene::obj::load(path) else {
+    let Ok(file) = metarender::scene::mesh_file::load(path) else {
         println!("{name}: {} not found, skipped", path.display());
         return;
     };
-    let triangles = obj.mesh.triangle_count();
+    let mesh = TriangleMesh::from_buffers(file.buffers).expect("a mesh the reader accepted");
+    let triangles = mesh.triangle_count();
     let mut b =
         SceneBuilder::new(device, BuildQuality::High, SceneFlags::default()).expect("scene");
-    b.add_triangles(Arc::new(obj.mesh), u32::MAX).expect("mesh");
+    b.add_triangles(Arc::new(mesh), u32::MAX).expect("mesh");
     let scene = b.commit().expect("commit");
     let primary = primary_rays(&scene, 1 << 20);
     let secondary = secondary_rays(&scene, &primary);

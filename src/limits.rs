@@ -15,6 +15,9 @@ use crate::scene::file::{SceneError, line_col};
 /// Longest path in bounces, in `render.max_depth` and `--max-depth`.
 pub const MAX_DEPTH: u32 = 1000;
 
+/// The most copies one surface's `instances` may make.
+pub const MAX_INSTANCES: u64 = 1 << 24;
+
 /// Threads allowed per core; more only add overhead.
 pub const THREADS_PER_CORE: usize = 4;
 
@@ -114,6 +117,27 @@ pub fn memory_limit(resident: u64) -> Result<Option<u64>, String> {
         (a, c) => a.or(c),
     }
     .map(|a| a.saturating_add(resident)))
+}
+
+/// The process's peak resident memory so far (`VmHWM` of `/proc/self/status`), where the system
+/// reports it.
+pub fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// The CPU time (user and system, all threads) the process has used so far, from
+/// `/proc/self/stat` (in clock ticks of 10 ms), where the system reports it. On a shared,
+/// loaded machine this tells work from waiting.
+pub fn cpu_time() -> Option<std::time::Duration> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) may hold spaces; the fields after its `)` are plain.
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name.
+    let ticks = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+    Some(std::time::Duration::from_millis(ticks * 10))
 }
 
 /// Parses `512`, `64K`, `512M`, `8G`, `1T` (powers of 1024; an optional trailing `B`).

@@ -40,6 +40,9 @@ enum Command {
         /// The ray-tracing back-end (overrides render.accel).
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
+        /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
+        #[arg(long)]
+        stats: bool,
     },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
@@ -48,6 +51,9 @@ enum Command {
         /// The ray-tracing back-end (overrides render.accel).
         #[arg(long, value_parser = parse_accel)]
         accel: Option<AccelKind>,
+        /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
+        #[arg(long)]
+        stats: bool,
     },
     /// Trace one ray through the scene's media and print its path as JSON.
     Trace {
@@ -123,6 +129,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             integrator,
             max_depth,
             accel,
+            stats,
         } => {
             let output = output.unwrap_or_else(|| {
                 let stem = scene.file_stem().unwrap_or_default();
@@ -139,11 +146,18 @@ fn run(args: Args) -> anyhow::Result<()> {
                 }),
                 max_depth,
                 accel,
+                stats,
             })
         }
-        Command::Validate { scene, accel } => {
-            metarender::cli::validate(&metarender::cli::ValidateConfig { scene, accel })
-        }
+        Command::Validate {
+            scene,
+            accel,
+            stats,
+        } => metarender::cli::validate(&metarender::cli::ValidateConfig {
+            scene,
+            accel,
+            stats,
+        }),
         Command::Trace {
             scene,
             origin,

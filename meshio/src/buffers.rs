@@ -64,6 +64,12 @@ impl Positions {
     pub fn padded(&self) -> &[f32] {
         &self.flat
     }
+
+    /// The padded floats themselves (as [`Positions::padded`]), handing the buffer over without
+    /// a copy.
+    pub fn into_padded(self) -> Vec<f32> {
+        self.flat
+    }
 }
 
 /// An object or group (`o`/`g`) and the first triangle that belongs to it.

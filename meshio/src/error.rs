@@ -26,7 +26,7 @@ pub enum MeshError {
         source: std::io::Error,
     },
     /// The path names something other than a regular file (a device, a FIFO, a directory).
-    #[error("{}: not a regular file ({kind})", path.display())]
+    #[error("{}: is {kind}, not a regular file", path.display())]
     NotRegularFile {
         /// The path.
         path: PathBuf,

@@ -142,7 +142,7 @@ fn non_regular_files_are_refused() {
             assert!(matches!(e, MeshError::NotRegularFile { .. }), "{e}");
             assert_eq!(
                 e.to_string(),
-                format!("{}: not a regular file ({kind})", path.display())
+                format!("{}: is {kind}, not a regular file", path.display())
             );
         }
         assert!(t0.elapsed().as_secs() < 1, "refused at once");

@@ -189,6 +189,11 @@ impl FromStr for BvhFlavor {
 pub struct BuildStats {
     /// Wall-clock time of the build.
     pub time: Duration,
+    /// CPU time of the whole process during the build (every thread), where the system tells.
+    pub cpu: Option<Duration>,
+    /// The bytes the back-end holds for its acceleration structures after the build (Embree:
+    /// what its device's memory monitor counts), where the back-end can tell.
+    pub bvh_bytes: Option<u64>,
 }
 
 /// A built back-end: the renderer's one handle on ray queries.

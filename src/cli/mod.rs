@@ -2,6 +2,7 @@
 
 mod io;
 mod render;
+mod stats;
 mod trace;
 mod validate;
 

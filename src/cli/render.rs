@@ -1,6 +1,7 @@
 //! `metarender render SCENE [-o OUT.exr]`.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::{Context, Result};
 
@@ -28,6 +29,8 @@ pub struct RenderConfig {
     pub max_depth: Option<u32>,
     /// Overrides `render.accel`.
     pub accel: Option<AccelKind>,
+    /// Print the `--stats` line (memory per unique triangle, times) after the summary.
+    pub stats: bool,
 }
 
 /// Checks the output, loads the scene, checks its limits, renders, commits the EXR and PNG as
@@ -44,7 +47,9 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
     let pair = OutputPair::new(&cfg.output)?;
     pair.check_inputs([cfg.scene.as_path()])?;
+    let started = Instant::now();
     let mut scene = crate::scene::load(&cfg.scene, Purpose::Render)?;
+    let loaded = started.elapsed();
     pair.check_inputs(scene.inputs.iter().map(PathBuf::as_path))?;
     let s = &mut scene.settings;
     if let Some(spp) = cfg.spp {
@@ -79,10 +84,11 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     };
     let g = &world.scene.geometry;
     note(&format!(
-        "{} triangles ({} unique), {} BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
+        "{} triangles ({} unique, {} surfaces), {} BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
          max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}{dropped}",
         g.triangles(),
         g.unique_triangles(),
+        g.surfaces.len(),
         world.accel.kind(),
         world.accel.build_stats().time.as_secs_f64(),
         s.width,
@@ -96,5 +102,8 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         pair.exr().display(),
         pair.png().display()
     ));
+    if cfg.stats {
+        note(&super::stats::line(&world, loaded));
+    }
     Ok(())
 }

@@ -15,6 +15,8 @@ pub struct ValidateConfig {
     pub scene: PathBuf,
     /// Overrides `render.accel`: the back-end that must accept the scene.
     pub accel: Option<crate::accel::AccelKind>,
+    /// Print the `--stats` line (memory per unique triangle, times) after the verdict.
+    pub stats: bool,
 }
 
 /// The scene has a problem: `validate` found it (STYLE §4: exit status 1, not 2).
@@ -32,7 +34,9 @@ pub struct Invalid(#[from] pub crate::scene::file::SceneError);
 /// [`Invalid`] for the first problem found, located in its file; other errors (the back-end
 /// cannot start or rejects the geometry) as they come.
 pub fn validate(cfg: &ValidateConfig) -> Result<()> {
+    let started = std::time::Instant::now();
     let mut scene = crate::scene::load(&cfg.scene, Purpose::Render).map_err(Invalid)?;
+    let loaded = started.elapsed();
     if let Some(a) = cfg.accel {
         scene.settings.accel = a;
     }
@@ -51,5 +55,8 @@ pub fn validate(cfg: &ValidateConfig) -> Result<()> {
         s.material_names.len(),
         limits::bytes(estimate.total()),
     ));
+    if cfg.stats {
+        super::note(&super::stats::line(&world, loaded));
+    }
     Ok(())
 }

@@ -5,6 +5,8 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
+use crate::accel::BvhFlavor;
+
 /// Why a mesh was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MeshError {
@@ -33,6 +35,9 @@ pub enum MeshError {
     /// More vertices or triangles than 32-bit indices can address.
     #[error("mesh too large: {0} elements")]
     TooLarge(usize),
+    /// A flat position buffer that is not three floats per vertex plus one of padding.
+    #[error("position buffer of {0} floats is not 3 per vertex plus 1 of padding")]
+    BadPadding(usize),
 }
 
 /// A validated triangle mesh: every vertex finite, every index in range.
@@ -46,40 +51,68 @@ pub struct TriangleMesh {
 }
 
 impl TriangleMesh {
-    /// Checks and stores a mesh.
+    /// Checks and stores a mesh (a copy of `positions`, padded).
     ///
     /// # Errors
     /// [`MeshError`] for a non-finite vertex, an index out of range, or a mesh over 2³² elements.
     pub fn new(positions: &[Vec3], indices: Vec<[u32; 3]>) -> Result<Self, MeshError> {
-        for n in [positions.len(), indices.len()] {
+        let mut flat = Vec::with_capacity(3 * positions.len() + 1);
+        flat.extend(positions.iter().flat_map(|p| p.to_array()));
+        flat.push(0.0);
+        TriangleMesh::from_padded(flat, indices)
+    }
+
+    /// Checks a mesh whose positions are already flat and padded (`x y z` per vertex, then one
+    /// float of padding, as the mesh readers write them) and takes both buffers over without
+    /// copying them. The checks run in parallel.
+    ///
+    /// # Errors
+    /// [`MeshError::BadPadding`] for a buffer that is not `3 n + 1` floats; otherwise as
+    /// [`TriangleMesh::new`].
+    pub fn from_padded(positions: Vec<f32>, indices: Vec<[u32; 3]>) -> Result<Self, MeshError> {
+        use rayon::prelude::*;
+        if positions.len() % 3 != 1 {
+            return Err(MeshError::BadPadding(positions.len()));
+        }
+        let count = positions.len() / 3;
+        for n in [count, indices.len()] {
             if u32::try_from(n).is_err() {
                 return Err(MeshError::TooLarge(n));
             }
         }
-        if let Some((index, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
-            return Err(MeshError::NonFiniteVertex {
-                index,
-                x: p.x,
-                y: p.y,
-                z: p.z,
+        let points = &positions[..3 * count];
+        // The first bad element, as a sequential scan would find it.
+        let bad_vertex = points
+            .par_chunks_exact(3)
+            .position_first(|p| !p.iter().all(|x| x.is_finite()));
+        if let Some(index) = bad_vertex {
+            let [x, y, z] = [0, 1, 2].map(|k| positions[3 * index + k]);
+            return Err(MeshError::NonFiniteVertex { index, x, y, z });
+        }
+        let bad_triangle = indices
+            .par_iter()
+            .position_first(|t| t.iter().any(|&v| v as usize >= count));
+        if let Some(triangle) = bad_triangle {
+            let vertex = indices[triangle]
+                .into_iter()
+                .find(|&v| v as usize >= count)
+                .unwrap_or_default();
+            return Err(MeshError::IndexOutOfRange {
+                triangle,
+                vertex,
+                count,
             });
         }
-        for (triangle, tri) in indices.iter().enumerate() {
-            if let Some(&vertex) = tri.iter().find(|&&v| v as usize >= positions.len()) {
-                return Err(MeshError::IndexOutOfRange {
-                    triangle,
-                    vertex,
-                    count: positions.len(),
-                });
-            }
-        }
-        let mut flat = Vec::with_capacity(3 * positions.len() + 1);
-        flat.extend(positions.iter().flat_map(|p| p.to_array()));
-        flat.push(0.0);
-        Ok(TriangleMesh {
-            positions: flat,
-            indices,
-        })
+        Ok(TriangleMesh { positions, indices })
+    }
+
+    /// The positions and indices of `buffers` (from a mesh reader), taken over without a copy;
+    /// the rest of `buffers` is dropped.
+    ///
+    /// # Errors
+    /// As [`TriangleMesh::from_padded`].
+    pub fn from_buffers(buffers: metarender_meshio::MeshBuffers) -> Result<Self, MeshError> {
+        TriangleMesh::from_padded(buffers.positions.into_padded(), buffers.indices)
     }
 
     /// Number of vertices.
@@ -118,22 +151,54 @@ impl TriangleMesh {
     }
 }
 
+/// The materials of a mesh's triangles: one for all (no `usemtl`, or one material throughout),
+/// or one per triangle.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MeshMaterials {
+    /// Every triangle has this material.
+    Uniform(u32),
+    /// Triangle `t` has material `ids[t]`.
+    PerTriangle(Vec<u32>),
+}
+
+impl MeshMaterials {
+    /// The material index of triangle `t`.
+    #[inline]
+    pub fn of(&self, t: u32) -> u32 {
+        match self {
+            MeshMaterials::Uniform(m) => *m,
+            MeshMaterials::PerTriangle(ids) => ids[t as usize],
+        }
+    }
+
+    /// The bytes its buffer takes.
+    pub fn bytes(&self) -> usize {
+        match self {
+            MeshMaterials::Uniform(_) => 0,
+            MeshMaterials::PerTriangle(ids) => 4 * ids.len(),
+        }
+    }
+}
+
 /// A mesh as loaded once per file and shared by every instance of it: the triangles, with
-/// their shading data.
+/// their shading data, and the BVH flavour its own acceleration structure is built with.
 #[derive(Debug, Clone)]
 pub struct Mesh {
     /// The triangles, in object space (shared with the back-ends, which read them in place).
     pub triangles: Arc<TriangleMesh>,
     /// One unit normal per vertex (object space), or empty for flat shading.
-    pub normals: Vec<Vec3>,
-    /// Per-triangle material index (into the scene's materials), used where the surface that
-    /// places the mesh names no material of its own.
-    pub material_ids: Vec<u32>,
+    pub normals: Vec<[f32; 3]>,
+    /// Per-triangle material indices (into the scene's materials), used where the surface
+    /// that places the mesh names no material of its own.
+    pub materials: MeshMaterials,
+    /// The flavour of this mesh's own BVH (the `bvh` key of its object); `None`: the scene's
+    /// `[render] bvh`. Every back-end builds the mesh's bottom-level structure with it.
+    pub bvh: Option<BvhFlavor>,
 }
 
 impl Mesh {
     /// Area-weighted vertex normals of `mesh`, following the triangles' winding.
-    pub fn smooth_normals(mesh: &TriangleMesh) -> Vec<Vec3> {
+    pub fn smooth_normals(mesh: &TriangleMesh) -> Vec<[f32; 3]> {
         let mut n = vec![Vec3::ZERO; mesh.vertex_count()];
         for (t, tri) in mesh.indices().iter().enumerate() {
             let [a, b, c] = mesh.triangle(t as u32);
@@ -143,7 +208,50 @@ impl Mesh {
             }
         }
         n.into_iter()
-            .map(|v| v.try_normalize().unwrap_or(Vec3::Z))
+            .map(|v| v.try_normalize().unwrap_or(Vec3::Z).to_array())
             .collect()
+    }
+
+    /// The bytes of its buffers: positions and indices, normals, per-triangle materials.
+    pub fn buffer_bytes(&self) -> BufferBytes {
+        BufferBytes {
+            positions: 4 * self.triangles.padded_positions().len(),
+            indices: 12 * self.triangles.triangle_count(),
+            normals: 12 * self.normals.len(),
+            materials: self.materials.bytes(),
+        }
+    }
+}
+
+/// What a mesh's buffers take, in bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct BufferBytes {
+    /// Vertex positions (with their padding).
+    pub positions: usize,
+    /// Triangle indices.
+    pub indices: usize,
+    /// Vertex normals.
+    pub normals: usize,
+    /// Per-triangle material indices.
+    pub materials: usize,
+}
+
+impl BufferBytes {
+    /// All of them.
+    pub fn total(&self) -> usize {
+        self.positions + self.indices + self.normals + self.materials
+    }
+}
+
+impl std::ops::Add for BufferBytes {
+    type Output = BufferBytes;
+
+    fn add(self, o: BufferBytes) -> BufferBytes {
+        BufferBytes {
+            positions: self.positions + o.positions,
+            indices: self.indices + o.indices,
+            normals: self.normals + o.normals,
+            materials: self.materials + o.materials,
+        }
     }
 }

@@ -12,7 +12,7 @@ pub mod shape;
 
 use std::sync::Arc;
 
-pub use mesh::{Mesh, MeshError, TriangleMesh};
+pub use mesh::{BufferBytes, Mesh, MeshError, MeshMaterials, TriangleMesh};
 pub use ray::{Aabb, Hit, Ray, Target};
 pub use shape::{Shape, Surface, SurfaceInteraction};
 
@@ -42,6 +42,14 @@ impl SceneGeometry {
                 Shape::Sphere { .. } => 0,
             })
             .sum()
+    }
+
+    /// The bytes of the meshes' buffers, each mesh once.
+    pub fn buffer_bytes(&self) -> BufferBytes {
+        self.meshes
+            .iter()
+            .map(|m| m.buffer_bytes())
+            .fold(BufferBytes::default(), |a, b| a + b)
     }
 
     /// Triangles stored: each mesh once, and each quad.

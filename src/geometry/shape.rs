@@ -188,16 +188,13 @@ impl Surface {
                 let ns = if data.normals.is_empty() {
                     ng
                 } else {
-                    let n = w * data.normals[idx[0] as usize]
-                        + u * data.normals[idx[1] as usize]
-                        + v * data.normals[idx[2] as usize];
+                    let normal = |k: usize| Vec3::from(data.normals[idx[k] as usize]);
+                    let n = w * normal(0) + u * normal(1) + v * normal(2);
                     (*normal_matrix * n).try_normalize().unwrap_or(ng)
                 };
                 // Follow the shading normal's side (pbrt's convention for vertex normals).
                 let ng = if ng.dot(ns) < 0.0 { -ng } else { ng };
-                let material = self
-                    .material
-                    .unwrap_or_else(|| data.material_ids[hit.prim as usize]);
+                let material = self.material.unwrap_or_else(|| data.materials.of(hit.prim));
                 (p, ng, ns, material)
             }
             Shape::Sphere { center, radius } => {

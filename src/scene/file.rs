@@ -382,6 +382,35 @@ pub struct MeshObject {
     /// `smooth` (interpolated vertex normals, computed when the file has none) or `flat`.
     #[serde(default = "default_shading")]
     pub shading: Spanned<String>,
+    /// Levels of Loop subdivision (pbrt-v4's `loopsubdiv`) [default: 0].
+    pub subdivide: Option<Spanned<u32>>,
+    /// This mesh's BVH flavour: `fast`, `balanced` or `compact` [default: `render.bvh`].
+    pub bvh: Option<Spanned<String>>,
+    /// Copies of the surface, each placed by its own transform after `transform`.
+    pub instances: Option<Spanned<Instances>>,
+}
+
+/// The `instances` of a mesh object: a grid, or a list of transforms.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a grid `{ grid = [nx, ny, nz], spacing = [sx, sy, sz] }` or a list of transforms `[[{ translate = [x, y, z] }], …]`"
+)]
+pub enum Instances {
+    /// `nx × ny × nz` copies, copy `(i, j, k)` moved by `(i sx, j sy, k sz)`.
+    Grid(InstanceGrid),
+    /// One copy per transform (each a list of steps, as `transform`).
+    List(Vec<Vec<TransformOp>>),
+}
+
+/// `instances = { grid = [nx, ny, nz], spacing = [sx, sy, sz] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InstanceGrid {
+    /// Copies along x, y and z.
+    pub grid: [u32; 3],
+    /// The distance between neighbouring copies along each axis.
+    pub spacing: Vec3,
 }
 
 fn default_shading() -> Spanned<String> {

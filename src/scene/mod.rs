@@ -3,11 +3,13 @@
 //! - [`file`]: the TOML format, with every error located at its line and column;
 //! - [`settings`]: `[render]` and `[camera]`;
 //! - [`materials`], [`lights`], [`objects`]: the tables of each kind;
-//! - [`obj`], [`image`], [`transform`]: OBJ meshes, environment images, object transforms;
+//! - [`mesh_file`], [`image`], [`transform`]: OBJ and PLY meshes (through `metarender-meshio`),
+//!   environment images, object transforms;
 //! - [`desc`]: the description loading produces, which back-ends build from.
 //!
-//! Each OBJ file is loaded once into one [`crate::geometry::Mesh`]; every `mesh` object is a
-//! surface that places it (so the Killeroo drawn twice is stored once).
+//! Each mesh file is loaded once (per shading, subdivision level and BVH flavour) into one
+//! [`crate::geometry::Mesh`]; every `mesh` object, and each of its `instances`, is a surface
+//! that places it (so the Killeroo drawn twice is stored once).
 
 pub mod check;
 pub mod desc;
@@ -15,8 +17,7 @@ pub mod file;
 pub mod image;
 pub mod lights;
 pub mod materials;
-pub mod mtl;
-pub mod obj;
+pub mod mesh_file;
 pub mod objects;
 pub mod settings;
 pub mod transform;
@@ -127,8 +128,8 @@ struct Loader<'a> {
     media: Vec<Medium>,
     /// Where each medium's table stands in the file.
     media_spans: Vec<std::ops::Range<usize>>,
-    /// Mesh files already loaded: (canonical path, flat) → index in `geometry.meshes`.
-    meshes: HashMap<(PathBuf, bool), usize>,
+    /// Meshes already loaded → index in `geometry.meshes`.
+    meshes: HashMap<objects::MeshKey, usize>,
     /// The files read so far.
     inputs: Vec<PathBuf>,
 }

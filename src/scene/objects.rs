@@ -1,16 +1,22 @@
 //! `[[objects]]`: meshes from OBJ files, spheres, quads and metamaterial media.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::{Affine3A, Vec3};
 use toml::Spanned;
 use toml::de::DeValue;
 
+use metarender_meshio::{Material as MtlMaterial, MeshBuffers, NO_MATERIAL};
+use rayon::prelude::*;
+
 use super::file::{self, Locator, SceneError};
-use super::{Loader, check, obj, transform};
+use super::mesh_file::{self, MeshFile};
+use super::{Loader, check, transform};
+use crate::accel::BvhFlavor;
 use crate::geometry::ball_grid::BallGrid;
-use crate::geometry::{Mesh, Shape};
+use crate::geometry::{Mesh, MeshMaterials, Shape, TriangleMesh};
+use crate::limits;
 use crate::media_bridge::medium_ball;
 use crate::render::light::Light;
 use metarender_media::medium::Medium;
@@ -45,14 +51,41 @@ impl Loader<'_> {
                         ));
                     }
                 };
+                let bvh = match &m.bvh {
+                    Some(b) => Some(
+                        b.get_ref()
+                            .parse::<BvhFlavor>()
+                            .map_err(|e| loc.error(b.span(), e))?,
+                    ),
+                    None => None,
+                };
                 let world_from_object = match &m.transform {
                     Some(t) => transform::compose(t.get_ref())
                         .map_err(|e| loc.error(t.span(), e.to_string()))?,
                     None => Affine3A::IDENTITY,
                 };
-                let obj_path = self.dir.join(m.file.get_ref());
-                let mesh = self.mesh(&obj_path, flat, &m.file)?;
-                self.add_surface(Shape::mesh(mesh, world_from_object), material, None, name);
+                let placements = match &m.instances {
+                    Some(i) => instances(i.get_ref())
+                        .map_err(|e| loc.error(i.span(), format!("instances: {e}")))?,
+                    None => vec![Affine3A::IDENTITY],
+                };
+                let key = MeshKey {
+                    path: self.dir.join(m.file.get_ref()),
+                    flat,
+                    subdivide: m.subdivide.as_ref().map_or(0, |s| *s.get_ref()),
+                    bvh,
+                };
+                let mesh = self.mesh(key, &m)?;
+                let single = placements.len() == 1;
+                for (i, placement) in placements.into_iter().enumerate() {
+                    let name = if single {
+                        name.clone()
+                    } else {
+                        format!("{name} [{i}]")
+                    };
+                    let shape = Shape::mesh(mesh, placement * world_from_object);
+                    self.add_surface(shape, material, None, name);
+                }
             }
             "sphere" => {
                 let s: file::SphereObject = loc.object(value)?;
@@ -148,46 +181,155 @@ impl Loader<'_> {
         Some(self.lights.len() - 1)
     }
 
-    /// The index of the mesh of an OBJ file (with its shading), loaded once.
-    fn mesh(
-        &mut self,
-        path: &Path,
-        flat: bool,
-        span: &Spanned<PathBuf>,
-    ) -> Result<usize, SceneError> {
-        let key = (
-            std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned()),
-            flat,
-        );
-        if let Some(&i) = self.meshes.get(&key) {
+    /// The index of the mesh `key` names, loaded once per key (file, shading, subdivision and
+    /// BVH flavour); errors point at `object`'s `file` (or `subdivide`) key.
+    fn mesh(&mut self, key: MeshKey, object: &file::MeshObject) -> Result<usize, SceneError> {
+        let canonical = MeshKey {
+            path: std::fs::canonicalize(&key.path).unwrap_or_else(|_| key.path.clone()),
+            ..key.clone()
+        };
+        if let Some(&i) = self.meshes.get(&canonical) {
             return Ok(i);
         }
-        let obj = obj::load(path).map_err(|e| self.loc.error(span.span(), e.to_string()))?;
-        self.inputs.push(path.to_owned());
-        self.inputs.extend(obj.mtl_files.iter().cloned());
-        let material_ids = obj
-            .material_ids
-            .iter()
-            .map(|id| match id {
-                Some(i) => self.materials.mtl_diffuse(obj.diffuse[*i as usize]),
-                None => self.materials.default_diffuse(),
-            })
-            .collect();
-        let normals = if flat {
-            Vec::new()
-        } else if obj.normals.is_empty() {
-            Mesh::smooth_normals(&obj.mesh)
-        } else {
-            obj.normals.iter().map(|n| n.normalize_or_zero()).collect()
+        let loc = self.loc;
+        let at_file = |e: &dyn std::fmt::Display| loc.error(object.file.span(), e.to_string());
+        let MeshFile {
+            buffers,
+            mtl,
+            mtl_files,
+        } = mesh_file::load(&key.path).map_err(|e| at_file(&e))?;
+        self.inputs.push(key.path.clone());
+        self.inputs.extend(mtl_files);
+        let mut buffers = match &object.subdivide {
+            Some(levels) if *levels.get_ref() > 0 => {
+                metarender_meshio::subdivide(&buffers, *levels.get_ref()).map_err(|e| {
+                    loc.error(
+                        levels.span(),
+                        format!("subdivide: {}: {e}", key.path.display()),
+                    )
+                })?
+            }
+            _ => buffers,
+        };
+        let materials = self.mesh_materials(&mut buffers, &mtl);
+        let file_normals = buffers.normals.take();
+        let triangles = TriangleMesh::from_buffers(buffers)
+            .map_err(|e| at_file(&format!("{}: {e}", key.path.display())))?;
+        let normals = match (key.flat, file_normals) {
+            (true, _) => Vec::new(),
+            (false, Some(mut n)) => {
+                n.par_iter_mut()
+                    .for_each(|v| *v = Vec3::from(*v).normalize_or_zero().to_array());
+                n
+            }
+            (false, None) => Mesh::smooth_normals(&triangles),
         };
         let i = self.geometry.meshes.len();
         self.geometry.meshes.push(Arc::new(Mesh {
-            triangles: Arc::new(obj.mesh),
+            triangles: Arc::new(triangles),
             normals,
-            material_ids,
+            materials,
+            bvh: key.bvh,
         }));
-        self.meshes.insert(key, i);
+        self.meshes.insert(canonical, i);
         Ok(i)
+    }
+
+    /// The scene materials of a mesh's triangles: each `usemtl` name is the scene material of
+    /// that name, else its MTL colour (`mtl`), else grey. The per-triangle slots of `buffers`
+    /// become material indices in place (no second buffer), or are freed when every triangle
+    /// has the same material.
+    fn mesh_materials(&mut self, buffers: &mut MeshBuffers, mtl: &[MtlMaterial]) -> MeshMaterials {
+        let by_name: Vec<u32> = buffers
+            .material_names
+            .iter()
+            .map(|name| match self.materials.find(name) {
+                Some(m) => m,
+                // The last definition of a name wins, as within one MTL file.
+                None => match mtl
+                    .iter()
+                    .rev()
+                    .find(|m| &m.name == name)
+                    .and_then(|m| m.diffuse)
+                {
+                    Some(kd) => self.materials.mtl_diffuse(Vec3::from(kd)),
+                    None => self.materials.default_diffuse(),
+                },
+            })
+            .collect();
+        let mut ids = std::mem::take(&mut buffers.face_material);
+        let unnamed = ids.is_empty() || ids.par_iter().any(|&s| s == NO_MATERIAL);
+        let default = unnamed.then(|| self.materials.default_diffuse());
+        // `NO_MATERIAL` (and only it) is past `by_name`, and then `default` is set.
+        let id_of = |slot: u32| {
+            by_name
+                .get(slot as usize)
+                .copied()
+                .or(default)
+                .unwrap_or_default()
+        };
+        let first = id_of(ids.first().copied().unwrap_or(NO_MATERIAL));
+        if ids.par_iter().all(|&s| id_of(s) == first) {
+            return MeshMaterials::Uniform(first);
+        }
+        ids.par_iter_mut().for_each(|s| *s = id_of(*s));
+        MeshMaterials::PerTriangle(ids)
+    }
+}
+
+/// What identifies a loaded mesh: the same file with other settings is another mesh.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub(super) struct MeshKey {
+    /// The mesh file (canonical, in the loader's cache).
+    path: PathBuf,
+    /// Facet normals instead of vertex normals.
+    flat: bool,
+    /// Levels of Loop subdivision.
+    subdivide: u32,
+    /// The mesh's own BVH flavour.
+    bvh: Option<BvhFlavor>,
+}
+
+/// The placements of `instances`, each applied after the object's `transform`.
+///
+/// # Errors
+/// A message for an empty grid or list, more than [`limits::MAX_INSTANCES`] copies, a
+/// non-finite grid offset, or a bad transform in the list.
+fn instances(spec: &file::Instances) -> Result<Vec<Affine3A>, String> {
+    let count = match spec {
+        file::Instances::Grid(g) => g.grid.iter().map(|&n| u64::from(n)).product::<u64>(),
+        file::Instances::List(list) => list.len() as u64,
+    };
+    if count == 0 {
+        return Err("no copies (a grid needs at least 1 along each axis)".into());
+    }
+    if count > limits::MAX_INSTANCES {
+        return Err(format!(
+            "{count} copies, more than the {} a surface may have",
+            limits::MAX_INSTANCES
+        ));
+    }
+    match spec {
+        file::Instances::Grid(g) => {
+            let [nx, ny, nz] = g.grid;
+            let offsets =
+                (0..nz).flat_map(|k| (0..ny).flat_map(move |j| (0..nx).map(move |i| [i, j, k])));
+            offsets
+                .map(|ijk| {
+                    let d = Vec3::from(ijk.map(|n| n as f32)) * g.spacing;
+                    if d.is_finite() {
+                        Ok(Affine3A::from_translation(d))
+                    } else {
+                        Err(format!("copy {ijk:?} is moved by a non-finite offset"))
+                    }
+                })
+                .collect()
+        }
+        file::Instances::List(list) => list
+            .iter()
+            .enumerate()
+            .map(|(i, ops)| transform::compose(ops).map_err(|e| format!("copy {i}: {e}")))
+            .collect(),
     }
 }
 

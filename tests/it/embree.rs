@@ -9,7 +9,7 @@ use metarender::accel::{
     Target,
 };
 use metarender::geometry::shape::intersect_sphere;
-use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface, TriangleMesh};
+use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
 
 use crate::common::{Rng, repo};
 
@@ -258,12 +258,13 @@ fn brute_force(mesh: &TriangleMesh, o: DVec3, d: DVec3) -> Option<(f64, u32)> {
 
 /// The Killeroo as the one surface of a scene.
 fn killeroo() -> SceneGeometry {
-    let obj = metarender::scene::obj::load(&repo().join("scenes/killeroo.obj")).unwrap();
+    let file = metarender::scene::mesh_file::load(&repo().join("scenes/killeroo.obj")).unwrap();
     SceneGeometry {
         meshes: vec![Arc::new(Mesh {
-            triangles: Arc::new(obj.mesh),
+            triangles: Arc::new(TriangleMesh::from_buffers(file.buffers).unwrap()),
             normals: Vec::new(),
-            material_ids: Vec::new(),
+            materials: MeshMaterials::Uniform(0),
+            bvh: None,
         })],
         surfaces: vec![Surface {
             shape: Shape::mesh(0, Affine3A::IDENTITY),

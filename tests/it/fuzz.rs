@@ -431,7 +431,7 @@ fn fuzz_obj_and_mtl_in_process() {
         std::fs::write(&obj, &o).unwrap();
         std::fs::write(&mtl, &m).unwrap();
         let input = format!("{o}\n---- m.mtl ----\n{m}");
-        if let Err(e) = watchdog.run(&input, || metarender::scene::obj::load(&obj))? {
+        if let Err(e) = watchdog.run(&input, || metarender::scene::mesh_file::load(&obj))? {
             located(&e.to_string(), &dir)?;
         }
         Ok(())

@@ -520,7 +520,7 @@ fn mtl_values_are_checked_at_their_line() {
     let out = run(&dir, &["render", "s.toml", "-o", "o.exr"]);
     assert_error(
         &out,
-        &["m.mtl:2: Kd must be three finite numbers in [0, 1], not \"nan 2 -1\""],
+        &["m.mtl:2: material value `nan` is not a finite number"],
     );
 }
 
@@ -557,15 +557,15 @@ fn messages_are_one_short_located_line() {
     for (obj, want) in [
         (
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/5 3/1\n",
-            "tri.obj:5: face refers to a texture coordinate that does not exist (5)",
+            "tri.obj:5: face refers to texture coordinate 5, but the file has only 1 texture coordinate",
         ),
         (
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//2\n",
-            "tri.obj:5: face refers to a normal that does not exist (2)",
+            "tri.obj:5: face refers to normal 2, but the file has only 1 normal",
         ),
         (
             "v 0 0 0\nv 1 0 0 1 2\nv 0 1 0\nf 1 2 3\n",
-            "tri.obj:2: malformed vertex",
+            "tri.obj:2: `v` takes 3 coordinates, 4 with a weight or 6 with a colour, found 5",
         ),
     ] {
         scene(&dir, SMALL, "");

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use glam::{Affine3A, DVec3, Vec3};
 use metarender::accel::{Accel, AccelKind, Accelerator, BvhFlavor, Ray, Target};
-use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface, TriangleMesh};
+use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
 use metarender::media_bridge::{Stop, Volumes, transport};
 use metarender_media::medium::{Medium, Status};
 use metarender_media::spec::MediumSpec;
@@ -42,7 +42,8 @@ fn scene_with(
                 Arc::new(Mesh {
                     triangles: m.clone(),
                     normals: Vec::new(),
-                    material_ids: Vec::new(),
+                    materials: MeshMaterials::Uniform(0),
+                    bvh: None,
                 })
             })
             .collect(),

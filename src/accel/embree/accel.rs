@@ -93,9 +93,10 @@ impl EmbreeAccel {
             message: e.to_string(),
         };
         let start = Instant::now();
+        let cpu_start = crate::limits::cpu_time();
         let device = shared_device().map_err(err)?;
         let (quality, flags) = flavor.embree();
-        // One child scene per mesh that some surface places.
+        // One child scene per mesh that some surface places, with the mesh's own flavour.
         let mut children: Vec<Option<Scene>> = vec![None; desc.meshes.len()];
         let mut top = SceneBuilder::new(&device, quality, flags).map_err(err)?;
         for (i, surface) in desc.surfaces.iter().enumerate() {
@@ -108,8 +109,10 @@ impl EmbreeAccel {
                     let child = match &children[*mesh] {
                         Some(c) => c.clone(),
                         None => {
+                            let m = &desc.meshes[*mesh];
+                            let (quality, flags) = m.bvh.unwrap_or(flavor).embree();
                             let mut b = SceneBuilder::new(&device, quality, flags).map_err(err)?;
-                            b.add_triangles(desc.meshes[*mesh].triangles.clone(), u32::MAX)
+                            b.add_triangles(m.triangles.clone(), u32::MAX)
                                 .map_err(err)?;
                             let c = b.commit().map_err(err)?;
                             children[*mesh] = Some(c.clone());
@@ -148,6 +151,11 @@ impl EmbreeAccel {
             custom_geom,
             stats: BuildStats {
                 time: start.elapsed(),
+                cpu: crate::limits::cpu_time()
+                    .zip(cpu_start)
+                    .map(|(end, start)| end.saturating_sub(start)),
+                // The device is the process's: what it holds is every scene built on it.
+                bvh_bytes: Some(device.memory().current.max(0) as u64),
             },
         })
     }

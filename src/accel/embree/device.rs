@@ -1,6 +1,7 @@
 //! The Embree device and its errors.
 
 use std::ffi::{CStr, c_char, c_void};
+use std::sync::atomic::{AtomicI64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use embree4_sys as sys;
@@ -34,12 +35,30 @@ pub struct Device {
 struct DeviceInner {
     raw: sys::RTCDevice,
     errors: Box<ErrorSlot>,
+    memory: Box<MemoryCounter>,
+}
+
+/// What the memory monitor callback counts: the bytes the device holds now, and the most it has
+/// held (Embree's BVHs and its build's temporary arrays, not the buffers it shares with us).
+#[derive(Default)]
+struct MemoryCounter {
+    current: AtomicI64,
+    peak: AtomicI64,
+}
+
+/// The bytes an Embree device holds, from its memory monitor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DeviceMemory {
+    /// Held now.
+    pub current: i64,
+    /// The most held at any time so far.
+    pub peak: i64,
 }
 
 // SAFETY: Embree devices are thread-safe (Embree's API documentation: API calls on different
 // objects may run concurrently, and ray queries are reentrant).
 unsafe impl Send for DeviceInner {}
-// SAFETY: as above; `errors` is a Mutex.
+// SAFETY: as above; `errors` is a Mutex and `memory` holds atomics.
 unsafe impl Sync for DeviceInner {}
 
 unsafe extern "C" fn on_error(user: *mut c_void, code: sys::RTCError, message: *const c_char) {
@@ -59,14 +78,35 @@ unsafe extern "C" fn on_error(user: *mut c_void, code: sys::RTCError, message: *
     }
 }
 
+unsafe extern "C" fn on_memory(user: *mut c_void, bytes: isize, _post: bool) -> bool {
+    // SAFETY: `user` is the `MemoryCounter` registered in `Device::with_config`, alive as long
+    // as the device; Embree may call this from several build threads at once, hence atomics.
+    let counter = unsafe { &*(user as *const MemoryCounter) };
+    // Allocations are reported before they happen; a failed one is undone by a negative report,
+    // so the running sum is what the device holds.
+    let now = counter.current.fetch_add(bytes as i64, Ordering::Relaxed) + bytes as i64;
+    counter.peak.fetch_max(now, Ordering::Relaxed);
+    true
+}
+
 impl Device {
     /// Creates a device with Embree's default configuration.
     ///
     /// # Errors
     /// [`EmbreeError::Api`] when Embree cannot create a device (for example, an unsupported CPU).
     pub fn new() -> Result<Device, EmbreeError> {
-        // SAFETY: a null configuration string selects the defaults.
-        let raw = unsafe { sys::rtcNewDevice(std::ptr::null()) };
+        Device::with_config(c"")
+    }
+
+    /// Creates a device with the configuration string `config` (Embree's `rtcNewDevice`
+    /// syntax, such as `c"threads=2,set_affinity=1"`).
+    ///
+    /// # Errors
+    /// As [`Device::new`].
+    pub fn with_config(config: &CStr) -> Result<Device, EmbreeError> {
+        // SAFETY: `config` is NUL-terminated and lives for the call (an empty string selects
+        // the defaults, as a null pointer does).
+        let raw = unsafe { sys::rtcNewDevice(config.as_ptr()) };
         if raw.is_null() {
             // SAFETY: rtcGetDeviceError accepts a null device and reports the creation error.
             let code = unsafe { sys::rtcGetDeviceError(std::ptr::null_mut()) };
@@ -85,9 +125,31 @@ impl Device {
                 &*errors as *const ErrorSlot as *mut c_void,
             )
         };
+        let memory = Box::<MemoryCounter>::default();
+        // SAFETY: as for `errors`: `memory` is heap-allocated and released after the device.
+        unsafe {
+            sys::rtcSetDeviceMemoryMonitorFunction(
+                raw,
+                Some(on_memory),
+                &*memory as *const MemoryCounter as *mut c_void,
+            )
+        };
         Ok(Device {
-            inner: Arc::new(DeviceInner { raw, errors }),
+            inner: Arc::new(DeviceInner {
+                raw,
+                errors,
+                memory,
+            }),
         })
+    }
+
+    /// The bytes the device holds now, and the most it has held.
+    pub fn memory(&self) -> DeviceMemory {
+        let m = &self.inner.memory;
+        DeviceMemory {
+            current: m.current.load(Ordering::Relaxed),
+            peak: m.peak.load(Ordering::Relaxed),
+        }
     }
 
     /// The raw handle, for the scene module.
