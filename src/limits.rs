@@ -9,6 +9,7 @@
 
 use std::path::Path;
 
+use crate::accel::BvhFlavor;
 use crate::scene::SceneDesc;
 use crate::scene::file::{SceneError, line_col};
 
@@ -27,8 +28,16 @@ pub const MEMORY_LIMIT_VAR: &str = "METARENDER_MEMORY_LIMIT";
 
 /// Bytes per pixel while rendering: the tile results (radiance, albedo, normal, depth).
 const TILE_RESULT_BYTES: u64 = 40;
-/// Bytes per stored triangle: vertices, indices, normals, material ids and Embree's BVH.
-const TRIANGLE_BYTES: u64 = 160;
+/// Bytes per stored triangle of Embree's BVH: 70 measured for `fast` and `balanced`, 38 for
+/// `compact` (`--stats`, docs/benchmarks.md), with a margin.
+const fn bvh_bytes_per_triangle(flavor: BvhFlavor) -> u64 {
+    match flavor {
+        BvhFlavor::Fast | BvhFlavor::Balanced => 80,
+        BvhFlavor::Compact => 45,
+    }
+}
+/// Bytes per surface: an Embree instance and the surface's description.
+const SURFACE_BYTES: u64 = 512;
 /// Stack of one render thread.
 const THREAD_STACK_BYTES: u64 = 2 << 20;
 
@@ -58,8 +67,24 @@ pub struct Estimate {
     /// The image: tile results, the film with its extra channels, and the EXR and PNG
     /// encoders' buffers; plus the render threads' stacks.
     pub image: u64,
-    /// The loaded scene (triangles and their BVHs), already in memory when this is taken.
+    /// The loaded scene: its mesh buffers (already in memory when this is taken), the BVHs the
+    /// back-end will build, and the surfaces.
     pub scene: u64,
+}
+
+/// The memory of `scene`'s geometry once built: buffers as loaded, and per unique triangle the
+/// BVH of its mesh's flavour.
+fn scene_bytes(scene: &SceneDesc) -> u64 {
+    let g = &scene.geometry;
+    let bvh: u64 = g
+        .meshes
+        .iter()
+        .map(|m| {
+            let flavor = m.bvh.unwrap_or(scene.settings.bvh);
+            m.triangles.triangle_count() as u64 * bvh_bytes_per_triangle(flavor)
+        })
+        .sum();
+    g.buffer_bytes().total() as u64 + bvh + g.surfaces.len() as u64 * SURFACE_BYTES
 }
 
 impl Estimate {
@@ -77,7 +102,7 @@ impl Estimate {
         let threads = if threads == 0 { cores() } else { threads } as u64;
         Estimate {
             image: pixels.saturating_mul(per_pixel) + threads * THREAD_STACK_BYTES,
-            scene: scene.geometry.unique_triangles() as u64 * TRIANGLE_BYTES,
+            scene: scene_bytes(scene),
         }
     }
 
@@ -186,7 +211,8 @@ pub fn check_memory(
         position: width_position(path),
         message,
     };
-    let limit = memory_limit(est.scene).map_err(|m| SceneError {
+    let resident = scene.geometry.buffer_bytes().total() as u64;
+    let limit = memory_limit(resident).map_err(|m| SceneError {
         path: path.to_owned(),
         position: None,
         message: m,

@@ -135,7 +135,7 @@ fn face_index_out_of_range_names_file_and_line() {
     dir.write("s.toml", &scene("bad.obj"));
     render_fails(
         &dir,
-        &["bad.obj:5: face refers to a vertex that does not exist (9)"],
+        &["bad.obj:5: face refers to vertex 9, but the file has only 3 vertices"],
     );
 }
 
@@ -146,7 +146,7 @@ fn nan_vertex_names_file_and_line() {
     dir.write("s.toml", &scene("bad.obj"));
     render_fails(
         &dir,
-        &["bad.obj:3: vertex coordinate is not a finite number"],
+        &["bad.obj:3: vertex value `nan` is not a finite number"],
     );
 }
 

@@ -7,6 +7,7 @@ mod fuzz;
 mod media_render;
 mod reliability;
 mod render;
+mod scale;
 mod scene_errors;
 mod trace;
 mod volume;
