@@ -139,12 +139,17 @@ fn compare_packets(label: &str, scene: &Scene, side: usize, rays: &[Ray]) {
     );
 }
 
-fn bench_mesh(device: &Device, name: &str, path: &Path) {
+/// Benchmarks the mesh file `path` after `levels` of Loop subdivision.
+fn bench_mesh(device: &Device, name: &str, path: &Path, levels: u32) {
     let Ok(file) = metarender::scene::mesh_file::load(path) else {
         println!("{name}: {} not found, skipped", path.display());
         return;
     };
-    let mesh = TriangleMesh::from_buffers(file.buffers).expect("a mesh the reader accepted");
+    let buffers = match levels {
+        0 => file.buffers,
+        n => metarender_meshio::subdivide(&file.buffers, n).expect("a manifold mesh"),
+    };
+    let mesh = TriangleMesh::from_buffers(buffers).expect("a mesh the reader accepted");
     let triangles = mesh.triangle_count();
     let mut b =
         SceneBuilder::new(device, BuildQuality::High, SceneFlags::default()).expect("scene");
@@ -178,10 +183,12 @@ fn main() {
         device.version()
     );
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    bench_mesh(&device, "killeroo", &root.join("scenes/killeroo.obj"));
+    // The shipped cage at the level the scenes use (33,264 triangles).
+    bench_mesh(&device, "killeroo", &root.join("scenes/killeroo.obj"), 1);
     bench_mesh(
         &device,
         "dragon",
         &root.join("../shared/data/stanford-dragon.obj"),
+        0,
     );
 }

@@ -59,27 +59,39 @@ fn scene(
     )
 }
 
-/// The triangles of a loaded scene's first mesh: positions and indices.
-fn first_mesh(path: &Path) -> (Vec<f32>, Vec<[u32; 3]>) {
-    let scene = metarender::scene::load(path, metarender::scene::Purpose::Render)
+/// `s.toml`: an 8×8 scene for `validate`, with the mesh object's lines `object`.
+fn validation_scene(dir: &Dir, object: &str) -> std::path::PathBuf {
+    scene(dir, "s.toml", (8, 8, 1), [0.0, 0.0, 3.0], [0.0; 3], object)
+}
+
+/// A tiny scene of the shipped Killeroo cage, with `extra` lines in its mesh object.
+fn killeroo_scene(dir: &Dir, extra: &str) -> std::path::PathBuf {
+    let obj = repo().join("scenes/killeroo.obj");
+    let object = format!("file = {:?}\n{extra}", obj.display().to_string());
+    scene(
+        dir,
+        "s.toml",
+        (8, 8, 1),
+        [0.0, -300.0, 200.0],
+        [0.0; 3],
+        &object,
+    )
+}
+
+/// The first mesh of the loaded [`killeroo_scene`] with `extra`.
+fn killeroo_mesh(extra: &str) -> std::sync::Arc<metarender::geometry::Mesh> {
+    let dir = Dir::new();
+    let path = killeroo_scene(&dir, extra);
+    let scene = metarender::scene::load(&path, metarender::scene::Purpose::Render)
         .unwrap_or_else(|e| panic!("{e}"));
-    let m = &scene.geometry.meshes[0].triangles;
-    (m.padded_positions().to_vec(), m.indices().to_vec())
+    scene.geometry.meshes[0].clone()
 }
 
 #[test]
 fn loader_mesh_equals_tobj_on_the_shipped_obj() {
-    let dir = Dir::new();
     let obj = repo().join("scenes/killeroo.obj");
-    let path = scene(
-        &dir,
-        "s.toml",
-        (8, 8, 1),
-        [0.0, 0.0, 400.0],
-        [0.0; 3],
-        &format!("file = {:?}", obj.display().to_string()),
-    );
-    let (positions, indices) = first_mesh(&path);
+    let mesh = killeroo_mesh("");
+    let (positions, indices) = (mesh.triangles.padded_positions(), mesh.triangles.indices());
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -120,31 +132,17 @@ fn loader_mesh_equals_tobj_on_the_shipped_obj() {
 
 #[test]
 fn subdivide_key_gives_the_loop_1_triangles() {
-    let dir = Dir::new();
     let obj = repo().join("scenes/killeroo.obj");
-    let object = format!("file = {:?}\nsubdivide = 1", obj.display().to_string());
-    let path = scene(
-        &dir,
-        "s.toml",
-        (8, 8, 1),
-        [0.0, 0.0, 400.0],
-        [0.0; 3],
-        &object,
-    );
-    let (positions, indices) = first_mesh(&path);
+    let mesh = killeroo_mesh("subdivide = 1");
+    let (positions, indices) = (mesh.triangles.padded_positions(), mesh.triangles.indices());
     let cage = metarender_meshio::load_obj(&obj).unwrap();
     let want = metarender_meshio::subdivide(&cage, 1).unwrap();
     // The count of pbrt's `killeroo-loop1.obj`, and meshio's refinement exactly (which meshio's
     // own tests hold to pbrt's vertices within 1e-5 of the model size).
     assert_eq!(indices.len(), 33_264);
-    assert_eq!(indices, want.indices);
+    assert_eq!(indices, &want.indices[..]);
     assert_eq!(positions, want.positions.padded());
-    let scene = metarender::scene::load(&path, metarender::scene::Purpose::Render).unwrap();
-    assert_eq!(
-        scene.geometry.meshes[0].normals.len(),
-        want.positions.len(),
-        "limit normals"
-    );
+    assert_eq!(mesh.normals.len(), want.positions.len(), "limit normals");
 }
 
 #[test]
@@ -319,21 +317,9 @@ fn stats_numbers_are_sane() {
     // mesh has about half as many vertices as triangles); Embree's BVH takes 20–150 B per
     // triangle, compact less than balanced; the peak RSS holds both.
     let dir = Dir::new();
-    let obj = repo().join("scenes/killeroo.obj");
     let mut bvh = Vec::new();
     for flavour in ["balanced", "compact"] {
-        let object = format!(
-            "file = {:?}\nsubdivide = 1\nbvh = {flavour:?}",
-            obj.display().to_string()
-        );
-        scene(
-            &dir,
-            "s.toml",
-            (8, 8, 1),
-            [0.0, -300.0, 200.0],
-            [0.0; 3],
-            &object,
-        );
+        killeroo_scene(&dir, &format!("subdivide = 1\nbvh = {flavour:?}"));
         let out = metarender(&dir.path(""), &["validate", "--stats", "s.toml"]);
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(out.status.success(), "{err}");
@@ -373,12 +359,8 @@ fn instances_are_checked_where_they_are_written() {
         ),
         ("{ grid = [2, 2] }", "s.toml:25:13: "),
     ] {
-        scene(
+        validation_scene(
             &dir,
-            "s.toml",
-            (8, 8, 1),
-            [0.0, 0.0, 3.0],
-            [0.0; 3],
             &format!("file = \"tri.obj\"\ninstances = {instances}"),
         );
         let out = metarender(&dir.path(""), &["validate", "s.toml"]);
@@ -418,14 +400,7 @@ fn bad_line_in_a_large_file_is_reported_with_its_line() {
     let copies = ((gb * 1e9) / chunk.len() as f64).ceil().max(2.0) as usize;
     let line = big_file_with_a_bad_line(&dir.path("big.obj"), &chunk, copies, "f 1 2 x3");
     std::fs::remove_file(dir.path("chunk.obj")).unwrap();
-    scene(
-        &dir,
-        "s.toml",
-        (8, 8, 1),
-        [0.0, 0.0, 3.0],
-        [0.0; 3],
-        "file = \"big.obj\"",
-    );
+    validation_scene(&dir, "file = \"big.obj\"");
     let t0 = std::time::Instant::now();
     let out = metarender(&dir.path(""), &["validate", "s.toml"]);
     let err = String::from_utf8_lossy(&out.stderr);
