@@ -9,11 +9,15 @@
 
 use std::path::Path;
 
+use crate::accel::BvhFlavor;
 use crate::scene::SceneDesc;
 use crate::scene::file::{SceneError, line_col};
 
 /// Longest path in bounces, in `render.max_depth` and `--max-depth`.
 pub const MAX_DEPTH: u32 = 1000;
+
+/// The most copies one surface's `instances` may make.
+pub const MAX_INSTANCES: u64 = 1 << 24;
 
 /// Threads allowed per core; more only add overhead.
 pub const THREADS_PER_CORE: usize = 4;
@@ -24,8 +28,16 @@ pub const MEMORY_LIMIT_VAR: &str = "METARENDER_MEMORY_LIMIT";
 
 /// Bytes per pixel while rendering: the tile results (radiance, albedo, normal, depth).
 const TILE_RESULT_BYTES: u64 = 40;
-/// Bytes per stored triangle: vertices, indices, normals, material ids and Embree's BVH.
-const TRIANGLE_BYTES: u64 = 160;
+/// Bytes per stored triangle of Embree's BVH: 70 measured for `fast` and `balanced`, 38 for
+/// `compact` (`--stats`, docs/benchmarks.md), with a margin.
+const fn bvh_bytes_per_triangle(flavor: BvhFlavor) -> u64 {
+    match flavor {
+        BvhFlavor::Fast | BvhFlavor::Balanced => 80,
+        BvhFlavor::Compact => 45,
+    }
+}
+/// Bytes per surface: an Embree instance and the surface's description.
+const SURFACE_BYTES: u64 = 512;
 /// Stack of one render thread.
 const THREAD_STACK_BYTES: u64 = 2 << 20;
 
@@ -55,8 +67,24 @@ pub struct Estimate {
     /// The image: tile results, the film with its extra channels, and the EXR and PNG
     /// encoders' buffers; plus the render threads' stacks.
     pub image: u64,
-    /// The loaded scene (triangles and their BVHs), already in memory when this is taken.
+    /// The loaded scene: its mesh buffers (already in memory when this is taken), the BVHs the
+    /// back-end will build, and the surfaces.
     pub scene: u64,
+}
+
+/// The memory of `scene`'s geometry once built: buffers as loaded, and per unique triangle the
+/// BVH of its mesh's flavour.
+fn scene_bytes(scene: &SceneDesc) -> u64 {
+    let g = &scene.geometry;
+    let bvh: u64 = g
+        .meshes
+        .iter()
+        .map(|m| {
+            let flavor = m.bvh.unwrap_or(scene.settings.bvh);
+            m.triangles.triangle_count() as u64 * bvh_bytes_per_triangle(flavor)
+        })
+        .sum();
+    g.buffer_bytes().total() as u64 + bvh + g.surfaces.len() as u64 * SURFACE_BYTES
 }
 
 impl Estimate {
@@ -74,7 +102,7 @@ impl Estimate {
         let threads = if threads == 0 { cores() } else { threads } as u64;
         Estimate {
             image: pixels.saturating_mul(per_pixel) + threads * THREAD_STACK_BYTES,
-            scene: scene.geometry.unique_triangles() as u64 * TRIANGLE_BYTES,
+            scene: scene_bytes(scene),
         }
     }
 
@@ -114,6 +142,34 @@ pub fn memory_limit(resident: u64) -> Result<Option<u64>, String> {
         (a, c) => a.or(c),
     }
     .map(|a| a.saturating_add(resident)))
+}
+
+/// The process's peak resident memory so far (`VmHWM` of `/proc/self/status`), where the system
+/// reports it.
+pub fn peak_rss() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
+/// The CPU time (user and system, all threads) the process has used so far, from
+/// `/proc/self/stat` (in clock ticks of 10 ms), where the system reports it. On a shared,
+/// loaded machine this tells work from waiting.
+pub fn cpu_time() -> Option<std::time::Duration> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name (field 2) may hold spaces; the fields after its `)` are plain.
+    let fields: Vec<&str> = stat.rsplit_once(')')?.1.split_whitespace().collect();
+    // utime and stime are fields 14 and 15 of the line, 12 and 13 after the name.
+    let ticks = fields.get(11)?.parse::<u64>().ok()? + fields.get(12)?.parse::<u64>().ok()?;
+    Some(std::time::Duration::from_millis(ticks * 10))
+}
+
+/// The CPU time the process spent since [`cpu_time`] gave `start`, where the system tells.
+pub fn cpu_since(start: Option<std::time::Duration>) -> Option<std::time::Duration> {
+    cpu_time()
+        .zip(start)
+        .map(|(end, start)| end.saturating_sub(start))
 }
 
 /// Parses `512`, `64K`, `512M`, `8G`, `1T` (powers of 1024; an optional trailing `B`).
@@ -162,7 +218,8 @@ pub fn check_memory(
         position: width_position(path),
         message,
     };
-    let limit = memory_limit(est.scene).map_err(|m| SceneError {
+    let resident = scene.geometry.buffer_bytes().total() as u64;
+    let limit = memory_limit(resident).map_err(|m| SceneError {
         path: path.to_owned(),
         position: None,
         message: m,

@@ -46,6 +46,9 @@ enum Command {
         /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
         set: Vec<Override>,
+        /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
+        #[arg(long)]
+        stats: bool,
     },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
@@ -57,6 +60,9 @@ enum Command {
         /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
         set: Vec<Override>,
+        /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
+        #[arg(long)]
+        stats: bool,
     },
     /// Trace one ray through the scene's media and print its path as JSON.
     Trace {
@@ -195,6 +201,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             max_depth,
             accel,
             set,
+            stats,
         } => {
             let output = output.unwrap_or_else(|| {
                 let stem = scene.file_stem().unwrap_or_default();
@@ -212,15 +219,20 @@ fn run(args: Args) -> anyhow::Result<()> {
                 max_depth,
                 accel,
                 overrides: set,
+                stats,
             })
         }
-        Command::Validate { scene, accel, set } => {
-            metarender::cli::validate(&metarender::cli::ValidateConfig {
-                scene,
-                accel,
-                overrides: set,
-            })
-        }
+        Command::Validate {
+            scene,
+            accel,
+            set,
+            stats,
+        } => metarender::cli::validate(&metarender::cli::ValidateConfig {
+            scene,
+            accel,
+            overrides: set,
+            stats,
+        }),
         Command::Trace {
             scene,
             origin,

@@ -4,6 +4,7 @@ mod batch;
 mod bench;
 mod io;
 mod render;
+mod stats;
 mod trace;
 mod validate;
 

@@ -1,6 +1,7 @@
 //! `metarender render SCENE [-o OUT.exr]`.
 
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::{Context, Result};
 
@@ -33,6 +34,8 @@ pub struct RenderConfig {
     pub accel: Option<AccelKind>,
     /// `--set KEY=VALUE` overrides, applied before the options above.
     pub overrides: Vec<Override>,
+    /// Print the `--stats` line (memory per unique triangle, times) after the summary.
+    pub stats: bool,
 }
 
 impl RenderConfig {
@@ -75,12 +78,14 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
     let pair = OutputPair::new(&cfg.output)?;
     pair.check_inputs([cfg.scene.as_path()])?;
+    let started = Instant::now();
     let (scene, source) = crate::scene::load_with(
         &cfg.scene,
         Purpose::Render,
         &cfg.all_overrides(),
         &mut MeshCache::default(),
     )?;
+    let loaded = started.elapsed();
     pair.check_inputs(scene.inputs.iter().map(PathBuf::as_path))?;
     let (threads, warning) = limits::threads(cfg.threads.unwrap_or(scene.settings.threads));
     if let Some(w) = warning {
@@ -99,10 +104,11 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     };
     let g = &world.scene.geometry;
     note(&format!(
-        "{} triangles ({} unique), {} BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
+        "{} triangles ({} unique, {} surfaces), {} BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
          max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}{dropped}",
         g.triangles(),
         g.unique_triangles(),
+        g.surfaces.len(),
         world.accel.kind(),
         world.accel.build_stats().time.as_secs_f64(),
         s.width,
@@ -116,6 +122,9 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         pair.exr().display(),
         pair.png().display()
     ));
+    if cfg.stats {
+        note(&super::stats::line(&world, loaded));
+    }
     Ok(())
 }
 

@@ -19,6 +19,8 @@ pub struct ValidateConfig {
     pub accel: Option<crate::accel::AccelKind>,
     /// `--set KEY=VALUE` overrides.
     pub overrides: Vec<Override>,
+    /// Print the `--stats` line (memory per unique triangle, times) after the verdict.
+    pub stats: bool,
 }
 
 /// The scene has a problem: `validate` found it (STYLE §4: exit status 1, not 2).
@@ -36,6 +38,7 @@ pub struct Invalid(#[from] pub crate::scene::file::SceneError);
 /// [`Invalid`] for the first problem found, located in its file; other errors (the back-end
 /// cannot start or rejects the geometry) as they come.
 pub fn validate(cfg: &ValidateConfig) -> Result<()> {
+    let started = std::time::Instant::now();
     let (mut scene, _) = crate::scene::load_with(
         &cfg.scene,
         Purpose::Render,
@@ -43,6 +46,7 @@ pub fn validate(cfg: &ValidateConfig) -> Result<()> {
         &mut MeshCache::default(),
     )
     .map_err(Invalid)?;
+    let loaded = started.elapsed();
     if let Some(a) = cfg.accel {
         scene.settings.accel = a;
     }
@@ -61,5 +65,8 @@ pub fn validate(cfg: &ValidateConfig) -> Result<()> {
         s.material_names.len(),
         limits::bytes(estimate.total()),
     ));
+    if cfg.stats {
+        super::note(&super::stats::line(&world, loaded));
+    }
     Ok(())
 }

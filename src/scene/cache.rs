@@ -1,56 +1,84 @@
-//! Meshes kept across loads: a batch parses each OBJ file once however many jobs use it.
+//! Meshes kept across loads: a batch reads each mesh file once however many jobs use it.
 //!
-//! The main type is [`MeshCache`]. A load that finds a file in the cache takes its triangles
-//! and normals as they are (shared, not copied) and only maps the file's MTL colours to the
-//! materials of the scene being loaded; when those come out as before, the same
-//! [`Mesh`] is returned, so a back-end built over it can be kept.
+//! The main type is [`MeshCache`]. A load that finds a mesh in the cache takes its triangles
+//! and normals as they are (shared, not copied) and only maps the file's `usemtl` names to the
+//! materials of the scene being loaded; when those come out as before, the same [`Mesh`] is
+//! returned, so a back-end built over it can be kept.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use glam::Vec3;
+use metarender_meshio::{Material as MtlMaterial, NO_MATERIAL};
+use rayon::prelude::*;
 
-use crate::geometry::{Mesh, TriangleMesh};
+use super::objects::MeshKey;
+use crate::accel::BvhFlavor;
+use crate::geometry::{Mesh, MeshMaterials, TriangleMesh};
 
-/// OBJ files already read, by canonical path and shading.
+/// Mesh files already read, by canonical path, shading, subdivision and BVH flavour.
 #[derive(Debug, Default)]
 pub struct MeshCache {
-    entries: HashMap<(PathBuf, bool), CachedMesh>,
+    entries: HashMap<MeshKey, CachedMesh>,
 }
 
-/// One OBJ file as read, and the last mesh made from it.
-#[derive(Debug, Clone)]
+/// One mesh file as read, and the last mesh made from it.
+#[derive(Debug)]
 pub struct CachedMesh {
     /// The triangles.
     pub triangles: Arc<TriangleMesh>,
-    /// Per-triangle index into `diffuse`, or `None` where no material applies.
-    pub material_ids: Vec<Option<u32>>,
-    /// The MTL `Kd` colours by material index.
-    pub diffuse: Vec<Vec3>,
     /// The vertex normals to shade with (empty for flat shading).
-    pub normals: Vec<Vec3>,
-    /// The MTL files the OBJ names.
+    pub normals: Vec<[f32; 3]>,
+    /// Per triangle, its index into `material_names` or [`NO_MATERIAL`]; empty when the file
+    /// names no material at all.
+    pub slots: Vec<u32>,
+    /// Whether some triangle has no `usemtl` material.
+    pub unnamed: bool,
+    /// The file's `usemtl` names, in order of first use.
+    pub material_names: Vec<String>,
+    /// The materials of the file's MTL libraries (the colour fallback).
+    pub mtl: Vec<MtlMaterial>,
+    /// The MTL files the mesh file names.
     pub mtl_files: Vec<PathBuf>,
-    /// The mesh made last from this file.
-    pub last: Option<Arc<Mesh>>,
+    /// The mesh's own BVH flavour.
+    pub bvh: Option<BvhFlavor>,
+    /// The mesh made last, with the material of each `usemtl` name it was made for.
+    pub last: Option<(Vec<u32>, Arc<Mesh>)>,
 }
 
 impl CachedMesh {
-    /// The mesh with per-triangle materials `ids`: the last one if they are the same.
-    pub fn mesh(&mut self, ids: Vec<u32>) -> Arc<Mesh> {
-        match &self.last {
-            Some(m) if m.material_ids == ids => m.clone(),
-            _ => {
-                let m = Arc::new(Mesh {
-                    triangles: self.triangles.clone(),
-                    normals: self.normals.clone(),
-                    material_ids: ids,
-                });
-                self.last = Some(m.clone());
-                m
+    /// The mesh whose `usemtl` names have materials `ids` and whose unnamed triangles have
+    /// `default`: the last one made if that is the same, else a new one sharing the triangles.
+    pub fn mesh(&mut self, ids: Vec<u32>, default: Option<u32>) -> Arc<Mesh> {
+        if let Some((last, mesh)) = &self.last {
+            if *last == ids {
+                return mesh.clone();
             }
         }
+        let mesh = Arc::new(Mesh {
+            triangles: self.triangles.clone(),
+            normals: self.normals.clone(),
+            materials: self.materials(&ids, default),
+            bvh: self.bvh,
+        });
+        self.last = Some((ids, mesh.clone()));
+        mesh
+    }
+
+    /// The triangles' materials: one for all when they agree, else one per triangle.
+    fn materials(&self, ids: &[u32], default: Option<u32>) -> MeshMaterials {
+        // `NO_MATERIAL` (and only it) is past `ids`, and then `default` is set.
+        let id_of = |slot: u32| {
+            ids.get(slot as usize)
+                .copied()
+                .or(default)
+                .unwrap_or_default()
+        };
+        let first = id_of(self.slots.first().copied().unwrap_or(NO_MATERIAL));
+        if self.slots.par_iter().all(|&s| id_of(s) == first) {
+            return MeshMaterials::Uniform(first);
+        }
+        MeshMaterials::PerTriangle(self.slots.par_iter().map(|&s| id_of(s)).collect())
     }
 }
 
@@ -61,7 +89,7 @@ impl MeshCache {
     /// What `read` returns.
     pub fn get_or_read<E>(
         &mut self,
-        key: (PathBuf, bool),
+        key: MeshKey,
         read: impl FnOnce() -> Result<CachedMesh, E>,
     ) -> Result<&mut CachedMesh, E> {
         use std::collections::hash_map::Entry;

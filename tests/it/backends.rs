@@ -8,7 +8,7 @@ use glam::{Affine3A, DVec3, Quat, Vec3};
 use metarender::accel::{
     Aabb, Accel, AccelKind, Accelerator, BvhFlavor, Hit, QueryError, Ray, Target,
 };
-use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface};
+use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface};
 use metarender::scene::Purpose;
 use metarender::world::World;
 
@@ -16,7 +16,6 @@ use crate::common::{Panicky, Rng, repo};
 
 /// Two transformed Killeroos (one rotated and scaled unevenly), a sphere and a quad floor.
 fn instanced_scene() -> SceneGeometry {
-    let obj = metarender::scene::obj::load(&repo().join("scenes/killeroo.obj")).unwrap();
     let surface = |shape, name: &str| Surface {
         shape,
         material: Some(0),
@@ -35,9 +34,10 @@ fn instanced_scene() -> SceneGeometry {
     );
     SceneGeometry {
         meshes: vec![Arc::new(Mesh {
-            triangles: Arc::new(obj.mesh),
+            triangles: Arc::new(crate::common::killeroo_cage()),
             normals: Vec::new(),
-            material_ids: Vec::new(),
+            materials: MeshMaterials::Uniform(0),
+            bvh: None,
         })],
         surfaces: vec![
             surface(Shape::mesh(0, tilted), "tilted killeroo"),

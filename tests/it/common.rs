@@ -112,3 +112,10 @@ impl CustomPrimitives for Panicky {
         panic!("intersect exploded")
     }
 }
+
+/// The shipped Killeroo mesh (pbrt's 8,316-triangle Loop cage), as the renderer loads it.
+pub fn killeroo_cage() -> metarender::geometry::TriangleMesh {
+    let file = metarender::scene::mesh_file::load(&repo().join("scenes/killeroo.obj"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    metarender::geometry::TriangleMesh::from_buffers(file.buffers).unwrap_or_else(|e| panic!("{e}"))
+}

@@ -9,9 +9,9 @@ use metarender::accel::{
     Target,
 };
 use metarender::geometry::shape::intersect_sphere;
-use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface, TriangleMesh};
+use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
 
-use crate::common::{Panicky, Rng, repo};
+use crate::common::{Panicky, Rng};
 
 fn triangle() -> Arc<TriangleMesh> {
     let v = [Vec3::ZERO, Vec3::X, Vec3::Y];
@@ -238,12 +238,12 @@ fn brute_force(mesh: &TriangleMesh, o: DVec3, d: DVec3) -> Option<(f64, u32)> {
 
 /// The Killeroo as the one surface of a scene.
 fn killeroo() -> SceneGeometry {
-    let obj = metarender::scene::obj::load(&repo().join("scenes/killeroo.obj")).unwrap();
     SceneGeometry {
         meshes: vec![Arc::new(Mesh {
-            triangles: Arc::new(obj.mesh),
+            triangles: Arc::new(crate::common::killeroo_cage()),
             normals: Vec::new(),
-            material_ids: Vec::new(),
+            materials: MeshMaterials::Uniform(0),
+            bvh: None,
         })],
         surfaces: vec![Surface {
             shape: Shape::mesh(0, Affine3A::IDENTITY),

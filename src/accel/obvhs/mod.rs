@@ -24,10 +24,15 @@
 //! use std::sync::Arc;
 //! use glam::{Affine3A, Vec3};
 //! use metarender::accel::{Accel, BvhFlavor, Ray, Target, obvhs::ObvhsAccel};
-//! use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface, TriangleMesh};
+//! use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
 //! let tri = TriangleMesh::new(&[Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
 //! let geometry = SceneGeometry {
-//!     meshes: vec![Arc::new(Mesh { triangles: Arc::new(tri), normals: vec![], material_ids: vec![] })],
+//!     meshes: vec![Arc::new(Mesh {
+//!         triangles: Arc::new(tri),
+//!         normals: vec![],
+//!         materials: MeshMaterials::Uniform(0),
+//!         bvh: None,
+//!     })],
 //!     surfaces: vec![Surface {
 //!         shape: Shape::mesh(0, Affine3A::from_translation(Vec3::X)),
 //!         material: None,
@@ -102,7 +107,8 @@ impl ObvhsAccel {
         flavor: BvhFlavor,
     ) -> Result<ObvhsAccel, BuildError> {
         let start = Instant::now();
-        let top = top::Top::build(desc, custom, flavor.obvhs()).map_err(|message| BuildError {
+        let cpu_start = crate::limits::cpu_time();
+        let top = top::Top::build(desc, custom, flavor).map_err(|message| BuildError {
             backend: AccelKind::Obvhs,
             message,
         })?;
@@ -110,6 +116,8 @@ impl ObvhsAccel {
             top,
             stats: BuildStats {
                 time: start.elapsed(),
+                cpu: crate::limits::cpu_since(cpu_start),
+                bvh_bytes: None,
             },
         })
     }

@@ -6,14 +6,13 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use glam::{Affine3A, Mat3, Vec3, Vec3A};
-use obvhs::BvhBuildParams;
 use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::ray::{Ray as ObRay, RayHit};
 
 use super::blas::Blas;
 use super::ob_ray;
-use crate::accel::{CustomPrimitives, Hit, QueryError, Ray, Target, panic_message};
+use crate::accel::{BvhFlavor, CustomPrimitives, Hit, QueryError, Ray, Target, panic_message};
 use crate::geometry::SceneGeometry;
 use crate::geometry::shape::{Shape, intersect_sphere};
 
@@ -114,7 +113,8 @@ fn guarded<T>(panic: &mut Option<String>, f: impl FnOnce() -> T) -> Option<T> {
 }
 
 impl Top {
-    /// Builds the bottom-level structures and the top-level BVH with `params`.
+    /// Builds the bottom-level structures and the top-level BVH as `flavor` (each mesh as its
+    /// own flavour, where it has one).
     ///
     /// # Errors
     /// A message for a quad with a non-finite corner, or a panic in the custom primitives'
@@ -122,8 +122,9 @@ impl Top {
     pub(super) fn build(
         desc: &SceneGeometry,
         custom: Option<Arc<dyn CustomPrimitives>>,
-        params: BvhBuildParams,
+        flavor: BvhFlavor,
     ) -> Result<Top, String> {
+        let params = flavor.obvhs();
         let mut blases = Vec::new();
         // The structure of each mesh, built when a surface first places it (`Some(None)`: no
         // triangles).
@@ -141,7 +142,10 @@ impl Top {
                     let blas = *of_mesh[*mesh].get_or_insert_with(|| {
                         place(
                             &mut blases,
-                            Blas::build(&desc.meshes[*mesh].triangles, params),
+                            Blas::build(
+                                &desc.meshes[*mesh].triangles,
+                                desc.meshes[*mesh].bvh.unwrap_or(flavor).obvhs(),
+                            ),
                         )
                     });
                     blas.map(|blas| Prim::Placed {

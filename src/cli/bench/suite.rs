@@ -9,7 +9,7 @@ use anyhow::{Context, Result};
 use glam::{Affine3A, Vec3};
 
 use crate::accel::Aabb;
-use crate::geometry::{Mesh, Shape, Surface, TriangleMesh};
+use crate::geometry::{Mesh, MeshMaterials, Shape, Surface, TriangleMesh};
 use crate::scene::{Purpose, SceneDesc};
 
 /// Where a benchmark scene comes from.
@@ -81,8 +81,8 @@ impl Case {
                     eprintln!("bench: {} not found, skipped", p.display());
                     return Ok(None);
                 }
-                let obj = crate::scene::obj::load(p)?;
-                staged(obj.mesh, &self.name()).map(Some)
+                let buffers = metarender_meshio::load_obj(p)?;
+                staged(TriangleMesh::from_buffers(buffers)?, &self.name()).map(Some)
             }
             Case::Generated(n) => staged(displaced_sphere(*n), &self.name()).map(Some),
         }
@@ -152,7 +152,8 @@ material = "white"
     let triangles = Arc::new(mesh);
     desc.geometry.meshes.push(Arc::new(Mesh {
         normals: Mesh::smooth_normals(&triangles),
-        material_ids: Vec::new(),
+        materials: MeshMaterials::Uniform(material.unwrap_or_default()),
+        bvh: None,
         triangles,
     }));
     desc.geometry.surfaces.push(Surface {
