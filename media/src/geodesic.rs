@@ -116,14 +116,14 @@ pub struct GeodesicResult {
 
 type State = [DVec3; 2];
 
-struct Rhs<'a> {
-    metric: &'a dyn Metric,
+struct Rhs<'a, M: ?Sized> {
+    metric: &'a M,
     evals: usize,
     /// g(v, v) at the last evaluated state (the invariant comes free with the metric).
     last_norm2: f64,
 }
 
-impl Rhs<'_> {
+impl<M: Metric + ?Sized> Rhs<'_, M> {
     fn f(&mut self, y: &State) -> Result<State> {
         self.evals += 1;
         let (a, n2) = self.metric.accel_norm2(y[0], y[1])?;
@@ -141,7 +141,7 @@ fn axpy(y: &State, h: f64, terms: &[(f64, &State)]) -> State {
     out
 }
 
-fn rk4_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<State> {
+fn rk4_step<M: Metric + ?Sized>(rhs: &mut Rhs<M>, y: &State, k1: &State, h: f64) -> Result<State> {
     let k2 = rhs.f(&axpy(y, h, &[(0.5, k1)]))?;
     let k3 = rhs.f(&axpy(y, h, &[(0.5, &k2)]))?;
     let k4 = rhs.f(&axpy(y, h, &[(1.0, &k3)]))?;
@@ -162,7 +162,12 @@ type Stages = [State; 6];
 
 /// One Dormand–Prince 5(4) step from y with derivative k1; returns (y5, error vector,
 /// stages, with f(y5) = k7 last).
-fn dopri5_step(rhs: &mut Rhs, y: &State, k1: &State, h: f64) -> Result<(State, State, Stages)> {
+fn dopri5_step<M: Metric + ?Sized>(
+    rhs: &mut Rhs<M>,
+    y: &State,
+    k1: &State,
+    h: f64,
+) -> Result<(State, State, Stages)> {
     let k2 = rhs.f(&axpy(y, h, &[(1. / 5., k1)]))?;
     let k3 = rhs.f(&axpy(y, h, &[(3. / 40., k1), (9. / 40., &k2)]))?;
     let k4 = rhs.f(&axpy(
@@ -265,8 +270,8 @@ fn err_norm(err: &State, y0: &State, y1: &State, rtol: f64, atol: f64) -> f64 {
 /// # Errors
 /// The metric is not positive definite (or not finite) at a point inside Ω that the
 /// ray reached, or the adaptive step size underflowed.
-pub fn integrate(
-    metric: &dyn Metric,
+pub fn integrate<M: Metric + ?Sized>(
+    metric: &M,
     sdf: &Sdf,
     x0: DVec3,
     v0: DVec3,
@@ -464,8 +469,8 @@ pub fn integrate(
 /// Newton on the step fraction θ with real sub-steps from y0 (so the result is as
 /// accurate as the integrator), to |f| ≤ boundary_tol.
 #[allow(clippy::too_many_arguments)]
-fn locate_exit(
-    rhs: &mut Rhs,
+fn locate_exit<M: Metric + ?Sized>(
+    rhs: &mut Rhs<M>,
     opts: &GeodesicOptions,
     sdf: &Sdf,
     y0: &State,
@@ -474,7 +479,7 @@ fn locate_exit(
     y1: &State,
     dense: Option<&Stages>,
 ) -> Result<State> {
-    let real = |rhs: &mut Rhs, theta: f64| -> Result<State> {
+    let real = |rhs: &mut Rhs<M>, theta: f64| -> Result<State> {
         match opts.integrator {
             Integrator::Rk4 { .. } => rk4_step(rhs, y0, k1, theta * h),
             Integrator::Dopri5 { .. } => dopri5_step(rhs, y0, k1, theta * h).map(|r| r.0),

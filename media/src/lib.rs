@@ -8,7 +8,8 @@
 //! Modules, one per concept: [`transform`] (Φ, Φ⁻¹, DΦ, D²Φ), [`sdf`] (domains Ω),
 //! [`metric`] (g(x), ∂g, Christoffel symbols), [`geodesic`] (RK4 / DOPRI5 on
 //! [Etter, Eq. 17]), [`march`] (transformed distance estimators, [Etter, Eq. 8–16]),
-//! [`interface`] (generalized Snell's law, [Etter, Eq. 19–31]), [`expr_media`]
+//! [`interface`] (generalized Snell's law, [Etter, Eq. 19–31]), [`exact`] (closed-form
+//! crossings of the built-ins, for rays that meet no surface inside Ω), [`expr_media`]
 //! (user expressions), [`medium`] (a placed medium and its single entry point),
 //! [`spec`] (the scene-file table) and [`trace`] (`metarender trace`).
 //!
@@ -78,6 +79,7 @@ macro_rules! assert_close {
 }
 
 pub mod error;
+pub mod exact;
 pub mod expr_media;
 pub mod geodesic;
 pub mod interface;

@@ -149,20 +149,33 @@ pub struct MarchResult {
 /// # Errors
 /// Non-finite f∘Φ or a singular DΦ at a point the ray reached (the error names the
 /// physical point).
-pub fn march(
-    phi: &dyn Transform,
+pub fn march<T: Transform + ?Sized>(
+    phi: &T,
     sdf: &Sdf,
     xv0: DVec3,
     wv: DVec3,
     opts: &MarchOptions,
     on_chord: &mut dyn FnMut(DVec3, DVec3) -> Option<f64>,
 ) -> Result<MarchResult> {
+    march_among(phi, sdf, xv0, wv, opts, Some(on_chord))
+}
+
+/// [`march`] with the chord queries optional: with `None` (no surface inside Ω) the march
+/// only locates the exit, and no step is split into chords.
+///
+/// # Errors
+/// As [`march`].
+pub(crate) fn march_among<T: Transform + ?Sized>(
+    phi: &T,
+    sdf: &Sdf,
+    xv0: DVec3,
+    wv: DVec3,
+    opts: &MarchOptions,
+    mut on_chord: Option<&mut dyn FnMut(DVec3, DVec3) -> Option<f64>>,
+) -> Result<MarchResult> {
     let wv = wv.try_normalize().ok_or(MediaError::ZeroDirection)?;
     let at = |s: f64| xv0 + wv * s;
-    let f_at = |s: f64| {
-        let xp = phi.forward(at(s));
-        (sdf.eval(xp), xp)
-    };
+    let curve = |s: f64| phi.forward(at(s));
     let mut res = MarchResult {
         status: MarchStatus::MaxSteps,
         x_virtual: xv0,
@@ -172,10 +185,11 @@ pub fn march(
         path: Vec::new(),
     };
     let mut s = 0.0;
-    let (mut f, mut xp) = f_at(0.0);
+    // Φ and DΦ at the current point, computed once: the end of one step is the start of the
+    // next
+    let (mut xp, mut j) = phi.forward_jacobian(xv0);
+    let mut f = sdf.eval(xp);
     for _ in 0..opts.max_steps {
-        let xv = at(s);
-        let j = phi.jacobian(xv);
         if !f.is_finite() || !j.is_finite() {
             // blame Φ if it (or DΦ) is not finite, else the SDF at the finite Φ(x′)
             let what = if xp.is_finite() && j.is_finite() {
@@ -196,7 +210,7 @@ pub fn march(
         let d = (-f).max(0.0);
         let mut h = if opts.second_order {
             // [Etter, Eq. 16]: ‖J‖h + ½‖D²Φ‖h² = −f, solved stably for h
-            let hs = phi.hessian(xv);
+            let hs = phi.hessian(at(s));
             let n2 = hs
                 .iter()
                 .map(|m| m.to_cols_array().iter().map(|v| v * v).sum::<f64>())
@@ -208,7 +222,8 @@ pub fn march(
         };
         h = h.clamp(opts.min_step, opts.max_step);
         let s1 = s + h;
-        let (f1, xp1) = f_at(s1);
+        let (xp1, j1) = phi.forward_jacobian(at(s1));
+        let f1 = sdf.eval(xp1);
         res.steps += 1;
         if f1 > 0.0 {
             // sign change: bisect [s, s1] to the crossing
@@ -218,12 +233,16 @@ pub fn march(
                 if m <= a || m >= b {
                     break;
                 }
-                if f_at(m).0 > 0.0 { b = m } else { a = m }
+                if sdf.eval(curve(m)) > 0.0 {
+                    b = m
+                } else {
+                    a = m
+                }
             }
             let se = 0.5 * (a + b);
-            let xe = phi.forward(at(se));
-            if let Some((a, b, t)) =
-                chords(&|s| phi.forward(at(s)), (s, xp), (se, xe), opts, on_chord)
+            let (xe, je) = phi.forward_jacobian(at(se));
+            if let Some(c) = on_chord.as_deref_mut()
+                && let Some((a, b, t)) = chords(&curve, (s, xp), (se, xe), opts, c)
             {
                 return Ok(hit(res, a, b, t, opts));
             }
@@ -231,13 +250,14 @@ pub fn march(
             res.x_virtual = at(se);
             res.x = xe;
             // [Etter, Eq. 14]: ω_o = DΦ(x′_o) ω′
-            res.direction = phi.jacobian(at(se)) * wv;
+            res.direction = je * wv;
             if opts.record_path {
                 res.path.push(xe);
             }
             return Ok(res);
         }
-        if let Some((a, b, t)) = chords(&|s| phi.forward(at(s)), (s, xp), (s1, xp1), opts, on_chord)
+        if let Some(c) = on_chord.as_deref_mut()
+            && let Some((a, b, t)) = chords(&curve, (s, xp), (s1, xp1), opts, c)
         {
             return Ok(hit(res, a, b, t, opts));
         }
@@ -247,10 +267,11 @@ pub fn march(
         s = s1;
         f = f1;
         xp = xp1;
+        j = j1;
     }
     res.x_virtual = at(s);
     res.x = xp;
-    res.direction = phi.jacobian(at(s)) * wv;
+    res.direction = j * wv;
     Ok(res)
 }
 

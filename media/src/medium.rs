@@ -8,7 +8,10 @@
 //! marching ([`crate::march`]) or geodesic integration ([`crate::geodesic`]) — passes
 //! every chord inside Ω to the caller's geometry callback, and refracts out (or
 //! reflects, [Etter, Eq. 23], and continues). `interface = none` skips both
-//! refractions (the paper's fig. 7).
+//! refractions (the paper's fig. 7). [`Medium::transport_clear`] is the same crossing for a
+//! medium that no surface overlaps: no chord queries, and the closed forms of
+//! [`crate::exact`] where the medium has one. The inner loops run on the built-in transform
+//! or metric by value (static dispatch), not through the trait object.
 //!
 //! Coordinates: a medium lives in its local frame, world = center + scale · rotation ·
 //! local. The metric is given in local coordinates (a rigid motion and a uniform
@@ -28,12 +31,12 @@
 //! ```
 
 use crate::error::{MediaError, Point, Result};
-use crate::geodesic::{GeodesicOptions, GeodesicStatus, integrate};
+use crate::geodesic::{GeodesicOptions, GeodesicResult, GeodesicStatus, integrate};
 use crate::interface::{Interaction, cholesky, refract};
-use crate::march::{MarchOptions, MarchStatus, march};
-use crate::metric::Metric;
+use crate::march::{MarchOptions, MarchResult, MarchStatus, march_among};
+use crate::metric::{self, Isotropic, Metric, PushForward};
 use crate::sdf::Sdf;
-use crate::transform::Transform;
+use crate::transform::{self, Transform};
 use glam::{DMat3, DVec3};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -278,7 +281,20 @@ impl Medium {
         geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
     ) -> Result<Transport> {
         let d = self.local_dir(dir)?;
-        self.transport_local(self.to_local(entry), d, geometry)
+        self.transport_local(self.to_local(entry), d, Some(geometry))
+            .map_err(|e| self.world_error(e))
+    }
+
+    /// [`Medium::transport`] for a medium that no surface overlaps (the caller knows): no
+    /// chord queries, and the closed-form crossing of [`crate::exact`] when the medium has
+    /// one (the cloak, `linear`, the Luneburg lens and Maxwell's fish-eye); else the medium's
+    /// method without chords. Agrees with `transport` to its tolerances (tests: 1e-9).
+    ///
+    /// # Errors
+    /// As [`Medium::transport`].
+    pub fn transport_clear(&self, entry: DVec3, dir: DVec3) -> Result<Transport> {
+        let d = self.local_dir(dir)?;
+        self.transport_local(self.to_local(entry), d, None)
             .map_err(|e| self.world_error(e))
     }
 
@@ -352,7 +368,7 @@ impl Medium {
             .and_then(|g| {
                 // Unit speed in the metric, as after an entry with `interface = "none"`.
                 let w = d / d.dot(g * d).sqrt();
-                self.carry(self.transport_start(x, d), x, w, geometry)
+                self.carry(self.transport_start(x, d), x, w, Some(geometry))
             });
         result.map_err(|e| self.world_error(e))
     }
@@ -390,11 +406,102 @@ impl Medium {
         }
     }
 
+    /// The medium's method from local `(x, w)` to ∂Ω or a hit, with chord queries if given.
+    fn leg(
+        &self,
+        x: DVec3,
+        w: DVec3,
+        chord: Option<&mut dyn FnMut(DVec3, DVec3) -> Option<f64>>,
+    ) -> Result<Leg> {
+        match (self.method, &self.transform) {
+            (Method::TransformedSdf, Some(phi)) => {
+                // [Etter, Eq. 13]: x′ = Φ⁻¹(x), ω′ = DΦ⁻¹ ω (after refraction)
+                let xv = phi.inverse(x);
+                let wv = phi.inverse_jacobian(x) * w;
+                let mo = MarchOptions {
+                    record_path: self.record_path,
+                    ..self.march
+                };
+                let (d, o) = (&self.domain, &mo);
+                let r = match phi.builtin() {
+                    Some(transform::Builtin::Cloak(c)) => march_among(&c, d, xv, wv, o, chord),
+                    Some(transform::Builtin::Linear(l)) => march_among(&l, d, xv, wv, o, chord),
+                    None => march_among(phi.as_ref(), d, xv, wv, o, chord),
+                }?;
+                Ok(Leg::marched(r))
+            }
+            _ => {
+                let go = GeodesicOptions {
+                    record_path: self.record_path,
+                    ..self.geodesic
+                };
+                let mut none = |_: DVec3, _: DVec3| None;
+                let c = chord.unwrap_or(&mut none);
+                let (d, o) = (&self.domain, &go);
+                let r = match self.metric.builtin() {
+                    Some(metric::Builtin::Luneburg(l)) => integrate(&Isotropic(l), d, x, w, o, c),
+                    Some(metric::Builtin::Eaton(l)) => integrate(&Isotropic(l), d, x, w, o, c),
+                    Some(metric::Builtin::MaxwellFishEye(l)) => {
+                        integrate(&Isotropic(l), d, x, w, o, c)
+                    }
+                    Some(metric::Builtin::PushForward(transform::Builtin::Cloak(t))) => {
+                        integrate(&PushForward(t), d, x, w, o, c)
+                    }
+                    Some(metric::Builtin::PushForward(transform::Builtin::Linear(t))) => {
+                        integrate(&PushForward(t), d, x, w, o, c)
+                    }
+                    None => integrate(self.metric.as_ref(), d, x, w, o, c),
+                }?;
+                Ok(Leg::integrated(r))
+            }
+        }
+    }
+
+    /// The closed-form leg from local `(x, w)` to ∂Ω ([`crate::exact`]), for the built-ins
+    /// whose domain is the one they were built with; `None` otherwise.
+    fn exact_leg(&self, x: DVec3, w: DVec3) -> Option<Leg> {
+        let builtin = self.transform.as_ref().and_then(|t| t.builtin());
+        let (x_o, w_o) = match (builtin, self.metric.builtin(), &self.domain) {
+            (Some(b @ transform::Builtin::Cloak(c)), _, Sdf::Shell { outer, .. })
+                if *outer == c.r2 =>
+            {
+                crate::exact::transformation(&b, c.r2, c.inverse(x), c.inverse_jacobian(x) * w)
+            }
+            (Some(b @ transform::Builtin::Linear(l)), _, Sdf::Sphere { radius }) => {
+                crate::exact::transformation(&b, *radius, l.inverse(x), l.inverse_jacobian(x) * w)
+            }
+            (None, Some(metric::Builtin::Luneburg(l)), Sdf::Sphere { radius })
+                if *radius == l.radius =>
+            {
+                crate::exact::luneburg(&l, x, w)
+            }
+            (None, Some(metric::Builtin::MaxwellFishEye(l)), Sdf::Sphere { radius })
+                if *radius == l.radius =>
+            {
+                crate::exact::fisheye(&l, x, w)
+            }
+            _ => None,
+        }?;
+        Some(Leg {
+            status: Status::Exited,
+            x: x_o,
+            w: w_o,
+            path: if self.record_path {
+                vec![x_o]
+            } else {
+                Vec::new()
+            },
+            steps: 1,
+            evals: 0,
+            max_drift: 0.0,
+        })
+    }
+
     fn transport_local(
         &self,
         x_in: DVec3,
         d: DVec3,
-        geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
+        geometry: Option<Geometry>,
     ) -> Result<Transport> {
         let mut out = self.transport_start(x_in, d);
         self.sdf_finite(x_in)?;
@@ -434,57 +541,39 @@ impl Medium {
     }
 
     /// Runs the medium's method from local `(x, w)` inside Ω to ∂Ω, then refracts out or
-    /// reflects and goes on, appending to `out`.
+    /// reflects and goes on, appending to `out`. Without `geometry` (no surface in Ω) no
+    /// chord is queried and closed forms replace the method where they exist.
     fn carry(
         &self,
         mut out: Transport,
         mut x: DVec3,
         mut w: DVec3,
-        geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
+        mut geometry: Option<Geometry>,
     ) -> Result<Transport> {
-        let mut chord = |a: DVec3, b: DVec3| {
-            geometry(&Chord {
-                start: self.to_world(a),
-                end: self.to_world(b),
-            })
-        };
         for _ in 0..=self.max_bounces {
             // run the method from (x, w) to ∂Ω
-            let (status, x_o, w_o, path) = match (self.method, &self.transform) {
-                (Method::TransformedSdf, Some(phi)) => {
-                    // [Etter, Eq. 13]: x′ = Φ⁻¹(x), ω′ = DΦ⁻¹ ω (after refraction)
-                    let xv = phi.inverse(x);
-                    let wv = phi.inverse_jacobian(x) * w;
-                    let mo = MarchOptions {
-                        record_path: self.record_path,
-                        ..self.march
+            let leg = match geometry.as_deref_mut() {
+                Some(g) => {
+                    let mut chord = |a: DVec3, b: DVec3| {
+                        g(&Chord {
+                            start: self.to_world(a),
+                            end: self.to_world(b),
+                        })
                     };
-                    let r = march(phi.as_ref(), &self.domain, xv, wv, &mo, &mut chord)?;
-                    out.steps += r.steps;
-                    let st = match r.status {
-                        MarchStatus::Exit => Status::Exited,
-                        MarchStatus::Hit => Status::Hit,
-                        MarchStatus::MaxSteps => Status::MaxSteps,
-                    };
-                    (st, r.x, r.direction, r.path)
+                    self.leg(x, w, Some(&mut chord))?
                 }
-                _ => {
-                    let go = GeodesicOptions {
-                        record_path: self.record_path,
-                        ..self.geodesic
-                    };
-                    let r = integrate(self.metric.as_ref(), &self.domain, x, w, &go, &mut chord)?;
-                    out.steps += r.steps;
-                    out.evals += r.evals;
-                    out.max_drift = out.max_drift.max(r.max_drift);
-                    let st = match r.status {
-                        GeodesicStatus::Exit => Status::Exited,
-                        GeodesicStatus::Hit => Status::Hit,
-                        GeodesicStatus::MaxSteps => Status::MaxSteps,
-                    };
-                    (st, r.x, r.v, r.path)
-                }
+                None => match self.exact_leg(x, w) {
+                    Some(leg) => leg,
+                    None => self.leg(x, w, None)?,
+                },
             };
+            let Leg {
+                status,
+                x: x_o,
+                w: w_o,
+                path,
+                ..
+            } = leg.add_to(&mut out);
             out.path.extend(path.iter().map(|p| self.to_world(*p)));
             out.position = self.to_world(x_o);
             out.direction = self.world_dir(w_o);
@@ -526,5 +615,61 @@ impl Medium {
         }
         out.status = Status::MaxSteps;
         Ok(out)
+    }
+}
+
+/// The caller's geometry callback (see [`Medium::transport`]).
+type Geometry<'a> = &'a mut dyn FnMut(&Chord) -> Option<f64>;
+
+/// One run of a medium's method from a point inside Ω to ∂Ω or a hit, in local coordinates.
+struct Leg {
+    status: Status,
+    x: DVec3,
+    w: DVec3,
+    path: Vec<DVec3>,
+    steps: usize,
+    evals: usize,
+    max_drift: f64,
+}
+
+impl Leg {
+    fn marched(r: MarchResult) -> Leg {
+        Leg {
+            status: match r.status {
+                MarchStatus::Exit => Status::Exited,
+                MarchStatus::Hit => Status::Hit,
+                MarchStatus::MaxSteps => Status::MaxSteps,
+            },
+            x: r.x,
+            w: r.direction,
+            path: r.path,
+            steps: r.steps,
+            evals: 0,
+            max_drift: 0.0,
+        }
+    }
+
+    fn integrated(r: GeodesicResult) -> Leg {
+        Leg {
+            status: match r.status {
+                GeodesicStatus::Exit => Status::Exited,
+                GeodesicStatus::Hit => Status::Hit,
+                GeodesicStatus::MaxSteps => Status::MaxSteps,
+            },
+            x: r.x,
+            w: r.v,
+            path: r.path,
+            steps: r.steps,
+            evals: r.evals,
+            max_drift: r.max_drift,
+        }
+    }
+
+    /// Adds the leg's counters to `out` and returns it.
+    fn add_to(self, out: &mut Transport) -> Leg {
+        out.steps += self.steps;
+        out.evals += self.evals;
+        out.max_drift = out.max_drift.max(self.max_drift);
+        self
     }
 }

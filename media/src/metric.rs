@@ -58,6 +58,11 @@ pub trait Metric: Send + Sync + Debug {
         let (g, dg) = self.g_grad(x);
         Ok((geodesic_accel(&g, &dg, x, v)?, v.dot(g * v)))
     }
+    /// The built-in this metric is, if any: a medium dispatches its inner loops on it
+    /// statically and takes its closed forms from it.
+    fn builtin(&self) -> Option<Builtin> {
+        None
+    }
 }
 
 impl<M: Metric + ?Sized> Metric for std::sync::Arc<M> {
@@ -75,6 +80,9 @@ impl<M: Metric + ?Sized> Metric for std::sync::Arc<M> {
     }
     fn accel_norm2(&self, x: DVec3, v: DVec3) -> Result<(DVec3, f64)> {
         (**self).accel_norm2(x, v)
+    }
+    fn builtin(&self) -> Option<Builtin> {
+        (**self).builtin()
     }
 }
 
@@ -197,6 +205,23 @@ pub trait IndexField: Send + Sync + Debug {
     fn n(&self, x: DVec3) -> f64;
     /// n(x) and ∇n(x).
     fn n_grad(&self, x: DVec3) -> (f64, DVec3);
+    /// The built-in lens this field is, if any (see [`Metric::builtin`]).
+    fn builtin(&self) -> Option<Builtin> {
+        None
+    }
+}
+
+/// The built-in metrics, by value: a closed set for static dispatch (STYLE.md §2).
+#[derive(Debug, Clone, Copy)]
+pub enum Builtin {
+    /// [`Luneburg`] as `Isotropic`.
+    Luneburg(Luneburg),
+    /// [`Eaton`] as `Isotropic`.
+    Eaton(Eaton),
+    /// [`MaxwellFishEye`] as `Isotropic`.
+    MaxwellFishEye(MaxwellFishEye),
+    /// The push-forward of a built-in transform.
+    PushForward(crate::transform::Builtin),
 }
 
 /// The isotropic medium g = n(x)² I of an index field.
@@ -246,6 +271,9 @@ impl<F: IndexField> Metric for Isotropic<F> {
         let n = self.0.n(x);
         n * n * v.length_squared()
     }
+    fn builtin(&self) -> Option<Builtin> {
+        self.0.builtin()
+    }
 }
 
 /// The Luneburg lens n = √(2 − (r/R)²) for r ≤ R: focuses a parallel beam on the far pole.
@@ -256,6 +284,9 @@ pub struct Luneburg {
 }
 
 impl IndexField for Luneburg {
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::Luneburg(*self))
+    }
     fn n(&self, x: DVec3) -> f64 {
         (2.0 - x.length_squared() / (self.radius * self.radius)).sqrt()
     }
@@ -274,6 +305,9 @@ pub struct Eaton {
 }
 
 impl IndexField for Eaton {
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::Eaton(*self))
+    }
     fn n(&self, x: DVec3) -> f64 {
         (2.0 * self.radius / x.length() - 1.0).sqrt()
     }
@@ -292,6 +326,9 @@ pub struct MaxwellFishEye {
 }
 
 impl IndexField for MaxwellFishEye {
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::MaxwellFishEye(*self))
+    }
     fn n(&self, x: DVec3) -> f64 {
         2.0 / (1.0 + x.length_squared() / (self.radius * self.radius))
     }
@@ -342,6 +379,9 @@ impl<T: Transform> Metric for PushForward<T> {
         });
         let g = jt * j;
         Ok((geodesic_accel(&g, &dg, x, v)?, v.dot(g * v)))
+    }
+    fn builtin(&self) -> Option<Builtin> {
+        self.0.builtin().map(Builtin::PushForward)
     }
 }
 

@@ -45,6 +45,11 @@ pub trait Transform: Send + Sync + Debug {
     fn hessian(&self, xv: DVec3) -> Hessian;
     /// D²(Φ⁻¹) at the physical point x.
     fn inverse_hessian(&self, xp: DVec3) -> Hessian;
+    /// Φ(x′) and DΦ(x′) together (override when sharing work pays: the marcher needs both
+    /// at every step).
+    fn forward_jacobian(&self, xv: DVec3) -> (DVec3, DMat3) {
+        (self.forward(xv), self.jacobian(xv))
+    }
     /// Φ⁻¹(x), D(Φ⁻¹)(x) and D²(Φ⁻¹)(x) together (override when sharing work pays).
     fn inverse_all(&self, xp: DVec3) -> (DVec3, DMat3, Hessian) {
         (
@@ -53,6 +58,20 @@ pub trait Transform: Send + Sync + Debug {
             self.inverse_hessian(xp),
         )
     }
+    /// The built-in this transform is, if any: a medium dispatches its inner loops on it
+    /// statically and takes its closed forms from it.
+    fn builtin(&self) -> Option<Builtin> {
+        None
+    }
+}
+
+/// The built-in transforms, by value: a closed set for static dispatch (STYLE.md §2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Builtin {
+    /// A radial cloak.
+    Cloak(RadialCloak),
+    /// A linear map.
+    Linear(Linear),
 }
 
 /// Whether a Jacobian is numerically singular: |det J| ≤ 1e-14 ‖J‖_max³ (or not finite).
@@ -97,16 +116,9 @@ const R_TINY: f64 = 1e-100;
 /// Value, first and second derivative of a radial map y = s(r) x with s = ρ(r)/r,
 /// given (ρ, ρ′, ρ″) at r = |x| [Etter, Eq. 33].
 fn radial_eval(x: DVec3, (rho, d1, d2): (f64, f64, f64)) -> (DVec3, DMat3, Hessian) {
-    let r_raw = x.length();
-    let (r, xh) = if r_raw > R_TINY {
-        (r_raw, x / r_raw)
-    } else {
-        (R_TINY, DVec3::X)
-    };
+    let (y, j) = radial_jacobian(x, (rho, d1));
+    let (r, xh) = radial_unit(x);
     let s = rho / r;
-    let y = xh * rho;
-    // [Etter, Eq. 33]: DΦ = x ⊗ ∇α + α I with α = s; ∇α = s′ x̂
-    let j = DMat3::from_diagonal(DVec3::splat(s)) + outer(xh, xh) * (d1 - s);
     let s1 = (d1 - s) / r;
     let s2 = (d2 - 2.0 * s1) / r;
     let mut h = ZERO_HESSIAN;
@@ -126,6 +138,26 @@ fn radial_eval(x: DVec3, (rho, d1, d2): (f64, f64, f64)) -> (DVec3, DMat3, Hessi
         *hi = DMat3::from_cols(cols[0], cols[1], cols[2]);
     }
     (y, j, h)
+}
+
+/// |x| (at least `R_TINY`) and x/|x| (x̂ = e₁ at the origin).
+fn radial_unit(x: DVec3) -> (f64, DVec3) {
+    let r = x.length();
+    if r > R_TINY {
+        (r, x / r)
+    } else {
+        (R_TINY, DVec3::X)
+    }
+}
+
+/// Value and first derivative of a radial map y = s(r) x, s = ρ(r)/r, given (ρ, ρ′) at
+/// r = |x| [Etter, Eq. 33]: what the marcher needs at each step (no Hessian).
+fn radial_jacobian(x: DVec3, (rho, d1): (f64, f64)) -> (DVec3, DMat3) {
+    let (r, xh) = radial_unit(x);
+    let s = rho / r;
+    // [Etter, Eq. 33]: DΦ = x ⊗ ∇α + α I with α = s; ∇α = s′ x̂
+    let j = DMat3::from_diagonal(DVec3::splat(s)) + outer(xh, xh) * (d1 - s);
+    (xh * rho, j)
 }
 
 /// The outer product a bᵀ.
@@ -191,16 +223,21 @@ impl RadialCloak {
 
 impl Transform for RadialCloak {
     fn forward(&self, xv: DVec3) -> DVec3 {
-        radial_eval(xv, self.rho(xv.length())).0
+        radial_unit(xv).1 * self.rho(xv.length()).0
     }
     fn inverse(&self, xp: DVec3) -> DVec3 {
-        radial_eval(xp, self.rho_inverse(xp.length())).0
+        radial_unit(xp).1 * self.rho_inverse(xp.length()).0
     }
     fn jacobian(&self, xv: DVec3) -> DMat3 {
-        radial_eval(xv, self.rho(xv.length())).1
+        self.forward_jacobian(xv).1
+    }
+    fn forward_jacobian(&self, xv: DVec3) -> (DVec3, DMat3) {
+        let (rho, d1, _) = self.rho(xv.length());
+        radial_jacobian(xv, (rho, d1))
     }
     fn inverse_jacobian(&self, xp: DVec3) -> DMat3 {
-        radial_eval(xp, self.rho_inverse(xp.length())).1
+        let (q, q1, _) = self.rho_inverse(xp.length());
+        radial_jacobian(xp, (q, q1)).1
     }
     fn hessian(&self, xv: DVec3) -> Hessian {
         radial_eval(xv, self.rho(xv.length())).2
@@ -210,6 +247,9 @@ impl Transform for RadialCloak {
     }
     fn inverse_all(&self, xp: DVec3) -> (DVec3, DMat3, Hessian) {
         radial_eval(xp, self.rho_inverse(xp.length()))
+    }
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::Cloak(*self))
     }
 }
 
@@ -245,6 +285,9 @@ impl Linear {
 }
 
 impl Transform for Linear {
+    fn builtin(&self) -> Option<Builtin> {
+        Some(Builtin::Linear(*self))
+    }
     fn forward(&self, xv: DVec3) -> DVec3 {
         self.a_inv * xv
     }
@@ -445,6 +488,12 @@ impl<T: Transform + ?Sized> Transform for std::sync::Arc<T> {
     }
     fn inverse_all(&self, xp: DVec3) -> (DVec3, DMat3, Hessian) {
         (**self).inverse_all(xp)
+    }
+    fn forward_jacobian(&self, xv: DVec3) -> (DVec3, DMat3) {
+        (**self).forward_jacobian(xv)
+    }
+    fn builtin(&self) -> Option<Builtin> {
+        (**self).builtin()
     }
 }
 

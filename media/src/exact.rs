@@ -1,0 +1,285 @@
+//! Closed-form crossings of the built-in media, for rays that meet no surface inside Ω.
+//!
+//! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
+//! \[Lun64\] R. K. Luneburg, Mathematical Theory of Optics (1964), §28–29 (the lens
+//!         n² = 2 − r²: rays are ellipses centred on the lens centre).
+//! \[BW99\] Born & Wolf, Principles of Optics, 7th ed. (1999), §4.2.2 (Maxwell's fish-eye
+//!         n = n₀/(1 + r²/R²): rays are circles, and every ray through a point P passes
+//!         through its conjugate point P* = −R²P/|P|²).
+//!
+//! Each function takes the state just inside ∂Ω after the entry law (local coordinates,
+//! `w` the medium's velocity) and returns the state where the path reaches ∂Ω again,
+//! exactly what [`crate::march`] or [`crate::geodesic`] would return up to their
+//! tolerances: the general algorithms stay the reference, and `None` (a degenerate case)
+//! sends the caller back to them. The renderer uses these when no surface overlaps the
+//! medium; `metarender trace` always runs the general algorithms.
+//!
+//! ```
+//! use metarender_media::exact::luneburg;
+//! use metarender_media::metric::Luneburg;
+//! use glam::DVec3;
+//! let b = 0.5f64;
+//! let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
+//! let (x, w) = luneburg(&Luneburg { radius: 1.0 }, x0, DVec3::X).unwrap();
+//! assert!((x - DVec3::X).length() < 1e-12); // the focus
+//! assert!((w.normalize() + x0).length() < 1e-12); // leaving along −x₀ (DESIGN.md §4.4)
+//! ```
+
+use glam::{DMat3, DVec2, DVec3};
+
+use crate::metric::{IndexField, Luneburg, MaxwellFishEye};
+use crate::transform::{Builtin, Transform};
+
+/// The larger root s of |p + s q| = r, if the line meets the sphere.
+fn far_root(p: DVec3, q: DVec3, r: f64) -> Option<f64> {
+    let (a, b, c) = (q.length_squared(), p.dot(q), p.length_squared() - r * r);
+    let disc = b * b - a * c;
+    (disc >= 0.0 && a > 0.0).then(|| (-b + disc.sqrt()) / a)
+}
+
+/// The virtual-space exit of a transformation medium whose virtual domain Φ⁻¹(Ω) is the
+/// ellipsoid |M x′| ≤ r (the cloak: the ball r′ ≤ R2, M = I; `linear`: Φ⁻¹(ball) with
+/// M = A⁻¹): the virtual ray x′₀ + s ω̂′ is straight [Etter, Eq. 13], so the exit is a
+/// line–ellipsoid intersection. Returns the physical exit point Φ(x′_o) and direction
+/// DΦ(x′_o) ω̂′ [Etter, Eq. 14], as [`crate::march::march`] does.
+///
+/// `builtin` is the transform, `r` the radius of the domain (the cloak's R2, the linear
+/// medium's ball); `xv`, `wv` the virtual start and direction ([Etter, Eq. 13]).
+pub fn transformation(builtin: &Builtin, r: f64, xv: DVec3, wv: DVec3) -> Option<(DVec3, DVec3)> {
+    let wv = wv.try_normalize()?;
+    let m = match builtin {
+        Builtin::Cloak(_) => DMat3::IDENTITY,
+        Builtin::Linear(l) => l.a_inv,
+    };
+    let s = far_root(m * xv, m * wv, r)?;
+    if !(s > 0.0) {
+        return None;
+    }
+    let (x, j) = match builtin {
+        Builtin::Cloak(c) => c.forward_jacobian(xv + wv * s),
+        Builtin::Linear(l) => l.forward_jacobian(xv + wv * s),
+    };
+    Some((x, j * wv))
+}
+
+/// The Luneburg lens n² = 2 − |x|²/R² ([`Luneburg`]). With dx/dσ = p, dp/dσ = ½∇n² = −x/R²
+/// (the ray equations of the Hamiltonian ½(|p|² − n²), \[Lun64, §28\]) the path is the
+/// ellipse x(τ) = x₀ cos τ + R p₀ sin τ, τ = σ/R, p₀ = n(x₀) ŵ. It meets |x| = R where
+/// |x(τ)|² − R² = a cos 2τ + c sin 2τ = 0 with a = (|x₀|² − R²n₀²)/2, c = R x₀·p₀ (using
+/// |x₀|² + R²n₀² = 2R²); the exit is the first upward zero, 2τ = −atan2(a, c) mod 2π. From
+/// the rim (a = 0, c < 0) that is τ = π/2: x = R ŵ, the far pole (DESIGN.md §4.4).
+///
+/// Returns the exit point and the velocity there, scaled to the same g(v, v) as `w`.
+pub fn luneburg(lens: &Luneburg, x0: DVec3, w: DVec3) -> Option<(DVec3, DVec3)> {
+    let r = lens.radius;
+    let n0 = lens.n(x0);
+    let p0 = w.try_normalize()? * n0;
+    let a = 0.5 * (x0.length_squared() - r * r * n0 * n0);
+    let c = r * x0.dot(p0);
+    let tau = 0.5 * (-a.atan2(c)).rem_euclid(std::f64::consts::TAU);
+    if !(tau > 0.0) {
+        return None;
+    }
+    let (sin, cos) = tau.sin_cos();
+    let x = x0 * cos + p0 * (r * sin);
+    let v = p0 * (r * cos) - x0 * sin;
+    Some((x, same_speed(lens, x0, w, x, v)?))
+}
+
+/// Maxwell's fish-eye n = 2/(1 + |x|²/R²) ([`MaxwellFishEye`]). The path from x₀ is the
+/// circle through x₀ and its conjugate point x₀* = −R²x₀/|x₀|², tangent to ŵ at x₀, in the
+/// plane of x₀ and ŵ \[BW99, §4.2.2\]. Such a circle cuts the sphere |x| = R in two antipodal
+/// points E = ±R ĉ^⊥ (ĉ the circle's centre direction; the radical line of the two circles
+/// passes through the origin); the exit is the one where the path crosses outwards. From
+/// the rim it is −x₀, leaving along 2(ŵ·x̂₀)x̂₀ − ŵ (DESIGN.md §4.6).
+///
+/// Returns the exit point and the velocity there, scaled to the same g(v, v) as `w`;
+/// `None` for a path through the centre (a straight line, left to the integrator) or along
+/// the rim.
+pub fn fisheye(lens: &MaxwellFishEye, x0: DVec3, w: DVec3) -> Option<(DVec3, DVec3)> {
+    let r = lens.radius;
+    let wh = w.try_normalize()?;
+    let p = x0.length();
+    let e1 = x0.try_normalize()?;
+    let perp = wh - e1 * wh.dot(e1);
+    if perp.length() < 1e-9 {
+        return None;
+    }
+    let e2 = perp.normalize();
+    // in the plane's coordinates: x₀ = (p, 0), ŵ = (w1, w2) with w2 > 0
+    let (w1, w2) = (wh.dot(e1), wh.dot(e2));
+    // the centre lies on the bisector of x₀ and x₀* = (−R²/p, 0), and x₀ − c ⊥ ŵ
+    let cx = 0.5 * (p - r * r / p);
+    let c = DVec2::new(cx, -(cx - p) * w1 / w2);
+    let cl = c.length();
+    if !(cl > 1e-12 * r) {
+        return None;
+    }
+    // the sense of travel around the circle, and the tangent there
+    let sense = (DVec2::new(p, 0.0) - c)
+        .perp_dot(DVec2::new(w1, w2))
+        .signum();
+    let tangent = |e: DVec2| ((e - c).perp() * sense).normalize();
+    let e = DVec2::new(-c.y, c.x) * (r / cl);
+    let e = if tangent(e).dot(e) > 0.0 { e } else { -e };
+    let t = tangent(e);
+    let x = e1 * e.x + e2 * e.y;
+    let v = e1 * t.x + e2 * t.y;
+    Some((x, same_speed(lens, x0, w, x, v)?))
+}
+
+/// `v` rescaled so that g(v, v) at `x` equals g(w, w) at `x0` (the geodesic invariant, as the
+/// integrator's velocity keeps it) for the isotropic metric n²I.
+fn same_speed(lens: &dyn IndexField, x0: DVec3, w: DVec3, x: DVec3, v: DVec3) -> Option<DVec3> {
+    let v = v.try_normalize()? * (lens.n(x0) * w.length() / lens.n(x));
+    v.is_finite().then_some(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geodesic::{GeodesicOptions, GeodesicStatus, Integrator, integrate};
+    use crate::march::{MarchOptions, MarchStatus, march};
+    use crate::metric::Isotropic;
+    use crate::sdf::Sdf;
+    use crate::test_util::uniform;
+    use crate::transform::{Linear, RadialCloak};
+
+    /// A seeded random unit vector.
+    fn unit_vector(u: &mut impl FnMut() -> f64) -> DVec3 {
+        loop {
+            let v = DVec3::new(u(), u(), u());
+            if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+
+    /// A seeded random ray entering the ball of radius `r`: a point on the sphere, and a
+    /// direction into it.
+    fn entering(u: &mut impl FnMut() -> f64, r: f64) -> (DVec3, DVec3) {
+        let x0 = unit_vector(u) * r;
+        let mut d = unit_vector(u);
+        if d.dot(x0) > 0.0 {
+            d = -d;
+        }
+        (x0, d)
+    }
+
+    fn tight() -> GeodesicOptions {
+        GeodesicOptions {
+            integrator: Integrator::Dopri5 {
+                rtol: 1e-13,
+                atol: 1e-13,
+                max_step: 0.05,
+            },
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn transformation_media_agree_with_the_marcher() {
+        // 500 seeded random rays through the cloak and the eq. 37 linear medium: exit point
+        // and direction within 1e-9 of the general marcher (which bisects to 1e-13)
+        let mut u = uniform(11);
+        let cloak = RadialCloak::pendry(0.5, 1.0);
+        let smooth = RadialCloak::smooth(0.5, 1.0);
+        let linear = Linear::etter_eq37();
+        let shell = Sdf::Shell {
+            inner: 0.5,
+            outer: 1.0,
+        };
+        let ball = Sdf::Sphere { radius: 1.0 };
+        let opts = MarchOptions::default();
+        for _ in 0..500 {
+            let (x0, d) = entering(&mut u, 1.0);
+            for (b, sdf) in [
+                (Builtin::Cloak(cloak), &shell),
+                (Builtin::Cloak(smooth), &shell),
+                (Builtin::Linear(linear), &ball),
+            ] {
+                let (xv, wv) = match &b {
+                    Builtin::Cloak(c) => (c.inverse(x0), c.inverse_jacobian(x0) * d),
+                    Builtin::Linear(l) => (l.inverse(x0), l.inverse_jacobian(x0) * d),
+                };
+                let reference = match &b {
+                    Builtin::Cloak(c) => march(c, sdf, xv, wv, &opts, &mut |_, _| None),
+                    Builtin::Linear(l) => march(l, sdf, xv, wv, &opts, &mut |_, _| None),
+                }
+                .unwrap();
+                assert_eq!(reference.status, MarchStatus::Exit);
+                let (x, w) = transformation(&b, 1.0, xv, wv).unwrap();
+                assert_close!(x, reference.x, 1e-9);
+                assert_close!(w, reference.direction, 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn lenses_agree_with_the_integrator() {
+        // 300 seeded random rays through each lens, from the rim and from inside: exit
+        // point and unit direction within 1e-9 of DOPRI5 at tolerance 1e-13
+        let mut u = uniform(12);
+        let lune = Luneburg { radius: 1.5 };
+        let fish = MaxwellFishEye { radius: 1.5 };
+        let ball = Sdf::Sphere { radius: 1.5 };
+        for i in 0..300 {
+            let (mut x0, d) = entering(&mut u, 1.5);
+            if i % 2 == 1 {
+                x0 *= 0.3 + 0.6 * u().abs(); // a start inside the lens
+            }
+            let check = |exact: (DVec3, DVec3), reference: crate::geodesic::GeodesicResult| {
+                assert_eq!(reference.status, GeodesicStatus::Exit);
+                assert_close!(exact.0, reference.x, 1e-9);
+                assert_close!(exact.1, reference.v, 1e-9);
+            };
+            let w = d / lune.n(x0);
+            let reference =
+                integrate(&Isotropic(lune), &ball, x0, w, &tight(), &mut |_, _| None).unwrap();
+            check(luneburg(&lune, x0, w).unwrap(), reference);
+            let w = d / fish.n(x0);
+            let reference =
+                integrate(&Isotropic(fish), &ball, x0, w, &tight(), &mut |_, _| None).unwrap();
+            check(fisheye(&fish, x0, w).unwrap(), reference);
+        }
+    }
+
+    #[test]
+    fn clear_transport_agrees_with_the_general_one() {
+        // Whole crossings of placed media (centre, rotation, scale, both interface laws, the
+        // eq. 37 medium's reflections): `transport_clear` against `transport` with an empty
+        // scene, 200 seeded random entering rays each; position and direction within 1e-9
+        // (the geodesic reference at tolerance 1e-13)
+        let mut u = uniform(13);
+        let kinds = [
+            r#""medium": "pendry-cloak", "inner_radius": 1.0, "outer_radius": 2.0"#,
+            r#""medium": "smooth-cloak", "inner_radius": 1.0, "outer_radius": 2.0"#,
+            r#""medium": "linear", "radius": 2.0, "matrix": [[0.75, 0.0, 0.1], [0.1, 0.85, 0.0], [0.7, -0.1, 0.85]]"#,
+            r#""medium": "luneburg", "radius": 2.0, "tolerance": 1e-13, "max_step": 0.05"#,
+            r#""medium": "maxwell-fisheye", "radius": 2.0, "tolerance": 1e-13, "max_step": 0.05"#,
+        ];
+        for kind in kinds {
+            for interface in ["physical", "none"] {
+                let json = format!(
+                    r#"{{"type": "medium", {kind}, "interface": "{interface}",
+                        "center": [1, -2, 3], "rotate": [10, 20, 30], "scale": 1.5}}"#
+                );
+                let spec: crate::spec::MediumSpec = serde_json::from_str(&json).unwrap();
+                let m = spec.build().unwrap();
+                for _ in 0..200 {
+                    let (x0, d) = entering(&mut u, 3.0);
+                    let (o, d) = (m.center + x0 * 2.0, d);
+                    let Some(t) = m.intersect(o, d, 0.0, f64::INFINITY) else {
+                        continue;
+                    };
+                    let entry = o + d * t;
+                    let reference = m.transport(entry, d, &mut |_| None).unwrap();
+                    let clear = m.transport_clear(entry, d).unwrap();
+                    assert_eq!(clear.status, reference.status, "{kind}, {interface}");
+                    assert_close!(clear.position, reference.position, 1e-9);
+                    assert_close!(clear.direction, reference.direction, 1e-9);
+                }
+            }
+        }
+    }
+}
