@@ -4,11 +4,14 @@ use std::sync::Arc;
 
 use glam::DVec3;
 
-use crate::accel::{AccelKind, Accelerator, BuildError, CustomPrimitives, Hit, Ray};
+use crate::accel::{Aabb, AccelKind, Accelerator, BuildError, CustomPrimitives, Hit, Ray};
 use crate::geometry::SurfaceInteraction;
 use crate::geometry::ball_grid::BallGrid;
-use crate::media_bridge::{Volumes, medium_ball};
+use crate::media_bridge::{Volumes, medium_ball, surfaces_near};
 use crate::scene::SceneDesc;
+
+/// Most media [`World::segment_may_meet_media`] tests one by one.
+const MEDIA_SCANNED: usize = 64;
 
 /// A loaded scene and its acceleration structure.
 pub struct World {
@@ -18,6 +21,8 @@ pub struct World {
     pub accel: Accelerator,
     /// The media's bounding balls, for finding the medium a point is in.
     media_grid: BallGrid,
+    /// Per medium, the boxes of the surfaces that may meet its domain.
+    media_surfaces: Vec<Box<[Aabb]>>,
 }
 
 impl World {
@@ -43,10 +48,12 @@ impl World {
         });
         let accel = Accelerator::build(kind, &scene.geometry, custom, scene.settings.bvh)?;
         let media_grid = BallGrid::new(scene.media.iter().map(medium_ball).collect());
+        let media_surfaces = surfaces_near(&scene.media, &scene.geometry);
         Ok(World {
             scene,
             accel,
             media_grid,
+            media_surfaces,
         })
     }
 
@@ -62,6 +69,28 @@ impl World {
             .iter()
             .map(|&i| i as usize)
             .find(|&i| self.scene.media[i].contains(p))
+    }
+
+    /// Whether the segment of `ray` may pass through a medium's bounding ball (true when there
+    /// are too many media to ask each: more than [`MEDIA_SCANNED`]).
+    pub fn segment_may_meet_media(&self, ray: &Ray) -> bool {
+        if self.scene.media.len() > MEDIA_SCANNED {
+            return true;
+        }
+        let (o, d) = (ray.origin.as_dvec3(), ray.dir.as_dvec3());
+        let (t0, t1) = (f64::from(ray.t_min), f64::from(ray.t_max));
+        self.scene.media.iter().any(|m| {
+            let (c, r) = medium_ball(m);
+            // the closest point of the segment to the centre
+            let t = ((c - o).dot(d) / d.length_squared()).clamp(t0, t1);
+            (o + d * t).distance(c) <= r * (1.0 + 1e-6)
+        })
+    }
+
+    /// The boxes of the surfaces that may meet medium `i`'s domain (empty: none does, and rays
+    /// cross it without chord queries).
+    pub fn surfaces_near(&self, i: usize) -> &[Aabb] {
+        &self.media_surfaces[i]
     }
 
     /// The interaction of `ray` with surface `surface` at `hit`.

@@ -31,7 +31,7 @@
 //! ```
 
 use crate::error::{MediaError, Point, Result};
-use crate::geodesic::{GeodesicOptions, GeodesicResult, GeodesicStatus, integrate};
+use crate::geodesic::{GeodesicOptions, GeodesicResult, GeodesicStatus, Integrator, integrate};
 use crate::interface::{Interaction, cholesky, refract};
 use crate::march::{MarchOptions, MarchResult, MarchStatus, march_among};
 use crate::metric::{self, Isotropic, Metric, PushForward};
@@ -138,6 +138,10 @@ pub struct Transport {
     pub max_drift: f64,
 }
 
+/// The fraction of a pixel's angle that [`Medium::for_rendering`] allows as the geodesic
+/// tolerance.
+pub const PIXEL_FRACTION: f64 = 0.01;
+
 /// A metamaterial placed in the world.
 #[derive(Debug, Clone)]
 pub struct Medium {
@@ -208,6 +212,23 @@ impl Medium {
         }
     }
 
+    /// This medium for rendering an image whose pixels subtend `pixel_angle` radians: the
+    /// adaptive geodesic tolerance is made no tighter than [`PIXEL_FRACTION`] of that (the
+    /// direction error of a crossing is about the tolerance, so the error stays a small fraction
+    /// of a pixel), instead of the 1e-9 default that `metarender trace` keeps. Fixed-step RK4 and
+    /// the marcher are unchanged.
+    pub fn for_rendering(&self, pixel_angle: f64) -> Medium {
+        let mut m = self.clone();
+        let tol = PIXEL_FRACTION * pixel_angle;
+        if let Integrator::Dopri5 { rtol, atol, .. } = &mut m.geodesic.integrator
+            && tol.is_finite()
+        {
+            *rtol = rtol.max(tol);
+            *atol = atol.max(tol * self.bound_radius);
+        }
+        m
+    }
+
     /// World → local point.
     pub fn to_local(&self, p: DVec3) -> DVec3 {
         self.rotation.transpose() * (p - self.center) / self.scale
@@ -221,6 +242,17 @@ impl Medium {
     pub fn bounds(&self) -> (DVec3, DVec3) {
         let r = DVec3::splat(self.bound_radius * self.scale);
         (self.center - r, self.center + r)
+    }
+
+    /// Whether Ω may meet a world set whose points all lie at distances in `[near, far]` from
+    /// the medium's centre: false only when it certainly does not (the cloak's cavity holds
+    /// no part of Ω; other domains are taken as their bounding ball).
+    pub fn may_meet(&self, near: f64, far: f64) -> bool {
+        let (near, far) = (near / self.scale, far / self.scale);
+        match self.domain {
+            Sdf::Shell { inner, outer } => near <= outer && far >= inner,
+            _ => near <= self.bound_radius,
+        }
     }
 
     /// Whether the world point is inside Ω.

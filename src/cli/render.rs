@@ -64,6 +64,8 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         note(&w);
     }
     limits::check_memory(&scene, &cfg.scene, threads)?;
+    let pixel = scene.camera.pixel_angle(scene.settings.height);
+    scene.media = crate::media_bridge::for_rendering(&scene.media, pixel);
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let (film, stats) = crate::integrator::render(&world, threads)
         .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;

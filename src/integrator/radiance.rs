@@ -148,8 +148,9 @@ impl Tracer<'_> {
         let mut inside = self.world.medium_containing(o);
         for _ in 0..MAX_CROSSINGS {
             let (t, stop) = if let Some(i) = inside.take() {
-                let m = &self.world.scene.media[i];
-                volume::transport_from(&self.world.accel, m, (o, ray.dir.as_dvec3()), target)?
+                let (m, near) = (&self.world.scene.media[i], self.world.surfaces_near(i));
+                let start = (o, ray.dir.as_dvec3());
+                volume::transport_from(&self.world.accel, m, near, start, target)?
             } else {
                 self.rays += 1;
                 let hit = self.world.accel.intersect(&ray)?;
@@ -176,9 +177,10 @@ impl Tracer<'_> {
                         bent,
                     });
                 }
-                let m = &self.world.scene.media[hit.prim as usize];
+                let i = hit.prim as usize;
+                let (m, near) = (&self.world.scene.media[i], self.world.surfaces_near(i));
                 let entry = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
-                volume::transport(&self.world.accel, m, entry, target)?
+                volume::transport(&self.world.accel, m, near, entry, target)?
             };
             self.rays += t.steps as u64;
             bent = true;
@@ -230,6 +232,13 @@ impl Tracer<'_> {
         ng: Vec3,
     ) -> Result<Vec3, TransportError> {
         if !self.world.has_media() {
+            let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
+            return Ok(if clear { ls.li } else { Vec3::ZERO });
+        }
+        // The straight segment first: one that meets no medium's bounds is a plain shadow ray.
+        // Only the rest are transported.
+        let straight = spawn(p, ng, ls.wi).segment(0.0, shadow_t_max(p, ls.distance));
+        if !self.world.segment_may_meet_media(&straight) {
             let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
             return Ok(if clear { ls.li } else { Vec3::ZERO });
         }

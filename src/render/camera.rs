@@ -51,6 +51,12 @@ impl Camera {
         self.forward
     }
 
+    /// The angle (radians) one pixel of an image `height` pixels high subtends at the image
+    /// centre: the pixel footprint that sets how exactly media must be crossed.
+    pub fn pixel_angle(&self, height: u32) -> f32 {
+        2.0 * self.up.length() / height.max(1) as f32
+    }
+
     /// The ray through film position `p`, with (0, 0) the top-left corner and (1, 1) the
     /// bottom-right; its direction is unit length.
     pub fn ray(&self, p: Vec2) -> Ray {

@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use glam::{Affine3A, DVec3, Vec3};
-use metarender::accel::{Accel, AccelKind, Accelerator, BvhFlavor, Ray, Target};
+use metarender::accel::{Aabb, Accel, AccelKind, Accelerator, BvhFlavor, Ray, Target};
 use metarender::geometry::{Mesh, SceneGeometry, Shape, Surface, TriangleMesh};
 use metarender::media_bridge::{Stop, Volumes, transport};
 use metarender_media::medium::{Medium, Status};
@@ -63,6 +63,12 @@ fn scene_with(
     (accel, media)
 }
 
+/// A box around everything: every chord inside a medium is queried (the general path).
+const EVERYWHERE: &[Aabb] = &[Aabb {
+    min: Vec3::NEG_INFINITY,
+    max: Vec3::INFINITY,
+}];
+
 /// [`scene_with`] on the default back-end.
 fn scene(media: Vec<Medium>, surfaces: &[Arc<TriangleMesh>]) -> (Accelerator, Arc<[Medium]>) {
     scene_with(AccelKind::default(), media, surfaces)
@@ -86,7 +92,7 @@ fn luneburg_entry_comes_from_embree_and_focuses_on_the_pole() {
         assert!((entry - x0).length() < 1e-5, "entry {entry} vs {x0}");
         // Continue from the exact entry point (f32 hits are only good to ~1e-7 relative).
         let (t, surface) =
-            transport(&scene, &media[hit.prim as usize], (x0, DVec3::X), None).unwrap();
+            transport(&scene, &media[hit.prim as usize], &[], (x0, DVec3::X), None).unwrap();
         assert_eq!(t.status, Status::Exited);
         assert!(surface.is_none());
         assert!(
@@ -111,7 +117,7 @@ fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
     );
     let b = 0.5f64;
     let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
-    let (t, surface) = transport(&scene, &media[0], (x0, DVec3::X), None).unwrap();
+    let (t, surface) = transport(&scene, &media[0], EVERYWHERE, (x0, DVec3::X), None).unwrap();
     assert_eq!(t.status, Status::Hit);
     let Some(Stop::Surface(_, hit, 0)) = surface else {
         panic!("the screen's hit, not {surface:?}")
@@ -144,7 +150,8 @@ fn pendry_cloak_hides_what_is_inside_and_shows_what_is_behind() {
             "{method}: the cloak is met first"
         );
         let entry = DVec3::new(-(1.0f64 - 0.05).sqrt(), 0.2, 0.1);
-        let (t, surface) = transport(&scene, &media[0], (entry, DVec3::X), None).unwrap();
+        let (t, surface) =
+            transport(&scene, &media[0], EVERYWHERE, (entry, DVec3::X), None).unwrap();
         assert_eq!(
             t.status,
             Status::Exited,
@@ -181,6 +188,7 @@ fn a_ray_leaving_a_surface_inside_the_cloak_follows_the_cloaks_path_out() {
         let (t, _) = metarender::media_bridge::transport_from(
             &scene,
             &media[0],
+            &[],
             (start, DVec3::new(1.14, 0.48, 0.0)),
             None,
         )
