@@ -17,6 +17,9 @@ pub struct BallGrid {
     balls: Vec<(DVec3, f64)>,
     cell: f64,
     cells: HashMap<IVec3, Vec<u32>>,
+    /// The box around all balls: points outside it need no lookup.
+    lo: DVec3,
+    hi: DVec3,
 }
 
 /// Most cells one ball is entered into along an axis before the grid is made coarser.
@@ -42,6 +45,8 @@ impl BallGrid {
             balls,
             cell,
             cells: HashMap::new(),
+            lo,
+            hi,
         };
         for i in 0..grid.balls.len() {
             let (c, r) = grid.balls[i];
@@ -70,7 +75,8 @@ impl BallGrid {
 
     /// The balls whose cells hold `p`: a superset of those that contain it.
     pub fn candidates(&self, p: DVec3) -> &[u32] {
-        if self.balls.is_empty() || !p.is_finite() {
+        // (a NaN or infinite point is outside too; an empty grid has no cells)
+        if !(p.cmpge(self.lo).all() && p.cmple(self.hi).all()) {
             return &[];
         }
         self.cells.get(&self.key(p)).map_or(&[], Vec::as_slice)
