@@ -40,18 +40,48 @@ fn owen_scramble(x: u32, seed: u32) -> u32 {
     laine_karras(x.reverse_bits(), seed).reverse_bits()
 }
 
-/// The second Sobol dimension (the first is the bit-reversed index).
-fn sobol_1(mut i: u32) -> u32 {
-    let mut r = 0;
+/// The second Sobol dimension (the first is the bit-reversed index): the XOR of the direction
+/// numbers of the set bits of `i`, a byte at a time from [`SOBOL_1`].
+fn sobol_1(i: u32) -> u32 {
+    let t = &SOBOL_1;
+    t[0][(i & 0xff) as usize]
+        ^ t[1][((i >> 8) & 0xff) as usize]
+        ^ t[2][((i >> 16) & 0xff) as usize]
+        ^ t[3][(i >> 24) as usize]
+}
+
+/// `SOBOL_1[b][x]`: the XOR of the second dimension's direction numbers vₖ for the set bits of
+/// `x` as byte `b` of the index (v₀ = 2³¹, vₖ₊₁ = vₖ ⊕ (vₖ >> 1): the Pascal matrix mod 2).
+static SOBOL_1: [[u32; 256]; 4] = sobol_1_table();
+
+const fn sobol_1_table() -> [[u32; 256]; 4] {
+    let mut dirs = [0u32; 32];
     let mut v = 1u32 << 31;
-    while i != 0 {
-        if i & 1 != 0 {
-            r ^= v;
-        }
-        i >>= 1;
+    let mut k = 0;
+    while k < 32 {
+        dirs[k] = v;
         v ^= v >> 1;
+        k += 1;
     }
-    r
+    let mut t = [[0u32; 256]; 4];
+    let mut b = 0;
+    while b < 4 {
+        let mut x = 0;
+        while x < 256 {
+            let mut r = 0;
+            let mut j = 0;
+            while j < 8 {
+                if (x >> j) & 1 != 0 {
+                    r ^= dirs[b * 8 + j];
+                }
+                j += 1;
+            }
+            t[b][x] = r;
+            x += 1;
+        }
+        b += 1;
+    }
+    t
 }
 
 /// 2⁻³² as f32, and the largest f32 below one.
@@ -111,6 +141,28 @@ impl Sampler {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sobol_table_equals_the_bitwise_definition() {
+        // the table against the direct loop over the index's bits, on 2¹⁶ indices spread over
+        // the whole u32 range and on every index below 2¹⁶: equal bit for bit
+        let direct = |mut i: u32| {
+            let (mut r, mut v) = (0u32, 1u32 << 31);
+            while i != 0 {
+                if i & 1 != 0 {
+                    r ^= v;
+                }
+                i >>= 1;
+                v ^= v >> 1;
+            }
+            r
+        };
+        for k in 0..1u32 << 16 {
+            assert_eq!(sobol_1(k), direct(k), "index {k}");
+            let i = k.wrapping_mul(0x9e37_79b9);
+            assert_eq!(sobol_1(i), direct(i), "index {i}");
+        }
+    }
 
     #[test]
     fn uniform_mean_and_variance_over_pixels() {
