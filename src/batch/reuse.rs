@@ -79,9 +79,10 @@ impl Reuse {
         overrides: &[Override],
         check: impl FnOnce(&SceneDesc) -> Result<(), SceneError>,
     ) -> Result<(&World, Resolved, Rebuilt), ReuseError> {
-        let (desc, source) =
+        let (mut desc, source) =
             crate::scene::load_with(scene, Purpose::Render, overrides, &mut self.cache)?;
         check(&desc)?;
+        desc.prepare_for_rendering();
         // The text loaded, so it parses.
         let doc: Table = toml::from_str(&source.text).unwrap_or_default();
         let last = self.last.take();

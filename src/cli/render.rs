@@ -79,7 +79,7 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     let pair = OutputPair::new(&cfg.output)?;
     pair.check_inputs([cfg.scene.as_path()])?;
     let started = Instant::now();
-    let (scene, source) = crate::scene::load_with(
+    let (mut scene, source) = crate::scene::load_with(
         &cfg.scene,
         Purpose::Render,
         &cfg.all_overrides(),
@@ -92,6 +92,7 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         note(&w);
     }
     limits::check_memory(&scene, &cfg.scene, threads)?;
+    scene.prepare_for_rendering();
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let (film, stats) = crate::integrator::render(&world, threads)
         .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;

@@ -34,3 +34,12 @@ pub struct SceneDesc {
     /// output may be none of them).
     pub inputs: Vec<std::path::PathBuf>,
 }
+
+impl SceneDesc {
+    /// Readies the media for rendering an image (not for `trace`): geodesic tolerances come
+    /// from the pixel footprint instead of `trace`'s ([`crate::media_bridge::for_rendering`]).
+    pub fn prepare_for_rendering(&mut self) {
+        let pixel = self.camera.pixel_angle(self.settings.height);
+        self.media = crate::media_bridge::for_rendering(&self.media, pixel);
+    }
+}

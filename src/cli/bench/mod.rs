@@ -154,9 +154,10 @@ pub fn bench(cfg: &BenchConfig) -> Result<()> {
     let mut results = Vec::new();
     for case in &cases {
         let name = case.name();
-        let Some(scene) = case.load().with_context(|| format!("bench: {name}"))? else {
+        let Some(mut scene) = case.load().with_context(|| format!("bench: {name}"))? else {
             continue;
         };
+        scene.prepare_for_rendering();
         let runs =
             measure::measure(&name, scene, &kinds).with_context(|| format!("bench: {name}"))?;
         report(&runs);
