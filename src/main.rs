@@ -31,7 +31,7 @@ enum Command {
         /// Worker threads, 0 for one per core, at most 4 per core (overrides render.threads).
         #[arg(long)]
         threads: Option<usize>,
-        /// Light transport: path or direct (overrides render.integrator).
+        /// Light transport: path, direct or sppm (overrides render.integrator).
         #[arg(long, value_enum)]
         integrator: Option<Integrator>,
         /// Longest path in bounces, 0 to 1000 (overrides render.max_depth).
@@ -72,6 +72,8 @@ enum Integrator {
     Path,
     /// Direct lighting with shadow rays; specular chains followed (the paper's figures).
     Direct,
+    /// Stochastic progressive photon mapping (caustics through media); --spp = iterations.
+    Sppm,
 }
 
 /// Parses a back-end name.
@@ -136,6 +138,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                 integrator: integrator.map(|i| match i {
                     Integrator::Path => IntegratorKind::Path,
                     Integrator::Direct => IntegratorKind::Direct,
+                    Integrator::Sppm => IntegratorKind::Sppm,
                 }),
                 max_depth,
                 accel,

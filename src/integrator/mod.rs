@@ -1,7 +1,9 @@
 //! Rendering an image: the parallel tile loop ([`render`]) over the integrators of
-//! [`radiance`].
+//! [`radiance`], or stochastic progressive photon mapping ([`sppm`]).
 
+pub mod photon_grid;
 pub mod radiance;
+pub mod sppm;
 
 use std::time::{Duration, Instant};
 
@@ -12,6 +14,7 @@ use rayon::prelude::*;
 use crate::media_bridge::TransportError;
 use crate::render::film::Film;
 use crate::render::sampler::Sampler;
+use crate::scene::IntegratorKind;
 use crate::world::World;
 
 /// Side of the square tiles the image is cut into for the worker threads.
@@ -58,7 +61,8 @@ pub enum RenderError {
 /// Renders `world` with a progress bar on stderr (hidden when stderr is not a terminal).
 ///
 /// The image depends only on the scene and its seed: each pixel's samples come from its own
-/// sampler, so the number of threads changes nothing.
+/// sampler, so the number of threads changes nothing. `integrator = "sppm"` runs
+/// [`sppm::render`] on the same threads, one iteration per `spp`.
 ///
 /// # Errors
 /// [`RenderError`] when a ray query fails or the threads cannot start.
@@ -72,16 +76,13 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
             threads,
             message: e.to_string(),
         })?;
+    if s.integrator == IntegratorKind::Sppm {
+        return pool.install(|| sppm::render(world));
+    }
     let tiles: Vec<UVec2> = (0..s.height.div_ceil(TILE))
         .flat_map(|ty| (0..s.width.div_ceil(TILE)).map(move |tx| UVec2::new(tx, ty) * TILE))
         .collect();
-    let bar = ProgressBar::new(tiles.len() as u64).with_style(
-        ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {percent}% {elapsed}/{duration}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(tiles.len() as u64);
     let start = Instant::now();
     let results: Vec<(UVec2, Vec<PixelValue>, TileCounts)> = pool.install(|| {
         tiles
@@ -125,6 +126,17 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
             dropped,
         },
     ))
+}
+
+/// The progress bar on stderr, for `len` steps (hidden when stderr is not a terminal).
+fn progress_bar(len: u64) -> ProgressBar {
+    ProgressBar::new(len).with_style(
+        ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {percent}% {elapsed}/{duration}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    )
 }
 
 /// What one tile counted.

@@ -29,7 +29,7 @@ use metarender_media::medium::Status;
 
 /// What a ray reaches once the media on its way have carried it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Reach {
+pub(super) enum Reach {
     /// A surface to shade.
     Surface(SurfaceInteraction),
     /// Nothing: the ray left the scene.
@@ -42,12 +42,12 @@ enum Reach {
 
 /// The end of a ray's journey through the media it meets.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Arrival {
-    reach: Reach,
+pub(super) struct Arrival {
+    pub(super) reach: Reach,
     /// The last straight segment: its direction is the direction of arrival.
-    ray: Ray,
+    pub(super) ray: Ray,
     /// Whether a medium carried the ray, so that it is no longer its own straight line.
-    bent: bool,
+    pub(super) bent: bool,
 }
 
 /// Most media one ray may cross before it counts as absorbed.
@@ -70,10 +70,10 @@ pub struct Radiance {
 
 /// A shading point: its BSDF, frame and the geometric normal on the viewer's side
 /// (the outward normal for materials with an inside).
-struct Shading {
-    bsdf: Bsdf,
-    frame: Frame,
-    ng: Vec3,
+pub(super) struct Shading {
+    pub(super) bsdf: Bsdf,
+    pub(super) frame: Frame,
+    pub(super) ng: Vec3,
 }
 
 /// The random numbers one bounce uses, drawn in a fixed order so every bounce uses the same
@@ -104,7 +104,7 @@ fn epsilon(p: Vec3) -> f32 {
 }
 
 /// A ray leaving `p` along `w`, offset along `ng` to the side `w` goes.
-fn spawn(p: Vec3, ng: Vec3, w: Vec3) -> Ray {
+pub(super) fn spawn(p: Vec3, ng: Vec3, w: Vec3) -> Ray {
     let off = epsilon(p) * if ng.dot(w) >= 0.0 { ng } else { -ng };
     Ray::new(p + off, w)
 }
@@ -120,22 +120,22 @@ fn shadow_t_max(p: Vec3, dist: f32) -> f32 {
 
 /// The last scattering event: where, with what BSDF pdf, and the direction it sent the ray
 /// (before any medium bent it).
-struct Prev {
-    p: Vec3,
-    pdf: f32,
-    w: Vec3,
+pub(super) struct Prev {
+    pub(super) p: Vec3,
+    pub(super) pdf: f32,
+    pub(super) w: Vec3,
 }
 
-struct Tracer<'a> {
-    world: &'a World,
-    rays: u64,
+pub(super) struct Tracer<'a> {
+    pub(super) world: &'a World,
+    pub(super) rays: u64,
 }
 
 impl Tracer<'_> {
     /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
     /// to the surface it reaches, or out of the scene; with a `target`, stops there if the ray
     /// passes through it first.
-    fn trace(
+    pub(super) fn trace(
         &mut self,
         ray: &Ray,
         t_max: f32,
@@ -247,6 +247,15 @@ impl Tracer<'_> {
             (Reach::Target, _) => ls.li,
             (Reach::Escaped, false) if target.is_none() => ls.li,
             (Reach::Escaped, true) if light.is_infinite() => light.le(dir),
+            // A distant light through a medium that sends the ray on in its own direction
+            // (a perfect cloak), to f32 round-off.
+            (Reach::Escaped, true)
+                if light
+                    .delta_direction()
+                    .is_some_and(|w| w.dot(dir) > 1.0 - 1e-5) =>
+            {
+                ls.li
+            }
             (Reach::Surface(si), true) if si.light == Some(k) => light.l(si.ng, -dir),
             _ => Vec3::ZERO,
         })
@@ -262,7 +271,7 @@ impl Tracer<'_> {
         Ok(!self.world.accel.occluded(&ray.segment(0.0, t_max))?)
     }
 
-    fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {
+    pub(super) fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {
         let material = &self.world.scene.materials[si.material as usize];
         let bsdf = material.bsdf()?;
         let (mut ng, mut ns) = (si.ng, si.ns);
@@ -287,7 +296,13 @@ impl Tracer<'_> {
     /// sampling from `prev` would have chosen the ray's departure direction (before light
     /// selection): `-wo` itself for a straight ray, the straight-line pdf of `prev.w` for one
     /// that media bent on the way.
-    fn emitted(&self, si: &SurfaceInteraction, wo: Vec3, prev: &Prev, bent: bool) -> (Vec3, f32) {
+    pub(super) fn emitted(
+        &self,
+        si: &SurfaceInteraction,
+        wo: Vec3,
+        prev: &Prev,
+        bent: bool,
+    ) -> (Vec3, f32) {
         if let Some(j) = si.light {
             let light = &self.world.scene.lights[j];
             let le = light.l(si.ng, wo);
@@ -347,7 +362,7 @@ impl Tracer<'_> {
     /// Radiance from the environment along an escaping ray arriving from `dir`, MIS-weighted
     /// against light sampling of the departure direction `prev.w` (unless that bounce was
     /// specular).
-    fn escaped(&self, dir: Vec3, specular: bool, prev: &Prev, pl: f32) -> Vec3 {
+    pub(super) fn escaped(&self, dir: Vec3, specular: bool, prev: &Prev, pl: f32) -> Vec3 {
         let mut l = Vec3::ZERO;
         for &j in &self.world.scene.infinite_lights {
             let light = &self.world.scene.lights[j];
@@ -362,7 +377,8 @@ impl Tracer<'_> {
     }
 }
 
-/// Radiance along `ray` by `kind`, following at most `max_depth` bounces.
+/// Radiance along `ray` by `kind`, following at most `max_depth` bounces (`Sppm` renders
+/// whole images in [`super::sppm`]; a single ray of it is traced as `Path`).
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails or a medium fails on a ray.
@@ -386,7 +402,7 @@ pub fn li(
     let mut depth = 0u32;
     let n_lights = world.scene.lights.len();
     let pl = match kind {
-        IntegratorKind::Path => 1.0 / n_lights.max(1) as f32,
+        IntegratorKind::Path | IntegratorKind::Sppm => 1.0 / n_lights.max(1) as f32,
         IntegratorKind::Direct => 1.0,
     };
     loop {
@@ -425,7 +441,7 @@ pub fn li(
         let wo_l = sh.frame.to_local(wo);
         if !sh.bsdf.is_specular() && n_lights > 0 {
             match kind {
-                IntegratorKind::Path => {
+                IntegratorKind::Path | IntegratorKind::Sppm => {
                     let k = ((us.light * n_lights as f32) as usize).min(n_lights - 1);
                     out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, us.u_light)?;
                 }

@@ -2,7 +2,9 @@
 //! `pdf_li` (the density of that strategy, for MIS) and the radiance rays see when they reach
 //! an area light or escape to the environment.
 //!
-//! [PBR4] pbrt-v4 ch. 12 (point, spot, diffuse area, uniform and image infinite lights).
+//! [PBR4] pbrt-v4 ch. 12 (point, spot, diffuse area, distant, uniform and image infinite
+//! lights). The collimated [`Light::Beam`] has no pbrt counterpart: a distant light cut to a
+//! disk, delta in position *and* direction, so only photons reach it (`crate::render::emission`).
 
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -74,6 +76,16 @@ impl EnvMap {
         ))
     }
 
+    /// ∫ L(ω) dω over the sphere, per channel (the midpoint rule over the pixels).
+    pub fn integral(&self) -> Vec3 {
+        let (w, h) = (self.image.width, self.image.height);
+        let d_omega = 2.0 * PI * PI / (w * h) as f32;
+        let sum: Vec3 = (0..w * h)
+            .map(|i| self.image.pixels[i] * (PI * ((i / w) as f32 + 0.5) / h as f32).sin())
+            .sum();
+        sum * d_omega * self.scale
+    }
+
     /// [PBR4, Eq. 12.19]: the pdf in solid angle of a map pdf over the unit square.
     fn pdf_dir(&self, uv: Vec2, pdf_uv: f32) -> f32 {
         let sin_theta = (uv.y * PI).sin();
@@ -132,6 +144,28 @@ pub enum Light {
         /// Whether the back emits too.
         two_sided: bool,
     },
+    /// A distant light (the sun): irradiance `irradiance` on surfaces facing it, arriving
+    /// along `direction` from infinitely far ([PBR4, §12.4]).
+    Distant {
+        /// Unit direction the light travels in.
+        direction: Vec3,
+        /// Irradiance on a surface perpendicular to `direction`.
+        irradiance: Vec3,
+    },
+    /// A collimated beam: irradiance `irradiance` on the disk of `radius` about `position`
+    /// perpendicular to `frame.n`, travelling along `frame.n` (flux = irradiance · π radius²).
+    /// Delta in position and direction: next-event estimation and BSDF sampling never reach
+    /// it; only photons carry its light.
+    Beam {
+        /// Centre of the emitting disk.
+        position: Vec3,
+        /// z = the direction the light travels in.
+        frame: Frame,
+        /// Radius of the disk.
+        radius: f32,
+        /// Irradiance across the beam.
+        irradiance: Vec3,
+    },
     /// Uniform radiance from every direction.
     Constant {
         /// Radiance.
@@ -155,9 +189,13 @@ pub struct LightSample {
 }
 
 impl Light {
-    /// Whether the light is a delta distribution (point, spot): BSDF sampling cannot find it.
+    /// Whether the light is a delta distribution (point, spot, distant, beam): BSDF sampling
+    /// cannot find it.
     pub fn is_delta(&self) -> bool {
-        matches!(self, Light::Point { .. } | Light::Spot { .. })
+        matches!(
+            self,
+            Light::Point { .. } | Light::Spot { .. } | Light::Distant { .. } | Light::Beam { .. }
+        )
     }
 
     /// Whether rays that escape the scene see it.
@@ -267,6 +305,17 @@ impl Light {
                     distance: dist2.sqrt(),
                 })
             }
+            Light::Distant {
+                direction,
+                irradiance,
+            } => Some(LightSample {
+                li: *irradiance,
+                wi: -*direction,
+                pdf: 1.0,
+                distance: f32::INFINITY,
+            }),
+            // Delta in position and direction: no shading point samples it.
+            Light::Beam { .. } => None,
             Light::Constant { radiance } => {
                 let wi = uniform_sphere(u);
                 Some(LightSample {
@@ -293,7 +342,10 @@ impl Light {
     /// `p` along `wi` reaches the light at `q` with normal `n` (ignored for infinite lights).
     pub fn pdf_li(&self, p: Vec3, wi: Vec3, q: Vec3, n: Vec3) -> f32 {
         match self {
-            Light::Point { .. } | Light::Spot { .. } => 0.0,
+            Light::Point { .. }
+            | Light::Spot { .. }
+            | Light::Distant { .. }
+            | Light::Beam { .. } => 0.0,
             Light::Sphere { center, radius, .. } => {
                 let d2 = (*center - p).length_squared();
                 let r2 = radius * radius;
@@ -335,13 +387,24 @@ impl Light {
         }
     }
 
+    /// The direction a distant light's light arrives from (towards the light).
+    pub fn delta_direction(&self) -> Option<Vec3> {
+        match self {
+            Light::Distant { direction, .. } => Some(-*direction),
+            _ => None,
+        }
+    }
+
     /// The solid-angle pdf with which `sample_li(p, ·)` returns `wi`, found by intersecting the
     /// *straight* ray from `p` along `wi` with the light itself (zero if it misses). This is the
     /// light strategy's pdf in the MIS weight of a BSDF-sampled ray that media carried to an
     /// emitter: both strategies sample the departure direction ω (DESIGN.md §3).
     pub fn pdf_li_straight(&self, p: Vec3, wi: Vec3) -> f32 {
         match self {
-            Light::Point { .. } | Light::Spot { .. } => 0.0,
+            Light::Point { .. }
+            | Light::Spot { .. }
+            | Light::Distant { .. }
+            | Light::Beam { .. } => 0.0,
             Light::Sphere { center, radius, .. } => {
                 // Nearest t > 0 of |p + t wi − c| = r (wi unit).
                 let oc = p - *center;
@@ -418,7 +481,8 @@ impl Light {
     }
 }
 
-fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
+/// Hermite smoothstep of `x` between `a` and `b` (the spot light's falloff).
+pub(super) fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
     if a == b {
         return if x < a { 0.0 } else { 1.0 };
     }

@@ -1,8 +1,10 @@
 //! What rendering is made of, independent of the scene file and of the back-end: the camera,
-//! the Sobol sampler, BSDFs and materials, lights, and the film with its outputs.
+//! the Sobol sampler, BSDFs and materials, lights and their photon emission, and the film with
+//! its outputs.
 
 pub mod bsdf;
 pub mod camera;
+pub mod emission;
 pub mod film;
 pub mod light;
 pub mod material;

@@ -59,7 +59,7 @@ pub struct RenderSection {
     pub max_depth: Spanned<u32>,
     /// Seed of the sample sequence.
     pub seed: u64,
-    /// `path` or `direct`.
+    /// `path`, `direct` or `sppm`.
     pub integrator: Spanned<String>,
     /// Worker threads; 0 means one per core.
     pub threads: usize,
@@ -73,6 +73,30 @@ pub struct RenderSection {
     pub accel: Option<Spanned<String>>,
     /// The BVH flavour: `fast`, `balanced` (default) or `compact`.
     pub bvh: Spanned<String>,
+    /// `[render.sppm]`: parameters of `integrator = "sppm"`.
+    pub sppm: SppmSection,
+}
+
+/// `[render.sppm]`: stochastic progressive photon mapping (pbrt-v4's parameters).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SppmSection {
+    /// Initial gather radius [default: 1% of the scene's bounding-sphere radius].
+    pub radius: Option<Spanned<f32>>,
+    /// Photons per iteration [default: one per pixel].
+    pub photons: Option<Spanned<u32>>,
+    /// Fraction of new photons kept per iteration, in (0, 1) [default: 2/3].
+    pub alpha: Spanned<f32>,
+}
+
+impl Default for SppmSection {
+    fn default() -> Self {
+        SppmSection {
+            radius: None,
+            photons: None,
+            alpha: Spanned::new(0..0, 2.0 / 3.0),
+        }
+    }
 }
 
 impl Default for RenderSection {
@@ -90,6 +114,7 @@ impl Default for RenderSection {
             exposure: 0.0,
             accel: None,
             bvh: Spanned::new(0..0, "balanced".into()),
+            sppm: SppmSection::default(),
         }
     }
 }
@@ -318,6 +343,40 @@ pub struct QuadLightSection {
     /// Whether the back emits too [default: false].
     #[serde(default)]
     pub two_sided: bool,
+}
+
+/// `type = "distant"` light: the sun.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistantLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// The direction the light travels in (non-zero).
+    pub direction: Spanned<Vec3>,
+    /// Irradiance on a surface facing the light.
+    pub irradiance: Spanned<Rgb>,
+}
+
+/// `type = "beam"` light: a collimated beam of finite radius.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeamLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Centre of the emitting disk.
+    pub position: Vec3,
+    /// The direction the light travels in (non-zero).
+    pub direction: Spanned<Vec3>,
+    /// Radius of the beam (> 0).
+    pub radius: Spanned<f32>,
+    /// Total flux (W per channel); exactly one of `flux` and `irradiance`.
+    pub flux: Option<Spanned<Rgb>>,
+    /// Irradiance across the beam; exactly one of `flux` and `irradiance`.
+    pub irradiance: Option<Spanned<Rgb>>,
 }
 
 /// `type = "environment"`: constant radiance from all directions.

@@ -1,4 +1,4 @@
-//! `[[lights]]`: point, spot, sphere and quad lights, and the environment.
+//! `[[lights]]`: point, spot, distant, beam, sphere and quad lights, and the environment.
 
 use std::sync::Arc;
 
@@ -13,7 +13,7 @@ use crate::render::light::{EnvMap, Light};
 use crate::render::sampling::Frame;
 
 /// The known `type`s of `[[lights]]`.
-pub const KINDS: &str = "point, spot, sphere, quad, environment, environment-map";
+pub const KINDS: &str = "point, spot, distant, beam, sphere, quad, environment, environment-map";
 
 impl Loader<'_> {
     /// Reads one `[[lights]]` table; sphere and quad lights also become surfaces (black, so
@@ -59,6 +59,34 @@ impl Loader<'_> {
                     intensity: check::rgb(loc, &s.intensity, "intensity", None)?,
                     cos_falloff_start: (angle - delta).to_radians().cos(),
                     cos_falloff_end: angle.to_radians().cos(),
+                }
+            }
+            "distant" => {
+                let s: file::DistantLightSection = loc.object(value)?;
+                Light::Distant {
+                    direction: direction(loc, &s.direction, "distant light")?,
+                    irradiance: check::rgb(loc, &s.irradiance, "irradiance", None)?,
+                }
+            }
+            "beam" => {
+                let s: file::BeamLightSection = loc.object(value)?;
+                let radius = check::positive(loc, &s.radius, "beam radius")?;
+                let area = std::f32::consts::PI * radius * radius;
+                let irradiance = match (&s.flux, &s.irradiance) {
+                    (Some(f), None) => check::rgb(loc, f, "flux", None)? / area,
+                    (None, Some(e)) => check::rgb(loc, e, "irradiance", None)?,
+                    _ => {
+                        return Err(loc.error(
+                            value.span(),
+                            "beam light: give exactly one of flux and irradiance",
+                        ));
+                    }
+                };
+                Light::Beam {
+                    position: s.position,
+                    frame: Frame::from_z(direction(loc, &s.direction, "beam light")?),
+                    radius,
+                    irradiance,
                 }
             }
             "sphere" => {
@@ -133,4 +161,14 @@ impl Loader<'_> {
         self.lights.push(light);
         Ok(())
     }
+}
+
+/// A light's unit `direction`.
+///
+/// # Errors
+/// [`SceneError`] at the value when it is zero.
+fn direction(loc: &file::Locator<'_>, v: &Spanned<Vec3>, what: &str) -> Result<Vec3, SceneError> {
+    v.get_ref()
+        .try_normalize()
+        .ok_or_else(|| loc.error(v.span(), format!("{what}: direction must not be zero")))
 }

@@ -30,7 +30,7 @@ use toml::de::DeValue;
 pub use desc::SceneDesc;
 use file::{Locator, SceneError};
 use materials::Materials;
-pub use settings::{IntegratorKind, RenderSettings};
+pub use settings::{IntegratorKind, RenderSettings, SppmParams};
 
 use crate::geometry::{SceneGeometry, Shape, Surface};
 use crate::render::light::Light;

@@ -16,6 +16,19 @@ pub enum IntegratorKind {
     Path,
     /// Direct lighting with shadow rays and specular chains.
     Direct,
+    /// Stochastic progressive photon mapping; `spp` counts its iterations.
+    Sppm,
+}
+
+/// Parameters of stochastic progressive photon mapping ([HJ09]; pbrt-v4's names).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SppmParams {
+    /// Initial gather radius (None: 1% of the scene's bounding-sphere radius).
+    pub radius: Option<f32>,
+    /// Photons per iteration (None: one per pixel).
+    pub photons: Option<u32>,
+    /// Fraction α of new photons kept in each radius update, in (0, 1).
+    pub alpha: f32,
 }
 
 /// Render settings after validation.
@@ -45,6 +58,8 @@ pub struct RenderSettings {
     pub accel: AccelKind,
     /// The BVH flavour the back-end builds.
     pub bvh: BvhFlavor,
+    /// `integrator = "sppm"`'s parameters.
+    pub sppm: SppmParams,
 }
 
 /// Checks `[render]`.
@@ -69,10 +84,11 @@ pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSett
     let integrator = match r.integrator.get_ref().as_str() {
         "path" => IntegratorKind::Path,
         "direct" => IntegratorKind::Direct,
+        "sppm" => IntegratorKind::Sppm,
         other => {
             return Err(loc.error(
                 r.integrator.span(),
-                format!("unknown integrator {other:?} (known: path, direct)"),
+                format!("unknown integrator {other:?} (known: path, direct, sppm)"),
             ));
         }
     };
@@ -104,6 +120,7 @@ pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSett
     if !r.exposure.is_finite() {
         return Err(loc.error(0..0, "render.exposure must be finite"));
     }
+    let sppm = sppm(loc, &r.sppm)?;
     Ok(RenderSettings {
         width: *r.width.get_ref(),
         height: *r.height.get_ref(),
@@ -124,6 +141,33 @@ pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSett
             .get_ref()
             .parse()
             .map_err(|e| loc.error(r.bvh.span(), e))?,
+        sppm,
+    })
+}
+
+/// Checks `[render.sppm]`.
+///
+/// # Errors
+/// [`SceneError`] at a value out of range.
+fn sppm(loc: &Locator<'_>, s: &file::SppmSection) -> Result<SppmParams, SceneError> {
+    let radius = match &s.radius {
+        Some(r) => Some(super::check::positive(loc, r, "render.sppm.radius")?),
+        None => None,
+    };
+    if let Some(p) = s.photons.as_ref().filter(|p| *p.get_ref() == 0) {
+        return Err(loc.error(p.span(), "render.sppm.photons must be positive"));
+    }
+    let alpha = *s.alpha.get_ref();
+    if !(alpha > 0.0 && alpha < 1.0) {
+        return Err(loc.error(
+            s.alpha.span(),
+            format!("render.sppm.alpha must be in (0, 1), not {alpha}"),
+        ));
+    }
+    Ok(SppmParams {
+        radius,
+        photons: s.photons.as_ref().map(|p| *p.get_ref()),
+        alpha,
     })
 }
 

@@ -8,5 +8,6 @@ mod media_render;
 mod reliability;
 mod render;
 mod scene_errors;
+mod sppm;
 mod trace;
 mod volume;

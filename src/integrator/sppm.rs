@@ -1,0 +1,449 @@
+//! Stochastic progressive photon mapping: [`render`].
+//!
+//! [HJ09] T. Hachisuka, H. W. Jensen, "Stochastic progressive photon mapping", SIGGRAPH Asia
+//! 2009. [KZ11] C. Knaus, M. Zwicker, "Progressive photon mapping: a probabilistic approach",
+//! ACM TOG 30(3), 2011. [PBR3] pbrt-v3 §16.2 (SPPM); pbrt-v4's `SPPMIntegrator` has the same
+//! parameters (initial radius, α = 2/3, photons per iteration).
+//!
+//! Each iteration (one `spp`):
+//! 1. **Camera pass**: one camera path per pixel follows specular chains and the media it meets
+//!    (the tracer of [`super::radiance`], so media bend it exactly as they bend path-traced
+//!    rays) to its *visible point*, the first non-specular surface, adding the emission it sees
+//!    on the way.
+//! 2. **Photon pass**: photons leave the lights (chosen by power, `Light::sample_le`) and are
+//!    carried by the same tracer through media — marching or geodesics, the interface law with
+//!    reflection and total internal reflection, surfaces inside media — and scattered by the
+//!    surfaces' BSDFs with Russian roulette. Every non-specular hit is stored, the first one
+//!    included: there is no next-event estimation, so the light that reaches a surface only
+//!    through a lens (or from a `beam`, which nothing else can reach) is found like any other.
+//! 3. **Gather**: a hash grid over the photons ([`super::photon_grid`]) gives each visible
+//!    point the photons within its radius; [HJ09, Eq. 9–12] then shrink the radius and rescale
+//!    the accumulated flux τ: N ← N + αM, r ← r √((N + αM)/(N + M)), τ ← (τ + Φ) r′²/r².
+//!
+//! The pixel's radiance after k iterations of P photons is L_e/k + τ / (k P π r²): consistent
+//! as r → 0 ([HJ09, §4]; [KZ11]: α = 2/3 balances the variance and the bias of the radius).
+//!
+//! Determinism: camera samples are seeded by (pixel, iteration) and photons by their global
+//! index, chunks of photons have fixed boundaries, and each pixel gathers its photons in the
+//! grid's sorted order, so the image does not depend on the thread count. Memory per
+//! iteration is bounded: the photon buffers, the grid and the visible points are reused.
+
+use std::f64::consts::PI;
+use std::time::Instant;
+
+use glam::{DVec3, Vec2, Vec3};
+use rayon::prelude::*;
+
+use super::photon_grid::PhotonGrid;
+use super::radiance::{Prev, Reach, Tracer, spawn};
+use super::{PixelValue, RenderError, RenderStats, progress_bar};
+use crate::media_bridge::TransportError;
+use crate::render::bsdf::Bsdf;
+use crate::render::emission::SceneSphere;
+use crate::render::film::Film;
+use crate::render::sampler::Sampler;
+use crate::render::sampling::{Distribution1D, Frame};
+use crate::world::World;
+
+/// Photons traced by one task: fixed, so chunk boundaries do not depend on the thread count.
+const CHUNK: usize = 1024;
+
+/// Seed offset of the photon streams, so that they differ from the camera streams.
+const PHOTON_SEED: u64 = 0x5350_504d_5048_4f54;
+
+/// Where a camera path stopped to gather photons.
+#[derive(Debug, Clone, Copy)]
+struct VisiblePoint {
+    p: Vec3,
+    /// Unit direction back along the camera path.
+    wo: Vec3,
+    bsdf: Bsdf,
+    frame: Frame,
+    /// Throughput of the camera path.
+    beta: Vec3,
+    /// Scattering events before it (specular bounces).
+    depth: u32,
+}
+
+/// What one pixel keeps across iterations ([HJ09]'s per-hit-point statistics).
+#[derive(Debug, Clone, Copy, Default)]
+struct PixelState {
+    /// Gather radius.
+    r: f32,
+    /// Accumulated photon count N.
+    n: f64,
+    /// Accumulated flux τ.
+    tau: DVec3,
+    /// Sum of the emission the camera paths saw.
+    le: DVec3,
+    /// This iteration's visible point.
+    vp: Option<VisiblePoint>,
+    /// AOV sums of the first hits.
+    aov: PixelValue,
+    hits: u32,
+}
+
+/// A photon stored where it met a non-specular surface.
+#[derive(Debug, Clone, Copy)]
+struct PhotonHit {
+    /// Unit direction back towards where the photon came from.
+    wi: Vec3,
+    /// Flux it carries.
+    beta: Vec3,
+    /// Surface scatterings before this hit.
+    depth: u32,
+}
+
+/// A sphere around the scene's surfaces and media (lights at infinity emit through it).
+fn scene_sphere(world: &World) -> SceneSphere {
+    let g = &world.scene.geometry;
+    let mut b = g
+        .surfaces
+        .iter()
+        .fold(crate::geometry::Aabb::EMPTY, |b, s| {
+            b.union(s.shape.bounds(&g.meshes))
+        });
+    for m in world.scene.media.iter() {
+        let (lo, hi) = m.bounds();
+        b = b.include(lo.as_vec3()).include(hi.as_vec3());
+    }
+    if !(b.min.is_finite() && b.max.is_finite()) {
+        return SceneSphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+        };
+    }
+    SceneSphere {
+        center: 0.5 * (b.min + b.max),
+        radius: (0.5 * (b.max - b.min).length()).max(1e-3),
+    }
+}
+
+/// [PBR4, §9.5.2]: refraction scales radiance by 1/η′², which the BSDF includes for camera
+/// paths; photons carry flux, which refraction does not scale, so they undo it.
+fn importance_scale(bsdf: &Bsdf, wo: Vec3, wi: Vec3) -> f32 {
+    match *bsdf {
+        Bsdf::Dielectric { eta } if wo.z * wi.z < 0.0 => {
+            let etap = if wo.z > 0.0 { eta } else { 1.0 / eta };
+            etap * etap
+        }
+        _ => 1.0,
+    }
+}
+
+/// The shared state of one render.
+struct Sppm<'a> {
+    world: &'a World,
+    sphere: SceneSphere,
+    /// Lights by power.
+    lights: Distribution1D,
+    photons: usize,
+    alpha: f64,
+}
+
+impl Sppm<'_> {
+    /// Follows the camera sample of pixel (x, y) in `iteration` to its visible point; adds the
+    /// emission it sees to `px` and returns the rays traced.
+    fn camera_path(
+        &self,
+        (x, y): (u32, u32),
+        iteration: u32,
+        px: &mut PixelState,
+    ) -> Result<u64, TransportError> {
+        let s = &self.world.scene.settings;
+        let mut tr = Tracer {
+            world: self.world,
+            rays: 0,
+        };
+        let mut sampler = Sampler::new(s.seed, x, y, iteration);
+        let size = Vec2::new(s.width as f32, s.height as f32);
+        let film = (Vec2::new(x as f32, y as f32) + sampler.next_2d()) / size;
+        let lens = sampler.next_2d();
+        let camera_ray = self.world.scene.camera.ray_lens(film, lens);
+        let mut ray = camera_ray;
+        let mut beta = Vec3::ONE;
+        let mut le = Vec3::ZERO;
+        px.vp = None;
+        // Specular chains only: the MIS inputs of `emitted`/`escaped` are unused.
+        let prev = Prev {
+            p: ray.origin,
+            pdf: 0.0,
+            w: ray.dir,
+        };
+        for depth in 0..=s.max_depth {
+            let (lobe, u) = (sampler.next_1d(), sampler.next_2d());
+            let a = tr.trace(&ray, f32::INFINITY, None)?;
+            let si = match a.reach {
+                Reach::Escaped => {
+                    le += beta * tr.escaped(a.ray.dir.normalize(), true, &prev, 1.0);
+                    break;
+                }
+                Reach::Absorbed | Reach::Target => break,
+                Reach::Surface(si) => si,
+            };
+            let wo = -a.ray.dir.normalize();
+            le += beta * tr.emitted(&si, wo, &prev, a.bent).0;
+            let sh = tr.shading(&si, wo);
+            if depth == 0 {
+                let forward = self.world.scene.camera.forward();
+                px.aov.depth += (si.p - camera_ray.origin).length() * camera_ray.dir.dot(forward);
+                px.hits += 1;
+                px.aov.normal += sh.as_ref().map_or(si.ns, |s| s.frame.n);
+                px.aov.albedo += sh.as_ref().map_or(Vec3::ZERO, |s| s.bsdf.albedo());
+            }
+            let Some(sh) = sh else { break };
+            if depth >= s.max_depth {
+                break;
+            }
+            if !sh.bsdf.is_specular() {
+                px.vp = Some(VisiblePoint {
+                    p: si.p,
+                    wo,
+                    bsdf: sh.bsdf,
+                    frame: sh.frame,
+                    beta,
+                    depth,
+                });
+                break;
+            }
+            let Some(bs) = sh.bsdf.sample_f(sh.frame.to_local(wo), lobe, u) else {
+                break;
+            };
+            let wi = sh.frame.from_local(bs.wi);
+            let transmits = matches!(sh.bsdf, Bsdf::Dielectric { .. });
+            if !transmits && sh.ng.dot(wi) * sh.ng.dot(wo) <= 0.0 {
+                break;
+            }
+            beta *= bs.f * bs.wi.z.abs() / bs.pdf;
+            if !beta.is_finite() || beta == Vec3::ZERO {
+                break;
+            }
+            ray = spawn(si.p, sh.ng, wi);
+        }
+        if le.is_finite() {
+            px.le += le.as_dvec3();
+        }
+        Ok(tr.rays)
+    }
+
+    /// Traces photon `index` (global over all iterations), appending its non-specular hits to
+    /// `hits` and their positions to `points`; returns the rays traced.
+    fn photon(
+        &self,
+        index: u64,
+        hits: &mut Vec<PhotonHit>,
+        points: &mut Vec<Vec3>,
+    ) -> Result<u64, TransportError> {
+        let s = &self.world.scene.settings;
+        let mut tr = Tracer {
+            world: self.world,
+            rays: 0,
+        };
+        let mut sampler = Sampler::new(
+            s.seed ^ PHOTON_SEED,
+            u32::MAX,
+            (index >> 32) as u32,
+            index as u32,
+        );
+        let (_, pdf, k) = self.lights.sample(sampler.next_1d());
+        let p_light = pdf / self.lights.count() as f32;
+        let (u_pos, u_dir) = (sampler.next_2d(), sampler.next_2d());
+        let light = &self.world.scene.lights[k];
+        let Some(photon) = light.sample_le(u_pos, u_dir, &self.sphere) else {
+            return Ok(0);
+        };
+        let mut beta = photon.beta / p_light;
+        let mut ray = spawn(photon.origin, photon.dir, photon.dir);
+        for depth in 0..s.max_depth {
+            let (lobe, u, rr) = (sampler.next_1d(), sampler.next_2d(), sampler.next_1d());
+            let a = tr.trace(&ray, f32::INFINITY, None)?;
+            let Reach::Surface(si) = a.reach else { break };
+            let wo = -a.ray.dir.normalize();
+            let Some(sh) = tr.shading(&si, wo) else { break };
+            if !sh.bsdf.is_specular() {
+                hits.push(PhotonHit {
+                    wi: wo,
+                    beta,
+                    depth,
+                });
+                points.push(si.p);
+            }
+            let Some(bs) = sh.bsdf.sample_f(sh.frame.to_local(wo), lobe, u) else {
+                break;
+            };
+            let wi = sh.frame.from_local(bs.wi);
+            let transmits = matches!(sh.bsdf, Bsdf::Dielectric { .. });
+            if !transmits && sh.ng.dot(wi) * sh.ng.dot(wo) <= 0.0 {
+                break;
+            }
+            let scale = importance_scale(&sh.bsdf, sh.frame.to_local(wo), bs.wi);
+            let beta_new = beta * bs.f * bs.wi.z.abs() / bs.pdf * scale;
+            // Russian roulette by the throughput's change ([PBR3, §16.2.3]).
+            let q = (1.0 - beta_new.max_element() / beta.max_element()).max(0.0);
+            if rr < q {
+                break;
+            }
+            beta = beta_new / (1.0 - q);
+            if !beta.is_finite() || beta == Vec3::ZERO {
+                break;
+            }
+            ray = spawn(si.p, sh.ng, wi);
+        }
+        Ok(tr.rays)
+    }
+}
+
+/// Per-iteration buffers, reused (never reallocated once large enough).
+#[derive(Default)]
+struct Arena {
+    /// Each chunk's photon hits and their positions.
+    chunks: Vec<(Vec<PhotonHit>, Vec<Vec3>)>,
+    /// All hits of the iteration, in photon order.
+    hits: Vec<PhotonHit>,
+    points: Vec<Vec3>,
+    grid: PhotonGrid,
+}
+
+/// Renders `world` by stochastic progressive photon mapping, `spp` iterations of
+/// `render.sppm.photons` photons each, on the current rayon pool.
+///
+/// # Errors
+/// [`RenderError`] when a ray query fails or a medium fails on a ray.
+pub fn render(world: &World) -> Result<(Film, RenderStats), RenderError> {
+    let s = &world.scene.settings;
+    let sphere = scene_sphere(world);
+    let power: Vec<f32> = world
+        .scene
+        .lights
+        .iter()
+        .map(|l| {
+            let p = l.power(&sphere);
+            0.2126 * p.x + 0.7152 * p.y + 0.0722 * p.z
+        })
+        .collect();
+    let (w, h) = (s.width as usize, s.height as usize);
+    let sppm = Sppm {
+        world,
+        sphere,
+        lights: Distribution1D::new(power),
+        photons: s.sppm.photons.map_or(w * h, |p| p as usize),
+        alpha: f64::from(s.sppm.alpha),
+    };
+    let r0 = s.sppm.radius.unwrap_or(0.01 * sphere.radius);
+    let mut pixels = vec![
+        PixelState {
+            r: r0,
+            ..PixelState::default()
+        };
+        w * h
+    ];
+    let mut arena = Arena::default();
+    let bar = progress_bar(u64::from(s.spp));
+    let start = Instant::now();
+    let mut rays = 0u64;
+    let has_lights = !world.scene.lights.is_empty();
+    for iteration in 0..s.spp {
+        // 1. Camera pass.
+        rays += pixels
+            .par_chunks_mut(w)
+            .enumerate()
+            .map(|(y, row)| {
+                row.iter_mut().enumerate().try_fold(0, |n, (x, px)| {
+                    Ok::<_, TransportError>(
+                        n + sppm.camera_path((x as u32, y as u32), iteration, px)?,
+                    )
+                })
+            })
+            .try_reduce(|| 0, |a, b| Ok(a + b))?;
+        if !has_lights {
+            bar.inc(1);
+            continue;
+        }
+        // 2. Photon pass, in chunks of fixed size.
+        let first = u64::from(iteration) * sppm.photons as u64;
+        let n_chunks = sppm.photons.div_ceil(CHUNK);
+        arena.chunks.resize_with(n_chunks, Default::default);
+        rays += arena
+            .chunks
+            .par_iter_mut()
+            .enumerate()
+            .map(|(c, (hits, points))| {
+                hits.clear();
+                points.clear();
+                let end = ((c + 1) * CHUNK).min(sppm.photons);
+                (c * CHUNK..end).try_fold(0, |n, j| {
+                    Ok::<_, TransportError>(n + sppm.photon(first + j as u64, hits, points)?)
+                })
+            })
+            .try_reduce(|| 0, |a, b| Ok(a + b))?;
+        arena.hits.clear();
+        arena.points.clear();
+        for (hits, points) in &arena.chunks {
+            arena.hits.extend_from_slice(hits);
+            arena.points.extend_from_slice(points);
+        }
+        // 3. Gather: cells twice the largest radius, so a ball meets at most 8 cells.
+        let r_max = pixels
+            .iter()
+            .filter(|p| p.vp.is_some())
+            .fold(0.0f32, |m, p| m.max(p.r));
+        if r_max > 0.0 {
+            arena.grid.build(&arena.points, 2.0 * r_max);
+        }
+        let (grid, hits, points) = (&arena.grid, &arena.hits, &arena.points);
+        pixels.par_iter_mut().for_each(|px| {
+            let Some(vp) = px.vp else { return };
+            let (mut phi, mut m) = (DVec3::ZERO, 0u64);
+            let wo = vp.frame.to_local(vp.wo);
+            grid.within(points, vp.p, px.r, |i| {
+                let hit = &hits[i];
+                if vp.depth + hit.depth >= s.max_depth {
+                    return;
+                }
+                let f = vp.bsdf.f(wo, vp.frame.to_local(hit.wi));
+                phi += (hit.beta * f).as_dvec3();
+                m += 1;
+            });
+            if m > 0 && phi.is_finite() {
+                // [HJ09, Eq. 9–12]: keep α of the new photons, shrink the radius to match.
+                let n_new = px.n + sppm.alpha * m as f64;
+                let ratio = (n_new / (px.n + m as f64)).sqrt();
+                px.tau = (px.tau + vp.beta.as_dvec3() * phi) * ratio * ratio;
+                px.r *= ratio as f32;
+                px.n = n_new;
+            }
+        });
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let mut film = Film::with_aovs(s.width, s.height, s.aovs);
+    let k = f64::from(s.spp);
+    let total = k * sppm.photons as f64;
+    for (i, px) in pixels.iter().enumerate() {
+        let r2 = f64::from(px.r) * f64::from(px.r);
+        let l = px.le / k + px.tau / (total * PI * r2);
+        film.pixels[i] = l.as_vec3();
+        if let Some(a) = &mut film.albedo {
+            a[i] = px.aov.albedo / k as f32;
+        }
+        if let Some(n) = &mut film.normal {
+            n[i] = px.aov.normal.normalize_or_zero();
+        }
+        if let Some(d) = &mut film.depth {
+            d[i] = if px.hits > 0 {
+                px.aov.depth / px.hits as f32
+            } else {
+                0.0
+            };
+        }
+    }
+    Ok((
+        film,
+        RenderStats {
+            time: start.elapsed(),
+            samples: (w * h) as u64 * u64::from(s.spp),
+            rays,
+            dropped: 0,
+        },
+    ))
+}
