@@ -1,4 +1,8 @@
-//! Stochastic progressive photon mapping against independent truths.
+//! Stochastic progressive photon mapping against independent truths: conservation of a beam's
+//! flux through a Luneburg lens, the lens's focus, path tracing on scenes both integrators
+//! render (diffuse only; the white furnace), and a perfect cloak's invisibility.
+//!
+//! Timings are for the test profile on 2 threads; the slowest test takes a few seconds.
 
 use metarender::render::film::Film;
 
@@ -79,21 +83,423 @@ fn blocks(f: &Film, b: u32) -> Vec<f64> {
     out
 }
 
+/// A collimated beam of flux 1 along +x through a Luneburg lens (R = 1, at the origin) onto a
+/// diffuse screen at x = 2, seen from far away at 60° to the screen's normal (so that no view
+/// ray to the lit region crosses the lens); photons stop at the screen (`max_depth = 1`).
+fn luneburg_beam(render: &str) -> String {
+    format!(
+        r#"[render]
+width = 48
+height = 48
+max_depth = 1
+integrator = "sppm"
+{render}
+
+[camera]
+eye = [-3.0, 0.0, 8.660254]
+look_at = [2.0, 0.0, 0.0]
+fov = 10.0
+
+[[materials]]
+name = "screen"
+type = "diffuse"
+reflectance = 0.5
+
+[[lights]]
+type = "beam"
+position = [-3.0, 0.0, 0.0]
+direction = [1.0, 0.0, 0.0]
+radius = 0.5
+flux = 1.0
+
+[[objects]]
+type = "medium"
+medium = "luneburg"
+radius = 1.0
+
+[[objects]]
+type = "quad"
+corner = [2.0, -3.0, -3.0]
+edge1 = [0.0, 6.0, 0.0]
+edge2 = [0.0, 0.0, 6.0]
+material = "screen"
+"#
+    )
+}
+
+/// ∫ E dA over the plane x = `x0` seen in `film`: E = π L / ρ at each pixel times the area of
+/// the pixel's footprint (its four corner rays met with the plane).
+fn screen_flux(film: &Film, camera: &metarender::render::camera::Camera, x0: f32, rho: f32) -> f64 {
+    let (w, h) = (film.width, film.height);
+    let on_plane = |x: u32, y: u32| {
+        let r = camera.ray(glam::Vec2::new(x as f32 / w as f32, y as f32 / h as f32));
+        let t = (x0 - r.origin.x) / r.dir.x;
+        let p = r.origin + t * r.dir;
+        glam::DVec2::new(f64::from(p.y), f64::from(p.z))
+    };
+    let mut total = 0.0;
+    for y in 0..h {
+        for x in 0..w {
+            let (a, b, c, d) = (
+                on_plane(x, y),
+                on_plane(x + 1, y),
+                on_plane(x + 1, y + 1),
+                on_plane(x, y + 1),
+            );
+            // Shoelace area of the footprint quadrilateral.
+            let area = 0.5 * (a.perp_dot(b) + b.perp_dot(c) + c.perp_dot(d) + d.perp_dot(a)).abs();
+            let l = f64::from(film.get(x, y).x);
+            total += std::f64::consts::PI * l / f64::from(rho) * area;
+        }
+    }
+    total
+}
+
+/// The flux test's relative error |Φ − 1| after `iterations` of `photons`, with `seed`, and
+/// the render time.
+fn flux_error(iterations: u32, photons: u32, seed: u64) -> (f64, std::time::Duration) {
+    let dir = Dir::new();
+    let path = dir.write(
+        "s.toml",
+        &luneburg_beam(&format!(
+            "spp = {iterations}\nseed = {seed}\n[render.sppm]\nradius = 0.05\nphotons = {photons}"
+        )),
+    );
+    let world = crate::common::world(&path);
+    let (film, stats) = metarender::integrator::render(&world, 2).expect("render");
+    let phi = screen_flux(&film, &world.scene.camera, 2.0, 0.5);
+    ((phi - 1.0).abs(), stats.time)
+}
+
+/// RMS of [`flux_error`] over `seeds` seeds, and the mean time.
+fn rms_flux_error(iterations: u32, photons: u32, seeds: u64) -> (f64, f64) {
+    let (mut e2, mut t) = (0.0, 0.0);
+    for seed in 0..seeds {
+        let (e, time) = flux_error(iterations, photons, seed);
+        e2 += e * e;
+        t += time.as_secs_f64();
+    }
+    ((e2 / seeds as f64).sqrt(), t / seeds as f64)
+}
+
+/// The convergence table of docs/benchmarks.md (opt-in: `cargo test --release --test it
+/// sppm_convergence_study -- --ignored --nocapture`).
+#[test]
+#[ignore = "a study of a few minutes; prints the table of docs/benchmarks.md"]
+fn sppm_convergence_study() {
+    println!("| iterations | photons | RMS flux error (8 seeds) | time per render (2 threads) |");
+    println!("|---:|---:|---:|---:|");
+    for k in [1, 2, 4, 8, 16, 32, 64, 128, 256] {
+        let (e, t) = rms_flux_error(k, 100, 8);
+        println!("| {k} | {} | {:.3e} | {t:.2} s |", k * 100, e);
+    }
+}
+
+/// Mean absolute difference between two images, relative to the first one's mean.
+fn relative_difference(a: &Film, b: &Film) -> f64 {
+    let (mut diff, mut sum) = (0.0f64, 0.0f64);
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        diff += f64::from((*p - *q).abs().element_sum());
+        sum += f64::from(p.element_sum());
+    }
+    diff / sum
+}
+
+#[test]
+fn a_beams_flux_through_a_luneburg_lens_reaches_the_screen() {
+    // 16 iterations of 10⁴ photons. All of the beam enters the lens (radius 0.5 < 1), n = 1 at
+    // the rim reflects nothing, and the lens is lossless: every photon lands on the screen, so
+    // ∫E dA = Φ = 1. Seen: 4e-4 (r = 0.05); the kernel's blur conserves energy on the flat
+    // screen up to the variation of the per-pixel radii (0.45 % at r = 0.2).
+    let (e, t) = flux_error(16, 10_000, 0);
+    eprintln!("flux error {e:.2e} in {t:?}");
+    assert!(e < 0.01, "|Φ − 1| = {e:.3e}");
+}
+
+#[test]
+fn the_flux_error_falls_as_sppm_predicts() {
+    // [KZ11]: with α = 2/3 the RMS error falls as k^(−1/3) in iterations k (seen in the study
+    // of docs/benchmarks.md: slope −0.27 from 1 to 256 iterations). From 2 to 128 iterations
+    // that is a factor 64^(−1/3) = 0.25; allow 0.6 (8 seeds leave ~25 % noise on each RMS).
+    let (e2, _) = rms_flux_error(2, 100, 8);
+    let (e128, _) = rms_flux_error(128, 100, 8);
+    eprintln!("RMS flux error: {e2:.3e} at 2 iterations, {e128:.3e} at 128");
+    assert!(e128 < 0.6 * e2, "{e128:.3e} vs {e2:.3e}");
+}
+
+#[test]
+fn the_luneburg_focus_lies_on_the_lens_opposite_the_light() {
+    // A beam along +x above a table through the lens centre: each ray stays in its meridional
+    // plane and reaches the axis only at the far pole (1, 0, 0) [DESIGN §4, oracle 4], where
+    // it meets the table. The camera sees the pole from outside the lens.
+    let text = r#"[render]
+width = 64
+height = 64
+spp = 8
+max_depth = 1
+integrator = "sppm"
+[render.sppm]
+radius = 0.02
+photons = 4000
+
+[camera]
+eye = [2.2, 4.0, 0.3]
+look_at = [1.0, 0.0, 0.0]
+fov = 20.0
+
+[[lights]]
+type = "beam"
+position = [-3.0, 0.3, 0.0]
+direction = [1.0, 0.0, 0.0]
+radius = 0.25
+flux = 1.0
+
+[[objects]]
+type = "medium"
+medium = "luneburg"
+radius = 1.0
+
+[[objects]]
+type = "quad"
+corner = [-3.0, 0.0, -3.0]
+edge1 = [0.0, 0.0, 6.0]
+edge2 = [6.0, 0.0, 0.0]
+"#;
+    let dir = Dir::new();
+    let world = crate::common::world(&dir.write("s.toml", text));
+    let film = metarender::integrator::render(&world, 2).expect("render").0;
+    let (w, h) = (film.width, film.height);
+    let peak = (0..w * h)
+        .max_by(|&a, &b| {
+            let l = |i: u32| film.get(i % w, i / w).x;
+            l(a).total_cmp(&l(b))
+        })
+        .expect("pixels");
+    // The pixel whose centre ray passes closest to the pole.
+    let pole = glam::Vec3::X;
+    let cam = &world.scene.camera;
+    let want = (0..w * h)
+        .min_by(|&a, &b| {
+            let miss = |i: u32| {
+                let c = glam::Vec2::new((i % w) as f32 + 0.5, (i / w) as f32 + 0.5);
+                let r = cam.ray(c / glam::Vec2::new(w as f32, h as f32));
+                let d = r.dir.normalize();
+                let v = pole - r.origin;
+                (v - d * v.dot(d)).length()
+            };
+            miss(a).total_cmp(&miss(b))
+        })
+        .expect("pixels");
+    let (px, py) = ((peak % w) as i64, (peak / w) as i64);
+    let (wx, wy) = ((want % w) as i64, (want / w) as i64);
+    eprintln!("peak at ({px}, {py}), pole at ({wx}, {wy})");
+    assert!(
+        (px - wx).abs() <= 1 && (py - wy).abs() <= 1,
+        "peak ({px}, {py}) vs pole ({wx}, {wy})"
+    );
+}
+
 #[test]
 fn sppm_agrees_with_path_tracing_on_a_diffuse_room() {
-    let t = std::time::Instant::now();
-    let path = render(&room("spp = 256\nseed = 1"), 2);
-    eprintln!("path {:?}", t.elapsed());
-    let t = std::time::Instant::now();
+    // Path tracing at 1024 spp is the reference (its noise: ~0.3 % per 8×8 block). sppm with
+    // 64 iterations of 2·10⁴ photons (r₀ = 0.1): blocks agree to 5 % (seen: 4 % in the
+    // corners, where the kernel reaches across the edge, 1–2 % elsewhere) and the image means
+    // to 1.5 %.
+    let path = render(&room("spp = 1024\nseed = 1"), 2);
     let sppm = render(
         &room(
             "spp = 64\nseed = 1\nintegrator = \"sppm\"\n[render.sppm]\nradius = 0.1\nphotons = 20000",
         ),
         2,
     );
-    eprintln!("sppm {:?}", t.elapsed());
     let (a, b) = (blocks(&path, 8), blocks(&sppm, 8));
     for (x, y) in a.iter().zip(&b) {
-        eprintln!("{x:.4} {y:.4} {:.3}", y / x - 1.0);
+        assert!(
+            (y / x - 1.0).abs() < 0.05,
+            "block: path {x:.4}, sppm {y:.4}"
+        );
     }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let (ma, mb) = (mean(&a), mean(&b));
+    assert!(
+        (mb / ma - 1.0).abs() < 0.015,
+        "mean: path {ma:.4}, sppm {mb:.4}"
+    );
+}
+
+#[test]
+fn sppm_passes_the_white_furnace() {
+    // A diffuse sphere of albedo 0.8 under a uniform sky of radiance 1: a convex object sees
+    // only the sky, so it is exactly 0.8 (path tracing's value too), and the sky is 1. The
+    // kernel on a sphere has no curvature bias (a cap within distance r has area πr²).
+    let text = |integrator: &str| {
+        format!(
+            r#"[render]
+width = 24
+height = 24
+spp = 32
+max_depth = 4
+integrator = "{integrator}"
+[render.sppm]
+radius = 0.05
+photons = 20000
+
+[camera]
+eye = [0.0, 0.0, 4.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 40.0
+
+[[materials]]
+name = "grey"
+type = "diffuse"
+reflectance = 0.8
+
+[[lights]]
+type = "environment"
+radiance = 1.0
+
+[[objects]]
+type = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "grey"
+"#
+        )
+    };
+    let dir = Dir::new();
+    let world = crate::common::world(&dir.write("s.toml", &text("sppm")));
+    let film = metarender::integrator::render(&world, 2).expect("render").0;
+    let path = render(&text("path"), 2);
+    // Pixels whose four corner rays all hit the unit sphere, or all miss it.
+    let hits = |x: u32, y: u32| {
+        let r = world
+            .scene
+            .camera
+            .ray(glam::Vec2::new(x as f32, y as f32) / 24.0);
+        let d = r.dir.normalize();
+        let b = r.origin.dot(d);
+        b * b - (r.origin.length_squared() - 1.0) > 0.0
+    };
+    let (mut sums, mut n) = ([0.0f64; 2], 0);
+    for y in 0..24 {
+        for x in 0..24 {
+            let corners = [
+                hits(x, y),
+                hits(x + 1, y),
+                hits(x, y + 1),
+                hits(x + 1, y + 1),
+            ];
+            if corners.iter().all(|&h| !h) {
+                assert!((film.get(x, y).x - 1.0).abs() < 1e-6, "sky at ({x}, {y})");
+            } else if corners.iter().all(|&h| h) {
+                sums[0] += f64::from(film.get(x, y).x);
+                sums[1] += f64::from(path.get(x, y).x);
+                n += 1;
+            }
+        }
+    }
+    let (sppm_mean, path_mean) = (sums[0] / f64::from(n), sums[1] / f64::from(n));
+    eprintln!("sphere: sppm {sppm_mean:.4}, path {path_mean:.4} over {n} pixels");
+    // 32 iterations of 2·10⁴ photons, 32 spp of path tracing over ~150 pixels: each mean's
+    // noise is well below 0.5 %.
+    assert!(n > 100, "{n} pixels on the sphere");
+    assert!((sppm_mean / 0.8 - 1.0).abs() < 0.01, "sppm {sppm_mean:.4}");
+    assert!((path_mean / 0.8 - 1.0).abs() < 0.01, "path {path_mean:.4}");
+}
+
+/// A room under a sphere light, with `extra` objects.
+fn lit_room(seed: u64, extra: &str) -> String {
+    format!(
+        r#"[render]
+width = 32
+height = 24
+spp = 16
+max_depth = 3
+seed = {seed}
+integrator = "sppm"
+[render.sppm]
+radius = 0.1
+photons = 10000
+
+[camera]
+eye = [0.0, 1.0, 6.0]
+look_at = [0.0, 0.5, 0.0]
+fov = 45.0
+
+[[materials]]
+name = "white"
+type = "diffuse"
+reflectance = 0.7
+
+[[materials]]
+name = "red"
+type = "diffuse"
+reflectance = [0.8, 0.1, 0.1]
+
+[[lights]]
+type = "sphere"
+center = [0.0, 3.5, 0.5]
+radius = 0.5
+radiance = 10.0
+
+[[objects]]
+type = "quad"
+corner = [-5.0, -1.0, -5.0]
+edge1 = [0.0, 0.0, 10.0]
+edge2 = [10.0, 0.0, 0.0]
+material = "white"
+
+[[objects]]
+type = "quad"
+corner = [-5.0, -1.0, -3.0]
+edge1 = [10.0, 0.0, 0.0]
+edge2 = [0.0, 8.0, 0.0]
+material = "white"
+{extra}"#
+    )
+}
+
+#[test]
+fn a_pendry_cloak_under_sppm_renders_as_the_empty_scene() {
+    const BALL: &str = r#"
+[[objects]]
+type = "sphere"
+center = [0.0, 0.6, 0.0]
+radius = 0.45
+material = "red"
+"#;
+    let cloaked = BALL.to_string()
+        + r#"
+[[objects]]
+type = "medium"
+medium = "pendry-cloak"
+center = [0.0, 0.6, 0.0]
+inner_radius = 0.5
+outer_radius = 1.0
+"#;
+    let empty = render(&lit_room(1, ""), 2);
+    // The noise bound: the empty scene under two seeds.
+    let noise = relative_difference(&empty, &render(&lit_room(2, ""), 2));
+    let d = relative_difference(&empty, &render(&lit_room(1, &cloaked), 2));
+    eprintln!("cloak vs empty {d:.2e}; two seeds {noise:.2e}");
+    // Photons and camera paths cross the cloak on their own straight lines up to f32
+    // rounding, so the images share their samples: far below the seed-to-seed noise (seen:
+    // 0, bit-identical; two seeds: 0.39 at 16 iterations). The oracle can fail: the bare
+    // ball changes the same-seed image (seen: 5e-2).
+    assert!(
+        d < 1e-3 * noise,
+        "cloak vs empty {d:.2e}, noise {noise:.2e}"
+    );
+    let ball = relative_difference(&empty, &render(&lit_room(1, BALL), 2));
+    assert!(
+        ball > 1e-2,
+        "the bare ball changes the image by only {ball:.2e}"
+    );
+}
+
+#[test]
+fn sppm_images_do_not_depend_on_the_thread_count() {
+    let text = lit_room(3, "");
+    let (one, two) = (render(&text, 1), render(&text, 2));
+    assert!(one.pixels == two.pixels, "1 and 2 threads differ");
 }
