@@ -3,8 +3,9 @@
 //! past it).
 //!
 //! Cells are cubes of side `h`; a cell's photons are found through a hash table of
-//! `2^k ≥ photons` buckets (the hash of [PBR4] pbrt-v4 §13.? SPPM's `Hash(Point3i)` idea,
-//! Teschner et al. 2003's primes). Building sorts (bucket, photon index) pairs, so the order in
+//! `2^k ≥ photons` buckets, as in pbrt-v3 §16.2.5 (SPPM's grid; the hash of Teschner et al.
+//! 2003). pbrt hashes the visible points and looks photons up; this grid hashes the photons and
+//! each visible point gathers, so pixels accumulate without atomics. Building sorts (bucket, photon index) pairs, so the order in
 //! which a lookup visits photons depends only on the photons, never on the thread count.
 //!
 //! ```

@@ -19,7 +19,7 @@ use glam::Vec3;
 use crate::accel::{Accel, QueryError, Ray, Target};
 use crate::geometry::SurfaceInteraction;
 use crate::media_bridge::{self as volume, Stop, TransportError};
-use crate::render::bsdf::Bsdf;
+use crate::render::bsdf::{Bsdf, BsdfSample};
 use crate::render::light::{Light, LightSample};
 use crate::render::sampler::Sampler;
 use crate::render::sampling::{Frame, power_heuristic};
@@ -74,6 +74,18 @@ pub(super) struct Shading {
     pub(super) bsdf: Bsdf,
     pub(super) frame: Frame,
     pub(super) ng: Vec3,
+}
+
+impl Shading {
+    /// Samples the BSDF for the direction leaving towards `wo`: the sample and its world
+    /// direction, or None when there is none or it crosses the geometric surface of a
+    /// reflection-only BSDF.
+    pub(super) fn sample(&self, wo: Vec3, lobe: f32, u: glam::Vec2) -> Option<(BsdfSample, Vec3)> {
+        let bs = self.bsdf.sample_f(self.frame.to_local(wo), lobe, u)?;
+        let wi = self.frame.from_local(bs.wi);
+        let transmits = matches!(self.bsdf, Bsdf::Dielectric { .. });
+        (transmits || self.ng.dot(wi) * self.ng.dot(wo) > 0.0).then_some((bs, wi))
+    }
 }
 
 /// The random numbers one bounce uses, drawn in a fixed order so every bounce uses the same
@@ -438,7 +450,6 @@ pub fn li(
         if depth >= max_depth {
             break;
         }
-        let wo_l = sh.frame.to_local(wo);
         if !sh.bsdf.is_specular() && n_lights > 0 {
             match kind {
                 IntegratorKind::Path | IntegratorKind::Sppm => {
@@ -453,14 +464,9 @@ pub fn li(
             }
         }
         // Sample the BSDF for the next direction.
-        let Some(bs) = sh.bsdf.sample_f(wo_l, us.lobe, us.u_bsdf) else {
+        let Some((bs, wi)) = sh.sample(wo, us.lobe, us.u_bsdf) else {
             break;
         };
-        let wi = sh.frame.from_local(bs.wi);
-        let transmits = matches!(sh.bsdf, Bsdf::Dielectric { .. });
-        if !transmits && sh.ng.dot(wi) * sh.ng.dot(wo) <= 0.0 {
-            break;
-        }
         beta *= bs.f * bs.wi.z.abs() / bs.pdf;
         if !beta.is_finite() || beta == Vec3::ZERO {
             break;

@@ -206,14 +206,9 @@ impl Sppm<'_> {
                 });
                 break;
             }
-            let Some(bs) = sh.bsdf.sample_f(sh.frame.to_local(wo), lobe, u) else {
+            let Some((bs, wi)) = sh.sample(wo, lobe, u) else {
                 break;
             };
-            let wi = sh.frame.from_local(bs.wi);
-            let transmits = matches!(sh.bsdf, Bsdf::Dielectric { .. });
-            if !transmits && sh.ng.dot(wi) * sh.ng.dot(wo) <= 0.0 {
-                break;
-            }
             beta *= bs.f * bs.wi.z.abs() / bs.pdf;
             if !beta.is_finite() || beta == Vec3::ZERO {
                 break;
@@ -268,14 +263,9 @@ impl Sppm<'_> {
                 });
                 points.push(si.p);
             }
-            let Some(bs) = sh.bsdf.sample_f(sh.frame.to_local(wo), lobe, u) else {
+            let Some((bs, wi)) = sh.sample(wo, lobe, u) else {
                 break;
             };
-            let wi = sh.frame.from_local(bs.wi);
-            let transmits = matches!(sh.bsdf, Bsdf::Dielectric { .. });
-            if !transmits && sh.ng.dot(wi) * sh.ng.dot(wo) <= 0.0 {
-                break;
-            }
             let scale = importance_scale(&sh.bsdf, sh.frame.to_local(wo), bs.wi);
             let beta_new = beta * bs.f * bs.wi.z.abs() / bs.pdf * scale;
             // Russian roulette by the throughput's change ([PBR3, §16.2.3]).

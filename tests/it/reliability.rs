@@ -583,7 +583,7 @@ fn messages_are_one_short_located_line() {
         &out,
         &[
             "s.toml:5:14: unknown integrator \"pppp",
-            "…\" (known: path, direct)",
+            "…\" (known: path, direct, sppm)",
         ],
     );
     assert!(out.stderr.len() < 300, "{} bytes", out.stderr.len());

@@ -18,8 +18,9 @@ fn render(text: &str, threads: usize) -> Film {
         .0
 }
 
-/// A room corner under a quad light: diffuse only.
-fn room(render: &str) -> String {
+/// A diffuse room corner (floor and back wall) with `render` settings, `light` and `extra`
+/// objects (TOML).
+fn room(render: &str, light: &str, extra: &str) -> String {
     format!(
         r#"[render]
 width = 32
@@ -38,9 +39,9 @@ type = "diffuse"
 reflectance = 0.7
 
 [[materials]]
-name = "lamp"
-type = "emissive"
-radiance = 20.0
+name = "red"
+type = "diffuse"
+reflectance = [0.8, 0.1, 0.1]
 
 [[objects]]
 type = "quad"
@@ -55,6 +56,17 @@ corner = [-5.0, -1.0, -3.0]
 edge1 = [10.0, 0.0, 0.0]
 edge2 = [0.0, 8.0, 0.0]
 material = "white"
+{light}
+{extra}"#
+    )
+}
+
+/// A quad lamp over the room.
+const QUAD_LAMP: &str = r#"
+[[materials]]
+name = "lamp"
+type = "emissive"
+radiance = 20.0
 
 [[objects]]
 type = "quad"
@@ -62,9 +74,16 @@ corner = [-1.0, 4.0, -1.0]
 edge1 = [2.0, 0.0, 0.0]
 edge2 = [0.0, 0.0, 2.0]
 material = "lamp"
-"#
-    )
-}
+"#;
+
+/// A sphere light over the room.
+const SPHERE_LIGHT: &str = r#"
+[[lights]]
+type = "sphere"
+center = [0.0, 3.5, 0.5]
+radius = 0.5
+radiance = 10.0
+"#;
 
 /// Means over blocks of `b`×`b` pixels (luminance-free: the channel sum).
 fn blocks(f: &Film, b: u32) -> Vec<f64> {
@@ -305,13 +324,10 @@ fn sppm_agrees_with_path_tracing_on_a_diffuse_room() {
     // 64 iterations of 2·10⁴ photons (r₀ = 0.1): blocks agree to 5 % (seen: 4 % in the
     // corners, where the kernel reaches across the edge, 1–2 % elsewhere) and the image means
     // to 1.5 %.
-    let path = render(&room("spp = 1024\nseed = 1"), 2);
-    let sppm = render(
-        &room(
-            "spp = 64\nseed = 1\nintegrator = \"sppm\"\n[render.sppm]\nradius = 0.1\nphotons = 20000",
-        ),
-        2,
-    );
+    let path = render(&room("spp = 1024\nseed = 1", QUAD_LAMP, ""), 2);
+    let sppm_settings =
+        "spp = 64\nseed = 1\nintegrator = \"sppm\"\n[render.sppm]\nradius = 0.1\nphotons = 20000";
+    let sppm = render(&room(sppm_settings, QUAD_LAMP, ""), 2);
     let (a, b) = (blocks(&path, 8), blocks(&sppm, 8));
     for (x, y) in a.iter().zip(&b) {
         assert!(
@@ -407,56 +423,12 @@ material = "grey"
     assert!((path_mean / 0.8 - 1.0).abs() < 0.01, "path {path_mean:.4}");
 }
 
-/// A room under a sphere light, with `extra` objects.
+/// The room under the sphere light by sppm, with `extra` objects.
 fn lit_room(seed: u64, extra: &str) -> String {
-    format!(
-        r#"[render]
-width = 32
-height = 24
-spp = 16
-max_depth = 3
-seed = {seed}
-integrator = "sppm"
-[render.sppm]
-radius = 0.1
-photons = 10000
-
-[camera]
-eye = [0.0, 1.0, 6.0]
-look_at = [0.0, 0.5, 0.0]
-fov = 45.0
-
-[[materials]]
-name = "white"
-type = "diffuse"
-reflectance = 0.7
-
-[[materials]]
-name = "red"
-type = "diffuse"
-reflectance = [0.8, 0.1, 0.1]
-
-[[lights]]
-type = "sphere"
-center = [0.0, 3.5, 0.5]
-radius = 0.5
-radiance = 10.0
-
-[[objects]]
-type = "quad"
-corner = [-5.0, -1.0, -5.0]
-edge1 = [0.0, 0.0, 10.0]
-edge2 = [10.0, 0.0, 0.0]
-material = "white"
-
-[[objects]]
-type = "quad"
-corner = [-5.0, -1.0, -3.0]
-edge1 = [10.0, 0.0, 0.0]
-edge2 = [0.0, 8.0, 0.0]
-material = "white"
-{extra}"#
-    )
+    let render = format!(
+        "spp = 16\nseed = {seed}\nintegrator = \"sppm\"\n[render.sppm]\nradius = 0.1\nphotons = 10000"
+    );
+    room(&render, SPHERE_LIGHT, extra)
 }
 
 #[test]
