@@ -1,7 +1,9 @@
 //! Rendering an image: the parallel tile loop ([`render`]) over the integrators of
-//! [`radiance`].
+//! [`radiance`], or stochastic progressive photon mapping ([`sppm`]).
 
+pub mod photon_grid;
 pub mod radiance;
+pub mod sppm;
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -13,6 +15,7 @@ use rayon::prelude::*;
 use crate::media_bridge::TransportError;
 use crate::render::film::Film;
 use crate::render::sampler::Sampler;
+use crate::scene::IntegratorKind;
 use crate::world::World;
 
 /// Side of the square tiles the image is cut into for the worker threads.
@@ -59,18 +62,13 @@ pub enum RenderError {
 /// Renders `world` with a progress bar on stderr (hidden when stderr is not a terminal).
 ///
 /// The image depends only on the scene and its seed: each pixel's samples come from its own
-/// sampler, so the number of threads changes nothing.
+/// sampler, so the number of threads changes nothing. `integrator = "sppm"` runs
+/// [`sppm::render`] on the same threads, one iteration per `spp`.
 ///
 /// # Errors
 /// [`RenderError`] when a ray query fails or the threads cannot start.
 pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), RenderError> {
-    let bar = ProgressBar::new(0).with_style(
-        ProgressStyle::with_template(
-            "{spinner} rendering [{bar:40}] {percent}% {elapsed}/{duration}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(0);
     let result = render_observed(world, threads, &|done, total| {
         bar.set_length(total);
         bar.set_position(done);
@@ -79,8 +77,8 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
     result
 }
 
-/// [`render`] without a progress bar: `on_tile(done, total)` is called after each tile, from
-/// the render threads.
+/// [`render`] without a progress bar: `on_tile(done, total)` is called after each tile (each
+/// iteration for `sppm`), from the render threads.
 ///
 /// # Errors
 /// As [`render`].
@@ -98,6 +96,9 @@ pub fn render_observed(
             threads,
             message: e.to_string(),
         })?;
+    if s.integrator == IntegratorKind::Sppm {
+        return pool.install(|| sppm::render(world, on_tile));
+    }
     let tiles: Vec<UVec2> = (0..s.height.div_ceil(TILE))
         .flat_map(|ty| (0..s.width.div_ceil(TILE)).map(move |tx| UVec2::new(tx, ty) * TILE))
         .collect();
@@ -145,6 +146,17 @@ pub fn render_observed(
             dropped,
         },
     ))
+}
+
+/// The progress bar on stderr, for `len` steps (hidden when stderr is not a terminal).
+fn progress_bar(len: u64) -> ProgressBar {
+    ProgressBar::new(len).with_style(
+        ProgressStyle::with_template(
+            "{spinner} rendering [{bar:40}] {percent}% {elapsed}/{duration}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    )
 }
 
 /// What one tile counted.

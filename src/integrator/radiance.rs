@@ -19,7 +19,7 @@ use glam::Vec3;
 use crate::accel::{Accel, QueryError, Ray, Target};
 use crate::geometry::SurfaceInteraction;
 use crate::media_bridge::{self as volume, Stop, TransportError};
-use crate::render::bsdf::Bsdf;
+use crate::render::bsdf::{Bsdf, BsdfSample};
 use crate::render::light::{Light, LightSample};
 use crate::render::sampler::Sampler;
 use crate::render::sampling::{Frame, power_heuristic};
@@ -29,7 +29,7 @@ use metarender_media::medium::Status;
 
 /// What a ray reaches once the media on its way have carried it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Reach {
+pub(super) enum Reach {
     /// A surface to shade.
     Surface(SurfaceInteraction),
     /// Nothing: the ray left the scene.
@@ -42,12 +42,12 @@ enum Reach {
 
 /// The end of a ray's journey through the media it meets.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Arrival {
-    reach: Reach,
+pub(super) struct Arrival {
+    pub(super) reach: Reach,
     /// The last straight segment: its direction is the direction of arrival.
-    ray: Ray,
+    pub(super) ray: Ray,
     /// Whether a medium carried the ray, so that it is no longer its own straight line.
-    bent: bool,
+    pub(super) bent: bool,
 }
 
 /// Most media one ray may cross before it counts as absorbed.
@@ -70,10 +70,22 @@ pub struct Radiance {
 
 /// A shading point: its BSDF, frame and the geometric normal on the viewer's side
 /// (the outward normal for materials with an inside).
-struct Shading {
-    bsdf: Bsdf,
-    frame: Frame,
-    ng: Vec3,
+pub(super) struct Shading {
+    pub(super) bsdf: Bsdf,
+    pub(super) frame: Frame,
+    pub(super) ng: Vec3,
+}
+
+impl Shading {
+    /// Samples the BSDF for the direction leaving towards `wo`: the sample and its world
+    /// direction, or None when there is none or it crosses the geometric surface of a
+    /// reflection-only BSDF.
+    pub(super) fn sample(&self, wo: Vec3, lobe: f32, u: glam::Vec2) -> Option<(BsdfSample, Vec3)> {
+        let bs = self.bsdf.sample_f(self.frame.to_local(wo), lobe, u)?;
+        let wi = self.frame.from_local(bs.wi);
+        let transmits = matches!(self.bsdf, Bsdf::Dielectric { .. });
+        (transmits || self.ng.dot(wi) * self.ng.dot(wo) > 0.0).then_some((bs, wi))
+    }
 }
 
 /// The random numbers one bounce uses, drawn in a fixed order so every bounce uses the same
@@ -104,7 +116,7 @@ fn epsilon(p: Vec3) -> f32 {
 }
 
 /// A ray leaving `p` along `w`, offset along `ng` to the side `w` goes.
-fn spawn(p: Vec3, ng: Vec3, w: Vec3) -> Ray {
+pub(super) fn spawn(p: Vec3, ng: Vec3, w: Vec3) -> Ray {
     let off = epsilon(p) * if ng.dot(w) >= 0.0 { ng } else { -ng };
     Ray::new(p + off, w)
 }
@@ -120,22 +132,22 @@ fn shadow_t_max(p: Vec3, dist: f32) -> f32 {
 
 /// The last scattering event: where, with what BSDF pdf, and the direction it sent the ray
 /// (before any medium bent it).
-struct Prev {
-    p: Vec3,
-    pdf: f32,
-    w: Vec3,
+pub(super) struct Prev {
+    pub(super) p: Vec3,
+    pub(super) pdf: f32,
+    pub(super) w: Vec3,
 }
 
-struct Tracer<'a> {
-    world: &'a World,
-    rays: u64,
+pub(super) struct Tracer<'a> {
+    pub(super) world: &'a World,
+    pub(super) rays: u64,
 }
 
 impl Tracer<'_> {
     /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
     /// to the surface it reaches, or out of the scene; with a `target`, stops there if the ray
     /// passes through it first.
-    fn trace(
+    pub(super) fn trace(
         &mut self,
         ray: &Ray,
         t_max: f32,
@@ -256,6 +268,15 @@ impl Tracer<'_> {
             (Reach::Target, _) => ls.li,
             (Reach::Escaped, false) if target.is_none() => ls.li,
             (Reach::Escaped, true) if light.is_infinite() => light.le(dir),
+            // A distant light through a medium that sends the ray on in its own direction
+            // (a perfect cloak), to f32 round-off.
+            (Reach::Escaped, true)
+                if light
+                    .delta_direction()
+                    .is_some_and(|w| w.dot(dir) > 1.0 - 1e-5) =>
+            {
+                ls.li
+            }
             (Reach::Surface(si), true) if si.light == Some(k) => light.l(si.ng, -dir),
             _ => Vec3::ZERO,
         })
@@ -271,7 +292,7 @@ impl Tracer<'_> {
         Ok(!self.world.accel.occluded(&ray.segment(0.0, t_max))?)
     }
 
-    fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {
+    pub(super) fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {
         let material = &self.world.scene.materials[si.material as usize];
         let bsdf = material.bsdf()?;
         let (mut ng, mut ns) = (si.ng, si.ns);
@@ -296,7 +317,13 @@ impl Tracer<'_> {
     /// sampling from `prev` would have chosen the ray's departure direction (before light
     /// selection): `-wo` itself for a straight ray, the straight-line pdf of `prev.w` for one
     /// that media bent on the way.
-    fn emitted(&self, si: &SurfaceInteraction, wo: Vec3, prev: &Prev, bent: bool) -> (Vec3, f32) {
+    pub(super) fn emitted(
+        &self,
+        si: &SurfaceInteraction,
+        wo: Vec3,
+        prev: &Prev,
+        bent: bool,
+    ) -> (Vec3, f32) {
         if let Some(j) = si.light {
             let light = &self.world.scene.lights[j];
             let le = light.l(si.ng, wo);
@@ -356,7 +383,7 @@ impl Tracer<'_> {
     /// Radiance from the environment along an escaping ray arriving from `dir`, MIS-weighted
     /// against light sampling of the departure direction `prev.w` (unless that bounce was
     /// specular).
-    fn escaped(&self, dir: Vec3, specular: bool, prev: &Prev, pl: f32) -> Vec3 {
+    pub(super) fn escaped(&self, dir: Vec3, specular: bool, prev: &Prev, pl: f32) -> Vec3 {
         let mut l = Vec3::ZERO;
         for &j in &self.world.scene.infinite_lights {
             let light = &self.world.scene.lights[j];
@@ -371,7 +398,8 @@ impl Tracer<'_> {
     }
 }
 
-/// Radiance along `ray` by `kind`, following at most `max_depth` bounces.
+/// Radiance along `ray` by `kind`, following at most `max_depth` bounces (`Sppm` renders
+/// whole images in [`super::sppm`]; a single ray of it is traced as `Path`).
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails or a medium fails on a ray.
@@ -395,7 +423,7 @@ pub fn li(
     let mut depth = 0u32;
     let n_lights = world.scene.lights.len();
     let pl = match kind {
-        IntegratorKind::Path => 1.0 / n_lights.max(1) as f32,
+        IntegratorKind::Path | IntegratorKind::Sppm => 1.0 / n_lights.max(1) as f32,
         IntegratorKind::Direct => 1.0,
     };
     loop {
@@ -431,10 +459,9 @@ pub fn li(
         if depth >= max_depth {
             break;
         }
-        let wo_l = sh.frame.to_local(wo);
         if !sh.bsdf.is_specular() && n_lights > 0 {
             match kind {
-                IntegratorKind::Path => {
+                IntegratorKind::Path | IntegratorKind::Sppm => {
                     let k = ((us.light * n_lights as f32) as usize).min(n_lights - 1);
                     out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, us.u_light)?;
                 }
@@ -446,14 +473,9 @@ pub fn li(
             }
         }
         // Sample the BSDF for the next direction.
-        let Some(bs) = sh.bsdf.sample_f(wo_l, us.lobe, us.u_bsdf) else {
+        let Some((bs, wi)) = sh.sample(wo, us.lobe, us.u_bsdf) else {
             break;
         };
-        let wi = sh.frame.from_local(bs.wi);
-        let transmits = matches!(sh.bsdf, Bsdf::Dielectric { .. });
-        if !transmits && sh.ng.dot(wi) * sh.ng.dot(wo) <= 0.0 {
-            break;
-        }
         beta *= bs.f * bs.wi.z.abs() / bs.pdf;
         if !beta.is_finite() || beta == Vec3::ZERO {
             break;

@@ -35,7 +35,7 @@ pub use desc::SceneDesc;
 use file::{Locator, SceneError};
 use materials::Materials;
 use overrides::{Override, Resolved};
-pub use settings::{IntegratorKind, RenderSettings};
+pub use settings::{IntegratorKind, RenderSettings, SppmParams};
 
 use crate::geometry::{SceneGeometry, Shape, Surface};
 use crate::render::light::Light;

@@ -11,5 +11,6 @@ mod reliability;
 mod render;
 mod scale;
 mod scene_errors;
+mod sppm;
 mod trace;
 mod volume;
