@@ -123,7 +123,7 @@ fn scene_sphere(world: &World) -> SceneSphere {
 /// paths; photons carry flux, which refraction does not scale, so they undo it.
 fn importance_scale(bsdf: &Bsdf, wo: Vec3, wi: Vec3) -> f32 {
     match *bsdf {
-        Bsdf::Dielectric { eta } if wo.z * wi.z < 0.0 => {
+        Bsdf::Dielectric { eta, .. } if wo.z * wi.z < 0.0 => {
             let etap = if wo.z > 0.0 { eta } else { 1.0 / eta };
             etap * etap
         }

@@ -61,6 +61,10 @@ pub enum Bsdf {
     Dielectric {
         /// Index of the inside (the side opposite the normal) relative to the outside.
         eta: f32,
+        /// Whether the interface reflects by Fresnel; without, it refracts every ray but
+        /// those beyond the critical angle (total internal reflection), as the media's
+        /// interface law does ([Etter, Eq. 19–31], ray optics without the split).
+        fresnel: bool,
     },
     /// A rough dielectric coat of index `eta` over a Lambertian base.
     CoatedDiffuse {
@@ -203,9 +207,11 @@ impl Bsdf {
                     specular: false,
                 })
             }
-            Bsdf::Dielectric { eta } => {
-                // Choose reflection or transmission by the Fresnel reflectance.
+            Bsdf::Dielectric { eta, fresnel } => {
+                // Choose reflection or transmission by the Fresnel reflectance (or, without
+                // Fresnel, reflect only what total internal reflection sends back).
                 let r = fr_dielectric(wo.z, eta);
+                let r = if fresnel || r >= 1.0 { r } else { 0.0 };
                 let t = 1.0 - r;
                 if uc < r / (r + t) {
                     let wi = Vec3::new(-wo.x, -wo.y, wo.z);
@@ -364,7 +370,10 @@ mod tests {
 
     #[test]
     fn glass_conserves_energy_and_reflects_totally_beyond_the_critical_angle() {
-        let glass = Bsdf::Dielectric { eta: 1.5 };
+        let glass = Bsdf::Dielectric {
+            eta: 1.5,
+            fresnel: true,
+        };
         // From outside: the weights f·cos/pdf are exactly 1 for reflection and 1/η² for
         // transmission (radiance compression), so E[w] = R + T/η².
         for theta in [0.0f32, 0.5, 1.0, 1.4] {

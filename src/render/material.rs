@@ -48,6 +48,9 @@ pub enum Material {
     Dielectric {
         /// Index of refraction.
         eta: f32,
+        /// Fresnel reflection at the surface (else refraction only, but for total internal
+        /// reflection).
+        fresnel: bool,
     },
     /// Diffuse under a rough clear coat.
     CoatedDiffuse {
@@ -83,7 +86,7 @@ impl Material {
                 (reflectance != Vec3::ZERO).then_some(Bsdf::Diffuse { reflectance })
             }
             Material::Conductor { fresnel, alpha } => Some(Bsdf::Conductor { fresnel, alpha }),
-            Material::Dielectric { eta } => Some(Bsdf::Dielectric { eta }),
+            Material::Dielectric { eta, fresnel } => Some(Bsdf::Dielectric { eta, fresnel }),
             Material::CoatedDiffuse {
                 reflectance,
                 alpha,

@@ -223,6 +223,14 @@ pub struct DielectricSection {
     /// Index of refraction [default: 1.5].
     #[serde(default = "default_eta")]
     pub eta: Spanned<f32>,
+    /// Fresnel reflection at the surface [default: true]; `false` refracts every ray but
+    /// those totally reflected, like a medium's interface.
+    #[serde(default = "default_true")]
+    pub fresnel: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 /// `type = "coated-diffuse"`: pbrt-v4's `coateddiffuse`.

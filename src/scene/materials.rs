@@ -145,7 +145,13 @@ impl Loader<'_> {
             "dielectric" => {
                 let s: file::DielectricSection = loc.object(value)?;
                 let eta = check::positive(loc, &s.eta, "eta")?;
-                (s.name, Material::Dielectric { eta })
+                (
+                    s.name,
+                    Material::Dielectric {
+                        eta,
+                        fresnel: s.fresnel,
+                    },
+                )
             }
             "coated-diffuse" => {
                 let s: file::CoatedDiffuseSection = loc.object(value)?;

@@ -475,3 +475,51 @@ fn sppm_images_do_not_depend_on_the_thread_count() {
     let (one, two) = (render(&text, 1), render(&text, 2));
     assert!(one.pixels == two.pixels, "1 and 2 threads differ");
 }
+
+/// The beam of [`luneburg_beam`] through a glass ball of index `n` (R = 1, at the origin) onto
+/// the screen at x = 2: a `dielectric` sphere without Fresnel reflection (`glass = true`), or an
+/// `index` medium ball (`glass = false`), whose interface law refracts every ray the same way.
+/// The beam (radius 0.5) focuses near x = nR/(2(n − 1)): 1.5 for n = 1.5, 2.5 for n = 1.25.
+fn ball_beam(seed: u64, glass: bool, n: f32) -> String {
+    let ball = if glass {
+        format!(
+            "[[materials]]\nname = \"glass\"\ntype = \"dielectric\"\neta = {n}\nfresnel = false\n\n\
+             [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n\
+             material = \"glass\"\n"
+        )
+    } else {
+        format!("[[objects]]\ntype = \"medium\"\nmedium = \"index\"\nn = \"{n}\"\nradius = 1.0\n")
+    };
+    // Through the glass surface a photon bounces twice before the screen: depth 3 for both.
+    let text = luneburg_beam(&format!(
+        "spp = 16\nseed = {seed}\n[render.sppm]\nradius = 0.05\nphotons = 20000"
+    ))
+    .replace("max_depth = 1", "max_depth = 3");
+    let lens = "[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 1.0\n";
+    text.replace(lens, &ball)
+}
+
+/// Issue 12's cross-check: the same glass as a surface and as a medium throws the same caustic
+/// on the screen, within the noise of two seeds; a ball of another index clearly does not.
+#[test]
+fn a_dielectric_ball_and_an_index_medium_throw_the_same_caustic() {
+    // Compared over 4×4-pixel blocks, where the noise of a pixel averages down.
+    let diff = |a: &Film, b: &Film| {
+        let (a, b) = (blocks(a, 4), blocks(b, 4));
+        let d: f64 = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).sum();
+        d / a.iter().sum::<f64>()
+    };
+    let surface = render(&ball_beam(1, true, 1.5), 2);
+    let noise = diff(&surface, &render(&ball_beam(2, true, 1.5), 2));
+    let medium = diff(&surface, &render(&ball_beam(3, false, 1.5), 2));
+    let other = diff(&surface, &render(&ball_beam(3, false, 1.25), 2));
+    eprintln!("surface vs medium {medium:.3e}; two seeds {noise:.3e}; n = 1.25: {other:.3e}");
+    assert!(
+        medium < 2.0 * noise,
+        "surface vs medium {medium:.3e} against noise {noise:.3e}"
+    );
+    assert!(
+        other > 3.0 * noise.max(medium),
+        "another index differs by only {other:.3e} (noise {noise:.3e})"
+    );
+}
