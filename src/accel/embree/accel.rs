@@ -1,15 +1,15 @@
 //! The Embree back-end: a scene description built into Embree scenes.
 //!
 //! Each mesh of the description is one Embree scene, built once however many surfaces place
-//! it; the top-level scene holds, in the description's order, an instance per mesh surface, a
-//! user geometry per sphere and two triangles per quad, so that a top-level geometry id is the
-//! surface's index. The custom primitives (the media) are one more user geometry, last, with a
+//! it; the top-level scene holds, in the description's order, an instance per mesh surface (or
+//! the mesh's triangles themselves, for a mesh placed once as it is), a user geometry per
+//! sphere and two triangles per quad, so that a top-level geometry id is the surface's index. The custom primitives (the media) are one more user geometry, last, with a
 //! mask bit of their own ([`CUSTOM_MASK`]) so that surface-only queries skip them.
 
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use glam::{Mat3, Vec3};
+use glam::{Affine3A, Mat3, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
@@ -103,6 +103,12 @@ impl EmbreeAccel {
         let mut children: Vec<Option<Scene>> = vec![None; desc.meshes.len()];
         let mut top = SceneBuilder::new(&device, quality, flags).map_err(err)?;
         let mut normal_matrices = Vec::with_capacity(desc.surfaces.len());
+        let mut placements = vec![0usize; desc.meshes.len()];
+        for s in &desc.surfaces {
+            if let Shape::Mesh { mesh, .. } = s.shape {
+                placements[mesh] += 1;
+            }
+        }
         for (i, surface) in desc.surfaces.iter().enumerate() {
             let id = match &surface.shape {
                 Shape::Mesh {
@@ -111,20 +117,30 @@ impl EmbreeAccel {
                     normal_matrix,
                 } => {
                     normal_matrices.push(*normal_matrix);
-                    let child = match &children[*mesh] {
-                        Some(c) => c.clone(),
-                        None => {
-                            let m = &desc.meshes[*mesh];
-                            let (quality, flags) = m.bvh.unwrap_or(flavor).embree();
-                            let mut b = SceneBuilder::new(&device, quality, flags).map_err(err)?;
-                            b.add_triangles(m.triangles.clone(), u32::MAX)
-                                .map_err(err)?;
-                            let c = b.commit().map_err(err)?;
-                            children[*mesh] = Some(c.clone());
-                            c
-                        }
-                    };
-                    top.add_instance(&child, *world_from_object, SURFACES_MASK)
+                    let m = &desc.meshes[*mesh];
+                    // A mesh placed once, as it is, goes straight into the top level: one
+                    // BVH, no instance to enter (what a flat scene gets from raw Embree).
+                    if placements[*mesh] == 1
+                        && *world_from_object == Affine3A::IDENTITY
+                        && m.bvh.is_none_or(|b| b == flavor)
+                    {
+                        top.add_triangles(m.triangles.clone(), SURFACES_MASK)
+                    } else {
+                        let child = match &children[*mesh] {
+                            Some(c) => c.clone(),
+                            None => {
+                                let (quality, flags) = m.bvh.unwrap_or(flavor).embree();
+                                let mut b =
+                                    SceneBuilder::new(&device, quality, flags).map_err(err)?;
+                                b.add_triangles(m.triangles.clone(), u32::MAX)
+                                    .map_err(err)?;
+                                let c = b.commit().map_err(err)?;
+                                children[*mesh] = Some(c.clone());
+                                c
+                            }
+                        };
+                        top.add_instance(&child, *world_from_object, SURFACES_MASK)
+                    }
                 }
                 Shape::Sphere { center, radius } => {
                     normal_matrices.push(Mat3::IDENTITY);
