@@ -9,9 +9,9 @@
 //! # Ok::<(), metarender::input::InputError>(())
 //! ```
 
+use metarender_meshio::source::file_kind;
 use std::fs::File;
 use std::io::Read;
-use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 
 /// An input file that cannot be read.
@@ -46,23 +46,6 @@ impl InputError {
     }
 }
 
-/// What kind of thing `file_type` is, for messages.
-fn kind(t: std::fs::FileType) -> &'static str {
-    if t.is_dir() {
-        "a directory"
-    } else if t.is_char_device() {
-        "a character device"
-    } else if t.is_block_device() {
-        "a block device"
-    } else if t.is_fifo() {
-        "a FIFO"
-    } else if t.is_socket() {
-        "a socket"
-    } else {
-        "not a regular file"
-    }
-}
-
 /// Opens `path` for reading if it is a regular file (after following symlinks), with its size.
 ///
 /// The type is checked on the opened file, so a file swapped after a check is still caught.
@@ -76,7 +59,7 @@ pub fn open_regular(path: &Path) -> Result<(File, u64), InputError> {
     if !meta.file_type().is_file() {
         return Err(InputError::new(
             path,
-            format!("is {}, not a regular file", kind(meta.file_type())),
+            format!("is {}, not a regular file", file_kind(meta.file_type())),
         ));
     }
     let file = File::open(path).map_err(io)?;
@@ -84,7 +67,7 @@ pub fn open_regular(path: &Path) -> Result<(File, u64), InputError> {
     if !meta.file_type().is_file() {
         return Err(InputError::new(
             path,
-            format!("is {}, not a regular file", kind(meta.file_type())),
+            format!("is {}, not a regular file", file_kind(meta.file_type())),
         ));
     }
     Ok((file, meta.len()))

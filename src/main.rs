@@ -40,12 +40,8 @@ enum Command {
         /// Longest path in bounces, 0 to 1000 (overrides render.max_depth).
         #[arg(long, value_parser = parse_max_depth)]
         max_depth: Option<u32>,
-        /// The ray-tracing back-end (overrides render.accel).
-        #[arg(long, value_parser = parse_accel)]
-        accel: Option<AccelKind>,
-        /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
-        set: Vec<Override>,
+        #[command(flatten)]
+        opts: SceneOpts,
         /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
         #[arg(long)]
         stats: bool,
@@ -54,12 +50,8 @@ enum Command {
     Validate {
         /// The scene file (TOML).
         scene: PathBuf,
-        /// The ray-tracing back-end (overrides render.accel).
-        #[arg(long, value_parser = parse_accel)]
-        accel: Option<AccelKind>,
-        /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
-        set: Vec<Override>,
+        #[command(flatten)]
+        opts: SceneOpts,
         /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
         #[arg(long)]
         stats: bool,
@@ -74,12 +66,8 @@ enum Command {
         /// Ray direction as X,Y,Z (need not be unit length).
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         direction: DVec3,
-        /// The ray-tracing back-end (overrides render.accel).
-        #[arg(long, value_parser = parse_accel)]
-        accel: Option<AccelKind>,
-        /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
-        set: Vec<Override>,
+        #[command(flatten)]
+        opts: SceneOpts,
     },
     /// Render the jobs of a batch manifest (animations, sweeps), resumably (see docs/batch.md).
     Batch {
@@ -130,6 +118,17 @@ enum ProgressArg {
     Bars,
     /// NDJSON events on stdout.
     Json,
+}
+
+/// The options of every subcommand that reads one scene.
+#[derive(Debug, clap::Args)]
+struct SceneOpts {
+    /// The ray-tracing back-end (overrides render.accel).
+    #[arg(long, value_parser = parse_accel)]
+    accel: Option<AccelKind>,
+    /// Override a scene value: a dotted key (objects, lights, materials by name) and a TOML value, e.g. render.spp=64, objects.cloak.outer_radius=1.5 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE", value_parser = parse_set)]
+    set: Vec<Override>,
 }
 
 /// Parses `--set KEY=VALUE`.
@@ -201,8 +200,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             threads,
             integrator,
             max_depth,
-            accel,
-            set,
+            opts,
             stats,
         } => {
             let output = output.unwrap_or_else(|| {
@@ -220,36 +218,32 @@ fn run(args: Args) -> anyhow::Result<()> {
                     Integrator::Sppm => IntegratorKind::Sppm,
                 }),
                 max_depth,
-                accel,
-                overrides: set,
+                accel: opts.accel,
+                overrides: opts.set,
                 stats,
             })
         }
-        Command::Validate {
-            scene,
-            accel,
-            set,
-            stats,
-        } => metarender::cli::validate(&metarender::cli::ValidateConfig {
-            scene,
-            accel,
-            overrides: set,
-            stats,
-        }),
+        Command::Validate { scene, opts, stats } => {
+            metarender::cli::validate(&metarender::cli::ValidateConfig {
+                scene,
+                accel: opts.accel,
+                overrides: opts.set,
+                stats,
+            })
+        }
         Command::Trace {
             scene,
             origin,
             direction,
-            accel,
-            set,
+            opts,
         } => {
             anyhow::ensure!(direction.length() > 0.0, "--direction must not be zero");
             metarender::cli::trace(&metarender::cli::TraceConfig {
                 scene,
                 origin,
                 direction,
-                accel,
-                overrides: set,
+                accel: opts.accel,
+                overrides: opts.set,
             })
         }
         Command::Batch {

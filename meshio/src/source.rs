@@ -59,14 +59,10 @@ impl Source {
     }
 }
 
-/// Refuses whatever is not a regular file, naming what it is.
-fn regular(path: &Path, meta: &Metadata) -> Result<(), MeshError> {
+/// What a file that is not a regular file is, for messages ("a directory", "a FIFO", …).
+pub fn file_kind(t: std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt;
-    let t = meta.file_type();
-    if t.is_file() {
-        return Ok(());
-    }
-    let kind = if t.is_dir() {
+    if t.is_dir() {
         "a directory"
     } else if t.is_char_device() {
         "a character device"
@@ -77,11 +73,18 @@ fn regular(path: &Path, meta: &Metadata) -> Result<(), MeshError> {
     } else if t.is_socket() {
         "a socket"
     } else {
-        "not a file"
-    };
+        "not a regular file"
+    }
+}
+
+/// Refuses whatever is not a regular file, naming what it is.
+fn regular(path: &Path, meta: &Metadata) -> Result<(), MeshError> {
+    if meta.file_type().is_file() {
+        return Ok(());
+    }
     Err(MeshError::NotRegularFile {
         path: path.to_owned(),
-        kind,
+        kind: file_kind(meta.file_type()),
     })
 }
 
