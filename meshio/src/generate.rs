@@ -21,15 +21,21 @@ use crate::buffers::{MeshBuffers, Positions};
 use crate::ply::{PlyEncoding, PlyLayout, PlyWriter};
 use crate::subdivide::subdivide;
 
-/// A file of the project's shared test data (`shared/data/NAME` beside the repository, or
-/// under `$METARENDER_SHARED_DATA`), if it exists.
+/// A test or benchmark mesh by file name, if it exists: under `$METARENDER_SHARED_DATA` when
+/// that is set, else the first of the repository's `scenes/` (the Killeroo cage),
+/// `meshio/tests/data/` (pbrt's Loop-1 Killeroo, the subdivision oracle) and the project's
+/// shared data beside the repository (`shared/data/`: the bunny and the dragons).
 pub fn shared_data(name: &str) -> Option<PathBuf> {
     if let Some(dir) = std::env::var_os("METARENDER_SHARED_DATA") {
         return Some(Path::new(&dir).join(name)).filter(|p| p.is_file());
     }
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .ancestors()
-        .map(|a| a.join("shared/data").join(name))
+    let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let repo_dirs = ["../scenes", "tests/data"].map(|d| crate_dir.join(d));
+    let shared = crate_dir.ancestors().map(|a| a.join("shared/data"));
+    repo_dirs
+        .into_iter()
+        .chain(shared)
+        .map(|d| d.join(name))
         .find(|p| p.is_file())
 }
 

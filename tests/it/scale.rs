@@ -151,10 +151,7 @@ fn shipped_killeroo_scene_renders_as_with_the_loop_1_file() {
     // refined file differs only in the normals (limit normals against area-weighted ones) and
     // in noise. Tolerance: the mean radiance within 1 %, and the mean absolute difference no
     // more than 1.2 × that between two seeds of the same scene (the noise).
-    let Some(loop1) = metarender_meshio::generate::shared_data("killeroo-loop1.obj") else {
-        eprintln!("skipped: shared data killeroo-loop1.obj not found");
-        return;
-    };
+    let loop1 = repo().join("meshio/tests/data/killeroo-loop1.obj");
     let dir = Dir::new();
     let text = std::fs::read_to_string(repo().join("scenes/killeroo.toml")).unwrap();
     let cage = repo().join("scenes/killeroo.obj");
