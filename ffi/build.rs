@@ -41,7 +41,8 @@ fn from_prefix(prefix: &Path) -> Option<Embree> {
 
 fn find() -> Result<Embree, String> {
     println!("cargo::rerun-if-env-changed=EMBREE_DIR");
-    if let Some(dir) = env::var_os("EMBREE_DIR") {
+    // An empty EMBREE_DIR counts as unset, as in scripts/setup.sh.
+    if let Some(dir) = env::var_os("EMBREE_DIR").filter(|d| !d.is_empty()) {
         let dir = PathBuf::from(dir);
         return from_prefix(&dir).ok_or_else(|| {
             format!(
