@@ -12,6 +12,9 @@ pub mod shape;
 
 use std::sync::Arc;
 
+use glam::Affine3A;
+
+use crate::accel::BvhFlavor;
 pub use mesh::{BufferBytes, Mesh, MeshError, MeshMaterials, TriangleMesh};
 pub use ray::{Aabb, Hit, Ray, Target};
 pub use shape::{Shape, Surface, SurfaceInteraction};
@@ -30,6 +33,33 @@ impl SceneGeometry {
     /// The interaction of `ray` with surface `surface` at `hit`.
     pub fn interaction(&self, surface: u32, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         self.surfaces[surface as usize].interaction(&self.meshes, ray, hit)
+    }
+
+    /// Per surface, whether it is a mesh placed once, as it is (the identity transform), whose
+    /// own BVH flavour is `flavor`: a back-end may put its triangles straight into its top
+    /// level, with no instance to enter.
+    pub fn placed_as_is(&self, flavor: BvhFlavor) -> Vec<bool> {
+        let mut placements = vec![0usize; self.meshes.len()];
+        for s in &self.surfaces {
+            if let Shape::Mesh { mesh, .. } = s.shape {
+                placements[mesh] += 1;
+            }
+        }
+        self.surfaces
+            .iter()
+            .map(|s| match &s.shape {
+                Shape::Mesh {
+                    mesh,
+                    world_from_object,
+                    ..
+                } => {
+                    placements[*mesh] == 1
+                        && *world_from_object == Affine3A::IDENTITY
+                        && self.meshes[*mesh].bvh.is_none_or(|b| b == flavor)
+                }
+                Shape::Sphere { .. } | Shape::Quad { .. } => false,
+            })
+            .collect()
     }
 
     /// Triangles drawn, counting each placement of a mesh.

@@ -342,6 +342,70 @@ fn every_flavour_builds_and_answers_alike() {
     }
 }
 
+/// The Killeroo cage as surface 0, placed as it is, and, when `twice`, placed a second time far
+/// out of reach of [`random_rays`] (the mesh then goes through an instance on every back-end).
+fn killeroo_as_is(twice: bool) -> SceneGeometry {
+    let surface = |transform, name: &str| Surface {
+        shape: Shape::mesh(0, transform),
+        material: Some(0),
+        light: None,
+        name: name.into(),
+    };
+    let mut surfaces = vec![surface(Affine3A::IDENTITY, "killeroo")];
+    if twice {
+        surfaces.push(surface(
+            Affine3A::from_translation(Vec3::new(1e5, 0.0, 0.0)),
+            "far killeroo",
+        ));
+    }
+    SceneGeometry {
+        meshes: vec![Arc::new(Mesh {
+            triangles: Arc::new(crate::common::killeroo_cage()),
+            normals: Vec::new(),
+            materials: MeshMaterials::Uniform(0),
+            bvh: None,
+        })],
+        surfaces,
+    }
+}
+
+#[test]
+fn a_mesh_placed_as_it_is_hits_as_through_an_instance() {
+    let (flat, twice) = (killeroo_as_is(false), killeroo_as_is(true));
+    // Rays from around the near Killeroo, cut off after 10 times their distance to their aim
+    // (≤ 15 box diagonals, ~3,000 units): the far copy, 1e5 away, is out of reach.
+    let rays: Vec<Ray> = random_rays(&flat, 5_000, 13)
+        .into_iter()
+        .map(|r| r.segment(0.0, 1_000.0))
+        .collect();
+    let [flat_embree, flat_obvhs] = AccelKind::ALL.map(|k| build(k, &flat));
+    let [twice_embree, twice_obvhs] = AccelKind::ALL.map(|k| build(k, &twice));
+    for (what, a, b) in [
+        ("embree: flat vs instanced", &flat_embree, &twice_embree),
+        ("obvhs: flat vs instanced", &flat_obvhs, &twice_obvhs),
+        ("flat: embree vs obvhs", &flat_embree, &flat_obvhs),
+        ("instanced: embree vs obvhs", &twice_embree, &twice_obvhs),
+    ] {
+        let agreement = compare(&flat, a, b, &rays).unwrap_or_else(|e| panic!("{what}: {e}"));
+        eprintln!("{what}: {agreement:?}");
+        assert!(
+            agreement.hits > 1_000,
+            "{what}: only {} of 5,000 rays hit",
+            agreement.hits
+        );
+    }
+    // Surface-only queries of a flat mesh beside custom primitives never call them (these
+    // panic) and see what the scene without them sees, bit for bit.
+    for kind in AccelKind::ALL {
+        let custom = Arc::new(Panicky { in_bounds: false });
+        let beside = Accelerator::build(kind, &flat, Some(custom), BvhFlavor::Balanced).unwrap();
+        let alone = build(kind, &flat);
+        for r in &rays {
+            assert_eq!(beside.intersect_surfaces(r), alone.intersect(r), "{kind}");
+        }
+    }
+}
+
 /// Mean absolute difference of two images, relative to the first one's mean.
 fn relative_difference(a: &[Vec3], b: &[Vec3]) -> f64 {
     let (mut diff, mut sum) = (0.0f64, 0.0f64);

@@ -9,7 +9,7 @@
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use glam::{Affine3A, Mat3, Vec3};
+use glam::{Mat3, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
@@ -103,12 +103,7 @@ impl EmbreeAccel {
         let mut children: Vec<Option<Scene>> = vec![None; desc.meshes.len()];
         let mut top = SceneBuilder::new(&device, quality, flags).map_err(err)?;
         let mut normal_matrices = Vec::with_capacity(desc.surfaces.len());
-        let mut placements = vec![0usize; desc.meshes.len()];
-        for s in &desc.surfaces {
-            if let Shape::Mesh { mesh, .. } = s.shape {
-                placements[mesh] += 1;
-            }
-        }
+        let as_is = desc.placed_as_is(flavor);
         for (i, surface) in desc.surfaces.iter().enumerate() {
             let id = match &surface.shape {
                 Shape::Mesh {
@@ -120,10 +115,7 @@ impl EmbreeAccel {
                     let m = &desc.meshes[*mesh];
                     // A mesh placed once, as it is, goes straight into the top level: one
                     // BVH, no instance to enter (what a flat scene gets from raw Embree).
-                    if placements[*mesh] == 1
-                        && *world_from_object == Affine3A::IDENTITY
-                        && m.bvh.is_none_or(|b| b == flavor)
-                    {
+                    if as_is[i] {
                         top.add_triangles(m.triangles.clone(), SURFACES_MASK)
                     } else {
                         let child = match &children[*mesh] {

@@ -1,8 +1,9 @@
-//! A bottom-level structure: one mesh's triangles in a CWBVH, in object space.
+//! A triangle structure: one mesh's triangles in a CWBVH, in object space (a bottom level), or
+//! the world-space triangles of the surfaces a scene places as they are (see [`super::top`]).
 //!
 //! The triangles are stored in the BVH's primitive order (as obvhs's `cornell_box_cwbvh`
 //! example does), so that traversal reads them without an indirection; `original` maps a
-//! stored triangle back to its index in the mesh, which is what a hit reports.
+//! stored triangle back to its index in the triangles built from, which is what a hit reports.
 
 use std::time::Duration;
 
@@ -17,6 +18,14 @@ use obvhs::triangle::Triangle;
 use super::ob_ray;
 use crate::geometry::TriangleMesh;
 
+/// Appends the triangles of `mesh`, in its order, to `tris`.
+pub(super) fn push_triangles(tris: &mut Vec<Triangle>, mesh: &TriangleMesh) {
+    tris.extend((0..mesh.triangle_count() as u32).map(|t| {
+        let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
+        Triangle { v0, v1, v2 }
+    }));
+}
+
 /// A triangle hit in object space.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TriangleHit {
@@ -28,7 +37,7 @@ pub struct TriangleHit {
     pub u: f32,
     /// See `u`.
     pub v: f32,
-    /// The triangle's index in its mesh.
+    /// The triangle's index in what the structure was built from (its mesh).
     pub prim: u32,
 }
 
@@ -37,7 +46,7 @@ pub struct Blas {
     bvh: CwBvh,
     /// The triangles in BVH primitive order.
     tris: Vec<RtTriangle>,
-    /// `original[i]`: the mesh's index of `tris[i]`.
+    /// `original[i]`: the index of `tris[i]` in what the structure was built from.
     original: Vec<u32>,
 }
 
@@ -45,16 +54,18 @@ impl Blas {
     /// Builds the CWBVH of `mesh` with obvhs's PLOC builder and `params`; `None` for a mesh
     /// without triangles (obvhs needs at least one primitive).
     pub fn build(mesh: &TriangleMesh, params: BvhBuildParams) -> Option<Blas> {
-        if mesh.triangle_count() == 0 {
+        let mut tris = Vec::with_capacity(mesh.triangle_count());
+        push_triangles(&mut tris, mesh);
+        Blas::from_triangles(&tris, params)
+    }
+
+    /// Builds the CWBVH of `tris` (whose indices are what hits report as `prim`); `None` when
+    /// there are none.
+    pub(super) fn from_triangles(tris: &[Triangle], params: BvhBuildParams) -> Option<Blas> {
+        if tris.is_empty() {
             return None;
         }
-        let tris: Vec<Triangle> = (0..mesh.triangle_count() as u32)
-            .map(|t| {
-                let [v0, v1, v2] = mesh.triangle(t).map(Vec3A::from);
-                Triangle { v0, v1, v2 }
-            })
-            .collect();
-        let bvh = build_cwbvh_from_tris(&tris, params, &mut Duration::default());
+        let bvh = build_cwbvh_from_tris(tris, params, &mut Duration::default());
         let original = bvh.primitive_indices.clone();
         let tris = original
             .iter()

@@ -2,12 +2,15 @@
 //! PLOC builder of the `obvhs` crate, in safe Rust.
 //!
 //! Two levels, as Embree builds them:
-//! - a bottom-level structure ([`Blas`]) per mesh of the description, built once however many
-//!   surfaces place it, and one per quad (its two triangles);
-//! - a top-level CWBVH over the surfaces' world bounds and the custom primitives' boxes
-//!   ([`top::Prim`]). Traversal meets a mesh surface's box, carries the ray into object space
-//!   (origin and direction through `object_from_world`, so `t` stays in world units) and
-//!   traverses that mesh's structure; spheres are intersected analytically
+//! - a bottom-level structure ([`Blas`]) per mesh of the description that some surface places
+//!   through an instance, built once however many surfaces place it;
+//! - the top level: the world-space triangles of the surfaces placed as they are (a mesh placed
+//!   once with the identity, and each quad) in one structure of their own, traversed directly
+//!   (no instance step, as Embree takes them into its top-level scene), and a CWBVH over the
+//!   other surfaces' world bounds and the custom primitives' boxes ([`top::Prim`]). Traversal
+//!   meets an instanced mesh's box, carries the ray into object space (origin and direction
+//!   through `object_from_world`, so `t` stays in world units) and traverses that mesh's
+//!   structure; spheres are intersected analytically
 //!   ([`crate::geometry::shape::intersect_sphere`]); the custom primitives (the media) call
 //!   [`CustomPrimitives::intersect`], and surface-only queries skip them.
 //!

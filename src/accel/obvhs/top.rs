@@ -1,5 +1,9 @@
-//! The top level: a CWBVH over the placed meshes, the quads, the spheres and the custom
-//! primitives, and the closest-hit and occlusion traversals through it.
+//! The top level, and the closest-hit and occlusion traversals through it: the world-space
+//! triangles of the surfaces placed as they are (meshes placed once with the identity, and
+//! quads) in one structure of their own ([`Flat`]), and a CWBVH over everything else (the
+//! instanced meshes, the spheres and the custom primitives). A ray traverses the first, then
+//! the second up to the first's hit; either is left out when it would be empty, so a scene of
+//! one mesh placed as it is traverses that mesh's BVH alone, with no instance step.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
@@ -10,11 +14,11 @@ use obvhs::cwbvh::CwBvh;
 use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::ray::{Ray as ObRay, RayHit};
 
-use super::blas::Blas;
+use super::blas::{Blas, push_triangles};
 use super::ob_ray;
 use crate::accel::{BvhFlavor, CustomPrimitives, Hit, QueryError, Ray, Target, panic_message};
-use crate::geometry::SceneGeometry;
 use crate::geometry::shape::{Shape, intersect_sphere};
+use crate::geometry::{SceneGeometry, TriangleMesh};
 
 /// What a closest-hit query leaves out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -28,7 +32,7 @@ pub(super) enum Skip {
 /// A primitive of the top-level BVH.
 #[derive(Clone, Copy)]
 enum Prim {
-    /// A mesh surface or a quad: bottom-level structure `blas` placed in the world.
+    /// A mesh surface: bottom-level structure `blas` placed in the world.
     Placed {
         /// Index into [`Top::blases`].
         blas: usize,
@@ -52,13 +56,43 @@ enum Prim {
     Custom(u32),
 }
 
-/// The top-level structure and everything it places.
+/// The triangles of the surfaces placed as they are, in world space, in one structure.
+struct Flat {
+    /// Their triangles, surface after surface.
+    blas: Blas,
+    /// Per surface with triangles here, in order: the index of its first triangle in `blas`.
+    first: Vec<u32>,
+    /// Per surface with triangles here, in order: its index in the description.
+    surface: Vec<u32>,
+}
+
+impl Flat {
+    /// The closest hit on `ray` (in world space), as the surface's hit.
+    #[inline]
+    fn intersect(&self, ray: &ObRay) -> Option<Hit> {
+        let h = self.blas.intersect(ray)?;
+        // The last surface starting at or before the triangle (every surface has one).
+        let k = self.first.partition_point(|&f| f <= h.prim) - 1;
+        Some(Hit {
+            t: h.t,
+            ng: h.ng,
+            u: h.u,
+            v: h.v,
+            prim: h.prim - self.first[k],
+            target: Target::Surface(self.surface[k]),
+        })
+    }
+}
+
+/// The top-level structures and everything they place.
 pub(super) struct Top {
-    /// `None` when there is nothing to hit (obvhs needs at least one primitive).
+    /// The surfaces placed as they are; `None` when there are none with triangles.
+    flat: Option<Flat>,
+    /// The BVH over `prims`; `None` when there are none (obvhs needs at least one primitive).
     bvh: Option<CwBvh>,
     /// The primitives, in BVH primitive order.
     prims: Vec<Prim>,
-    /// One per mesh that some surface places, and one per quad.
+    /// One per mesh that some surface places through an instance.
     blases: Vec<Blas>,
     custom: Option<Arc<dyn CustomPrimitives>>,
 }
@@ -113,8 +147,8 @@ fn guarded<T>(panic: &mut Option<String>, f: impl FnOnce() -> T) -> Option<T> {
 }
 
 impl Top {
-    /// Builds the bottom-level structures and the top-level BVH as `flavor` (each mesh as its
-    /// own flavour, where it has one).
+    /// Builds the flat structure, the bottom-level structures and the top-level BVH as `flavor`
+    /// (each instanced mesh as its own flavour, where it has one).
     ///
     /// # Errors
     /// A message for a quad with a non-finite corner, or a panic in the custom primitives'
@@ -131,9 +165,23 @@ impl Top {
         let mut of_mesh: Vec<Option<Option<usize>>> = vec![None; desc.meshes.len()];
         let mut prims = Vec::new();
         let mut boxes = Vec::new();
+        let as_is = desc.placed_as_is(flavor);
+        let (mut flat_tris, mut first, mut flat_surface) = (Vec::new(), Vec::new(), Vec::new());
+        let mut flatten = |id: u32, mesh: &TriangleMesh| {
+            if mesh.triangle_count() > 0 {
+                first.push(flat_tris.len() as u32);
+                flat_surface.push(id);
+                push_triangles(&mut flat_tris, mesh);
+            }
+        };
         for (i, surface) in desc.surfaces.iter().enumerate() {
             let id = i as u32;
             let prim = match &surface.shape {
+                // A mesh placed once, as it is: its triangles join the flat structure.
+                Shape::Mesh { mesh, .. } if as_is[i] => {
+                    flatten(id, &desc.meshes[*mesh].triangles);
+                    None
+                }
                 Shape::Mesh {
                     mesh,
                     world_from_object,
@@ -164,12 +212,8 @@ impl Top {
                     let tris = surface.shape.quad_triangles().ok_or_else(|| {
                         format!("quad {:?} has a non-finite corner", surface.name)
                     })?;
-                    place(&mut blases, Blas::build(&tris, params)).map(|blas| Prim::Placed {
-                        blas,
-                        object_from_world: Affine3A::IDENTITY,
-                        normal_matrix: Mat3::IDENTITY,
-                        surface: id,
-                    })
+                    flatten(id, &tris);
+                    None
                 }
             };
             if let Some(prim) = prim {
@@ -202,7 +246,13 @@ impl Top {
                 .map(|&i| prims[i as usize])
                 .collect()
         });
+        let flat = Blas::from_triangles(&flat_tris, params).map(|blas| Flat {
+            blas,
+            first,
+            surface: flat_surface,
+        });
         Ok(Top {
+            flat,
             bvh,
             prims,
             blases,
@@ -215,13 +265,18 @@ impl Top {
     /// # Errors
     /// [`QueryError::CallbackPanicked`] when a custom primitive's code panicked.
     pub(super) fn intersect(&self, ray: &Ray, skip: Skip) -> Result<Option<Hit>, QueryError> {
+        let mut world = world_ray(ray);
+        let mut best = self.flat.as_ref().and_then(|f| f.intersect(&world));
         let Some(bvh) = &self.bvh else {
-            return Ok(None);
+            return Ok(best);
         };
-        let mut best = None;
+        // The rest only matters before the flat structure's hit.
+        if let Some(h) = &best {
+            world.tmax = h.t;
+        }
         let mut panic = None;
         let mut found = RayHit::none();
-        bvh.ray_traverse(world_ray(ray), &mut found, |r, i| {
+        bvh.ray_traverse(world, &mut found, |r, i| {
             let hit = match &self.prims[i] {
                 Prim::Placed {
                     blas,
@@ -285,6 +340,13 @@ impl Top {
     /// # Errors
     /// [`QueryError::CallbackPanicked`] when a custom primitive's code panicked.
     pub(super) fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
+        if self
+            .flat
+            .as_ref()
+            .is_some_and(|f| f.blas.occluded(&world_ray(ray)))
+        {
+            return Ok(true);
+        }
         let Some(bvh) = &self.bvh else {
             return Ok(false);
         };
