@@ -197,18 +197,63 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    /// Area-weighted vertex normals of `mesh`, following the triangles' winding.
+    /// Area-weighted vertex normals of `mesh`, following the triangles' winding; in parallel,
+    /// and the same bits whatever the thread count.
+    ///
+    /// Each vertex sums the (unnormalized) face normals of its triangles in increasing triangle
+    /// order, which is the order a serial loop over the triangles adds them in, so the result
+    /// is that loop's, bit for bit. The triangles of each vertex are found through a
+    /// vertex → triangles table built first (one `u32` per triangle corner and one `usize`
+    /// per vertex, dropped on return); each face normal is computed once per corner.
     pub fn smooth_normals(mesh: &TriangleMesh) -> Vec<[f32; 3]> {
-        let mut n = vec![Vec3::ZERO; mesh.vertex_count()];
-        for (t, tri) in mesh.indices().iter().enumerate() {
-            let [a, b, c] = mesh.triangle(t as u32);
-            let face = (b - a).cross(c - a);
-            for &i in tri {
-                n[i as usize] += face;
-            }
+        use rayon::prelude::*;
+        use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering::Relaxed};
+        let indices = mesh.indices();
+        // How many triangle corners each vertex is.
+        let mut ends: Vec<AtomicUsize> = (0..mesh.vertex_count())
+            .into_par_iter()
+            .map(|_| AtomicUsize::new(0))
+            .collect();
+        indices.par_iter().flatten().for_each(|&i| {
+            ends[i as usize].fetch_add(1, Relaxed);
+        });
+        // Where each vertex's triangles start in `corners` (an exclusive prefix sum).
+        let mut sum = 0;
+        for e in &mut ends {
+            let count = std::mem::replace(e.get_mut(), sum);
+            sum += count;
         }
-        n.into_iter()
-            .map(|v| v.try_normalize().unwrap_or(Vec3::Z).to_array())
+        // Each corner's triangle under its vertex, in no particular order; afterwards `ends[v]`
+        // is where vertex v's triangles end, and `ends[v - 1]` where they start.
+        let corners: Vec<AtomicU32> = (0..sum)
+            .into_par_iter()
+            .map(|_| AtomicU32::new(0))
+            .collect();
+        indices.par_iter().enumerate().for_each(|(t, tri)| {
+            for &i in tri {
+                let k = ends[i as usize].fetch_add(1, Relaxed);
+                corners[k].store(t as u32, Relaxed);
+            }
+        });
+        let face = |t: u32| {
+            let [a, b, c] = mesh.triangle(t);
+            (b - a).cross(c - a)
+        };
+        (0..ends.len())
+            .into_par_iter()
+            .map_init(Vec::new, |tris, v| {
+                let start = v.checked_sub(1).map_or(0, |u| ends[u].load(Relaxed));
+                tris.clear();
+                tris.extend(
+                    corners[start..ends[v].load(Relaxed)]
+                        .iter()
+                        .map(|t| t.load(Relaxed)),
+                );
+                // Triangle order: the serial loop's order of additions.
+                tris.sort_unstable();
+                let n = tris.iter().fold(Vec3::ZERO, |n, &t| n + face(t));
+                n.try_normalize().unwrap_or(Vec3::Z).to_array()
+            })
             .collect()
     }
 

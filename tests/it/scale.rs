@@ -12,7 +12,10 @@ use metarender::render::film::Film;
 use metarender::world::World;
 use metarender_meshio::generate::{Format, icosphere, write_copies};
 
-use crate::common::{Dir, metarender, repo};
+use glam::Vec3;
+use metarender::geometry::{Mesh, TriangleMesh};
+
+use crate::common::{Dir, Rng, metarender, repo};
 
 fn render(world: &World) -> Film {
     metarender::integrator::render(world, 0).expect("render").0
@@ -412,4 +415,60 @@ fn bad_line_in_a_large_file_is_reported_with_its_line() {
         "{err}"
     );
     assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// Area-weighted vertex normals the way the loader computed them before they went parallel:
+/// one serial loop over the triangles, adding each face normal to its three vertices.
+fn serial_smooth_normals(mesh: &TriangleMesh) -> Vec<[f32; 3]> {
+    let mut n = vec![Vec3::ZERO; mesh.vertex_count()];
+    for (t, tri) in mesh.indices().iter().enumerate() {
+        let [a, b, c] = mesh.triangle(t as u32);
+        let face = (b - a).cross(c - a);
+        for &i in tri {
+            n[i as usize] += face;
+        }
+    }
+    n.into_iter()
+        .map(|v| v.try_normalize().unwrap_or(Vec3::Z).to_array())
+        .collect()
+}
+
+/// 20,000 triangles over 3,000 random vertices (some repeated within a triangle, some
+/// vertices unused), so that vertices have many triangles far apart in the index order.
+fn random_mesh(seed: u64) -> TriangleMesh {
+    let mut rng = Rng(seed);
+    let mut coord = || (200.0 * rng.next_f64() - 100.0) as f32;
+    let positions: Vec<Vec3> = (0..3_000)
+        .map(|_| Vec3::new(coord(), coord(), coord()))
+        .collect();
+    let mut rng = Rng(seed + 1);
+    let indices = (0..20_000)
+        .map(|_| [0; 3].map(|_| (rng.next_f64() * 2_900.0) as u32))
+        .collect();
+    TriangleMesh::new(&positions, indices).unwrap()
+}
+
+#[test]
+fn smooth_normals_are_the_serial_loops_bits_on_any_thread_count() {
+    for (what, mesh) in [
+        ("killeroo cage", crate::common::killeroo_cage()),
+        ("random mesh", random_mesh(5)),
+    ] {
+        let want = serial_smooth_normals(&mesh);
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let got = pool.install(|| Mesh::smooth_normals(&mesh));
+            // Exact: f32 bits, not a tolerance.
+            assert_eq!(got.len(), want.len(), "{what}, {threads} threads");
+            let first = (got.iter().zip(&want))
+                .position(|(g, w)| g.map(f32::to_bits) != w.map(f32::to_bits));
+            assert_eq!(
+                first, None,
+                "{what}, {threads} threads: the first vertex whose normal differs"
+            );
+        }
+    }
 }
