@@ -86,8 +86,9 @@ impl Flat {
 
 /// The top-level structures and everything they place.
 pub(super) struct Top {
-    /// The surfaces placed as they are; `None` when there are none with triangles.
-    flat: Option<Flat>,
+    /// The surfaces placed as they are; `None` when there are none with triangles (boxed, so
+    /// that the back-ends' handle stays small).
+    flat: Option<Box<Flat>>,
     /// The BVH over `prims`; `None` when there are none (obvhs needs at least one primitive).
     bvh: Option<CwBvh>,
     /// The primitives, in BVH primitive order.
@@ -246,10 +247,12 @@ impl Top {
                 .map(|&i| prims[i as usize])
                 .collect()
         });
-        let flat = Blas::from_triangles(&flat_tris, params).map(|blas| Flat {
-            blas,
-            first,
-            surface: flat_surface,
+        let flat = Blas::from_triangles(&flat_tris, params).map(|blas| {
+            Box::new(Flat {
+                blas,
+                first,
+                surface: flat_surface,
+            })
         });
         Ok(Top {
             flat,
