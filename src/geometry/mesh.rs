@@ -200,61 +200,64 @@ impl Mesh {
     /// Area-weighted vertex normals of `mesh`, following the triangles' winding; in parallel,
     /// and the same bits whatever the thread count.
     ///
-    /// Each vertex sums the (unnormalized) face normals of its triangles in increasing triangle
-    /// order, which is the order a serial loop over the triangles adds them in, so the result
-    /// is that loop's, bit for bit. The triangles of each vertex are found through a
-    /// vertex → triangles table built first (one `u32` per triangle corner and one `usize`
-    /// per vertex, dropped on return); each face normal is computed once per corner.
+    /// The vertices are cut into contiguous ranges, one per thread. A task walks, in order, the
+    /// chunks of triangles whose vertices can fall in its range (each chunk's smallest and
+    /// largest vertex index, found first), adding the face normal of each triangle with a
+    /// corner in the range to those corners. So every vertex sums its triangles' face normals
+    /// in triangle order, as a serial loop over the triangles does, and the result is that
+    /// loop's, bit for bit, with no buffer beside the normals but 8 bytes per chunk. When
+    /// nearby triangles use nearby vertices (as in mesh files) a task reads about its share of
+    /// the triangles; at worst (indices in random order) every task reads them all.
     pub fn smooth_normals(mesh: &TriangleMesh) -> Vec<[f32; 3]> {
         use rayon::prelude::*;
-        use std::sync::atomic::{AtomicU32, AtomicUsize, Ordering::Relaxed};
+        /// Triangles per chunk.
+        const CHUNK: usize = 4096;
         let indices = mesh.indices();
-        // How many triangle corners each vertex is.
-        let mut ends: Vec<AtomicUsize> = (0..mesh.vertex_count())
-            .into_par_iter()
-            .map(|_| AtomicUsize::new(0))
-            .collect();
-        indices.par_iter().flatten().for_each(|&i| {
-            ends[i as usize].fetch_add(1, Relaxed);
-        });
-        // Where each vertex's triangles start in `corners` (an exclusive prefix sum).
-        let mut sum = 0;
-        for e in &mut ends {
-            let count = std::mem::replace(e.get_mut(), sum);
-            sum += count;
-        }
-        // Each corner's triangle under its vertex, in no particular order; afterwards `ends[v]`
-        // is where vertex v's triangles end, and `ends[v - 1]` where they start.
-        let corners: Vec<AtomicU32> = (0..sum)
-            .into_par_iter()
-            .map(|_| AtomicU32::new(0))
-            .collect();
-        indices.par_iter().enumerate().for_each(|(t, tri)| {
-            for &i in tri {
-                let k = ends[i as usize].fetch_add(1, Relaxed);
-                corners[k].store(t as u32, Relaxed);
-            }
-        });
-        let face = |t: u32| {
-            let [a, b, c] = mesh.triangle(t);
-            (b - a).cross(c - a)
-        };
-        (0..ends.len())
-            .into_par_iter()
-            .map_init(Vec::new, |tris, v| {
-                let start = v.checked_sub(1).map_or(0, |u| ends[u].load(Relaxed));
-                tris.clear();
-                tris.extend(
-                    corners[start..ends[v].load(Relaxed)]
-                        .iter()
-                        .map(|t| t.load(Relaxed)),
-                );
-                // Triangle order: the serial loop's order of additions.
-                tris.sort_unstable();
-                let n = tris.iter().fold(Vec3::ZERO, |n, &t| n + face(t));
-                n.try_normalize().unwrap_or(Vec3::Z).to_array()
+        // The smallest and largest vertex index of each chunk.
+        let spans: Vec<(usize, usize)> = indices
+            .par_chunks(CHUNK)
+            .map(|c| {
+                c.iter().flatten().fold((usize::MAX, 0), |(lo, hi), &i| {
+                    (lo.min(i as usize), hi.max(i as usize))
+                })
             })
-            .collect()
+            .collect();
+        // One range per thread: on one thread, the serial loop's work and no more.
+        let range = mesh
+            .vertex_count()
+            .div_ceil(rayon::current_num_threads())
+            .max(1);
+        let mut normals = vec![[0.0; 3]; mesh.vertex_count()];
+        normals
+            .par_chunks_mut(range)
+            .enumerate()
+            .for_each(|(r, out)| {
+                let first = r * range;
+                let local = |i: u32| (i as usize).wrapping_sub(first);
+                for (c, &(lo, hi)) in spans.iter().enumerate() {
+                    if hi < first || lo >= first + out.len() {
+                        continue;
+                    }
+                    let start = c * CHUNK;
+                    for (t, tri) in (start..).zip(&indices[start..indices.len().min(start + CHUNK)])
+                    {
+                        if tri.iter().all(|&i| local(i) >= out.len()) {
+                            continue;
+                        }
+                        let [a, b, c] = mesh.triangle(t as u32);
+                        let face = (b - a).cross(c - a);
+                        for &i in tri {
+                            if let Some(n) = out.get_mut(local(i)) {
+                                *n = (Vec3::from(*n) + face).to_array();
+                            }
+                        }
+                    }
+                }
+                for n in out {
+                    *n = Vec3::from(*n).try_normalize().unwrap_or(Vec3::Z).to_array();
+                }
+            });
+        normals
     }
 
     /// The bytes of its buffers: positions and indices, normals, per-triangle materials.
