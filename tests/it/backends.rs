@@ -8,7 +8,7 @@ use glam::{Affine3A, DVec3, Quat, Vec3};
 use metarender::accel::{
     Aabb, Accel, AccelKind, Accelerator, BvhFlavor, Hit, QueryError, Ray, Target,
 };
-use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface};
+use metarender::geometry::{SceneGeometry, Shape, Surface};
 use metarender::scene::Purpose;
 use metarender::world::World;
 
@@ -33,12 +33,7 @@ fn instanced_scene() -> SceneGeometry {
         Vec3::new(70.0, -20.0, 0.0),
     );
     SceneGeometry {
-        meshes: vec![Arc::new(Mesh {
-            triangles: Arc::new(crate::common::killeroo_cage()),
-            normals: Vec::new(),
-            materials: MeshMaterials::Uniform(0),
-            bvh: None,
-        })],
+        meshes: vec![crate::common::killeroo_flat_mesh()],
         surfaces: vec![
             surface(Shape::mesh(0, tilted), "tilted killeroo"),
             surface(Shape::mesh(0, upright), "upright killeroo"),
@@ -359,12 +354,7 @@ fn killeroo_as_is(twice: bool) -> SceneGeometry {
         ));
     }
     SceneGeometry {
-        meshes: vec![Arc::new(Mesh {
-            triangles: Arc::new(crate::common::killeroo_cage()),
-            normals: Vec::new(),
-            materials: MeshMaterials::Uniform(0),
-            bvh: None,
-        })],
+        meshes: vec![crate::common::killeroo_flat_mesh()],
         surfaces,
     }
 }

@@ -113,6 +113,16 @@ impl CustomPrimitives for Panicky {
     }
 }
 
+/// The Killeroo cage as a scene's mesh: flat shaded, one material, the scene's BVH flavour.
+pub fn killeroo_flat_mesh() -> std::sync::Arc<metarender::geometry::Mesh> {
+    std::sync::Arc::new(metarender::geometry::Mesh {
+        triangles: std::sync::Arc::new(killeroo_cage()),
+        normals: Vec::new(),
+        materials: metarender::geometry::MeshMaterials::Uniform(0),
+        bvh: None,
+    })
+}
+
 /// The shipped Killeroo mesh (pbrt's 8,316-triangle Loop cage), as the renderer loads it.
 pub fn killeroo_cage() -> metarender::geometry::TriangleMesh {
     let file = metarender::scene::mesh_file::load(&repo().join("scenes/killeroo.obj"))

@@ -9,7 +9,7 @@ use metarender::accel::{
     Target,
 };
 use metarender::geometry::shape::intersect_sphere;
-use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
+use metarender::geometry::{SceneGeometry, Shape, Surface, TriangleMesh};
 
 use crate::common::{Panicky, Rng};
 
@@ -239,12 +239,7 @@ fn brute_force(mesh: &TriangleMesh, o: DVec3, d: DVec3) -> Option<(f64, u32)> {
 /// The Killeroo as the one surface of a scene.
 fn killeroo() -> SceneGeometry {
     SceneGeometry {
-        meshes: vec![Arc::new(Mesh {
-            triangles: Arc::new(crate::common::killeroo_cage()),
-            normals: Vec::new(),
-            materials: MeshMaterials::Uniform(0),
-            bvh: None,
-        })],
+        meshes: vec![crate::common::killeroo_flat_mesh()],
         surfaces: vec![Surface {
             shape: Shape::mesh(0, Affine3A::IDENTITY),
             material: None,
