@@ -23,6 +23,8 @@ pub struct World {
     media_grid: BallGrid,
     /// Per medium, the boxes of the surfaces that may meet its domain.
     media_surfaces: Vec<Box<[Aabb]>>,
+    /// Per light, the surface that shows it (area lights), if any.
+    light_surfaces: Vec<Option<u32>>,
 }
 
 impl World {
@@ -54,11 +56,18 @@ impl World {
     pub fn new(scene: SceneDesc, accel: Accelerator) -> World {
         let media_grid = BallGrid::new(scene.media.iter().map(medium_ball).collect());
         let media_surfaces = surfaces_near(&scene.media, &scene.geometry);
+        let mut light_surfaces = vec![None; scene.lights.len()];
+        for (i, s) in scene.geometry.surfaces.iter().enumerate() {
+            if let Some(slot) = s.light.and_then(|k| light_surfaces.get_mut(k)) {
+                *slot = u32::try_from(i).ok();
+            }
+        }
         World {
             scene,
             accel,
             media_grid,
             media_surfaces,
+            light_surfaces,
         }
     }
 
@@ -102,6 +111,11 @@ impl World {
     /// cross it without chord queries).
     pub fn surfaces_near(&self, i: usize) -> &[Aabb] {
         &self.media_surfaces[i]
+    }
+
+    /// The surface that shows light `k` (an area light), if any.
+    pub fn light_surface(&self, k: usize) -> Option<u32> {
+        self.light_surfaces.get(k).copied().flatten()
     }
 
     /// The interaction of `ray` with surface `surface` at `hit`.

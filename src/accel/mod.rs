@@ -86,6 +86,19 @@ pub trait Accel: Send + Sync {
     /// As [`Accel::intersect`].
     fn occluded(&self, ray: &Ray) -> Result<bool, QueryError>;
 
+    /// Whether any surface or custom primitive other than surface `skip` lies on the segment:
+    /// a shadow ray that stops short of the area light `skip` it aims at, which cannot meet
+    /// that light's own surface. A back-end may test `skip` too (the default is
+    /// [`Accel::occluded`]); the answer is the same for such segments, only cheaper when it
+    /// does not.
+    ///
+    /// # Errors
+    /// As [`Accel::intersect`].
+    fn occluded_except(&self, ray: &Ray, skip: u32) -> Result<bool, QueryError> {
+        let _ = skip;
+        self.occluded(ray)
+    }
+
     /// The closest hit on the segment among the surfaces only (the chord queries inside a
     /// medium, which must not see the medium itself).
     ///
@@ -263,6 +276,14 @@ impl Accel for Accelerator {
         match self {
             Accelerator::Embree(a) => a.occluded(ray),
             Accelerator::Obvhs(a) => a.occluded(ray),
+        }
+    }
+
+    #[inline]
+    fn occluded_except(&self, ray: &Ray, skip: u32) -> Result<bool, QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.occluded_except(ray, skip),
+            Accelerator::Obvhs(a) => a.occluded_except(ray, skip),
         }
     }
 

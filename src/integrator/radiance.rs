@@ -244,14 +244,14 @@ impl Tracer<'_> {
         ng: Vec3,
     ) -> Result<Vec3, TransportError> {
         if !self.world.has_media() {
-            let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
+            let clear = self.unoccluded(k, p, ng, ls.wi, ls.distance)?;
             return Ok(if clear { ls.li } else { Vec3::ZERO });
         }
         // The straight segment first: one that meets no medium's bounds is a plain shadow ray.
         // Only the rest are transported.
         let straight = spawn(p, ng, ls.wi).segment(0.0, shadow_t_max(p, ls.distance));
         if !self.world.segment_may_meet_media(&straight) {
-            let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
+            let clear = self.unoccluded(k, p, ng, ls.wi, ls.distance)?;
             return Ok(if clear { ls.li } else { Vec3::ZERO });
         }
         let light: &Light = &self.world.scene.lights[k];
@@ -282,14 +282,29 @@ impl Tracer<'_> {
         })
     }
 
-    fn unoccluded(&mut self, p: Vec3, ng: Vec3, wi: Vec3, dist: f32) -> Result<bool, QueryError> {
+    /// Whether the straight shadow ray from `p` towards light `k`'s sample (direction `wi`,
+    /// distance `dist`) is clear. It stops short of the light, so the light's own surface is
+    /// left out of the query.
+    fn unoccluded(
+        &mut self,
+        k: usize,
+        p: Vec3,
+        ng: Vec3,
+        wi: Vec3,
+        dist: f32,
+    ) -> Result<bool, QueryError> {
         self.rays += 1;
         let ray = spawn(p, ng, wi);
         let t_max = shadow_t_max(p, dist);
         if t_max <= 0.0 {
             return Ok(true);
         }
-        Ok(!self.world.accel.occluded(&ray.segment(0.0, t_max))?)
+        let segment = ray.segment(0.0, t_max);
+        let accel = &self.world.accel;
+        Ok(!match self.world.light_surface(k) {
+            Some(surface) => accel.occluded_except(&segment, surface)?,
+            None => accel.occluded(&segment)?,
+        })
     }
 
     pub(super) fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {

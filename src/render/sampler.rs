@@ -18,7 +18,7 @@
 use glam::Vec2;
 
 /// SplitMix64's finalizer: a good 64-bit mix.
-fn mix(mut z: u64) -> u64 {
+const fn mix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
@@ -84,6 +84,32 @@ const fn sobol_1_table() -> [[u32; 256]; 4] {
     t
 }
 
+/// Dimensions whose hash [`DIM_HASH`] holds: two for the camera and five per bounce cover
+/// paths of 12 bounces.
+const DIM_TABLE: usize = 64;
+
+/// `DIM_HASH[d]` = `mix(d + 0x9e37_79b9)`: the per-dimension half of [`Sampler::seeds`]'s
+/// hash, computed at compile time (one `mix` per dimension saved).
+static DIM_HASH: [u64; DIM_TABLE] = {
+    let mut t = [0u64; DIM_TABLE];
+    let mut d = 0;
+    while d < DIM_TABLE {
+        t[d] = mix(d as u64 + 0x9e37_79b9);
+        d += 1;
+    }
+    t
+};
+
+/// The per-dimension hash of dimension `dim`, from [`DIM_HASH`] where it reaches.
+#[inline]
+fn dim_hash(dim: u32) -> u64 {
+    if (dim as usize) < DIM_TABLE {
+        DIM_HASH[dim as usize]
+    } else {
+        mix(u64::from(dim) + 0x9e37_79b9)
+    }
+}
+
 /// 2⁻³² as f32, and the largest f32 below one.
 const TO_UNIT: f32 = 1.0 / 4_294_967_296.0;
 const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
@@ -111,12 +137,13 @@ impl Sampler {
 
     /// Two 32-bit seeds for the current dimension, and advance it.
     fn seeds(&mut self) -> (u32, u32) {
-        let h = mix(self.pixel ^ mix(u64::from(self.dim) + 0x9e37_79b9));
+        let h = mix(self.pixel ^ dim_hash(self.dim));
         self.dim += 1;
         (h as u32, (h >> 32) as u32)
     }
 
     /// A stratified number in [0, 1).
+    #[inline]
     pub fn next_1d(&mut self) -> f32 {
         let (s0, s1) = self.seeds();
         let i = owen_scramble(self.index, s0);
@@ -125,6 +152,7 @@ impl Sampler {
     }
 
     /// A point in [0, 1)², stratified as a (0,2)-sequence over the pixel's samples.
+    #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
         let (s0, s1) = self.seeds();
         // Shuffle the index ([Burley20, §4]), take the Sobol point, scramble each coordinate.
@@ -161,6 +189,18 @@ mod tests {
             assert_eq!(sobol_1(k), direct(k), "index {k}");
             let i = k.wrapping_mul(0x9e37_79b9);
             assert_eq!(sobol_1(i), direct(i), "index {i}");
+        }
+    }
+
+    #[test]
+    fn dimension_table_equals_the_hash() {
+        // inside the table and past its end: the same seeds as hashing each dimension
+        for dim in 0..DIM_TABLE as u32 + 8 {
+            assert_eq!(
+                dim_hash(dim),
+                mix(u64::from(dim) + 0x9e37_79b9),
+                "dimension {dim}"
+            );
         }
     }
 

@@ -255,6 +255,51 @@ impl Accel for Perturbed<'_> {
 }
 
 #[test]
+fn a_shadow_ray_may_leave_out_the_light_it_aims_at() {
+    // The scene's sphere as an area light. Segments from outside towards random points of it,
+    // stopping 1 % short of the sphere, cannot meet it: occluded_except must answer as
+    // occluded. A segment straight through the sphere and nothing else: occluded sees the
+    // sphere, occluded_except (Embree: the light's own mask bit) does not.
+    let mut geometry = instanced_scene();
+    geometry.surfaces[2].light = Some(0);
+    let (center, radius) = (Vec3::new(0.0, 40.0, 20.0), 25.0);
+    for kind in AccelKind::ALL {
+        let accel = build(kind, &geometry);
+        let mut rng = Rng(7);
+        let (mut blocked, n) = (0, 2000);
+        for ray in random_rays(&geometry, n, 11) {
+            let d = (center - ray.origin).normalize();
+            let target = center
+                + radius * 0.5 * Vec3::new(rng.next_f64() as f32, rng.next_f64() as f32, 0.5);
+            let w = (target - ray.origin).normalize();
+            // The near root of the sphere along w, 1 % short.
+            let oc = ray.origin - center;
+            let b = oc.dot(w);
+            let t_near = -b - (b * b - oc.length_squared() + radius * radius).sqrt();
+            assert!(
+                t_near > 0.0 && d.dot(w) > 0.0,
+                "the target lies on the sphere"
+            );
+            let segment = Ray::new(ray.origin, w).segment(0.0, 0.99 * t_near);
+            let all = accel.occluded(&segment).unwrap();
+            assert_eq!(accel.occluded_except(&segment, 2).unwrap(), all, "{kind}");
+            blocked += usize::from(all);
+        }
+        assert!(
+            blocked > 0 && blocked < n,
+            "{kind}: {blocked} of {n} blocked"
+        );
+    }
+    let accel = build(AccelKind::Embree, &geometry);
+    let through = Ray::new(Vec3::new(0.0, 40.0, 200.0), Vec3::NEG_Z).segment(0.0, 200.0);
+    assert!(accel.occluded(&through).unwrap());
+    assert!(!accel.occluded_except(&through, 2).unwrap());
+    // Only the light is left out: the floor (surface 3) still blocks a segment through it.
+    let down = Ray::new(Vec3::new(0.0, 40.0, 200.0), Vec3::NEG_Z).segment(0.0, 400.0);
+    assert!(accel.occluded_except(&down, 2).unwrap());
+}
+
+#[test]
 fn the_comparison_catches_a_backend_with_wrong_hits() {
     // The same comparison as above, with one back-end wrong on 2 % of the rays in one way at a
     // time: each must be caught. (Unperturbed, the comparison passes: the test above.)

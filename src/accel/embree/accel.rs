@@ -9,15 +9,15 @@
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use glam::{Affine3A, Mat3, Vec3};
+use glam::{Affine3A, Mat3};
 
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
 use crate::accel::{
-    Aabb, Accel, AccelKind, BuildError, BuildStats, BvhFlavor, CustomHit, CustomPrimitives, Hit,
-    QueryError, Ray, Target,
+    Accel, AccelKind, BuildError, BuildStats, BvhFlavor, CustomPrimitives, Hit, QueryError, Ray,
+    Target,
 };
-use crate::geometry::shape::{Shape, intersect_sphere};
+use crate::geometry::shape::Shape;
 use crate::geometry::{SceneGeometry, TriangleMesh};
 
 /// The ray-mask bit of the custom primitives.
@@ -25,6 +25,28 @@ const CUSTOM_MASK: u32 = 1 << 1;
 
 /// The ray mask that sees every geometry except the custom primitives.
 const SURFACES_MASK: u32 = !CUSTOM_MASK;
+
+/// The first of the mask bits that area-light surfaces get one each of (the rest of the 32),
+/// so that a shadow ray can leave out the light it aims at ([`Accel::occluded_except`]).
+const FIRST_LIGHT_BIT: u32 = 2;
+
+/// The geometry mask of each surface: a bit of its own from [`FIRST_LIGHT_BIT`] on for the
+/// first area lights, [`SURFACES_MASK`] for the rest. Every surface mask shares a bit with
+/// `SURFACES_MASK` and `u32::MAX`, so surface queries see them all.
+fn surface_masks(desc: &SceneGeometry) -> Vec<u32> {
+    let mut bit = FIRST_LIGHT_BIT;
+    desc.surfaces
+        .iter()
+        .map(|s| {
+            if s.light.is_some() && bit < u32::BITS {
+                bit += 1;
+                1 << (bit - 1)
+            } else {
+                SURFACES_MASK
+            }
+        })
+        .collect()
+}
 
 /// A scene description built into Embree.
 pub struct EmbreeAccel {
@@ -34,6 +56,8 @@ pub struct EmbreeAccel {
     normal_matrices: Vec<Mat3>,
     /// The top-level geometry id of the custom primitives, when there are any.
     custom_geom: Option<u32>,
+    /// Per surface, the geometry mask it was given ([`surface_masks`]).
+    masks: Vec<u32>,
     stats: BuildStats,
 }
 
@@ -55,29 +79,6 @@ impl BvhFlavor {
             BvhFlavor::Balanced => (BuildQuality::Medium, SceneFlags::default()),
             BvhFlavor::Compact => (BuildQuality::Medium, compact),
         }
-    }
-}
-
-/// An analytic sphere as Embree user geometry.
-struct SphereGeometry {
-    center: Vec3,
-    radius: f32,
-}
-
-impl CustomPrimitives for SphereGeometry {
-    fn count(&self) -> u32 {
-        1
-    }
-
-    fn bounds(&self, _prim: u32) -> Aabb {
-        Aabb {
-            min: self.center - Vec3::splat(self.radius),
-            max: self.center + Vec3::splat(self.radius),
-        }
-    }
-
-    fn intersect(&self, _prim: u32, ray: &Ray) -> Option<CustomHit> {
-        intersect_sphere(self.center, self.radius, ray).map(|(t, ng)| CustomHit { t, ng })
     }
 }
 
@@ -109,7 +110,9 @@ impl EmbreeAccel {
                 placements[mesh] += 1;
             }
         }
+        let masks = surface_masks(desc);
         for (i, surface) in desc.surfaces.iter().enumerate() {
+            let mask = masks[i];
             let id = match &surface.shape {
                 Shape::Mesh {
                     mesh,
@@ -124,7 +127,7 @@ impl EmbreeAccel {
                         && *world_from_object == Affine3A::IDENTITY
                         && m.bvh.is_none_or(|b| b == flavor)
                     {
-                        top.add_triangles(m.triangles.clone(), SURFACES_MASK)
+                        top.add_triangles(m.triangles.clone(), mask)
                     } else {
                         let child = match &children[*mesh] {
                             Some(c) => c.clone(),
@@ -139,18 +142,12 @@ impl EmbreeAccel {
                                 c
                             }
                         };
-                        top.add_instance(&child, *world_from_object, SURFACES_MASK)
+                        top.add_instance(&child, *world_from_object, mask)
                     }
                 }
                 Shape::Sphere { center, radius } => {
                     normal_matrices.push(Mat3::IDENTITY);
-                    top.add_user(
-                        Arc::new(SphereGeometry {
-                            center: *center,
-                            radius: *radius,
-                        }),
-                        SURFACES_MASK,
-                    )
+                    top.add_sphere(*center, *radius, mask)
                 }
                 Shape::Quad { .. } => {
                     normal_matrices.push(Mat3::IDENTITY);
@@ -160,7 +157,7 @@ impl EmbreeAccel {
                             message: format!("quad {:?} has a non-finite corner", surface.name),
                         });
                     };
-                    top.add_triangles(Arc::new(tris), SURFACES_MASK)
+                    top.add_triangles(Arc::new(tris), mask)
                 }
             }
             .map_err(err)?;
@@ -175,6 +172,7 @@ impl EmbreeAccel {
             scene,
             normal_matrices,
             custom_geom,
+            masks,
             stats: BuildStats {
                 time: start.elapsed(),
                 cpu: crate::limits::cpu_since(cpu_start),
@@ -237,6 +235,16 @@ impl Accel for EmbreeAccel {
     #[inline]
     fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
         self.scene.occluded(ray)
+    }
+
+    #[inline]
+    fn occluded_except(&self, ray: &Ray, skip: u32) -> Result<bool, QueryError> {
+        // A ray mask without the surface's bit skips it when it has a bit of its own.
+        let mask = match self.masks.get(skip as usize) {
+            Some(&m) if m != SURFACES_MASK => !m,
+            _ => u32::MAX,
+        };
+        self.scene.occluded_masked(ray, mask)
     }
 
     #[inline]
