@@ -12,6 +12,7 @@ use glam::{DVec3, UVec2, Vec2, Vec3};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
+use crate::accel::{Accel, Hit, Ray};
 use crate::media_bridge::TransportError;
 use crate::render::film::Film;
 use crate::render::sampler::Sampler;
@@ -166,56 +167,90 @@ struct TileCounts {
     dropped: u64,
 }
 
+/// One pixel's sums over its samples, in sample order.
+#[derive(Debug, Clone, Copy, Default)]
+struct PixelSums {
+    px: PixelValue,
+    /// Radiance, summed in f64: finite f32 samples near f32::MAX would overflow an f32 sum.
+    l: DVec3,
+    /// Samples whose camera ray hit something (for the mean depth).
+    hits: u32,
+}
+
 /// The pixels of the tile at `origin` (row-major within the tile), the rays traced and the
 /// samples dropped.
+///
+/// Row by row and sample by sample: the camera rays of sample `i` of a tile row are traced
+/// together as packets ([`Accel::intersect_packet`]) when the world has no media (a medium
+/// would carry them on). Each pixel still sums its own samples in order, so the image is the
+/// one of tracing each camera ray alone.
 fn render_tile(
     world: &World,
     origin: UVec2,
 ) -> Result<(Vec<PixelValue>, TileCounts), TransportError> {
     let s = &world.scene.settings;
     let (w, h) = (TILE.min(s.width - origin.x), TILE.min(s.height - origin.y));
-    let mut out = Vec::with_capacity((w * h) as usize);
+    let mut sums = vec![PixelSums::default(); (w * h) as usize];
     let mut counts = TileCounts::default();
     let size = Vec2::new(s.width as f32, s.height as f32);
     let forward = world.scene.camera.forward();
-    for y in origin.y..origin.y + h {
-        for x in origin.x..origin.x + w {
-            let mut px = PixelValue::default();
-            // Summed in f64: finite f32 samples near f32::MAX would overflow an f32 sum.
-            let mut l = DVec3::ZERO;
-            let mut hits = 0u32;
-            for i in 0..s.spp {
+    let packets = !world.has_media();
+    let mut samplers: Vec<Sampler> = Vec::with_capacity(w as usize);
+    let mut rays: Vec<Ray> = Vec::with_capacity(w as usize);
+    let mut hits: Vec<Option<Hit>> = vec![None; w as usize];
+    for (row, y) in (origin.y..origin.y + h).enumerate() {
+        let row_sums = &mut sums[row * w as usize..][..w as usize];
+        for i in 0..s.spp {
+            samplers.clear();
+            rays.clear();
+            for x in origin.x..origin.x + w {
                 let mut sampler = Sampler::new(s.seed, x, y, i);
                 let film = (Vec2::new(x as f32, y as f32) + sampler.next_2d()) / size;
                 let lens = sampler.next_2d();
-                let ray = world.scene.camera.ray_lens(film, lens);
-                let r = radiance::li(world, s.integrator, s.max_depth, ray, &mut sampler)?;
+                rays.push(world.scene.camera.ray_lens(film, lens));
+                samplers.push(sampler);
+            }
+            if packets {
+                world.accel.intersect_packet(&rays, &mut hits)?;
+            }
+            for (k, sum) in row_sums.iter_mut().enumerate() {
+                let (ray, sampler) = (rays[k], &mut samplers[k]);
+                let (kind, depth) = (s.integrator, s.max_depth);
+                let r = if packets {
+                    radiance::li_hit(world, kind, depth, ray, hits[k], sampler)?
+                } else {
+                    radiance::li(world, kind, depth, ray, sampler)?
+                };
                 // A NaN or infinite sample would poison the pixel: drop it (counted as black).
                 if r.l.is_finite() {
-                    l += r.l.as_dvec3();
+                    sum.l += r.l.as_dvec3();
                 } else {
                     counts.dropped += 1;
                 }
-                px.albedo += r.albedo;
-                px.normal += r.normal;
+                sum.px.albedo += r.albedo;
+                sum.px.normal += r.normal;
                 if let Some(t) = r.t {
-                    px.depth += t * ray.dir.dot(forward);
-                    hits += 1;
+                    sum.px.depth += t * ray.dir.dot(forward);
+                    sum.hits += 1;
                 }
                 counts.rays += r.rays;
             }
-            let n = s.spp as f32;
-            // The mean of finite f32 values is a finite f32.
-            px.l = (l / f64::from(s.spp)).as_vec3();
-            px.albedo /= n;
-            px.normal = px.normal.normalize_or_zero();
-            px.depth = if hits > 0 {
-                px.depth / hits as f32
-            } else {
-                0.0
-            };
-            out.push(px);
         }
     }
+    let n = s.spp as f32;
+    let out = sums
+        .into_iter()
+        .map(|p| PixelValue {
+            // The mean of finite f32 values is a finite f32.
+            l: (p.l / f64::from(s.spp)).as_vec3(),
+            albedo: p.px.albedo / n,
+            normal: p.px.normal.normalize_or_zero(),
+            depth: if p.hits > 0 {
+                p.px.depth / p.hits as f32
+            } else {
+                0.0
+            },
+        })
+        .collect();
     Ok((out, counts))
 }

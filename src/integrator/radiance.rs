@@ -16,7 +16,7 @@
 
 use glam::Vec3;
 
-use crate::accel::{Accel, QueryError, Ray, Target};
+use crate::accel::{Accel, Hit, QueryError, Ray, Target};
 use crate::geometry::SurfaceInteraction;
 use crate::media_bridge::{self as volume, Stop, TransportError};
 use crate::render::bsdf::{Bsdf, BsdfSample};
@@ -174,21 +174,9 @@ impl Tracer<'_> {
                         bent,
                     });
                 }
-                let Some(hit) = hit else {
-                    return Ok(Arrival {
-                        reach: Reach::Escaped,
-                        ray,
-                        bent,
-                    });
+                let Some(hit) = hit.filter(|h| h.target == Target::Custom) else {
+                    return Ok(self.straight(ray, hit, bent));
                 };
-                if let Target::Surface(i) = hit.target {
-                    let si = self.world.interaction(i, &ray, &hit);
-                    return Ok(Arrival {
-                        reach: Reach::Surface(si),
-                        ray,
-                        bent,
-                    });
-                }
                 let i = hit.prim as usize;
                 let (m, near) = (&self.world.scene.media[i], self.world.surfaces_near(i));
                 let entry = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
@@ -230,6 +218,22 @@ impl Tracer<'_> {
             ray,
             bent,
         })
+    }
+
+    /// Where the straight `ray` ends with closest hit `hit`, a surface or nothing (`hit` is no
+    /// medium: the caller carries rays through those).
+    fn straight(&self, ray: Ray, hit: Option<Hit>, bent: bool) -> Arrival {
+        debug_assert!(hit.is_none_or(|h| h.target != Target::Custom));
+        let reach = match hit {
+            Some(
+                h @ Hit {
+                    target: Target::Surface(i),
+                    ..
+                },
+            ) => Reach::Surface(self.world.interaction(i, &ray, &h)),
+            _ => Reach::Escaped,
+        };
+        Arrival { reach, ray, bent }
     }
 
     /// The radiance that light `k`'s sample `ls` delivers at `p`: `ls.li` when the straight
@@ -425,6 +429,36 @@ pub fn li(
     ray: Ray,
     sampler: &mut Sampler,
 ) -> Result<Radiance, TransportError> {
+    li_from(world, kind, max_depth, ray, None, sampler)
+}
+
+/// [`li`] for a camera ray whose closest hit the caller found already (`first`, traced in a
+/// packet with its neighbours): the same radiance, one query fewer. Only for worlds without
+/// media, where that hit is where the ray ends.
+///
+/// # Errors
+/// As [`li`].
+pub fn li_hit(
+    world: &World,
+    kind: IntegratorKind,
+    max_depth: u32,
+    ray: Ray,
+    first: Option<Hit>,
+    sampler: &mut Sampler,
+) -> Result<Radiance, TransportError> {
+    debug_assert!(!world.has_media(), "a medium would carry the camera ray on");
+    li_from(world, kind, max_depth, ray, Some(first), sampler)
+}
+
+/// [`li`], with the camera ray's closest hit given (`first`: `Some(hit)`) or to trace.
+fn li_from(
+    world: &World,
+    kind: IntegratorKind,
+    max_depth: u32,
+    ray: Ray,
+    mut first: Option<Option<Hit>>,
+    sampler: &mut Sampler,
+) -> Result<Radiance, TransportError> {
     let mut tr = Tracer { world, rays: 0 };
     let mut out = Radiance::default();
     let mut ray = ray;
@@ -443,7 +477,13 @@ pub fn li(
     };
     loop {
         let us = BounceSamples::draw(sampler);
-        let a = tr.trace(&ray, f32::INFINITY, None)?;
+        let a = match first.take() {
+            Some(hit) => {
+                tr.rays += 1;
+                tr.straight(ray, hit, false)
+            }
+            None => tr.trace(&ray, f32::INFINITY, None)?,
+        };
         let si = match a.reach {
             Reach::Escaped => {
                 out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, pl);

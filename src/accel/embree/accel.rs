@@ -9,15 +9,15 @@
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
-use glam::{Affine3A, Mat3};
+use glam::{Affine3A, Mat3, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
 use crate::accel::{
-    Accel, AccelKind, BuildError, BuildStats, BvhFlavor, CustomPrimitives, Hit, QueryError, Ray,
-    Target,
+    Aabb, Accel, AccelKind, BuildError, BuildStats, BvhFlavor, CustomHit, CustomPrimitives, Hit,
+    QueryError, Ray, Target,
 };
-use crate::geometry::shape::Shape;
+use crate::geometry::shape::{Shape, intersect_sphere};
 use crate::geometry::{SceneGeometry, TriangleMesh};
 
 /// The ray-mask bit of the custom primitives.
@@ -79,6 +79,36 @@ impl BvhFlavor {
             BvhFlavor::Balanced => (BuildQuality::Medium, SceneFlags::default()),
             BvhFlavor::Compact => (BuildQuality::Medium, compact),
         }
+    }
+}
+
+/// An analytic sphere as Embree user geometry: primitive 0 is the sphere; primitive 1, a point
+/// at its centre that no ray hits, is there only so that the BVH has a node whose boxes
+/// Embree tests (the BVH of a lone primitive is a leaf, and its callback would run for every
+/// ray of the scene).
+struct SphereGeometry {
+    center: Vec3,
+    radius: f32,
+}
+
+impl CustomPrimitives for SphereGeometry {
+    fn count(&self) -> u32 {
+        2
+    }
+
+    fn bounds(&self, prim: u32) -> Aabb {
+        let r = if prim == 0 { self.radius } else { 0.0 };
+        Aabb {
+            min: self.center - Vec3::splat(r),
+            max: self.center + Vec3::splat(r),
+        }
+    }
+
+    fn intersect(&self, prim: u32, ray: &Ray) -> Option<CustomHit> {
+        if prim != 0 {
+            return None;
+        }
+        intersect_sphere(self.center, self.radius, ray).map(|(t, ng)| CustomHit { t, ng })
     }
 }
 
@@ -147,7 +177,13 @@ impl EmbreeAccel {
                 }
                 Shape::Sphere { center, radius } => {
                     normal_matrices.push(Mat3::IDENTITY);
-                    top.add_sphere(*center, *radius, mask)
+                    top.add_user(
+                        Arc::new(SphereGeometry {
+                            center: *center,
+                            radius: *radius,
+                        }),
+                        mask,
+                    )
                 }
                 Shape::Quad { .. } => {
                     normal_matrices.push(Mat3::IDENTITY);

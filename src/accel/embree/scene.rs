@@ -225,42 +225,6 @@ impl SceneBuilder {
         )
     }
 
-    /// Adds one sphere as Embree's own sphere primitive (`RTC_GEOMETRY_TYPE_SPHERE_POINT`),
-    /// and returns its geometry id. Embree tests it inline: no callback per ray, where a user
-    /// geometry alone in its BVH is called for every ray (a one-primitive BVH is a leaf, with no
-    /// box to test first).
-    ///
-    /// # Errors
-    /// [`EmbreeError::Api`] when Embree rejects the sphere.
-    pub fn add_sphere(&mut self, center: Vec3, radius: f32, mask: u32) -> Result<u32, EmbreeError> {
-        self.attach(
-            sys::RTCGeometryType::RTC_GEOMETRY_TYPE_SPHERE_POINT,
-            mask,
-            |geom| {
-                // SAFETY: `geom` is live; Embree allocates the one-item buffer it returns (16
-                // bytes, x y z r) and owns it.
-                let data = unsafe {
-                    sys::rtcSetNewGeometryBuffer(
-                        geom,
-                        sys::RTCBufferType::RTC_BUFFER_TYPE_VERTEX,
-                        0,
-                        sys::RTCFormat::RTC_FORMAT_FLOAT4,
-                        16,
-                        1,
-                    )
-                };
-                if !data.is_null() {
-                    // SAFETY: `data` points at the buffer of one 16-byte item just allocated,
-                    // aligned for f32 (Embree aligns buffers to 16 bytes).
-                    unsafe {
-                        data.cast::<[f32; 4]>()
-                            .write([center.x, center.y, center.z, radius])
-                    };
-                }
-            },
-        )
-    }
-
     /// Adds an instance of a committed scene placed by `world_from_child`, and returns its
     /// geometry id (which hits report as [`Hit::inst`]).
     ///
