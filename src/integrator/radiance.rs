@@ -16,7 +16,7 @@
 
 use glam::Vec3;
 
-use crate::accel::{Accel, QueryError, Ray, Target};
+use crate::accel::{Accel, Hit, QueryError, Ray, Target};
 use crate::geometry::SurfaceInteraction;
 use crate::media_bridge::{self as volume, Stop, TransportError};
 use crate::render::bsdf::{Bsdf, BsdfSample};
@@ -174,21 +174,9 @@ impl Tracer<'_> {
                         bent,
                     });
                 }
-                let Some(hit) = hit else {
-                    return Ok(Arrival {
-                        reach: Reach::Escaped,
-                        ray,
-                        bent,
-                    });
+                let Some(hit) = hit.filter(|h| h.target == Target::Custom) else {
+                    return Ok(self.straight(ray, hit, bent));
                 };
-                if let Target::Surface(i) = hit.target {
-                    let si = self.world.interaction(i, &ray, &hit);
-                    return Ok(Arrival {
-                        reach: Reach::Surface(si),
-                        ray,
-                        bent,
-                    });
-                }
                 let i = hit.prim as usize;
                 let (m, near) = (&self.world.scene.media[i], self.world.surfaces_near(i));
                 let entry = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
@@ -232,6 +220,22 @@ impl Tracer<'_> {
         })
     }
 
+    /// Where the straight `ray` ends with closest hit `hit`, a surface or nothing (`hit` is no
+    /// medium: the caller carries rays through those).
+    fn straight(&self, ray: Ray, hit: Option<Hit>, bent: bool) -> Arrival {
+        debug_assert!(hit.is_none_or(|h| h.target != Target::Custom));
+        let reach = match hit {
+            Some(
+                h @ Hit {
+                    target: Target::Surface(i),
+                    ..
+                },
+            ) => Reach::Surface(self.world.interaction(i, &ray, &h)),
+            _ => Reach::Escaped,
+        };
+        Arrival { reach, ray, bent }
+    }
+
     /// The radiance that light `k`'s sample `ls` delivers at `p`: `ls.li` when the straight
     /// shadow ray is clear. Through media, what the transported ray reaches of light `k`: its
     /// surface, the environment, or (for a point or spot light) its position, on a straight
@@ -244,14 +248,14 @@ impl Tracer<'_> {
         ng: Vec3,
     ) -> Result<Vec3, TransportError> {
         if !self.world.has_media() {
-            let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
+            let clear = self.unoccluded(k, p, ng, ls.wi, ls.distance)?;
             return Ok(if clear { ls.li } else { Vec3::ZERO });
         }
         // The straight segment first: one that meets no medium's bounds is a plain shadow ray.
         // Only the rest are transported.
         let straight = spawn(p, ng, ls.wi).segment(0.0, shadow_t_max(p, ls.distance));
         if !self.world.segment_may_meet_media(&straight) {
-            let clear = self.unoccluded(p, ng, ls.wi, ls.distance)?;
+            let clear = self.unoccluded(k, p, ng, ls.wi, ls.distance)?;
             return Ok(if clear { ls.li } else { Vec3::ZERO });
         }
         let light: &Light = &self.world.scene.lights[k];
@@ -282,14 +286,29 @@ impl Tracer<'_> {
         })
     }
 
-    fn unoccluded(&mut self, p: Vec3, ng: Vec3, wi: Vec3, dist: f32) -> Result<bool, QueryError> {
+    /// Whether the straight shadow ray from `p` towards light `k`'s sample (direction `wi`,
+    /// distance `dist`) is clear. It stops short of the light, so the light's own surface is
+    /// left out of the query.
+    fn unoccluded(
+        &mut self,
+        k: usize,
+        p: Vec3,
+        ng: Vec3,
+        wi: Vec3,
+        dist: f32,
+    ) -> Result<bool, QueryError> {
         self.rays += 1;
         let ray = spawn(p, ng, wi);
         let t_max = shadow_t_max(p, dist);
         if t_max <= 0.0 {
             return Ok(true);
         }
-        Ok(!self.world.accel.occluded(&ray.segment(0.0, t_max))?)
+        let segment = ray.segment(0.0, t_max);
+        let accel = &self.world.accel;
+        Ok(!match self.world.light_surface(k) {
+            Some(surface) => accel.occluded_except(&segment, surface)?,
+            None => accel.occluded(&segment)?,
+        })
     }
 
     pub(super) fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {
@@ -410,6 +429,36 @@ pub fn li(
     ray: Ray,
     sampler: &mut Sampler,
 ) -> Result<Radiance, TransportError> {
+    li_from(world, kind, max_depth, ray, None, sampler)
+}
+
+/// [`li`] for a camera ray whose closest hit the caller found already (`first`, traced in a
+/// packet with its neighbours): the same radiance, one query fewer. Only for worlds without
+/// media, where that hit is where the ray ends.
+///
+/// # Errors
+/// As [`li`].
+pub fn li_hit(
+    world: &World,
+    kind: IntegratorKind,
+    max_depth: u32,
+    ray: Ray,
+    first: Option<Hit>,
+    sampler: &mut Sampler,
+) -> Result<Radiance, TransportError> {
+    debug_assert!(!world.has_media(), "a medium would carry the camera ray on");
+    li_from(world, kind, max_depth, ray, Some(first), sampler)
+}
+
+/// [`li`], with the camera ray's closest hit given (`first`: `Some(hit)`) or to trace.
+fn li_from(
+    world: &World,
+    kind: IntegratorKind,
+    max_depth: u32,
+    ray: Ray,
+    mut first: Option<Option<Hit>>,
+    sampler: &mut Sampler,
+) -> Result<Radiance, TransportError> {
     let mut tr = Tracer { world, rays: 0 };
     let mut out = Radiance::default();
     let mut ray = ray;
@@ -428,7 +477,13 @@ pub fn li(
     };
     loop {
         let us = BounceSamples::draw(sampler);
-        let a = tr.trace(&ray, f32::INFINITY, None)?;
+        let a = match first.take() {
+            Some(hit) => {
+                tr.rays += 1;
+                tr.straight(ray, hit, false)
+            }
+            None => tr.trace(&ray, f32::INFINITY, None)?,
+        };
         let si = match a.reach {
             Reach::Escaped => {
                 out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, pl);

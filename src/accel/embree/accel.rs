@@ -26,6 +26,28 @@ const CUSTOM_MASK: u32 = 1 << 1;
 /// The ray mask that sees every geometry except the custom primitives.
 const SURFACES_MASK: u32 = !CUSTOM_MASK;
 
+/// The first of the mask bits that area-light surfaces get one each of (the rest of the 32),
+/// so that a shadow ray can leave out the light it aims at ([`Accel::occluded_except`]).
+const FIRST_LIGHT_BIT: u32 = 2;
+
+/// The geometry mask of each surface: a bit of its own from [`FIRST_LIGHT_BIT`] on for the
+/// first area lights, [`SURFACES_MASK`] for the rest. Every surface mask shares a bit with
+/// `SURFACES_MASK` and `u32::MAX`, so surface queries see them all.
+fn surface_masks(desc: &SceneGeometry) -> Vec<u32> {
+    let mut bit = FIRST_LIGHT_BIT;
+    desc.surfaces
+        .iter()
+        .map(|s| {
+            if s.light.is_some() && bit < u32::BITS {
+                bit += 1;
+                1 << (bit - 1)
+            } else {
+                SURFACES_MASK
+            }
+        })
+        .collect()
+}
+
 /// A scene description built into Embree.
 pub struct EmbreeAccel {
     scene: Scene,
@@ -34,6 +56,8 @@ pub struct EmbreeAccel {
     normal_matrices: Vec<Mat3>,
     /// The top-level geometry id of the custom primitives, when there are any.
     custom_geom: Option<u32>,
+    /// Per surface, the geometry mask it was given ([`surface_masks`]).
+    masks: Vec<u32>,
     stats: BuildStats,
 }
 
@@ -58,7 +82,10 @@ impl BvhFlavor {
     }
 }
 
-/// An analytic sphere as Embree user geometry.
+/// An analytic sphere as Embree user geometry: primitive 0 is the sphere; primitive 1, a point
+/// at its centre that no ray hits, is there only so that the BVH has a node whose boxes
+/// Embree tests (the BVH of a lone primitive is a leaf, and its callback would run for every
+/// ray of the scene).
 struct SphereGeometry {
     center: Vec3,
     radius: f32,
@@ -66,17 +93,21 @@ struct SphereGeometry {
 
 impl CustomPrimitives for SphereGeometry {
     fn count(&self) -> u32 {
-        1
+        2
     }
 
-    fn bounds(&self, _prim: u32) -> Aabb {
+    fn bounds(&self, prim: u32) -> Aabb {
+        let r = if prim == 0 { self.radius } else { 0.0 };
         Aabb {
-            min: self.center - Vec3::splat(self.radius),
-            max: self.center + Vec3::splat(self.radius),
+            min: self.center - Vec3::splat(r),
+            max: self.center + Vec3::splat(r),
         }
     }
 
-    fn intersect(&self, _prim: u32, ray: &Ray) -> Option<CustomHit> {
+    fn intersect(&self, prim: u32, ray: &Ray) -> Option<CustomHit> {
+        if prim != 0 {
+            return None;
+        }
         intersect_sphere(self.center, self.radius, ray).map(|(t, ng)| CustomHit { t, ng })
     }
 }
@@ -104,7 +135,9 @@ impl EmbreeAccel {
         let mut top = SceneBuilder::new(&device, quality, flags).map_err(err)?;
         let mut normal_matrices = Vec::with_capacity(desc.surfaces.len());
         let as_is = desc.placed_as_is(flavor);
+        let masks = surface_masks(desc);
         for (i, surface) in desc.surfaces.iter().enumerate() {
+            let mask = masks[i];
             let id = match &surface.shape {
                 Shape::Mesh {
                     mesh,
@@ -116,7 +149,7 @@ impl EmbreeAccel {
                     // A mesh placed once, as it is, goes straight into the top level: one
                     // BVH, no instance to enter (what a flat scene gets from raw Embree).
                     if as_is[i] {
-                        top.add_triangles(m.triangles.clone(), SURFACES_MASK)
+                        top.add_triangles(m.triangles.clone(), mask)
                     } else {
                         let child = match &children[*mesh] {
                             Some(c) => c.clone(),
@@ -131,7 +164,7 @@ impl EmbreeAccel {
                                 c
                             }
                         };
-                        top.add_instance(&child, *world_from_object, SURFACES_MASK)
+                        top.add_instance(&child, *world_from_object, mask)
                     }
                 }
                 Shape::Sphere { center, radius } => {
@@ -141,7 +174,7 @@ impl EmbreeAccel {
                             center: *center,
                             radius: *radius,
                         }),
-                        SURFACES_MASK,
+                        mask,
                     )
                 }
                 Shape::Quad { .. } => {
@@ -152,7 +185,7 @@ impl EmbreeAccel {
                             message: format!("quad {:?} has a non-finite corner", surface.name),
                         });
                     };
-                    top.add_triangles(Arc::new(tris), SURFACES_MASK)
+                    top.add_triangles(Arc::new(tris), mask)
                 }
             }
             .map_err(err)?;
@@ -167,6 +200,7 @@ impl EmbreeAccel {
             scene,
             normal_matrices,
             custom_geom,
+            masks,
             stats: BuildStats {
                 time: start.elapsed(),
                 cpu: crate::limits::cpu_since(cpu_start),
@@ -229,6 +263,16 @@ impl Accel for EmbreeAccel {
     #[inline]
     fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
         self.scene.occluded(ray)
+    }
+
+    #[inline]
+    fn occluded_except(&self, ray: &Ray, skip: u32) -> Result<bool, QueryError> {
+        // A ray mask without the surface's bit skips it when it has a bit of its own.
+        let mask = match self.masks.get(skip as usize) {
+            Some(&m) if m != SURFACES_MASK => !m,
+            _ => u32::MAX,
+        };
+        self.scene.occluded_masked(ray, mask)
     }
 
     #[inline]
