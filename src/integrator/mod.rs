@@ -205,6 +205,7 @@ fn render_tile(
             rays.clear();
             for x in origin.x..origin.x + w {
                 let mut sampler = Sampler::new(s.seed, x, y, i);
+                // Dimensions 0 and 1 (radiance::CAMERA_DIMENSIONS); the bounces take the rest.
                 let film = (Vec2::new(x as f32, y as f32) + sampler.next_2d()) / size;
                 let lens = sampler.next_2d();
                 rays.push(world.scene.camera.ray_lens(film, lens));

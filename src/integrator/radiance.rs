@@ -88,26 +88,61 @@ impl Shading {
     }
 }
 
-/// The random numbers one bounce uses, drawn in a fixed order so every bounce uses the same
-/// sampler dimensions whatever branch it takes.
+/// Sampler dimensions (pairs) the camera ray takes before the first bounce: the film position
+/// and the lens position, drawn where camera rays are made.
+pub(super) const CAMERA_DIMENSIONS: u32 = 2;
+
+/// The random numbers of one bounce, each drawn from a fixed dimension of the bounce's own
+/// range (so a dimension always serves the same purpose) and only when the bounce needs it: a
+/// path that escapes draws nothing for its last segment.
 struct BounceSamples {
-    light: f32,
-    u_light: glam::Vec2,
-    lobe: f32,
-    u_bsdf: glam::Vec2,
-    rr: f32,
+    /// The bounce's first dimension.
+    first: u32,
 }
 
 impl BounceSamples {
-    fn draw(s: &mut Sampler) -> BounceSamples {
+    /// Dimensions per bounce: the light sample, the BSDF direction, and the lobe with Russian
+    /// roulette.
+    const DIMENSIONS: u32 = 3;
+
+    fn new(depth: u32) -> BounceSamples {
         BounceSamples {
-            light: s.next_1d(),
-            u_light: s.next_2d(),
-            lobe: s.next_1d(),
-            u_bsdf: s.next_2d(),
-            rr: s.next_1d(),
+            first: CAMERA_DIMENSIONS + depth * Self::DIMENSIONS,
         }
     }
+
+    fn draw(&self, s: &mut Sampler, slot: u32) -> glam::Vec2 {
+        s.set_dimension(self.first + slot);
+        s.next_2d()
+    }
+
+    /// The light sample's point; its first coordinate also chooses the light (see
+    /// [`choose_light`]).
+    fn light(&self, s: &mut Sampler) -> glam::Vec2 {
+        self.draw(s, 0)
+    }
+
+    /// The point that samples the BSDF's direction.
+    fn bsdf(&self, s: &mut Sampler) -> glam::Vec2 {
+        self.draw(s, 1)
+    }
+
+    /// The number that picks the BSDF's lobe, and the one for Russian roulette.
+    fn lobe_and_roulette(&self, s: &mut Sampler) -> (f32, f32) {
+        let u = self.draw(s, 2);
+        (u.x, u.y)
+    }
+}
+
+/// One of `n` lights chosen uniformly by `u.x`, and `u` with its first coordinate stretched
+/// back over [0, 1) for sampling that light (the "sample reuse" of pbrt-v4 and Mitsuba): the samples each
+/// light gets are then themselves stratified, where a separate dimension for the choice would
+/// hand each light a random subset of the pixel's stratified points.
+fn choose_light(u: glam::Vec2, n: usize) -> (usize, glam::Vec2) {
+    let scaled = u.x * n as f32;
+    let k = (scaled as usize).min(n - 1);
+    let x = (scaled - k as f32).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
+    (k, glam::Vec2::new(x, u.y))
 }
 
 /// Offset scale for spawned rays, relative to the coordinates' magnitude.
@@ -470,13 +505,14 @@ fn li_from(
         w: ray.dir,
     };
     let mut depth = 0u32;
+    let rr_depth = world.scene.settings.rr_depth;
     let n_lights = world.scene.lights.len();
     let pl = match kind {
         IntegratorKind::Path | IntegratorKind::Sppm => 1.0 / n_lights.max(1) as f32,
         IntegratorKind::Direct => 1.0,
     };
     loop {
-        let us = BounceSamples::draw(sampler);
+        let us = BounceSamples::new(depth);
         let a = match first.take() {
             Some(hit) => {
                 tr.rays += 1;
@@ -515,20 +551,22 @@ fn li_from(
             break;
         }
         if !sh.bsdf.is_specular() && n_lights > 0 {
+            let u_light = us.light(sampler);
             match kind {
                 IntegratorKind::Path | IntegratorKind::Sppm => {
-                    let k = ((us.light * n_lights as f32) as usize).min(n_lights - 1);
-                    out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, us.u_light)?;
+                    let (k, u) = choose_light(u_light, n_lights);
+                    out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, u)?;
                 }
                 IntegratorKind::Direct => {
                     for k in 0..n_lights {
-                        out.l += beta * tr.sample_light(k, 1.0, &si, &sh, wo, us.u_light)?;
+                        out.l += beta * tr.sample_light(k, 1.0, &si, &sh, wo, u_light)?;
                     }
                 }
             }
         }
         // Sample the BSDF for the next direction.
-        let Some((bs, wi)) = sh.sample(wo, us.lobe, us.u_bsdf) else {
+        let (lobe, rr) = us.lobe_and_roulette(sampler);
+        let Some((bs, wi)) = sh.sample(wo, lobe, us.bsdf(sampler)) else {
             break;
         };
         beta *= bs.f * bs.wi.z.abs() / bs.pdf;
@@ -563,10 +601,13 @@ fn li_from(
             }
             break;
         }
-        // Russian roulette once the path has some length.
-        if kind == IntegratorKind::Path && depth > 1 && beta.max_element() < 1.0 {
+        // Russian roulette once the path has `rr_depth` bounces ([PBR4] §13.4's rule for the
+        // odds). Not from the second bounce as pbrt-v4: here paths are short and most
+        // light comes in the first few bounces, where roulette added more variance than the
+        // time it saved (docs/benchmarks.md, issue 11).
+        if kind == IntegratorKind::Path && depth >= rr_depth && beta.max_element() < 1.0 {
             let q = (1.0 - beta.max_element()).max(0.0);
-            if us.rr < q {
+            if rr < q {
                 break;
             }
             beta /= 1.0 - q;

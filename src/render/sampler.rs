@@ -35,31 +35,28 @@ fn laine_karras(mut x: u32, seed: u32) -> u32 {
     x
 }
 
-/// [Burley20, Listing 3]: nested uniform (Owen) scrambling of a 32-bit fixed-point number.
-fn owen_scramble(x: u32, seed: u32) -> u32 {
-    laine_karras(x.reverse_bits(), seed).reverse_bits()
-}
-
-/// The second Sobol dimension (the first is the bit-reversed index): the XOR of the direction
-/// numbers of the set bits of `i`, a byte at a time from [`SOBOL_1`].
-fn sobol_1(i: u32) -> u32 {
-    let t = &SOBOL_1;
+/// The second Sobol dimension (the first is the bit-reversed index), bit-reversed: the XOR of
+/// the reversed direction numbers of the set bits of `i`, a byte at a time from
+/// [`SOBOL_1_REVERSED`]. Reversed because Owen scrambling ([Burley20, Listing 3]) reverses its input first.
+fn sobol_1_reversed(i: u32) -> u32 {
+    let t = &SOBOL_1_REVERSED;
     t[0][(i & 0xff) as usize]
         ^ t[1][((i >> 8) & 0xff) as usize]
         ^ t[2][((i >> 16) & 0xff) as usize]
         ^ t[3][(i >> 24) as usize]
 }
 
-/// `SOBOL_1[b][x]`: the XOR of the second dimension's direction numbers vₖ for the set bits of
-/// `x` as byte `b` of the index (v₀ = 2³¹, vₖ₊₁ = vₖ ⊕ (vₖ >> 1): the Pascal matrix mod 2).
-static SOBOL_1: [[u32; 256]; 4] = sobol_1_table();
+/// `SOBOL_1_REVERSED[b][x]`: the XOR of the second dimension's direction numbers vₖ, each
+/// bit-reversed, for the set bits of `x` as byte `b` of the index (v₀ = 2³¹,
+/// vₖ₊₁ = vₖ ⊕ (vₖ >> 1): the Pascal matrix mod 2).
+static SOBOL_1_REVERSED: [[u32; 256]; 4] = sobol_1_table();
 
 const fn sobol_1_table() -> [[u32; 256]; 4] {
     let mut dirs = [0u32; 32];
     let mut v = 1u32 << 31;
     let mut k = 0;
     while k < 32 {
-        dirs[k] = v;
+        dirs[k] = v.reverse_bits();
         v ^= v >> 1;
         k += 1;
     }
@@ -84,8 +81,8 @@ const fn sobol_1_table() -> [[u32; 256]; 4] {
     t
 }
 
-/// Dimensions whose hash [`DIM_HASH`] holds: two for the camera and five per bounce cover
-/// paths of 12 bounces.
+/// Dimensions whose hash [`DIM_HASH`] holds: two for the camera and three per bounce cover
+/// paths of 20 bounces.
 const DIM_TABLE: usize = 64;
 
 /// `DIM_HASH[d]` = `mix(d + 0x9e37_79b9)`: the per-dimension half of [`Sampler::seeds`]'s
@@ -119,8 +116,8 @@ const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
 pub struct Sampler {
     /// Hash of (seed, pixel).
     pixel: u64,
-    /// Sample index within the pixel.
-    index: u32,
+    /// Sample index within the pixel, bit-reversed (what Owen scrambling of it starts from).
+    index_reversed: u32,
     /// Next dimension (pair) to draw.
     dim: u32,
 }
@@ -130,51 +127,109 @@ impl Sampler {
     pub fn new(seed: u64, x: u32, y: u32, index: u32) -> Sampler {
         Sampler {
             pixel: mix(seed ^ mix((u64::from(x) << 32) | u64::from(y))),
-            index,
+            index_reversed: index.reverse_bits(),
             dim: 0,
         }
     }
 
-    /// Two 32-bit seeds for the current dimension, and advance it.
-    fn seeds(&mut self) -> (u32, u32) {
+    /// Goes on from dimension `dim`: callers that draw a variable number of dimensions per
+    /// step (a path's bounces) give each step a fixed range, so that a dimension always serves
+    /// the same purpose whatever was drawn before it.
+    #[inline]
+    pub fn set_dimension(&mut self, dim: u32) {
+        self.dim = dim;
+    }
+
+    /// Two 32-bit seeds for the current dimension, and the sample's shuffled index
+    /// ([Burley20, §4]): a permutation of the pixel's samples of its own per dimension.
+    /// Advances the dimension.
+    #[inline]
+    fn shuffled(&mut self) -> (u32, u32) {
         let h = mix(self.pixel ^ dim_hash(self.dim));
         self.dim += 1;
-        (h as u32, (h >> 32) as u32)
+        let (s0, s1) = (h as u32, (h >> 32) as u32);
+        // owen_scramble(index, s0), with the index's reversal done once in `new`.
+        (laine_karras(self.index_reversed, s0).reverse_bits(), s1)
     }
 
     /// A stratified number in [0, 1).
     #[inline]
     pub fn next_1d(&mut self) -> f32 {
-        let (s0, s1) = self.seeds();
-        let i = owen_scramble(self.index, s0);
-        let x = owen_scramble(i.reverse_bits(), s1);
-        (x as f32 * TO_UNIT).min(ONE_MINUS_EPSILON)
+        let (i, s1) = self.shuffled();
+        // The radical inverse of i, scrambled: owen_scramble(i.reverse_bits(), s1).
+        to_unit(laine_karras(i, s1).reverse_bits())
     }
 
     /// A point in [0, 1)², stratified as a (0,2)-sequence over the pixel's samples.
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
-        let (s0, s1) = self.seeds();
-        // Shuffle the index ([Burley20, §4]), take the Sobol point, scramble each coordinate.
-        let i = owen_scramble(self.index, s0);
-        let x = owen_scramble(i.reverse_bits(), s1);
-        let y = owen_scramble(sobol_1(i), s1 ^ 0x5bd1_e995);
-        Vec2::new(
-            (x as f32 * TO_UNIT).min(ONE_MINUS_EPSILON),
-            (y as f32 * TO_UNIT).min(ONE_MINUS_EPSILON),
-        )
+        let (i, s1) = self.shuffled();
+        // The Sobol point of the shuffled index, each coordinate scrambled on its own:
+        // owen_scramble(i.reverse_bits(), s1) and owen_scramble(sobol_1(i), s1 ^ …).
+        let x = laine_karras(i, s1).reverse_bits();
+        let y = laine_karras(sobol_1_reversed(i), s1 ^ 0x5bd1_e995).reverse_bits();
+        Vec2::new(to_unit(x), to_unit(y))
     }
+}
+
+/// A 32-bit fixed-point fraction as an f32 in [0, 1).
+#[inline]
+fn to_unit(x: u32) -> f32 {
+    (x as f32 * TO_UNIT).min(ONE_MINUS_EPSILON)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// [Burley20, Listing 3]: nested uniform (Owen) scrambling of a 32-bit fixed-point number.
+    fn owen_scramble(x: u32, seed: u32) -> u32 {
+        laine_karras(x.reverse_bits(), seed).reverse_bits()
+    }
+
+    #[test]
+    fn draws_equal_burleys_shuffled_scrambled_sobol() {
+        // The sampler's folded reversals against [Burley20]'s formulas written out: shuffle
+        // the index, take the Sobol point, Owen-scramble each coordinate. Bit for bit.
+        for (x, y, index) in [
+            (0, 0, 0),
+            (5, 9, 1),
+            (100, 3, 63),
+            (7, 7, 1000),
+            (1, 2, u32::MAX),
+        ] {
+            let mut s = Sampler::new(3, x, y, index);
+            for dim in 0..40u32 {
+                let h = mix(s.pixel ^ mix(u64::from(dim) + 0x9e37_79b9));
+                let (s0, s1) = (h as u32, (h >> 32) as u32);
+                let i = owen_scramble(index, s0);
+                let sobol_1 = sobol_1_reversed(i).reverse_bits();
+                let (a, b) = if dim % 2 == 0 {
+                    let p = s.next_2d();
+                    (
+                        p,
+                        Vec2::new(
+                            to_unit(owen_scramble(i.reverse_bits(), s1)),
+                            to_unit(owen_scramble(sobol_1, s1 ^ 0x5bd1_e995)),
+                        ),
+                    )
+                } else {
+                    let u = s.next_1d();
+                    (
+                        Vec2::splat(u),
+                        Vec2::splat(to_unit(owen_scramble(i.reverse_bits(), s1))),
+                    )
+                };
+                assert_eq!(a, b, "pixel ({x}, {y}), sample {index}, dimension {dim}");
+            }
+        }
+    }
+
     #[test]
     fn sobol_table_equals_the_bitwise_definition() {
         // the table against the direct loop over the index's bits, on 2¹⁶ indices spread over
         // the whole u32 range and on every index below 2¹⁶: equal bit for bit
-        let direct = |mut i: u32| {
+        let direct = |mut i: u32| -> u32 {
             let (mut r, mut v) = (0u32, 1u32 << 31);
             while i != 0 {
                 if i & 1 != 0 {
@@ -183,12 +238,12 @@ mod tests {
                 i >>= 1;
                 v ^= v >> 1;
             }
-            r
+            r.reverse_bits()
         };
         for k in 0..1u32 << 16 {
-            assert_eq!(sobol_1(k), direct(k), "index {k}");
+            assert_eq!(sobol_1_reversed(k), direct(k), "index {k}");
             let i = k.wrapping_mul(0x9e37_79b9);
-            assert_eq!(sobol_1(i), direct(i), "index {i}");
+            assert_eq!(sobol_1_reversed(i), direct(i), "index {i}");
         }
     }
 

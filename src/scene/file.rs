@@ -59,6 +59,8 @@ pub struct RenderSection {
     pub spp: Spanned<u32>,
     /// Longest path, in bounces (`direct`: longest specular chain).
     pub max_depth: Spanned<u32>,
+    /// Bounces before Russian roulette may end a path (`path`).
+    pub rr_depth: u32,
     /// Seed of the sample sequence.
     pub seed: u64,
     /// `path`, `direct` or `sppm`.
@@ -108,6 +110,7 @@ impl Default for RenderSection {
             height: Spanned::new(0..0, 480),
             spp: Spanned::new(0..0, 16),
             max_depth: Spanned::new(0..0, 5),
+            rr_depth: 5,
             seed: 0,
             integrator: Spanned::new(0..0, "path".into()),
             threads: 0,

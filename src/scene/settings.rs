@@ -53,6 +53,8 @@ pub struct RenderSettings {
     pub spp: u32,
     /// Longest path in bounces.
     pub max_depth: u32,
+    /// Bounces a `path` sample makes before Russian roulette may end it.
+    pub rr_depth: u32,
     /// Seed of the sample sequence.
     pub seed: u64,
     /// The light transport algorithm.
@@ -137,6 +139,7 @@ pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSett
         height: *r.height.get_ref(),
         spp: *r.spp.get_ref(),
         max_depth: *r.max_depth.get_ref(),
+        rr_depth: r.rr_depth,
         seed: r.seed,
         integrator,
         threads: r.threads,
