@@ -195,6 +195,7 @@ fn render_tile(
     let size = Vec2::new(s.width as f32, s.height as f32);
     let forward = world.scene.camera.forward();
     let packets = !world.has_media();
+    let pinhole = world.scene.camera.is_pinhole();
     let mut samplers: Vec<Sampler> = Vec::with_capacity(w as usize);
     let mut rays: Vec<Ray> = Vec::with_capacity(w as usize);
     let mut hits: Vec<Option<Hit>> = vec![None; w as usize];
@@ -207,7 +208,11 @@ fn render_tile(
                 let mut sampler = Sampler::new(s.seed, x, y, i);
                 // Dimensions 0 and 1 (radiance::CAMERA_DIMENSIONS); the bounces take the rest.
                 let film = (Vec2::new(x as f32, y as f32) + sampler.next_2d()) / size;
-                let lens = sampler.next_2d();
+                let lens = if pinhole {
+                    Vec2::splat(0.5)
+                } else {
+                    sampler.next_2d()
+                };
                 rays.push(world.scene.camera.ray_lens(film, lens));
                 samplers.push(sampler);
             }

@@ -3,8 +3,9 @@
 //! - [`IntegratorKind::Direct`]: direct lighting with shadow rays (every light, one light
 //!   sample and one BSDF sample combined by MIS), following specular chains — what the paper
 //!   used for its figures.
-//! - [`IntegratorKind::Path`]: unidirectional path tracing with next-event estimation, multiple
-//!   importance sampling (power heuristic) and Russian roulette ([PBR4] pbrt-v4 §13.4).
+//! - [`IntegratorKind::Path`]: unidirectional path tracing with next-event estimation (every
+//!   light at each bounce when there are few, else one), multiple importance sampling (power
+//!   heuristic) and Russian roulette ([PBR4] pbrt-v4 §13.4).
 //!
 //! Metamaterial volumes are delta events (DESIGN.md §3, "Rendering through media"): a ray that
 //! meets one is carried through it (`crate::media_bridge::transport`) and goes on from the exit with
@@ -134,6 +135,13 @@ impl BounceSamples {
     }
 }
 
+/// Most lights that `path` samples all of at every bounce, one shadow ray each; with more,
+/// each bounce samples one chosen uniformly ([`choose_light`]). Sampling each light removes the
+/// noise of choosing between lights that differ (a small bright sphere and a dim sky: 2.5×
+/// lower MSE for 25 % more rays on the matched Killeroo scene, docs/benchmarks.md issue 11),
+/// and a few lights cost only a few shadow rays.
+const EVERY_LIGHT_UP_TO: usize = 8;
+
 /// One of `n` lights chosen uniformly by `u.x`, and `u` with its first coordinate stretched
 /// back over [0, 1) for sampling that light (the "sample reuse" of pbrt-v4 and Mitsuba): the samples each
 /// light gets are then themselves stratified, where a separate dimension for the choice would
@@ -189,6 +197,11 @@ impl Tracer<'_> {
         target: Option<Vec3>,
     ) -> Result<Arrival, TransportError> {
         let mut ray = ray.segment(ray.t_min, t_max);
+        if target.is_none() && !self.world.has_media() {
+            // Nothing to carry the ray on: its closest hit is where it ends.
+            self.rays += 1;
+            return Ok(self.straight(ray, self.world.accel.intersect(&ray)?, false));
+        }
         let mut bent = false;
         // A ray leaving a surface inside a medium is carried out of it first.
         let o = ray.origin.as_dvec3();
@@ -507,9 +520,12 @@ fn li_from(
     let mut depth = 0u32;
     let rr_depth = world.scene.settings.rr_depth;
     let n_lights = world.scene.lights.len();
-    let pl = match kind {
-        IntegratorKind::Path | IntegratorKind::Sppm => 1.0 / n_lights.max(1) as f32,
-        IntegratorKind::Direct => 1.0,
+    // Next-event estimation samples every light, or (many lights, `path`) one of them.
+    let every_light = kind == IntegratorKind::Direct || n_lights <= EVERY_LIGHT_UP_TO;
+    let pl = if every_light {
+        1.0
+    } else {
+        1.0 / n_lights as f32
     };
     loop {
         let us = BounceSamples::new(depth);
@@ -552,16 +568,13 @@ fn li_from(
         }
         if !sh.bsdf.is_specular() && n_lights > 0 {
             let u_light = us.light(sampler);
-            match kind {
-                IntegratorKind::Path | IntegratorKind::Sppm => {
-                    let (k, u) = choose_light(u_light, n_lights);
-                    out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, u)?;
+            if every_light {
+                for k in 0..n_lights {
+                    out.l += beta * tr.sample_light(k, 1.0, &si, &sh, wo, u_light)?;
                 }
-                IntegratorKind::Direct => {
-                    for k in 0..n_lights {
-                        out.l += beta * tr.sample_light(k, 1.0, &si, &sh, wo, u_light)?;
-                    }
-                }
+            } else {
+                let (k, u) = choose_light(u_light, n_lights);
+                out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, u)?;
             }
         }
         // Sample the BSDF for the next direction.

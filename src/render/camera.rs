@@ -46,6 +46,11 @@ impl Camera {
         }
     }
 
+    /// Whether the camera is a pinhole: its rays ignore the lens sample.
+    pub fn is_pinhole(&self) -> bool {
+        self.lens_radius == 0.0
+    }
+
     /// The unit view direction.
     pub fn forward(&self) -> Vec3 {
         self.forward

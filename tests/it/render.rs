@@ -99,8 +99,9 @@ fn split(film: &Film) -> (Vec<f64>, Vec<f64>) {
 #[test]
 fn white_furnace_diffuse_sphere_returns_albedo_times_environment() {
     // A convex diffuse object never sees itself: under uniform radiance L it reflects exactly
-    // ρL. Both integrators, ρ = 0.5 and 0.9, L = 2.
-    for integrator in ["path", "direct"] {
+    // ρL. Both integrators, ρ = 0.5 and 0.9, L = 2; path with Russian roulette from the first
+    // bounce (rr_depth 0) too.
+    for (integrator, rr_depth) in [("path", 5), ("path", 0), ("direct", 5)] {
         for rho in [0.5, 0.9] {
             let dir = Dir::new();
             let path = furnace_scene(
@@ -108,13 +109,15 @@ fn white_furnace_diffuse_sphere_returns_albedo_times_environment() {
                 integrator,
                 &format!("type = \"diffuse\"\nreflectance = {rho}"),
             );
-            let film = render(&load(&path), 2);
+            let mut world = load(&path);
+            world.scene.settings.rr_depth = rr_depth;
+            let film = render(&world, 2);
             let (inside, outside) = split(&film);
             assert!(inside.len() > 150, "{} sphere pixels", inside.len());
             let (mean, se) = mean_se(&inside);
             let want = rho * 2.0;
             eprintln!(
-                "furnace {integrator} ρ={rho}: {mean:.5} vs {want} (σ_mean {se:.5}, {} px)",
+                "furnace {integrator} (rr_depth {rr_depth}) ρ={rho}: {mean:.5} vs {want} (σ_mean {se:.5}, {} px)",
                 inside.len()
             );
             assert!(
@@ -208,17 +211,32 @@ fn diffuse_plane_under_point_light_matches_inverse_square_cosine_law() {
 #[test]
 fn direct_and_path_agree_without_indirect_light() {
     // A plane under a downward quad light: the plane cannot see itself and the light's back
-    // is dark, so all light is direct.
+    // is dark, so all light is direct. The light whole, and cut into 10 strips: more lights
+    // than `path` samples all of, so that each bounce chooses one (direct samples each).
+    for strips in [1, 10] {
+        path_equals_direct_under(strips);
+    }
+}
+
+fn path_equals_direct_under(strips: u32) {
     let dir = Dir::new();
+    let width = 2.0 / f64::from(strips);
+    let lights: String = (0..strips)
+        .map(|k| {
+            let x0 = -1.0 + width * f64::from(k);
+            format!(
+                "[[lights]]\ntype = \"quad\"\ncorner = [{x0}, -1.0, 2.0]\nedge1 = [0.0, 2.0, 0.0]\n\
+                 edge2 = [{width}, 0.0, 0.0]\nradiance = 5.0\n"
+            )
+        })
+        .collect();
     // Different seeds, so the two estimates are independent.
     let scene = |integrator: &str| {
         let seed = if integrator == "path" { 11 } else { 12 };
         dir.write(
             &format!("{integrator}.toml"),
             &format!(
-                "[render]\nwidth = 24\nheight = 24\nspp = 32\nmax_depth = 8\nseed = {seed}\nintegrator = \"{integrator}\"\n{PLANE}\n\
-                 [[lights]]\ntype = \"quad\"\ncorner = [-1.0, -1.0, 2.0]\nedge1 = [0.0, 2.0, 0.0]\n\
-                 edge2 = [2.0, 0.0, 0.0]\nradiance = 5.0\n"
+                "[render]\nwidth = 24\nheight = 24\nspp = 32\nmax_depth = 8\nseed = {seed}\nintegrator = \"{integrator}\"\n{PLANE}\n{lights}"
             ),
         )
     };
@@ -242,10 +260,10 @@ fn direct_and_path_agree_without_indirect_light() {
     let total: f64 = fd.pixels.iter().map(|p| f64::from(p.x)).sum::<f64>() / n;
     assert!(total > 0.05, "scene too dark: {total}");
     let se = (var / n).sqrt();
-    eprintln!("path − direct: {mean:.2e} ± {se:.2e} (mean radiance {total:.4})");
+    eprintln!("{strips} lights: path − direct: {mean:.2e} ± {se:.2e} (mean radiance {total:.4})");
     assert!(
         mean.abs() < 5.0 * se + 1e-4 * total,
-        "path − direct = {mean} ± {se}"
+        "{strips} lights: path − direct = {mean} ± {se}"
     );
 }
 
