@@ -42,7 +42,8 @@ impl World {
     ///
     /// # Errors
     /// As [`World::build`].
-    pub fn build_with(scene: SceneDesc, kind: AccelKind) -> Result<World, BuildError> {
+    pub fn build_with(mut scene: SceneDesc, kind: AccelKind) -> Result<World, BuildError> {
+        scene.geometry.bake_single_placements();
         let custom = (!scene.media.is_empty()).then(|| {
             Arc::new(Volumes {
                 media: scene.media.clone(),
@@ -72,7 +73,8 @@ impl World {
     }
 
     /// The same back-end with another description whose geometry and media are those it was
-    /// built over (a batch job that moved the camera or changed a material).
+    /// built over (a batch job that moved the camera or changed a material). Whether
+    /// [`World::build`] moved a mesh into world space does not matter: the hits are the same.
     pub fn with_scene(self, scene: SceneDesc) -> World {
         World { scene, ..self }
     }

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use glam::Vec3;
+use glam::{Affine3A, Vec3};
 
 use crate::accel::BvhFlavor;
 
@@ -148,6 +148,23 @@ impl TriangleMesh {
     /// `x y z` per vertex, then one float of padding.
     pub fn padded_positions(&self) -> &[f32] {
         &self.positions
+    }
+
+    /// Moves every vertex by `m`, in place; false, leaving the mesh as it was, when a moved
+    /// vertex would not be finite.
+    pub fn transform(&mut self, m: &Affine3A) -> bool {
+        use rayon::prelude::*;
+        let count = self.vertex_count();
+        let points = &mut self.positions[..3 * count];
+        let moved = |p: &[f32]| m.transform_point3(Vec3::new(p[0], p[1], p[2]));
+        if !points.par_chunks_exact(3).all(|p| moved(p).is_finite()) {
+            return false;
+        }
+        points.par_chunks_exact_mut(3).for_each(|p| {
+            let q = moved(p);
+            p.copy_from_slice(&q.to_array());
+        });
+        true
     }
 }
 
