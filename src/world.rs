@@ -21,6 +21,8 @@ pub struct World {
     pub accel: Accelerator,
     /// The media's bounding balls, for finding the medium a point is in.
     media_grid: BallGrid,
+    /// Per medium, its bounding ball (centre, radius).
+    media_balls: Vec<(DVec3, f64)>,
     /// Per medium, the boxes of the surfaces that may meet its domain.
     media_surfaces: Vec<Box<[Aabb]>>,
     /// Per light, the surface that shows it (area lights), if any.
@@ -55,7 +57,8 @@ impl World {
 
     /// A world of `scene` and a back-end already built over its geometry and media.
     pub fn new(scene: SceneDesc, accel: Accelerator) -> World {
-        let media_grid = BallGrid::new(scene.media.iter().map(medium_ball).collect());
+        let media_balls: Vec<_> = scene.media.iter().map(medium_ball).collect();
+        let media_grid = BallGrid::new(media_balls.clone());
         let media_surfaces = surfaces_near(&scene.media, &scene.geometry);
         let mut light_surfaces = vec![None; scene.lights.len()];
         for (i, s) in scene.geometry.surfaces.iter().enumerate() {
@@ -67,6 +70,7 @@ impl World {
             scene,
             accel,
             media_grid,
+            media_balls,
             media_surfaces,
             light_surfaces,
         }
@@ -101,8 +105,7 @@ impl World {
         }
         let (o, d) = (ray.origin.as_dvec3(), ray.dir.as_dvec3());
         let (t0, t1) = (f64::from(ray.t_min), f64::from(ray.t_max));
-        self.scene.media.iter().any(|m| {
-            let (c, r) = medium_ball(m);
+        self.media_balls.iter().any(|&(c, r)| {
             // the closest point of the segment to the centre
             let t = ((c - o).dot(d) / d.length_squared()).clamp(t0, t1);
             (o + d * t).distance(c) <= r * (1.0 + 1e-6)

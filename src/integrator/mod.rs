@@ -181,9 +181,10 @@ struct PixelSums {
 /// samples dropped.
 ///
 /// Row by row and sample by sample: the camera rays of sample `i` of a tile row are traced
-/// together as packets ([`Accel::intersect_packet`]) when the world has no media (a medium
-/// would carry them on). Each pixel still sums its own samples in order, so the image is the
-/// one of tracing each camera ray alone.
+/// together as packets ([`Accel::intersect_packet`]) when they all start outside every medium
+/// (a pinhole outside the media, or no media): a medium a packet's ray meets carries it on from
+/// its hit. Each pixel still sums its own samples in order, so the image is the one of tracing
+/// each camera ray alone.
 fn render_tile(
     world: &World,
     origin: UVec2,
@@ -194,8 +195,12 @@ fn render_tile(
     let mut counts = TileCounts::default();
     let size = Vec2::new(s.width as f32, s.height as f32);
     let forward = world.scene.camera.forward();
-    let packets = !world.has_media();
     let pinhole = world.scene.camera.is_pinhole();
+    let packets = !world.has_media()
+        || pinhole
+            && world
+                .medium_containing(world.scene.camera.eye().as_dvec3())
+                .is_none();
     let mut samplers: Vec<Sampler> = Vec::with_capacity(w as usize);
     let mut rays: Vec<Ray> = Vec::with_capacity(w as usize);
     let mut hits: Vec<Option<Hit>> = vec![None; w as usize];

@@ -196,16 +196,39 @@ impl Tracer<'_> {
         t_max: f32,
         target: Option<Vec3>,
     ) -> Result<Arrival, TransportError> {
+        self.trace_from(ray, t_max, target, None)
+    }
+
+    /// [`Tracer::trace`], with the closest hit of the straight `ray` already found when
+    /// `first` is `Some` (a camera ray traced in a packet, from outside every medium).
+    fn trace_from(
+        &mut self,
+        ray: &Ray,
+        t_max: f32,
+        target: Option<Vec3>,
+        mut first: Option<Option<Hit>>,
+    ) -> Result<Arrival, TransportError> {
         let mut ray = ray.segment(ray.t_min, t_max);
+        let given = first.is_some();
+        let mut closest = |ray: &Ray| match first.take() {
+            Some(hit) => Ok(hit),
+            None => self.world.accel.intersect(ray),
+        };
         if target.is_none() && !self.world.has_media() {
             // Nothing to carry the ray on: its closest hit is where it ends.
+            let hit = closest(&ray)?;
             self.rays += 1;
-            return Ok(self.straight(ray, self.world.accel.intersect(&ray)?, false));
+            return Ok(self.straight(ray, hit, false));
         }
         let mut bent = false;
-        // A ray leaving a surface inside a medium is carried out of it first.
+        // A ray leaving a surface inside a medium is carried out of it first (a ray whose hit
+        // is given starts outside every medium).
         let o = ray.origin.as_dvec3();
-        let mut inside = self.world.medium_containing(o);
+        let mut inside = if given {
+            None
+        } else {
+            self.world.medium_containing(o)
+        };
         for _ in 0..MAX_CROSSINGS {
             let (t, stop) = if let Some(i) = inside.take() {
                 let (m, near) = (&self.world.scene.media[i], self.world.surfaces_near(i));
@@ -213,7 +236,7 @@ impl Tracer<'_> {
                 volume::transport_from(&self.world.accel, m, near, start, target)?
             } else {
                 self.rays += 1;
-                let hit = self.world.accel.intersect(&ray)?;
+                let hit = closest(&ray)?;
                 let t_end = hit.map_or(ray.t_max, |h| h.t);
                 if target.is_some_and(|q| volume::passes_through(&ray, q, t_end).is_some()) {
                     return Ok(Arrival {
@@ -481,8 +504,8 @@ pub fn li(
 }
 
 /// [`li`] for a camera ray whose closest hit the caller found already (`first`, traced in a
-/// packet with its neighbours): the same radiance, one query fewer. Only for worlds without
-/// media, where that hit is where the ray ends.
+/// packet with its neighbours): the same radiance, one query fewer. The ray must start
+/// outside every medium (a medium it meets carries it on from that hit).
 ///
 /// # Errors
 /// As [`li`].
@@ -494,7 +517,7 @@ pub fn li_hit(
     first: Option<Hit>,
     sampler: &mut Sampler,
 ) -> Result<Radiance, TransportError> {
-    debug_assert!(!world.has_media(), "a medium would carry the camera ray on");
+    debug_assert!(world.medium_containing(ray.origin.as_dvec3()).is_none());
     li_from(world, kind, max_depth, ray, Some(first), sampler)
 }
 
@@ -529,13 +552,7 @@ fn li_from(
     };
     loop {
         let us = BounceSamples::new(depth);
-        let a = match first.take() {
-            Some(hit) => {
-                tr.rays += 1;
-                tr.straight(ray, hit, false)
-            }
-            None => tr.trace(&ray, f32::INFINITY, None)?,
-        };
+        let a = tr.trace_from(&ray, f32::INFINITY, None, first.take())?;
         let si = match a.reach {
             Reach::Escaped => {
                 out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, pl);

@@ -51,6 +51,11 @@ impl Camera {
         self.lens_radius == 0.0
     }
 
+    /// The eye point (the lens centre).
+    pub fn eye(&self) -> Vec3 {
+        self.eye
+    }
+
     /// The unit view direction.
     pub fn forward(&self) -> Vec3 {
         self.forward

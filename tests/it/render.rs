@@ -323,3 +323,47 @@ fn aovs_are_written_to_the_exr() {
     }
     assert!(dir.path("f.png").exists());
 }
+
+#[test]
+fn camera_packets_give_the_image_of_rays_traced_alone() {
+    // The tiles trace their camera rays as packets, with or without media (the cloak here:
+    // a packet's ray that meets it is carried on from its hit). Every pixel must equal the
+    // mean of `li` on each camera ray traced alone, bit for bit, in both scenes.
+    use glam::{DVec3, Vec2};
+    use metarender::accel::{Accel, Target};
+    use metarender::integrator::radiance;
+    use metarender::render::sampler::Sampler;
+    for scene in ["scenes/killeroo.toml", "scenes/killeroo-cloak.toml"] {
+        let mut world = load(&crate::common::repo().join(scene));
+        let s = &mut world.scene.settings;
+        (s.width, s.height, s.spp) = (20, 16, 3);
+        let film = render(&world, 2);
+        let s = &world.scene.settings;
+        let size = Vec2::new(s.width as f32, s.height as f32);
+        assert!(world.scene.camera.is_pinhole());
+        let mut into_media = 0;
+        for y in 0..s.height {
+            for x in 0..s.width {
+                let mut sum = DVec3::ZERO;
+                for i in 0..s.spp {
+                    let mut sampler = Sampler::new(s.seed, x, y, i);
+                    let film_pos = (Vec2::new(x as f32, y as f32) + sampler.next_2d()) / size;
+                    let ray = world.scene.camera.ray_lens(film_pos, Vec2::splat(0.5));
+                    let r = radiance::li(&world, s.integrator, s.max_depth, ray, &mut sampler)
+                        .expect("li");
+                    sum += r.l.as_dvec3();
+                    let first = world.accel.intersect(&ray).expect("intersect");
+                    into_media += usize::from(first.is_some_and(|h| h.target == Target::Custom));
+                }
+                let want = (sum / f64::from(s.spp)).as_vec3();
+                assert_eq!(film.get(x, y), want, "{scene}: pixel ({x}, {y})");
+            }
+        }
+        // The cloak covers part of the image: some packets' rays were carried through it.
+        assert_eq!(
+            into_media > 0,
+            world.has_media(),
+            "{scene}: {into_media} camera rays meet a medium"
+        );
+    }
+}
