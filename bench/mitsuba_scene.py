@@ -25,7 +25,8 @@ renderer over interleaved rounds, each renderer's own reference (cached under .b
 the equal-time error, and the image means; it prints a Markdown section on stdout (progress on
 stderr). A mesh that is not there (the dragon lives beside the repository) prints a skip line.
 
-`rmse` prints the RMSE of two EXR images over all pixels and channels, and their means.
+`rmse` prints the RMSE of two EXR images (of the matched scene) over all pixels and channels,
+and their means, each also without the pixels near the light as in `bench`.
 Needs numpy and Mitsuba (Mitsuba also reads and writes the EXR files).
 """
 
@@ -706,7 +707,11 @@ def main(argv):
         bench(args)
     else:
         a, b = load(args.image), load(args.reference)
-        print(f"rmse {rmse(a, b):.5f} mean {mean(a):.4f} reference mean {mean(b):.4f}")
+        mask = light_mask(a.shape[0])
+        print(
+            f"rmse {rmse(a, b):.5f} ({rmse(a, b, mask):.5f} w/o light) mean {mean(a):.4f} "
+            f"({mean(a, mask):.4f}) reference mean {mean(b):.4f} ({mean(b, mask):.4f})"
+        )
 
 
 if __name__ == "__main__":
