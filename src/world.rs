@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 
 use crate::accel::{Aabb, AccelKind, Accelerator, BuildError, CustomPrimitives, Hit, Ray};
 use crate::geometry::SurfaceInteraction;
@@ -21,8 +21,9 @@ pub struct World {
     pub accel: Accelerator,
     /// The media's bounding balls, for finding the medium a point is in.
     media_grid: BallGrid,
-    /// Per medium, its bounding ball (centre, radius).
-    media_balls: Vec<(DVec3, f64)>,
+    /// Per medium, its bounding ball (centre, radius) in f32, the radius grown to cover the
+    /// rounding of [`World::segment_may_meet_media`]'s f32 arithmetic.
+    media_balls: Vec<(Vec3, f32)>,
     /// Per medium, the boxes of the surfaces that may meet its domain.
     media_surfaces: Vec<Box<[Aabb]>>,
     /// Per light, the surface that shows it (area lights), if any.
@@ -57,8 +58,12 @@ impl World {
 
     /// A world of `scene` and a back-end already built over its geometry and media.
     pub fn new(scene: SceneDesc, accel: Accelerator) -> World {
-        let media_balls: Vec<_> = scene.media.iter().map(medium_ball).collect();
-        let media_grid = BallGrid::new(media_balls.clone());
+        let balls: Vec<_> = scene.media.iter().map(medium_ball).collect();
+        let media_balls = balls
+            .iter()
+            .map(|&(c, r)| (c.as_vec3(), (r * (1.0 + 1e-4)) as f32))
+            .collect();
+        let media_grid = BallGrid::new(balls);
         let media_surfaces = surfaces_near(&scene.media, &scene.geometry);
         let mut light_surfaces = vec![None; scene.lights.len()];
         for (i, s) in scene.geometry.surfaces.iter().enumerate() {
@@ -103,12 +108,14 @@ impl World {
         if self.scene.media.len() > MEDIA_SCANNED {
             return true;
         }
-        let (o, d) = (ray.origin.as_dvec3(), ray.dir.as_dvec3());
-        let (t0, t1) = (f64::from(ray.t_min), f64::from(ray.t_max));
+        let (o, d) = (ray.origin, ray.dir);
+        let scale = o.abs().max_element();
         self.media_balls.iter().any(|&(c, r)| {
-            // the closest point of the segment to the centre
-            let t = ((c - o).dot(d) / d.length_squared()).clamp(t0, t1);
-            (o + d * t).distance(c) <= r * (1.0 + 1e-6)
+            // The closest point of the segment to the centre, within the ball grown by what
+            // f32 rounding of these coordinates can shift it.
+            let t = ((c - o).dot(d) / d.length_squared()).clamp(ray.t_min, ray.t_max);
+            let slack = 1e-5 * (r + scale + c.abs().max_element() + t.abs());
+            (o + d * t).distance_squared(c) <= (r + slack) * (r + slack)
         })
     }
 

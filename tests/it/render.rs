@@ -367,3 +367,59 @@ fn camera_packets_give_the_image_of_rays_traced_alone() {
         );
     }
 }
+
+#[test]
+fn the_shadow_ray_media_test_never_misses_a_medium_ball() {
+    // `segment_may_meet_media` decides in f32 whether a shadow ray must be transported: it
+    // may say yes too often, never no for a segment within a medium's bounding ball (f64
+    // distance). Segments from random points towards random targets around the cloak, some
+    // grazing its ball, some stopping short of it.
+    use glam::DVec3;
+    use metarender::accel::Ray;
+    let world = load(&crate::common::repo().join("scenes/killeroo-cloak.toml"));
+    let (c, r) = metarender::media_bridge::medium_ball(&world.scene.media[0]);
+    let mut state = 0x1234_5678_u64;
+    let mut unit = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut inside, mut said_no_far) = (0, 0);
+    for _ in 0..20_000 {
+        let o = c + DVec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * 20.0 * r;
+        // A target at 0.9–1.1 radii from the centre (about half the segments graze the ball),
+        // or a hair inside it, where the segment stops (f32 rounding decides those).
+        let dir = DVec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5).normalize();
+        let hair = unit() < 0.5;
+        let k = if hair {
+            1.0 - 1e-6 * unit()
+        } else {
+            0.9 + 0.2 * unit()
+        };
+        let target = c + dir * r * k;
+        let d = (target - o).as_vec3().normalize();
+        let reach = if hair { 1.0 } else { 0.5 + unit() };
+        let t_max = ((target - o).length() * reach) as f32;
+        let ray = Ray::new(o.as_vec3(), d).segment(0.0, t_max);
+        // The exact distance from the centre to the f32 segment, in f64.
+        let (o64, d64) = (ray.origin.as_dvec3(), ray.dir.as_dvec3());
+        let t = ((c - o64).dot(d64) / d64.length_squared()).clamp(0.0, f64::from(t_max));
+        let dist = (o64 + d64 * t).distance(c);
+        let may = world.segment_may_meet_media(&ray);
+        if dist <= r {
+            inside += 1;
+            assert!(
+                may,
+                "a segment {dist} from the centre of a ball of radius {r}: {ray:?}"
+            );
+        } else if dist > 1.01 * r && !may {
+            said_no_far += 1;
+        }
+    }
+    assert!(inside > 2000, "{inside} segments met the ball");
+    assert!(
+        said_no_far > 2000,
+        "{said_no_far} far segments were let through as plain rays"
+    );
+}
