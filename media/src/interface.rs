@@ -98,6 +98,10 @@ pub fn cholesky_solve(l: &DMat3, b: DVec3) -> DVec3 {
 
 /// G⁻¹ after checking that G is positive definite (error names `at`).
 pub fn checked_inverse(g: &DMat3, at: DVec3) -> Result<DMat3> {
+    // The metric outside every medium: nothing to factor (the same result, exactly).
+    if *g == DMat3::IDENTITY {
+        return Ok(DMat3::IDENTITY);
+    }
     if cholesky(g).is_none() {
         return Err(MediaError::NotPositiveDefinite { point: Point(at) });
     }
@@ -135,7 +139,7 @@ pub fn refract(g_i: &DMat3, g_o: &DMat3, n: DVec3, omega_i: DVec3) -> Result<Int
         return Err(MediaError::ZeroDirection);
     }
     let here = DVec3::ZERO;
-    if cholesky(g_i).is_none() {
+    if *g_i != DMat3::IDENTITY && cholesky(g_i).is_none() {
         return Err(MediaError::NotPositiveDefinite { point: Point(here) });
     }
     let h_o = checked_inverse(g_o, here)?;
