@@ -196,6 +196,12 @@ impl Tracer<'_> {
         t_max: f32,
         target: Option<Vec3>,
     ) -> Result<Arrival, TransportError> {
+        if target.is_none() && !self.world.has_media() {
+            // Nothing to carry the ray on: its closest hit is where it ends.
+            let ray = ray.segment(ray.t_min, t_max);
+            self.rays += 1;
+            return Ok(self.straight(ray, self.world.accel.intersect(&ray)?, false));
+        }
         self.trace_from(ray, t_max, target, None)
     }
 
@@ -214,12 +220,6 @@ impl Tracer<'_> {
             Some(hit) => Ok(hit),
             None => self.world.accel.intersect(ray),
         };
-        if target.is_none() && !self.world.has_media() {
-            // Nothing to carry the ray on: its closest hit is where it ends.
-            let hit = closest(&ray)?;
-            self.rays += 1;
-            return Ok(self.straight(ray, hit, false));
-        }
         let mut bent = false;
         // A ray leaving a surface inside a medium is carried out of it first (a ray whose hit
         // is given starts outside every medium).
@@ -552,7 +552,15 @@ fn li_from(
     };
     loop {
         let us = BounceSamples::new(depth);
-        let a = tr.trace_from(&ray, f32::INFINITY, None, first.take())?;
+        let a = match first.take() {
+            // No medium to carry it on: the camera ray ends at its hit.
+            Some(hit) if !world.has_media() => {
+                tr.rays += 1;
+                tr.straight(ray, hit, false)
+            }
+            Some(hit) => tr.trace_from(&ray, f32::INFINITY, None, Some(hit))?,
+            None => tr.trace(&ray, f32::INFINITY, None)?,
+        };
         let si = match a.reach {
             Reach::Escaped => {
                 out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, pl);
