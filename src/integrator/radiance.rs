@@ -137,15 +137,15 @@ impl BounceSamples {
 
 /// Most lights that `path` samples all of at every bounce, one shadow ray each; with more,
 /// each bounce samples one chosen uniformly ([`choose_light`]). Sampling each light removes the
-/// noise of choosing between lights that differ (a small bright sphere and a dim sky: 2.5×
+/// noise of choosing between lights that differ (a small bright sphere and a dim sky: 2.8×
 /// lower MSE for 25 % more rays on the matched Killeroo scene, docs/benchmarks.md issue 11),
 /// and a few lights cost only a few shadow rays.
 const EVERY_LIGHT_UP_TO: usize = 8;
 
 /// One of `n` lights chosen uniformly by `u.x`, and `u` with its first coordinate stretched
-/// back over [0, 1) for sampling that light (the "sample reuse" of pbrt-v4 and Mitsuba): the samples each
-/// light gets are then themselves stratified, where a separate dimension for the choice would
-/// hand each light a random subset of the pixel's stratified points.
+/// back over [0, 1) for sampling that light (the "sample reuse" of pbrt-v4 and Mitsuba): the
+/// samples each light gets are then themselves stratified, where a separate dimension for the
+/// choice would hand each light a random subset of the pixel's stratified points.
 fn choose_light(u: glam::Vec2, n: usize) -> (usize, glam::Vec2) {
     let scaled = u.x * n as f32;
     let k = (scaled as usize).min(n - 1);
