@@ -158,6 +158,9 @@ pub fn bench(cfg: &BenchConfig) -> Result<()> {
             continue;
         };
         scene.prepare_for_rendering();
+        // As `World::build` does for `render`, so that the product measured here is the one
+        // users run (the raw engines read the same, moved, geometry).
+        scene.geometry.bake_single_placements();
         let runs =
             measure::measure(&name, scene, &kinds).with_context(|| format!("bench: {name}"))?;
         report(&runs);
