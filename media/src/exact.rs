@@ -62,6 +62,21 @@ pub fn transformation(builtin: &Builtin, r: f64, xv: DVec3, wv: DVec3) -> Option
     Some((x, j * wv))
 }
 
+/// The crossing of a medium that rays outside it cannot see: a transformation medium whose Φ
+/// is continuous and the identity on ∂Ω (both radial cloaks: ρ(R2) = R2), under the physical
+/// interface law. Refraction in gives ω′ = ω exactly (the tangential covector is continuous
+/// and DΦ is the identity on the tangent plane of ∂Ω), so the virtual ray [Etter, Eq. 13] is
+/// the incoming line itself; it leaves the virtual ball r′ ≤ r where that line does, where Φ
+/// and the exit law [Etter, Eq. 14, 21] map it back onto itself (DESIGN.md §3: the cloak is
+/// perfectly invisible in ray optics).
+///
+/// Returns the exit point of the line x + s d (x on the sphere of radius `r`, d pointing in);
+/// `None` for a line that only touches the sphere.
+pub fn see_through(r: f64, x: DVec3, d: DVec3) -> Option<DVec3> {
+    let s = far_root(x, d, r)?;
+    (s > 0.0).then(|| x + d * s)
+}
+
 /// The Luneburg lens n² = 2 − |x|²/R² ([`Luneburg`]). With dx/dσ = p, dp/dσ = ½∇n² = −x/R²
 /// (the ray equations of the Hamiltonian ½(|p|² − n²), \[Lun64, §28\]) the path is the
 /// ellipse x(τ) = x₀ cos τ + R p₀ sin τ, τ = σ/R, p₀ = n(x₀) ŵ. It meets |x| = R where
@@ -140,6 +155,7 @@ mod tests {
     use super::*;
     use crate::geodesic::{GeodesicOptions, GeodesicStatus, Integrator, integrate};
     use crate::march::{MarchOptions, MarchStatus, march};
+    use crate::medium::Status;
     use crate::metric::Isotropic;
     use crate::sdf::Sdf;
     use crate::test_util::uniform;
@@ -241,6 +257,59 @@ mod tests {
             let reference =
                 integrate(&Isotropic(fish), &ball, x0, w, &tight(), &mut |_, _| None).unwrap();
             check(fisheye(&fish, x0, w).unwrap(), reference);
+        }
+    }
+
+    #[test]
+    fn physical_cloaks_leave_rays_on_their_own_line() {
+        // 500 seeded random rays through each placed cloak: under the physical law the general
+        // crossing (refraction in, the marcher, refraction out) leaves on the incoming line in
+        // the incoming direction within 1e-9, where `transport_clear` says it does (`unbent`).
+        // Under `interface = "none"` Pendry's cloak bends them (the paper's fig. 7) and is not
+        // taken as invisible; the smooth cloak, whose metric is I on ∂Ω, still is
+        let mut u = uniform(14);
+        for kind in ["pendry-cloak", "smooth-cloak"] {
+            for interface in ["physical", "none"] {
+                let json = format!(
+                    r#"{{"type": "medium", "medium": "{kind}", "inner_radius": 1.0,
+                        "outer_radius": 2.0, "interface": "{interface}",
+                        "center": [1, -2, 3], "rotate": [10, 20, 30], "scale": 1.5}}"#
+                );
+                let spec: crate::spec::MediumSpec = serde_json::from_str(&json).unwrap();
+                let m = spec.build().unwrap();
+                let invisible = interface == "physical" || kind == "smooth-cloak";
+                assert_eq!(
+                    m.see_through_radius().is_some(),
+                    invisible,
+                    "{kind}, {interface}"
+                );
+                let mut bent = 0;
+                for _ in 0..500 {
+                    // from outside, towards a point of the outer sphere
+                    let (x0, d) = entering(&mut u, 2.0);
+                    let d = m.rotation * d;
+                    let o = m.to_world(x0) - d;
+                    let t = m.intersect(o, d, 0.0, f64::INFINITY).unwrap();
+                    let entry = o + d * t;
+                    let reference = m.transport(entry, d, &mut |_| None).unwrap();
+                    let clear = m.transport_clear(entry, d).unwrap();
+                    assert_eq!(clear.status, Status::Exited);
+                    assert_eq!(reference.status, Status::Exited);
+                    assert!(!reference.unbent);
+                    assert_eq!(clear.unbent, invisible);
+                    let off_line = (reference.position - o).cross(d).length();
+                    if invisible {
+                        assert!(off_line < 1e-9, "{kind}: {off_line:e} off the line");
+                        assert_close!(reference.direction, d, 1e-9);
+                        assert_close!(clear.position, reference.position, 1e-9);
+                        assert_close!(clear.direction, d, 1e-12);
+                    } else {
+                        let turned = (reference.direction - d).length();
+                        bent += usize::from(off_line > 1e-3 || turned > 1e-3);
+                    }
+                }
+                assert!(invisible || bent > 450, "{kind}: only {bent} of 500 bent");
+            }
         }
     }
 

@@ -136,6 +136,9 @@ pub struct Transport {
     pub evals: usize,
     /// Largest relative drift of g(v, v) (geodesic method).
     pub max_drift: f64,
+    /// The ray left Ω on the line it came in on, in its own direction: the medium is invisible
+    /// to it ([`Medium::see_through_radius`]), and the caller may carry on the same straight ray.
+    pub unbent: bool,
 }
 
 /// The fraction of a pixel's angle that [`Medium::for_rendering`] allows as the geodesic
@@ -255,6 +258,24 @@ impl Medium {
         }
     }
 
+    /// The radius of Ω's outer sphere (local units) when no ray from outside can see the medium:
+    /// Φ is a radial cloak, which is continuous and the identity on that sphere, over the shell
+    /// it was built for, and the interface law is physical ([`crate::exact::see_through`]; for
+    /// either method, whose paths are the same). The smooth cloak's metric is I on that sphere,
+    /// so there skipping the refraction (`interface = "none"`) changes nothing. A ray that
+    /// meets no surface inside then leaves on its own line.
+    pub fn see_through_radius(&self) -> Option<f64> {
+        let builtin = self.transform.as_ref().and_then(|t| t.builtin());
+        let Some(transform::Builtin::Cloak(c)) = builtin else {
+            return None;
+        };
+        let law = match self.interface {
+            InterfaceMode::Physical => true,
+            InterfaceMode::None => c.profile == transform::CloakProfile::Smooth,
+        };
+        matches!(self.domain, Sdf::Shell { outer, .. } if outer == c.r2 && law).then_some(c.r2)
+    }
+
     /// Whether the world point is inside Ω.
     pub fn contains(&self, p: DVec3) -> bool {
         self.domain.eval(self.to_local(p)) < 0.0
@@ -319,7 +340,8 @@ impl Medium {
 
     /// [`Medium::transport`] for a medium that no surface overlaps (the caller knows): no
     /// chord queries, and the closed-form crossing of [`crate::exact`] when the medium has
-    /// one (the cloak, `linear`, the Luneburg lens and Maxwell's fish-eye); else the medium's
+    /// one (the cloak, `linear`, the Luneburg lens and Maxwell's fish-eye; under the physical
+    /// law a cloak is crossed on the ray's own line, [`Transport::unbent`]); else the medium's
     /// method without chords. Agrees with `transport` to its tolerances (tests: 1e-9).
     ///
     /// # Errors
@@ -420,6 +442,7 @@ impl Medium {
             steps: 0,
             evals: 0,
             max_drift: 0.0,
+            unbent: false,
         }
     }
 
@@ -548,6 +571,22 @@ impl Medium {
             && x_in.length() < 0.5 * (inner + outer)
         {
             out.status = Status::Trapped;
+            return Ok(out);
+        }
+        // With no surface inside, an invisible medium's crossing is the ray's own line.
+        if geometry.is_none()
+            && let Some(x_o) = self
+                .see_through_radius()
+                .and_then(|r| crate::exact::see_through(r, x_in, d))
+        {
+            self.push_event(&mut out, EventKind::Enter, x_in, d);
+            self.push_event(&mut out, EventKind::Exit, x_o, d);
+            out.position = self.to_world(x_o);
+            if self.record_path {
+                out.path.push(out.position);
+            }
+            out.steps = 1;
+            out.unbent = true;
             return Ok(out);
         }
         if let Some(phi) = &self.transform

@@ -153,6 +153,11 @@ fn choose_light(u: glam::Vec2, n: usize) -> (usize, glam::Vec2) {
     (k, glam::Vec2::new(x, u.y))
 }
 
+/// Whether a closest hit is a medium's (which carries the ray on).
+fn meets_medium(hit: Option<Hit>) -> bool {
+    hit.is_some_and(|h| h.target == Target::Custom)
+}
+
 /// Offset scale for spawned rays, relative to the coordinates' magnitude.
 fn epsilon(p: Vec3) -> f32 {
     3e-5 * (1.0 + p.abs().max_element())
@@ -254,6 +259,18 @@ impl Tracer<'_> {
                 volume::transport(&self.world.accel, m, near, entry, target)?
             };
             self.rays += t.steps as u64;
+            if t.status == Status::Exited && t.unbent {
+                // The medium was invisible to the ray: the same straight ray goes on past the
+                // exit, as if the medium were not there (unless it ends inside the medium's
+                // bounds, at a light in a cloak's cavity: that light is hidden).
+                let p = t.position.as_vec3();
+                let len = ray.dir.length();
+                let s = ((p - ray.origin).dot(ray.dir) / len + epsilon(p)) / len;
+                if s < ray.t_max {
+                    ray = ray.segment(s, ray.t_max);
+                    continue;
+                }
+            }
             bent = true;
             match (t.status, stop) {
                 (Status::Hit, Some(Stop::Surface(chord, hit, surface))) => {
@@ -554,7 +571,7 @@ fn li_from(
         let us = BounceSamples::new(depth);
         let a = match first.take() {
             // No medium to carry it on: the camera ray ends at its hit.
-            Some(hit) if !world.has_media() => {
+            Some(hit) if !meets_medium(hit) => {
                 tr.rays += 1;
                 tr.straight(ray, hit, false)
             }

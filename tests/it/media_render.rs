@@ -137,6 +137,23 @@ fn a_pendry_cloak_hides_the_ball_inside_it() {
 }
 
 #[test]
+fn lights_in_a_cloaks_cavity_are_hidden() {
+    // A sphere light and a point light inside the cavity: no ray from outside reaches them, so
+    // the room is lit as without them. (A shadow ray aimed at such a light is crossed by the
+    // cloak on its own line, past the light: it must not count as reaching it.)
+    let empty = render(&scene(""));
+    let lamps = "\n[[lights]]\ntype = \"sphere\"\ncenter = [0.0, 0.6, 0.0]\nradius = 0.2\n\
+                 radiance = 50.0\n\n[[lights]]\ntype = \"point\"\nposition = [0.1, 0.7, 0.0]\n\
+                 intensity = 20.0\n";
+    let hidden = render(&scene(&format!("{lamps}{}", cloak(""))));
+    let d = relative_difference(&empty, &hidden);
+    assert!(d < 1e-5, "lights in the cavity change the image by {d:.2e}");
+    // Without the cloak they light the room.
+    let d = relative_difference(&empty, &render(&scene(lamps)));
+    assert!(d > 1e-1, "the bare lamps change the image by only {d:.2e}");
+}
+
+#[test]
 fn the_papers_cloak_without_refraction_is_visible() {
     // interface = "none" skips the refraction at the outer boundary (the paper's figure 7).
     let empty = render(&scene(""));
