@@ -6,6 +6,7 @@ use std::sync::Arc;
 use glam::{Affine3A, Vec3};
 
 use crate::accel::BvhFlavor;
+use crate::geometry::OctNormal;
 
 /// Why a mesh was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -203,8 +204,8 @@ impl MeshMaterials {
 pub struct Mesh {
     /// The triangles, in object space (shared with the back-ends, which read them in place).
     pub triangles: Arc<TriangleMesh>,
-    /// One unit normal per vertex (object space), or empty for flat shading.
-    pub normals: Vec<[f32; 3]>,
+    /// One unit normal per vertex (object space, 4 bytes each), or empty for flat shading.
+    pub normals: Vec<OctNormal>,
     /// Per-triangle material indices (into the scene's materials), used where the surface
     /// that places the mesh names no material of its own.
     pub materials: MeshMaterials,
@@ -215,7 +216,7 @@ pub struct Mesh {
 
 impl Mesh {
     /// Area-weighted vertex normals of `mesh`, following the triangles' winding.
-    pub fn smooth_normals(mesh: &TriangleMesh) -> Vec<[f32; 3]> {
+    pub fn smooth_normals(mesh: &TriangleMesh) -> Vec<OctNormal> {
         let mut n = vec![Vec3::ZERO; mesh.vertex_count()];
         for (t, tri) in mesh.indices().iter().enumerate() {
             let [a, b, c] = mesh.triangle(t as u32);
@@ -225,7 +226,7 @@ impl Mesh {
             }
         }
         n.into_iter()
-            .map(|v| v.try_normalize().unwrap_or(Vec3::Z).to_array())
+            .map(|v| OctNormal::encode(v.try_normalize().unwrap_or(Vec3::Z)))
             .collect()
     }
 
@@ -234,7 +235,7 @@ impl Mesh {
         BufferBytes {
             positions: 4 * self.triangles.padded_positions().len(),
             indices: 12 * self.triangles.triangle_count(),
-            normals: 12 * self.normals.len(),
+            normals: std::mem::size_of::<OctNormal>() * self.normals.len(),
             materials: self.materials.bytes(),
         }
     }

@@ -7,15 +7,17 @@
 
 pub mod ball_grid;
 pub mod mesh;
+pub mod oct_normal;
 pub mod ray;
 pub mod shape;
 
 use std::sync::Arc;
 
-use glam::{Affine3A, Mat3, Vec3};
+use glam::{Affine3A, Mat3};
 
 use crate::accel::BvhFlavor;
 pub use mesh::{BufferBytes, Mesh, MeshError, MeshMaterials, TriangleMesh};
+pub use oct_normal::OctNormal;
 pub use ray::{Aabb, Hit, Ray, Target};
 pub use shape::{Shape, Surface, SurfaceInteraction};
 
@@ -102,7 +104,7 @@ impl SceneGeometry {
                 continue;
             }
             for n in &mut m.normals {
-                *n = (*normal_matrix * Vec3::from(*n)).normalize_or_zero().into();
+                *n = OctNormal::encode(*normal_matrix * n.decode());
             }
             *world_from_object = Affine3A::IDENTITY;
             *normal_matrix = Mat3::IDENTITY;
@@ -147,13 +149,16 @@ impl SceneGeometry {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Vec3;
 
     /// A unit right triangle in z = 0, with one (tilted) vertex normal per corner.
     fn mesh() -> Arc<Mesh> {
         let corners = [Vec3::ZERO, Vec3::X, Vec3::Y];
         Arc::new(Mesh {
             triangles: Arc::new(TriangleMesh::new(&corners, vec![[0, 1, 2]]).unwrap()),
-            normals: vec![[0.0, 0.6, 0.8], [0.0, 0.0, 1.0], [0.6, 0.0, 0.8]],
+            normals: [[0.0, 0.6, 0.8], [0.0, 0.0, 1.0], [0.6, 0.0, 0.8]]
+                .map(|n| OctNormal::encode(Vec3::from(n)))
+                .to_vec(),
             materials: MeshMaterials::Uniform(0),
             bvh: None,
         })
@@ -224,11 +229,12 @@ mod tests {
             let Shape::Mesh { normal_matrix, .. } = before.surfaces[0].shape else {
                 unreachable!()
             };
-            let moved = |k: usize| (normal_matrix * Vec3::from(mesh().normals[k])).normalize();
+            // (The moved normals are encoded again: 1e-4 for their quantization, OctNormal.)
+            let moved = |k: usize| (normal_matrix * mesh().normals[k].decode()).normalize();
             let want = ((1.0 - u - v) * moved(0) + u * moved(1) + v * moved(2)).normalize();
-            assert!((b.ns - want).length() < 1e-5, "{b:?} against {want}");
+            assert!((b.ns - want).length() < 1e-4, "{b:?} against {want}");
             if (u, v) == (0.0, 0.0) {
-                assert!((a.ns - b.ns).length() < 1e-5, "{a:?} {b:?}");
+                assert!((a.ns - b.ns).length() < 1e-4, "{a:?} {b:?}");
             }
         }
     }

@@ -188,7 +188,7 @@ impl Surface {
                 let ns = if data.normals.is_empty() {
                     ng
                 } else {
-                    let normal = |k: usize| Vec3::from(data.normals[idx[k] as usize]);
+                    let normal = |k: usize| data.normals[idx[k] as usize].decode();
                     let n = w * normal(0) + u * normal(1) + v * normal(2);
                     (*normal_matrix * n).try_normalize().unwrap_or(ng)
                 };

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 
 use super::objects::MeshKey;
 use crate::accel::BvhFlavor;
-use crate::geometry::{Mesh, MeshMaterials, TriangleMesh};
+use crate::geometry::{Mesh, MeshMaterials, OctNormal, TriangleMesh};
 
 /// Mesh files already read, by canonical path, shading, subdivision and BVH flavour.
 #[derive(Debug, Default)]
@@ -28,7 +28,7 @@ pub struct CachedMesh {
     /// The triangles.
     pub triangles: Arc<TriangleMesh>,
     /// The vertex normals to shade with (empty for flat shading).
-    pub normals: Vec<[f32; 3]>,
+    pub normals: Vec<OctNormal>,
     /// Per triangle, its index into `material_names` or [`NO_MATERIAL`]; empty when the file
     /// names no material at all.
     pub slots: Vec<u32>,

@@ -17,7 +17,7 @@ use super::mesh_file::{self, MeshFile};
 use super::{Loader, check, transform};
 use crate::accel::BvhFlavor;
 use crate::geometry::ball_grid::BallGrid;
-use crate::geometry::{Mesh, Shape, TriangleMesh};
+use crate::geometry::{Mesh, OctNormal, Shape, TriangleMesh};
 use crate::limits;
 use crate::media_bridge::medium_ball;
 use crate::render::light::Light;
@@ -242,11 +242,10 @@ fn read_mesh(
         .map_err(|e| at_file(&format!("{}: {e}", key.path.display())))?;
     let normals = match (key.flat, file_normals) {
         (true, _) => Vec::new(),
-        (false, Some(mut n)) => {
-            n.par_iter_mut()
-                .for_each(|v| *v = Vec3::from(*v).normalize_or_zero().to_array());
-            n
-        }
+        (false, Some(n)) => n
+            .par_iter()
+            .map(|v| OctNormal::encode(Vec3::from(*v)))
+            .collect(),
         (false, None) => Mesh::smooth_normals(&triangles),
     };
     Ok(CachedMesh {

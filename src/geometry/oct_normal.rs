@@ -1,0 +1,129 @@
+//! Unit normals in 32 bits: the octahedral map of Cigolle et al., "A Survey of Efficient
+//! Representations for Independent Unit Vectors" (JCGT 3(2), 2014), §3.2, with two 16-bit
+//! signed-normalized coordinates ("oct32").
+//!
+//! The sphere is projected onto the octahedron |x| + |y| + |z| = 1, whose lower half is folded
+//! over the upper one onto the square [−1, 1]², and the square is quantized in steps of
+//! 1/32767. A mesh's vertex normals then take 4 bytes each instead of 12 (on a typical mesh,
+//! with half as many vertices as triangles, 2 bytes per triangle instead of 6); the decoded
+//! normal is within 7e-5 rad of the one encoded (tests: 1e-4 on 200,000 random directions),
+//! far below what shading can show.
+//!
+//! ```
+//! use glam::Vec3;
+//! use metarender::geometry::OctNormal;
+//! let n = Vec3::new(0.3, -0.5, 0.8).normalize();
+//! assert!((OctNormal::encode(n).decode() - n).length() < 1e-4);
+//! assert_eq!(OctNormal::encode(Vec3::ZERO).decode(), Vec3::ZERO);
+//! ```
+
+use glam::{Vec2, Vec3};
+
+/// A unit vector (or the zero vector) in 32 bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OctNormal(u32);
+
+/// Quantization steps per unit of the octahedral square.
+const STEPS: f32 = 32767.0;
+
+/// The code of the zero vector: −32768, which no direction's coordinate rounds to.
+const ZERO: OctNormal = OctNormal(0x8000_8000);
+
+/// ±1 by the sign bit of `v` taken as non-negative at zero (the fold's convention).
+fn sign(v: f32) -> f32 {
+    if v >= 0.0 { 1.0 } else { -1.0 }
+}
+
+/// The fold between the octahedron's lower half and the corners of the square (an involution).
+fn fold(p: Vec2) -> Vec2 {
+    Vec2::new((1.0 - p.y.abs()) * sign(p.x), (1.0 - p.x.abs()) * sign(p.y))
+}
+
+impl OctNormal {
+    /// The code of `n`'s direction (`n` need not be unit length); the zero vector, or one that
+    /// is not finite, is kept as zero (a vertex without a normal of its own).
+    pub fn encode(n: Vec3) -> OctNormal {
+        let l1 = n.x.abs() + n.y.abs() + n.z.abs();
+        if !(l1 > 0.0 && l1.is_finite()) {
+            return ZERO;
+        }
+        let p = Vec2::new(n.x, n.y) / l1;
+        let p = if n.z < 0.0 { fold(p) } else { p };
+        let q = |v: f32| u32::from((v.clamp(-1.0, 1.0) * STEPS).round() as i16 as u16);
+        OctNormal(q(p.x) | (q(p.y) << 16))
+    }
+
+    /// The unit vector of this code (zero for the zero vector's).
+    pub fn decode(self) -> Vec3 {
+        if self == ZERO {
+            return Vec3::ZERO;
+        }
+        let c = |bits: u32| f32::from(bits as u16 as i16) / STEPS;
+        let p = Vec2::new(c(self.0), c(self.0 >> 16));
+        let z = 1.0 - p.x.abs() - p.y.abs();
+        let p = if z < 0.0 { fold(p) } else { p };
+        Vec3::new(p.x, p.y, z).normalize()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The angle between two directions, in f64 and by atan2 (f32's acos cannot tell angles
+    /// below 5e-4 from 0).
+    fn angle(a: Vec3, b: Vec3) -> f64 {
+        let (a, b) = (a.as_dvec3(), b.as_dvec3());
+        a.cross(b).length().atan2(a.dot(b))
+    }
+
+    #[test]
+    fn directions_come_back_within_1e_4_radians() {
+        // 200,000 seeded random directions (a hash, so the test is reproducible), and the
+        // axes, diagonals and fold edges where the map has its corners
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut u = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        let mut worst = 0.0f64;
+        let mut check = |n: Vec3| {
+            let n = n.normalize();
+            let back = OctNormal::encode(n).decode();
+            assert!((back.length() - 1.0).abs() < 1e-6, "{n} → {back}");
+            worst = worst.max(angle(back, n));
+        };
+        for _ in 0..200_000 {
+            let n = Vec3::new(u(), u(), u());
+            if n.length() > 1e-3 {
+                check(n);
+            }
+        }
+        for x in [-1.0, -0.5, 0.0, 0.5, 1.0] {
+            for y in [-1.0, -0.5, 0.0, 0.5, 1.0] {
+                for z in [-1.0, -1e-7, 0.0, 1e-7, 1.0] {
+                    if (x, y, z) != (0.0, 0.0, 0.0) {
+                        check(Vec3::new(x, y, z));
+                    }
+                }
+            }
+        }
+        eprintln!("worst angle {worst:e} rad");
+        assert!(worst < 1e-4, "worst angle {worst:e} rad");
+        assert!(worst > 1e-6, "quantization cannot be exact ({worst:e})");
+    }
+
+    #[test]
+    fn axes_are_exact_and_zero_stays_zero() {
+        for n in [Vec3::X, Vec3::Y, Vec3::Z, -Vec3::X, -Vec3::Y, -Vec3::Z] {
+            assert_eq!(OctNormal::encode(n).decode(), n);
+            assert_eq!(OctNormal::encode(n * 7.0).decode(), n);
+        }
+        for n in [Vec3::ZERO, Vec3::NAN, Vec3::new(f32::INFINITY, 0.0, 1.0)] {
+            assert_eq!(OctNormal::encode(n), ZERO);
+            assert_eq!(OctNormal::encode(n).decode(), Vec3::ZERO);
+        }
+    }
+}
