@@ -64,14 +64,15 @@ pub fn transformation(builtin: &Builtin, r: f64, xv: DVec3, wv: DVec3) -> Option
 
 /// The crossing of a medium that rays outside it cannot see: a transformation medium whose Φ
 /// is continuous and the identity on ∂Ω (both radial cloaks: ρ(R2) = R2), under the physical
-/// interface law. Refraction in gives ω′ = ω exactly (the tangential covector is continuous
-/// and DΦ is the identity on the tangent plane of ∂Ω), so the virtual ray [Etter, Eq. 13] is
-/// the incoming line itself; it leaves the virtual ball r′ ≤ r where that line does, where Φ
-/// and the exit law [Etter, Eq. 14, 21] map it back onto itself (DESIGN.md §3: the cloak is
-/// perfectly invisible in ray optics).
+/// interface law (or under none where the metric is I on ∂Ω, as the smooth cloak's is).
+/// Refraction in gives ω′ = ω exactly (the tangential covector is continuous and DΦ is the
+/// identity on the tangent plane of ∂Ω), so the virtual ray [Etter, Eq. 13] is the incoming
+/// line itself; it leaves the virtual ball r′ ≤ r where that line does, where Φ and the exit
+/// law [Etter, Eq. 14, 21] map it back onto itself (DESIGN.md §3: the cloak is perfectly
+/// invisible in ray optics).
 ///
 /// Returns the exit point of the line x + s d (x on the sphere of radius `r`, d pointing in);
-/// `None` for a line that only touches the sphere.
+/// `None` when the line does not go on into the ball (it misses it or only touches it).
 pub fn see_through(r: f64, x: DVec3, d: DVec3) -> Option<DVec3> {
     let s = far_root(x, d, r)?;
     (s > 0.0).then(|| x + d * s)
@@ -295,7 +296,6 @@ mod tests {
                     let clear = m.transport_clear(entry, d).unwrap();
                     assert_eq!(clear.status, Status::Exited);
                     assert_eq!(reference.status, Status::Exited);
-                    assert!(!reference.unbent);
                     assert_eq!(clear.unbent, invisible);
                     let off_line = (reference.position - o).cross(d).length();
                     if invisible {

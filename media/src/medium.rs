@@ -259,21 +259,30 @@ impl Medium {
     }
 
     /// The radius of Ω's outer sphere (local units) when no ray from outside can see the medium:
-    /// Φ is a radial cloak, which is continuous and the identity on that sphere, over the shell
-    /// it was built for, and the interface law is physical ([`crate::exact::see_through`]; for
-    /// either method, whose paths are the same). The smooth cloak's metric is I on that sphere,
-    /// so there skipping the refraction (`interface = "none"`) changes nothing. A ray that
-    /// meets no surface inside then leaves on its own line.
+    /// Φ is a radial cloak over the shell it was built for, which is continuous and the
+    /// identity on that sphere, and the interface law is physical ([`crate::exact::see_through`];
+    /// for either method, whose paths are the same). The smooth cloak's metric is I on that
+    /// sphere, so there skipping the refraction (`interface = "none"`) changes nothing. A ray
+    /// that meets no surface inside then leaves on its own line.
     pub fn see_through_radius(&self) -> Option<f64> {
-        let builtin = self.transform.as_ref().and_then(|t| t.builtin());
-        let Some(transform::Builtin::Cloak(c)) = builtin else {
-            return None;
-        };
+        let c = self.built_cloak()?;
         let law = match self.interface {
             InterfaceMode::Physical => true,
             InterfaceMode::None => c.profile == transform::CloakProfile::Smooth,
         };
-        matches!(self.domain, Sdf::Shell { outer, .. } if outer == c.r2 && law).then_some(c.r2)
+        law.then_some(c.r2)
+    }
+
+    /// The cloak Φ is, when Ω is the shell R1 ≤ r ≤ R2 it was built for.
+    fn built_cloak(&self) -> Option<transform::RadialCloak> {
+        match (self.transform.as_ref()?.builtin()?, &self.domain) {
+            (transform::Builtin::Cloak(c), Sdf::Shell { inner, outer })
+                if *inner == c.r1 && *outer == c.r2 =>
+            {
+                Some(c)
+            }
+            _ => None,
+        }
     }
 
     /// Whether the world point is inside Ω.
@@ -516,10 +525,9 @@ impl Medium {
     /// whose domain is the one they were built with; `None` otherwise.
     fn exact_leg(&self, x: DVec3, w: DVec3) -> Option<Leg> {
         let builtin = self.transform.as_ref().and_then(|t| t.builtin());
+        let cloak = self.built_cloak();
         let (x_o, w_o) = match (builtin, self.metric.builtin(), &self.domain) {
-            (Some(b @ transform::Builtin::Cloak(c)), _, Sdf::Shell { outer, .. })
-                if *outer == c.r2 =>
-            {
+            (Some(b @ transform::Builtin::Cloak(c)), _, _) if cloak.is_some() => {
                 crate::exact::transformation(&b, c.r2, c.inverse(x), c.inverse_jacobian(x) * w)
             }
             (Some(b @ transform::Builtin::Linear(l)), _, Sdf::Sphere { radius }) => {

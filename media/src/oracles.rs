@@ -873,13 +873,18 @@ fn a_ray_in_the_cloaks_cavity_is_trapped() {
             // the renderer's entry points carry f32 rounding (relative 6e-8) on either side
             for s in [1.0 - 3e-7, 1.0, 1.0 + 3e-7] {
                 let d = DVec3::new(0.6, 0.8, 0.0);
-                let t = m.transport(d * 0.5 * s, d, &mut |_| None).unwrap();
-                assert_eq!(
-                    t.status,
-                    crate::medium::Status::Trapped,
-                    "{kind} {method} {s}"
-                );
-                assert!(t.events.is_empty());
+                // (`transport_clear`: the see-through crossing must not free it)
+                for t in [
+                    m.transport(d * 0.5 * s, d, &mut |_| None).unwrap(),
+                    m.transport_clear(d * 0.5 * s, d).unwrap(),
+                ] {
+                    assert_eq!(
+                        t.status,
+                        crate::medium::Status::Trapped,
+                        "{kind} {method} {s}"
+                    );
+                    assert!(t.events.is_empty() && !t.unbent);
+                }
             }
         }
     }

@@ -6,8 +6,8 @@
 //! over the upper one onto the square [−1, 1]², and the square is quantized in steps of
 //! 1/32767. A mesh's vertex normals then take 4 bytes each instead of 12 (on a typical mesh,
 //! with half as many vertices as triangles, 2 bytes per triangle instead of 6); the decoded
-//! normal is within 7e-5 rad of the one encoded (tests: 1e-4 on 200,000 random directions),
-//! far below what shading can show.
+//! normal is within 7e-5 rad of the one encoded (6.4e-5 the worst seen in the test's 200,000
+//! random directions), far below what shading can show.
 //!
 //! ```
 //! use glam::Vec3;
@@ -29,7 +29,7 @@ const STEPS: f32 = 32767.0;
 /// The code of the zero vector: −32768, which no direction's coordinate rounds to.
 const ZERO: OctNormal = OctNormal(0x8000_8000);
 
-/// ±1 by the sign bit of `v` taken as non-negative at zero (the fold's convention).
+/// ±1 by the sign of `v`, +1 at either zero (the fold's convention).
 fn sign(v: f32) -> f32 {
     if v >= 0.0 { 1.0 } else { -1.0 }
 }
@@ -78,7 +78,7 @@ mod tests {
     }
 
     #[test]
-    fn directions_come_back_within_1e_4_radians() {
+    fn directions_come_back_within_7e_5_radians() {
         // 200,000 seeded random directions (a hash, so the test is reproducible), and the
         // axes, diagonals and fold edges where the map has its corners
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
@@ -111,7 +111,7 @@ mod tests {
             }
         }
         eprintln!("worst angle {worst:e} rad");
-        assert!(worst < 1e-4, "worst angle {worst:e} rad");
+        assert!(worst < 7e-5, "worst angle {worst:e} rad");
         assert!(worst > 1e-6, "quantization cannot be exact ({worst:e})");
     }
 

@@ -153,11 +153,6 @@ fn choose_light(u: glam::Vec2, n: usize) -> (usize, glam::Vec2) {
     (k, glam::Vec2::new(x, u.y))
 }
 
-/// Whether a closest hit is a medium's (which carries the ray on).
-fn meets_medium(hit: Option<Hit>) -> bool {
-    hit.is_some_and(|h| h.target == Target::Custom)
-}
-
 /// Offset scale for spawned rays, relative to the coordinates' magnitude.
 fn epsilon(p: Vec3) -> f32 {
     3e-5 * (1.0 + p.abs().max_element())
@@ -261,8 +256,7 @@ impl Tracer<'_> {
             self.rays += t.steps as u64;
             if t.status == Status::Exited && t.unbent {
                 // The medium was invisible to the ray: the same straight ray goes on past the
-                // exit, as if the medium were not there (unless it ends inside the medium's
-                // bounds, at a light in a cloak's cavity: that light is hidden).
+                // exit, as if the medium were not there.
                 let p = t.position.as_vec3();
                 let len = ray.dir.length();
                 let s = ((p - ray.origin).dot(ray.dir) / len + epsilon(p)) / len;
@@ -270,6 +264,14 @@ impl Tracer<'_> {
                     ray = ray.segment(s, ray.t_max);
                     continue;
                 }
+                // The segment ends inside the medium's bounds but in no part of Ω that a
+                // surface meets: in a cloak's cavity (a light there), which no ray from outside
+                // reaches.
+                return Ok(Arrival {
+                    reach: Reach::Absorbed,
+                    ray,
+                    bent: true,
+                });
             }
             bent = true;
             match (t.status, stop) {
@@ -571,7 +573,7 @@ fn li_from(
         let us = BounceSamples::new(depth);
         let a = match first.take() {
             // No medium to carry it on: the camera ray ends at its hit.
-            Some(hit) if !meets_medium(hit) => {
+            Some(hit) if !world.has_media() => {
                 tr.rays += 1;
                 tr.straight(ray, hit, false)
             }

@@ -139,8 +139,9 @@ fn a_pendry_cloak_hides_the_ball_inside_it() {
 #[test]
 fn lights_in_a_cloaks_cavity_are_hidden() {
     // A sphere light and a point light inside the cavity: no ray from outside reaches them, so
-    // the room is lit as without them. (A shadow ray aimed at such a light is crossed by the
-    // cloak on its own line, past the light: it must not count as reaching it.)
+    // the room is lit as without them. (A shadow ray aimed at the sphere light is crossed by
+    // the cloak on its own line, past the light: it must not count as reaching it. The point
+    // light's shadow rays look for a target inside the cloak's ball, and take the general path.)
     let empty = render(&scene(""));
     let lamps = "\n[[lights]]\ntype = \"sphere\"\ncenter = [0.0, 0.6, 0.0]\nradius = 0.2\n\
                  radiance = 50.0\n\n[[lights]]\ntype = \"point\"\nposition = [0.1, 0.7, 0.0]\n\
