@@ -212,7 +212,7 @@ fn render_tile(
             for x in origin.x..origin.x + w {
                 let mut sampler = Sampler::new(s.seed, x, y, i);
                 // Dimensions 0 and 1 (radiance::CAMERA_DIMENSIONS); the bounces take the rest.
-                let film = (Vec2::new(x as f32, y as f32) + sampler.next_2d()) / size;
+                let film = (Vec2::new(x as f32, y as f32) + sampler.film_2d(s.spp)) / size;
                 let lens = if pinhole {
                     Vec2::splat(0.5)
                 } else {

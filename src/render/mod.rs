@@ -1,5 +1,5 @@
 //! What rendering is made of, independent of the scene file and of the back-end: the camera,
-//! the Sobol sampler, BSDFs and materials, lights and their photon emission, and the film with
+//! the Sobol sampler and the multi-jittered film positions, BSDFs and materials, lights and their photon emission, and the film with
 //! its outputs.
 
 pub mod bsdf;
@@ -9,5 +9,6 @@ pub mod film;
 pub mod light;
 pub mod material;
 pub mod microfacet;
+pub mod multijitter;
 pub mod sampler;
 pub mod sampling;

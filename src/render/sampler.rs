@@ -160,6 +160,20 @@ impl Sampler {
         to_unit(laine_karras(i, s1).reverse_bits())
     }
 
+    /// The film position of this sample, one of the pixel's `count`: its point of the pixel's
+    /// correlated multi-jittered pattern ([`crate::render::multijitter`], which estimates
+    /// edges better than the Sobol pairs), or [`Sampler::next_2d`] for a sample past `count`.
+    /// Takes one dimension, as `next_2d` does.
+    pub fn film_2d(&mut self, count: u32) -> Vec2 {
+        let index = self.index_reversed.reverse_bits();
+        if index >= count {
+            return self.next_2d();
+        }
+        let key = mix(self.pixel ^ dim_hash(self.dim));
+        self.dim += 1;
+        crate::render::multijitter::point(index, count, key)
+    }
+
     /// A point in [0, 1)², stratified as a (0,2)-sequence over the pixel's samples.
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {

@@ -1,0 +1,228 @@
+//! Correlated multi-jittered film positions [Kensler13]: the `n` samples of a pixel on a grid of
+//! m × k cells (m ≈ √n columns, m k ≥ n) with at most one point per cell and, in each of the
+//! m k thin columns and thin rows, at most one point (the "N-rooks" property; for n = m k,
+//! exactly one). Each sample on its own is uniform over the pixel. The offsets inside the cells are shared along a grid row or column,
+//! shuffled once, then jittered ("correlated"), which spreads the points more evenly than
+//! independent shuffles. This is the pattern Mitsuba's `multijitter` sampler draws.
+//!
+//! Film positions are where it pays: a pixel on a silhouette integrates an edge, and at 64
+//! samples multi-jittering estimates an edge's coverage with about 1.2× lower squared error
+//! than hash-scrambled Sobol points (`bench/film_edges.py`, docs/benchmarks.md; the test below
+//! holds it to at least 1.1×).
+//!
+//! [Kensler13] A. Kensler, "Correlated Multi-Jittered Sampling", Pixar Technical Memo 13-01
+//! (2013).
+//!
+//! ```
+//! use metarender::render::multijitter::point;
+//! let pts: Vec<_> = (0..16).map(|s| point(s, 16, 7)).collect();
+//! // one point in each of the 4×4 cells
+//! for cx in 0..4 {
+//!     for cy in 0..4 {
+//!         let inside = |p: &glam::Vec2| (p.x * 4.0) as u32 == cx && (p.y * 4.0) as u32 == cy;
+//!         assert_eq!(pts.iter().filter(|p| inside(p)).count(), 1);
+//!     }
+//! }
+//! ```
+
+use glam::Vec2;
+
+/// SplitMix64's finalizer.
+fn mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// A permutation of [0, n) keyed by `key`, evaluated at `i` < n: a bijection of the words of
+/// ⌈log₂ n⌉ bits (rounds of xor with a key, multiplication by an odd number and xor-shifts,
+/// each bijective on those bits), walked along its cycle until it lands below n.
+fn permute(i: u32, n: u32, key: u64) -> u32 {
+    debug_assert!(i < n);
+    let mask = n.checked_next_power_of_two().map_or(u32::MAX, |p| p - 1);
+    let bits = u32::BITS - mask.leading_zeros();
+    let mut x = i;
+    loop {
+        for round in 0..3u64 {
+            let k = mix(key ^ round.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+            x ^= k as u32 & mask;
+            x = x.wrapping_mul((k >> 32) as u32 | 1) & mask;
+            x ^= x >> (bits / 2 + 1);
+        }
+        if x < n {
+            return x;
+        }
+    }
+}
+
+/// A number in [0, 1) from a hash of `s` and `key`.
+fn jitter(s: u32, key: u64) -> f32 {
+    ((mix(key ^ u64::from(s)) >> 40) as f32 / (1u32 << 24) as f32).min(1.0 - f32::EPSILON / 2.0)
+}
+
+/// Sample `s` of `n` (s < n) of the pattern keyed by `key` (one pattern per pixel and seed).
+pub fn point(s: u32, n: u32, key: u64) -> Vec2 {
+    debug_assert!(s < n);
+    let k = |j: u64| mix(key ^ j.wrapping_mul(0xd1b5_4a32_d192_ed03));
+    let m = ((n as f32).sqrt().round() as u32).max(1);
+    let rows = n.div_ceil(m);
+    // The cell of the sample: one of the m · rows cells (n of them are used), in an order of
+    // its own. Drawing from all the cells, rather than from the first n as [Kensler13] does,
+    // keeps each sample uniform over the pixel when n is not m · rows (Kensler's last row is
+    // short, which weighs the pixel unevenly: a filter that is no longer a box). The offsets
+    // are shared along the cell's row and its column.
+    let s = permute(s, m * rows, k(1));
+    let (col, row) = (s % m, s / m);
+    let sx = permute(col, m, k(2));
+    let sy = permute(row, rows, k(3));
+    let (jx, jy) = (jitter(s, k(4)), jitter(s, k(5)));
+    let x = (col as f32 + (sy as f32 + jx) / rows as f32) / m as f32;
+    let y = (row as f32 + (sx as f32 + jy) / m as f32) / rows as f32;
+    let below_one = 1.0 - f32::EPSILON / 2.0;
+    Vec2::new(x.min(below_one), y.min(below_one))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::sampler::Sampler;
+
+    #[test]
+    fn permutations_are_permutations() {
+        for n in 1..300u32 {
+            for key in [0u64, 1, 0xdead_beef, u64::MAX] {
+                let mut seen = vec![false; n as usize];
+                for i in 0..n {
+                    let p = permute(i, n, key);
+                    assert!(p < n && !seen[p as usize], "n = {n}, key {key}: {i} → {p}");
+                    seen[p as usize] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn one_point_per_cell_and_per_thin_column_and_row() {
+        for n in [1u32, 2, 3, 7, 12, 16, 63, 64, 100, 1000] {
+            for key in [3u64, 77, 0x1234_5678_9abc] {
+                let pts: Vec<Vec2> = (0..n).map(|s| point(s, n, key)).collect();
+                assert!(
+                    pts.iter()
+                        .all(|p| p.cmpge(Vec2::ZERO).all() && p.cmplt(Vec2::ONE).all())
+                );
+                let m = ((n as f32).sqrt().round() as u32).max(1);
+                let rows = n.div_ceil(m);
+                let count = |f: &dyn Fn(&Vec2) -> u32, cells: u32| {
+                    let mut c = vec![0u32; cells as usize];
+                    pts.iter().for_each(|p| c[f(p) as usize] += 1);
+                    c
+                };
+                let cells = count(
+                    &|p| (p.y * rows as f32) as u32 * m + (p.x * m as f32) as u32,
+                    m * rows,
+                );
+                assert!(cells.iter().all(|&c| c <= 1), "n = {n}: cells {cells:?}");
+                let thin = m * rows;
+                let cols = count(&|p| (p.x * thin as f32) as u32, thin);
+                let rws = count(&|p| (p.y * thin as f32) as u32, thin);
+                assert!(cols.iter().all(|&c| c <= 1), "n = {n}: columns {cols:?}");
+                assert!(rws.iter().all(|&c| c <= 1), "n = {n}: rows {rws:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn every_sample_is_uniform_over_the_pixel() {
+        // Counts that fill no grid (32 on 6 × 6 cells, 7 on 3 × 3) as well as one that does: the
+        // points of 2,000 patterns, pooled and one sample alone, fall into each sixth of the
+        // pixel's width and height as often as uniform points would (5σ; a short last row of
+        // cells, as in [Kensler13], puts 2/32 instead of 1/6 of them in the top sixth)
+        for n in [32u32, 7, 64] {
+            let mut pooled = [[0u32; 6]; 2];
+            let mut last = [[0u32; 6]; 2];
+            for key in 0..2000u64 {
+                for s in 0..n {
+                    let p = point(s, n, mix(key));
+                    for (axis, v) in [p.x, p.y].into_iter().enumerate() {
+                        pooled[axis][(v * 6.0) as usize] += 1;
+                        if s == n - 1 {
+                            last[axis][(v * 6.0) as usize] += 1;
+                        }
+                    }
+                }
+            }
+            for (counts, total) in [(pooled, 2000.0 * n as f64), (last, 2000.0)] {
+                let want = total / 6.0;
+                let sigma = (total * (1.0 / 6.0) * (5.0 / 6.0)).sqrt();
+                for axis in counts {
+                    for c in axis {
+                        let off = (f64::from(c) - want).abs();
+                        assert!(
+                            off < 5.0 * sigma,
+                            "n = {n}: {axis:?} against {want:.0} each"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The area of the unit square where x·nrm < c (the square clipped by the line, shoelace).
+    fn coverage(nrm: Vec2, c: f32) -> f64 {
+        let sq = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
+        let mut poly = Vec::new();
+        for i in 0..4 {
+            let (a, b) = (sq[i], sq[(i + 1) % 4]);
+            let (fa, fb) = (a.dot(nrm) - c, b.dot(nrm) - c);
+            if fa < 0.0 {
+                poly.push(a);
+            }
+            if (fa < 0.0) != (fb < 0.0) {
+                poly.push(a + (b - a) * (fa / (fa - fb)));
+            }
+        }
+        let mut area = 0.0f64;
+        for i in 0..poly.len() {
+            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+            area += f64::from(a.x * b.y - b.x * a.y);
+        }
+        area.abs() / 2.0
+    }
+
+    #[test]
+    fn edges_are_estimated_better_than_with_sobol_points() {
+        // 4,000 random straight edges through a pixel, 64 points each: the mean squared error
+        // of the covered fraction, multi-jittered against the sampler's Sobol pairs (measured:
+        // about 1.2× lower; bench/film_edges.py), each pixel of a 4,000-pixel row its own pattern
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut u = || {
+            state = mix(state);
+            (state >> 40) as f32 / (1u32 << 24) as f32
+        };
+        let (mut mj, mut sobol) = (0.0f64, 0.0f64);
+        for pixel in 0..4000u32 {
+            let th = u() * std::f32::consts::TAU;
+            let nrm = Vec2::new(th.cos(), th.sin());
+            let c = (u() - 0.5) * 0.8 + 0.5 * (nrm.x + nrm.y);
+            let exact = coverage(nrm, c);
+            let frac = |pts: &mut dyn Iterator<Item = Vec2>| {
+                pts.filter(|p| p.dot(nrm) < c).count() as f64 / 64.0
+            };
+            let key = mix(u64::from(pixel) + 17);
+            mj += (frac(&mut (0..64).map(|s| point(s, 64, key))) - exact).powi(2);
+            let mut sob = (0..64).map(|i| Sampler::new(9, pixel, 0, i).next_2d());
+            sobol += (frac(&mut sob) - exact).powi(2);
+        }
+        eprintln!(
+            "mean squared edge error: multi-jitter {:.3e}, Sobol {:.3e}",
+            mj / 4e3,
+            sobol / 4e3
+        );
+        assert!(
+            mj < sobol / 1.1,
+            "multi-jitter {mj:e} against Sobol {sobol:e}"
+        );
+        // and both are far better than independent points (1/6 · 1/64 ≈ 2.6e-3 at most)
+        assert!(sobol / 4e3 < 4e-4);
+    }
+}
