@@ -436,9 +436,10 @@ def run_mitsuba(xml, out, variant, sampler, spp, threads, seed, passes, timed):
     return r
 
 
-# A renderer in one configuration. metarender has one sampler (shuffled Owen-scrambled Sobol).
+# A renderer in one configuration. metarender has one sampler: multi-jittered film positions,
+# shuffled Owen-scrambled Sobol for the rest ("cmj-sobol").
 Contender = namedtuple("Contender", "label renderer variant sampler")
-METARENDER = Contender("metarender `path`", "metarender", None, "sobol")
+METARENDER = Contender("metarender `path`", "metarender", None, "cmj-sobol")
 
 
 def mitsuba(variant, sampler):

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 use crate::accel::{Accel, Hit, Ray};
 use crate::media_bridge::TransportError;
 use crate::render::film::Film;
+use crate::render::multijitter::Pattern;
 use crate::render::sampler::Sampler;
 use crate::scene::IntegratorKind;
 use crate::world::World;
@@ -204,15 +205,19 @@ fn render_tile(
     let mut samplers: Vec<Sampler> = Vec::with_capacity(w as usize);
     let mut rays: Vec<Ray> = Vec::with_capacity(w as usize);
     let mut hits: Vec<Option<Hit>> = vec![None; w as usize];
+    let mut patterns: Vec<Pattern> = Vec::with_capacity(w as usize);
     for (row, y) in (origin.y..origin.y + h).enumerate() {
         let row_sums = &mut sums[row * w as usize..][..w as usize];
+        patterns.clear();
+        patterns
+            .extend((origin.x..origin.x + w).map(|x| Sampler::film_pattern(s.seed, x, y, s.spp)));
         for i in 0..s.spp {
             samplers.clear();
             rays.clear();
-            for x in origin.x..origin.x + w {
+            for (x, pattern) in (origin.x..origin.x + w).zip(&patterns) {
                 let mut sampler = Sampler::new(s.seed, x, y, i);
                 // Dimensions 0 and 1 (radiance::CAMERA_DIMENSIONS); the bounces take the rest.
-                let film = (Vec2::new(x as f32, y as f32) + sampler.film_2d(s.spp)) / size;
+                let film = (Vec2::new(x as f32, y as f32) + sampler.film_2d(pattern)) / size;
                 let lens = if pinhole {
                     Vec2::splat(0.5)
                 } else {

@@ -157,7 +157,8 @@ impl Sppm<'_> {
         };
         let mut sampler = Sampler::new(s.seed, x, y, iteration);
         let size = Vec2::new(s.width as f32, s.height as f32);
-        let film = (Vec2::new(x as f32, y as f32) + sampler.film_2d(s.spp)) / size;
+        let pattern = Sampler::film_pattern(s.seed, x, y, s.spp);
+        let film = (Vec2::new(x as f32, y as f32) + sampler.film_2d(&pattern)) / size;
         let lens = sampler.next_2d();
         let camera_ray = self.world.scene.camera.ray_lens(film, lens);
         let mut ray = camera_ray;

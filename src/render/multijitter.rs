@@ -14,8 +14,9 @@
 //! (2013).
 //!
 //! ```
-//! use metarender::render::multijitter::point;
-//! let pts: Vec<_> = (0..16).map(|s| point(s, 16, 7)).collect();
+//! use metarender::render::multijitter::Pattern;
+//! let pattern = Pattern::new(16, 7);
+//! let pts: Vec<_> = (0..16).map(|s| pattern.point(s)).collect();
 //! // one point in each of the 4×4 cells
 //! for cx in 0..4 {
 //!     for cy in 0..4 {
@@ -34,20 +35,21 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// A permutation of [0, n) keyed by `key`, evaluated at `i` < n: a bijection of the words of
-/// ⌈log₂ n⌉ bits (rounds of xor with a key, multiplication by an odd number and xor-shifts,
-/// each bijective on those bits), walked along its cycle until it lands below n.
+/// A permutation of [0, n) keyed by `key` (a hash), evaluated at `i` < n: a bijection of the
+/// words of ⌈log₂ n⌉ bits (three rounds of xor with a key, multiplication by an odd number and
+/// an xor-shift, each bijective on those bits; the rounds' keys are rotations of `key`),
+/// walked along its cycle until it lands below n.
 fn permute(i: u32, n: u32, key: u64) -> u32 {
     debug_assert!(i < n);
     let mask = n.checked_next_power_of_two().map_or(u32::MAX, |p| p - 1);
-    let bits = u32::BITS - mask.leading_zeros();
+    let shift = (u32::BITS - mask.leading_zeros()) / 2 + 1;
     let mut x = i;
     loop {
-        for round in 0..3u64 {
-            let k = mix(key ^ round.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        for r in 0..3 {
+            let k = key.rotate_left(21 * r);
             x ^= k as u32 & mask;
             x = x.wrapping_mul((k >> 32) as u32 | 1) & mask;
-            x ^= x >> (bits / 2 + 1);
+            x ^= x >> shift;
         }
         if x < n {
             return x;
@@ -55,31 +57,62 @@ fn permute(i: u32, n: u32, key: u64) -> u32 {
     }
 }
 
-/// A number in [0, 1) from a hash of `s` and `key`.
-fn jitter(s: u32, key: u64) -> f32 {
-    ((mix(key ^ u64::from(s)) >> 40) as f32 / (1u32 << 24) as f32).min(1.0 - f32::EPSILON / 2.0)
+/// A 24-bit fraction in [0, 1).
+fn unit(bits: u64) -> f32 {
+    (bits & 0xff_ffff) as f32 / (1u32 << 24) as f32
 }
 
-/// Sample `s` of `n` (s < n) of the pattern keyed by `key` (one pattern per pixel and seed).
-pub fn point(s: u32, n: u32, key: u64) -> Vec2 {
-    debug_assert!(s < n);
-    let k = |j: u64| mix(key ^ j.wrapping_mul(0xd1b5_4a32_d192_ed03));
-    let m = ((n as f32).sqrt().round() as u32).max(1);
-    let rows = n.div_ceil(m);
-    // The cell of the sample: one of the m · rows cells (n of them are used), in an order of
-    // its own. Drawing from all the cells, rather than from the first n as [Kensler13] does,
-    // keeps each sample uniform over the pixel when n is not m · rows (Kensler's last row is
-    // short, which weighs the pixel unevenly: a filter that is no longer a box). The offsets
-    // are shared along the cell's row and its column.
-    let s = permute(s, m * rows, k(1));
-    let (col, row) = (s % m, s / m);
-    let sx = permute(col, m, k(2));
-    let sy = permute(row, rows, k(3));
-    let (jx, jy) = (jitter(s, k(4)), jitter(s, k(5)));
-    let x = (col as f32 + (sy as f32 + jx) / rows as f32) / m as f32;
-    let y = (row as f32 + (sx as f32 + jy) / m as f32) / rows as f32;
-    let below_one = 1.0 - f32::EPSILON / 2.0;
-    Vec2::new(x.min(below_one), y.min(below_one))
+/// One pixel's pattern of `n` film positions, keyed by a hash of the seed and the pixel: made
+/// once per pixel and kept across its samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Pattern {
+    n: u32,
+    /// Columns and rows of cells.
+    m: u32,
+    rows: u32,
+    /// Keys of the cells' order, of the shuffles along columns and rows, and of the jitter.
+    keys: [u64; 4],
+}
+
+impl Pattern {
+    /// The pattern of `n` points keyed by `key` (`n` ≥ 1).
+    pub fn new(n: u32, key: u64) -> Pattern {
+        let n = n.max(1);
+        let m = ((n as f32).sqrt().round() as u32).max(1);
+        let k = |j: u64| mix(key ^ j.wrapping_mul(0xd1b5_4a32_d192_ed03));
+        Pattern {
+            n,
+            m,
+            rows: n.div_ceil(m),
+            keys: [k(1), k(2), k(3), k(4)],
+        }
+    }
+
+    /// How many points the pattern has.
+    pub fn count(&self) -> u32 {
+        self.n
+    }
+
+    /// Point `s` (< the count).
+    pub fn point(&self, s: u32) -> Vec2 {
+        debug_assert!(s < self.n);
+        let (m, rows) = (self.m, self.rows);
+        // The cell of the sample: one of the m · rows cells (n of them are used), in an order
+        // of its own. Drawing from all the cells, rather than from the first n as [Kensler13]
+        // does, keeps each sample uniform over the pixel when n is not m · rows (Kensler's last
+        // row is short, which weighs the pixel unevenly: a filter that is no longer a box).
+        // The offsets are shared along the cell's row and its column.
+        let s = permute(s, m * rows, self.keys[0]);
+        let (col, row) = (s % m, s / m);
+        let sx = permute(col, m, self.keys[1]);
+        let sy = permute(row, rows, self.keys[2]);
+        let j = mix(self.keys[3] ^ u64::from(s));
+        let (jx, jy) = (unit(j >> 40), unit(j));
+        let x = (col as f32 + (sy as f32 + jx) / rows as f32) / m as f32;
+        let y = (row as f32 + (sx as f32 + jy) / m as f32) / rows as f32;
+        let below_one = 1.0 - f32::EPSILON / 2.0;
+        Vec2::new(x.min(below_one), y.min(below_one))
+    }
 }
 
 #[cfg(test)]
@@ -105,7 +138,8 @@ mod tests {
     fn one_point_per_cell_and_per_thin_column_and_row() {
         for n in [1u32, 2, 3, 7, 12, 16, 63, 64, 100, 1000] {
             for key in [3u64, 77, 0x1234_5678_9abc] {
-                let pts: Vec<Vec2> = (0..n).map(|s| point(s, n, key)).collect();
+                let pattern = Pattern::new(n, key);
+                let pts: Vec<Vec2> = (0..n).map(|s| pattern.point(s)).collect();
                 assert!(
                     pts.iter()
                         .all(|p| p.cmpge(Vec2::ZERO).all() && p.cmplt(Vec2::ONE).all())
@@ -141,8 +175,9 @@ mod tests {
             let mut pooled = [[0u32; 6]; 2];
             let mut last = [[0u32; 6]; 2];
             for key in 0..2000u64 {
+                let pattern = Pattern::new(n, mix(key));
                 for s in 0..n {
-                    let p = point(s, n, mix(key));
+                    let p = pattern.point(s);
                     for (axis, v) in [p.x, p.y].into_iter().enumerate() {
                         pooled[axis][(v * 6.0) as usize] += 1;
                         if s == n - 1 {
@@ -208,8 +243,8 @@ mod tests {
             let frac = |pts: &mut dyn Iterator<Item = Vec2>| {
                 pts.filter(|p| p.dot(nrm) < c).count() as f64 / 64.0
             };
-            let key = mix(u64::from(pixel) + 17);
-            mj += (frac(&mut (0..64).map(|s| point(s, 64, key))) - exact).powi(2);
+            let pattern = Pattern::new(64, mix(u64::from(pixel) + 17));
+            mj += (frac(&mut (0..64).map(|s| pattern.point(s))) - exact).powi(2);
             let mut sob = (0..64).map(|i| Sampler::new(9, pixel, 0, i).next_2d());
             sobol += (frac(&mut sob) - exact).powi(2);
         }

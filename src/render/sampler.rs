@@ -17,6 +17,8 @@
 
 use glam::Vec2;
 
+use crate::render::multijitter::Pattern;
+
 /// SplitMix64's finalizer: a good 64-bit mix.
 const fn mix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
@@ -107,6 +109,14 @@ fn dim_hash(dim: u32) -> u64 {
     }
 }
 
+/// The hash of (seed, pixel) that a pixel's streams start from.
+fn pixel_hash(seed: u64, x: u32, y: u32) -> u64 {
+    mix(seed ^ mix((u64::from(x) << 32) | u64::from(y)))
+}
+
+/// What keys a pixel's film pattern apart from its dimensions' scrambles.
+const FILM_KEY: u64 = 0x6a09_e667_f3bc_c909;
+
 /// 2⁻³² as f32, and the largest f32 below one.
 const TO_UNIT: f32 = 1.0 / 4_294_967_296.0;
 const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
@@ -126,7 +136,7 @@ impl Sampler {
     /// The stream of sample `index` of pixel (x, y) under `seed`.
     pub fn new(seed: u64, x: u32, y: u32, index: u32) -> Sampler {
         Sampler {
-            pixel: mix(seed ^ mix((u64::from(x) << 32) | u64::from(y))),
+            pixel: pixel_hash(seed, x, y),
             index_reversed: index.reverse_bits(),
             dim: 0,
         }
@@ -160,18 +170,23 @@ impl Sampler {
         to_unit(laine_karras(i, s1).reverse_bits())
     }
 
-    /// The film position of this sample, one of the pixel's `count`: its point of the pixel's
-    /// correlated multi-jittered pattern ([`crate::render::multijitter`], which estimates
-    /// edges better than the Sobol pairs), or [`Sampler::next_2d`] for a sample past `count`.
-    /// Takes one dimension, as `next_2d` does.
-    pub fn film_2d(&mut self, count: u32) -> Vec2 {
+    /// The film pattern of pixel (x, y) under `seed` for `count` samples: the correlated
+    /// multi-jittered positions ([`crate::render::multijitter`], which estimate edges better
+    /// than the Sobol pairs) that [`Sampler::film_2d`] draws the pixel's samples from.
+    pub fn film_pattern(seed: u64, x: u32, y: u32, count: u32) -> Pattern {
+        Pattern::new(count, mix(pixel_hash(seed, x, y) ^ FILM_KEY))
+    }
+
+    /// The film position of this sample: its point of `pattern`, its pixel's
+    /// ([`Sampler::film_pattern`]), or [`Sampler::next_2d`] for a sample past the pattern's
+    /// count. Takes one dimension, as `next_2d` does.
+    pub fn film_2d(&mut self, pattern: &Pattern) -> Vec2 {
         let index = self.index_reversed.reverse_bits();
-        if index >= count {
+        if index >= pattern.count() {
             return self.next_2d();
         }
-        let key = mix(self.pixel ^ dim_hash(self.dim));
         self.dim += 1;
-        crate::render::multijitter::point(index, count, key)
+        pattern.point(index)
     }
 
     /// A point in [0, 1)², stratified as a (0,2)-sequence over the pixel's samples.

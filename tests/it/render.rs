@@ -345,9 +345,11 @@ fn camera_packets_give_the_image_of_rays_traced_alone() {
         for y in 0..s.height {
             for x in 0..s.width {
                 let mut sum = DVec3::ZERO;
+                let pattern = Sampler::film_pattern(s.seed, x, y, s.spp);
                 for i in 0..s.spp {
                     let mut sampler = Sampler::new(s.seed, x, y, i);
-                    let film_pos = (Vec2::new(x as f32, y as f32) + sampler.film_2d(s.spp)) / size;
+                    let film_pos =
+                        (Vec2::new(x as f32, y as f32) + sampler.film_2d(&pattern)) / size;
                     let ray = world.scene.camera.ray_lens(film_pos, Vec2::splat(0.5));
                     let r = radiance::li(&world, s.integrator, s.max_depth, ray, &mut sampler)
                         .expect("li");
