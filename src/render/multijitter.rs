@@ -28,12 +28,7 @@
 
 use glam::Vec2;
 
-/// SplitMix64's finalizer.
-fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+use crate::render::sampler::mix;
 
 /// A permutation of [0, n) keyed by `key` (a hash), evaluated at `i` < n: a bijection of the
 /// words of ⌈log₂ n⌉ bits (three rounds of xor with a key, multiplication by an odd number and

@@ -1,6 +1,8 @@
 //! Per-sample random numbers that depend only on (seed, pixel, sample index).
 //!
-//! [`Sampler`] draws each dimension pair from a shuffled, Owen-scrambled Sobol (0,2)-sequence
+//! A sample's film position is its point of the pixel's multi-jittered pattern
+//! ([`Sampler::film_2d`], [`crate::render::multijitter`]). Every other dimension pair
+//! [`Sampler`] draws from a shuffled, Owen-scrambled Sobol (0,2)-sequence
 //! [Burley20]: sample `i` of a pixel takes point `shuffle(i)` of the sequence, scrambled with a
 //! hash of (seed, pixel, dimension). Any power-of-two prefix of a pixel's samples is then a
 //! stratified (0,m,2)-net in every dimension pair, dimensions are decorrelated from each other,
@@ -20,7 +22,7 @@ use glam::Vec2;
 use crate::render::multijitter::Pattern;
 
 /// SplitMix64's finalizer: a good 64-bit mix.
-const fn mix(mut z: u64) -> u64 {
+pub(crate) const fn mix(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
