@@ -525,20 +525,25 @@ impl Medium {
     /// whose domain is the one they were built with; `None` otherwise.
     fn exact_leg(&self, x: DVec3, w: DVec3) -> Option<Leg> {
         let builtin = self.transform.as_ref().and_then(|t| t.builtin());
-        let cloak = self.built_cloak();
-        let (x_o, w_o) = match (builtin, self.metric.builtin(), &self.domain) {
-            (Some(b @ transform::Builtin::Cloak(c)), _, _) if cloak.is_some() => {
+        let (x_o, w_o) = match (
+            self.built_cloak(),
+            builtin,
+            self.metric.builtin(),
+            &self.domain,
+        ) {
+            (Some(c), ..) => {
+                let b = transform::Builtin::Cloak(c);
                 crate::exact::transformation(&b, c.r2, c.inverse(x), c.inverse_jacobian(x) * w)
             }
-            (Some(b @ transform::Builtin::Linear(l)), _, Sdf::Sphere { radius }) => {
+            (_, Some(b @ transform::Builtin::Linear(l)), _, Sdf::Sphere { radius }) => {
                 crate::exact::transformation(&b, *radius, l.inverse(x), l.inverse_jacobian(x) * w)
             }
-            (None, Some(metric::Builtin::Luneburg(l)), Sdf::Sphere { radius })
+            (_, None, Some(metric::Builtin::Luneburg(l)), Sdf::Sphere { radius })
                 if *radius == l.radius =>
             {
                 crate::exact::luneburg(&l, x, w)
             }
-            (None, Some(metric::Builtin::MaxwellFishEye(l)), Sdf::Sphere { radius })
+            (_, None, Some(metric::Builtin::MaxwellFishEye(l)), Sdf::Sphere { radius })
                 if *radius == l.radius =>
             {
                 crate::exact::fisheye(&l, x, w)

@@ -1,6 +1,6 @@
 //! What rendering is made of, independent of the scene file and of the back-end: the camera,
-//! the Sobol sampler and the multi-jittered film positions, BSDFs and materials, lights and their photon emission, and the film with
-//! its outputs.
+//! the Sobol sampler and the multi-jittered film positions, BSDFs and materials, lights and
+//! their photon emission, and the film with its outputs.
 
 pub mod bsdf;
 pub mod camera;

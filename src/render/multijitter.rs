@@ -1,9 +1,10 @@
 //! Correlated multi-jittered film positions [Kensler13]: the `n` samples of a pixel on a grid of
 //! m × k cells (m ≈ √n columns, m k ≥ n) with at most one point per cell and, in each of the
 //! m k thin columns and thin rows, at most one point (the "N-rooks" property; for n = m k,
-//! exactly one). Each sample on its own is uniform over the pixel. The offsets inside the cells are shared along a grid row or column,
-//! shuffled once, then jittered ("correlated"), which spreads the points more evenly than
-//! independent shuffles. This is the pattern Mitsuba's `multijitter` sampler draws.
+//! exactly one). Each sample on its own is uniform over the pixel. The offsets inside the cells
+//! are shared along a grid row or column, shuffled once, then jittered ("correlated"), which
+//! spreads the points more evenly than independent shuffles. This is the pattern Mitsuba's
+//! `multijitter` sampler draws.
 //!
 //! Film positions are where it pays: a pixel on a silhouette integrates an edge, and at 64
 //! samples multi-jittering estimates an edge's coverage with about 1.2× lower squared error
@@ -28,7 +29,7 @@
 
 use glam::Vec2;
 
-use crate::render::sampler::mix;
+use crate::render::sampler::{ONE_MINUS_EPSILON, mix};
 
 /// A permutation of [0, n) keyed by `key` (a hash), evaluated at `i` < n: a bijection of the
 /// words of ⌈log₂ n⌉ bits (three rounds of xor with a key, multiplication by an odd number and
@@ -105,8 +106,7 @@ impl Pattern {
         let (jx, jy) = (unit(j >> 40), unit(j));
         let x = (col as f32 + (sy as f32 + jx) / rows as f32) / m as f32;
         let y = (row as f32 + (sx as f32 + jy) / m as f32) / rows as f32;
-        let below_one = 1.0 - f32::EPSILON / 2.0;
-        Vec2::new(x.min(below_one), y.min(below_one))
+        Vec2::new(x.min(ONE_MINUS_EPSILON), y.min(ONE_MINUS_EPSILON))
     }
 }
 
@@ -224,11 +224,7 @@ mod tests {
         // 4,000 random straight edges through a pixel, 64 points each: the mean squared error
         // of the covered fraction, multi-jittered against the sampler's Sobol pairs (measured:
         // about 1.2× lower; bench/film_edges.py), each pixel of a 4,000-pixel row its own pattern
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut u = || {
-            state = mix(state);
-            (state >> 40) as f32 / (1u32 << 24) as f32
-        };
+        let mut u = crate::render::sampler::seeded_uniform(0x2545_f491_4f6c_dd1d);
         let (mut mj, mut sobol) = (0.0f64, 0.0f64);
         for pixel in 0..4000u32 {
             let th = u() * std::f32::consts::TAU;

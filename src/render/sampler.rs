@@ -111,6 +111,17 @@ fn dim_hash(dim: u32) -> u64 {
     }
 }
 
+/// A seeded stream of uniform numbers in [0, 1) (24 bits each) for tests that need many
+/// reproducible random inputs.
+#[cfg(test)]
+pub(crate) fn seeded_uniform(seed: u64) -> impl FnMut() -> f32 {
+    let mut state = seed;
+    move || {
+        state = mix(state);
+        (state >> 40) as f32 / (1u32 << 24) as f32
+    }
+}
+
 /// The hash of (seed, pixel) that a pixel's streams start from.
 fn pixel_hash(seed: u64, x: u32, y: u32) -> u64 {
     mix(seed ^ mix((u64::from(x) << 32) | u64::from(y)))
@@ -121,7 +132,7 @@ const FILM_KEY: u64 = 0x6a09_e667_f3bc_c909;
 
 /// 2⁻³² as f32, and the largest f32 below one.
 const TO_UNIT: f32 = 1.0 / 4_294_967_296.0;
-const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
+pub(crate) const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// The sample stream of one camera sample: dimension after dimension, each pair stratified.
 #[derive(Debug, Clone)]
