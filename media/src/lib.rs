@@ -142,4 +142,6 @@ pub(crate) mod test_util {
 }
 
 #[cfg(test)]
+mod exact_checks;
+#[cfg(test)]
 mod oracles;
