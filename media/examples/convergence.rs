@@ -6,7 +6,7 @@
 //! `cargo run --release -p metarender-media --example convergence`
 
 use glam::DVec3;
-use metarender_media::geodesic::Integrator;
+use metarender_media::geodesic::Stepper;
 use metarender_media::medium::{Medium, Status};
 use metarender_media::spec::MediumSpec;
 
@@ -78,7 +78,7 @@ fn main() {
         for k in 0..8 {
             let h = 0.1 / 2f64.powi(k);
             let mut m = case.medium.clone();
-            m.geodesic.integrator = Integrator::Rk4 { step: h };
+            m.geodesic.integrator = Stepper::Rk4 { step: h };
             m.geodesic.max_drift = f64::INFINITY; // measure inaccurate runs too
             m.record_path = false;
             let (err, evals, steps) = measure(&m, &case.rays);
@@ -94,7 +94,7 @@ fn main() {
         for k in 3..=12 {
             let tol = 10f64.powi(-k);
             let mut m = case.medium.clone();
-            m.geodesic.integrator = Integrator::Dopri5 {
+            m.geodesic.integrator = Stepper::Dopri5 {
                 rtol: tol,
                 atol: tol,
                 max_step: 0.25,

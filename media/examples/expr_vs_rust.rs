@@ -6,7 +6,7 @@
 use glam::{DMat3, DVec3};
 use metarender_expr::Expr;
 use metarender_media::expr_media::{ExprIndex, ExprMetric, ExprTransform};
-use metarender_media::geodesic::{GeodesicOptions, Integrator, integrate};
+use metarender_media::geodesic::{GeodesicOptions, Stepper, integrate};
 use metarender_media::metric::{Isotropic, Luneburg, Metric, MetricGrad, PushForward};
 use metarender_media::sdf::Sdf;
 use metarender_media::transform::SineShear;
@@ -62,7 +62,7 @@ impl Metric for RustAnisotropic {
 }
 
 /// Nanoseconds per accepted step over a fan of rays, one run.
-fn ns_per_step(metric: &dyn Metric, integrator: Integrator) -> (f64, usize) {
+fn ns_per_step(metric: &dyn Metric, integrator: Stepper) -> (f64, usize) {
     let sphere = Sdf::Sphere { radius: 1.0 };
     let opts = GeodesicOptions {
         integrator,
@@ -86,7 +86,7 @@ fn ns_per_step(metric: &dyn Metric, integrator: Integrator) -> (f64, usize) {
 
 /// Many short interleaved runs (so machine load hits both alike): the minimum time
 /// of each and the median of the paired ratios (robust to load bursts).
-fn compare(e: &dyn Metric, r: &dyn Metric, i: Integrator) -> (f64, f64, f64) {
+fn compare(e: &dyn Metric, r: &dyn Metric, i: Stepper) -> (f64, f64, f64) {
     let (mut be, mut br) = (f64::INFINITY, f64::INFINITY);
     let mut ratios = Vec::new();
     for _ in 0..151 {
@@ -188,8 +188,8 @@ fn main() {
         v + g.x
     });
     println!("n and ∇n of the Luneburg index: expression {te:.1} ns, Rust {tr:.1} ns per call\n");
-    let rk4 = Integrator::Rk4 { step: 2e-3 };
-    let dp = Integrator::Dopri5 {
+    let rk4 = Stepper::Rk4 { step: 2e-3 };
+    let dp = Stepper::Dopri5 {
         rtol: 1e-10,
         atol: 1e-10,
         max_step: 0.25,

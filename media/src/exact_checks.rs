@@ -5,7 +5,7 @@
 //! `spec`, so that `exact` itself depends on `transform` and `metric` only.
 
 use crate::exact::{fisheye, luneburg, transformation};
-use crate::geodesic::{GeodesicOptions, GeodesicStatus, Integrator, integrate};
+use crate::geodesic::{GeodesicOptions, GeodesicStatus, Stepper, integrate};
 use crate::march::{MarchOptions, MarchStatus, march};
 use crate::medium::Status;
 use crate::metric::{IndexField, Isotropic, Luneburg, MaxwellFishEye};
@@ -37,7 +37,7 @@ fn entering(u: &mut impl FnMut() -> f64, r: f64) -> (DVec3, DVec3) {
 
 fn tight() -> GeodesicOptions {
     GeodesicOptions {
-        integrator: Integrator::Dopri5 {
+        integrator: Stepper::Dopri5 {
             rtol: 1e-13,
             atol: 1e-13,
             max_step: 0.05,

@@ -34,7 +34,7 @@ use glam::DVec3;
 
 /// The integration scheme.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Integrator {
+pub enum Stepper {
     /// Classical fixed-step RK4 with step `step` (affine parameter) [Etter, p. "I propose … RK4"].
     Rk4 {
         /// Step length in the affine parameter s.
@@ -55,7 +55,7 @@ pub enum Integrator {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GeodesicOptions {
     /// The scheme.
-    pub integrator: Integrator,
+    pub integrator: Stepper,
     /// Budget of steps (accepted and rejected); exhausting it gives `MaxSteps`.
     pub max_steps: usize,
     /// |f| at the located exit point is at most this.
@@ -69,7 +69,7 @@ pub struct GeodesicOptions {
 impl Default for GeodesicOptions {
     fn default() -> Self {
         GeodesicOptions {
-            integrator: Integrator::Dopri5 {
+            integrator: Stepper::Dopri5 {
                 rtol: 1e-9,
                 atol: 1e-9,
                 max_step: 0.25,
@@ -300,8 +300,8 @@ pub fn integrate<M: Metric + ?Sized>(
 
     let mut k1 = rhs.f(&y)?;
     let mut h = match opts.integrator {
-        Integrator::Rk4 { step } => step,
-        Integrator::Dopri5 {
+        Stepper::Rk4 { step } => step,
+        Stepper::Dopri5 {
             rtol,
             atol,
             max_step,
@@ -348,8 +348,8 @@ pub fn integrate<M: Metric + ?Sized>(
         attempts += 1;
         // one trial step
         let trial = match opts.integrator {
-            Integrator::Rk4 { .. } => rk4_step(&mut rhs, &y, &k1, h).map(|y1| (y1, None)),
-            Integrator::Dopri5 {
+            Stepper::Rk4 { .. } => rk4_step(&mut rhs, &y, &k1, h).map(|y1| (y1, None)),
+            Stepper::Dopri5 {
                 rtol,
                 atol,
                 max_step,
@@ -481,8 +481,8 @@ fn locate_exit<M: Metric + ?Sized>(
 ) -> Result<State> {
     let real = |rhs: &mut Rhs<M>, theta: f64| -> Result<State> {
         match opts.integrator {
-            Integrator::Rk4 { .. } => rk4_step(rhs, y0, k1, theta * h),
-            Integrator::Dopri5 { .. } => dopri5_step(rhs, y0, k1, theta * h).map(|r| r.0),
+            Stepper::Rk4 { .. } => rk4_step(rhs, y0, k1, theta * h),
+            Stepper::Dopri5 { .. } => dopri5_step(rhs, y0, k1, theta * h).map(|r| r.0),
         }
     };
     let (theta, y) = match dense {
@@ -556,13 +556,13 @@ mod tests {
     use super::*;
     use crate::metric::{ConstantMetric, Eaton, Isotropic, Luneburg, MaxwellFishEye};
 
-    fn opts(i: Integrator) -> GeodesicOptions {
+    fn opts(i: Stepper) -> GeodesicOptions {
         GeodesicOptions {
             integrator: i,
             ..Default::default()
         }
     }
-    const DP: Integrator = Integrator::Dopri5 {
+    const DP: Stepper = Stepper::Dopri5 {
         rtol: 1e-10,
         atol: 1e-10,
         max_step: 0.25,
@@ -577,7 +577,7 @@ mod tests {
         for b in [0.1, 0.3, 0.6, 0.9] {
             let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
             // inside, g(v,v) = 1 with n(x0) = 1
-            for i in [DP, Integrator::Rk4 { step: 1e-3 }] {
+            for i in [DP, Stepper::Rk4 { step: 1e-3 }] {
                 let r =
                     integrate(&lens, &sphere, x0, DVec3::X, &opts(i), &mut |_, _| None).unwrap();
                 assert_eq!(r.status, GeodesicStatus::Exit);
@@ -663,7 +663,7 @@ mod tests {
             DVec3::X,
             &GeodesicOptions {
                 max_steps: 3,
-                ..opts(Integrator::Rk4 { step: 0.01 })
+                ..opts(Stepper::Rk4 { step: 0.01 })
             },
             &mut |_, _| None,
         )
@@ -684,7 +684,7 @@ mod tests {
             DVec3::X,
             &GeodesicOptions {
                 max_steps: 10_000,
-                ..opts(Integrator::Rk4 { step: 0.1 })
+                ..opts(Stepper::Rk4 { step: 0.1 })
             },
             &mut |_, _| None,
         )

@@ -31,7 +31,7 @@
 //! ```
 
 use crate::error::{MediaError, Point, Result};
-use crate::geodesic::{GeodesicOptions, GeodesicResult, GeodesicStatus, Integrator, integrate};
+use crate::geodesic::{GeodesicOptions, GeodesicResult, GeodesicStatus, Stepper, integrate};
 use crate::interface::{Interaction, cholesky, refract};
 use crate::march::{MarchOptions, MarchResult, MarchStatus, march_among};
 use crate::metric::{self, Isotropic, Metric, PushForward};
@@ -223,7 +223,7 @@ impl Medium {
     pub fn for_rendering(&self, pixel_angle: f64) -> Medium {
         let mut m = self.clone();
         let tol = PIXEL_FRACTION * pixel_angle;
-        if let Integrator::Dopri5 { rtol, atol, .. } = &mut m.geodesic.integrator
+        if let Stepper::Dopri5 { rtol, atol, .. } = &mut m.geodesic.integrator
             && tol.is_finite()
         {
             *rtol = rtol.max(tol);

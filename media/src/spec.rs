@@ -17,7 +17,7 @@
 
 use crate::error::Point;
 use crate::expr_media::{ExprIndex, ExprMetric, ExprTransform};
-use crate::geodesic::{GeodesicOptions, Integrator};
+use crate::geodesic::{GeodesicOptions, Stepper};
 use crate::interface::cholesky;
 use crate::march::{JacobianNorm, MarchOptions};
 use crate::medium::{InterfaceMode, Medium, Method};
@@ -706,7 +706,7 @@ impl Common<'_> {
                         return err(k, "only used with integrator = \"dopri5\"");
                     }
                 }
-                Integrator::Rk4 {
+                Stepper::Rk4 {
                     step: positive("step", self.step, Some(size * 1e-3))?,
                 }
             }
@@ -715,7 +715,7 @@ impl Common<'_> {
                     return err("step", "only used with integrator = \"rk4\"");
                 }
                 let rtol = positive("tolerance", self.tolerance, Some(1e-9))?;
-                Integrator::Dopri5 {
+                Stepper::Dopri5 {
                     rtol,
                     atol: positive("atol", self.atol, Some(rtol * size))?,
                     max_step: positive("max_step", self.max_step, Some(size * 0.25))?,
