@@ -176,11 +176,12 @@ pub struct Medium {
     pub march: MarchOptions,
     /// Most internal reflections before giving up with `MaxSteps`.
     pub max_bounces: usize,
-    /// Record the path inside Ω in [`Transport::path`] (off by default; [`crate::trace::trace`]
-    /// turns it on for its own copy).
+    /// Record the path inside Ω in [`Transport::path`] (off by default; [`Medium::recording`]
+    /// turns it on, as [`crate::trace::trace`] does for its own copy).
     pub record_path: bool,
     /// Record [`Transport::events`] (off by default, so that a crossing on the render path
-    /// allocates nothing; [`crate::trace::trace`] turns it on for its own copy).
+    /// allocates nothing; [`Medium::recording`] turns it on, as [`crate::trace::trace`] does for
+    /// its own copy).
     pub record_events: bool,
 }
 
@@ -230,6 +231,18 @@ impl Medium {
             *atol = atol.max(tol * self.bound_radius);
         }
         m
+    }
+
+    /// This medium recording what [`Medium::transport`] does: a copy with `record_path` and
+    /// `record_events` on, so that [`Transport::path`] and [`Transport::events`] are filled in
+    /// (as `metarender trace` reports them). The copy is cheap: the metric, transform and
+    /// expressions are shared.
+    pub fn recording(&self) -> Medium {
+        Medium {
+            record_path: true,
+            record_events: true,
+            ..self.clone()
+        }
     }
 
     /// World → local point.
@@ -755,5 +768,52 @@ impl Leg {
         out.evals += self.evals;
         out.max_drift = out.max_drift.max(self.max_drift);
         self
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::metric::Luneburg;
+
+    /// A Luneburg lens of radius 0.3 placed off the origin, rotated and scaled.
+    fn placed_lens() -> Medium {
+        let mut m = Medium::new(
+            "luneburg",
+            Sdf::Sphere { radius: 0.3 },
+            0.3,
+            Arc::new(Isotropic(Luneburg { radius: 0.3 })),
+            None,
+            Method::Geodesic,
+        );
+        m.center = DVec3::new(-2.0, 0.1, 3.1);
+        m.rotation = DMat3::from_rotation_z(0.4) * DMat3::from_rotation_x(-1.1);
+        m.scale = 1.7;
+        m
+    }
+
+    #[test]
+    fn a_recording_copy_records_path_and_events() {
+        let m = placed_lens();
+        let rec = m.recording();
+        assert!(rec.record_path && rec.record_events);
+        assert!(!m.record_path && !m.record_events);
+        assert_eq!(
+            (rec.name.as_str(), rec.center, rec.scale),
+            ("luneburg", m.center, m.scale)
+        );
+        // the same crossing, now with its events and path
+        let d = m.rotation * DVec3::X;
+        let o = m.to_world(DVec3::new(-1.0, 0.1, 0.0));
+        let t = m.intersect(o, d, 0.0, f64::INFINITY).unwrap();
+        let plain = m.transport(o + d * t, d, &mut |_| None).unwrap();
+        let recorded = rec.transport(o + d * t, d, &mut |_| None).unwrap();
+        assert!(plain.events.is_empty() && plain.path.is_empty());
+        let kinds: Vec<_> = recorded.events.iter().map(|e| e.kind).collect();
+        assert_eq!(kinds, [EventKind::Enter, EventKind::Exit]);
+        assert!(recorded.path.len() > 2);
+        assert_eq!(recorded.status, plain.status);
+        assert_eq!(recorded.position, plain.position);
+        assert_eq!(recorded.direction, plain.direction);
     }
 }

@@ -149,14 +149,7 @@ pub fn trace_among(
         });
     }
     // record the path and events inside each medium (a cheap copy: the fields are shared)
-    let media: Vec<Medium> = media
-        .iter()
-        .map(|m| Medium {
-            record_path: true,
-            record_events: true,
-            ..m.clone()
-        })
-        .collect();
+    let media: Vec<Medium> = media.iter().map(Medium::recording).collect();
     let arr = |v: DVec3| v.to_array();
     let mut pos = origin;
     let mut events = Vec::new();
