@@ -260,6 +260,16 @@ impl Medium {
         (self.center - r, self.center + r)
     }
 
+    /// The world-space bounding ball `(centre, radius)`: the ball whose box is
+    /// [`Medium::bounds`], computed from that box as `((lo + hi) / 2, (hi.x − lo.x) / 2)`, so
+    /// that a caller using both the box and the ball gets exactly the same bounds from each. It
+    /// equals `center` and `bound_radius · scale` up to rounding only: in floating point
+    /// `(c − r) + (c + r)` need not be `2c`, nor `(c + r) − (c − r)` be `2r`.
+    pub fn bounding_ball(&self) -> (DVec3, f64) {
+        let (lo, hi) = self.bounds();
+        ((lo + hi) / 2.0, (hi.x - lo.x) / 2.0)
+    }
+
     /// Whether Ω may meet a world set whose points all lie at distances in `[near, far]` from
     /// the medium's centre: false only when it certainly does not (the cloak's cavity holds
     /// no part of Ω; other domains are taken as their bounding ball).
@@ -790,6 +800,30 @@ mod tests {
         m.rotation = DMat3::from_rotation_z(0.4) * DMat3::from_rotation_x(-1.1);
         m.scale = 1.7;
         m
+    }
+
+    #[test]
+    fn the_bounding_ball_is_the_ball_of_the_bounds() {
+        let m = placed_lens();
+        let (c, r) = m.bounding_ball();
+        // bit for bit the ball of the box
+        let (lo, hi) = m.bounds();
+        assert_eq!((c, r), ((lo + hi) / 2.0, (hi.x - lo.x) / 2.0));
+        // the placement's centre and radius up to rounding, and here not exactly: the box's
+        // sum and difference round c.y = 0.1 and r = 0.3 · 1.7 (about c.x = −2)
+        assert_close!(c, m.center, 1e-15);
+        assert_close!(r, m.bound_radius * m.scale, 1e-15);
+        assert_ne!(c.y, m.center.y);
+        assert_ne!(r, m.bound_radius * m.scale);
+        // it holds Ω: points of ∂Ω in world space lie within r of c (to rounding)
+        let mut u = crate::test_util::uniform(21);
+        for _ in 0..200 {
+            let Some(dir) = DVec3::new(u(), u(), u()).try_normalize() else {
+                continue;
+            };
+            let p = m.to_world(dir * 0.3);
+            assert!((p - c).length() <= r * (1.0 + 1e-12), "{p}");
+        }
     }
 
     #[test]
