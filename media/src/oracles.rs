@@ -772,8 +772,8 @@ fn trace_error(m: &Medium, o: DVec3, d: DVec3) -> String {
 
 #[test]
 fn a_nan_distance_is_an_error_at_run_time() {
-    // Regression: NaN for x < 0 made sphere tracing crawl with 1e-6 steps (54 s for a 32×24
-    // image) and then miss the medium, so rays passed straight through its NaN half.
+    // Regression: NaN for x < 0 made sphere tracing crawl with 1e-6 steps and then miss the
+    // medium, so rays passed straight through its NaN half. A NaN distance must fail at once.
     let m = unchecked("index", "r - 0.8 + 0*sqrt(x)", index("1.5"));
     let start = std::time::Instant::now();
     // from the NaN side: the error names where sphere tracing starts, 1e-3 · radius before the

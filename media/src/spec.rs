@@ -1093,8 +1093,7 @@ mod sampling_tests {
 
     #[test]
     fn sampling_is_fast() {
-        // the spec's checks must not slow down loading: well under 20 ms per medium (a few ms
-        // in an optimized build)
+        // the spec's checks must not slow down loading: well under 20 ms per medium
         let spec: MediumSpec = serde_json::from_value(json!({"medium": "transform",
             "phi": ["x + 0.3*sin(2*y)", "y", "z"], "phi_inverse": ["x - 0.3*sin(2*y)", "y", "z"],
             "sdf": "r - 1"}))
