@@ -13,8 +13,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3;
-use metarender::accel::Ray;
 use metarender::accel::embree::{BuildQuality, Device, Scene, SceneBuilder, SceneFlags};
+use metarender::geometry::Ray;
 use metarender::geometry::TriangleMesh;
 
 /// Primary rays: a pinhole camera on a sphere around the mesh, looking at its centre.

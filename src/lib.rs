@@ -2,23 +2,22 @@
 //!
 //! Loading a scene file gives a back-end-neutral description ([`scene`]); a back-end builds its
 //! acceleration structure from it ([`accel`]: Embree 4 by default), and the two together make a
-//! [`world::World`] that the integrators render ([`integrator`]). Metamaterial volumes are the
-//! back-end's custom primitives, whose intersection and transport run the algorithms of the
-//! paper (crate `metarender-media`, bridged in [`media_bridge`]).
+//! [`world::World`] that the integrators render ([`integrator`]). Every ray, of `render` and of
+//! `trace` alike, goes through one [`transport`]: straight segments against the surfaces, and
+//! the metamaterial volumes (the back-end's custom primitives) crossed by the algorithms of the
+//! paper (crate `metarender-media`). The layering is drawn in docs/design.md §1.
 
 #![deny(unsafe_code)]
 #![warn(clippy::undocumented_unsafe_blocks)]
 
 pub mod accel;
 pub mod batch;
+pub mod budget;
 pub mod cli;
 pub mod geometry;
-pub mod input;
 pub mod integrator;
-pub mod limits;
-pub mod media_bridge;
-pub mod msg;
-pub mod output;
 pub mod render;
 pub mod scene;
+pub mod transport;
+pub mod util;
 pub mod world;

@@ -56,7 +56,7 @@ enum Command {
         #[arg(long)]
         stats: bool,
     },
-    /// Trace one ray through the scene's media and print its path as JSON.
+    /// Trace one ray through the scene as the renderer does and print its path as JSON.
     Trace {
         /// The scene file (TOML).
         scene: PathBuf,
@@ -66,6 +66,10 @@ enum Command {
         /// Ray direction as X,Y,Z (need not be unit length).
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
         direction: DVec3,
+        /// Give the media the tolerances `render` gives them (from the camera's pixel footprint)
+        /// instead of trace's own, tighter ones.
+        #[arg(long)]
+        as_rendered: bool,
         #[command(flatten)]
         opts: SceneOpts,
     },
@@ -188,7 +192,12 @@ fn parse_spp(s: &str) -> Result<u32, String> {
 
 /// `--max-depth`: the range of `render.max_depth`.
 fn parse_max_depth(s: &str) -> Result<u32, String> {
-    whole(s, 0, metarender::limits::MAX_DEPTH, "render.max_depth")
+    whole(
+        s,
+        0,
+        metarender::scene::settings::MAX_DEPTH,
+        "render.max_depth",
+    )
 }
 
 fn run(args: Args) -> anyhow::Result<()> {
@@ -235,6 +244,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             scene,
             origin,
             direction,
+            as_rendered,
             opts,
         } => {
             anyhow::ensure!(direction.length() > 0.0, "--direction must not be zero");
@@ -243,6 +253,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                 origin,
                 direction,
                 accel: opts.accel,
+                as_rendered,
                 overrides: opts.set,
             })
         }
@@ -288,8 +299,8 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
     use clap::error::ErrorKind;
     let text = e.render().to_string();
     if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
-        return match metarender::cli::print(text.trim_end()) {
-            Err(metarender::cli::StdoutError::Io(_)) => ExitCode::from(2),
+        return match metarender::util::stdio::print(text.trim_end()) {
+            Err(metarender::util::stdio::StdoutError::Io(_)) => ExitCode::from(2),
             _ => ExitCode::SUCCESS,
         };
     }
@@ -304,9 +315,9 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
         .map_or(" (see --help)".to_string(), |u| {
             format!(" (usage: {u}; see --help)")
         });
-    metarender::cli::note(&format!(
+    metarender::util::stdio::note(&format!(
         "error: {}{usage}",
-        metarender::msg::one_line(what)
+        metarender::util::msg::one_line(what)
     ));
     ExitCode::from(2)
 }
@@ -322,15 +333,15 @@ fn main() -> ExitCode {
         Err(e)
             if matches!(
                 e.downcast_ref(),
-                Some(metarender::cli::StdoutError::BrokenPipe)
+                Some(metarender::util::stdio::StdoutError::BrokenPipe)
             ) =>
         {
             ExitCode::SUCCESS
         }
         Err(e) => {
-            metarender::cli::note(&format!(
+            metarender::util::stdio::note(&format!(
                 "error: {}",
-                metarender::msg::one_line(&format!("{e:#}"))
+                metarender::util::msg::one_line(&format!("{e:#}"))
             ));
             // STYLE §4: 1 when `validate` finds problems in the scene or batch jobs failed
             // (each told on its own line), 2 for every other error.

@@ -65,7 +65,7 @@ impl MatrixSpec {
 /// The geodesic integrator named in a scene file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum IntegratorKind {
+pub enum StepperKind {
     /// Fixed-step RK4.
     Rk4,
     /// Adaptive Dormand–Prince 5(4).
@@ -162,7 +162,7 @@ macro_rules! medium_spec {
             pub tolerance: Option<f64>,
             /// `integrator` (geodesic method).
             #[serde(default)]
-            pub integrator: Option<IntegratorKind>,
+            pub integrator: Option<StepperKind>,
             /// `atol`: DOPRI5 absolute tolerance.
             #[serde(default)]
             pub atol: Option<f64>,
@@ -284,7 +284,7 @@ struct Common<'a> {
     max_steps: Option<usize>,
     max_step: Option<f64>,
     tolerance: Option<f64>,
-    integrator: Option<IntegratorKind>,
+    integrator: Option<StepperKind>,
     atol: Option<f64>,
     step: Option<f64>,
     max_drift: Option<f64>,
@@ -699,8 +699,8 @@ impl Common<'_> {
 
         // size for default steps
         let size = bound;
-        let integrator = match self.integrator.unwrap_or(IntegratorKind::Dopri5) {
-            IntegratorKind::Rk4 => {
+        let integrator = match self.integrator.unwrap_or(StepperKind::Dopri5) {
+            StepperKind::Rk4 => {
                 for (k, v) in [("tolerance", self.tolerance), ("atol", self.atol)] {
                     if v.is_some() {
                         return err(k, "only used with integrator = \"dopri5\"");
@@ -710,7 +710,7 @@ impl Common<'_> {
                     step: positive("step", self.step, Some(size * 1e-3))?,
                 }
             }
-            IntegratorKind::Dopri5 => {
+            StepperKind::Dopri5 => {
                 if self.step.is_some() {
                     return err("step", "only used with integrator = \"rk4\"");
                 }

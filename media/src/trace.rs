@@ -1,5 +1,6 @@
-//! Tracing one ray through media (`metarender trace`): in empty space ([`trace`]), or among a
-//! renderer's surfaces ([`trace_among`]).
+//! Tracing one ray through media in empty space ([`trace`], for the oracles), and the JSON of
+//! a traced ray ([`TraceResult`]), which `metarender trace` prints for the renderer's own
+//! transport.
 //!
 //! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (../shared/paper).
 //!
@@ -103,42 +104,14 @@ pub enum TraceError {
 /// Most media crossings per trace before reporting `max_steps`.
 pub const MAX_CROSSINGS: usize = 1000;
 
-/// Traces the ray `origin + t direction` through `media` in empty space.
+/// Traces the ray `origin + t direction` through `media` in empty space: the media crate's
+/// own tracer, which the oracles run on the media alone. `metarender trace` runs the
+/// renderer's transport instead, among the scene's surfaces.
 ///
 /// # Errors
 /// The origin is inside a medium, the direction is degenerate, or a medium reports
 /// an error (non-positive-definite metric, singular Jacobian …, naming the point).
 pub fn trace(media: &[Medium], origin: DVec3, direction: DVec3) -> Result<TraceResult, TraceError> {
-    trace_among(media, &mut EmptySpace, origin, direction)
-}
-
-/// The surfaces a traced ray can hit besides the media (a renderer's scene geometry).
-pub trait Surfaces {
-    /// The nearest surface on the segment `o + t d` with `t ∈ (t_min, t_max)` (`d` need not be
-    /// unit length): its `t` and the name of its object.
-    fn hit(&mut self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<(f64, String)>;
-}
-
-/// No surfaces at all.
-struct EmptySpace;
-
-impl Surfaces for EmptySpace {
-    fn hit(&mut self, _: DVec3, _: DVec3, _: f64, _: f64) -> Option<(f64, String)> {
-        None
-    }
-}
-
-/// [`trace`] among `surfaces` as well as media: a straight segment or a chord inside a
-/// medium that meets a surface ends the trace with a `hit` event naming the surface's object.
-///
-/// # Errors
-/// As [`trace`].
-pub fn trace_among(
-    media: &[Medium],
-    surfaces: &mut dyn Surfaces,
-    origin: DVec3,
-    direction: DVec3,
-) -> Result<TraceResult, TraceError> {
     let mut dir = direction
         .try_normalize()
         .filter(|d| d.is_finite())
@@ -165,18 +138,6 @@ pub fn trace_among(
                     .map(|t| (t, m))
             })
             .min_by(|a, b| a.0.total_cmp(&b.0));
-        let t_medium = next.map_or(f64::INFINITY, |(t, _)| t);
-        if let Some((t, name)) = surfaces.hit(pos, dir, 1e-9 * scale, t_medium) {
-            pos += dir * t;
-            events.push(TraceEvent {
-                kind: EventKind::Hit,
-                object: Some(name),
-                position: arr(pos),
-                direction: arr(dir),
-            });
-            status = FinalStatus::Hit;
-            break;
-        }
         let Some((t, m)) = next else {
             events.push(TraceEvent {
                 kind: EventKind::Escape,
@@ -188,30 +149,18 @@ pub fn trace_among(
             break;
         };
         let entry = pos + dir * t;
-        let mut surface = None;
-        let mut chord = |c: &Chord| {
-            let (t, name) = surfaces.hit(c.start, c.end - c.start, 0.0, 1.0)?;
-            surface = Some(name);
-            Some(t)
-        };
+        let mut chord = |_: &Chord| None;
         let tr = m
             .transport(entry, dir, &mut chord)
             .map_err(|cause| TraceError::Medium {
                 object: m.name.clone(),
                 cause,
             })?;
-        events.extend(tr.events.iter().map(|e| {
-            TraceEvent {
-                kind: e.kind,
-                // A hit inside the medium names the surface's object.
-                object: match e.kind {
-                    EventKind::Hit => surface.clone(),
-                    _ => None,
-                }
-                .or_else(|| Some(m.name.clone())),
-                position: arr(e.position),
-                direction: arr(e.direction),
-            }
+        events.extend(tr.events.iter().map(|e| TraceEvent {
+            kind: e.kind,
+            object: Some(m.name.clone()),
+            position: arr(e.position),
+            direction: arr(e.direction),
         }));
         path.extend(tr.path.iter().map(|p| arr(*p)));
         pos = tr.position;

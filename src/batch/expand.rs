@@ -9,7 +9,7 @@ use toml::Value;
 
 use super::keyframe::Track;
 use super::manifest::{JobSpec, Manifest, located};
-use crate::scene::file::SceneError;
+use crate::scene::error::SceneError;
 use crate::scene::overrides::Override;
 
 /// One render of an expanded batch.

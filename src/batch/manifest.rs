@@ -22,7 +22,7 @@ use serde::Deserialize;
 use toml::Spanned;
 
 use super::keyframe::Interpolation;
-use crate::scene::file::{SceneError, line_col};
+use crate::scene::error::{SceneError, line_col};
 
 /// A manifest as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -76,7 +76,7 @@ impl Manifest {
     /// # Errors
     /// [`SceneError`] located in the manifest.
     pub fn read(path: &Path) -> Result<(Manifest, String), SceneError> {
-        let text = crate::input::read_text(path).map_err(|e| SceneError {
+        let text = crate::util::input::read_text(path).map_err(|e| SceneError {
             path: e.path,
             position: e.position,
             message: e.message,

@@ -15,7 +15,7 @@ use serde_json::json;
 
 use super::expand::Job;
 use super::log::Status;
-use crate::cli::StdoutError;
+use crate::util::stdio::StdoutError;
 
 /// Where progress goes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -128,12 +128,12 @@ impl Progress {
 
     /// Prints a diagnostic line above the bars.
     pub fn note(&self, line: &str) {
-        self.image.suspend(|| crate::cli::note(line));
+        self.image.suspend(|| crate::util::stdio::note(line));
     }
 
     fn event(&self, e: serde_json::Value) -> Result<(), StdoutError> {
         match self.mode {
-            Mode::Json => crate::cli::print(&e.to_string()),
+            Mode::Json => crate::util::stdio::print(&e.to_string()),
             Mode::Bars => Ok(()),
         }
     }

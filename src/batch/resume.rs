@@ -1,7 +1,7 @@
 //! Resuming: an output is finished when its EXR header and its PNG both record the settings
 //! hash of the job that would write it.
 //!
-//! The pair is committed PNG first, EXR last (`crate::output`), so an EXR with the hash means
+//! The pair is committed PNG first, EXR last (`crate::util::output`), so an EXR with the hash means
 //! the PNG was renamed into place before it; the PNG's own `tEXt` record also catches a PNG
 //! left by a later, different run that was killed between the two renames. Anything else
 //! (missing, unreadable, another hash) is rendered again.

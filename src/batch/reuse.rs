@@ -20,7 +20,7 @@ use toml::{Table, Value};
 
 use crate::accel::BuildError;
 use crate::scene::cache::MeshCache;
-use crate::scene::file::SceneError;
+use crate::scene::error::SceneError;
 use crate::scene::overrides::{Override, Resolved};
 use crate::scene::{Purpose, SceneDesc};
 use crate::world::World;

@@ -3,7 +3,7 @@
 //! Jobs run one after the other in one process, keeping meshes and the built back-end
 //! ([`crate::batch::reuse`]); finished outputs are skipped ([`crate::batch::resume`]); a failed
 //! job is logged and the others go on (unless `fail_fast`). Outputs are committed as pairs
-//! ([`crate::output`]): SIGINT and SIGTERM leave nothing half-written, and temporary files of
+//! ([`crate::util::output`]): SIGINT and SIGTERM leave nothing half-written, and temporary files of
 //! a killed run are swept from every output directory before the first job.
 
 use std::path::PathBuf;
@@ -17,9 +17,9 @@ use crate::batch::manifest::Manifest;
 use crate::batch::progress::{Mode, Progress};
 use crate::batch::reuse::{Rebuilt, Reuse};
 use crate::batch::shard::Shard;
-use crate::limits;
-use crate::output::OutputPair;
+use crate::budget;
 use crate::scene::overrides::{Override, resolve};
+use crate::util::output::OutputPair;
 
 /// A checked `batch` command line.
 #[derive(Debug, Clone)]
@@ -58,7 +58,7 @@ pub struct JobsFailed {
 /// A manifest problem (located), an unreadable Slurm shard, an unwritable log or stdout, or
 /// [`JobsFailed`] when any job failed.
 pub fn batch(cfg: &BatchConfig) -> Result<()> {
-    crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
+    crate::util::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
     let (manifest, text) = Manifest::read(&cfg.manifest)?;
     let all = expand(&cfg.manifest, &text, &manifest, &cfg.overrides)?;
     let shard = match cfg.shard {
@@ -161,7 +161,7 @@ fn run(
     reuse: &mut Reuse,
     progress: &Progress,
 ) -> Result<Outcome, String> {
-    let line = |e: &dyn std::fmt::Display| crate::msg::one_line(&e.to_string());
+    let line = |e: &dyn std::fmt::Display| crate::util::msg::one_line(&e.to_string());
     let hash = resolve(&job.scene, &job.overrides)
         .map_err(|e| line(&e))?
         .hash();
@@ -173,8 +173,8 @@ fn run(
     let mut threads = 0;
     let (world, source, rebuilt) = reuse
         .world(&job.scene, &job.overrides, |desc| {
-            threads = limits::threads(cfg.threads.unwrap_or(desc.settings.threads)).0;
-            limits::check_memory(desc, &job.scene, threads).map(drop)
+            threads = budget::threads(cfg.threads.unwrap_or(desc.settings.threads)).0;
+            budget::check_memory(desc, &job.scene, threads).map(drop)
         })
         .map_err(|e| line(&e))?;
     pair.check_inputs(world.scene.inputs.iter().map(PathBuf::as_path))
@@ -207,14 +207,14 @@ fn dry_run(jobs: &[&Job], total: usize, shard: Shard) -> Result<()> {
         let state = match pair_done {
             Ok(true) => "done".to_string(),
             Ok(false) => "todo".to_string(),
-            Err(e) => format!("error: {}", crate::msg::one_line(&e.to_string())),
+            Err(e) => format!("error: {}", crate::util::msg::one_line(&e.to_string())),
         };
         let sets: Vec<String> = job
             .overrides
             .iter()
             .map(|o| format!("{}={}", o.key(), o.value))
             .collect();
-        super::print(&format!(
+        crate::util::stdio::print(&format!(
             "{}\t{}\t{}\t{}\t{state}\t{}",
             job.index,
             job.name,
@@ -223,7 +223,7 @@ fn dry_run(jobs: &[&Job], total: usize, shard: Shard) -> Result<()> {
             sets.join("\t")
         ))?;
     }
-    super::note(&format!(
+    crate::util::stdio::note(&format!(
         "batch: {} of {total} jobs in shard {shard}",
         jobs.len()
     ));

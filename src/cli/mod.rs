@@ -2,7 +2,6 @@
 
 mod batch;
 mod bench;
-mod io;
 mod render;
 mod stats;
 mod trace;
@@ -10,7 +9,6 @@ mod validate;
 
 pub use batch::{BatchConfig, JobsFailed, batch};
 pub use bench::{BenchConfig, bench};
-pub use io::{StdoutError, note, print};
 pub use render::{RenderConfig, render};
 pub use trace::{TraceConfig, trace};
 pub use validate::{Invalid, ValidateConfig, validate};

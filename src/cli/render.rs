@@ -5,14 +5,14 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 
-use super::note;
 use crate::accel::AccelKind;
-use crate::limits;
-use crate::output::OutputPair;
+use crate::budget;
 use crate::render::film::Film;
 use crate::scene::cache::MeshCache;
 use crate::scene::overrides::Override;
 use crate::scene::{IntegratorKind, Purpose};
+use crate::util::output::OutputPair;
+use crate::util::stdio::note;
 use crate::world::World;
 
 /// A checked `render` command line.
@@ -28,7 +28,7 @@ pub struct RenderConfig {
     pub threads: Option<usize>,
     /// Overrides `render.integrator`.
     pub integrator: Option<IntegratorKind>,
-    /// Overrides `render.max_depth` (at most [`limits::MAX_DEPTH`]).
+    /// Overrides `render.max_depth` (at most [`crate::scene::settings::MAX_DEPTH`]).
     pub max_depth: Option<u32>,
     /// Overrides `render.accel`.
     pub accel: Option<AccelKind>,
@@ -68,14 +68,14 @@ impl RenderConfig {
 /// one pair, then prints a summary on stderr.
 ///
 /// SIGINT and SIGTERM remove the temporary files and exit with 130 or 143 (see
-/// [`crate::output`]); the previous pair is left as it was.
+/// [`crate::util::output`]); the previous pair is left as it was.
 ///
 /// # Errors
 /// A bad output path (checked before loading), any load error, a render that does not fit in
 /// memory, a render or write error, with its cause.
 pub fn render(cfg: &RenderConfig) -> Result<()> {
     // First, so that no temporary file (not even the writability probe) can outlive a signal.
-    crate::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
+    crate::util::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
     let pair = OutputPair::new(&cfg.output)?;
     pair.check_inputs([cfg.scene.as_path()])?;
     let started = Instant::now();
@@ -87,11 +87,11 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     )?;
     let loaded = started.elapsed();
     pair.check_inputs(scene.inputs.iter().map(PathBuf::as_path))?;
-    let (threads, warning) = limits::threads(cfg.threads.unwrap_or(scene.settings.threads));
+    let (threads, warning) = budget::threads(cfg.threads.unwrap_or(scene.settings.threads));
     if let Some(w) = warning {
         note(&w);
     }
-    limits::check_memory(&scene, &cfg.scene, threads)?;
+    budget::check_memory(&scene, &cfg.scene, threads)?;
     scene.prepare_for_rendering();
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let (film, stats) = crate::integrator::render(&world, threads)
@@ -138,7 +138,7 @@ pub(crate) fn commit(
     film: &Film,
     world: &World,
     hash: &str,
-) -> Result<(), crate::output::OutputError> {
+) -> Result<(), crate::util::output::OutputError> {
     let s = &world.scene.settings;
     pair.commit(
         |w| film.encode_exr(w, hash),

@@ -7,7 +7,7 @@
 
 use std::time::Duration;
 
-use crate::limits::{bytes, peak_rss};
+use crate::util::sys::{bytes, peak_rss};
 use crate::world::World;
 
 /// The `--stats` line for `world`, loaded in `load`.

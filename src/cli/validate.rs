@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 
-use crate::limits;
+use crate::budget;
 use crate::scene::Purpose;
 use crate::scene::cache::MeshCache;
 use crate::scene::overrides::Override;
@@ -28,7 +28,7 @@ pub struct ValidateConfig {
 /// `main` can tell it apart with `err.downcast_ref::<Invalid>()`.
 #[derive(Debug, thiserror::Error)]
 #[error(transparent)]
-pub struct Invalid(#[from] pub crate::scene::file::SceneError);
+pub struct Invalid(#[from] pub crate::scene::error::SceneError);
 
 /// Loads the scene and everything it refers to (meshes, images; media are checked with the
 /// media crate) and checks that a render fits in memory, reporting the first problem, or the
@@ -50,23 +50,23 @@ pub fn validate(cfg: &ValidateConfig) -> Result<()> {
     if let Some(a) = cfg.accel {
         scene.settings.accel = a;
     }
-    let threads = limits::threads(scene.settings.threads).0;
-    let (estimate, limit) = limits::check_memory(&scene, &cfg.scene, threads).map_err(Invalid)?;
+    let threads = budget::threads(scene.settings.threads).0;
+    let (estimate, limit) = budget::check_memory(&scene, &cfg.scene, threads).map_err(Invalid)?;
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let s = &world.scene;
     let available = limit.map_or(String::new(), |l| {
-        format!(", {} available", limits::bytes(l))
+        format!(", {} available", crate::util::sys::bytes(l))
     });
-    super::note(&format!(
+    crate::util::stdio::note(&format!(
         "{}: ok ({} triangles, {} lights, {} materials; a render needs about {} of memory{available})",
         cfg.scene.display(),
         s.geometry.triangles(),
         s.lights.len(),
         s.material_names.len(),
-        limits::bytes(estimate.total()),
+        crate::util::sys::bytes(estimate.total()),
     ));
     if cfg.stats {
-        super::note(&super::stats::line(&world, loaded));
+        crate::util::stdio::note(&super::stats::line(&world, loaded));
     }
     Ok(())
 }

@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use glam::{Affine3A, Vec3};
 
-use crate::accel::BvhFlavor;
-use crate::geometry::OctNormal;
+use super::BvhFlavor;
+use super::OctNormal;
 
 /// Why a mesh was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -1,11 +1,14 @@
-//! Back-end-neutral geometry: rays and hits ([`ray`]), triangle meshes ([`mesh`]), and the
-//! shapes a scene is made of with the surface interaction of a hit ([`shape`]), and a grid over
-//! balls for questions about many media ([`ball_grid`]).
+//! Back-end-neutral geometry: rays and hits ([`ray`]), triangle meshes ([`mesh`]), the shapes
+//! a scene is made of with the surface interaction of a hit ([`shape`]), primitives intersected
+//! by Rust code ([`custom`]), the flavour of BVH to build ([`bvh`]), and a grid over balls for
+//! questions about many media ([`ball_grid`]).
 //!
 //! Nothing here knows about a ray-tracing back-end: both accelerators build from these types
 //! and report hits in their terms.
 
 pub mod ball_grid;
+pub mod bvh;
+pub mod custom;
 pub mod mesh;
 pub mod oct_normal;
 pub mod ray;
@@ -15,7 +18,8 @@ use std::sync::Arc;
 
 use glam::{Affine3A, Mat3};
 
-use crate::accel::BvhFlavor;
+pub use bvh::BvhFlavor;
+pub use custom::{CustomHit, CustomPrimitives};
 pub use mesh::{BufferBytes, Mesh, MeshError, MeshMaterials, TriangleMesh};
 pub use oct_normal::OctNormal;
 pub use ray::{Aabb, Hit, Ray, Target};

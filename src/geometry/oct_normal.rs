@@ -81,7 +81,7 @@ mod tests {
     fn directions_come_back_within_7e_5_radians() {
         // 200,000 seeded random directions (a hash, so the test is reproducible), and the
         // axes, diagonals and fold edges where the map has its corners
-        let mut uniform = crate::render::sampler::seeded_uniform(0x9e37_79b9_7f4a_7c15);
+        let mut uniform = crate::util::hash::seeded_uniform(0x9e37_79b9_7f4a_7c15);
         let mut u = || uniform() * 2.0 - 1.0;
         let mut worst = 0.0f64;
         let mut check = |n: Vec3| {

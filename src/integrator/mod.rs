@@ -12,12 +12,13 @@ use glam::{DVec3, UVec2, Vec2, Vec3};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::accel::{Accel, Hit, Ray};
-use crate::media_bridge::TransportError;
+use crate::accel::Accel;
+use crate::geometry::{Hit, Ray};
 use crate::render::film::Film;
 use crate::render::multijitter::Pattern;
 use crate::render::sampler::Sampler;
 use crate::scene::IntegratorKind;
+use crate::transport::TransportError;
 use crate::world::World;
 
 /// Side of the square tiles the image is cut into for the worker threads.
@@ -92,7 +93,7 @@ pub fn render_observed(
     let s = &world.scene.settings;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .start_handler(|_| crate::accel::prepare_thread())
+        .start_handler(|_| crate::accel::backend::prepare_thread())
         .build()
         .map_err(|e| RenderError::Threads {
             threads,
@@ -200,7 +201,8 @@ fn render_tile(
     let packets = !world.has_media()
         || pinhole
             && world
-                .medium_containing(world.scene.camera.eye().as_dvec3())
+                .media
+                .containing(world.scene.camera.eye().as_dvec3())
                 .is_none();
     let mut samplers: Vec<Sampler> = Vec::with_capacity(w as usize);
     let mut rays: Vec<Ray> = Vec::with_capacity(w as usize);

@@ -7,52 +7,24 @@
 //!   light at each bounce when there are few, else one), multiple importance sampling (power
 //!   heuristic) and Russian roulette ([PBR4] pbrt-v4 §13.4).
 //!
-//! Metamaterial volumes are delta events (DESIGN.md §3, "Rendering through media"): a ray that
-//! meets one is carried through it (`crate::media_bridge::transport`) and goes on from the exit with
-//! its throughput unchanged, so a ray's [`Arrival`] is what it reaches after every medium on
-//! its way. Next-event estimation evaluates the sampled light direction ω by that transported
+//! Metamaterial volumes are delta events (docs/design.md §3, "Rendering through media"): a ray
+//! that meets one is carried through it by the [`crate::transport`] and goes on from the exit
+//! with its throughput unchanged, so a ray's [`Arrival`](crate::transport::Arrival) is what it reaches after every medium
+//! on its way. Next-event estimation evaluates the sampled light direction ω by that transported
 //! ray, and both MIS strategies weigh ω by the pdfs of sampling ω itself: the light's
 //! straight-line pdf (`Light::pdf_li_straight`) and the BSDF's. Through a perfect cloak the
 //! transported ray is the straight one, so the estimator equals the empty scene's.
 
 use glam::Vec3;
 
-use crate::accel::{Accel, Hit, QueryError, Ray, Target};
-use crate::geometry::SurfaceInteraction;
-use crate::media_bridge::{self as volume, Stop, TransportError};
+use crate::geometry::{Hit, Ray, SurfaceInteraction};
 use crate::render::bsdf::{Bsdf, BsdfSample};
 use crate::render::light::{Light, LightSample};
 use crate::render::sampler::Sampler;
 use crate::render::sampling::{Frame, power_heuristic};
 pub use crate::scene::IntegratorKind;
+use crate::transport::{Reach, Tracer, TransportError, shadow_t_max, spawn};
 use crate::world::World;
-use metarender_media::medium::Status;
-
-/// What a ray reaches once the media on its way have carried it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) enum Reach {
-    /// A surface to shade.
-    Surface(SurfaceInteraction),
-    /// Nothing: the ray left the scene.
-    Escaped,
-    /// A medium used up its step budget on the ray, or trapped it (it carries no light).
-    Absorbed,
-    /// The target point asked for (a point light's position), before anything else.
-    Target,
-}
-
-/// The end of a ray's journey through the media it meets.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct Arrival {
-    pub(super) reach: Reach,
-    /// The last straight segment: its direction is the direction of arrival.
-    pub(super) ray: Ray,
-    /// Whether a medium carried the ray, so that it is no longer its own straight line.
-    pub(super) bent: bool,
-}
-
-/// Most media one ray may cross before it counts as absorbed.
-const MAX_CROSSINGS: usize = 64;
 
 /// Radiance and first-hit data of one camera sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -153,26 +125,6 @@ fn choose_light(u: glam::Vec2, n: usize) -> (usize, glam::Vec2) {
     (k, glam::Vec2::new(x, u.y))
 }
 
-/// Offset scale for spawned rays, relative to the coordinates' magnitude.
-fn epsilon(p: Vec3) -> f32 {
-    3e-5 * (1.0 + p.abs().max_element())
-}
-
-/// A ray leaving `p` along `w`, offset along `ng` to the side `w` goes.
-pub(super) fn spawn(p: Vec3, ng: Vec3, w: Vec3) -> Ray {
-    let off = epsilon(p) * if ng.dot(w) >= 0.0 { ng } else { -ng };
-    Ray::new(p + off, w)
-}
-
-/// Where a shadow ray from `p` to a light sample at distance `dist` stops short of the light.
-fn shadow_t_max(p: Vec3, dist: f32) -> f32 {
-    if dist.is_finite() {
-        dist * (1.0 - 1e-3) - epsilon(p)
-    } else {
-        f32::INFINITY
-    }
-}
-
 /// The last scattering event: where, with what BSDF pdf, and the direction it sent the ray
 /// (before any medium bent it).
 pub(super) struct Prev {
@@ -181,149 +133,20 @@ pub(super) struct Prev {
     pub(super) w: Vec3,
 }
 
-pub(super) struct Tracer<'a> {
+/// The terms of the estimators at a path's vertices (emission, light samples, escape), over
+/// the world's one transport.
+pub(super) struct Estimator<'a> {
     pub(super) world: &'a World,
-    pub(super) rays: u64,
+    /// Carries every ray, and counts them.
+    pub(super) tr: Tracer<'a>,
 }
 
-impl Tracer<'_> {
-    /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
-    /// to the surface it reaches, or out of the scene; with a `target`, stops there if the ray
-    /// passes through it first.
-    pub(super) fn trace(
-        &mut self,
-        ray: &Ray,
-        t_max: f32,
-        target: Option<Vec3>,
-    ) -> Result<Arrival, TransportError> {
-        if target.is_none() && !self.world.has_media() {
-            // Nothing to carry the ray on: its closest hit is where it ends.
-            let ray = ray.segment(ray.t_min, t_max);
-            self.rays += 1;
-            return Ok(self.straight(ray, self.world.accel.intersect(&ray)?, false));
+impl<'a> Estimator<'a> {
+    pub(super) fn new(world: &'a World) -> Estimator<'a> {
+        Estimator {
+            world,
+            tr: world.tracer(),
         }
-        self.trace_from(ray, t_max, target, None)
-    }
-
-    /// [`Tracer::trace`], with the closest hit of the straight `ray` already found when
-    /// `first` is `Some` (a camera ray traced in a packet, from outside every medium).
-    fn trace_from(
-        &mut self,
-        ray: &Ray,
-        t_max: f32,
-        target: Option<Vec3>,
-        mut first: Option<Option<Hit>>,
-    ) -> Result<Arrival, TransportError> {
-        let mut ray = ray.segment(ray.t_min, t_max);
-        let given = first.is_some();
-        let mut closest = |ray: &Ray| match first.take() {
-            Some(hit) => Ok(hit),
-            None => self.world.accel.intersect(ray),
-        };
-        let mut bent = false;
-        // A ray leaving a surface inside a medium is carried out of it first (a ray whose hit
-        // is given starts outside every medium).
-        let o = ray.origin.as_dvec3();
-        let mut inside = if given {
-            None
-        } else {
-            self.world.medium_containing(o)
-        };
-        for _ in 0..MAX_CROSSINGS {
-            let (t, stop) = if let Some(i) = inside.take() {
-                let (m, near) = (&self.world.scene.media[i], self.world.surfaces_near(i));
-                let start = (o, ray.dir.as_dvec3());
-                volume::transport_from(&self.world.accel, m, near, start, target)?
-            } else {
-                self.rays += 1;
-                let hit = closest(&ray)?;
-                let t_end = hit.map_or(ray.t_max, |h| h.t);
-                if target.is_some_and(|q| volume::passes_through(&ray, q, t_end).is_some()) {
-                    return Ok(Arrival {
-                        reach: Reach::Target,
-                        ray,
-                        bent,
-                    });
-                }
-                let Some(hit) = hit.filter(|h| h.target == Target::Custom) else {
-                    return Ok(self.straight(ray, hit, bent));
-                };
-                let i = hit.prim as usize;
-                let (m, near) = (&self.world.scene.media[i], self.world.surfaces_near(i));
-                let entry = (ray.at(hit.t).as_dvec3(), ray.dir.as_dvec3());
-                volume::transport(&self.world.accel, m, near, entry, target)?
-            };
-            self.rays += t.steps as u64;
-            if t.status == Status::Exited && t.unbent {
-                // The medium was invisible to the ray: the same straight ray goes on past the
-                // exit, as if the medium were not there.
-                let p = t.position.as_vec3();
-                let len = ray.dir.length();
-                let s = ((p - ray.origin).dot(ray.dir) / len + epsilon(p)) / len;
-                if s < ray.t_max {
-                    ray = ray.segment(s, ray.t_max);
-                    continue;
-                }
-                // The segment ends inside the medium's bounds but in no part of Ω that a
-                // surface meets: in a cloak's cavity (a light there), which no ray from outside
-                // reaches.
-                return Ok(Arrival {
-                    reach: Reach::Absorbed,
-                    ray,
-                    bent: true,
-                });
-            }
-            bent = true;
-            match (t.status, stop) {
-                (Status::Hit, Some(Stop::Surface(chord, hit, surface))) => {
-                    let si = self.world.interaction(surface, &chord, &hit);
-                    return Ok(Arrival {
-                        reach: Reach::Surface(si),
-                        ray: chord,
-                        bent,
-                    });
-                }
-                (Status::Hit, Some(Stop::Target)) => {
-                    return Ok(Arrival {
-                        reach: Reach::Target,
-                        ray,
-                        bent,
-                    });
-                }
-                (Status::Exited, _) => {
-                    let p = t.position.as_vec3();
-                    ray = Ray::new(p, t.direction.as_vec3()).segment(epsilon(p), f32::INFINITY);
-                }
-                _ => {
-                    return Ok(Arrival {
-                        reach: Reach::Absorbed,
-                        ray,
-                        bent,
-                    });
-                }
-            }
-        }
-        Ok(Arrival {
-            reach: Reach::Absorbed,
-            ray,
-            bent,
-        })
-    }
-
-    /// Where the straight `ray` ends with closest hit `hit`, a surface or nothing (`hit` is no
-    /// medium: the caller carries rays through those).
-    fn straight(&self, ray: Ray, hit: Option<Hit>, bent: bool) -> Arrival {
-        debug_assert!(hit.is_none_or(|h| h.target != Target::Custom));
-        let reach = match hit {
-            Some(
-                h @ Hit {
-                    target: Target::Surface(i),
-                    ..
-                },
-            ) => Reach::Surface(self.world.interaction(i, &ray, &h)),
-            _ => Reach::Escaped,
-        };
-        Arrival { reach, ray, bent }
     }
 
     /// The radiance that light `k`'s sample `ls` delivers at `p`: `ls.li` when the straight
@@ -344,7 +167,7 @@ impl Tracer<'_> {
         // The straight segment first: one that meets no medium's bounds is a plain shadow ray.
         // Only the rest are transported.
         let straight = spawn(p, ng, ls.wi).segment(0.0, shadow_t_max(p, ls.distance));
-        if !self.world.segment_may_meet_media(&straight) {
+        if !self.tr.may_meet_media(&straight) {
             let clear = self.unoccluded(k, p, ng, ls.wi, ls.distance)?;
             return Ok(if clear { ls.li } else { Vec3::ZERO });
         }
@@ -356,7 +179,7 @@ impl Tracer<'_> {
         } else {
             shadow_t_max(p, ls.distance)
         };
-        let a = self.trace(&spawn(p, ng, ls.wi), t_max, target)?;
+        let a = self.tr.trace(&spawn(p, ng, ls.wi), t_max, target)?;
         let dir = a.ray.dir.normalize();
         Ok(match (a.reach, a.bent) {
             (Reach::Target, _) => ls.li,
@@ -386,19 +209,9 @@ impl Tracer<'_> {
         ng: Vec3,
         wi: Vec3,
         dist: f32,
-    ) -> Result<bool, QueryError> {
-        self.rays += 1;
-        let ray = spawn(p, ng, wi);
-        let t_max = shadow_t_max(p, dist);
-        if t_max <= 0.0 {
-            return Ok(true);
-        }
-        let segment = ray.segment(0.0, t_max);
-        let accel = &self.world.accel;
-        Ok(!match self.world.light_surface(k) {
-            Some(surface) => accel.occluded_except(&segment, surface)?,
-            None => accel.occluded(&segment)?,
-        })
+    ) -> Result<bool, TransportError> {
+        let segment = spawn(p, ng, wi).segment(0.0, shadow_t_max(p, dist));
+        Ok(self.tr.unoccluded(&segment, self.world.light_surface(k))?)
     }
 
     pub(super) fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {
@@ -536,7 +349,6 @@ pub fn li_hit(
     first: Option<Hit>,
     sampler: &mut Sampler,
 ) -> Result<Radiance, TransportError> {
-    debug_assert!(world.medium_containing(ray.origin.as_dvec3()).is_none());
     li_from(world, kind, max_depth, ray, Some(first), sampler)
 }
 
@@ -549,7 +361,7 @@ fn li_from(
     mut first: Option<Option<Hit>>,
     sampler: &mut Sampler,
 ) -> Result<Radiance, TransportError> {
-    let mut tr = Tracer { world, rays: 0 };
+    let mut tr = Estimator::new(world);
     let mut out = Radiance::default();
     let mut ray = ray;
     let mut beta = Vec3::ONE;
@@ -573,12 +385,8 @@ fn li_from(
         let us = BounceSamples::new(depth);
         let a = match first.take() {
             // No medium to carry it on: the camera ray ends at its hit.
-            Some(hit) if !world.has_media() => {
-                tr.rays += 1;
-                tr.straight(ray, hit, false)
-            }
-            Some(hit) => tr.trace_from(&ray, f32::INFINITY, None, Some(hit))?,
-            None => tr.trace(&ray, f32::INFINITY, None)?,
+            Some(hit) => tr.tr.trace_hit(&ray, hit)?,
+            None => tr.tr.trace(&ray, f32::INFINITY, None)?,
         };
         let si = match a.reach {
             Reach::Escaped => {
@@ -640,7 +448,7 @@ fn li_from(
         depth += 1;
         if kind == IntegratorKind::Direct && !specular {
             // The BSDF strategy of direct lighting: this ray's emission only, then stop.
-            let a = tr.trace(&ray, f32::INFINITY, None)?;
+            let a = tr.tr.trace(&ray, f32::INFINITY, None)?;
             match a.reach {
                 Reach::Escaped => {
                     out.l += beta * tr.escaped(a.ray.dir.normalize(), false, &prev, pl);
@@ -670,6 +478,6 @@ fn li_from(
             beta /= 1.0 - q;
         }
     }
-    out.rays = tr.rays;
+    out.rays = tr.tr.rays;
     Ok(out)
 }

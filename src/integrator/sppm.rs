@@ -35,14 +35,14 @@ use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
 use super::photon_grid::PhotonGrid;
-use super::radiance::{Prev, Reach, Tracer, spawn};
+use super::radiance::{Estimator, Prev};
 use super::{PixelValue, RenderError, RenderStats};
-use crate::media_bridge::TransportError;
 use crate::render::bsdf::Bsdf;
 use crate::render::emission::SceneSphere;
 use crate::render::film::Film;
 use crate::render::sampler::Sampler;
 use crate::render::sampling::{Distribution1D, Frame};
+use crate::transport::{Reach, TransportError, spawn};
 use crate::world::World;
 
 /// Photons traced by one task: fixed, so chunk boundaries do not depend on the thread count.
@@ -151,10 +151,7 @@ impl Sppm<'_> {
         px: &mut PixelState,
     ) -> Result<u64, TransportError> {
         let s = &self.world.scene.settings;
-        let mut tr = Tracer {
-            world: self.world,
-            rays: 0,
-        };
+        let mut tr = Estimator::new(self.world);
         let mut sampler = Sampler::new(s.seed, x, y, iteration);
         let size = Vec2::new(s.width as f32, s.height as f32);
         let pattern = Sampler::film_pattern(s.seed, x, y, s.spp);
@@ -173,7 +170,7 @@ impl Sppm<'_> {
         };
         for depth in 0..=s.max_depth {
             let (lobe, u) = (sampler.next_1d(), sampler.next_2d());
-            let a = tr.trace(&ray, f32::INFINITY, None)?;
+            let a = tr.tr.trace(&ray, f32::INFINITY, None)?;
             let si = match a.reach {
                 Reach::Escaped => {
                     le += beta * tr.escaped(a.ray.dir.normalize(), true, &prev, 1.0);
@@ -219,7 +216,7 @@ impl Sppm<'_> {
         if le.is_finite() {
             px.le += le.as_dvec3();
         }
-        Ok(tr.rays)
+        Ok(tr.tr.rays)
     }
 
     /// Traces photon `index` (global over all iterations), appending its non-specular hits to
@@ -231,10 +228,7 @@ impl Sppm<'_> {
         points: &mut Vec<Vec3>,
     ) -> Result<u64, TransportError> {
         let s = &self.world.scene.settings;
-        let mut tr = Tracer {
-            world: self.world,
-            rays: 0,
-        };
+        let mut tr = Estimator::new(self.world);
         let mut sampler = Sampler::new(
             s.seed ^ PHOTON_SEED,
             u32::MAX,
@@ -252,7 +246,7 @@ impl Sppm<'_> {
         let mut ray = spawn(photon.origin, photon.dir, photon.dir);
         for depth in 0..s.max_depth {
             let (lobe, u, rr) = (sampler.next_1d(), sampler.next_2d(), sampler.next_1d());
-            let a = tr.trace(&ray, f32::INFINITY, None)?;
+            let a = tr.tr.trace(&ray, f32::INFINITY, None)?;
             let Reach::Surface(si) = a.reach else { break };
             let wo = -a.ray.dir.normalize();
             let Some(sh) = tr.shading(&si, wo) else { break };
@@ -280,7 +274,7 @@ impl Sppm<'_> {
             }
             ray = spawn(si.p, sh.ng, wi);
         }
-        Ok(tr.rays)
+        Ok(tr.tr.rays)
     }
 }
 

@@ -3,7 +3,7 @@
 use glam::{Vec2, Vec3};
 
 use super::sampling::concentric_disk;
-use crate::accel::Ray;
+use crate::geometry::Ray;
 
 /// A camera looking from `eye` towards a point, with a vertical field of view and an optional
 /// thin lens (radius and focus distance).

@@ -1,5 +1,5 @@
 //! The film: an RGB float image, encoded as EXR and as an sRGB PNG preview (written as one
-//! pair by `crate::output`).
+//! pair by `crate::util::output`).
 
 use std::io::{Seek, Write};
 

@@ -29,7 +29,7 @@
 
 use glam::Vec2;
 
-use crate::render::sampler::{ONE_MINUS_EPSILON, mix};
+use crate::util::hash::{ONE_MINUS_EPSILON, mix};
 
 /// A permutation of [0, n) keyed by `key` (a hash), evaluated at `i` < n: a bijection of the
 /// words of ⌈log₂ n⌉ bits (three rounds of xor with a key, multiplication by an odd number and
@@ -113,7 +113,6 @@ impl Pattern {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::sampler::Sampler;
 
     #[test]
     fn permutations_are_permutations() {
@@ -195,60 +194,5 @@ mod tests {
                 }
             }
         }
-    }
-
-    /// The area of the unit square where x·nrm < c (the square clipped by the line, shoelace).
-    fn coverage(nrm: Vec2, c: f32) -> f64 {
-        let sq = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
-        let mut poly = Vec::new();
-        for i in 0..4 {
-            let (a, b) = (sq[i], sq[(i + 1) % 4]);
-            let (fa, fb) = (a.dot(nrm) - c, b.dot(nrm) - c);
-            if fa < 0.0 {
-                poly.push(a);
-            }
-            if (fa < 0.0) != (fb < 0.0) {
-                poly.push(a + (b - a) * (fa / (fa - fb)));
-            }
-        }
-        let mut area = 0.0f64;
-        for i in 0..poly.len() {
-            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
-            area += f64::from(a.x * b.y - b.x * a.y);
-        }
-        area.abs() / 2.0
-    }
-
-    #[test]
-    fn edges_are_estimated_better_than_with_sobol_points() {
-        // 4,000 random straight edges through a pixel, 64 points each: the mean squared error
-        // of the covered fraction, multi-jittered against the sampler's Sobol pairs (measured:
-        // about 1.2× lower; bench/film_edges.py), each pixel of a 4,000-pixel row its own pattern
-        let mut u = crate::render::sampler::seeded_uniform(0x2545_f491_4f6c_dd1d);
-        let (mut mj, mut sobol) = (0.0f64, 0.0f64);
-        for pixel in 0..4000u32 {
-            let th = u() * std::f32::consts::TAU;
-            let nrm = Vec2::new(th.cos(), th.sin());
-            let c = (u() - 0.5) * 0.8 + 0.5 * (nrm.x + nrm.y);
-            let exact = coverage(nrm, c);
-            let frac = |pts: &mut dyn Iterator<Item = Vec2>| {
-                pts.filter(|p| p.dot(nrm) < c).count() as f64 / 64.0
-            };
-            let pattern = Pattern::new(64, mix(u64::from(pixel) + 17));
-            mj += (frac(&mut (0..64).map(|s| pattern.point(s))) - exact).powi(2);
-            let mut sob = (0..64).map(|i| Sampler::new(9, pixel, 0, i).next_2d());
-            sobol += (frac(&mut sob) - exact).powi(2);
-        }
-        eprintln!(
-            "mean squared edge error: multi-jitter {:.3e}, Sobol {:.3e}",
-            mj / 4e3,
-            sobol / 4e3
-        );
-        assert!(
-            mj < sobol / 1.1,
-            "multi-jitter {mj:e} against Sobol {sobol:e}"
-        );
-        // and both are far better than independent points (1/6 · 1/64 ≈ 2.6e-3 at most)
-        assert!(sobol / 4e3 < 4e-4);
     }
 }

@@ -20,13 +20,7 @@
 use glam::Vec2;
 
 use crate::render::multijitter::Pattern;
-
-/// SplitMix64's finalizer: a good 64-bit mix.
-pub(crate) const fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+use crate::util::hash::{ONE_MINUS_EPSILON, mix};
 
 /// [Burley20, Listing 2]: the Laine–Karras permutation, where each bit depends only on the
 /// bits below it.
@@ -111,17 +105,6 @@ fn dim_hash(dim: u32) -> u64 {
     }
 }
 
-/// A seeded stream of uniform numbers in [0, 1) (24 bits each) for tests that need many
-/// reproducible random inputs.
-#[cfg(test)]
-pub(crate) fn seeded_uniform(seed: u64) -> impl FnMut() -> f32 {
-    let mut state = seed;
-    move || {
-        state = mix(state);
-        (state >> 40) as f32 / (1u32 << 24) as f32
-    }
-}
-
 /// The hash of (seed, pixel) that a pixel's streams start from.
 fn pixel_hash(seed: u64, x: u32, y: u32) -> u64 {
     mix(seed ^ mix((u64::from(x) << 32) | u64::from(y)))
@@ -130,9 +113,8 @@ fn pixel_hash(seed: u64, x: u32, y: u32) -> u64 {
 /// What keys a pixel's film pattern apart from its dimensions' scrambles.
 const FILM_KEY: u64 = 0x6a09_e667_f3bc_c909;
 
-/// 2⁻³² as f32, and the largest f32 below one.
+/// 2⁻³² as f32.
 const TO_UNIT: f32 = 1.0 / 4_294_967_296.0;
-pub(crate) const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// The sample stream of one camera sample: dimension after dimension, each pair stratified.
 #[derive(Debug, Clone)]
@@ -354,5 +336,60 @@ mod tests {
         assert_ne!(a, Sampler::new(1, 0, 1, 0).next_2d());
         assert_ne!(a, Sampler::new(1, 0, 0, 1).next_2d());
         assert_ne!(a, Sampler::new(2, 0, 0, 0).next_2d());
+    }
+
+    /// The area of the unit square where x·nrm < c (the square clipped by the line, shoelace).
+    fn coverage(nrm: Vec2, c: f32) -> f64 {
+        let sq = [Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y];
+        let mut poly = Vec::new();
+        for i in 0..4 {
+            let (a, b) = (sq[i], sq[(i + 1) % 4]);
+            let (fa, fb) = (a.dot(nrm) - c, b.dot(nrm) - c);
+            if fa < 0.0 {
+                poly.push(a);
+            }
+            if (fa < 0.0) != (fb < 0.0) {
+                poly.push(a + (b - a) * (fa / (fa - fb)));
+            }
+        }
+        let mut area = 0.0f64;
+        for i in 0..poly.len() {
+            let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+            area += f64::from(a.x * b.y - b.x * a.y);
+        }
+        area.abs() / 2.0
+    }
+
+    #[test]
+    fn edges_are_estimated_better_than_with_sobol_points() {
+        // 4,000 random straight edges through a pixel, 64 points each: the mean squared error
+        // of the covered fraction, multi-jittered against the sampler's Sobol pairs (measured:
+        // about 1.2× lower; bench/film_edges.py), each pixel of a 4,000-pixel row its own pattern
+        let mut u = crate::util::hash::seeded_uniform(0x2545_f491_4f6c_dd1d);
+        let (mut mj, mut sobol) = (0.0f64, 0.0f64);
+        for pixel in 0..4000u32 {
+            let th = u() * std::f32::consts::TAU;
+            let nrm = Vec2::new(th.cos(), th.sin());
+            let c = (u() - 0.5) * 0.8 + 0.5 * (nrm.x + nrm.y);
+            let exact = coverage(nrm, c);
+            let frac = |pts: &mut dyn Iterator<Item = Vec2>| {
+                pts.filter(|p| p.dot(nrm) < c).count() as f64 / 64.0
+            };
+            let pattern = Pattern::new(64, mix(u64::from(pixel) + 17));
+            mj += (frac(&mut (0..64).map(|s| pattern.point(s))) - exact).powi(2);
+            let mut sob = (0..64).map(|i| Sampler::new(9, pixel, 0, i).next_2d());
+            sobol += (frac(&mut sob) - exact).powi(2);
+        }
+        eprintln!(
+            "mean squared edge error: multi-jitter {:.3e}, Sobol {:.3e}",
+            mj / 4e3,
+            sobol / 4e3
+        );
+        assert!(
+            mj < sobol / 1.1,
+            "multi-jitter {mj:e} against Sobol {sobol:e}"
+        );
+        // and both are far better than independent points (1/6 · 1/64 ≈ 2.6e-3 at most)
+        assert!(sobol / 4e3 < 4e-4);
     }
 }

@@ -12,9 +12,21 @@ use std::sync::Arc;
 use metarender_meshio::{Material as MtlMaterial, NO_MATERIAL};
 use rayon::prelude::*;
 
-use super::objects::MeshKey;
-use crate::accel::BvhFlavor;
+use crate::geometry::BvhFlavor;
 use crate::geometry::{Mesh, MeshMaterials, OctNormal, TriangleMesh};
+
+/// What identifies a loaded mesh: the same file with other settings is another mesh.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct MeshKey {
+    /// The mesh file (canonical, in the loader's cache).
+    pub(super) path: PathBuf,
+    /// Facet normals instead of vertex normals.
+    pub(super) flat: bool,
+    /// Levels of Loop subdivision.
+    pub(super) subdivide: u32,
+    /// The mesh's own BVH flavour.
+    pub(super) bvh: Option<BvhFlavor>,
+}
 
 /// Mesh files already read, by canonical path, shading, subdivision and BVH flavour.
 #[derive(Debug, Default)]

@@ -5,7 +5,8 @@ use std::ops::Range;
 use glam::Vec3;
 use toml::Spanned;
 
-use super::file::{Locator, Rgb, SceneError};
+use super::error::SceneError;
+use super::file::{Locator, Rgb};
 
 /// An RGB value ≥ 0 and finite, and at most `max` where given.
 ///

@@ -37,9 +37,13 @@ pub struct SceneDesc {
 
 impl SceneDesc {
     /// Readies the media for rendering an image (not for `trace`): geodesic tolerances come
-    /// from the pixel footprint instead of `trace`'s ([`crate::media_bridge::for_rendering`]).
+    /// from the pixel footprint instead of `trace`'s ([`Medium::for_rendering`](metarender_media::medium::Medium::for_rendering)).
     pub fn prepare_for_rendering(&mut self) {
         let pixel = self.camera.pixel_angle(self.settings.height);
-        self.media = crate::media_bridge::for_rendering(&self.media, pixel);
+        self.media = self
+            .media
+            .iter()
+            .map(|m| m.for_rendering(f64::from(pixel)))
+            .collect();
     }
 }

@@ -12,19 +12,8 @@ use serde::Deserialize;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue, ValueDeserializer};
 
+use super::error::SceneError;
 use super::overrides::{Override, Resolved};
-
-/// A scene file problem, located in the file.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}{}: {message}", path.display(), position.map(|(l, c)| format!(":{l}:{c}")).unwrap_or_default())]
-pub struct SceneError {
-    /// The file.
-    pub path: PathBuf,
-    /// 1-based line and column, where known.
-    pub position: Option<(usize, usize)>,
-    /// What is wrong.
-    pub message: String,
-}
 
 /// The whole file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -547,7 +536,7 @@ pub fn parse(path: &Path, overrides: &[Override]) -> Result<(SceneFile, Resolved
             }
             lit => format!(
                 "{} is not a finite number in 32-bit floating point (at most {:e} in magnitude)",
-                crate::msg::clip(lit),
+                crate::util::msg::clip(lit),
                 f32::MAX
             ),
         };
@@ -576,14 +565,6 @@ fn non_finite<'a, 'i: 'a>(
         }
         _ => None,
     })
-}
-
-/// 1-based line and column of byte `offset` in `text`.
-pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
 }
 
 /// Errors located in one scene file.

@@ -14,7 +14,7 @@ use crate::render::light::EnvImage;
 pub fn read_env_exr(path: &Path) -> Result<EnvImage, String> {
     use exr::prelude::*;
     // exr opens the file itself: refuse devices, FIFOs and directories first.
-    crate::input::check_regular(path).map_err(|e| e.message)?;
+    crate::util::input::check_regular(path).map_err(|e| e.message)?;
     let image = read()
         .no_deep_data()
         .largest_resolution_level()

@@ -6,7 +6,8 @@ use glam::Vec3;
 use toml::Spanned;
 use toml::de::DeValue;
 
-use super::file::{self, SceneError};
+use super::error::SceneError;
+use super::file;
 use super::{Loader, check, image};
 use crate::geometry::Shape;
 use crate::render::light::{EnvMap, Light};

@@ -4,7 +4,8 @@ use glam::Vec3;
 use toml::Spanned;
 use toml::de::DeValue;
 
-use super::file::{self, SceneError};
+use super::error::SceneError;
+use super::file;
 use super::{Loader, check};
 use crate::render::bsdf::ConductorFresnel;
 use crate::render::material::{Emission, Material};

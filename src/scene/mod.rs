@@ -14,6 +14,7 @@
 pub mod cache;
 pub mod check;
 pub mod desc;
+pub mod error;
 pub mod file;
 pub mod image;
 pub mod lights;
@@ -32,7 +33,8 @@ use toml::de::DeValue;
 
 use cache::MeshCache;
 pub use desc::SceneDesc;
-use file::{Locator, SceneError};
+use error::SceneError;
+use file::Locator;
 use materials::Materials;
 use overrides::{Override, Resolved};
 pub use settings::{IntegratorKind, RenderSettings, SppmParams};
@@ -152,7 +154,7 @@ struct Loader<'a> {
     /// Where each medium's table stands in the file.
     media_spans: Vec<std::ops::Range<usize>>,
     /// Meshes already loaded → index in `geometry.meshes`.
-    meshes: HashMap<objects::MeshKey, usize>,
+    meshes: HashMap<cache::MeshKey, usize>,
     /// Meshes read by earlier loads.
     cache: &'a mut MeshCache,
     /// The files read so far.

@@ -1,6 +1,5 @@
 //! `[[objects]]`: meshes from OBJ files, spheres, quads and metamaterial media.
 
-use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::{Affine3A, Vec3};
@@ -10,19 +9,21 @@ use toml::de::DeValue;
 use metarender_meshio::{Material as MtlMaterial, NO_MATERIAL};
 use rayon::prelude::*;
 
-use super::cache::CachedMesh;
-use super::file::{self, Locator, SceneError};
+use super::cache::{CachedMesh, MeshKey};
+use super::error::SceneError;
+use super::file::{self, Locator};
 use super::materials::Materials;
 use super::mesh_file::{self, MeshFile};
 use super::{Loader, check, transform};
-use crate::accel::BvhFlavor;
+use crate::geometry::BvhFlavor;
 use crate::geometry::ball_grid::BallGrid;
 use crate::geometry::{Mesh, OctNormal, Shape, TriangleMesh};
-use crate::limits;
-use crate::media_bridge::medium_ball;
 use crate::render::light::Light;
 use metarender_media::medium::Medium;
 use metarender_media::spec::MediumSpec;
+
+/// The most copies one surface's `instances` may make.
+pub const MAX_INSTANCES: u64 = 1 << 24;
 
 /// The known `type`s of `[[objects]]`.
 pub const KINDS: &str = "mesh, sphere, quad, medium";
@@ -140,7 +141,7 @@ impl Loader<'_> {
     /// Refuses the first medium that overlaps an earlier one (the tracer carries a ray
     /// through one medium at a time), in near-linear time over the media.
     pub(super) fn check_media_overlap(&self) -> Result<(), SceneError> {
-        let grid = BallGrid::new(self.media.iter().map(medium_ball).collect());
+        let grid = BallGrid::new(self.media.iter().map(Medium::bounding_ball).collect());
         let Some((first, second)) = grid.first_overlap() else {
             return Ok(());
         };
@@ -282,23 +283,10 @@ fn material_ids(materials: &mut Materials, names: &[String], mtl: &[MtlMaterial]
         .collect()
 }
 
-/// What identifies a loaded mesh: the same file with other settings is another mesh.
-#[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub struct MeshKey {
-    /// The mesh file (canonical, in the loader's cache).
-    path: PathBuf,
-    /// Facet normals instead of vertex normals.
-    flat: bool,
-    /// Levels of Loop subdivision.
-    subdivide: u32,
-    /// The mesh's own BVH flavour.
-    bvh: Option<BvhFlavor>,
-}
-
 /// The placements of `instances`, each applied after the object's `transform`.
 ///
 /// # Errors
-/// A message for an empty grid or list, more than [`limits::MAX_INSTANCES`] copies, a
+/// A message for an empty grid or list, more than [`MAX_INSTANCES`] copies, a
 /// non-finite grid offset, or a bad transform in the list.
 fn instances(spec: &file::Instances) -> Result<Vec<Affine3A>, String> {
     let count = match spec {
@@ -308,10 +296,10 @@ fn instances(spec: &file::Instances) -> Result<Vec<Affine3A>, String> {
     if count == 0 {
         return Err("no copies (a grid needs at least 1 along each axis)".into());
     }
-    if count > limits::MAX_INSTANCES {
+    if count > MAX_INSTANCES {
         return Err(format!(
             "{count} copies, more than the {} a surface may have",
-            limits::MAX_INSTANCES
+            MAX_INSTANCES
         ));
     }
     match spec {

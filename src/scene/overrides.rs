@@ -27,7 +27,7 @@ use std::path::Path;
 use sha2::{Digest, Sha256};
 use toml::de::{DeTable, DeValue};
 
-use super::file::{SceneError, line_col};
+use super::error::{SceneError, line_col};
 
 /// The arrays of tables whose elements a key addresses by name, with the noun for one element.
 const NAMED: [(&str, &str); 3] = [
@@ -120,7 +120,7 @@ pub fn parse_value(text: &str) -> Result<toml::Value, String> {
         }
         Err(e) => Err(format!(
             "{:?} is not a TOML value ({})",
-            crate::msg::clip(text),
+            crate::util::msg::clip(text),
             e.message().trim_end()
         )),
     }
@@ -233,7 +233,7 @@ fn canonical(h: &mut Sha256, v: &toml::Value) {
 /// # Errors
 /// [`SceneError`] for an unreadable file, or an override whose key does not fit the file.
 pub fn resolve(path: &Path, overrides: &[Override]) -> Result<Resolved, SceneError> {
-    let text = crate::input::read_text(path).map_err(|e| SceneError {
+    let text = crate::util::input::read_text(path).map_err(|e| SceneError {
         path: e.path,
         position: e.position,
         message: e.message,

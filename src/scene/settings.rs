@@ -3,10 +3,15 @@
 use glam::Vec3;
 use toml::Spanned;
 
-use super::file::{self, Locator, SceneError};
-use crate::accel::{AccelKind, BvhFlavor};
+use super::error::SceneError;
+use super::file::{self, Locator};
+use crate::accel::AccelKind;
+use crate::geometry::BvhFlavor;
 use crate::render::camera::Camera;
 use crate::render::film::{Aovs, ToneMap};
+
+/// Longest path in bounces, in `render.max_depth` and `--max-depth`.
+pub const MAX_DEPTH: u32 = 1000;
 
 /// The light transport algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -85,13 +90,10 @@ pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSett
             return Err(loc.error(v.span(), format!("render.{key} must be positive")));
         }
     }
-    if *r.max_depth.get_ref() > crate::limits::MAX_DEPTH {
+    if *r.max_depth.get_ref() > MAX_DEPTH {
         return Err(loc.error(
             r.max_depth.span(),
-            format!(
-                "render.max_depth must be at most {}",
-                crate::limits::MAX_DEPTH
-            ),
+            format!("render.max_depth must be at most {}", MAX_DEPTH),
         ));
     }
     let integrator = match r.integrator.get_ref().as_str() {

@@ -27,7 +27,7 @@ pub enum TransformError {
     #[error("transform step {0}: matrix must be affine (last row 0 0 0 1)")]
     Projective(usize),
     /// The composition cannot be inverted (a zero scale, a singular matrix) or is not finite.
-    #[error("transform is singular or not finite (determinant {})", crate::msg::num(f64::from(*.0)))]
+    #[error("transform is singular or not finite (determinant {})", crate::util::msg::num(f64::from(*.0)))]
     Singular(f32),
 }
 

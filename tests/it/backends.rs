@@ -5,9 +5,8 @@
 use std::sync::Arc;
 
 use glam::{Affine3A, DVec3, Quat, Vec3};
-use metarender::accel::{
-    Aabb, Accel, AccelKind, Accelerator, BvhFlavor, Hit, QueryError, Ray, Target,
-};
+use metarender::accel::{Accel, AccelKind, Accelerator, QueryError};
+use metarender::geometry::{Aabb, BvhFlavor, Hit, Ray, Target};
 use metarender::geometry::{SceneGeometry, Shape, Surface};
 use metarender::scene::Purpose;
 use metarender::world::World;

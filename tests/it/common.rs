@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use glam::Vec3;
-use metarender::accel::{Aabb, CustomHit, CustomPrimitives, Ray};
+use metarender::geometry::{Aabb, CustomHit, CustomPrimitives, Ray};
 
 /// A test's scratch directory, removed when the test ends.
 pub struct Dir {

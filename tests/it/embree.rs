@@ -4,11 +4,9 @@ use std::sync::Arc;
 
 use glam::{Affine3A, DVec3, Vec3};
 use metarender::accel::embree::{BuildQuality, Device, SceneBuilder, SceneFlags};
-use metarender::accel::{
-    Aabb, Accel, AccelKind, Accelerator, BvhFlavor, CustomHit, CustomPrimitives, QueryError, Ray,
-    Target,
-};
+use metarender::accel::{Accel, AccelKind, Accelerator, QueryError};
 use metarender::geometry::shape::intersect_sphere;
+use metarender::geometry::{Aabb, BvhFlavor, CustomHit, CustomPrimitives, Ray, Target};
 use metarender::geometry::{SceneGeometry, Shape, Surface, TriangleMesh};
 
 use crate::common::{Panicky, Rng};

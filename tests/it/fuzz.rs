@@ -410,7 +410,7 @@ fn fuzz_scene_files_in_process() {
         std::fs::write(&path, &text).unwrap();
         let result = watchdog.run(&text, || {
             metarender::scene::load(&path, Purpose::Render)
-                .and_then(|s| metarender::limits::check_memory(&s, &path, 1).map(|_| s))
+                .and_then(|s| metarender::budget::check_memory(&s, &path, 1).map(|_| s))
                 .map_err(|e| e.to_string())
                 .and_then(|s| metarender::world::World::build(s).map_err(|e| e.to_string()))
                 .map(drop)

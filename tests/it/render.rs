@@ -330,7 +330,8 @@ fn camera_packets_give_the_image_of_rays_traced_alone() {
     // a packet's ray that meets it is carried on from its hit). Every pixel must equal the
     // mean of `li` on each camera ray traced alone, bit for bit, in both scenes.
     use glam::{DVec3, Vec2};
-    use metarender::accel::{Accel, Target};
+    use metarender::accel::Accel;
+    use metarender::geometry::Target;
     use metarender::integrator::radiance;
     use metarender::render::sampler::Sampler;
     for scene in ["scenes/killeroo.toml", "scenes/killeroo-cloak.toml"] {
@@ -372,14 +373,14 @@ fn camera_packets_give_the_image_of_rays_traced_alone() {
 
 #[test]
 fn the_shadow_ray_media_test_never_misses_a_medium_ball() {
-    // `segment_may_meet_media` decides in f32 whether a shadow ray must be transported: it
+    // `MediaIndex::segment_may_meet` decides in f32 whether a shadow ray must be transported: it
     // may say yes too often, never no for a segment within a medium's bounding ball (f64
     // distance). Segments from random points towards random targets around the cloak, some
     // grazing its ball, some stopping short of it.
     use glam::DVec3;
-    use metarender::accel::Ray;
+    use metarender::geometry::Ray;
     let world = load(&crate::common::repo().join("scenes/killeroo-cloak.toml"));
-    let (c, r) = metarender::media_bridge::medium_ball(&world.scene.media[0]);
+    let (c, r) = world.scene.media[0].bounding_ball();
     let mut state = 0x1234_5678_u64;
     let mut unit = move || {
         state = state
@@ -408,7 +409,7 @@ fn the_shadow_ray_media_test_never_misses_a_medium_ball() {
         let (o64, d64) = (ray.origin.as_dvec3(), ray.dir.as_dvec3());
         let t = ((c - o64).dot(d64) / d64.length_squared()).clamp(0.0, f64::from(t_max));
         let dist = (o64 + d64 * t).distance(c);
-        let may = world.segment_may_meet_media(&ray);
+        let may = world.media.segment_may_meet(&ray);
         if dist <= r {
             inside += 1;
             assert!(

@@ -4,9 +4,11 @@
 use std::sync::Arc;
 
 use glam::{Affine3A, DVec3, Vec3};
-use metarender::accel::{Aabb, Accel, AccelKind, Accelerator, BvhFlavor, Ray, Target};
+use metarender::accel::{Accel, AccelKind, Accelerator};
+use metarender::geometry::{Aabb, BvhFlavor, Ray, Target};
 use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
-use metarender::media_bridge::{Stop, Volumes, transport};
+use metarender::transport::Volumes;
+use metarender::transport::crossing::{self, Stop};
 use metarender_media::medium::{Medium, Status};
 use metarender_media::spec::MediumSpec;
 
@@ -95,7 +97,8 @@ fn luneburg_entry_comes_from_embree_and_focuses_on_the_pole() {
             assert!((entry - x0).length() < 1e-5, "entry {entry} vs {x0}");
             // Continue from the exact entry point (f32 hits are only good to ~1e-7 relative).
             let (t, surface) =
-                transport(&scene, &media[hit.prim as usize], &[], (x0, DVec3::X), None).unwrap();
+                crossing::enter(&scene, &media[hit.prim as usize], &[], (x0, DVec3::X), None)
+                    .unwrap();
             assert_eq!(t.status, Status::Exited);
             assert!(surface.is_none());
             assert!(
@@ -121,7 +124,8 @@ fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
     ) {
         let b = 0.5f64;
         let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
-        let (t, surface) = transport(&scene, &media[0], EVERYWHERE, (x0, DVec3::X), None).unwrap();
+        let (t, surface) =
+            crossing::enter(&scene, &media[0], EVERYWHERE, (x0, DVec3::X), None).unwrap();
         assert_eq!(t.status, Status::Hit);
         let Some(Stop::Surface(_, hit, 0)) = surface else {
             panic!("the screen's hit, not {surface:?}")
@@ -156,7 +160,7 @@ fn pendry_cloak_hides_what_is_inside_and_shows_what_is_behind() {
             );
             let entry = DVec3::new(-(1.0f64 - 0.05).sqrt(), 0.2, 0.1);
             let (t, surface) =
-                transport(&scene, &media[0], EVERYWHERE, (entry, DVec3::X), None).unwrap();
+                crossing::enter(&scene, &media[0], EVERYWHERE, (entry, DVec3::X), None).unwrap();
             assert_eq!(
                 t.status,
                 Status::Exited,
@@ -191,7 +195,7 @@ fn a_ray_leaving_a_surface_inside_the_cloak_follows_the_cloaks_path_out() {
         ) {
             let start = DVec3::new(-0.45, 0.6, 0.0);
             assert!(media[0].contains(start));
-            let (t, _) = metarender::media_bridge::transport_from(
+            let (t, _) = crossing::leave(
                 &scene,
                 &media[0],
                 &[],

@@ -13,11 +13,9 @@ use glam::{Mat3, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
-use crate::accel::{
-    Aabb, Accel, AccelKind, BuildError, BuildStats, BvhFlavor, CustomHit, CustomPrimitives, Hit,
-    QueryError, Ray, Target,
-};
+use crate::accel::{Accel, AccelKind, BuildError, BuildStats, QueryError};
 use crate::geometry::shape::{Shape, intersect_sphere};
+use crate::geometry::{Aabb, BvhFlavor, CustomHit, CustomPrimitives, Hit, Ray, Target};
 use crate::geometry::{SceneGeometry, TriangleMesh};
 
 /// The ray-mask bit of the custom primitives.
@@ -123,11 +121,11 @@ impl EmbreeAccel {
         flavor: BvhFlavor,
     ) -> Result<EmbreeAccel, BuildError> {
         let err = |e: EmbreeError| BuildError {
-            backend: AccelKind::Embree,
+            backend: AccelKind::Embree.as_str(),
             message: e.to_string(),
         };
         let start = Instant::now();
-        let cpu_start = crate::limits::cpu_time();
+        let cpu_start = crate::util::sys::cpu_time();
         let device = shared_device().map_err(err)?;
         let (quality, flags) = flavor.embree();
         // One child scene per mesh that some surface places, with the mesh's own flavour.
@@ -181,7 +179,7 @@ impl EmbreeAccel {
                     normal_matrices.push(Mat3::IDENTITY);
                     let Some(tris) = surface.shape.quad_triangles() else {
                         return Err(BuildError {
-                            backend: AccelKind::Embree,
+                            backend: AccelKind::Embree.as_str(),
                             message: format!("quad {:?} has a non-finite corner", surface.name),
                         });
                     };
@@ -203,7 +201,7 @@ impl EmbreeAccel {
             masks,
             stats: BuildStats {
                 time: start.elapsed(),
-                cpu: crate::limits::cpu_since(cpu_start),
+                cpu: crate::util::sys::cpu_since(cpu_start),
                 // The device is the process's: what it holds is every scene built on it.
                 bvh_bytes: Some(device.memory().current.max(0) as u64),
             },
@@ -217,7 +215,7 @@ impl EmbreeAccel {
     /// [`BuildError`] when Embree cannot start or rejects the mesh.
     pub fn raw_scene(mesh: Arc<TriangleMesh>, flavor: BvhFlavor) -> Result<Scene, BuildError> {
         let err = |e: EmbreeError| BuildError {
-            backend: AccelKind::Embree,
+            backend: AccelKind::Embree.as_str(),
             message: e.to_string(),
         };
         let device = shared_device().map_err(err)?;

@@ -4,7 +4,7 @@
 //!   Embree's own message.
 //! - [`SceneBuilder`] adds triangle meshes (shared vertex and index buffers), instances of other
 //!   committed scenes, and user geometry whose bounds/intersect/occluded callbacks are a Rust
-//!   [`crate::accel::CustomPrimitives`] trait object; [`SceneBuilder::commit`] returns an
+//!   [`crate::geometry::CustomPrimitives`] trait object; [`SceneBuilder::commit`] returns an
 //!   immutable [`Scene`].
 //! - [`Scene`] answers closest-hit and occlusion queries in Embree's terms ([`RawHit`]: geometry
 //!   and instance ids), single rays and 8-wide packets.

@@ -9,8 +9,9 @@ use super::device::{Device, EmbreeError};
 use super::user::{
     QueryCtx, UserSlot, bounds_trampoline, intersect_trampoline, occluded_trampoline, user_ptr,
 };
-use crate::accel::{CustomPrimitives, QueryError, Ray};
+use crate::accel::QueryError;
 use crate::geometry::TriangleMesh;
+use crate::geometry::{CustomPrimitives, Ray};
 
 /// A hit as Embree reports it: geometry and instance ids of this scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -366,11 +367,11 @@ impl Scene {
     }
 
     /// The bounds of everything in the scene.
-    pub fn bounds(&self) -> crate::accel::Aabb {
+    pub fn bounds(&self) -> crate::geometry::Aabb {
         let mut b = sys::RTCBounds::default();
         // SAFETY: the scene is committed; `b` is a valid output struct.
         unsafe { sys::rtcGetSceneBounds(self.inner.raw, &mut b) };
-        crate::accel::Aabb {
+        crate::geometry::Aabb {
             min: Vec3::new(b.lower_x, b.lower_y, b.lower_z),
             max: Vec3::new(b.upper_x, b.upper_y, b.upper_z),
         }

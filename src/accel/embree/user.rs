@@ -14,7 +14,8 @@ use std::sync::{Arc, Mutex};
 use embree4_sys as sys;
 use glam::Vec3;
 
-use crate::accel::{Aabb, CustomPrimitives, Ray, panic_message};
+use crate::accel::panic_message;
+use crate::geometry::{Aabb, CustomPrimitives, Ray};
 
 /// What `geometryUserPtr` points at: the Rust geometry and the place a panic in its bounds
 /// callback (which runs on Embree's build threads) is kept until `rtcCommitScene` returns.

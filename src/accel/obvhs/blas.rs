@@ -112,7 +112,7 @@ impl Blas {
     /// Closest hits of `rays` through obvhs's own traversal and triangle test, with nothing of
     /// this back-end in between (no instances, no barycentrics, no hit conversion): the
     /// baseline `bench` compares the back-end against. Returns how many hit.
-    pub fn raw_intersect_count(&self, rays: &[crate::accel::Ray]) -> usize {
+    pub fn raw_intersect_count(&self, rays: &[crate::geometry::Ray]) -> usize {
         rays.iter()
             .filter(|r| {
                 let ray = ob_ray(r.origin.into(), r.dir.into(), r.t_min, r.t_max);

@@ -26,7 +26,8 @@
 //! ```
 //! use std::sync::Arc;
 //! use glam::{Affine3A, Vec3};
-//! use metarender::accel::{Accel, BvhFlavor, Ray, Target, obvhs::ObvhsAccel};
+//! use metarender::accel::{Accel, obvhs::ObvhsAccel};
+//! use metarender::geometry::{BvhFlavor, Ray, Target};
 //! use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
 //! let tri = TriangleMesh::new(&[Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
 //! let geometry = SceneGeometry {
@@ -61,10 +62,9 @@ use obvhs::ray::Ray as ObRay;
 
 pub use blas::Blas;
 
-use crate::accel::{
-    Accel, AccelKind, BuildError, BuildStats, BvhFlavor, CustomPrimitives, Hit, QueryError, Ray,
-};
+use crate::accel::{Accel, AccelKind, BuildError, BuildStats, QueryError};
 use crate::geometry::SceneGeometry;
+use crate::geometry::{BvhFlavor, CustomPrimitives, Hit, Ray};
 
 impl BvhFlavor {
     /// obvhs's build preset for this flavour: `Fast` is `fastest_build` (PLOC with the smallest
@@ -110,16 +110,16 @@ impl ObvhsAccel {
         flavor: BvhFlavor,
     ) -> Result<ObvhsAccel, BuildError> {
         let start = Instant::now();
-        let cpu_start = crate::limits::cpu_time();
+        let cpu_start = crate::util::sys::cpu_time();
         let top = top::Top::build(desc, custom, flavor).map_err(|message| BuildError {
-            backend: AccelKind::Obvhs,
+            backend: AccelKind::Obvhs.as_str(),
             message,
         })?;
         Ok(ObvhsAccel {
             top,
             stats: BuildStats {
                 time: start.elapsed(),
-                cpu: crate::limits::cpu_since(cpu_start),
+                cpu: crate::util::sys::cpu_since(cpu_start),
                 bvh_bytes: None,
             },
         })

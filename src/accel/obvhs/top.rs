@@ -16,8 +16,9 @@ use obvhs::ray::{Ray as ObRay, RayHit};
 
 use super::blas::{Blas, push_triangles};
 use super::ob_ray;
-use crate::accel::{BvhFlavor, CustomPrimitives, Hit, QueryError, Ray, Target, panic_message};
+use crate::accel::{QueryError, panic_message};
 use crate::geometry::shape::{Shape, intersect_sphere};
+use crate::geometry::{BvhFlavor, CustomPrimitives, Hit, Ray, Target};
 use crate::geometry::{SceneGeometry, TriangleMesh};
 
 /// What a closest-hit query leaves out.

@@ -9,11 +9,13 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::accel::{Accel, AccelKind, Accelerator, CustomPrimitives, RawEngine, Ray, Target};
+use super::raw::RawEngine;
+use crate::accel::{Accel, AccelKind, Accelerator};
+use crate::geometry::{CustomPrimitives, Ray, Target};
 use crate::geometry::{SceneGeometry, Shape, TriangleMesh};
-use crate::media_bridge::Volumes;
 use crate::render::sampling::{Frame, cosine_hemisphere};
 use crate::scene::{IntegratorKind, SceneDesc};
+use crate::transport::Volumes;
 use crate::world::World;
 
 /// Threads for tracing and rendering.
@@ -170,7 +172,7 @@ fn world_triangles(geometry: &SceneGeometry) -> Result<TriangleMesh> {
 pub fn measure(name: &str, scene: SceneDesc, kinds: &[AccelKind]) -> Result<SceneRuns> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(THREADS)
-        .start_handler(|_| crate::accel::prepare_thread())
+        .start_handler(|_| crate::accel::backend::prepare_thread())
         .build()?;
     // The back-ends build from a copy of the geometry (its meshes are shared), so that the
     // scene itself can move into the `World` each render takes.

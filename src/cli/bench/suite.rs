@@ -8,7 +8,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use glam::{Affine3A, Vec3};
 
-use crate::accel::Aabb;
+use crate::geometry::Aabb;
 use crate::geometry::{Mesh, MeshMaterials, Shape, Surface, TriangleMesh};
 use crate::scene::{Purpose, SceneDesc};
 

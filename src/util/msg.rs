@@ -4,7 +4,7 @@
 //! into a message (a 50 MB string, a line break) can make the message long or split it.
 //!
 //! ```
-//! use metarender::msg::{num, one_line};
+//! use metarender::util::msg::{num, one_line};
 //! assert_eq!(num(1e-300), "1e-300");
 //! assert_eq!(one_line("a\nb"), "a; b");
 //! ```

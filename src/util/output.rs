@@ -15,10 +15,10 @@
 //!   [`STALE_AGE`]) are swept from the output directory when a render starts.
 //!
 //! ```no_run
-//! use metarender::output::OutputPair;
+//! use metarender::util::output::OutputPair;
 //! let pair = OutputPair::new(std::path::Path::new("out.exr"))?;
 //! pair.commit(|exr| Ok(()), |png| Ok(()))?;
-//! # Ok::<(), metarender::output::OutputError>(())
+//! # Ok::<(), metarender::util::output::OutputError>(())
 //! ```
 
 use std::fs::{File, OpenOptions};
@@ -354,7 +354,7 @@ pub fn install_signal_cleanup() -> Result<(), String> {
                             let _ = std::fs::remove_file(p);
                         }
                         let name = if sig == SIGINT { "SIGINT" } else { "SIGTERM" };
-                        crate::cli::note(&format!("error: interrupted by {name}"));
+                        crate::util::stdio::note(&format!("error: interrupted by {name}"));
                         signal_hook::low_level::exit(128 + sig);
                     }
                 })

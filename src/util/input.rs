@@ -5,8 +5,8 @@
 //! is not UTF-8 is reported at the line and column of its first bad byte.
 //!
 //! ```no_run
-//! let text = metarender::input::read_text(std::path::Path::new("scene.toml"))?;
-//! # Ok::<(), metarender::input::InputError>(())
+//! let text = metarender::util::input::read_text(std::path::Path::new("scene.toml"))?;
+//! # Ok::<(), metarender::util::input::InputError>(())
 //! ```
 
 use metarender_meshio::source::file_kind;

@@ -1,0 +1,147 @@
+//! The choice of back-end: [`AccelKind`] names them, [`Accelerator`] holds the one built and
+//! dispatches every query to it with a `match` (static dispatch, no `dyn` per ray).
+
+use std::fmt;
+use std::str::FromStr;
+use std::sync::Arc;
+
+use super::{Accel, BuildError, BuildStats, QueryError, embree, obvhs};
+use crate::geometry::{BvhFlavor, CustomPrimitives, Hit, Ray, SceneGeometry};
+
+/// The back-ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum AccelKind {
+    /// Embree 4.
+    #[default]
+    Embree,
+    /// obvhs 0.4 (CWBVH).
+    Obvhs,
+}
+
+impl AccelKind {
+    /// Every back-end, in the order `bench` runs them.
+    pub const ALL: [AccelKind; 2] = [AccelKind::Embree, AccelKind::Obvhs];
+
+    /// The name used on the command line and in `[render] accel`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AccelKind::Embree => "embree",
+            AccelKind::Obvhs => "obvhs",
+        }
+    }
+}
+
+impl fmt::Display for AccelKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for AccelKind {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        AccelKind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| {
+                let known: Vec<&str> = AccelKind::ALL.iter().map(|k| k.as_str()).collect();
+                format!("unknown accelerator {s:?} (known: {})", known.join(", "))
+            })
+    }
+}
+
+/// A built back-end: the renderer's one handle on ray queries.
+pub enum Accelerator {
+    /// Embree 4.
+    Embree(embree::EmbreeAccel),
+    /// obvhs.
+    Obvhs(obvhs::ObvhsAccel),
+}
+
+impl Accelerator {
+    /// Builds the `kind` back-end over the surfaces of `geometry` and the custom primitives
+    /// `custom` (the metamaterial volumes), if any, as a BVH of `flavor`.
+    ///
+    /// # Errors
+    /// [`BuildError`] when the back-end cannot start or rejects the geometry.
+    pub fn build(
+        kind: AccelKind,
+        geometry: &SceneGeometry,
+        custom: Option<Arc<dyn CustomPrimitives>>,
+        flavor: BvhFlavor,
+    ) -> Result<Accelerator, BuildError> {
+        match kind {
+            AccelKind::Embree => {
+                embree::EmbreeAccel::build(geometry, custom, flavor).map(Accelerator::Embree)
+            }
+            AccelKind::Obvhs => {
+                obvhs::ObvhsAccel::build(geometry, custom, flavor).map(Accelerator::Obvhs)
+            }
+        }
+    }
+
+    /// Which back-end this is.
+    pub fn kind(&self) -> AccelKind {
+        match self {
+            Accelerator::Embree(_) => AccelKind::Embree,
+            Accelerator::Obvhs(_) => AccelKind::Obvhs,
+        }
+    }
+
+    /// How the build went.
+    pub fn build_stats(&self) -> BuildStats {
+        match self {
+            Accelerator::Embree(a) => a.build_stats(),
+            Accelerator::Obvhs(a) => a.build_stats(),
+        }
+    }
+}
+
+impl Accel for Accelerator {
+    #[inline]
+    fn intersect(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.intersect(ray),
+            Accelerator::Obvhs(a) => a.intersect(ray),
+        }
+    }
+
+    #[inline]
+    fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.occluded(ray),
+            Accelerator::Obvhs(a) => a.occluded(ray),
+        }
+    }
+
+    #[inline]
+    fn occluded_except(&self, ray: &Ray, skip: u32) -> Result<bool, QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.occluded_except(ray, skip),
+            Accelerator::Obvhs(a) => a.occluded_except(ray, skip),
+        }
+    }
+
+    #[inline]
+    fn intersect_surfaces(&self, ray: &Ray) -> Result<Option<Hit>, QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.intersect_surfaces(ray),
+            Accelerator::Obvhs(a) => a.intersect_surfaces(ray),
+        }
+    }
+
+    #[inline]
+    fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.intersect_packet(rays, out),
+            Accelerator::Obvhs(a) => a.intersect_packet(rays, out),
+        }
+    }
+}
+
+/// Prepares the calling thread for tracing rays: flush-to-zero and denormals-are-zero, as
+/// Embree recommends for every render thread (harmless for the other back-ends).
+pub fn prepare_thread() {
+    embree::set_flush_denormals();
+}

@@ -1,0 +1,382 @@
+//! Carrying a ray through the scene: straight segments against the surfaces, and every medium
+//! on the way crossed by its own algorithm. `path`, `direct`, `sppm` and `metarender trace`
+//! all run this one [`Tracer`]; `trace` only adds a [`Recorder`] that writes down what
+//! happened (docs/design.md §7).
+//!
+//! A ray's journey: the back-end finds the closest hit of the straight segment
+//! ([`Accel::intersect`]). A surface ends it ([`Reach::Surface`]). A medium (a custom
+//! primitive, [`Volumes`]) is a deterministic delta event (docs/design.md §3, "Rendering through
+//! media"): [`crossing`] carries the ray through Ω, querying the surfaces on every chord the
+//! medium steps along, and the ray goes on from the exit with its throughput unchanged, as a
+//! new straight segment; a medium the ray cannot see ([`Transport::unbent`]) is crossed on the
+//! ray's own line. The loop ends at a surface, out of the scene, or after [`MAX_CROSSINGS`].
+//!
+//! Between media the line is kept in f64 as well as the back-end's f32 ray, and a medium's
+//! entry point is its own f64 intersection with that line: a crossing starts where the
+//! medium's algorithm would start it from the exact ray, not from the f32 rounding of the
+//! hit (what makes `trace` agree with the closed forms to 1e-9).
+//!
+//! [`Transport::unbent`]: metarender_media::medium::Transport::unbent
+
+pub mod crossing;
+mod media_index;
+mod record;
+mod volumes;
+
+use glam::{DVec3, Vec3};
+use metarender_media::medium::{Medium, Status};
+
+pub use crossing::{Stop, TransportError};
+pub use media_index::MediaIndex;
+pub use record::{EventLog, Recorder, Silent};
+pub use volumes::Volumes;
+
+use crate::accel::{Accel, Accelerator, QueryError};
+use crate::geometry::{Hit, Ray, SceneGeometry, SurfaceInteraction, Target};
+
+/// Most media one ray may cross before it counts as absorbed.
+pub const MAX_CROSSINGS: usize = 64;
+
+/// Offset scale for spawned rays, relative to the coordinates' magnitude.
+pub fn epsilon(p: Vec3) -> f32 {
+    3e-5 * (1.0 + p.abs().max_element())
+}
+
+/// A ray leaving `p` along `w`, offset along `ng` to the side `w` goes.
+pub fn spawn(p: Vec3, ng: Vec3, w: Vec3) -> Ray {
+    let off = epsilon(p) * if ng.dot(w) >= 0.0 { ng } else { -ng };
+    Ray::new(p + off, w)
+}
+
+/// Where a shadow ray from `p` to a light sample at distance `dist` stops short of the light.
+pub fn shadow_t_max(p: Vec3, dist: f32) -> f32 {
+    if dist.is_finite() {
+        dist * (1.0 - 1e-3) - epsilon(p)
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// What a ray reaches once the media on its way have carried it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reach {
+    /// A surface to shade.
+    Surface(SurfaceInteraction),
+    /// Nothing: the ray left the scene.
+    Escaped,
+    /// A medium used up its step budget on the ray, or trapped it, or the ray crossed
+    /// [`MAX_CROSSINGS`] media (it carries no light).
+    Absorbed,
+    /// The target point asked for (a point light's position), before anything else.
+    Target,
+}
+
+/// The end of a ray's journey through the media it meets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arrival {
+    /// What the ray reached.
+    pub reach: Reach,
+    /// The last straight segment: its direction is the direction of arrival.
+    pub ray: Ray,
+    /// Whether a medium carried the ray, so that it is no longer its own straight line.
+    pub bent: bool,
+}
+
+/// The current straight line: the back-end's f32 segment, and the same line in f64 (a unit
+/// direction) for the media.
+#[derive(Debug, Clone, Copy)]
+struct Line {
+    ray: Ray,
+    origin: DVec3,
+    dir: DVec3,
+}
+
+impl Line {
+    /// The line of an f32 ray, its direction normalized as the media's custom primitives do.
+    fn of(ray: Ray) -> Line {
+        Line {
+            ray,
+            origin: ray.origin.as_dvec3(),
+            dir: ray.dir.as_dvec3() / f64::from(ray.dir.length()),
+        }
+    }
+
+    /// A line leaving a medium at `p` going `d` (unit), starting the spawn offset away.
+    fn leaving(p: DVec3, d: DVec3) -> Line {
+        let p32 = p.as_vec3();
+        Line {
+            ray: Ray::new(p32, d.as_vec3()).segment(epsilon(p32), f32::INFINITY),
+            origin: p,
+            dir: d,
+        }
+    }
+
+    /// The point at the ray's parameter `t`, in f64.
+    fn at(&self, t: f32) -> DVec3 {
+        self.origin + self.dir * (f64::from(t) * f64::from(self.ray.dir.length()))
+    }
+
+    /// Where this line enters `medium`, which the back-end's hit at ray parameter `t` found: the
+    /// medium's own f64 intersection with the line over the same segment (the f32 hit when the
+    /// f64 line just misses).
+    fn entry(&self, medium: &Medium, t: f32) -> DVec3 {
+        let len = f64::from(self.ray.dir.length());
+        let t_max = if self.ray.t_max.is_finite() {
+            f64::from(self.ray.t_max) * len
+        } else {
+            f64::INFINITY
+        };
+        medium
+            .intersect(
+                self.origin,
+                self.dir,
+                f64::from(self.ray.t_min) * len,
+                t_max,
+            )
+            .map_or_else(|| self.at(t), |s| self.origin + self.dir * s)
+    }
+}
+
+/// Carries rays through a world's surfaces and media, counting the rays it traces; `R` hears
+/// what happens on the way ([`Silent`] for rendering).
+pub struct Tracer<'a, R: Recorder = Silent> {
+    accel: &'a Accelerator,
+    media: &'a MediaIndex,
+    geometry: &'a SceneGeometry,
+    recorder: R,
+    /// Rays traced so far: straight queries, and the steps of every crossing.
+    pub rays: u64,
+}
+
+impl<'a> Tracer<'a> {
+    /// A tracer over `accel` (built over `geometry` and the media of `media`).
+    pub fn new(
+        accel: &'a Accelerator,
+        media: &'a MediaIndex,
+        geometry: &'a SceneGeometry,
+    ) -> Tracer<'a> {
+        Tracer::recording(accel, media, geometry, Silent)
+    }
+}
+
+impl<'a, R: Recorder> Tracer<'a, R> {
+    /// [`Tracer::new`], telling `recorder` what happens.
+    pub fn recording(
+        accel: &'a Accelerator,
+        media: &'a MediaIndex,
+        geometry: &'a SceneGeometry,
+        recorder: R,
+    ) -> Tracer<'a, R> {
+        Tracer {
+            accel,
+            media,
+            geometry,
+            recorder,
+            rays: 0,
+        }
+    }
+
+    /// The recorder, with what it heard.
+    pub fn into_recorder(self) -> R {
+        self.recorder
+    }
+
+    /// Whether the world has any medium.
+    pub fn has_media(&self) -> bool {
+        !self.media.is_empty()
+    }
+
+    /// Follows `ray` through every medium it meets (up to `t_max` while it is still straight)
+    /// to the surface it reaches, or out of the scene; with a `target`, stops there if the ray
+    /// passes through it first.
+    ///
+    /// # Errors
+    /// [`TransportError`] when a ray query fails or a medium fails on the ray.
+    pub fn trace(
+        &mut self,
+        ray: &Ray,
+        t_max: f32,
+        target: Option<Vec3>,
+    ) -> Result<Arrival, TransportError> {
+        let ray = ray.segment(ray.t_min, t_max);
+        if target.is_none() && !self.has_media() {
+            // Nothing to carry the ray on: its closest hit is where it ends.
+            self.rays += 1;
+            let hit = self.accel.intersect(&ray)?;
+            return Ok(self.straight(&Line::of(ray), hit, false));
+        }
+        self.follow(Line::of(ray), target, None)
+    }
+
+    /// [`Tracer::trace`] of a ray from outside every medium whose closest hit the caller found
+    /// already (a camera ray traced in a packet): the same arrival, one query fewer.
+    ///
+    /// # Errors
+    /// As [`Tracer::trace`].
+    pub fn trace_hit(&mut self, ray: &Ray, hit: Option<Hit>) -> Result<Arrival, TransportError> {
+        debug_assert!(self.media.containing(ray.origin.as_dvec3()).is_none());
+        if !self.has_media() {
+            self.rays += 1;
+            return Ok(self.straight(&Line::of(*ray), hit, false));
+        }
+        self.follow(Line::of(*ray), None, Some(hit))
+    }
+
+    /// [`Tracer::trace`] of the exact line `origin + s·dir` (`dir` unit length, f64): the
+    /// media start from it, the back-end queries its f32 rounding (`metarender trace`).
+    ///
+    /// # Errors
+    /// As [`Tracer::trace`].
+    pub fn trace_line(&mut self, origin: DVec3, dir: DVec3) -> Result<Arrival, TransportError> {
+        let ray = Ray::new(origin.as_vec3(), dir.as_vec3());
+        self.follow(Line { ray, origin, dir }, None, None)
+    }
+
+    /// Whether the straight `segment` is clear of every surface and medium, or of every one
+    /// but surface `skip` (the area light a shadow ray aims at, [`Accel::occluded_except`]).
+    ///
+    /// # Errors
+    /// [`QueryError`] when a custom primitive's code panicked.
+    pub fn unoccluded(&mut self, segment: &Ray, skip: Option<u32>) -> Result<bool, QueryError> {
+        self.rays += 1;
+        Ok(!match skip {
+            Some(surface) => self.accel.occluded_except(segment, surface)?,
+            None => self.accel.occluded(segment)?,
+        })
+    }
+
+    /// Whether the straight `segment` may meet a medium ([`MediaIndex::segment_may_meet`]).
+    pub fn may_meet_media(&self, segment: &Ray) -> bool {
+        self.media.segment_may_meet(segment)
+    }
+
+    /// The loop of [`Tracer::trace`] from `line`, with the first straight segment's closest hit
+    /// already found when `first` is `Some`.
+    fn follow(
+        &mut self,
+        mut line: Line,
+        target: Option<Vec3>,
+        mut first: Option<Option<Hit>>,
+    ) -> Result<Arrival, TransportError> {
+        let media = self.media.media();
+        let mut bent = false;
+        // A ray leaving a surface inside a medium is carried out of it first (a ray whose hit
+        // is given starts outside every medium).
+        let mut inside = if first.is_some() {
+            None
+        } else {
+            self.media.containing(line.origin)
+        };
+        for _ in 0..MAX_CROSSINGS {
+            let ray = line.ray;
+            let (i, (t, stop)) = if let Some(i) = inside.take() {
+                let start = (line.origin, line.dir);
+                let near = self.media.surfaces_near(i);
+                (
+                    i,
+                    crossing::leave(self.accel, &media[i], near, start, target)?,
+                )
+            } else {
+                self.rays += 1;
+                let hit = match first.take() {
+                    Some(hit) => hit,
+                    None => self.accel.intersect(&ray)?,
+                };
+                let t_end = hit.map_or(ray.t_max, |h| h.t);
+                if target.is_some_and(|q| crossing::passes_through(&ray, q, t_end).is_some()) {
+                    return Ok(Arrival {
+                        reach: Reach::Target,
+                        ray,
+                        bent,
+                    });
+                }
+                let Some(hit) = hit.filter(|h| h.target == Target::Custom) else {
+                    return Ok(self.straight(&line, hit, bent));
+                };
+                let i = hit.prim as usize;
+                let entry = (line.entry(&media[i], hit.t), line.dir);
+                let near = self.media.surfaces_near(i);
+                (
+                    i,
+                    crossing::enter(self.accel, &media[i], near, entry, target)?,
+                )
+            };
+            self.rays += t.steps as u64;
+            self.recorder.crossing(&media[i], &t, stop.as_ref());
+            if t.status == Status::Exited && t.unbent {
+                // The medium was invisible to the ray: the same straight ray goes on past the
+                // exit, as if the medium were not there.
+                let p = t.position.as_vec3();
+                let len = ray.dir.length();
+                let s = ((p - ray.origin).dot(ray.dir) / len + epsilon(p)) / len;
+                if s < ray.t_max {
+                    line.ray = ray.segment(s, ray.t_max);
+                    continue;
+                }
+                // The segment ends inside the medium's bounds but in no part of Ω that a
+                // surface meets: in a cloak's cavity (a light there), which no ray from outside
+                // reaches.
+                return Ok(Arrival {
+                    reach: Reach::Absorbed,
+                    ray,
+                    bent: true,
+                });
+            }
+            bent = true;
+            match (t.status, stop) {
+                (Status::Hit, Some(Stop::Surface(chord, hit, surface))) => {
+                    let si = self.geometry.interaction(surface, &chord, &hit);
+                    return Ok(Arrival {
+                        reach: Reach::Surface(si),
+                        ray: chord,
+                        bent,
+                    });
+                }
+                (Status::Hit, Some(Stop::Target)) => {
+                    return Ok(Arrival {
+                        reach: Reach::Target,
+                        ray,
+                        bent,
+                    });
+                }
+                (Status::Exited, _) => line = Line::leaving(t.position, t.direction),
+                _ => {
+                    return Ok(Arrival {
+                        reach: Reach::Absorbed,
+                        ray,
+                        bent,
+                    });
+                }
+            }
+        }
+        self.recorder.exhausted();
+        Ok(Arrival {
+            reach: Reach::Absorbed,
+            ray: line.ray,
+            bent,
+        })
+    }
+
+    /// Where the straight segment of `line` ends with closest hit `hit`, a surface or nothing
+    /// (`hit` is no medium: [`Tracer::follow`] carries rays through those).
+    fn straight(&mut self, line: &Line, hit: Option<Hit>, bent: bool) -> Arrival {
+        debug_assert!(hit.is_none_or(|h| h.target != Target::Custom));
+        let ray = line.ray;
+        let reach = match hit {
+            Some(
+                h @ Hit {
+                    target: Target::Surface(i),
+                    ..
+                },
+            ) => {
+                self.recorder.surface(i, line.at(h.t));
+                Reach::Surface(self.geometry.interaction(i, &ray, &h))
+            }
+            _ => {
+                self.recorder.escape();
+                Reach::Escaped
+            }
+        };
+        Arrival { reach, ray, bent }
+    }
+}
