@@ -6,7 +6,7 @@
 //! 3. `.deps/embree4` in the workspace, made by `scripts/setup.sh` on Debian 12.
 //!
 //! Bindings must come from the headers that belong to the linked library: with instance arrays
-//! on, `RTCHit` is 48 bytes, not 32 (DESIGN.md §2). bindgen's layout assertions stay in.
+//! on, `RTCHit` is 48 bytes, not 32 (docs/design.md §2). bindgen's layout assertions stay in.
 //!
 //! Publishes `DEP_EMBREE4_LIB_DIR` and `DEP_EMBREE4_INCLUDE` for the main crate's rpath.
 

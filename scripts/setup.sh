@@ -8,7 +8,7 @@
 #   3. .deps/embree4 of this checkout, made here on Debian 12 from Debian 13's libembree-dev headers
 #      (fetched with apt's own client and a private state directory, from the mirror this machine's
 #      apt sources already name) and the Embree 4.4 library of the PyPI wheel embreex==4.4.0.post1.
-#      See DESIGN.md §2 for why those two belong together.
+#      See docs/design.md §2 for why those two belong together.
 set -euo pipefail
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

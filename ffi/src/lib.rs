@@ -3,7 +3,7 @@
 //! Nothing here is hand-copied: `build.rs` finds Embree 4 (`EMBREE_DIR`, the system, or the
 //! `.deps/embree4` that `scripts/setup.sh` makes), runs bindgen over its `embree4/rtcore.h`, and
 //! links `libembree4`. bindgen's compile-time layout assertions check every struct against the
-//! headers, so a header/library mismatch (DESIGN.md §2: `RTCHit` is 48 bytes with instance
+//! headers, so a header/library mismatch (docs/design.md §2: `RTCHit` is 48 bytes with instance
 //! arrays) fails the build rather than corrupting memory.
 //!
 //! The safe API lives in the `metarender` crate (`accel::embree`); this crate is only the C
@@ -20,7 +20,7 @@ mod tests {
 
     #[test]
     fn hit_layout_matches_instance_array_headers() {
-        // RTC_GEOMETRY_INSTANCE_ARRAY adds instPrimID: 48 bytes rather than 32 (DESIGN.md §2).
+        // RTC_GEOMETRY_INSTANCE_ARRAY adds instPrimID: 48 bytes rather than 32 (docs/design.md §2).
         assert_eq!(std::mem::size_of::<RTCHit>(), 48);
         assert_eq!(std::mem::size_of::<RTCRay>(), 48);
         assert_eq!(std::mem::size_of::<RTCRayHit>(), 96);

@@ -22,7 +22,7 @@
 //! let x0 = DVec3::new(-(1.0 - b * b).sqrt(), b, 0.0);
 //! let (x, w) = luneburg(&Luneburg { radius: 1.0 }, x0, DVec3::X).unwrap();
 //! assert!((x - DVec3::X).length() < 1e-12); // the focus
-//! assert!((w.normalize() + x0).length() < 1e-12); // leaving along −x₀ (DESIGN.md §4.4)
+//! assert!((w.normalize() + x0).length() < 1e-12); // leaving along −x₀ (docs/design.md §4.4)
 //! ```
 
 use glam::{DMat3, DVec2, DVec3};
@@ -68,7 +68,7 @@ pub fn transformation(builtin: &Builtin, r: f64, xv: DVec3, wv: DVec3) -> Option
 /// Refraction in gives ω′ = ω exactly (the tangential covector is continuous and DΦ is the
 /// identity on the tangent plane of ∂Ω), so the virtual ray [Etter, Eq. 13] is the incoming
 /// line itself; it leaves the virtual ball r′ ≤ r where that line does, where Φ and the exit
-/// law [Etter, Eq. 14, 21] map it back onto itself (DESIGN.md §3: the cloak is perfectly
+/// law [Etter, Eq. 14, 21] map it back onto itself (docs/design.md §3: the cloak is perfectly
 /// invisible in ray optics).
 ///
 /// Returns the exit point of the line x + s d (x on the sphere of radius `r`, d pointing in);
@@ -83,7 +83,7 @@ pub fn see_through(r: f64, x: DVec3, d: DVec3) -> Option<DVec3> {
 /// ellipse x(τ) = x₀ cos τ + R p₀ sin τ, τ = σ/R, p₀ = n(x₀) ŵ. It meets |x| = R where
 /// |x(τ)|² − R² = a cos 2τ + c sin 2τ = 0 with a = (|x₀|² − R²n₀²)/2, c = R x₀·p₀ (using
 /// |x₀|² + R²n₀² = 2R²); the exit is the first upward zero, 2τ = −atan2(a, c) mod 2π. From
-/// the rim (a = 0, c < 0) that is τ = π/2: x = R ŵ, the far pole (DESIGN.md §4.4).
+/// the rim (a = 0, c < 0) that is τ = π/2: x = R ŵ, the far pole (docs/design.md §4.4).
 ///
 /// Returns the exit point and the velocity there, scaled to the same g(v, v) as `w`.
 pub fn luneburg(lens: &Luneburg, x0: DVec3, w: DVec3) -> Option<(DVec3, DVec3)> {
@@ -107,7 +107,7 @@ pub fn luneburg(lens: &Luneburg, x0: DVec3, w: DVec3) -> Option<(DVec3, DVec3)> 
 /// plane of x₀ and ŵ \[BW99, §4.2.2\]. Such a circle cuts the sphere |x| = R in two antipodal
 /// points E = ±R ĉ^⊥ (ĉ the circle's centre direction; the radical line of the two circles
 /// passes through the origin); the exit is the one where the path crosses outwards. From
-/// the rim it is −x₀, leaving along 2(ŵ·x̂₀)x̂₀ − ŵ (DESIGN.md §4.6).
+/// the rim it is −x₀, leaving along 2(ŵ·x̂₀)x̂₀ − ŵ (docs/design.md §4.6).
 ///
 /// Returns the exit point and the velocity there, scaled to the same g(v, v) as `w`;
 /// `None` for a path through the centre (a straight line, left to the integrator) or along

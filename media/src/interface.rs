@@ -8,7 +8,7 @@
 //! [Etter, Eq. 21]: the tangential part of p is continuous across the interface,
 //! so p_o = p_t + β n. Two solvers:
 //! - [`refract`]: the closed form, p_oᵀ G_o⁻¹ p_o = 1, keeping the root whose ray
-//!   direction G_o⁻¹ p_o points out of the interface (the larger β; DESIGN.md §3);
+//!   direction G_o⁻¹ p_o points out of the interface (the larger β; docs/design.md §3);
 //!   no real root → total internal reflection.
 //! - [`refract_paper`]: the paper's construction [Etter, Eq. 24–31] (Cholesky
 //!   G_o = LᵀL, γ′ = γ/|Lu|, δ′ = δ/|Lv|, rotation Q, spherical law of cosines,

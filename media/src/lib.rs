@@ -2,7 +2,7 @@
 //!
 //! \[Etter\] "Developing an Algorithm for Visualizing Metamaterials" (the paper in
 //! ../shared/paper). \[LP09\] Leonhardt & Philbin, Transformation optics and the
-//! geometry of light, Progress in Optics 53 (2009). DESIGN.md §3 fixes the paper's
+//! geometry of light, Progress in Optics 53 (2009). docs/design.md §3 fixes the paper's
 //! loose ends; §4 lists the oracles this crate is tested against (`oracles.rs`).
 //!
 //! Modules, one per concept: [`transform`] (Φ, Φ⁻¹, DΦ, D²Φ), [`sdf`] (domains Ω),
@@ -24,7 +24,7 @@
 //!    chord inside Ω with the scene's triangles and returns the hit's fraction along
 //!    the chord (keep the hit record in the closure).
 //! 3. For `metarender trace`, call [`trace::trace`] and print the result with
-//!    `serde_json`: it serializes to exactly DESIGN.md §5's JSON.
+//!    `serde_json`: it serializes to exactly docs/design.md §5's JSON.
 //!
 //! ```
 //! use glam::DVec3;

@@ -8,7 +8,7 @@
 //! Eq. 15], or the second-order bound of [Etter, Eq. 16]). The march stops on a
 //! *sign change* of f∘Φ (after at least `min_step`), then bisects: the cloak's inner
 //! sphere is the image of the single point x′ = 0, where h → 0, and an `h < ε` stop
-//! would report a false exit there (DESIGN.md §3). The caller refracts into Ω first
+//! would report a false exit there (docs/design.md §3). The caller refracts into Ω first
 //! and maps the direction with ω′ = DΦ⁻¹ ω [Etter, Eq. 13]; the exit is mapped back
 //! with [Etter, Eq. 14].
 //!

@@ -70,7 +70,7 @@ pub struct Chord {
     pub end: DVec3,
 }
 
-/// The kind of an event along a ray (DESIGN.md §5).
+/// The kind of an event along a ray (docs/design.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EventKind {

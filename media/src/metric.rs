@@ -10,7 +10,7 @@
 //! expressions); never finite differences.
 //!
 //! Built-ins: [`Euclidean`], [`ConstantMetric`], the push-forward of I under any
-//! transform ([`PushForward`], g = D(Φ⁻¹)ᵀD(Φ⁻¹), DESIGN.md §3), and the lenses
+//! transform ([`PushForward`], g = D(Φ⁻¹)ᵀD(Φ⁻¹), docs/design.md §3), and the lenses
 //! [`Luneburg`], [`Eaton`], [`MaxwellFishEye`] as [`IndexField`]s.
 //!
 //! ```
@@ -340,7 +340,7 @@ impl IndexField for MaxwellFishEye {
 }
 
 /// The push-forward of the Euclidean metric under a transform Φ (virtual → physical):
-/// g(x) = D(Φ⁻¹)ᵀ D(Φ⁻¹), ∂ₖg = (∂ₖJ)ᵀJ + Jᵀ∂ₖJ with J = D(Φ⁻¹) (DESIGN.md §3).
+/// g(x) = D(Φ⁻¹)ᵀ D(Φ⁻¹), ∂ₖg = (∂ₖJ)ᵀJ + Jᵀ∂ₖJ with J = D(Φ⁻¹) (docs/design.md §3).
 #[derive(Debug, Clone)]
 pub struct PushForward<T>(pub T);
 
@@ -428,7 +428,7 @@ mod tests {
 
     #[test]
     fn pushforward_is_jinv_t_jinv() {
-        // g(x) = J⁻ᵀJ⁻¹ with J = DΦ at the virtual point (DESIGN.md §3)
+        // g(x) = J⁻ᵀJ⁻¹ with J = DΦ at the virtual point (docs/design.md §3)
         let c = RadialCloak::pendry(0.5, 1.0);
         let xv = DVec3::new(0.2, 0.3, -0.1);
         let j = c.jacobian(xv);

@@ -1,4 +1,4 @@
-//! The oracles of DESIGN.md §4 through the scene spec and [`crate::trace::trace`],
+//! The oracles of docs/design.md §4 through the scene spec and [`crate::trace::trace`],
 //! with both methods where both apply; each check states its tolerance.
 
 use crate::interface::{Interaction, refract};

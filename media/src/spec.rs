@@ -1,4 +1,4 @@
-//! Scene-file description of a medium object (DESIGN.md §5) and its validation.
+//! Scene-file description of a medium object (docs/design.md §5) and its validation.
 //!
 //! [`MediumSpec`] deserializes one `[[objects]]` table with `type = "medium"`
 //! (unknown keys are errors); [`MediumSpec::build`] checks it and returns a
@@ -72,7 +72,7 @@ pub enum StepperKind {
     Dopri5,
 }
 
-/// One `[[objects]]` table with `type = "medium"` (DESIGN.md §5), tagged by its `medium` kind.
+/// One `[[objects]]` table with `type = "medium"` (docs/design.md §5), tagged by its `medium` kind.
 ///
 /// Each kind is a struct of exactly the keys it takes, so an unknown key is a deserialization
 /// error that lists the kind's keys, and an unknown kind lists the known ones.

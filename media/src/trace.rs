@@ -6,7 +6,7 @@
 //!
 //! [`trace`] follows a straight ray to the nearest medium, lets [`Medium::transport`]
 //! carry it through, and repeats until it escapes, hits, or a budget runs out. The
-//! serialized [`TraceResult`] is exactly DESIGN.md §5's JSON:
+//! serialized [`TraceResult`] is exactly docs/design.md §5's JSON:
 //! `{"events": [{"kind", "object", "position", "direction"}], "final": {"position",
 //! "direction", "status"}, "path": [[x, y, z], …]}` with unit directions in world space.
 //! The `escape` event has `"object": null`. `status` is `escaped`, `hit`, `max_steps`, or

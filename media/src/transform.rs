@@ -5,7 +5,7 @@
 //!
 //! A [`Transform`] supplies Φ, Φ⁻¹, their Jacobians DΦ, DΦ⁻¹ and their second
 //! derivatives; the physical metric it induces is the push-forward of the identity,
-//! `g(x) = D(Φ⁻¹)ᵀ D(Φ⁻¹)` (DESIGN.md §3; [Etter, Eq. 6–7] read with Φ the other way).
+//! `g(x) = D(Φ⁻¹)ᵀ D(Φ⁻¹)` (docs/design.md §3; [Etter, Eq. 6–7] read with Φ the other way).
 //!
 //! Built-ins: the radial cloaks of [Etter, Eq. 32–35] ([`RadialCloak`], Pendry's
 //! linear profile and a smooth one with r(0) = R1, r(R2) = R2, r′(R2) = 1), the

@@ -398,7 +398,7 @@ impl Light {
     /// The solid-angle pdf with which `sample_li(p, ·)` returns `wi`, found by intersecting the
     /// *straight* ray from `p` along `wi` with the light itself (zero if it misses). This is the
     /// light strategy's pdf in the MIS weight of a BSDF-sampled ray that media carried to an
-    /// emitter: both strategies sample the departure direction ω (DESIGN.md §3).
+    /// emitter: both strategies sample the departure direction ω (docs/design.md §3).
     pub fn pdf_li_straight(&self, p: Vec3, wi: Vec3) -> f32 {
         match self {
             Light::Point { .. }

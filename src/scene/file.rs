@@ -1,6 +1,6 @@
 //! The TOML scene format (documented in `docs/scene-format.md`).
 //!
-//! Top-level tables per DESIGN.md §5: `[render]`, `[camera]`, `[[materials]]`, `[[lights]]`,
+//! Top-level tables per docs/design.md §5: `[render]`, `[camera]`, `[[materials]]`, `[[lights]]`,
 //! `[[objects]]`. Unknown keys and wrong types are errors with file, line and column, as are
 //! values that parse but make no sense (a negative radius, a field of view out of range).
 

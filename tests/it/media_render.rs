@@ -1,4 +1,4 @@
-//! Metamaterials in rendered images: the image-level oracles of DESIGN.md §4 (3 and 8).
+//! Metamaterials in rendered images: the image-level oracles of docs/design.md §4 (3 and 8).
 //!
 //! Each comparison renders two scenes with the same seed and sample count. A medium that is
 //! invisible in ray optics sends every camera, light and BSDF ray on along its own straight line,

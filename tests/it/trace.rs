@@ -1,5 +1,5 @@
-//! `metarender trace` against the analytic oracles of DESIGN.md §4, through the binary and its
-//! JSON (DESIGN.md §5), with both algorithms where both apply, and on every back-end.
+//! `metarender trace` against the analytic oracles of docs/design.md §4, through the binary and its
+//! JSON (docs/design.md §5), with both algorithms where both apply, and on every back-end.
 
 use glam::DVec3;
 use metarender::accel::AccelKind;
@@ -172,7 +172,7 @@ fn pendry_cloak_exits_on_the_incident_line_with_the_r_min_law() {
                 (p.y - h).abs() < 1e-6 && p.z.abs() < 1e-6,
                 "{method} h={h}: exit {p} off the line"
             );
-            // Closest approach r_min = R1 + h (R2 − R1) / R2 [DESIGN.md §4.3], sampled by the path.
+            // Closest approach r_min = R1 + h (R2 − R1) / R2 [docs/design.md §4.3], sampled by the path.
             let r_min = t
                 .path()
                 .iter()
