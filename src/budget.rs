@@ -13,8 +13,8 @@ pub const THREADS_PER_CORE: usize = 4;
 
 /// Bytes per pixel while rendering: the tile results (radiance, albedo, normal, depth).
 const TILE_RESULT_BYTES: u64 = 40;
-/// Bytes per stored triangle of Embree's BVH: 70 measured for `fast` and `balanced`, 38 for
-/// `compact` (`--stats`, docs/benchmarks.md), with a margin.
+/// Bytes per stored triangle of Embree's BVH, as `--stats` reports them for each flavour
+/// (docs/benchmarks.md), with a margin.
 const fn bvh_bytes_per_triangle(flavor: BvhFlavor) -> u64 {
     match flavor {
         BvhFlavor::Fast | BvhFlavor::Balanced => 80,

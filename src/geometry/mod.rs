@@ -78,7 +78,6 @@ impl SceneGeometry {
     /// into world space, in place, and gives that surface the identity: the back-ends then
     /// trace its triangles in their top level ([`SceneGeometry::placed_as_is`]) instead of
     /// entering an instance (pbrt-v4 likewise keeps only object instances in object space).
-    /// On the matched Killeroo scene of issue 11 this made Embree renders 9 % faster.
     ///
     /// Only meshes that this geometry alone holds are moved, so nothing is copied: a mesh that
     /// a batch's cache shares with other jobs stays an instance. Interactions are the same

@@ -109,9 +109,8 @@ impl BounceSamples {
 
 /// Most lights that `path` samples all of at every bounce, one shadow ray each; with more,
 /// each bounce samples one chosen uniformly ([`choose_light`]). Sampling each light removes the
-/// noise of choosing between lights that differ (a small bright sphere and a dim sky: 2.8×
-/// lower MSE for 25 % more rays on the matched Killeroo scene, docs/benchmarks.md issue 11),
-/// and a few lights cost only a few shadow rays.
+/// noise of choosing between lights that differ (a small bright sphere and a dim sky), and a
+/// few lights cost only a few shadow rays (docs/benchmarks.md has the trade measured).
 const EVERY_LIGHT_UP_TO: usize = 8;
 
 /// One of `n` lights chosen uniformly by `u.x`, and `u` with its first coordinate stretched
@@ -468,8 +467,8 @@ fn li_from(
         }
         // Russian roulette once the path has `rr_depth` bounces ([PBR4] §13.4's rule for the
         // odds). Not from the second bounce as pbrt-v4: here paths are short and most
-        // light comes in the first few bounces, where roulette added more variance than the
-        // time it saved (docs/benchmarks.md, issue 11).
+        // light comes in the first few bounces, where roulette adds more variance than the
+        // time it saves (measured in docs/benchmarks.md).
         if kind == IntegratorKind::Path && depth >= rr_depth && beta.max_element() < 1.0 {
             let q = (1.0 - beta.max_element()).max(0.0);
             if rr < q {

@@ -6,10 +6,9 @@
 //! spreads the points more evenly than independent shuffles. This is the pattern Mitsuba's
 //! `multijitter` sampler draws.
 //!
-//! Film positions are where it pays: a pixel on a silhouette integrates an edge, and at 64
-//! samples multi-jittering estimates an edge's coverage with about 1.2× lower squared error
-//! than hash-scrambled Sobol points (`bench/film_edges.py`, docs/benchmarks.md; the test below
-//! holds it to at least 1.1×).
+//! Film positions are where it pays: a pixel on a silhouette integrates an edge, and
+//! multi-jittering estimates an edge's coverage with lower squared error than hash-scrambled
+//! Sobol points (the sampler's tests hold it to that; docs/benchmarks.md has the numbers).
 //!
 //! [Kensler13] A. Kensler, "Correlated Multi-Jittered Sampling", Pixar Technical Memo 13-01
 //! (2013).

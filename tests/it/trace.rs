@@ -158,11 +158,16 @@ const METHODS: [&str; 2] = ["transformed-sdf", "geodesic"];
 #[test]
 fn pendry_cloak_exits_on_the_incident_line_with_the_r_min_law() {
     let (r1, r2) = (0.5, 1.0);
+    // A cloak that no surface meets is crossed by its closed form, on the ray's own line, with
+    // no interior path (docs/design.md §7). A small ball in the shell, off the rays' plane,
+    // makes the tracer run the cloak's general algorithm, whose path samples r_min.
+    let witness = "[[objects]]\ntype = \"sphere\"\nname = \"witness\"\n\
+                   center = [0.0, 0.0, 0.75]\nradius = 0.01\n";
     for method in METHODS {
         let scene = medium(
             "pendry-cloak",
             &format!("inner_radius = {r1}\nouter_radius = {r2}\nmethod = \"{method}\""),
-        );
+        ) + witness;
         for h in [0.05, 0.3, 0.6, 0.95] {
             let t = trace(&scene, DVec3::new(-3.0, h, 0.0), DVec3::X);
             assert_eq!(t.status(), "escaped");

@@ -12,7 +12,6 @@ use metarender::transport::{Arrival, EventLog, Reach, Tracer};
 use metarender::world::World;
 use metarender_media::medium::Medium;
 use metarender_media::trace::{FinalStatus, TraceResult};
-use serde_json::Value;
 
 use crate::common::{Rng, metarender, repo};
 
@@ -100,8 +99,8 @@ fn trace_reaches_what_the_renderer_reaches_in_every_shipped_scene() {
     for path in shipped_scenes() {
         let scene = as_rendered(&path);
         let rays = rays(&scene, 0x5eed ^ total as u64);
-        let mut recording = scene.clone();
-        recording.media = scene.media.iter().map(Medium::recording).collect();
+        let mut recording = as_rendered(&path);
+        recording.media = recording.media.iter().map(Medium::recording).collect();
         let plain = World::build(scene).unwrap_or_else(|e| panic!("{e}"));
         let logged = World::build(recording).unwrap_or_else(|e| panic!("{e}"));
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
@@ -147,10 +146,12 @@ fn the_trace_command_prints_the_renderers_journey() {
         let world = World::build(scene).unwrap_or_else(|e| panic!("{e}"));
         // A camera ray, and (in scenes with media) one aimed into the first medium.
         for &(o, d) in [rays[0], rays[rays.len() - 1]].iter() {
-            let log = EventLog::new(&world.scene.geometry.surfaces, o, d);
+            // (`trace` normalizes the direction it is given.)
+            let unit = d.normalize();
+            let log = EventLog::new(&world.scene.geometry.surfaces, o, unit);
             let mut tr = Tracer::recording(&world.accel, &world.media, &world.scene.geometry, log);
-            tr.trace_line(o, d).expect("trace");
-            let want = serde_json::to_value(tr.into_recorder().result()).expect("json");
+            tr.trace_line(o, unit).expect("trace");
+            let want = serde_json::to_string(&tr.into_recorder().result()).expect("json");
             let v = |x: DVec3| format!("{:?},{:?},{:?}", x.x, x.y, x.z);
             let out = metarender(
                 &repo(),
@@ -169,8 +170,14 @@ fn the_trace_command_prints_the_renderers_journey() {
                 "{}",
                 String::from_utf8_lossy(&out.stderr)
             );
-            let got: Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
-            assert_eq!(got, want, "{} from {o} going {d}", path.display());
+            // As text: serde_json's default float parsing is not exact to the last bit.
+            let got = String::from_utf8_lossy(&out.stdout);
+            assert_eq!(
+                got.trim_end(),
+                want,
+                "{} from {o} going {d}",
+                path.display()
+            );
         }
     }
 }

@@ -16,7 +16,8 @@
 //!
 //! ```no_run
 //! use std::sync::Arc;
-//! use metarender::accel::{Ray, embree::{Device, SceneBuilder, SceneFlags, BuildQuality}};
+//! use metarender::accel::embree::{Device, SceneBuilder, SceneFlags, BuildQuality};
+//! use metarender::geometry::Ray;
 //! use metarender::geometry::TriangleMesh;
 //! use glam::Vec3;
 //! let device = Device::new().unwrap();
