@@ -55,7 +55,22 @@ fn rays(scene: &SceneDesc, seed: u64) -> Vec<(DVec3, DVec3)> {
             out.push((o, (aim - o).normalize()));
         }
         for _ in 0..10 {
+            // From inside the ball: in a lens's domain or a cloak's shell.
             out.push((c + unit() * 0.7 * r, unit()));
+            // And from a cloak's sealed cavity, just inside its inner sphere, going out.
+            let u = unit();
+            let (mut lo, mut hi) = (0.0, r);
+            if !m.contains(c) {
+                for _ in 0..50 {
+                    let s = 0.5 * (lo + hi);
+                    if m.contains(c + u * s) {
+                        hi = s
+                    } else {
+                        lo = s
+                    }
+                }
+                out.push((c + u * 0.99 * lo, u));
+            }
         }
     }
     out
@@ -95,7 +110,7 @@ fn assert_same_end(a: &Arrival, log: &TraceResult, what: &str) {
 
 #[test]
 fn trace_reaches_what_the_renderer_reaches_in_every_shipped_scene() {
-    let (mut crossings, mut hits, mut total) = (0, 0, 0);
+    let (mut crossings, mut hits, mut absorbed, mut total) = (0, 0, 0, 0);
     for path in shipped_scenes() {
         let scene = as_rendered(&path);
         let rays = rays(&scene, 0x5eed ^ total as u64);
@@ -125,13 +140,14 @@ fn trace_reaches_what_the_renderer_reaches_in_every_shipped_scene() {
             assert_same_end(&a, &log, &what);
             crossings += usize::from(a.bent);
             hits += usize::from(matches!(a.reach, Reach::Surface(_)));
+            absorbed += usize::from(a.reach == Reach::Absorbed);
             total += 1;
         }
     }
-    // The rays exercise both kinds of ending and many crossings.
+    // The rays exercise every kind of ending and many crossings.
     assert!(
-        crossings > 300 && hits > 500,
-        "{crossings} crossings, {hits} hits of {total}"
+        crossings > 300 && hits > 500 && absorbed > 10,
+        "{crossings} crossings, {hits} hits, {absorbed} absorbed of {total}"
     );
 }
 
