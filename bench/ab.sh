@@ -24,19 +24,18 @@ for s in killeroo killeroo-cloak killeroo-linear killeroo-luneburg; do
 done
 cp scenes/killeroo.obj "$dir/"
 
-secs() { # binary, scene, output, extra args: the render time metarender reports
-    "$1" render "$2" -o "$3" "${@:4}" 2>&1 | sed -n 's/.*rendered in \([0-9.]*\) s.*/\1/p'
-}
+# shellcheck source=bench/common.sh
+. bench/common.sh
 
 same=0 scenes=0
 for s in killeroo cloak-physical killeroo-cloak killeroo-linear killeroo-luneburg; do
     best_a=1e9 best_b=1e9
     for _ in $(seq "$rounds"); do
-        a=$(secs "$old" "$dir/$s.toml" "$dir/$s-old.exr" "$@")
-        b=$(secs "$new" "$dir/$s.toml" "$dir/$s-new.exr" "$@")
+        a=$(render_secs "$old" "$dir/$s.toml" "$dir/$s-old.exr" "$@")
+        b=$(render_secs "$new" "$dir/$s.toml" "$dir/$s-new.exr" "$@")
         echo "  $s: old $a s, new $b s"
-        best_a=$(awk -v x="$a" -v y="$best_a" 'BEGIN { print (x < y) ? x : y }')
-        best_b=$(awk -v x="$b" -v y="$best_b" 'BEGIN { print (x < y) ? x : y }')
+        best_a=$(min "$a" "$best_a")
+        best_b=$(min "$b" "$best_b")
     done
     awk -v n="$s" -v a="$best_a" -v b="$best_b" \
         'BEGIN { printf "%s: fastest old %.3f s, new %.3f s: new/old %.3f\n", n, a, b, b / a }'

@@ -21,9 +21,10 @@ cp scenes/killeroo-luneburg.toml "$dir/luneburg.toml"
 sed '/^\[\[objects\]\]$/{N;/medium/Q}' scenes/killeroo-luneburg.toml >"$dir/no-lens.toml"
 cp scenes/killeroo.obj "$dir/"
 
-secs() { # the render time metarender reports
-    "$bin" render "$1" -o "$dir/$(basename "$1" .toml).exr" "${@:2}" 2>&1 |
-        sed -n 's/.*rendered in \([0-9.]*\) s.*/\1/p'
+# shellcheck source=bench/common.sh
+. bench/common.sh
+secs() { # the render time of a scene, written beside it
+    render_secs "$bin" "$1" "$dir/$(basename "$1" .toml).exr" "${@:2}"
 }
 
 pair() { # name, scene, reference scene, extra args
@@ -32,8 +33,8 @@ pair() { # name, scene, reference scene, extra args
         a=$(secs "$2" "${@:4}")
         b=$(secs "$3" "${@:4}")
         echo "  $1: $a s, without: $b s"
-        best_a=$(awk -v x="$a" -v y="$best_a" 'BEGIN { print (x < y) ? x : y }')
-        best_b=$(awk -v x="$b" -v y="$best_b" 'BEGIN { print (x < y) ? x : y }')
+        best_a=$(min "$a" "$best_a")
+        best_b=$(min "$b" "$best_b")
     done
     awk -v n="$1" -v a="$best_a" -v b="$best_b" \
         'BEGIN { printf "%s: fastest %.3f s vs %.3f s without: ratio %.2f\n", n, a, b, a / b }'
