@@ -1,12 +1,14 @@
 //! Back-end-neutral geometry: rays and hits ([`ray`]), triangle meshes ([`mesh`]), the shapes
 //! a scene is made of with the surface interaction of a hit ([`shape`]), primitives intersected
-//! by Rust code ([`custom`]), the flavour of BVH to build ([`bvh`]), and a grid over balls for
-//! questions about many media ([`ball_grid`]).
+//! by Rust code ([`custom`]), the flavour of BVH to build ([`bvh`]), the scene's geometry
+//! lowered for the back-ends ([`build_list`]), and a grid over balls for questions about many
+//! media ([`ball_grid`]).
 //!
-//! Nothing here knows about a ray-tracing back-end: both accelerators build from these types
-//! and report hits in their terms.
+//! Nothing here knows about a ray-tracing back-end: both accelerators build from a
+//! [`BuildList`] of a [`SceneGeometry`] and report hits in these types.
 
 pub mod ball_grid;
+pub mod build_list;
 pub mod bvh;
 pub mod custom;
 pub mod mesh;
@@ -18,6 +20,7 @@ use std::sync::Arc;
 
 use glam::{Affine3A, Mat3};
 
+pub use build_list::BuildList;
 pub use bvh::BvhFlavor;
 pub use custom::{CustomHit, CustomPrimitives};
 pub use mesh::{BufferBytes, Mesh, MeshError, MeshMaterials, TriangleMesh};
@@ -25,8 +28,9 @@ pub use oct_normal::OctNormal;
 pub use ray::{Aabb, Hit, Ray, Target};
 pub use shape::{Shape, Surface, SurfaceInteraction};
 
-/// Everything a back-end builds from: the unique meshes, and the surfaces that place them
-/// (and the analytic shapes). A hit's [`Target::Surface`] indexes `surfaces`.
+/// A scene's geometry: the unique meshes, and the surfaces that place them (and the analytic
+/// shapes). A hit's [`Target::Surface`] indexes `surfaces`. Back-ends build from its
+/// [`BuildList`].
 #[derive(Debug, Clone, Default)]
 pub struct SceneGeometry {
     /// Each mesh once, however many surfaces place it.
@@ -42,8 +46,9 @@ impl SceneGeometry {
     }
 
     /// Per surface, whether it is a mesh placed once, as it is (the identity transform), whose
-    /// own BVH flavour is `flavor`: a back-end may put its triangles straight into its top
-    /// level, with no instance to enter.
+    /// own BVH flavour is `flavor`: the [`BuildList`] for a top level of `flavor` lowers it to
+    /// its triangles ([`build_list::Entry::Triangles`]), which a back-end puts straight into
+    /// its top level, with no instance to enter.
     pub fn placed_as_is(&self, flavor: BvhFlavor) -> Vec<bool> {
         let placements = self.placements();
         self.surfaces
