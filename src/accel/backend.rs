@@ -6,7 +6,7 @@ use std::str::FromStr;
 use std::sync::Arc;
 
 use super::{Accel, BuildError, BuildStats, QueryError, embree, obvhs};
-use crate::geometry::{BvhFlavor, CustomPrimitives, Hit, Ray, SceneGeometry};
+use crate::geometry::{BuildList, BvhFlavor, CustomPrimitives, Hit, Ray, SceneGeometry};
 
 /// The back-ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
@@ -61,23 +61,33 @@ pub enum Accelerator {
 
 impl Accelerator {
     /// Builds the `kind` back-end over the surfaces of `geometry` and the custom primitives
-    /// `custom` (the metamaterial volumes), if any, as a BVH of `flavor`.
+    /// `custom` (the metamaterial volumes), if any, as a BVH of `flavor`: lowers them into a
+    /// [`BuildList`], which the back-end builds.
     ///
     /// # Errors
-    /// [`BuildError`] when the back-end cannot start or rejects the geometry.
+    /// [`BuildError`] for a quad with a non-finite corner, or when the back-end cannot start
+    /// or rejects the geometry.
     pub fn build(
         kind: AccelKind,
         geometry: &SceneGeometry,
         custom: Option<Arc<dyn CustomPrimitives>>,
         flavor: BvhFlavor,
     ) -> Result<Accelerator, BuildError> {
+        let list = BuildList::new(geometry, custom, flavor).map_err(|e| BuildError {
+            backend: kind.as_str(),
+            message: e.to_string(),
+        })?;
+        Accelerator::from_list(kind, &list)
+    }
+
+    /// Builds the `kind` back-end over `list`.
+    ///
+    /// # Errors
+    /// [`BuildError`] when the back-end cannot start or rejects the geometry.
+    pub fn from_list(kind: AccelKind, list: &BuildList) -> Result<Accelerator, BuildError> {
         match kind {
-            AccelKind::Embree => {
-                embree::EmbreeAccel::build(geometry, custom, flavor).map(Accelerator::Embree)
-            }
-            AccelKind::Obvhs => {
-                obvhs::ObvhsAccel::build(geometry, custom, flavor).map(Accelerator::Obvhs)
-            }
+            AccelKind::Embree => embree::EmbreeAccel::build(list).map(Accelerator::Embree),
+            AccelKind::Obvhs => obvhs::ObvhsAccel::build(list).map(Accelerator::Obvhs),
         }
     }
 

@@ -1,10 +1,11 @@
-//! The Embree back-end: a scene description built into Embree scenes.
+//! The Embree back-end: a scene's [`BuildList`] built into Embree scenes.
 //!
-//! Each mesh of the description is one Embree scene, built once however many surfaces place
-//! it; the top-level scene holds, in the description's order, an instance per mesh surface (or
-//! the mesh's triangles themselves, for a mesh placed once as it is), a user geometry per
-//! sphere and two triangles per quad, so that a top-level geometry id is the surface's index. The custom primitives (the media) are one more user geometry, last, with a
-//! mask bit of their own ([`CUSTOM_MASK`]) so that surface-only queries skip them.
+//! Each instanced mesh of the list is one Embree scene, built once however many surfaces place
+//! it; the top-level scene holds, in surface order, one geometry per entry of the list (the
+//! triangles of a surface placed as it is, an instance of a mesh's scene, a user geometry per
+//! sphere), so that a top-level geometry id is the surface's index. The custom primitives (the
+//! media) are one more user geometry, last, with a mask bit of their own ([`CUSTOM_MASK`]) so
+//! that surface-only queries skip them.
 
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
@@ -14,9 +15,10 @@ use glam::{Mat3, Vec3};
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
 use crate::accel::{Accel, AccelKind, BuildError, BuildStats, QueryError};
-use crate::geometry::shape::{Shape, intersect_sphere};
+use crate::geometry::TriangleMesh;
+use crate::geometry::build_list::{BuildList, Entry};
+use crate::geometry::shape::intersect_sphere;
 use crate::geometry::{Aabb, BvhFlavor, CustomHit, CustomPrimitives, Hit, Ray, Target};
-use crate::geometry::{SceneGeometry, TriangleMesh};
 
 /// The ray-mask bit of the custom primitives.
 const CUSTOM_MASK: u32 = 1 << 1;
@@ -28,15 +30,16 @@ const SURFACES_MASK: u32 = !CUSTOM_MASK;
 /// so that a shadow ray can leave out the light it aims at ([`Accel::occluded_except`]).
 const FIRST_LIGHT_BIT: u32 = 2;
 
-/// The geometry mask of each surface: a bit of its own from [`FIRST_LIGHT_BIT`] on for the
-/// first area lights, [`SURFACES_MASK`] for the rest. Every surface mask shares a bit with
-/// `SURFACES_MASK` and `u32::MAX`, so surface queries see them all.
-fn surface_masks(desc: &SceneGeometry) -> Vec<u32> {
+/// The geometry mask of each surface (`area_lights`: per surface, whether it is an area
+/// light): a bit of its own from [`FIRST_LIGHT_BIT`] on for the first area lights,
+/// [`SURFACES_MASK`] for the rest. Every surface mask shares a bit with `SURFACES_MASK` and
+/// `u32::MAX`, so surface queries see them all.
+fn surface_masks(area_lights: &[bool]) -> Vec<u32> {
     let mut bit = FIRST_LIGHT_BIT;
-    desc.surfaces
+    area_lights
         .iter()
-        .map(|s| {
-            if s.light.is_some() && bit < u32::BITS {
+        .map(|&light| {
+            if light && bit < u32::BITS {
                 bit += 1;
                 1 << (bit - 1)
             } else {
@@ -111,15 +114,12 @@ impl CustomPrimitives for SphereGeometry {
 }
 
 impl EmbreeAccel {
-    /// Builds the surfaces of `desc` and the custom primitives `custom` as a BVH of `flavor`.
+    /// Builds the entries of `list` and its custom primitives, the top level as a BVH of the
+    /// list's flavour and each instanced mesh as its own.
     ///
     /// # Errors
     /// [`BuildError`] when Embree cannot start or rejects the geometry.
-    pub fn build(
-        desc: &SceneGeometry,
-        custom: Option<Arc<dyn CustomPrimitives>>,
-        flavor: BvhFlavor,
-    ) -> Result<EmbreeAccel, BuildError> {
+    pub fn build(list: &BuildList) -> Result<EmbreeAccel, BuildError> {
         let err = |e: EmbreeError| BuildError {
             backend: AccelKind::Embree.as_str(),
             message: e.to_string(),
@@ -127,45 +127,41 @@ impl EmbreeAccel {
         let start = Instant::now();
         let cpu_start = crate::util::sys::cpu_time();
         let device = shared_device().map_err(err)?;
-        let (quality, flags) = flavor.embree();
-        // One child scene per mesh that some surface places, with the mesh's own flavour.
-        let mut children: Vec<Option<Scene>> = vec![None; desc.meshes.len()];
+        let (quality, flags) = list.flavor().embree();
         let mut top = SceneBuilder::new(&device, quality, flags).map_err(err)?;
-        let mut normal_matrices = Vec::with_capacity(desc.surfaces.len());
-        let as_is = desc.placed_as_is(flavor);
-        let masks = surface_masks(desc);
-        for (i, surface) in desc.surfaces.iter().enumerate() {
+        // One child scene per instanced mesh, with the mesh's flavour.
+        let children = list
+            .meshes()
+            .iter()
+            .map(|m| {
+                let (quality, flags) = m.flavor.embree();
+                let mut b = SceneBuilder::new(&device, quality, flags)?;
+                b.add_triangles(m.triangles.clone(), u32::MAX)?;
+                b.commit()
+            })
+            .collect::<Result<Vec<Scene>, EmbreeError>>()
+            .map_err(err)?;
+        let mut normal_matrices = Vec::with_capacity(list.entries().len());
+        let masks = surface_masks(list.area_lights());
+        for (i, entry) in list.entries().iter().enumerate() {
             let mask = masks[i];
-            let id = match &surface.shape {
-                Shape::Mesh {
+            let id = match entry {
+                // Triangles placed as they are go straight into the top level: one BVH, no
+                // instance to enter (what a flat scene gets from raw Embree). Their hits are
+                // no instance's, so their normal matrix is never read.
+                Entry::Triangles(triangles) => {
+                    normal_matrices.push(Mat3::IDENTITY);
+                    top.add_triangles(triangles.clone(), mask)
+                }
+                Entry::Instance {
                     mesh,
                     world_from_object,
                     normal_matrix,
                 } => {
                     normal_matrices.push(*normal_matrix);
-                    let m = &desc.meshes[*mesh];
-                    // A mesh placed once, as it is, goes straight into the top level: one
-                    // BVH, no instance to enter (what a flat scene gets from raw Embree).
-                    if as_is[i] {
-                        top.add_triangles(m.triangles.clone(), mask)
-                    } else {
-                        let child = match &children[*mesh] {
-                            Some(c) => c.clone(),
-                            None => {
-                                let (quality, flags) = m.bvh.unwrap_or(flavor).embree();
-                                let mut b =
-                                    SceneBuilder::new(&device, quality, flags).map_err(err)?;
-                                b.add_triangles(m.triangles.clone(), u32::MAX)
-                                    .map_err(err)?;
-                                let c = b.commit().map_err(err)?;
-                                children[*mesh] = Some(c.clone());
-                                c
-                            }
-                        };
-                        top.add_instance(&child, *world_from_object, mask)
-                    }
+                    top.add_instance(&children[*mesh], *world_from_object, mask)
                 }
-                Shape::Sphere { center, radius } => {
+                Entry::Sphere { center, radius } => {
                     normal_matrices.push(Mat3::IDENTITY);
                     top.add_user(
                         Arc::new(SphereGeometry {
@@ -175,22 +171,12 @@ impl EmbreeAccel {
                         mask,
                     )
                 }
-                Shape::Quad { .. } => {
-                    normal_matrices.push(Mat3::IDENTITY);
-                    let Some(tris) = surface.shape.quad_triangles() else {
-                        return Err(BuildError {
-                            backend: AccelKind::Embree.as_str(),
-                            message: format!("quad {:?} has a non-finite corner", surface.name),
-                        });
-                    };
-                    top.add_triangles(Arc::new(tris), mask)
-                }
             }
             .map_err(err)?;
             debug_assert_eq!(id as usize, i, "top-level geometry ids follow the surfaces");
         }
-        let custom_geom = match custom {
-            Some(c) if c.count() > 0 => Some(top.add_user(c, CUSTOM_MASK).map_err(err)?),
+        let custom_geom = match list.custom() {
+            Some(c) if c.count() > 0 => Some(top.add_user(c.clone(), CUSTOM_MASK).map_err(err)?),
             _ => None,
         };
         let scene = top.commit().map_err(err)?;

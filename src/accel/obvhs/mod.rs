@@ -1,9 +1,9 @@
-//! The obvhs back-end: a scene description built into compressed wide BVHs (CWBVH) with the
+//! The obvhs back-end: a scene's [`BuildList`] built into compressed wide BVHs (CWBVH) with the
 //! PLOC builder of the `obvhs` crate, in safe Rust.
 //!
 //! Two levels, as Embree builds them:
-//! - a bottom-level structure ([`Blas`]) per mesh of the description that some surface places
-//!   through an instance, built once however many surfaces place it;
+//! - a bottom-level structure ([`Blas`]) per instanced mesh of the list, built once however
+//!   many surfaces place it;
 //! - the top level: the world-space triangles of the surfaces placed as they are (a mesh placed
 //!   once with the identity, and each quad) in one structure of their own, traversed directly
 //!   (no instance step, as Embree takes them into its top-level scene), and a CWBVH over the
@@ -12,7 +12,7 @@
 //!   through `object_from_world`, so `t` stays in world units) and traverses that mesh's
 //!   structure; spheres are intersected analytically
 //!   ([`crate::geometry::shape::intersect_sphere`]); the custom primitives (the media) call
-//!   [`CustomPrimitives::intersect`], and surface-only queries skip them.
+//!   [`crate::geometry::CustomPrimitives::intersect`], and surface-only queries skip them.
 //!
 //! Hits follow Embree's conventions: `t` in units of `|dir|`, `ng` the unnormalized world
 //! geometric normal with the triangle's winding (object normal through the inverse transpose of
@@ -27,7 +27,7 @@
 //! use std::sync::Arc;
 //! use glam::{Affine3A, Vec3};
 //! use metarender::accel::{Accel, obvhs::ObvhsAccel};
-//! use metarender::geometry::{BvhFlavor, Ray, Target};
+//! use metarender::geometry::{BuildList, BvhFlavor, Ray, Target};
 //! use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
 //! let tri = TriangleMesh::new(&[Vec3::ZERO, Vec3::X, Vec3::Y], vec![[0, 1, 2]]).unwrap();
 //! let geometry = SceneGeometry {
@@ -44,7 +44,8 @@
 //!         name: "triangle".into(),
 //!     }],
 //! };
-//! let accel = ObvhsAccel::build(&geometry, None, BvhFlavor::Balanced).unwrap();
+//! let list = BuildList::new(&geometry, None, BvhFlavor::Balanced).unwrap();
+//! let accel = ObvhsAccel::build(&list).unwrap();
 //! let hit = accel.intersect(&Ray::new(Vec3::new(1.25, 0.5, 2.0), -Vec3::Z)).unwrap().unwrap();
 //! assert!((hit.t - 2.0).abs() < 1e-6 && hit.target == Target::Surface(0));
 //! assert!((hit.u - 0.25).abs() < 1e-6 && (hit.v - 0.5).abs() < 1e-6);
@@ -53,7 +54,6 @@
 mod blas;
 mod top;
 
-use std::sync::Arc;
 use std::time::Instant;
 
 use glam::Vec3A;
@@ -63,8 +63,7 @@ use obvhs::ray::Ray as ObRay;
 pub use blas::Blas;
 
 use crate::accel::{Accel, AccelKind, BuildError, BuildStats, QueryError};
-use crate::geometry::SceneGeometry;
-use crate::geometry::{BvhFlavor, CustomPrimitives, Hit, Ray};
+use crate::geometry::{BuildList, BvhFlavor, Hit, Ray};
 
 impl BvhFlavor {
     /// obvhs's build preset for this flavour: `Fast` is `fastest_build` (PLOC with the smallest
@@ -98,20 +97,16 @@ pub struct ObvhsAccel {
 }
 
 impl ObvhsAccel {
-    /// Builds the surfaces of `desc` and the custom primitives `custom` with the obvhs preset of
-    /// `flavor` ([`BvhFlavor::obvhs`]).
+    /// Builds the entries of `list` and its custom primitives with the obvhs presets
+    /// ([`BvhFlavor::obvhs`]) of the list's flavour (the top level) and of each instanced
+    /// mesh's.
     ///
     /// # Errors
-    /// [`BuildError`] for a quad with a non-finite corner, or when the custom primitives'
-    /// `bounds` panics.
-    pub fn build(
-        desc: &SceneGeometry,
-        custom: Option<Arc<dyn CustomPrimitives>>,
-        flavor: BvhFlavor,
-    ) -> Result<ObvhsAccel, BuildError> {
+    /// [`BuildError`] when the custom primitives' `bounds` panics.
+    pub fn build(list: &BuildList) -> Result<ObvhsAccel, BuildError> {
         let start = Instant::now();
         let cpu_start = crate::util::sys::cpu_time();
-        let top = top::Top::build(desc, custom, flavor).map_err(|message| BuildError {
+        let top = top::Top::build(list).map_err(|message| BuildError {
             backend: AccelKind::Obvhs.as_str(),
             message,
         })?;

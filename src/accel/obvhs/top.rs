@@ -1,9 +1,10 @@
 //! The top level, and the closest-hit and occlusion traversals through it: the world-space
-//! triangles of the surfaces placed as they are (meshes placed once with the identity, and
-//! quads) in one structure of their own ([`Flat`]), and a CWBVH over everything else (the
-//! instanced meshes, the spheres and the custom primitives). A ray traverses the first, then
-//! the second up to the first's hit; either is left out when it would be empty, so a scene of
-//! one mesh placed as it is traverses that mesh's BVH alone, with no instance step.
+//! triangles of the surfaces placed as they are (the build list's [`Entry::Triangles`]: meshes
+//! placed once with the identity, and quads) in one structure of their own ([`Flat`]), and a
+//! CWBVH over everything else (the instances, the spheres and the custom primitives). A ray
+//! traverses the first, then the second up to the first's hit; either is left out when it
+//! would be empty, so a scene of one mesh placed as it is traverses that mesh's BVH alone, with
+//! no instance step.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
@@ -17,9 +18,9 @@ use obvhs::ray::{Ray as ObRay, RayHit};
 use super::blas::{Blas, push_triangles};
 use super::ob_ray;
 use crate::accel::{QueryError, panic_message};
-use crate::geometry::shape::{Shape, intersect_sphere};
-use crate::geometry::{BvhFlavor, CustomPrimitives, Hit, Ray, Target};
-use crate::geometry::{SceneGeometry, TriangleMesh};
+use crate::geometry::build_list::{BuildList, Entry};
+use crate::geometry::shape::intersect_sphere;
+use crate::geometry::{CustomPrimitives, Hit, Ray, Target};
 
 /// What a closest-hit query leaves out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -94,7 +95,7 @@ pub(super) struct Top {
     bvh: Option<CwBvh>,
     /// The primitives, in BVH primitive order.
     prims: Vec<Prim>,
-    /// One per mesh that some surface places through an instance.
+    /// One per instanced mesh of the build list that has triangles.
     blases: Vec<Blas>,
     custom: Option<Arc<dyn CustomPrimitives>>,
 }
@@ -149,80 +150,57 @@ fn guarded<T>(panic: &mut Option<String>, f: impl FnOnce() -> T) -> Option<T> {
 }
 
 impl Top {
-    /// Builds the flat structure, the bottom-level structures and the top-level BVH as `flavor`
-    /// (each instanced mesh as its own flavour, where it has one).
+    /// Builds the flat structure, the bottom-level structures and the top-level BVH of `list`,
+    /// the top level as the list's flavour and each instanced mesh as its own.
     ///
     /// # Errors
-    /// A message for a quad with a non-finite corner, or a panic in the custom primitives'
-    /// `bounds`.
-    pub(super) fn build(
-        desc: &SceneGeometry,
-        custom: Option<Arc<dyn CustomPrimitives>>,
-        flavor: BvhFlavor,
-    ) -> Result<Top, String> {
-        let params = flavor.obvhs();
+    /// A message for a panic in the custom primitives' `bounds`.
+    pub(super) fn build(list: &BuildList) -> Result<Top, String> {
+        let params = list.flavor().obvhs();
         let mut blases = Vec::new();
-        // The structure of each mesh, built when a surface first places it (`Some(None)`: no
-        // triangles).
-        let mut of_mesh: Vec<Option<Option<usize>>> = vec![None; desc.meshes.len()];
+        // The structure of each instanced mesh (`None`: no triangles).
+        let of_mesh: Vec<Option<usize>> = list
+            .meshes()
+            .iter()
+            .map(|m| place(&mut blases, Blas::build(&m.triangles, m.flavor.obvhs())))
+            .collect();
         let mut prims = Vec::new();
         let mut boxes = Vec::new();
-        let as_is = desc.placed_as_is(flavor);
         let (mut flat_tris, mut first, mut flat_surface) = (Vec::new(), Vec::new(), Vec::new());
-        let mut flatten = |id: u32, mesh: &TriangleMesh| {
-            if mesh.triangle_count() > 0 {
-                first.push(flat_tris.len() as u32);
-                flat_surface.push(id);
-                push_triangles(&mut flat_tris, mesh);
-            }
-        };
-        for (i, surface) in desc.surfaces.iter().enumerate() {
+        for (i, entry) in list.entries().iter().enumerate() {
             let id = i as u32;
-            let prim = match &surface.shape {
-                // A mesh placed once, as it is: its triangles join the flat structure.
-                Shape::Mesh { mesh, .. } if as_is[i] => {
-                    flatten(id, &desc.meshes[*mesh].triangles);
+            let prim = match entry {
+                // Triangles placed as they are join the flat structure.
+                Entry::Triangles(triangles) => {
+                    if triangles.triangle_count() > 0 {
+                        first.push(flat_tris.len() as u32);
+                        flat_surface.push(id);
+                        push_triangles(&mut flat_tris, triangles);
+                    }
                     None
                 }
-                Shape::Mesh {
+                Entry::Instance {
                     mesh,
                     world_from_object,
                     normal_matrix,
-                } => {
-                    let blas = *of_mesh[*mesh].get_or_insert_with(|| {
-                        place(
-                            &mut blases,
-                            Blas::build(
-                                &desc.meshes[*mesh].triangles,
-                                desc.meshes[*mesh].bvh.unwrap_or(flavor).obvhs(),
-                            ),
-                        )
-                    });
-                    blas.map(|blas| Prim::Placed {
-                        blas,
-                        object_from_world: world_from_object.inverse(),
-                        normal_matrix: *normal_matrix,
-                        surface: id,
-                    })
-                }
-                Shape::Sphere { center, radius } => Some(Prim::Sphere {
+                } => of_mesh[*mesh].map(|blas| Prim::Placed {
+                    blas,
+                    object_from_world: world_from_object.inverse(),
+                    normal_matrix: *normal_matrix,
+                    surface: id,
+                }),
+                Entry::Sphere { center, radius } => Some(Prim::Sphere {
                     center: *center,
                     radius: *radius,
                     surface: id,
                 }),
-                Shape::Quad { .. } => {
-                    let tris = surface.shape.quad_triangles().ok_or_else(|| {
-                        format!("quad {:?} has a non-finite corner", surface.name)
-                    })?;
-                    flatten(id, &tris);
-                    None
-                }
             };
             if let Some(prim) = prim {
                 prims.push(prim);
-                boxes.push(surface.shape.bounds(&desc.meshes));
+                boxes.push(list.bounds(i));
             }
         }
+        let custom = list.custom().cloned();
         if let Some(c) = &custom {
             for p in 0..c.count() {
                 let b = catch_unwind(AssertUnwindSafe(|| c.bounds(p))).map_err(|payload| {
