@@ -108,6 +108,19 @@ impl Loader<'_> {
             "quad" => {
                 let s: file::QuadObject = loc.object(value)?;
                 check::quad(loc, value.span(), (s.corner, s.edge1, s.edge2), "quad")?;
+                let shape = Shape::Quad {
+                    corner: s.corner,
+                    edge1: s.edge1,
+                    edge2: s.edge2,
+                };
+                // A finite corner and edges may still sum to a corner that overflows; such a
+                // quad has no triangles to build.
+                if shape.quad_triangles().is_none() {
+                    return Err(loc.error(
+                        value.span(),
+                        "quad: a corner of it (corner + edge1, + edge2 or + both) overflows f32",
+                    ));
+                }
                 let material = self.lookup(s.material.as_ref())?;
                 let light = self.emitter(material, || Light::Quad {
                     corner: s.corner,
@@ -117,11 +130,6 @@ impl Loader<'_> {
                     radiance: Vec3::ZERO,
                     two_sided: false,
                 });
-                let shape = Shape::Quad {
-                    corner: s.corner,
-                    edge1: s.edge1,
-                    edge2: s.edge2,
-                };
                 self.add_surface(shape, Some(material), light, name);
             }
             "medium" => {
@@ -364,4 +372,33 @@ pub fn medium(loc: &Locator<'_>, table: &Spanned<DeValue<'_>>) -> Result<Medium,
         let span = element.or(value).map_or(table.span(), |v| v.span());
         loc.error(span, format!("medium: {e}"))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::{Purpose, load};
+
+    /// Loads a scene of one quad object with `corner`, `edge1` and `edge2` (TOML arrays).
+    fn load_quad(corner: &str, edge1: &str, edge2: &str) -> Result<usize, String> {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.toml");
+        let text = format!(
+            "[render]\nwidth = 8\nheight = 8\nspp = 1\n\n\
+             [[materials]]\nname = \"white\"\ntype = \"diffuse\"\nreflectance = 0.8\n\n\
+             [[objects]]\ntype = \"quad\"\ncorner = {corner}\nedge1 = {edge1}\n\
+             edge2 = {edge2}\nmaterial = \"white\"\n"
+        );
+        std::fs::write(&path, text).unwrap();
+        load(&path, Purpose::Trace)
+            .map(|desc| desc.geometry.surfaces.len())
+            .map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn a_quad_whose_corner_overflows_is_refused_at_its_table() {
+        assert_eq!(load_quad("[0, 0, 0]", "[1, 0, 0]", "[0, 1, 0]"), Ok(1));
+        let err = load_quad("[3e38, 0, 0]", "[3e38, 0, 0]", "[0, 1, 0]").unwrap_err();
+        assert!(err.contains("s.toml:11:1: "), "{err}");
+        assert!(err.contains("overflows f32"), "{err}");
+    }
 }
