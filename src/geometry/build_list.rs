@@ -187,22 +187,14 @@ impl BuildList {
     /// The world-space bounds of surface `surface`: of its vertices, placed, for triangles and
     /// instances (as [`Shape::bounds`]), of its ball for a sphere.
     pub fn bounds(&self, surface: usize) -> Aabb {
-        let vertices = |m: &TriangleMesh, placement: &Affine3A| {
-            (0..m.vertex_count() as u32).fold(Aabb::EMPTY, |b, i| {
-                b.include(placement.transform_point3(m.position(i)))
-            })
-        };
         match &self.entries[surface] {
-            Entry::Triangles(m) => vertices(m, &Affine3A::IDENTITY),
+            Entry::Triangles(m) => m.bounds(&Affine3A::IDENTITY),
             Entry::Instance {
                 mesh,
                 world_from_object,
                 ..
-            } => vertices(&self.meshes[*mesh].triangles, world_from_object),
-            Entry::Sphere { center, radius } => Aabb {
-                min: *center - Vec3::splat(*radius),
-                max: *center + Vec3::splat(*radius),
-            },
+            } => self.meshes[*mesh].triangles.bounds(world_from_object),
+            Entry::Sphere { center, radius } => Aabb::of_ball(*center, *radius),
         }
     }
 }

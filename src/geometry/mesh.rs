@@ -5,8 +5,8 @@ use std::sync::Arc;
 
 use glam::{Affine3A, Vec3};
 
-use super::BvhFlavor;
 use super::OctNormal;
+use super::{Aabb, BvhFlavor};
 
 /// Why a mesh was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -114,6 +114,13 @@ impl TriangleMesh {
     /// As [`TriangleMesh::from_padded`].
     pub fn from_buffers(buffers: metarender_meshio::MeshBuffers) -> Result<Self, MeshError> {
         TriangleMesh::from_padded(buffers.positions.into_padded(), buffers.indices)
+    }
+
+    /// The box of the vertices placed by `placement`.
+    pub fn bounds(&self, placement: &Affine3A) -> Aabb {
+        (0..self.vertex_count() as u32).fold(Aabb::EMPTY, |b, i| {
+            b.include(placement.transform_point3(self.position(i)))
+        })
     }
 
     /// Number of vertices.

@@ -92,6 +92,14 @@ impl Aabb {
         }
     }
 
+    /// The box of the ball of `center` and `radius`.
+    pub fn of_ball(center: Vec3, radius: f32) -> Aabb {
+        Aabb {
+            min: center - Vec3::splat(radius),
+            max: center + Vec3::splat(radius),
+        }
+    }
+
     /// The box holding `self` and the point `p`.
     pub fn include(self, p: Vec3) -> Aabb {
         Aabb {

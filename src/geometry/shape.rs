@@ -73,16 +73,8 @@ impl Shape {
                 mesh,
                 world_from_object,
                 ..
-            } => {
-                let m = &meshes[*mesh].triangles;
-                (0..m.vertex_count() as u32).fold(Aabb::EMPTY, |b, i| {
-                    b.include(world_from_object.transform_point3(m.position(i)))
-                })
-            }
-            Shape::Sphere { center, radius } => Aabb {
-                min: *center - Vec3::splat(*radius),
-                max: *center + Vec3::splat(*radius),
-            },
+            } => meshes[*mesh].triangles.bounds(world_from_object),
+            Shape::Sphere { center, radius } => Aabb::of_ball(*center, *radius),
             Shape::Quad {
                 corner,
                 edge1,

@@ -98,11 +98,7 @@ impl CustomPrimitives for SphereGeometry {
     }
 
     fn bounds(&self, prim: u32) -> Aabb {
-        let r = if prim == 0 { self.radius } else { 0.0 };
-        Aabb {
-            min: self.center - Vec3::splat(r),
-            max: self.center + Vec3::splat(r),
-        }
+        Aabb::of_ball(self.center, if prim == 0 { self.radius } else { 0.0 })
     }
 
     fn intersect(&self, prim: u32, ray: &Ray) -> Option<CustomHit> {
