@@ -1,12 +1,33 @@
-//! Range checks for scene values, with the error at the value's place in the file.
+//! The colour value of scene files ([`Rgb`]), and range checks for scene values, with the
+//! error at the value's place in the file.
 
 use std::ops::Range;
 
 use glam::Vec3;
+use serde::Deserialize;
 use toml::Spanned;
 
 use super::error::SceneError;
-use super::file::{Locator, Rgb};
+use super::locator::Locator;
+
+/// An RGB colour: one number (grey) or `[r, g, b]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rgb(pub Vec3);
+
+impl<'de> Deserialize<'de> for Rgb {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged, expecting = "a number or an [r, g, b] array")]
+        enum Repr {
+            Grey(f32),
+            Rgb([f32; 3]),
+        }
+        Ok(Rgb(match Repr::deserialize(d)? {
+            Repr::Grey(g) => Vec3::splat(g),
+            Repr::Rgb(c) => Vec3::from(c),
+        }))
+    }
+}
 
 /// An RGB value ≥ 0 and finite, and at most `max` where given.
 ///

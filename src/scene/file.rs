@@ -10,8 +10,9 @@ use std::path::{Path, PathBuf};
 use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
-use toml::de::{DeTable, DeValue, ValueDeserializer};
+use toml::de::{DeTable, DeValue};
 
+use super::check::Rgb;
 use super::error::SceneError;
 use super::overrides::{Override, Resolved};
 
@@ -26,6 +27,8 @@ pub struct SceneFile {
     pub camera: Option<Spanned<CameraSection>>,
     /// Named materials: read one by one by [`Locator::tables`], since each `type` has keys
     /// of its own.
+    ///
+    /// [`Locator::tables`]: super::locator::Locator::tables
     #[serde(default)]
     pub materials: Vec<serde::de::IgnoredAny>,
     /// Light sources, read like `materials`.
@@ -140,25 +143,6 @@ fn default_up() -> Vec3 {
 
 fn default_fov() -> Spanned<f32> {
     Spanned::new(0..0, 40.0)
-}
-
-/// An RGB colour: one number (grey) or `[r, g, b]`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Rgb(pub Vec3);
-
-impl<'de> Deserialize<'de> for Rgb {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        #[derive(Deserialize)]
-        #[serde(untagged, expecting = "a number or an [r, g, b] array")]
-        enum Repr {
-            Grey(f32),
-            Rgb([f32; 3]),
-        }
-        Ok(Rgb(match Repr::deserialize(d)? {
-            Repr::Grey(g) => Vec3::splat(g),
-            Repr::Rgb(c) => Vec3::from(c),
-        }))
-    }
 }
 
 /// `type = "diffuse"`.
@@ -565,94 +549,4 @@ fn non_finite<'a, 'i: 'a>(
         }
         _ => None,
     })
-}
-
-/// Errors located in one scene file.
-pub struct Locator<'a> {
-    /// The file.
-    pub path: &'a Path,
-    /// Its text with the overrides applied, and where each part came from.
-    pub source: &'a Resolved,
-}
-
-impl Locator<'_> {
-    /// An error at `span` (or at no position for an empty span, i.e. a default value).
-    pub fn error(&self, span: Range<usize>, message: impl Into<String>) -> SceneError {
-        self.source.error(self.path, span, message)
-    }
-
-    /// The `[[objects]]` tables, each with its `type`, keeping their positions in the file.
-    ///
-    /// # Errors
-    /// [`SceneError`] when an object has no string `type`.
-    pub fn objects(&self) -> Result<Vec<(String, Spanned<DeValue<'_>>)>, SceneError> {
-        self.tables("objects")
-    }
-
-    /// The tables of the array `key` (`objects`, `materials`, `lights`), each with its
-    /// `type`, keeping their positions in the file.
-    ///
-    /// # Errors
-    /// [`SceneError`] when a table has no string `type`.
-    pub fn tables(&self, key: &str) -> Result<Vec<(String, Spanned<DeValue<'_>>)>, SceneError> {
-        let doc = DeTable::parse(&self.source.text)
-            .map_err(|e| self.error(e.span().unwrap_or(0..0), e.message()))?;
-        let Some(objects) = doc.get_ref().get(key) else {
-            return Ok(Vec::new());
-        };
-        let Some(array) = objects.get_ref().as_array() else {
-            return Err(self.error(
-                objects.span(),
-                format!("`{key}` must be an array of tables ([[{key}]])"),
-            ));
-        };
-        array
-            .iter()
-            .map(|o| {
-                let kind = o.get_ref().get("type").and_then(|t| t.get_ref().as_str());
-                match kind {
-                    Some(k) => Ok((k.to_owned(), o.clone())),
-                    None => {
-                        let known = match key {
-                            "materials" => {
-                                "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive"
-                            }
-                            "lights" => "point, spot, sphere, quad, environment, environment-map",
-                            _ => "mesh, sphere, quad, medium",
-                        };
-                        Err(self.error(o.span(), format!("{key}: table has no `type` ({known})")))
-                    }
-                }
-            })
-            .collect()
-    }
-
-    /// Deserializes one `[[objects]]` table into `T`, locating errors in the file.
-    ///
-    /// # Errors
-    /// [`SceneError`] for unknown keys or wrong types.
-    pub fn object<T: serde::de::DeserializeOwned>(
-        &self,
-        table: &Spanned<DeValue<'_>>,
-    ) -> Result<T, SceneError> {
-        self.object_with(table, T::deserialize)
-    }
-
-    /// Deserializes one table with `read`, locating errors in the file as [`Locator::object`]
-    /// does.
-    ///
-    /// # Errors
-    /// [`SceneError`] for whatever `read` refuses.
-    pub fn object_with<'a, T>(
-        &self,
-        table: &Spanned<DeValue<'a>>,
-        read: impl FnOnce(ValueDeserializer<'a>) -> Result<T, toml::de::Error>,
-    ) -> Result<T, SceneError> {
-        read(ValueDeserializer::from(table.clone())).map_err(|e| {
-            self.error(
-                e.span().unwrap_or(table.span()),
-                e.message().trim_end().replace('\n', "; "),
-            )
-        })
-    }
 }

@@ -8,6 +8,7 @@ use toml::de::DeValue;
 
 use super::error::SceneError;
 use super::file;
+use super::locator::Locator;
 use super::{Loader, check, image};
 use crate::geometry::Shape;
 use crate::render::light::{EnvMap, Light};
@@ -168,7 +169,7 @@ impl Loader<'_> {
 ///
 /// # Errors
 /// [`SceneError`] at the value when it is zero.
-fn direction(loc: &file::Locator<'_>, v: &Spanned<Vec3>, what: &str) -> Result<Vec3, SceneError> {
+fn direction(loc: &Locator<'_>, v: &Spanned<Vec3>, what: &str) -> Result<Vec3, SceneError> {
     v.get_ref()
         .try_normalize()
         .ok_or_else(|| loc.error(v.span(), format!("{what}: direction must not be zero")))

@@ -1,6 +1,8 @@
 //! Scenes: loading a scene file into a back-end-neutral [`SceneDesc`].
 //!
-//! - [`file`]: the TOML format, with every error located at its line and column;
+//! - [`file`]: the TOML format;
+//! - [`locator`]: errors located at their line and column, and the arrays of tables read by
+//!   `type`;
 //! - [`settings`]: `[render]` and `[camera]`;
 //! - [`materials`], [`lights`], [`objects`]: the tables of each kind;
 //! - [`mesh_file`], [`image`], [`transform`]: OBJ and PLY meshes (through `metarender-meshio`),
@@ -18,6 +20,7 @@ pub mod error;
 pub mod file;
 pub mod image;
 pub mod lights;
+pub mod locator;
 pub mod materials;
 pub mod mesh_file;
 pub mod objects;
@@ -34,7 +37,7 @@ use toml::de::DeValue;
 use cache::MeshCache;
 pub use desc::SceneDesc;
 use error::SceneError;
-use file::Locator;
+use locator::Locator;
 use materials::Materials;
 use overrides::{Override, Resolved};
 pub use settings::{IntegratorKind, RenderSettings, SppmParams};

@@ -11,7 +11,8 @@ use rayon::prelude::*;
 
 use super::cache::{CachedMesh, MeshKey};
 use super::error::SceneError;
-use super::file::{self, Locator};
+use super::file;
+use super::locator::Locator;
 use super::materials::Materials;
 use super::mesh_file::{self, MeshFile};
 use super::{Loader, check, transform};

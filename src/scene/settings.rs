@@ -4,7 +4,8 @@ use glam::Vec3;
 use toml::Spanned;
 
 use super::error::SceneError;
-use super::file::{self, Locator};
+use super::file;
+use super::locator::Locator;
 use crate::accel::AccelKind;
 use crate::geometry::BvhFlavor;
 use crate::render::camera::Camera;

@@ -8,7 +8,7 @@
 //! ```
 //! use metarender::scene::{file::TransformOp, transform::compose};
 //! use glam::Vec3;
-//! let m = compose(&[TransformOp::Scale(metarender::scene::file::Rgb(Vec3::splat(2.0))),
+//! let m = compose(&[TransformOp::Scale(metarender::scene::check::Rgb(Vec3::splat(2.0))),
 //!                   TransformOp::Translate(Vec3::X)]).unwrap();
 //! assert_eq!(m.transform_point3(Vec3::ZERO), Vec3::new(2.0, 0.0, 0.0));
 //! ```
@@ -68,7 +68,7 @@ pub fn compose(ops: &[TransformOp]) -> Result<Affine3A, TransformError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::file::Rgb;
+    use crate::scene::check::Rgb;
 
     #[test]
     fn composes_like_pbrt_killeroo() {
