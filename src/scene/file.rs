@@ -15,6 +15,7 @@ use toml::de::{DeTable, DeValue};
 use super::check::Rgb;
 use super::error::SceneError;
 use super::overrides::{Override, Resolved};
+use super::settings::{CameraSection, RenderSection};
 
 /// The whole file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -39,110 +40,8 @@ pub struct SceneFile {
     pub objects: Vec<serde::de::IgnoredAny>,
 }
 
-/// `[render]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RenderSection {
-    /// Image width in pixels.
-    pub width: Spanned<u32>,
-    /// Image height in pixels.
-    pub height: Spanned<u32>,
-    /// Samples per pixel.
-    pub spp: Spanned<u32>,
-    /// Longest path, in bounces (`direct`: longest specular chain).
-    pub max_depth: Spanned<u32>,
-    /// Bounces before Russian roulette may end a path (`path`).
-    pub rr_depth: u32,
-    /// Seed of the sample sequence.
-    pub seed: u64,
-    /// `path`, `direct` or `sppm`.
-    pub integrator: Spanned<String>,
-    /// Worker threads; 0 means one per core.
-    pub threads: usize,
-    /// Extra EXR channels: any of `albedo`, `normal`, `depth`.
-    pub aovs: Vec<Spanned<String>>,
-    /// PNG tone mapping: `clamp`, `reinhard` or `aces`.
-    pub tonemap: Spanned<String>,
-    /// PNG exposure in stops.
-    pub exposure: f32,
-    /// The ray-tracing back-end [default: `crate::accel::AccelKind::default()`].
-    pub accel: Option<Spanned<String>>,
-    /// The BVH flavour: `fast`, `balanced` (default) or `compact`.
-    pub bvh: Spanned<String>,
-    /// `[render.sppm]`: parameters of `integrator = "sppm"`.
-    pub sppm: SppmSection,
-}
-
-/// `[render.sppm]`: stochastic progressive photon mapping (pbrt-v4's parameters).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SppmSection {
-    /// Initial gather radius [default: 1% of the scene's bounding-sphere radius].
-    pub radius: Option<Spanned<f32>>,
-    /// Photons per iteration [default: one per pixel].
-    pub photons: Option<Spanned<u32>>,
-    /// Fraction of new photons kept per iteration, in (0, 1) [default: 2/3].
-    pub alpha: Spanned<f32>,
-}
-
-impl Default for SppmSection {
-    fn default() -> Self {
-        SppmSection {
-            radius: None,
-            photons: None,
-            alpha: Spanned::new(0..0, 2.0 / 3.0),
-        }
-    }
-}
-
-impl Default for RenderSection {
-    fn default() -> Self {
-        RenderSection {
-            width: Spanned::new(0..0, 640),
-            height: Spanned::new(0..0, 480),
-            spp: Spanned::new(0..0, 16),
-            max_depth: Spanned::new(0..0, 5),
-            rr_depth: 5,
-            seed: 0,
-            integrator: Spanned::new(0..0, "path".into()),
-            threads: 0,
-            aovs: Vec::new(),
-            tonemap: Spanned::new(0..0, "clamp".into()),
-            exposure: 0.0,
-            accel: None,
-            bvh: Spanned::new(0..0, "balanced".into()),
-            sppm: SppmSection::default(),
-        }
-    }
-}
-
-/// `[camera]`: a perspective camera, optionally with a thin lens.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CameraSection {
-    /// Where the eye is.
-    pub eye: Vec3,
-    /// The point it looks at.
-    pub look_at: Vec3,
-    /// The up direction.
-    #[serde(default = "default_up")]
-    pub up: Vec3,
-    /// Vertical field of view in degrees.
-    #[serde(default = "default_fov")]
-    pub fov: Spanned<f32>,
-    /// Radius of the thin lens (0: a pinhole).
-    #[serde(default = "zero")]
-    pub lens_radius: Spanned<f32>,
-    /// Distance of the plane in focus [default: |look_at − eye|].
-    pub focus_distance: Option<Spanned<f32>>,
-}
-
 fn default_up() -> Vec3 {
     Vec3::Y
-}
-
-fn default_fov() -> Spanned<f32> {
-    Spanned::new(0..0, 40.0)
 }
 
 /// `type = "diffuse"`.

@@ -1,10 +1,11 @@
-//! `[render]` and `[camera]`: render settings and the camera, checked.
+//! `[render]` and `[camera]`: the sections as a scene file writes them, and the render settings
+//! and the camera they are checked into.
 
 use glam::Vec3;
+use serde::Deserialize;
 use toml::Spanned;
 
 use super::error::SceneError;
-use super::file;
 use super::locator::Locator;
 use crate::accel::AccelKind;
 use crate::geometry::BvhFlavor;
@@ -81,11 +82,88 @@ pub struct RenderSettings {
     pub sppm: SppmParams,
 }
 
+/// `[render]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSection {
+    /// Image width in pixels.
+    pub width: Spanned<u32>,
+    /// Image height in pixels.
+    pub height: Spanned<u32>,
+    /// Samples per pixel.
+    pub spp: Spanned<u32>,
+    /// Longest path, in bounces (`direct`: longest specular chain).
+    pub max_depth: Spanned<u32>,
+    /// Bounces before Russian roulette may end a path (`path`).
+    pub rr_depth: u32,
+    /// Seed of the sample sequence.
+    pub seed: u64,
+    /// `path`, `direct` or `sppm`.
+    pub integrator: Spanned<String>,
+    /// Worker threads; 0 means one per core.
+    pub threads: usize,
+    /// Extra EXR channels: any of `albedo`, `normal`, `depth`.
+    pub aovs: Vec<Spanned<String>>,
+    /// PNG tone mapping: `clamp`, `reinhard` or `aces`.
+    pub tonemap: Spanned<String>,
+    /// PNG exposure in stops.
+    pub exposure: f32,
+    /// The ray-tracing back-end [default: `crate::accel::AccelKind::default()`].
+    pub accel: Option<Spanned<String>>,
+    /// The BVH flavour: `fast`, `balanced` (default) or `compact`.
+    pub bvh: Spanned<String>,
+    /// `[render.sppm]`: parameters of `integrator = "sppm"`.
+    pub sppm: SppmSection,
+}
+
+/// `[render.sppm]`: stochastic progressive photon mapping (pbrt-v4's parameters).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SppmSection {
+    /// Initial gather radius [default: 1% of the scene's bounding-sphere radius].
+    pub radius: Option<Spanned<f32>>,
+    /// Photons per iteration [default: one per pixel].
+    pub photons: Option<Spanned<u32>>,
+    /// Fraction of new photons kept per iteration, in (0, 1) [default: 2/3].
+    pub alpha: Spanned<f32>,
+}
+
+impl Default for SppmSection {
+    fn default() -> Self {
+        SppmSection {
+            radius: None,
+            photons: None,
+            alpha: Spanned::new(0..0, 2.0 / 3.0),
+        }
+    }
+}
+
+impl Default for RenderSection {
+    fn default() -> Self {
+        RenderSection {
+            width: Spanned::new(0..0, 640),
+            height: Spanned::new(0..0, 480),
+            spp: Spanned::new(0..0, 16),
+            max_depth: Spanned::new(0..0, 5),
+            rr_depth: 5,
+            seed: 0,
+            integrator: Spanned::new(0..0, "path".into()),
+            threads: 0,
+            aovs: Vec::new(),
+            tonemap: Spanned::new(0..0, "clamp".into()),
+            exposure: 0.0,
+            accel: None,
+            bvh: Spanned::new(0..0, "balanced".into()),
+            sppm: SppmSection::default(),
+        }
+    }
+}
+
 /// Checks `[render]`.
 ///
 /// # Errors
 /// [`SceneError`] at the first value out of range or unknown name.
-pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSettings, SceneError> {
+pub fn settings(loc: &Locator<'_>, r: &RenderSection) -> Result<RenderSettings, SceneError> {
     for (v, key) in [(&r.width, "width"), (&r.height, "height"), (&r.spp, "spp")] {
         if *v.get_ref() == 0 {
             return Err(loc.error(v.span(), format!("render.{key} must be positive")));
@@ -166,7 +244,7 @@ pub fn settings(loc: &Locator<'_>, r: &file::RenderSection) -> Result<RenderSett
 ///
 /// # Errors
 /// [`SceneError`] at a value out of range.
-fn sppm(loc: &Locator<'_>, s: &file::SppmSection) -> Result<SppmParams, SceneError> {
+fn sppm(loc: &Locator<'_>, s: &SppmSection) -> Result<SppmParams, SceneError> {
     let radius = match &s.radius {
         Some(r) => Some(super::check::positive(loc, r, "render.sppm.radius")?),
         None => None,
@@ -188,13 +266,46 @@ fn sppm(loc: &Locator<'_>, s: &file::SppmSection) -> Result<SppmParams, SceneErr
     })
 }
 
+/// `[camera]`: a perspective camera, optionally with a thin lens.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSection {
+    /// Where the eye is.
+    pub eye: Vec3,
+    /// The point it looks at.
+    pub look_at: Vec3,
+    /// The up direction.
+    #[serde(default = "default_up")]
+    pub up: Vec3,
+    /// Vertical field of view in degrees.
+    #[serde(default = "default_fov")]
+    pub fov: Spanned<f32>,
+    /// Radius of the thin lens (0: a pinhole).
+    #[serde(default = "zero")]
+    pub lens_radius: Spanned<f32>,
+    /// Distance of the plane in focus [default: |look_at − eye|].
+    pub focus_distance: Option<Spanned<f32>>,
+}
+
+fn default_up() -> Vec3 {
+    Vec3::Y
+}
+
+fn default_fov() -> Spanned<f32> {
+    Spanned::new(0..0, 40.0)
+}
+
+fn zero() -> Spanned<f32> {
+    Spanned::new(0..0, 0.0)
+}
+
 /// Checks `[camera]` (required to render).
 ///
 /// # Errors
 /// [`SceneError`] when there is none, or a value is out of range.
 pub fn camera(
     loc: &Locator<'_>,
-    cam: Option<&Spanned<file::CameraSection>>,
+    cam: Option<&Spanned<CameraSection>>,
     s: &RenderSettings,
 ) -> Result<Camera, SceneError> {
     let cam = cam.ok_or_else(|| loc.error(0..0, "no [camera]: rendering needs one"))?;
