@@ -1,11 +1,13 @@
-//! `[[materials]]`: named materials, the MTL colours of meshes, and the defaults.
+//! `[[materials]]`: the section of each material `type`, the named materials they become, the MTL
+//! colours of meshes, and the defaults.
 
 use glam::Vec3;
+use serde::Deserialize;
 use toml::Spanned;
 use toml::de::DeValue;
 
+use super::check::Rgb;
 use super::error::SceneError;
-use super::file;
 use super::{Loader, check};
 use crate::render::bsdf::ConductorFresnel;
 use crate::render::material::{Emission, Material};
@@ -91,6 +93,111 @@ impl Materials {
     }
 }
 
+/// `type = "diffuse"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiffuseSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Albedo per channel, each in [0, 1].
+    pub reflectance: Spanned<Rgb>,
+}
+
+/// `type = "conductor"`: a metal by complex index, or by angle-independent reflectance.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConductorSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Real part of the index (with `k`).
+    pub eta: Option<Spanned<Rgb>>,
+    /// Imaginary part of the index (with `eta`).
+    pub k: Option<Spanned<Rgb>>,
+    /// Reflectance, instead of `eta` and `k`.
+    pub reflectance: Option<Spanned<Rgb>>,
+    /// pbrt roughness (α = √roughness); 0 is a perfect mirror.
+    #[serde(default = "zero")]
+    pub roughness: Spanned<f32>,
+}
+
+/// `type = "mirror"`: a perfect specular reflector.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MirrorSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Reflectance [default: 1].
+    pub reflectance: Option<Spanned<Rgb>>,
+}
+
+/// `type = "dielectric"`: smooth glass.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DielectricSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Index of refraction [default: 1.5].
+    #[serde(default = "default_eta")]
+    pub eta: Spanned<f32>,
+    /// Fresnel reflection at the surface [default: true]; `false` refracts every ray but
+    /// those totally reflected, like a medium's interface.
+    #[serde(default = "default_true")]
+    pub fresnel: bool,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+/// `type = "coated-diffuse"`: pbrt-v4's `coateddiffuse`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoatedDiffuseSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Base albedo, each channel in [0, 1].
+    pub reflectance: Spanned<Rgb>,
+    /// pbrt roughness of the coat (α = √roughness) [default: 0].
+    #[serde(default = "zero")]
+    pub roughness: Spanned<f32>,
+    /// Coat index [default: 1.5].
+    #[serde(default = "default_eta")]
+    pub eta: Spanned<f32>,
+}
+
+/// `type = "emissive"`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmissiveSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// Emitted radiance.
+    pub radiance: Spanned<Rgb>,
+    /// Whether the back side emits too [default: false].
+    #[serde(default)]
+    pub two_sided: bool,
+}
+
+fn zero() -> Spanned<f32> {
+    Spanned::new(0..0, 0.0)
+}
+
+fn default_eta() -> Spanned<f32> {
+    Spanned::new(0..0, 1.5)
+}
+
 impl Loader<'_> {
     /// Reads one `[[materials]]` table.
     pub(super) fn material(
@@ -101,12 +208,12 @@ impl Loader<'_> {
         let loc = self.loc;
         let (name, m) = match kind {
             "diffuse" => {
-                let s: file::DiffuseSection = loc.object(value)?;
+                let s: DiffuseSection = loc.object(value)?;
                 let r = check::rgb(loc, &s.reflectance, "reflectance", Some(1.0))?;
                 (s.name, Material::Diffuse { reflectance: r })
             }
             "conductor" => {
-                let s: file::ConductorSection = loc.object(value)?;
+                let s: ConductorSection = loc.object(value)?;
                 let fresnel = match (&s.eta, &s.k, &s.reflectance) {
                     (Some(eta), Some(k), None) => ConductorFresnel::Complex {
                         eta: check::rgb(loc, eta, "eta", None)?.max(Vec3::splat(1e-3)),
@@ -130,7 +237,7 @@ impl Loader<'_> {
                 (s.name, Material::Conductor { fresnel, alpha })
             }
             "mirror" => {
-                let s: file::MirrorSection = loc.object(value)?;
+                let s: MirrorSection = loc.object(value)?;
                 let r = match &s.reflectance {
                     Some(r) => check::rgb(loc, r, "reflectance", Some(1.0))?,
                     None => Vec3::ONE,
@@ -144,7 +251,7 @@ impl Loader<'_> {
                 )
             }
             "dielectric" => {
-                let s: file::DielectricSection = loc.object(value)?;
+                let s: DielectricSection = loc.object(value)?;
                 let eta = check::positive(loc, &s.eta, "eta")?;
                 (
                     s.name,
@@ -155,14 +262,14 @@ impl Loader<'_> {
                 )
             }
             "coated-diffuse" => {
-                let s: file::CoatedDiffuseSection = loc.object(value)?;
+                let s: CoatedDiffuseSection = loc.object(value)?;
                 let r = check::rgb(loc, &s.reflectance, "reflectance", Some(1.0))?;
                 let rough = check::roughness(loc, &s.roughness)?;
                 let eta = check::positive(loc, &s.eta, "eta")?;
                 (s.name, Material::coated_diffuse(r, rough, eta))
             }
             "emissive" => {
-                let s: file::EmissiveSection = loc.object(value)?;
+                let s: EmissiveSection = loc.object(value)?;
                 let radiance = check::rgb(loc, &s.radiance, "radiance", None)?;
                 (
                     s.name,
