@@ -1,13 +1,16 @@
-//! `[[lights]]`: point, spot, distant, beam, sphere and quad lights, and the environment.
+//! `[[lights]]`: the section of each light `type` (point, spot, distant, beam, sphere and quad
+//! lights, and the environment), and the lights they become.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::Vec3;
+use serde::Deserialize;
 use toml::Spanned;
 use toml::de::DeValue;
 
+use super::check::Rgb;
 use super::error::SceneError;
-use super::file;
 use super::locator::Locator;
 use super::{Loader, check, image};
 use crate::geometry::Shape;
@@ -16,6 +19,154 @@ use crate::render::sampling::Frame;
 
 /// The known `type`s of `[[lights]]`.
 pub const KINDS: &str = "point, spot, distant, beam, sphere, quad, environment, environment-map";
+
+/// `type = "point"` light.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Where it is.
+    pub position: Vec3,
+    /// Radiant intensity (W/sr per channel).
+    pub intensity: Spanned<Rgb>,
+}
+
+/// `type = "spot"` light.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpotLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Where it is.
+    pub position: Vec3,
+    /// The point it shines at.
+    pub look_at: Spanned<Vec3>,
+    /// Radiant intensity on the axis.
+    pub intensity: Spanned<Rgb>,
+    /// Half angle of the cone, degrees [default: 30].
+    #[serde(default = "default_cone")]
+    pub cone_angle: Spanned<f32>,
+    /// Width of the smooth falloff at the edge, degrees [default: 5].
+    #[serde(default = "default_cone_delta")]
+    pub cone_delta: Spanned<f32>,
+}
+
+fn default_cone() -> Spanned<f32> {
+    Spanned::new(0..0, 30.0)
+}
+
+fn default_cone_delta() -> Spanned<f32> {
+    Spanned::new(0..0, 5.0)
+}
+
+/// `type = "sphere"` light: a visible emitting sphere.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Centre.
+    pub center: Vec3,
+    /// Radius (> 0).
+    pub radius: Spanned<f32>,
+    /// Emitted radiance.
+    pub radiance: Spanned<Rgb>,
+}
+
+/// `type = "quad"` light: a visible emitting parallelogram.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// One corner.
+    pub corner: Vec3,
+    /// First edge from the corner.
+    pub edge1: Vec3,
+    /// Second edge; light leaves on the side of edge1 × edge2.
+    pub edge2: Vec3,
+    /// Emitted radiance.
+    pub radiance: Spanned<Rgb>,
+    /// Whether the back emits too [default: false].
+    #[serde(default)]
+    pub two_sided: bool,
+}
+
+/// `type = "distant"` light: the sun.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistantLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// The direction the light travels in (non-zero).
+    pub direction: Spanned<Vec3>,
+    /// Irradiance on a surface facing the light.
+    pub irradiance: Spanned<Rgb>,
+}
+
+/// `type = "beam"` light: a collimated beam of finite radius.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeamLightSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Centre of the emitting disk.
+    pub position: Vec3,
+    /// The direction the light travels in (non-zero).
+    pub direction: Spanned<Vec3>,
+    /// Radius of the beam (> 0).
+    pub radius: Spanned<f32>,
+    /// Total flux (W per channel); exactly one of `flux` and `irradiance`.
+    pub flux: Option<Spanned<Rgb>>,
+    /// Irradiance across the beam; exactly one of `flux` and `irradiance`.
+    pub irradiance: Option<Spanned<Rgb>>,
+}
+
+/// `type = "environment"`: constant radiance from all directions.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Radiance.
+    pub radiance: Spanned<Rgb>,
+}
+
+/// `type = "environment-map"`: an equirectangular EXR.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentMapSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// The EXR file, relative to the scene file.
+    pub file: Spanned<PathBuf>,
+    /// Multiplier [default: 1].
+    pub scale: Option<Spanned<Rgb>>,
+    /// The direction of the image's top row [default: +y].
+    #[serde(default = "default_up")]
+    pub up: Vec3,
+}
+
+fn default_up() -> Vec3 {
+    Vec3::Y
+}
 
 impl Loader<'_> {
     /// Reads one `[[lights]]` table; sphere and quad lights also become surfaces (black, so
@@ -29,14 +180,14 @@ impl Loader<'_> {
         let loc = self.loc;
         let light = match kind {
             "point" => {
-                let s: file::PointLightSection = loc.object(value)?;
+                let s: PointLightSection = loc.object(value)?;
                 Light::Point {
                     position: s.position,
                     intensity: check::rgb(loc, &s.intensity, "intensity", None)?,
                 }
             }
             "spot" => {
-                let s: file::SpotLightSection = loc.object(value)?;
+                let s: SpotLightSection = loc.object(value)?;
                 let dir = *s.look_at.get_ref() - s.position;
                 let Some(dir) = dir.try_normalize() else {
                     return Err(loc.error(s.look_at.span(), "spot light: look_at equals position"));
@@ -64,14 +215,14 @@ impl Loader<'_> {
                 }
             }
             "distant" => {
-                let s: file::DistantLightSection = loc.object(value)?;
+                let s: DistantLightSection = loc.object(value)?;
                 Light::Distant {
                     direction: direction(loc, &s.direction, "distant light")?,
                     irradiance: check::rgb(loc, &s.irradiance, "irradiance", None)?,
                 }
             }
             "beam" => {
-                let s: file::BeamLightSection = loc.object(value)?;
+                let s: BeamLightSection = loc.object(value)?;
                 let radius = check::positive(loc, &s.radius, "beam radius")?;
                 let area = std::f32::consts::PI * radius * radius;
                 let irradiance = match (&s.flux, &s.irradiance) {
@@ -92,7 +243,7 @@ impl Loader<'_> {
                 }
             }
             "sphere" => {
-                let s: file::SphereLightSection = loc.object(value)?;
+                let s: SphereLightSection = loc.object(value)?;
                 let radius = check::positive(loc, &s.radius, "sphere light radius")?;
                 let radiance = check::rgb(loc, &s.radiance, "radiance", None)?;
                 let light = self.lights.len();
@@ -110,7 +261,7 @@ impl Loader<'_> {
                 return Ok(());
             }
             "quad" => {
-                let s: file::QuadLightSection = loc.object(value)?;
+                let s: QuadLightSection = loc.object(value)?;
                 let edges = (s.corner, s.edge1, s.edge2);
                 check::quad(loc, value.span(), edges, "quad light")?;
                 let radiance = check::rgb(loc, &s.radiance, "radiance", None)?;
@@ -133,13 +284,13 @@ impl Loader<'_> {
                 return Ok(());
             }
             "environment" => {
-                let s: file::EnvironmentSection = loc.object(value)?;
+                let s: EnvironmentSection = loc.object(value)?;
                 Light::Constant {
                     radiance: check::rgb(loc, &s.radiance, "radiance", None)?,
                 }
             }
             "environment-map" => {
-                let s: file::EnvironmentMapSection = loc.object(value)?;
+                let s: EnvironmentMapSection = loc.object(value)?;
                 let path = self.dir.join(s.file.get_ref());
                 self.inputs.push(path.clone());
                 let image = image::read_env_exr(&path)
