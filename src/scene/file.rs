@@ -12,10 +12,10 @@ use serde::Deserialize;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use super::check::Rgb;
 use super::error::SceneError;
 use super::overrides::{Override, Resolved};
 use super::settings::{CameraSection, RenderSection};
+use super::transform::TransformOp;
 
 /// The whole file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -38,20 +38,6 @@ pub struct SceneFile {
     /// Everything else in the scene, read like `materials`.
     #[serde(default)]
     pub objects: Vec<serde::de::IgnoredAny>,
-}
-
-/// One step of an object's transform, composed like pbrt's (the first listed is outermost).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "lowercase")]
-pub enum TransformOp {
-    /// Move by a vector.
-    Translate(Vec3),
-    /// `[angle_degrees, axis_x, axis_y, axis_z]`.
-    Rotate([f32; 4]),
-    /// A uniform factor or one per axis.
-    Scale(Rgb),
-    /// A 4×4 matrix, row-major (the last row must be 0 0 0 1).
-    Matrix([f32; 16]),
 }
 
 /// A `type = "mesh"` object.

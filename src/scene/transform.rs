@@ -1,4 +1,5 @@
-//! Object transforms: a list of steps composed the way pbrt composes its transform directives.
+//! Object transforms: the steps a scene file lists ([`TransformOp`]), composed the way pbrt
+//! composes its transform directives.
 //!
 //! pbrt post-multiplies the current transformation matrix with each directive, so in
 //! `transform = [{ scale = 0.5 }, { rotate = [-60, 0, 0, 1] }, { translate = [100, 200, -140] }]`
@@ -6,7 +7,7 @@
 //! `world_from_object = S · R · T`.
 //!
 //! ```
-//! use metarender::scene::{file::TransformOp, transform::compose};
+//! use metarender::scene::transform::{TransformOp, compose};
 //! use glam::Vec3;
 //! let m = compose(&[TransformOp::Scale(metarender::scene::check::Rgb(Vec3::splat(2.0))),
 //!                   TransformOp::Translate(Vec3::X)]).unwrap();
@@ -14,8 +15,23 @@
 //! ```
 
 use glam::{Affine3A, Mat3, Mat4, Vec3};
+use serde::Deserialize;
 
-use super::file::TransformOp;
+use super::check::Rgb;
+
+/// One step of an object's transform, composed like pbrt's (the first listed is outermost).
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "lowercase")]
+pub enum TransformOp {
+    /// Move by a vector.
+    Translate(Vec3),
+    /// `[angle_degrees, axis_x, axis_y, axis_z]`.
+    Rotate([f32; 4]),
+    /// A uniform factor or one per axis.
+    Scale(Rgb),
+    /// A 4×4 matrix, row-major (the last row must be 0 0 0 1).
+    Matrix([f32; 16]),
+}
 
 /// Why a transform was rejected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -68,7 +84,6 @@ pub fn compose(ops: &[TransformOp]) -> Result<Affine3A, TransformError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::check::Rgb;
 
     #[test]
     fn composes_like_pbrt_killeroo() {
