@@ -1,13 +1,18 @@
-//! The TOML scene format (documented in `docs/scene-format.md`).
+//! The TOML scene format (documented in `docs/scene-format.md`): the file's top level
+//! ([`SceneFile`]), and [`parse`], which reads it.
 //!
 //! Top-level tables per docs/design.md §5: `[render]`, `[camera]`, `[[materials]]`, `[[lights]]`,
-//! `[[objects]]`. Unknown keys and wrong types are errors with file, line and column, as are
-//! values that parse but make no sense (a negative radius, a field of view out of range).
+//! `[[objects]]`. Each table's section sits beside the code that checks it: `[render]` and
+//! `[camera]` in [`super::settings`], each `type` of the arrays of tables in
+//! [`super::materials`], [`super::lights`] and [`super::objects`], which read them through
+//! [`super::locator`], and transform steps in [`super::transform`]. Unknown keys and wrong types
+//! are errors with file, line and column, as are values that parse but make no sense (a negative
+//! radius, a field of view out of range), `nan`, `inf`, and numbers beyond f32's range (but in
+//! media, which compute in f64).
 
 use std::ops::Range;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
@@ -15,7 +20,6 @@ use toml::de::{DeTable, DeValue};
 use super::error::SceneError;
 use super::overrides::{Override, Resolved};
 use super::settings::{CameraSection, RenderSection};
-use super::transform::TransformOp;
 
 /// The whole file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -38,94 +42,6 @@ pub struct SceneFile {
     /// Everything else in the scene, read like `materials`.
     #[serde(default)]
     pub objects: Vec<serde::de::IgnoredAny>,
-}
-
-/// A `type = "mesh"` object.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MeshObject {
-    /// Always "mesh".
-    #[serde(rename = "type")]
-    pub kind: String,
-    /// A name for messages and `trace` output.
-    pub name: Option<String>,
-    /// The OBJ file, relative to the scene file.
-    pub file: Spanned<PathBuf>,
-    /// A material from `[[materials]]`; without one, MTL colours (or grey) apply.
-    pub material: Option<Spanned<String>>,
-    /// Object-to-world transform steps.
-    #[serde(default)]
-    pub transform: Option<Spanned<Vec<TransformOp>>>,
-    /// `smooth` (interpolated vertex normals, computed when the file has none) or `flat`.
-    #[serde(default = "default_shading")]
-    pub shading: Spanned<String>,
-    /// Levels of Loop subdivision (pbrt-v4's `loopsubdiv`) [default: 0].
-    pub subdivide: Option<Spanned<u32>>,
-    /// This mesh's BVH flavour: `fast`, `balanced` or `compact` [default: `render.bvh`].
-    pub bvh: Option<Spanned<String>>,
-    /// Copies of the surface, each placed by its own transform after `transform`.
-    pub instances: Option<Spanned<Instances>>,
-}
-
-/// The `instances` of a mesh object: a grid, or a list of transforms.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(
-    untagged,
-    expecting = "a grid `{ grid = [nx, ny, nz], spacing = [sx, sy, sz] }` or a list of transforms `[[{ translate = [x, y, z] }], …]`"
-)]
-pub enum Instances {
-    /// `nx × ny × nz` copies, copy `(i, j, k)` moved by `(i sx, j sy, k sz)`.
-    Grid(InstanceGrid),
-    /// One copy per transform (each a list of steps, as `transform`).
-    List(Vec<Vec<TransformOp>>),
-}
-
-/// `instances = { grid = [nx, ny, nz], spacing = [sx, sy, sz] }`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InstanceGrid {
-    /// Copies along x, y and z.
-    pub grid: [u32; 3],
-    /// The distance between neighbouring copies along each axis.
-    pub spacing: Vec3,
-}
-
-fn default_shading() -> Spanned<String> {
-    Spanned::new(0..0, "smooth".into())
-}
-
-/// A `type = "sphere"` object.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SphereObject {
-    #[serde(rename = "type")]
-    _kind: String,
-    /// A name for messages.
-    pub name: Option<String>,
-    /// Centre.
-    pub center: Vec3,
-    /// Radius (> 0).
-    pub radius: Spanned<f32>,
-    /// A material from `[[materials]]` [default: grey diffuse].
-    pub material: Option<Spanned<String>>,
-}
-
-/// A `type = "quad"` object: the parallelogram `corner + s·edge1 + t·edge2`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct QuadObject {
-    #[serde(rename = "type")]
-    _kind: String,
-    /// A name for messages.
-    pub name: Option<String>,
-    /// One corner.
-    pub corner: Vec3,
-    /// First edge.
-    pub edge1: Vec3,
-    /// Second edge (the normal is edge1 × edge2).
-    pub edge2: Vec3,
-    /// A material from `[[materials]]` [default: grey diffuse].
-    pub material: Option<Spanned<String>>,
 }
 
 /// Reads a scene file, applies `overrides` (see [`super::overrides`]) and parses the result.

@@ -1,6 +1,6 @@
 //! Scenes: loading a scene file into a back-end-neutral [`SceneDesc`].
 //!
-//! - [`file`]: the TOML format;
+//! - [`file`]: the TOML format's top level, and reading it;
 //! - [`locator`]: errors located at their line and column, and the arrays of tables read by
 //!   `type`;
 //! - [`settings`]: `[render]` and `[camera]`;
@@ -8,6 +8,8 @@
 //! - [`mesh_file`], [`image`], [`transform`]: OBJ and PLY meshes (through `metarender-meshio`),
 //!   environment images, object transforms;
 //! - [`desc`]: the description loading produces, which back-ends build from.
+//!
+//! Each table's section (the struct serde reads it into) sits in the module that checks it.
 //!
 //! Each mesh file is loaded once (per shading, subdivision level and BVH flavour) into one
 //! [`crate::geometry::Mesh`]; every `mesh` object, and each of its `instances`, is a surface

@@ -1,8 +1,10 @@
 //! `[[objects]]`: meshes from OBJ files, spheres, quads and metamaterial media.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use glam::{Affine3A, Vec3};
+use serde::Deserialize;
 use toml::Spanned;
 use toml::de::DeValue;
 
@@ -11,10 +13,10 @@ use rayon::prelude::*;
 
 use super::cache::{CachedMesh, MeshKey};
 use super::error::SceneError;
-use super::file;
 use super::locator::Locator;
 use super::materials::Materials;
 use super::mesh_file::{self, MeshFile};
+use super::transform::TransformOp;
 use super::{Loader, check, transform};
 use crate::geometry::BvhFlavor;
 use crate::geometry::ball_grid::BallGrid;
@@ -40,7 +42,7 @@ impl Loader<'_> {
         let loc = self.loc;
         match kind {
             "mesh" => {
-                let m: file::MeshObject = loc.object(value)?;
+                let m: MeshObject = loc.object(value)?;
                 let material = match &m.material {
                     Some(name) => Some(self.lookup(Some(name))?),
                     None => None,
@@ -92,7 +94,7 @@ impl Loader<'_> {
                 }
             }
             "sphere" => {
-                let s: file::SphereObject = loc.object(value)?;
+                let s: SphereObject = loc.object(value)?;
                 let radius = check::positive(loc, &s.radius, "sphere radius")?;
                 let material = self.lookup(s.material.as_ref())?;
                 let light = self.emitter(material, || Light::Sphere {
@@ -107,7 +109,7 @@ impl Loader<'_> {
                 self.add_surface(shape, Some(material), light, name);
             }
             "quad" => {
-                let s: file::QuadObject = loc.object(value)?;
+                let s: QuadObject = loc.object(value)?;
                 check::quad(loc, value.span(), (s.corner, s.edge1, s.edge2), "quad")?;
                 let material = self.lookup(s.material.as_ref())?;
                 let light = self.emitter(material, || Light::Quad {
@@ -188,7 +190,7 @@ impl Loader<'_> {
     /// The index of the mesh `key` names, loaded once per key (file, shading, subdivision and
     /// BVH flavour) and read once per batch (through the loader's [`super::cache::MeshCache`]); errors point
     /// at `object`'s `file` (or `subdivide`) key.
-    fn mesh(&mut self, key: MeshKey, object: &file::MeshObject) -> Result<usize, SceneError> {
+    fn mesh(&mut self, key: MeshKey, object: &MeshObject) -> Result<usize, SceneError> {
         let canonical = MeshKey {
             path: std::fs::canonicalize(&key.path).unwrap_or_else(|_| key.path.clone()),
             ..key.clone()
@@ -217,7 +219,7 @@ impl Loader<'_> {
 fn read_mesh(
     loc: &Locator<'_>,
     key: &MeshKey,
-    object: &file::MeshObject,
+    object: &MeshObject,
 ) -> Result<CachedMesh, SceneError> {
     let at_file = |e: &dyn std::fmt::Display| loc.error(object.file.span(), e.to_string());
     let MeshFile {
@@ -289,10 +291,10 @@ fn material_ids(materials: &mut Materials, names: &[String], mtl: &[MtlMaterial]
 /// # Errors
 /// A message for an empty grid or list, more than [`MAX_INSTANCES`] copies, a
 /// non-finite grid offset, or a bad transform in the list.
-fn instances(spec: &file::Instances) -> Result<Vec<Affine3A>, String> {
+fn instances(spec: &Instances) -> Result<Vec<Affine3A>, String> {
     let count = match spec {
-        file::Instances::Grid(g) => g.grid.iter().map(|&n| u64::from(n)).product::<u64>(),
-        file::Instances::List(list) => list.len() as u64,
+        Instances::Grid(g) => g.grid.iter().map(|&n| u64::from(n)).product::<u64>(),
+        Instances::List(list) => list.len() as u64,
     };
     if count == 0 {
         return Err("no copies (a grid needs at least 1 along each axis)".into());
@@ -304,7 +306,7 @@ fn instances(spec: &file::Instances) -> Result<Vec<Affine3A>, String> {
         ));
     }
     match spec {
-        file::Instances::Grid(g) => {
+        Instances::Grid(g) => {
             let [nx, ny, nz] = g.grid;
             let offsets =
                 (0..nz).flat_map(|k| (0..ny).flat_map(move |j| (0..nx).map(move |i| [i, j, k])));
@@ -319,7 +321,7 @@ fn instances(spec: &file::Instances) -> Result<Vec<Affine3A>, String> {
                 })
                 .collect()
         }
-        file::Instances::List(list) => list
+        Instances::List(list) => list
             .iter()
             .enumerate()
             .map(|(i, ops)| transform::compose(ops).map_err(|e| format!("copy {i}: {e}")))
@@ -365,4 +367,92 @@ pub fn medium(loc: &Locator<'_>, table: &Spanned<DeValue<'_>>) -> Result<Medium,
         let span = element.or(value).map_or(table.span(), |v| v.span());
         loc.error(span, format!("medium: {e}"))
     })
+}
+
+/// A `type = "mesh"` object.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshObject {
+    /// Always "mesh".
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// A name for messages and `trace` output.
+    pub name: Option<String>,
+    /// The OBJ file, relative to the scene file.
+    pub file: Spanned<PathBuf>,
+    /// A material from `[[materials]]`; without one, MTL colours (or grey) apply.
+    pub material: Option<Spanned<String>>,
+    /// Object-to-world transform steps.
+    #[serde(default)]
+    pub transform: Option<Spanned<Vec<TransformOp>>>,
+    /// `smooth` (interpolated vertex normals, computed when the file has none) or `flat`.
+    #[serde(default = "default_shading")]
+    pub shading: Spanned<String>,
+    /// Levels of Loop subdivision (pbrt-v4's `loopsubdiv`) [default: 0].
+    pub subdivide: Option<Spanned<u32>>,
+    /// This mesh's BVH flavour: `fast`, `balanced` or `compact` [default: `render.bvh`].
+    pub bvh: Option<Spanned<String>>,
+    /// Copies of the surface, each placed by its own transform after `transform`.
+    pub instances: Option<Spanned<Instances>>,
+}
+
+/// The `instances` of a mesh object: a grid, or a list of transforms.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a grid `{ grid = [nx, ny, nz], spacing = [sx, sy, sz] }` or a list of transforms `[[{ translate = [x, y, z] }], …]`"
+)]
+pub enum Instances {
+    /// `nx × ny × nz` copies, copy `(i, j, k)` moved by `(i sx, j sy, k sz)`.
+    Grid(InstanceGrid),
+    /// One copy per transform (each a list of steps, as `transform`).
+    List(Vec<Vec<TransformOp>>),
+}
+
+/// `instances = { grid = [nx, ny, nz], spacing = [sx, sy, sz] }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InstanceGrid {
+    /// Copies along x, y and z.
+    pub grid: [u32; 3],
+    /// The distance between neighbouring copies along each axis.
+    pub spacing: Vec3,
+}
+
+fn default_shading() -> Spanned<String> {
+    Spanned::new(0..0, "smooth".into())
+}
+
+/// A `type = "sphere"` object.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereObject {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// Centre.
+    pub center: Vec3,
+    /// Radius (> 0).
+    pub radius: Spanned<f32>,
+    /// A material from `[[materials]]` [default: grey diffuse].
+    pub material: Option<Spanned<String>>,
+}
+
+/// A `type = "quad"` object: the parallelogram `corner + s·edge1 + t·edge2`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadObject {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// A name for messages.
+    pub name: Option<String>,
+    /// One corner.
+    pub corner: Vec3,
+    /// First edge.
+    pub edge1: Vec3,
+    /// Second edge (the normal is edge1 × edge2).
+    pub edge2: Vec3,
+    /// A material from `[[materials]]` [default: grey diffuse].
+    pub material: Option<Spanned<String>>,
 }
