@@ -11,10 +11,11 @@
 //! new straight segment; a medium the ray cannot see ([`Transport::unbent`]) is crossed on the
 //! ray's own line. The loop ends at a surface, out of the scene, or after [`MAX_CROSSINGS`].
 //!
-//! Between media the line is kept in f64 as well as the back-end's f32 ray, and a medium's
-//! entry point is its own f64 intersection with that line: a crossing starts where the
-//! medium's algorithm would start it from the exact ray, not from the f32 rounding of the
-//! hit (what makes `trace` agree with the closed forms to 1e-9).
+//! Where the ray's line is known in f64 (`trace`'s origin and direction, a medium's exit), it
+//! is kept beside the back-end's f32 ray, and a medium's entry point is the medium's own f64
+//! intersection with it: a crossing starts where the medium's algorithm would start it from
+//! the exact ray, not from the f32 rounding of the hit (what keeps `trace` at the closed forms
+//! to 1e-9). A ray the renderer spawns is its f32 ray, and enters at the back-end's hit.
 //!
 //! [`Transport::unbent`]: metarender_media::medium::Transport::unbent
 
@@ -82,23 +83,19 @@ pub struct Arrival {
     pub bent: bool,
 }
 
-/// The current straight line: the back-end's f32 segment, and the same line in f64 (a unit
-/// direction) for the media.
+/// The current straight line: the back-end's f32 segment, and the same line in f64 (origin and
+/// unit direction) where the ray has one that is more than the f32 ray (`trace`'s origin, a
+/// medium's exit). Without it, the f32 ray is the line.
 #[derive(Debug, Clone, Copy)]
 struct Line {
     ray: Ray,
-    origin: DVec3,
-    dir: DVec3,
+    exact: Option<(DVec3, DVec3)>,
 }
 
 impl Line {
-    /// The line of an f32 ray, its direction normalized as the media's custom primitives do.
+    /// The line of an f32 ray.
     fn of(ray: Ray) -> Line {
-        Line {
-            ray,
-            origin: ray.origin.as_dvec3(),
-            dir: ray.dir.as_dvec3() / f64::from(ray.dir.length()),
-        }
+        Line { ray, exact: None }
     }
 
     /// A line leaving a medium at `p` going `d` (unit), starting the spawn offset away.
@@ -106,20 +103,35 @@ impl Line {
         let p32 = p.as_vec3();
         Line {
             ray: Ray::new(p32, d.as_vec3()).segment(epsilon(p32), f32::INFINITY),
-            origin: p,
-            dir: d,
+            exact: Some((p, d)),
         }
+    }
+
+    /// The line's origin in f64.
+    fn origin(&self) -> DVec3 {
+        self.exact.map_or(self.ray.origin.as_dvec3(), |(o, _)| o)
+    }
+
+    /// The line's direction in f64 (unit length where the line is exact, else the ray's).
+    fn dir(&self) -> DVec3 {
+        self.exact.map_or(self.ray.dir.as_dvec3(), |(_, d)| d)
     }
 
     /// The point at the ray's parameter `t`, in f64.
     fn at(&self, t: f32) -> DVec3 {
-        self.origin + self.dir * (f64::from(t) * f64::from(self.ray.dir.length()))
+        match self.exact {
+            Some((o, d)) => o + d * (f64::from(t) * f64::from(self.ray.dir.length())),
+            None => self.ray.at(t).as_dvec3(),
+        }
     }
 
-    /// Where this line enters `medium`, which the back-end's hit at ray parameter `t` found: the
-    /// medium's own f64 intersection with the line over the same segment (the f32 hit when the
-    /// f64 line just misses).
+    /// Where this line enters `medium`, which the back-end's hit at ray parameter `t` found: on
+    /// an exact line, the medium's own f64 intersection with it over the same segment (the
+    /// f32 hit when the f64 line just misses); else the f32 hit.
     fn entry(&self, medium: &Medium, t: f32) -> DVec3 {
+        let Some((o, d)) = self.exact else {
+            return self.ray.at(t).as_dvec3();
+        };
         let len = f64::from(self.ray.dir.length());
         let t_max = if self.ray.t_max.is_finite() {
             f64::from(self.ray.t_max) * len
@@ -127,13 +139,8 @@ impl Line {
             f64::INFINITY
         };
         medium
-            .intersect(
-                self.origin,
-                self.dir,
-                f64::from(self.ray.t_min) * len,
-                t_max,
-            )
-            .map_or_else(|| self.at(t), |s| self.origin + self.dir * s)
+            .intersect(o, d, f64::from(self.ray.t_min) * len, t_max)
+            .map_or_else(|| self.at(t), |s| o + d * s)
     }
 }
 
@@ -229,7 +236,8 @@ impl<'a, R: Recorder> Tracer<'a, R> {
     /// As [`Tracer::trace`].
     pub fn trace_line(&mut self, origin: DVec3, dir: DVec3) -> Result<Arrival, TransportError> {
         let ray = Ray::new(origin.as_vec3(), dir.as_vec3());
-        self.follow(Line { ray, origin, dir }, None, None)
+        let exact = Some((origin, dir));
+        self.follow(Line { ray, exact }, None, None)
     }
 
     /// Whether the straight `segment` is clear of every surface and medium, or of every one
@@ -265,12 +273,12 @@ impl<'a, R: Recorder> Tracer<'a, R> {
         let mut inside = if first.is_some() {
             None
         } else {
-            self.media.containing(line.origin)
+            self.media.containing(line.origin())
         };
         for _ in 0..MAX_CROSSINGS {
             let ray = line.ray;
             let (i, (t, stop)) = if let Some(i) = inside.take() {
-                let start = (line.origin, line.dir);
+                let start = (line.origin(), line.dir());
                 let near = self.media.surfaces_near(i);
                 (
                     i,
@@ -294,7 +302,7 @@ impl<'a, R: Recorder> Tracer<'a, R> {
                     return Ok(self.straight(&line, hit, bent));
                 };
                 let i = hit.prim as usize;
-                let entry = (line.entry(&media[i], hit.t), line.dir);
+                let entry = (line.entry(&media[i], hit.t), line.dir());
                 let near = self.media.surfaces_near(i);
                 (
                     i,
