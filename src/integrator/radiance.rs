@@ -17,6 +17,7 @@
 
 use glam::Vec3;
 
+use crate::accel::QueryError;
 use crate::geometry::{Hit, Ray, SurfaceInteraction};
 use crate::render::bsdf::{Bsdf, BsdfSample};
 use crate::render::light::{Light, LightSample};
@@ -208,9 +209,9 @@ impl<'a> Estimator<'a> {
         ng: Vec3,
         wi: Vec3,
         dist: f32,
-    ) -> Result<bool, TransportError> {
+    ) -> Result<bool, QueryError> {
         let segment = spawn(p, ng, wi).segment(0.0, shadow_t_max(p, dist));
-        Ok(self.tr.unoccluded(&segment, self.world.light_surface(k))?)
+        self.tr.unoccluded(&segment, self.world.light_surface(k))
     }
 
     pub(super) fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {

@@ -241,12 +241,17 @@ impl<'a, R: Recorder> Tracer<'a, R> {
     }
 
     /// Whether the straight `segment` is clear of every surface and medium, or of every one
-    /// but surface `skip` (the area light a shadow ray aims at, [`Accel::occluded_except`]).
+    /// but surface `skip` (the area light a shadow ray aims at, [`Accel::occluded_except`]). A
+    /// segment that ends before it starts (a light sample nearer than the spawn offset) is
+    /// clear without a query.
     ///
     /// # Errors
     /// [`QueryError`] when a custom primitive's code panicked.
     pub fn unoccluded(&mut self, segment: &Ray, skip: Option<u32>) -> Result<bool, QueryError> {
         self.rays += 1;
+        if segment.t_max <= segment.t_min {
+            return Ok(true);
+        }
         Ok(!match skip {
             Some(surface) => self.accel.occluded_except(segment, surface)?,
             None => self.accel.occluded(segment)?,
