@@ -53,8 +53,8 @@ pub struct Estimate {
     pub scene: u64,
 }
 
-/// The memory of `scene`'s geometry once built: buffers as loaded, and per unique triangle the
-/// BVH of its mesh's flavour.
+/// The memory of `scene` once built: the geometry's buffers as loaded, per unique triangle the
+/// BVH of its mesh's flavour, and the texture images.
 fn scene_bytes(scene: &SceneDesc) -> u64 {
     let g = &scene.geometry;
     let bvh: u64 = g
@@ -65,7 +65,10 @@ fn scene_bytes(scene: &SceneDesc) -> u64 {
             m.triangles.triangle_count() as u64 * bvh_bytes_per_triangle(flavor)
         })
         .sum();
-    g.buffer_bytes().total() as u64 + bvh + g.surfaces.len() as u64 * SURFACE_BYTES
+    g.buffer_bytes().total() as u64
+        + bvh
+        + g.surfaces.len() as u64 * SURFACE_BYTES
+        + scene.texture_bytes() as u64
 }
 
 impl Estimate {
@@ -110,7 +113,7 @@ pub fn check_memory(
         position: width_position(path),
         message,
     };
-    let resident = scene.geometry.buffer_bytes().total() as u64;
+    let resident = (scene.geometry.buffer_bytes().total() + scene.texture_bytes()) as u64;
     let limit = memory_limit(resident).map_err(|m| SceneError {
         path: path.to_owned(),
         position: None,

@@ -82,6 +82,7 @@ impl Reuse {
         let (mut desc, source) =
             crate::scene::load_with(scene, Purpose::Render, overrides, &mut self.cache)?;
         check(&desc)?;
+        desc.print_warnings();
         desc.prepare_for_rendering();
         // The text loaded, so it parses.
         let doc: Table = toml::from_str(&source.text).unwrap_or_default();

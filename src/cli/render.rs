@@ -85,6 +85,7 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         &cfg.all_overrides(),
         &mut MeshCache::default(),
     )?;
+    scene.print_warnings();
     let loaded = started.elapsed();
     pair.check_inputs(scene.inputs.iter().map(PathBuf::as_path))?;
     let (threads, warning) = budget::threads(cfg.threads.unwrap_or(scene.settings.threads));

@@ -1,7 +1,7 @@
 //! `--stats` on `render` and `validate`: what the scene costs, per unique triangle.
 //!
 //! One line on stderr: the unique and instanced triangle counts; the bytes of the mesh buffers
-//! (positions, indices, normals, per-triangle materials), of the back-end's BVHs (Embree: what
+//! (positions, indices, normals, texture coordinates, per-triangle materials), of the textures, of the back-end's BVHs (Embree: what
 //! its device's memory monitor counts) and the process's peak resident memory (`VmHWM`), each
 //! per unique triangle and in total; and the load and build times.
 
@@ -21,14 +21,17 @@ pub fn line(world: &World, load: Duration) -> String {
     let na = || "unknown".to_string();
     format!(
         "stats: {} unique triangles, {} instanced; buffers {} = positions {} + indices {} + \
-         normals {} + materials {}; BVH {}; peak RSS {}; loaded in {:.3} s, BVH built in {:.3} s ({} CPU)",
+         normals {} + uvs {} + materials {}; textures {}; BVH {}; peak RSS {}; loaded in {:.3} s, \
+         BVH built in {:.3} s ({} CPU)",
         g.unique_triangles(),
         g.triangles(),
         per(b.total() as u64),
         part(b.positions),
         part(b.indices),
         part(b.normals),
+        part(b.uvs),
         part(b.materials),
+        bytes(world.scene.texture_bytes() as u64),
         build.bvh_bytes.map_or_else(na, per),
         peak_rss().map_or_else(na, per),
         load.as_secs_f64(),

@@ -55,6 +55,7 @@ pub fn trace(cfg: &TraceConfig) -> Result<()> {
         &cfg.overrides,
         &mut MeshCache::default(),
     )?;
+    scene.print_warnings();
     if let Some(a) = cfg.accel {
         scene.settings.accel = a;
     }

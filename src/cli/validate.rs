@@ -47,6 +47,7 @@ pub fn validate(cfg: &ValidateConfig) -> Result<()> {
     )
     .map_err(Invalid)?;
     let loaded = started.elapsed();
+    scene.print_warnings();
     if let Some(a) = cfg.accel {
         scene.settings.accel = a;
     }

@@ -209,6 +209,7 @@ mod tests {
         Arc::new(Mesh {
             triangles: Arc::new(TriangleMesh::new(&corners, vec![[0, 1, 2]]).unwrap()),
             normals: Vec::new(),
+            uvs: None,
             materials: MeshMaterials::Uniform(0),
             bvh,
         })

@@ -213,6 +213,9 @@ pub struct Mesh {
     pub triangles: Arc<TriangleMesh>,
     /// One unit normal per vertex (object space, 4 bytes each), or empty for flat shading.
     pub normals: Vec<OctNormal>,
+    /// One texture coordinate per vertex, kept only when a material of the mesh reads
+    /// textures (else `None`, and a hit's (u, v) are its barycentrics, as pbrt-v4's).
+    pub uvs: Option<Arc<[[f32; 2]]>>,
     /// Per-triangle material indices (into the scene's materials), used where the surface
     /// that places the mesh names no material of its own.
     pub materials: MeshMaterials,
@@ -237,13 +240,24 @@ impl Mesh {
             .collect()
     }
 
-    /// The bytes of its buffers: positions and indices, normals, per-triangle materials.
+    /// The bytes of its buffers: positions and indices, normals, texture coordinates,
+    /// per-triangle materials.
     pub fn buffer_bytes(&self) -> BufferBytes {
         BufferBytes {
             positions: 4 * self.triangles.padded_positions().len(),
             indices: 12 * self.triangles.triangle_count(),
             normals: std::mem::size_of::<OctNormal>() * self.normals.len(),
+            uvs: self.uvs.as_ref().map_or(0, |uv| 8 * uv.len()),
             materials: self.materials.bytes(),
+        }
+    }
+
+    /// The texture coordinates of triangle `t`'s corners: the mesh's own, or pbrt-v4's default
+    /// (0, 0), (1, 0), (1, 1) without them.
+    pub fn triangle_uvs(&self, t: u32) -> [glam::Vec2; 3] {
+        match &self.uvs {
+            Some(uv) => self.triangles.indices()[t as usize].map(|i| uv[i as usize].into()),
+            None => [glam::Vec2::ZERO, glam::Vec2::X, glam::Vec2::ONE],
         }
     }
 }
@@ -257,6 +271,8 @@ pub struct BufferBytes {
     pub indices: usize,
     /// Vertex normals.
     pub normals: usize,
+    /// Texture coordinates.
+    pub uvs: usize,
     /// Per-triangle material indices.
     pub materials: usize,
 }
@@ -264,7 +280,7 @@ pub struct BufferBytes {
 impl BufferBytes {
     /// All of them.
     pub fn total(&self) -> usize {
-        self.positions + self.indices + self.normals + self.materials
+        self.positions + self.indices + self.normals + self.uvs + self.materials
     }
 }
 
@@ -276,6 +292,7 @@ impl std::ops::Add for BufferBytes {
             positions: self.positions + o.positions,
             indices: self.indices + o.indices,
             normals: self.normals + o.normals,
+            uvs: self.uvs + o.uvs,
             materials: self.materials + o.materials,
         }
     }

@@ -167,6 +167,7 @@ mod tests {
             normals: [[0.0, 0.6, 0.8], [0.0, 0.0, 1.0], [0.6, 0.0, 0.8]]
                 .map(|n| OctNormal::encode(Vec3::from(n)))
                 .to_vec(),
+            uvs: None,
             materials: MeshMaterials::Uniform(0),
             bvh: None,
         })

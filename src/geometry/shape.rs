@@ -137,6 +137,13 @@ pub struct SurfaceInteraction {
     pub ng: Vec3,
     /// Unit shading normal, on the same side as `ng`.
     pub ns: Vec3,
+    /// Texture coordinates: a mesh's own (interpolated), else a parametrisation of the shape.
+    pub uv: glam::Vec2,
+    /// ∂p/∂u and ∂p/∂v in world space: how far a step in the texture coordinates moves on the
+    /// surface (bump mapping's tangents, and the texture footprint of a ray cone).
+    pub dpdu: Vec3,
+    /// See `dpdu`.
+    pub dpdv: Vec3,
     /// Material index.
     pub material: u32,
     /// The area light hit, if any.
@@ -159,7 +166,7 @@ impl Surface {
             );
             self.material.unwrap_or_default()
         };
-        let (p, ng, ns, material) = match &self.shape {
+        let (p, ng, ns, material, (uv, dpdu, dpdv)) = match &self.shape {
             Shape::Mesh {
                 mesh,
                 world_from_object,
@@ -187,30 +194,88 @@ impl Surface {
                 // Follow the shading normal's side (pbrt's convention for vertex normals).
                 let ng = if ng.dot(ns) < 0.0 { -ng } else { ng };
                 let material = self.material.unwrap_or_else(|| data.materials.of(hit.prim));
-                (p, ng, ns, material)
+                let uvs = data.triangle_uvs(hit.prim);
+                let uv = w * uvs[0] + u * uvs[1] + v * uvs[2];
+                (p, ng, ns, material, triangle_tangents([a, b, c], uvs, uv, ng))
             }
             Shape::Sphere { center, radius } => {
                 let p0 = ray.at(hit.t);
                 let n = (p0 - *center).normalize_or_zero();
                 // Reproject onto the surface to remove the intersection's error.
-                (*center + *radius * n, n, n, own())
+                (*center + *radius * n, n, n, own(), sphere_tangents(n, *radius))
             }
-            Shape::Quad { edge1, edge2, .. } => {
+            Shape::Quad {
+                corner,
+                edge1,
+                edge2,
+            } => {
                 let n = edge1.cross(*edge2).normalize();
-                (ray.at(hit.t), n, n, own())
+                let p = ray.at(hit.t);
+                let d = p - *corner;
+                // (s, t) of p = corner + s edge1 + t edge2, in the quad's plane.
+                let (e11, e12, e22) = (edge1.dot(*edge1), edge1.dot(*edge2), edge2.dot(*edge2));
+                let (d1, d2) = (d.dot(*edge1), d.dot(*edge2));
+                let det = (e11 * e22 - e12 * e12).max(f32::MIN_POSITIVE);
+                let uv = glam::Vec2::new(e22 * d1 - e12 * d2, e11 * d2 - e12 * d1) / det;
+                (p, n, n, own(), (uv, *edge1, *edge2))
             }
-        };
-        let ng = if ng == Vec3::ZERO {
-            -ray.dir.normalize()
-        } else {
-            ng
         };
         SurfaceInteraction {
             p,
             ng,
             ns: if ns == Vec3::ZERO { ng } else { ns },
+            uv,
+            dpdu,
+            dpdv,
             material,
             light: self.light,
         }
     }
+}
+
+/// The texture coordinates at a triangle's hit and its tangents ∂p/∂u, ∂p/∂v from its world
+/// corners `p` and texture coordinates `uv` (pbrt-v4 §6.5.3); a triangle whose texture
+/// coordinates are degenerate gets an orthonormal pair about `ng`.
+fn triangle_tangents(
+    p: [Vec3; 3],
+    uv: [glam::Vec2; 3],
+    at: glam::Vec2,
+    ng: Vec3,
+) -> (glam::Vec2, Vec3, Vec3) {
+    let (duv02, duv12) = (uv[0] - uv[2], uv[1] - uv[2]);
+    let (dp02, dp12) = (p[0] - p[2], p[1] - p[2]);
+    let det = duv02.x * duv12.y - duv02.y * duv12.x;
+    let tangents = (det.abs() > 1e-12).then(|| {
+        let inv = 1.0 / det;
+        (
+            (duv12.y * dp02 - duv02.y * dp12) * inv,
+            (duv02.x * dp12 - duv12.x * dp02) * inv,
+        )
+    });
+    match tangents {
+        Some((dpdu, dpdv)) if dpdu.cross(dpdv).length_squared() > 0.0 && dpdu.is_finite() => {
+            (at, dpdu, dpdv)
+        }
+        _ => {
+            let n = if ng == Vec3::ZERO { Vec3::Z } else { ng };
+            let (t, b) = n.any_orthonormal_pair();
+            (at, t, b)
+        }
+    }
+}
+
+/// A sphere's (u, v) = (φ/2π, θ/π) at unit normal `n`, with its tangents (pbrt-v4 §6.2.2, the
+/// z axis as the pole).
+fn sphere_tangents(n: Vec3, radius: f32) -> (glam::Vec2, Vec3, Vec3) {
+    use std::f32::consts::{PI, TAU};
+    let phi = n.y.atan2(n.x).rem_euclid(TAU);
+    let theta = n.z.clamp(-1.0, 1.0).acos();
+    let dpdu = Vec3::new(-n.y, n.x, 0.0) * (TAU * radius);
+    let dpdv = Vec3::new(n.z * phi.cos(), n.z * phi.sin(), -theta.sin()) * (PI * radius);
+    let dpdu = if dpdu.length_squared() > 0.0 {
+        dpdu
+    } else {
+        n.any_orthonormal_vector() * (TAU * radius)
+    };
+    (glam::Vec2::new(phi / TAU, theta / PI), dpdu, dpdv)
 }

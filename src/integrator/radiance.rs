@@ -20,9 +20,12 @@ use glam::Vec3;
 use crate::accel::QueryError;
 use crate::geometry::{Hit, Ray, SurfaceInteraction};
 use crate::render::bsdf::{Bsdf, BsdfSample};
+use crate::render::bump::Tangents;
 use crate::render::light::{Light, LightSample};
+use crate::render::ray_cone::RayCone;
 use crate::render::sampler::Sampler;
 use crate::render::sampling::{Frame, power_heuristic};
+use crate::render::texture::TexCoord;
 pub use crate::scene::IntegratorKind;
 use crate::transport::{Reach, Tracer, TransportError, shadow_t_max, spawn};
 use crate::world::World;
@@ -57,7 +60,10 @@ impl Shading {
     pub(super) fn sample(&self, wo: Vec3, lobe: f32, u: glam::Vec2) -> Option<(BsdfSample, Vec3)> {
         let bs = self.bsdf.sample_f(self.frame.to_local(wo), lobe, u)?;
         let wi = self.frame.from_local(bs.wi);
-        let transmits = matches!(self.bsdf, Bsdf::Dielectric { .. });
+        let transmits = matches!(
+            self.bsdf,
+            Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. }
+        );
         (transmits || self.ng.dot(wi) * self.ng.dot(wo) > 0.0).then_some((bs, wi))
     }
 }
@@ -214,10 +220,35 @@ impl<'a> Estimator<'a> {
         self.tr.unoccluded(&segment, self.world.light_surface(k))
     }
 
-    pub(super) fn shading(&self, si: &SurfaceInteraction, wo: Vec3) -> Option<Shading> {
+    /// Where `si`'s material reads its textures, for a ray of cone width `width` at the hit
+    /// arriving from `wo` ([`RayCone`]).
+    pub(super) fn tex_coord(&self, si: &SurfaceInteraction, wo: Vec3, width: f32) -> TexCoord {
+        TexCoord::of_cone(si.uv, width, si.ng.dot(wo), si.dpdu, si.dpdv)
+    }
+
+    /// The camera's ray cone.
+    pub(super) fn camera_cone(&self) -> RayCone {
+        let scene = &self.world.scene;
+        RayCone::camera(scene.camera.pixel_angle(scene.settings.height))
+    }
+
+    pub(super) fn shading(
+        &self,
+        si: &SurfaceInteraction,
+        wo: Vec3,
+        tc: &TexCoord,
+    ) -> Option<Shading> {
         let material = &self.world.scene.materials[si.material as usize];
-        let bsdf = material.bsdf()?;
+        let bsdf = material.bsdf(tc)?;
         let (mut ng, mut ns) = (si.ng, si.ns);
+        if let Some(map) = &material.normal_map {
+            let frame = Tangents {
+                ns,
+                dpdu: si.dpdu,
+                dpdv: si.dpdv,
+            };
+            ns = map.shading_normal(&frame, tc);
+        }
         if !material.has_interior() {
             // Two-sided: face the viewer; a shading normal facing away falls back to ng.
             if ng.dot(wo) < 0.0 {
@@ -243,6 +274,7 @@ impl<'a> Estimator<'a> {
         &self,
         si: &SurfaceInteraction,
         wo: Vec3,
+        tc: &TexCoord,
         prev: &Prev,
         bent: bool,
     ) -> (Vec3, f32) {
@@ -256,7 +288,7 @@ impl<'a> Estimator<'a> {
             };
             (le, pdf)
         } else if let Some(e) = self.world.scene.materials[si.material as usize].emission() {
-            (e.l(si.ng, wo), 0.0)
+            (e.l(si.ng, wo, tc), 0.0)
         } else {
             (Vec3::ZERO, 0.0)
         }
@@ -372,6 +404,7 @@ fn li_from(
         w: ray.dir,
     };
     let mut depth = 0u32;
+    let mut cone = tr.camera_cone();
     let rr_depth = world.scene.settings.rr_depth;
     let n_lights = world.scene.lights.len();
     // Next-event estimation samples every light, or (many lights, `path`) one of them.
@@ -398,8 +431,10 @@ fn li_from(
             Reach::Surface(si) => si,
         };
         let wo = -a.ray.dir.normalize();
+        let distance = RayCone::distance(ray.origin, si.p);
+        let tc = tr.tex_coord(&si, wo, cone.width_at(distance));
         // Emission seen by this ray.
-        let (le, pdf_light) = tr.emitted(&si, wo, &prev, a.bent);
+        let (le, pdf_light) = tr.emitted(&si, wo, &tc, &prev, a.bent);
         if le != Vec3::ZERO {
             let w = if specular || pdf_light == 0.0 {
                 1.0
@@ -408,7 +443,7 @@ fn li_from(
             };
             out.l += beta * le * w;
         }
-        let sh = tr.shading(&si, wo);
+        let sh = tr.shading(&si, wo, &tc);
         if depth == 0 {
             out.t = Some((si.p - ray.origin).length());
             out.normal = sh.as_ref().map_or(si.ns, |s| s.frame.n);
@@ -439,6 +474,7 @@ fn li_from(
             break;
         }
         specular = bs.specular;
+        cone = cone.bounce(distance, specular);
         prev = Prev {
             p: si.p,
             pdf: bs.pdf,
@@ -454,7 +490,10 @@ fn li_from(
                     out.l += beta * tr.escaped(a.ray.dir.normalize(), false, &prev, pl);
                 }
                 Reach::Surface(s2) => {
-                    let (le, pdf_light) = tr.emitted(&s2, -a.ray.dir.normalize(), &prev, a.bent);
+                    let wo = -a.ray.dir.normalize();
+                    let width = cone.width_at(RayCone::distance(ray.origin, s2.p));
+                    let tc = tr.tex_coord(&s2, wo, width);
+                    let (le, pdf_light) = tr.emitted(&s2, wo, &tc, &prev, a.bent);
                     let w = if pdf_light == 0.0 {
                         1.0
                     } else {

@@ -39,6 +39,7 @@ use super::radiance::{Estimator, Prev};
 use super::{PixelValue, RenderError, RenderStats};
 use crate::render::bsdf::Bsdf;
 use crate::render::emission::SceneSphere;
+use crate::render::ray_cone::RayCone;
 use crate::render::film::Film;
 use crate::render::sampler::Sampler;
 use crate::render::sampling::{Distribution1D, Frame};
@@ -168,6 +169,7 @@ impl Sppm<'_> {
             pdf: 0.0,
             w: ray.dir,
         };
+        let mut cone = tr.camera_cone();
         for depth in 0..=s.max_depth {
             let (lobe, u) = (sampler.next_1d(), sampler.next_2d());
             let a = tr.tr.trace(&ray, f32::INFINITY, None)?;
@@ -180,8 +182,10 @@ impl Sppm<'_> {
                 Reach::Surface(si) => si,
             };
             let wo = -a.ray.dir.normalize();
-            le += beta * tr.emitted(&si, wo, &prev, a.bent).0;
-            let sh = tr.shading(&si, wo);
+            let distance = RayCone::distance(ray.origin, si.p);
+            let tc = tr.tex_coord(&si, wo, cone.width_at(distance));
+            le += beta * tr.emitted(&si, wo, &tc, &prev, a.bent).0;
+            let sh = tr.shading(&si, wo, &tc);
             if depth == 0 {
                 let forward = self.world.scene.camera.forward();
                 px.aov.depth += (si.p - camera_ray.origin).length() * camera_ray.dir.dot(forward);
@@ -211,6 +215,7 @@ impl Sppm<'_> {
             if !beta.is_finite() || beta == Vec3::ZERO {
                 break;
             }
+            cone = cone.bounce(distance, true);
             ray = spawn(si.p, sh.ng, wi);
         }
         if le.is_finite() {
@@ -249,7 +254,8 @@ impl Sppm<'_> {
             let a = tr.tr.trace(&ray, f32::INFINITY, None)?;
             let Reach::Surface(si) = a.reach else { break };
             let wo = -a.ray.dir.normalize();
-            let Some(sh) = tr.shading(&si, wo) else { break };
+            let tc = tr.tex_coord(&si, wo, 0.0);
+            let Some(sh) = tr.shading(&si, wo, &tc) else { break };
             if !sh.bsdf.is_specular() {
                 hits.push(PhotonHit {
                     wi: wo,

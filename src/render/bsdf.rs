@@ -77,6 +77,25 @@ pub enum Bsdf {
         /// The coat's internal diffuse reflectance, 1 − (1 − F_dr)/η².
         fdr_internal: f32,
     },
+    /// A thin dielectric sheet of index `eta` (pbrt-v4 §9.5.3): Fresnel reflection R with the
+    /// sheet's inter-reflections, R' = R + T²R/(1 − R²), and transmission 1 − R' straight
+    /// through (wi = −wo).
+    ThinDielectric {
+        /// The sheet's index.
+        eta: f32,
+    },
+    /// A Lambertian base plus a Trowbridge–Reitz reflection lobe:
+    /// f = kd/π + ks D G / (4 cos θo cos θi), the energy-conserving reading of MTL's Phong
+    /// model (`Kd`, `Ks`, `Ns`). `ks` is the lobe's reflectance at every angle (MTL has no
+    /// Fresnel term); [`Bsdf::glossy`] scales both down where kd + ks would exceed 1.
+    Glossy {
+        /// Diffuse albedo.
+        kd: Vec3,
+        /// Glossy reflectance.
+        ks: Vec3,
+        /// The lobe's distribution.
+        distrib: TrowbridgeReitz,
+    },
 }
 
 /// A sampled direction.
@@ -101,13 +120,31 @@ fn reflect(wo: Vec3, n: Vec3) -> Vec3 {
 }
 
 impl Bsdf {
+    /// The glossy BSDF of diffuse albedo `kd`, lobe reflectance `ks` and microfacet `alpha`
+    /// (clamped to [0.01, 1]), both scaled by 1 / max(kd + ks) where that sum exceeds 1 in some
+    /// channel; `None` when both are black.
+    pub fn glossy(kd: Vec3, ks: Vec3, alpha: f32) -> Option<Bsdf> {
+        let total = (kd + ks).max_element();
+        if total <= 0.0 || !total.is_finite() {
+            return None;
+        }
+        let norm = total.max(1.0);
+        Some(Bsdf::Glossy {
+            kd: kd / norm,
+            ks: ks / norm,
+            distrib: TrowbridgeReitz {
+                alpha: alpha.clamp(0.01, 1.0),
+            },
+        })
+    }
+
     /// Whether every lobe is a delta distribution (then `f` and `pdf` are zero and only
     /// `sample_f` gives directions).
     pub fn is_specular(&self) -> bool {
         match self {
-            Bsdf::Diffuse { .. } | Bsdf::CoatedDiffuse { .. } => false,
+            Bsdf::Diffuse { .. } | Bsdf::CoatedDiffuse { .. } | Bsdf::Glossy { .. } => false,
             Bsdf::Conductor { alpha, .. } => *alpha == 0.0,
-            Bsdf::Dielectric { .. } => true,
+            Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. } => true,
         }
     }
 
@@ -116,7 +153,8 @@ impl Bsdf {
         match self {
             Bsdf::Diffuse { reflectance } | Bsdf::CoatedDiffuse { reflectance, .. } => *reflectance,
             Bsdf::Conductor { fresnel, .. } => fresnel.eval(1.0),
-            Bsdf::Dielectric { .. } => Vec3::ONE,
+            Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. } => Vec3::ONE,
+            Bsdf::Glossy { kd, ks, .. } => *kd + *ks,
         }
     }
 
@@ -141,7 +179,16 @@ impl Bsdf {
                 fresnel.eval(wo.dot(wm).abs()) * d.d(wm) * d.g(wo, wi)
                     / (4.0 * wo.z.abs() * wi.z.abs())
             }
-            Bsdf::Dielectric { .. } => Vec3::ZERO,
+            Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. } => Vec3::ZERO,
+            Bsdf::Glossy { kd, ks, distrib } => {
+                if !same_hemisphere(wo, wi) {
+                    return Vec3::ZERO;
+                }
+                let spec = half_vector(wo, wi).map_or(0.0, |wm| {
+                    distrib.d(wm) * distrib.g(wo, wi) / (4.0 * wo.z.abs() * wi.z.abs())
+                });
+                kd * FRAC_1_PI + ks * spec
+            }
             Bsdf::CoatedDiffuse {
                 reflectance,
                 distrib,
@@ -154,6 +201,17 @@ impl Bsdf {
                 coat_specular(distrib, eta, wo, wi)
                     + coat_diffuse(reflectance, eta, fdr_internal, wo, wi)
             }
+        }
+    }
+
+    /// The probability of sampling the lobe of [`Bsdf::Glossy`]: its share of the largest
+    /// channels, at least 0.1 of each while both lobes are there.
+    fn glossy_probability(kd: Vec3, ks: Vec3) -> f32 {
+        let (d, s) = (kd.max_element(), ks.max_element());
+        match (d > 0.0, s > 0.0) {
+            (_, false) => 0.0,
+            (false, true) => 1.0,
+            (true, true) => (s / (s + d)).clamp(0.1, 0.9),
         }
     }
 
@@ -236,6 +294,40 @@ impl Bsdf {
                     specular: true,
                 })
             }
+            Bsdf::ThinDielectric { eta } => {
+                let (r, t) = thin_reflectance(wo.z.abs(), eta);
+                let wi = if uc < r {
+                    Vec3::new(-wo.x, -wo.y, wo.z)
+                } else {
+                    -wo
+                };
+                let (f, pdf) = if uc < r { (r, r) } else { (t, t) };
+                let cos = wi.z.abs();
+                (cos > 0.0 && pdf > 0.0).then(|| BsdfSample {
+                    f: Vec3::splat(f / cos),
+                    wi,
+                    pdf,
+                    specular: true,
+                })
+            }
+            Bsdf::Glossy { kd, ks, distrib } => {
+                let flip = if wo.z < 0.0 { -1.0 } else { 1.0 };
+                let wi = if uc < Self::glossy_probability(kd, ks) {
+                    reflect(wo, distrib.sample_wm(wo * flip, u) * flip)
+                } else {
+                    cosine_hemisphere(u) * Vec3::new(1.0, 1.0, flip)
+                };
+                if !same_hemisphere(wo, wi) {
+                    return None;
+                }
+                let pdf = self.pdf(wo, wi);
+                (pdf > 0.0).then(|| BsdfSample {
+                    f: self.f(wo, wi),
+                    wi,
+                    pdf,
+                    specular: false,
+                })
+            }
             Bsdf::CoatedDiffuse {
                 reflectance,
                 distrib,
@@ -286,7 +378,17 @@ impl Bsdf {
                 let d = TrowbridgeReitz { alpha };
                 d.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
             }
-            Bsdf::Dielectric { .. } => 0.0,
+            Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. } => 0.0,
+            Bsdf::Glossy { kd, ks, distrib } => {
+                if !same_hemisphere(wo, wi) {
+                    return 0.0;
+                }
+                let p_spec = Self::glossy_probability(kd, ks);
+                let spec = half_vector(wo, wi).map_or(0.0, |wm| {
+                    distrib.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
+                });
+                p_spec * spec + (1.0 - p_spec) * cosine_hemisphere_pdf(wi.z.abs())
+            }
             Bsdf::CoatedDiffuse {
                 reflectance,
                 distrib,
@@ -314,6 +416,18 @@ fn half_vector(wo: Vec3, wi: Vec3) -> Option<Vec3> {
     }
     let wm = wm.normalize();
     Some(if wm.z < 0.0 { -wm } else { wm })
+}
+
+/// Reflectance and transmittance of a thin dielectric sheet at incident cosine `cos`: one
+/// interface's Fresnel R, then the sheet's R + T²R/(1 − R²) (pbrt-v4 §9.5.3).
+fn thin_reflectance(cos: f32, eta: f32) -> (f32, f32) {
+    let r = fr_dielectric(cos, eta);
+    if r >= 1.0 {
+        return (1.0, 0.0);
+    }
+    let t = 1.0 - r;
+    let r = r + t * t * r / (1.0 - r * r);
+    (r, 1.0 - r)
 }
 
 /// The coat's microfacet reflection: D F G / (4 cos θo cos θi).

@@ -1,41 +1,59 @@
 //! Materials: what a surface is made of, turned into a [`Bsdf`] at each hit.
 //!
-//! The closed set of kinds of the scene format (`docs/scene-format.md`): diffuse,
-//! conductor/mirror, dielectric, coated diffuse (pbrt-v4's `coateddiffuse`, approximated by a
-//! rough dielectric coat over a Lambertian base), and emissive.
+//! A material is its scattering (the closed set of kinds of the scene format,
+//! `docs/scene-format.md`: diffuse, conductor/mirror, dielectric, thin dielectric, coated
+//! diffuse — pbrt-v4's `coateddiffuse`, approximated by a rough dielectric coat over a
+//! Lambertian base — and glossy, the diffuse-plus-microfacet layer MTL files describe), plus
+//! what any of them may carry: emission, an alpha cut-out and a bump or normal map. Colours and
+//! roughness may be textures ([`super::texture`]), read at the hit's [`TexCoord`].
 
 use glam::Vec3;
 
 use super::bsdf::{Bsdf, ConductorFresnel};
+use super::bump::NormalMap;
 use super::microfacet::{TrowbridgeReitz, fresnel_diffuse_reflectance, roughness_to_alpha};
+use super::texture::{ColorTexture, ImageMap, ScalarTexture, TexCoord};
 
 /// Light a surface emits.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Emission {
-    /// Emitted radiance.
+    /// Emitted radiance (the factor of `texture` when there is one).
     pub radiance: Vec3,
     /// Whether the back side emits too.
     pub two_sided: bool,
+    /// An image the radiance is multiplied by (MTL's `map_Ke`).
+    pub texture: Option<ImageMap>,
 }
 
 impl Emission {
-    /// Radiance leaving towards `w` from a surface with normal `n`.
-    pub fn l(&self, n: Vec3, w: Vec3) -> Vec3 {
-        if self.two_sided || n.dot(w) > 0.0 {
-            self.radiance
-        } else {
-            Vec3::ZERO
+    /// Uniform emission.
+    pub fn uniform(radiance: Vec3, two_sided: bool) -> Emission {
+        Emission {
+            radiance,
+            two_sided,
+            texture: None,
+        }
+    }
+
+    /// Radiance leaving towards `w` from a surface with normal `n`, at `tc`.
+    pub fn l(&self, n: Vec3, w: Vec3, tc: &TexCoord) -> Vec3 {
+        if !(self.two_sided || n.dot(w) > 0.0) {
+            return Vec3::ZERO;
+        }
+        match &self.texture {
+            Some(map) => self.radiance * map.lookup(tc).truncate(),
+            None => self.radiance,
         }
     }
 }
 
-/// A material of the scene.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Material {
+/// How a material scatters light.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Scattering {
     /// Lambertian.
     Diffuse {
         /// Albedo.
-        reflectance: Vec3,
+        reflectance: ColorTexture,
     },
     /// A metal or mirror.
     Conductor {
@@ -52,10 +70,16 @@ pub enum Material {
         /// reflection).
         fresnel: bool,
     },
+    /// A thin glass sheet: reflects by Fresnel (with the inter-reflections inside the sheet)
+    /// and lets the rest through undeviated (pbrt-v4's `thindielectric`, §9.5.3).
+    ThinDielectric {
+        /// The sheet's index.
+        eta: f32,
+    },
     /// Diffuse under a rough clear coat.
     CoatedDiffuse {
         /// The base albedo.
-        reflectance: Vec3,
+        reflectance: ColorTexture,
         /// Coat α.
         alpha: f32,
         /// Coat index.
@@ -63,56 +87,176 @@ pub enum Material {
         /// 1 − (1 − F_dr(η))/η², precomputed.
         fdr_internal: f32,
     },
-    /// Emits light and reflects none.
-    Emissive(Emission),
+    /// A Lambertian base plus a Trowbridge–Reitz reflection lobe of its own colour (MTL's
+    /// `Kd`, `Ks` and `Ns`, and the `Pr`/`Pm` extension); see [`Bsdf::Glossy`]. With
+    /// `metallic` m, the lobes are those of the metallic–roughness model: diffuse
+    /// `diffuse`·(1 − m) and lobe reflectance `specular`·(1 − m) + `diffuse`·m.
+    Glossy {
+        /// Diffuse albedo (the base colour).
+        diffuse: ColorTexture,
+        /// Reflectance of the glossy lobe (of the dielectric part, with `metallic`).
+        specular: ColorTexture,
+        /// Roughness r, the lobe's microfacet α = r².
+        roughness: ScalarTexture,
+        /// Metalness in [0, 1], if the material has one.
+        metallic: Option<ScalarTexture>,
+    },
+    /// No scattering at all (a surface that only emits, or a light's own black surface).
+    None,
+}
+
+/// A material of the scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    /// How it scatters.
+    pub scattering: Scattering,
+    /// What it emits.
+    pub emission: Option<Emission>,
+    /// Its opacity, for alpha cut-outs (1: there; 0: a hole; between: a hit is kept with that
+    /// probability).
+    pub alpha: Option<ScalarTexture>,
+    /// A bump or normal map that tilts the shading normal.
+    pub normal_map: Option<NormalMap>,
+}
+
+impl From<Scattering> for Material {
+    fn from(scattering: Scattering) -> Material {
+        Material {
+            scattering,
+            emission: None,
+            alpha: None,
+            normal_map: None,
+        }
+    }
 }
 
 impl Material {
+    /// A Lambertian material of constant albedo.
+    pub fn diffuse(reflectance: Vec3) -> Material {
+        Scattering::Diffuse {
+            reflectance: ColorTexture::Constant(reflectance),
+        }
+        .into()
+    }
+
+    /// A surface that emits `e` and reflects nothing.
+    pub fn emissive(e: Emission) -> Material {
+        Material {
+            emission: Some(e),
+            ..Scattering::None.into()
+        }
+    }
+
     /// A coated diffuse material with pbrt's roughness convention (α = √roughness), clamped
     /// to α ≥ 0.01 so the coat stays a (very sharp) microfacet lobe.
-    pub fn coated_diffuse(reflectance: Vec3, roughness: f32, eta: f32) -> Material {
-        Material::CoatedDiffuse {
+    pub fn coated_diffuse(reflectance: ColorTexture, roughness: f32, eta: f32) -> Material {
+        Scattering::CoatedDiffuse {
             reflectance,
             alpha: roughness_to_alpha(roughness).max(0.01),
             eta,
             fdr_internal: 1.0 - (1.0 - fresnel_diffuse_reflectance(eta)) / (eta * eta),
         }
+        .into()
     }
 
-    /// The BSDF, or `None` for a surface that reflects nothing.
-    pub fn bsdf(&self) -> Option<Bsdf> {
-        match *self {
-            Material::Diffuse { reflectance } => {
+    /// The BSDF at `tc`, or `None` for a surface that reflects nothing.
+    pub fn bsdf(&self, tc: &TexCoord) -> Option<Bsdf> {
+        match &self.scattering {
+            Scattering::Diffuse { reflectance } => {
+                let reflectance = reflectance.eval(tc);
                 (reflectance != Vec3::ZERO).then_some(Bsdf::Diffuse { reflectance })
             }
-            Material::Conductor { fresnel, alpha } => Some(Bsdf::Conductor { fresnel, alpha }),
-            Material::Dielectric { eta, fresnel } => Some(Bsdf::Dielectric { eta, fresnel }),
-            Material::CoatedDiffuse {
+            &Scattering::Conductor { fresnel, alpha } => Some(Bsdf::Conductor { fresnel, alpha }),
+            &Scattering::Dielectric { eta, fresnel } => Some(Bsdf::Dielectric { eta, fresnel }),
+            &Scattering::ThinDielectric { eta } => Some(Bsdf::ThinDielectric { eta }),
+            Scattering::CoatedDiffuse {
                 reflectance,
                 alpha,
                 eta,
                 fdr_internal,
             } => Some(Bsdf::CoatedDiffuse {
-                reflectance,
-                distrib: TrowbridgeReitz { alpha },
-                eta,
-                fdr_internal,
+                reflectance: reflectance.eval(tc),
+                distrib: TrowbridgeReitz { alpha: *alpha },
+                eta: *eta,
+                fdr_internal: *fdr_internal,
             }),
-            Material::Emissive(_) => None,
+            Scattering::Glossy {
+                diffuse,
+                specular,
+                roughness,
+                metallic,
+            } => {
+                let (base, spec) = (diffuse.eval(tc), specular.eval(tc));
+                let (kd, ks) = match metallic {
+                    Some(m) => {
+                        let m = m.eval(tc).clamp(0.0, 1.0);
+                        (base * (1.0 - m), spec * (1.0 - m) + base * m)
+                    }
+                    None => (base, spec),
+                };
+                Bsdf::glossy(kd, ks, roughness.eval(tc).powi(2))
+            }
+            Scattering::None => None,
         }
     }
 
     /// What the surface emits, if anything.
-    pub fn emission(&self) -> Option<Emission> {
-        match self {
-            Material::Emissive(e) => Some(*e),
-            _ => None,
-        }
+    pub fn emission(&self) -> Option<&Emission> {
+        self.emission.as_ref()
     }
 
     /// Whether the two sides differ (an interface between inside and outside): then shading
     /// keeps the outward normal instead of facing it towards the viewer.
     pub fn has_interior(&self) -> bool {
-        matches!(self, Material::Dielectric { .. })
+        matches!(self.scattering, Scattering::Dielectric { .. })
+    }
+
+    /// The images it reads.
+    pub fn images(&self) -> Vec<&ImageMap> {
+        let mut out = Vec::new();
+        let color = |c: &'_ ColorTexture| {
+            if let ColorTexture::Image { map, .. } = c {
+                Some(map)
+            } else {
+                None
+            }
+        };
+        let scalar = |c: &ScalarTexture| {
+            if let ScalarTexture::Image { map, .. } = c {
+                Some(map)
+            } else {
+                None
+            }
+        };
+        match &self.scattering {
+            Scattering::Diffuse { reflectance } | Scattering::CoatedDiffuse { reflectance, .. } => {
+                out.extend(color(reflectance));
+            }
+            Scattering::Glossy {
+                diffuse,
+                specular,
+                roughness,
+                metallic,
+            } => {
+                out.extend(color(diffuse));
+                out.extend(color(specular));
+                out.extend(scalar(roughness));
+                out.extend(metallic.as_ref().and_then(scalar));
+            }
+            _ => {}
+        }
+        out.extend(self.emission.as_ref().and_then(|e| e.texture.as_ref()));
+        out.extend(self.alpha.as_ref().and_then(scalar));
+        match &self.normal_map {
+            Some(NormalMap::Bump { height, .. }) => out.extend(scalar(height)),
+            Some(NormalMap::Normal(map)) => out.push(map),
+            None => {}
+        }
+        out
+    }
+
+    /// Whether any of its properties reads texture coordinates (then its meshes keep theirs).
+    pub fn is_textured(&self) -> bool {
+        !self.images().is_empty()
     }
 }

@@ -1,14 +1,19 @@
 //! What rendering is made of, independent of the scene file and of the back-end: the camera,
-//! the Sobol sampler and the multi-jittered film positions, BSDFs and materials, lights and
-//! their photon emission, and the film with its outputs.
+//! the Sobol sampler and the multi-jittered film positions, BSDFs and materials with their
+//! textures, bump maps and ray cones, lights and their photon emission, and the film with its
+//! outputs.
 
 pub mod bsdf;
+pub mod bump;
 pub mod camera;
+pub mod cutout;
 pub mod emission;
 pub mod film;
 pub mod light;
 pub mod material;
 pub mod microfacet;
 pub mod multijitter;
+pub mod ray_cone;
 pub mod sampler;
 pub mod sampling;
+pub mod texture;

@@ -13,6 +13,7 @@ use metarender_meshio::{Material as MtlMaterial, NO_MATERIAL};
 use rayon::prelude::*;
 
 use crate::geometry::BvhFlavor;
+use crate::geometry::cutout::AlphaMask;
 use crate::geometry::{Mesh, MeshMaterials, OctNormal, TriangleMesh};
 
 /// What identifies a loaded mesh: the same file with other settings is another mesh.
@@ -28,10 +29,14 @@ pub struct MeshKey {
     pub(super) bvh: Option<BvhFlavor>,
 }
 
-/// Mesh files already read, by canonical path, shading, subdivision and BVH flavour.
+/// Mesh files already read, by canonical path, shading, subdivision and BVH flavour, and the
+/// textures their materials read.
 #[derive(Debug, Default)]
 pub struct MeshCache {
     entries: HashMap<MeshKey, CachedMesh>,
+    /// The textures of the MTL materials, each image decoded once across materials, meshes
+    /// and loads.
+    pub textures: metarender_texture::TextureCache,
 }
 
 /// One mesh file as read, and the last mesh made from it.
@@ -41,6 +46,8 @@ pub struct CachedMesh {
     pub triangles: Arc<TriangleMesh>,
     /// The vertex normals to shade with (empty for flat shading).
     pub normals: Vec<OctNormal>,
+    /// The file's texture coordinates, if it has any.
+    pub uvs: Option<Arc<[[f32; 2]]>>,
     /// Per triangle, its index into `material_names` or [`NO_MATERIAL`]; empty when the file
     /// names no material at all.
     pub slots: Vec<u32>,
@@ -48,8 +55,9 @@ pub struct CachedMesh {
     pub unnamed: bool,
     /// The file's `usemtl` names, in order of first use.
     pub material_names: Vec<String>,
-    /// The materials of the file's MTL libraries (the colour fallback).
-    pub mtl: Vec<MtlMaterial>,
+    /// The materials of the file's MTL libraries (the fallback for `usemtl` names the scene
+    /// file does not define), each with the index in `mtl_files` of the file defining it.
+    pub mtl: Vec<(usize, MtlMaterial)>,
     /// The MTL files the mesh file names.
     pub mtl_files: Vec<PathBuf>,
     /// The mesh's own BVH flavour.
@@ -60,17 +68,35 @@ pub struct CachedMesh {
 
 impl CachedMesh {
     /// The mesh whose `usemtl` names have materials `ids` and whose unnamed triangles have
-    /// `default`: the last one made if that is the same, else a new one sharing the triangles.
-    pub fn mesh(&mut self, ids: Vec<u32>, default: Option<u32>) -> Arc<Mesh> {
+    /// `default`, keeping the texture coordinates when `textured`: the last one made if that
+    /// is the same, else a new one sharing the triangles.
+    ///
+    /// `cutout` makes the alpha mask of the new mesh's triangles, texture coordinates and
+    /// materials, if its materials have one.
+    pub fn mesh(
+        &mut self,
+        ids: Vec<u32>,
+        default: Option<u32>,
+        textured: bool,
+        cutout: impl FnOnce(
+            &Arc<TriangleMesh>,
+            Option<&Arc<[[f32; 2]]>>,
+            &MeshMaterials,
+        ) -> Option<Arc<dyn AlphaMask>>,
+    ) -> Arc<Mesh> {
         if let Some((last, mesh)) = &self.last {
-            if *last == ids {
+            if *last == ids && mesh.uvs.is_some() == (textured && self.uvs.is_some()) {
                 return mesh.clone();
             }
         }
+        let uvs = self.uvs.clone().filter(|_| textured);
+        let materials = self.materials(&ids, default);
         let mesh = Arc::new(Mesh {
+            cutout: cutout(&self.triangles, uvs.as_ref(), &materials),
             triangles: self.triangles.clone(),
             normals: self.normals.clone(),
-            materials: self.materials(&ids, default),
+            uvs,
+            materials,
             bvh: self.bvh,
         });
         self.last = Some((ids, mesh.clone()));
@@ -95,7 +121,7 @@ impl CachedMesh {
 }
 
 impl MeshCache {
-    /// The entry for `key`, read by `read` the first time.
+    /// The entry for `key`, read by `read` the first time, and the texture cache beside it.
     ///
     /// # Errors
     /// What `read` returns.
@@ -103,11 +129,12 @@ impl MeshCache {
         &mut self,
         key: MeshKey,
         read: impl FnOnce() -> Result<CachedMesh, E>,
-    ) -> Result<&mut CachedMesh, E> {
+    ) -> Result<(&mut CachedMesh, &mut metarender_texture::TextureCache), E> {
         use std::collections::hash_map::Entry;
-        match self.entries.entry(key) {
-            Entry::Occupied(e) => Ok(e.into_mut()),
-            Entry::Vacant(e) => Ok(e.insert(read()?)),
-        }
+        let entry = match self.entries.entry(key) {
+            Entry::Occupied(e) => e.into_mut(),
+            Entry::Vacant(e) => e.insert(read()?),
+        };
+        Ok((entry, &mut self.textures))
     }
 }

@@ -33,9 +33,30 @@ pub struct SceneDesc {
     /// Every file the scene was read from: the scene file, meshes, MTL files, images (an
     /// output may be none of them).
     pub inputs: Vec<std::path::PathBuf>,
+    /// Located warnings of the load (an MTL value out of range, a missing texture), one line
+    /// each, for the command to print.
+    pub warnings: Vec<String>,
 }
 
 impl SceneDesc {
+    /// The bytes of the texture images its materials read (each image once).
+    pub fn texture_bytes(&self) -> usize {
+        let mut seen = std::collections::HashSet::new();
+        self.materials
+            .iter()
+            .flat_map(Material::images)
+            .filter(|m| seen.insert(std::sync::Arc::as_ptr(&m.texture)))
+            .map(|m| m.texture.bytes())
+            .sum()
+    }
+
+    /// Prints each of the load's warnings on stderr, one line each (`warning: …`).
+    pub fn print_warnings(&self) {
+        for w in &self.warnings {
+            crate::util::stdio::note(&format!("warning: {}", crate::util::msg::one_line(w)));
+        }
+    }
+
     /// Readies the media for rendering an image (not for `trace`): geodesic tolerances come
     /// from the pixel footprint instead of `trace`'s ([`Medium::for_rendering`](metarender_media::medium::Medium::for_rendering)).
     pub fn prepare_for_rendering(&mut self) {

@@ -293,7 +293,7 @@ impl Loader<'_> {
                 let s: EnvironmentMapSection = loc.object(value)?;
                 let path = self.dir.join(s.file.get_ref());
                 self.inputs.push(path.clone());
-                let image = image::read_env_exr(&path)
+                let image = image::read_env(&path)
                     .map_err(|e| loc.error(s.file.span(), format!("{}: {e}", path.display())))?;
                 let scale = match &s.scale {
                     Some(v) => check::rgb(loc, v, "scale", None)?,

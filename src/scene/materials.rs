@@ -10,7 +10,8 @@ use super::check::Rgb;
 use super::error::SceneError;
 use super::{Loader, check};
 use crate::render::bsdf::ConductorFresnel;
-use crate::render::material::{Emission, Material};
+use crate::render::material::{Emission, Material, Scattering};
+use crate::render::texture::ColorTexture;
 
 /// The known `type`s of `[[materials]]`.
 pub const KINDS: &str = "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive";
@@ -20,8 +21,6 @@ pub const KINDS: &str = "diffuse, conductor, mirror, dielectric, coated-diffuse,
 pub(super) struct Materials {
     pub list: Vec<Material>,
     names: Vec<Option<String>>,
-    /// MTL colours already turned into materials.
-    mtl: std::collections::HashMap<[u32; 3], u32>,
     /// The grey diffuse of surfaces that name no material, once needed.
     default: Option<u32>,
     /// The black surface of light geometry, once needed.
@@ -29,7 +28,7 @@ pub(super) struct Materials {
 }
 
 impl Materials {
-    fn push(&mut self, m: Material, name: Option<String>) -> u32 {
+    pub fn push(&mut self, m: Material, name: Option<String>) -> u32 {
         self.list.push(m);
         self.names.push(name);
         (self.list.len() - 1) as u32
@@ -45,12 +44,7 @@ impl Materials {
         match self.default {
             Some(i) => i,
             None => {
-                let i = self.push(
-                    Material::Diffuse {
-                        reflectance: Vec3::splat(0.5),
-                    },
-                    None,
-                );
+                let i = self.push(Material::diffuse(Vec3::splat(0.5)), None);
                 *self.default.insert(i)
             }
         }
@@ -61,27 +55,10 @@ impl Materials {
         match self.black {
             Some(i) => i,
             None => {
-                let i = self.push(
-                    Material::Diffuse {
-                        reflectance: Vec3::ZERO,
-                    },
-                    None,
-                );
+                let i = self.push(Scattering::None.into(), None);
                 *self.black.insert(i)
             }
         }
-    }
-
-    /// The diffuse material of an MTL colour (shared between equal colours).
-    pub fn mtl_diffuse(&mut self, kd: Vec3) -> u32 {
-        let kd = kd.clamp(Vec3::ZERO, Vec3::ONE);
-        let key = kd.to_array().map(f32::to_bits);
-        if let Some(&i) = self.mtl.get(&key) {
-            return i;
-        }
-        let i = self.push(Material::Diffuse { reflectance: kd }, None);
-        self.mtl.insert(key, i);
-        i
     }
 
     /// The index of the material named `name`.
@@ -210,7 +187,7 @@ impl Loader<'_> {
             "diffuse" => {
                 let s: DiffuseSection = loc.object(value)?;
                 let r = check::rgb(loc, &s.reflectance, "reflectance", Some(1.0))?;
-                (s.name, Material::Diffuse { reflectance: r })
+                (s.name, Material::diffuse(r))
             }
             "conductor" => {
                 let s: ConductorSection = loc.object(value)?;
@@ -234,7 +211,7 @@ impl Loader<'_> {
                 };
                 let rough = check::roughness(loc, &s.roughness)?;
                 let alpha = crate::render::microfacet::roughness_to_alpha(rough);
-                (s.name, Material::Conductor { fresnel, alpha })
+                (s.name, Scattering::Conductor { fresnel, alpha }.into())
             }
             "mirror" => {
                 let s: MirrorSection = loc.object(value)?;
@@ -244,10 +221,11 @@ impl Loader<'_> {
                 };
                 (
                     s.name,
-                    Material::Conductor {
+                    Scattering::Conductor {
                         fresnel: ConductorFresnel::Constant(r),
                         alpha: 0.0,
-                    },
+                    }
+                    .into(),
                 )
             }
             "dielectric" => {
@@ -255,10 +233,11 @@ impl Loader<'_> {
                 let eta = check::positive(loc, &s.eta, "eta")?;
                 (
                     s.name,
-                    Material::Dielectric {
+                    Scattering::Dielectric {
                         eta,
                         fresnel: s.fresnel,
-                    },
+                    }
+                    .into(),
                 )
             }
             "coated-diffuse" => {
@@ -266,17 +245,17 @@ impl Loader<'_> {
                 let r = check::rgb(loc, &s.reflectance, "reflectance", Some(1.0))?;
                 let rough = check::roughness(loc, &s.roughness)?;
                 let eta = check::positive(loc, &s.eta, "eta")?;
-                (s.name, Material::coated_diffuse(r, rough, eta))
+                (
+                    s.name,
+                    Material::coated_diffuse(ColorTexture::Constant(r), rough, eta),
+                )
             }
             "emissive" => {
                 let s: EmissiveSection = loc.object(value)?;
                 let radiance = check::rgb(loc, &s.radiance, "radiance", None)?;
                 (
                     s.name,
-                    Material::Emissive(Emission {
-                        radiance,
-                        two_sided: s.two_sided,
-                    }),
+                    Material::emissive(Emission::uniform(radiance, s.two_sided)),
                 )
             }
             other => {

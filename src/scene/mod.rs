@@ -24,6 +24,7 @@ pub mod image;
 pub mod lights;
 pub mod locator;
 pub mod materials;
+pub mod mtl_material;
 pub mod mesh_file;
 pub mod objects;
 pub mod overrides;
@@ -99,6 +100,7 @@ pub fn load_with(
         meshes: HashMap::new(),
         cache,
         inputs: vec![path.to_owned()],
+        warnings: Vec::new(),
     };
     for (kind, value) in loc.tables("materials")? {
         loader.material(&kind, &value)?;
@@ -118,6 +120,7 @@ pub fn load_with(
         geometry,
         media,
         inputs,
+        warnings,
         ..
     } = loader;
     let infinite_lights = (0..lights.len())
@@ -133,6 +136,7 @@ pub fn load_with(
         camera,
         settings,
         inputs,
+        warnings,
     };
     Ok((desc, source))
 }
@@ -164,6 +168,8 @@ struct Loader<'a> {
     cache: &'a mut MeshCache,
     /// The files read so far.
     inputs: Vec<PathBuf>,
+    /// Located warnings: what was read otherwise than written, and lost nothing else.
+    warnings: Vec<String>,
 }
 
 impl Loader<'_> {

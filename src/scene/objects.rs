@@ -8,7 +8,8 @@ use serde::Deserialize;
 use toml::Spanned;
 use toml::de::DeValue;
 
-use metarender_meshio::{Material as MtlMaterial, NO_MATERIAL};
+use metarender_meshio::NO_MATERIAL;
+use metarender_texture::TextureCache;
 use rayon::prelude::*;
 
 use super::cache::{CachedMesh, MeshKey};
@@ -16,11 +17,14 @@ use super::error::SceneError;
 use super::locator::Locator;
 use super::materials::Materials;
 use super::mesh_file::{self, MeshFile};
+use super::mtl_material::{self, Defined, MtlTextures};
 use super::transform::TransformOp;
 use super::{Loader, check, transform};
 use crate::geometry::BvhFlavor;
 use crate::geometry::ball_grid::BallGrid;
-use crate::geometry::{Mesh, OctNormal, Shape, TriangleMesh};
+use crate::geometry::cutout::AlphaMask;
+use crate::geometry::{Mesh, MeshMaterials, OctNormal, Shape, TriangleMesh};
+use crate::render::cutout::MaterialCutout;
 use crate::render::light::Light;
 use metarender_media::medium::Medium;
 use metarender_media::spec::MediumSpec;
@@ -199,14 +203,33 @@ impl Loader<'_> {
             return Ok(i);
         }
         let loc = self.loc;
-        let cached = self
+        let (cached, textures) = self
             .cache
             .get_or_read(canonical.clone(), || read_mesh(loc, &key, object))?;
         self.inputs.push(key.path.clone());
         self.inputs.extend(cached.mtl_files.iter().cloned());
-        let ids = material_ids(&mut self.materials, &cached.material_names, &cached.mtl);
+        let ids = material_ids(&mut self.materials, textures, &mut self.warnings, cached);
         let default = cached.unnamed.then(|| self.materials.default_diffuse());
-        let mesh = cached.mesh(ids, default);
+        let textured = ids
+            .iter()
+            .chain(&default)
+            .any(|&i| self.materials.list[i as usize].is_textured());
+        if textured && cached.uvs.is_none() {
+            self.warnings.push(format!(
+                "{}: textured materials on a mesh without texture coordinates (`vt`): the textures are read at the triangles' barycentric coordinates",
+                key.path.display()
+            ));
+        }
+        let list = &self.materials.list;
+        let mesh = cached.mesh(ids, default, textured, |triangles, uvs, materials| {
+            let used = match materials {
+                MeshMaterials::Uniform(m) => *m as usize,
+                MeshMaterials::PerTriangle(ids) => ids.iter().copied().max().unwrap_or(0) as usize,
+            };
+            let alpha: Arc<[_]> = list[..=used].iter().map(|m| m.alpha.clone()).collect();
+            MaterialCutout::new(triangles.clone(), uvs.cloned(), materials.clone(), alpha)
+                .map(|c| Arc::new(c) as Arc<dyn AlphaMask>)
+        });
         let i = self.geometry.meshes.len();
         self.geometry.meshes.push(mesh);
         self.meshes.insert(canonical, i);
@@ -242,6 +265,7 @@ fn read_mesh(
     let unnamed = slots.is_empty() || slots.par_iter().any(|&s| s == NO_MATERIAL);
     let material_names = std::mem::take(&mut buffers.material_names);
     let file_normals = buffers.normals.take();
+    let uvs = buffers.uvs.take().map(Arc::from);
     let triangles = TriangleMesh::from_buffers(buffers)
         .map_err(|e| at_file(&format!("{}: {e}", key.path.display())))?;
     let normals = match (key.flat, file_normals) {
@@ -255,6 +279,7 @@ fn read_mesh(
     Ok(CachedMesh {
         triangles: Arc::new(triangles),
         normals,
+        uvs,
         slots,
         unnamed,
         material_names,
@@ -266,20 +291,43 @@ fn read_mesh(
 }
 
 /// The scene material of each `usemtl` name of a mesh file: the scene material of that name,
-/// else its MTL colour (from `mtl`), else grey.
-fn material_ids(materials: &mut Materials, names: &[String], mtl: &[MtlMaterial]) -> Vec<u32> {
-    names
+/// else its MTL material (mapped by [`mtl_material`], with its textures loaded in parallel
+/// into `textures`), else grey.
+fn material_ids(
+    materials: &mut Materials,
+    textures: &mut TextureCache,
+    warnings: &mut Vec<String>,
+    cached: &CachedMesh,
+) -> Vec<u32> {
+    // The last definition of a name wins, as within one MTL file.
+    let defined = |name: &String| {
+        cached
+            .mtl
+            .iter()
+            .rev()
+            .find(|(_, m)| &m.name == name)
+            .map(|(file, material)| Defined {
+                material,
+                file: &cached.mtl_files[*file],
+            })
+    };
+    let from_mtl: Vec<Defined<'_>> = cached
+        .material_names
+        .iter()
+        .filter(|name| materials.find(name).is_none())
+        .filter_map(defined)
+        .collect();
+    let loaded = MtlTextures::load(textures, &from_mtl);
+    cached
+        .material_names
         .iter()
         .map(|name| match materials.find(name) {
             Some(m) => m,
-            // The last definition of a name wins, as within one MTL file.
-            None => match mtl
-                .iter()
-                .rev()
-                .find(|m| &m.name == name)
-                .and_then(|m| m.diffuse)
-            {
-                Some(kd) => materials.mtl_diffuse(Vec3::from(kd)),
+            None => match defined(name) {
+                Some(d) => {
+                    let m = mtl_material::material(&d, &loaded, warnings);
+                    materials.push(m, None)
+                }
                 None => materials.default_diffuse(),
             },
         })

@@ -118,6 +118,7 @@ pub fn killeroo_flat_mesh() -> std::sync::Arc<metarender::geometry::Mesh> {
     std::sync::Arc::new(metarender::geometry::Mesh {
         triangles: std::sync::Arc::new(killeroo_cage()),
         normals: Vec::new(),
+        uvs: None,
         materials: metarender::geometry::MeshMaterials::Uniform(0),
         bvh: None,
     })

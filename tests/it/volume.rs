@@ -44,6 +44,7 @@ fn scene_with(
                 Arc::new(Mesh {
                     triangles: m.clone(),
                     normals: Vec::new(),
+                    uvs: None,
                     materials: MeshMaterials::Uniform(0),
                     bvh: None,
                 })

@@ -34,6 +34,7 @@
 //!     meshes: vec![Arc::new(Mesh {
 //!         triangles: Arc::new(tri),
 //!         normals: vec![],
+//!         uvs: None,
 //!         materials: MeshMaterials::Uniform(0),
 //!         bvh: None,
 //!     })],

@@ -152,6 +152,7 @@ material = "white"
     let triangles = Arc::new(mesh);
     desc.geometry.meshes.push(Arc::new(Mesh {
         normals: Mesh::smooth_normals(&triangles),
+        uvs: None,
         materials: MeshMaterials::Uniform(material.unwrap_or_default()),
         bvh: None,
         triangles,
