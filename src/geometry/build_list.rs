@@ -13,19 +13,31 @@
 //!
 //! Beside the entries: the unique instanced meshes with the flavour of their own structure,
 //! which surfaces are area lights, the custom primitives and the scene's flavour.
+//!
+//! A mesh's alpha mask ([`Mesh::cutout`](super::Mesh::cutout)) travels with its triangles:
+//! in its [`Entry::Triangles`] when it is placed as it is (one entry per surface, never merged
+//! with another's, so the mask's `prim` is the mesh's own triangle index, which
+//! [`SceneGeometry::bake_single_placements`] keeps), else in its [`InstancedMesh`], whose
+//! triangles are in object space. A back-end that merges entries (obvhs's flat structure)
+//! must keep a masked one apart.
 
 use std::fmt;
 use std::sync::Arc;
 
 use glam::{Affine3A, Mat3, Vec3};
 
-use super::{Aabb, BvhFlavor, CustomPrimitives, SceneGeometry, Shape, TriangleMesh};
+use super::{Aabb, AlphaMask, BvhFlavor, CustomPrimitives, SceneGeometry, Shape, TriangleMesh};
 
 /// What one surface is built as.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Entry {
     /// Triangles in world space, placed as they are.
-    Triangles(Arc<TriangleMesh>),
+    Triangles {
+        /// The triangles.
+        triangles: Arc<TriangleMesh>,
+        /// Their alpha mask (the mesh's; `None` for opaque ones and quads).
+        cutout: Option<Arc<dyn AlphaMask>>,
+    },
     /// An instanced mesh placed in the world.
     Instance {
         /// Index into [`BuildList::meshes`].
@@ -52,6 +64,8 @@ pub struct InstancedMesh {
     pub triangles: Arc<TriangleMesh>,
     /// The flavour of its structure.
     pub flavor: BvhFlavor,
+    /// Its alpha mask (the mesh's), which every placement shares.
+    pub cutout: Option<Arc<dyn AlphaMask>>,
 }
 
 /// A quad whose corners are not all finite (`corner + edge1 + edge2` may overflow even when
@@ -107,7 +121,11 @@ impl BuildList {
         for (i, surface) in geometry.surfaces.iter().enumerate() {
             let entry = match &surface.shape {
                 Shape::Mesh { mesh, .. } if as_is[i] => {
-                    Entry::Triangles(geometry.meshes[*mesh].triangles.clone())
+                    let m = &geometry.meshes[*mesh];
+                    Entry::Triangles {
+                        triangles: m.triangles.clone(),
+                        cutout: m.cutout.clone(),
+                    }
                 }
                 Shape::Mesh {
                     mesh,
@@ -119,6 +137,7 @@ impl BuildList {
                         meshes.push(InstancedMesh {
                             triangles: m.triangles.clone(),
                             flavor: m.bvh.unwrap_or(flavor),
+                            cutout: m.cutout.clone(),
                         });
                         meshes.len() - 1
                     });
@@ -141,7 +160,10 @@ impl BuildList {
                                 surface: i,
                                 name: surface.name.clone(),
                             })?;
-                    Entry::Triangles(Arc::new(triangles))
+                    Entry::Triangles {
+                        triangles: Arc::new(triangles),
+                        cutout: None,
+                    }
                 }
             };
             entries.push(entry);
@@ -188,7 +210,7 @@ impl BuildList {
     /// instances (as [`Shape::bounds`]), of its ball for a sphere.
     pub fn bounds(&self, surface: usize) -> Aabb {
         match &self.entries[surface] {
-            Entry::Triangles(m) => m.bounds(&Affine3A::IDENTITY),
+            Entry::Triangles { triangles, .. } => triangles.bounds(&Affine3A::IDENTITY),
             Entry::Instance {
                 mesh,
                 world_from_object,
@@ -211,6 +233,7 @@ mod tests {
             normals: Vec::new(),
             materials: MeshMaterials::Uniform(0),
             bvh,
+            cutout: None,
         })
     }
 
@@ -246,8 +269,14 @@ mod tests {
     fn a_lone_mesh_as_it_is_is_its_triangles() {
         let m = mesh(None);
         let list = lower(vec![m.clone()], vec![Shape::mesh(0, Affine3A::IDENTITY)]);
-        assert_eq!(list.entries(), [Entry::Triangles(m.triangles.clone())]);
-        let Entry::Triangles(t) = &list.entries()[0] else {
+        assert_eq!(
+            list.entries(),
+            [Entry::Triangles {
+                triangles: m.triangles.clone(),
+                cutout: None
+            }]
+        );
+        let Entry::Triangles { triangles: t, .. } = &list.entries()[0] else {
             unreachable!()
         };
         assert!(
@@ -274,8 +303,51 @@ mod tests {
             [InstancedMesh {
                 triangles: m.triangles.clone(),
                 flavor: BvhFlavor::Balanced,
+                cutout: None,
             }]
         );
+    }
+
+    #[derive(Debug)]
+    struct Holes;
+
+    impl AlphaMask for Holes {
+        fn opaque(&self, prim: u32, _: f32, _: f32, _: &crate::geometry::Ray) -> bool {
+            prim % 2 == 1
+        }
+    }
+
+    #[test]
+    fn a_mask_travels_with_its_mesh_as_it_is_and_instanced() {
+        let mask: Arc<dyn AlphaMask> = Arc::new(Holes);
+        let masked = |m: Arc<Mesh>| {
+            Arc::new(Mesh {
+                cutout: Some(mask.clone()),
+                ..(*m).clone()
+            })
+        };
+        let (lone, twice) = (masked(mesh(None)), masked(mesh(None)));
+        let moved = Affine3A::from_translation(Vec3::X);
+        let list = lower(
+            vec![lone.clone(), twice, mesh(None)],
+            vec![
+                Shape::mesh(0, Affine3A::IDENTITY),
+                Shape::mesh(1, Affine3A::IDENTITY),
+                Shape::mesh(1, moved),
+                Shape::mesh(2, moved),
+            ],
+        );
+        let Entry::Triangles { triangles, cutout } = &list.entries()[0] else {
+            panic!("{:?}", list.entries()[0])
+        };
+        assert!(Arc::ptr_eq(triangles, &lone.triangles));
+        assert!(cutout.as_ref().is_some_and(|c| Arc::ptr_eq(c, &mask)));
+        assert!(matches!(list.entries()[1], Entry::Instance { mesh: 0, .. }));
+        assert!(matches!(list.entries()[2], Entry::Instance { mesh: 0, .. }));
+        assert!(matches!(list.entries()[3], Entry::Instance { mesh: 1, .. }));
+        let cutouts: Vec<bool> = list.meshes().iter().map(|m| m.cutout.is_some()).collect();
+        assert_eq!(cutouts, [true, false]);
+        assert!(list.meshes()[0].cutout == Some(mask));
     }
 
     #[test]
@@ -307,7 +379,7 @@ mod tests {
         );
         // Mesh 0 asks for its own flavour; mesh 1 asks for the scene's, so it is as it is.
         assert!(matches!(list.entries()[0], Entry::Instance { mesh: 0, .. }));
-        assert!(matches!(list.entries()[1], Entry::Triangles(_)));
+        assert!(matches!(list.entries()[1], Entry::Triangles { .. }));
         assert_eq!(list.meshes().len(), 1);
         assert_eq!(list.meshes()[0].flavor, BvhFlavor::Fast);
     }
@@ -333,7 +405,7 @@ mod tests {
                 instance(0, Affine3A::IDENTITY),
             ]
         );
-        assert!(matches!(list.entries()[1], Entry::Triangles(_)));
+        assert!(matches!(list.entries()[1], Entry::Triangles { .. }));
         assert_eq!(list.meshes().len(), 2);
     }
 
@@ -347,7 +419,10 @@ mod tests {
         let list = lower(Vec::new(), vec![quad.clone()]);
         assert_eq!(
             list.entries(),
-            [Entry::Triangles(Arc::new(quad.quad_triangles().unwrap()))]
+            [Entry::Triangles {
+                triangles: Arc::new(quad.quad_triangles().unwrap()),
+                cutout: None
+            }]
         );
         assert_eq!(list.bounds(0), quad.bounds(&[]));
     }

@@ -6,6 +6,7 @@ use std::sync::Arc;
 use glam::{Affine3A, Vec3};
 
 use super::OctNormal;
+use super::cutout::AlphaMask;
 use super::{Aabb, BvhFlavor};
 
 /// Why a mesh was rejected.
@@ -219,6 +220,10 @@ pub struct Mesh {
     /// The flavour of this mesh's own BVH (the `bvh` key of its object); `None`: the scene's
     /// `[render] bvh`. Every back-end builds the mesh's bottom-level structure with it.
     pub bvh: Option<BvhFlavor>,
+    /// The alpha mask that cuts the surface out where it is transparent (leaves, fences);
+    /// `None`: opaque everywhere. Both back-ends skip the hits it rejects
+    /// ([`super::cutout`]).
+    pub cutout: Option<Arc<dyn AlphaMask>>,
 }
 
 impl Mesh {

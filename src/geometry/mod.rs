@@ -1,6 +1,6 @@
 //! Back-end-neutral geometry: rays and hits ([`ray`]), triangle meshes ([`mesh`]), the shapes
 //! a scene is made of with the surface interaction of a hit ([`shape`]), primitives intersected
-//! by Rust code ([`custom`]), the flavour of BVH to build ([`bvh`]), the scene's geometry
+//! by Rust code ([`custom`]), alpha cut-outs ([`cutout`]), the flavour of BVH to build ([`bvh`]), the scene's geometry
 //! lowered for the back-ends ([`build_list`]), and a grid over balls for questions about many
 //! media ([`ball_grid`]).
 //!
@@ -11,6 +11,7 @@ pub mod ball_grid;
 pub mod build_list;
 pub mod bvh;
 pub mod custom;
+pub mod cutout;
 pub mod mesh;
 pub mod oct_normal;
 pub mod ray;
@@ -23,6 +24,7 @@ use glam::{Affine3A, Mat3};
 pub use build_list::BuildList;
 pub use bvh::BvhFlavor;
 pub use custom::{CustomHit, CustomPrimitives};
+pub use cutout::{AlphaMask, hit_uniform};
 pub use mesh::{BufferBytes, Mesh, MeshError, MeshMaterials, TriangleMesh};
 pub use oct_normal::OctNormal;
 pub use ray::{Aabb, Hit, Ray, Target};
@@ -169,6 +171,7 @@ mod tests {
                 .to_vec(),
             materials: MeshMaterials::Uniform(0),
             bvh: None,
+            cutout: None,
         })
     }
 

@@ -72,6 +72,7 @@ impl CachedMesh {
             normals: self.normals.clone(),
             materials: self.materials(&ids, default),
             bvh: self.bvh,
+            cutout: None,
         });
         self.last = Some((ids, mesh.clone()));
         mesh

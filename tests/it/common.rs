@@ -120,6 +120,7 @@ pub fn killeroo_flat_mesh() -> std::sync::Arc<metarender::geometry::Mesh> {
         normals: Vec::new(),
         materials: metarender::geometry::MeshMaterials::Uniform(0),
         bvh: None,
+        cutout: None,
     })
 }
 

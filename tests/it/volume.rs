@@ -46,6 +46,7 @@ fn scene_with(
                     normals: Vec::new(),
                     materials: MeshMaterials::Uniform(0),
                     bvh: None,
+                    cutout: None,
                 })
             })
             .collect(),

@@ -6,6 +6,10 @@
 //! sphere), so that a top-level geometry id is the surface's index. The custom primitives (the
 //! media) are one more user geometry, last, with a mask bit of their own ([`CUSTOM_MASK`]) so
 //! that surface-only queries skip them.
+//!
+//! A mesh with an alpha mask gets the cut-out filter functions on its triangle geometry: in
+//! the top level when it is placed as it is (world-space rays), in its own child scene when
+//! it is instanced (object-space rays, and the mesh's own triangle numbering).
 
 use std::sync::{Arc, OnceLock};
 use std::time::Instant;
@@ -132,7 +136,10 @@ impl EmbreeAccel {
             .map(|m| {
                 let (quality, flags) = m.flavor.embree();
                 let mut b = SceneBuilder::new(&device, quality, flags)?;
-                b.add_triangles(m.triangles.clone(), u32::MAX)?;
+                match &m.cutout {
+                    Some(c) => b.add_cut_out_triangles(m.triangles.clone(), c.clone(), u32::MAX)?,
+                    None => b.add_triangles(m.triangles.clone(), u32::MAX)?,
+                };
                 b.commit()
             })
             .collect::<Result<Vec<Scene>, EmbreeError>>()
@@ -145,9 +152,12 @@ impl EmbreeAccel {
                 // Triangles placed as they are go straight into the top level: one BVH, no
                 // instance to enter (what a flat scene gets from raw Embree). Their hits are
                 // no instance's, so their normal matrix is never read.
-                Entry::Triangles(triangles) => {
+                Entry::Triangles { triangles, cutout } => {
                     normal_matrices.push(Mat3::IDENTITY);
-                    top.add_triangles(triangles.clone(), mask)
+                    match cutout {
+                        Some(c) => top.add_cut_out_triangles(triangles.clone(), c.clone(), mask),
+                        None => top.add_triangles(triangles.clone(), mask),
+                    }
                 }
                 Entry::Instance {
                     mesh,

@@ -2,8 +2,8 @@
 //!
 //! - [`Device`] owns an `RTCDevice`; Embree's error callback becomes an [`EmbreeError`] with
 //!   Embree's own message.
-//! - [`SceneBuilder`] adds triangle meshes (shared vertex and index buffers), instances of other
-//!   committed scenes, and user geometry whose bounds/intersect/occluded callbacks are a Rust
+//! - [`SceneBuilder`] adds triangle meshes (shared vertex and index buffers; with an alpha
+//!   mask, filter functions that cut them out: `filter.rs`), instances of other committed scenes, and user geometry whose bounds/intersect/occluded callbacks are a Rust
 //!   [`crate::geometry::CustomPrimitives`] trait object; [`SceneBuilder::commit`] returns an
 //!   immutable [`Scene`].
 //! - [`Scene`] answers closest-hit and occlusion queries in Embree's terms ([`RawHit`]: geometry
@@ -31,6 +31,7 @@
 
 mod accel;
 mod device;
+mod filter;
 mod scene;
 mod user;
 

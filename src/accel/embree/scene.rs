@@ -6,12 +6,13 @@ use embree4_sys as sys;
 use glam::{Affine3A, Vec3};
 
 use super::device::{Device, EmbreeError};
+use super::filter::{CutoutSlot, cutout_filter};
 use super::user::{
     QueryCtx, UserSlot, bounds_trampoline, intersect_trampoline, occluded_trampoline, user_ptr,
 };
 use crate::accel::QueryError;
 use crate::geometry::TriangleMesh;
-use crate::geometry::{CustomPrimitives, Ray};
+use crate::geometry::{AlphaMask, CustomPrimitives, Ray};
 
 /// A hit as Embree reports it: geometry and instance ids of this scene.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,6 +73,9 @@ struct Owned {
     // Boxed on purpose: Embree holds pointers to the slots, which must not move as this grows.
     #[allow(clippy::vec_box)]
     users: Vec<Box<UserSlot>>,
+    // Boxed for the same reason: the cut-out filters' user pointers.
+    #[allow(clippy::vec_box)]
+    cutouts: Vec<Box<CutoutSlot>>,
     children: Vec<Scene>,
 }
 
@@ -193,7 +197,39 @@ impl SceneBuilder {
         mesh: Arc<TriangleMesh>,
         mask: u32,
     ) -> Result<u32, EmbreeError> {
+        self.add_triangle_geometry(mesh, None, mask)
+    }
+
+    /// Adds a triangle mesh as [`SceneBuilder::add_triangles`] does, cut out by `cutout`: its
+    /// intersect and occluded filter functions reject the hits the mask calls transparent
+    /// (see [`super::filter`]).
+    ///
+    /// # Errors
+    /// [`EmbreeError::Api`] when Embree rejects the mesh.
+    pub fn add_cut_out_triangles(
+        &mut self,
+        mesh: Arc<TriangleMesh>,
+        cutout: Arc<dyn AlphaMask>,
+        mask: u32,
+    ) -> Result<u32, EmbreeError> {
+        self.add_triangle_geometry(mesh, Some(cutout), mask)
+    }
+
+    /// Adds a triangle mesh, with the filter functions of `cutout` when there is one.
+    fn add_triangle_geometry(
+        &mut self,
+        mesh: Arc<TriangleMesh>,
+        cutout: Option<Arc<dyn AlphaMask>>,
+        mask: u32,
+    ) -> Result<u32, EmbreeError> {
         self.owned.meshes.push(mesh.clone());
+        let filter = cutout.map(|mask| {
+            let slot = Box::new(CutoutSlot { mask });
+            let ptr = slot.user_ptr();
+            // Moving the Box into the Vec leaves the slot where it is.
+            self.owned.cutouts.push(slot);
+            ptr
+        });
         self.attach(
             sys::RTCGeometryType::RTC_GEOMETRY_TYPE_TRIANGLE,
             mask,
@@ -221,6 +257,19 @@ impl SceneBuilder {
                     unsafe {
                         sys::rtcSetSharedGeometryBuffer(geom, kind, 0, format, ptr, 0, 12, count)
                     };
+                }
+                if let Some(ptr) = filter {
+                    // SAFETY: `ptr` points at the boxed CutoutSlot in `self.owned`, which lives
+                    // at a fixed address as long as the scene: `SceneInner` releases the
+                    // RTCScene (and with it this geometry) before it drops `_owned`, and a
+                    // child scene is kept alive by every scene that instances it, so no query
+                    // can reach the filter after the slot is gone. `cutout_filter` reads it as
+                    // a CutoutSlot.
+                    unsafe {
+                        sys::rtcSetGeometryUserData(geom, ptr);
+                        sys::rtcSetGeometryIntersectFilterFunction(geom, Some(cutout_filter));
+                        sys::rtcSetGeometryOccludedFilterFunction(geom, Some(cutout_filter));
+                    }
                 }
             },
         )

@@ -47,9 +47,11 @@ impl QueryCtx {
     }
 }
 
-/// Index helpers for Embree's SOA ray layout (`RTCRayN_*`, inline-only in C): field `k` of ray
-/// `i` in a packet of `n` is at `k * n + i` (in 4-byte words); the hit starts at word `12 * n`.
-mod layout {
+/// Index helpers for Embree's SOA ray layout (`RTCRayN_*`, `RTCHitN_*`, inline-only in C):
+/// field `k` of ray `i` in a packet of `n` is at `k * n + i` (in 4-byte words); in an
+/// `RTCRayHitN` the hit starts at word `12 * n` (a filter function gets the `RTCHitN` on its
+/// own, and its fields start at word 0).
+pub(super) mod layout {
     pub const ORG: usize = 0;
     pub const TNEAR: usize = 3;
     pub const DIR: usize = 4;
@@ -68,7 +70,7 @@ mod layout {
 ///
 /// # Safety
 /// `base` must point at an `RTCRayN` (or `RTCRayHitN`) of width `n`, with `i < n`.
-unsafe fn read_ray(base: *const f32, n: usize, i: usize) -> Ray {
+pub(super) unsafe fn read_ray(base: *const f32, n: usize, i: usize) -> Ray {
     // SAFETY: the caller guarantees the packet layout; every index is below 12 * n.
     let f = |k: usize| unsafe { *base.add(k * n + i) };
     Ray {
@@ -79,12 +81,16 @@ unsafe fn read_ray(base: *const f32, n: usize, i: usize) -> Ray {
     }
 }
 
-/// Runs a callback body, recording a panic in the query context instead of unwinding.
+/// Runs a callback body (user geometry's, or a cut-out filter's), recording a panic in the
+/// query context instead of unwinding.
 ///
 /// # Safety
 /// `ctx` must be the `base` field of a live [`QueryCtx`] (every query this module's scenes
 /// issue passes one), used by no one else during the call.
-unsafe fn guarded<T>(ctx: *mut sys::RTCRayQueryContext, f: impl FnOnce() -> T) -> Option<T> {
+pub(super) unsafe fn guarded<T>(
+    ctx: *mut sys::RTCRayQueryContext,
+    f: impl FnOnce() -> T,
+) -> Option<T> {
     match catch_unwind(AssertUnwindSafe(f)) {
         Ok(v) => Some(v),
         Err(payload) => {

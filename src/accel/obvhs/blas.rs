@@ -4,7 +4,12 @@
 //! The triangles are stored in the BVH's primitive order (as obvhs's `cornell_box_cwbvh`
 //! example does), so that traversal reads them without an indirection; `original` maps a
 //! stored triangle back to its index in the triangles built from, which is what a hit reports.
+//!
+//! A structure over a cut-out mesh tests the mesh's [`AlphaMask`] inside the traversal's
+//! intersection closure, for each candidate hit: a transparent one counts as a miss, so the
+//! traversal goes on and finds the closest opaque hit (any opaque hit, for occlusion).
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use glam::{Vec3, Vec3A};
@@ -15,8 +20,9 @@ use obvhs::ray::{Ray as ObRay, RayHit};
 use obvhs::rt_triangle::RtTriangle;
 use obvhs::triangle::Triangle;
 
+use super::guard::guarded;
 use super::ob_ray;
-use crate::geometry::TriangleMesh;
+use crate::geometry::{AlphaMask, Ray, TriangleMesh};
 
 /// Appends the triangles of `mesh`, in its order, to `tris`.
 pub(super) fn push_triangles(tris: &mut Vec<Triangle>, mesh: &TriangleMesh) {
@@ -48,6 +54,8 @@ pub struct Blas {
     tris: Vec<RtTriangle>,
     /// `original[i]`: the index of `tris[i]` in what the structure was built from.
     original: Vec<u32>,
+    /// The alpha mask of the triangles (numbered as built from), if they are cut out.
+    cutout: Option<Arc<dyn AlphaMask>>,
 }
 
 impl Blas {
@@ -75,17 +83,57 @@ impl Blas {
             bvh,
             tris,
             original,
+            cutout: None,
         })
     }
 
-    /// The closest triangle hit on `ray` (in object space).
+    /// The same structure, cut out by `cutout` (`None`: opaque).
+    pub(super) fn cut_out_by(self, cutout: Option<Arc<dyn AlphaMask>>) -> Blas {
+        Blas { cutout, ..self }
+    }
+
+    /// The parameter of the hit of `r` on stored triangle `i`, or ∞ for a miss or a hit that
+    /// `mask` calls transparent. A panic in the mask is kept in `panic`, and the hit kept.
     #[inline]
-    pub fn intersect(&self, ray: &ObRay) -> Option<TriangleHit> {
+    fn opaque_hit(
+        &self,
+        mask: &dyn AlphaMask,
+        r: &ObRay,
+        i: usize,
+        panic: &mut Option<String>,
+    ) -> f32 {
+        let tri = &self.tris[i];
+        let t = tri.intersect(r);
+        if t == f32::INFINITY {
+            return t;
+        }
+        let uv = tri.compute_barycentric(r);
+        let ray = Ray {
+            origin: r.origin.into(),
+            dir: r.direction.into(),
+            t_min: r.tmin,
+            t_max: t,
+        };
+        match guarded(panic, || mask.opaque(self.original[i], uv.x, uv.y, &ray)) {
+            Some(false) => f32::INFINITY,
+            Some(true) | None => t,
+        }
+    }
+
+    /// The closest (opaque) triangle hit on `ray` (in object space); a panic in the alpha
+    /// mask is kept in `panic`.
+    #[inline]
+    pub fn intersect(&self, ray: &ObRay, panic: &mut Option<String>) -> Option<TriangleHit> {
         let mut hit = RayHit::none();
-        if !self
-            .bvh
-            .ray_traverse(*ray, &mut hit, |r, i| self.tris[i].intersect(r))
-        {
+        let found = match &self.cutout {
+            None => self
+                .bvh
+                .ray_traverse(*ray, &mut hit, |r, i| self.tris[i].intersect(r)),
+            Some(mask) => self
+                .bvh
+                .ray_traverse(*ray, &mut hit, |r, i| self.opaque_hit(&**mask, r, i, panic)),
+        };
+        if !found {
             return None;
         }
         let i = hit.primitive_id as usize;
@@ -101,12 +149,18 @@ impl Blas {
         })
     }
 
-    /// Whether any triangle lies on `ray` (in object space).
+    /// Whether any (opaque) triangle lies on `ray` (in object space); a panic in the alpha
+    /// mask is kept in `panic`.
     #[inline]
-    pub fn occluded(&self, ray: &ObRay) -> bool {
-        !self
-            .bvh
-            .ray_traverse_miss(*ray, |r, i| self.tris[i].intersect(r))
+    pub fn occluded(&self, ray: &ObRay, panic: &mut Option<String>) -> bool {
+        !match &self.cutout {
+            None => self
+                .bvh
+                .ray_traverse_miss(*ray, |r, i| self.tris[i].intersect(r)),
+            Some(mask) => self
+                .bvh
+                .ray_traverse_miss(*ray, |r, i| self.opaque_hit(&**mask, r, i, panic)),
+        }
     }
 
     /// Closest hits of `rays` through obvhs's own traversal and triangle test, with nothing of

@@ -19,7 +19,12 @@
 //! the placement, as Embree transforms instance normals), Embree's barycentrics, `prim` the
 //! triangle index in its mesh.
 //!
-//! A panic in custom code is an ordinary unwind here; it is caught around that call and
+//! A mesh with an alpha mask is traversed with the mask tested inside the intersection
+//! closure ([`Blas`]), so the closest opaque hit is found: an instanced mesh in object space,
+//! a mesh placed as it is in a structure of its own (placed by the identity; never merged into
+//! the flat one, whose triangle numbering is not the mesh's).
+//!
+//! A panic in custom code (custom primitives, alpha masks) is an ordinary unwind here; it is caught around that call and
 //! reported as [`QueryError::CallbackPanicked`] once the query ends (a panic in `bounds` fails
 //! the build), exactly as the Embree back-end reports its trampolines' panics.
 //!
@@ -36,6 +41,7 @@
 //!         normals: vec![],
 //!         materials: MeshMaterials::Uniform(0),
 //!         bvh: None,
+//!         cutout: None,
 //!     })],
 //!     surfaces: vec![Surface {
 //!         shape: Shape::mesh(0, Affine3A::from_translation(Vec3::X)),
@@ -52,6 +58,7 @@
 //! ```
 
 mod blas;
+mod guard;
 mod top;
 
 use std::time::Instant;

@@ -1,7 +1,8 @@
 //! The top level, and the closest-hit and occlusion traversals through it: the world-space
 //! triangles of the surfaces placed as they are (the build list's [`Entry::Triangles`]: meshes
 //! placed once with the identity, and quads) in one structure of their own ([`Flat`]), and a
-//! CWBVH over everything else (the instances, the spheres and the custom primitives). A ray
+//! CWBVH over everything else (the instances, the cut-out meshes placed as they are, the
+//! spheres and the custom primitives). A ray
 //! traverses the first, then the second up to the first's hit; either is left out when it
 //! would be empty, so a scene of one mesh placed as it is traverses that mesh's BVH alone, with
 //! no instance step.
@@ -16,6 +17,7 @@ use obvhs::cwbvh::builder::build_cwbvh;
 use obvhs::ray::{Ray as ObRay, RayHit};
 
 use super::blas::{Blas, push_triangles};
+use super::guard::guarded;
 use super::ob_ray;
 use crate::accel::{QueryError, panic_message};
 use crate::geometry::build_list::{BuildList, Entry};
@@ -71,8 +73,8 @@ struct Flat {
 impl Flat {
     /// The closest hit on `ray` (in world space), as the surface's hit.
     #[inline]
-    fn intersect(&self, ray: &ObRay) -> Option<Hit> {
-        let h = self.blas.intersect(ray)?;
+    fn intersect(&self, ray: &ObRay, panic: &mut Option<String>) -> Option<Hit> {
+        let h = self.blas.intersect(ray, panic)?;
         // The last surface starting at or before the triangle (every surface has one).
         let k = self.first.partition_point(|&f| f <= h.prim) - 1;
         Some(Hit {
@@ -137,18 +139,6 @@ fn place(blases: &mut Vec<Blas>, blas: Option<Blas>) -> Option<usize> {
     })
 }
 
-/// Runs custom code, keeping the first panic's message in `panic` instead of unwinding.
-#[inline]
-fn guarded<T>(panic: &mut Option<String>, f: impl FnOnce() -> T) -> Option<T> {
-    match catch_unwind(AssertUnwindSafe(f)) {
-        Ok(v) => Some(v),
-        Err(payload) => {
-            panic.get_or_insert_with(|| panic_message(&*payload));
-            None
-        }
-    }
-}
-
 impl Top {
     /// Builds the flat structure, the bottom-level structures and the top-level BVH of `list`,
     /// the top level as the list's flavour and each instanced mesh as its own.
@@ -162,7 +152,10 @@ impl Top {
         let of_mesh: Vec<Option<usize>> = list
             .meshes()
             .iter()
-            .map(|m| place(&mut blases, Blas::build(&m.triangles, m.flavor.obvhs())))
+            .map(|m| {
+                let blas = Blas::build(&m.triangles, m.flavor.obvhs());
+                place(&mut blases, blas.map(|b| b.cut_out_by(m.cutout.clone())))
+            })
             .collect();
         let mut prims = Vec::new();
         let mut boxes = Vec::new();
@@ -170,8 +163,26 @@ impl Top {
         for (i, entry) in list.entries().iter().enumerate() {
             let id = i as u32;
             let prim = match entry {
-                // Triangles placed as they are join the flat structure.
-                Entry::Triangles(triangles) => {
+                // Cut-out triangles keep a structure of their own, placed by the identity, so
+                // that the mask sees the mesh's own triangle numbering.
+                Entry::Triangles {
+                    triangles,
+                    cutout: Some(cutout),
+                } => {
+                    let blas =
+                        Blas::build(triangles, params).map(|b| b.cut_out_by(Some(cutout.clone())));
+                    place(&mut blases, blas).map(|blas| Prim::Placed {
+                        blas,
+                        object_from_world: Affine3A::IDENTITY,
+                        normal_matrix: Mat3::IDENTITY,
+                        surface: id,
+                    })
+                }
+                // Other triangles placed as they are join the flat structure.
+                Entry::Triangles {
+                    triangles,
+                    cutout: None,
+                } => {
                     if triangles.triangle_count() > 0 {
                         first.push(flat_tris.len() as u32);
                         flat_surface.push(id);
@@ -248,7 +259,11 @@ impl Top {
     /// [`QueryError::CallbackPanicked`] when a custom primitive's code panicked.
     pub(super) fn intersect(&self, ray: &Ray, skip: Skip) -> Result<Option<Hit>, QueryError> {
         let mut world = world_ray(ray);
-        let mut best = self.flat.as_ref().and_then(|f| f.intersect(&world));
+        let mut panic = None;
+        let mut best = self
+            .flat
+            .as_ref()
+            .and_then(|f| f.intersect(&world, &mut panic));
         let Some(bvh) = &self.bvh else {
             return Ok(best);
         };
@@ -256,7 +271,6 @@ impl Top {
         if let Some(h) = &best {
             world.tmax = h.t;
         }
-        let mut panic = None;
         let mut found = RayHit::none();
         bvh.ray_traverse(world, &mut found, |r, i| {
             let hit = match &self.prims[i] {
@@ -266,7 +280,7 @@ impl Top {
                     normal_matrix,
                     surface,
                 } => self.blases[*blas]
-                    .intersect(&object_ray(object_from_world, r))
+                    .intersect(&object_ray(object_from_world, r), &mut panic)
                     .map(|h| Hit {
                         t: h.t,
                         ng: *normal_matrix * h.ng,
@@ -322,24 +336,24 @@ impl Top {
     /// # Errors
     /// [`QueryError::CallbackPanicked`] when a custom primitive's code panicked.
     pub(super) fn occluded(&self, ray: &Ray) -> Result<bool, QueryError> {
+        let mut panic = None;
         if self
             .flat
             .as_ref()
-            .is_some_and(|f| f.blas.occluded(&world_ray(ray)))
+            .is_some_and(|f| f.blas.occluded(&world_ray(ray), &mut panic))
         {
             return Ok(true);
         }
         let Some(bvh) = &self.bvh else {
             return Ok(false);
         };
-        let mut panic = None;
         let miss = bvh.ray_traverse_miss(world_ray(ray), |r, i| {
             let hit = match &self.prims[i] {
                 Prim::Placed {
                     blas,
                     object_from_world,
                     ..
-                } => self.blases[*blas].occluded(&object_ray(object_from_world, r)),
+                } => self.blases[*blas].occluded(&object_ray(object_from_world, r), &mut panic),
                 Prim::Sphere { center, radius, .. } => {
                     intersect_sphere(*center, *radius, &our_ray(r)).is_some()
                 }

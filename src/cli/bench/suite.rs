@@ -154,6 +154,7 @@ material = "white"
         normals: Mesh::smooth_normals(&triangles),
         materials: MeshMaterials::Uniform(material.unwrap_or_default()),
         bvh: None,
+        cutout: None,
         triangles,
     }));
     desc.geometry.surfaces.push(Surface {
