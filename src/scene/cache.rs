@@ -98,6 +98,7 @@ impl CachedMesh {
             uvs,
             materials,
             bvh: self.bvh,
+            cutout: None,
         });
         self.last = Some((ids, mesh.clone()));
         mesh

@@ -121,6 +121,7 @@ pub fn killeroo_flat_mesh() -> std::sync::Arc<metarender::geometry::Mesh> {
         uvs: None,
         materials: metarender::geometry::MeshMaterials::Uniform(0),
         bvh: None,
+        cutout: None,
     })
 }
 

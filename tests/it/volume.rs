@@ -47,6 +47,7 @@ fn scene_with(
                     uvs: None,
                     materials: MeshMaterials::Uniform(0),
                     bvh: None,
+                    cutout: None,
                 })
             })
             .collect(),

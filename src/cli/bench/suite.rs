@@ -155,6 +155,7 @@ material = "white"
         uvs: None,
         materials: MeshMaterials::Uniform(material.unwrap_or_default()),
         bvh: None,
+        cutout: None,
         triangles,
     }));
     desc.geometry.surfaces.push(Surface {
