@@ -527,6 +527,43 @@ mod tests {
     }
 
     #[test]
+    fn a_thin_sheet_reflects_and_transmits_all_light_undeviated() {
+        let sheet = Bsdf::ThinDielectric { eta: 1.5 };
+        for theta in [0.0f32, 0.6, 1.3] {
+            let wo = Vec3::new(theta.sin(), 0.0, theta.cos());
+            let (r, t) = thin_reflectance(wo.z, 1.5);
+            assert!((r + t - 1.0).abs() < 1e-6);
+            // One interface's R plus the sheet's inter-reflections: at normal incidence
+            // R = 0.04, R' = 2R/(1 + R) = 0.0769.
+            if theta == 0.0 {
+                assert!((r - 0.08 / 1.04).abs() < 1e-5, "{r}");
+            }
+            let (a, se) = albedo(&sheet, wo, 4096);
+            assert!((a.x - 1.0).abs() < 1e-5 + 5.0 * se, "θ={theta}: {a}");
+            let through = sheet.sample_f(wo, 0.999, Vec2::splat(0.5)).unwrap();
+            assert_eq!(through.wi, -wo);
+        }
+    }
+
+    #[test]
+    fn glossy_lobes_are_scaled_to_conserve_energy() {
+        let Some(Bsdf::Glossy { kd, ks, .. }) = Bsdf::glossy(Vec3::ONE, Vec3::splat(0.5), 0.3)
+        else {
+            panic!()
+        };
+        assert!(((kd + ks).max_element() - 1.0).abs() < 1e-6);
+        assert_eq!(Bsdf::glossy(Vec3::ZERO, Vec3::ZERO, 0.3), None);
+        // A white diffuse base plus a white lobe, scaled to sum 1: albedo ≤ 1 at every angle
+        // (the lobe loses only its shadowing–masking share).
+        let b = Bsdf::glossy(Vec3::splat(0.5), Vec3::splat(0.5), 0.1).unwrap();
+        for theta in [0.1f32, 0.8, 1.3] {
+            let wo = Vec3::new(theta.sin(), 0.0, theta.cos());
+            let (a, se) = albedo(&b, wo, 8192);
+            assert!(a.x > 0.8 && a.x < 1.0 + 5.0 * se, "θ={theta}: {a} ± {se}");
+        }
+    }
+
+    #[test]
     fn sampling_matches_pdf_and_albedo_stays_below_one() {
         let cases = [
             Bsdf::Diffuse {
@@ -539,6 +576,9 @@ mod tests {
             coated(1.0, 0.025),
             coated(1.0, 0.15),
             coated(0.5, 0.5),
+            Bsdf::glossy(Vec3::splat(0.6), Vec3::splat(0.4), 0.2).unwrap(),
+            Bsdf::glossy(Vec3::splat(0.9), Vec3::splat(0.9), 0.05).unwrap(),
+            Bsdf::glossy(Vec3::ZERO, Vec3::ONE, 0.5).unwrap(),
         ];
         for b in &cases {
             for theta in [0.1f32, 0.7, 1.2] {

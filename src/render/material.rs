@@ -213,21 +213,19 @@ impl Material {
 
     /// The images it reads.
     pub fn images(&self) -> Vec<&ImageMap> {
+        fn color(c: &ColorTexture) -> Option<&ImageMap> {
+            match c {
+                ColorTexture::Image { map, .. } => Some(map),
+                ColorTexture::Constant(_) => None,
+            }
+        }
+        fn scalar(c: &ScalarTexture) -> Option<&ImageMap> {
+            match c {
+                ScalarTexture::Image { map, .. } => Some(map),
+                ScalarTexture::Constant(_) => None,
+            }
+        }
         let mut out = Vec::new();
-        let color = |c: &'_ ColorTexture| {
-            if let ColorTexture::Image { map, .. } = c {
-                Some(map)
-            } else {
-                None
-            }
-        };
-        let scalar = |c: &ScalarTexture| {
-            if let ScalarTexture::Image { map, .. } = c {
-                Some(map)
-            } else {
-                None
-            }
-        };
         match &self.scattering {
             Scattering::Diffuse { reflectance } | Scattering::CoatedDiffuse { reflectance, .. } => {
                 out.extend(color(reflectance));

@@ -60,6 +60,9 @@ pub struct CachedMesh {
     pub mtl: Vec<(usize, MtlMaterial)>,
     /// The MTL files the mesh file names.
     pub mtl_files: Vec<PathBuf>,
+    /// The reading's warnings (an MTL value read leniently, a missing library), for every
+    /// load that uses the mesh.
+    pub warnings: Vec<String>,
     /// The mesh's own BVH flavour.
     pub bvh: Option<BvhFlavor>,
     /// The mesh made last, with the material of each `usemtl` name it was made for.
@@ -98,7 +101,6 @@ impl CachedMesh {
             uvs,
             materials,
             bvh: self.bvh,
-            cutout: None,
         });
         self.last = Some((ids, mesh.clone()));
         mesh

@@ -4,7 +4,9 @@
 //! The readers write each mesh once, into the buffers that become the renderer's
 //! [`crate::geometry::TriangleMesh`] without a copy. Every file is read only if it is a regular
 //! file, and every error names the file and, in text files, the line. A missing MTL file loses
-//! only its colours; any other problem in one is an error, like a problem in the OBJ.
+//! only its colours; any other problem in one is an error, like a problem in the OBJ. Values an
+//! MTL reader accepts leniently (out of range, see [`metarender_meshio::mtl`]) become
+//! [`MeshFile::warnings`].
 //!
 //! ```no_run
 //! let file = metarender::scene::mesh_file::load("scenes/killeroo.obj".as_ref())?;
@@ -21,18 +23,13 @@ use metarender_meshio::{Material, MeshBuffers, MeshError};
 pub struct MeshFile {
     /// The mesh.
     pub buffers: MeshBuffers,
-    /// The MTL definitions of every library that could be read, in `mtllib` order.
-    pub mtl: Vec<Material>,
+    /// The MTL definitions of every library that could be read, in `mtllib` order, each with
+    /// the index in `mtl_files` of its library.
+    pub mtl: Vec<(usize, Material)>,
     /// The MTL files named (read, or missing), resolved against the mesh file's folder.
     pub mtl_files: Vec<PathBuf>,
-}
-
-impl MeshFile {
-    /// The MTL diffuse colour (`Kd`) of the `usemtl` name `name`, if a library defines one
-    /// (the last definition wins, as within one library).
-    pub fn mtl_diffuse(&self, name: &str) -> Option<[f32; 3]> {
-        self.mtl.iter().rev().find(|m| m.name == name)?.diffuse
-    }
+    /// The MTL libraries' warnings, each one located line `path:line: message`.
+    pub warnings: Vec<String>,
 }
 
 /// Whether `path` names a PLY file (by its extension, in any case).
@@ -53,18 +50,43 @@ pub fn load(path: &Path) -> Result<MeshFile, MeshError> {
             buffers: metarender_meshio::load_ply(path)?,
             mtl: Vec::new(),
             mtl_files: Vec::new(),
+            warnings: Vec::new(),
         });
     }
     let buffers = metarender_meshio::load_obj(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut mtl = Vec::new();
     let mut mtl_files = Vec::new();
+    let mut warnings = Vec::new();
+    if buffers.uv_missing > 0 && buffers.uvs.is_some() {
+        warnings.push(format!(
+            "{}: {} triangle corners have no texture coordinate (`vt`); they read the texture at (0, 0)",
+            path.display(),
+            buffers.uv_missing
+        ));
+    }
     for lib in &buffers.mtllibs {
-        let mtl_path = dir.join(lib);
+        // As written, else as a texture path is found (`\` separators, any case).
+        let mtl_path = metarender_texture::resolve(dir, lib).unwrap_or_else(|| dir.join(lib));
         match metarender_meshio::load_mtl(&mtl_path) {
-            Ok(materials) => mtl.extend(materials),
-            // A missing library loses only the colours: the geometry is still right.
-            Err(MeshError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {}
+            Ok(library) => {
+                let file = mtl_files.len();
+                mtl.extend(library.materials.into_iter().map(|m| (file, m)));
+                warnings.extend(
+                    library
+                        .warnings
+                        .iter()
+                        .map(|w| format!("{}:{}: {w}", mtl_path.display(), w.line)),
+                );
+            }
+            // A missing library loses only its materials: the geometry is still right.
+            Err(MeshError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {
+                warnings.push(format!(
+                    "{}: mtllib {lib:?}: {} not found; its materials are grey",
+                    path.display(),
+                    mtl_path.display()
+                ));
+            }
             Err(e) => return Err(e),
         }
         mtl_files.push(mtl_path);
@@ -73,5 +95,6 @@ pub fn load(path: &Path) -> Result<MeshFile, MeshError> {
         buffers,
         mtl,
         mtl_files,
+        warnings,
     })
 }

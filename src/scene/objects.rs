@@ -208,6 +208,7 @@ impl Loader<'_> {
             .get_or_read(canonical.clone(), || read_mesh(loc, &key, object))?;
         self.inputs.push(key.path.clone());
         self.inputs.extend(cached.mtl_files.iter().cloned());
+        self.warnings.extend(cached.warnings.iter().cloned());
         let ids = material_ids(&mut self.materials, textures, &mut self.warnings, cached);
         let default = cached.unnamed.then(|| self.materials.default_diffuse());
         let textured = ids
@@ -249,6 +250,7 @@ fn read_mesh(
         buffers,
         mtl,
         mtl_files,
+        warnings,
     } = mesh_file::load(&key.path).map_err(|e| at_file(&e))?;
     let mut buffers = match &object.subdivide {
         Some(levels) if *levels.get_ref() > 0 => {
@@ -285,6 +287,7 @@ fn read_mesh(
         material_names,
         mtl,
         mtl_files,
+        warnings,
         bvh: key.bvh,
         last: None,
     })
