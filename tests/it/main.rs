@@ -1,6 +1,7 @@
 //! The integration tests: one binary, one module per area.
 
 mod backends;
+mod backends_cutout;
 mod batch;
 mod cli;
 mod common;
