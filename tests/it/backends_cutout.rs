@@ -205,6 +205,22 @@ fn rays_through_a_transparent_triangle_hit_what_is_behind_on_both_backends() {
                 }
             }
         }
+        // Packets (Embree's 8-wide queries call the filter with 8 lanes) answer alike.
+        for a in &accels {
+            for (surface, m) in placements(placing) {
+                let rays: Vec<Ray> = grid(m).into_iter().map(|(r, _)| r).collect();
+                let mut out = vec![None; rays.len()];
+                a.intersect_packet(&rays, &mut out).unwrap();
+                for (r, h) in rays.iter().zip(&out) {
+                    assert_eq!(
+                        *h,
+                        a.intersect(r).unwrap(),
+                        "{}, surface {surface}",
+                        a.kind()
+                    );
+                }
+            }
+        }
         eprintln!("{placing:?}: {front} rays hit the front quad, {back} the back one");
         assert!(front > 4_000 && back > 4_000, "{front} {back}");
     }
