@@ -3,8 +3,12 @@
 
 use std::sync::Arc;
 
+use glam::Vec3;
+
 use crate::accel::{AccelKind, Accelerator, BuildError};
-use crate::geometry::CustomPrimitives;
+use crate::geometry::{Aabb, CustomPrimitives};
+use crate::render::emission::SceneSphere;
+use crate::render::light_sampler::LightSampler;
 use crate::scene::SceneDesc;
 use crate::transport::{MediaIndex, Tracer, Volumes};
 
@@ -16,8 +20,13 @@ pub struct World {
     pub accel: Accelerator,
     /// Where the media are.
     pub media: MediaIndex,
-    /// Per light, the surface that shows it (area lights), if any.
+    /// Per light, the surface that shows it (sphere and quad lights), if any.
     light_surfaces: Vec<Option<u32>>,
+    /// A sphere around the surfaces and media (lights at infinity emit through it).
+    pub sphere: SceneSphere,
+    /// The lights by power: the one-light choice of next-event estimation past a few lights,
+    /// and of photons (docs/design.md §3.7).
+    pub light_sampler: LightSampler,
 }
 
 impl World {
@@ -49,25 +58,28 @@ impl World {
     /// A world of `scene` and a back-end already built over its geometry and media.
     pub fn new(scene: SceneDesc, accel: Accelerator) -> World {
         let media = MediaIndex::new(scene.media.clone(), &scene.geometry);
-        let mut light_surfaces = vec![None; scene.lights.len()];
-        for (i, s) in scene.geometry.surfaces.iter().enumerate() {
-            if let Some(slot) = s.light.and_then(|k| light_surfaces.get_mut(k)) {
-                *slot = u32::try_from(i).ok();
-            }
-        }
+        let sphere = scene_sphere(&scene);
         World {
+            light_surfaces: light_surfaces(&scene),
+            light_sampler: LightSampler::by_power(&scene.lights, &sphere),
+            sphere,
             scene,
             accel,
             media,
-            light_surfaces,
         }
     }
 
     /// The same back-end with another description whose geometry and media are those it was
     /// built over (a batch job that moved the camera or changed a material). Whether
     /// [`World::build`] moved a mesh into world space does not matter: the hits are the same.
+    /// The lights are the new description's (a material made emissive adds some).
     pub fn with_scene(self, scene: SceneDesc) -> World {
-        World { scene, ..self }
+        World {
+            light_surfaces: light_surfaces(&scene),
+            light_sampler: LightSampler::by_power(&scene.lights, &self.sphere),
+            scene,
+            ..self
+        }
     }
 
     /// Whether the scene has any metamaterial volume.
@@ -83,5 +95,41 @@ impl World {
     /// The surface that shows light `k` (an area light), if any.
     pub fn light_surface(&self, k: usize) -> Option<u32> {
         self.light_surfaces.get(k).copied().flatten()
+    }
+}
+
+/// Per light of `scene`, the surface that shows it: sphere and quad lights have one (a shadow
+/// ray leaves it out); a mesh triangle's light has none, its shadow ray stopping short of it.
+fn light_surfaces(scene: &SceneDesc) -> Vec<Option<u32>> {
+    let mut light_surfaces = vec![None; scene.lights.len()];
+    for (i, s) in scene.geometry.surfaces.iter().enumerate() {
+        if let Some(slot) = s.light.and_then(|k| light_surfaces.get_mut(k)) {
+            *slot = u32::try_from(i).ok();
+        }
+    }
+    light_surfaces
+}
+
+/// A sphere around the scene's surfaces and media (lights at infinity emit through it); the
+/// unit sphere for a scene of neither.
+fn scene_sphere(scene: &SceneDesc) -> SceneSphere {
+    let g = &scene.geometry;
+    let mut b = g
+        .surfaces
+        .iter()
+        .fold(Aabb::EMPTY, |b, s| b.union(s.shape.bounds(&g.meshes)));
+    for m in scene.media.iter() {
+        let (lo, hi) = m.bounds();
+        b = b.include(lo.as_vec3()).include(hi.as_vec3());
+    }
+    if !(b.min.is_finite() && b.max.is_finite()) {
+        return SceneSphere {
+            center: Vec3::ZERO,
+            radius: 1.0,
+        };
+    }
+    SceneSphere {
+        center: 0.5 * (b.min + b.max),
+        radius: (0.5 * (b.max - b.min).length()).max(1e-3),
     }
 }

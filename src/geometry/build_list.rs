@@ -219,6 +219,7 @@ mod tests {
             shape,
             material: Some(0),
             light,
+            triangle_lights: None,
             name: "s".into(),
         }
     }

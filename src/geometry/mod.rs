@@ -177,6 +177,7 @@ mod tests {
             shape: Shape::mesh(mesh, m),
             material: None,
             light: None,
+            triangle_lights: None,
             name: format!("mesh #{mesh}"),
         }
     }

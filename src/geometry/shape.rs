@@ -122,8 +122,11 @@ pub struct Surface {
     pub shape: Shape,
     /// Material index; `None` for a mesh that uses its file's materials per triangle.
     pub material: Option<u32>,
-    /// The area light it is, if any.
+    /// The area light it is, if any (a sphere or quad light).
     pub light: Option<usize>,
+    /// Per triangle of a mesh, the light it is (`u32::MAX`: none), when any of its triangles
+    /// emits (docs/design.md §3.7).
+    pub triangle_lights: Option<std::sync::Arc<[u32]>>,
     /// The object's name (its `name`, else `KIND #INDEX`), for `trace`.
     pub name: String,
 }
@@ -210,7 +213,13 @@ impl Surface {
             ng,
             ns: if ns == Vec3::ZERO { ng } else { ns },
             material,
-            light: self.light,
+            light: match &self.triangle_lights {
+                Some(table) => table
+                    .get(hit.prim as usize)
+                    .filter(|&&k| k != u32::MAX)
+                    .map(|&k| k as usize),
+                None => self.light,
+            },
         }
     }
 }

@@ -1,11 +1,13 @@
 //! Integrators: radiance along a camera ray, `Integrator::li`.
 //!
-//! - [`IntegratorKind::Direct`]: direct lighting with shadow rays (every light, one light
-//!   sample and one BSDF sample combined by MIS), following specular chains — what the paper
-//!   used for its figures.
-//! - [`IntegratorKind::Path`]: unidirectional path tracing with next-event estimation (every
-//!   light at each bounce when there are few, else one), multiple importance sampling (power
-//!   heuristic) and Russian roulette ([PBR4] pbrt-v4 §13.4).
+//! - [`IntegratorKind::Direct`]: direct lighting with shadow rays (light samples and one BSDF
+//!   sample combined by MIS), following specular chains — what the paper used for its figures.
+//! - [`IntegratorKind::Path`]: unidirectional path tracing with next-event estimation,
+//!   multiple importance sampling (power heuristic) and Russian roulette ([PBR4] pbrt-v4
+//!   §13.4).
+//!
+//! Both sample every light at each bounce when there are few, else one chosen by power
+//! ([`LightChoice`], docs/design.md §3.7).
 //!
 //! Metamaterial volumes are delta events (docs/design.md §3, "Rendering through media"): a ray
 //! that meets one is carried through it by the [`crate::transport`] and goes on from the exit
@@ -91,7 +93,7 @@ impl BounceSamples {
     }
 
     /// The light sample's point; its first coordinate also chooses the light (see
-    /// [`choose_light`]).
+    /// [`LightChoice::OneByPower`]).
     fn light(&self, s: &mut Sampler) -> glam::Vec2 {
         self.draw(s, 0)
     }
@@ -108,21 +110,44 @@ impl BounceSamples {
     }
 }
 
-/// Most lights that `path` samples all of at every bounce, one shadow ray each; with more,
-/// each bounce samples one chosen uniformly ([`choose_light`]). Sampling each light removes the
-/// noise of choosing between lights that differ (a small bright sphere and a dim sky), and a
-/// few lights cost only a few shadow rays (docs/benchmarks.md has the trade measured).
+/// Most lights that next-event estimation samples all of at every bounce, one shadow ray
+/// each; with more, each bounce samples one chosen by power ([`LightChoice`]). Sampling each
+/// light removes the noise of choosing between lights that differ (a small bright sphere and a
+/// dim sky), and a few lights cost only a few shadow rays (docs/benchmarks.md has the trade
+/// measured).
 const EVERY_LIGHT_UP_TO: usize = 8;
 
-/// One of `n` lights chosen uniformly by `u.x`, and `u` with its first coordinate stretched
-/// back over [0, 1) for sampling that light (the "sample reuse" of pbrt-v4 and Mitsuba): the
-/// samples each light gets are then themselves stratified, where a separate dimension for the
-/// choice would hand each light a random subset of the pixel's stratified points.
-fn choose_light(u: glam::Vec2, n: usize) -> (usize, glam::Vec2) {
-    let scaled = u.x * n as f32;
-    let k = (scaled as usize).min(n - 1);
-    let x = (scaled - k as f32).clamp(0.0, 1.0 - f32::EPSILON / 2.0);
-    (k, glam::Vec2::new(x, u.y))
+/// Which lights next-event estimation samples at a bounce (docs/design.md §3.7), and so the
+/// probability of choosing light j that every MIS weight of light j's strategy includes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum LightChoice {
+    /// Every light, one sample each (probability 1).
+    Every,
+    /// One light, drawn by power from [`World::light_sampler`] with the light sample's first
+    /// number, which is then stretched back over [0, 1) for sampling that light (the "sample
+    /// reuse" of pbrt-v4 and Mitsuba): the samples each light gets are themselves stratified,
+    /// where a separate dimension for the choice would hand each light a random subset of the
+    /// pixel's stratified points.
+    OneByPower,
+}
+
+impl LightChoice {
+    /// The choice for a scene of `n_lights` lights.
+    fn of(n_lights: usize) -> LightChoice {
+        if n_lights <= EVERY_LIGHT_UP_TO {
+            LightChoice::Every
+        } else {
+            LightChoice::OneByPower
+        }
+    }
+
+    /// The probability that a bounce's light sampling picks light `j` of `world`.
+    fn pmf(self, world: &World, j: usize) -> f32 {
+        match self {
+            LightChoice::Every => 1.0,
+            LightChoice::OneByPower => world.light_sampler.pmf(j),
+        }
+    }
 }
 
 /// The last scattering event: where, with what BSDF pdf, and the direction it sent the ray
@@ -236,15 +261,16 @@ impl<'a> Estimator<'a> {
     }
 
     /// Radiance an emitter at `si` sends back along `wo`, and the pdf with which light
-    /// sampling from `prev` would have chosen the ray's departure direction (before light
-    /// selection): `-wo` itself for a straight ray, the straight-line pdf of `prev.w` for one
-    /// that media bent on the way.
+    /// sampling from `prev` by `choice` would have chosen the ray's departure direction (the
+    /// choice of this light included): `-wo` itself for a straight ray, the straight-line pdf
+    /// of `prev.w` for one that media bent on the way.
     pub(super) fn emitted(
         &self,
         si: &SurfaceInteraction,
         wo: Vec3,
         prev: &Prev,
         bent: bool,
+        choice: LightChoice,
     ) -> (Vec3, f32) {
         if let Some(j) = si.light {
             let light = &self.world.scene.lights[j];
@@ -254,7 +280,7 @@ impl<'a> Estimator<'a> {
             } else {
                 light.pdf_li(prev.p, -wo, si.p, si.ng)
             };
-            (le, pdf)
+            (le, choice.pmf(self.world, j) * pdf)
         } else if let Some(e) = self.world.scene.materials[si.material as usize].emission() {
             (e.l(si.ng, wo), 0.0)
         } else {
@@ -303,9 +329,15 @@ impl<'a> Estimator<'a> {
     }
 
     /// Radiance from the environment along an escaping ray arriving from `dir`, MIS-weighted
-    /// against light sampling of the departure direction `prev.w` (unless that bounce was
-    /// specular).
-    pub(super) fn escaped(&self, dir: Vec3, specular: bool, prev: &Prev, pl: f32) -> Vec3 {
+    /// against light sampling by `choice` of the departure direction `prev.w` (unless that
+    /// bounce was specular).
+    pub(super) fn escaped(
+        &self,
+        dir: Vec3,
+        specular: bool,
+        prev: &Prev,
+        choice: LightChoice,
+    ) -> Vec3 {
         let mut l = Vec3::ZERO;
         for &j in &self.world.scene.infinite_lights {
             let light = &self.world.scene.lights[j];
@@ -313,6 +345,7 @@ impl<'a> Estimator<'a> {
             l += if specular {
                 le
             } else {
+                let pl = choice.pmf(self.world, j);
                 le * power_heuristic(prev.pdf, pl * light.pdf_li(prev.p, prev.w, prev.p, prev.w))
             };
         }
@@ -374,13 +407,7 @@ fn li_from(
     let mut depth = 0u32;
     let rr_depth = world.scene.settings.rr_depth;
     let n_lights = world.scene.lights.len();
-    // Next-event estimation samples every light, or (many lights, `path`) one of them.
-    let every_light = kind == IntegratorKind::Direct || n_lights <= EVERY_LIGHT_UP_TO;
-    let pl = if every_light {
-        1.0
-    } else {
-        1.0 / n_lights as f32
-    };
+    let choice = LightChoice::of(n_lights);
     loop {
         let us = BounceSamples::new(depth);
         let a = match first.take() {
@@ -390,7 +417,7 @@ fn li_from(
         };
         let si = match a.reach {
             Reach::Escaped => {
-                out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, pl);
+                out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, choice);
                 break;
             }
             // (Camera and BSDF rays ask for no target.)
@@ -399,12 +426,12 @@ fn li_from(
         };
         let wo = -a.ray.dir.normalize();
         // Emission seen by this ray.
-        let (le, pdf_light) = tr.emitted(&si, wo, &prev, a.bent);
+        let (le, pdf_light) = tr.emitted(&si, wo, &prev, a.bent, choice);
         if le != Vec3::ZERO {
             let w = if specular || pdf_light == 0.0 {
                 1.0
             } else {
-                power_heuristic(prev.pdf, pl * pdf_light)
+                power_heuristic(prev.pdf, pdf_light)
             };
             out.l += beta * le * w;
         }
@@ -420,13 +447,17 @@ fn li_from(
         }
         if !sh.bsdf.is_specular() && n_lights > 0 {
             let u_light = us.light(sampler);
-            if every_light {
-                for k in 0..n_lights {
-                    out.l += beta * tr.sample_light(k, 1.0, &si, &sh, wo, u_light)?;
+            match choice {
+                LightChoice::Every => {
+                    for k in 0..n_lights {
+                        out.l += beta * tr.sample_light(k, 1.0, &si, &sh, wo, u_light)?;
+                    }
                 }
-            } else {
-                let (k, u) = choose_light(u_light, n_lights);
-                out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, u)?;
+                LightChoice::OneByPower => {
+                    let (k, pl, ux) = world.light_sampler.sample(u_light.x);
+                    let u = glam::Vec2::new(ux, u_light.y);
+                    out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, u)?;
+                }
             }
         }
         // Sample the BSDF for the next direction.
@@ -451,14 +482,15 @@ fn li_from(
             let a = tr.tr.trace(&ray, f32::INFINITY, None)?;
             match a.reach {
                 Reach::Escaped => {
-                    out.l += beta * tr.escaped(a.ray.dir.normalize(), false, &prev, pl);
+                    out.l += beta * tr.escaped(a.ray.dir.normalize(), false, &prev, choice);
                 }
                 Reach::Surface(s2) => {
-                    let (le, pdf_light) = tr.emitted(&s2, -a.ray.dir.normalize(), &prev, a.bent);
+                    let wo = -a.ray.dir.normalize();
+                    let (le, pdf_light) = tr.emitted(&s2, wo, &prev, a.bent, choice);
                     let w = if pdf_light == 0.0 {
                         1.0
                     } else {
-                        power_heuristic(prev.pdf, pl * pdf_light)
+                        power_heuristic(prev.pdf, pdf_light)
                     };
                     out.l += beta * le * w;
                 }

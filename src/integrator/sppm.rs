@@ -10,7 +10,7 @@
 //!    (the tracer of [`super::radiance`], so media bend it exactly as they bend path-traced
 //!    rays) to its *visible point*, the first non-specular surface, adding the emission it sees
 //!    on the way.
-//! 2. **Photon pass**: photons leave the lights (chosen by power, `Light::sample_le`) and are
+//! 2. **Photon pass**: photons leave the lights (chosen by power, `World::light_sampler`, then `Light::sample_le`) and are
 //!    carried by the same tracer through media — marching or geodesics, the interface law with
 //!    reflection and total internal reflection, surfaces inside media — and scattered by the
 //!    surfaces' BSDFs with Russian roulette. Every non-specular hit is stored, the first one
@@ -35,13 +35,12 @@ use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
 use super::photon_grid::PhotonGrid;
-use super::radiance::{Estimator, Prev};
+use super::radiance::{Estimator, LightChoice, Prev};
 use super::{PixelValue, RenderError, RenderStats};
 use crate::render::bsdf::Bsdf;
-use crate::render::emission::SceneSphere;
 use crate::render::film::Film;
 use crate::render::sampler::Sampler;
-use crate::render::sampling::{Distribution1D, Frame};
+use crate::render::sampling::Frame;
 use crate::transport::{Reach, TransportError, spawn};
 use crate::world::World;
 
@@ -94,31 +93,6 @@ struct PhotonHit {
     depth: u32,
 }
 
-/// A sphere around the scene's surfaces and media (lights at infinity emit through it).
-fn scene_sphere(world: &World) -> SceneSphere {
-    let g = &world.scene.geometry;
-    let mut b = g
-        .surfaces
-        .iter()
-        .fold(crate::geometry::Aabb::EMPTY, |b, s| {
-            b.union(s.shape.bounds(&g.meshes))
-        });
-    for m in world.scene.media.iter() {
-        let (lo, hi) = m.bounds();
-        b = b.include(lo.as_vec3()).include(hi.as_vec3());
-    }
-    if !(b.min.is_finite() && b.max.is_finite()) {
-        return SceneSphere {
-            center: Vec3::ZERO,
-            radius: 1.0,
-        };
-    }
-    SceneSphere {
-        center: 0.5 * (b.min + b.max),
-        radius: (0.5 * (b.max - b.min).length()).max(1e-3),
-    }
-}
-
 /// [PBR4, §9.5.2]: refraction scales radiance by 1/η′², which the BSDF includes for camera
 /// paths; photons carry flux, which refraction does not scale, so they undo it.
 fn importance_scale(bsdf: &Bsdf, wo: Vec3, wi: Vec3) -> f32 {
@@ -134,9 +108,6 @@ fn importance_scale(bsdf: &Bsdf, wo: Vec3, wi: Vec3) -> f32 {
 /// The shared state of one render.
 struct Sppm<'a> {
     world: &'a World,
-    sphere: SceneSphere,
-    /// Lights by power.
-    lights: Distribution1D,
     photons: usize,
     alpha: f64,
 }
@@ -173,14 +144,14 @@ impl Sppm<'_> {
             let a = tr.tr.trace(&ray, f32::INFINITY, None)?;
             let si = match a.reach {
                 Reach::Escaped => {
-                    le += beta * tr.escaped(a.ray.dir.normalize(), true, &prev, 1.0);
+                    le += beta * tr.escaped(a.ray.dir.normalize(), true, &prev, LightChoice::Every);
                     break;
                 }
                 Reach::Absorbed | Reach::Target => break,
                 Reach::Surface(si) => si,
             };
             let wo = -a.ray.dir.normalize();
-            le += beta * tr.emitted(&si, wo, &prev, a.bent).0;
+            le += beta * tr.emitted(&si, wo, &prev, a.bent, LightChoice::Every).0;
             let sh = tr.shading(&si, wo);
             if depth == 0 {
                 let forward = self.world.scene.camera.forward();
@@ -235,11 +206,10 @@ impl Sppm<'_> {
             (index >> 32) as u32,
             index as u32,
         );
-        let (_, pdf, k) = self.lights.sample(sampler.next_1d());
-        let p_light = pdf / self.lights.count() as f32;
+        let (k, p_light, _) = self.world.light_sampler.sample(sampler.next_1d());
         let (u_pos, u_dir) = (sampler.next_2d(), sampler.next_2d());
         let light = &self.world.scene.lights[k];
-        let Some(photon) = light.sample_le(u_pos, u_dir, &self.sphere) else {
+        let Some(photon) = light.sample_le(u_pos, u_dir, &self.world.sphere) else {
             return Ok(0);
         };
         let mut beta = photon.beta / p_light;
@@ -299,25 +269,13 @@ pub fn render(
     on_step: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<(Film, RenderStats), RenderError> {
     let s = &world.scene.settings;
-    let sphere = scene_sphere(world);
-    let power: Vec<f32> = world
-        .scene
-        .lights
-        .iter()
-        .map(|l| {
-            let p = l.power(&sphere);
-            0.2126 * p.x + 0.7152 * p.y + 0.0722 * p.z
-        })
-        .collect();
     let (w, h) = (s.width as usize, s.height as usize);
     let sppm = Sppm {
         world,
-        sphere,
-        lights: Distribution1D::new(power),
         photons: s.sppm.photons.map_or(w * h, |p| p as usize),
         alpha: f64::from(s.sppm.alpha),
     };
-    let r0 = s.sppm.radius.unwrap_or(0.01 * sphere.radius);
+    let r0 = s.sppm.radius.unwrap_or(0.01 * world.sphere.radius);
     let mut pixels = vec![
         PixelState {
             r: r0,

@@ -21,7 +21,7 @@ use std::f32::consts::PI;
 
 use glam::{Vec2, Vec3};
 
-use super::light::{Light, smoothstep};
+use super::light::{Light, smoothstep, triangle_area, triangle_point};
 use super::sampling::{Frame, concentric_disk, cosine_hemisphere, uniform_cone, uniform_sphere};
 
 /// A sphere around everything in the scene.
@@ -110,17 +110,17 @@ impl Light {
             } => {
                 let q = *corner + u_pos.x * *edge1 + u_pos.y * *edge2;
                 let area = edge1.cross(*edge2).length();
-                if *two_sided {
-                    // Either side with probability ½: u_dir.x picks it and is reused.
-                    let (n, ux) = if u_dir.x < 0.5 {
-                        (*normal, 2.0 * u_dir.x)
-                    } else {
-                        (-*normal, 2.0 * u_dir.x - 1.0)
-                    };
-                    area_photon(q, n, *radiance, 2.0 * area, Vec2::new(ux, u_dir.y))
-                } else {
-                    area_photon(q, *normal, *radiance, area, u_dir)
-                }
+                flat_photon(q, *normal, *radiance, area, *two_sided, u_dir)
+            }
+            Light::Triangle {
+                vertices,
+                normal,
+                radiance,
+                two_sided,
+            } => {
+                let q = triangle_point(vertices, u_pos);
+                let area = triangle_area(vertices);
+                flat_photon(q, *normal, *radiance, area, *two_sided, u_dir)
             }
             Light::Distant {
                 direction,
@@ -165,10 +165,13 @@ impl Light {
                 radiance,
                 two_sided,
                 ..
-            } => {
-                let sides = if *two_sided { 2.0 } else { 1.0 };
-                *radiance * PI * edge1.cross(*edge2).length() * sides
-            }
+            } => flat_power(*radiance, edge1.cross(*edge2).length(), *two_sided),
+            Light::Triangle {
+                vertices,
+                radiance,
+                two_sided,
+                ..
+            } => flat_power(*radiance, triangle_area(vertices), *two_sided),
             Light::Distant { irradiance, .. } => *irradiance * disk,
             Light::Beam {
                 radius, irradiance, ..
@@ -177,6 +180,28 @@ impl Light {
             Light::Map(map) => map.integral() * disk,
         }
     }
+}
+
+/// A photon from the point `q` of a flat emitter (quad or triangle) of unit `normal` and
+/// `area`: from the front, or from either side with probability ½ when it is two-sided.
+fn flat_photon(q: Vec3, normal: Vec3, l: Vec3, area: f32, two_sided: bool, u_dir: Vec2) -> Photon {
+    if two_sided {
+        // Either side with probability ½: u_dir.x picks it and is reused.
+        let (n, ux) = if u_dir.x < 0.5 {
+            (normal, 2.0 * u_dir.x)
+        } else {
+            (-normal, 2.0 * u_dir.x - 1.0)
+        };
+        area_photon(q, n, l, 2.0 * area, Vec2::new(ux, u_dir.y))
+    } else {
+        area_photon(q, normal, l, area, u_dir)
+    }
+}
+
+/// The power of a flat emitter of radiance `l` and `area`: π A L per emitting side.
+fn flat_power(l: Vec3, area: f32, two_sided: bool) -> Vec3 {
+    let sides = if two_sided { 2.0 } else { 1.0 };
+    l * PI * area * sides
 }
 
 /// A photon of a light at infinity travelling along `dir` with radiance or irradiance `e` per

@@ -3,7 +3,8 @@
 //! an area light or escape to the environment.
 //!
 //! [PBR4] pbrt-v4 ch. 12 (point, spot, diffuse area, distant, uniform and image infinite
-//! lights). The collimated [`Light::Beam`] has no pbrt counterpart: a distant light cut to a
+//! lights); the triangles of emissive meshes are diffuse area lights sampled by area as
+//! pbrt-v4's `Triangle::Sample` (§6.5.4). The collimated [`Light::Beam`] has no pbrt counterpart: a distant light cut to a
 //! disk, delta in position *and* direction, so only photons reach it (`crate::render::emission`).
 
 use std::f32::consts::PI;
@@ -11,7 +12,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 
-use super::sampling::{Distribution2D, Frame, uniform_cone, uniform_sphere};
+use super::sampling::{Distribution2D, Frame, uniform_cone, uniform_sphere, uniform_triangle};
 
 /// An equirectangular (latitude–longitude) environment image in linear RGB.
 #[derive(Debug, Clone, PartialEq)]
@@ -138,6 +139,18 @@ pub enum Light {
         /// Second edge.
         edge2: Vec3,
         /// Unit normal edge1 × edge2: the emitting side.
+        normal: Vec3,
+        /// Emitted radiance.
+        radiance: Vec3,
+        /// Whether the back emits too.
+        two_sided: bool,
+    },
+    /// One triangle of an emissive mesh, in world space (docs/design.md §3.7): the surface
+    /// that shows it is the mesh's.
+    Triangle {
+        /// The corners, in the mesh's winding order.
+        vertices: [Vec3; 3],
+        /// Unit normal by winding, (v1 − v0) × (v2 − v0): the emitting side.
         normal: Vec3,
         /// Emitted radiance.
         radiance: Vec3,
@@ -289,21 +302,24 @@ impl Light {
                 two_sided,
             } => {
                 let q = *corner + u.x * *edge1 + u.y * *edge2;
-                let v = q - p;
-                let dist2 = v.length_squared();
-                let wi = v / dist2.sqrt();
-                let cos = normal.dot(-wi);
-                if cos <= 0.0 && !two_sided {
-                    return None;
-                }
                 let area = edge1.cross(*edge2).length();
-                let pdf = dist2 / (cos.abs() * area);
-                (pdf.is_finite() && pdf > 0.0).then(|| LightSample {
-                    li: *radiance,
-                    wi,
-                    pdf,
-                    distance: dist2.sqrt(),
-                })
+                flat_sample(p, q, *normal, area, *radiance, *two_sided)
+            }
+            Light::Triangle {
+                vertices,
+                normal,
+                radiance,
+                two_sided,
+            } => {
+                let q = triangle_point(vertices, u);
+                flat_sample(
+                    p,
+                    q,
+                    *normal,
+                    triangle_area(vertices),
+                    *radiance,
+                    *two_sided,
+                )
             }
             Light::Distant {
                 direction,
@@ -363,14 +379,13 @@ impl Light {
                 normal,
                 two_sided,
                 ..
-            } => {
-                let cos = normal.dot(-wi);
-                if cos <= 0.0 && !two_sided {
-                    return 0.0;
-                }
-                let dist2 = (q - p).length_squared();
-                dist2 / (cos.abs() * edge1.cross(*edge2).length())
-            }
+            } => flat_pdf(p, wi, q, *normal, edge1.cross(*edge2).length(), *two_sided),
+            Light::Triangle {
+                vertices,
+                normal,
+                two_sided,
+                ..
+            } => flat_pdf(p, wi, q, *normal, triangle_area(vertices), *two_sided),
             Light::Constant { .. } => 1.0 / (4.0 * PI),
             Light::Map(map) => {
                 let uv = map.uv(wi);
@@ -448,6 +463,12 @@ impl Light {
                 }
                 self.pdf_li(p, wi, q, *normal)
             }
+            Light::Triangle {
+                vertices, normal, ..
+            } => match intersect_triangle(vertices, p, wi) {
+                Some(t) => self.pdf_li(p, wi, p + t * wi, *normal),
+                None => 0.0,
+            },
             Light::Constant { .. } | Light::Map(_) => self.pdf_li(p, wi, p, wi),
         }
     }
@@ -476,9 +497,89 @@ impl Light {
                     Vec3::ZERO
                 }
             }
+            // The triangle's own side, which its samples leave from: a mesh's hit normal
+            // follows its vertex normals, which may face the other way.
+            Light::Triangle {
+                normal,
+                radiance,
+                two_sided,
+                ..
+            } => {
+                if *two_sided || normal.dot(w) > 0.0 {
+                    *radiance
+                } else {
+                    Vec3::ZERO
+                }
+            }
             _ => Vec3::ZERO,
         }
     }
+}
+
+/// A light sample at the point `q` of a flat emitter (quad or triangle) of unit `normal` and
+/// `area`, sampled uniformly by area, seen from `p`: the area pdf 1/area converted to solid
+/// angle, dist² / (|cos θ| area) ([PBR4, §6.5.4, §12.5.1]).
+fn flat_sample(
+    p: Vec3,
+    q: Vec3,
+    normal: Vec3,
+    area: f32,
+    radiance: Vec3,
+    two_sided: bool,
+) -> Option<LightSample> {
+    let v = q - p;
+    let dist2 = v.length_squared();
+    let wi = v / dist2.sqrt();
+    let cos = normal.dot(-wi);
+    if cos <= 0.0 && !two_sided {
+        return None;
+    }
+    let pdf = dist2 / (cos.abs() * area);
+    (pdf.is_finite() && pdf > 0.0).then(|| LightSample {
+        li: radiance,
+        wi,
+        pdf,
+        distance: dist2.sqrt(),
+    })
+}
+
+/// The solid-angle pdf of [`flat_sample`] for the ray from `p` along `wi` that reaches the
+/// emitter at `q`.
+fn flat_pdf(p: Vec3, wi: Vec3, q: Vec3, normal: Vec3, area: f32, two_sided: bool) -> f32 {
+    let cos = normal.dot(-wi);
+    if cos <= 0.0 && !two_sided {
+        return 0.0;
+    }
+    let dist2 = (q - p).length_squared();
+    dist2 / (cos.abs() * area)
+}
+
+/// The area of the triangle of corners `v`.
+pub(super) fn triangle_area(v: &[Vec3; 3]) -> f32 {
+    0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length()
+}
+
+/// The point of the triangle of corners `v` that [`uniform_triangle`] maps `u` to.
+pub(super) fn triangle_point(v: &[Vec3; 3], u: Vec2) -> Vec3 {
+    let b = uniform_triangle(u);
+    b.x * v[0] + b.y * v[1] + b.z * v[2]
+}
+
+/// The parameter t > 0 at which the ray from `p` along `w` meets the triangle of corners `v`
+/// (Möller–Trumbore), if it does.
+fn intersect_triangle(v: &[Vec3; 3], p: Vec3, w: Vec3) -> Option<f32> {
+    let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+    let pv = w.cross(e2);
+    let det = e1.dot(pv);
+    if det == 0.0 {
+        return None;
+    }
+    let s = p - v[0];
+    let b1 = s.dot(pv) / det;
+    let qv = s.cross(e1);
+    let b2 = w.dot(qv) / det;
+    let t = e2.dot(qv) / det;
+    (b1 >= 0.0 && b2 >= 0.0 && b1 + b2 <= 1.0 && t > 0.0).then_some(t)
 }
 
 /// Hermite smoothstep of `x` between `a` and `b` (the spot light's falloff).

@@ -1,12 +1,13 @@
 //! What rendering is made of, independent of the scene file and of the back-end: the camera,
-//! the Sobol sampler and the multi-jittered film positions, BSDFs and materials, lights and
-//! their photon emission, and the film with its outputs.
+//! the Sobol sampler and the multi-jittered film positions, BSDFs and materials, lights, their
+//! photon emission and the choice among them by power, and the film with its outputs.
 
 pub mod bsdf;
 pub mod camera;
 pub mod emission;
 pub mod film;
 pub mod light;
+pub mod light_sampler;
 pub mod material;
 pub mod microfacet;
 pub mod multijitter;

@@ -77,6 +77,19 @@ pub fn uniform_cone(u: Vec2, cos_theta_max: f32) -> Vec3 {
     Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta)
 }
 
+/// [PBR4, §6.5.4] (`SampleUniformTriangle`): barycentric coordinates (b0, b1, b2) of a
+/// point uniform by area on a triangle, mapping the square without rejection (Heitz 2019).
+pub fn uniform_triangle(u: Vec2) -> Vec3 {
+    let (b0, b1) = if u.x < u.y {
+        let b0 = u.x / 2.0;
+        (b0, u.y - b0)
+    } else {
+        let b1 = u.y / 2.0;
+        (u.x - b1, b1)
+    };
+    Vec3::new(b0, b1, 1.0 - b0 - b1)
+}
+
 /// Veach's power heuristic (β = 2) for one sample of each of two strategies.
 pub fn power_heuristic(pdf_f: f32, pdf_g: f32) -> f32 {
     let (f, g) = (pdf_f * pdf_f, pdf_g * pdf_g);

@@ -5,6 +5,7 @@
 //!   `type`;
 //! - [`settings`]: `[render]` and `[camera]`;
 //! - [`materials`], [`lights`], [`objects`]: the tables of each kind;
+//! - [`emitters`]: the triangles of emissive meshes, made lights;
 //! - [`mesh_file`], [`image`], [`transform`]: OBJ and PLY meshes (through `metarender-meshio`),
 //!   environment images, object transforms;
 //! - [`desc`]: the description loading produces, which back-ends build from.
@@ -18,6 +19,7 @@
 pub mod cache;
 pub mod check;
 pub mod desc;
+pub mod emitters;
 pub mod error;
 pub mod file;
 pub mod image;
@@ -114,12 +116,13 @@ pub fn load_with(
     loader.check_media_overlap()?;
     let Loader {
         materials,
-        lights,
-        geometry,
+        mut lights,
+        mut geometry,
         media,
         inputs,
         ..
     } = loader;
+    emitters::add_mesh_emitters(&mut geometry, &materials.list, &mut lights);
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].is_infinite())
         .collect();
@@ -179,6 +182,7 @@ impl Loader<'_> {
             shape,
             material,
             light,
+            triangle_lights: None,
             name,
         });
     }

@@ -19,6 +19,7 @@ fn instanced_scene() -> SceneGeometry {
         shape,
         material: Some(0),
         light: None,
+        triangle_lights: None,
         name: name.into(),
     };
     let tilted = Affine3A::from_scale_rotation_translation(
@@ -388,6 +389,7 @@ fn killeroo_as_is(twice: bool) -> SceneGeometry {
         shape: Shape::mesh(0, transform),
         material: Some(0),
         light: None,
+        triangle_lights: None,
         name: name.into(),
     };
     let mut surfaces = vec![surface(Affine3A::IDENTITY, "killeroo")];

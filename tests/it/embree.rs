@@ -242,6 +242,7 @@ fn killeroo() -> SceneGeometry {
             shape: Shape::mesh(0, Affine3A::IDENTITY),
             material: None,
             light: None,
+            triangle_lights: None,
             name: "killeroo".into(),
         }],
     }

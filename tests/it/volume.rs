@@ -54,6 +54,7 @@ fn scene_with(
                 shape: Shape::mesh(i, Affine3A::IDENTITY),
                 material: None,
                 light: None,
+                triangle_lights: None,
                 name: format!("square {i}"),
             })
             .collect(),

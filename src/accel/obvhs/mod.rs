@@ -41,6 +41,7 @@
 //!         shape: Shape::mesh(0, Affine3A::from_translation(Vec3::X)),
 //!         material: None,
 //!         light: None,
+//!         triangle_lights: None,
 //!         name: "triangle".into(),
 //!     }],
 //! };

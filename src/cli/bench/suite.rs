@@ -160,6 +160,7 @@ material = "white"
         shape: Shape::mesh(desc.geometry.meshes.len() - 1, Affine3A::IDENTITY),
         material,
         light: None,
+        triangle_lights: None,
         name: name.into(),
     });
     Ok(desc)
