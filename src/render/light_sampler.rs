@@ -31,7 +31,7 @@ struct Bin {
 
 /// Lights (or any items) chosen with probability proportional to non-negative weights;
 /// uniformly when every weight is zero.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LightSampler {
     bins: Vec<Bin>,
 }
@@ -87,16 +87,6 @@ impl LightSampler {
     pub fn by_power(lights: &[Light], sphere: &SceneSphere) -> LightSampler {
         let power: Vec<f32> = lights.iter().map(|l| luminance(l.power(sphere))).collect();
         LightSampler::new(&power)
-    }
-
-    /// Number of items.
-    pub fn len(&self) -> usize {
-        self.bins.len()
-    }
-
-    /// Whether there are no items.
-    pub fn is_empty(&self) -> bool {
-        self.bins.is_empty()
     }
 
     /// The item `u` ∈ [0, 1) chooses, its probability, and `u` stretched back over [0, 1)

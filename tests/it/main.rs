@@ -7,6 +7,7 @@ mod common;
 mod embree;
 mod fuzz;
 mod layout;
+mod lights;
 mod media_render;
 mod reliability;
 mod render;

@@ -1,0 +1,303 @@
+//! Many lights (docs/design.md §3.7): the power-weighted alias table, triangle lights, and
+//! emissive meshes lighting a scene as the equivalent quad light does, at a per-sample cost
+//! that does not grow with the number of emitters.
+//!
+//! Statistical tolerances are 4 standard errors, each computed from the test's own samples.
+
+use std::f64::consts::PI;
+use std::path::Path;
+
+use glam::{Vec2, Vec3};
+use metarender::integrator::RenderStats;
+use metarender::render::emission::SceneSphere;
+use metarender::render::light::Light;
+use metarender::render::light_sampler::LightSampler;
+use metarender::render::sampling::uniform_sphere;
+
+use crate::common::{Dir, Rng};
+
+#[test]
+fn alias_table_draws_items_in_proportion_to_their_weights() {
+    let weights = [1.0f32, 2.0, 3.0, 0.0, 4.0];
+    let sampler = LightSampler::new(&weights);
+    let total: f32 = weights.iter().sum();
+    let pmf_sum: f32 = (0..weights.len()).map(|k| sampler.pmf(k)).sum();
+    assert!((pmf_sum - 1.0).abs() < 1e-6, "pmf sums to {pmf_sum}");
+    let n = 1_000_000u32;
+    let mut counts = [0u32; 5];
+    // The remapped numbers of each item: uniform on [0, 1), so their mean is ½.
+    let mut remapped = [0.0f64; 5];
+    let mut rng = Rng(7);
+    for _ in 0..n {
+        let (k, pmf, u) = sampler.sample(rng.next_f64() as f32);
+        assert_eq!(pmf, sampler.pmf(k));
+        assert!((0.0..1.0).contains(&u), "{u}");
+        counts[k] += 1;
+        remapped[k] += f64::from(u);
+    }
+    assert_eq!(counts[3], 0, "a zero weight was drawn");
+    for (k, &w) in weights.iter().enumerate() {
+        let p = f64::from(w / total);
+        assert!((f64::from(sampler.pmf(k)) - p).abs() < 1e-6);
+        // Binomial: σ = √(n p (1 − p)).
+        let sigma = (f64::from(n) * p * (1.0 - p)).sqrt();
+        let dev = f64::from(counts[k]) - f64::from(n) * p;
+        assert!(dev.abs() <= 4.0 * sigma, "item {k}: {dev} off, σ {sigma}");
+        if counts[k] > 0 {
+            // σ of a mean of uniforms: 1/√(12 m).
+            let m = f64::from(counts[k]);
+            let mean = remapped[k] / m;
+            assert!(
+                (mean - 0.5).abs() < 4.0 / (12.0 * m).sqrt(),
+                "item {k}: {mean}"
+            );
+        }
+    }
+    // All weights zero: uniform.
+    let uniform = LightSampler::new(&[0.0; 4]);
+    assert!((0..4).all(|k| uniform.pmf(k) == 0.25));
+}
+
+/// A one-sided triangle facing −z, 1 above the origin, of area 2.
+fn triangle(radiance: Vec3, two_sided: bool) -> Light {
+    let vertices = [
+        Vec3::new(-1.0, -1.0, 1.0),
+        Vec3::new(0.0, 1.0, 1.0),
+        Vec3::new(1.0, -1.0, 1.0),
+    ];
+    Light::Triangle {
+        vertices,
+        normal: -Vec3::Z,
+        radiance,
+        two_sided,
+    }
+}
+
+#[test]
+fn triangle_light_pdf_integrates_to_one_and_samples_lie_on_the_triangle() {
+    let light = triangle(Vec3::ONE, false);
+    let p = Vec3::new(0.2, -0.1, 0.0);
+    // ∫ pdf dω over the sphere = E[4π pdf(ω)] for uniform ω.
+    let n = 1_000_000;
+    let mut rng = Rng(3);
+    let (mut sum, mut sum2) = (0.0f64, 0.0f64);
+    for _ in 0..n {
+        let u = Vec2::new(rng.next_f64() as f32, rng.next_f64() as f32);
+        let x = 4.0 * PI * f64::from(light.pdf_li_straight(p, uniform_sphere(u)));
+        sum += x;
+        sum2 += x * x;
+    }
+    let mean = sum / f64::from(n);
+    let se = ((sum2 / f64::from(n) - mean * mean) / f64::from(n)).sqrt();
+    eprintln!("triangle light: ∫ pdf dω = {mean:.4} ± {se:.4}");
+    assert!(se < 0.01, "standard error {se}");
+    assert!((mean - 1.0).abs() < 4.0 * se, "{mean} ± {se}");
+    // From behind, a one-sided triangle is never sampled and has no density.
+    assert!(
+        light
+            .sample_li(Vec3::new(0.0, 0.0, 2.0), Vec2::splat(0.3))
+            .is_none()
+    );
+    assert_eq!(
+        light.pdf_li_straight(Vec3::new(0.0, 0.0, 2.0), -Vec3::Z),
+        0.0
+    );
+    let Light::Triangle { vertices: v, .. } = light else {
+        unreachable!()
+    };
+    for _ in 0..10_000 {
+        let u = Vec2::new(rng.next_f64() as f32, rng.next_f64() as f32);
+        let s = light.sample_li(p, u).expect("a sample");
+        let q = p + s.distance * s.wi;
+        // On the plane, and inside the edges (barycentric coordinates ≥ 0), to 1e-5.
+        assert!((q.z - 1.0).abs() < 1e-5, "{q}");
+        let area = |a: Vec3, b: Vec3, c: Vec3| (b - a).cross(c - a).z;
+        let total = area(v[0], v[1], v[2]);
+        for k in 0..3 {
+            let b = area(q, v[(k + 1) % 3], v[(k + 2) % 3]) / total;
+            assert!(b > -1e-5, "barycentric {b} of {q}");
+        }
+        let straight = light.pdf_li_straight(p, s.wi);
+        assert!(
+            (straight - s.pdf).abs() < 1e-3 * s.pdf,
+            "{straight} vs {}",
+            s.pdf
+        );
+    }
+}
+
+#[test]
+fn triangle_light_power_is_pi_area_radiance_per_side_as_its_photons_carry() {
+    let l = Vec3::new(1.0, 2.0, 3.0);
+    let world = SceneSphere {
+        center: Vec3::ZERO,
+        radius: 5.0,
+    };
+    for (two_sided, sides) in [(false, 1.0), (true, 2.0)] {
+        let light = triangle(l, two_sided);
+        let want = l * std::f32::consts::PI * 2.0 * sides;
+        let power = light.power(&world);
+        assert!(
+            (power - want).abs().max_element() < 1e-5,
+            "{power} vs {want}"
+        );
+        let photon = light
+            .sample_le(Vec2::new(0.3, 0.6), Vec2::new(0.7, 0.2), &world)
+            .expect("a photon");
+        assert!((photon.beta - want).abs().max_element() < 1e-5);
+        assert!((photon.origin.z - 1.0).abs() < 1e-6);
+    }
+}
+
+/// The square emitter of the lighting tests: 1 × 1 at height 2 over the floor, facing down
+/// (edge1 × edge2 = −z).
+const CORNER: [f64; 3] = [-0.5, -0.5, 2.0];
+const EDGE1: [f64; 3] = [0.0, 1.0, 0.0];
+const EDGE2: [f64; 3] = [1.0, 0.0, 0.0];
+
+/// The emitter as an OBJ grid of `nx` × `ny` cells, two triangles each, wound as the quad
+/// light's triangles (normal edge1 × edge2).
+fn grid_obj(nx: usize, ny: usize) -> String {
+    let at = |i: usize, j: usize| {
+        let (s, t) = (i as f64 / nx as f64, j as f64 / ny as f64);
+        (0..3)
+            .map(|k| CORNER[k] + s * EDGE1[k] + t * EDGE2[k])
+            .collect::<Vec<_>>()
+    };
+    let mut obj = String::new();
+    for j in 0..=ny {
+        for i in 0..=nx {
+            let p = at(i, j);
+            obj += &format!("v {} {} {}\n", p[0], p[1], p[2]);
+        }
+    }
+    let v = |i: usize, j: usize| j * (nx + 1) + i + 1;
+    for j in 0..ny {
+        for i in 0..nx {
+            let (a, b, c, d) = (v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1));
+            obj += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+        }
+    }
+    obj
+}
+
+/// A diffuse floor seen from above at `spp`, lit by `light` (TOML tables).
+fn floor_scene(spp: u32, light: &str) -> String {
+    format!(
+        r#"[render]
+width = 32
+height = 32
+spp = {spp}
+max_depth = 4
+seed = 5
+integrator = "path"
+
+[camera]
+eye = [0.0, 0.0, 5.0]
+look_at = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov = 60.0
+
+[[materials]]
+name = "white"
+type = "diffuse"
+reflectance = 0.5
+
+[[materials]]
+name = "glow"
+type = "emissive"
+radiance = 5.0
+
+[[objects]]
+type = "quad"
+corner = [-10.0, -10.0, 0.0]
+edge1 = [20.0, 0.0, 0.0]
+edge2 = [0.0, 20.0, 0.0]
+material = "white"
+{light}"#
+    )
+}
+
+fn quad_light() -> String {
+    format!(
+        "[[lights]]\ntype = \"quad\"\ncorner = {CORNER:?}\nedge1 = {EDGE1:?}\nedge2 = {EDGE2:?}\n\
+         radiance = 5.0\n"
+    )
+}
+
+fn mesh_light(dir: &Dir, nx: usize, ny: usize) -> String {
+    let name = format!("emitter-{nx}x{ny}.obj");
+    dir.write(&name, &grid_obj(nx, ny));
+    format!("[[objects]]\ntype = \"mesh\"\nfile = \"{name}\"\nmaterial = \"glow\"\n")
+}
+
+/// Renders the scene file `path` on two threads: its pixels' red channel and the stats.
+fn render(path: &Path) -> (Vec<f64>, RenderStats, usize) {
+    let world = crate::common::world(path);
+    let lights = world.scene.lights.len();
+    let (film, stats) = metarender::integrator::render(&world, 2).expect("render");
+    (
+        film.pixels.iter().map(|p| f64::from(p.x)).collect(),
+        stats,
+        lights,
+    )
+}
+
+fn mean(xs: &[f64]) -> f64 {
+    xs.iter().sum::<f64>() / xs.len() as f64
+}
+
+#[test]
+fn an_emissive_mesh_lights_the_floor_as_the_equivalent_quad_light() {
+    let dir = Dir::new();
+    let spp = 64;
+    let (quad, _, n) = render(&dir.write("quad.toml", &floor_scene(spp, &quad_light())));
+    assert_eq!(n, 1);
+    let (unlit, _, _) = render(&dir.write("unlit.toml", &floor_scene(spp, "")));
+    let m_quad = mean(&quad);
+    assert!(m_quad > 0.01, "quad light: mean {m_quad}");
+    assert!(mean(&unlit) < 1e-3 * m_quad, "unlit: mean {}", mean(&unlit));
+    // Two triangles (every light sampled), and 4 × 4 cells = 32 (one light by power).
+    for (nx, ny, lights) in [(1, 1, 2), (4, 4, 32)] {
+        let scene = floor_scene(spp, &mesh_light(&dir, nx, ny));
+        let (mesh, _, n) = render(&dir.write(&format!("mesh-{nx}.toml"), &scene));
+        assert_eq!(n, lights, "each triangle a light");
+        // The noise of the difference of the means, from the pixels' differences.
+        let d: Vec<f64> = mesh.iter().zip(&quad).map(|(a, b)| a - b).collect();
+        let md = mean(&d);
+        let var = d.iter().map(|x| (x - md).powi(2)).sum::<f64>() / (d.len() - 1) as f64;
+        let se = (var / d.len() as f64).sqrt();
+        let rel = md / m_quad;
+        eprintln!(
+            "{lights} emitting triangles vs quad light: mean {:.5} vs {m_quad:.5}, \
+             difference {:+.2} % (standard error {:.2} %)",
+            mean(&mesh),
+            100.0 * rel,
+            100.0 * se / m_quad
+        );
+        assert!(rel.abs() < 0.03, "{lights} triangles: {rel}");
+    }
+}
+
+#[test]
+fn a_hundred_thousand_emitters_cost_a_sample_what_a_hundred_do() {
+    let dir = Dir::new();
+    let mut per_sample = Vec::new();
+    // 10 × 5 and 250 × 200 cells: 100 and 100 000 triangles over the same square.
+    for (nx, ny) in [(10, 5), (250, 200)] {
+        let scene = floor_scene(16, &mesh_light(&dir, nx, ny));
+        let (pixels, stats, lights) = render(&dir.write(&format!("grid-{nx}.toml"), &scene));
+        assert_eq!(lights, 2 * nx * ny);
+        let m = mean(&pixels);
+        assert!(m > 0.01, "{lights} emitters: mean {m}");
+        let rays = stats.rays as f64 / stats.samples as f64;
+        let micros = stats.time.as_secs_f64() * 1e6 / stats.samples as f64;
+        eprintln!(
+            "{lights} emitters: mean {m:.5}, {rays:.3} rays/sample, {micros:.2} µs/sample \
+             (2 threads)"
+        );
+        per_sample.push(rays);
+    }
+    let ratio = per_sample[1] / per_sample[0];
+    assert!((ratio - 1.0).abs() < 0.1, "rays per sample ratio {ratio}");
+}
