@@ -619,16 +619,25 @@ mod tests {
                 (10, "`Tr` value -0.5 is outside [0, 1]; clamped to 0"),
                 (11, "`Pr` value 2 is outside [0, 1]; clamped to 1"),
                 (12, "`Pm` value -1 is outside [0, 1]; clamped to 0"),
-                (13, "`illum` value 12 is outside the integers 0 to 10; ignored"),
+                (
+                    13,
+                    "`illum` value 12 is outside the integers 0 to 10; ignored"
+                ),
             ]
         );
         let lib = parse("newmtl a\nNi -1.5\nillum 2.5\nKe 5 5 5\nNi 1.5\nillum 2\n");
         assert_eq!(lib.warnings.len(), 2);
-        assert_eq!(lib.warnings[0].to_string(), "`Ni` value -1.5 is outside (0, ∞); ignored");
+        assert_eq!(
+            lib.warnings[0].to_string(),
+            "`Ni` value -1.5 is outside (0, ∞); ignored"
+        );
         assert_eq!(lib.warnings[1].line, 3);
         let m = &lib.materials[0];
         assert_eq!(m.emission, Some([5.0; 3]), "radiance above 1 is fine");
-        assert_eq!((m.index_of_refraction, m.illumination), (Some(1.5), Some(2)));
+        assert_eq!(
+            (m.index_of_refraction, m.illumination),
+            (Some(1.5), Some(2))
+        );
     }
 
     #[test]
@@ -637,7 +646,12 @@ mod tests {
             "newmtl a\nNs 96\nNi 1.45\nd -halo 0.25\nillum 7\nPr 0.3\nPm 1\nKs 0.5\nTf xyz 0.9 1.2 0.3\nKa xyz 2\nKd 0.1 0.2 0.3\nKd spectral ident.rfl 1.0\n",
         );
         assert_eq!(
-            (m.shininess, m.index_of_refraction, m.dissolve, m.illumination),
+            (
+                m.shininess,
+                m.index_of_refraction,
+                m.dissolve,
+                m.illumination
+            ),
             (Some(96.0), Some(1.45), Some(0.25), Some(7))
         );
         assert_eq!((m.roughness, m.metallic), (Some(0.3), Some(1.0)));
@@ -696,12 +710,18 @@ mod tests {
         assert_eq!(t.path, "tex\\a b.png");
         assert!(t.clamp);
         assert_eq!(t.scale, [2.0, 2.0, 1.0]);
-        assert_eq!((t.offset, t.bump_multiplier, t.channel), ([0.0; 3], 1.0, None));
+        assert_eq!(
+            (t.offset, t.bump_multiplier, t.channel),
+            ([0.0; 3], 1.0, None)
+        );
 
         let m = one("newmtl a\nbump -bm 0.3 -imfchan l -o 0.5 -s 3 -clamp off  b.tga \n");
         let t = m.bump_texture.unwrap();
         assert_eq!(t.path, "b.tga");
-        assert_eq!((t.bump_multiplier, t.channel, t.clamp), (0.3, Some(b'l'), false));
+        assert_eq!(
+            (t.bump_multiplier, t.channel, t.clamp),
+            (0.3, Some(b'l'), false)
+        );
         assert_eq!(t.offset, [0.5, 0.0, 0.0]);
         assert_eq!(t.scale, [3.0, 1.0, 1.0]);
 

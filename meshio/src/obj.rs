@@ -563,7 +563,10 @@ fn usage(indices: &[[u32; 3]], corners: &[[u32; 3]], partial: bool) -> (Usage, u
         .zip(corners)
         .map(|(v, a)| {
             let missing = a.iter().filter(|&&i| i == MISSING).count();
-            (missing, v.iter().zip(a).any(|(v, a)| *a != MISSING && v != a))
+            (
+                missing,
+                v.iter().zip(a).any(|(v, a)| *a != MISSING && v != a),
+            )
         })
         .reduce(|| (0, false), |x, y| (x.0 + y.0, x.1 || y.1));
     let usage = match (missing, differs) {

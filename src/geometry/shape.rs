@@ -122,8 +122,11 @@ pub struct Surface {
     pub shape: Shape,
     /// Material index; `None` for a mesh that uses its file's materials per triangle.
     pub material: Option<u32>,
-    /// The area light it is, if any.
+    /// The area light it is, if any (a sphere or quad light).
     pub light: Option<usize>,
+    /// Per triangle of a mesh, the light it is (`u32::MAX`: none), when any of its triangles
+    /// emits (docs/design.md §3.7).
+    pub triangle_lights: Option<std::sync::Arc<[u32]>>,
     /// The object's name (its `name`, else `KIND #INDEX`), for `trace`.
     pub name: String,
 }
@@ -196,13 +199,25 @@ impl Surface {
                 let material = self.material.unwrap_or_else(|| data.materials.of(hit.prim));
                 let uvs = data.triangle_uvs(hit.prim);
                 let uv = w * uvs[0] + u * uvs[1] + v * uvs[2];
-                (p, ng, ns, material, triangle_tangents([a, b, c], uvs, uv, ng))
+                (
+                    p,
+                    ng,
+                    ns,
+                    material,
+                    triangle_tangents([a, b, c], uvs, uv, ng),
+                )
             }
             Shape::Sphere { center, radius } => {
                 let p0 = ray.at(hit.t);
                 let n = (p0 - *center).normalize_or_zero();
                 // Reproject onto the surface to remove the intersection's error.
-                (*center + *radius * n, n, n, own(), sphere_tangents(n, *radius))
+                (
+                    *center + *radius * n,
+                    n,
+                    n,
+                    own(),
+                    sphere_tangents(n, *radius),
+                )
             }
             Shape::Quad {
                 corner,
@@ -228,7 +243,13 @@ impl Surface {
             dpdu,
             dpdv,
             material,
-            light: self.light,
+            light: match &self.triangle_lights {
+                Some(table) => table
+                    .get(hit.prim as usize)
+                    .filter(|&&k| k != u32::MAX)
+                    .map(|&k| k as usize),
+                None => self.light,
+            },
         }
     }
 }

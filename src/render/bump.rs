@@ -82,10 +82,7 @@ fn bumped(height: &ScalarTexture, scale: f32, frame: &Tangents, tc: &TexCoord) -
     let dhdv = (at(tc.uv + Vec2::new(0.0, dv)) - h0) / dv;
     let n = frame.ns;
     // World length of one texel along u and v.
-    let (lu, lv) = (
-        frame.dpdu.length() * texel.x,
-        frame.dpdv.length() * texel.y,
-    );
+    let (lu, lv) = (frame.dpdu.length() * texel.x, frame.dpdv.length() * texel.y);
     let su = frame.dpdu + n * (scale * dhdu * lu);
     let sv = frame.dpdv + n * (scale * dhdv * lv);
     let m = su.cross(sv);

@@ -49,7 +49,9 @@ impl MaterialCutout {
                         *u = true;
                     }
                 }
-                used.iter().zip(alpha.iter()).any(|(u, a)| *u && a.is_some())
+                used.iter()
+                    .zip(alpha.iter())
+                    .any(|(u, a)| *u && a.is_some())
             }
         };
         any.then_some(MaterialCutout {
@@ -67,7 +69,8 @@ impl MaterialCutout {
         };
         let uv = match &self.uvs {
             Some(uvs) => {
-                let [a, b, c] = self.triangles.indices()[prim as usize].map(|i| Vec2::from(uvs[i as usize]));
+                let [a, b, c] =
+                    self.triangles.indices()[prim as usize].map(|i| Vec2::from(uvs[i as usize]));
                 (1.0 - u - v) * a + u * b + v * c
             }
             None => Vec2::new(u + v, v),

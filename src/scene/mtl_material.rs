@@ -380,7 +380,10 @@ mod tests {
     /// Maps `m` (defined in `dir/m.mtl`) with its textures loaded from `dir`.
     fn map(m: &MtlMaterial, dir: &Path) -> (Material, Vec<String>) {
         let file = dir.join("m.mtl");
-        let d = Defined { material: m, file: &file };
+        let d = Defined {
+            material: m,
+            file: &file,
+        };
         let textures = MtlTextures::load(&mut TextureCache::default(), &[d]);
         let mut warnings = Vec::new();
         (material(&d, &textures, &mut warnings), warnings)
@@ -456,7 +459,10 @@ mod tests {
         assert!(warnings.is_empty(), "{warnings:?}");
         let albedo = m.bsdf(&LEFT).unwrap().albedo();
         let want = Vec3::new(0.5 * srgb(200), srgb(100), srgb(50));
-        assert!((albedo - want).abs().max_element() < 1e-5, "{albedo} vs {want}");
+        assert!(
+            (albedo - want).abs().max_element() < 1e-5,
+            "{albedo} vs {want}"
+        );
         // Without `Kd` the factor is 1.
         let (m, _) = map(
             &MtlMaterial {
@@ -473,7 +479,11 @@ mod tests {
     fn windows_paths_and_wrong_case_are_found() {
         let dir = png("Brick.PNG", [255, 0, 0, 255], [255, 0, 0, 255]);
         std::fs::create_dir(dir.path().join("tex")).unwrap();
-        std::fs::rename(dir.path().join("Brick.PNG"), dir.path().join("tex/Brick.PNG")).unwrap();
+        std::fs::rename(
+            dir.path().join("Brick.PNG"),
+            dir.path().join("tex/Brick.PNG"),
+        )
+        .unwrap();
         let (m, warnings) = map(
             &MtlMaterial {
                 diffuse_texture: Some(TextureMap::new(".\\TEX\\brick.png")),
@@ -496,7 +506,11 @@ mod tests {
             dir.path(),
         );
         assert_eq!(warnings.len(), 1, "{warnings:?}");
-        assert!(warnings[0].contains("m.mtl:3: material \"m\": map_Kd \"gone.png\""), "{}", warnings[0]);
+        assert!(
+            warnings[0].contains("m.mtl:3: material \"m\": map_Kd \"gone.png\""),
+            "{}",
+            warnings[0]
+        );
         assert!(warnings[0].contains("magenta"), "{}", warnings[0]);
         // The checkerboard: magenta and black texels, never a uniform grey.
         let Scattering::Diffuse { reflectance } = &m.scattering else {
@@ -510,7 +524,10 @@ mod tests {
                 })
             })
             .collect();
-        assert!(texels.iter().any(|t| t.x > 0.9 && t.y < 0.1 && t.z > 0.9), "{texels:?}");
+        assert!(
+            texels.iter().any(|t| t.x > 0.9 && t.y < 0.1 && t.z > 0.9),
+            "{texels:?}"
+        );
         assert!(texels.iter().any(|t| t.max_element() < 0.1), "{texels:?}");
     }
 
@@ -527,7 +544,11 @@ mod tests {
         };
         assert_eq!((kd, ks), (Vec3::splat(0.5), Vec3::splat(0.25)));
         // α = √(2 / (98 + 2)) = √0.02.
-        assert!((distrib.alpha - 0.02f32.sqrt()).abs() < 1e-6, "{}", distrib.alpha);
+        assert!(
+            (distrib.alpha - 0.02f32.sqrt()).abs() < 1e-6,
+            "{}",
+            distrib.alpha
+        );
         // Ks 0 is no lobe.
         let m = plain(MtlMaterial {
             specular: Some([0.0; 3]),
@@ -563,7 +584,12 @@ mod tests {
         };
         let base = Vec3::new(0.8, 0.4, 0.2);
         assert!((kd - base * 0.75).abs().max_element() < 1e-6, "{kd}");
-        assert!((ks - (Vec3::splat(0.04 * 0.75) + base * 0.25)).abs().max_element() < 1e-6);
+        assert!(
+            (ks - (Vec3::splat(0.04 * 0.75) + base * 0.25))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
         assert!((distrib.alpha - 0.25).abs() < 1e-6);
     }
 
@@ -574,14 +600,26 @@ mod tests {
             index_of_refraction: Some(1.33),
             ..named()
         });
-        assert_eq!(m.scattering, Scattering::Dielectric { eta: 1.33, fresnel: true });
+        assert_eq!(
+            m.scattering,
+            Scattering::Dielectric {
+                eta: 1.33,
+                fresnel: true
+            }
+        );
         // `Ni 0` (dropped by the reader) or 1 is the default 1.5.
         let m = plain(MtlMaterial {
             illumination: Some(6),
             index_of_refraction: Some(1.0),
             ..named()
         });
-        assert_eq!(m.scattering, Scattering::Dielectric { eta: 1.5, fresnel: true });
+        assert_eq!(
+            m.scattering,
+            Scattering::Dielectric {
+                eta: 1.5,
+                fresnel: true
+            }
+        );
     }
 
     #[test]
@@ -613,7 +651,14 @@ mod tests {
             ..named()
         });
         assert_eq!(m.alpha, Some(ScalarTexture::Constant(0.3)));
-        assert_eq!(plain(MtlMaterial { dissolve: Some(1.0), ..named() }).alpha, None);
+        assert_eq!(
+            plain(MtlMaterial {
+                dissolve: Some(1.0),
+                ..named()
+            })
+            .alpha,
+            None
+        );
         let (m, warnings) = map(
             &MtlMaterial {
                 dissolve: Some(0.0),
@@ -623,7 +668,11 @@ mod tests {
         );
         assert_eq!(m.alpha, None);
         assert_eq!(warnings.len(), 1);
-        assert!(warnings[0].starts_with("./m.mtl:3: material \"m\": `d 0`"), "{}", warnings[0]);
+        assert!(
+            warnings[0].starts_with("./m.mtl:3: material \"m\": `d 0`"),
+            "{}",
+            warnings[0]
+        );
         // Glass ignores `d`.
         let m = plain(MtlMaterial {
             dissolve: Some(0.5),
@@ -663,7 +712,14 @@ mod tests {
         let e = m.emission().unwrap();
         assert_eq!(e.l(Vec3::Z, Vec3::Z, &LEFT), Vec3::new(4.0, 2.0, 1.0));
         assert_eq!(e.l(Vec3::Z, -Vec3::Z, &LEFT), Vec3::ZERO);
-        assert!(plain(MtlMaterial { emission: Some([0.0; 3]), ..named() }).emission().is_none());
+        assert!(
+            plain(MtlMaterial {
+                emission: Some([0.0; 3]),
+                ..named()
+            })
+            .emission()
+            .is_none()
+        );
         let dir = png("lava.png", [255, 128, 0, 255], [255, 128, 0, 255]);
         let (m, _) = map(
             &MtlMaterial {
@@ -674,7 +730,13 @@ mod tests {
             dir.path(),
         );
         let l = m.emission().unwrap().l(Vec3::Z, Vec3::Z, &LEFT);
-        assert!((l - 2.0 * Vec3::new(1.0, srgb(128), 0.0)).abs().max_element() < 1e-5, "{l}");
+        assert!(
+            (l - 2.0 * Vec3::new(1.0, srgb(128), 0.0))
+                .abs()
+                .max_element()
+                < 1e-5,
+            "{l}"
+        );
     }
 
     #[test]
@@ -700,7 +762,10 @@ mod tests {
             dpdv: Vec3::Y,
         };
         let n = m.normal_map.as_ref().unwrap().shading_normal(&frame, &LEFT);
-        assert!(n.x < -0.1 && n.z > 0.0 && (n.length() - 1.0).abs() < 1e-5, "{n}");
+        assert!(
+            n.x < -0.1 && n.z > 0.0 && (n.length() - 1.0).abs() < 1e-5,
+            "{n}"
+        );
         // A flat normal map (128, 128, 255) leaves the normal as it is.
         let dir = png("n.png", [128, 128, 255, 255], [128, 128, 255, 255]);
         let (m, _) = map(
@@ -737,6 +802,11 @@ mod tests {
             .unwrap()
             .albedo()
         };
-        assert!(at(0.4).z > 0.99 && at(0.9).z > 0.99, "{} {}", at(0.4), at(0.9));
+        assert!(
+            at(0.4).z > 0.99 && at(0.9).z > 0.99,
+            "{} {}",
+            at(0.4),
+            at(0.9)
+        );
     }
 }

@@ -66,6 +66,7 @@ fn scene(mask: Arc<dyn AlphaMask>, placing: Placing) -> SceneGeometry {
         shape,
         material: Some(0),
         light: None,
+        triangle_lights: None,
         name: name.into(),
     };
     let first = match placing {
@@ -90,6 +91,7 @@ fn scene(mask: Arc<dyn AlphaMask>, placing: Placing) -> SceneGeometry {
         meshes: vec![Arc::new(Mesh {
             triangles: Arc::new(triangles),
             normals: Vec::new(),
+            uvs: None,
             materials: MeshMaterials::Uniform(0),
             bvh: None,
             cutout: Some(mask),

@@ -73,7 +73,12 @@ fn a_textured_quad_under_a_uniform_sky_shows_each_texel_as_its_albedo() {
     // A flat diffuse surface under uniform radiance L reflects ρL exactly; with an 8×8 map of
     // four 4×4 colour blocks, every pixel well inside a block shows that block's sRGB-decoded
     // colour (×`Kd` 0.5 on red) under L = 1.
-    let blocks = [[230u8, 20, 20], [20, 200, 20], [20, 20, 180], [128, 128, 128]];
+    let blocks = [
+        [230u8, 20, 20],
+        [20, 200, 20],
+        [20, 20, 180],
+        [128, 128, 128],
+    ];
     let dir = Dir::new();
     png(&dir.path("tex.png"), 8, 8, |x, y| {
         let b = blocks[(2 * (y / 4) + x / 4) as usize];
@@ -90,7 +95,10 @@ fn a_textured_quad_under_a_uniform_sky_shows_each_texel_as_its_albedo() {
     );
     let desc = load(&scene);
     assert!(desc.warnings.is_empty(), "{:?}", desc.warnings);
-    assert!(desc.geometry.meshes[0].uvs.is_some(), "the textured mesh keeps its uvs");
+    assert!(
+        desc.geometry.meshes[0].uvs.is_some(),
+        "the textured mesh keeps its uvs"
+    );
     let film = render(desc, AccelKind::Embree);
     // Image (x, y) ↔ world (x, z) over [−1, 1]²; uv (0, 0) at (x0, z1): texel row 0 (the top
     // of the image file) is at v = 1, i.e. z = −1, the top of the render.
@@ -108,7 +116,10 @@ fn a_textured_quad_under_a_uniform_sky_shows_each_texel_as_its_albedo() {
         let want = [0.5 * srgb(b[0]), srgb(b[1]), srgb(b[2])];
         for (c, xs) in [r, g, bl].iter().enumerate() {
             let (mean, se) = mean_se(xs);
-            eprintln!("block {k} channel {c}: {mean:.4} vs {:.4} ± {se:.4}", want[c]);
+            eprintln!(
+                "block {k} channel {c}: {mean:.4} vs {:.4} ± {se:.4}",
+                want[c]
+            );
             assert!(
                 (mean - want[c]).abs() < 5.0 * se + 0.01 * want[c] + 1e-3,
                 "block {k} channel {c}: {mean} vs {} ± {se}",
@@ -170,7 +181,10 @@ fn the_shadow_of_a_cut_out_leaf_is_the_shadow_of_its_opaque_part_on_both_back_en
         let film = render(load(&cut_scene), kind);
         let d = diff(&film, &reference);
         eprintln!("{kind:?}: cut-out vs cut mesh mean |Δ| {d:.5} (leaf vs none {shadow:.4})");
-        assert!(d < 0.02 * shadow, "{kind:?}: mean |Δ| {d} vs shadow {shadow}");
+        assert!(
+            d < 0.02 * shadow,
+            "{kind:?}: mean |Δ| {d} vs shadow {shadow}"
+        );
     }
 }
 
@@ -227,7 +241,11 @@ fn every_assimp_obj_loads_with_its_materials_or_fails_with_a_located_reason() {
             Err(_) => panic!("{name}: the loader panicked"),
             Ok(Ok(desc)) => {
                 ok += 1;
-                eprintln!("{name}: ok ({} triangles, {} warnings)", desc.geometry.unique_triangles(), desc.warnings.len());
+                eprintln!(
+                    "{name}: ok ({} triangles, {} warnings)",
+                    desc.geometry.unique_triangles(),
+                    desc.warnings.len()
+                );
                 for w in &desc.warnings {
                     eprintln!("    warning: {w}");
                 }
@@ -237,7 +255,10 @@ fn every_assimp_obj_loads_with_its_materials_or_fails_with_a_located_reason() {
                 eprintln!("{name}: {m}");
                 // Located: the scene's `file` key, then the mesh or MTL file with its line or
                 // a file-level reason.
-                assert!(m.contains(&name) || m.contains(".mtl"), "{name}: unlocated: {m}");
+                assert!(
+                    m.contains(&name) || m.contains(".mtl"),
+                    "{name}: unlocated: {m}"
+                );
             }
         }
     }
@@ -269,10 +290,21 @@ fn assimps_spider_renders_with_its_five_textures() {
     let textured: Vec<_> = desc
         .materials
         .iter()
-        .filter(|m| matches!(&m.scattering, Scattering::Diffuse { reflectance: ColorTexture::Image { .. } }))
+        .filter(|m| {
+            matches!(
+                &m.scattering,
+                Scattering::Diffuse {
+                    reflectance: ColorTexture::Image { .. }
+                }
+            )
+        })
         .collect();
     assert_eq!(textured.len(), 5);
-    assert!(desc.texture_bytes() > 50_000, "{} texture bytes", desc.texture_bytes());
+    assert!(
+        desc.texture_bytes() > 50_000,
+        "{} texture bytes",
+        desc.texture_bytes()
+    );
     // The same spider with each map replaced by its factor (`Kd`): the textures must show.
     let mut plain = load(&dir.path("s.toml"));
     for m in &mut plain.materials {
@@ -282,7 +314,10 @@ fn assimps_spider_renders_with_its_five_textures() {
             }
         }
     }
-    let (a, b) = (render(desc, AccelKind::Embree), render(plain, AccelKind::Embree));
+    let (a, b) = (
+        render(desc, AccelKind::Embree),
+        render(plain, AccelKind::Embree),
+    );
     let (mut diff, mut covered) = (0.0f64, 0usize);
     for y in 0..a.height {
         for x in 0..a.width {
