@@ -1,4 +1,4 @@
-//! Ray cones: the footprint a path's rays carry for texture filtering (pbrt-v4 §10.1 in the
+//! Ray cones (docs/design.md §3.8): the footprint a path's rays carry for texture filtering (pbrt-v4 §10.1 in the
 //! form of [Akenine-Möller 2019], "Texture level of detail strategies for real-time ray
 //! tracing", Ray Tracing Gems ch. 20).
 //!

@@ -1,4 +1,4 @@
-//! Textures as a material reads them: a constant or an image (a [`Texture`] MIP pyramid of the
+//! Textures as a material reads them (docs/design.md §3.8): a constant or an image (a [`Texture`] MIP pyramid of the
 //! `metarender-texture` crate) under a texture-coordinate map, evaluated at a hit's
 //! [`TexCoord`] (pbrt-v4 §10.3–10.4).
 //!

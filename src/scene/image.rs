@@ -12,10 +12,11 @@ use crate::render::light::EnvImage;
 /// HDR and EXR linear).
 ///
 /// # Errors
-/// A message for an unreadable file, a file that is not an image of a known format, or one
-/// with non-finite or negative pixels.
+/// A message naming the file for an unreadable file, a file that is not an image of a known
+/// format, or one with non-finite or negative pixels.
 pub fn read_env(path: &Path) -> Result<EnvImage, String> {
-    crate::util::input::check_regular(path).map_err(|e| e.message)?;
+    crate::util::input::check_regular(path)
+        .map_err(|e| format!("{}: {}", path.display(), e.message))?;
     let texture = metarender_texture::decode(path, Encoding::Srgb, Wrap::Repeat)
         .map_err(|e| e.to_string())?;
     let (width, height) = (texture.width() as usize, texture.height() as usize);
@@ -31,7 +32,8 @@ pub fn read_env(path: &Path) -> Result<EnvImage, String> {
         .position(|p| !p.is_finite() || p.min_element() < 0.0)
     {
         return Err(format!(
-            "pixel ({}, {}) is negative or not finite",
+            "{}: pixel ({}, {}) is negative or not finite",
+            path.display(),
             i % width,
             i / width
         ));

@@ -293,8 +293,7 @@ impl Loader<'_> {
                 let s: EnvironmentMapSection = loc.object(value)?;
                 let path = self.dir.join(s.file.get_ref());
                 self.inputs.push(path.clone());
-                let image = image::read_env(&path)
-                    .map_err(|e| loc.error(s.file.span(), format!("{}: {e}", path.display())))?;
+                let image = image::read_env(&path).map_err(|e| loc.error(s.file.span(), e))?;
                 let scale = match &s.scale {
                     Some(v) => check::rgb(loc, v, "scale", None)?,
                     None => Vec3::ONE,

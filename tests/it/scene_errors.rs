@@ -139,8 +139,8 @@ fn malformed_environment_map() {
         &out,
         &[
             "s.toml:29:8: ",
-            "env.exr",
-            "not a readable RGB OpenEXR image",
+            "env.exr: ",
+            " image (",
         ],
     );
     assert!(!dir.path("o.exr").exists());

@@ -333,3 +333,27 @@ fn assimps_spider_renders_with_its_five_textures() {
     assert!(covered > 200, "the spider covers {covered} pixels");
     assert!(mean > 0.05, "textures barely change the spider: {mean}");
 }
+
+#[test]
+fn environment_maps_read_from_hdr_and_png_as_from_exr() {
+    // A uniform 64×32 sky of radiance 0.5 written as Radiance HDR (RGBE 128 128 128 128 is
+    // exactly 0.5) and as an sRGB PNG (188 → 0.5029): ∫ L dω = 4π L within the midpoint
+    // rule's 0.2 %.
+    let dir = Dir::new();
+    let mut hdr = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 32 +X 64\n".to_vec();
+    hdr.extend(std::iter::repeat_n([128u8, 128, 128, 128], 64 * 32).flatten());
+    std::fs::write(dir.path("sky.hdr"), hdr).unwrap();
+    png(&dir.path("sky.png"), 64, 32, |_, _| [188, 188, 188, 255]);
+    for (file, want) in [("sky.hdr", 0.5), ("sky.png", srgb(188))] {
+        let scene = dir.write(
+            "s.toml",
+            &format!("[[lights]]\ntype = \"environment-map\"\nfile = \"{file}\"\n"),
+        );
+        let desc = metarender::scene::load(&scene, Purpose::Trace).unwrap_or_else(|e| panic!("{e}"));
+        let metarender::render::light::Light::Map(map) = &desc.lights[0] else {
+            panic!("{:?}", desc.lights[0])
+        };
+        let l = f64::from(map.integral().x) / (4.0 * std::f64::consts::PI);
+        assert!((l - want).abs() < 2e-3 * want, "{file}: mean radiance {l} vs {want}");
+    }
+}
