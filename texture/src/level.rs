@@ -1,0 +1,112 @@
+//! [`Level`]: one image of a MIP pyramid, its texels stored as the source had them, and
+//! [`Format`], how its samples are read back as linear values.
+
+use crate::encoding::{SRGB_TABLE, encode_srgb8, unorm8};
+
+/// How a texture's samples are stored in memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SampleFormat {
+    /// One byte a sample; colour channels sRGB-encoded (decoded through
+    /// [`SRGB_TABLE`](crate::encoding::SRGB_TABLE) on lookup), alpha linear.
+    Srgb8,
+    /// One byte a sample, all channels linear (`b / 255`).
+    Linear8,
+    /// One `f32` a sample, linear.
+    Float32,
+}
+
+/// A texture's storage layout: its sample format and how many channels a texel has (1 grey,
+/// 2 grey + alpha, 3 RGB, 4 RGBA).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Layout {
+    /// How a sample is stored.
+    pub format: SampleFormat,
+    /// Samples per texel, 1 to 4.
+    pub channels: usize,
+}
+
+impl Layout {
+    /// Whether channel `c` is alpha (the last of 2 or of 4).
+    fn is_alpha(self, c: usize) -> bool {
+        self.has_alpha() && c + 1 == self.channels
+    }
+
+    /// Whether texels carry an alpha channel.
+    pub fn has_alpha(self) -> bool {
+        self.channels == 2 || self.channels == 4
+    }
+}
+
+/// The samples of one level, row-major from the TOP row, `channels` interleaved per texel.
+#[derive(Clone, Debug)]
+pub(crate) enum Samples {
+    /// [`SampleFormat::Srgb8`] or [`SampleFormat::Linear8`].
+    U8(Vec<u8>),
+    /// [`SampleFormat::Float32`].
+    F32(Vec<f32>),
+}
+
+/// One level of a MIP pyramid.
+#[derive(Clone, Debug)]
+pub(crate) struct Level {
+    /// Width in texels, at least 1.
+    pub width: u32,
+    /// Height in texels, at least 1.
+    pub height: u32,
+    /// `width * height * channels` samples.
+    pub samples: Samples,
+}
+
+impl Level {
+    /// A level of `width` x `height` texels from linear values (`width * height * channels` of
+    /// them), stored in `layout`'s format: 8-bit formats quantize (sRGB-encoding colour
+    /// channels for [`SampleFormat::Srgb8`]); [`SampleFormat::Float32`] keeps `linear` itself.
+    pub fn from_linear(width: u32, height: u32, linear: Vec<f32>, layout: Layout) -> Level {
+        let samples = match layout.format {
+            SampleFormat::Float32 => Samples::F32(linear),
+            SampleFormat::Linear8 => Samples::U8(linear.iter().map(|&v| unorm8(v)).collect()),
+            SampleFormat::Srgb8 => Samples::U8(
+                linear
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| {
+                        if layout.is_alpha(i % layout.channels) {
+                            unorm8(v)
+                        } else {
+                            encode_srgb8(v)
+                        }
+                    })
+                    .collect(),
+            ),
+        };
+        Level {
+            width,
+            height,
+            samples,
+        }
+    }
+
+    /// The linear value of sample `i` (texel `i / channels`, channel `i % channels`); 0 past
+    /// the end.
+    pub fn linear(&self, i: usize, layout: Layout) -> f32 {
+        match &self.samples {
+            Samples::F32(v) => v.get(i).copied().unwrap_or(0.0),
+            Samples::U8(v) => {
+                let b = usize::from(v.get(i).copied().unwrap_or(0));
+                if layout.format == SampleFormat::Srgb8 && !layout.is_alpha(i % layout.channels) {
+                    SRGB_TABLE[b]
+                } else {
+                    b as f32 / 255.0
+                }
+            }
+        }
+    }
+
+    /// Bytes the samples take.
+    pub fn bytes(&self) -> usize {
+        match &self.samples {
+            Samples::U8(v) => v.len(),
+            Samples::F32(v) => v.len() * size_of::<f32>(),
+        }
+    }
+}

@@ -1,0 +1,136 @@
+//! The MIP pyramid: each level halves the one above it (rounding down, never below 1), down to
+//! 1x1, by an exact box filter computed in linear space.
+//!
+//! A destination texel `j` of a side going from `n` to `m = max(1, n / 2)` texels covers the
+//! source interval `[j n / m, (j + 1) n / m)`; every source texel contributes the length of its
+//! overlap with that interval, divided by `n / m`. For even `n` that is the usual 2x2 average;
+//! for odd `n` (`5 -> 2`: weights 0.4, 0.4, 0.2) nothing is dropped or counted twice. The two
+//! axes are separable, so a texel's weight is the product of its row's and column's.
+//!
+//! 8-bit levels are filtered from the previous level's unquantized linear values, so rounding
+//! does not accumulate down the pyramid. Rows of a level are computed in parallel.
+
+use rayon::prelude::*;
+
+use crate::level::{Layout, Level, SampleFormat};
+
+/// The weights one destination texel gives the source texels: `(source index, weight)`,
+/// summing to 1.
+type Taps = Vec<(usize, f32)>;
+
+/// The box-filter taps of every destination texel along a side of `n` source texels.
+fn axis_taps(n: u32) -> Vec<Taps> {
+    let m = (n / 2).max(1);
+    let scale = f64::from(n) / f64::from(m);
+    (0..m)
+        .map(|j| {
+            let (a, b) = (f64::from(j) * scale, f64::from(j + 1) * scale);
+            let first = a.floor() as u32;
+            let last = (b.ceil() as u32).min(n);
+            (first..last)
+                .filter_map(|i| {
+                    let overlap = b.min(f64::from(i) + 1.0) - a.max(f64::from(i));
+                    (overlap > 1e-12).then(|| (i as usize, (overlap / scale) as f32))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The next smaller level of a `width` x `height` image whose linear sample `i` is
+/// `read(i)`: its size and linear samples.
+fn downsample(
+    width: u32,
+    height: u32,
+    channels: usize,
+    read: impl Fn(usize) -> f32 + Sync,
+) -> (u32, u32, Vec<f32>) {
+    let (xs, ys) = (axis_taps(width), axis_taps(height));
+    let (w, h) = (xs.len(), ys.len());
+    let row_len = w * channels;
+    let source_row = width as usize * channels;
+    let mut out = vec![0.0f32; row_len * h];
+    out.par_chunks_mut(row_len)
+        .zip(ys.par_iter())
+        .for_each(|(row, y_taps)| {
+            for (texel, x_taps) in row.chunks_exact_mut(channels).zip(&xs) {
+                for &(sy, wy) in y_taps {
+                    for &(sx, wx) in x_taps {
+                        let base = sy * source_row + sx * channels;
+                        let weight = wy * wx;
+                        for (c, value) in texel.iter_mut().enumerate() {
+                            *value += weight * read(base + c);
+                        }
+                    }
+                }
+            }
+        });
+    (w as u32, h as u32, out)
+}
+
+/// The whole pyramid whose finest level is `base`, finest first.
+pub(crate) fn build(base: Level, layout: Layout) -> Vec<Level> {
+    let mut levels = vec![base];
+    // For 8-bit formats, the unquantized linear samples of the last level built.
+    let mut exact: Option<Vec<f32>> = None;
+    loop {
+        let Some(last) = levels.last() else { break };
+        if last.width == 1 && last.height == 1 {
+            break;
+        }
+        let (w, h, linear) = match &exact {
+            Some(buffer) => downsample(last.width, last.height, layout.channels, |i| {
+                buffer.get(i).copied().unwrap_or(0.0)
+            }),
+            None => downsample(last.width, last.height, layout.channels, |i| {
+                last.linear(i, layout)
+            }),
+        };
+        if layout.format == SampleFormat::Float32 {
+            levels.push(Level::from_linear(w, h, linear, layout));
+        } else {
+            levels.push(Level::from_linear(w, h, linear.clone(), layout));
+            exact = Some(linear);
+        }
+    }
+    levels
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Taps sum to 1 for every side length, cover each source texel with total weight
+    /// `m / n`, and are 0.4, 0.4, 0.2 for 5 -> 2.
+    #[test]
+    fn taps_are_a_box_filter() {
+        for n in 1..40u32 {
+            let taps = axis_taps(n);
+            let m = (n / 2).max(1);
+            assert_eq!(taps.len(), m as usize);
+            let mut cover = vec![0.0f64; n as usize];
+            for t in &taps {
+                let sum: f32 = t.iter().map(|&(_, w)| w).sum();
+                assert!((sum - 1.0).abs() < 1e-6, "n {n}: {sum}");
+                for &(i, w) in t {
+                    cover[i] += f64::from(w);
+                }
+            }
+            for c in cover {
+                assert!((c - f64::from(m) / f64::from(n)).abs() < 1e-6, "n {n}: {c}");
+            }
+        }
+        let five = axis_taps(5);
+        let expect = [
+            vec![(0, 0.4), (1, 0.4), (2, 0.2)],
+            vec![(2, 0.2), (3, 0.4), (4, 0.4)],
+        ];
+        for (got, want) in five.iter().zip(&expect) {
+            assert_eq!(got.len(), want.len());
+            for (&(gi, gw), &(wi, ww)) in got.iter().zip(want) {
+                assert_eq!(gi, wi);
+                assert!((gw - ww).abs() < 1e-6);
+            }
+        }
+    }
+}
