@@ -16,7 +16,7 @@ use crate::wrap::Wrap;
 /// mode is another texture.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct TextureKey {
-    /// The file, as [`resolve`](crate::resolve) found it.
+    /// The file, as [`resolve`](crate::resolve()) found it.
     pub path: PathBuf,
     /// How its colour channels are read.
     pub encoding: Encoding,

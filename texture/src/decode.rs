@@ -31,14 +31,13 @@ pub fn decode(path: &Path, encoding: Encoding, wrap: Wrap) -> Result<Texture, Te
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    if bytes.starts_with(&EXR_MAGIC)
-        || (image::guess_format(&bytes).is_err() && extension.as_deref() == Some("exr"))
-    {
+    let guessed = image::guess_format(&bytes).ok();
+    if bytes.starts_with(&EXR_MAGIC) || (guessed.is_none() && extension.as_deref() == Some("exr")) {
         return decode_exr(path, &bytes, wrap);
     }
-    let format = match image::guess_format(&bytes) {
-        Ok(format) => format,
-        Err(_) => ImageFormat::from_path(path)
+    let format = match guessed {
+        Some(format) => format,
+        None => ImageFormat::from_path(path)
             .map_err(|_| TextureError::unsupported(path, "unknown format"))?,
     };
     if !matches!(

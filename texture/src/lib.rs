@@ -1,12 +1,12 @@
 //! Image textures for metarender, after pbrt-v4's image textures (§10.4) and texture
 //! filtering (§10.1): decoding, sRGB, MIP pyramids, wrap modes, trilinear lookup and a cache.
 //!
-//! - [`resolve`]: a texture path as an MTL file writes it (`\` separators, quotes, wrong case)
+//! - [`resolve()`]: a texture path as an MTL file writes it (`\` separators, quotes, wrong case)
 //!   to the file on disk;
-//! - [`decode`]: PNG, JPEG, TGA, BMP, Radiance HDR ([`image`] crate) and OpenEXR ([`exr`]
+//! - [`decode()`]: PNG, JPEG, TGA, BMP, Radiance HDR ([`image`] crate) and OpenEXR ([`exr`]
 //!   crate) into a [`Texture`], its MIP pyramid built;
 //! - [`TextureCache`]: every [`TextureKey`] of a scene decoded once, in parallel;
-//! - [`placeholder`]: a magenta/black checkerboard for a texture that failed to load.
+//! - [`placeholder()`]: a magenta/black checkerboard for a texture that failed to load.
 //!
 //! # Conventions
 //!

@@ -73,11 +73,7 @@ pub(crate) fn build(base: Level, layout: Layout) -> Vec<Level> {
     let mut levels = vec![base];
     // For 8-bit formats, the unquantized linear samples of the last level built.
     let mut exact: Option<Vec<f32>> = None;
-    loop {
-        let Some(last) = levels.last() else { break };
-        if last.width == 1 && last.height == 1 {
-            break;
-        }
+    while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
         let (w, h, linear) = match &exact {
             Some(buffer) => downsample(last.width, last.height, layout.channels, |i| {
                 buffer.get(i).copied().unwrap_or(0.0)

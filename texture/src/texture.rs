@@ -28,7 +28,7 @@ impl Texture {
     /// It is stored as `f32`: RGBA if any alpha differs from 1 (then [`has_alpha`](Self::has_alpha)),
     /// RGB otherwise. Input [`try_from_rgba`](Self::try_from_rgba) refuses (a side of 0 or over
     /// [`MAX_SIDE`](crate::MAX_SIDE), or `texels.len() != width * height`) gives a copy of the
-    /// [`placeholder`](crate::placeholder) checkerboard instead, so it is visible, never a panic.
+    /// [`placeholder`](crate::placeholder()) checkerboard instead, so it is visible, never a panic.
     pub fn from_rgba(width: u32, height: u32, texels: Vec<[f32; 4]>, wrap: Wrap) -> Texture {
         Self::try_from_rgba(width, height, texels, wrap)
             .unwrap_or_else(|_| (*crate::placeholder()).clone())
