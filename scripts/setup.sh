@@ -44,6 +44,9 @@ apt_install() {
 # bindgen needs libclang; the tests run OpenEXR's exrheader; patchelf fixes the wheel's soname.
 apt_install libclang-dev clang openexr patchelf unzip ca-certificates
 
+# Third-party test models (before the Embree checks below, which may end the script early).
+"$root/scripts/test-assets.sh"
+
 has_embree4() { # prefix → true when it holds the headers and the library
   [ -f "$1/include/embree4/rtcore.h" ] && compgen -G "$1/lib*/libembree4.so*" >/dev/null ||
     { [ -f "$1/include/embree4/rtcore.h" ] && compgen -G "$1/lib/*/libembree4.so*" >/dev/null; }
