@@ -90,8 +90,12 @@ pub struct MeshBuffers {
     pub indices: Vec<[u32; 3]>,
     /// One normal per vertex, when every triangle corner of the file has one.
     pub normals: Option<Vec<[f32; 3]>>,
-    /// One texture coordinate per vertex, when every triangle corner of the file has one.
+    /// One texture coordinate per vertex, when some triangle corner of the file has one (a
+    /// corner without one has (0, 0)).
     pub uvs: Option<Vec<[f32; 2]>>,
+    /// How many triangle corners had no texture coordinate of their own, although `uvs` is
+    /// kept (0 when `uvs` is `None`): a reader's cue to warn.
+    pub uv_missing: usize,
     /// Per triangle, an index into `material_names` or [`NO_MATERIAL`]; empty when the file
     /// names no material at all (every triangle then has none).
     pub face_material: Vec<u32>,
@@ -111,6 +115,7 @@ impl MeshBuffers {
             indices,
             normals: None,
             uvs: None,
+            uv_missing: 0,
             face_material: Vec::new(),
             material_names: Vec::new(),
             mtllibs: Vec::new(),

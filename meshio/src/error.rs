@@ -177,6 +177,16 @@ pub enum Problem {
         /// The allowed range, in words.
         range: &'static str,
     },
+    /// A texture option (`-clamp`, `-imfchan`, …) with a value it does not take.
+    #[error("`{option}` takes {expected}, found `{found}`")]
+    OptionValue {
+        /// The option.
+        option: &'static str,
+        /// What it takes, in words.
+        expected: &'static str,
+        /// The value as written.
+        found: String,
+    },
     /// A material statement before any `newmtl`.
     #[error("`{keyword}` before any `newmtl`")]
     NoCurrentMaterial {

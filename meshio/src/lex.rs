@@ -1,4 +1,4 @@
-//! The lexical layer shared by the OBJ and MTL readers: logical lines (with `\` continuations
+//! The lexical layer shared by the OBJ and MTL readers: byte-order marks, logical lines (with `\` continuations
 //! and CRLF), whitespace-separated tokens (a token starting with `#` ends the statement), and
 //! numbers parsed straight from bytes.
 //!
@@ -8,6 +8,32 @@
 //! correctly rounded result), everything else goes to the standard library.
 
 use std::borrow::Cow;
+
+/// The text of a file as UTF-8 (or ASCII) bytes: a UTF-8 byte-order mark is skipped, and text
+/// that starts with a UTF-16 byte-order mark (either byte order) is decoded into a UTF-8 copy
+/// (unpaired surrogates become U+FFFD); anything else is passed on as it is.
+pub fn utf8(bytes: &[u8]) -> Cow<'_, [u8]> {
+    if let Some(rest) = bytes.strip_prefix(b"\xef\xbb\xbf") {
+        return Cow::Borrowed(rest);
+    }
+    let big_endian = match bytes {
+        [0xfe, 0xff, ..] => true,
+        [0xff, 0xfe, ..] => false,
+        _ => return Cow::Borrowed(bytes),
+    };
+    let units = bytes[2..].chunks_exact(2).map(|p| {
+        let p = [p[0], p[1]];
+        if big_endian {
+            u16::from_be_bytes(p)
+        } else {
+            u16::from_le_bytes(p)
+        }
+    });
+    let text: String = char::decode_utf16(units)
+        .map(|c| c.unwrap_or(char::REPLACEMENT_CHARACTER))
+        .collect();
+    Cow::Owned(text.into_bytes())
+}
 
 /// One logical line: the 1-based number of its first physical line and its text without the
 /// line break. Continued lines are joined with a space in place of `\` and the break.
@@ -299,6 +325,14 @@ mod tests {
         ] {
             assert_eq!(parse_slashed(bad.as_bytes()), None, "{bad}");
         }
+    }
+
+    #[test]
+    fn byte_order_marks_are_read() {
+        assert_eq!(&*utf8(b"\xef\xbb\xbfv 1"), b"v 1");
+        assert_eq!(&*utf8(b"\xfe\xff\0v\0 \x00\xe9"), "v é".as_bytes());
+        assert_eq!(&*utf8(b"\xff\xfev\0 \0"), b"v ");
+        assert_eq!(&*utf8(b"v 1\xff"), b"v 1\xff");
     }
 
     #[test]

@@ -31,7 +31,7 @@ pub mod subdivide;
 
 pub use buffers::{GroupStart, MeshBuffers, NO_MATERIAL, Positions};
 pub use error::{Element, MeshError, Problem};
-pub use mtl::{Material, load_mtl, parse_mtl};
+pub use mtl::{Material, MtlLibrary, TextureMap, Warning, load_mtl, parse_mtl};
 pub use obj::{load_obj, parse_obj};
 pub use ply::{PlyEncoding, PlyLayout, PlyWriter, load_ply, parse_ply, write_ply};
 pub use source::Source;

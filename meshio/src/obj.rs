@@ -10,13 +10,17 @@
 //!
 //! Semantics follow `tobj` with `triangulate` and `single_index` (what the renderer used): faces
 //! are triangulated as fans `(0, i, i + 1)`; a triangle corner gets the position, texture
-//! coordinate and normal its face vertex names; normals (texture coordinates) are kept only when
-//! every corner has one; `v x y z w` divides by `w`; vertex colours are ignored. Where the
+//! coordinate and normal its face vertex names; normals are kept only when every corner has one;
+//! `v x y z w` divides by `w`; vertex colours are ignored. Where the
 //! indices of texture coordinates and normals equal the position indices (or are absent), the
 //! positions are the file's `v` statements in file order, unreferenced ones included; otherwise
 //! each distinct (position, texture coordinate, normal) triple becomes one vertex, in order of
 //! first use. Beyond `tobj`: `\` line continuations, `#` comments after a statement, `vt u`
-//! with one value. Stricter than `tobj`: NaN and infinite values, index 0, faces with one or two
+//! with one value; texture coordinates are kept when any corner has one, the corners without
+//! one get (0, 0) (as distinct vertices) and are counted in [`MeshBuffers::uv_missing`]; a bare
+//! `usemtl` (no name, as in assimp's `empty_mat.obj`) means no material from there on
+//! ([`NO_MATERIAL`]); a UTF-8 byte-order mark is skipped and UTF-16 text (with its byte-order
+//! mark) is read as its UTF-8 equivalent. Stricter than `tobj`: NaN and infinite values, index 0, faces with one or two
 //! vertices, and faces naming texture coordinates or normals that the file lacks are errors.
 //! `l` and `p` statements and unknown keywords are ignored.
 //!
@@ -58,6 +62,8 @@ pub fn load_obj(path: &Path) -> Result<MeshBuffers, MeshError> {
 /// [`MeshError::Line`] for the first malformed line, [`MeshError::File`] for a file without
 /// triangles or with more vertices than 32-bit indices address.
 pub fn parse_obj(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
+    let text = lex::utf8(bytes);
+    let bytes = &*text;
     let ranges = chunks(bytes);
     let census: Vec<Census> = ranges
         .par_iter()
@@ -148,8 +154,8 @@ struct Counts {
 #[derive(Debug, Default)]
 struct Census {
     counts: Counts,
-    /// Every `usemtl` name, in order.
-    usemtl: Vec<String>,
+    /// Every `usemtl` name, in order (`None` for a bare `usemtl`).
+    usemtl: Vec<Option<String>>,
     mtllibs: Vec<String>,
     /// `g`/`o` names with the chunk-local index of their first triangle.
     groups: Vec<(String, u64)>,
@@ -169,7 +175,7 @@ impl Census {
                 b"vt" => n.vt += 1,
                 b"vn" => n.vn += 1,
                 b"f" => n.tris += (lex::tokens(rest).count() as u64).saturating_sub(2),
-                b"usemtl" => c.usemtl.push(lex::show(rest)),
+                b"usemtl" => c.usemtl.push((!rest.is_empty()).then(|| lex::show(rest))),
                 b"mtllib" if !rest.is_empty() => c.mtllibs.push(lex::show(rest)),
                 b"g" | b"o" => c.groups.push((lex::show(rest), n.tris)),
                 _ => {}
@@ -217,6 +223,10 @@ impl<'p> Plan<'p> {
                 material,
             });
             for name in &c.usemtl {
+                let Some(name) = name else {
+                    material = NO_MATERIAL;
+                    continue;
+                };
                 let next = plan.material_names.len() as u32;
                 material = *plan.material_slots.entry(name.clone()).or_insert(next);
                 if material == next {
@@ -365,10 +375,8 @@ impl<'a, 'p> Chunk<'a, 'p> {
                 self.at.vn += 1;
             }
             b"f" => self.face(rest)?,
+            b"usemtl" if rest.is_empty() => self.material = NO_MATERIAL,
             b"usemtl" => {
-                if rest.is_empty() {
-                    return Err(Problem::MissingName { keyword: "usemtl" });
-                }
                 // The first pass entered every `usemtl` name, converted the same way.
                 self.material = self.plan.material_slots[&*String::from_utf8_lossy(rest)];
             }
@@ -536,31 +544,38 @@ fn vertex(text: &[u8]) -> Result<[f32; 3], Problem> {
 /// How the corners of a triangle use one attribute (texture coordinates or normals).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Usage {
-    /// Some corner has none: the attribute is dropped.
-    Incomplete,
+    /// The attribute is dropped: no corner has one (or, for normals, some corner has none).
+    Dropped,
     /// Every corner uses the index of its position.
     Aligned,
-    /// Some corner uses another index: vertices must be split.
+    /// Some corner uses another index, or has none: vertices must be split.
     Split,
 }
 
-fn usage(indices: &[[u32; 3]], corners: &[[u32; 3]]) -> Usage {
+/// How the triangles `indices` use the attribute `corners`, and how many corners lack it;
+/// `partial` keeps an attribute that only some corners have (those without get the default).
+fn usage(indices: &[[u32; 3]], corners: &[[u32; 3]], partial: bool) -> (Usage, usize) {
     if corners.is_empty() {
-        return Usage::Incomplete;
+        return (Usage::Dropped, 0);
     }
     let (missing, differs) = indices
         .par_iter()
         .zip(corners)
         .map(|(v, a)| {
-            let missing = a.contains(&MISSING);
-            (missing, !missing && v != a)
+            let missing = a.iter().filter(|&&i| i == MISSING).count();
+            (
+                missing,
+                v.iter().zip(a).any(|(v, a)| *a != MISSING && v != a),
+            )
         })
-        .reduce(|| (false, false), |x, y| (x.0 || y.0, x.1 || y.1));
-    match (missing, differs) {
-        (true, _) => Usage::Incomplete,
-        (false, false) => Usage::Aligned,
-        (false, true) => Usage::Split,
-    }
+        .reduce(|| (0, false), |x, y| (x.0 + y.0, x.1 || y.1));
+    let usage = match (missing, differs) {
+        (0, false) => Usage::Aligned,
+        (0, true) => Usage::Split,
+        (m, _) if !partial || m == 3 * corners.len() => Usage::Dropped,
+        _ => Usage::Split,
+    };
+    (usage, if usage == Usage::Dropped { 0 } else { missing })
 }
 
 /// Turns per-corner attribute indices into one index per vertex, as `tobj`'s `single_index`.
@@ -569,8 +584,9 @@ fn single_index(
     (texcoords, corner_vt): (Vec<[f32; 2]>, Vec<[u32; 3]>),
     (normals, corner_vn): (Vec<[f32; 3]>, Vec<[u32; 3]>),
 ) {
-    let uv = usage(&mesh.indices, &corner_vt);
-    let vn = usage(&mesh.indices, &corner_vn);
+    let (uv, uv_missing) = usage(&mesh.indices, &corner_vt, true);
+    let (vn, _) = usage(&mesh.indices, &corner_vn, false);
+    mesh.uv_missing = uv_missing;
     if uv != Usage::Split && vn != Usage::Split {
         let n = mesh.positions.len();
         mesh.uvs = aligned(texcoords, uv, n);
@@ -579,7 +595,7 @@ fn single_index(
     }
     // Split vertices: one per distinct (position, kept texture coordinate, kept normal).
     let keep = |u: Usage, corners: &[[u32; 3]], t: usize, k: usize| {
-        if u == Usage::Incomplete {
+        if u == Usage::Dropped {
             MISSING
         } else {
             corners[t][k]
@@ -616,7 +632,17 @@ fn aligned<T: Clone + Default>(mut values: Vec<T>, usage: Usage, n: usize) -> Op
     })
 }
 
-/// An attribute of split vertices: the value named by entry `i` of each key.
-fn gather<T: Copy>(values: &[T], keys: &[[u32; 3]], i: usize, usage: Usage) -> Option<Vec<T>> {
-    (usage != Usage::Incomplete).then(|| keys.iter().map(|k| values[k[i] as usize]).collect())
+/// An attribute of split vertices: the value named by entry `i` of each key (the default for a
+/// corner without one).
+fn gather<T: Copy + Default>(
+    values: &[T],
+    keys: &[[u32; 3]],
+    i: usize,
+    usage: Usage,
+) -> Option<Vec<T>> {
+    (usage != Usage::Dropped).then(|| {
+        keys.iter()
+            .map(|k| values.get(k[i] as usize).copied().unwrap_or_default())
+            .collect()
+    })
 }

@@ -92,8 +92,8 @@ fn errors_name_the_line_and_the_problem() {
             "m.obj:4: `vt` takes 1 to 3 values (u [v [w]]), found 0",
         ),
         (
-            format!("{TRI}usemtl\nf 1 2 3\n"),
-            "m.obj:4: `usemtl` needs a name",
+            format!("{TRI}mtllib\nf 1 2 3\n"),
+            "m.obj:4: `mtllib` needs a name",
         ),
         (
             format!("{TRI}\nf 1 2 \\\n 3 \\\n 9\n"),

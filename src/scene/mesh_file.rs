@@ -4,7 +4,9 @@
 //! The readers write each mesh once, into the buffers that become the renderer's
 //! [`crate::geometry::TriangleMesh`] without a copy. Every file is read only if it is a regular
 //! file, and every error names the file and, in text files, the line. A missing MTL file loses
-//! only its colours; any other problem in one is an error, like a problem in the OBJ.
+//! only its colours; any other problem in one is an error, like a problem in the OBJ. Values an
+//! MTL reader accepts leniently (out of range, see [`metarender_meshio::mtl`]) become
+//! [`MeshFile::warnings`].
 //!
 //! ```no_run
 //! let file = metarender::scene::mesh_file::load("scenes/killeroo.obj".as_ref())?;
@@ -25,6 +27,8 @@ pub struct MeshFile {
     pub mtl: Vec<Material>,
     /// The MTL files named (read, or missing), resolved against the mesh file's folder.
     pub mtl_files: Vec<PathBuf>,
+    /// The MTL libraries' warnings, each one located line `path:line: message`.
+    pub warnings: Vec<String>,
 }
 
 impl MeshFile {
@@ -53,16 +57,26 @@ pub fn load(path: &Path) -> Result<MeshFile, MeshError> {
             buffers: metarender_meshio::load_ply(path)?,
             mtl: Vec::new(),
             mtl_files: Vec::new(),
+            warnings: Vec::new(),
         });
     }
     let buffers = metarender_meshio::load_obj(path)?;
     let dir = path.parent().unwrap_or(Path::new("."));
     let mut mtl = Vec::new();
     let mut mtl_files = Vec::new();
+    let mut warnings = Vec::new();
     for lib in &buffers.mtllibs {
         let mtl_path = dir.join(lib);
         match metarender_meshio::load_mtl(&mtl_path) {
-            Ok(materials) => mtl.extend(materials),
+            Ok(library) => {
+                mtl.extend(library.materials);
+                warnings.extend(
+                    library
+                        .warnings
+                        .iter()
+                        .map(|w| format!("{}:{}: {w}", mtl_path.display(), w.line)),
+                );
+            }
             // A missing library loses only the colours: the geometry is still right.
             Err(MeshError::Io { source, .. }) if source.kind() == std::io::ErrorKind::NotFound => {}
             Err(e) => return Err(e),
@@ -73,5 +87,6 @@ pub fn load(path: &Path) -> Result<MeshFile, MeshError> {
         buffers,
         mtl,
         mtl_files,
+        warnings,
     })
 }
