@@ -226,6 +226,7 @@ fn read_mesh(
         buffers,
         mtl,
         mtl_files,
+        ..
     } = mesh_file::load(&key.path).map_err(|e| at_file(&e))?;
     let mut buffers = match &object.subdivide {
         Some(levels) if *levels.get_ref() > 0 => {
