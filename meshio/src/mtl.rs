@@ -595,7 +595,7 @@ mod tests {
         assert_eq!(m.emission, Some([0.0, 2.0, 0.5]));
         assert_eq!(m.shininess, Some(0.0));
         assert_eq!(m.index_of_refraction, None);
-        assert_eq!(m.dissolve, Some(0.0), "Tr -0.5 is Tr 0, d 1");
+        assert_eq!(m.dissolve, Some(1.0), "Tr -0.5 is Tr 0, d 1");
         assert_eq!(
             (m.roughness, m.metallic, m.illumination),
             (Some(1.0), Some(0.0), None)
