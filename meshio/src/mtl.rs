@@ -23,11 +23,12 @@
 //! - `Ni` ≤ 0 (exporters write `Ni 0`): dropped, the material has no index of refraction;
 //! - `d` and `Tr` outside [0, 1]: clamped to [0, 1];
 //! - `Pr` and `Pm` outside [0, 1]: clamped to [0, 1];
-//! - `illum` other than an integer 0–10: dropped.
+//! - `illum` other than an integer 0–10: dropped;
+//! - a `newmtl` without a name: read, and no `usemtl` can use it.
 //!
 //! Errors remain for malformed numbers, NaN and infinite values, a statement without its values
 //! (or with too many), a texture without a file name, a bad option value, a material statement
-//! before any `newmtl`, and a `newmtl` without a name.
+//! before any `newmtl`.
 //!
 //! ```
 //! use metarender_meshio::parse_mtl;
@@ -212,9 +213,10 @@ fn statement(
         return Ok(None);
     };
     if key == b"newmtl" {
-        if rest.is_empty() {
-            return Err(Problem::MissingName { keyword: "newmtl" });
-        }
+        // A nameless material (assimp's `empty_mat.mtl`) is read, and nothing can use it.
+        let warned = rest
+            .is_empty()
+            .then(|| "`newmtl` without a name: no `usemtl` can use this material".to_string());
         let fresh = Material {
             name: lex::show(rest),
             line,
@@ -230,7 +232,7 @@ fn statement(
                 materials.push(fresh);
             }
         }
-        return Ok(None);
+        return Ok(warned);
     }
     let keyword: &'static str = match key {
         b"Ka" => "Ka",
@@ -545,7 +547,6 @@ mod tests {
             ),
             ("newmtl a\nNs\n", "m.mtl:2: `Ns` takes 1 value, found 0"),
             ("newmtl a\nPr\n", "m.mtl:2: `Pr` takes 1 value, found 0"),
-            ("newmtl\n", "m.mtl:1: `newmtl` needs a name"),
             (
                 "newmtl a\nd 0.5 \\\n 0.2\n",
                 "m.mtl:2: `d` takes 1 value, found 2",

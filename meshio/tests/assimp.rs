@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use metarender_meshio::{MeshError, MtlLibrary, load_mtl, load_obj};
 
 /// The files loaded successfully when this test was written (assimp-testmodels 5.2.5).
-const MIN_OK: usize = 17;
+const MIN_OK: usize = 18;
 
 fn assets() -> Option<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../.deps/assimp-testmodels");

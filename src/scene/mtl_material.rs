@@ -119,13 +119,17 @@ impl Defined<'_> {
 /// The textures of some MTL materials, loaded together (in parallel, through the loader's
 /// cache), by the statement's text, decoding and wrap.
 pub(super) struct MtlTextures {
-    loaded: HashMap<(String, bool, bool), Result<Arc<Texture>, String>>,
+    loaded: HashMap<MapId, Result<Arc<Texture>, String>>,
 }
+
+/// What identifies a loaded map: the text as written, whether it is colour, whether clamped.
+type MapId = (String, bool, bool);
 
 impl MtlTextures {
     /// Loads every texture `materials` name into `cache`.
     pub(super) fn load(cache: &mut TextureCache, materials: &[Defined<'_>]) -> MtlTextures {
-        let mut wanted: Vec<((String, bool, bool), Option<TextureKey>, PathBuf)> = Vec::new();
+        // Each map once: its id, its file if found, and the path as written (for messages).
+        let mut wanted: Vec<(MapId, Option<TextureKey>, PathBuf)> = Vec::new();
         for d in materials {
             let dir = d.file.parent().unwrap_or(Path::new("."));
             for slot in Slot::ALL {
@@ -186,8 +190,8 @@ impl MtlTextures {
     }
 }
 
-/// What identifies a loaded map: the text as written, whether it is colour, whether clamped.
-fn id_of(map: &TextureMap, slot: Slot) -> (String, bool, bool) {
+/// The [`MapId`] of `map` read for `slot`.
+fn id_of(map: &TextureMap, slot: Slot) -> MapId {
     (
         map.path.clone(),
         slot.encoding() == Encoding::Srgb,

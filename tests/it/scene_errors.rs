@@ -135,14 +135,7 @@ fn malformed_environment_map() {
     let text = format!("{BASE}\n[[lights]]\ntype = \"environment-map\"\nfile = \"env.exr\"\n");
     dir.write("s.toml", &text);
     let out = metarender(&dir.path(""), &["render", "s.toml", "-o", "o.exr"]);
-    assert_error(
-        &out,
-        &[
-            "s.toml:29:8: ",
-            "env.exr: ",
-            " image (",
-        ],
-    );
+    assert_error(&out, &["s.toml:29:8: ", "env.exr: ", " image ("]);
     assert!(!dir.path("o.exr").exists());
 }
 

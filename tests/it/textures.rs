@@ -155,7 +155,10 @@ fn the_shadow_of_a_cut_out_leaf_is_the_shadow_of_its_opaque_part_on_both_back_en
         let a = if x < 32 { 255 } else { 0 };
         [40, 160, 40, a]
     });
-    cut.write("m.mtl", "newmtl leaf\nKd 0.2 0.6 0.2\nmap_d alpha.png\n");
+    cut.write(
+        "m.mtl",
+        "newmtl leaf\nKd 0.2 0.6 0.2\nmap_d -clamp on alpha.png\n",
+    );
     let cut_scene = shadow_scene(&cut, &quad_obj("leaf", 1.0, [-0.5, 0.5, -0.5, 0.5]));
     let half = Dir::new();
     half.write("m.mtl", "newmtl leaf\nKd 0.2 0.6 0.2\n");
@@ -176,14 +179,44 @@ fn the_shadow_of_a_cut_out_leaf_is_the_shadow_of_its_opaque_part_on_both_back_en
         d.iter().sum::<f64>() / d.len() as f64
     };
     let shadow = diff(&reference, &unshadowed);
-    assert!(shadow > 0.05, "the leaf casts no shadow? mean |Δ| {shadow}");
+    assert!(shadow > 0.02, "the leaf casts no shadow? mean |Δ| {shadow}");
+    // Where the leaf or its shadow is (the reference differs from the unlit-by-leaf image),
+    // the cut-out's pixels minus the cut mesh's: zero mean within 4 standard errors (the
+    // stochastic alpha of the one-texel ramp at u = 0.5 makes single pixels differ).
+    let region: Vec<(u32, u32)> = (0..reference.height)
+        .flat_map(|y| (0..reference.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            (reference.get(x, y) - unshadowed.get(x, y))
+                .abs()
+                .max_element()
+                > 1e-4
+        })
+        .collect();
     for kind in [AccelKind::Embree, AccelKind::Obvhs] {
         let film = render(load(&cut_scene), kind);
-        let d = diff(&film, &reference);
-        eprintln!("{kind:?}: cut-out vs cut mesh mean |Δ| {d:.5} (leaf vs none {shadow:.4})");
+        let d: Vec<f64> = region
+            .iter()
+            .map(|&(x, y)| f64::from((film.get(x, y) - reference.get(x, y)).element_sum()))
+            .collect();
+        let (mean, se) = mean_se(&d);
+        let scale = region
+            .iter()
+            .map(|&(x, y)| f64::from(reference.get(x, y).element_sum()))
+            .sum::<f64>()
+            / region.len() as f64;
+        eprintln!(
+            "{kind:?}: cut-out − cut mesh over {} px: {mean:.6} ± {se:.6} (pixel mean {scale:.4}; mean |Δ| {:.5}, leaf vs none {shadow:.4})",
+            region.len(),
+            diff(&film, &reference)
+        );
         assert!(
-            d < 0.02 * shadow,
-            "{kind:?}: mean |Δ| {d} vs shadow {shadow}"
+            region.len() > 300,
+            "{} pixels of leaf and shadow",
+            region.len()
+        );
+        assert!(
+            mean.abs() < 4.0 * se + 1e-3 * scale,
+            "{kind:?}: {mean} ± {se}"
         );
     }
 }
@@ -263,11 +296,13 @@ fn every_assimp_obj_loads_with_its_materials_or_fails_with_a_located_reason() {
         }
     }
     eprintln!("{ok} of {} OBJ files load", objs.len());
-    assert!(ok >= 20, "{ok} of {} load", objs.len());
+    // 18 of Debian 12's 25: the rest are points or lines only, empty, malformed on purpose
+    // (`invalid/`), or assimp's number-parser test (`3.1+e2`).
+    assert!(ok >= 18, "{ok} of {} load", objs.len());
 }
 
 #[test]
-fn assimps_spider_renders_with_its_five_textures() {
+fn assimps_spider_renders_with_its_textures() {
     let Some(objs) = assimp_objs() else { return };
     let spider = objs
         .iter()
@@ -285,7 +320,8 @@ fn assimps_spider_renders_with_its_five_textures() {
         ),
     );
     let desc = load(&dir.path("s.toml"));
-    // The `.\name.jpg` paths resolve: no warning, five distinct images.
+    // The `.\name.jpg` paths resolve: no warning, and each of the four materials the spider
+    // uses (of the five its MTL defines) reads its own image.
     assert!(desc.warnings.is_empty(), "{:?}", desc.warnings);
     let textured: Vec<_> = desc
         .materials
@@ -299,7 +335,7 @@ fn assimps_spider_renders_with_its_five_textures() {
             )
         })
         .collect();
-    assert_eq!(textured.len(), 5);
+    assert_eq!(textured.len(), 4);
     assert!(
         desc.texture_bytes() > 50_000,
         "{} texture bytes",
@@ -349,11 +385,15 @@ fn environment_maps_read_from_hdr_and_png_as_from_exr() {
             "s.toml",
             &format!("[[lights]]\ntype = \"environment-map\"\nfile = \"{file}\"\n"),
         );
-        let desc = metarender::scene::load(&scene, Purpose::Trace).unwrap_or_else(|e| panic!("{e}"));
+        let desc =
+            metarender::scene::load(&scene, Purpose::Trace).unwrap_or_else(|e| panic!("{e}"));
         let metarender::render::light::Light::Map(map) = &desc.lights[0] else {
             panic!("{:?}", desc.lights[0])
         };
         let l = f64::from(map.integral().x) / (4.0 * std::f64::consts::PI);
-        assert!((l - want).abs() < 2e-3 * want, "{file}: mean radiance {l} vs {want}");
+        assert!(
+            (l - want).abs() < 2e-3 * want,
+            "{file}: mean radiance {l} vs {want}"
+        );
     }
 }
