@@ -69,7 +69,6 @@ pub mod encoding;
 pub mod error;
 mod level;
 mod mipmap;
-pub mod placeholder;
 pub mod resolve;
 pub mod texture;
 pub mod wrap;
@@ -79,9 +78,8 @@ pub use decode::decode;
 pub use encoding::Encoding;
 pub use error::TextureError;
 pub use level::SampleFormat;
-pub use placeholder::placeholder;
 pub use resolve::resolve;
-pub use texture::Texture;
+pub use texture::{Texture, placeholder};
 pub use wrap::Wrap;
 
 /// The largest width or height, in texels, a texture may have.

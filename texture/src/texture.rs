@@ -1,6 +1,7 @@
 //! [`Texture`]: a MIP pyramid of one image, with trilinear lookup.
 
 use std::path::Path;
+use std::sync::{Arc, LazyLock};
 
 use glam::{Vec2, Vec4};
 
@@ -28,10 +29,10 @@ impl Texture {
     /// It is stored as `f32`: RGBA if any alpha differs from 1 (then [`has_alpha`](Self::has_alpha)),
     /// RGB otherwise. Input [`try_from_rgba`](Self::try_from_rgba) refuses (a side of 0 or over
     /// [`MAX_SIDE`](crate::MAX_SIDE), or `texels.len() != width * height`) gives a copy of the
-    /// [`placeholder`](crate::placeholder()) checkerboard instead, so it is visible, never a panic.
+    /// [`placeholder`] checkerboard instead, so it is visible, never a panic.
     pub fn from_rgba(width: u32, height: u32, texels: Vec<[f32; 4]>, wrap: Wrap) -> Texture {
         Self::try_from_rgba(width, height, texels, wrap)
-            .unwrap_or_else(|_| (*crate::placeholder()).clone())
+            .unwrap_or_else(|_| (*placeholder()).clone())
     }
 
     /// [`from_rgba`](Self::from_rgba), with an error (path `<memory>`) instead of the
@@ -211,6 +212,38 @@ impl Texture {
     }
 }
 
+/// The one shared placeholder, built straight from its samples (no size check to fail).
+static PLACEHOLDER: LazyLock<Arc<Texture>> = LazyLock::new(|| {
+    let samples = (0..64)
+        .flat_map(|i| {
+            if (i % 8 + i / 8) % 2 == 0 {
+                [1.0, 0.0, 1.0]
+            } else {
+                [0.0, 0.0, 0.0]
+            }
+        })
+        .collect();
+    Arc::new(Texture::from_level(
+        Level {
+            width: 8,
+            height: 8,
+            samples: Samples::F32(samples),
+        },
+        Layout {
+            format: SampleFormat::Float32,
+            channels: 3,
+        },
+        Wrap::Repeat,
+    ))
+});
+
+/// The stand-in for a missing texture: an 8x8 checkerboard of magenta (1, 0, 1) and black
+/// texels, texel (0, 0) magenta, opaque, [`Wrap::Repeat`], so a missing map is never a silent
+/// grey. Every call returns the same shared texture.
+pub fn placeholder() -> Arc<Texture> {
+    Arc::clone(&PLACEHOLDER)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -380,5 +413,23 @@ mod tests {
         assert!(cutout.has_alpha());
         assert_eq!(cutout.bytes(), (16 + 4 + 1) * 4 * 4);
         assert_eq!(cutout.texel(2, 0, 0), Vec4::new(0.1, 0.2, 0.3, 0.5));
+    }
+
+    #[test]
+    fn magenta_black_checkerboard() {
+        let p = placeholder();
+        assert_eq!((p.width(), p.height(), p.levels()), (8, 8, 4));
+        assert!(Arc::ptr_eq(&p, &placeholder()));
+        let magenta = Vec4::new(1.0, 0.0, 1.0, 1.0);
+        assert_eq!(p.texel(0, 0, 0), magenta);
+        assert_eq!(p.texel(0, 1, 0), Vec4::new(0.0, 0.0, 0.0, 1.0));
+        assert_eq!(p.texel(0, 1, 1), magenta);
+        assert_eq!(p.texel(0, 8, 0), magenta);
+        assert!(
+            (p.texel(3, 0, 0) - Vec4::new(0.5, 0.0, 0.5, 1.0))
+                .abs()
+                .max_element()
+                < 1e-6
+        );
     }
 }
