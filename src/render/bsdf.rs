@@ -204,6 +204,21 @@ impl Bsdf {
         }
     }
 
+    /// The sample of a non-delta lobe that chose `wi` for `wo`: its value and this BSDF's pdf
+    /// of it, or `None` when it leaves the hemisphere of `wo` or has no density.
+    fn glossy_sample(&self, wo: Vec3, wi: Vec3) -> Option<BsdfSample> {
+        if !same_hemisphere(wo, wi) {
+            return None;
+        }
+        let pdf = self.pdf(wo, wi);
+        (pdf > 0.0).then(|| BsdfSample {
+            f: self.f(wo, wi),
+            wi,
+            pdf,
+            specular: false,
+        })
+    }
+
     /// The probability of sampling the lobe of [`Bsdf::Glossy`]: its share of the largest
     /// channels, at least 0.1 of each while both lobes are there.
     fn glossy_probability(kd: Vec3, ks: Vec3) -> f32 {
@@ -254,16 +269,7 @@ impl Bsdf {
                 let flip = if wo.z < 0.0 { -1.0 } else { 1.0 };
                 let wm = d.sample_wm(wo * flip, u) * flip;
                 let wi = reflect(wo, wm);
-                if !same_hemisphere(wo, wi) {
-                    return None;
-                }
-                let pdf = self.pdf(wo, wi);
-                (pdf > 0.0).then(|| BsdfSample {
-                    f: self.f(wo, wi),
-                    wi,
-                    pdf,
-                    specular: false,
-                })
+                self.glossy_sample(wo, wi)
             }
             Bsdf::Dielectric { eta, fresnel } => {
                 // Choose reflection or transmission by the Fresnel reflectance (or, without
@@ -317,16 +323,7 @@ impl Bsdf {
                 } else {
                     cosine_hemisphere(u) * Vec3::new(1.0, 1.0, flip)
                 };
-                if !same_hemisphere(wo, wi) {
-                    return None;
-                }
-                let pdf = self.pdf(wo, wi);
-                (pdf > 0.0).then(|| BsdfSample {
-                    f: self.f(wo, wi),
-                    wi,
-                    pdf,
-                    specular: false,
-                })
+                self.glossy_sample(wo, wi)
             }
             Bsdf::CoatedDiffuse {
                 reflectance,
@@ -343,16 +340,7 @@ impl Bsdf {
                 } else {
                     cosine_hemisphere(u)
                 };
-                if wi.z <= 0.0 {
-                    return None;
-                }
-                let pdf = self.pdf(wo, wi);
-                (pdf > 0.0).then(|| BsdfSample {
-                    f: self.f(wo, wi),
-                    wi,
-                    pdf,
-                    specular: false,
-                })
+                self.glossy_sample(wo, wi)
             }
         }
     }
