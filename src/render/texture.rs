@@ -194,3 +194,45 @@ impl Channel {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ray_cone_picks_the_mip_level_of_its_footprint() {
+        // A camera cone of spread 1/512 rad hits, 4 units away, a quad whose texture spans
+        // 2 × 2 world units (∂p/∂u = 2x, ∂p/∂v = 2y): width 4/512, so 1/256 texture units head
+        // on: level 0 of a 256² map. At 60° the footprint doubles (level 1); eight times as far
+        // it is 1/32 (level 3).
+        let map = Texture::from_rgba(
+            256,
+            256,
+            vec![[0.5, 0.5, 0.5, 1.0]; 256 * 256],
+            Default::default(),
+        );
+        let (dpdu, dpdv) = (Vec3::X * 2.0, Vec3::Y * 2.0);
+        let cone = super::super::ray_cone::RayCone::camera(1.0 / 512.0);
+        let level = |distance: f32, cos: f32| {
+            let tc = TexCoord::of_cone(Vec2::splat(0.5), cone.width_at(distance), cos, dpdu, dpdv);
+            map.level_for(tc.footprint)
+        };
+        assert!(level(4.0, 1.0).abs() < 1e-5, "{}", level(4.0, 1.0));
+        assert!((level(4.0, 0.5) - 1.0).abs() < 1e-5, "{}", level(4.0, 0.5));
+        assert!(
+            (level(32.0, 1.0) - 3.0).abs() < 1e-5,
+            "{}",
+            level(32.0, 1.0)
+        );
+        // Grazing is clamped at cos 0.05: 20 widths, not infinitely many.
+        let graze = TexCoord::of_cone(Vec2::ZERO, 1.0, 0.0, dpdu, dpdv);
+        assert!((graze.footprint - 10.0).abs() < 1e-4, "{}", graze.footprint);
+        // A specular bounce keeps the spread; a diffuse one widens it.
+        assert_eq!(cone.bounce(4.0, true).spread, 1.0 / 512.0);
+        assert_eq!(
+            cone.bounce(4.0, false).spread,
+            super::super::ray_cone::RayCone::SCATTERED_SPREAD
+        );
+        assert!((cone.bounce(4.0, true).width - 4.0 / 512.0).abs() < 1e-7);
+    }
+}

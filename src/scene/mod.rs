@@ -165,8 +165,9 @@ struct Loader<'a> {
     media: Vec<Medium>,
     /// Where each medium's table stands in the file.
     media_spans: Vec<std::ops::Range<usize>>,
-    /// Meshes already loaded → index in `geometry.meshes`.
-    meshes: HashMap<cache::MeshKey, usize>,
+    /// Meshes already loaded, by key and the object's own material → index in
+    /// `geometry.meshes`.
+    meshes: HashMap<(cache::MeshKey, Option<u32>), usize>,
     /// Meshes read by earlier loads.
     cache: &'a mut MeshCache,
     /// The files read so far.

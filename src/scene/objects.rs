@@ -85,7 +85,7 @@ impl Loader<'_> {
                     subdivide: m.subdivide.as_ref().map_or(0, |s| *s.get_ref()),
                     bvh,
                 };
-                let mesh = self.mesh(key, &m)?;
+                let mesh = self.mesh(key, &m, material)?;
                 let single = placements.len() == 1;
                 for (i, placement) in placements.into_iter().enumerate() {
                     let name = if single {
@@ -191,15 +191,22 @@ impl Loader<'_> {
         Some(self.lights.len() - 1)
     }
 
-    /// The index of the mesh `key` names, loaded once per key (file, shading, subdivision and
-    /// BVH flavour) and read once per batch (through the loader's [`super::cache::MeshCache`]); errors point
-    /// at `object`'s `file` (or `subdivide`) key.
-    fn mesh(&mut self, key: MeshKey, object: &MeshObject) -> Result<usize, SceneError> {
+    /// The index of the mesh `key` names with the object's own `material`, if it names one
+    /// (then every triangle has it, its texture coordinates and alpha included, and the file's
+    /// `usemtl` names are not used), loaded once per key and material and read once per batch
+    /// (through the loader's [`super::cache::MeshCache`]); errors point at `object`'s `file`
+    /// (or `subdivide`) key.
+    fn mesh(
+        &mut self,
+        key: MeshKey,
+        object: &MeshObject,
+        material: Option<u32>,
+    ) -> Result<usize, SceneError> {
         let canonical = MeshKey {
             path: std::fs::canonicalize(&key.path).unwrap_or_else(|_| key.path.clone()),
             ..key.clone()
         };
-        if let Some(&i) = self.meshes.get(&canonical) {
+        if let Some(&i) = self.meshes.get(&(canonical.clone(), material)) {
             return Ok(i);
         }
         let loc = self.loc;
@@ -209,8 +216,13 @@ impl Loader<'_> {
         self.inputs.push(key.path.clone());
         self.inputs.extend(cached.mtl_files.iter().cloned());
         self.warnings.extend(cached.warnings.iter().cloned());
-        let ids = material_ids(&mut self.materials, textures, &mut self.warnings, cached);
-        let default = cached.unnamed.then(|| self.materials.default_diffuse());
+        let (ids, default) = match material {
+            Some(m) => (vec![m; cached.material_names.len()], Some(m)),
+            None => (
+                material_ids(&mut self.materials, textures, &mut self.warnings, cached),
+                cached.unnamed.then(|| self.materials.default_diffuse()),
+            ),
+        };
         let textured = ids
             .iter()
             .chain(&default)
@@ -233,7 +245,7 @@ impl Loader<'_> {
         });
         let i = self.geometry.meshes.len();
         self.geometry.meshes.push(mesh);
-        self.meshes.insert(canonical, i);
+        self.meshes.insert((canonical, material), i);
         Ok(i)
     }
 }
