@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # The test command of the README: format and lint checks, then every test of the workspace.
-# Runs scripts/setup.sh first (a quick no-op once Embree 4 is in place).
+# Runs scripts/setup.sh first (a quick no-op once Embree 4 and the test assets are in place);
+# setup.sh unpacks Debian's assimp-testmodels, so the tests that read them must find them.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 bash scripts/setup.sh
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked -- -D warnings
-cargo test --workspace --locked
+METARENDER_REQUIRE_ASSETS=1 cargo test --workspace --locked
