@@ -27,6 +27,9 @@ pub struct World {
     /// The lights by power: the one-light choice of next-event estimation past a few lights,
     /// and of photons (docs/design.md §3.7).
     pub light_sampler: LightSampler,
+    /// Per material, whether it reads an image (only then is a hit's texture footprint
+    /// worked out).
+    textured: Vec<bool>,
 }
 
 impl World {
@@ -62,6 +65,7 @@ impl World {
         World {
             light_surfaces: light_surfaces(&scene),
             light_sampler: LightSampler::by_power(&scene.lights, &sphere),
+            textured: scene.materials.iter().map(|m| m.is_textured()).collect(),
             sphere,
             scene,
             accel,
@@ -77,6 +81,7 @@ impl World {
         World {
             light_surfaces: light_surfaces(&scene),
             light_sampler: LightSampler::by_power(&scene.lights, &self.sphere),
+            textured: scene.materials.iter().map(|m| m.is_textured()).collect(),
             scene,
             ..self
         }
@@ -90,6 +95,11 @@ impl World {
     /// A tracer over this world's surfaces and media.
     pub fn tracer(&self) -> Tracer<'_> {
         Tracer::new(&self.accel, &self.media, &self.scene.geometry)
+    }
+
+    /// Whether material `m` reads an image.
+    pub fn is_textured(&self, m: u32) -> bool {
+        self.textured.get(m as usize).copied().unwrap_or(false)
     }
 
     /// The surface that shows light `k` (an area light), if any.

@@ -197,15 +197,16 @@ impl Surface {
                 // Follow the shading normal's side (pbrt's convention for vertex normals).
                 let ng = if ng.dot(ns) < 0.0 { -ng } else { ng };
                 let material = self.material.unwrap_or_else(|| data.materials.of(hit.prim));
-                let uvs = data.triangle_uvs(hit.prim);
-                let uv = w * uvs[0] + u * uvs[1] + v * uvs[2];
-                (
-                    p,
-                    ng,
-                    ns,
-                    material,
-                    triangle_tangents([a, b, c], uvs, uv, ng),
-                )
+                let tangents = match &data.uvs {
+                    Some(_) => {
+                        let uvs = data.triangle_uvs(hit.prim);
+                        let uv = w * uvs[0] + u * uvs[1] + v * uvs[2];
+                        triangle_tangents([a, b, c], uvs, uv, ng)
+                    }
+                    // pbrt-v4's default (0, 0), (1, 0), (1, 1): p = a + (u + v)(b − a) + v(c − b).
+                    None => (glam::Vec2::new(u + v, v), b - a, c - b),
+                };
+                (p, ng, ns, material, tangents)
             }
             Shape::Sphere { center, radius } => {
                 let p0 = ray.at(hit.t);

@@ -248,6 +248,12 @@ impl<'a> Estimator<'a> {
     /// Where `si`'s material reads its textures, for a ray of cone width `width` at the hit
     /// arriving from `wo` ([`RayCone`]).
     pub(super) fn tex_coord(&self, si: &SurfaceInteraction, wo: Vec3, width: f32) -> TexCoord {
+        if !self.world.is_textured(si.material) {
+            return TexCoord {
+                uv: si.uv,
+                footprint: 0.0,
+            };
+        }
         TexCoord::of_cone(si.uv, width, si.ng.dot(wo), si.dpdu, si.dpdv)
     }
 

@@ -191,14 +191,39 @@ impl Loader<'_> {
         Some(self.lights.len() - 1)
     }
 
-    /// The index of the mesh `key` names with the object's own `material`, if it names one
-    /// (then every triangle has it, its texture coordinates and alpha included, and the file's
-    /// `usemtl` names are not used), loaded once per key and material and read once per batch
-    /// (through the loader's [`super::cache::MeshCache`]); errors point at `object`'s `file`
-    /// (or `subdivide`) key.
+    /// The index of the mesh `key` names for an object with its own `material`, if it names
+    /// one, loaded once per key and read once per batch (through the loader's
+    /// [`super::cache::MeshCache`]); errors point at `object`'s `file` (or `subdivide`) key.
+    ///
+    /// Objects that place one file share its mesh (the file's `usemtl` materials; an object's
+    /// own material replaces them where it is shaded). Only where the material decides which
+    /// triangles are there or which texture coordinates are kept — the object's material reads
+    /// images or has an alpha, or the file's materials do — does the object get a mesh of its
+    /// own, every triangle with its material.
     fn mesh(
         &mut self,
         key: MeshKey,
+        object: &MeshObject,
+        material: Option<u32>,
+    ) -> Result<usize, SceneError> {
+        let shared = self.mesh_with(&key, object, None)?;
+        let Some(m) = material else {
+            return Ok(shared);
+        };
+        let own = &self.materials.list[m as usize];
+        let file = &self.geometry.meshes[shared];
+        if own.is_textured() || own.alpha.is_some() || file.uvs.is_some() || file.cutout.is_some() {
+            self.mesh_with(&key, object, Some(m))
+        } else {
+            Ok(shared)
+        }
+    }
+
+    /// The mesh of `key` whose triangles have `material` (all of them), or the file's
+    /// `usemtl` materials (`None`), made once per load.
+    fn mesh_with(
+        &mut self,
+        key: &MeshKey,
         object: &MeshObject,
         material: Option<u32>,
     ) -> Result<usize, SceneError> {
@@ -212,10 +237,13 @@ impl Loader<'_> {
         let loc = self.loc;
         let (cached, textures) = self
             .cache
-            .get_or_read(canonical.clone(), || read_mesh(loc, &key, object))?;
-        self.inputs.push(key.path.clone());
-        self.inputs.extend(cached.mtl_files.iter().cloned());
-        self.warnings.extend(cached.warnings.iter().cloned());
+            .get_or_read(canonical.clone(), || read_mesh(loc, key, object))?;
+        // Once per file: its object-material variants come after the shared mesh.
+        if material.is_none() {
+            self.inputs.push(key.path.clone());
+            self.inputs.extend(cached.mtl_files.iter().cloned());
+            self.warnings.extend(cached.warnings.iter().cloned());
+        }
         let (ids, default) = match material {
             Some(m) => (vec![m; cached.material_names.len()], Some(m)),
             None => (
