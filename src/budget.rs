@@ -17,7 +17,8 @@ const TILE_RESULT_BYTES: u64 = 40;
 /// (docs/benchmarks.md), with a margin.
 const fn bvh_bytes_per_triangle(flavor: BvhFlavor) -> u64 {
     match flavor {
-        BvhFlavor::Fast | BvhFlavor::Balanced => 80,
+        BvhFlavor::Balanced => 80,
+        BvhFlavor::Fast => 60,
         BvhFlavor::Compact => 45,
     }
 }

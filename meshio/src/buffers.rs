@@ -30,6 +30,21 @@ impl Positions {
         }
     }
 
+    /// `n` points computed in parallel by `point(i)`, each written once into fresh memory
+    /// (no zero fill first).
+    pub fn par_from_fn(n: usize, point: impl Fn(usize) -> [f32; 3] + Sync + Send) -> Self {
+        use rayon::prelude::*;
+        // One spare point of capacity, so that the padding float needs no reallocation.
+        let mut points: Vec<[f32; 3]> = Vec::with_capacity(n + 1);
+        (0..n)
+            .into_par_iter()
+            .map(point)
+            .collect_into_vec(&mut points);
+        let mut flat: Vec<f32> = bytemuck::allocation::cast_vec(points);
+        flat.push(0.0);
+        Positions { flat }
+    }
+
     /// A copy of `points`.
     pub fn from_points(points: &[[f32; 3]]) -> Self {
         let mut flat = Vec::with_capacity(3 * points.len() + 1);

@@ -33,6 +33,8 @@ use crate::buffers::{MeshBuffers, Positions};
 use crate::error::{Element, MeshError, Problem};
 use crate::source::Source;
 
+mod bulk;
+
 /// How [`write_ply`] encodes the payload.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PlyEncoding {
@@ -66,6 +68,9 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
     let header = Parser::<Record>::new()
         .read_header(&mut reader)
         .map_err(|e| crate_err(path, &e, ("header", 0)))?;
+    if let Some(mesh) = bulk::parse(&header, reader.get_ref()) {
+        return Ok(mesh);
+    }
     let layout = |name: &str| header.elements.get(name);
     let vertex = layout("vertex").ok_or_else(|| file_err(missing("no `vertex` element")))?;
     for axis in ["x", "y", "z"] {

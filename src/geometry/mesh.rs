@@ -72,7 +72,6 @@ impl TriangleMesh {
     /// [`MeshError::BadPadding`] for a buffer that is not `3 n + 1` floats; otherwise as
     /// [`TriangleMesh::new`].
     pub fn from_padded(positions: Vec<f32>, indices: Vec<[u32; 3]>) -> Result<Self, MeshError> {
-        use rayon::prelude::*;
         if positions.len() % 3 != 1 {
             return Err(MeshError::BadPadding(positions.len()));
         }
@@ -84,16 +83,14 @@ impl TriangleMesh {
         }
         let points = &positions[..3 * count];
         // The first bad element, as a sequential scan would find it.
-        let bad_vertex = points
-            .par_chunks_exact(3)
-            .position_first(|p| !p.iter().all(|x| x.is_finite()));
+        let bad_vertex = first_where(points, |p| !p.iter().all(|x| x.is_finite()));
         if let Some(index) = bad_vertex {
             let [x, y, z] = [0, 1, 2].map(|k| positions[3 * index + k]);
             return Err(MeshError::NonFiniteVertex { index, x, y, z });
         }
-        let bad_triangle = indices
-            .par_iter()
-            .position_first(|t| t.iter().any(|&v| v as usize >= count));
+        let bad_triangle = first_where(indices.as_flattened(), |t| {
+            t.iter().any(|&v| v as usize >= count)
+        });
         if let Some(triangle) = bad_triangle {
             let vertex = indices[triangle]
                 .into_iter()
@@ -206,6 +203,21 @@ impl MeshMaterials {
     }
 }
 
+/// The index of the first triple of `flat` (x y z, or a triangle's corners) for which `bad`
+/// holds, as a sequential scan finds it, in parallel. Blocks are tested whole: a search item by
+/// item (`position_first`) checks between items whether an earlier one was found, which costs
+/// more than the test itself.
+fn first_where<T: Sync>(flat: &[T], bad: impl Fn(&[T]) -> bool + Sync + Send) -> Option<usize> {
+    use rayon::prelude::*;
+    const BLOCK: usize = 3 << 14;
+    let block = flat
+        .par_chunks(BLOCK)
+        .position_first(|b| b.chunks_exact(3).any(&bad))?;
+    let start = block * BLOCK;
+    let within = flat[start..].chunks_exact(3).position(&bad)?;
+    Some(start / 3 + within)
+}
+
 /// A mesh as loaded once per file and shared by every instance of it: the triangles, with
 /// their shading data, and the BVH flavour its own acceleration structure is built with.
 #[derive(Debug, Clone)]
@@ -230,18 +242,13 @@ pub struct Mesh {
 }
 
 impl Mesh {
-    /// Area-weighted vertex normals of `mesh`, following the triangles' winding.
+    /// Area-weighted vertex normals of `mesh`, following the triangles' winding, in parallel
+    /// ([`super::vertex_normals`]).
     pub fn smooth_normals(mesh: &TriangleMesh) -> Vec<OctNormal> {
-        let mut n = vec![Vec3::ZERO; mesh.vertex_count()];
-        for (t, tri) in mesh.indices().iter().enumerate() {
-            let [a, b, c] = mesh.triangle(t as u32);
-            let face = (b - a).cross(c - a);
-            for &i in tri {
-                n[i as usize] += face;
-            }
-        }
-        n.into_iter()
-            .map(|v| OctNormal::encode(v.try_normalize().unwrap_or(Vec3::Z)))
+        use rayon::prelude::*;
+        super::vertex_normals::area_weighted_sums(mesh)
+            .into_par_iter()
+            .map(|v| OctNormal::encode(Vec3::from(v).try_normalize().unwrap_or(Vec3::Z)))
             .collect()
     }
 

@@ -1,6 +1,6 @@
 //! Back-end-neutral geometry: rays and hits ([`ray`]), triangle meshes ([`mesh`]), the shapes
 //! a scene is made of with the surface interaction of a hit ([`shape`]), primitives intersected
-//! by Rust code ([`custom`]), alpha cut-outs ([`cutout`]), the flavour of BVH to build ([`bvh`]), the scene's geometry
+//! by Rust code ([`custom`]), alpha cut-outs ([`cutout`]), the flavour of BVH to build ([`bvh`]), smooth vertex normals ([`vertex_normals`]), the scene's geometry
 //! lowered for the back-ends ([`build_list`]), and a grid over balls for questions about many
 //! media ([`ball_grid`]).
 //!
@@ -16,6 +16,7 @@ pub mod mesh;
 pub mod oct_normal;
 pub mod ray;
 pub mod shape;
+pub mod vertex_normals;
 
 use std::sync::Arc;
 

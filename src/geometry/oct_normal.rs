@@ -39,6 +39,20 @@ fn fold(p: Vec2) -> Vec2 {
     Vec2::new((1.0 - p.y.abs()) * sign(p.x), (1.0 - p.x.abs()) * sign(p.y))
 }
 
+/// `v.round()` (half away from zero) for |v| ≤ 32767, without the libm call that `f32::round`
+/// is on x86-64: `v − trunc(v)` is exact.
+fn round(v: f32) -> i16 {
+    let t = v as i16;
+    let frac = v - f32::from(t);
+    if frac >= 0.5 {
+        t + 1
+    } else if frac <= -0.5 {
+        t - 1
+    } else {
+        t
+    }
+}
+
 impl OctNormal {
     /// The code of `n`'s direction (`n` need not be unit length); the zero vector, or one that
     /// is not finite, is kept as zero (a vertex without a normal of its own).
@@ -49,7 +63,7 @@ impl OctNormal {
         }
         let p = Vec2::new(n.x, n.y) / l1;
         let p = if n.z < 0.0 { fold(p) } else { p };
-        let q = |v: f32| u32::from((v.clamp(-1.0, 1.0) * STEPS).round() as i16 as u16);
+        let q = |v: f32| u32::from(round(v.clamp(-1.0, 1.0) * STEPS) as u16);
         OctNormal(q(p.x) | (q(p.y) << 16))
     }
 
@@ -69,6 +83,27 @@ impl OctNormal {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn round_is_f32_round_on_the_quantized_range() {
+        // Every float in ±2 around each integer boundary in 1/1024 steps, the halves and their
+        // neighbours, and the range's ends.
+        let mut values = vec![-32767.0, 32767.0, 0.0, -0.0];
+        for k in -32767..32767 {
+            let h = k as f32 + 0.5;
+            let bits = h.to_bits();
+            values.extend([
+                h,
+                f32::from_bits(bits + 1),
+                f32::from_bits(bits - 1),
+                k as f32,
+            ]);
+        }
+        values.extend((-4096..4096).map(|i| i as f32 / 1024.0));
+        for v in values {
+            assert_eq!(round(v), v.round() as i16, "{v}");
+        }
+    }
 
     /// The angle between two directions, in f64 and by atan2 (f32's acos cannot tell angles
     /// below 5e-4 from 0).

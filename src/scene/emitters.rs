@@ -16,6 +16,10 @@ pub(super) fn add_mesh_emitters(
     materials: &[Material],
     lights: &mut Vec<Light>,
 ) {
+    // The common case, without a pass over every triangle of every mesh.
+    if materials.iter().all(|m| m.emission().is_none()) {
+        return;
+    }
     for surface in &mut geometry.surfaces {
         let Shape::Mesh {
             mesh,

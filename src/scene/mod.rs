@@ -47,7 +47,7 @@ use materials::Materials;
 use overrides::{Override, Resolved};
 pub use settings::{IntegratorKind, RenderSettings, SppmParams};
 
-use crate::geometry::{SceneGeometry, Shape, Surface};
+use crate::geometry::{BvhFlavor, SceneGeometry, Shape, Surface};
 use crate::render::light::Light;
 use metarender_media::medium::Medium;
 
@@ -126,6 +126,10 @@ pub fn load_with(
         ..
     } = loader;
     emitters::add_mesh_emitters(&mut geometry, &materials.list, &mut lights);
+    let mut settings = settings;
+    if settings.bvh_auto {
+        settings.bvh = BvhFlavor::auto(geometry.unique_triangles());
+    }
     let infinite_lights = (0..lights.len())
         .filter(|&i| lights[i].is_infinite())
         .collect();

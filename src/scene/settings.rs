@@ -76,8 +76,11 @@ pub struct RenderSettings {
     pub exposure: f32,
     /// The ray-tracing back-end.
     pub accel: AccelKind,
-    /// The BVH flavour the back-end builds.
+    /// The BVH flavour the back-end builds (for meshes without a `bvh` of their own).
     pub bvh: BvhFlavor,
+    /// Whether `bvh` is left to the scene's size (`bvh = "auto"`, the default): the loader
+    /// sets it by [`BvhFlavor::auto`] once the meshes are read.
+    pub bvh_auto: bool,
     /// `integrator = "sppm"`'s parameters.
     pub sppm: SppmParams,
 }
@@ -110,7 +113,7 @@ pub struct RenderSection {
     pub exposure: f32,
     /// The ray-tracing back-end [default: `crate::accel::AccelKind::default()`].
     pub accel: Option<Spanned<String>>,
-    /// The BVH flavour: `fast`, `balanced` (default) or `compact`.
+    /// The BVH flavour: `auto` (default: by the scene's size), `fast`, `balanced` or `compact`.
     pub bvh: Spanned<String>,
     /// `[render.sppm]`: parameters of `integrator = "sppm"`.
     pub sppm: SppmSection,
@@ -153,7 +156,7 @@ impl Default for RenderSection {
             tonemap: Spanned::new(0..0, "clamp".into()),
             exposure: 0.0,
             accel: None,
-            bvh: Spanned::new(0..0, "balanced".into()),
+            bvh: Spanned::new(0..0, "auto".into()),
             sppm: SppmSection::default(),
         }
     }
@@ -231,11 +234,17 @@ pub fn settings(loc: &Locator<'_>, r: &RenderSection) -> Result<RenderSettings, 
             Some(a) => a.get_ref().parse().map_err(|e| loc.error(a.span(), e))?,
             None => AccelKind::default(),
         },
-        bvh: r
-            .bvh
-            .get_ref()
-            .parse()
-            .map_err(|e| loc.error(r.bvh.span(), e))?,
+        bvh: match r.bvh.get_ref().as_str() {
+            "auto" => BvhFlavor::default(),
+            named => named.parse().map_err(|_| {
+                let known = "auto, fast, balanced, compact";
+                loc.error(
+                    r.bvh.span(),
+                    format!("unknown bvh {named:?} (known: {known})"),
+                )
+            })?,
+        },
+        bvh_auto: r.bvh.get_ref() == "auto",
         sppm,
     })
 }

@@ -73,14 +73,17 @@ fn shared_device() -> Result<Device, EmbreeError> {
 }
 
 impl BvhFlavor {
-    /// Embree's build quality and scene flags for this flavour.
+    /// Embree's build quality (of the scene and of each of its geometries) and scene flags for
+    /// this flavour. The fast flavour is compact too: at 20M triangles Embree's low-quality
+    /// (Morton) build of compact leaves took 3.2 s and 51 B per triangle, against 7.2 s and
+    /// 95 B without the flag (docs/benchmarks.md, "The default BVH").
     fn embree(self) -> (BuildQuality, SceneFlags) {
         let compact = SceneFlags {
             compact: true,
             ..SceneFlags::default()
         };
         match self {
-            BvhFlavor::Fast => (BuildQuality::Low, SceneFlags::default()),
+            BvhFlavor::Fast => (BuildQuality::Low, compact),
             BvhFlavor::Balanced => (BuildQuality::Medium, SceneFlags::default()),
             BvhFlavor::Compact => (BuildQuality::Medium, compact),
         }

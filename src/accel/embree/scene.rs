@@ -81,6 +81,10 @@ struct Owned {
 
 /// A scene under construction.
 pub struct SceneBuilder {
+    /// The build quality of the scene, and of each triangle mesh in it: with low quality,
+    /// Embree builds a two-level structure whose meshes get their own quality, and only a mesh
+    /// of low quality gets the fast (Morton) build.
+    quality: BuildQuality,
     device: Device,
     raw: sys::RTCScene,
     owned: Owned,
@@ -150,6 +154,7 @@ impl SceneBuilder {
         }
         device.check()?;
         Ok(SceneBuilder {
+            quality,
             device: device.clone(),
             raw,
             owned: Owned::default(),
@@ -223,6 +228,7 @@ impl SceneBuilder {
         mask: u32,
     ) -> Result<u32, EmbreeError> {
         self.owned.meshes.push(mesh.clone());
+        let quality = self.quality.raw();
         let filter = cutout.map(|mask| {
             let slot = Box::new(CutoutSlot { mask });
             let ptr = slot.user_ptr();
@@ -258,6 +264,8 @@ impl SceneBuilder {
                         sys::rtcSetSharedGeometryBuffer(geom, kind, 0, format, ptr, 0, 12, count)
                     };
                 }
+                // SAFETY: `geom` is a live triangle geometry, not yet committed.
+                unsafe { sys::rtcSetGeometryBuildQuality(geom, quality) };
                 if let Some(ptr) = filter {
                     // SAFETY: `ptr` points at the boxed CutoutSlot in `self.owned`, which lives
                     // at a fixed address as long as the scene: `SceneInner` releases the

@@ -1,9 +1,10 @@
-//! OBJ parsing speed: this crate's parallel parser against single-threaded `tobj` (with the
-//! options the renderer used), on the same file, warm in the page cache.
+//! Mesh parsing speed, on the same file, warm in the page cache: this crate's parallel OBJ
+//! parser against single-threaded `tobj` (with the options the renderer used), or its PLY
+//! reader against `ply-rs-bw`'s own reader of generic elements.
 //!
 //! ```text
-//! cargo run --release -p metarender-meshio --example obj_speed -- FILE.obj
-//! cargo run --release -p metarender-meshio --example obj_speed -- --generate 10000000 [DIR]
+//! cargo run --release -p metarender-meshio --example parse_speed -- FILE.obj|FILE.ply
+//! cargo run --release -p metarender-meshio --example parse_speed -- --generate 10000000 [DIR]
 //! ```
 //! `--generate N` first writes copies of the Stanford dragon (from the shared test data) with at
 //! least N triangles into DIR (default: a temporary folder, removed afterwards).
@@ -45,7 +46,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             out
         }
         [file] => PathBuf::from(file),
-        _ => return Err("usage: obj_speed FILE.obj | --generate TRIANGLES [DIR]".into()),
+        _ => {
+            return Err("usage: parse_speed FILE.obj|FILE.ply | --generate TRIANGLES [DIR]".into());
+        }
     };
     run(&path)
 }
@@ -56,26 +59,31 @@ fn run(path: &Path) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::read(path)?;
     let threads = rayon::current_num_threads();
 
+    let ply = path.extension().is_some_and(|e| e == "ply");
     let (t0, cpu0) = (Instant::now(), cpu_seconds());
-    let mesh = metarender_meshio::load_obj(path)?;
-    let (ours, ours_cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
-
-    let options = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ignore_points: true,
-        ignore_lines: true,
+    let mesh = if ply {
+        metarender_meshio::load_ply(path)?
+    } else {
+        metarender_meshio::load_obj(path)?
     };
-    let (t0, cpu0) = (Instant::now(), cpu_seconds());
-    let (models, _) = tobj::load_obj(path, &options)?;
-    let (theirs, theirs_cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
-    let tobj_tris: usize = models.iter().map(|m| m.mesh.indices.len() / 3).sum();
-    assert_eq!(
-        tobj_tris,
-        mesh.triangle_count(),
-        "both parsers read the same triangles"
-    );
-
+    let (ours, ours_cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
+    let (theirs, theirs_cpu, name) = if ply {
+        let (t0, cpu0) = (Instant::now(), cpu_seconds());
+        let mut file = std::io::BufReader::new(std::fs::File::open(path)?);
+        let parser = ply_rs_bw::parser::Parser::<ply_rs_bw::ply::DefaultElement>::new();
+        let ply = parser.read_ply(&mut file)?;
+        let faces = ply.payload.get("face").map_or(0, Vec::len);
+        assert_eq!(
+            faces,
+            mesh.triangle_count(),
+            "both readers read the same faces"
+        );
+        let secs = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
+        (secs.0, secs.1, "ply-rs-bw (1 thread):")
+    } else {
+        let (theirs, theirs_cpu) = tobj_seconds(path, mesh.triangle_count())?;
+        (theirs, theirs_cpu, "tobj (1 thread):")
+    };
     println!(
         "file: {} ({mb:.1} MB, {} triangles)",
         path.display(),
@@ -93,9 +101,25 @@ fn run(path: &Path) -> Result<(), Box<dyn std::error::Error>> {
         ours,
         ours_cpu,
     );
-    report("tobj (1 thread):", theirs, theirs_cpu);
+    report(name, theirs, theirs_cpu);
     println!("ratio: {:.1}x (wall clock)", theirs / ours);
     Ok(())
+}
+
+/// The wall-clock and CPU seconds `tobj` takes to read `path`, checked for `triangles`.
+fn tobj_seconds(path: &Path, triangles: usize) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let (t0, cpu0) = (Instant::now(), cpu_seconds());
+    let (models, _) = tobj::load_obj(path, &options)?;
+    let seconds = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
+    let tobj_tris: usize = models.iter().map(|m| m.mesh.indices.len() / 3).sum();
+    assert_eq!(tobj_tris, triangles, "both parsers read the same triangles");
+    Ok(seconds)
 }
 
 /// User plus system time of this process so far (Linux `/proc/self/stat`, 100 ticks a second),
