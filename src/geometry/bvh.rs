@@ -62,3 +62,16 @@ impl FromStr for BvhFlavor {
             .ok_or_else(|| format!("unknown bvh {s:?} (known: fast, balanced, compact)"))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_is_balanced_below_the_threshold_and_compact_from_it() {
+        assert_eq!(BvhFlavor::auto(0), BvhFlavor::Balanced);
+        assert_eq!(BvhFlavor::auto(AUTO_COMPACT_FROM - 1), BvhFlavor::Balanced);
+        assert_eq!(BvhFlavor::auto(AUTO_COMPACT_FROM), BvhFlavor::Compact);
+        assert_eq!(BvhFlavor::auto(100_000_000), BvhFlavor::Compact);
+    }
+}

@@ -413,3 +413,67 @@ fn bad_line_in_a_large_file_is_reported_with_its_line() {
     );
     assert_eq!(err.lines().count(), 1, "{err}");
 }
+
+#[test]
+fn the_default_bvh_is_chosen_by_the_scene_size() {
+    // `render.bvh = "auto"` (the default): balanced below 2²² unique triangles, compact from
+    // there on; a named flavour is kept whatever the size. The large scene is a 5.2M-triangle
+    // sphere (flat, so no normals are computed), which is only loaded, not built.
+    let dir = Dir::new();
+    let ply = dir.path("sphere.ply");
+    let sphere = icosphere(9);
+    assert!(sphere.triangle_count() >= metarender::geometry::bvh::AUTO_COMPACT_FROM);
+    let file = std::fs::File::create(&ply).unwrap();
+    metarender_meshio::write_ply(
+        file,
+        &sphere,
+        metarender_meshio::PlyEncoding::BinaryLittleEndian,
+    )
+    .unwrap();
+    drop(sphere);
+    let flavour = |object: &str, render_bvh: Option<&str>| {
+        let path = scene(
+            &dir,
+            "s.toml",
+            (8, 8, 1),
+            [0.0, -300.0, 200.0],
+            [0.0; 3],
+            object,
+        );
+        if let Some(b) = render_bvh {
+            let text = std::fs::read_to_string(&path).unwrap();
+            std::fs::write(
+                &path,
+                text.replace("seed = 7", &format!("seed = 7\nbvh = {b:?}")),
+            )
+            .unwrap();
+        }
+        let scene = metarender::scene::load(&path, metarender::scene::Purpose::Render)
+            .unwrap_or_else(|e| panic!("{e}"));
+        scene.settings.bvh
+    };
+    use metarender::geometry::BvhFlavor::{Balanced, Compact};
+    let killeroo = format!(
+        "file = {:?}",
+        repo().join("scenes/killeroo.obj").display().to_string()
+    );
+    let large = format!("file = {:?}\nshading = \"flat\"", ply.display().to_string());
+    assert_eq!(flavour(&killeroo, None), Balanced);
+    assert_eq!(flavour(&large, None), Compact);
+    assert_eq!(flavour(&large, Some("auto")), Compact);
+    assert_eq!(flavour(&large, Some("balanced")), Balanced);
+    assert_eq!(flavour(&killeroo, Some("compact")), Compact);
+    let path = dir.path("s.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("\"compact\"", "\"smallest\"");
+    std::fs::write(&path, text).unwrap();
+    let Err(e) = metarender::scene::load(&path, metarender::scene::Purpose::Render) else {
+        panic!("an unknown bvh loaded");
+    };
+    assert!(
+        e.to_string()
+            .contains("unknown bvh \"smallest\" (known: auto, fast, balanced, compact)"),
+        "{e}"
+    );
+}
