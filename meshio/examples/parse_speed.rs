@@ -3,9 +3,10 @@
 //! reader against `ply-rs-bw`'s own reader of generic elements.
 //!
 //! ```text
-//! cargo run --release -p metarender-meshio --example parse_speed -- FILE.obj|FILE.ply
+//! cargo run --release -p metarender-meshio --example parse_speed -- FILE.obj|FILE.ply [--alone]
 //! cargo run --release -p metarender-meshio --example parse_speed -- --generate 10000000 [DIR]
 //! ```
+//! `--alone` times this crate's reader only (the reference takes minutes on a 100M file).
 //! `--generate N` first writes copies of the Stanford dragon (from the shared test data) with at
 //! least N triangles into DIR (default: a temporary folder, removed afterwards).
 
@@ -15,6 +16,8 @@ use std::time::Instant;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let _keep;
+    let alone = args.iter().any(|a| a == "--alone");
+    let args: Vec<String> = args.into_iter().filter(|a| a != "--alone").collect();
     let path: PathBuf = match args.as_slice() {
         [flag, n, rest @ ..] if flag == "--generate" => {
             let triangles: u64 = n.parse()?;
@@ -47,13 +50,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         [file] => PathBuf::from(file),
         _ => {
-            return Err("usage: parse_speed FILE.obj|FILE.ply | --generate TRIANGLES [DIR]".into());
+            return Err(
+                "usage: parse_speed FILE.obj|FILE.ply [--alone] | --generate TRIANGLES [DIR]"
+                    .into(),
+            );
         }
     };
-    run(&path)
+    run(&path, alone)
 }
 
-fn run(path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+fn run(path: &Path, alone: bool) -> Result<(), Box<dyn std::error::Error>> {
     let mb = std::fs::metadata(path)?.len() as f64 / 1e6;
     // Warm the page cache so both parsers read from memory.
     std::fs::read(path)?;
@@ -67,6 +73,15 @@ fn run(path: &Path) -> Result<(), Box<dyn std::error::Error>> {
         metarender_meshio::load_obj(path)?
     };
     let (ours, ours_cpu) = (t0.elapsed().as_secs_f64(), cpu_seconds() - cpu0);
+    if alone {
+        println!(
+            "{}: {} triangles in {ours:.3} s, {:.0} MB/s on {threads} threads (CPU {ours_cpu:.2} s)",
+            path.display(),
+            mesh.triangle_count(),
+            mb / ours
+        );
+        return Ok(());
+    }
     let (theirs, theirs_cpu, name) = if ply {
         let (t0, cpu0) = (Instant::now(), cpu_seconds());
         let mut file = std::io::BufReader::new(std::fs::File::open(path)?);
