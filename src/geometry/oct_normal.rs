@@ -29,9 +29,20 @@ const STEPS: f32 = 32767.0;
 /// The code of the zero vector: −32768, which no direction's coordinate rounds to.
 const ZERO: OctNormal = OctNormal(0x8000_8000);
 
+// The helpers below have no branches: a normal's signs and the octahedron's halves are as
+// good as random from one vertex to the next, and mispredicted branches made encoding cost
+// several times its arithmetic.
+
 /// ±1 by the sign of `v`, +1 at either zero (the fold's convention).
 fn sign(v: f32) -> f32 {
-    if v >= 0.0 { 1.0 } else { -1.0 }
+    f32::from_bits(1.0f32.to_bits() | (u32::from(v < 0.0) << 31))
+}
+
+/// `a` if `take_a`, else `b`.
+fn select(take_a: bool, a: Vec2, b: Vec2) -> Vec2 {
+    let m = 0u32.wrapping_sub(u32::from(take_a));
+    let pick = |a: f32, b: f32| f32::from_bits((a.to_bits() & m) | (b.to_bits() & !m));
+    Vec2::new(pick(a.x, b.x), pick(a.y, b.y))
 }
 
 /// The fold between the octahedron's lower half and the corners of the square (an involution).
@@ -44,13 +55,7 @@ fn fold(p: Vec2) -> Vec2 {
 fn round(v: f32) -> i16 {
     let t = v as i16;
     let frac = v - f32::from(t);
-    if frac >= 0.5 {
-        t + 1
-    } else if frac <= -0.5 {
-        t - 1
-    } else {
-        t
-    }
+    t + i16::from(frac >= 0.5) - i16::from(frac <= -0.5)
 }
 
 impl OctNormal {
@@ -62,7 +67,7 @@ impl OctNormal {
             return ZERO;
         }
         let p = Vec2::new(n.x, n.y) / l1;
-        let p = if n.z < 0.0 { fold(p) } else { p };
+        let p = select(n.z < 0.0, fold(p), p);
         let q = |v: f32| u32::from(round(v.clamp(-1.0, 1.0) * STEPS) as u16);
         OctNormal(q(p.x) | (q(p.y) << 16))
     }
@@ -75,7 +80,7 @@ impl OctNormal {
         let c = |bits: u32| f32::from(bits as u16 as i16) / STEPS;
         let p = Vec2::new(c(self.0), c(self.0 >> 16));
         let z = 1.0 - p.x.abs() - p.y.abs();
-        let p = if z < 0.0 { fold(p) } else { p };
+        let p = select(z < 0.0, fold(p), p);
         Vec3::new(p.x, p.y, z).normalize()
     }
 }
@@ -83,6 +88,41 @@ impl OctNormal {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The map as first written, with branches and `f32::round`: the branch-free code must
+    /// give its bits.
+    fn encode_reference(n: Vec3) -> u32 {
+        let l1 = n.x.abs() + n.y.abs() + n.z.abs();
+        if !(l1 > 0.0 && l1.is_finite()) {
+            return ZERO.0;
+        }
+        let sign = |v: f32| if v >= 0.0 { 1.0 } else { -1.0 };
+        let p = Vec2::new(n.x, n.y) / l1;
+        let p = if n.z < 0.0 {
+            Vec2::new((1.0 - p.y.abs()) * sign(p.x), (1.0 - p.x.abs()) * sign(p.y))
+        } else {
+            p
+        };
+        let q = |v: f32| u32::from((v.clamp(-1.0, 1.0) * STEPS).round() as i16 as u16);
+        q(p.x) | (q(p.y) << 16)
+    }
+
+    #[test]
+    fn encoding_gives_the_bits_of_the_map_as_first_written() {
+        let mut uniform = crate::util::hash::seeded_uniform(0x5eed);
+        let mut u = || uniform() * 2.0 - 1.0;
+        let mut directions: Vec<Vec3> = (0..200_000).map(|_| Vec3::new(u(), u(), u())).collect();
+        for x in [-1.0, -0.0, 0.0, 0.5, 1.0] {
+            for y in [-1.0, -0.0, 0.0, 0.5, 1.0] {
+                for z in [-1.0, -0.0, 0.0, 1.0] {
+                    directions.push(Vec3::new(x, y, z));
+                }
+            }
+        }
+        for n in directions {
+            assert_eq!(OctNormal::encode(n).0, encode_reference(n), "{n}");
+        }
+    }
 
     #[test]
     fn round_is_f32_round_on_the_quantized_range() {
