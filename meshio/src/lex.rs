@@ -185,22 +185,32 @@ pub fn parse_f32(token: &[u8]) -> Option<f32> {
     fast_f32(token).or_else(|| std::str::from_utf8(token).ok()?.parse().ok())
 }
 
-/// The exact fast path for `[+-]digits[.digits]` with a small mantissa and exponent.
+/// The exact fast path for `[+-]digits[.digits]` with at most 19 digits and 22 after the point.
+///
+/// The digits are an integer mantissa m and the point a power of ten 10^k. With m ≤ 2^24 and
+/// k ≤ 10 both are exact in `f32`, so one division rounds correctly. Otherwise, with m ≤ 2^53
+/// and k ≤ 22 both are exact in `f64`: the quotient rounded to `f64` then rounds to the right
+/// `f32`, unless it is itself halfway between two `f32`s. (No halfway point can lie strictly
+/// between the exact quotient and its `f64`, since a halfway point of `f32` is an `f64`
+/// itself.) That case, and results outside the normal `f32` range, go to the standard library.
 fn fast_f32(token: &[u8]) -> Option<f32> {
-    const POW10: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
+    const POW10: [f64; 23] = [
+        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+    ];
     let (negative, digits) = match token {
         [b'-', rest @ ..] => (true, rest),
         [b'+', rest @ ..] => (false, rest),
         _ => (false, token),
     };
-    let mut mantissa: u32 = 0;
+    let mut mantissa: u64 = 0;
     let mut fraction_digits: Option<usize> = None;
     let mut any_digit = false;
     for &b in digits {
         match b {
             b'0'..=b'9' => {
-                mantissa = mantissa.checked_mul(10)?.checked_add(u32::from(b - b'0'))?;
-                if mantissa > 1 << 24 {
+                mantissa = mantissa * 10 + u64::from(b - b'0');
+                if mantissa > 1 << 53 {
                     return None;
                 }
                 any_digit = true;
@@ -215,10 +225,23 @@ fn fast_f32(token: &[u8]) -> Option<f32> {
     if !any_digit {
         return None;
     }
-    let scale = *POW10.get(fraction_digits.unwrap_or(0))?;
-    // Both operands are exact, so the one division rounds correctly.
-    #[allow(clippy::cast_precision_loss)] // mantissa ≤ 2^24 is exact in f32
-    let magnitude = mantissa as f32 / scale;
+    let k = fraction_digits.unwrap_or(0);
+    let scale = *POW10.get(k)?;
+    #[allow(clippy::cast_precision_loss)] // the mantissas are exact in the type used
+    let magnitude = if mantissa <= 1 << 24 && k <= 10 {
+        // Both operands are exact in f32, so the one division rounds correctly.
+        mantissa as f32 / scale as f32
+    } else {
+        let q = mantissa as f64 / scale;
+        // An f32 halfway point has 25 significant bits: the f64's lowest 28 bits are zero and
+        // the 29th is one.
+        let halfway = q.to_bits() & ((1 << 29) - 1) == 1 << 28;
+        let normal = q == 0.0 || (f64::from(f32::MIN_POSITIVE)..=f64::from(f32::MAX)).contains(&q);
+        if halfway || !normal {
+            return None;
+        }
+        q as f32
+    };
     Some(if negative { -magnitude } else { magnitude })
 }
 
@@ -296,6 +319,44 @@ mod tests {
             checked += usize::from(fast_f32(s.as_bytes()).is_some());
         }
         assert!(checked > 100_000, "fast path taken {checked} times");
+        // Small values written with many digits after the point (as exporters print 5.7e-6),
+        // long mantissas, and the f64 route's edges.
+        let mut long = 0;
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let zeros = (state % 12) as usize;
+            let digits = 1 + (state >> 4) as usize % 17;
+            let value = (state >> 9) % 10u64.pow(digits as u32);
+            let s = format!(
+                "{}0.{}{value:0digits$}",
+                if state & 2 == 0 { "-" } else { "" },
+                "0".repeat(zeros)
+            );
+            let want: f32 = s.parse().unwrap();
+            assert_eq!(
+                parse_f32(s.as_bytes()).map(f32::to_bits),
+                Some(want.to_bits()),
+                "{s}"
+            );
+            long += usize::from(fast_f32(s.as_bytes()).is_some() && s.len() > 14);
+        }
+        assert!(long > 50_000, "the f64 route taken {long} times");
+        for s in [
+            "16777217",
+            "16777217.0",
+            "9007199254740993",
+            "0.000000000000000000001",
+            "340282356779733661637539395458142568448",
+            "0.00000000000000000000000000000000000001",
+        ] {
+            assert_eq!(
+                parse_f32(s.as_bytes()).map(f32::to_bits),
+                s.parse::<f32>().ok().map(f32::to_bits),
+                "{s}"
+            );
+        }
         for s in [
             "1e3", "-0", ".5", "5.", "+2.25", "nan", "inf", "1.5x", "", "-", ".", "1..2",
         ] {
