@@ -53,12 +53,14 @@ pub fn area_weighted_sums(mesh: &TriangleMesh) -> Vec<[f32; 3]> {
                 continue;
             }
             let first = c * CHUNK;
+            // Most chunks lie inside one range and need no test per corner.
+            let inside = min >= range.start && max < range.end;
             for (t, tri) in indices[first..].iter().take(CHUNK).enumerate() {
-                if !tri.iter().any(|i| range.contains(i)) {
+                if !inside && !tri.iter().any(|i| range.contains(i)) {
                     continue;
                 }
                 let face = face_normal(mesh, (first + t) as u32);
-                for &i in tri.iter().filter(|i| range.contains(i)) {
+                for &i in tri.iter().filter(|i| inside || range.contains(i)) {
                     let sum = &mut out[(i - lo) as usize];
                     *sum = (Vec3::from(*sum) + face).to_array();
                 }
