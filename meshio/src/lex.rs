@@ -294,14 +294,19 @@ fn finish(value: i64, negative: bool, digits: usize, part: usize) -> Option<Opti
 mod tests {
     use super::*;
 
+    /// One step of Marsaglia's xorshift64: the tests' seeded random numbers.
+    fn xorshift(state: &mut u64) {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+    }
+
     #[test]
     fn fast_floats_equal_the_standard_library() {
         let mut state = 0x2545_f491_4f6c_dd1du64;
         let mut checked = 0;
         for _ in 0..200_000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
+            xorshift(&mut state);
             let digits = (state % 9) as usize;
             let value = (state >> 8) % 10u64.pow(digits as u32 + 1);
             let s = format!(
@@ -323,9 +328,7 @@ mod tests {
         // long mantissas, and the f64 route's edges.
         let mut long = 0;
         for _ in 0..200_000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
+            xorshift(&mut state);
             let zeros = (state % 12) as usize;
             let digits = 1 + (state >> 4) as usize % 17;
             let value = (state >> 9) % 10u64.pow(digits as u32);
