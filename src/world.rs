@@ -65,7 +65,7 @@ impl World {
         World {
             light_surfaces: light_surfaces(&scene),
             light_sampler: LightSampler::by_power(&scene.lights, &sphere),
-            textured: scene.materials.iter().map(|m| m.is_textured()).collect(),
+            textured: textured(&scene),
             sphere,
             scene,
             accel,
@@ -81,7 +81,7 @@ impl World {
         World {
             light_surfaces: light_surfaces(&scene),
             light_sampler: LightSampler::by_power(&scene.lights, &self.sphere),
-            textured: scene.materials.iter().map(|m| m.is_textured()).collect(),
+            textured: textured(&scene),
             scene,
             ..self
         }
@@ -106,6 +106,11 @@ impl World {
     pub fn light_surface(&self, k: usize) -> Option<u32> {
         self.light_surfaces.get(k).copied().flatten()
     }
+}
+
+/// Per material of `scene`, whether it reads an image.
+fn textured(scene: &SceneDesc) -> Vec<bool> {
+    scene.materials.iter().map(|m| m.is_textured()).collect()
 }
 
 /// Per light of `scene`, the surface that shows it: sphere and quad lights have one (a shadow

@@ -52,6 +52,21 @@ impl BvhFlavor {
     }
 }
 
+/// The value of `[render] bvh`: `Ok(None)` for `"auto"` (the flavour then follows the scene's
+/// size, [`BvhFlavor::auto`]), else the flavour named.
+///
+/// # Errors
+/// An unknown name, with the known ones.
+pub fn render_setting(s: &str) -> Result<Option<BvhFlavor>, String> {
+    match s {
+        "auto" => Ok(None),
+        named => named
+            .parse()
+            .map(Some)
+            .map_err(|_| format!("unknown bvh {named:?} (known: auto, fast, balanced, compact)")),
+    }
+}
+
 impl FromStr for BvhFlavor {
     type Err = String;
 

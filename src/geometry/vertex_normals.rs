@@ -111,8 +111,9 @@ mod tests {
 
     #[test]
     fn parallel_sums_are_the_serial_bits_on_any_thread_count() {
-        for ordered in [usize::MAX, 20_000, 0] {
-            let mesh = sphere(ordered.min(81_920));
+        // All 81,920 triangles in order, the first 20,000, none.
+        for ordered in [81_920, 20_000, 0] {
+            let mesh = sphere(ordered);
             let want = serial(&mesh, 0..mesh.triangle_count());
             // A negative control: another order of the same additions changes some bits, so
             // equality below is a statement about the order.

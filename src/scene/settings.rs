@@ -178,6 +178,8 @@ pub fn settings(loc: &Locator<'_>, r: &RenderSection) -> Result<RenderSettings, 
             format!("render.max_depth must be at most {}", MAX_DEPTH),
         ));
     }
+    let bvh = crate::geometry::bvh::render_setting(r.bvh.get_ref())
+        .map_err(|e| loc.error(r.bvh.span(), e))?;
     let integrator = match r.integrator.get_ref().as_str() {
         "path" => IntegratorKind::Path,
         "direct" => IntegratorKind::Direct,
@@ -234,17 +236,8 @@ pub fn settings(loc: &Locator<'_>, r: &RenderSection) -> Result<RenderSettings, 
             Some(a) => a.get_ref().parse().map_err(|e| loc.error(a.span(), e))?,
             None => AccelKind::default(),
         },
-        bvh: match r.bvh.get_ref().as_str() {
-            "auto" => BvhFlavor::default(),
-            named => named.parse().map_err(|_| {
-                let known = "auto, fast, balanced, compact";
-                loc.error(
-                    r.bvh.span(),
-                    format!("unknown bvh {named:?} (known: {known})"),
-                )
-            })?,
-        },
-        bvh_auto: r.bvh.get_ref() == "auto",
+        bvh: bvh.unwrap_or_default(),
+        bvh_auto: bvh.is_none(),
         sppm,
     })
 }

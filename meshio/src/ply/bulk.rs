@@ -12,7 +12,7 @@
 //! face that is not a triangle, a non-finite value, an index out of range, a payload shorter
 //! than the header promises. The general reader then reads the whole file again and
 //! triangulates or reports exactly as before; a valid file gives the same buffers either way
-//! (tested in `tests/ply.rs`).
+//! (tested below, against each file's ASCII twin).
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -29,22 +29,6 @@ pub(super) fn parse(header: &Header, payload: &[u8]) -> Option<MeshBuffers> {
         Encoding::BinaryBigEndian => true,
         Encoding::Ascii => return None,
     };
-    // Where each element's records start, and their size.
-    let mut tables = Vec::new();
-    let mut start = 0usize;
-    for element in header.elements.values() {
-        let stride = if element.name == "face" {
-            TriangleLayout::of(element, big)?.stride
-        } else {
-            Layout::of(element)?.stride
-        };
-        let end = start.checked_add(element.count.checked_mul(stride)?)?;
-        tables.push(Table {
-            records: payload.get(start..end)?,
-            stride,
-        });
-        start = end;
-    }
     let index_of = |name: &str| header.elements.get_index_of(name);
     let (v, f) = (index_of("vertex")?, index_of("face")?);
     let vertex = &header.elements[v];
@@ -53,11 +37,26 @@ pub(super) fn parse(header: &Header, payload: &[u8]) -> Option<MeshBuffers> {
         return None;
     }
     let layout = Layout::of(vertex)?;
-    let field = |name: &str| layout.field(name, big);
+    let triangle = TriangleLayout::of(&header.elements[f], big)?;
+    // Where each element's records start, and their size.
+    let mut tables = Vec::new();
+    let mut start = 0usize;
+    for (i, element) in header.elements.values().enumerate() {
+        let stride = match i {
+            _ if i == v => layout.stride,
+            _ if i == f => triangle.stride,
+            _ => Layout::of(element)?.stride,
+        };
+        let end = start.checked_add(element.count.checked_mul(stride)?)?;
+        tables.push(Table {
+            records: payload.get(start..end)?,
+            stride,
+        });
+        start = end;
+    }
     let bad = AtomicBool::new(false);
     let vertices = &tables[v];
-    let fields =
-        |names: &[&str]| -> Option<Vec<Field>> { names.iter().map(|n| field(n)).collect() };
+    let fields = |names: &[&str]| layout.fields(names, big);
     let positions = Floats::<3>::new(&fields(&["x", "y", "z"])?)?;
     let positions = Positions::par_from_fn(vertex.count, positions.checked(vertices, &bad));
     let normals = fields(&["nx", "ny", "nz"])
@@ -69,7 +68,6 @@ pub(super) fn parse(header: &Header, payload: &[u8]) -> Option<MeshBuffers> {
         .and_then(|f| Floats::<2>::new(&f))
         .map(|f| collect(vertex.count, f.checked(vertices, &bad)));
     let faces = &tables[f];
-    let triangle = TriangleLayout::of(&header.elements[f], big)?;
     let indices = collect(faces.len(), |t| {
         triangle.read(faces.record(t), count).unwrap_or_else(|| {
             bad.store(true, Ordering::Relaxed);
@@ -131,9 +129,15 @@ impl<'h> Layout<'h> {
         Some(Layout { stride, fields })
     }
 
-    fn field(&self, name: &str, big: bool) -> Option<Field> {
-        let &(_, offset, ty) = self.fields.iter().find(|(n, ..)| *n == name)?;
-        Some(Field { offset, ty, big })
+    /// The fields of `names`, in that order, or `None` unless the element has them all.
+    fn fields(&self, names: &[&str], big: bool) -> Option<Vec<Field>> {
+        names
+            .iter()
+            .map(|name| {
+                let &(_, offset, ty) = self.fields.iter().find(|(n, ..)| n == name)?;
+                Some(Field { offset, ty, big })
+            })
+            .collect()
     }
 }
 
