@@ -9,6 +9,8 @@
 
 use std::borrow::Cow;
 
+use crate::swar;
+
 /// The text of a file as UTF-8 (or ASCII) bytes: a UTF-8 byte-order mark is skipped, and text
 /// that starts with a UTF-16 byte-order mark (either byte order) is decoded into a UTF-8 copy
 /// (unpaired surrogates become U+FFFD); anything else is passed on as it is.
@@ -66,16 +68,20 @@ impl<'a> Lines<'a> {
     }
 }
 
-/// Splits one physical line off `rest`: (the line without its break, whether it ends in `\`).
-fn physical(rest: &mut &[u8]) -> (usize, bool) {
+/// The first physical line of `rest`: its text without `\n` or `\r\n`, and the number of bytes
+/// it takes up, break included.
+pub fn first_line(rest: &[u8]) -> (&[u8], usize) {
     let (line_len, advance) = match memchr::memchr(b'\n', rest) {
         Some(i) => (i, i + 1),
         None => (rest.len(), rest.len()),
     };
-    let mut line = &rest[..line_len];
-    if let [head @ .., b'\r'] = line {
-        line = head;
-    }
+    let line = &rest[..line_len];
+    (line.strip_suffix(b"\r").unwrap_or(line), advance)
+}
+
+/// Splits one physical line off `rest`: (the line without its break, whether it ends in `\`).
+fn physical(rest: &mut &[u8]) -> (usize, bool) {
+    let (line, advance) = first_line(rest);
     let continued = line.last() == Some(&b'\\');
     let len = line.len() - usize::from(continued);
     *rest = &rest[advance..];
@@ -162,6 +168,28 @@ impl<'a> Iterator for Tokens<'a> {
     }
 }
 
+/// The number of [`tokens`] of a statement, counted eight bytes at a time.
+///
+/// A statement with no `#` and no control character (a tab included) has spaces for its only
+/// blanks, and a token starts at every other byte that follows a space or the start. Any other
+/// statement is counted by [`tokens`].
+pub fn count_tokens(text: &[u8]) -> usize {
+    let mut count = 0;
+    // The high bit of the byte before the word (the start counts as a space), as bit 7.
+    let mut space_before = 0x80;
+    for at in (0..text.len()).step_by(8) {
+        let x = swar::word(&text[at..], b' ');
+        if swar::below(x, b' ') | swar::equal(x, b'#') != 0 {
+            return tokens(text).count();
+        }
+        let spaces = swar::equal(x, b' ');
+        let starts = !spaces & (spaces << 8 | space_before) & 0x8080_8080_8080_8080;
+        count += starts.count_ones() as usize;
+        space_before = spaces >> 56;
+    }
+    count
+}
+
 /// The statement's keyword and the text after it (trimmed), or `None` for a blank or comment line.
 pub fn keyword(text: &[u8]) -> Option<(&[u8], &[u8])> {
     let text = text.trim_ascii_start();
@@ -186,6 +214,16 @@ pub fn parse_f32(token: &[u8]) -> Option<f32> {
 }
 
 /// The exact fast path for `[+-]digits[.digits]` with at most 19 digits and 22 after the point.
+fn fast_f32(token: &[u8]) -> Option<f32> {
+    float_prefix(token)
+        .filter(|&(_, len)| len == token.len())
+        .map(|(value, _)| value)
+}
+
+/// The number that `bytes` start with, read by the exact fast path, and its length: the
+/// longest prefix of the form `[+-]digits[.digits]`. `None` where the fast path does not
+/// apply (no digit, more than 2^53 as a mantissa, more than 22 digits after the point, a
+/// halfway or non-normal result); the caller checks what follows the number.
 ///
 /// The digits are an integer mantissa m and the point a power of ten 10^k. With m ≤ 2^24 and
 /// k ≤ 10 both are exact in `f32`, so one division rounds correctly. Otherwise, with m ≤ 2^53
@@ -193,39 +231,39 @@ pub fn parse_f32(token: &[u8]) -> Option<f32> {
 /// `f32`, unless it is itself halfway between two `f32`s. (No halfway point can lie strictly
 /// between the exact quotient and its `f64`, since a halfway point of `f32` is an `f64`
 /// itself.) That case, and results outside the normal `f32` range, go to the standard library.
-fn fast_f32(token: &[u8]) -> Option<f32> {
+pub fn float_prefix(bytes: &[u8]) -> Option<(f32, usize)> {
     const POW10: [f64; 23] = [
         1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
         1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
     ];
-    let (negative, digits) = match token {
-        [b'-', rest @ ..] => (true, rest),
-        [b'+', rest @ ..] => (false, rest),
-        _ => (false, token),
+    let (negative, mut len) = match bytes.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
     };
-    let mut mantissa: u64 = 0;
-    let mut fraction_digits: Option<usize> = None;
-    let mut any_digit = false;
-    for &b in digits {
-        match b {
-            b'0'..=b'9' => {
-                mantissa = mantissa * 10 + u64::from(b - b'0');
-                if mantissa > 1 << 53 {
-                    return None;
-                }
-                any_digit = true;
-                if let Some(n) = fraction_digits.as_mut() {
-                    *n += 1;
-                }
-            }
-            b'.' if fraction_digits.is_none() => fraction_digits = Some(0),
-            _ => return None,
-        }
-    }
-    if !any_digit {
+    let (whole, whole_digits) = digit_run(&bytes[len..])?;
+    len += whole_digits;
+    let (fraction, k) = if bytes.get(len) == Some(&b'.') {
+        let (fraction, k) = digit_run(&bytes[len + 1..])?;
+        len += 1 + k;
+        (fraction, k)
+    } else {
+        (0, 0)
+    };
+    if whole_digits + k == 0 {
         return None;
     }
-    let k = fraction_digits.unwrap_or(0);
+    // The digits as one integer; past 2^53 (a whole part times 10^16 or more is) it is left to
+    // the standard library.
+    let mantissa = match whole {
+        0 => fraction,
+        _ => whole
+            .checked_mul(10u64.checked_pow(u32::try_from(k).ok()?)?)?
+            .checked_add(fraction)?,
+    };
+    if mantissa > 1 << 53 {
+        return None;
+    }
     let scale = *POW10.get(k)?;
     #[allow(clippy::cast_precision_loss)] // the mantissas are exact in the type used
     let magnitude = if mantissa <= 1 << 24 && k <= 10 {
@@ -242,19 +280,28 @@ fn fast_f32(token: &[u8]) -> Option<f32> {
         }
         q as f32
     };
-    Some(if negative { -magnitude } else { magnitude })
+    Some((if negative { -magnitude } else { magnitude }, len))
 }
 
 /// Parses a face vertex `v`, `v/vt`, `v//vn` or `v/vt/vn` (integers, possibly negative) in one
 /// scan; `None` if malformed.
 pub fn parse_slashed(token: &[u8]) -> Option<[Option<i64>; 3]> {
+    slashed_prefix(token)
+        .filter(|&(_, len)| len == token.len())
+        .map(|(corner, _)| corner)
+}
+
+/// The face vertex that `bytes` start with, and its length: the longest prefix made of digits,
+/// signs and slashes, which must be a well-formed face vertex. The caller checks what follows.
+pub fn slashed_prefix(bytes: &[u8]) -> Option<([Option<i64>; 3], usize)> {
     let mut out = [None; 3];
     let mut part = 0;
     let mut value: i64 = 0;
     let mut negative = false;
     let mut digits = 0usize;
     let mut sign_allowed = true;
-    for &b in token {
+    let mut len = 0;
+    for &b in bytes {
         match b {
             b'0'..=b'9' => {
                 // At most 18 digits: no overflow of i64.
@@ -273,11 +320,49 @@ pub fn parse_slashed(token: &[u8]) -> Option<[Option<i64>; 3]> {
                 out[part] = finish(value, negative, digits, part)?;
                 (part, value, negative, digits, sign_allowed) = (part + 1, 0, false, 0, true);
             }
-            _ => return None,
+            _ => break,
         }
+        len += 1;
     }
     out[part] = finish(value, negative, digits, part)?;
-    Some(out)
+    Some((out, len))
+}
+
+/// The unsigned integer of at most 18 digits that `bytes` start with, and its length: the
+/// common face vertex, a plain position index. `None` without a digit or with more than 18.
+pub fn index_prefix(bytes: &[u8]) -> Option<(i64, usize)> {
+    let (value, len) = digit_run(bytes)?;
+    // At most 2^53, so the value fits.
+    (1..=18).contains(&len).then_some((value as i64, len))
+}
+
+/// The value of the run of ASCII digits that `bytes` start with (none: 0), and its length,
+/// read eight digits at a time; `None` once the value passes 2^53.
+fn digit_run(bytes: &[u8]) -> Option<(u64, usize)> {
+    const POW10: [u64; 9] = [
+        1,
+        10,
+        100,
+        1_000,
+        10_000,
+        100_000,
+        1_000_000,
+        10_000_000,
+        100_000_000,
+    ];
+    let (mut value, mut len) = (0u64, 0);
+    loop {
+        let (digits, n) = swar::digits(swar::word(&bytes[len..], 0));
+        // A value of 1 or more times 10^8 that overflows is past 2^53 as well.
+        value = value.checked_mul(POW10[n])?.checked_add(digits)?;
+        if value > 1 << 53 {
+            return None;
+        }
+        len += n;
+        if n < 8 {
+            return Some((value, len));
+        }
+    }
 }
 
 /// One part of a face vertex: required for the position, optional (empty) for the others.
@@ -369,6 +454,31 @@ mod tests {
                 "{s}"
             );
         }
+    }
+
+    #[test]
+    fn tokens_are_counted_as_they_are_iterated() {
+        let alphabet = b"  \t#a1\r\x0b\xc3/";
+        let mut state = 0x1234_5678_9abc_def1u64;
+        let mut counted = 0;
+        for _ in 0..20_000 {
+            xorshift(&mut state);
+            let len = (state % 40) as usize;
+            let text: Vec<u8> = (0..len)
+                .map(|i| {
+                    let r = state >> (i % 50);
+                    // Mostly digits and spaces, as faces are.
+                    if r.is_multiple_of(4) {
+                        alphabet[(r >> 2) as usize % alphabet.len()]
+                    } else {
+                        b"1 "[r as usize % 2]
+                    }
+                })
+                .collect();
+            assert_eq!(count_tokens(&text), tokens(&text).count(), "{text:?}");
+            counted += count_tokens(&text);
+        }
+        assert!(counted > 50_000, "{counted} tokens");
     }
 
     #[test]

@@ -28,6 +28,7 @@ pub mod obj;
 pub mod ply;
 pub mod source;
 pub mod subdivide;
+mod swar;
 
 pub use buffers::{GroupStart, MeshBuffers, NO_MATERIAL, Positions};
 pub use error::{Element, MeshError, Problem};

@@ -43,6 +43,8 @@ use crate::error::{Element, MeshError, Problem};
 use crate::lex::{self, Lines};
 use crate::source::Source;
 
+mod plain;
+
 /// A missing texture-coordinate or normal index of a triangle corner.
 const MISSING: u32 = u32::MAX;
 
@@ -164,25 +166,36 @@ struct Census {
 impl Census {
     fn of(text: &[u8]) -> Census {
         let mut c = Census::default();
+        if memchr::memchr(b'\\', text).is_none() {
+            c.count_plain(text);
+            return c;
+        }
         let mut lines = Lines::new(text, 0);
         for line in lines.by_ref() {
-            let Some((key, rest)) = lex::keyword(&line.text) else {
-                continue;
-            };
-            let n = &mut c.counts;
-            match key {
-                b"v" => n.v += 1,
-                b"vt" => n.vt += 1,
-                b"vn" => n.vn += 1,
-                b"f" => n.tris += (lex::tokens(rest).count() as u64).saturating_sub(2),
-                b"usemtl" => c.usemtl.push((!rest.is_empty()).then(|| lex::show(rest))),
-                b"mtllib" if !rest.is_empty() => c.mtllibs.push(lex::show(rest)),
-                b"g" | b"o" => c.groups.push((lex::show(rest), n.tris)),
-                _ => {}
-            }
+            c.statement(&line.text);
         }
         c.counts.lines = lines.next_number();
         c
+    }
+
+    /// Counts one logical line.
+    fn statement(&mut self, text: &[u8]) {
+        let Some((key, rest)) = lex::keyword(text) else {
+            return;
+        };
+        let n = &mut self.counts;
+        match key {
+            b"v" => n.v += 1,
+            b"vt" => n.vt += 1,
+            b"vn" => n.vn += 1,
+            b"f" => n.tris += (lex::count_tokens(rest) as u64).saturating_sub(2),
+            b"usemtl" => self
+                .usemtl
+                .push((!rest.is_empty()).then(|| lex::show(rest))),
+            b"mtllib" if !rest.is_empty() => self.mtllibs.push(lex::show(rest)),
+            b"g" | b"o" => self.groups.push((lex::show(rest), n.tris)),
+            _ => {}
+        }
     }
 }
 
@@ -263,6 +276,15 @@ impl<'p> Plan<'p> {
         }
         Ok(plan)
     }
+
+    /// `problem` on line `line` of the file.
+    fn located(&self, line: u64, problem: Problem) -> MeshError {
+        MeshError::Line {
+            path: self.path.to_owned(),
+            line,
+            problem,
+        }
+    }
 }
 
 /// The slices of the final buffers that one chunk fills.
@@ -331,19 +353,39 @@ impl<'a, 'p> Chunk<'a, 'p> {
             material: start.material,
             corners: Vec::new(),
         };
+        if memchr::memchr(b'\\', text).is_none() {
+            return chunk.parse_plain(text, start.before.lines, moot);
+        }
         for line in Lines::new(text, start.before.lines) {
-            if line.number % 4096 == 0 && moot() {
+            if line.number.is_multiple_of(4096) && moot() {
                 return Ok(());
             }
             chunk
                 .statement(&line.text)
-                .map_err(|problem| MeshError::Line {
-                    path: plan.path.to_owned(),
-                    line: line.number,
-                    problem,
-                })?;
+                .map_err(|problem| plan.located(line.number, problem))?;
         }
         Ok(())
+    }
+
+    /// Stores the next `v`.
+    fn push_vertex(&mut self, p: [f32; 3]) {
+        self.out.positions[self.done.v as usize] = p;
+        self.done.v += 1;
+        self.at.v += 1;
+    }
+
+    /// Stores the next `vt`.
+    fn push_texcoord(&mut self, uv: [f32; 2]) {
+        self.out.texcoords[self.done.vt as usize] = uv;
+        self.done.vt += 1;
+        self.at.vt += 1;
+    }
+
+    /// Stores the next `vn`.
+    fn push_normal(&mut self, n: [f32; 3]) {
+        self.out.normals[self.done.vn as usize] = n;
+        self.done.vn += 1;
+        self.at.vn += 1;
     }
 
     fn statement(&mut self, text: &[u8]) -> Result<(), Problem> {
@@ -351,28 +393,15 @@ impl<'a, 'p> Chunk<'a, 'p> {
             return Ok(());
         };
         match key {
-            b"v" => {
-                let p = vertex(rest)?;
-                self.out.positions[self.done.v as usize] = p;
-                self.done.v += 1;
-                self.at.v += 1;
-            }
-            b"vt" => {
-                let uv = fixed(
-                    rest,
-                    Element::TexCoord,
-                    ("vt", "1 to 3 values (u [v [w]])"),
-                    1..=3,
-                )?;
-                self.out.texcoords[self.done.vt as usize] = uv;
-                self.done.vt += 1;
-                self.at.vt += 1;
-            }
+            b"v" => self.push_vertex(vertex(rest)?),
+            b"vt" => self.push_texcoord(fixed(
+                rest,
+                Element::TexCoord,
+                ("vt", "1 to 3 values (u [v [w]])"),
+                1..=3,
+            )?),
             b"vn" => {
-                let n = fixed(rest, Element::Normal, ("vn", "3 values"), 3..=3)?;
-                self.out.normals[self.done.vn as usize] = n;
-                self.done.vn += 1;
-                self.at.vn += 1;
+                self.push_normal(fixed(rest, Element::Normal, ("vn", "3 values"), 3..=3)?);
             }
             b"f" => self.face(rest)?,
             b"usemtl" if rest.is_empty() => self.material = NO_MATERIAL,
@@ -391,9 +420,17 @@ impl<'a, 'p> Chunk<'a, 'p> {
     fn face(&mut self, rest: &[u8]) -> Result<(), Problem> {
         self.corners.clear();
         for token in lex::tokens(rest) {
-            let corner = self.corner(token)?;
+            let written = lex::parse_slashed(token).ok_or_else(|| Problem::MalformedIndex {
+                token: lex::show(token),
+            })?;
+            let corner = self.corner(written)?;
             self.corners.push(corner);
         }
+        self.fan()
+    }
+
+    /// Triangulates the face of `self.corners` as a fan `(0, i, i + 1)`.
+    fn fan(&mut self) -> Result<(), Problem> {
         if self.corners.len() < 3 {
             return Err(Problem::TooFewFaceVertices {
                 found: self.corners.len(),
@@ -418,39 +455,53 @@ impl<'a, 'p> Chunk<'a, 'p> {
         Ok(())
     }
 
-    /// Resolves one face vertex `v`, `v/vt`, `v//vn` or `v/vt/vn` to 0-based indices.
-    fn corner(&self, token: &[u8]) -> Result<[u32; 3], Problem> {
-        let malformed = || Problem::MalformedIndex {
-            token: lex::show(token),
-        };
-        let written = lex::parse_slashed(token).ok_or_else(malformed)?;
-        let kinds = [
-            (Element::Vertex, self.at.v, self.plan.totals.v),
-            (Element::TexCoord, self.at.vt, self.plan.totals.vt),
-            (Element::Normal, self.at.vn, self.plan.totals.vn),
-        ];
+    /// Resolves one face vertex, as written (`v`, `v/vt`, `v//vn` or `v/vt/vn`), to 0-based
+    /// indices.
+    fn corner(&self, written: [Option<i64>; 3]) -> Result<[u32; 3], Problem> {
         let mut corner = [MISSING; 3];
-        for ((slot, index), (what, before, total)) in corner.iter_mut().zip(written).zip(kinds) {
+        for ((slot, index), (what, before, total)) in
+            corner.iter_mut().zip(written).zip(self.kinds())
+        {
             if let Some(index) = index {
                 *slot = resolve(what, index, before, total)?;
             }
         }
         Ok(corner)
     }
+
+    /// For positions, texture coordinates and normals: the kind, how many come before the
+    /// current line and how many the file has.
+    fn kinds(&self) -> [(Element, u64, u64); 3] {
+        [
+            (Element::Vertex, self.at.v, self.plan.totals.v),
+            (Element::TexCoord, self.at.vt, self.plan.totals.vt),
+            (Element::Normal, self.at.vn, self.plan.totals.vn),
+        ]
+    }
 }
 
 /// A 1-based (or negative, relative) OBJ index as a 0-based one.
 fn resolve(what: Element, index: i64, before: u64, total: u64) -> Result<u32, Problem> {
-    let out_of_range = |count| Problem::IndexOutOfRange { what, index, count };
+    zero_based(index, before, total).ok_or(match index {
+        0 => Problem::ZeroIndex { what },
+        i => Problem::IndexOutOfRange {
+            what,
+            index,
+            count: if i > 0 { total } else { before },
+        },
+    })
+}
+
+/// The 0-based index of the 1-based (or negative, relative) `index`, with `before` items before
+/// the current line and `total` in the file; `None` for 0 and out of range.
+fn zero_based(index: i64, before: u64, total: u64) -> Option<u32> {
     let zero_based = match index {
-        0 => return Err(Problem::ZeroIndex { what }),
+        0 => None,
         i if i > 0 => Some(i.unsigned_abs() - 1).filter(|&i| i < total),
         i => before.checked_sub(i.unsigned_abs()),
     };
     // Totals were checked to fit u32 in `Plan::new`.
-    zero_based
-        .map(|i| i as u32)
-        .ok_or_else(|| out_of_range(if index > 0 { total } else { before }))
+    zero_based.map(|i| i as u32)
 }
 
 fn arity(keyword: &'static str, expected: &'static str, found: usize) -> Problem {
