@@ -168,26 +168,43 @@ impl<'a> Iterator for Tokens<'a> {
     }
 }
 
-/// The number of [`tokens`] of a statement, counted eight bytes at a time.
+/// The number of [`tokens`] on the first physical line of `text`, which must not be continued,
+/// and the line's length with its break; counted eight bytes at a time.
 ///
-/// A statement with no `#` and no control character (a tab included) has spaces for its only
-/// blanks, and a token starts at every other byte that follows a space or the start. Any other
-/// statement is counted by [`tokens`].
-pub fn count_tokens(text: &[u8]) -> usize {
+/// Tokens are separated by spaces (and a carriage return, which ends a line before its line
+/// feed, is a blank as in [`tokens`]). A line with a `#`, a tab or another control character is
+/// counted by [`tokens`].
+pub fn count_line_tokens(text: &[u8]) -> (usize, usize) {
     let mut count = 0;
-    // The high bit of the byte before the word (the start counts as a space), as bit 7.
-    let mut space_before = 0x80;
-    for at in (0..text.len()).step_by(8) {
-        let x = swar::word(&text[at..], b' ');
-        if swar::below(x, b' ') | swar::equal(x, b'#') != 0 {
-            return tokens(text).count();
+    // The high bit of the byte before the word (the start counts as a blank), as bit 7.
+    let mut blank_before = 0x80;
+    let mut at = 0;
+    while at < text.len() {
+        // Past the end, a line break ends the line.
+        let x = swar::word(&text[at..], b'\n');
+        let breaks = swar::equal(x, b'\n');
+        // The high bits of the bytes before the first line break.
+        let line = match breaks {
+            0 => swar::HIGH,
+            _ => (((breaks & breaks.wrapping_neg()) >> 7) - 1) & swar::HIGH,
+        };
+        let odd = swar::below(x, b' ') ^ (breaks | swar::equal(x, b'\r')) | swar::equal(x, b'#');
+        if odd & line != 0 {
+            let (line, advance) = first_line(text);
+            return (tokens(line).count(), advance);
         }
-        let spaces = swar::equal(x, b' ');
-        let starts = !spaces & (spaces << 8 | space_before) & 0x8080_8080_8080_8080;
-        count += starts.count_ones() as usize;
-        space_before = spaces >> 56;
+        // Here the blanks are spaces and carriage returns, and a line break ends the line.
+        let blanks = swar::below(x, b' ' + 1);
+        let starts = !blanks & line & (blanks << 8 | blank_before);
+        // One bit per byte, summed into the top byte by the multiplication.
+        count += ((starts >> 7).wrapping_mul(0x0101_0101_0101_0101) >> 56) as usize;
+        if breaks != 0 {
+            return (count, (at + swar::leading(breaks) + 1).min(text.len()));
+        }
+        blank_before = blanks >> 56;
+        at += 8;
     }
-    count
+    (count, text.len())
 }
 
 /// The statement's keyword and the text after it (trimmed), or `None` for a blank or comment line.
@@ -457,28 +474,35 @@ mod tests {
     }
 
     #[test]
-    fn tokens_are_counted_as_they_are_iterated() {
-        let alphabet = b"  \t#a1\r\x0b\xc3/";
+    fn line_tokens_are_counted_as_they_are_iterated() {
+        let alphabet = b"  \t#a1\r\x0b\x0c\xc3/\n";
         let mut state = 0x1234_5678_9abc_def1u64;
-        let mut counted = 0;
+        let (mut counted, mut lines) = (0, 0);
         for _ in 0..20_000 {
             xorshift(&mut state);
             let len = (state % 40) as usize;
+            let mut r = state;
             let text: Vec<u8> = (0..len)
-                .map(|i| {
-                    let r = state >> (i % 50);
+                .map(|_| {
+                    xorshift(&mut r);
                     // Mostly digits and spaces, as faces are.
                     if r.is_multiple_of(4) {
                         alphabet[(r >> 2) as usize % alphabet.len()]
                     } else {
-                        b"1 "[r as usize % 2]
+                        b"1 "[(r >> 3) as usize % 2]
                     }
                 })
                 .collect();
-            assert_eq!(count_tokens(&text), tokens(&text).count(), "{text:?}");
-            counted += count_tokens(&text);
+            let (line, advance) = first_line(&text);
+            let want = (tokens(line).count(), advance);
+            assert_eq!(count_line_tokens(&text), want, "{text:?}");
+            counted += want.0;
+            lines += usize::from(advance < text.len());
         }
-        assert!(counted > 50_000, "{counted} tokens");
+        assert!(
+            counted > 50_000 && lines > 5_000,
+            "{counted} tokens, {lines} lines"
+        );
     }
 
     #[test]

@@ -188,7 +188,7 @@ impl Census {
             b"v" => n.v += 1,
             b"vt" => n.vt += 1,
             b"vn" => n.vn += 1,
-            b"f" => n.tris += (lex::count_tokens(rest) as u64).saturating_sub(2),
+            b"f" => n.tris += (lex::tokens(rest).count() as u64).saturating_sub(2),
             b"usemtl" => self
                 .usemtl
                 .push((!rest.is_empty()).then(|| lex::show(rest))),

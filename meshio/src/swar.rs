@@ -5,7 +5,7 @@
 //! into the next.
 
 /// The high bit of every byte.
-const HIGH: u64 = 0x8080_8080_8080_8080;
+pub const HIGH: u64 = 0x8080_8080_8080_8080;
 /// The low seven bits of every byte.
 const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
 /// One in every byte.

@@ -18,17 +18,24 @@ impl Census {
     pub(super) fn count_plain(&mut self, text: &[u8]) {
         let mut rest = text;
         while !rest.is_empty() {
-            let (line, advance) = lex::first_line(rest);
-            let n = &mut self.counts;
-            match line {
-                [b'v', b' ', ..] => n.v += 1,
-                [b'v', b't', b' ', ..] => n.vt += 1,
-                [b'v', b'n', b' ', ..] => n.vn += 1,
+            let advance = match rest {
                 [b'f', b' ', tokens @ ..] => {
-                    n.tris += (lex::count_tokens(tokens) as u64).saturating_sub(2);
+                    let (count, advance) = lex::count_line_tokens(tokens);
+                    self.counts.tris += (count as u64).saturating_sub(2);
+                    2 + advance
                 }
-                _ => self.statement(line),
-            }
+                _ => {
+                    let (line, advance) = lex::first_line(rest);
+                    let n = &mut self.counts;
+                    match line {
+                        [b'v', b' ', ..] => n.v += 1,
+                        [b'v', b't', b' ', ..] => n.vt += 1,
+                        [b'v', b'n', b' ', ..] => n.vn += 1,
+                        _ => self.statement(line),
+                    }
+                    advance
+                }
+            };
             self.counts.lines += 1;
             rest = &rest[advance..];
         }
