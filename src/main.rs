@@ -300,15 +300,28 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
     let text = e.render().to_string();
     if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
         return match metarender::util::stdio::print(text.trim_end()) {
-            Err(metarender::util::stdio::StdoutError::Io(_)) => ExitCode::from(2),
+            Err(e @ metarender::util::stdio::StdoutError::Io(_)) => {
+                metarender::util::stdio::note(&format!("error: {e}"));
+                ExitCode::from(2)
+            }
             _ => ExitCode::SUCCESS,
         };
     }
     let lines: Vec<&str> = text.lines().map(str::trim).collect();
+    // The message and the lines that continue it (clap lists missing arguments below it).
     let what = lines
         .iter()
-        .find_map(|l| l.strip_prefix("error: "))
-        .unwrap_or("a subcommand is needed (render, validate, trace or batch)");
+        .position(|l| l.starts_with("error: "))
+        .map(|first| {
+            let rest = lines[first + 1..]
+                .iter()
+                .take_while(|l| !l.is_empty() && !l.starts_with("Usage: "));
+            std::iter::once(&lines[first]["error: ".len()..])
+                .chain(rest.copied())
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .unwrap_or_else(|| "a subcommand is needed (render, validate, trace or batch)".into());
     let usage = lines
         .iter()
         .find_map(|l| l.strip_prefix("Usage: "))
@@ -317,9 +330,27 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
         });
     metarender::util::stdio::note(&format!(
         "error: {}{usage}",
-        metarender::util::msg::one_line(what)
+        metarender::util::msg::one_line(&what)
     ));
     ExitCode::from(2)
+}
+
+/// Builds rayon's global pool (what loading uses) with at most
+/// [`THREADS_PER_CORE`](metarender::budget::THREADS_PER_CORE) threads per core, however many
+/// `RAYON_NUM_THREADS` asks for.
+fn global_pool() {
+    let requested = std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .unwrap_or(0);
+    let (threads, warning) = metarender::budget::threads(requested);
+    if let Some(w) = warning {
+        metarender::util::stdio::note(&format!("{w} (RAYON_NUM_THREADS)"));
+    }
+    // Fails only if the pool exists already, and then it is the one to use.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
 }
 
 fn main() -> ExitCode {
@@ -327,6 +358,7 @@ fn main() -> ExitCode {
         Ok(args) => args,
         Err(e) => return clap_exit(&e),
     };
+    global_pool();
     match run(args) {
         Ok(()) => ExitCode::SUCCESS,
         // A reader that went away is not a failure (as in ripgrep).

@@ -35,6 +35,35 @@ use crate::source::Source;
 
 mod bulk;
 
+/// Checks the header's element counts against the `have` bytes that follow it, before anything
+/// is allocated for them: a binary record takes at least the size of its scalars and of its
+/// lists' counts, an ASCII record at least one byte per value.
+fn least_payload(header: &Header, have: usize) -> Result<(), Problem> {
+    let ascii = header.encoding == Encoding::Ascii;
+    let mut need = 0u128;
+    for element in header.elements.values() {
+        let record: u64 = element
+            .properties
+            .values()
+            .map(|p| match (&p.data_type, ascii) {
+                (_, true) => 1,
+                (PropertyType::Scalar(ty) | PropertyType::List(ty, _), false) => {
+                    bulk::Scalar::of(ty).size() as u64
+                }
+            })
+            .sum();
+        need += u128::from(record) * element.count as u128;
+        if need > have as u128 {
+            return Err(Problem::PlyLayout(format!(
+                "the header declares {} `{}` records, at least {need} bytes, but only {have} \
+                 bytes follow it",
+                element.count, element.name
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// How [`write_ply`] encodes the payload.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PlyEncoding {
@@ -68,6 +97,7 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
     let header = Parser::<Record>::new()
         .read_header(&mut reader)
         .map_err(|e| crate_err(path, &e, ("header", 0)))?;
+    least_payload(&header, reader.get_ref().len()).map_err(file_err)?;
     if let Some(mesh) = bulk::parse(&header, reader.get_ref()) {
         return Ok(mesh);
     }

@@ -12,6 +12,14 @@ use super::manifest::{JobSpec, Manifest, located};
 use crate::scene::error::SceneError;
 use crate::scene::overrides::Override;
 
+/// The most jobs one manifest may expand to. Expansion is eager (the jobs are numbered, their
+/// outputs checked against each other, and shards drawn from the list), so a typo such as
+/// `end = 1000000000000` is refused here instead of filling memory.
+pub const MAX_JOBS: u64 = 1_000_000;
+
+/// The widest zero padding of an output placeholder: a file name has at most 255 bytes.
+const MAX_WIDTH: usize = 64;
+
 /// One render of an expanded batch.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Job {
@@ -74,7 +82,24 @@ pub fn expand(
             ));
         }
         let tracks = tracks(spec).map_err(|(span, m)| err(span, m))?;
-        for combo in sweep(spec).map_err(|(span, m)| err(span, m))? {
+        let combos = sweep(spec).map_err(|(span, m)| err(span, m))?;
+        let frames = end.abs_diff(start).saturating_add(1);
+        let total = (combos.len() as u64)
+            .saturating_mul(frames)
+            .saturating_add(jobs.len() as u64);
+        if total > MAX_JOBS {
+            let span = spec.frames.as_ref().map_or(0..0, |f| f.end.span());
+            return Err(err(
+                span,
+                format!(
+                    "job {name:?} expands to {} renders ({frames} frames × {} sweep \
+                     combinations), more than the {MAX_JOBS} a manifest may hold; split it",
+                    (combos.len() as u64).saturating_mul(frames),
+                    combos.len()
+                ),
+            ));
+        }
+        for combo in combos {
             for frame in start..=end {
                 let mut overrides = fixed.clone();
                 for (key, value) in &combo {
@@ -183,6 +208,12 @@ fn sweep(spec: &JobSpec) -> Result<Vec<Combo>, Located> {
                 ));
             }
         };
+        if (combos.len() as u64).saturating_mul(values.len() as u64) > MAX_JOBS {
+            return Err((
+                sweep.span(),
+                format!("sweep: more than the {MAX_JOBS} combinations a manifest may hold"),
+            ));
+        }
         combos = combos
             .into_iter()
             .flat_map(|c| {
@@ -216,9 +247,16 @@ fn fill(
         let field = &rest[open + 1..open + close];
         let (key, width) = match field.split_once(':') {
             Some((k, w)) => {
-                let w = w.parse::<usize>().map_err(|_| {
-                    format!("output: {{{field}}}: the width must be a number such as 04")
-                })?;
+                let w = w
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|&w| w <= MAX_WIDTH)
+                    .ok_or_else(|| {
+                        format!(
+                            "output: {{{field}}}: the width must be a number from 0 to \
+                             {MAX_WIDTH}, such as 04"
+                        )
+                    })?;
                 (k, w)
             }
             None => (field, 0),
@@ -249,4 +287,60 @@ fn fill(
     }
     out.push_str(rest);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The jobs of manifest `text`, or its error as text.
+    fn jobs(text: &str) -> Result<Vec<Job>, String> {
+        let path = Path::new("/m/anim.toml");
+        let manifest: Manifest = toml::from_str(text).map_err(|e| e.to_string())?;
+        expand(path, text, &manifest, &[]).map_err(|e| e.to_string())
+    }
+
+    fn job(output: &str, frames: &str) -> String {
+        format!("[[job]]\nname = \"a\"\nscene = \"s.toml\"\noutput = \"{output}\"\n{frames}")
+    }
+
+    #[test]
+    fn templates_pad_within_bounds_and_refuse_wider() {
+        let ok = jobs(&job("{frame:64}.exr", "")).unwrap();
+        assert_eq!(
+            ok[0].output,
+            Path::new(&format!("/m/{}0.exr", "0".repeat(63)))
+        );
+        for wide in [
+            "{frame:65}",
+            "{frame:99999}",
+            "{frame:99999999999999999999}",
+        ] {
+            let e = jobs(&job(&format!("{wide}.exr"), "")).unwrap_err();
+            assert!(
+                e.contains("anim.toml:4:") && e.contains("from 0 to 64"),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn huge_frame_ranges_and_sweeps_are_refused_before_expansion() {
+        let frames = |end: &str| format!("[job.frames]\nstart = 0\nend = {end}\n");
+        assert_eq!(
+            jobs(&job("{frame}.exr", &frames("999999"))).unwrap().len(),
+            1_000_000
+        );
+        for end in ["1000000", "1000000000000", "9223372036854775807"] {
+            let e = jobs(&job("{frame}.exr", &frames(end))).unwrap_err();
+            assert!(
+                e.contains("anim.toml:7:") && e.contains("more than the 1000000"),
+                "{e}"
+            );
+        }
+        let values = format!("[{}]", vec!["1"; 1000].join(", "));
+        let sweep = format!("[job.sweep]\n\"render.spp\" = {values}\n\"render.seed\" = {values}\n");
+        let e = jobs(&job("{frame}_{render.spp}_{render.seed}.exr", &sweep)).unwrap_err();
+        assert!(e.contains("more than the 1000000 combinations"), "{e}");
+    }
 }

@@ -5,7 +5,10 @@
 //! the shards (expensive stretches of an animation are shared). Under a Slurm job array the
 //! shard comes from the environment: I = (`SLURM_ARRAY_TASK_ID` − `SLURM_ARRAY_TASK_MIN`) /
 //! `SLURM_ARRAY_TASK_STEP` (MIN 0 and STEP 1 when unset), N = `SLURM_ARRAY_TASK_COUNT`; so
-//! `--array=1-4` and `--array=0-3` both give shards 0/4 to 3/4.
+//! `--array=1-4` and `--array=0-3` both give shards 0/4 to 3/4. Without the count, N is derived
+//! from `SLURM_ARRAY_TASK_MAX` as (MAX − MIN) / STEP + 1, as sbatch documents the variables;
+//! with neither, or a count without a task ID, the batch is refused rather than rendered whole
+//! by every task.
 //!
 //! ```
 //! use metarender::batch::shard::Shard;
@@ -39,20 +42,38 @@ impl Shard {
     /// # Errors
     /// A message when the variables are not numbers or give a task outside the array.
     pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Option<Shard>, String> {
-        let (Some(id), Some(count)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT"))
-        else {
-            return Ok(None);
+        let num = |name: &str| {
+            var(name)
+                .map(|v| {
+                    v.trim()
+                        .parse::<usize>()
+                        .map_err(|_| format!("{name}={v:?} is not a whole number"))
+                })
+                .transpose()
         };
-        let num = |name: &str, v: &str| {
-            v.trim()
-                .parse::<usize>()
-                .map_err(|_| format!("{name}={v:?} is not a whole number"))
+        let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
+        let count = match (num("SLURM_ARRAY_TASK_COUNT")?, num("SLURM_ARRAY_TASK_MAX")?) {
+            (Some(count), _) => Some(count),
+            (None, Some(max)) if step > 0 && max >= min => Some((max - min) / step + 1),
+            (None, _) => None,
         };
-        let id = num("SLURM_ARRAY_TASK_ID", &id)?;
-        let count = num("SLURM_ARRAY_TASK_COUNT", &count)?;
-        let min = var("SLURM_ARRAY_TASK_MIN").map_or(Ok(0), |v| num("SLURM_ARRAY_TASK_MIN", &v))?;
-        let step =
-            var("SLURM_ARRAY_TASK_STEP").map_or(Ok(1), |v| num("SLURM_ARRAY_TASK_STEP", &v))?;
+        let (id, count) = match (num("SLURM_ARRAY_TASK_ID")?, count) {
+            (None, None) => return Ok(None),
+            (Some(id), Some(count)) => (id, count),
+            (Some(id), None) => {
+                return Err(format!(
+                    "SLURM_ARRAY_TASK_ID={id} is set without SLURM_ARRAY_TASK_COUNT or \
+                     SLURM_ARRAY_TASK_MAX, so the shard is unknown; use --shard I/N"
+                ));
+            }
+            (None, Some(count)) => {
+                return Err(format!(
+                    "an array of {count} tasks is set without SLURM_ARRAY_TASK_ID; \
+                     use --shard I/N"
+                ));
+            }
+        };
         let offset = id.checked_sub(min).filter(|o| step > 0 && o % step == 0);
         let index = offset.map(|o| o / step).filter(|&i| i < count).ok_or_else(|| {
             format!(
@@ -129,6 +150,38 @@ mod tests {
             Shard::from_slurm(env(&no_min))
                 .unwrap_err()
                 .contains("use --shard")
+        );
+    }
+
+    #[test]
+    fn a_task_id_alone_is_refused_or_completed_from_the_maximum() {
+        let alone = [("SLURM_ARRAY_TASK_ID", "2")];
+        let e = Shard::from_slurm(env(&alone)).unwrap_err();
+        assert!(
+            e.contains("without SLURM_ARRAY_TASK_COUNT") && e.contains("--shard"),
+            "{e}"
+        );
+        let count_alone = [("SLURM_ARRAY_TASK_COUNT", "4")];
+        assert!(Shard::from_slurm(env(&count_alone)).is_err());
+        // --array=1-7:3 gives tasks 1, 4, 7: three shards.
+        let with_max = [
+            ("SLURM_ARRAY_TASK_ID", "4"),
+            ("SLURM_ARRAY_TASK_MIN", "1"),
+            ("SLURM_ARRAY_TASK_MAX", "7"),
+            ("SLURM_ARRAY_TASK_STEP", "3"),
+        ];
+        assert_eq!(
+            Shard::from_slurm(env(&with_max)),
+            Ok(Some(Shard { index: 1, count: 3 }))
+        );
+        let bad = [
+            ("SLURM_ARRAY_TASK_ID", "x"),
+            ("SLURM_ARRAY_TASK_COUNT", "2"),
+        ];
+        assert!(
+            Shard::from_slurm(env(&bad))
+                .unwrap_err()
+                .contains("not a whole number")
         );
     }
 

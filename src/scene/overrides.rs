@@ -109,6 +109,11 @@ impl Override {
 /// A message when `text` is neither.
 pub fn parse_value(text: &str) -> Result<toml::Value, String> {
     match toml::from_str::<toml::Table>(&format!("v = {text}")) {
+        // More than `v`: text after a line break would be read as further keys and dropped.
+        Ok(t) if t.len() > 1 => Err(format!(
+            "{:?} is more than one value (text after a line break?)",
+            crate::util::msg::clip(text)
+        )),
         Ok(mut t) => t.remove("v").ok_or_else(|| "no value".to_string()),
         Err(_)
             if !text.is_empty()
@@ -375,9 +380,19 @@ fn element<'t, 'i>(
             .and_then(|n| n.get_ref().as_str())
             .map(str::to_owned)
     };
-    let found = elems
+    let mut named = elems
         .iter()
-        .find(|e| name_of(e).as_deref() == Some(name))
+        .enumerate()
+        .filter(|(_, e)| name_of(e).as_deref() == Some(name));
+    let first = named.next();
+    if let (Some((i, _)), Some((j, _))) = (first, named.next()) {
+        return Err(format!(
+            "{name:?} names more than one {noun} (elements {i} and {j} of {array}); \
+             address one by its index, e.g. {array}.{i}"
+        ));
+    }
+    let found = first
+        .map(|(_, e)| e)
         .or_else(|| elems.get(name.parse::<usize>().ok()?));
     match found.map(|e| (e.get_ref().as_table(), e.span())) {
         Some((Some(t), span)) => Ok((t, span)),
@@ -507,6 +522,37 @@ mod tests {
                 .ends_with("render is a table: set its keys one by one"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn an_ambiguous_name_or_a_second_line_is_refused() {
+        let twice = format!(
+            "{SCENE}[[objects]]\ntype = \"sphere\"\nname = \"ball\"\ncenter = [2, 0, 0]\nradius = 1\n"
+        );
+        let o = Override::parse("objects.ball.radius=0.1").unwrap();
+        let e = resolve_text(Path::new("s.toml"), twice.clone(), &[o])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("more than one object") && e.contains("objects.0"),
+            "{e}"
+        );
+        // By index, each is still reachable.
+        let o = Override::parse("objects.1.radius=0.1").unwrap();
+        let r = resolve_text(Path::new("s.toml"), twice, &[o]).unwrap();
+        assert!(r.text.ends_with("radius = 0.1\n"), "{}", r.text);
+        for arg in [
+            "render.spp=1\nrender.width=8",
+            "render.spp=1\n[render]\nwidth = 8",
+        ] {
+            let e = Override::parse(arg).unwrap_err();
+            assert!(
+                e.message.contains("more than one value"),
+                "{arg:?}: {}",
+                e.message
+            );
+        }
+        assert!(Override::parse("render.spp=1 # a comment").is_ok());
     }
 
     #[test]

@@ -7,6 +7,7 @@
 //! use metarender::util::msg::{num, one_line};
 //! assert_eq!(num(1e-300), "1e-300");
 //! assert_eq!(one_line("a\nb"), "a; b");
+//! assert_eq!(one_line("key \"\x1b[31mred\r\0\""), r#"key "\u{1b}[31mred\r\0""#);
 //! ```
 
 /// Longest quoted text kept in a message, in characters.
@@ -15,8 +16,10 @@ pub const MAX_QUOTE: usize = 60;
 /// Longest message, in characters (a path and a sentence fit easily).
 pub const MAX_MESSAGE: usize = 1000;
 
-/// `message` on one line: line breaks become "; ", each quoted part (between `"`) longer than
-/// [`MAX_QUOTE`] characters is cut with "…", and the whole is cut at [`MAX_MESSAGE`].
+/// `message` on one line: line breaks become "; ", other control characters (a carriage
+/// return, an escape, a NUL) are written as escapes such as `\u{1b}`, each quoted part (between
+/// `"`) longer than [`MAX_QUOTE`] characters is cut with "…", and the whole is cut at
+/// [`MAX_MESSAGE`].
 pub fn one_line(message: &str) -> String {
     let mut out = String::with_capacity(message.len().min(MAX_MESSAGE + 8));
     let mut quoted = false;
@@ -41,7 +44,12 @@ pub fn one_line(message: &str) -> String {
                 out.push('…');
                 return out;
             }
-            out.push(c);
+            if c.is_control() {
+                // An echoed carriage return, escape or NUL would act on the terminal.
+                out.extend(c.escape_debug());
+            } else {
+                out.push(c);
+            }
             chars += 1;
         }
         if lines.peek().is_some() && !line.trim().is_empty() {

@@ -176,3 +176,69 @@ fn missing_and_malformed_scene_files() {
     dir.write("s.toml", "[render]\nwdth = 3\n");
     render_fails(&dir, &["s.toml:2:1:", "unknown field `wdth`"]);
 }
+
+/// `RAYON_NUM_THREADS` is bounded as `--threads` is (four per core), with a warning; 100,000
+/// threads used to be spawned and the render hung.
+#[test]
+fn rayon_num_threads_is_bounded_like_threads() {
+    let dir = Dir::new();
+    dir.write("tri.obj", TRIANGLE_OBJ);
+    dir.write("s.toml", &scene("tri.obj"));
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_metarender"))
+        .current_dir(dir.path(""))
+        .args(["render", "s.toml", "-o", "img.exr"])
+        .env("RAYON_NUM_THREADS", "100000")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run metarender");
+    // A guard against the hang, not a speed limit: the render takes well under a second.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while child.try_wait().expect("wait").is_none() {
+        if std::time::Instant::now() > deadline {
+            child.kill().expect("kill");
+            panic!("metarender with RAYON_NUM_THREADS=100000 did not finish");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().expect("output");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZero::get);
+    assert!(
+        stderr.contains(&format!(
+            "warning: 100000 threads asked for, more than 4 per core ({cores} cores): using {} (RAYON_NUM_THREADS)",
+            4 * cores
+        )),
+        "{stderr}"
+    );
+    assert!(dir.path("img.exr").exists());
+}
+
+/// A missing argument is named: clap lists it on the line below its message.
+#[test]
+fn a_missing_argument_is_named() {
+    let dir = Dir::new();
+    let out = metarender(dir.path("").as_path(), &["render"]);
+    assert_error(
+        &out,
+        &[
+            "the following required arguments were not provided: <SCENE>",
+            "usage: metarender render",
+        ],
+    );
+}
+
+/// Help that cannot be written is an error with its reason, not a silent exit status.
+#[test]
+fn help_to_a_full_device_is_an_error_with_a_message() {
+    let full = std::fs::File::create("/dev/full").expect("/dev/full");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_metarender"))
+        .arg("--help")
+        .stdout(full)
+        .output()
+        .expect("run metarender");
+    assert_error(
+        &out,
+        &["cannot write to standard output", "No space left on device"],
+    );
+}

@@ -315,7 +315,7 @@ impl Field {
 
 /// A PLY scalar type.
 #[derive(Clone, Copy)]
-enum Scalar {
+pub(super) enum Scalar {
     I8,
     U8,
     I16,
@@ -327,7 +327,7 @@ enum Scalar {
 }
 
 impl Scalar {
-    fn of(ty: &ScalarType) -> Self {
+    pub(super) fn of(ty: &ScalarType) -> Self {
         match ty {
             ScalarType::Char => Scalar::I8,
             ScalarType::UChar => Scalar::U8,
@@ -341,7 +341,7 @@ impl Scalar {
     }
 
     /// The bytes of one value.
-    fn size(self) -> usize {
+    pub(super) fn size(self) -> usize {
         match self {
             Scalar::I8 | Scalar::U8 => 1,
             Scalar::I16 | Scalar::U16 => 2,
