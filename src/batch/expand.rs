@@ -338,7 +338,14 @@ mod tests {
                 "{e}"
             );
         }
-        let values = format!("[{}]", vec!["1"; 1000].join(", "));
+        // 1,001 × 1,001 combinations: one past the bound would be 1,000,001 renders.
+        let values = format!(
+            "[{}]",
+            (1..=1001)
+                .map(|i| i.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         let sweep = format!("[job.sweep]\n\"render.spp\" = {values}\n\"render.seed\" = {values}\n");
         let e = jobs(&job("{frame}_{render.spp}_{render.seed}.exr", &sweep)).unwrap_err();
         assert!(e.contains("more than the 1000000 combinations"), "{e}");

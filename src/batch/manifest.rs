@@ -89,6 +89,14 @@ impl Manifest {
                 e.message().trim_end().replace('\n', "; "),
             )
         })?;
+        // A `nan` or `inf` anywhere (a key's frame, a keyed, swept or set value) is refused
+        // here, at its line, rather than in some job's scene or as a NaN camera.
+        if let Some(span) = toml::de::DeTable::parse(&text)
+            .ok()
+            .and_then(|doc| crate::scene::file::non_finite(doc.get_ref().values(), false))
+        {
+            return Err(located(path, &text, Some(span), "not a finite number"));
+        }
         Ok((m, text))
     }
 }
@@ -104,5 +112,37 @@ pub fn located(
         path: path.to_owned(),
         position: span.map(|s| line_col(text, s.start)),
         message: message.into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_numbers_are_refused_at_their_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.toml");
+        let job = "[[job]]\nname = \"a\"\nscene = \"s.toml\"\noutput = \"{frame}.exr\"\n";
+        for (tail, line) in [
+            (
+                "[job.frames]\nstart = 0\nend = 2\n[[job.frames.keys]]\nframe = nan\n",
+                9,
+            ),
+            (
+                "[job.frames]\nstart = 0\nend = 2\n[[job.frames.keys]]\nframe = 0\n\"camera.fov\" = inf\n",
+                10,
+            ),
+            ("[job.sweep]\n\"render.exposure\" = [1.0, -inf]\n", 6),
+        ] {
+            std::fs::write(&path, format!("{job}{tail}")).unwrap();
+            let e = Manifest::read(&path).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("m.toml:{line}:")) && e.ends_with("not a finite number"),
+                "{e}"
+            );
+        }
+        std::fs::write(&path, format!("{job}[job.frames]\nstart = 0\nend = 2\n")).unwrap();
+        assert!(Manifest::read(&path).is_ok());
     }
 }

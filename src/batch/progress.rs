@@ -9,6 +9,7 @@
 //! `{"event":"batch","jobs":8,"rendered":6,"skipped":1,"failed":1}`.
 
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering::Relaxed};
 
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
@@ -34,6 +35,8 @@ pub struct Progress {
     image: ProgressBar,
     /// The tenth of the current image last reported as JSON.
     reported: Mutex<u64>,
+    /// Whether the reader of the JSON events went away.
+    closed: AtomicBool,
     _bars: MultiProgress,
 }
 
@@ -62,6 +65,7 @@ impl Progress {
             overall,
             image,
             reported: Mutex::new(0),
+            closed: AtomicBool::new(false),
             _bars: bars,
         }
     }
@@ -131,10 +135,24 @@ impl Progress {
         self.image.suspend(|| crate::util::stdio::note(line));
     }
 
+    /// Writes one JSON event. A reader that went away (`--progress json | head -c1`) ends the
+    /// events, with one warning, but not the batch: a Slurm task must not report success with
+    /// jobs missing.
     fn event(&self, e: serde_json::Value) -> Result<(), StdoutError> {
-        match self.mode {
-            Mode::Json => crate::util::stdio::print(&e.to_string()),
-            Mode::Bars => Ok(()),
+        if self.mode != Mode::Json || self.closed.load(Relaxed) {
+            return Ok(());
+        }
+        match crate::util::stdio::print(&e.to_string()) {
+            Err(StdoutError::BrokenPipe) => {
+                if !self.closed.swap(true, Relaxed) {
+                    self.note(
+                        "warning: the reader of the progress events went away; \
+                         the batch goes on without them",
+                    );
+                }
+                Ok(())
+            }
+            other => other,
         }
     }
 

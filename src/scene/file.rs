@@ -80,7 +80,7 @@ pub fn parse(path: &Path, overrides: &[Override]) -> Result<(SceneFile, Resolved
 /// The span of the first `nan` or `inf` among `values` and everything inside them, or of a
 /// float beyond f32's range where `f32_range` holds: everywhere but in media, which compute
 /// in f64 (a `max_drift = 1e300` is meaningful there).
-fn non_finite<'a, 'i: 'a>(
+pub(crate) fn non_finite<'a, 'i: 'a>(
     values: impl IntoIterator<Item = &'a Spanned<DeValue<'i>>>,
     f32_range: bool,
 ) -> Option<Range<usize>> {

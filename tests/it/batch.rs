@@ -294,6 +294,39 @@ fn progress_json_is_one_event_per_line() {
     assert_eq!(events.last().expect("summary")["rendered"], 4);
 }
 
+/// A reader of the events that goes away (`--progress json | head -c1`) does not end the
+/// batch: every job is rendered, with one warning, and the exit status is 0.
+#[test]
+fn a_closed_progress_pipe_does_not_end_the_work() {
+    let d = Dir::new();
+    d.write("s.toml", &scene("[0, 1, 4]", "0.5"));
+    d.write("m.toml", &animation(2));
+    let mut child = Command::new(env!("CARGO_BIN_EXE_metarender"))
+        .current_dir(d.path(""))
+        .args(["batch", "m.toml", "--progress", "json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run metarender");
+    // The read end closes before the first event is written.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("wait");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(
+        stderr
+            .matches("the reader of the progress events went away")
+            .count(),
+        1,
+        "{stderr}"
+    );
+    let exrs = tree(&d.path("out"))
+        .into_iter()
+        .filter(|(name, _)| name.ends_with(".exr"))
+        .count();
+    assert_eq!(exrs, 4, "{stderr}");
+}
+
 proptest! {
     #[test]
     fn shards_cover_every_job_exactly_once(count in 1usize..64, jobs in 0usize..2000) {
