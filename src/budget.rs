@@ -28,11 +28,14 @@ const SURFACE_BYTES: u64 = 512;
 const THREAD_STACK_BYTES: u64 = 2 << 20;
 
 /// The thread count to use for `requested` (0: one per core), and a warning when it had to
-/// be lowered to [`THREADS_PER_CORE`] per core.
+/// be lowered to [`THREADS_PER_CORE`] per core. Never 0, which rayon would read as "ask
+/// `RAYON_NUM_THREADS`".
 pub fn threads(requested: usize) -> (usize, Option<String>) {
     let cores = cores();
     let max = THREADS_PER_CORE * cores;
-    if requested > max {
+    if requested == 0 {
+        (cores, None)
+    } else if requested > max {
         let warning = format!(
             "warning: {requested} threads asked for, more than {THREADS_PER_CORE} per core \
              ({cores} cores): using {max}"
@@ -163,7 +166,7 @@ mod tests {
     #[test]
     fn threads_are_bounded() {
         let max = THREADS_PER_CORE * cores();
-        assert_eq!(threads(0), (0, None));
+        assert_eq!(threads(0), (cores(), None));
         assert_eq!(threads(max).0, max);
         let (n, warning) = threads(10_000);
         assert_eq!(n, max);

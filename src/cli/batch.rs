@@ -71,6 +71,16 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
     if cfg.dry_run {
         return dry_run(&jobs, all.len(), shard);
     }
+    if let Some(log) = &cfg.log {
+        // The log is appended to: never onto the manifest, a scene, or an output.
+        let files: Vec<PathBuf> = std::iter::once(cfg.manifest.clone())
+            .chain(all.iter().map(|j| j.scene.clone()))
+            .chain(all.iter().map(|j| j.output.clone()))
+            .chain(all.iter().map(|j| j.output.with_extension("png")))
+            .collect();
+        crate::util::output::plan_file(log, "--log", files.iter().map(PathBuf::as_path))
+            .map_err(anyhow::Error::msg)?;
+    }
     let mut log = Log::open(cfg.log.as_deref())
         .with_context(|| format!("{}: cannot open the log", display(cfg.log.as_ref())))?;
     let progress = Progress::new(cfg.progress, jobs.len());

@@ -320,8 +320,7 @@ pub fn camera(
         ));
     }
     if !(c.eye.is_finite() && c.look_at.is_finite() && c.up.is_finite())
-        || (c.look_at - c.eye).length() == 0.0
-        || (c.look_at - c.eye).cross(c.up).length() == 0.0
+        || crate::render::camera::frame_f64(c.eye, c.look_at, c.up).is_none()
     {
         return Err(loc.error(
             cam.span(),
@@ -346,7 +345,12 @@ pub fn camera(
             }
             d
         }
-        None => (c.look_at - c.eye).length(),
+        // In f64: the distance of points 1e20 apart squares past f32's range.
+        None => c
+            .look_at
+            .as_dvec3()
+            .distance(c.eye.as_dvec3())
+            .min(f64::from(f32::MAX)) as f32,
     };
     let aspect = s.width as f32 / s.height as f32;
     Ok(Camera::new(c.eye, c.look_at, c.up, fov, aspect).with_lens(lens, focus))

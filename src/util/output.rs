@@ -147,20 +147,9 @@ impl OutputPair {
         &self,
         inputs: impl IntoIterator<Item = &'a Path>,
     ) -> Result<(), OutputError> {
-        let outs = [&self.exr, &self.png].map(|p| (p, identity(p)));
-        for input in inputs {
-            let id = identity(input);
-            for (out, out_id) in &outs {
-                if out_id.same(&id) {
-                    return Err(error(
-                        out,
-                        format!(
-                            "is the input {}: choose another -o, inputs are never overwritten",
-                            input.display()
-                        ),
-                    ));
-                }
-            }
+        let inputs: Vec<&Path> = inputs.into_iter().collect();
+        for out in [&self.exr, &self.png] {
+            refuse_inputs(out, "-o", inputs.iter().copied())?;
         }
         Ok(())
     }
@@ -212,6 +201,62 @@ impl OutputPair {
         tmp.file.sync_all().map_err(|e| err(e.to_string()))?;
         Ok(tmp)
     }
+}
+
+/// Plans a single output file such as a log, a JSON report or a plot, before any work: it must
+/// not be a directory, its directory must exist, and it must not be one of `inputs`
+/// ([`refuse_inputs`]).
+///
+/// # Errors
+/// [`OutputError`] naming the file and the cause.
+pub fn plan_file<'a>(
+    out: &Path,
+    flag: &str,
+    inputs: impl IntoIterator<Item = &'a Path>,
+) -> Result<(), OutputError> {
+    if std::fs::metadata(out).is_ok_and(|m| m.is_dir()) || out.file_name().is_none() {
+        return Err(error(
+            out,
+            format!("is a directory: give {flag} a file name"),
+        ));
+    }
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !std::fs::metadata(dir).is_ok_and(|m| m.is_dir()) {
+        return Err(error(
+            out,
+            format!("directory {} does not exist", dir.display()),
+        ));
+    }
+    refuse_inputs(out, flag, inputs)
+}
+
+/// Refuses to write `out` (named by the option `flag`: `-o`, `--log`, `--json`, `--plot`) when
+/// it is one of `inputs`, by canonical path or by inode (a hard link or a symlink to an input
+/// counts as that input).
+///
+/// # Errors
+/// [`OutputError`] naming the output and the input it would replace.
+pub fn refuse_inputs<'a>(
+    out: &Path,
+    flag: &str,
+    inputs: impl IntoIterator<Item = &'a Path>,
+) -> Result<(), OutputError> {
+    let out_id = identity(out);
+    for input in inputs {
+        if out_id.same(&identity(input)) {
+            return Err(error(
+                out,
+                format!(
+                    "is the input {}: choose another {flag}, inputs are never overwritten",
+                    input.display()
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A file's identity: its canonical path (the directory's, for a file not yet there) and,

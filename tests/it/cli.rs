@@ -242,3 +242,54 @@ fn help_to_a_full_device_is_an_error_with_a_message() {
         &["cannot write to standard output", "No space left on device"],
     );
 }
+
+/// Every file the program writes gets the input check of `-o`, before any work: a batch log
+/// onto its manifest or scene, a bench report or plot onto the scene, or into a directory
+/// that does not exist (found before the benchmark, not after it).
+#[test]
+fn every_written_file_is_checked_against_the_inputs_first() {
+    let dir = Dir::new();
+    dir.write("tri.obj", TRIANGLE_OBJ);
+    dir.write("s.toml", &scene("tri.obj"));
+    let manifest = "[[job]]\nname = \"a\"\nscene = \"s.toml\"\noutput = \"o/{frame}.exr\"\n";
+    dir.write("m.toml", manifest);
+    let cwd = dir.path("");
+    for (args, needles) in [
+        (
+            &["batch", "m.toml", "--log", "m.toml"][..],
+            &["m.toml: is the input m.toml: choose another --log"][..],
+        ),
+        (
+            &["batch", "m.toml", "--log", "s.toml"],
+            &["choose another --log"],
+        ),
+        (
+            &["bench", "s.toml", "--plot", "s.toml"],
+            &["s.toml: is the input s.toml: choose another --plot"],
+        ),
+        (
+            &["bench", "s.toml", "--json", "s.toml"],
+            &["choose another --json"],
+        ),
+        (
+            &["bench", "s.toml", "--json", "nodir/x.json"],
+            &["nodir/x.json: directory nodir does not exist"],
+        ),
+    ] {
+        let out = metarender(cwd.as_path(), args);
+        assert_error(&out, needles);
+        // Nothing was written or measured: the inputs are as they were.
+        assert_eq!(
+            std::fs::read_to_string(dir.path("m.toml")).unwrap(),
+            manifest
+        );
+        assert_eq!(
+            std::fs::read_to_string(dir.path("s.toml")).unwrap(),
+            scene("tri.obj")
+        );
+        assert!(
+            String::from_utf8_lossy(&out.stdout).is_empty() || args[0] == "bench",
+            "{args:?}"
+        );
+    }
+}

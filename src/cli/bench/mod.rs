@@ -138,6 +138,13 @@ pub fn bench(cfg: &BenchConfig) -> Result<()> {
     } else {
         cfg.scenes.iter().cloned().map(Case::File).collect()
     };
+    // The reports are checked before the minutes of measuring, not after.
+    for (target, flag) in [(&cfg.json, "--json"), (&cfg.plot, "--plot")] {
+        if let Some(target) = target {
+            crate::util::output::plan_file(target, flag, cases.iter().filter_map(Case::path))
+                .map_err(anyhow::Error::msg)?;
+        }
+    }
     let kinds = if cfg.accels.is_empty() {
         AccelKind::ALL.to_vec()
     } else {

@@ -44,6 +44,14 @@ pub fn default_suite() -> Vec<Case> {
 }
 
 impl Case {
+    /// The file the case reads, if any.
+    pub fn path(&self) -> Option<&Path> {
+        match self {
+            Case::File(p) | Case::Physical(p) | Case::Obj(p) => Some(p),
+            Case::Generated(_) => None,
+        }
+    }
+
     /// A short name for tables and JSON.
     pub fn name(&self) -> String {
         match self {
