@@ -128,7 +128,7 @@ pub fn expand(
                         .map(|(k, v)| format!(" {k}={v}"))
                         .collect::<String>()
                 );
-                if let Some(other) = outputs.insert(output.clone(), label.clone()) {
+                if let Some(other) = outputs.insert(alias_key(&output), label.clone()) {
                     return Err(err(
                         spec.output.span(),
                         format!(
@@ -149,6 +149,26 @@ pub fn expand(
         }
     }
     Ok(jobs)
+}
+
+/// What two outputs share when they are one pair on disk: the path with `.` and `..` resolved
+/// as written (`out/b/../a/x.exr` is `out/a/x.exr`) and without the extension (`x.exr` and
+/// `x.EXR` both write `x.png`).
+fn alias_key(output: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut key = PathBuf::new();
+    for part in output.with_extension("").components() {
+        match part {
+            Component::CurDir => {}
+            Component::ParentDir
+                if matches!(key.components().next_back(), Some(Component::Normal(_))) =>
+            {
+                key.pop();
+            }
+            other => key.push(other),
+        }
+    }
+    key
 }
 
 /// A keyed value's track and the span of its first key.
@@ -322,6 +342,26 @@ mod tests {
                 "{e}"
             );
         }
+    }
+
+    #[test]
+    fn outputs_that_are_one_pair_on_disk_are_refused() {
+        let two = |a: &str, b: &str| {
+            format!(
+                "{}{}",
+                job(a, ""),
+                job(b, "").replace("name = \"a\"", "name = \"b\"")
+            )
+        };
+        for (a, b) in [
+            ("x.exr", "x.EXR"),
+            ("out/a/x.exr", "out/b/../a/x.exr"),
+            ("./x.exr", "x.exr"),
+        ] {
+            let e = jobs(&two(a, b)).unwrap_err();
+            assert!(e.contains("both write"), "{a} {b}: {e}");
+        }
+        assert_eq!(jobs(&two("out/a/x.exr", "out/b/x.exr")).unwrap().len(), 2);
     }
 
     #[test]

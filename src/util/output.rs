@@ -62,6 +62,9 @@ pub struct OutputPair {
     dir: PathBuf,
 }
 
+/// The longest file name (in bytes) of Linux file systems (`NAME_MAX`).
+const MAX_NAME_BYTES: usize = 255;
+
 impl OutputPair {
     /// Plans the pair for `-o exr`: checks the name, that the directory exists and can be
     /// written, and sweeps stale temporary files there.
@@ -104,15 +107,37 @@ impl OutputPair {
                 }
             }
         }
+        // The temporary files are shorter: a name the directory cannot hold would fail only
+        // at the rename, after the render.
+        for p in [exr, png.as_path()] {
+            let len = p.file_name().map_or(0, |n| n.len());
+            if len > MAX_NAME_BYTES {
+                return Err(error(
+                    p,
+                    format!(
+                        "the file name has {len} bytes, more than the {MAX_NAME_BYTES} a file system allows"
+                    ),
+                ));
+            }
+        }
         let dir = match exr.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
             _ => PathBuf::from("."),
         };
-        if !std::fs::metadata(&dir).is_ok_and(|m| m.is_dir()) {
-            return Err(error(
-                exr,
-                format!("directory {} does not exist", dir.display()),
-            ));
+        match std::fs::metadata(&dir) {
+            Ok(m) if m.is_dir() => {}
+            Ok(_) => {
+                return Err(error(
+                    exr,
+                    format!("{} is a file, not a directory", dir.display()),
+                ));
+            }
+            Err(_) => {
+                return Err(error(
+                    exr,
+                    format!("directory {} does not exist", dir.display()),
+                ));
+            }
         }
         drop(Temp::create(&dir).map_err(|e| {
             error(
@@ -377,7 +402,24 @@ pub fn sweep_stale(dir: &Path) -> usize {
     removed
 }
 
-/// Makes SIGINT and SIGTERM remove our temporary files and exit with 130 or 143, after any
+/// The signals whose default action ends the process and that a handler may catch: each
+/// removes our temporary files first. SIGPIPE stays ignored (a closed pipe is a write error).
+const CLEANUP_SIGNALS: [(i32, &str); 8] = {
+    use signal_hook::consts::*;
+    [
+        (SIGINT, "SIGINT"),
+        (SIGTERM, "SIGTERM"),
+        (SIGHUP, "SIGHUP"),
+        (SIGQUIT, "SIGQUIT"),
+        (SIGUSR1, "SIGUSR1"),
+        (SIGUSR2, "SIGUSR2"),
+        (SIGXCPU, "SIGXCPU"),
+        (SIGXFSZ, "SIGXFSZ"),
+    ]
+};
+
+/// Makes SIGINT, SIGTERM and the other [`CLEANUP_SIGNALS`] remove our temporary files and exit
+/// with 128 + the signal's number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP), after any
 /// commit in progress has finished. Idempotent.
 ///
 /// # Errors
@@ -386,9 +428,9 @@ pub fn install_signal_cleanup() -> Result<(), String> {
     static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
     INSTALLED
         .get_or_init(|| {
-            use signal_hook::consts::{SIGINT, SIGTERM};
-            let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM])
-                .map_err(|e| format!("cannot handle signals: {e}"))?;
+            let mut signals =
+                signal_hook::iterator::Signals::new(CLEANUP_SIGNALS.iter().map(|(s, _)| *s))
+                    .map_err(|e| format!("cannot handle signals: {e}"))?;
             std::thread::Builder::new()
                 .name("signals".into())
                 .spawn(move || {
@@ -398,7 +440,10 @@ pub fn install_signal_cleanup() -> Result<(), String> {
                         for p in temps.iter() {
                             let _ = std::fs::remove_file(p);
                         }
-                        let name = if sig == SIGINT { "SIGINT" } else { "SIGTERM" };
+                        let name = CLEANUP_SIGNALS
+                            .iter()
+                            .find(|(s, _)| *s == sig)
+                            .map_or("a signal", |(_, name)| name);
                         crate::util::stdio::note(&format!("error: interrupted by {name}"));
                         signal_hook::low_level::exit(128 + sig);
                     }
@@ -429,6 +474,18 @@ mod tests {
         let pair = OutputPair::new(&d.join("x.EXR")).unwrap();
         assert_eq!(pair.png(), d.join("x.png"));
         assert_eq!(std::fs::read_dir(d).unwrap().count(), 0);
+        // A file where the directory should be is named as such (issue 21, class 27).
+        std::fs::write(d.join("mtl.toml"), "").unwrap();
+        let e = OutputPair::new(&d.join("mtl.toml/x.exr")).unwrap_err();
+        assert!(
+            e.message.ends_with("mtl.toml is a file, not a directory"),
+            "{e}"
+        );
+        // A name the file system cannot hold is refused before the render (class 13).
+        let long = format!("{}.exr", "n".repeat(252));
+        let e = OutputPair::new(&d.join(&long)).unwrap_err();
+        assert!(e.message.contains("256 bytes, more than the 255"), "{e}");
+        assert!(OutputPair::new(&d.join(format!("{}.exr", "n".repeat(251)))).is_ok());
     }
 
     #[test]

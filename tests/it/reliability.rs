@@ -171,9 +171,18 @@ fn signals_clean_up_and_keep_the_previous_pair() {
     // Moments spread over the whole run, the writing at the end included.
     let mut rng = crate::common::Rng(8);
     let mut interrupted = 0;
-    for (i, signal) in ["INT", "TERM", "INT", "TERM", "INT", "TERM"]
-        .iter()
-        .enumerate()
+    // Every signal whose default would end the process (a closed ssh session's SIGHUP, a file
+    // size limit's SIGXFSZ, …), with its exit status 128 + its number.
+    for (i, (signal, want)) in [
+        ("INT", 130),
+        ("TERM", 143),
+        ("HUP", 129),
+        ("QUIT", 131),
+        ("USR1", 138),
+        ("XFSZ", 153),
+    ]
+    .iter()
+    .enumerate()
     {
         let child = slow_render(&dir);
         let frac = (i as f64 + rng.next_f64()) / 6.0;
@@ -185,7 +194,7 @@ fn signals_clean_up_and_keep_the_previous_pair() {
         assert!(status.success());
         let out = child.wait_with_output().unwrap();
         let code = out.status.code();
-        let want = if *signal == "INT" { 130 } else { 143 };
+        let want = *want;
         assert!(
             code == Some(want) || code == Some(0),
             "{code:?}: {}",
