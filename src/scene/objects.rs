@@ -278,6 +278,31 @@ impl Loader<'_> {
     }
 }
 
+/// Bytes per triangle of a subdivided mesh while it is refined and once it is built: the
+/// refinement's arrays, the mesh buffers and a balanced BVH, with a margin.
+const SUBDIVIDED_TRIANGLE_BYTES: u64 = 200;
+
+/// Checks, before refining, that `triangles` refined by `levels` levels of Loop subdivision
+/// (4^levels times as many) fit in the memory available: `subdivide = 15` on one triangle
+/// would otherwise grow past gigabytes before any estimate.
+///
+/// # Errors
+/// A message with the count, the memory it needs and the limit.
+fn subdivision_fits(triangles: u64, levels: u32) -> Result<(), String> {
+    let after = triangles.saturating_mul(4u64.saturating_pow(levels));
+    let need = after.saturating_mul(SUBDIVIDED_TRIANGLE_BYTES);
+    match crate::util::sys::memory_limit(0)? {
+        Some(limit) if need > limit => Err(format!(
+            "{levels} levels make {after} triangles from {triangles}, about {} of memory, \
+             more than the {} available (set {} to change the limit)",
+            crate::util::sys::bytes(need),
+            crate::util::sys::bytes(limit),
+            crate::util::sys::MEMORY_LIMIT_VAR
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Reads, subdivides and checks the mesh file of `key` for the [`MeshCache`]; errors point at
 /// `object`'s `file` (or `subdivide`) key.
 fn read_mesh(
@@ -294,6 +319,12 @@ fn read_mesh(
     } = mesh_file::load(&key.path).map_err(|e| at_file(&e))?;
     let mut buffers = match &object.subdivide {
         Some(levels) if *levels.get_ref() > 0 => {
+            subdivision_fits(buffers.triangle_count() as u64, *levels.get_ref()).map_err(|m| {
+                loc.error(
+                    levels.span(),
+                    format!("subdivide: {}: {m}", key.path.display()),
+                )
+            })?;
             metarender_meshio::subdivide(&buffers, *levels.get_ref()).map_err(|e| {
                 loc.error(
                     levels.span(),

@@ -293,3 +293,35 @@ fn every_written_file_is_checked_against_the_inputs_first() {
         );
     }
 }
+
+/// Subdivision is estimated before it is done: 15 levels of one triangle (1.07 billion
+/// triangles) are refused at the `subdivide` key under a 1 GiB limit, at once, instead of
+/// growing past gigabytes first.
+#[test]
+fn subdivision_beyond_the_memory_is_refused_before_refining() {
+    let dir = Dir::new();
+    dir.write("tri.obj", TRIANGLE_OBJ);
+    dir.write("s.toml", &format!("{}subdivide = 15\n", scene("tri.obj")));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_metarender"))
+        .current_dir(dir.path(""))
+        .args(["validate", "s.toml"])
+        .env("METARENDER_MEMORY_LIMIT", "1G")
+        .output()
+        .expect("run metarender");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("s.toml:19:13: subdivide: tri.obj: ")
+            && stderr.contains("15 levels make 1073741824 triangles from 1, about 214.7 GB of memory, more than the 1.1 GB available"),
+        "{stderr}"
+    );
+    // Within the limit, the same mesh subdivides.
+    dir.write("s.toml", &format!("{}subdivide = 3\n", scene("tri.obj")));
+    let out = metarender(dir.path("").as_path(), &["validate", "s.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("64 triangles"));
+}
