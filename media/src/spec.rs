@@ -327,6 +327,13 @@ fn err<T>(key: &str, message: impl Into<String>) -> Result<T, SpecError> {
     })
 }
 
+/// The thinnest cloak shell, as a fraction of its outer radius.
+const MIN_SHELL: f64 = 1e-6;
+
+/// The refractive indices an `index` medium may take anywhere: far beyond any material, and
+/// far inside the range where g = n² and g² are normal f64 numbers.
+const INDEX_RANGE: (f64, f64) = (1e-6, 1e6);
+
 fn positive(key: &str, v: Option<f64>, default: Option<f64>) -> Result<f64, SpecError> {
     match v.or(default) {
         None => err(key, "required"),
@@ -440,6 +447,17 @@ impl CloakSpec {
                 format!("must be less than outer_radius ({r1} ≥ {r2})"),
             );
         }
+        // The map R1 + r (R2 − R1)/R2 and its Jacobian divide by the shell's thickness: a shell
+        // a few ulps thick validates but stops the render.
+        if (r2 - r1) < MIN_SHELL * r2 {
+            return err(
+                "inner_radius",
+                format!(
+                    "leaves a shell {:e} thick, less than {MIN_SHELL:e} of outer_radius ({r2})",
+                    r2 - r1
+                ),
+            );
+        }
         let c = RadialCloak { r1, r2, profile };
         Ok(Parts {
             domain: Sdf::Shell {
@@ -502,6 +520,20 @@ impl IndexSpec {
             let n = finite("n", &e, p, random)?;
             if !(n > 0.0) {
                 return err("n", format!("must be positive (n = {n} at {})", Point(p)));
+            }
+            // The metric is g = n² I, and the tracer squares g again: n = 1e200 or 1e-200
+            // passes as a number but overflows or vanishes as a metric.
+            if !(INDEX_RANGE.0..=INDEX_RANGE.1).contains(&n) {
+                return err(
+                    "n",
+                    format!(
+                        "must lie in [{:e}, {:e}] (n = {n:e} at {}), where g = n² and its \
+                         square stay well inside f64's range",
+                        INDEX_RANGE.0,
+                        INDEX_RANGE.1,
+                        Point(p)
+                    ),
+                );
             }
             Ok(())
         })?;
@@ -1014,15 +1046,48 @@ mod sampling_tests {
             assert_eq!(e.key, "n", "{n}");
             assert!(e.message.starts_with(want), "{n}: {}", e.message);
         }
-        // exp(1000 x) overflows for x > ln(f64::MAX)/1000 = 0.7098 and underflows to 0 for
-        // x < ln(4.9e-324)/1000 = −0.7451; the grid meets the underflow first
+        // exp(1000 x) leaves [1e-6, 1e6] for |x| > ln(1e6)/1000 = 0.0138, long before it
+        // underflows (x < −0.7451) or overflows (x > 0.7098); the grid meets a small value first
         let e = refused(json!({"medium": "index", "n": "exp(1000*x)"}));
         assert_eq!(e.key, "n");
-        assert!(e.message.starts_with("must be positive (n = 0 at"), "{e}");
-        assert!(point(&e.message).x < -0.7451, "{e}");
+        assert!(
+            e.message.starts_with("must lie in [1e-6, 1e6] (n = 3.785"),
+            "{e}"
+        );
+        assert!(point(&e.message).x < -0.0138, "{e}");
         let e = refused(json!({"medium": "index", "n": "1 + exp(1000*x)"}));
-        assert!(e.message.contains("value inf"), "{e}");
-        assert!(point(&e.message).x > 0.7098, "{e}");
+        assert!(e.message.starts_with("must lie in [1e-6, 1e6]"), "{e}");
+        assert!(point(&e.message).x > 0.0138, "{e}");
+        // Finite indices whose metric leaves the range (issue 21, class 22), and the edges.
+        for n in ["1e200", "1e-200", "2e6", "1e-7"] {
+            let e = refused(json!({"medium": "index", "n": n}));
+            assert!(e.message.starts_with("must lie in [1e-6, 1e6]"), "{n}: {e}");
+        }
+        for n in ["1e6", "1e-6", "1.5"] {
+            let ok: Result<MediumSpec, _> =
+                serde_json::from_value(json!({"medium": "index", "n": n}));
+            assert!(ok.is_ok_and(|m| m.build().is_ok()), "{n}");
+        }
+    }
+
+    #[test]
+    fn a_cloak_shell_of_a_few_ulps_is_refused() {
+        for kind in ["pendry-cloak", "smooth-cloak"] {
+            let e = refused(
+                json!({"medium": kind, "inner_radius": 0.9999999999999999, "outer_radius": 1}),
+            );
+            assert_eq!(e.key, "inner_radius");
+            assert!(
+                e.message
+                    .starts_with("leaves a shell 1.1102230246251565e-16 thick"),
+                "{e}"
+            );
+            let ok: MediumSpec = serde_json::from_value(
+                json!({"medium": kind, "inner_radius": 0.999, "outer_radius": 1}),
+            )
+            .unwrap();
+            assert!(ok.build().is_ok());
+        }
     }
 
     #[test]

@@ -323,5 +323,5 @@ fn subdivision_beyond_the_memory_is_refused_before_refining() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("64 triangles"));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("(64 triangles"));
 }
