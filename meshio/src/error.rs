@@ -155,6 +155,15 @@ pub enum Problem {
         /// How many exist: in the file for a positive index, before this line for a negative one.
         count: u64,
     },
+    /// A PLY face index outside the file's vertices (PLY counts from 0, and has no relative
+    /// indices).
+    #[error("face refers to vertex {index}, but the file's vertices are {}", ply_range(*count))]
+    PlyIndexOutOfRange {
+        /// The index as written.
+        index: i64,
+        /// How many vertices the file has.
+        count: u64,
+    },
     /// A face with fewer than three vertices.
     #[error("face has {found} vertices; a face needs at least 3")]
     TooFewFaceVertices {
@@ -210,6 +219,14 @@ pub enum Problem {
     /// A PLY file that lacks what a mesh needs, or declares it with types that do not fit.
     #[error("{0}")]
     PlyLayout(String),
+}
+
+fn ply_range(count: u64) -> String {
+    match count {
+        0 => "none".into(),
+        1 => "only vertex 0".into(),
+        n => format!("0 to {}", n - 1),
+    }
 }
 
 fn available(what: Element, index: i64, count: u64) -> String {

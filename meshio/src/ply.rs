@@ -93,6 +93,16 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
         path: path.to_owned(),
         problem,
     };
+    // Without it the reader takes the payload for header lines ("stream did not contain valid
+    // UTF-8"): say what is missing instead.
+    if !bytes
+        .split(|&b| b == b'\n')
+        .any(|l| l.trim_ascii_end() == b"end_header")
+    {
+        return Err(file_err(Problem::PlyLayout(
+            "no `end_header` line: the header does not end".into(),
+        )));
+    }
     let mut reader = Reader::new(bytes);
     let header = Parser::<Record>::new()
         .read_header(&mut reader)
@@ -175,8 +185,7 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
                         return Err(at(f)(Problem::TooFewFaceVertices { found: c.len() }));
                     }
                     if let Some(&bad) = c.iter().find(|&&k| k < 0 || k >= i64::from(count)) {
-                        return Err(at(f)(Problem::IndexOutOfRange {
-                            what: Element::Vertex,
+                        return Err(at(f)(Problem::PlyIndexOutOfRange {
                             index: bad,
                             count: u64::from(count),
                         }));

@@ -64,7 +64,10 @@ fn quads_other_types_and_extra_elements() {
 #[test]
 fn ply_errors_name_the_record() {
     let cases = [
-        (ascii("0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n3 0 1 4\n7\n"), "m.ply: face 0: face refers to vertex 4, but the file has only 4 vertices"),
+        (ascii("0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n3 0 1 4\n7\n"), "m.ply: face 0: face refers to vertex 4, but the file's vertices are 0 to 3"),
+        // PLY's words, not OBJ's: no "precede this line" for a negative index.
+        (ascii("0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n3 0 1 -1\n7\n"), "m.ply: face 0: face refers to vertex -1, but the file's vertices are 0 to 3"),
+        ("ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n\x01\x02".into(), "m.ply: no `end_header` line: the header does not end"),
         (ascii("0 0 0 0 0\n1 x 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n3 0 1 2\n7\n"), "m.ply: vertex 1: Couldn't parse element line. String: '1 x 0 1 0 ' Error: error at 1:3: expected one of \"\\r\\n\", EOF, [' '|'\\t'], ['-'|'+'], ['0'..='9'], ['\\n'|'\\r']"),
         (ascii("0 0 0 0 0\n1 0 0 1 0\n1 1 0 1 1\n0 1 0 0 1\n2 0 1\n7\n"), "m.ply: face 0: face has 2 vertices; a face needs at least 3"),
         ("ply\nformat ascii 1.0\nelement face 0\nproperty list uchar int vertex_indices\nend_header\n".into(), "m.ply: no `vertex` element (a PLY mesh needs vertex x y z and face vertex_indices)"),

@@ -397,7 +397,19 @@ fn element<'t, 'i>(
     match found.map(|e| (e.get_ref().as_table(), e.span())) {
         Some((Some(t), span)) => Ok((t, span)),
         _ => {
-            let known: Vec<String> = elems.iter().filter_map(name_of).collect();
+            // A name with a dot cannot be written in a dotted key: its index can.
+            let known: Vec<String> = elems
+                .iter()
+                .enumerate()
+                .filter_map(|(i, e)| {
+                    let n = name_of(e)?;
+                    Some(if n.contains('.') {
+                        format!("{n} (as {array}.{i})")
+                    } else {
+                        n
+                    })
+                })
+                .collect();
             Err(format!(
                 "no {noun} named {name:?} (known: {})",
                 if known.is_empty() {
@@ -553,6 +565,15 @@ mod tests {
             );
         }
         assert!(Override::parse("render.spp=1 # a comment").is_ok());
+        // A name with a dot is listed with the index that addresses it.
+        let dotted = SCENE.replace("name = \"ball\"", "name = \"my.ball\"");
+        let o = Override::parse("objects.my.ball.radius=2").unwrap();
+        let e = resolve_text(Path::new("s.toml"), dotted.clone(), &[o])
+            .unwrap_err()
+            .to_string();
+        assert!(e.ends_with("(known: my.ball (as objects.0))"), "{e}");
+        let o = Override::parse("objects.0.radius=2").unwrap();
+        assert!(resolve_text(Path::new("s.toml"), dotted, &[o]).is_ok());
     }
 
     #[test]

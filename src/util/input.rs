@@ -94,26 +94,96 @@ pub fn read_bytes(path: &Path) -> Result<Vec<u8>, InputError> {
     Ok(bytes)
 }
 
-/// Reads a regular text file whole; text that is not UTF-8 is an error at its first bad byte.
+/// The largest text file (a scene or a manifest) read: 20,000 media take about 2 MB.
+pub const MAX_TEXT_BYTES: u64 = 64 << 20;
+
+/// The 1-based line and column of byte `at` of `text`, which is valid UTF-8 up to there.
+fn line_col(text: &[u8], at: usize) -> (usize, usize) {
+    let before = String::from_utf8_lossy(&text[..at]);
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Reads a regular text file whole (a scene or a manifest). Refused before reading: a file
+/// larger than [`MAX_TEXT_BYTES`], and a mesh given by mistake (a PLY header, or an OBJ
+/// statement on the first line that is not blank or a comment). Refused at its line: text
+/// that is not UTF-8, and a NUL byte.
 ///
 /// # Errors
-/// As [`read_bytes`], and [`InputError`] with the line and column of the first byte that is
-/// not UTF-8.
+/// As [`read_bytes`], and [`InputError`] for each refusal above.
 pub fn read_text(path: &Path) -> Result<String, InputError> {
-    String::from_utf8(read_bytes(path)?).map_err(|e| {
+    let (_, len) = open_regular(path)?;
+    if len > MAX_TEXT_BYTES {
+        return Err(InputError::new(
+            path,
+            format!(
+                "is {}, more than the {} a scene or manifest may have \
+                 (a mesh is named by an object's `file`)",
+                crate::util::sys::bytes(len),
+                crate::util::sys::bytes(MAX_TEXT_BYTES)
+            ),
+        ));
+    }
+    let bytes = read_bytes(path)?;
+    if let Some(kind) = mesh_kind(&bytes) {
+        return Err(InputError::new(
+            path,
+            format!(
+                "is {kind} mesh, not a scene or manifest: name it in an object, \
+                 [[objects]] type = \"mesh\", file = \"{}\"",
+                path.file_name()
+                    .map_or(String::new(), |n| n.to_string_lossy().into_owned())
+            ),
+        ));
+    }
+    if let Some(at) = bytes.iter().position(|&b| b == 0) {
+        return Err(InputError {
+            path: path.to_owned(),
+            position: Some(line_col(&bytes, at)),
+            message: "a NUL byte: not a text file".into(),
+            missing: false,
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
-        let valid = e.utf8_error().valid_up_to();
         // `valid_up_to` ends on a character boundary, so the prefix decodes.
-        let before = String::from_utf8_lossy(&bytes[..valid]);
-        let line = before.matches('\n').count() + 1;
-        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        let valid = e.utf8_error().valid_up_to();
         InputError {
             path: path.to_owned(),
-            position: Some((line, col)),
+            position: Some(line_col(bytes, valid)),
             message: format!("not valid UTF-8 (byte 0x{:02x})", bytes[valid]),
             missing: false,
         }
     })
+}
+
+/// "a PLY" or "an OBJ" when `bytes` start like one: a PLY's magic line, or an OBJ statement
+/// (`v`, `vt`, `vn`, `f`, `o`, `g`, `mtllib`, `usemtl` and a blank) on the first line that is
+/// neither blank nor a comment. No scene or manifest line looks like that: TOML needs `=` or `[`.
+fn mesh_kind(bytes: &[u8]) -> Option<&'static str> {
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
+    if bytes.starts_with(b"ply\n") || bytes.starts_with(b"ply\r\n") {
+        return Some("a PLY");
+    }
+    let first = bytes
+        .split(|&b| b == b'\n')
+        .take(1000)
+        .map(<[u8]>::trim_ascii)
+        .find(|l| !l.is_empty() && !l.starts_with(b"#"))?;
+    let keyword = first.split(|b| b.is_ascii_whitespace()).next()?;
+    let obj = [
+        &b"v"[..],
+        b"vt",
+        b"vn",
+        b"f",
+        b"o",
+        b"g",
+        b"mtllib",
+        b"usemtl",
+    ];
+    (obj.contains(&keyword) && first.len() > keyword.len() && !first.contains(&b'='))
+        .then_some("an OBJ")
 }
 
 #[cfg(test)]
@@ -158,6 +228,45 @@ mod tests {
     #[test]
     fn missing_file_is_told_apart() {
         assert!(read_text(Path::new("/nonexistent/x")).unwrap_err().missing);
+        // A mesh, a NUL and an oversized file given as the scene (issue 21, class 18).
+        let dir = tempfile::tempdir().unwrap();
+        let cases: [(&str, &[u8], &str); 4] = [
+            (
+                "m.obj",
+                b"# exported\n\nv 0 0 0\nv 1 0 0\n",
+                "m.obj: is an OBJ mesh, not a scene or manifest: name it in an object, [[objects]] type = \"mesh\", file = \"m.obj\"",
+            ),
+            (
+                "m.ply",
+                b"ply\nformat ascii 1.0\n",
+                "m.ply: is a PLY mesh, not a scene or manifest",
+            ),
+            (
+                "z.toml",
+                b"[render]\nspp = 1\n\0\0\0",
+                "z.toml:3:1: a NUL byte: not a text file",
+            ),
+            ("ok.toml", b"# v 1 2 3\nv = 1\n[render]\n", ""),
+        ];
+        for (name, bytes, want) in cases {
+            let p = dir.path().join(name);
+            std::fs::write(&p, bytes).unwrap();
+            match read_text(&p) {
+                Err(e) => assert!(
+                    !want.is_empty() && e.to_string().contains(want),
+                    "{name}: {e}"
+                ),
+                Ok(_) => assert!(want.is_empty(), "{name} was read"),
+            }
+        }
+        // Refused from its size, before a byte is read (the file is sparse).
+        let big = dir.path().join("big.toml");
+        std::fs::File::create(&big)
+            .unwrap()
+            .set_len(100 << 20)
+            .unwrap();
+        let e = read_text(&big).unwrap_err().to_string();
+        assert!(e.ends_with("big.toml: is 104.9 MB, more than the 67.1 MB a scene or manifest may have (a mesh is named by an object's `file`)"), "{e}");
         assert!(!read_text(Path::new("/dev/null")).unwrap_err().missing);
     }
 }
