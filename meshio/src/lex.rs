@@ -3,9 +3,10 @@
 //! numbers parsed straight from bytes.
 //!
 //! Numbers parse to exactly what `str::parse::<f32>` gives (the reference `tobj` uses it): the
-//! common short decimals take an exact fast path (at most 2^24 as an integer mantissa and a power
-//! of ten up to 10^10, both exact in `f32`, so one correctly rounded division or product is the
-//! correctly rounded result), everything else goes to the standard library.
+//! common decimals take an exact fast path (an integer mantissa of at most 2^53 over a power of
+//! ten up to 10^22, one correctly rounded division; [`float_prefix`]), everything else goes to
+//! the standard library. Digit runs and token counts are read eight bytes at a time
+//! ([`crate::swar`]).
 
 use std::borrow::Cow;
 
@@ -230,7 +231,7 @@ pub fn parse_f32(token: &[u8]) -> Option<f32> {
     fast_f32(token).or_else(|| std::str::from_utf8(token).ok()?.parse().ok())
 }
 
-/// The exact fast path for `[+-]digits[.digits]` with at most 19 digits and 22 after the point.
+/// [`float_prefix`] of a whole token.
 fn fast_f32(token: &[u8]) -> Option<f32> {
     float_prefix(token)
         .filter(|&(_, len)| len == token.len())

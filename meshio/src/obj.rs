@@ -458,25 +458,29 @@ impl<'a, 'p> Chunk<'a, 'p> {
     /// Resolves one face vertex, as written (`v`, `v/vt`, `v//vn` or `v/vt/vn`), to 0-based
     /// indices.
     fn corner(&self, written: [Option<i64>; 3]) -> Result<[u32; 3], Problem> {
-        let mut corner = [MISSING; 3];
-        for ((slot, index), (what, before, total)) in
-            corner.iter_mut().zip(written).zip(self.kinds())
-        {
-            if let Some(index) = index {
-                *slot = resolve(what, index, before, total)?;
-            }
-        }
-        Ok(corner)
+        self.resolve_corner(written, resolve)
     }
 
-    /// For positions, texture coordinates and normals: the kind, how many come before the
-    /// current line and how many the file has.
-    fn kinds(&self) -> [(Element, u64, u64); 3] {
-        [
+    /// Resolves each index that `written` has by `one(kind, index, before, total)`, where
+    /// `before` is how many of that kind come before the current line and `total` how many
+    /// the file has; the absent ones are [`MISSING`].
+    fn resolve_corner<E>(
+        &self,
+        written: [Option<i64>; 3],
+        one: impl Fn(Element, i64, u64, u64) -> Result<u32, E>,
+    ) -> Result<[u32; 3], E> {
+        let kinds = [
             (Element::Vertex, self.at.v, self.plan.totals.v),
             (Element::TexCoord, self.at.vt, self.plan.totals.vt),
             (Element::Normal, self.at.vn, self.plan.totals.vn),
-        ]
+        ];
+        let mut corner = [MISSING; 3];
+        for ((slot, index), (what, before, total)) in corner.iter_mut().zip(written).zip(kinds) {
+            if let Some(index) = index {
+                *slot = one(what, index, before, total)?;
+            }
+        }
+        Ok(corner)
     }
 }
 

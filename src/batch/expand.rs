@@ -84,17 +84,14 @@ pub fn expand(
         let tracks = tracks(spec).map_err(|(span, m)| err(span, m))?;
         let combos = sweep(spec).map_err(|(span, m)| err(span, m))?;
         let frames = end.abs_diff(start).saturating_add(1);
-        let total = (combos.len() as u64)
-            .saturating_mul(frames)
-            .saturating_add(jobs.len() as u64);
-        if total > MAX_JOBS {
+        let renders = (combos.len() as u64).saturating_mul(frames);
+        if renders.saturating_add(jobs.len() as u64) > MAX_JOBS {
             let span = spec.frames.as_ref().map_or(0..0, |f| f.end.span());
             return Err(err(
                 span,
                 format!(
-                    "job {name:?} expands to {} renders ({frames} frames × {} sweep \
+                    "job {name:?} expands to {renders} renders ({frames} frames × {} sweep \
                      combinations), more than the {MAX_JOBS} a manifest may hold; split it",
-                    (combos.len() as u64).saturating_mul(frames),
                     combos.len()
                 ),
             ));

@@ -73,8 +73,10 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
     }
     if let Some(log) = &cfg.log {
         // The log is appended to: never onto the manifest, a scene, or an output.
+        // Each scene once: a million frames usually share one.
+        let scenes: std::collections::BTreeSet<&PathBuf> = all.iter().map(|j| &j.scene).collect();
         let files: Vec<PathBuf> = std::iter::once(cfg.manifest.clone())
-            .chain(all.iter().map(|j| j.scene.clone()))
+            .chain(scenes.into_iter().cloned())
             .chain(all.iter().map(|j| j.output.clone()))
             .chain(all.iter().map(|j| j.output.with_extension("png")))
             .collect();

@@ -29,9 +29,10 @@ pub fn frame_f64(eye: Vec3, look_at: Vec3, up: Vec3) -> Option<(DVec3, DVec3, DV
     Some((forward, right, right.cross(forward)))
 }
 
-/// [`frame_f64`] in f32, for a camera whose inputs were checked to span one.
+/// [`frame_f64`] in f32, for a camera whose inputs were checked to span one (else the frame
+/// of the default camera, looking down −z with y up).
 fn frame(eye: Vec3, look_at: Vec3, up: Vec3) -> (Vec3, Vec3, Vec3) {
-    let (f, r, u) = frame_f64(eye, look_at, up).unwrap_or((DVec3::Z, DVec3::X, DVec3::Y));
+    let (f, r, u) = frame_f64(eye, look_at, up).unwrap_or((DVec3::NEG_Z, DVec3::X, DVec3::Y));
     (f.as_vec3(), r.as_vec3(), u.as_vec3())
 }
 

@@ -87,6 +87,11 @@ pub fn check_regular(path: &Path) -> Result<(), InputError> {
 /// As [`open_regular`], and any read error.
 pub fn read_bytes(path: &Path) -> Result<Vec<u8>, InputError> {
     let (file, len) = open_regular(path)?;
+    read_opened(path, file, len)
+}
+
+/// The first `len` bytes of `file`, opened from `path` by [`open_regular`].
+fn read_opened(path: &Path, file: File, len: u64) -> Result<Vec<u8>, InputError> {
     let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
     file.take(len)
         .read_to_end(&mut bytes)
@@ -113,7 +118,7 @@ fn line_col(text: &[u8], at: usize) -> (usize, usize) {
 /// # Errors
 /// As [`read_bytes`], and [`InputError`] for each refusal above.
 pub fn read_text(path: &Path) -> Result<String, InputError> {
-    let (_, len) = open_regular(path)?;
+    let (file, len) = open_regular(path)?;
     if len > MAX_TEXT_BYTES {
         return Err(InputError::new(
             path,
@@ -125,7 +130,7 @@ pub fn read_text(path: &Path) -> Result<String, InputError> {
             ),
         ));
     }
-    let bytes = read_bytes(path)?;
+    let bytes = read_opened(path, file, len)?;
     if let Some(kind) = mesh_kind(&bytes) {
         return Err(InputError::new(
             path,

@@ -120,25 +120,7 @@ impl OutputPair {
                 ));
             }
         }
-        let dir = match exr.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-            _ => PathBuf::from("."),
-        };
-        match std::fs::metadata(&dir) {
-            Ok(m) if m.is_dir() => {}
-            Ok(_) => {
-                return Err(error(
-                    exr,
-                    format!("{} is a file, not a directory", dir.display()),
-                ));
-            }
-            Err(_) => {
-                return Err(error(
-                    exr,
-                    format!("directory {} does not exist", dir.display()),
-                ));
-            }
-        }
+        let dir = directory_of(exr)?;
         drop(Temp::create(&dir).map_err(|e| {
             error(
                 &dir,
@@ -172,11 +154,7 @@ impl OutputPair {
         &self,
         inputs: impl IntoIterator<Item = &'a Path>,
     ) -> Result<(), OutputError> {
-        let inputs: Vec<&Path> = inputs.into_iter().collect();
-        for out in [&self.exr, &self.png] {
-            refuse_inputs(out, "-o", inputs.iter().copied())?;
-        }
-        Ok(())
+        refuse_inputs(&[&self.exr, &self.png], "-o", inputs)
     }
 
     /// Writes both files to temporary files, then renames them into place together.
@@ -245,33 +223,47 @@ pub fn plan_file<'a>(
             format!("is a directory: give {flag} a file name"),
         ));
     }
-    let dir = match out.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    if !std::fs::metadata(dir).is_ok_and(|m| m.is_dir()) {
-        return Err(error(
-            out,
-            format!("directory {} does not exist", dir.display()),
-        ));
-    }
-    refuse_inputs(out, flag, inputs)
+    directory_of(out)?;
+    refuse_inputs(&[out], flag, inputs)
 }
 
-/// Refuses to write `out` (named by the option `flag`: `-o`, `--log`, `--json`, `--plot`) when
-/// it is one of `inputs`, by canonical path or by inode (a hard link or a symlink to an input
-/// counts as that input).
+/// The directory `out` goes in (`.` for a bare name), which must exist and be a directory.
+///
+/// # Errors
+/// [`OutputError`] naming `out` when the directory is missing or is a file.
+fn directory_of(out: &Path) -> Result<PathBuf, OutputError> {
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    match std::fs::metadata(&dir) {
+        Ok(m) if m.is_dir() => Ok(dir),
+        Ok(_) => Err(error(
+            out,
+            format!("{} is a file, not a directory", dir.display()),
+        )),
+        Err(_) => Err(error(
+            out,
+            format!("directory {} does not exist", dir.display()),
+        )),
+    }
+}
+
+/// Refuses to write any of `outs` (named by the option `flag`: `-o`, `--log`, `--json`,
+/// `--plot`) when it is one of `inputs`, by canonical path or by inode (a hard link or a
+/// symlink to an input counts as that input). Each input's identity is read once.
 ///
 /// # Errors
 /// [`OutputError`] naming the output and the input it would replace.
 pub fn refuse_inputs<'a>(
-    out: &Path,
+    outs: &[&Path],
     flag: &str,
     inputs: impl IntoIterator<Item = &'a Path>,
 ) -> Result<(), OutputError> {
-    let out_id = identity(out);
+    let outs: Vec<(&Path, Identity)> = outs.iter().map(|&p| (p, identity(p))).collect();
     for input in inputs {
-        if out_id.same(&identity(input)) {
+        let id = identity(input);
+        if let Some((out, _)) = outs.iter().find(|(_, out_id)| out_id.same(&id)) {
             return Err(error(
                 out,
                 format!(
@@ -496,6 +488,7 @@ mod tests {
         std::fs::hard_link(d.join("scene.png"), d.join("link.toml")).unwrap();
         let pair = OutputPair::new(&d.join("scene.exr")).unwrap();
         assert!(pair.check_inputs([d.join("scene.png").as_path()]).is_err());
+        assert!(pair.check_inputs([d.join("scene.exr").as_path()]).is_err());
         assert!(pair.check_inputs([d.join("link.toml").as_path()]).is_err());
         assert!(pair.check_inputs([d.join("other").as_path()]).is_ok());
     }

@@ -120,14 +120,10 @@ impl Chunk<'_, '_> {
 
     /// [`Chunk::corner`] without its error, which the general reader reports.
     fn plain_corner(&self, written: [Option<i64>; 3]) -> Option<[u32; 3]> {
-        let mut corner = [MISSING; 3];
-        for ((slot, index), (_, before, total)) in corner.iter_mut().zip(written).zip(self.kinds())
-        {
-            if let Some(index) = index {
-                *slot = zero_based(index, before, total)?;
-            }
-        }
-        Some(corner)
+        self.resolve_corner(written, |_, index, before, total| {
+            zero_based(index, before, total).ok_or(())
+        })
+        .ok()
     }
 }
 
