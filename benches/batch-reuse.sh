@@ -25,10 +25,12 @@ start=$(date +%s.%N)
 "$bin" batch "$manifest" 2>/dev/null
 batch=$(echo "$(date +%s.%N) - $start" | bc)
 n=$(wc -l <"$out/jobs.tsv")
-same=0
+# The promise of docs/batch.md: the same settings give the same bytes, EXR and PNG.
+same=0 same_png=0
 for ((i = 0; i < n; i++)); do
-    f=$(printf '%03d' "$i")
-    cmp -s "$out/render-$i.exr" "$(dirname "$manifest")/../out/bench/$f.exr" && same=$((same + 1))
+    f=$(dirname "$manifest")/../out/bench/$(printf '%03d' "$i")
+    cmp -s "$out/render-$i.exr" "$f.exr" && same=$((same + 1))
+    cmp -s "$out/render-$i.png" "$f.png" && same_png=$((same_png + 1))
 done
-printf '%d frames: %d render calls %.1f s, one batch %.1f s, speed-up %.1fx; %d of %d EXRs identical\n' \
-    "$n" "$n" "$renders" "$batch" "$(echo "$renders / $batch" | bc -l)" "$same" "$n"
+printf '%d frames: %d render calls %.1f s, one batch %.1f s, speed-up %.1fx; %d of %d EXRs identical, %d of %d PNGs\n' \
+    "$n" "$n" "$renders" "$batch" "$(echo "$renders / $batch" | bc -l)" "$same" "$n" "$same_png" "$n"

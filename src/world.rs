@@ -74,8 +74,11 @@ impl World {
     }
 
     /// The same back-end with another description whose geometry and media are those it was
-    /// built over (a batch job that moved the camera or changed a material). Whether
-    /// [`World::build`] moved a mesh into world space does not matter: the hits are the same.
+    /// built over (a batch job that moved the camera or changed a material), meshes placed
+    /// once already moved into world space as [`World::build`] moves them
+    /// ([`crate::geometry::SceneGeometry::bake_single_placements`]): the hits' barycentrics
+    /// are read against the description's triangles, so an instance here where the back-end
+    /// traced world-space triangles would shade other points than a `render` does.
     /// The lights are the new description's (a material made emissive adds some).
     pub fn with_scene(self, scene: SceneDesc) -> World {
         World {

@@ -13,12 +13,22 @@
 //!
 //! A back-end reads only the surfaces' shapes and the media, never materials or lights, so the
 //! first case is exact: a job renders the same image as a fresh `render` of its scene.
+//!
+//! A mesh placed once by a transform is traced in world space, as a `render` traces it
+//! ([`crate::geometry::SceneGeometry::bake_single_placements`]). Its moved copy is kept
+//! ([`PlacedMeshes`]), by the cached mesh and the transform, so the jobs of a moving camera
+//! share one copy, and the back-end kept for them was built over the very triangles their
+//! descriptions hold.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
+use glam::{Affine3A, Mat3};
 use toml::{Table, Value};
 
 use crate::accel::BuildError;
+use crate::geometry::Mesh;
 use crate::scene::cache::MeshCache;
 use crate::scene::error::SceneError;
 use crate::scene::overrides::{Override, Resolved};
@@ -63,7 +73,46 @@ struct Last {
 #[derive(Default)]
 pub struct Reuse {
     cache: MeshCache,
+    placed: PlacedMeshes,
     last: Option<Last>,
+}
+
+/// The world-space copies of the cached meshes that the last job placed once, by the mesh
+/// (its address, which the entry keeps alive) and the transform's bits.
+#[derive(Default)]
+struct PlacedMeshes {
+    entries: HashMap<(usize, [u32; 12]), (Arc<Mesh>, Arc<Mesh>)>,
+}
+
+impl PlacedMeshes {
+    /// Moves the meshes of `desc` that one surface places into world space, handing out the
+    /// copy an earlier job moved where the mesh and the transform are the same; keeps only
+    /// the copies this job uses.
+    fn place(&mut self, desc: &mut SceneDesc) {
+        let mut kept = HashMap::new();
+        desc.geometry.bake_single_placements_with(
+            |mesh: &mut Arc<Mesh>, m: &Affine3A, n: &Mat3| {
+                let key = (
+                    Arc::as_ptr(mesh) as usize,
+                    m.to_cols_array().map(f32::to_bits),
+                );
+                let (source, placed) = match self.entries.remove(&key) {
+                    Some(entry) => entry,
+                    None => {
+                        let mut placed = mesh.clone();
+                        if !Mesh::move_to_world(&mut placed, m, n) {
+                            return false;
+                        }
+                        (mesh.clone(), placed)
+                    }
+                };
+                *mesh = placed.clone();
+                kept.insert(key, (source, placed));
+                true
+            },
+        );
+        self.entries = kept;
+    }
 }
 
 impl Reuse {
@@ -84,6 +133,7 @@ impl Reuse {
         check(&desc)?;
         desc.print_warnings();
         desc.prepare_for_rendering();
+        self.placed.place(&mut desc);
         // The text loaded, so it parses.
         let doc: Table = toml::from_str(&source.text).unwrap_or_default();
         let last = self.last.take();

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use glam::{Affine3A, Vec3};
+use glam::{Affine3A, Mat3, Vec3};
 
 use super::OctNormal;
 use super::cutout::AlphaMask;
@@ -156,21 +156,26 @@ impl TriangleMesh {
         &self.positions
     }
 
-    /// Moves every vertex by `m`, in place; false, leaving the mesh as it was, when a moved
-    /// vertex would not be finite.
-    pub fn transform(&mut self, m: &Affine3A) -> bool {
+    /// Whether every vertex moved by `m` is finite (a placement may overflow f32).
+    fn moves_finitely(&self, m: &Affine3A) -> bool {
+        use rayon::prelude::*;
+        let points = &self.positions[..3 * self.vertex_count()];
+        points
+            .par_chunks_exact(3)
+            .all(|p| m.transform_point3(Vec3::new(p[0], p[1], p[2])).is_finite())
+    }
+
+    /// Moves every vertex by `m`, in place. Only after [`TriangleMesh::moves_finitely`], so
+    /// that every vertex stays finite.
+    fn move_by(&mut self, m: &Affine3A) {
         use rayon::prelude::*;
         let count = self.vertex_count();
-        let points = &mut self.positions[..3 * count];
-        let moved = |p: &[f32]| m.transform_point3(Vec3::new(p[0], p[1], p[2]));
-        if !points.par_chunks_exact(3).all(|p| moved(p).is_finite()) {
-            return false;
-        }
-        points.par_chunks_exact_mut(3).for_each(|p| {
-            let q = moved(p);
-            p.copy_from_slice(&q.to_array());
-        });
-        true
+        self.positions[..3 * count]
+            .par_chunks_exact_mut(3)
+            .for_each(|p| {
+                let q = m.transform_point3(Vec3::new(p[0], p[1], p[2]));
+                p.copy_from_slice(&q.to_array());
+            });
     }
 }
 
@@ -222,9 +227,11 @@ fn first_where<T: Sync>(flat: &[T], bad: impl Fn(&[T]) -> bool + Sync + Send) ->
 /// their shading data, and the BVH flavour its own acceleration structure is built with.
 #[derive(Debug, Clone)]
 pub struct Mesh {
-    /// The triangles, in object space (shared with the back-ends, which read them in place).
+    /// The triangles, in object space, or in world space once moved there
+    /// ([`Mesh::move_to_world`]); shared with the back-ends, which read them in place.
     pub triangles: Arc<TriangleMesh>,
-    /// One unit normal per vertex (object space, 4 bytes each), or empty for flat shading.
+    /// One unit normal per vertex (in the triangles' space, 4 bytes each), or empty for flat
+    /// shading.
     pub normals: Vec<OctNormal>,
     /// One texture coordinate per vertex, kept only when a material of the mesh reads
     /// textures (else `None`, and a hit's (u, v) are its barycentrics, as pbrt-v4's).
@@ -250,6 +257,24 @@ impl Mesh {
             .into_par_iter()
             .map(|v| OctNormal::encode(Vec3::from(v).try_normalize().unwrap_or(Vec3::Z)))
             .collect()
+    }
+
+    /// Moves the mesh placed by `m` into world space: its vertices by `m`, its vertex normals
+    /// by `normal_matrix` (the inverse transpose of `m`'s linear part). In place when nothing
+    /// else holds the mesh or its triangles; else `this` becomes a moved copy and the other
+    /// holders (a batch's mesh cache, another variant of the file) keep the original. Either
+    /// way the result is the same, bit for bit: what a mesh becomes does not depend on who
+    /// else holds it. False, changing nothing, when a moved vertex would overflow f32.
+    pub fn move_to_world(this: &mut Arc<Mesh>, m: &Affine3A, normal_matrix: &Mat3) -> bool {
+        if !this.triangles.moves_finitely(m) {
+            return false;
+        }
+        let mesh = Arc::make_mut(this);
+        Arc::make_mut(&mut mesh.triangles).move_by(m);
+        for n in &mut mesh.normals {
+            *n = OctNormal::encode(*normal_matrix * n.decode());
+        }
+        true
     }
 
     /// The bytes of its buffers: positions and indices, normals, texture coordinates,

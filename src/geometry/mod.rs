@@ -83,15 +83,26 @@ impl SceneGeometry {
     }
 
     /// Moves each mesh that a single surface places, by a transform other than the identity,
-    /// into world space, in place, and gives that surface the identity: the back-ends then
-    /// trace its triangles in their top level ([`SceneGeometry::placed_as_is`]) instead of
-    /// entering an instance (pbrt-v4 likewise keeps only object instances in object space).
+    /// into world space and gives that surface the identity: the back-ends then trace its
+    /// triangles in their top level ([`SceneGeometry::placed_as_is`]) instead of entering an
+    /// instance (pbrt-v4 likewise keeps only object instances in object space). On the
+    /// matched Killeroo scene of issue 11 this made Embree renders 9 % faster.
     ///
-    /// Only meshes that this geometry alone holds are moved, so nothing is copied: a mesh that
-    /// a batch's cache shares with other jobs stays an instance. Interactions are the same
-    /// either way (to rounding), since [`Surface::interaction`] works from world-space corners.
-    /// A mesh whose moved vertices would overflow f32 stays an instance too.
+    /// Which meshes move depends on the surfaces alone, never on who else holds a mesh
+    /// ([`Mesh::move_to_world`] copies a shared one): a batch job and a `render` of the same
+    /// settings trace the same triangles and write the same bytes (docs/batch.md). A mesh
+    /// whose moved vertices would overflow f32 stays an instance.
     pub fn bake_single_placements(&mut self) {
+        self.bake_single_placements_with(Mesh::move_to_world);
+    }
+
+    /// [`SceneGeometry::bake_single_placements`], each mesh moved by `place` (the arguments
+    /// and result of [`Mesh::move_to_world`], which `place` must match bit for bit: a batch
+    /// hands out the copies it moved for an earlier job).
+    pub fn bake_single_placements_with(
+        &mut self,
+        mut place: impl FnMut(&mut Arc<Mesh>, &Affine3A, &Mat3) -> bool,
+    ) {
         let placements = self.placements();
         for s in &mut self.surfaces {
             let Shape::Mesh {
@@ -105,20 +116,10 @@ impl SceneGeometry {
             if placements[*mesh] != 1 || *world_from_object == Affine3A::IDENTITY {
                 continue;
             }
-            let Some(m) = Arc::get_mut(&mut self.meshes[*mesh]) else {
-                continue;
-            };
-            let Some(triangles) = Arc::get_mut(&mut m.triangles) else {
-                continue;
-            };
-            if !triangles.transform(world_from_object) {
-                continue;
+            if place(&mut self.meshes[*mesh], world_from_object, normal_matrix) {
+                *world_from_object = Affine3A::IDENTITY;
+                *normal_matrix = Mat3::IDENTITY;
             }
-            for n in &mut m.normals {
-                *n = OctNormal::encode(*normal_matrix * n.decode());
-            }
-            *world_from_object = Affine3A::IDENTITY;
-            *normal_matrix = Mat3::IDENTITY;
         }
     }
 
@@ -190,7 +191,7 @@ mod tests {
     #[test]
     fn baking_moves_lone_placements_and_keeps_their_interactions() {
         // Mesh 0 placed once by a rotation, non-uniform scale and translation; mesh 1 placed
-        // twice; mesh 2 placed once but shared with another owner (a batch cache).
+        // twice; mesh 2 placed once but shared with another holder (a batch's cache).
         let m = Affine3A::from_scale_rotation_translation(
             Vec3::new(2.0, 0.5, 3.0),
             glam::Quat::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 0.7),
@@ -213,11 +214,15 @@ mod tests {
             .iter()
             .map(|s| matches!(s.shape, Shape::Mesh { world_from_object, .. } if world_from_object == Affine3A::IDENTITY))
             .collect();
-        assert_eq!(moved, [true, false, true, false]);
-        assert!(
-            Arc::ptr_eq(&g.meshes[2], &shared),
-            "a shared mesh is not copied"
-        );
+        assert_eq!(moved, [true, false, true, true]);
+        // The shared mesh moved in a copy, its other holder keeping the original, and the
+        // copy is the lone mesh 0 moved in place, bit for bit.
+        assert!(!Arc::ptr_eq(&g.meshes[2], &shared));
+        assert_eq!(shared.triangles, mesh().triangles);
+        assert_eq!(shared.normals, mesh().normals);
+        assert_eq!(g.meshes[2].triangles, g.meshes[0].triangles);
+        assert_eq!(g.meshes[2].normals, g.meshes[0].normals);
+        assert_ne!(g.meshes[0].triangles, mesh().triangles);
         // The same point, geometric and shading normal at every barycentric hit, to rounding.
         let hit = |u, v| Hit {
             t: 1.0,

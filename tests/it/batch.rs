@@ -3,7 +3,6 @@
 
 use std::path::Path;
 use std::process::{Command, Stdio};
-use std::time::Instant;
 
 use metarender::batch::shard::Shard;
 use proptest::prelude::*;
@@ -65,18 +64,27 @@ fn animation(frames: u32) -> String {
     )
 }
 
+/// Kills are placed by the batch's own progress events, not by the clock: after the k-th
+/// event line (a job started, a tenth of an image rendered, a job committed), k drawn at
+/// random among the events of an uninterrupted run, the batch gets SIGKILL.
 #[test]
 fn batch_killed_at_random_moments_resumes_to_identical_outputs() {
     let clean = Dir::new();
     clean.write("s.toml", &scene("[0, 1, 4]", "0.5"));
     clean.write("m.toml", &animation(12));
-    let start = Instant::now();
-    let out = metarender(clean.path("").as_path(), &["batch", "m.toml"]);
-    let whole = start.elapsed();
+    let out = metarender(
+        clean.path("").as_path(),
+        &["batch", "m.toml", "--progress", "json"],
+    );
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    let events = String::from_utf8_lossy(&out.stdout).lines().count();
+    assert!(
+        events > 48,
+        "a start, an end and progress per job: {events}"
     );
     let want = tree(&clean.path("out"));
     assert_eq!(want.len(), 48, "24 jobs, an EXR and a PNG each");
@@ -88,11 +96,18 @@ fn batch_killed_at_random_moments_resumes_to_identical_outputs() {
     for _ in 0..6 {
         let mut child = Command::new(env!("CARGO_BIN_EXE_metarender"))
             .current_dir(killed.path(""))
-            .args(["batch", "m.toml"])
+            .args(["batch", "m.toml", "--progress", "json"])
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("start batch");
-        std::thread::sleep(whole.mul_f64(rng.next_f64()));
+        let k = 1 + (rng.next_f64() * (events - 1) as f64) as usize;
+        let stdout = child.stdout.take().expect("piped stdout");
+        // A resumed run has fewer events (skipped jobs report only their end): it may finish
+        // before the k-th.
+        let _ = std::io::BufRead::lines(std::io::BufReader::new(stdout))
+            .take(k)
+            .count();
         child.kill().expect("SIGKILL"); // Child::kill sends SIGKILL
         child.wait().expect("reap");
     }
@@ -142,20 +157,117 @@ fn finished_outputs_are_skipped_and_changed_settings_render_again() {
     assert_eq!(status[..4], ["rendered"; 4]);
     assert_eq!(status[4..8], ["skipped"; 4]);
     assert_eq!(status[8..], ["rendered"; 4]);
-    // `exrheader` (OpenEXR's own tool) shows the hash, where it is installed.
-    if let Ok(out) = Command::new("exrheader")
+    // `exrheader` (OpenEXR's own tool) shows the hash. CI installs it; elsewhere it may be
+    // missing, and the skip is said.
+    match Command::new("exrheader")
         .arg(d.path("out/anim/r0.4-000.exr"))
         .output()
     {
-        let text = String::from_utf8_lossy(&out.stdout);
-        assert!(text.contains("metarenderSettings (type string)"), "{text}");
+        Ok(out) => {
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(out.status.success(), "exrheader: {text}");
+            assert!(text.contains("metarenderSettings (type string)"), "{text}");
+        }
+        Err(e) if std::env::var_os("CI").is_some() => panic!("exrheader is required in CI: {e}"),
+        Err(_) => eprintln!("exrheader not installed: skipped the OpenEXR header check"),
     }
+}
+
+/// An octahedron, subdivided twice by the scene (128 triangles, smooth normals).
+const OCTAHEDRON: &str = "v 1 0 0\nv -1 0 0\nv 0 1 0\nv 0 -1 0\nv 0 0 1\nv 0 0 -1\n\
+    f 1 3 5\nf 3 2 5\nf 2 4 5\nf 4 1 5\nf 3 1 6\nf 2 3 6\nf 4 2 6\nf 1 4 6\n";
+
+/// [`scene`] with the octahedron of [`OCTAHEDRON`] placed once, beside the ball, by a
+/// rotation, a scale per axis and a translation: the mesh a render moves into world space.
+fn scene_with_mesh(eye: &str, radius: &str) -> String {
+    scene(eye, radius)
+        + "\n[[objects]]\ntype = \"mesh\"\nname = \"gem\"\nfile = \"gem.obj\"\nsubdivide = 2\n\
+           material = \"red\"\ntransform = [{ translate = [0.9, 0.45, 0.3] }, \
+           { rotate = [37.0, 1.0, 2.0, 3.0] }, { scale = [0.31, 0.43, 0.27] }]\n"
+}
+
+/// The promise of docs/batch.md: a batch job and a `render` of the same settings write the
+/// same bytes (tolerance: none), EXR (pixels and header) and PNG alike, whether the scene's
+/// mesh is held by the batch's cache or by the render alone. The frames are keyframed
+/// (linear, so frame 1's eye is the keys' midpoint, exact in binary), each with a moved camera
+/// over the kept back-end, and the scene places an OBJ by a transform other than the
+/// identity (ce52833 moved it into world space for a render but not for a batch, so every
+/// frame differed in its last bits).
+#[test]
+fn batch_frames_equal_separate_renders_byte_for_byte() {
+    let d = Dir::new();
+    d.write("gem.obj", OCTAHEDRON);
+    d.write("s.toml", &scene_with_mesh("[0.0, 1.0, 4.0]", "0.5"));
+    d.write(
+        "m.toml",
+        "[[job]]\nname = \"k\"\nscene = \"s.toml\"\noutput = \"{frame}.exr\"\n\
+         set = [\"objects.ball.radius=0.7\", \"materials.red.reflectance=[0.1, 0.9, 0.1]\"]\n\
+         [job.frames]\nend = 2\n\
+         keys = [{ frame = 0, \"camera.eye\" = [-1.0, 1.0, 3.0] }, \
+         { frame = 2, \"camera.eye\" = [1.0, 2.0, 5.0] }]\n",
+    );
+    let out = metarender(d.path("").as_path(), &["batch", "m.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let eyes = ["[-1.0, 1.0, 3.0]", "[0.0, 1.5, 4.0]", "[1.0, 2.0, 5.0]"];
+    for (frame, eye) in eyes.iter().enumerate() {
+        let eye = format!("camera.eye={eye}");
+        let output = format!("render-{frame}.exr");
+        let args = [
+            "render",
+            "s.toml",
+            "-o",
+            &output,
+            "--set",
+            "objects.ball.radius=0.7",
+            "--set",
+            "materials.red.reflectance=[0.1, 0.9, 0.1]",
+            "--set",
+            &eye,
+        ];
+        let out = metarender(d.path("").as_path(), &args);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        for ext in ["exr", "png"] {
+            let a = std::fs::read(d.path(&format!("{frame}.{ext}"))).expect("batch frame");
+            let b = std::fs::read(d.path(&format!("render-{frame}.{ext}"))).expect("render");
+            assert!(
+                a == b,
+                "frame {frame}: {frame}.{ext} differs from render-{frame}.{ext}"
+            );
+        }
+    }
+    // The frames differ (the camera moved), and the mesh is in them: the same frame without
+    // it is another image.
+    let frame = |name: &str| std::fs::read(d.path(name)).expect("frame");
+    assert!(frame("0.exr") != frame("1.exr") && frame("1.exr") != frame("2.exr"));
+    d.write("plain.toml", &scene("[0.0, 1.5, 4.0]", "0.7"));
+    let out = metarender(
+        d.path("").as_path(),
+        &[
+            "render",
+            "plain.toml",
+            "-o",
+            "plain.exr",
+            "--set",
+            "materials.red.reflectance=[0.1, 0.9, 0.1]",
+        ],
+    );
+    assert!(out.status.success());
+    assert!(exr_pixels(&d.path("plain.exr")) != exr_pixels(&d.path("1.exr")));
 }
 
 #[test]
 fn overrides_and_keyframes_render_the_hand_written_scene() {
     let d = Dir::new();
-    d.write("s.toml", &scene("[0.0, 1.0, 4.0]", "0.5"));
+    d.write("gem.obj", OCTAHEDRON);
+    d.write("s.toml", &scene_with_mesh("[0.0, 1.0, 4.0]", "0.5"));
     // Frame 1 of 0..=2, linear: the eye halfway between the keys.
     d.write(
         "m.toml",
@@ -173,7 +285,7 @@ fn overrides_and_keyframes_render_the_hand_written_scene() {
     );
     d.write(
         "hand.toml",
-        &scene("[0.0, 1.5, 4.0]", "0.7").replace("[0.8, 0.2, 0.2]", "[0.1, 0.9, 0.1]"),
+        &scene_with_mesh("[0.0, 1.5, 4.0]", "0.7").replace("[0.8, 0.2, 0.2]", "[0.1, 0.9, 0.1]"),
     );
     let out = metarender(
         d.path("").as_path(),
@@ -193,6 +305,17 @@ fn overrides_and_keyframes_render_the_hand_written_scene() {
     }
     let a = std::fs::read(d.path("0.exr")).expect("frame 0");
     assert!(a != std::fs::read(d.path("hand.exr")).expect("hand"));
+}
+
+/// Every channel's samples of the EXR at `path`, layer by layer.
+fn exr_pixels(path: &Path) -> Vec<Vec<f32>> {
+    let image = exr::prelude::read_all_flat_layers_from_file(path).expect("read EXR");
+    image
+        .layer_data
+        .iter()
+        .flat_map(|l| &l.channel_data.list)
+        .map(|c| c.sample_data.values_as_f32().collect())
+        .collect()
 }
 
 #[test]
