@@ -81,8 +81,11 @@ pub struct Reuse {
 /// (its address, which the entry keeps alive) and the transform's bits.
 #[derive(Default)]
 struct PlacedMeshes {
-    entries: HashMap<(usize, [u32; 12]), (Arc<Mesh>, Arc<Mesh>)>,
+    entries: HashMap<Placement, (Arc<Mesh>, Arc<Mesh>)>,
 }
+
+/// A cached mesh (its address) placed by a transform (its bits).
+type Placement = (usize, [u32; 12]);
 
 impl PlacedMeshes {
     /// Moves the meshes of `desc` that one surface places into world space, handing out the
