@@ -141,6 +141,16 @@ pub struct Transport {
     pub unbent: bool,
 }
 
+/// How near ∂Ω (relative to 1 + the largest world coordinate: 8 f32 roundings) a ray's
+/// origin counts as on it ([`Medium::starts_on_boundary`]): a renderer's ray starts at an f32
+/// point, which rounding puts on either side of a boundary it was placed on.
+pub const ON_BOUNDARY: f64 = 1e-6;
+
+/// The ray parameter [`Medium::intersect`] gives an entry at the ray's origin: above 0 even
+/// after division by a long direction and rounding to f32, as the back-ends' custom hits must
+/// be (t > t_min = 0), and the origin itself to any precision.
+pub const AT_ORIGIN: f64 = 1e-30;
+
 /// The fraction of a pixel's angle that [`Medium::for_rendering`] allows as the geodesic
 /// tolerance.
 pub const PIXEL_FRACTION: f64 = 0.01;
@@ -313,7 +323,21 @@ impl Medium {
         self.domain.eval(self.to_local(p)) < 0.0
     }
 
-    /// The first t ∈ (t_min, t_max) where the world ray o + t d (d unit) enters Ω.
+    /// Whether a ray from the world point `p` going `d` starts on ∂Ω, into Ω: within
+    /// [`ON_BOUNDARY`] of it, on either side. Such a ray enters Ω where it starts, by the entry
+    /// law ([`Medium::intersect`] reports the entry there, and [`Medium::transport_from`]
+    /// applies the law): it has no entry point ahead of it to be found, and no point of Ω behind
+    /// it to have come from (issue 21, class 4: a ray from the cloak's outer sphere passed the
+    /// shell as if outside it, into the cavity; one from just inside went on without the law).
+    pub fn starts_on_boundary(&self, p: DVec3, d: DVec3) -> bool {
+        let (pl, dl) = (self.to_local(p), self.rotation.transpose() * d);
+        let tol = ON_BOUNDARY * (1.0 + p.abs().max_element()) / self.scale;
+        self.domain.eval(pl).abs() <= tol && self.domain.normal(pl).dot(dl) < 0.0
+    }
+
+    /// The first t ∈ (t_min, t_max) where the world ray o + t d (d unit) enters Ω; a ray that
+    /// starts at its origin (t_min ≤ 0) on ∂Ω going in ([`Medium::starts_on_boundary`]) enters
+    /// there, at t = [`AT_ORIGIN`].
     pub fn intersect(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<f64> {
         let ol = self.to_local(o);
         let dl = self.rotation.transpose() * d;
@@ -324,6 +348,9 @@ impl Medium {
         let disc = b * b - (ol.length_squared() - r * r);
         if disc < 0.0 {
             return None;
+        }
+        if t_min <= 0.0 && t_max > AT_ORIGIN && self.starts_on_boundary(o, d) {
+            return Some(AT_ORIGIN);
         }
         // (start a little outside the ball: sphere tracing steps off a surface it starts on)
         let t_near = (-b - disc.sqrt() - 1e-3 * r).max(t_min / self.scale);
@@ -436,7 +463,8 @@ impl Medium {
 
     /// Carries a ray that starts at the world point `start` *inside* Ω (on a surface within the
     /// medium) going `dir` out of the medium: no entry refraction, the same method and exit
-    /// law as [`Medium::transport`].
+    /// law as [`Medium::transport`]; but a start on ∂Ω going in ([`Medium::starts_on_boundary`])
+    /// is an entry there, by [`Medium::transport`].
     ///
     /// # Errors
     /// As [`Medium::transport`].
@@ -446,6 +474,9 @@ impl Medium {
         dir: DVec3,
         geometry: &mut dyn FnMut(&Chord) -> Option<f64>,
     ) -> Result<Transport> {
+        if self.starts_on_boundary(start, dir) {
+            return self.transport(start, dir, geometry);
+        }
         let d = self.local_dir(dir)?;
         let x = self.to_local(start);
         let result = self

@@ -617,25 +617,61 @@ fn pendry_cloak_random_rays() {
 
 #[test]
 fn centre_rays_terminate() {
-    // a ray aimed exactly at the cloak's or the Eaton lens's centre must end (any status
-    // or a clear error), never hang
-    for spec in [
-        json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0}),
-        json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0, "method": "geodesic", "max_steps": 20000}),
-        json!({"medium": "eaton", "max_steps": 20000}),
-    ] {
+    // A ray aimed exactly at the cloak's or the Eaton lens's centre, where the metric is
+    // singular, must end: on the closed-form path, or with a reported status or an error that
+    // names a point at the singularity, never a hang nor a wrong exit. The closed forms
+    // (docs/design.md §4.3, §4.5): the cloak is invisible, so the ray leaves at (1, 0, 0) going
+    // +x; the Eaton lens turns the ray from height b back through (−√(1 − b²), −b, 0), going −x,
+    // which at b = 0 is (−1, 0, 0). The marcher crosses the cloak's singular point (the
+    // sign-change rule, docs/design.md §3.3) and must follow the closed form to 1e-9;
+    // the geodesic methods may stop at the singularity, within 1e-6 of it (R1 = 0.5 for the
+    // cloak's inner sphere, the centre for the lens), or follow the closed form to 1e-6.
+    let cloak = json!({"medium": "pendry-cloak", "inner_radius": 0.5, "outer_radius": 1.0});
+    let mut geodesic = cloak.clone();
+    geodesic["method"] = json!("geodesic");
+    geodesic["max_steps"] = json!(20000);
+    let cases = [
+        (cloak, DVec3::X, DVec3::X, None, 1e-9),
+        (geodesic, DVec3::X, DVec3::X, Some(0.5), 1e-6),
+        (
+            json!({"medium": "eaton", "max_steps": 20000}),
+            -DVec3::X,
+            -DVec3::X,
+            Some(0.0),
+            1e-6,
+        ),
+    ];
+    for (spec, exit, dir, singular, tol) in cases {
         let m = build(spec.clone());
-        let r = trace(
+        match trace(
             std::slice::from_ref(&m),
             DVec3::new(-3.0, 0.0, 0.0),
             DVec3::X,
-        );
-        match r {
-            Ok(r) => eprintln!(
-                "{spec}: {:?} at {:?} dir {:?}",
-                r.final_state.status, r.final_state.position, r.final_state.direction
-            ),
-            Err(e) => eprintln!("{spec}: error {e}"),
+        ) {
+            Ok(r) if r.final_state.status == FinalStatus::Escaped => {
+                let (x, d) = final_pd(&r);
+                assert!(
+                    (x - exit).length() < tol && (d - dir).length() < tol,
+                    "{spec}: left at {x} going {d}"
+                );
+            }
+            Ok(r) => {
+                // a step budget that ran out is a reported end, allowed only where the metric
+                // is singular
+                assert!(
+                    r.final_state.status == FinalStatus::MaxSteps && singular.is_some(),
+                    "{spec}: {:?} at {:?}",
+                    r.final_state.status,
+                    r.final_state.position
+                );
+            }
+            Err(e) => {
+                let Some(r) = singular else {
+                    panic!("{spec}: {e}")
+                };
+                let p = named_point(&e.to_string());
+                assert!((p.length() - r).abs() < 1e-6, "{spec}: {e}");
+            }
         }
     }
 }
@@ -774,8 +810,9 @@ fn trace_error(m: &Medium, o: DVec3, d: DVec3) -> String {
 fn a_nan_distance_is_an_error_at_run_time() {
     // Regression: NaN for x < 0 made sphere tracing crawl with 1e-6 steps and then miss the
     // medium, so rays passed straight through its NaN half. A NaN distance must fail at once.
+    // (That it fails at once, not after a crawl, is what the named points say: the first
+    // evaluation of the NaN half; the time it takes is a benchmark's business.)
     let m = unchecked("index", "r - 0.8 + 0*sqrt(x)", index("1.5"));
-    let start = std::time::Instant::now();
     // from the NaN side: the error names where sphere tracing starts, 1e-3 · radius before the
     // bounding ball, x = −√(1 − 0.3²) − 1e-3
     let e = trace_error(&m, DVec3::new(-3.0, 0.3, 0.0), DVec3::X);
@@ -807,8 +844,6 @@ fn a_nan_distance_is_an_error_at_run_time() {
         "{e}"
     );
     assert!(named_point(&e).x <= 0.0, "{e}");
-    let secs = start.elapsed().as_secs_f64();
-    assert!(secs < 0.5, "{secs} s");
 }
 
 #[test]

@@ -154,6 +154,56 @@ fn lights_in_a_cloaks_cavity_are_hidden() {
     assert!(d > 1e-1, "the bare lamps change the image by only {d:.2e}");
 }
 
+/// The camera of [`scene`].
+fn camera() -> metarender::render::camera::Camera {
+    let dir = Dir::new();
+    let path = dir.write("s.toml", &scene(""));
+    metarender::scene::load(&path, Purpose::Render)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .camera
+}
+
+/// What the paper's figure 7 shows, checked on `image` against the `empty` scene: the cloak
+/// without refraction bends the view (the image changes by more than 1e-2), the room is seen
+/// through it (where the view rays meet the cloak, at least a third of the empty scene's light:
+/// the bent rays reach the lit floor and wall), and the hidden ball is not (the room and its
+/// lamp are white, so where the red ball showed, red would exceed green by 0.7 of the ball's
+/// light: the red-to-green ratio of the cloak's pixels stays within 1e-3 of 1).
+fn shows_the_papers_cloak(empty: &Film, image: &Film) -> Result<(), String> {
+    let d = relative_difference(empty, image);
+    if d <= 1e-2 {
+        return Err(format!("the image changed by only {d:.2e}"));
+    }
+    let cam = camera();
+    let centre = glam::Vec3::new(0.0, 0.6, 0.0);
+    let (mut seen, mut room, mut red, mut green) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for y in 0..image.height {
+        for x in 0..image.width {
+            let c = glam::Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let r = cam.ray(c / glam::Vec2::new(image.width as f32, image.height as f32));
+            let d = r.dir.normalize();
+            let v = centre - r.origin;
+            // view rays that enter the cloak's outer sphere (radius 1) well inside its rim
+            if (v - d * v.dot(d)).length() < 0.9 {
+                let p = image.get(x, y);
+                seen += f64::from(p.element_sum());
+                room += f64::from(empty.get(x, y).element_sum());
+                (red, green) = (red + f64::from(p.x), green + f64::from(p.y));
+            }
+        }
+    }
+    if seen.is_nan() || seen <= room / 3.0 {
+        return Err(format!(
+            "the cloak's pixels hold {seen:.3} of the room's {room:.3}"
+        ));
+    }
+    let ratio = red / green;
+    if ratio.is_nan() || (ratio - 1.0).abs() >= 1e-3 {
+        return Err(format!("red/green = {ratio:.4} in the cloak's pixels"));
+    }
+    Ok(())
+}
+
 #[test]
 fn the_papers_cloak_without_refraction_is_visible() {
     // interface = "none" skips the refraction at the outer boundary (the paper's figure 7).
@@ -162,11 +212,18 @@ fn the_papers_cloak_without_refraction_is_visible() {
         "{HIDDEN_BALL}{}",
         cloak("interface = \"none\"")
     )));
-    let d = relative_difference(&empty, &visible);
-    assert!(
-        d > 1e-2,
-        "the paper's cloak changes the image by only {d:.2e}"
-    );
+    shows_the_papers_cloak(&empty, &visible).unwrap_or_else(|e| panic!("paper's cloak: {e}"));
+    // Negative controls: an opaque black ball in the cloak's place changes the image as much
+    // (the old check, "changed by 1 %", let it pass), but hides the room; the bare red ball
+    // shows itself.
+    let black = "\n[[materials]]\nname = \"black\"\ntype = \"diffuse\"\nreflectance = 0.0\n\n\
+                 [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.6, 0.0]\nradius = 1.0\n\
+                 material = \"black\"\n";
+    for (name, extra) in [("black ball", black), ("bare ball", HIDDEN_BALL)] {
+        let e = shows_the_papers_cloak(&empty, &render(&scene(extra)));
+        eprintln!("{name}: {e:?}");
+        assert!(e.is_err(), "the {name} passes for the paper's cloak");
+    }
 }
 
 #[test]
@@ -244,4 +301,145 @@ fn a_medium_that_cannot_render_is_refused_before_rendering_at_its_key() {
         ],
     );
     assert_eq!(dir.files(), ["s.toml"], "nothing written");
+}
+
+/// Where `world`'s tracer takes the ray `o + s d` (on its f32 rounding, as a renderer's ray,
+/// and on the exact f64 line, as `metarender trace`): a surface point, or `None` (escaped or
+/// absorbed), with whether it was absorbed.
+fn arrivals(world: &World, o: glam::DVec3, d: glam::DVec3) -> [(Option<glam::Vec3>, bool); 2] {
+    use metarender::transport::Reach;
+    let at = |a: metarender::transport::Arrival| match a.reach {
+        Reach::Surface(si) => (Some(si.p), false),
+        Reach::Absorbed => (None, true),
+        _ => (None, false),
+    };
+    let ray = metarender::geometry::Ray::new(o.as_vec3(), d.as_vec3());
+    [
+        at(world
+            .tracer()
+            .trace(&ray, f32::INFINITY, None)
+            .expect("trace")),
+        at(world.tracer().trace_line(o, d).expect("trace_line")),
+    ]
+}
+
+/// The world of [`scene`] with `extra`.
+fn world_of(extra: &str) -> World {
+    let dir = Dir::new();
+    crate::common::world(&dir.write("s.toml", &scene(extra)))
+}
+
+#[test]
+fn rays_from_the_cloaks_outer_sphere_go_on_as_through_empty_space() {
+    // Issue 21, class 4: a ray starting on the outer sphere, or within ~1e-9 of it, crossed the
+    // shell unbent but as if outside it, straight into the cavity and the hidden ball; one from
+    // just inside was carried without the entry law (bent, as the paper's cloak). The analytic
+    // path (docs/design.md §3.3, §4.3): a ray entering the cloak leaves on its own line, so it
+    // reaches what the same ray reaches in the empty room. Seeded rays from within ±1e-9·R of
+    // the outer sphere (R = 1, centre (0, 0.6, 0)), aimed into the ball, and rays through the
+    // centre.
+    let empty = world_of("");
+    let cloaked = world_of(&format!("{HIDDEN_BALL}{}", cloak("")));
+    let c = glam::DVec3::new(0.0, 0.6, 0.0);
+    let mut rng = crate::common::Rng(21);
+    let mut u = move || rng.next_f64();
+    let mut unit = move || {
+        let (z, phi) = (2.0 * u() - 1.0, std::f64::consts::TAU * u());
+        let s = (1.0 - z * z).sqrt();
+        (glam::DVec3::new(s * phi.cos(), s * phi.sin(), z), u())
+    };
+    let mut rays = Vec::new();
+    for k in 0..600 {
+        let (n, t) = unit();
+        let (aim, a) = unit();
+        let delta = [0.0, -1e-9, 1e-9][k % 3] * (2.0 * t - 1.0).abs().max(0.1);
+        let o = c + n * (1.0 + delta);
+        rays.push((o, (c + aim * 0.9 * a.cbrt() - o).normalize()));
+    }
+    for d in [
+        glam::DVec3::X,
+        glam::DVec3::new(0.3, -0.2, -1.0).normalize(),
+    ] {
+        rays.push((c - d * 3.0, d)); // through the centre
+        rays.push((c - d, d)); // from the outer sphere through the centre
+    }
+    let (mut leaks, mut hidden) = (0, 0);
+    for (o, d) in rays {
+        let want = arrivals(&empty, o, d);
+        for (k, (got, want)) in arrivals(&cloaked, o, d).into_iter().zip(want).enumerate() {
+            let what = ["f32 ray", "f64 line"][k];
+            let ok = match (got, want) {
+                // 1e-4: the straight ray goes on a spawn offset past the exit (3e-5 relative)
+                ((Some(p), _), (Some(q), _)) => (p - q).length() < 1e-4 * (1.0 + q.length()),
+                _ => got == want,
+            };
+            if !ok {
+                leaks += 1;
+                if leaks < 10 {
+                    eprintln!("{what} from {o} along {d}: {got:?}, empty room {want:?}");
+                }
+            }
+            // (the ball itself: radius 0.45 in the cavity, which the empty room lacks)
+            hidden += usize::from(got.0.is_some_and(|p| (p.as_dvec3() - c).length() < 0.5));
+        }
+    }
+    assert_eq!(
+        (leaks, hidden),
+        (0, 0),
+        "rays unlike the empty room's, rays on the ball"
+    );
+    // The cavity is sealed (docs/design.md §3.3): a ray from within ±1e-9·R1 of the inner
+    // sphere (R1 = 0.5) going out into the shell is trapped, never let out into the room.
+    let mut escaped = 0;
+    for k in 0..200 {
+        let (n, t) = unit();
+        let (dir, _) = unit();
+        let dir = if dir.dot(n) < 0.0 { -dir } else { dir };
+        let o = c + n * 0.5 * (1.0 + [0.0, -1e-9, 1e-9][k % 3] * t);
+        for (k, (got, absorbed)) in arrivals(&cloaked, o, dir).into_iter().enumerate() {
+            if !absorbed {
+                escaped += 1;
+                if escaped < 10 {
+                    eprintln!(
+                        "{} from {o} along {dir} left the cavity: {got:?}",
+                        ["f32 ray", "f64 line"][k]
+                    );
+                }
+            }
+        }
+    }
+    assert_eq!(escaped, 0, "rays out of the cavity");
+}
+
+/// Pixels of `film` that are black in every channel.
+fn black_pixels(film: &Film) -> usize {
+    film.pixels
+        .iter()
+        .filter(|p| **p == glam::Vec3::ZERO)
+        .count()
+}
+
+#[test]
+fn a_camera_on_the_cloaks_outer_sphere_sees_the_room() {
+    // Issue 21, class 4: a camera exactly on the outer sphere saw 75 of 768 pixels black (its
+    // rays "entered" at the inner sphere, from the cavity, and were trapped). Negative control:
+    // the camera 1e-3 outside, where every ray enters at the outer sphere. The cloak and its
+    // ball are at (0, 0.5, 0), so that the eye (0, 0.5, 1) is on the sphere in f32 too.
+    let text = |z: &str| {
+        scene(&format!("{HIDDEN_BALL}{}", cloak("")))
+            .replace("center = [0.0, 0.6, 0.0]", "center = [0.0, 0.5, 0.0]")
+            .replace("eye = [0.0, 1.0, 6.0]", &format!("eye = [0.0, 0.5, {z}]"))
+            .replace("look_at = [0.0, 0.5, 0.0]", "look_at = [0.0, 0.3, -3.0]")
+    };
+    let on = render(&text("1.0"));
+    let outside = render(&text("1.001"));
+    let (b_on, b_out) = (black_pixels(&on), black_pixels(&outside));
+    eprintln!("black pixels: {b_on} on the sphere, {b_out} just outside");
+    assert!(
+        b_on <= b_out,
+        "{b_on} black pixels on the sphere, {b_out} outside"
+    );
+    // and it sees what the camera outside sees, up to the parallax of 1e-3
+    let d = relative_difference(&outside, &on);
+    assert!(d < 2e-2, "on and outside differ by {d:.2e}");
 }

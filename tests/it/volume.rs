@@ -134,10 +134,19 @@ fn geometry_inside_a_medium_is_hit_along_the_curved_path() {
             panic!("the screen's hit, not {surface:?}")
         };
         assert!((t.position.x - 0.5).abs() < 1e-5, "hit at {}", t.position);
-        // The Luneburg ray from height b crosses x = 0.5 below b (it bends towards the axis).
+        // The closed form (docs/design.md §3.5, §4.4): from the rim (n = 1) the path is the
+        // ellipse x(τ) = x₀ cos τ + x̂ sin τ, whose x = −√(1 − b²) cos τ + sin τ rises through
+        // 0.5 once on (0, π/2): √(2 − b²) sin(τ − φ) = 0.5 with φ = atan2(√(1 − b²), 1). The
+        // hit is at y = b cos τ (0.22621). The hit lies on the straight chord of the step that
+        // crosses the screen, off the curved path by the chord's sagitta: 1e-3 (seen: 1.5e-4;
+        // the straight line, y = b, is off by 0.27).
+        let c = (1.0 - b * b).sqrt();
+        let tau = c.atan2(1.0) + (0.5 / (2.0 - b * b).sqrt()).asin();
+        let want = DVec3::new(0.5, b * tau.cos(), 0.0);
+        assert!((want.x - (tau.sin() - c * tau.cos())).abs() < 1e-15);
         assert!(
-            t.position.y < b && t.position.y > 0.0,
-            "hit at {}",
+            (t.position - want).length() < 1e-3,
+            "hit at {}, closed form {want}",
             t.position
         );
         assert!(hit.prim < 2, "one of the screen's two triangles");
