@@ -213,8 +213,11 @@ fn run(args: Args) -> anyhow::Result<()> {
             stats,
         } => {
             let output = output.unwrap_or_else(|| {
-                let stem = scene.file_stem().unwrap_or_default();
-                PathBuf::from(stem).with_extension("exr")
+                // The stem with `.exr` appended: `my.shot.toml` gives `my.shot.exr`, where
+                // `with_extension` would replace `.shot`.
+                let mut name = scene.file_stem().unwrap_or_default().to_owned();
+                name.push(".exr");
+                PathBuf::from(name)
             });
             metarender::cli::render(&metarender::cli::RenderConfig {
                 scene,

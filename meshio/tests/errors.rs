@@ -3,7 +3,6 @@
 
 use std::io::Write;
 use std::path::Path;
-use std::time::Instant;
 
 use metarender_meshio::{MeshError, load_mtl, load_obj, load_ply, parse_obj};
 
@@ -128,11 +127,22 @@ fn non_regular_files_are_refused() {
         (Path::new("/dev/zero").to_owned(), "a character device"),
         (dir.path().to_owned(), "a directory"),
     ];
+    // The FIFO holds a sentinel line, written through a read-write handle (which opens without
+    // a peer on Linux): a loader that opened and read it would take those bytes.
+    const SENTINEL: &[u8] = b"v 0 0 0\n";
+    let holder = made.then(|| {
+        let mut f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(&fifo)
+            .unwrap();
+        f.write_all(SENTINEL).unwrap();
+        f
+    });
     if made {
         paths.push((fifo, "a FIFO"));
     }
     for (path, kind) in &paths {
-        let t0 = Instant::now();
         for result in [
             load_obj(path).map(drop),
             load_mtl(path).map(drop),
@@ -145,7 +155,14 @@ fn non_regular_files_are_refused() {
                 format!("{}: is {kind}, not a regular file", path.display())
             );
         }
-        assert!(t0.elapsed().as_secs() < 1, "refused at once");
+    }
+    if let Some(mut f) = holder {
+        // Refused before reading: the sentinel is still there. A second copy written now makes
+        // the one read below return at once, whatever the loaders took.
+        f.write_all(SENTINEL).unwrap();
+        let mut buf = [0u8; 64];
+        let n = std::io::Read::read(&mut f, &mut buf).unwrap();
+        assert_eq!(&buf[..n], SENTINEL.repeat(2), "the loaders read the FIFO");
     }
     let e = load_obj(&dir.path().join("missing.obj")).unwrap_err();
     assert!(
@@ -195,14 +212,9 @@ fn a_bad_line_deep_in_a_large_file_is_found() {
     let path = dir.path().join("big.obj");
     let bad_line = big_file(&path, bytes, 0.8);
     let size = std::fs::metadata(&path).unwrap().len();
-    let t0 = Instant::now();
+    // Its speed (MB/s) is measured by benches/ingest-timing.sh (docs/benchmarks.md).
     let e = load_obj(&path).unwrap_err();
-    let seconds = t0.elapsed().as_secs_f64();
-    eprintln!(
-        "{:.0} MB: bad line {bad_line} found in {seconds:.2} s ({:.0} MB/s): {e}",
-        size as f64 / 1e6,
-        size as f64 / 1e6 / seconds
-    );
+    eprintln!("{:.0} MB: bad line {bad_line}: {e}", size as f64 / 1e6);
     assert_eq!(
         e.to_string(),
         format!(

@@ -3,7 +3,6 @@
 
 use std::collections::HashMap;
 use std::path::PathBuf;
-use std::time::Instant;
 
 use metarender_meshio::{MeshBuffers, load_obj, subdivide};
 
@@ -53,13 +52,8 @@ fn nearest_distances(a: &[[f32; 3]], b: &[[f32; 3]], cell: f32) -> Vec<f32> {
 fn killeroo_level_1_matches_pbrt() {
     let cage = load_obj(&data("killeroo.obj")).unwrap();
     let want = load_obj(&data("killeroo-loop1.obj")).unwrap();
-    let t0 = Instant::now();
+    // Its time is measured by benches/ingest-timing.sh (docs/benchmarks.md).
     let got = subdivide(&cage, 1).unwrap();
-    eprintln!(
-        "level 1: {} triangles in {:?}",
-        got.triangle_count(),
-        t0.elapsed()
-    );
     assert_eq!(cage.triangle_count(), 8_316);
     assert_eq!(got.triangle_count(), want.triangle_count());
     assert_eq!(got.triangle_count(), 33_264);

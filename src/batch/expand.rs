@@ -299,11 +299,22 @@ fn fill(
         if text.contains('/') {
             return Err(format!("output: {{{key}}} is {text:?}, which has a /"));
         }
-        out.push_str(&format!("{text:0>width$}"));
+        out.push_str(&zero_padded(&text, width));
         rest = &rest[open + close + 1..];
     }
     out.push_str(rest);
     Ok(out)
+}
+
+/// `text` padded with zeros to `width` characters, after its sign as `{:04}` pads a number
+/// (`-3` is `-003`, not `00-3`).
+fn zero_padded(text: &str, width: usize) -> String {
+    match text.strip_prefix('-') {
+        Some(digits) if digits.starts_with(|c: char| c.is_ascii_digit()) => {
+            format!("-{digits:0>w$}", w = width.saturating_sub(1))
+        }
+        _ => format!("{text:0>width$}"),
+    }
 }
 
 #[cfg(test)]
@@ -386,5 +397,170 @@ mod tests {
         let sweep = format!("[job.sweep]\n\"render.spp\" = {values}\n\"render.seed\" = {values}\n");
         let e = jobs(&job("{frame}_{render.spp}_{render.seed}.exr", &sweep)).unwrap_err();
         assert!(e.contains("more than the 1000000 combinations"), "{e}");
+    }
+
+    /// (name, frame, output, overrides as `KEY=VALUE`) of each job, in order.
+    fn summary(jobs: &[Job]) -> Vec<(String, i64, String, Vec<String>)> {
+        jobs.iter()
+            .enumerate()
+            .map(|(i, j)| {
+                assert_eq!(j.index, i);
+                (
+                    j.name.clone(),
+                    j.frame,
+                    j.output.display().to_string(),
+                    j.overrides
+                        .iter()
+                        .map(|o| format!("{}={}", o.key(), o.value))
+                        .collect(),
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn jobs_are_numbered_by_job_then_sweep_then_frame_with_overrides_in_order() {
+        let text = "[[job]]\nname = \"a\"\nscene = \"s.toml\"\n\
+            output = \"out/{job}-{objects.b.radius}-{render.integrator}-{frame:03}-{index}.exr\"\n\
+            set = [\"render.spp=4\"]\n\
+            [job.frames]\nstart = -1\nend = 0\n\
+            keys = [{ frame = -1, \"camera.fov\" = 30 }, { frame = 0, \"camera.fov\" = 40 }]\n\
+            [job.sweep]\n\"objects.b.radius\" = [1.5, 2.0]\n\"render.integrator\" = [\"path\", \"direct\"]\n\
+            [[job]]\nname = \"b\"\nscene = \"../t.toml\"\noutput = \"{job}.exr\"\n";
+        let manifest: Manifest = toml::from_str(text).unwrap();
+        let global = [Override::parse("render.width=8").unwrap()];
+        let jobs = expand(Path::new("/m/anim.toml"), text, &manifest, &global).unwrap();
+        let got = summary(&jobs);
+        // The first sweep key varies slowest, frames fastest; a frame's output is padded
+        // after its sign; --set first, then the job's set, the sweep's values, the keys.
+        let mut want = Vec::new();
+        let mut index = 0;
+        for radius in ["1.5", "2.0"] {
+            for integrator in ["path", "direct"] {
+                for (frame, fov) in [(-1, 30), (0, 40)] {
+                    want.push((
+                        "a".to_string(),
+                        frame,
+                        format!("/m/out/a-{radius}-{integrator}-{frame:03}-{index}.exr"),
+                        vec![
+                            "render.width=8".to_string(),
+                            "render.spp=4".to_string(),
+                            format!("objects.b.radius={radius}"),
+                            format!("render.integrator=\"{integrator}\""),
+                            format!("camera.fov={fov}"),
+                        ],
+                    ));
+                    index += 1;
+                }
+            }
+        }
+        want.push((
+            "b".to_string(),
+            0,
+            "/m/b.exr".to_string(),
+            vec!["render.width=8".to_string()],
+        ));
+        assert_eq!(got, want);
+        assert_eq!(jobs[0].output, Path::new("/m/out/a-1.5-path--01-0.exr"));
+        assert_eq!(jobs[8].scene, Path::new("/m/../t.toml"));
+        // Where each override came from, as messages name it.
+        let origins: Vec<&str> = jobs[0]
+            .overrides
+            .iter()
+            .map(|o| o.origin.as_str())
+            .collect();
+        assert_eq!(
+            origins,
+            [
+                "--set render.width=8",
+                "job \"a\" set render.spp=4",
+                "job \"a\" sweep objects.b.radius=1.5",
+                "job \"a\" sweep render.integrator=\"path\"",
+                "job \"a\" frame -1 camera.fov=30",
+            ]
+        );
+    }
+
+    #[test]
+    fn keyed_values_are_interpolated_and_held_outside_the_keys() {
+        let frames = "[job.frames]\nstart = 0\nend = 6\n\
+            keys = [{ frame = 2, \"camera.fov\" = 20.0, \"render.spp\" = 2 }, \
+            { frame = 4, \"camera.fov\" = 40.0, \"render.spp\" = 5 }]\n";
+        let got = jobs(&job("{frame}.exr", frames)).unwrap();
+        let values: Vec<Vec<String>> = got
+            .iter()
+            .map(|j| j.overrides.iter().map(|o| o.value.clone()).collect())
+            .collect();
+        // Linear (the default) between frames 2 and 4; held before and after; an integer
+        // track stays integer (3.5 rounds to 4 or stays 3: either is an integer).
+        let fov: Vec<f64> = values.iter().map(|v| v[0].parse().unwrap()).collect();
+        assert_eq!(fov, [20.0, 20.0, 20.0, 30.0, 40.0, 40.0, 40.0]);
+        let spp: Vec<&str> = values.iter().map(|v| v[1].as_str()).collect();
+        assert_eq!(&spp[..3], ["2", "2", "2"]);
+        assert_eq!(&spp[4..], ["5", "5", "5"]);
+        assert!(spp[3].parse::<i64>().is_ok(), "{}", spp[3]);
+    }
+
+    #[test]
+    fn manifest_errors_are_located_at_their_line() {
+        let two_named_a = format!("{}{}", job("a.exr", ""), job("b.exr", ""));
+        let cases = [
+            (two_named_a, "anim.toml:6:8: a second job named \"a\""),
+            (
+                job("{frame}.exr", "[job.frames]\nstart = 3\nend = 1\n"),
+                "anim.toml:7:7: frames: end 1 is before start 3",
+            ),
+            (
+                job("{frme}.exr", ""),
+                "anim.toml:4:10: output: unknown placeholder {frme} (known: job, frame, index)",
+            ),
+            (
+                job("{frame.exr", ""),
+                "anim.toml:4:10: output: unclosed { in \"{frame.exr\"",
+            ),
+            (
+                job("{job}.exr", "set = [\"render.spp\"]\n"),
+                "anim.toml:5:8: --set render.spp: expected KEY=VALUE, e.g. render.spp=64",
+            ),
+            (
+                job("{job}.exr", "[job.sweep]\n\"render.spp\" = []\n"),
+                "anim.toml:5:1: sweep: render.spp needs a non-empty list of values",
+            ),
+            (
+                job(
+                    "{job}.exr",
+                    "[job.frames]\nend = 2\nkeys = [{ \"camera.fov\" = 3 }]\n",
+                ),
+                "anim.toml:7:9: a key needs a `frame` number",
+            ),
+            (
+                job("{job}.exr", "[job.frames]\nend = 2\n"),
+                "anim.toml:4:10: job \"a\" frame 1 and job \"a\" frame 0 both write /m/a.exr",
+            ),
+        ];
+        for (text, want) in cases {
+            let e = jobs(&text).unwrap_err();
+            assert!(
+                e.starts_with(&format!("/m/{want}")),
+                "{text}\n{e}\nwant {want}"
+            );
+        }
+    }
+
+    #[test]
+    fn sweep_values_fill_the_template_without_brackets_or_slashes() {
+        let sweep = "[job.sweep]\n\"camera.eye\" = [[1, 2, 3]]\n\"objects.b.file\" = [\"x.obj\"]\n";
+        let got = jobs(&job("{camera.eye}-{objects.b.file}-{frame:3}.exr", sweep)).unwrap();
+        assert_eq!(got[0].output, Path::new("/m/1_2_3-x.obj-000.exr"));
+        let sweep = "[job.sweep]\n\"objects.b.file\" = [\"d/x.obj\"]\n";
+        let e = jobs(&job("{objects.b.file}.exr", sweep)).unwrap_err();
+        assert!(
+            e.ends_with("output: {objects.b.file} is \"d/x.obj\", which has a /"),
+            "{e}"
+        );
+        assert_eq!(zero_padded("-3", 4), "-003");
+        assert_eq!(zero_padded("44.0", 6), "0044.0");
+        assert_eq!(zero_padded("-x", 4), "00-x");
+        assert_eq!(zero_padded("12345", 3), "12345");
     }
 }

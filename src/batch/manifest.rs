@@ -145,4 +145,81 @@ mod tests {
         std::fs::write(&path, format!("{job}[job.frames]\nstart = 0\nend = 2\n")).unwrap();
         assert!(Manifest::read(&path).is_ok());
     }
+
+    /// The error of reading manifest `text`, as printed.
+    fn error(text: &str) -> String {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.toml");
+        std::fs::write(&path, text).unwrap();
+        let e = Manifest::read(&path).unwrap_err();
+        assert_eq!(e.path, path);
+        let at = e
+            .position
+            .map(|(l, c)| format!("{l}:{c}: "))
+            .unwrap_or_default();
+        format!("{at}{}", e.message)
+    }
+
+    #[test]
+    fn unknown_keys_wrong_types_and_missing_fields_are_located() {
+        let job = "[[job]]\nname = \"a\"\nscene = \"s.toml\"\noutput = \"{frame}.exr\"\n";
+        for (text, want) in [
+            (
+                format!("{job}frame = 3\n"),
+                "5:1: unknown field `frame`, expected one of `name`, `scene`, `output`, `set`, `frames`, `sweep`",
+            ),
+            (
+                format!("{job}[job.frames]\nstart = 0\nend = 2\nstep = 2\n"),
+                "8:1: unknown field `step`, expected one of `start`, `end`, `interpolation`, `keys`",
+            ),
+            (
+                format!("{job}[job.frames]\nend = 2\ninterpolation = \"cubic\"\n"),
+                "7:17: unknown variant `cubic`, expected `linear` or `catmull-rom`",
+            ),
+            (
+                format!("{job}set = \"render.spp=4\"\n"),
+                "5:7: invalid type: string \"render.spp=4\", expected a sequence",
+            ),
+            (
+                "[[job]]\nname = \"a\"\nscene = \"s.toml\"\n".to_string(),
+                "1:1: missing field `output`",
+            ),
+            (
+                "[render]\nspp = 1\n".to_string(),
+                "1:1: unknown field `render`, expected `job`",
+            ),
+            ("[[job]\n".to_string(), "1:7: "),
+        ] {
+            let e = error(&text);
+            assert!(e.starts_with(want), "{text}\n{e}\nwant {want}");
+        }
+    }
+
+    #[test]
+    fn a_manifest_reads_as_written() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.toml");
+        let text = "[[job]]\nname = \"orbit\"\nscene = \"s.toml\"\noutput = \"{frame}.exr\"\n\
+            set = [\"render.spp=4\"]\n[job.frames]\nend = 3\ninterpolation = \"catmull-rom\"\n\
+            keys = [{ frame = 0, \"camera.fov\" = 30 }]\n\
+            [job.sweep]\n\"render.seed\" = [1, 2]\n";
+        std::fs::write(&path, text).unwrap();
+        let (m, read) = Manifest::read(&path).unwrap();
+        assert_eq!(read, text);
+        let [job] = &m.jobs[..] else { panic!("{m:?}") };
+        assert_eq!(job.name.get_ref(), "orbit");
+        // Spans are byte ranges of the text: the name's value on line 2.
+        assert_eq!(&text[job.name.span()], "\"orbit\"");
+        assert_eq!(job.scene, Path::new("s.toml"));
+        assert_eq!(job.set[0].get_ref(), "render.spp=4");
+        let f = job.frames.as_ref().unwrap();
+        assert_eq!((f.start, *f.end.get_ref()), (0, 3));
+        assert_eq!(f.interpolation, Interpolation::CatmullRom);
+        assert_eq!(f.keys.len(), 1);
+        let sweep = job.sweep.as_ref().unwrap().get_ref();
+        assert_eq!(
+            sweep["render.seed"],
+            toml::Value::Array(vec![1.into(), 2.into()])
+        );
+    }
 }

@@ -163,3 +163,50 @@ impl Progress {
             .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use super::*;
+
+    fn job(index: usize) -> Job {
+        Job {
+            index,
+            name: "orbit".into(),
+            frame: 7,
+            scene: PathBuf::from("s.toml"),
+            overrides: Vec::new(),
+            output: PathBuf::from("out/07.exr"),
+        }
+    }
+
+    #[test]
+    fn progress_is_reported_by_tenths_and_restarts_with_each_job() {
+        // Bars mode: no event is written (stdout stays clean), the throttle still counts.
+        let p = Progress::new(Mode::Bars, 2);
+        p.start(&job(0)).unwrap();
+        let mut seen = Vec::new();
+        for done in 0..=40 {
+            p.tiles(0, done, 40);
+            seen.push(*p.lock());
+        }
+        // The tenth last reported rises by one every 4 of 40 tiles and never falls.
+        let want: Vec<u64> = (0..=40).map(|d| d / 4).collect();
+        assert_eq!(seen, want);
+        p.tiles(0, 12, 40);
+        assert_eq!(*p.lock(), 10, "a late, smaller count moved the report back");
+        assert_eq!((p.image.position(), p.image.length()), (12, Some(40)));
+        p.end(&job(0), Status::Rendered).unwrap();
+        assert_eq!(p.overall.position(), 1);
+        // The next job starts from nothing; a job of no tiles divides by nothing.
+        p.start(&job(1)).unwrap();
+        assert_eq!(*p.lock(), 0);
+        p.tiles(1, 0, 0);
+        assert_eq!(*p.lock(), 0);
+        p.end(&job(1), Status::Skipped).unwrap();
+        p.finish([1, 1, 0]).unwrap();
+        assert_eq!(p.overall.position(), 2);
+        assert!(!p.closed.load(Relaxed));
+    }
+}

@@ -470,6 +470,42 @@ mod tests {
         }
     }
 
+    /// The Fresnel reflectance of unpolarised light at incidence `theta` from index `n1` into
+    /// `n2`, from the amplitude coefficients r_s and r_p (1 past the critical angle).
+    fn fresnel_unpolarised(theta: f32, n1: f32, n2: f32) -> f32 {
+        let (ci, si) = (f64::from(theta).cos(), f64::from(theta).sin());
+        let (n1, n2) = (f64::from(n1), f64::from(n2));
+        let st = n1 / n2 * si;
+        if st >= 1.0 {
+            return 1.0;
+        }
+        let ct = (1.0 - st * st).sqrt();
+        let rs = (n1 * ci - n2 * ct) / (n1 * ci + n2 * ct);
+        let rp = (n2 * ci - n1 * ct) / (n2 * ci + n1 * ct);
+        ((rs * rs + rp * rp) / 2.0) as f32
+    }
+
+    /// ∫ f(wo, wi) |cos θi| dωi over the hemisphere of wo, by the midpoint rule in (θ, φ): the
+    /// directional albedo from `f` alone, independent of the sampling.
+    fn albedo_by_quadrature(b: &Bsdf, wo: Vec3) -> Vec3 {
+        let (nt, np) = (256, 512);
+        let (dt, dp) = (
+            std::f64::consts::FRAC_PI_2 / f64::from(nt),
+            std::f64::consts::TAU / f64::from(np),
+        );
+        let mut sum = glam::DVec3::ZERO;
+        for i in 0..nt {
+            let t = (f64::from(i) + 0.5) * dt;
+            for j in 0..np {
+                let p = (f64::from(j) + 0.5) * dp;
+                let wi = glam::DVec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos());
+                let wi = wi.as_vec3() * wo.z.signum();
+                sum += b.f(wo, wi).as_dvec3() * t.cos() * t.sin() * dt * dp;
+            }
+        }
+        sum.as_vec3()
+    }
+
     #[test]
     fn glass_conserves_energy_and_reflects_totally_beyond_the_critical_angle() {
         let glass = Bsdf::Dielectric {
@@ -487,11 +523,52 @@ mod tests {
                 (a.x - want).abs() < 5.0 * se + 1e-4,
                 "θ={theta}: {a} vs {want} ± {se}"
             );
-            // Energy (flux, without the 1/η² radiance factor): R + T = 1 exactly.
-            assert!((r + (1.0 - r) - 1.0).abs() < 1e-6);
+        }
+        // Energy from the sampled lobes themselves: the reflected flux R = f·cos of the mirror
+        // sample, the transmitted flux T = f·cos·η'² of the refracted one (η' the ratio of
+        // the indices, undoing the radiance compression). R is the textbook Fresnel
+        // reflectance and R + T = 1, from outside and from inside below the critical angle.
+        let crit = (1.0f32 / 1.5).asin();
+        for (theta, outside) in [
+            (0.0f32, true),
+            (0.5, true),
+            (1.0, true),
+            (1.4, true),
+            (0.0, false),
+            (0.4, false),
+            (crit - 0.02, false),
+        ] {
+            let wo = if outside {
+                Vec3::new(theta.sin(), 0.0, theta.cos())
+            } else {
+                Vec3::new(theta.sin(), 0.0, -theta.cos())
+            };
+            let reflect = glass.sample_f(wo, 0.0, Vec2::splat(0.5)).unwrap();
+            let refract = glass.sample_f(wo, 0.9999, Vec2::splat(0.5)).unwrap();
+            assert_eq!(
+                reflect.wi.z.signum(),
+                wo.z.signum(),
+                "θ={theta}: not reflected"
+            );
+            assert_eq!(
+                refract.wi.z.signum(),
+                -wo.z.signum(),
+                "θ={theta}: not refracted"
+            );
+            let etap: f32 = if outside { 1.5 } else { 1.0 / 1.5 };
+            let r = reflect.f.x * reflect.wi.z.abs();
+            let t = refract.f.x * refract.wi.z.abs() * etap * etap;
+            let (n1, n2) = if outside { (1.0, 1.5) } else { (1.5, 1.0) };
+            let want = fresnel_unpolarised(theta, n1, n2);
+            assert!(
+                (r - want).abs() < 1e-5,
+                "θ={theta}: R = {r}, Fresnel {want}"
+            );
+            assert!((r + t - 1.0).abs() < 1e-5, "θ={theta}: R + T = {r} + {t}");
+            // The lobes are picked in proportion to their flux.
+            assert!((reflect.pdf - want).abs() < 1e-5 && (refract.pdf - (1.0 - want)).abs() < 1e-5);
         }
         // From inside, past the critical angle arcsin(1/1.5): all light is reflected.
-        let crit = (1.0f32 / 1.5).asin();
         for theta in [crit + 0.01, crit + 0.3] {
             let wo = Vec3::new(theta.sin(), 0.0, -theta.cos());
             for i in 0..64 {
@@ -572,6 +649,20 @@ mod tests {
             for theta in [0.1f32, 0.7, 1.2] {
                 let wo = Vec3::new(theta.sin(), 0.0, theta.cos());
                 let (a, se) = albedo(b, wo, 8192);
+                // A diffuse surface's albedo is its reflectance at every angle, both by
+                // sampling (every weight is ρ; 2e-4 allows for the f32 sum of 8192 of them)
+                // and by integrating f·cos.
+                if let Bsdf::Diffuse { reflectance } = b {
+                    assert!(
+                        (a - *reflectance).abs().max_element() < 2e-4,
+                        "θ={theta}: {a}"
+                    );
+                    let q = albedo_by_quadrature(b, wo);
+                    assert!(
+                        (q - *reflectance).abs().max_element() < 1e-4,
+                        "θ={theta}: {q}"
+                    );
+                }
                 assert!(
                     a.x < 1.0 + 5.0 * se + 1e-3,
                     "{b:?} θ={theta}: albedo {a} ± {se}"

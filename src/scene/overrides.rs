@@ -164,6 +164,10 @@ enum Origin {
 impl Resolved {
     /// A scene error at `span` of the resolved text: at its line and column in the file, or
     /// naming the override that wrote it (no position for an empty span: a default value).
+    ///
+    /// A span that holds text an override wrote (a whole table, as in "camera: eye, look_at
+    /// and up must span a frame") names the overrides in it rather than the table's line: the
+    /// file alone was not what was read there.
     pub fn error(&self, path: &Path, span: Range<usize>, message: impl Into<String>) -> SceneError {
         let message = message.into();
         let at = span.start;
@@ -172,9 +176,23 @@ impl Resolved {
             .iter()
             .find(|p| p.range.contains(&at))
             .or(self.parts.last());
+        // The overrides whose text lies within the span (a table's: its header and body), as
+        // messages name them.
+        let reach = self.table_extent(&span).unwrap_or(span.clone());
+        let within: Vec<&str> = self
+            .parts
+            .iter()
+            .filter_map(|p| match p.origin {
+                Origin::Set(i) if reach.start <= p.range.start && p.range.end <= reach.end => {
+                    Some(self.origins[i].as_str())
+                }
+                _ => None,
+            })
+            .collect();
         let (position, message) = match part.map(|p| (p.range.start, p.origin)) {
             _ if span.end == 0 => (None, message),
             Some((_, Origin::Set(i))) => (None, format!("{}: {message}", self.origins[i])),
+            _ if !within.is_empty() => (None, format!("{}: {message}", within.join(", "))),
             Some((start, Origin::File(o))) => {
                 (Some(line_col(&self.original, o + at - start)), message)
             }
@@ -185,6 +203,38 @@ impl Resolved {
             position,
             message,
         }
+    }
+
+    /// The extent of the table of the resolved text whose span is `span`, from its header to
+    /// the end of its last value; `None` when no table has that span. A `[camera]` table's span
+    /// is its header alone, and an error about the whole table carries that span.
+    fn table_extent(&self, span: &Range<usize>) -> Option<Range<usize>> {
+        /// The end of `v` and of everything inside it.
+        fn end(v: &toml::Spanned<DeValue<'_>>) -> usize {
+            let inner = match v.get_ref() {
+                DeValue::Table(t) => t.values().map(end).max(),
+                DeValue::Array(a) => a.iter().map(end).max(),
+                _ => None,
+            };
+            inner.unwrap_or(0).max(v.span().end)
+        }
+        /// The table among `values` and everything inside them whose span is `span`.
+        fn find<'a, 'i>(
+            values: impl IntoIterator<Item = &'a toml::Spanned<DeValue<'i>>>,
+            span: &Range<usize>,
+        ) -> Option<&'a toml::Spanned<DeValue<'i>>>
+        where
+            'i: 'a,
+        {
+            values.into_iter().find_map(|v| match v.get_ref() {
+                DeValue::Table(_) if v.span() == *span => Some(v),
+                DeValue::Table(t) => find(t.values(), span),
+                DeValue::Array(a) => find(a.iter(), span),
+                _ => None,
+            })
+        }
+        let doc = DeTable::parse(&self.text).ok()?;
+        find(doc.get_ref().values(), span).map(|t| span.start..end(t))
     }
 
     /// The settings hash: SHA-256 (hex) of the resolved document's values in a canonical
@@ -493,6 +543,41 @@ mod tests {
             r.error(Path::new("s.toml"), at..at + 3, "x").position,
             Some((5, 1))
         );
+    }
+
+    #[test]
+    fn an_error_over_a_span_an_override_wrote_into_names_it() {
+        let r = apply(&["camera.look_at=[0,0,5]", "render.spp=2"]).unwrap();
+        // The camera table, from its header to its last value: the override is inside it.
+        let (from, to) = (
+            r.text.find("[camera]").unwrap(),
+            r.text.find("[[objects]]").unwrap(),
+        );
+        let e = r.error(Path::new("s.toml"), from..to, "camera: no frame");
+        assert_eq!(
+            e.to_string(),
+            "s.toml: --set camera.look_at=[0,0,5]: camera: no frame"
+        );
+        // The whole document holds both.
+        let e = r.error(Path::new("s.toml"), 0..r.text.len(), "x");
+        assert_eq!(
+            e.to_string(),
+            "s.toml: --set render.spp=2, --set camera.look_at=[0,0,5]: x"
+        );
+        // A table's own span is its header alone; its body holds the override.
+        let e = r.error(Path::new("s.toml"), from..from + 8, "camera: no frame");
+        assert_eq!(
+            e.to_string(),
+            "s.toml: --set camera.look_at=[0,0,5]: camera: no frame"
+        );
+        // The file's own text beside an override keeps its line and column, and so does a
+        // table that holds none (the object's).
+        let eye = r.text.find("eye").unwrap();
+        let e = r.error(Path::new("s.toml"), eye..eye + 3, "x");
+        assert_eq!(e.to_string(), "s.toml:5:1: x");
+        let objects = r.text.find("[[objects]]").unwrap();
+        let e = r.error(Path::new("s.toml"), objects..objects + 11, "y");
+        assert_eq!(e.to_string(), "s.toml:8:1: y");
     }
 
     #[test]

@@ -469,9 +469,11 @@ fn shipped_scenes_render_alike_on_both_backends() {
     // images differ only by the f32 rounding of hits (measured: ~1e-8) and where an edge tie
     // sends one path elsewhere. Ties are < 0.01 % of rays (the random-ray test); at 48×48
     // pixels, 4 spp and up to 5 rays per path that is a handful of the 9,216 paths, each
-    // moving one pixel by ~1/4 of its value: ~5e-4 of the image. Bound: 2e-3. Another seed
-    // (independent samples) differs by the Monte Carlo noise at 4 spp, ≳ 10 %: it must exceed
-    // the bound 20-fold, so that the bound can fail.
+    // moving one pixel by ~1/4 of its value: ~5e-4 of the image. Bound: 2e-3 (measured:
+    // 1.0e-9 to 6.1e-8, no tie moved a path). Another seed (independent samples) differs by the
+    // Monte Carlo noise at 4 spp (measured: 0.29 to 0.41): it must exceed the bound 20-fold,
+    // so that the bound can fail.
+    const BOUND: f64 = 2e-3;
     for scene in [
         "scenes/killeroo.toml",
         "scenes/killeroo-sphere.toml",
@@ -484,11 +486,11 @@ fn shipped_scenes_render_alike_on_both_backends() {
         let noise = relative_difference(&embree, &reseeded);
         eprintln!("{scene}: embree vs obvhs {same:.2e}, another seed {noise:.2e}");
         assert!(
-            same < 1e-2,
+            same < BOUND,
             "{scene}: the back-ends' images differ by {same:.2e}"
         );
         assert!(
-            noise > 5.0 * same.max(2e-3),
+            noise > 20.0 * BOUND,
             "{scene}: another seed differs by only {noise:.2e}: the bound proves little"
         );
     }

@@ -325,3 +325,221 @@ fn subdivision_beyond_the_memory_is_refused_before_refining() {
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("(64 triangles"));
 }
+
+/// Without `-o` the output is the scene's name with `.exr` (and the `.png` beside it) in the
+/// current directory, not beside the scene; the same pixels as naming it.
+#[test]
+fn without_o_the_output_is_the_scene_name_in_the_current_directory() {
+    let dir = Dir::new();
+    std::fs::create_dir(dir.path("scenes")).unwrap();
+    dir.write("scenes/tri.obj", TRIANGLE_OBJ);
+    dir.write("scenes/my.shot.toml", &scene("tri.obj"));
+    let out = metarender(dir.path("").as_path(), &["render", "scenes/my.shot.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(dir.files(), ["my.shot.exr", "my.shot.png", "scenes"]);
+    let out = metarender(
+        dir.path("").as_path(),
+        &["render", "scenes/my.shot.toml", "-o", "named.exr"],
+    );
+    assert!(out.status.success());
+    assert_eq!(
+        read_exr(&dir.path("my.shot.exr")),
+        read_exr(&dir.path("named.exr"))
+    );
+    assert_eq!(
+        std::fs::read(dir.path("my.shot.png")).unwrap(),
+        std::fs::read(dir.path("named.png")).unwrap()
+    );
+}
+
+/// A manifest of two jobs over the triangle scene `s.toml`: `a` a sweep of two seeds over
+/// frames 0..=1 (four renders), `b` one render.
+const MANIFEST: &str = "[[job]]\nname = \"a\"\nscene = \"s.toml\"\n\
+    output = \"out/{job}/{render.seed}-{frame:02}.exr\"\nset = [\"render.width=8\", \"render.height=6\"]\n\
+    [job.frames]\nstart = 0\nend = 1\n\
+    keys = [{ frame = 0, \"camera.fov\" = 50 }, { frame = 1, \"camera.fov\" = 60 }]\n\
+    [job.sweep]\n\"render.seed\" = [1, 2]\n\n\
+    [[job]]\nname = \"b\"\nscene = \"s.toml\"\noutput = \"out/b.exr\"\nset = [\"render.width=8\"]\n";
+
+/// A directory holding the triangle scene and `MANIFEST` as `m.toml`.
+fn batch_dir() -> Dir {
+    let dir = Dir::new();
+    dir.write("tri.obj", TRIANGLE_OBJ);
+    dir.write("s.toml", &scene("tri.obj"));
+    dir.write("m.toml", MANIFEST);
+    dir
+}
+
+fn stdout_lines(out: &std::process::Output) -> Vec<String> {
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(str::to_owned)
+        .collect()
+}
+
+/// `--dry-run` lists each job (index, job, frame, output, done/todo, overrides, tab-separated)
+/// and writes nothing, not even the output directories; after a batch it lists them done.
+#[test]
+fn dry_run_lists_the_jobs_and_writes_nothing() {
+    let dir = batch_dir();
+    let root = dir.path("");
+    let out = metarender(&root, &["batch", "m.toml", "--dry-run"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Outputs as the manifest names them, relative to its directory (here the current one).
+    let job = |i: usize, name: &str, frame: u32, output: &str, state: &str, sets: &[&str]| {
+        let mut fields = vec![
+            i.to_string(),
+            name.to_string(),
+            frame.to_string(),
+            output.to_string(),
+            state.to_string(),
+        ];
+        fields.extend(sets.iter().map(|s| s.to_string()));
+        fields.join("\t")
+    };
+    let want = |state: &str| {
+        let a = ["render.width=8", "render.height=6"];
+        let mut lines = Vec::new();
+        for (i, (seed, frame, fov)) in [(1, 0, 50), (1, 1, 60), (2, 0, 50), (2, 1, 60)]
+            .into_iter()
+            .enumerate()
+        {
+            let (seed_set, fov_set) = (format!("render.seed={seed}"), format!("camera.fov={fov}"));
+            let sets = [a[0], a[1], seed_set.as_str(), fov_set.as_str()];
+            let output = format!("out/a/{seed}-{frame:02}.exr");
+            lines.push(job(i, "a", frame, &output, state, &sets));
+        }
+        lines.push(job(4, "b", 0, "out/b.exr", state, &["render.width=8"]));
+        lines
+    };
+    assert_eq!(stdout_lines(&out), want("todo"));
+    assert_eq!(dir.files(), ["m.toml", "s.toml", "tri.obj"]);
+    let out = metarender(&root, &["batch", "m.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = metarender(&root, &["batch", "m.toml", "--dry-run"]);
+    assert_eq!(stdout_lines(&out), want("done"));
+}
+
+/// Errors in the manifest are one located line at the manifest's line and column, before
+/// anything renders: nothing is written.
+#[test]
+fn manifest_errors_and_duplicate_outputs_are_located_before_any_render() {
+    let dir = batch_dir();
+    for (from, to, want) in [
+        (
+            "output = \"out/b.exr\"",
+            "output = \"out/a/1-00.exr\"",
+            "m.toml:16:10: job \"b\" frame 0 and job \"a\" frame 0 render.seed=1 both write",
+        ),
+        (
+            "output = \"out/b.exr\"",
+            "output = \"out/a/../a/1-00.EXR\"",
+            "m.toml:16:10: job \"b\" frame 0 and job \"a\" frame 0 render.seed=1 both write",
+        ),
+        (
+            "[job.sweep]",
+            "[job.swep]",
+            "m.toml:10:6: unknown field `swep`",
+        ),
+        (
+            "end = 1",
+            "end = -1",
+            "m.toml:8:7: frames: end -1 is before start 0",
+        ),
+        (
+            "\"render.height=6\"]",
+            "\"render.height=6\", \"width=\"]",
+            "m.toml:5:45: \"\" is not a TOML value",
+        ),
+        (
+            "name = \"b\"",
+            "name = \"a\"",
+            "m.toml:14:8: a second job named \"a\"",
+        ),
+    ] {
+        assert!(MANIFEST.contains(from), "{from}");
+        dir.write("m.toml", &MANIFEST.replacen(from, to, 1));
+        for args in [&["batch", "m.toml"][..], &["batch", "m.toml", "--dry-run"]] {
+            let out = metarender(&dir.path(""), args);
+            assert_error(&out, &[&format!("error: {want}")]);
+            assert!(out.stdout.is_empty());
+        }
+        assert_eq!(dir.files(), ["m.toml", "s.toml", "tri.obj"], "{to}");
+    }
+}
+
+/// docs/reliability.md: a kill between the commit's two renames (the PNG first, then the EXR)
+/// leaves a new PNG beside the old EXR, and `batch` renders that job again: the old EXR does
+/// not carry the job's settings hash. That state is built on disk rather than by timing a
+/// kill: the EXR of other (older) settings beside the job's PNG; and the other way round, a
+/// PNG that does not match the job's EXR.
+#[test]
+fn batch_renders_again_a_pair_left_half_committed() {
+    let dir = batch_dir();
+    let root = dir.path("");
+    let out = metarender(&root, &["batch", "m.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let finished = |name: &str| std::fs::read(dir.path(&format!("out/{name}"))).unwrap();
+    let (exr, png) = (finished("b.exr"), finished("b.png"));
+    // Another render of b's scene with other settings: its pair is "the new one".
+    let out = metarender(
+        &root,
+        &[
+            "render",
+            "s.toml",
+            "-o",
+            "other.exr",
+            "--set",
+            "render.width=9",
+        ],
+    );
+    assert!(out.status.success());
+    let statuses = |dir: &Dir| -> Vec<String> {
+        let out = metarender(&dir.path(""), &["batch", "m.toml", "--progress", "json"]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        stdout_lines(&out)
+            .iter()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .filter(|e| e["event"] == "end")
+            .map(|e| e["status"].as_str().unwrap().to_owned())
+            .collect()
+    };
+    let rendered_again = ["skipped", "skipped", "skipped", "skipped", "rendered"];
+    for (exr_from, png_from) in [("other.exr", "out/b.png"), ("out/b.exr", "other.png")] {
+        let (e, p) = (
+            std::fs::read(dir.path(exr_from)).unwrap(),
+            std::fs::read(dir.path(png_from)).unwrap(),
+        );
+        std::fs::write(dir.path("out/b.exr"), e).unwrap();
+        std::fs::write(dir.path("out/b.png"), p).unwrap();
+        assert_eq!(
+            statuses(&dir),
+            rendered_again,
+            "EXR {exr_from}, PNG {png_from}"
+        );
+        // The pair is the job's again, byte for byte.
+        assert!(finished("b.exr") == exr && finished("b.png") == png);
+    }
+    // A control: an untouched finished batch renders nothing.
+    assert_eq!(statuses(&dir), ["skipped"; 5]);
+}

@@ -131,3 +131,16 @@ pub fn killeroo_cage() -> metarender::geometry::TriangleMesh {
         .unwrap_or_else(|e| panic!("{e}"));
     metarender::geometry::TriangleMesh::from_buffers(file.buffers).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// The values of channel `name` (`R`, `albedo.G`, `Z`, …) of the EXR at `path`, row-major.
+pub fn exr_channel(path: &Path, name: &str) -> Vec<f32> {
+    let image = exr::prelude::read_all_flat_layers_from_file(path).expect("read EXR");
+    let layer = &image.layer_data[0];
+    let channel = layer
+        .channel_data
+        .list
+        .iter()
+        .find(|c| c.name.to_string() == name)
+        .unwrap_or_else(|| panic!("no channel {name} in {}", path.display()));
+    channel.sample_data.values_as_f32().collect()
+}

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use crate::common::{Dir, assert_error, metarender};
 
@@ -152,73 +152,106 @@ fn slow_render(dir: &Dir) -> std::process::Child {
         .unwrap()
 }
 
+/// Every signal whose default would end the process (a closed ssh session's SIGHUP, a file
+/// size limit's SIGXFSZ, …), with its exit status 128 + its number.
+const SIGNALS: [(&str, i32); 6] = [
+    ("INT", 130),
+    ("TERM", 143),
+    ("HUP", 129),
+    ("QUIT", 131),
+    ("USR1", 138),
+    ("XFSZ", 153),
+];
+
+fn kill(signal: &str, child: &std::process::Child) {
+    let status = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+/// The EXR and PNG of `o.exr` in `dir`.
+fn the_pair(dir: &Dir) -> (Vec<u8>, Vec<u8>) {
+    (
+        std::fs::read(dir.path("o.exr")).unwrap(),
+        std::fs::read(dir.path("o.png")).unwrap(),
+    )
+}
+
 #[test]
 fn signals_clean_up_and_keep_the_previous_pair() {
+    use std::io::BufRead;
     let dir = Dir::new();
     let text = scene(&dir, "width = 640\nheight = 480\nspp = 4", "");
     dir.write("slow.toml", &text);
     assert_ok(&run(&dir, &["render", "slow.toml", "-o", "o.exr"]));
+    let old = the_pair(&dir);
+    // Mid-render, for certain: a render of hours, signalled once it has printed the thread
+    // warning (which comes after the handlers are installed and before the render).
+    dir.write("endless.toml", &text.replace("spp = 4", "spp = 100000"));
+    for (signal, want) in SIGNALS {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_metarender"))
+            .current_dir(dir.path(""))
+            .args([
+                "render",
+                "endless.toml",
+                "-o",
+                "o.exr",
+                "--threads",
+                "100000",
+            ])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+        let mut line = String::new();
+        err.read_line(&mut line).unwrap();
+        assert!(
+            line.starts_with("warning: 100000 threads asked for"),
+            "{line}"
+        );
+        kill(signal, &child);
+        let mut rest = String::new();
+        std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(want), "SIG{signal}: {rest}");
+        assert_eq!(rest.trim(), format!("error: interrupted by SIG{signal}"));
+        no_temp_files(&dir);
+        assert!(the_pair(&dir) == old, "the pair changed after SIG{signal}");
+    }
+    // Moments spread over a whole run, the writing at the end included: whether each signal
+    // comes before or after the commit, no temporary file is left and the pair is a whole one
+    // (the images are the same each run, from a fixed seed, so it equals the old one). The run's
+    // length only spreads the moments; nothing is asserted about time.
     let start = Instant::now();
     assert_ok(&run(
         &dir,
         &["render", "slow.toml", "-o", "o.exr", "--threads", "1"],
     ));
     let full = start.elapsed();
-    let old = (
-        std::fs::read(dir.path("o.exr")).unwrap(),
-        std::fs::read(dir.path("o.png")).unwrap(),
-    );
-    // Moments spread over the whole run, the writing at the end included.
     let mut rng = crate::common::Rng(8);
-    let mut interrupted = 0;
-    // Every signal whose default would end the process (a closed ssh session's SIGHUP, a file
-    // size limit's SIGXFSZ, …), with its exit status 128 + its number.
-    for (i, (signal, want)) in [
-        ("INT", 130),
-        ("TERM", 143),
-        ("HUP", 129),
-        ("QUIT", 131),
-        ("USR1", 138),
-        ("XFSZ", 153),
-    ]
-    .iter()
-    .enumerate()
-    {
+    for (i, (signal, want)) in SIGNALS.iter().enumerate() {
         let child = slow_render(&dir);
         let frac = (i as f64 + rng.next_f64()) / 6.0;
         std::thread::sleep(full.mul_f64(frac * 1.1));
-        let status = Command::new("kill")
-            .args([&format!("-{signal}"), &child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(status.success());
+        kill(signal, &child);
         let out = child.wait_with_output().unwrap();
         let code = out.status.code();
-        let want = *want;
         assert!(
-            code == Some(want) || code == Some(0),
+            code == Some(*want) || code == Some(0),
             "{code:?}: {}",
             stderr(&out)
         );
-        if code == Some(want) {
-            interrupted += 1;
+        if code == Some(*want) {
             assert_eq!(
                 stderr(&out).trim(),
                 format!("error: interrupted by SIG{signal}")
             );
         }
         no_temp_files(&dir);
-        // The images are the same each run (a fixed seed), so either pair equals the old one.
-        let now = (
-            std::fs::read(dir.path("o.exr")).unwrap(),
-            std::fs::read(dir.path("o.png")).unwrap(),
-        );
-        assert!(now == old, "the pair changed after SIG{signal}");
+        assert!(the_pair(&dir) == old, "the pair changed after SIG{signal}");
     }
-    assert!(
-        interrupted >= 3,
-        "only {interrupted} of 6 runs were interrupted"
-    );
 }
 
 #[test]
@@ -302,9 +335,10 @@ fn full_disk_keeps_the_previous_pair() {
 #[test]
 fn unwritable_output_fails_before_rendering() {
     let dir = Dir::new();
-    // Minutes of rendering, if it started.
+    // The scene's mesh is missing: had the scene been read (let alone rendered) before the
+    // output was checked, the error would be the mesh's.
     scene(&dir, "width = 4000\nheight = 4000\nspp = 1024", "");
-    let start = Instant::now();
+    std::fs::remove_file(dir.path("tri.obj")).unwrap();
     let out = run(&dir, &["render", "s.toml", "-o", "/nonexistent/out.exr"]);
     assert_error(
         &out,
@@ -315,8 +349,7 @@ fn unwritable_output_fails_before_rendering() {
         &out,
         &[".: is a directory: give the EXR file's name, e.g. -o ./out.exr"],
     );
-    assert!(start.elapsed() < Duration::from_secs(10));
-    assert_eq!(dir.files(), ["s.toml", "tri.obj"]);
+    assert_eq!(dir.files(), ["s.toml"]);
 }
 
 // ---- 6: non-regular input files -------------------------------------------------------------
@@ -435,10 +468,10 @@ fn a_render_that_cannot_fit_is_refused_with_the_estimate() {
             "available",
         ],
     );
-    let start = Instant::now();
+    // Refused from the estimate: allocating the 10¹⁰-pixel film would abort the process (no
+    // such message, no exit status 2) and rendering it would never end.
     let out = run(&dir, &["render", "s.toml", "-o", "o.exr"]);
     assert_error(&out, &["s.toml:2:9: render: needs about", "GB of memory"]);
-    assert!(start.elapsed() < Duration::from_secs(10));
     // The limit can be set; validate reports the same estimate it checks.
     scene(&dir, SMALL, "");
     let out = run(&dir, &["validate", "s.toml"]);
@@ -465,18 +498,19 @@ fn a_render_that_cannot_fit_is_refused_with_the_estimate() {
 fn too_many_threads_are_clamped_with_a_warning() {
     let dir = Dir::new();
     scene(&dir, SMALL, "");
-    let start = Instant::now();
     let out = run(
         &dir,
         &["render", "s.toml", "-o", "o.exr", "--threads", "10000"],
     );
     assert_ok(&out);
-    assert!(start.elapsed() < Duration::from_secs(20));
+    // Clamped to 4 per core of what this process may use (the child inherits its affinity).
+    let cores = std::thread::available_parallelism().unwrap().get();
     let err = stderr(&out);
-    assert!(
-        err.starts_with("warning: 10000 threads asked for, more than 4 per core"),
-        "{err}"
+    let want = format!(
+        "warning: 10000 threads asked for, more than 4 per core ({cores} cores): using {}\n",
+        4 * cores
     );
+    assert!(err.starts_with(&want), "{err}");
 }
 
 // ---- 14, 15, 16: values that were silently wrong --------------------------------------------
@@ -533,24 +567,132 @@ fn mtl_values_are_checked_at_their_line() {
     );
 }
 
+/// A scene with camera `camera` (TOML lines), `rest` (lights, materials, objects) and nothing
+/// else, rendered at 32×24 pixels and 4 samples a pixel into `o.exr`.
+fn render_bare(dir: &Dir, camera: &str, rest: &str) -> Output {
+    dir.write(
+        "bare.toml",
+        &format!("[render]\nwidth = 32\nheight = 24\nspp = 4\n\n[camera]\n{camera}\n{rest}"),
+    );
+    run(dir, &["render", "bare.toml", "-o", "o.exr"])
+}
+
+/// Class 16 (issue 8): radiance near f32::MAX is summed in f64, and a sample that overflows is
+/// dropped and counted. The EXR encoder writes any non-finite value as 0, so finiteness of the
+/// file proves nothing: the pixel values and the summary's count are checked instead.
 #[test]
 fn huge_radiance_writes_only_finite_pixels() {
     let dir = Dir::new();
-    let extra = "\n[[materials]]\ntype = \"emissive\"\nname = \"hot\"\nradiance = 3e38\n\n\
-                 [[objects]]\ntype = \"quad\"\ncorner = [-0.5, -0.5, 0.5]\nedge1 = [1, 0, 0]\n\
-                 edge2 = [0, 1, 0]\nmaterial = \"hot\"\n";
-    scene(&dir, SMALL, extra);
-    let out = run(&dir, &["render", "s.toml", "-o", "o.exr"]);
+    // An emitter of radiance 3e38 fills the view: every sample is 3e38 (finite), and the sum of
+    // a pixel's four samples, 1.2e39, overflows f32 but not f64. Each pixel is 3e38 exactly.
+    let out = render_bare(
+        &dir,
+        "eye = [0.0, 0.0, 1.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 10.0",
+        "[[materials]]\ntype = \"emissive\"\nname = \"hot\"\nradiance = 3e38\n\n\
+         [[objects]]\ntype = \"quad\"\ncorner = [-1, -1, 0]\nedge1 = [2, 0, 0]\n\
+         edge2 = [0, 2, 0]\nmaterial = \"hot\"\n",
+    );
     assert_ok(&out);
-    use exr::prelude::*;
-    let image = read_all_flat_layers_from_file(dir.path("o.exr")).unwrap();
-    for ch in &image.layer_data[0].channel_data.list {
-        assert!(
-            ch.sample_data.values_as_f32().all(f32::is_finite),
-            "{}",
-            ch.name
+    assert!(!stderr(&out).contains("dropped"), "{}", stderr(&out));
+    for c in ["R", "G", "B"] {
+        let values = crate::common::exr_channel(&dir.path("o.exr"), c);
+        assert_eq!(values.len(), 32 * 24);
+        let wrong = values.iter().filter(|&&v| v != 3e38f32).count();
+        assert_eq!(
+            wrong,
+            0,
+            "{c}: {wrong} pixels are not 3e38: {:?}",
+            &values[..4]
         );
     }
+    // A point light of intensity 3e38 at 0.1 above a diffuse triangle: the irradiance
+    // I·cos/d² ≥ 3e38 · 40 overflows f32 on every point the narrow view sees, so every one of
+    // the 32 × 24 × 4 = 3,072 samples is infinite, dropped (black) and counted.
+    dir.write("tri.obj", TRIANGLE_OBJ);
+    let out = render_bare(
+        &dir,
+        "eye = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 1.5",
+        "[[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 0.1]\nintensity = 3e38\n\n\
+         [[objects]]\ntype = \"mesh\"\nfile = \"tri.obj\"\n",
+    );
+    assert_ok(&out);
+    assert!(
+        stderr(&out).contains("; dropped 3072 non-finite samples (counted as black)"),
+        "{}",
+        stderr(&out)
+    );
+    for c in ["R", "G", "B"] {
+        let values = crate::common::exr_channel(&dir.path("o.exr"), c);
+        assert!(values.iter().all(|&v| v == 0.0), "{c}: {:?}", &values[..4]);
+    }
+}
+
+/// docs/reliability.md: a missing MTL file loses only the colours. The mesh that names one is
+/// the mesh without it (the same pixels in every channel, depth and normals included) in the
+/// default grey (albedo 0.5), with one warning; a control with the MTL present is red.
+#[test]
+fn a_missing_mtl_loses_only_the_colours() {
+    let dir = Dir::new();
+    dir.write(
+        "s.toml",
+        "[render]\nwidth = 16\nheight = 12\nspp = 2\naovs = [\"albedo\", \"normal\", \"depth\"]\n\n\
+         [camera]\neye = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 60.0\n\n\
+         [[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 3.0]\nintensity = 9.0\n\n\
+         [[objects]]\ntype = \"mesh\"\nfile = \"tri.obj\"\n",
+    );
+    dir.write("red.mtl", "newmtl red\nKd 1 0 0\n");
+    let channels = [
+        "R", "G", "B", "albedo.R", "albedo.G", "albedo.B", "normal.X", "normal.Y", "normal.Z", "Z",
+    ];
+    let render = |mtllib: &str| {
+        dir.write("tri.obj", &format!("{mtllib}{TRIANGLE_OBJ}"));
+        let out = run(&dir, &["render", "s.toml", "-o", "o.exr"]);
+        assert_ok(&out);
+        let image: Vec<Vec<f32>> = channels
+            .iter()
+            .map(|c| crate::common::exr_channel(&dir.path("o.exr"), c))
+            .collect();
+        (image, stderr(&out))
+    };
+    let (plain, _) = render("");
+    let (missing, err) = render("mtllib gone.mtl\nusemtl red\n");
+    let (red, _) = render("mtllib red.mtl\nusemtl red\n");
+    let warning = err.lines().next().unwrap_or_default();
+    assert!(
+        warning.contains("tri.obj: mtllib \"gone.mtl\": ")
+            && warning.ends_with("gone.mtl not found; its materials are grey"),
+        "{err}"
+    );
+    for (c, (a, b)) in channels.iter().zip(plain.iter().zip(&missing)) {
+        assert!(a == b, "{c} differs without the MTL");
+    }
+    // Where the triangle is seen: grey without the MTL, red with it (a pixel the edge crosses
+    // holds the share k/n of its samples that hit: 0.5·k/n against k/n).
+    let mut whole = 0;
+    for i in 0..plain[9].len() {
+        let albedo = |img: &[Vec<f32>]| [img[3][i], img[4][i], img[5][i]];
+        let [g, _, _] = albedo(&missing);
+        assert_eq!(albedo(&missing), [g; 3], "pixel {i}");
+        assert_eq!(albedo(&red), [2.0 * g, 0.0, 0.0], "pixel {i}");
+        whole += usize::from(g == 0.5);
+    }
+    assert!(whole > 10, "{whole} pixels wholly on the triangle");
+}
+
+/// docs/reliability.md: no read is longer than the file's size when it was opened. A /proc
+/// file is a regular file whose size reads 0 while it has content (the control below): capped,
+/// a scene read from it is empty, and a mesh read from it has no triangles, rather than lines
+/// such as `Name:` that a read to the end would find.
+#[test]
+fn reads_stop_at_the_size_the_file_had_when_opened() {
+    let status = Path::new("/proc/self/status");
+    let meta = std::fs::metadata(status).unwrap();
+    assert!(meta.is_file() && meta.len() == 0, "{meta:?}");
+    assert!(std::fs::read(status).unwrap().starts_with(b"Name:"));
+    assert_eq!(metarender::util::input::read_bytes(status).unwrap(), b"");
+    assert_eq!(metarender::util::input::read_text(status).unwrap(), "");
+    let e = metarender_meshio::load_obj(status).unwrap_err().to_string();
+    assert_eq!(e, "/proc/self/status: no triangles");
 }
 
 // ---- 17: messages -----------------------------------------------------------------------------
@@ -659,35 +801,14 @@ fn many_media(n: usize, overlap: bool) -> String {
     text
 }
 
-/// The shortest of three loads of `path`, in seconds.
-fn load_seconds(path: &Path) -> f64 {
-    (0..3)
-        .map(|_| {
-            let start = Instant::now();
-            let scene = metarender::scene::load(path, metarender::scene::Purpose::Render)
-                .unwrap_or_else(|e| panic!("{e}"));
-            let world = metarender::world::World::build(scene).expect("build");
-            drop(world);
-            start.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-/// Class 10: many media load (overlap check) in near-linear time, render, and a late overlap is
-/// still found and located. Ten times the media must cost well under the hundred times a
-/// quadratic check would (it was 3.2 s against 0.08 s for 20,000 and 2,000).
+/// Class 10: many media load and render (the overlap check is a grid of balls, not all pairs), and a
+/// late overlap is still found and located. How the load time grows with the count (it was
+/// quadratic: 3.2 s against 0.08 s for 20,000 and 2,000 media) is measured by
+/// `benches/ingest-timing.sh` (docs/benchmarks.md), not asserted here.
 #[test]
-fn many_media_load_in_near_linear_time() {
+fn many_media_load_render_and_a_late_overlap_is_found() {
     let dir = Dir::new();
-    scene(&dir, SMALL, &many_media(2_000, false));
-    let small = load_seconds(&dir.path("s.toml"));
     scene(&dir, SMALL, &many_media(20_000, false));
-    let large = load_seconds(&dir.path("s.toml"));
-    eprintln!("2,000 media {small:.3} s, 20,000 media {large:.3} s");
-    assert!(
-        large < 30.0 * small + 0.5,
-        "20,000 media took {large:.3} s against {small:.3} s for 2,000"
-    );
     let out = run(&dir, &["render", "s.toml", "-o", "m.exr", "--spp", "1"]);
     assert_ok(&out);
     scene(&dir, SMALL, &many_media(20_000, true));

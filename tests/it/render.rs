@@ -324,6 +324,59 @@ fn aovs_are_written_to_the_exr() {
     assert!(dir.path("f.png").exists());
 }
 
+/// The AOVs' values, not only their names: a camera at distance 2 from the plane z = 0 with a
+/// 40° field of view sees x ∈ [−0.728, 0.728]; a quad covers x < −0.2 (columns 0 to 4 of 16
+/// wholly, column 5 in part). Where it is hit: the albedo is its reflectance, the normal its
+/// own (−z) turned to face the camera (+z), the depth the distance along the view axis, 2.
+/// Where nothing is hit: zeros.
+#[test]
+fn aov_values_are_the_first_hits_albedo_normal_and_depth() {
+    let dir = Dir::new();
+    dir.write(
+        "aov.toml",
+        "[render]\nwidth = 16\nheight = 16\nspp = 4\naovs = [\"albedo\", \"normal\", \"depth\"]\n\n\
+         [camera]\neye = [0.0, 0.0, 2.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 40.0\n\n\
+         [[materials]]\nname = \"m\"\ntype = \"diffuse\"\nreflectance = [0.2, 0.4, 0.6]\n\n\
+         [[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 2.0]\nintensity = 4.0\n\n\
+         [[objects]]\ntype = \"quad\"\ncorner = [-1.0, -1.0, 0.0]\nedge1 = [0.0, 2.0, 0.0]\n\
+         edge2 = [0.8, 0.0, 0.0]\nmaterial = \"m\"\n",
+    );
+    let out = crate::common::metarender(&dir.path(""), &["render", "aov.toml", "-o", "a.exr"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let exr = dir.path("a.exr");
+    let channel = |name: &str| crate::common::exr_channel(&exr, name);
+    let channels = [
+        ("albedo.R", 0.2, 0.0),
+        ("albedo.G", 0.4, 0.0),
+        ("albedo.B", 0.6, 0.0),
+        ("normal.X", 0.0, 0.0),
+        ("normal.Y", 0.0, 0.0),
+        ("normal.Z", 1.0, 0.0),
+        ("Z", 2.0, 0.0),
+    ];
+    for (name, hit, miss) in channels {
+        let values = channel(name);
+        assert_eq!(values.len(), 256, "{name}");
+        for (i, v) in values.iter().enumerate() {
+            let want = match i % 16 {
+                0..=4 => hit,
+                5 => continue,
+                _ => miss,
+            };
+            assert!(
+                (v - want).abs() < 1e-5,
+                "{name} at column {}, row {}: {v}, want {want}",
+                i % 16,
+                i / 16
+            );
+        }
+    }
+}
+
 #[test]
 fn camera_packets_give_the_image_of_rays_traced_alone() {
     // The tiles trace their camera rays as packets, with or without media (the cloak here:

@@ -398,13 +398,12 @@ fn bad_line_in_a_large_file_is_reported_with_its_line() {
     let line = big_file_with_a_bad_line(&dir.path("big.obj"), &chunk, copies, "f 1 2 x3");
     std::fs::remove_file(dir.path("chunk.obj")).unwrap();
     validation_scene(&dir, "file = \"big.obj\"");
-    let t0 = std::time::Instant::now();
+    // Its time is measured by benches/ingest-timing.sh (docs/benchmarks.md).
     let out = metarender(&dir.path(""), &["validate", "s.toml"]);
     let err = String::from_utf8_lossy(&out.stderr);
     eprintln!(
-        "{} MB, bad line {line}: {:?}: {err}",
-        std::fs::metadata(dir.path("big.obj")).unwrap().len() / 1_000_000,
-        t0.elapsed()
+        "{} MB, bad line {line}: {err}",
+        std::fs::metadata(dir.path("big.obj")).unwrap().len() / 1_000_000
     );
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(

@@ -264,3 +264,39 @@ fn validate_checks_without_rendering() {
         vec!["bad.toml".to_string(), "good.toml".to_string()]
     );
 }
+
+/// Class 27 (issue 21): an error of a whole table that a `--set` wrote into (the camera's
+/// frame) names the `--set`, not the table's line in the file; the file's own errors keep
+/// theirs, with or without an override elsewhere.
+#[test]
+fn an_error_caused_by_set_names_the_set_not_the_file() {
+    let dir = Dir::new();
+    dir.write("s.toml", BASE);
+    for set in [
+        "camera.look_at=[0,0,5]",
+        "camera.up=[0,0,1]",
+        "camera.eye=[0,0,0]",
+    ] {
+        let out = metarender(
+            &dir.path(""),
+            &["render", "s.toml", "-o", "o.exr", "--set", set],
+        );
+        assert_error(
+            &out,
+            &[&format!(
+                "error: s.toml: --set {set}: camera: eye, look_at and up must be finite and span a frame"
+            )],
+        );
+    }
+    // The same error written in the file is at the table's line, an unrelated --set or not.
+    dir.write(
+        "s.toml",
+        &edit("look_at = [0.0, 0.0, 0.0]", "look_at = [0.0, 0.0, 5.0]"),
+    );
+    let out = metarender(
+        &dir.path(""),
+        &["render", "s.toml", "-o", "o.exr", "--set", "render.spp=2"],
+    );
+    assert_error(&out, &["error: s.toml:6:1: camera: eye, look_at and up"]);
+    assert_eq!(dir.files(), ["s.toml"]);
+}
