@@ -520,7 +520,7 @@ mod tests {
             ),
             (
                 job("{job}.exr", "set = [\"render.spp\"]\n"),
-                "anim.toml:5:8: --set render.spp: expected KEY=VALUE, e.g. render.spp=64",
+                "anim.toml:5:8: expected KEY=VALUE, e.g. render.spp=64",
             ),
             (
                 job("{job}.exr", "[job.sweep]\n\"render.spp\" = []\n"),

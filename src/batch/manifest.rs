@@ -186,7 +186,7 @@ mod tests {
             ),
             (
                 "[render]\nspp = 1\n".to_string(),
-                "1:1: unknown field `render`, expected `job`",
+                "1:2: unknown field `render`, expected `job`",
             ),
             ("[[job]\n".to_string(), "1:7: "),
         ] {
