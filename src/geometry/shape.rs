@@ -93,26 +93,39 @@ impl Shape {
 /// The closest intersection of `ray` with the sphere of `center` and `radius` strictly inside
 /// `(ray.t_min, ray.t_max)`: its parameter and the (unnormalized) outward normal there.
 ///
-/// Solves |o + t d − c|² = r² in the numerically stable form of [PBR4] pbrt-v4 §6.2.2.
+/// Solves |o + t d − c|² = r² in the numerically stable form of [PBR4] pbrt-v4 §6.2.2, in
+/// f64: the squares of lengths overflow f32 past 1.8·10¹⁹ (and lose their digits below
+/// 10⁻¹⁹), which would make a large sphere vanish.
 pub fn intersect_sphere(center: Vec3, radius: f32, ray: &Ray) -> Option<(f32, Vec3)> {
-    let o = ray.origin - center;
-    let a = ray.dir.length_squared();
-    let b = o.dot(ray.dir);
-    let f = o - (b / a) * ray.dir;
-    let disc = radius * radius - f.length_squared();
+    let o = ray.origin.as_dvec3() - center.as_dvec3();
+    let d = ray.dir.as_dvec3();
+    let r2 = f64::from(radius) * f64::from(radius);
+    let a = d.length_squared();
+    let b = o.dot(d);
+    let f = o - (b / a) * d;
+    let disc = r2 - f.length_squared();
     if disc < 0.0 {
         return None;
     }
     let q = -(b + b.signum() * (a * disc).sqrt());
     let (t0, t1) = {
-        let (x, y) = (q / a, o.length_squared() - radius * radius);
+        let (x, y) = (q / a, o.length_squared() - r2);
         let y = if q != 0.0 { y / q } else { x };
         (x.min(y), x.max(y))
     };
     let t = [t0, t1]
         .into_iter()
+        .map(|t| t as f32)
         .find(|&t| t > ray.t_min && t < ray.t_max)?;
     Some((t, ray.at(t) - center))
+}
+
+/// The unit normal edge1 × edge2 of a parallelogram, in f64 so that neither long edges (whose
+/// product overflows f32) nor short ones (whose product underflows) lose it; `None` for
+/// parallel or zero edges.
+pub fn parallelogram_normal(edge1: Vec3, edge2: Vec3) -> Option<Vec3> {
+    let n = edge1.as_dvec3().cross(edge2.as_dvec3());
+    (n.length_squared() > 0.0).then(|| n.normalize().as_vec3())
 }
 
 /// One surface of the scene: a shape with its appearance.
@@ -225,15 +238,17 @@ impl Surface {
                 edge1,
                 edge2,
             } => {
-                let n = edge1.cross(*edge2).normalize();
+                let n = parallelogram_normal(*edge1, *edge2).unwrap_or(Vec3::Z);
                 let p = ray.at(hit.t);
-                let d = p - *corner;
-                // (s, t) of p = corner + s edge1 + t edge2, in the quad's plane.
-                let (e11, e12, e22) = (edge1.dot(*edge1), edge1.dot(*edge2), edge2.dot(*edge2));
-                let (d1, d2) = (d.dot(*edge1), d.dot(*edge2));
-                let det = (e11 * e22 - e12 * e12).max(f32::MIN_POSITIVE);
-                let uv = glam::Vec2::new(e22 * d1 - e12 * d2, e11 * d2 - e12 * d1) / det;
-                (p, n, n, own(), (uv, *edge1, *edge2))
+                // (s, t) of p = corner + s edge1 + t edge2, in the quad's plane, by the normal
+                // equations: products of four lengths, so in f64.
+                let (e1, e2) = (edge1.as_dvec3(), edge2.as_dvec3());
+                let d = p.as_dvec3() - corner.as_dvec3();
+                let (e11, e12, e22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+                let (d1, d2) = (d.dot(e1), d.dot(e2));
+                let det = (e11 * e22 - e12 * e12).max(f64::MIN_POSITIVE);
+                let uv = glam::DVec2::new(e22 * d1 - e12 * d2, e11 * d2 - e12 * d1) / det;
+                (p, n, n, own(), (uv.as_vec2(), *edge1, *edge2))
             }
         };
         SurfaceInteraction {

@@ -19,9 +19,9 @@
 
 use std::f32::consts::PI;
 
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
-use super::light::{Light, TriangleTexture, smoothstep, triangle_area, triangle_point};
+use super::light::{Light, TriangleTexture, quad_area, smoothstep, triangle_area, triangle_point};
 use super::sampling::{Frame, concentric_disk, cosine_hemisphere, uniform_cone, uniform_sphere};
 
 /// A sphere around everything in the scene.
@@ -50,15 +50,21 @@ fn disk_point(frame: &Frame, center: Vec3, radius: f32, u: Vec2) -> Vec3 {
     center + d.x * frame.s + d.y * frame.t
 }
 
-/// A photon from a surface point `q` with normal `n` of an emitter of radiance `l` and `area`:
-/// cosine-distributed about `n`, weight L · π · area ([PBR4, §12.5]).
-fn area_photon(q: Vec3, n: Vec3, l: Vec3, area: f32, u: Vec2) -> Photon {
+/// A photon from a surface point `q` with normal `n` of an emitter of radiance `l` and `area`
+/// (f64, as every area here: a square of lengths): cosine-distributed about `n`, weight
+/// L · π · area ([PBR4, §12.5]).
+fn area_photon(q: Vec3, n: Vec3, l: Vec3, area: f64, u: Vec2) -> Photon {
     let frame = Frame::from_z(n);
     Photon {
         origin: q,
         dir: frame.from_local(cosine_hemisphere(u)),
-        beta: l * PI * area,
+        beta: (l.as_dvec3() * (std::f64::consts::PI * area)).as_vec3(),
     }
+}
+
+/// π r², in f64.
+fn disk_area(radius: f32) -> f64 {
+    std::f64::consts::PI * f64::from(radius) * f64::from(radius)
 }
 
 impl Light {
@@ -83,7 +89,7 @@ impl Light {
                 cos_falloff_end,
             } => {
                 // Uniform in the cone, weighted by the falloff ([PBR4, §12.2.1]).
-                let w = uniform_cone(u_dir, *cos_falloff_end);
+                let w = uniform_cone(u_dir, 1.0 - *cos_falloff_end);
                 let falloff = smoothstep(*cos_falloff_end, *cos_falloff_start, w.z);
                 Photon {
                     origin: *position,
@@ -97,7 +103,7 @@ impl Light {
                 radiance,
             } => {
                 let n = uniform_sphere(u_pos);
-                let area = 4.0 * PI * radius * radius;
+                let area = 4.0 * disk_area(*radius);
                 area_photon(*center + *radius * n, n, *radiance, area, u_dir)
             }
             Light::Quad {
@@ -109,7 +115,7 @@ impl Light {
                 two_sided,
             } => {
                 let q = *corner + u_pos.x * *edge1 + u_pos.y * *edge2;
-                let area = edge1.cross(*edge2).length();
+                let area = quad_area(*edge1, *edge2);
                 flat_photon(q, *normal, *radiance, area, *two_sided, u_dir)
             }
             Light::Triangle {
@@ -136,7 +142,7 @@ impl Light {
             } => Photon {
                 origin: disk_point(frame, *position, *radius, u_pos),
                 dir: frame.n,
-                beta: *irradiance * PI * radius * radius,
+                beta: (irradiance.as_dvec3() * disk_area(*radius)).as_vec3(),
             },
             Light::Constant { .. } | Light::Map(_) => {
                 // A direction by the light's own sampling, then a point on the disk.
@@ -147,27 +153,32 @@ impl Light {
         (photon.beta.max_element() > 0.0 && photon.beta.is_finite()).then_some(photon)
     }
 
-    /// The power the light emits into the scene bounded by `world` ([PBR4] `Light::Phi`).
-    pub fn power(&self, world: &SceneSphere) -> Vec3 {
-        let disk = PI * world.radius * world.radius;
+    /// The power the light emits into the scene bounded by `world` ([PBR4] `Light::Phi`), in
+    /// f64: areas are squares of lengths, which f32 cannot hold for every finite length.
+    pub fn power(&self, world: &SceneSphere) -> DVec3 {
+        use std::f64::consts::PI;
+        let disk = disk_area(world.radius);
         match self {
-            Light::Point { intensity, .. } => *intensity * 4.0 * PI,
+            Light::Point { intensity, .. } => intensity.as_dvec3() * 4.0 * PI,
             Light::Spot {
                 intensity,
                 cos_falloff_start,
                 cos_falloff_end,
                 ..
-            } => *intensity * 2.0 * PI * (1.0 - 0.5 * (cos_falloff_start + cos_falloff_end)),
+            } => {
+                let mean_cos = 0.5 * f64::from(cos_falloff_start + cos_falloff_end);
+                intensity.as_dvec3() * 2.0 * PI * (1.0 - mean_cos)
+            }
             Light::Sphere {
                 radius, radiance, ..
-            } => *radiance * PI * 4.0 * PI * radius * radius,
+            } => radiance.as_dvec3() * PI * 4.0 * disk_area(*radius),
             Light::Quad {
                 edge1,
                 edge2,
                 radiance,
                 two_sided,
                 ..
-            } => flat_power(*radiance, edge1.cross(*edge2).length(), *two_sided),
+            } => flat_power(*radiance, quad_area(*edge1, *edge2), *two_sided),
             Light::Triangle {
                 vertices,
                 radiance,
@@ -178,19 +189,19 @@ impl Light {
                 let mean = texture.as_ref().map_or(Vec3::ONE, |t| t.mean());
                 flat_power(*radiance * mean, triangle_area(vertices), *two_sided)
             }
-            Light::Distant { irradiance, .. } => *irradiance * disk,
+            Light::Distant { irradiance, .. } => irradiance.as_dvec3() * disk,
             Light::Beam {
                 radius, irradiance, ..
-            } => *irradiance * PI * radius * radius,
-            Light::Constant { radiance } => *radiance * 4.0 * PI * disk,
-            Light::Map(map) => map.integral() * disk,
+            } => irradiance.as_dvec3() * disk_area(*radius),
+            Light::Constant { radiance } => radiance.as_dvec3() * 4.0 * PI * disk,
+            Light::Map(map) => map.integral().as_dvec3() * disk,
         }
     }
 }
 
 /// A photon from the point `q` of a flat emitter (quad or triangle) of unit `normal` and
 /// `area`: from the front, or from either side with probability ½ when it is two-sided.
-fn flat_photon(q: Vec3, normal: Vec3, l: Vec3, area: f32, two_sided: bool, u_dir: Vec2) -> Photon {
+fn flat_photon(q: Vec3, normal: Vec3, l: Vec3, area: f64, two_sided: bool, u_dir: Vec2) -> Photon {
     if two_sided {
         // Either side with probability ½: u_dir.x picks it and is reused.
         let (n, ux) = if u_dir.x < 0.5 {
@@ -205,9 +216,9 @@ fn flat_photon(q: Vec3, normal: Vec3, l: Vec3, area: f32, two_sided: bool, u_dir
 }
 
 /// The power of a flat emitter of radiance `l` and `area`: π A L per emitting side.
-fn flat_power(l: Vec3, area: f32, two_sided: bool) -> Vec3 {
+fn flat_power(l: Vec3, area: f64, two_sided: bool) -> DVec3 {
     let sides = if two_sided { 2.0 } else { 1.0 };
-    l * PI * area * sides
+    l.as_dvec3() * std::f64::consts::PI * area * sides
 }
 
 /// A photon of a light at infinity travelling along `dir` with radiance or irradiance `e` per
@@ -219,6 +230,6 @@ fn infinite_photon(dir: Vec3, e: Vec3, world: &SceneSphere, u: Vec2) -> Photon {
     Photon {
         origin: disk_point(&frame, c, world.radius, u),
         dir,
-        beta: e * PI * world.radius * world.radius,
+        beta: (e.as_dvec3() * disk_area(world.radius)).as_vec3(),
     }
 }

@@ -10,7 +10,7 @@
 use std::f32::consts::PI;
 use std::sync::Arc;
 
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
 use super::sampling::{Distribution2D, Frame, uniform_cone, uniform_sphere, uniform_triangle};
 use super::texture::{ImageMap, TexCoord};
@@ -259,41 +259,35 @@ impl Light {
                 radius,
                 radiance,
             } => {
-                let to = *center - p;
-                let d2 = to.length_squared();
-                let r2 = radius * radius;
-                if d2 <= r2 * 1.0001 {
+                let Some(h) = sphere_cone(*center, *radius, p) else {
                     // Inside (or on) the sphere: sample its surface uniformly by area.
-                    let q = *center + *radius * uniform_sphere(u);
-                    let v = q - p;
-                    let dist2 = v.length_squared();
-                    if dist2 == 0.0 {
-                        return None;
-                    }
-                    let wi = v / dist2.sqrt();
-                    let cos = ((q - *center) / *radius).dot(-wi).abs();
-                    let pdf = dist2 / (cos * 4.0 * PI * r2);
-                    return (pdf.is_finite()).then(|| LightSample {
+                    let n = uniform_sphere(u);
+                    let q = *center + *radius * n;
+                    let (wi, dist2) = direction_to(p, q)?;
+                    let pdf = sphere_area_pdf(*radius, dist2, n.dot(-wi));
+                    return (pdf.is_finite() && pdf > 0.0).then(|| LightSample {
                         li: *radiance,
                         wi,
                         pdf,
-                        distance: dist2.sqrt(),
+                        distance: dist2.sqrt() as f32,
                     });
-                }
+                };
                 // Outside: sample the cone the sphere subtends ([PBR4, §6.2.4]).
-                let sin2_theta_max = r2 / d2;
-                let cos_theta_max = (1.0 - sin2_theta_max).max(0.0).sqrt();
-                let frame = Frame::from_z(to / d2.sqrt());
-                let wi = frame.from_local(uniform_cone(u, cos_theta_max));
-                // Distance to the sphere along wi (the near root).
-                let b = wi.dot(to);
-                let disc = (b * b - (d2 - r2)).max(0.0);
-                let distance = b - disc.sqrt();
-                Some(LightSample {
+                let to = (*center - p).as_dvec3();
+                let frame = Frame::from_z(to.normalize().as_vec3());
+                let wi = frame.from_local(uniform_cone(u, h as f32));
+                // Distance to the sphere along wi (the near root), from the closest approach
+                // f² = |to − b wi|², which has no cancellation.
+                let w = wi.as_dvec3();
+                let b = w.dot(to);
+                let r = f64::from(*radius);
+                let disc = (r * r - (to - b * w).length_squared()).max(0.0);
+                let pdf = cone_pdf(h);
+                (pdf.is_finite()).then(|| LightSample {
                     li: *radiance,
                     wi,
-                    pdf: 1.0 / (2.0 * PI * (1.0 - cos_theta_max)),
-                    distance,
+                    pdf,
+                    distance: (b - disc.sqrt()) as f32,
                 })
             }
             Light::Quad {
@@ -305,8 +299,7 @@ impl Light {
                 two_sided,
             } => {
                 let q = *corner + u.x * *edge1 + u.y * *edge2;
-                let area = edge1.cross(*edge2).length();
-                flat_sample(p, q, *normal, area, *radiance, *two_sided)
+                flat_sample(p, q, *normal, quad_area(*edge1, *edge2), *radiance, *two_sided)
             }
             Light::Triangle {
                 vertices,
@@ -367,24 +360,20 @@ impl Light {
             | Light::Spot { .. }
             | Light::Distant { .. }
             | Light::Beam { .. } => 0.0,
-            Light::Sphere { center, radius, .. } => {
-                let d2 = (*center - p).length_squared();
-                let r2 = radius * radius;
-                if d2 <= r2 * 1.0001 {
-                    let dist2 = (q - p).length_squared();
-                    let cos = n.dot(-wi).abs();
-                    return dist2 / (cos * 4.0 * PI * r2);
+            Light::Sphere { center, radius, .. } => match sphere_cone(*center, *radius, p) {
+                Some(h) => cone_pdf(h),
+                None => {
+                    let dist2 = (q - p).as_dvec3().length_squared();
+                    sphere_area_pdf(*radius, dist2, n.dot(-wi))
                 }
-                let cos_theta_max = (1.0 - r2 / d2).max(0.0).sqrt();
-                1.0 / (2.0 * PI * (1.0 - cos_theta_max))
-            }
+            },
             Light::Quad {
                 edge1,
                 edge2,
                 normal,
                 two_sided,
                 ..
-            } => flat_pdf(p, wi, q, *normal, edge1.cross(*edge2).length(), *two_sided),
+            } => flat_pdf(p, wi, q, *normal, quad_area(*edge1, *edge2), *two_sided),
             Light::Triangle {
                 vertices,
                 normal,
@@ -426,10 +415,12 @@ impl Light {
             | Light::Distant { .. }
             | Light::Beam { .. } => 0.0,
             Light::Sphere { center, radius, .. } => {
-                // Nearest t > 0 of |p + t wi − c| = r (wi unit).
-                let oc = p - *center;
-                let b = oc.dot(wi);
-                let disc = b * b - (oc.length_squared() - radius * radius);
+                // Nearest t > 0 of |p + t wi − c| = r (wi unit), in f64 from the closest
+                // approach f² = |oc − b wi|².
+                let (oc, w) = ((p - *center).as_dvec3(), wi.as_dvec3());
+                let b = oc.dot(w);
+                let r = f64::from(*radius);
+                let disc = r * r - (oc - b * w).length_squared();
                 if disc < 0.0 {
                     return 0.0;
                 }
@@ -438,8 +429,8 @@ impl Light {
                 if t <= 0.0 {
                     return 0.0;
                 }
-                let q = p + t * wi;
-                self.pdf_li(p, wi, q, (q - *center) / *radius)
+                let q = oc + t * w;
+                self.pdf_li(p, wi, (q + center.as_dvec3()).as_vec3(), (q / r).as_vec3())
             }
             Light::Quad {
                 corner,
@@ -448,25 +439,29 @@ impl Light {
                 normal,
                 ..
             } => {
-                let denom = wi.dot(*normal);
+                // In f64: the normal equations multiply four lengths.
+                let (w, n) = (wi.as_dvec3(), normal.as_dvec3());
+                let denom = w.dot(n);
                 if denom == 0.0 {
                     return 0.0;
                 }
-                let t = (*corner - p).dot(*normal) / denom;
+                let to = (*corner - p).as_dvec3();
+                let t = to.dot(n) / denom;
                 if t <= 0.0 {
                     return 0.0;
                 }
-                let q = p + t * wi;
                 // Parallelogram coordinates of q: solve d = s·e1 + t·e2 by the normal equations.
-                let d = q - *corner;
-                let (e11, e12, e22) = (edge1.dot(*edge1), edge1.dot(*edge2), edge2.dot(*edge2));
-                let (d1, d2) = (d.dot(*edge1), d.dot(*edge2));
+                let d = t * w - to;
+                let (e1, e2) = (edge1.as_dvec3(), edge2.as_dvec3());
+                let (e11, e12, e22) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
+                let (d1, d2) = (d.dot(e1), d.dot(e2));
                 let det = e11 * e22 - e12 * e12;
                 let (a, b) = ((d1 * e22 - d2 * e12) / det, (d2 * e11 - d1 * e12) / det);
                 if !((0.0..=1.0).contains(&a) && (0.0..=1.0).contains(&b)) {
                     return 0.0;
                 }
-                self.pdf_li(p, wi, q, *normal)
+                let q = p.as_dvec3() + t * w;
+                self.pdf_li(p, wi, q.as_vec3(), *normal)
             }
             Light::Triangle {
                 vertices, normal, ..
@@ -563,44 +558,84 @@ impl TriangleTexture {
 /// A light sample at the point `q` of a flat emitter (quad or triangle) of unit `normal` and
 /// `area`, sampled uniformly by area, seen from `p`: the area pdf 1/area converted to solid
 /// angle, dist² / (|cos θ| area) ([PBR4, §6.5.4, §12.5.1]).
+///
+/// Areas and squared distances are f64: their f32 overflows past lengths of 1.8·10¹⁹ and
+/// loses digits below 10⁻¹⁹, while the solid-angle pdf, their ratio, does not depend on the
+/// scene's scale.
 fn flat_sample(
     p: Vec3,
     q: Vec3,
     normal: Vec3,
-    area: f32,
+    area: f64,
     radiance: Vec3,
     two_sided: bool,
 ) -> Option<LightSample> {
-    let v = q - p;
-    let dist2 = v.length_squared();
-    let wi = v / dist2.sqrt();
+    let (wi, dist2) = direction_to(p, q)?;
     let cos = normal.dot(-wi);
     if cos <= 0.0 && !two_sided {
         return None;
     }
-    let pdf = dist2 / (cos.abs() * area);
+    let pdf = (dist2 / (f64::from(cos.abs()) * area)) as f32;
     (pdf.is_finite() && pdf > 0.0).then(|| LightSample {
         li: radiance,
         wi,
         pdf,
-        distance: dist2.sqrt(),
+        distance: dist2.sqrt() as f32,
     })
 }
 
 /// The solid-angle pdf of [`flat_sample`] for the ray from `p` along `wi` that reaches the
 /// emitter at `q`.
-fn flat_pdf(p: Vec3, wi: Vec3, q: Vec3, normal: Vec3, area: f32, two_sided: bool) -> f32 {
+fn flat_pdf(p: Vec3, wi: Vec3, q: Vec3, normal: Vec3, area: f64, two_sided: bool) -> f32 {
     let cos = normal.dot(-wi);
     if cos <= 0.0 && !two_sided {
         return 0.0;
     }
-    let dist2 = (q - p).length_squared();
-    dist2 / (cos.abs() * area)
+    let dist2 = (q - p).as_dvec3().length_squared();
+    (dist2 / (f64::from(cos.abs()) * area)) as f32
 }
 
-/// The area of the triangle of corners `v`.
-pub(super) fn triangle_area(v: &[Vec3; 3]) -> f32 {
-    0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length()
+/// The unit direction from `p` to `q` and the squared distance (f64), unless they coincide.
+fn direction_to(p: Vec3, q: Vec3) -> Option<(Vec3, f64)> {
+    let v = (q - p).as_dvec3();
+    let dist2 = v.length_squared();
+    (dist2 > 0.0).then(|| ((v / dist2.sqrt()).as_vec3(), dist2))
+}
+
+/// 1 − cos θmax of the cone the sphere of `center` and `radius` subtends from `p`, in f64
+/// (sin²θmax / (1 + cos θmax), without the cancellation of 1 − cos θmax); `None` from inside
+/// or on the sphere, which is sampled by area instead.
+pub(super) fn sphere_cone(center: Vec3, radius: f32, p: Vec3) -> Option<f64> {
+    let d2 = (center - p).as_dvec3().length_squared();
+    let r2 = f64::from(radius) * f64::from(radius);
+    if d2 <= r2 * 1.0001 {
+        return None;
+    }
+    let sin2 = r2 / d2;
+    Some(sin2 / (1.0 + (1.0 - sin2).sqrt()))
+}
+
+/// The solid-angle pdf of the cone of [`sphere_cone`] `h`: 1 / (2π h).
+fn cone_pdf(h: f64) -> f32 {
+    (1.0 / (2.0 * std::f64::consts::PI * h)) as f32
+}
+
+/// The solid-angle pdf of a point sampled uniformly by area on the sphere of `radius`, at
+/// squared distance `dist2` and cosine `cos` to its normal: dist² / (|cos| 4π r²).
+fn sphere_area_pdf(radius: f32, dist2: f64, cos: f32) -> f32 {
+    let r = f64::from(radius);
+    (dist2 / (f64::from(cos.abs()) * 4.0 * std::f64::consts::PI * r * r)) as f32
+}
+
+/// The area of the parallelogram of `edge1` and `edge2`, in f64.
+pub(super) fn quad_area(edge1: Vec3, edge2: Vec3) -> f64 {
+    edge1.as_dvec3().cross(edge2.as_dvec3()).length()
+}
+
+/// The area of the triangle of corners `v`, in f64.
+pub(super) fn triangle_area(v: &[Vec3; 3]) -> f64 {
+    let [a, b, c] = v.map(Vec3::as_dvec3);
+    0.5 * (b - a).cross(c - a).length()
 }
 
 /// The point of the triangle of corners `v` that [`uniform_triangle`] maps `u` to.
@@ -611,19 +646,21 @@ pub(super) fn triangle_point(v: &[Vec3; 3], u: Vec2) -> Vec3 {
 
 /// The parameter t > 0 at which the ray from `p` along `w` meets the triangle of corners `v`
 /// (Möller–Trumbore), if it does.
+/// In f64, where the determinant, a product of two lengths, neither overflows nor underflows.
 fn intersect_triangle(v: &[Vec3; 3], p: Vec3, w: Vec3) -> Option<f32> {
-    let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+    let [v0, v1, v2]: [DVec3; 3] = v.map(Vec3::as_dvec3);
+    let (e1, e2, w) = (v1 - v0, v2 - v0, w.as_dvec3());
     let pv = w.cross(e2);
     let det = e1.dot(pv);
     if det == 0.0 {
         return None;
     }
-    let s = p - v[0];
+    let s = p.as_dvec3() - v0;
     let b1 = s.dot(pv) / det;
     let qv = s.cross(e1);
     let b2 = w.dot(qv) / det;
     let t = e2.dot(qv) / det;
-    (b1 >= 0.0 && b2 >= 0.0 && b1 + b2 <= 1.0 && t > 0.0).then_some(t)
+    (b1 >= 0.0 && b2 >= 0.0 && b1 + b2 <= 1.0 && t > 0.0).then_some(t as f32)
 }
 
 /// Hermite smoothstep of `x` between `a` and `b` (the spot light's falloff).

@@ -13,7 +13,7 @@
 //! assert_eq!((k, pmf), (1, 0.75));
 //! ```
 
-use glam::Vec3;
+use glam::DVec3;
 
 use super::emission::SceneSphere;
 use super::light::Light;
@@ -39,14 +39,11 @@ pub struct LightSampler {
 impl LightSampler {
     /// The sampler of items weighted by `weights` (negative or non-finite weights count as
     /// zero). Built by Vose's method in f64, so an item of weight zero is never drawn.
-    pub fn new(weights: &[f32]) -> LightSampler {
+    pub fn new<W: Into<f64> + Copy>(weights: &[W]) -> LightSampler {
         let n = weights.len();
-        let w = |x: f32| {
-            if x.is_finite() {
-                f64::from(x.max(0.0))
-            } else {
-                0.0
-            }
+        let w = |x: W| {
+            let x: f64 = x.into();
+            if x.is_finite() { x.max(0.0) } else { 0.0 }
         };
         let sum: f64 = weights.iter().map(|&x| w(x)).sum();
         let p: Vec<f64> = if sum > 0.0 {
@@ -85,7 +82,8 @@ impl LightSampler {
 
     /// The sampler of `lights` by their power (its luminance) in the scene bounded by `sphere`.
     pub fn by_power(lights: &[Light], sphere: &SceneSphere) -> LightSampler {
-        let power: Vec<f32> = lights.iter().map(|l| luminance(l.power(sphere))).collect();
+        // In f64, where the power of a light as large as f32 coordinates allow is finite.
+        let power: Vec<f64> = lights.iter().map(|l| luminance(l.power(sphere))).collect();
         LightSampler::new(&power)
     }
 
@@ -117,6 +115,6 @@ impl LightSampler {
 const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// The luminance of a linear sRGB colour (Rec. 709 weights).
-fn luminance(c: Vec3) -> f32 {
+fn luminance(c: DVec3) -> f64 {
     0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z
 }

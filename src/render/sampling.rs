@@ -69,10 +69,15 @@ pub fn uniform_sphere(u: Vec2) -> Vec3 {
     Vec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
-/// A uniform direction in the cone of half-angle θ with `cos_theta_max` about +z.
-pub fn uniform_cone(u: Vec2, cos_theta_max: f32) -> Vec3 {
-    let cos_theta = (1.0 - u.x) + u.x * cos_theta_max;
-    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+/// A uniform direction in the cone about +z whose half-angle θ has `1 − cos θ = h`.
+///
+/// Given as `h`, not cos θ: a narrow cone (a small or distant sphere light, θ below 3·10⁻⁴
+/// rad) has a cos θ that rounds to 1 in f32, where `h` keeps its digits; and
+/// sin² = h′(2 − h′) for h′ = u·h has no cancellation, where 1 − cos² would.
+pub fn uniform_cone(u: Vec2, h: f32) -> Vec3 {
+    let one_minus_cos = u.x * h;
+    let cos_theta = 1.0 - one_minus_cos;
+    let sin_theta = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
     let phi = 2.0 * PI * u.y;
     Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta)
 }

@@ -1,8 +1,6 @@
 //! The colour value of scene files ([`Rgb`]), and range checks for scene values, with the
 //! error at the value's place in the file.
 
-use std::ops::Range;
-
 use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
@@ -75,32 +73,95 @@ pub fn roughness(loc: &Locator<'_>, v: &Spanned<f32>) -> Result<f32, SceneError>
     Ok(rough)
 }
 
-/// A parallelogram with finite corners and non-zero area. A finite corner and edges may still
-/// sum to a corner that overflows f32; such a quad has no triangles to build, so it is refused
-/// here, where quad objects and quad lights are read.
+/// The largest magnitude of a coordinate or a length in a scene, 2⁴⁰ ≈ 1.1·10¹²: the ray
+/// tracers' triangle tests (Embree's and obvhs's, in f32) multiply three lengths, whose product
+/// overflows f32 past 2^42.7, and differences of coordinates may double them. Past it a
+/// surface silently vanishes, or a shadow ray is blocked and a light lights nothing, so a
+/// value beyond is refused where it is read.
+pub const MAX_COORDINATE: f32 = (1u64 << 40) as f32;
+
+/// Why `x` cannot be a coordinate or a length, if it cannot.
+fn out_of_range(x: f32) -> Option<String> {
+    if !x.is_finite() {
+        Some(format!("{x} is not finite"))
+    } else if x.abs() > MAX_COORDINATE {
+        Some(format!(
+            "{x:e} is beyond ±{MAX_COORDINATE:e} (2^40), the largest coordinate the ray \
+             tracers' single-precision arithmetic carries"
+        ))
+    } else {
+        None
+    }
+}
+
+/// A point whose coordinates are finite and within ±[`MAX_COORDINATE`].
 ///
 /// # Errors
-/// [`SceneError`] at `span` (the table).
-pub fn quad(
-    loc: &Locator<'_>,
-    span: Range<usize>,
-    (corner, e1, e2): (Vec3, Vec3, Vec3),
-    what: &str,
-) -> Result<(), SceneError> {
-    let area = e1.cross(e2).length();
-    let finite = corner.is_finite() && e1.is_finite() && e2.is_finite();
-    if !finite || area.is_nan() || area <= 0.0 {
-        return Err(loc.error(
-            span,
-            format!("{what}: edge1 and edge2 span zero area (area {area})"),
-        ));
+/// [`SceneError`] at the value.
+pub fn point(loc: &Locator<'_>, v: &Spanned<Vec3>, what: &str) -> Result<Vec3, SceneError> {
+    let p = *v.get_ref();
+    match p.to_array().into_iter().find_map(out_of_range) {
+        Some(why) => Err(loc.error(v.span(), format!("{what}: {why}"))),
+        None => Ok(p),
     }
-    let far = [corner + e1, corner + e2, corner + e1 + e2];
-    if !far.iter().all(|c| c.is_finite()) {
-        return Err(loc.error(
-            span,
-            format!("{what}: a corner of it (corner + edge1, + edge2 or + both) overflows f32"),
-        ));
+}
+
+/// A positive length within [`MAX_COORDINATE`].
+///
+/// # Errors
+/// [`SceneError`] at the value.
+pub fn length(loc: &Locator<'_>, v: &Spanned<f32>, what: &str) -> Result<f32, SceneError> {
+    let x = positive(loc, v, what)?;
+    match out_of_range(x) {
+        Some(why) => Err(loc.error(v.span(), format!("{what}: {why}"))),
+        None => Ok(x),
     }
-    Ok(())
+}
+
+/// The unit vector along `v`, scaled by its largest component first so that a long finite
+/// vector (whose squared length overflows f32) is not taken for zero; `None` for zero.
+pub fn unit(v: Vec3) -> Option<Vec3> {
+    let m = v.abs().max_element();
+    (m > 0.0 && m.is_finite())
+        .then(|| (v.as_dvec3() / f64::from(m)).normalize().as_vec3())
+}
+
+/// The corners and edges of a parallelogram `corner + s·edge1 + t·edge2`, as a scene gives
+/// them.
+pub struct Parallelogram<'a> {
+    /// One corner.
+    pub corner: &'a Spanned<Vec3>,
+    /// The first edge.
+    pub edge1: &'a Spanned<Vec3>,
+    /// The second edge.
+    pub edge2: &'a Spanned<Vec3>,
+}
+
+/// A parallelogram whose four corners are within ±[`MAX_COORDINATE`] and whose edges span a
+/// non-zero area (computed in f64, so that neither long nor short edges are taken for
+/// parallel ones); returns its unit normal edge1 × edge2.
+///
+/// # Errors
+/// [`SceneError`] at the key at fault: `corner`, the edge that carries a corner out of range,
+/// or `edge2` for a zero area.
+pub fn quad(loc: &Locator<'_>, q: &Parallelogram<'_>, what: &str) -> Result<Vec3, SceneError> {
+    let corner = point(loc, q.corner, &format!("{what}: corner"))?;
+    let e1 = point(loc, q.edge1, &format!("{what}: edge1"))?;
+    let e2 = point(loc, q.edge2, &format!("{what}: edge2"))?;
+    let far = [
+        ("corner + edge1", corner + e1, q.edge1),
+        ("corner + edge2", corner + e2, q.edge2),
+        ("corner + edge1 + edge2", corner + e1 + e2, q.edge2),
+    ];
+    for (name, c, key) in far {
+        if let Some(why) = c.to_array().into_iter().find_map(out_of_range) {
+            return Err(loc.error(key.span(), format!("{what}: {name} = {c}: {why}")));
+        }
+    }
+    crate::geometry::shape::parallelogram_normal(e1, e2).ok_or_else(|| {
+        loc.error(
+            q.edge2.span(),
+            format!("{what}: edge1 {e1} and edge2 {e2} are parallel (or zero): no area"),
+        )
+    })
 }

@@ -29,7 +29,7 @@ pub struct PointLightSection {
     /// A name for messages.
     pub name: Option<String>,
     /// Where it is.
-    pub position: Vec3,
+    pub position: Spanned<Vec3>,
     /// Radiant intensity (W/sr per channel).
     pub intensity: Spanned<Rgb>,
 }
@@ -43,7 +43,7 @@ pub struct SpotLightSection {
     /// A name for messages.
     pub name: Option<String>,
     /// Where it is.
-    pub position: Vec3,
+    pub position: Spanned<Vec3>,
     /// The point it shines at.
     pub look_at: Spanned<Vec3>,
     /// Radiant intensity on the axis.
@@ -73,7 +73,7 @@ pub struct SphereLightSection {
     /// A name for messages.
     pub name: Option<String>,
     /// Centre.
-    pub center: Vec3,
+    pub center: Spanned<Vec3>,
     /// Radius (> 0).
     pub radius: Spanned<f32>,
     /// Emitted radiance.
@@ -89,11 +89,11 @@ pub struct QuadLightSection {
     /// A name for messages.
     pub name: Option<String>,
     /// One corner.
-    pub corner: Vec3,
+    pub corner: Spanned<Vec3>,
     /// First edge from the corner.
-    pub edge1: Vec3,
+    pub edge1: Spanned<Vec3>,
     /// Second edge; light leaves on the side of edge1 × edge2.
-    pub edge2: Vec3,
+    pub edge2: Spanned<Vec3>,
     /// Emitted radiance.
     pub radiance: Spanned<Rgb>,
     /// Whether the back emits too [default: false].
@@ -124,7 +124,7 @@ pub struct BeamLightSection {
     /// A name for messages.
     pub name: Option<String>,
     /// Centre of the emitting disk.
-    pub position: Vec3,
+    pub position: Spanned<Vec3>,
     /// The direction the light travels in (non-zero).
     pub direction: Spanned<Vec3>,
     /// Radius of the beam (> 0).
@@ -182,14 +182,15 @@ impl Loader<'_> {
             "point" => {
                 let s: PointLightSection = loc.object(value)?;
                 Light::Point {
-                    position: s.position,
+                    position: check::point(loc, &s.position, "point light: position")?,
                     intensity: check::rgb(loc, &s.intensity, "intensity", None)?,
                 }
             }
             "spot" => {
                 let s: SpotLightSection = loc.object(value)?;
-                let dir = *s.look_at.get_ref() - s.position;
-                let Some(dir) = dir.try_normalize() else {
+                let position = check::point(loc, &s.position, "spot light: position")?;
+                let look_at = check::point(loc, &s.look_at, "spot light: look_at")?;
+                let Some(dir) = check::unit(look_at - position) else {
                     return Err(loc.error(s.look_at.span(), "spot light: look_at equals position"));
                 };
                 let angle = *s.cone_angle.get_ref();
@@ -207,7 +208,7 @@ impl Loader<'_> {
                     ));
                 }
                 Light::Spot {
-                    position: s.position,
+                    position,
                     frame: Frame::from_z(dir),
                     intensity: check::rgb(loc, &s.intensity, "intensity", None)?,
                     cos_falloff_start: (angle - delta).to_radians().cos(),
@@ -223,10 +224,10 @@ impl Loader<'_> {
             }
             "beam" => {
                 let s: BeamLightSection = loc.object(value)?;
-                let radius = check::positive(loc, &s.radius, "beam radius")?;
-                let area = std::f32::consts::PI * radius * radius;
+                let radius = check::length(loc, &s.radius, "beam radius")?;
+                let area = std::f64::consts::PI * f64::from(radius) * f64::from(radius);
                 let irradiance = match (&s.flux, &s.irradiance) {
-                    (Some(f), None) => check::rgb(loc, f, "flux", None)? / area,
+                    (Some(f), None) => (check::rgb(loc, f, "flux", None)?.as_dvec3() / area).as_vec3(),
                     (None, Some(e)) => check::rgb(loc, e, "irradiance", None)?,
                     _ => {
                         return Err(loc.error(
@@ -236,7 +237,7 @@ impl Loader<'_> {
                     }
                 };
                 Light::Beam {
-                    position: s.position,
+                    position: check::point(loc, &s.position, "beam light: position")?,
                     frame: Frame::from_z(direction(loc, &s.direction, "beam light")?),
                     radius,
                     irradiance,
@@ -244,41 +245,44 @@ impl Loader<'_> {
             }
             "sphere" => {
                 let s: SphereLightSection = loc.object(value)?;
-                let radius = check::positive(loc, &s.radius, "sphere light radius")?;
+                let center = check::point(loc, &s.center, "sphere light: center")?;
+                let radius = check::length(loc, &s.radius, "sphere light radius")?;
                 let radiance = check::rgb(loc, &s.radiance, "radiance", None)?;
                 let light = self.lights.len();
                 self.lights.push(Light::Sphere {
-                    center: s.center,
+                    center,
                     radius,
                     radiance,
                 });
                 let material = self.materials.light_surface();
-                let shape = Shape::Sphere {
-                    center: s.center,
-                    radius,
-                };
+                let shape = Shape::Sphere { center, radius };
                 self.add_surface(shape, Some(material), Some(light), name);
                 return Ok(());
             }
             "quad" => {
                 let s: QuadLightSection = loc.object(value)?;
-                let edges = (s.corner, s.edge1, s.edge2);
-                check::quad(loc, value.span(), edges, "quad light")?;
+                let sides = check::Parallelogram {
+                    corner: &s.corner,
+                    edge1: &s.edge1,
+                    edge2: &s.edge2,
+                };
+                let normal = check::quad(loc, &sides, "quad light")?;
                 let radiance = check::rgb(loc, &s.radiance, "radiance", None)?;
+                let (corner, edge1, edge2) = (*s.corner.get_ref(), *s.edge1.get_ref(), *s.edge2.get_ref());
                 let light = self.lights.len();
                 self.lights.push(Light::Quad {
-                    corner: s.corner,
-                    edge1: s.edge1,
-                    edge2: s.edge2,
-                    normal: s.edge1.cross(s.edge2).normalize(),
+                    corner,
+                    edge1,
+                    edge2,
+                    normal,
                     radiance,
                     two_sided: s.two_sided,
                 });
                 let material = self.materials.light_surface();
                 let shape = Shape::Quad {
-                    corner: s.corner,
-                    edge1: s.edge1,
-                    edge2: s.edge2,
+                    corner,
+                    edge1,
+                    edge2,
                 };
                 self.add_surface(shape, Some(material), Some(light), name);
                 return Ok(());
@@ -298,7 +302,7 @@ impl Loader<'_> {
                     Some(v) => check::rgb(loc, v, "scale", None)?,
                     None => Vec3::ONE,
                 };
-                let Some(up) = s.up.try_normalize() else {
+                let Some(up) = check::unit(s.up) else {
                     return Err(loc.error(value.span(), "environment-map: up must not be zero"));
                 };
                 Light::Map(Box::new(EnvMap::new(Arc::new(image), scale, up)))
@@ -315,12 +319,11 @@ impl Loader<'_> {
     }
 }
 
-/// A light's unit `direction`.
+/// A light's unit `direction` (any finite length).
 ///
 /// # Errors
 /// [`SceneError`] at the value when it is zero.
 fn direction(loc: &Locator<'_>, v: &Spanned<Vec3>, what: &str) -> Result<Vec3, SceneError> {
-    v.get_ref()
-        .try_normalize()
+    check::unit(*v.get_ref())
         .ok_or_else(|| loc.error(v.span(), format!("{what}: direction must not be zero")))
 }

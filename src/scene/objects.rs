@@ -99,33 +99,38 @@ impl Loader<'_> {
             }
             "sphere" => {
                 let s: SphereObject = loc.object(value)?;
-                let radius = check::positive(loc, &s.radius, "sphere radius")?;
+                let center = check::point(loc, &s.center, "sphere: center")?;
+                let radius = check::length(loc, &s.radius, "sphere radius")?;
                 let material = self.lookup(s.material.as_ref())?;
                 let light = self.emitter(material, || Light::Sphere {
-                    center: s.center,
+                    center,
                     radius,
                     radiance: Vec3::ZERO,
                 });
-                let shape = Shape::Sphere {
-                    center: s.center,
-                    radius,
-                };
+                let shape = Shape::Sphere { center, radius };
                 self.add_surface(shape, Some(material), light, name);
             }
             "quad" => {
                 let s: QuadObject = loc.object(value)?;
-                check::quad(loc, value.span(), (s.corner, s.edge1, s.edge2), "quad")?;
+                let sides = check::Parallelogram {
+                    corner: &s.corner,
+                    edge1: &s.edge1,
+                    edge2: &s.edge2,
+                };
+                let normal = check::quad(loc, &sides, "quad")?;
+                let (corner, edge1, edge2) =
+                    (*s.corner.get_ref(), *s.edge1.get_ref(), *s.edge2.get_ref());
                 let shape = Shape::Quad {
-                    corner: s.corner,
-                    edge1: s.edge1,
-                    edge2: s.edge2,
+                    corner,
+                    edge1,
+                    edge2,
                 };
                 let material = self.lookup(s.material.as_ref())?;
                 let light = self.emitter(material, || Light::Quad {
-                    corner: s.corner,
-                    edge1: s.edge1,
-                    edge2: s.edge2,
-                    normal: s.edge1.cross(s.edge2).normalize(),
+                    corner,
+                    edge1,
+                    edge2,
+                    normal,
                     radiance: Vec3::ZERO,
                     two_sided: false,
                 });
@@ -290,17 +295,9 @@ const SUBDIVIDED_TRIANGLE_BYTES: u64 = 200;
 /// A message with the count, the memory it needs and the limit.
 fn subdivision_fits(triangles: u64, levels: u32) -> Result<(), String> {
     let after = triangles.saturating_mul(4u64.saturating_pow(levels));
-    let need = after.saturating_mul(SUBDIVIDED_TRIANGLE_BYTES);
-    match crate::util::sys::memory_limit(0)? {
-        Some(limit) if need > limit => Err(format!(
-            "{levels} levels make {after} triangles from {triangles}, about {} of memory, \
-             more than the {} available (set {} to change the limit)",
-            crate::util::sys::bytes(need),
-            crate::util::sys::bytes(limit),
-            crate::util::sys::MEMORY_LIMIT_VAR
-        )),
-        _ => Ok(()),
-    }
+    crate::budget::fits(after.saturating_mul(SUBDIVIDED_TRIANGLE_BYTES), || {
+        format!("{levels} levels make {after} triangles from {triangles}")
+    })
 }
 
 /// Reads, subdivides and checks the mesh file of `key` for the [`MeshCache`]; errors point at
@@ -427,6 +424,10 @@ fn instances(spec: &Instances) -> Result<Vec<Affine3A>, String> {
             MAX_INSTANCES
         ));
     }
+    // Before the placements are made: each copy is a surface to describe and build.
+    crate::budget::fits(count.saturating_mul(crate::budget::INSTANCE_BYTES), || {
+        format!("{count} copies")
+    })?;
     match spec {
         Instances::Grid(g) => {
             let [nx, ny, nz] = g.grid;
@@ -554,7 +555,7 @@ pub struct SphereObject {
     /// A name for messages.
     pub name: Option<String>,
     /// Centre.
-    pub center: Vec3,
+    pub center: Spanned<Vec3>,
     /// Radius (> 0).
     pub radius: Spanned<f32>,
     /// A material from `[[materials]]` [default: grey diffuse].
@@ -570,11 +571,11 @@ pub struct QuadObject {
     /// A name for messages.
     pub name: Option<String>,
     /// One corner.
-    pub corner: Vec3,
+    pub corner: Spanned<Vec3>,
     /// First edge.
-    pub edge1: Vec3,
+    pub edge1: Spanned<Vec3>,
     /// Second edge (the normal is edge1 × edge2).
-    pub edge2: Vec3,
+    pub edge2: Spanned<Vec3>,
     /// A material from `[[materials]]` [default: grey diffuse].
     pub material: Option<Spanned<String>>,
 }

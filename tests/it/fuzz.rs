@@ -294,12 +294,12 @@ fn expression() -> impl Strategy<Value = String> {
 // ---- the harness --------------------------------------------------------------------------------
 
 /// Aborts the process when a case runs longer than [`CASE_BOUND`], printing its input.
-struct Watchdog {
+pub(super) struct Watchdog {
     current: Arc<Mutex<Option<(Instant, String)>>>,
 }
 
 impl Watchdog {
-    fn new(target: &'static str) -> Watchdog {
+    pub(super) fn new(target: &'static str) -> Watchdog {
         let current: Arc<Mutex<Option<(Instant, String)>>> = Arc::default();
         let watched = Arc::downgrade(&current);
         std::thread::spawn(move || {
@@ -318,7 +318,7 @@ impl Watchdog {
     }
 
     /// Runs `case` on `input` under the watchdog, turning a panic into a failed case.
-    fn run<T>(&self, input: &str, case: impl FnOnce() -> T) -> Result<T, TestCaseError> {
+    pub(super) fn run<T>(&self, input: &str, case: impl FnOnce() -> T) -> Result<T, TestCaseError> {
         *self.current.lock().unwrap() = Some((Instant::now(), input.to_string()));
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(case));
         *self.current.lock().unwrap() = None;
@@ -328,7 +328,7 @@ impl Watchdog {
 
 /// Runs `property` on inputs from `strategy`: [`CASES`] from a fixed seed, or for
 /// `METARENDER_FUZZ_SECS` seconds from random seeds.
-fn fuzz<S: Strategy>(
+pub(super) fn fuzz<S: Strategy>(
     target: &'static str,
     cases: u32,
     strategy: S,
@@ -382,7 +382,7 @@ fn rand_seed() -> [u8; 32] {
 }
 
 /// Checks that `message` is one line naming a file in `dir` first.
-fn located(message: &str, dir: &Dir) -> Result<(), TestCaseError> {
+pub(super) fn located(message: &str, dir: &Dir) -> Result<(), TestCaseError> {
     prop_assert!(!message.contains('\n'), "more than one line: {message}");
     let prefix = dir.path("").display().to_string();
     prop_assert!(

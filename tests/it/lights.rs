@@ -139,7 +139,7 @@ fn triangle_light_power_is_pi_area_radiance_per_side_as_its_photons_carry() {
         let want = l * std::f32::consts::PI * 2.0 * sides;
         let power = light.power(&world);
         assert!(
-            (power - want).abs().max_element() < 1e-5,
+            (power - want.as_dvec3()).abs().max_element() < 1e-5,
             "{power} vs {want}"
         );
         let photon = light
@@ -301,4 +301,196 @@ fn a_hundred_thousand_emitters_cost_a_sample_what_a_hundred_do() {
     }
     let ratio = per_sample[1] / per_sample[0];
     assert!((ratio - 1.0).abs() < 0.1, "rays per sample ratio {ratio}");
+}
+
+// ---- huge and tiny finite numbers (issue 21, class 2) -----------------------------------------
+
+/// 2³² ≈ 4.3·10⁹: a power of two, so that a scene scaled by it has exactly scaled coordinates,
+/// and with the lights below 2⁴⁰, the largest coordinate a scene may have.
+const HUGE: f64 = (1u64 << 32) as f64;
+
+/// A diffuse floor (reflectance 0.5, 2 × 2 around the origin) seen from above, lit by
+/// `light`, every length multiplied by `s`: the camera, the floor and (through `light(s)`) the
+/// light.
+fn scaled_floor(s: f64, spp: u32, light: &str) -> String {
+    let v = |x: [f64; 3]| format!("{:?}", x.map(|c| c * s));
+    format!(
+        "[render]\nwidth = 16\nheight = 16\nspp = {spp}\nmax_depth = 2\nseed = 3\n\n\
+         [camera]\neye = {}\nlook_at = [0.0, 0.0, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 40.0\n\n\
+         [[materials]]\nname = \"white\"\ntype = \"diffuse\"\nreflectance = 0.5\n\n\
+         [[objects]]\ntype = \"quad\"\nmaterial = \"white\"\ncorner = {}\nedge1 = {}\n\
+         edge2 = {}\n\n{light}",
+        v([0.0, 0.0, 2.0]),
+        v([-1.0, -1.0, 0.0]),
+        v([2.0, 0.0, 0.0]),
+        v([0.0, 2.0, 0.0]),
+    )
+}
+
+/// A sphere light over the floor: radius `r`, its centre at height `h`, both times `s`.
+fn sphere_light(s: f64, r: f64, h: f64, radiance: f64) -> String {
+    format!(
+        "[[lights]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, {:?}]\nradius = {:?}\n\
+         radiance = {radiance:?}\n",
+        h * s,
+        r * s
+    )
+}
+
+/// A one-sided quad light facing down: `w` × `w` centred at height `h`, both times `s`.
+fn quad_light_at(s: f64, w: f64, h: f64) -> String {
+    format!(
+        "[[lights]]\ntype = \"quad\"\ncorner = {:?}\nedge1 = {:?}\nedge2 = {:?}\nradiance = 5.0\n",
+        [-0.5 * w * s, -0.5 * w * s, h * s],
+        [0.0, w * s, 0.0],
+        [w * s, 0.0, 0.0]
+    )
+}
+
+/// Renders `text` as a scene: the red channel of its pixels.
+fn render_text(dir: &Dir, name: &str, text: &str) -> Vec<f64> {
+    render(&dir.write(name, text)).0
+}
+
+/// Mean and standard error of the pixel differences a − b.
+fn difference(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let d: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    let m = mean(&d);
+    let var = d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (d.len() - 1) as f64;
+    (m, (var / d.len() as f64).sqrt())
+}
+
+/// The error `metarender validate` prints for the scene `text`.
+fn validate_error(dir: &Dir, text: &str) -> String {
+    dir.write("bad.toml", text);
+    let out = crate::common::metarender(&dir.path(""), &["validate", "bad.toml"]);
+    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// A sphere light subtending 10⁻⁴ rad (sin²θ = 10⁻⁸): its cos θmax rounds to 1 in f32, so the
+/// cone it was sampled in had no width and its pdf was infinite, and the floor stayed black.
+/// Independent value: a diffuse floor of reflectance ρ under a sphere of radiance L subtending
+/// θ reflects ρ L sin²θ (E = π L sin²θ), here 1.0, less 3·10⁻³ at the image's corners, where
+/// the light is farther and oblique.
+#[test]
+fn a_small_distant_sphere_light_gives_the_irradiance_of_its_solid_angle() {
+    let dir = Dir::new();
+    for s in [1.0, HUGE] {
+        let text = scaled_floor(s, 4, &sphere_light(s, 0.01, 100.0, 2e8));
+        let pixels = render_text(&dir, "small-sphere.toml", &text);
+        let (lo, hi) = pixels.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        eprintln!("sphere light of 1e-4 rad, scale {s:e}: pixels in [{lo:.5}, {hi:.5}], want 1 − <3e-3");
+        assert!(lo > 0.995 && hi < 1.0005, "scale {s:e}: [{lo}, {hi}]");
+    }
+}
+
+/// A sphere light subtending 30°, and its twin 2³² times as large in a scene 2³² times as
+/// large, light the floor alike: same seed, so the difference is rounding, bounded by 0.5 % of
+/// the mean (and by 4 standard errors of the pixel differences). Past the largest coordinate
+/// (a radius of 10²⁰, whose square overflows f32, so that it lit nothing), the scene is refused
+/// at the value at fault (here the centre, 3.9·10²⁰ away).
+#[test]
+fn a_sphere_light_of_radius_huge_lights_the_floor_as_its_small_twin_or_is_refused() {
+    let dir = Dir::new();
+    let h = 1.0 / 15f64.to_radians().sin();
+    let small = render_text(&dir, "twin.toml", &scaled_floor(1.0, 16, &sphere_light(1.0, 1.0, h, 1.0)));
+    let big = render_text(&dir, "big.toml", &scaled_floor(HUGE, 16, &sphere_light(HUGE, 1.0, h, 1.0)));
+    let (d, se) = difference(&big, &small);
+    let m = mean(&small);
+    eprintln!("30° sphere light ×2^32: mean {:.5} vs {m:.5}, difference {d:+.2e} (se {se:.1e})", mean(&big));
+    // ρ L sin²θ = 0.5 · sin²15° = 0.0335 straight below; less off axis.
+    assert!(m > 0.02 && m < 0.0335, "{m}");
+    assert!(d.abs() < 0.005 * m && d.abs() <= 4.0 * se + 1e-6 * m, "{d} ± {se}");
+    let s = 1e20;
+    let err = validate_error(&dir, &scaled_floor(1.0, 1, &sphere_light(s, 1.0, h, 1.0)));
+    assert!(err.contains("bad.toml:28:10: sphere light: center: 3.8637032e20 is beyond ±1.0995116e12"), "{err}");
+}
+
+/// A quad light 2³² times as large and as far as its twin lights the floor alike (the same
+/// tolerance); one of edge 10²⁰ (whose area overflowed f32: it lit nothing) is refused at the
+/// edge.
+#[test]
+fn a_quad_light_of_huge_edges_lights_the_floor_as_its_small_twin_or_is_refused() {
+    let dir = Dir::new();
+    let small = render_text(&dir, "twin.toml", &scaled_floor(1.0, 16, &quad_light_at(1.0, 1.0, 2.0)));
+    let big = render_text(&dir, "big.toml", &scaled_floor(HUGE, 16, &quad_light_at(HUGE, 1.0, 2.0)));
+    let (d, se) = difference(&big, &small);
+    let m = mean(&small);
+    eprintln!("quad light ×2^32: mean {:.5} vs {m:.5}, difference {d:+.2e} (se {se:.1e})", mean(&big));
+    assert!(m > 0.05, "{m}");
+    assert!(d.abs() < 0.005 * m && d.abs() <= 4.0 * se + 1e-6 * m, "{d} ± {se}");
+    let err = validate_error(&dir, &scaled_floor(1.0, 1, &quad_light_at(1e20, 1.0, 2e-20)));
+    assert!(err.contains("bad.toml:28:10: quad light: corner: -5e19 is beyond ±1.0995116e12"), "{err}");
+}
+
+/// A floor 2³² times as large, seen from 2³² times as far, is hit and lit as its twin; one
+/// of 10²⁰ (which the back-ends missed, or panicked on) is refused at its edge, and a quad
+/// whose f32 area overflowed is not called zero (class 27): the key at fault, with the cause.
+#[test]
+fn a_huge_floor_is_hit_or_refused_at_the_key_at_fault() {
+    let dir = Dir::new();
+    let sun = "[[lights]]\ntype = \"distant\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = 3.0\n";
+    for s in [1.0, HUGE] {
+        let pixels = render_text(&dir, "floor.toml", &scaled_floor(s, 1, sun));
+        // ρ E / π = 0.5 · 3 / π everywhere.
+        let want = 1.5 / std::f64::consts::PI;
+        assert!(pixels.iter().all(|p| (p / want - 1.0).abs() < 1e-4), "scale {s:e}: {pixels:?}");
+    }
+    let err = validate_error(&dir, &scaled_floor(1e20, 1, sun));
+    assert!(err.contains("bad.toml:22:10: quad: corner: -1e20 is beyond"), "{err}");
+    let tilted = scaled_floor(1.0, 1, sun)
+        .replace("edge1 = [2.0, 0.0, 0.0]", "edge1 = [1e10, 1e20, 0.0]")
+        .replace("edge2 = [0.0, 2.0, 0.0]", "edge2 = [1e10, 1e20, 1.0]");
+    let err = validate_error(&dir, &tilted);
+    assert!(err.contains("bad.toml:23:9: quad: edge1: 1e20 is beyond"), "{err}");
+    assert!(!err.contains("zero area"), "{err}");
+    // Edges of 10⁻³⁰ are small, not parallel: the quad has an area (10⁻⁶⁰, in f64).
+    let tiny = scaled_floor(1.0, 1, sun)
+        .replace("edge1 = [2.0, 0.0, 0.0]", "edge1 = [1e-30, 0.0, 0.0]")
+        .replace("edge2 = [0.0, 2.0, 0.0]", "edge2 = [0.0, 1e-30, 0.0]");
+    dir.write("tiny.toml", &tiny);
+    let out = crate::common::metarender(&dir.path(""), &["validate", "tiny.toml"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+// ---- what the scene file multiplies, estimated before it is built (issue 21, class 16) --------
+
+/// `instances` are counted against the memory limit before one placement is made: 64³ =
+/// 262,144 copies need about 151 MB (576 B each), so under a 100 MB limit they are refused at
+/// the `instances` key with the numbers; before, every copy was made and then the whole scene
+/// was refused at `render.width` (with the documented maximum of 2²⁴ copies, after ~10 GB).
+#[test]
+fn instances_beyond_the_memory_are_refused_at_their_key_before_they_are_made() {
+    let dir = Dir::new();
+    dir.write("tri.obj", "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n");
+    let scene = |n: u32| {
+        format!(
+            "[render]\nwidth = 8\nheight = 8\nspp = 1\n\n[camera]\neye = [0.0, 0.0, 3.0]\n\
+             look_at = [0.0, 0.0, 0.0]\n\n[[objects]]\ntype = \"mesh\"\nfile = \"tri.obj\"\n\
+             instances = {{ grid = [{n}, {n}, {n}], spacing = [3.0, 3.0, 3.0] }}\n"
+        )
+    };
+    let run = |n: u32| {
+        dir.write("s.toml", &scene(n));
+        std::process::Command::new(env!("CARGO_BIN_EXE_metarender"))
+            .current_dir(dir.path(""))
+            .args(["validate", "s.toml"])
+            .env("METARENDER_MEMORY_LIMIT", "100M")
+            .output()
+            .expect("run metarender")
+    };
+    let out = run(64);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains(
+            "s.toml:13:13: instances: 262144 copies, about 151.0 MB of memory, more than the \
+             104.9 MB available"
+        ),
+        "{stderr}"
+    );
+    // 16³ = 4096 copies (2.4 MB) are made.
+    let out = run(16);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }

@@ -7,6 +7,7 @@ mod cli;
 mod common;
 mod embree;
 mod fuzz;
+mod fuzz_numbers;
 mod layout;
 mod lights;
 mod media_render;
