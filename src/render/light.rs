@@ -299,7 +299,14 @@ impl Light {
                 two_sided,
             } => {
                 let q = *corner + u.x * *edge1 + u.y * *edge2;
-                flat_sample(p, q, *normal, quad_area(*edge1, *edge2), *radiance, *two_sided)
+                flat_sample(
+                    p,
+                    q,
+                    *normal,
+                    quad_area(*edge1, *edge2),
+                    *radiance,
+                    *two_sided,
+                )
             }
             Light::Triangle {
                 vertices,
@@ -711,43 +718,72 @@ mod tests {
         );
     }
 
+    /// At every scale the loader allows (its coordinates up to 2⁴⁰, and small ones): the
+    /// normal equations of the quad multiply four lengths, which overflowed f32 for edges of
+    /// 10¹⁰ and underflowed for 10⁻¹⁵, so the pdf read 0 where the light was.
     #[test]
     fn straight_line_pdf_matches_the_sampled_pdf_and_is_zero_off_the_light() {
-        let lights = [
-            Light::Sphere {
-                center: Vec3::new(0.0, 3.0, 0.0),
-                radius: 0.7,
-                radiance: Vec3::ONE,
-            },
-            Light::Quad {
-                corner: Vec3::new(-0.5, 2.0, -0.3),
-                edge1: Vec3::new(1.0, 0.0, 0.2),
-                edge2: Vec3::new(0.3, 0.4, 0.8),
-                normal: Vec3::new(1.0, 0.0, 0.2)
-                    .cross(Vec3::new(0.3, 0.4, 0.8))
-                    .normalize(),
-                radiance: Vec3::ONE,
-                two_sided: true,
-            },
-        ];
-        let p = Vec3::new(0.1, -0.2, 0.05);
-        for light in &lights {
-            for i in 0..200 {
-                let u = Vec2::new(
-                    ((0.5 + i as f64 * 0.754_877_666) % 1.0) as f32,
-                    ((0.5 + i as f64 * 0.569_840_29) % 1.0) as f32,
-                );
-                let s = light.sample_li(p, u).unwrap();
-                let straight = light.pdf_li_straight(p, s.wi);
-                assert!(
-                    (straight - s.pdf).abs() < 1e-3 * s.pdf,
-                    "{light:?}: {straight} vs {}",
-                    s.pdf
-                );
+        for scale in [1.0, 1e10, 1e-15] {
+            let lights = [
+                Light::Sphere {
+                    center: Vec3::new(0.0, 3.0, 0.0) * scale,
+                    radius: 0.7 * scale,
+                    radiance: Vec3::ONE,
+                },
+                Light::Quad {
+                    corner: Vec3::new(-0.5, 2.0, -0.3) * scale,
+                    edge1: Vec3::new(1.0, 0.0, 0.2) * scale,
+                    edge2: Vec3::new(0.3, 0.4, 0.8) * scale,
+                    normal: Vec3::new(1.0, 0.0, 0.2)
+                        .cross(Vec3::new(0.3, 0.4, 0.8))
+                        .normalize(),
+                    radiance: Vec3::ONE,
+                    two_sided: true,
+                },
+            ];
+            let p = Vec3::new(0.1, -0.2, 0.05) * scale;
+            for light in &lights {
+                for i in 0..200 {
+                    let u = Vec2::new(
+                        ((0.5 + i as f64 * 0.754_877_666) % 1.0) as f32,
+                        ((0.5 + i as f64 * 0.569_840_29) % 1.0) as f32,
+                    );
+                    let s = light.sample_li(p, u).unwrap();
+                    let straight = light.pdf_li_straight(p, s.wi);
+                    assert!(
+                        (straight - s.pdf).abs() < 1e-3 * s.pdf,
+                        "{light:?}: {straight} vs {}",
+                        s.pdf
+                    );
+                }
+                // Away from the light, and straight behind the shading point: zero.
+                assert_eq!(light.pdf_li_straight(p, Vec3::new(0.0, -1.0, 0.0)), 0.0);
+                assert_eq!(light.pdf_li_straight(p, Vec3::X), 0.0);
             }
-            // Away from the light, and straight behind the shading point: zero.
-            assert_eq!(light.pdf_li_straight(p, Vec3::new(0.0, -1.0, 0.0)), 0.0);
-            assert_eq!(light.pdf_li_straight(p, Vec3::X), 0.0);
+        }
+    }
+
+    /// A sphere light subtending 10⁻⁴ rad: its cone is sampled with the pdf 1 / (2π (1 − cos
+    /// θmax)) = 1 / (π sin²θmax (1 + O(sin²))), which f32's cos θmax = 1 made infinite; every
+    /// sample lies on the sphere.
+    #[test]
+    fn a_narrow_sphere_light_cone_has_a_finite_pdf_and_its_samples_hit_the_sphere() {
+        let light = Light::Sphere {
+            center: Vec3::new(0.0, 0.0, 100.0),
+            radius: 0.01,
+            radiance: Vec3::ONE,
+        };
+        let want = 1.0 / (std::f64::consts::PI * 1e-8);
+        for i in 0..100 {
+            let u = Vec2::new(((0.5 + i as f64 * 0.754_877_666) % 1.0) as f32, 0.3);
+            let s = light.sample_li(Vec3::ZERO, u).unwrap();
+            assert!((f64::from(s.pdf) / want - 1.0).abs() < 1e-6, "{}", s.pdf);
+            let q = s.wi * s.distance;
+            let r = (q - Vec3::new(0.0, 0.0, 100.0)).length();
+            assert!(
+                (r / 0.01 - 1.0).abs() < 1e-2,
+                "sample {q} is {r} from the centre"
+            );
         }
     }
 }

@@ -1,6 +1,8 @@
 //! The colour value of scene files ([`Rgb`]), and range checks for scene values, with the
 //! error at the value's place in the file.
 
+use std::ops::Range;
+
 use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
@@ -81,7 +83,7 @@ pub fn roughness(loc: &Locator<'_>, v: &Spanned<f32>) -> Result<f32, SceneError>
 pub const MAX_COORDINATE: f32 = (1u64 << 40) as f32;
 
 /// Why `x` cannot be a coordinate or a length, if it cannot.
-fn out_of_range(x: f32) -> Option<String> {
+pub fn out_of_range(x: f32) -> Option<String> {
     if !x.is_finite() {
         Some(format!("{x} is not finite"))
     } else if x.abs() > MAX_COORDINATE {
@@ -122,13 +124,14 @@ pub fn length(loc: &Locator<'_>, v: &Spanned<f32>, what: &str) -> Result<f32, Sc
 /// vector (whose squared length overflows f32) is not taken for zero; `None` for zero.
 pub fn unit(v: Vec3) -> Option<Vec3> {
     let m = v.abs().max_element();
-    (m > 0.0 && m.is_finite())
-        .then(|| (v.as_dvec3() / f64::from(m)).normalize().as_vec3())
+    (m > 0.0 && m.is_finite()).then(|| (v.as_dvec3() / f64::from(m)).normalize().as_vec3())
 }
 
 /// The corners and edges of a parallelogram `corner + s·edge1 + t·edge2`, as a scene gives
-/// them.
+/// them, in its table.
 pub struct Parallelogram<'a> {
+    /// The table.
+    pub table: Range<usize>,
     /// One corner.
     pub corner: &'a Spanned<Vec3>,
     /// The first edge.
@@ -142,8 +145,8 @@ pub struct Parallelogram<'a> {
 /// parallel ones); returns its unit normal edge1 × edge2.
 ///
 /// # Errors
-/// [`SceneError`] at the key at fault: `corner`, the edge that carries a corner out of range,
-/// or `edge2` for a zero area.
+/// [`SceneError`] at the key at fault (`corner`, or the edge that carries a corner out of
+/// range), or at the table for edges that span no area.
 pub fn quad(loc: &Locator<'_>, q: &Parallelogram<'_>, what: &str) -> Result<Vec3, SceneError> {
     let corner = point(loc, q.corner, &format!("{what}: corner"))?;
     let e1 = point(loc, q.edge1, &format!("{what}: edge1"))?;
@@ -160,8 +163,8 @@ pub fn quad(loc: &Locator<'_>, q: &Parallelogram<'_>, what: &str) -> Result<Vec3
     }
     crate::geometry::shape::parallelogram_normal(e1, e2).ok_or_else(|| {
         loc.error(
-            q.edge2.span(),
-            format!("{what}: edge1 {e1} and edge2 {e2} are parallel (or zero): no area"),
+            q.table.clone(),
+            format!("{what}: edge1 and edge2 span zero area (edge1 {e1} and edge2 {e2} are parallel or zero)"),
         )
     })
 }

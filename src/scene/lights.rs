@@ -227,7 +227,9 @@ impl Loader<'_> {
                 let radius = check::length(loc, &s.radius, "beam radius")?;
                 let area = std::f64::consts::PI * f64::from(radius) * f64::from(radius);
                 let irradiance = match (&s.flux, &s.irradiance) {
-                    (Some(f), None) => (check::rgb(loc, f, "flux", None)?.as_dvec3() / area).as_vec3(),
+                    (Some(f), None) => {
+                        (check::rgb(loc, f, "flux", None)?.as_dvec3() / area).as_vec3()
+                    }
                     (None, Some(e)) => check::rgb(loc, e, "irradiance", None)?,
                     _ => {
                         return Err(loc.error(
@@ -262,13 +264,15 @@ impl Loader<'_> {
             "quad" => {
                 let s: QuadLightSection = loc.object(value)?;
                 let sides = check::Parallelogram {
+                    table: value.span(),
                     corner: &s.corner,
                     edge1: &s.edge1,
                     edge2: &s.edge2,
                 };
                 let normal = check::quad(loc, &sides, "quad light")?;
                 let radiance = check::rgb(loc, &s.radiance, "radiance", None)?;
-                let (corner, edge1, edge2) = (*s.corner.get_ref(), *s.edge1.get_ref(), *s.edge2.get_ref());
+                let (corner, edge1, edge2) =
+                    (*s.corner.get_ref(), *s.edge1.get_ref(), *s.edge2.get_ref());
                 let light = self.lights.len();
                 self.lights.push(Light::Quad {
                     corner,

@@ -86,6 +86,27 @@ impl Loader<'_> {
                     bvh,
                 };
                 let mesh = self.mesh(key, &m, material)?;
+                // The placed mesh within the largest coordinate: its box's corners, placed.
+                let local = self.geometry.meshes[mesh]
+                    .triangles
+                    .bounds(&Affine3A::IDENTITY);
+                let empty = !local.min.cmple(local.max).all();
+                for placement in placements.iter().filter(|_| !empty) {
+                    let at = *placement * world_from_object;
+                    let why = box_corners(local)
+                        .map(|c| at.transform_point3(c))
+                        .iter()
+                        .flat_map(|c| c.to_array())
+                        .find_map(check::out_of_range);
+                    if let Some(why) = why {
+                        let span = match (&m.instances, &m.transform) {
+                            (Some(i), _) if placements.len() > 1 => i.span(),
+                            (_, Some(t)) => t.span(),
+                            _ => m.file.span(),
+                        };
+                        return Err(loc.error(span, format!("mesh: a vertex placed at {why}")));
+                    }
+                }
                 let single = placements.len() == 1;
                 for (i, placement) in placements.into_iter().enumerate() {
                     let name = if single {
@@ -113,6 +134,7 @@ impl Loader<'_> {
             "quad" => {
                 let s: QuadObject = loc.object(value)?;
                 let sides = check::Parallelogram {
+                    table: value.span(),
                     corner: &s.corner,
                     edge1: &s.edge1,
                     edge2: &s.edge2,
@@ -281,6 +303,18 @@ impl Loader<'_> {
         self.meshes.insert((canonical, material), i);
         Ok(i)
     }
+}
+
+/// The eight corners of `b`.
+fn box_corners(b: crate::geometry::Aabb) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        let pick = |bit: usize, lo: f32, hi: f32| if i & bit == 0 { lo } else { hi };
+        Vec3::new(
+            pick(1, b.min.x, b.max.x),
+            pick(2, b.min.y, b.max.y),
+            pick(4, b.min.z, b.max.z),
+        )
+    })
 }
 
 /// Bytes per triangle of a subdivided mesh while it is refined and once it is built: the
@@ -605,16 +639,36 @@ mod tests {
             .map_err(|e| e.to_string())
     }
 
+    /// A corner past the largest coordinate, given or reached by adding an edge, is refused
+    /// at the key that puts it there, with the value; a quad whose f32 area overflowed (or
+    /// underflowed) is not called one of zero area.
     #[test]
-    fn a_quad_whose_corner_overflows_is_refused_at_its_table() {
+    fn a_quad_past_the_largest_coordinate_is_refused_at_the_key_at_fault() {
         for light in [false, true] {
             assert_eq!(
                 load_quad(light, "[0, 0, 0]", "[1, 0, 0]", "[0, 1, 0]"),
                 Ok(1)
             );
             let err = load_quad(light, "[3e38, 0, 0]", "[3e38, 0, 0]", "[0, 1, 0]").unwrap_err();
+            assert!(err.contains("s.toml:14:10: "), "{err}");
+            assert!(
+                err.contains("corner: 3e38 is beyond ±1.0995116e12"),
+                "{err}"
+            );
+            let err = load_quad(light, "[1e12, 0, 0]", "[1e12, 0, 0]", "[0, 1, 0]").unwrap_err();
+            assert!(err.contains("s.toml:15:9: "), "{err}");
+            assert!(
+                err.contains("corner + edge1 = [2000000000000, 0, 0]: 2e12 is beyond"),
+                "{err}"
+            );
+            // Edges of 10⁻³⁰ are short, not parallel: their area is 10⁻⁶⁰ in f64.
+            assert_eq!(
+                load_quad(light, "[0, 0, 0]", "[1e-30, 0, 0]", "[0, 1e-30, 0]"),
+                Ok(1)
+            );
+            let err = load_quad(light, "[0, 0, 0]", "[1, 0, 0]", "[2, 0, 0]").unwrap_err();
             assert!(err.contains("s.toml:11:1: "), "{err}");
-            assert!(err.contains("overflows f32"), "{err}");
+            assert!(err.contains("span zero area"), "{err}");
         }
     }
 }

@@ -37,15 +37,30 @@ const MAX_COORDINATE: f64 = (1u64 << 40) as f64;
 /// A number far from 1, or a boundary of f32, as TOML text.
 fn extreme() -> impl Strategy<Value = String> {
     prop::sample::select(vec![
-        "1e20", "-1e20", "3.4e38", "-3.4e38", "3.4028235e38", "1e-38", "-1e-38", "1e-45",
-        "1.4e-45", "1e-40", "1.0995116e12", "1.2e12", "-1e19", "1e30", "1e-30", "0.0",
+        "1e20",
+        "-1e20",
+        "3.4e38",
+        "-3.4e38",
+        "3.4028235e38",
+        "1e-38",
+        "-1e-38",
+        "1e-45",
+        "1.4e-45",
+        "1e-40",
+        "1.0995116e12",
+        "1.2e12",
+        "-1e19",
+        "1e30",
+        "1e-30",
+        "0.0",
     ])
     .prop_map(str::to_string)
 }
 
-/// An ordinary number `x`, or (one time in four) an extreme one.
+/// An ordinary number `x`, or (one time in twenty) an extreme one: a scene has about two,
+/// so that some scenes have none or one that renders, and not only refusals.
 fn number(x: f64) -> impl Strategy<Value = String> {
-    prop_oneof![3 => Just(format!("{x:?}")), 1 => extreme()]
+    prop_oneof![19 => Just(format!("{x:?}")), 1 => extreme()]
 }
 
 /// Three numbers about `v`, each maybe extreme.
@@ -55,7 +70,12 @@ fn vec3(v: [f64; 3]) -> impl Strategy<Value = String> {
 
 /// A scene with every number of it possibly extreme.
 fn extreme_scene() -> impl Strategy<Value = String> {
-    let camera = (vec3([0.0, 1.0, 4.0]), vec3([0.0, 0.0, 0.0]), vec3([0.0, 1.0, 0.0]), number(40.0))
+    let camera = (
+        vec3([0.0, 1.0, 4.0]),
+        vec3([0.0, 0.0, 0.0]),
+        vec3([0.0, 1.0, 0.0]),
+        number(40.0),
+    )
         .prop_map(|(eye, at, up, fov)| {
             format!("[camera]\neye = {eye}\nlook_at = {at}\nup = {up}\nfov = {fov}\n")
         });
@@ -67,7 +87,9 @@ fn extreme_scene() -> impl Strategy<Value = String> {
             format!("[[objects]]\ntype = \"quad\"\nmaterial = \"white\"\ncorner = {c}\nedge1 = {a}\nedge2 = {b}\n")
         });
     let ball = (vec3([0.5, 0.5, 0.0]), number(0.5)).prop_map(|(c, r)| {
-        format!("[[objects]]\ntype = \"sphere\"\nmaterial = \"white\"\ncenter = {c}\nradius = {r}\n")
+        format!(
+            "[[objects]]\ntype = \"sphere\"\nmaterial = \"white\"\ncenter = {c}\nradius = {r}\n"
+        )
     });
     let mesh = (number(0.3), vec3([-0.5, 0.2, 0.0]), number(20.0)).prop_map(|(s, t, angle)| {
         format!(
@@ -94,17 +116,29 @@ fn extreme_scene() -> impl Strategy<Value = String> {
             )
         });
     let medium = (vec3([-1.0, 1.0, 0.0]), number(0.4)).prop_map(|(c, r)| {
-        format!("[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\ncenter = {c}\nradius = {r}\n")
+        format!(
+            "[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\ncenter = {c}\nradius = {r}\n"
+        )
     });
-    (render, camera, floor, ball, mesh, lights, medium, prop::bool::ANY).prop_map(
-        |(render, camera, floor, ball, mesh, lights, medium, with_medium)| {
-            let medium = if with_medium { medium } else { String::new() };
-            format!(
-                "{render}\n{camera}\n[[materials]]\nname = \"white\"\ntype = \"diffuse\"\n\
-                 reflectance = 0.5\n\n{floor}\n{ball}\n{mesh}\n{lights}\n{medium}"
-            )
-        },
+    (
+        render,
+        camera,
+        floor,
+        ball,
+        mesh,
+        lights,
+        medium,
+        prop::bool::ANY,
     )
+        .prop_map(
+            |(render, camera, floor, ball, mesh, lights, medium, with_medium)| {
+                let medium = if with_medium { medium } else { String::new() };
+                format!(
+                    "{render}\n{camera}\n[[materials]]\nname = \"white\"\ntype = \"diffuse\"\n\
+                 reflectance = 0.5\n\n{floor}\n{ball}\n{mesh}\n{lights}\n{medium}"
+                )
+            },
+        )
 }
 
 /// An ordinary scene of lights whose image does not depend on its size, and a scale.
@@ -133,13 +167,15 @@ fn twin() -> impl Strategy<Value = Twin> {
         ((coord(), 2.0f64..4.0, coord()), 0.1f64..0.8),
         scale,
     )
-        .prop_map(|((ex, ey, ez), ((bx, by, bz), br), quad_light, ((sx, sy, sz), sr), scale)| Twin {
-            eye: [ex, ey, ez],
-            ball: ([bx, by, bz], br),
-            quad_light,
-            sphere_light: ([sx, sy, sz], sr),
-            scale,
-        })
+        .prop_map(
+            |((ex, ey, ez), ((bx, by, bz), br), quad_light, ((sx, sy, sz), sr), scale)| Twin {
+                eye: [ex, ey, ez],
+                ball: ([bx, by, bz], br),
+                quad_light,
+                sphere_light: ([sx, sy, sz], sr),
+                scale,
+            },
+        )
 }
 
 impl Twin {
@@ -207,7 +243,8 @@ fn at_line(message: &str, dir: &Dir) -> Result<(), TestCaseError> {
     let mut parts = place.rsplitn(3, ':');
     let (col, line) = (parts.next(), parts.next());
     prop_assert!(
-        col.is_some_and(|c| c.parse::<u32>().is_ok()) && line.is_some_and(|l| l.parse::<u32>().is_ok()),
+        col.is_some_and(|c| c.parse::<u32>().is_ok())
+            && line.is_some_and(|l| l.parse::<u32>().is_ok()),
         "no FILE:LINE:COL: {message}"
     );
     Ok(())
@@ -256,18 +293,28 @@ fn fuzz_extreme_numbers_render_finite_or_are_refused_at_their_place() {
     dir.write("m.obj", "v -1 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
     let path = dir.path("s.toml");
     let watchdog = Watchdog::new("numbers");
+    let rendered = std::sync::atomic::AtomicU32::new(0);
     fuzz("numbers", CASES, extreme_scene(), |text| {
         std::fs::write(&path, &text).unwrap();
         match watchdog.run(&text, || run(&path))? {
-            Ok(pixels) => prop_assert!(
-                pixels.iter().all(|p| p.is_finite()),
-                "non-finite pixels from:\n{text}"
-            ),
+            Ok(pixels) => {
+                rendered.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                prop_assert!(
+                    pixels.iter().all(|p| p.is_finite()),
+                    "non-finite pixels from:\n{text}"
+                );
+            }
             Err(e) => at_line(&e, &dir)?,
         }
         Ok(())
     });
-    fuzz("numbers (binary)", BINARY_CASES, extreme_scene(), |text| binary(&dir, &text));
+    eprintln!(
+        "fuzz numbers: {} rendered, the rest refused",
+        rendered.into_inner()
+    );
+    fuzz("numbers (binary)", BINARY_CASES, extreme_scene(), |text| {
+        binary(&dir, &text)
+    });
 }
 
 #[test]
@@ -282,7 +329,10 @@ fn fuzz_a_scene_scaled_as_a_whole_renders_as_its_twin_or_is_refused() {
         let reference = run(&small).map_err(TestCaseError::fail)?;
         match watchdog.run(&text, || run(&big))? {
             Ok(pixels) => {
-                prop_assert!(t.extent(t.scale) <= MAX_COORDINATE, "past 2^40, rendered:\n{text}");
+                prop_assert!(
+                    t.extent(t.scale) <= MAX_COORDINATE,
+                    "past 2^40, rendered:\n{text}"
+                );
                 let (mut diff, mut total) = (0.0, 0.0);
                 for (a, b) in pixels.iter().zip(&reference) {
                     prop_assert!(a.is_finite(), "non-finite pixel from:\n{text}");
@@ -290,14 +340,23 @@ fn fuzz_a_scene_scaled_as_a_whole_renders_as_its_twin_or_is_refused() {
                     total += f64::from(b.element_sum());
                 }
                 let rel = diff / total;
-                prop_assert!(rel < TWIN_TOLERANCE, "scaled by {:e}: off by {rel:.4} of the twin:\n{text}", t.scale);
+                prop_assert!(
+                    rel < TWIN_TOLERANCE,
+                    "scaled by {:e}: off by {rel:.4} of the twin:\n{text}",
+                    t.scale
+                );
             }
             Err(e) => {
-                prop_assert!(t.extent(t.scale) > MAX_COORDINATE, "refused within 2^40: {e}\n{text}");
+                prop_assert!(
+                    t.extent(t.scale) > MAX_COORDINATE,
+                    "refused within 2^40: {e}\n{text}"
+                );
                 at_line(&e, &dir)?;
             }
         }
         Ok(())
     });
-    fuzz("scale (binary)", BINARY_CASES, twin(), |t| binary(&dir, &t.scene(t.scale)));
+    fuzz("scale (binary)", BINARY_CASES, twin(), |t| {
+        binary(&dir, &t.scene(t.scale))
+    });
 }

@@ -364,7 +364,12 @@ fn difference(a: &[f64], b: &[f64]) -> (f64, f64) {
 fn validate_error(dir: &Dir, text: &str) -> String {
     dir.write("bad.toml", text);
     let out = crate::common::metarender(&dir.path(""), &["validate", "bad.toml"]);
-    assert_eq!(out.status.code(), Some(1), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
@@ -379,8 +384,12 @@ fn a_small_distant_sphere_light_gives_the_irradiance_of_its_solid_angle() {
     for s in [1.0, HUGE] {
         let text = scaled_floor(s, 4, &sphere_light(s, 0.01, 100.0, 2e8));
         let pixels = render_text(&dir, "small-sphere.toml", &text);
-        let (lo, hi) = pixels.iter().fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-        eprintln!("sphere light of 1e-4 rad, scale {s:e}: pixels in [{lo:.5}, {hi:.5}], want 1 − <3e-3");
+        let (lo, hi) = pixels
+            .iter()
+            .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+        eprintln!(
+            "sphere light of 1e-4 rad, scale {s:e}: pixels in [{lo:.5}, {hi:.5}], want 1 − <3e-3"
+        );
         assert!(lo > 0.995 && hi < 1.0005, "scale {s:e}: [{lo}, {hi}]");
     }
 }
@@ -394,17 +403,34 @@ fn a_small_distant_sphere_light_gives_the_irradiance_of_its_solid_angle() {
 fn a_sphere_light_of_radius_huge_lights_the_floor_as_its_small_twin_or_is_refused() {
     let dir = Dir::new();
     let h = 1.0 / 15f64.to_radians().sin();
-    let small = render_text(&dir, "twin.toml", &scaled_floor(1.0, 16, &sphere_light(1.0, 1.0, h, 1.0)));
-    let big = render_text(&dir, "big.toml", &scaled_floor(HUGE, 16, &sphere_light(HUGE, 1.0, h, 1.0)));
+    let small = render_text(
+        &dir,
+        "twin.toml",
+        &scaled_floor(1.0, 16, &sphere_light(1.0, 1.0, h, 1.0)),
+    );
+    let big = render_text(
+        &dir,
+        "big.toml",
+        &scaled_floor(HUGE, 16, &sphere_light(HUGE, 1.0, h, 1.0)),
+    );
     let (d, se) = difference(&big, &small);
     let m = mean(&small);
-    eprintln!("30° sphere light ×2^32: mean {:.5} vs {m:.5}, difference {d:+.2e} (se {se:.1e})", mean(&big));
+    eprintln!(
+        "30° sphere light ×2^32: mean {:.5} vs {m:.5}, difference {d:+.2e} (se {se:.1e})",
+        mean(&big)
+    );
     // ρ L sin²θ = 0.5 · sin²15° = 0.0335 straight below; less off axis.
     assert!(m > 0.02 && m < 0.0335, "{m}");
-    assert!(d.abs() < 0.005 * m && d.abs() <= 4.0 * se + 1e-6 * m, "{d} ± {se}");
+    assert!(
+        d.abs() < 0.005 * m && d.abs() <= 4.0 * se + 1e-6 * m,
+        "{d} ± {se}"
+    );
     let s = 1e20;
     let err = validate_error(&dir, &scaled_floor(1.0, 1, &sphere_light(s, 1.0, h, 1.0)));
-    assert!(err.contains("bad.toml:28:10: sphere light: center: 3.8637032e20 is beyond ±1.0995116e12"), "{err}");
+    assert!(
+        err.contains("bad.toml:28:10: sphere light: center: 3.8637032e20 is beyond ±1.0995116e12"),
+        "{err}"
+    );
 }
 
 /// A quad light 2³² times as large and as far as its twin lights the floor alike (the same
@@ -413,15 +439,35 @@ fn a_sphere_light_of_radius_huge_lights_the_floor_as_its_small_twin_or_is_refuse
 #[test]
 fn a_quad_light_of_huge_edges_lights_the_floor_as_its_small_twin_or_is_refused() {
     let dir = Dir::new();
-    let small = render_text(&dir, "twin.toml", &scaled_floor(1.0, 16, &quad_light_at(1.0, 1.0, 2.0)));
-    let big = render_text(&dir, "big.toml", &scaled_floor(HUGE, 16, &quad_light_at(HUGE, 1.0, 2.0)));
+    let small = render_text(
+        &dir,
+        "twin.toml",
+        &scaled_floor(1.0, 16, &quad_light_at(1.0, 1.0, 2.0)),
+    );
+    let big = render_text(
+        &dir,
+        "big.toml",
+        &scaled_floor(HUGE, 16, &quad_light_at(HUGE, 1.0, 2.0)),
+    );
     let (d, se) = difference(&big, &small);
     let m = mean(&small);
-    eprintln!("quad light ×2^32: mean {:.5} vs {m:.5}, difference {d:+.2e} (se {se:.1e})", mean(&big));
+    eprintln!(
+        "quad light ×2^32: mean {:.5} vs {m:.5}, difference {d:+.2e} (se {se:.1e})",
+        mean(&big)
+    );
     assert!(m > 0.05, "{m}");
-    assert!(d.abs() < 0.005 * m && d.abs() <= 4.0 * se + 1e-6 * m, "{d} ± {se}");
-    let err = validate_error(&dir, &scaled_floor(1.0, 1, &quad_light_at(1e20, 1.0, 2e-20)));
-    assert!(err.contains("bad.toml:28:10: quad light: corner: -5e19 is beyond ±1.0995116e12"), "{err}");
+    assert!(
+        d.abs() < 0.005 * m && d.abs() <= 4.0 * se + 1e-6 * m,
+        "{d} ± {se}"
+    );
+    let err = validate_error(
+        &dir,
+        &scaled_floor(1.0, 1, &quad_light_at(1e20, 1.0, 2e-20)),
+    );
+    assert!(
+        err.contains("bad.toml:28:10: quad light: corner: -5e19 is beyond ±1.0995116e12"),
+        "{err}"
+    );
 }
 
 /// A floor 2³² times as large, seen from 2³² times as far, is hit and lit as its twin; one
@@ -435,23 +481,44 @@ fn a_huge_floor_is_hit_or_refused_at_the_key_at_fault() {
         let pixels = render_text(&dir, "floor.toml", &scaled_floor(s, 1, sun));
         // ρ E / π = 0.5 · 3 / π everywhere.
         let want = 1.5 / std::f64::consts::PI;
-        assert!(pixels.iter().all(|p| (p / want - 1.0).abs() < 1e-4), "scale {s:e}: {pixels:?}");
+        assert!(
+            pixels.iter().all(|p| (p / want - 1.0).abs() < 1e-4),
+            "scale {s:e}: {pixels:?}"
+        );
     }
     let err = validate_error(&dir, &scaled_floor(1e20, 1, sun));
-    assert!(err.contains("bad.toml:22:10: quad: corner: -1e20 is beyond"), "{err}");
+    assert!(
+        err.contains("bad.toml:22:10: quad: corner: -1e20 is beyond"),
+        "{err}"
+    );
     let tilted = scaled_floor(1.0, 1, sun)
         .replace("edge1 = [2.0, 0.0, 0.0]", "edge1 = [1e10, 1e20, 0.0]")
         .replace("edge2 = [0.0, 2.0, 0.0]", "edge2 = [1e10, 1e20, 1.0]");
     let err = validate_error(&dir, &tilted);
-    assert!(err.contains("bad.toml:23:9: quad: edge1: 1e20 is beyond"), "{err}");
+    assert!(
+        err.contains("bad.toml:23:9: quad: edge1: 1e20 is beyond"),
+        "{err}"
+    );
     assert!(!err.contains("zero area"), "{err}");
+    // A mesh placed past the largest coordinate, at its transform.
+    dir.write("tri.obj", "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n");
+    let mesh = "[[objects]]\ntype = \"mesh\"\nfile = \"tri.obj\"\ntransform = [{ translate = [1e20, 0.0, 0.0] }]\n";
+    let err = validate_error(&dir, &scaled_floor(1.0, 1, &format!("{sun}\n{mesh}")));
+    assert!(
+        err.contains("bad.toml:34:13: mesh: a vertex placed at 1e20 is beyond"),
+        "{err}"
+    );
     // Edges of 10⁻³⁰ are small, not parallel: the quad has an area (10⁻⁶⁰, in f64).
     let tiny = scaled_floor(1.0, 1, sun)
         .replace("edge1 = [2.0, 0.0, 0.0]", "edge1 = [1e-30, 0.0, 0.0]")
         .replace("edge2 = [0.0, 2.0, 0.0]", "edge2 = [0.0, 1e-30, 0.0]");
     dir.write("tiny.toml", &tiny);
     let out = crate::common::metarender(&dir.path(""), &["validate", "tiny.toml"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 // ---- what the scene file multiplies, estimated before it is built (issue 21, class 16) --------
@@ -492,5 +559,9 @@ fn instances_beyond_the_memory_are_refused_at_their_key_before_they_are_made() {
     );
     // 16³ = 4096 copies (2.4 MB) are made.
     let out = run(16);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
