@@ -86,6 +86,27 @@ impl Loader<'_> {
                     bvh,
                 };
                 let mesh = self.mesh(key, &m, material)?;
+                // The placed mesh within the largest coordinate: its box's corners, placed.
+                let local = self.geometry.meshes[mesh]
+                    .triangles
+                    .bounds(&Affine3A::IDENTITY);
+                let empty = !local.min.cmple(local.max).all();
+                for placement in placements.iter().filter(|_| !empty) {
+                    let at = *placement * world_from_object;
+                    let why = box_corners(local)
+                        .map(|c| at.transform_point3(c))
+                        .iter()
+                        .flat_map(|c| c.to_array())
+                        .find_map(check::out_of_range);
+                    if let Some(why) = why {
+                        let span = match (&m.instances, &m.transform) {
+                            (Some(i), _) if placements.len() > 1 => i.span(),
+                            (_, Some(t)) => t.span(),
+                            _ => m.file.span(),
+                        };
+                        return Err(loc.error(span, format!("mesh: a vertex placed at {why}")));
+                    }
+                }
                 let single = placements.len() == 1;
                 for (i, placement) in placements.into_iter().enumerate() {
                     let name = if single {
@@ -99,33 +120,39 @@ impl Loader<'_> {
             }
             "sphere" => {
                 let s: SphereObject = loc.object(value)?;
-                let radius = check::positive(loc, &s.radius, "sphere radius")?;
+                let center = check::point(loc, &s.center, "sphere: center")?;
+                let radius = check::length(loc, &s.radius, "sphere radius")?;
                 let material = self.lookup(s.material.as_ref())?;
                 let light = self.emitter(material, || Light::Sphere {
-                    center: s.center,
+                    center,
                     radius,
                     radiance: Vec3::ZERO,
                 });
-                let shape = Shape::Sphere {
-                    center: s.center,
-                    radius,
-                };
+                let shape = Shape::Sphere { center, radius };
                 self.add_surface(shape, Some(material), light, name);
             }
             "quad" => {
                 let s: QuadObject = loc.object(value)?;
-                check::quad(loc, value.span(), (s.corner, s.edge1, s.edge2), "quad")?;
+                let sides = check::Parallelogram {
+                    table: value.span(),
+                    corner: &s.corner,
+                    edge1: &s.edge1,
+                    edge2: &s.edge2,
+                };
+                let normal = check::quad(loc, &sides, "quad")?;
+                let (corner, edge1, edge2) =
+                    (*s.corner.get_ref(), *s.edge1.get_ref(), *s.edge2.get_ref());
                 let shape = Shape::Quad {
-                    corner: s.corner,
-                    edge1: s.edge1,
-                    edge2: s.edge2,
+                    corner,
+                    edge1,
+                    edge2,
                 };
                 let material = self.lookup(s.material.as_ref())?;
                 let light = self.emitter(material, || Light::Quad {
-                    corner: s.corner,
-                    edge1: s.edge1,
-                    edge2: s.edge2,
-                    normal: s.edge1.cross(s.edge2).normalize(),
+                    corner,
+                    edge1,
+                    edge2,
+                    normal,
                     radiance: Vec3::ZERO,
                     two_sided: false,
                 });
@@ -278,6 +305,18 @@ impl Loader<'_> {
     }
 }
 
+/// The eight corners of `b`.
+fn box_corners(b: crate::geometry::Aabb) -> [Vec3; 8] {
+    std::array::from_fn(|i| {
+        let pick = |bit: usize, lo: f32, hi: f32| if i & bit == 0 { lo } else { hi };
+        Vec3::new(
+            pick(1, b.min.x, b.max.x),
+            pick(2, b.min.y, b.max.y),
+            pick(4, b.min.z, b.max.z),
+        )
+    })
+}
+
 /// Bytes per triangle of a subdivided mesh while it is refined and once it is built: the
 /// refinement's arrays, the mesh buffers and a balanced BVH, with a margin.
 const SUBDIVIDED_TRIANGLE_BYTES: u64 = 200;
@@ -290,17 +329,9 @@ const SUBDIVIDED_TRIANGLE_BYTES: u64 = 200;
 /// A message with the count, the memory it needs and the limit.
 fn subdivision_fits(triangles: u64, levels: u32) -> Result<(), String> {
     let after = triangles.saturating_mul(4u64.saturating_pow(levels));
-    let need = after.saturating_mul(SUBDIVIDED_TRIANGLE_BYTES);
-    match crate::util::sys::memory_limit(0)? {
-        Some(limit) if need > limit => Err(format!(
-            "{levels} levels make {after} triangles from {triangles}, about {} of memory, \
-             more than the {} available (set {} to change the limit)",
-            crate::util::sys::bytes(need),
-            crate::util::sys::bytes(limit),
-            crate::util::sys::MEMORY_LIMIT_VAR
-        )),
-        _ => Ok(()),
-    }
+    crate::budget::fits(after.saturating_mul(SUBDIVIDED_TRIANGLE_BYTES), || {
+        format!("{levels} levels make {after} triangles from {triangles}")
+    })
 }
 
 /// Reads, subdivides and checks the mesh file of `key` for the [`MeshCache`]; errors point at
@@ -427,6 +458,10 @@ fn instances(spec: &Instances) -> Result<Vec<Affine3A>, String> {
             MAX_INSTANCES
         ));
     }
+    // Before the placements are made: each copy is a surface to describe and build.
+    crate::budget::fits(count.saturating_mul(crate::budget::INSTANCE_BYTES), || {
+        format!("{count} copies")
+    })?;
     match spec {
         Instances::Grid(g) => {
             let [nx, ny, nz] = g.grid;
@@ -554,7 +589,7 @@ pub struct SphereObject {
     /// A name for messages.
     pub name: Option<String>,
     /// Centre.
-    pub center: Vec3,
+    pub center: Spanned<Vec3>,
     /// Radius (> 0).
     pub radius: Spanned<f32>,
     /// A material from `[[materials]]` [default: grey diffuse].
@@ -570,11 +605,11 @@ pub struct QuadObject {
     /// A name for messages.
     pub name: Option<String>,
     /// One corner.
-    pub corner: Vec3,
+    pub corner: Spanned<Vec3>,
     /// First edge.
-    pub edge1: Vec3,
+    pub edge1: Spanned<Vec3>,
     /// Second edge (the normal is edge1 × edge2).
-    pub edge2: Vec3,
+    pub edge2: Spanned<Vec3>,
     /// A material from `[[materials]]` [default: grey diffuse].
     pub material: Option<Spanned<String>>,
 }
@@ -604,16 +639,36 @@ mod tests {
             .map_err(|e| e.to_string())
     }
 
+    /// A corner past the largest coordinate, given or reached by adding an edge, is refused
+    /// at the key that puts it there, with the value; a quad whose f32 area overflowed (or
+    /// underflowed) is not called one of zero area.
     #[test]
-    fn a_quad_whose_corner_overflows_is_refused_at_its_table() {
+    fn a_quad_past_the_largest_coordinate_is_refused_at_the_key_at_fault() {
         for light in [false, true] {
             assert_eq!(
                 load_quad(light, "[0, 0, 0]", "[1, 0, 0]", "[0, 1, 0]"),
                 Ok(1)
             );
             let err = load_quad(light, "[3e38, 0, 0]", "[3e38, 0, 0]", "[0, 1, 0]").unwrap_err();
+            assert!(err.contains("s.toml:14:10: "), "{err}");
+            assert!(
+                err.contains("corner: 3e38 is beyond ±1.0995116e12"),
+                "{err}"
+            );
+            let err = load_quad(light, "[1e12, 0, 0]", "[1e12, 0, 0]", "[0, 1, 0]").unwrap_err();
+            assert!(err.contains("s.toml:15:9: "), "{err}");
+            assert!(
+                err.contains("corner + edge1 = [2000000000000, 0, 0]: 2e12 is beyond"),
+                "{err}"
+            );
+            // Edges of 10⁻³⁰ are short, not parallel: their area is 10⁻⁶⁰ in f64.
+            assert_eq!(
+                load_quad(light, "[0, 0, 0]", "[1e-30, 0, 0]", "[0, 1e-30, 0]"),
+                Ok(1)
+            );
+            let err = load_quad(light, "[0, 0, 0]", "[1, 0, 0]", "[2, 0, 0]").unwrap_err();
             assert!(err.contains("s.toml:11:1: "), "{err}");
-            assert!(err.contains("overflows f32"), "{err}");
+            assert!(err.contains("span zero area"), "{err}");
         }
     }
 }
