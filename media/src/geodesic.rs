@@ -9,9 +9,17 @@
 //! relative/absolute tolerances (the default). Each step's chord (start, end) goes
 //! to the caller's geometry callback; a reported hit ends the integration. Leaving Ω
 //! (f > 0) is located to `boundary_tol` by safeguarded Newton on the step fraction,
-//! re-stepping from the last inside state (RK4) or on DOPRI5's continuous extension (no overshoot). The invariant g(v, v) is
-//! monitored. A step budget turns hopeless rays (the cloak's r = R1, the Eaton
-//! lens's centre) into [`GeodesicStatus::MaxSteps`], never a hang.
+//! re-stepping from the last inside state (RK4) or on DOPRI5's continuous extension (no
+//! overshoot).
+//!
+//! Near a singularity (the Eaton lens's centre, a cloak's inner sphere) the step is refined: a
+//! step whose stages fail there (an index that is not finite, a singular Jacobian) is retried at
+//! a quarter of its size, down to [`MIN_STEP`]; and the invariant g(v, v) is monitored, so that a
+//! ray that lost accuracy (it drifted past `max_drift`) is integrated again from its start with
+//! tolerances 1000 times tighter (RK4: a step 10 times smaller), up to [`REFINEMENTS`] times.
+//! Rays that never come near one take the same steps as without it. Only a ray that none of this
+//! carries is an error; a step budget turns hopeless rays into [`GeodesicStatus::MaxSteps`],
+//! never a hang.
 //!
 //! ```
 //! use metarender_media::geodesic::{integrate, GeodesicOptions, GeodesicStatus};
@@ -58,12 +66,53 @@ pub struct GeodesicOptions {
     pub integrator: Stepper,
     /// Budget of steps (accepted and rejected); exhausting it gives `MaxSteps`.
     pub max_steps: usize,
-    /// |f| at the located exit point is at most this.
+    /// The located exit point is within this distance of ∂Ω, to first order
+    /// ([`Sdf::first_order_distance`]).
     pub boundary_tol: f64,
     /// Record each step's end point.
     pub record_path: bool,
-    /// Largest allowed relative drift of g(v, v); beyond it the integration is an error.
+    /// Largest allowed relative drift of g(v, v): past it the ray is integrated again with
+    /// tighter tolerances ([`GeodesicOptions::refined`]), and after [`REFINEMENTS`] of those it is
+    /// an error.
     pub max_drift: f64,
+}
+
+/// How many times [`integrate`] integrates a ray again with [`GeodesicOptions::refined`] when
+/// g(v, v) drifted past `max_drift`: a render's tolerance (1e-4 for a small image) becomes 1e-10,
+/// enough for an Eaton lens's rays to 1e-5 of its centre (tests: `geodesic.rs`).
+pub const REFINEMENTS: usize = 2;
+
+/// The tightest relative tolerance [`GeodesicOptions::refined`] goes to (f64 resolves 1e-16).
+const TIGHTEST: f64 = 1e-13;
+
+impl GeodesicOptions {
+    /// These options with a finer integration, for a ray that lost accuracy: DOPRI5's
+    /// tolerances 1000 times tighter (not below 1e-13, its absolute one in proportion), RK4's step
+    /// 10 times smaller; `None` when DOPRI5 is at that limit already.
+    pub fn refined(&self) -> Option<GeodesicOptions> {
+        let integrator = match self.integrator {
+            Stepper::Rk4 { step } => Stepper::Rk4 { step: step * 0.1 },
+            Stepper::Dopri5 {
+                rtol,
+                atol,
+                max_step,
+            } => {
+                if !(rtol > TIGHTEST) {
+                    return None;
+                }
+                let tighter = (rtol * 1e-3).max(TIGHTEST);
+                Stepper::Dopri5 {
+                    rtol: tighter,
+                    atol: atol * (tighter / rtol),
+                    max_step,
+                }
+            }
+        };
+        Some(GeodesicOptions {
+            integrator,
+            ..*self
+        })
+    }
 }
 
 impl Default for GeodesicOptions {
@@ -115,6 +164,10 @@ pub struct GeodesicResult {
 }
 
 type State = [DVec3; 2];
+
+/// The smallest step (affine parameter) that a rejected step is retried at; below it the ray
+/// cannot be carried and the integration fails.
+const MIN_STEP: f64 = 1e-15;
 
 struct Rhs<'a, M: ?Sized> {
     metric: &'a M,
@@ -267,10 +320,37 @@ fn err_norm(err: &State, y0: &State, y1: &State, rtol: f64, atol: f64) -> f64 {
 /// until it leaves the domain `sdf`, the callback reports a hit on a chord, or the
 /// budget runs out. `on_chord(a, b)` returns the fraction in [0, 1] of a hit on a→b.
 ///
+/// A ray whose g(v, v) drifts past `max_drift` is integrated again from the start with
+/// [`GeodesicOptions::refined`] options, up to [`REFINEMENTS`] times (the chords of an attempt
+/// that failed were given to `on_chord` and found no hit).
+///
 /// # Errors
-/// The metric is not positive definite (or not finite) at a point inside Ω that the
-/// ray reached, or the adaptive step size underflowed.
+/// The metric is not positive definite (or not finite, or its transform singular) where no step
+/// down to [`MIN_STEP`] avoids it, g(v, v) drifts past `max_drift` at the finest integration
+/// (the error names the point), or the adaptive step size underflowed.
 pub fn integrate<M: Metric + ?Sized>(
+    metric: &M,
+    sdf: &Sdf,
+    x0: DVec3,
+    v0: DVec3,
+    opts: &GeodesicOptions,
+    on_chord: &mut dyn FnMut(DVec3, DVec3) -> Option<f64>,
+) -> Result<GeodesicResult> {
+    let mut opts = *opts;
+    let mut result = integrate_once(metric, sdf, x0, v0, &opts, on_chord);
+    for _ in 0..REFINEMENTS {
+        if !matches!(result, Err(MediaError::InvariantDrift { .. })) {
+            break;
+        }
+        let Some(finer) = opts.refined() else { break };
+        opts = finer;
+        result = integrate_once(metric, sdf, x0, v0, &opts, on_chord);
+    }
+    result
+}
+
+/// One integration of [`integrate`] with `opts`.
+fn integrate_once<M: Metric + ?Sized>(
     metric: &M,
     sdf: &Sdf,
     x0: DVec3,
@@ -295,9 +375,6 @@ pub fn integrate<M: Metric + ?Sized>(
         max_drift: 0.0,
         path: Vec::new(),
     };
-    // a trial step that failed outside Ω is a rejected step, inside it is an error
-    let outside = |e: &MediaError| e.point().is_some_and(|p| sdf.eval(p) > 0.0);
-
     let mut k1 = rhs.f(&y)?;
     let mut h = match opts.integrator {
         Stepper::Rk4 { step } => step,
@@ -363,17 +440,10 @@ pub fn integrate<M: Metric + ?Sized>(
         };
         let (y1, control) = match trial {
             Ok(t) => t,
-            Err(e) if outside(&e) || matches!(e, MediaError::NonFinite { .. }) => {
-                // a stage probed outside Ω or into a singularity: shrink and retry;
-                // if that never helps, report the original error (it names the point)
-                res.rejected += 1;
-                h *= 0.25;
-                if h < 1e-15 {
-                    return Err(e);
-                }
+            Err(e) => {
+                retry_smaller(&mut h, &mut res.rejected, e)?;
                 continue;
             }
-            Err(e) => return Err(e),
         };
         let mut k7 = None;
         if let Some((en, k)) = control {
@@ -385,7 +455,7 @@ pub fn integrate<M: Metric + ?Sized>(
                     0.2
                 };
                 h *= fac;
-                if h < 1e-15 {
+                if h < MIN_STEP {
                     return Err(MediaError::StepUnderflow { point: Point(y[0]) });
                 }
                 continue;
@@ -457,12 +527,28 @@ pub fn integrate<M: Metric + ?Sized>(
                 5.0
             };
             h *= fac;
+        } else if let Stepper::Rk4 { step } = opts.integrator {
+            // back towards the fixed step after retries nearer a singularity
+            h = (2.0 * h).min(step);
         }
     }
     res.x = y[0];
     res.v = y[1];
     res.evals = rhs.evals;
     Ok(res)
+}
+
+/// A trial step that failed at a point: a stage probed outside Ω, into a singularity (an index
+/// that is not finite, a singular Jacobian) or where the metric is not positive definite. It is
+/// rejected and retried at a quarter of the size `h`; below [`MIN_STEP`], or for an error that
+/// names no point, the error stands (it names the point).
+fn retry_smaller(h: &mut f64, rejected: &mut usize, e: MediaError) -> Result<()> {
+    *rejected += 1;
+    *h *= 0.25;
+    if *h < MIN_STEP || e.point().is_none() {
+        return Err(e);
+    }
+    Ok(())
 }
 
 /// Finds the state where the step y0 → y1 (size h) crosses ∂Ω, by safeguarded
@@ -500,8 +586,9 @@ fn locate_exit<M: Metric + ?Sized>(
 }
 
 /// Safeguarded Newton on the step fraction θ for f(x(θ)) = 0, starting from the
-/// state `y` at `theta`; d f/dθ = h ∇f · v. Returns (θ, state) with |f| ≤ boundary_tol,
-/// or the best state found.
+/// state `y` at `theta`; d f/dθ = h ∇f · v. Returns (θ, state) within boundary_tol of ∂Ω to
+/// first order ([`Sdf::first_order_distance`]: a tolerance on |f| would be a tolerance on the
+/// distance times the factor by which an estimator under-estimates), or the best state found.
 fn newton_on_fraction(
     opts: &GeodesicOptions,
     sdf: &Sdf,
@@ -519,7 +606,8 @@ fn newton_on_fraction(
             best = (theta, y);
             f_best = f;
         }
-        if f.abs() <= opts.boundary_tol {
+        let grad = sdf.grad(y[0]);
+        if Sdf::first_order_distance(f, grad) <= opts.boundary_tol {
             return Ok((theta, y));
         }
         if f > 0.0 {
@@ -527,7 +615,7 @@ fn newton_on_fraction(
         } else {
             a = a.max(theta);
         }
-        let slope = h * sdf.grad(y[0]).dot(y[1]);
+        let slope = h * grad.dot(y[1]);
         let mut next = theta - f / slope;
         if !(next > a && next < b && next.is_finite()) {
             next = 0.5 * (a + b);
@@ -691,5 +779,104 @@ mod tests {
         .unwrap();
         assert_eq!(r.steps, 10_000);
         assert!(r.max_drift < 1e-6, "drift {}", r.max_drift);
+    }
+
+    /// DOPRI5 at a render's tolerance: 1.6e-4 is `PIXEL_FRACTION` of the pixel of a 32-pixel
+    /// image 30° wide.
+    const RENDER: GeodesicOptions = GeodesicOptions {
+        integrator: Stepper::Dopri5 {
+            rtol: 1.6e-4,
+            atol: 1.6e-4,
+            max_step: 0.25,
+        },
+        max_steps: 1_000_000,
+        boundary_tol: 1e-12,
+        record_path: false,
+        max_drift: 1e-3,
+    };
+
+    #[test]
+    fn rays_near_a_singularity_are_integrated_again_finer() {
+        // Regression: at a render's tolerance, rays passing near the Eaton lens's centre
+        // (n → ∞) or the smooth cloak's inner sphere (DΦ⁻¹ singular) drifted past `max_drift`
+        // and stopped the whole render. They are integrated again, finer, and oracle 5 (the
+        // Eaton lens sends every ray back, mirrored) and the cloak's invisibility hold to 1e-3.
+        let lens = Isotropic(Eaton { radius: 1.0 });
+        let sphere = Sdf::Sphere { radius: 1.0 };
+        for b in [0.3, 1e-2, 1e-3, 1e-4, 1e-5] {
+            let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
+            let r = integrate(&lens, &sphere, x0, DVec3::X, &RENDER, &mut |_, _| None)
+                .unwrap_or_else(|e| panic!("b = {b}: {e}"));
+            assert_eq!(r.status, GeodesicStatus::Exit);
+            assert_close!(r.x, DVec3::new(x0.x, -b, 0.0), 1e-3);
+            assert_close!(r.v.normalize(), -DVec3::X, 1e-3);
+        }
+        let cloak = crate::metric::PushForward(crate::transform::RadialCloak::smooth(0.5, 1.0));
+        let shell = Sdf::Shell {
+            inner: 0.5,
+            outer: 1.0,
+        };
+        for b in [0.3, 1e-2, 3e-3] {
+            let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
+            let r = integrate(&cloak, &shell, x0, DVec3::X, &RENDER, &mut |_, _| None)
+                .unwrap_or_else(|e| panic!("b = {b}: {e}"));
+            assert_eq!(r.status, GeodesicStatus::Exit);
+            assert_close!(r.x, DVec3::new(-x0.x, b, 0.0), 1e-3);
+            assert_close!(r.v.normalize(), DVec3::X, 1e-3);
+        }
+        // the ray through the centre itself meets n = ∞: no integration carries it, and the
+        // error names a point at the centre
+        let e = integrate(&lens, &sphere, -DVec3::X, DVec3::X, &RENDER, &mut |_, _| {
+            None
+        })
+        .expect_err("the centre ray");
+        assert!(matches!(e, MediaError::InvariantDrift { .. }), "{e}");
+        assert!(e.point().unwrap().length() < 1e-6, "{e}");
+    }
+
+    #[test]
+    fn refined_options_are_finer_down_to_a_limit() {
+        let o = RENDER.refined().unwrap();
+        assert_eq!(
+            o.integrator,
+            Stepper::Dopri5 {
+                rtol: 1.6e-7,
+                atol: 1.6e-4 * (1.6e-7 / 1.6e-4),
+                max_step: 0.25
+            }
+        );
+        assert_eq!(
+            (o.max_steps, o.max_drift),
+            (RENDER.max_steps, RENDER.max_drift)
+        );
+        let mut o = RENDER;
+        let mut n = 0;
+        while let Some(finer) = o.refined() {
+            o = finer;
+            n += 1;
+        }
+        assert!(matches!(o.integrator, Stepper::Dopri5 { rtol, .. } if rtol == 1e-13));
+        assert_eq!(n, 4); // 1.6e-7, 1.6e-10, 1.6e-13, 1e-13
+        let rk = opts(Stepper::Rk4 { step: 1e-3 }).refined().unwrap();
+        assert_eq!(rk.integrator, Stepper::Rk4 { step: 1e-4 });
+    }
+
+    #[test]
+    fn the_exit_is_located_in_distance_for_an_sdf_far_under_it() {
+        // Regression: the exit was located to |f| ≤ boundary_tol, which for `1e-9*(r - 1)` is
+        // a distance of 1e-3. The exit point through the under-estimator is the exact one's.
+        let lens = Isotropic(Luneburg { radius: 1.0 });
+        let under = Sdf::Expr(metarender_expr::Expr::parse("1e-9*(r - 1)").unwrap());
+        let exact = Sdf::Sphere { radius: 1.0 };
+        for b in [0.2, 0.7] {
+            let x0 = DVec3::new(-(1.0f64 - b * b).sqrt(), b, 0.0);
+            let go = |sdf: &Sdf| {
+                integrate(&lens, sdf, x0, DVec3::X, &opts(DP), &mut |_, _| None).unwrap()
+            };
+            let (u, e) = (go(&under), go(&exact));
+            assert_eq!(u.status, GeodesicStatus::Exit);
+            assert_close!(u.x.length(), 1.0, 1e-11);
+            assert_close!(u.x, e.x, 1e-9);
+        }
     }
 }

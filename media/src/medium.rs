@@ -389,7 +389,7 @@ impl Medium {
     fn world_error(&self, e: MediaError) -> MediaError {
         let key = match (&e, self.kind.as_str()) {
             (MediaError::NonFinite { what: "sdf", .. }, _) => {
-                matches!(self.domain, Sdf::Expr(_)).then_some("sdf")
+                self.domain.is_expr().then_some("sdf")
             }
             (MediaError::NonFinite { what: "phi", .. }, "transform") => Some("phi"),
             (

@@ -5,6 +5,12 @@
 //! transformed) shapes are exact; the ellipsoid is a conservative bound with the
 //! exact zero set; an expression SDF is trusted to be a distance estimator.
 //!
+//! A distance estimator may under-estimate by far (`1e-9*(r - 0.4)` is valid): one that does so
+//! by a constant factor is rescaled by its Lipschitz constant ([`Sdf::rescaled`]), so that every
+//! algorithm sees a distance; the sphere tracer falls back to a search on the sign of f when
+//! its steps are too small to arrive ([`Sdf::sphere_trace`]); and the tolerances on ∂Ω are
+//! distances to first order, |f|/‖∇f‖, not values of f.
+//!
 //! ```
 //! use metarender_media::sdf::Sdf;
 //! use glam::DVec3;
@@ -53,7 +59,27 @@ pub enum Sdf {
     },
     /// A user expression in x, y, z.
     Expr(Expr),
+    /// `sdf` times `factor` (> 0), with the same zero set: an expression that under-estimates
+    /// the distance by a constant factor, made a distance ([`Sdf::rescaled`]).
+    Scaled {
+        /// The estimator.
+        sdf: std::boxed::Box<Sdf>,
+        /// Its factor.
+        factor: f64,
+    },
 }
+
+/// Below this Lipschitz constant an expression's distance is rescaled ([`Sdf::rescaled`]): up to
+/// a factor of 2 under the distance, sphere tracing takes at most twice the steps, and exact
+/// distances (whose gradients have length 1 up to rounding) stay exactly as given.
+const RESCALE_BELOW: f64 = 0.5;
+
+/// Most sphere-tracing steps before [`Sdf::sphere_trace`] searches on the sign of f instead.
+const SPHERE_TRACE_STEPS: usize = 100_000;
+
+/// The points of the sign search of [`Sdf::sphere_trace`] along the rest of the ray: a part of Ω
+/// thinner than 1/4096 of that is missed there.
+const SIGN_SEARCH_POINTS: usize = 4096;
 
 impl Sdf {
     /// f(x).
@@ -76,6 +102,7 @@ impl Sdf {
                 scale,
             } => sdf.eval(rotation.transpose() * (x - *center) / *scale) * scale,
             Sdf::Expr(e) => e.eval(x),
+            Sdf::Scaled { sdf, factor } => sdf.eval(x) * factor,
         }
     }
 
@@ -119,7 +146,46 @@ impl Sdf {
                 scale,
             } => *rotation * sdf.grad(rotation.transpose() * (x - *center) / *scale),
             Sdf::Expr(e) => e.eval_grad(x).1,
+            Sdf::Scaled { sdf, factor } => sdf.grad(x) * *factor,
         }
+    }
+
+    /// This estimator divided by its Lipschitz constant L, estimated as the largest ‖∇f‖ at
+    /// `samples`, when L is below [`RESCALE_BELOW`]. An L-Lipschitz f has |f(x)| ≤ L·dist(x, ∂Ω),
+    /// so f/L is still a conservative estimator, and an estimator that is the distance times a
+    /// constant k (`1e-9*(r - 0.4)`, L = k) becomes the distance: sphere tracing and marching
+    /// then step as far as for the exact SDF, instead of crawling at their minimum steps. (Where
+    /// the gradient is steeper than at every sample, f/L may over-step by that ratio; a sign
+    /// change is still found, a part of Ω thinner than the over-step may be missed.)
+    pub fn rescaled(self, samples: impl Iterator<Item = DVec3>) -> Sdf {
+        let lipschitz = samples
+            .map(|p| self.grad(p).length())
+            .filter(|g| g.is_finite())
+            .fold(0.0, f64::max);
+        if lipschitz > 0.0 && lipschitz < RESCALE_BELOW {
+            Sdf::Scaled {
+                sdf: std::boxed::Box::new(self),
+                factor: 1.0 / lipschitz,
+            }
+        } else {
+            self
+        }
+    }
+
+    /// Whether the domain is a user expression (rescaled or not).
+    pub fn is_expr(&self) -> bool {
+        match self {
+            Sdf::Expr(_) => true,
+            Sdf::Scaled { sdf, .. } => sdf.is_expr(),
+            _ => false,
+        }
+    }
+
+    /// A first-order estimate of the distance to ∂Ω from a point where the SDF has value `f` and
+    /// gradient `grad`: |f|/‖∇f‖, or |f| where ‖∇f‖ ≥ 1 (so exactly |f| for an exact SDF),
+    /// infinite where ∇f vanishes.
+    pub fn first_order_distance(f: f64, grad: DVec3) -> f64 {
+        f.abs() / grad.length().min(1.0)
     }
 
     /// The outward unit normal of the level set through x.
@@ -189,14 +255,17 @@ impl Sdf {
                 sdf.intersect(ol, dl, t_min / scale, t_max / scale)
                     .map(|t| t * scale)
             }
-            Sdf::Expr(_) => self.sphere_trace(o, d, t_min, t_max),
+            Sdf::Expr(_) | Sdf::Scaled { .. } => self.sphere_trace(o, d, t_min, t_max),
         }
     }
 
     /// Sphere tracing [Etter, Eq. 8] from outside Ω to its first entry, for SDFs
     /// without a closed-form intersection. A distance that is not finite is reported as an
     /// entry at that point, so that the medium's transport fails there naming the point
-    /// (never a crawl with minimum steps, nor a silent miss).
+    /// (never a crawl with minimum steps, nor a silent miss). A small f is an entry only where
+    /// the distance estimate is small too (an estimator far under the distance is small far
+    /// from ∂Ω); and when [`SPHERE_TRACE_STEPS`] steps do not arrive, the rest of the ray is
+    /// searched for a change of sign ([`SIGN_SEARCH_POINTS`]).
     pub fn sphere_trace(&self, o: DVec3, d: DVec3, t_min: f64, t_max: f64) -> Option<f64> {
         let eps = 1e-10;
         let mut t = t_min.max(0.0);
@@ -211,34 +280,62 @@ impl Sdf {
         if f_prev < 0.0 {
             return None; // the origin is inside
         }
-        for _ in 0..100_000 {
+        for _ in 0..SPHERE_TRACE_STEPS {
             let step = f_prev.max(1e-6);
             let t_next = t + step;
             if t_next > t_max {
                 return None;
             }
-            let f = self.eval(o + d * t_next);
+            let x = o + d * t_next;
+            let f = self.eval(x);
             if !f.is_finite() {
                 return Some(t_next);
             }
-            if f < eps {
-                // bisect to the crossing
-                let (mut a, mut b) = (t, t_next);
-                for _ in 0..100 {
-                    let m = 0.5 * (a + b);
-                    if self.eval(o + d * m) > 0.0 {
-                        a = m
-                    } else {
-                        b = m
-                    }
-                    if b - a < 1e-13 {
-                        break;
-                    }
-                }
-                return Some(b);
+            if f < eps && (f <= 0.0 || Sdf::first_order_distance(f, self.grad(x)) < eps) {
+                return Some(self.bisect_entry(o, d, t, t_next));
             }
             t = t_next;
             f_prev = f;
+        }
+        self.sign_search(o, d, t, t_max)
+    }
+
+    /// The entry in [t_out, t_in] (f(t_out) > 0), bisected on the sign of f to 1e-13: the first
+    /// point found with f ≤ 0, or `t_in`.
+    fn bisect_entry(&self, o: DVec3, d: DVec3, t_out: f64, t_in: f64) -> f64 {
+        let (mut a, mut b) = (t_out, t_in);
+        for _ in 0..100 {
+            let m = 0.5 * (a + b);
+            if self.eval(o + d * m) > 0.0 {
+                a = m
+            } else {
+                b = m
+            }
+            if b - a < 1e-13 {
+                break;
+            }
+        }
+        b
+    }
+
+    /// The first entry into Ω in (t0, t1] found at [`SIGN_SEARCH_POINTS`] evenly spaced points
+    /// (a value that is not finite counts as one, as in [`Sdf::sphere_trace`]), bisected.
+    fn sign_search(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Option<f64> {
+        if !t1.is_finite() {
+            return None;
+        }
+        let dt = (t1 - t0) / SIGN_SEARCH_POINTS as f64;
+        let mut a = t0;
+        for i in 1..=SIGN_SEARCH_POINTS {
+            let b = t0 + dt * i as f64;
+            let f = self.eval(o + d * b);
+            if !f.is_finite() {
+                return Some(b);
+            }
+            if f <= 0.0 {
+                return Some(self.bisect_entry(o, d, a, b));
+            }
+            a = b;
         }
         None
     }
@@ -302,5 +399,36 @@ mod tests {
         let shell = &shapes[1];
         let t = shell.intersect(DVec3::ZERO, DVec3::X, 0.0, 1e9).unwrap();
         assert_close!(t, 0.5, 1e-15);
+    }
+
+    #[test]
+    fn sphere_tracing_an_sdf_far_under_the_distance_finds_the_entry() {
+        // Regression: `1e-9*(r - 0.4)` is a valid estimator, but its steps are the minimum
+        // (1e-6): the budget ran out and the ball was missed; and where f < 1e-10 (r < 0.5) an
+        // "entry" was reported far outside the ball. Now the small f is no entry unless the
+        // distance estimate |f|/‖∇f‖ is small too, and a sign search finishes the ray.
+        let under = Sdf::Expr(Expr::parse("1e-9*(r - 0.4)").unwrap());
+        let exact = Sdf::Sphere { radius: 0.4 };
+        let o = DVec3::new(-3.0, 0.2, 0.0);
+        let t = under
+            .sphere_trace(o, DVec3::X, 0.0, 10.0)
+            .expect("an entry");
+        let want = exact.intersect(o, DVec3::X, 0.0, 10.0).unwrap();
+        assert_close!(t, want, 1e-9);
+        // a ray passing at 0.41 from the centre, starting where f < 1e-10: no entry
+        let o = DVec3::new(-0.3, 0.41, 0.0);
+        assert_eq!(under.sphere_trace(o, DVec3::X, 0.0, 10.0), None);
+        // rescaled by its Lipschitz constant, the estimator is the distance and is traced as
+        // the exact SDF is
+        let samples = (0..64).map(|i| DVec3::new(f64::from(i) / 64.0 - 0.5, 0.1, 0.2));
+        let scaled = under.rescaled(samples);
+        assert!(matches!(scaled, Sdf::Scaled { .. }));
+        assert_close!(scaled.eval(DVec3::new(0.9, 0.0, 0.0)), 0.5, 1e-12);
+        let o = DVec3::new(-3.0, 0.2, 0.0);
+        assert_close!(
+            scaled.intersect(o, DVec3::X, 0.0, 10.0).unwrap(),
+            want,
+            1e-9
+        );
     }
 }

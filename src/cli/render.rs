@@ -104,10 +104,18 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         0 => String::new(),
         n => format!("; dropped {n} non-finite samples (counted as black)"),
     };
+    let lost = match &stats.lost.first {
+        None => String::new(),
+        Some(first) => format!(
+            "; lost {} of {} camera paths to rays that media could not carry (ended there, black \
+             from there on), the first: {first}",
+            stats.lost.paths, stats.samples
+        ),
+    };
     let g = &world.scene.geometry;
     note(&format!(
         "{} triangles ({} unique, {} surfaces), {} BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
-         max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}{dropped}",
+         max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}{dropped}{lost}",
         g.triangles(),
         g.unique_triangles(),
         g.surfaces.len(),

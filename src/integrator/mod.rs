@@ -18,14 +18,14 @@ use crate::render::film::Film;
 use crate::render::multijitter::Pattern;
 use crate::render::sampler::Sampler;
 use crate::scene::IntegratorKind;
-use crate::transport::TransportError;
+use crate::transport::{Loss, TransportError};
 use crate::world::World;
 
 /// Side of the square tiles the image is cut into for the worker threads.
 const TILE: u32 = 16;
 
 /// How a render went.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RenderStats {
     /// Wall-clock time of the tile loop.
     pub time: Duration,
@@ -35,6 +35,57 @@ pub struct RenderStats {
     pub rays: u64,
     /// Samples whose radiance was NaN or infinite, dropped (counted as black).
     pub dropped: u64,
+    /// Camera paths that met a ray a medium could not carry.
+    pub lost: LostPaths,
+}
+
+/// The largest fraction of the camera paths that may meet a ray a medium cannot carry: up to it
+/// the render goes on (each such path ends there, black from there on, and the summary counts
+/// them); past it the render fails ([`RenderError::Lost`]), as the image would be visibly wrong.
+/// One path in a thousand is below the noise of a few samples per pixel.
+pub const MAX_LOST_FRACTION: f64 = 1e-3;
+
+/// The camera paths that met a ray a medium could not carry ([`crate::transport::Loss`]).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LostPaths {
+    /// How many.
+    pub paths: u64,
+    /// The first one's loss, in the order of the tiles and of the samples in a tile (so the
+    /// same whatever the number of threads).
+    pub first: Option<Loss>,
+}
+
+impl LostPaths {
+    /// Counts one path, lost if `loss` is given.
+    fn add(&mut self, loss: Option<Loss>) {
+        if let Some(loss) = loss {
+            self.paths += 1;
+            self.first.get_or_insert(loss);
+        }
+    }
+
+    /// Adds the paths of `later`, counted after these.
+    fn merge(&mut self, later: LostPaths) {
+        self.paths += later.paths;
+        if self.first.is_none() {
+            self.first = later.first;
+        }
+    }
+
+    /// Fails past [`MAX_LOST_FRACTION`] of `samples` camera paths.
+    fn check(&self, samples: u64) -> Result<(), RenderError> {
+        if self.paths as f64 <= MAX_LOST_FRACTION * samples as f64 {
+            return Ok(());
+        }
+        Err(RenderError::Lost {
+            paths: self.paths,
+            samples,
+            first: self
+                .first
+                .clone()
+                .map_or_else(String::new, |l| l.to_string()),
+        })
+    }
 }
 
 /// One pixel's result: radiance and the extra channels.
@@ -52,6 +103,19 @@ pub enum RenderError {
     /// A ray query failed, or a medium failed on a ray.
     #[error(transparent)]
     Transport(#[from] TransportError),
+    /// Too many camera paths met a ray that a medium could not carry.
+    #[error(
+        "{paths} of {samples} camera paths met a ray that a medium could not carry, more than \
+         the {MAX_LOST_FRACTION:e} allowed; the first: {first}"
+    )]
+    Lost {
+        /// The paths lost.
+        paths: u64,
+        /// The camera paths traced.
+        samples: u64,
+        /// The first loss.
+        first: String,
+    },
     /// The thread pool could not be started.
     #[error("cannot start {threads} render threads: {message}")]
     Threads {
@@ -69,7 +133,8 @@ pub enum RenderError {
 /// [`sppm::render`] on the same threads, one iteration per `spp`.
 ///
 /// # Errors
-/// [`RenderError`] when a ray query fails or the threads cannot start.
+/// [`RenderError`] when a ray query fails, the threads cannot start, or more than
+/// [`MAX_LOST_FRACTION`] of the camera paths met a ray that a medium could not carry.
 pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), RenderError> {
     let bar = progress_bar(0);
     let result = render_observed(world, threads, &|done, total| {
@@ -100,7 +165,9 @@ pub fn render_observed(
             message: e.to_string(),
         })?;
     if s.integrator == IntegratorKind::Sppm {
-        return pool.install(|| sppm::render(world, on_tile));
+        let (film, stats) = pool.install(|| sppm::render(world, on_tile))?;
+        stats.lost.check(stats.samples)?;
+        return Ok((film, stats));
     }
     let tiles: Vec<UVec2> = (0..s.height.div_ceil(TILE))
         .flat_map(|ty| (0..s.width.div_ceil(TILE)).map(move |tx| UVec2::new(tx, ty) * TILE))
@@ -119,10 +186,11 @@ pub fn render_observed(
             .collect::<Result<_, _>>()
     })?;
     let mut film = Film::with_aovs(s.width, s.height, s.aovs);
-    let (mut rays, mut dropped) = (0, 0);
+    let (mut rays, mut dropped, mut lost) = (0, 0, LostPaths::default());
     for (origin, pixels, n) in results {
         rays += n.rays;
         dropped += n.dropped;
+        lost.merge(n.lost);
         let w = TILE.min(s.width - origin.x);
         for (i, p) in pixels.into_iter().enumerate() {
             let (x, y) = (origin.x + i as u32 % w, origin.y + i as u32 / w);
@@ -140,6 +208,7 @@ pub fn render_observed(
         }
     }
     let samples = u64::from(s.width) * u64::from(s.height) * u64::from(s.spp);
+    lost.check(samples)?;
     Ok((
         film,
         RenderStats {
@@ -147,6 +216,7 @@ pub fn render_observed(
             samples,
             rays,
             dropped,
+            lost,
         },
     ))
 }
@@ -163,10 +233,11 @@ fn progress_bar(len: u64) -> ProgressBar {
 }
 
 /// What one tile counted.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Default)]
 struct TileCounts {
     rays: u64,
     dropped: u64,
+    lost: LostPaths,
 }
 
 /// One pixel's sums over its samples, in sample order.
@@ -179,8 +250,8 @@ struct PixelSums {
     hits: u32,
 }
 
-/// The pixels of the tile at `origin` (row-major within the tile), the rays traced and the
-/// samples dropped.
+/// The pixels of the tile at `origin` (row-major within the tile), the rays traced, the
+/// samples dropped and the paths lost.
 ///
 /// Row by row and sample by sample: the camera rays of sample `i` of a tile row are traced
 /// together as packets ([`Accel::intersect_packet`]) when they all start outside every medium
@@ -252,6 +323,7 @@ fn render_tile(
                     sum.hits += 1;
                 }
                 counts.rays += r.rays;
+                counts.lost.add(r.lost);
             }
         }
     }

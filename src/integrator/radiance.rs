@@ -29,11 +29,11 @@ use crate::render::sampler::Sampler;
 use crate::render::sampling::{Frame, power_heuristic};
 use crate::render::texture::TexCoord;
 pub use crate::scene::IntegratorKind;
-use crate::transport::{Reach, Tracer, TransportError, shadow_t_max, spawn};
+use crate::transport::{Loss, Reach, Tracer, TransportError, shadow_t_max, spawn};
 use crate::world::World;
 
 /// Radiance and first-hit data of one camera sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Radiance {
     /// Radiance along the camera ray.
     pub l: Vec3,
@@ -45,6 +45,9 @@ pub struct Radiance {
     pub t: Option<f32>,
     /// Rays traced.
     pub rays: u64,
+    /// The first ray of the path (camera, bounce or shadow ray) that a medium could not carry:
+    /// the path ended there, or the light sample counted as dark.
+    pub lost: Option<Loss>,
 }
 
 /// A shading point: its BSDF, frame and the geometric normal on the viewer's side
@@ -397,10 +400,11 @@ impl<'a> Estimator<'a> {
 }
 
 /// Radiance along `ray` by `kind`, following at most `max_depth` bounces (`Sppm` renders
-/// whole images in [`super::sppm`]; a single ray of it is traced as `Path`).
+/// whole images in [`super::sppm`]; a single ray of it is traced as `Path`). A ray that a medium
+/// cannot carry ends the path, or darkens its light sample, and is told in [`Radiance::lost`].
 ///
 /// # Errors
-/// [`TransportError`] when a ray query fails or a medium fails on a ray.
+/// [`TransportError`] when a ray query fails.
 pub fn li(
     world: &World,
     kind: IntegratorKind,
@@ -437,7 +441,10 @@ fn li_from(
     mut first: Option<Option<Hit>>,
     sampler: &mut Sampler,
 ) -> Result<Radiance, TransportError> {
-    let mut tr = Estimator::new(world);
+    let mut tr = Estimator {
+        world,
+        tr: world.tracer().ending_lost_rays(),
+    };
     let mut out = Radiance::default();
     let mut ray = ray;
     let mut beta = Vec3::ONE;
@@ -560,5 +567,6 @@ fn li_from(
         }
     }
     out.rays = tr.tr.rays;
+    out.lost = tr.tr.lost;
     Ok(out)
 }

@@ -399,6 +399,7 @@ pub fn render(
             samples: (w * h) as u64 * u64::from(s.spp),
             rays,
             dropped: 0,
+            lost: super::LostPaths::default(),
         },
     ))
 }

@@ -20,6 +20,7 @@
 //! [`Transport::unbent`]: metarender_media::medium::Transport::unbent
 
 pub mod crossing;
+mod loss;
 mod media_index;
 mod record;
 mod volumes;
@@ -28,6 +29,7 @@ use glam::{DVec3, Vec3};
 use metarender_media::medium::{Medium, Status};
 
 pub use crossing::{Stop, TransportError};
+pub use loss::{Loss, LossCause};
 pub use media_index::MediaIndex;
 pub use record::{EventLog, Recorder, Silent};
 pub use volumes::Volumes;
@@ -65,8 +67,9 @@ pub enum Reach {
     Surface(SurfaceInteraction),
     /// Nothing: the ray left the scene.
     Escaped,
-    /// A medium used up its step budget on the ray, or trapped it, or the ray crossed
-    /// [`MAX_CROSSINGS`] media (it carries no light).
+    /// A cloak trapped the ray in its cavity, or a medium could not carry it (its maths failed,
+    /// or a step budget ran out, or the ray crossed [`MAX_CROSSINGS`] media: [`Tracer::lost`]
+    /// tells): it carries no light.
     Absorbed,
     /// The target point asked for (a point light's position), before anything else.
     Target,
@@ -146,13 +149,22 @@ impl Line {
 
 /// Carries rays through a world's surfaces and media, counting the rays it traces; `R` hears
 /// what happens on the way ([`Silent`] for rendering).
+///
+/// A ray that a medium cannot carry ([`Loss`]) ends there, absorbed, and the first such loss is
+/// kept in [`Tracer::lost`]. A medium's failure is an error of [`Tracer::trace`], unless the
+/// tracer [ends lost rays](Tracer::ending_lost_rays), as the path tracer's does: one ray near a
+/// singularity must not stop a render, while `metarender trace`, a tool for one ray, reports it.
 pub struct Tracer<'a, R: Recorder = Silent> {
     accel: &'a Accelerator,
     media: &'a MediaIndex,
     geometry: &'a SceneGeometry,
     recorder: R,
+    /// Whether a medium's failure ends the ray ([`Reach::Absorbed`]) rather than the trace.
+    end_lost_rays: bool,
     /// Rays traced so far: straight queries, and the steps of every crossing.
     pub rays: u64,
+    /// The first ray so far that a medium could not carry.
+    pub lost: Option<Loss>,
 }
 
 impl<'a> Tracer<'a> {
@@ -179,7 +191,19 @@ impl<'a, R: Recorder> Tracer<'a, R> {
             media,
             geometry,
             recorder,
+            end_lost_rays: false,
             rays: 0,
+            lost: None,
+        }
+    }
+
+    /// This tracer, ending a ray that a medium fails on as absorbed (kept in [`Tracer::lost`])
+    /// instead of failing the trace.
+    #[must_use]
+    pub fn ending_lost_rays(self) -> Tracer<'a, R> {
+        Tracer {
+            end_lost_rays: true,
+            ..self
         }
     }
 
@@ -198,7 +222,8 @@ impl<'a, R: Recorder> Tracer<'a, R> {
     /// passes through it first.
     ///
     /// # Errors
-    /// [`TransportError`] when a ray query fails or a medium fails on the ray.
+    /// [`TransportError`] when a ray query fails, or a medium fails on the ray and the tracer
+    /// does not [end lost rays](Tracer::ending_lost_rays).
     pub fn trace(
         &mut self,
         ray: &Ray,
@@ -280,14 +305,15 @@ impl<'a, R: Recorder> Tracer<'a, R> {
         } else {
             self.media.containing(line.origin())
         };
+        let mut last = None;
         for _ in 0..MAX_CROSSINGS {
             let ray = line.ray;
-            let (i, (t, stop)) = if let Some(i) = inside.take() {
+            let (i, crossed) = if let Some(i) = inside.take() {
                 let start = (line.origin(), line.dir());
                 let near = self.media.surfaces_near(i);
                 (
                     i,
-                    crossing::leave(self.accel, &media[i], near, start, target)?,
+                    crossing::leave(self.accel, &media[i], near, start, target),
                 )
             } else {
                 self.rays += 1;
@@ -311,8 +337,17 @@ impl<'a, R: Recorder> Tracer<'a, R> {
                 let near = self.media.surfaces_near(i);
                 (
                     i,
-                    crossing::enter(self.accel, &media[i], near, entry, target)?,
+                    crossing::enter(self.accel, &media[i], near, entry, target),
                 )
+            };
+            last = Some(i);
+            let (t, stop) = match crossed {
+                Ok(c) => c,
+                Err(TransportError::Medium { name, cause }) if self.end_lost_rays => {
+                    let cause = LossCause::Failed(cause);
+                    return Ok(self.lose(name, cause, ray, true));
+                }
+                Err(e) => return Err(e),
             };
             self.rays += t.steps as u64;
             self.recorder.crossing(&media[i], &t, stop.as_ref());
@@ -353,6 +388,10 @@ impl<'a, R: Recorder> Tracer<'a, R> {
                     });
                 }
                 (Status::Exited, _) => line = Line::leaving(t.position, t.direction),
+                (Status::MaxSteps, _) => {
+                    let cause = LossCause::OutOfSteps(t.position);
+                    return Ok(self.lose(media[i].name.clone(), cause, ray, bent));
+                }
                 _ => {
                     return Ok(Arrival {
                         reach: Reach::Absorbed,
@@ -363,11 +402,30 @@ impl<'a, R: Recorder> Tracer<'a, R> {
             }
         }
         self.recorder.exhausted();
+        if let Some(i) = last {
+            let cause = LossCause::TooManyCrossings(line.origin());
+            self.keep_loss(media[i].name.clone(), cause);
+        }
         Ok(Arrival {
             reach: Reach::Absorbed,
             ray: line.ray,
             bent,
         })
+    }
+
+    /// Ends the ray on `ray` that medium `medium` could not carry, for `cause`.
+    fn lose(&mut self, medium: String, cause: LossCause, ray: Ray, bent: bool) -> Arrival {
+        self.keep_loss(medium, cause);
+        Arrival {
+            reach: Reach::Absorbed,
+            ray,
+            bent,
+        }
+    }
+
+    /// Keeps the loss in [`Tracer::lost`] if it is the first.
+    fn keep_loss(&mut self, medium: String, cause: LossCause) {
+        self.lost.get_or_insert(Loss { medium, cause });
     }
 
     /// Where the straight segment of `line` ends with closest hit `hit`, a surface or nothing

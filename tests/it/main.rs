@@ -9,6 +9,7 @@ mod embree;
 mod fuzz;
 mod layout;
 mod lights;
+mod media_failures;
 mod media_render;
 mod reliability;
 mod render;
