@@ -10,6 +10,7 @@ mod fuzz;
 mod fuzz_numbers;
 mod layout;
 mod lights;
+mod media_failures;
 mod media_render;
 mod reliability;
 mod render;
