@@ -19,6 +19,7 @@ use crate::batch::reuse::{Rebuilt, Reuse};
 use crate::batch::shard::Shard;
 use crate::budget;
 use crate::scene::overrides::{Override, resolve};
+use crate::util::hash::FileDigests;
 use crate::util::output::OutputPair;
 
 /// A checked `batch` command line.
@@ -90,12 +91,15 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
     // killed run left in them.
     let pairs: Vec<Result<OutputPair, String>> = jobs.iter().map(|j| plan(j)).collect();
     let mut reuse = Reuse::default();
+    // Each input file is hashed once in the run, however many jobs read it.
+    let mut digests = FileDigests::default();
     // Rendered, skipped, failed.
     let mut counts = [0usize; 3];
     for (job, pair) in jobs.iter().zip(pairs) {
         progress.start(job)?;
         let (start, clock) = (SystemTime::now(), Instant::now());
-        let outcome = pair.and_then(|pair| run(cfg, job, &pair, &mut reuse, &progress));
+        let outcome =
+            pair.and_then(|pair| run(cfg, job, &pair, (&mut reuse, &mut digests), &progress));
         let (status, settings, rate, error) = match outcome {
             Ok(Outcome::Skipped(h)) => (Status::Skipped, Some(h), None, None),
             Ok(Outcome::Rendered(h, rate)) => (Status::Rendered, Some(h), Some(rate), None),
@@ -170,14 +174,14 @@ fn run(
     cfg: &BatchConfig,
     job: &Job,
     pair: &OutputPair,
-    reuse: &mut Reuse,
+    (reuse, digests): (&mut Reuse, &mut FileDigests),
     progress: &Progress,
 ) -> Result<Outcome, String> {
     let line = |e: &dyn std::fmt::Display| crate::util::msg::one_line(&e.to_string());
     let hash = resolve(&job.scene, &job.overrides)
         .map_err(|e| line(&e))?
         .hash();
-    if crate::batch::resume::is_done(pair.exr(), &hash) {
+    if crate::batch::resume::check(pair.exr(), &hash, &job.scene, digests).is_ok() {
         return Ok(Outcome::Skipped(hash));
     }
     pair.check_inputs([job.scene.as_path()])
@@ -196,7 +200,8 @@ fn run(
         progress.tiles(job.index, done, total);
     })
     .map_err(|e| line(&format!("{}: rendering failed: {e}", job.scene.display())))?;
-    super::render::commit(pair, &film, world, &hash).map_err(|e| line(&e))?;
+    super::render::commit(pair, &film, world, (&job.scene, &hash), digests)
+        .map_err(|e| line(&e))?;
     if rebuilt != Rebuilt::Nothing {
         progress.note(&format!(
             "batch: {} built ({rebuilt:?} rebuilt) in {:.3} s",
@@ -213,9 +218,11 @@ fn run(
 /// Lists the jobs, one per line, tab-separated: index, job, frame, output, whether it is
 /// finished (`done`, `todo`), then each override as `KEY=VALUE`.
 fn dry_run(jobs: &[&Job], total: usize, shard: Shard) -> Result<()> {
+    let mut digests = FileDigests::default();
     for job in jobs {
-        let pair_done = resolve(&job.scene, &job.overrides)
-            .map(|r| crate::batch::resume::is_done(&job.output, &r.hash()));
+        let pair_done = resolve(&job.scene, &job.overrides).map(|r| {
+            crate::batch::resume::check(&job.output, &r.hash(), &job.scene, &mut digests).is_ok()
+        });
         let state = match pair_done {
             Ok(true) => "done".to_string(),
             Ok(false) => "todo".to_string(),

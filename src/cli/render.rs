@@ -1,16 +1,19 @@
 //! `metarender render SCENE [-o OUT.exr]`.
 
-use std::path::PathBuf;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 
 use crate::accel::AccelKind;
+use crate::batch::resume::Stamp;
 use crate::budget;
 use crate::render::film::Film;
 use crate::scene::cache::MeshCache;
 use crate::scene::overrides::Override;
 use crate::scene::{IntegratorKind, Purpose};
+use crate::util::hash::FileDigests;
 use crate::util::output::OutputPair;
 use crate::util::stdio::note;
 use crate::world::World;
@@ -97,7 +100,13 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let (film, stats) = crate::integrator::render(&world, threads)
         .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;
-    commit(&pair, &film, &world, &source.hash())?;
+    commit(
+        &pair,
+        &film,
+        &world,
+        (&cfg.scene, &source.hash()),
+        &mut FileDigests::default(),
+    )?;
     let s = &world.scene.settings;
     let secs = stats.time.as_secs_f64().max(1e-9);
     let dropped = match stats.dropped {
@@ -130,7 +139,8 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     Ok(())
 }
 
-/// Commits `film` as `pair`, both files recording the settings hash `hash`.
+/// Commits `film` as `pair`, rendered from `scene`: both files record the settings hash
+/// `hash`, and the EXR the [`Stamp`] that a resumed batch checks (`digests` hashes the inputs).
 ///
 /// # Errors
 /// As [`OutputPair::commit`].
@@ -138,11 +148,20 @@ pub(crate) fn commit(
     pair: &OutputPair,
     film: &Film,
     world: &World,
-    hash: &str,
+    (scene, hash): (&Path, &str),
+    digests: &mut FileDigests,
 ) -> Result<(), crate::util::output::OutputError> {
     let s = &world.scene.settings;
+    // The PNG first, in memory: the EXR records its digest.
+    let mut png = Vec::new();
+    film.encode_png(&mut png, s.tonemap, s.exposure, hash)
+        .map_err(|message| crate::util::output::OutputError {
+            path: pair.png().to_owned(),
+            message,
+        })?;
+    let stamp = Stamp::new(hash, scene, &world.scene.inputs, &png, digests);
     pair.commit(
-        |w| film.encode_exr(w, hash),
-        |w| film.encode_png(w, s.tonemap, s.exposure, hash),
+        |w| film.encode_exr(w, |pixels| stamp.text(pixels)),
+        |w| w.write_all(&png).map_err(|e| e.to_string()),
     )
 }

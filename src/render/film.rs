@@ -89,13 +89,19 @@ impl Film {
     }
 
     /// Encodes a 32-bit float EXR (`R`, `G`, `B` and any extra channels) into `out`, with
-    /// `settings` (the settings hash) as the header's [`SETTINGS_KEY`] string attribute.
-    /// A non-finite value (which the renderer never produces) is written as 0. Nothing in the
-    /// file depends on the time: the same image and settings give the same bytes.
+    /// `record(pixels)` as the header's [`SETTINGS_KEY`] string attribute, where `pixels` is
+    /// the [`samples_digest`] of the channels written (so that a reader can tell damaged
+    /// pixels from the header alone: `crate::batch::resume`). A non-finite value (which the
+    /// renderer never produces) is written as 0. Nothing in the file depends on the time: the
+    /// same image and record give the same bytes.
     ///
     /// # Errors
     /// A message when encoding or writing fails.
-    pub fn encode_exr(&self, out: impl Write + Seek, settings: &str) -> Result<(), String> {
+    pub fn encode_exr(
+        &self,
+        out: impl Write + Seek,
+        record: impl FnOnce(&str) -> String,
+    ) -> Result<(), String> {
         use exr::prelude::*;
         let (w, h) = (self.width as usize, self.height as usize);
         let finite = |x: f32| if x.is_finite() { x } else { 0.0 };
@@ -121,17 +127,19 @@ impl Film {
                 FlatSamples::F32(z.iter().map(|&d| finite(d)).collect()),
             ));
         }
+        let channels = AnyChannels::sort(channels.into());
+        let pixels = samples_digest(
+            (w, h),
+            channels.list.iter().map(|c| (&c.name, &c.sample_data)),
+        );
+        // One attribute only: the header's other attributes are a hash map, written in an
+        // order that differs from run to run.
         let mut attributes = LayerAttributes::named("metarender");
         attributes.other.insert(
             Text::from(SETTINGS_KEY),
-            AttributeValue::Text(Text::from(settings)),
+            AttributeValue::Text(Text::from(record(&pixels).as_str())),
         );
-        let layer = Layer::new(
-            (w, h),
-            attributes,
-            Encoding::FAST_LOSSLESS,
-            AnyChannels::sort(channels.into()),
-        );
+        let layer = Layer::new((w, h), attributes, Encoding::FAST_LOSSLESS, channels);
         Image::from_layer(layer)
             .write()
             .non_parallel()
@@ -167,6 +175,46 @@ impl Film {
         w.write_image_data(&bytes).map_err(|e| e.to_string())?;
         w.finish().map_err(|e| e.to_string())
     }
+}
+
+/// The SHA-256 (hex) of an EXR's samples: the size, then each channel in the order given
+/// (by name, as written) with its name, sample type and little-endian values. What
+/// [`Film::encode_exr`] records, and what a reader recomputes from the decoded file.
+pub fn samples_digest<'a>(
+    (width, height): (usize, usize),
+    channels: impl Iterator<Item = (&'a exr::prelude::Text, &'a exr::prelude::FlatSamples)>,
+) -> String {
+    use exr::prelude::FlatSamples;
+    use sha2::Digest;
+    let mut h = sha2::Sha256::new();
+    h.update(format!("metarender samples v1 {width}x{height}\n"));
+    for (name, samples) in channels {
+        h.update(name.as_slice());
+        h.update([0]);
+        // In blocks: one `update` per sample would cost more than the hashing.
+        let mut block = |tag: &str, n: usize, bytes: &mut dyn Iterator<Item = [u8; 4]>| {
+            h.update(format!("{tag} {n}:"));
+            let mut buf = Vec::with_capacity(4096);
+            for b in bytes {
+                buf.extend_from_slice(&b);
+                if buf.len() == 4096 {
+                    h.update(&buf);
+                    buf.clear();
+                }
+            }
+            h.update(&buf);
+        };
+        match samples {
+            FlatSamples::F16(v) => block(
+                "f16",
+                v.len(),
+                &mut v.iter().map(|x| u32::from(x.to_bits()).to_le_bytes()),
+            ),
+            FlatSamples::F32(v) => block("f32", v.len(), &mut v.iter().map(|x| x.to_le_bytes())),
+            FlatSamples::U32(v) => block("u32", v.len(), &mut v.iter().map(|x| x.to_le_bytes())),
+        }
+    }
+    crate::util::hash::hex(&h.finalize())
 }
 
 /// The sRGB transfer curve.

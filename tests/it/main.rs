@@ -12,6 +12,7 @@ mod lights;
 mod media_render;
 mod reliability;
 mod render;
+mod resume;
 mod scale;
 mod scene_errors;
 mod sppm;
