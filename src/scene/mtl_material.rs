@@ -120,6 +120,8 @@ impl Defined<'_> {
 /// cache), by the statement's text, decoding and wrap.
 pub(super) struct MtlTextures {
     loaded: HashMap<MapId, Result<Arc<Texture>, String>>,
+    /// The image files, found or (when missing) as written: inputs of the scene.
+    pub files: Vec<PathBuf>,
 }
 
 /// What identifies a loaded map: the text as written, whether it is colour, whether clamped.
@@ -149,6 +151,13 @@ impl MtlTextures {
             }
         }
         let keys: Vec<TextureKey> = wanted.iter().filter_map(|(_, k, _)| k.clone()).collect();
+        let files = wanted
+            .iter()
+            .map(|(_, k, written)| {
+                k.as_ref()
+                    .map_or_else(|| written.clone(), |k| k.path.clone())
+            })
+            .collect();
         let mut results = cache.load(&keys).into_iter();
         let loaded = wanted
             .into_iter()
@@ -163,7 +172,7 @@ impl MtlTextures {
                 (id, result)
             })
             .collect();
-        MtlTextures { loaded }
+        MtlTextures { loaded, files }
     }
 
     /// The texture of `slot`'s map, or the placeholder (and a warning) when it failed.

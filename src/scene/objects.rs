@@ -247,7 +247,12 @@ impl Loader<'_> {
         let (ids, default) = match material {
             Some(m) => (vec![m; cached.material_names.len()], Some(m)),
             None => (
-                material_ids(&mut self.materials, textures, &mut self.warnings, cached),
+                material_ids(
+                    &mut self.materials,
+                    textures,
+                    (&mut self.warnings, &mut self.inputs),
+                    cached,
+                ),
                 cached.unnamed.then(|| self.materials.default_diffuse()),
             ),
         };
@@ -366,11 +371,11 @@ fn read_mesh(
 
 /// The scene material of each `usemtl` name of a mesh file: the scene material of that name,
 /// else its MTL material (mapped by [`mtl_material`], with its textures loaded in parallel
-/// into `textures`), else grey.
+/// into `textures`, their files added to `inputs`), else grey.
 fn material_ids(
     materials: &mut Materials,
     textures: &mut TextureCache,
-    warnings: &mut Vec<String>,
+    (warnings, inputs): (&mut Vec<String>, &mut Vec<PathBuf>),
     cached: &CachedMesh,
 ) -> Vec<u32> {
     // The last definition of a name wins, as within one MTL file.
@@ -392,6 +397,7 @@ fn material_ids(
         .filter_map(defined)
         .collect();
     let loaded = MtlTextures::load(textures, &from_mtl);
+    inputs.extend(loaded.files.iter().cloned());
     cached
         .material_names
         .iter()

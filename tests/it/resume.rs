@@ -7,8 +7,8 @@ use std::path::Path;
 
 use crate::common::{Dir, metarender};
 
-/// A triangle mesh (`tri.obj`, colour from `tri.mtl`) in front of the camera, lit by an
-/// environment map (`sky.hdr`), three frames of a moving camera.
+/// A triangle mesh (`tri.obj`, textured by `tri.mtl`'s `tex.hdr`) in front of the camera, lit
+/// by an environment map (`sky.hdr`), three frames of a moving camera.
 fn mesh_project(d: &Dir) {
     d.write(
         "s.toml",
@@ -19,8 +19,9 @@ fn mesh_project(d: &Dir) {
     );
     std::fs::create_dir(d.path("meshes")).unwrap();
     d.write("meshes/tri.obj", &obj(1.0));
-    d.write("meshes/tri.mtl", &mtl("0.8 0.2 0.2"));
-    sky(d, 128);
+    d.write("meshes/tri.mtl", &mtl("tex.hdr"));
+    hdr(d, "meshes/tex.hdr", 128);
+    hdr(d, "sky.hdr", 128);
     d.write(
         "m.toml",
         "[[job]]\nname = \"tri\"\nscene = \"s.toml\"\noutput = \"out/{frame}.exr\"\n\
@@ -32,19 +33,22 @@ fn mesh_project(d: &Dir) {
 
 /// A triangle whose top vertex is at height `top`.
 fn obj(top: f64) -> String {
-    format!("mtllib tri.mtl\nusemtl red\nv -1 -1 0\nv 1 -1 0\nv 0 {top} 0\nf 1 2 3\n")
+    format!(
+        "mtllib tri.mtl\nusemtl red\nv -1 -1 0\nv 1 -1 0\nv 0 {top} 0\n\
+         vt 0 0\nvt 1 0\nvt 0.5 1\nf 1/1 2/2 3/3\n"
+    )
 }
 
-/// The MTL of the triangle, with diffuse colour `kd`.
-fn mtl(kd: &str) -> String {
-    format!("newmtl red\nKd {kd}\n")
+/// The MTL of the triangle, its diffuse colour from the image `map`.
+fn mtl(map: &str) -> String {
+    format!("newmtl red\nKd 1 1 1\nmap_Kd {map}\n")
 }
 
-/// A uniform 8×4 Radiance HDR sky, RGBE (128, 128, 128, `e`): radiance 2^(e − 136).
-fn sky(d: &Dir, e: u8) {
+/// A uniform 8×4 Radiance HDR image `name`, RGBE (128, 128, 128, `e`): 2^(e − 129).
+fn hdr(d: &Dir, name: &str, e: u8) {
     let mut hdr = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 4 +X 8\n".to_vec();
     hdr.extend(std::iter::repeat_n([128u8, 128, 128, e], 32).flatten());
-    std::fs::write(d.path("sky.hdr"), hdr).unwrap();
+    std::fs::write(d.path(name), hdr).unwrap();
 }
 
 /// Runs the batch and returns each job's status (`rendered`, `skipped`), by frame.
@@ -98,12 +102,14 @@ fn an_edited_input_is_rendered_again_and_an_untouched_one_is_not() {
     assert_eq!(outputs(&d, 3), first);
     // Each input edited in turn: every frame again, and images of the edit.
     let mut before = first;
-    let edits: [(&str, &dyn Fn()); 3] = [
+    hdr(&d, "meshes/other.hdr", 126);
+    let edits: [(&str, &dyn Fn()); 4] = [
         ("the OBJ", &|| drop(d.write("meshes/tri.obj", &obj(0.2)))),
+        ("the texture", &|| hdr(&d, "meshes/tex.hdr", 127)),
         ("the MTL", &|| {
-            drop(d.write("meshes/tri.mtl", &mtl("0.2 0.8 0.2")))
+            drop(d.write("meshes/tri.mtl", &mtl("other.hdr")))
         }),
-        ("the environment map", &|| sky(&d, 129)),
+        ("the environment map", &|| hdr(&d, "sky.hdr", 127)),
     ];
     for (what, edit) in edits {
         edit();
@@ -200,9 +206,24 @@ fn damaged_outputs_are_rendered_again_to_the_same_bytes() {
             std::fs::write(&p, b).unwrap();
         }),
     ];
+    // Each damage on its own (the pair as first written before each), all reported at once.
+    let mut seen = Vec::new();
+    let mut expected = Vec::new();
     for (what, damage) in damages {
+        std::fs::write(d.path("out/1.exr"), &first[1].0).unwrap();
+        std::fs::write(d.path("out/1.png"), &first[1].1).unwrap();
         damage(&d.path("out/1.exr"));
-        assert_eq!(run(&d), ["skipped", "rendered", "skipped"], "after {what}");
-        assert_eq!(outputs(&d, 3), first, "after {what}, rendered again");
+        seen.push((what, run(&d), outputs(&d, 3) == first));
+        expected.push((
+            what,
+            ["skipped", "rendered", "skipped"]
+                .map(String::from)
+                .to_vec(),
+            true,
+        ));
     }
+    assert_eq!(seen, expected, "(damage, statuses, the same bytes after)");
+    // The negative control: untouched, skipped, the bytes kept.
+    assert_eq!(run(&d), ["skipped"; 3]);
+    assert_eq!(outputs(&d, 3), first);
 }
