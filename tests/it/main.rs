@@ -14,6 +14,7 @@ mod media_failures;
 mod media_render;
 mod reliability;
 mod render;
+mod resume;
 mod scale;
 mod scene_errors;
 mod sppm;
