@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use crate::geometry::BvhFlavor;
+use crate::geometry::{BvhFlavor, SURFACE_BYTES};
 use crate::scene::SceneDesc;
 use crate::scene::error::{SceneError, line_col};
 use crate::util::sys::{MEMORY_LIMIT_VAR, bytes, cores, memory_limit};
@@ -22,11 +22,6 @@ const fn bvh_bytes_per_triangle(flavor: BvhFlavor) -> u64 {
         BvhFlavor::Compact => 45,
     }
 }
-/// Bytes per surface: an Embree instance and the surface's description.
-const SURFACE_BYTES: u64 = 512;
-/// Bytes per copy of a mesh's `instances`: its surface, and its placement while the copies
-/// are made.
-pub const INSTANCE_BYTES: u64 = SURFACE_BYTES + std::mem::size_of::<glam::Affine3A>() as u64;
 /// Stack of one render thread.
 const THREAD_STACK_BYTES: u64 = 2 << 20;
 
@@ -46,25 +41,6 @@ pub fn threads(requested: usize) -> (usize, Option<String>) {
         (max, Some(warning))
     } else {
         (requested, None)
-    }
-}
-
-/// Checks, before anything is built, that `need` bytes for what the scene file multiplies
-/// (copies, subdivision levels) fit in [`memory_limit`], so that a scene too large for the
-/// machine is refused at its key instead of swapping or aborting while it is built.
-///
-/// # Errors
-/// `what()`, then the memory needed and the limit.
-pub fn fits(need: u64, what: impl FnOnce() -> String) -> Result<(), String> {
-    match memory_limit(0)? {
-        Some(limit) if need > limit => Err(format!(
-            "{}, about {} of memory, more than the {} available (set {MEMORY_LIMIT_VAR} to \
-             change the limit)",
-            what(),
-            bytes(need),
-            bytes(limit)
-        )),
-        _ => Ok(()),
     }
 }
 

@@ -31,6 +31,13 @@ pub use oct_normal::OctNormal;
 pub use ray::{Aabb, Hit, Ray, Target};
 pub use shape::{Shape, Surface, SurfaceInteraction};
 
+/// Bytes per surface, for the memory estimate: an Embree instance and the surface's
+/// description.
+pub const SURFACE_BYTES: u64 = 512;
+/// Bytes per copy of a mesh's `instances`: its surface, and its placement while the copies
+/// are made.
+pub const INSTANCE_BYTES: u64 = SURFACE_BYTES + std::mem::size_of::<Affine3A>() as u64;
+
 /// A scene's geometry: the unique meshes, and the surfaces that place them (and the analytic
 /// shapes). A hit's [`Target::Surface`] indexes `surfaces`. Back-ends build from its
 /// [`BuildList`].

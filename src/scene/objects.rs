@@ -334,7 +334,7 @@ const SUBDIVIDED_TRIANGLE_BYTES: u64 = 200;
 /// A message with the count, the memory it needs and the limit.
 fn subdivision_fits(triangles: u64, levels: u32) -> Result<(), String> {
     let after = triangles.saturating_mul(4u64.saturating_pow(levels));
-    crate::budget::fits(after.saturating_mul(SUBDIVIDED_TRIANGLE_BYTES), || {
+    crate::util::sys::fits_in_memory(after.saturating_mul(SUBDIVIDED_TRIANGLE_BYTES), || {
         format!("{levels} levels make {after} triangles from {triangles}")
     })
 }
@@ -465,9 +465,10 @@ fn instances(spec: &Instances) -> Result<Vec<Affine3A>, String> {
         ));
     }
     // Before the placements are made: each copy is a surface to describe and build.
-    crate::budget::fits(count.saturating_mul(crate::budget::INSTANCE_BYTES), || {
-        format!("{count} copies")
-    })?;
+    crate::util::sys::fits_in_memory(
+        count.saturating_mul(crate::geometry::INSTANCE_BYTES),
+        || format!("{count} copies"),
+    )?;
     match spec {
         Instances::Grid(g) => {
             let [nx, ny, nz] = g.grid;

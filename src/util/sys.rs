@@ -106,6 +106,25 @@ pub fn bytes(n: u64) -> String {
     }
 }
 
+/// Checks, before anything is built, that `need` bytes for what the scene file multiplies
+/// (copies, subdivision levels) fit in [`memory_limit`], so that a scene too large for the
+/// machine is refused at its key instead of swapping or aborting while it is built.
+///
+/// # Errors
+/// `what()`, then the memory needed and the limit.
+pub fn fits_in_memory(need: u64, what: impl FnOnce() -> String) -> Result<(), String> {
+    match memory_limit(0)? {
+        Some(limit) if need > limit => Err(format!(
+            "{}, about {} of memory, more than the {} available (set {MEMORY_LIMIT_VAR} to \
+             change the limit)",
+            what(),
+            bytes(need),
+            bytes(limit)
+        )),
+        _ => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
