@@ -36,8 +36,11 @@ use crate::source::Source;
 mod bulk;
 
 /// Checks the header's element counts against the `have` bytes that follow it, before anything
-/// is allocated for them: a binary record takes at least the size of its scalars and of its
-/// lists' counts, an ASCII record at least one byte per value.
+/// is allocated or read for them: a binary record takes at least the size of its scalars and of
+/// its lists' counts, an ASCII record at least one byte per value. A record without properties
+/// takes no byte, yet reading it is a step (and the face reader reserves a triangle for it), so
+/// such an element may have at most one record per byte: `element face 1099511627776` with no
+/// property would otherwise reserve 13 TB, and 2⁶⁴ empty records would never finish.
 fn least_payload(header: &Header, have: usize) -> Result<(), Problem> {
     let ascii = header.encoding == Encoding::Ascii;
     let mut need = 0u128;
@@ -52,12 +55,20 @@ fn least_payload(header: &Header, have: usize) -> Result<(), Problem> {
                 }
             })
             .sum();
-        need += u128::from(record) * element.count as u128;
+        let count = element.count as u128;
+        if record == 0 && count > have as u128 {
+            return Err(Problem::PlyLayout(format!(
+                "the header declares {count} `{}` records without properties, more than the \
+                 {have} bytes that follow it",
+                element.name
+            )));
+        }
+        need += u128::from(record) * count;
         if need > have as u128 {
             return Err(Problem::PlyLayout(format!(
-                "the header declares {} `{}` records, at least {need} bytes, but only {have} \
-                 bytes follow it",
-                element.count, element.name
+                "the header declares {count} `{}` records, at least {need} bytes, but only \
+                 {have} bytes follow it",
+                element.name
             )));
         }
     }
@@ -117,6 +128,17 @@ pub fn parse_ply(path: &Path, bytes: &[u8]) -> Result<MeshBuffers, MeshError> {
         if !vertex.properties.contains_key(axis) {
             return Err(file_err(missing(
                 "the `vertex` element has no `x`, `y` and `z`",
+            )));
+        }
+    }
+    // Without an index list every face would read as one with no vertices.
+    if let Some(face) = layout("face") {
+        let lists = |(name, p): (&String, &PropertyDef)| {
+            is_index_list(name) && matches!(p.data_type, PropertyType::List(..))
+        };
+        if !face.properties.iter().any(lists) {
+            return Err(file_err(missing(
+                "the `face` element has no `vertex_indices` list",
             )));
         }
     }
