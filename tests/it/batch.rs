@@ -186,18 +186,9 @@ fn scene_with_mesh(eye: &str, radius: &str) -> String {
            { rotate = [37.0, 1.0, 2.0, 3.0] }, { scale = [0.31, 0.43, 0.27] }]\n"
 }
 
-/// The promise of docs/batch.md: a batch job and a `render` of the same settings write the
-/// same bytes (tolerance: none), EXR (pixels and header) and PNG alike, whether the scene's
-/// mesh is held by the batch's cache or by the render alone. The frames are keyframed
-/// (linear, so frame 1's eye is the keys' midpoint, exact in binary), each with a moved camera
-/// over the kept back-end, and the scene places an OBJ by a transform other than the
-/// identity (ce52833 moved it into world space for a render but not for a batch, so every
-/// frame differed in its last bits).
-#[test]
-fn batch_frames_equal_separate_renders_byte_for_byte() {
-    let d = Dir::new();
-    d.write("gem.obj", OCTAHEDRON);
-    d.write("s.toml", &scene_with_mesh("[0.0, 1.0, 4.0]", "0.5"));
+/// Writes and runs `m.toml`: three frames of `s.toml` with two overrides and the camera's eye
+/// keyed from (-1, 1, 3) at frame 0 to (1, 2, 5) at frame 2 (linear: frame 1 is the midpoint).
+fn batch_keyed_frames(d: &Dir) {
     d.write(
         "m.toml",
         "[[job]]\nname = \"k\"\nscene = \"s.toml\"\noutput = \"{frame}.exr\"\n\
@@ -212,6 +203,21 @@ fn batch_frames_equal_separate_renders_byte_for_byte() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// The promise of docs/batch.md: a batch job and a `render` of the same settings write the
+/// same bytes (tolerance: none), EXR (pixels and header) and PNG alike, whether the scene's
+/// mesh is held by the batch's cache or by the render alone. The frames are keyframed
+/// (linear, so frame 1's eye is the keys' midpoint, exact in binary), each with a moved camera
+/// over the kept back-end, and the scene places an OBJ by a transform other than the
+/// identity (ce52833 moved it into world space for a render but not for a batch, so every
+/// frame differed in its last bits).
+#[test]
+fn batch_frames_equal_separate_renders_byte_for_byte() {
+    let d = Dir::new();
+    d.write("gem.obj", OCTAHEDRON);
+    d.write("s.toml", &scene_with_mesh("[0.0, 1.0, 4.0]", "0.5"));
+    batch_keyed_frames(&d);
     let eyes = ["[-1.0, 1.0, 3.0]", "[0.0, 1.5, 4.0]", "[1.0, 2.0, 5.0]"];
     for (frame, eye) in eyes.iter().enumerate() {
         let eye = format!("camera.eye={eye}");
@@ -268,21 +274,7 @@ fn overrides_and_keyframes_render_the_hand_written_scene() {
     let d = Dir::new();
     d.write("gem.obj", OCTAHEDRON);
     d.write("s.toml", &scene_with_mesh("[0.0, 1.0, 4.0]", "0.5"));
-    // Frame 1 of 0..=2, linear: the eye halfway between the keys.
-    d.write(
-        "m.toml",
-        "[[job]]\nname = \"k\"\nscene = \"s.toml\"\noutput = \"{frame}.exr\"\n\
-         set = [\"objects.ball.radius=0.7\", \"materials.red.reflectance=[0.1, 0.9, 0.1]\"]\n\
-         [job.frames]\nend = 2\n\
-         keys = [{ frame = 0, \"camera.eye\" = [-1.0, 1.0, 3.0] }, \
-         { frame = 2, \"camera.eye\" = [1.0, 2.0, 5.0] }]\n",
-    );
-    let out = metarender(d.path("").as_path(), &["batch", "m.toml"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    batch_keyed_frames(&d);
     d.write(
         "hand.toml",
         &scene_with_mesh("[0.0, 1.5, 4.0]", "0.7").replace("[0.8, 0.2, 0.2]", "[0.1, 0.9, 0.1]"),
