@@ -330,7 +330,12 @@ impl Medium {
     /// it to have come from (issue 21, class 4: a ray from the cloak's outer sphere passed the
     /// shell as if outside it, into the cavity; one from just inside went on without the law).
     pub fn starts_on_boundary(&self, p: DVec3, d: DVec3) -> bool {
-        let (pl, dl) = (self.to_local(p), self.rotation.transpose() * d);
+        self.starts_on_boundary_local(p, self.to_local(p), self.rotation.transpose() * d)
+    }
+
+    /// [`Medium::starts_on_boundary`] for the world point `p` given also in local coordinates,
+    /// `pl`, with the local direction `dl`, for a caller that has them already.
+    fn starts_on_boundary_local(&self, p: DVec3, pl: DVec3, dl: DVec3) -> bool {
         let tol = ON_BOUNDARY * (1.0 + p.abs().max_element()) / self.scale;
         self.domain.eval(pl).abs() <= tol && self.domain.normal(pl).dot(dl) < 0.0
     }
@@ -349,7 +354,7 @@ impl Medium {
         if disc < 0.0 {
             return None;
         }
-        if t_min <= 0.0 && t_max > AT_ORIGIN && self.starts_on_boundary(o, d) {
+        if t_min <= 0.0 && t_max > AT_ORIGIN && self.starts_on_boundary_local(o, ol, dl) {
             return Some(AT_ORIGIN);
         }
         // (start a little outside the ball: sphere tracing steps off a surface it starts on)
