@@ -42,7 +42,8 @@ apt_install() {
 }
 
 # bindgen needs libclang; the tests run OpenEXR's exrheader; patchelf fixes the wheel's soname.
-apt_install libclang-dev clang openexr patchelf unzip ca-certificates
+# curl fetches a test model when npm is absent (scripts/test-assets.sh).
+apt_install libclang-dev clang openexr patchelf unzip ca-certificates curl
 
 # Third-party test models (before the Embree checks below, which may end the script early).
 "$root/scripts/test-assets.sh"
