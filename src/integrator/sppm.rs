@@ -23,8 +23,8 @@
 //! The pixel's radiance after k iterations of P photons is L_e/k + τ / (k P π r²): consistent
 //! as r → 0 ([HJ09, §4]; [KZ11]: α = 2/3 balances the variance and the bias of the radius).
 //!
-//! Determinism: camera samples are seeded by (pixel, iteration) and photons by their global
-//! index, chunks of photons have fixed boundaries, and each pixel gathers its photons in the
+//! Determinism: camera samples are seeded by (pixel, iteration) and photons by (iteration,
+//! index) ([`photon_sampler`]: each iteration's photons scrambled on their own), chunks of photons have fixed boundaries, and each pixel gathers its photons in the
 //! grid's sorted order, so the image does not depend on the thread count. Memory per
 //! iteration is bounded: the photon buffers, the grid and the visible points are reused.
 
@@ -197,22 +197,17 @@ impl Sppm<'_> {
         Ok(tr.tr.rays)
     }
 
-    /// Traces photon `index` (global over all iterations), appending its non-specular hits to
-    /// `hits` and their positions to `points`; returns the rays traced.
+    /// Traces photon `index` of `iteration`, appending its non-specular hits to `hits` and
+    /// their positions to `points`; returns the rays traced.
     fn photon(
         &self,
-        index: u64,
+        (iteration, index): (u32, u64),
         hits: &mut Vec<PhotonHit>,
         points: &mut Vec<Vec3>,
     ) -> Result<u64, TransportError> {
         let s = &self.world.scene.settings;
         let mut tr = Estimator::new(self.world);
-        let mut sampler = Sampler::new(
-            s.seed ^ PHOTON_SEED,
-            u32::MAX,
-            (index >> 32) as u32,
-            index as u32,
-        );
+        let mut sampler = photon_sampler(s.seed, iteration, index);
         let (k, p_light, _) = self.world.light_sampler.sample(sampler.next_1d());
         let (u_pos, u_dir) = (sampler.next_2d(), sampler.next_2d());
         let light = &self.world.scene.lights[k];
@@ -256,6 +251,22 @@ impl Sppm<'_> {
         }
         Ok(tr.tr.rays)
     }
+}
+
+/// The sample stream of photon `index` of `iteration`: within an iteration the photons are the
+/// successive points of one shuffled, Owen-scrambled Sobol sequence (stratified over the
+/// iteration), and each iteration has a scramble of its own. One stream over all iterations
+/// made the iterations' photons complementary parts of one net, so that the photon count M
+/// of an iteration, which shrinks the radius ([HJ09, Eq. 9–12]), was correlated with the
+/// counts before it, and the progressive estimate, which assumes independent iterations,
+/// read E low (issue 21, class 29: 1–3 % in the dim part of a Luneburg lens's caustic).
+fn photon_sampler(seed: u64, iteration: u32, index: u64) -> Sampler {
+    Sampler::new(
+        seed ^ PHOTON_SEED,
+        iteration,
+        (index >> 32) as u32,
+        index as u32,
+    )
 }
 
 /// Per-iteration buffers, reused (never reallocated once large enough).
@@ -316,7 +327,6 @@ pub fn render(
             continue;
         }
         // 2. Photon pass, in chunks of fixed size.
-        let first = u64::from(iteration) * sppm.photons as u64;
         let n_chunks = sppm.photons.div_ceil(CHUNK);
         arena.chunks.resize_with(n_chunks, Default::default);
         rays += arena
@@ -328,7 +338,7 @@ pub fn render(
                 points.clear();
                 let end = ((c + 1) * CHUNK).min(sppm.photons);
                 (c * CHUNK..end).try_fold(0, |n, j| {
-                    Ok::<_, TransportError>(n + sppm.photon(first + j as u64, hits, points)?)
+                    Ok::<_, TransportError>(n + sppm.photon((iteration, j as u64), hits, points)?)
                 })
             })
             .try_reduce(|| 0, |a, b| Ok(a + b))?;
@@ -402,4 +412,52 @@ pub fn render(
             lost: super::LostPaths::default(),
         },
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// How many of the 2P strata of width 1/(2P) hold two of the first draws of two sets of P
+    /// photons (each set one point per stratum of width 1/P).
+    fn shared_strata(a: &[f32], b: &[f32]) -> usize {
+        let n = a.len() * 2;
+        let mut count = vec![0u32; n];
+        for &u in a.iter().chain(b) {
+            count[(u * n as f32) as usize] += 1;
+        }
+        count.iter().filter(|&&c| c == 2).count()
+    }
+
+    #[test]
+    fn each_iteration_has_a_photon_stream_of_its_own() {
+        // Issue 21, class 29. P = 256 photons per iteration: each iteration's first dimension
+        // is a 256-net (one draw per stratum of width 1/256). Independent scrambles put the two
+        // iterations' draws of a stratum in the same half of it with probability ½: of the 512
+        // half-strata, Binomial(256, ½) hold two (mean 128, σ = 8); one stream over both
+        // iterations (main's global photon index) makes their union a 512-net, with none.
+        const P: u32 = 256;
+        let first = |f: &dyn Fn(u32) -> Sampler| (0..P).map(|j| f(j).next_1d()).collect::<Vec<_>>();
+        for seed in [0, 1, 7] {
+            let it = |k: u32| first(&|j| photon_sampler(seed, k, u64::from(j)));
+            let (a, b) = (it(0), it(1));
+            for draws in [&a, &b] {
+                let mut strata: Vec<u32> = draws.iter().map(|u| (u * P as f32) as u32).collect();
+                strata.sort_unstable();
+                assert_eq!(
+                    strata,
+                    (0..P).collect::<Vec<_>>(),
+                    "seed {seed}: stratified"
+                );
+            }
+            let shared = shared_strata(&a, &b);
+            assert!(
+                (88..=168).contains(&shared),
+                "seed {seed}: {shared} shared (128 ± 5σ)"
+            );
+            // The negative control: one stream, indexed globally, shares none.
+            let one = |k: u32| first(&|j| Sampler::new(seed ^ PHOTON_SEED, u32::MAX, 0, k * P + j));
+            assert_eq!(shared_strata(&one(0), &one(1)), 0, "seed {seed}");
+        }
+    }
 }

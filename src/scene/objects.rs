@@ -520,7 +520,7 @@ pub fn medium(loc: &Locator<'_>, table: &Spanned<DeValue<'_>>) -> Result<Medium,
                 e
             }
         })?;
-    spec.build().map_err(|e| {
+    let medium = spec.build().map_err(|e| {
         // A key like `phi[1]` points at that element of the array.
         let (name, index) = match e.key.split_once('[') {
             Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
@@ -530,7 +530,18 @@ pub fn medium(loc: &Locator<'_>, table: &Spanned<DeValue<'_>>) -> Result<Medium,
         let element = value.and_then(|v| index.and_then(|i| v.get_ref().as_array()?.get(i)));
         let span = element.or(value).map_or(table.span(), |v| v.span());
         loc.error(span, format!("medium: {e}"))
-    })
+    })?;
+    // Rays meet the medium through its bounds as the ray tracers' f32 arithmetic carries them
+    // (check::MAX_COORDINATE): a ball that reaches past it is refused, not silently missed.
+    let (c, r) = medium.bounding_ball();
+    let reach = c.abs().max_element() + r;
+    if let Some(why) = check::out_of_range(reach as f32) {
+        return Err(loc.error(
+            table.span(),
+            format!("medium: the farthest coordinate of its bounding ball (centre {c}, radius {r:e}): {why}"),
+        ));
+    }
+    Ok(medium)
 }
 
 /// A `type = "mesh"` object.

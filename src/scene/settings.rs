@@ -5,6 +5,7 @@ use glam::Vec3;
 use serde::Deserialize;
 use toml::Spanned;
 
+use super::check;
 use super::error::SceneError;
 use super::locator::Locator;
 use crate::accel::AccelKind;
@@ -327,6 +328,9 @@ pub fn camera(
             "camera: eye, look_at and up must be finite and span a frame",
         ));
     }
+    // Camera rays start at the eye in f32, as the ray tracers take them (check::MAX_COORDINATE);
+    // `look_at` and `up` only give directions (the frame is made in f64), so they may be far.
+    check::point(loc, &Spanned::new(cam.span(), c.eye), "camera: eye")?;
     let lens = *c.lens_radius.get_ref();
     if !(lens >= 0.0 && lens.is_finite()) {
         return Err(loc.error(

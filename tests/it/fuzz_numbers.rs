@@ -210,7 +210,7 @@ impl Twin {
     }
 
     /// The largest magnitude, as the loader reads it (in f32), of a coordinate or length of
-    /// the scene scaled by `s` that the loader checks (the camera is checked elsewhere).
+    /// the scene scaled by `s` that the loader checks (the eye among them).
     fn extent(&self, s: f64) -> f64 {
         let (b, br) = self.ball;
         let (h, w) = self.quad_light;
@@ -219,6 +219,7 @@ impl Twin {
             .into_iter()
             .chain(b)
             .chain(c)
+            .chain(self.eye)
             .map(|x| f64::from((x * s) as f32).abs())
             .fold(0.0, f64::max)
     }

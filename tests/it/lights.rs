@@ -521,6 +521,41 @@ fn a_huge_floor_is_hit_or_refused_at_the_key_at_fault() {
     );
 }
 
+/// The camera's eye and a medium's bounding ball are coordinates the ray tracers carry in f32,
+/// as geometry's are (class 2): past 2^40 a camera at 2·10²⁰ saw a black frame and a lens at
+/// 10²⁰ was never met; they are refused at their table. Within it they render (the scaled
+/// floor above puts the eye at 2^39).
+#[test]
+fn a_far_camera_and_a_far_medium_are_refused_at_their_table() {
+    let dir = Dir::new();
+    let sun = "[[lights]]\ntype = \"distant\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = 3.0\n";
+    let far_eye =
+        scaled_floor(1.0, 1, sun).replace("eye = [0.0, 0.0, 2.0]", "eye = [0.0, 0.0, 2e20]");
+    let err = validate_error(&dir, &far_eye);
+    assert!(
+        err.contains("bad.toml:7:1: camera: eye: 2e20 is beyond ±1.0995116e12 (2^40)"),
+        "{err}"
+    );
+    let lens = |x: f64| {
+        format!(
+            "{}\n[[objects]]\ntype = \"medium\"\nmedium = \"luneburg\"\nradius = 0.5\ncenter = [{x:e}, 0.0, 0.0]\n",
+            scaled_floor(1.0, 1, sun)
+        )
+    };
+    let err = validate_error(&dir, &lens(1e20));
+    assert!(
+        err.contains("bad.toml:34:1: medium: the farthest coordinate of its bounding ball (centre [100000000000000000000, 0, 0], radius 5e-1): 1e20 is beyond ±1.0995116e12"),
+        "{err}"
+    );
+    dir.write("near.toml", &lens(1e11));
+    let out = crate::common::metarender(&dir.path(""), &["validate", "near.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 // ---- what the scene file multiplies, estimated before it is built (issue 21, class 16) --------
 
 /// `instances` are counted against the memory limit before one placement is made: 64³ =

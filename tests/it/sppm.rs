@@ -416,10 +416,14 @@ material = "grey"
     }
     let (sppm_mean, path_mean) = (sums[0] / f64::from(n), sums[1] / f64::from(n));
     eprintln!("sphere: sppm {sppm_mean:.4}, path {path_mean:.4} over {n} pixels");
-    // 32 iterations of 2·10⁴ photons, 32 spp of path tracing over ~150 pixels: each mean's
-    // noise is well below 0.5 %.
+    // 32 spp of path tracing over ~150 pixels: the mean's noise is well below 0.5 %. sppm's
+    // (32 iterations of 2·10⁴ photons, each iteration's photons scrambled on their own) is
+    // larger: over seeds 0–7 the mean of the central 8×8 pixels is 0.7994 with σ = 2.5 % (one
+    // Sobol stream over all iterations, before class 29: 0.8034, σ = 1.1 %); pixels lie farther
+    // apart on the sphere (0.12) than a gather's diameter (0.1), so over n ≈ 150 pixels σ ≈
+    // 2.5 % · √(64/n) ≈ 1.6 %, and 5 % is 3σ.
     assert!(n > 100, "{n} pixels on the sphere");
-    assert!((sppm_mean / 0.8 - 1.0).abs() < 0.01, "sppm {sppm_mean:.4}");
+    assert!((sppm_mean / 0.8 - 1.0).abs() < 0.05, "sppm {sppm_mean:.4}");
     assert!((path_mean / 0.8 - 1.0).abs() < 0.01, "path {path_mean:.4}");
 }
 
@@ -522,4 +526,89 @@ fn a_dielectric_ball_and_an_index_medium_throw_the_same_caustic() {
         other > 3.0 * noise.max(medium),
         "another index differs by only {other:.3e} (noise {noise:.3e})"
     );
+}
+
+/// A collimated beam of radius `a` (flux 1, along +x) through a Luneburg lens (R = 1, at the
+/// origin) onto the diffuse screen x = 2 of [`luneburg_beam`], `iterations` of `photons`,
+/// seen from the side at 60° to the screen's normal over a wider field than the flux test's.
+fn wide_luneburg_beam(a: f32, iterations: u32, photons: u32) -> String {
+    luneburg_beam(&format!(
+        "spp = {iterations}\nseed = 0\n[render.sppm]\nradius = 0.05\nphotons = {photons}"
+    ))
+    .replace("radius = 0.5\nflux", &format!("radius = {a}\nflux"))
+    .replace("fov = 10.0", "fov = 26.0")
+}
+
+/// The irradiance of [`wide_luneburg_beam`] on the screen at distance ρ from the axis, from the
+/// lens's closed form (docs/design.md §4.4): a ray at height b leaves the far pole (1, 0, 0)
+/// along −x₀ = (√(1 − b²), −b), so it lands at ρ = D b/√(1 − b²) on the screen D = 1 beyond the
+/// pole. Flux conservation between b and b + db, E ρ dρ = F b db with F = 1/(π a²) the beam's
+/// irradiance, gives E(ρ) = F D²/(D² + ρ²)² for ρ < D a/√(1 − a²).
+fn luneburg_screen_irradiance(a: f64, rho: f64) -> f64 {
+    let f = 1.0 / (std::f64::consts::PI * a * a);
+    f / (1.0 + rho * rho).powi(2)
+}
+
+/// Σ E dA over the pixels of [`wide_luneburg_beam`] whose footprints land on the screen where
+/// rays of impact parameter b ∈ (0.4, 0.85) arrive (ρ from 0.44 to 1.61: the dim part of the
+/// caustic) and whose view rays pass clear of the lens: SPPM's value (E = π L/ρ_d) and the
+/// closed form's, over the same pixels.
+fn dim_annulus_flux(
+    film: &Film,
+    camera: &metarender::render::camera::Camera,
+    a: f64,
+) -> (f64, f64) {
+    let (w, h) = (film.width, film.height);
+    let rho_of = |b: f64| b / (1.0 - b * b).sqrt();
+    let (lo, hi) = (rho_of(0.4), rho_of(0.85));
+    let corner = |x: f64, y: f64| {
+        let r = camera.ray(glam::Vec2::new(
+            (x / f64::from(w)) as f32,
+            (y / f64::from(h)) as f32,
+        ));
+        let (o, d) = (r.origin.as_dvec3(), r.dir.as_dvec3().normalize());
+        // clear of the lens's ball (with a margin)
+        let b = o.dot(d);
+        let clear = b * b - (o.length_squared() - 1.1 * 1.1) < 0.0 || b > 0.0;
+        let t = (2.0 - o.x) / d.x;
+        (o + d * t, clear)
+    };
+    let (mut sppm, mut exact) = (0.0, 0.0);
+    for y in 0..h {
+        for x in 0..w {
+            let (fx, fy) = (f64::from(x), f64::from(y));
+            let c = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
+                .map(|(u, v)| corner(fx + u, fy + v));
+            let (centre, clear) = corner(fx + 0.5, fy + 0.5);
+            let rho = glam::DVec2::new(centre.y, centre.z).length();
+            if !(clear && c.iter().all(|p| p.1) && rho > lo && rho < hi) {
+                continue;
+            }
+            let q = c.map(|(p, _)| glam::DVec2::new(p.y, p.z));
+            let area = 0.5
+                * (q[0].perp_dot(q[1])
+                    + q[1].perp_dot(q[2])
+                    + q[2].perp_dot(q[3])
+                    + q[3].perp_dot(q[0]))
+                .abs();
+            sppm += std::f64::consts::PI * f64::from(film.get(x, y).x) / 0.5 * area;
+            exact += luneburg_screen_irradiance(a, rho) * area;
+        }
+    }
+    (sppm, exact)
+}
+
+#[test]
+fn sppm_matches_the_luneburg_closed_form_in_the_dim_annulus() {
+    // Issue 21, class 29: with every iteration's photons drawn from one Sobol stream, the
+    // iterations were correlated and E read 1–3 % low in the dim part of the caustic.
+    let a = 0.9;
+    let dir = Dir::new();
+    let world = crate::common::world(&dir.write("s.toml", &wide_luneburg_beam(a as f32, 16, 8000)));
+    let film = metarender::integrator::render(&world, 2).expect("render").0;
+    let (sppm, exact) = dim_annulus_flux(&film, &world.scene.camera, a);
+    let err = sppm / exact - 1.0;
+    eprintln!("dim annulus: sppm {sppm:.5}, closed form {exact:.5}, relative {err:+.2e}");
+    assert!(exact > 0.2, "the annulus holds {exact:.3} of the flux");
+    assert!(err.abs() < 5e-3, "relative error {err:+.3e}");
 }
