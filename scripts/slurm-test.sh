@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # A real single-node Slurm cluster on this machine, running a 4-task job array over a batch
 # manifest: the array must write exactly the outputs of one `metarender batch` run, byte for
-# byte. Needs root (CI is a fresh Debian 12 as root); installs slurm-wlm and munge if missing.
+# byte. Then docs/batch.md's requeue recipe: a render longer than its job's time limit is
+# signalled, checkpoints, is requeued, and must finish with the bytes of an uninterrupted render. Needs root (CI is a fresh Debian 12 as root); installs slurm-wlm and munge if missing.
 # Everything (key, config, state, logs, pid files) lives in a temporary directory; the daemons
 # this script started are stopped by their pid files on exit. Fails loudly if Slurm cannot start.
 set -euo pipefail
@@ -141,3 +142,39 @@ diff -r "$work/single/out" "$work/array/out" >&2 || fail "the array's outputs di
 tasks=$(cat "$work"/array/log-*.jsonl | wc -l)
 [[ $tasks -eq 10 ]] || fail "the 4 tasks logged $tasks jobs, not 10 (each exactly once)"
 echo "slurm-test: ok: a 4-task array wrote the 20 files of one batch run, byte for byte ($(($(date +%s) - start)) s)"
+
+# docs/batch.md's recipe: a one-minute job whose render needs longer (about 20 s of rendering
+# after Slurm's signal, which comes up to a minute early) is signalled, checkpoints, exits 75,
+# requeues itself, and the run that finishes writes the bytes of an uninterrupted render.
+long=$work/long
+mkdir -p "$long"
+sed -e 's/^spp = 1$/spp = 6000/' "$work/s.toml" >"$long/s.toml"
+start=$(date +%s)
+(cd "$long" && "$bin" render s.toml -o ref.exr --threads 1 2>/dev/null) || fail "the reference render failed"
+took=$(($(date +%s) - start))
+cat >"$long/job.sh" <<SH
+#!/bin/bash
+#SBATCH --time=1 --signal=B:TERM@50 --requeue --open-mode=append
+echo "run \${SLURM_RESTART_COUNT:-0}"
+'$bin' render s.toml -o frame.exr --threads 1 --checkpoint 10m --resume &
+pid=\$!
+trap 'kill -TERM \$pid' TERM
+wait \$pid; rc=\$?
+[ \$rc -gt 128 ] && { wait \$pid; rc=\$?; }
+echo "exit \$rc"
+[ \$rc -eq 75 ] && scontrol requeue "\$SLURM_JOB_ID"
+exit \$rc
+SH
+job=$(cd "$long" && sbatch --parsable --chdir="$long" --output="$long/job.out" job.sh) \
+    || fail "sbatch of the requeue job failed"
+for _ in $(seq 600); do
+    [[ -f $long/frame.exr ]] && ! squeue -h -j "$job" 2>/dev/null | grep -q . && break
+    sleep 1
+done
+[[ -f $long/frame.exr ]] || fail "the requeued job did not finish: $(cat "$long/job.out")"
+grep -q "exit 75" "$long/job.out" || fail "the job was never checkpointed by its signal: $(cat "$long/job.out")"
+cmp "$long/ref.exr" "$long/frame.exr" || fail "the requeued render's EXR differs"
+cmp "$long/ref.png" "$long/frame.png" || fail "the requeued render's PNG differs"
+[[ ! -e $long/frame.exr.checkpoint ]] || fail "the checkpoint was left behind"
+runs=$(grep -c '^run ' "$long/job.out")
+echo "slurm-test: ok: a render of ${took} s in one-minute jobs was checkpointed, requeued $((runs - 1)) times, and finished byte for byte ($(($(date +%s) - start)) s)"

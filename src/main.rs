@@ -45,6 +45,17 @@ enum Command {
         /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
         #[arg(long)]
         stats: bool,
+        #[command(flatten)]
+        passes: PassOpts,
+    },
+    /// Combine the shares of one frame (render --passes I/N) into its EXR and PNG.
+    Merge {
+        /// The share files (OUT.exr.share-I-of-N), in any order.
+        #[arg(required = true)]
+        shares: Vec<PathBuf>,
+        /// The EXR file to write (the PNG preview goes beside it).
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
@@ -135,6 +146,31 @@ struct SceneOpts {
     set: Vec<Override>,
 }
 
+/// `render`'s options for long frames: checkpoints, time limits, shares (docs/batch.md).
+#[derive(Debug, clap::Args)]
+struct PassOpts {
+    /// Write the film state to OUT.exr.checkpoint this often (e.g. 10m; 0s after every pass) and on SIGINT/SIGTERM, then exit 75 (overrides render.checkpoint).
+    #[arg(long, value_name = "DURATION", value_parser = parse_duration)]
+    checkpoint: Option<std::time::Duration>,
+    /// Continue from OUT.exr.checkpoint if it exists (same settings and inputs only).
+    #[arg(long)]
+    resume: bool,
+    /// Render share I of N of the samples (0 ≤ I < N) into OUT.exr.share-I-of-N, for metarender merge.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    passes: Option<Shard>,
+    /// Render only the whole passes that fit in this time (e.g. 2h), at least one.
+    #[arg(long, value_name = "DURATION", value_parser = parse_duration)]
+    time_limit: Option<std::time::Duration>,
+    /// Samples per pass [default: as many as take about 2 s].
+    #[arg(long, value_name = "N", value_parser = parse_spp)]
+    pass_spp: Option<u32>,
+}
+
+/// Parses a duration such as 10m, 2h or 0s.
+fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
+    metarender::scene::settings::parse_duration(s)
+}
+
 /// Parses `--set KEY=VALUE`.
 fn parse_set(s: &str) -> Result<Override, String> {
     Override::parse(s).map_err(|e| e.message)
@@ -211,6 +247,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             max_depth,
             opts,
             stats,
+            passes,
         } => {
             let output = output.unwrap_or_else(|| {
                 // The stem with `.exr` appended: `my.shot.toml` gives `my.shot.exr`, where
@@ -233,7 +270,15 @@ fn run(args: Args) -> anyhow::Result<()> {
                 accel: opts.accel,
                 overrides: opts.set,
                 stats,
+                checkpoint: passes.checkpoint,
+                resume: passes.resume,
+                passes: passes.passes,
+                time_limit: passes.time_limit,
+                pass_spp: passes.pass_spp,
             })
+        }
+        Command::Merge { shares, output } => {
+            metarender::cli::merge(&metarender::cli::MergeConfig { shares, output })
         }
         Command::Validate { scene, opts, stats } => {
             metarender::cli::validate(&metarender::cli::ValidateConfig {
@@ -379,8 +424,11 @@ fn main() -> ExitCode {
                 metarender::util::msg::one_line(&format!("{e:#}"))
             ));
             // STYLE §4: 1 when `validate` finds problems in the scene or batch jobs failed
-            // (each told on its own line), 2 for every other error.
-            if e.downcast_ref::<metarender::cli::Invalid>().is_some()
+            // (each told on its own line), 75 when a signal stopped a render that wrote its
+            // checkpoint (docs/batch.md), 2 for every other error.
+            if e.downcast_ref::<metarender::cli::Checkpointed>().is_some() {
+                ExitCode::from(metarender::cli::EXIT_CHECKPOINTED)
+            } else if e.downcast_ref::<metarender::cli::Invalid>().is_some()
                 || e.downcast_ref::<metarender::cli::JobsFailed>().is_some()
             {
                 ExitCode::from(1)

@@ -2,6 +2,7 @@
 
 mod batch;
 mod bench;
+mod merge;
 mod render;
 mod stats;
 mod trace;
@@ -9,6 +10,7 @@ mod validate;
 
 pub use batch::{BatchConfig, JobsFailed, batch};
 pub use bench::{BenchConfig, bench};
-pub use render::{RenderConfig, render};
+pub use merge::{MergeConfig, merge};
+pub use render::{Checkpointed, EXIT_CHECKPOINTED, RenderConfig, render};
 pub use trace::{TraceConfig, trace};
 pub use validate::{Invalid, ValidateConfig, validate};

@@ -1,14 +1,17 @@
 //! Rendering an image: the parallel tile loop ([`render`]) over the integrators of
 //! [`radiance`], or stochastic progressive photon mapping ([`sppm`]).
 
+pub mod accumulation;
+pub mod checkpoint;
 pub mod photon_grid;
 pub mod radiance;
 pub mod sppm;
 
+use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-use glam::{DVec3, UVec2, Vec2, Vec3};
+use glam::Vec2;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -18,8 +21,9 @@ use crate::render::film::Film;
 use crate::render::multijitter::Pattern;
 use crate::render::sampler::Sampler;
 use crate::scene::IntegratorKind;
-use crate::transport::{Loss, TransportError};
+use crate::transport::TransportError;
 use crate::world::World;
+use accumulation::{Control, FilmState, PassCount, Sums, TileSums, run_passes};
 
 /// Side of the square tiles the image is cut into for the worker threads.
 const TILE: u32 = 16;
@@ -50,20 +54,12 @@ pub const MAX_LOST_FRACTION: f64 = 1e-3;
 pub struct LostPaths {
     /// How many.
     pub paths: u64,
-    /// The first one's loss, in the order of the tiles and of the samples in a tile (so the
-    /// same whatever the number of threads).
-    pub first: Option<Loss>,
+    /// The first one's loss ([`crate::transport::Loss`]), in the order of the tiles and of
+    /// the samples in a tile (so the same whatever the number of threads and passes).
+    pub first: Option<String>,
 }
 
 impl LostPaths {
-    /// Counts one path, lost if `loss` is given.
-    fn add(&mut self, loss: Option<Loss>) {
-        if let Some(loss) = loss {
-            self.paths += 1;
-            self.first.get_or_insert(loss);
-        }
-    }
-
     /// Adds the paths of `later`, counted after these.
     fn merge(&mut self, later: LostPaths) {
         self.paths += later.paths;
@@ -80,21 +76,9 @@ impl LostPaths {
         Err(RenderError::Lost {
             paths: self.paths,
             samples,
-            first: self
-                .first
-                .clone()
-                .map_or_else(String::new, |l| l.to_string()),
+            first: self.first.clone().unwrap_or_default(),
         })
     }
-}
-
-/// One pixel's result: radiance and the extra channels.
-#[derive(Debug, Clone, Copy, Default)]
-struct PixelValue {
-    l: Vec3,
-    albedo: Vec3,
-    normal: Vec3,
-    depth: f32,
 }
 
 /// Why a render failed.
@@ -116,6 +100,9 @@ pub enum RenderError {
         /// The first loss.
         first: String,
     },
+    /// A checkpoint to resume from is of another frame, range or integrator.
+    #[error("the checkpoint is of another frame, sample range or integrator")]
+    Resume,
     /// The thread pool could not be started.
     #[error("cannot start {threads} render threads: {message}")]
     Threads {
@@ -145,8 +132,8 @@ pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), Rend
     result
 }
 
-/// [`render`] without a progress bar: `on_tile(done, total)` is called after each tile (each
-/// iteration for `sppm`), from the render threads.
+/// [`render`] without a progress bar: `on_tile(done, total)` is called after each tile of each
+/// pass (each iteration for `sppm`), from the render threads.
 ///
 /// # Errors
 /// As [`render`].
@@ -155,6 +142,22 @@ pub fn render_observed(
     threads: usize,
     on_tile: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<(Film, RenderStats), RenderError> {
+    let (state, stats, _) = render_passes(world, threads, &mut Control::all(on_tile))?;
+    Ok((state.film(sppm::photons(world)), stats))
+}
+
+/// Renders `world` in passes as `control` says ([`accumulation`]): the samples of its range,
+/// from its `resume` state if any, calling its hooks between passes. Returns the film state
+/// (complete unless a [`Stop`] says why not), the stats of the samples summed, and the passes.
+///
+/// # Errors
+/// As [`render`], and [`RenderError::Resume`] for a `resume` state of another range or
+/// integrator.
+pub fn render_passes(
+    world: &World,
+    threads: usize,
+    control: &mut Control<'_>,
+) -> Result<(FilmState, RenderStats, PassCount), RenderError> {
     let s = &world.scene.settings;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -164,65 +167,95 @@ pub fn render_observed(
             threads,
             message: e.to_string(),
         })?;
-    if s.integrator == IntegratorKind::Sppm {
-        let (film, stats) = pool.install(|| sppm::render(world, on_tile))?;
-        stats.lost.check(stats.samples)?;
-        return Ok((film, stats));
-    }
-    let tiles: Vec<UVec2> = (0..s.height.div_ceil(TILE))
-        .flat_map(|ty| (0..s.width.div_ceil(TILE)).map(move |tx| UVec2::new(tx, ty) * TILE))
-        .collect();
-    let done = AtomicU64::new(0);
-    let total = tiles.len() as u64;
-    let start = Instant::now();
-    let results: Vec<(UVec2, Vec<PixelValue>, TileCounts)> = pool.install(|| {
-        tiles
-            .par_iter()
-            .map(|&origin| {
-                let r = render_tile(world, origin);
-                on_tile(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-                r.map(|(pixels, counts)| (origin, pixels, counts))
-            })
-            .collect::<Result<_, _>>()
-    })?;
-    let mut film = Film::with_aovs(s.width, s.height, s.aovs);
-    let (mut rays, mut dropped, mut lost) = (0, 0, LostPaths::default());
-    for (origin, pixels, n) in results {
-        rays += n.rays;
-        dropped += n.dropped;
-        lost.merge(n.lost);
-        let w = TILE.min(s.width - origin.x);
-        for (i, p) in pixels.into_iter().enumerate() {
-            let (x, y) = (origin.x + i as u32 % w, origin.y + i as u32 / w);
-            let k = (y * s.width + x) as usize;
-            film.pixels[k] = p.l;
-            if let Some(a) = &mut film.albedo {
-                a[k] = p.albedo;
+    let range = control.samples.clone().unwrap_or(0..s.spp);
+    let sppm = s.integrator == IntegratorKind::Sppm;
+    let fresh = FilmState::new(
+        (s.width, s.height),
+        s.aovs,
+        s.spp,
+        range.clone(),
+        sppm.then(|| sppm::initial_radius(world)),
+    );
+    let mut state = match control.resume.take() {
+        Some(r) => {
+            let same = (r.width, r.height, r.aovs, r.spp, &r.range)
+                == (
+                    fresh.width,
+                    fresh.height,
+                    fresh.aovs,
+                    fresh.spp,
+                    &fresh.range,
+                )
+                && matches!(
+                    (&r.sums, &fresh.sums),
+                    (Sums::Tiles(_), Sums::Tiles(_)) | (Sums::Sppm(_), Sums::Sppm(_))
+                );
+            if !same {
+                return Err(RenderError::Resume);
             }
-            if let Some(n) = &mut film.normal {
-                n[k] = p.normal;
-            }
-            if let Some(d) = &mut film.depth {
-                d[k] = p.depth;
-            }
+            r
         }
-    }
-    let samples = u64::from(s.width) * u64::from(s.height) * u64::from(s.spp);
+        None => fresh,
+    };
+    let start = Instant::now();
+    let photons = sppm::photons(world);
+    let on_tile = control.on_tile;
+    // The passes run on `pool`; the hooks between them on this thread.
+    let count = if sppm {
+        let mut run = sppm::Run::new(world);
+        run_passes(&mut state, control, photons, |state, samples| {
+            pool.install(|| run.iterations(state, samples, on_tile))
+        })
+    } else {
+        run_passes(&mut state, control, photons, |state, samples| {
+            pool.install(|| path_pass(world, state, samples, on_tile))
+        })
+    }?;
+    let lost = state.lost();
+    let samples = state.camera_samples();
     lost.check(samples)?;
-    Ok((
-        film,
-        RenderStats {
-            time: start.elapsed(),
-            samples,
-            rays,
-            dropped,
-            lost,
-        },
-    ))
+    let stats = RenderStats {
+        time: start.elapsed(),
+        samples,
+        rays: state.rays,
+        dropped: state.dropped,
+        lost,
+    };
+    Ok((state, stats, count))
+}
+
+/// One pass of samples `samples` over every tile of `state` (`path` and `direct`).
+fn path_pass(
+    world: &World,
+    state: &mut FilmState,
+    samples: Range<u32>,
+    on_tile: &(dyn Fn(u64, u64) + Sync),
+) -> Result<(), RenderError> {
+    let Sums::Tiles(tiles) = &mut state.sums else {
+        unreachable!("a path render's state has tiles");
+    };
+    // Progress in tile-samples over the whole range, so that a bar does not restart per pass.
+    let n = samples.len() as u64;
+    let before = u64::from(samples.start - state.range.start) * tiles.len() as u64;
+    let total = state.range.len() as u64 * tiles.len() as u64;
+    let done = AtomicU64::new(before);
+    let counts: Vec<TileCounts> = tiles
+        .par_iter_mut()
+        .map(|tile| {
+            let r = render_tile(world, tile, samples.clone());
+            on_tile(done.fetch_add(n, Ordering::Relaxed) + n, total);
+            r
+        })
+        .collect::<Result<_, _>>()?;
+    for n in counts {
+        state.rays += n.rays;
+        state.dropped += n.dropped;
+    }
+    Ok(())
 }
 
 /// The progress bar on stderr, for `len` steps (hidden when stderr is not a terminal).
-fn progress_bar(len: u64) -> ProgressBar {
+pub fn progress_bar(len: u64) -> ProgressBar {
     ProgressBar::new(len).with_style(
         ProgressStyle::with_template(
             "{spinner} rendering [{bar:40}] {percent}% {elapsed}/{duration}",
@@ -232,39 +265,28 @@ fn progress_bar(len: u64) -> ProgressBar {
     )
 }
 
-/// What one tile counted.
+/// What one tile counted in one pass.
 #[derive(Debug, Clone, Default)]
 struct TileCounts {
     rays: u64,
     dropped: u64,
-    lost: LostPaths,
 }
 
-/// One pixel's sums over its samples, in sample order.
-#[derive(Debug, Clone, Copy, Default)]
-struct PixelSums {
-    px: PixelValue,
-    /// Radiance, summed in f64: finite f32 samples near f32::MAX would overflow an f32 sum.
-    l: DVec3,
-    /// Samples whose camera ray hit something (for the mean depth).
-    hits: u32,
-}
-
-/// The pixels of the tile at `origin` (row-major within the tile), the rays traced, the
-/// samples dropped and the paths lost.
+/// Adds samples `samples` of every pixel of `tile` to its sums; returns the rays traced and
+/// the samples dropped (and counts the lost paths in the tile).
 ///
 /// Row by row and sample by sample: the camera rays of sample `i` of a tile row are traced
 /// together as packets ([`Accel::intersect_packet`]) when they all start outside every medium
 /// (a pinhole outside the media, or no media): a medium a packet's ray meets carries it on from
 /// its hit. Each pixel still sums its own samples in order, so the image is the one of tracing
-/// each camera ray alone.
+/// each camera ray alone, in one pass or many.
 fn render_tile(
     world: &World,
-    origin: UVec2,
-) -> Result<(Vec<PixelValue>, TileCounts), TransportError> {
+    tile: &mut TileSums,
+    samples: Range<u32>,
+) -> Result<TileCounts, TransportError> {
     let s = &world.scene.settings;
-    let (w, h) = (TILE.min(s.width - origin.x), TILE.min(s.height - origin.y));
-    let mut sums = vec![PixelSums::default(); (w * h) as usize];
+    let (origin, w, h) = (tile.origin, tile.size.x, tile.size.y);
     let mut counts = TileCounts::default();
     let size = Vec2::new(s.width as f32, s.height as f32);
     let forward = world.scene.camera.forward();
@@ -280,11 +302,12 @@ fn render_tile(
     let mut hits: Vec<Option<Hit>> = vec![None; w as usize];
     let mut patterns: Vec<Pattern> = Vec::with_capacity(w as usize);
     for (row, y) in (origin.y..origin.y + h).enumerate() {
-        let row_sums = &mut sums[row * w as usize..][..w as usize];
+        let row_l = &mut tile.l[row * w as usize..][..w as usize];
+        let mut row_aov = tile.aov.get_mut(row * w as usize..(row + 1) * w as usize);
         patterns.clear();
         patterns
             .extend((origin.x..origin.x + w).map(|x| Sampler::film_pattern(s.seed, x, y, s.spp)));
-        for i in 0..s.spp {
+        for i in samples.clone() {
             samplers.clear();
             rays.clear();
             for (x, pattern) in (origin.x..origin.x + w).zip(&patterns) {
@@ -302,7 +325,7 @@ fn render_tile(
             if packets {
                 world.accel.intersect_packet(&rays, &mut hits)?;
             }
-            for (k, sum) in row_sums.iter_mut().enumerate() {
+            for (k, l) in row_l.iter_mut().enumerate() {
                 let (ray, sampler) = (rays[k], &mut samplers[k]);
                 let (kind, depth) = (s.integrator, s.max_depth);
                 let r = if packets {
@@ -312,35 +335,28 @@ fn render_tile(
                 };
                 // A NaN or infinite sample would poison the pixel: drop it (counted as black).
                 if r.l.is_finite() {
-                    sum.l += r.l.as_dvec3();
+                    *l += r.l.as_dvec3();
                 } else {
                     counts.dropped += 1;
                 }
-                sum.px.albedo += r.albedo;
-                sum.px.normal += r.normal;
-                if let Some(t) = r.t {
-                    sum.px.depth += t * ray.dir.dot(forward);
-                    sum.hits += 1;
+                if let Some(a) = row_aov.as_deref_mut().map(|a| &mut a[k]) {
+                    a.albedo += r.albedo;
+                    a.normal += r.normal;
+                    if let Some(t) = r.t {
+                        a.depth += t * ray.dir.dot(forward);
+                        a.hits += 1;
+                    }
                 }
                 counts.rays += r.rays;
-                counts.lost.add(r.lost);
+                if let Some(loss) = r.lost {
+                    tile.lost += 1;
+                    let key = (row as u32, i, k as u32);
+                    if tile.first.as_ref().is_none_or(|(first, _)| key < *first) {
+                        tile.first = Some((key, loss.to_string()));
+                    }
+                }
             }
         }
     }
-    let n = s.spp as f32;
-    let out = sums
-        .into_iter()
-        .map(|p| PixelValue {
-            // The mean of finite f32 values is a finite f32.
-            l: (p.l / f64::from(s.spp)).as_vec3(),
-            albedo: p.px.albedo / n,
-            normal: p.px.normal.normalize_or_zero(),
-            depth: if p.hits > 0 {
-                p.px.depth / p.hits as f32
-            } else {
-                0.0
-            },
-        })
-        .collect();
-    Ok((out, counts))
+    Ok(counts)
 }

@@ -28,17 +28,16 @@
 //! grid's sorted order, so the image does not depend on the thread count. Memory per
 //! iteration is bounded: the photon buffers, the grid and the visible points are reused.
 
-use std::f64::consts::PI;
-use std::time::Instant;
+use std::ops::Range;
 
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
+use super::RenderError;
+use super::accumulation::{AovSums, FilmState, Sums};
 use super::photon_grid::PhotonGrid;
 use super::radiance::{Estimator, LightChoice, Prev};
-use super::{PixelValue, RenderError, RenderStats};
 use crate::render::bsdf::Bsdf;
-use crate::render::film::Film;
 use crate::render::ray_cone::RayCone;
 use crate::render::sampler::Sampler;
 use crate::render::sampling::Frame;
@@ -65,22 +64,20 @@ struct VisiblePoint {
     depth: u32,
 }
 
-/// What one pixel keeps across iterations ([HJ09]'s per-hit-point statistics).
-#[derive(Debug, Clone, Copy, Default)]
-struct PixelState {
+/// What one pixel keeps across iterations ([HJ09]'s per-hit-point statistics): what a
+/// checkpoint of an `sppm` render holds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PixelState {
     /// Gather radius.
-    r: f32,
+    pub r: f32,
     /// Accumulated photon count N.
-    n: f64,
+    pub n: f64,
     /// Accumulated flux τ.
-    tau: DVec3,
+    pub tau: DVec3,
     /// Sum of the emission the camera paths saw.
-    le: DVec3,
-    /// This iteration's visible point.
-    vp: Option<VisiblePoint>,
-    /// AOV sums of the first hits.
-    aov: PixelValue,
-    hits: u32,
+    pub le: DVec3,
+    /// AOV sums of the first hits (`hits` counts them).
+    pub aov: AovSums,
 }
 
 /// A photon stored where it met a non-specular surface.
@@ -114,13 +111,14 @@ struct Sppm<'a> {
 }
 
 impl Sppm<'_> {
-    /// Follows the camera sample of pixel (x, y) in `iteration` to its visible point; adds the
-    /// emission it sees to `px` and returns the rays traced.
+    /// Follows the camera sample of pixel (x, y) in `iteration` to its visible point `vp`;
+    /// adds the emission it sees to `px` and returns the rays traced.
     fn camera_path(
         &self,
         (x, y): (u32, u32),
         iteration: u32,
         px: &mut PixelState,
+        vp: &mut Option<VisiblePoint>,
     ) -> Result<u64, TransportError> {
         let s = &self.world.scene.settings;
         let mut tr = Estimator::new(self.world);
@@ -133,7 +131,7 @@ impl Sppm<'_> {
         let mut ray = camera_ray;
         let mut beta = Vec3::ONE;
         let mut le = Vec3::ZERO;
-        px.vp = None;
+        *vp = None;
         // Specular chains only: the MIS inputs of `emitted`/`escaped` are unused.
         let prev = Prev {
             p: ray.origin,
@@ -162,7 +160,7 @@ impl Sppm<'_> {
             if depth == 0 {
                 let forward = self.world.scene.camera.forward();
                 px.aov.depth += (si.p - camera_ray.origin).length() * camera_ray.dir.dot(forward);
-                px.hits += 1;
+                px.aov.hits += 1;
                 px.aov.normal += sh.as_ref().map_or(si.ns, |s| s.frame.n);
                 px.aov.albedo += sh.as_ref().map_or(Vec3::ZERO, |s| s.bsdf.albedo());
             }
@@ -171,7 +169,7 @@ impl Sppm<'_> {
                 break;
             }
             if !sh.bsdf.is_specular() {
-                px.vp = Some(VisiblePoint {
+                *vp = Some(VisiblePoint {
                     p: si.p,
                     wo,
                     bsdf: sh.bsdf,
@@ -269,51 +267,98 @@ struct Arena {
     grid: PhotonGrid,
 }
 
-/// Renders `world` by stochastic progressive photon mapping, `spp` iterations of
-/// `render.sppm.photons` photons each, on the current rayon pool.
-///
-/// # Errors
-/// [`RenderError`] when a ray query fails or a medium fails on a ray.
-pub fn render(
-    world: &World,
-    on_step: &(dyn Fn(u64, u64) + Sync),
-) -> Result<(Film, RenderStats), RenderError> {
+/// Photons per iteration: `render.sppm.photons`, or one per pixel.
+pub fn photons(world: &World) -> u64 {
     let s = &world.scene.settings;
-    let (w, h) = (s.width as usize, s.height as usize);
-    let sppm = Sppm {
-        world,
-        photons: s.sppm.photons.map_or(w * h, |p| p as usize),
-        alpha: f64::from(s.sppm.alpha),
-    };
-    let r0 = s.sppm.radius.unwrap_or(0.01 * world.sphere.radius);
-    let mut pixels = vec![
-        PixelState {
-            r: r0,
-            ..PixelState::default()
+    s.sppm
+        .photons
+        .map_or(u64::from(s.width) * u64::from(s.height), u64::from)
+}
+
+/// The gather radius of the first iteration: `render.sppm.radius`, or 1% of the scene's
+/// bounding-sphere radius.
+pub fn initial_radius(world: &World) -> f32 {
+    world
+        .scene
+        .settings
+        .sppm
+        .radius
+        .unwrap_or(0.01 * world.sphere.radius)
+}
+
+/// A stochastic progressive photon mapping render of `world` ([`Run::iterations`]), with its
+/// buffers reused from one iteration to the next.
+pub struct Run<'a> {
+    sppm: Sppm<'a>,
+    arena: Arena,
+    /// Each pixel's visible point of the current iteration (not kept across iterations).
+    vps: Vec<Option<VisiblePoint>>,
+}
+
+impl<'a> Run<'a> {
+    /// The buffers of a render of `world`.
+    pub fn new(world: &'a World) -> Run<'a> {
+        let s = &world.scene.settings;
+        Run {
+            sppm: Sppm {
+                world,
+                photons: photons(world) as usize,
+                alpha: f64::from(s.sppm.alpha),
+            },
+            arena: Arena::default(),
+            vps: vec![None; s.width as usize * s.height as usize],
+        }
+    }
+
+    /// Runs `iterations` (each of `render.sppm.photons` photons) on the current rayon pool,
+    /// updating the pixels of `state`; `on_step(done, spp)` after each.
+    ///
+    /// # Errors
+    /// [`RenderError`] when a ray query fails or a medium fails on a ray.
+    pub fn iterations(
+        &mut self,
+        state: &mut FilmState,
+        iterations: Range<u32>,
+        on_step: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(), RenderError> {
+        let Sums::Sppm(pixels) = &mut state.sums else {
+            unreachable!("an sppm render's state has pixels");
         };
-        w * h
-    ];
-    let mut arena = Arena::default();
-    let total = u64::from(s.spp);
-    let start = Instant::now();
-    let mut rays = 0u64;
-    let has_lights = !world.scene.lights.is_empty();
-    for iteration in 0..s.spp {
+        for iteration in iterations {
+            state.rays += self.iteration(pixels, iteration)?;
+            on_step(u64::from(iteration) + 1, u64::from(state.spp));
+        }
+        Ok(())
+    }
+
+    /// One iteration over `pixels`; returns the rays traced.
+    fn iteration(
+        &mut self,
+        pixels: &mut [PixelState],
+        iteration: u32,
+    ) -> Result<u64, TransportError> {
+        let (sppm, arena) = (&self.sppm, &mut self.arena);
+        let world = sppm.world;
+        let s = &world.scene.settings;
+        let w = s.width as usize;
         // 1. Camera pass.
-        rays += pixels
+        let mut rays = pixels
             .par_chunks_mut(w)
+            .zip(self.vps.par_chunks_mut(w))
             .enumerate()
-            .map(|(y, row)| {
-                row.iter_mut().enumerate().try_fold(0, |n, (x, px)| {
-                    Ok::<_, TransportError>(
-                        n + sppm.camera_path((x as u32, y as u32), iteration, px)?,
-                    )
-                })
+            .map(|(y, (row, vps))| {
+                row.iter_mut()
+                    .zip(vps)
+                    .enumerate()
+                    .try_fold(0, |n, (x, (px, vp))| {
+                        Ok::<_, TransportError>(
+                            n + sppm.camera_path((x as u32, y as u32), iteration, px, vp)?,
+                        )
+                    })
             })
             .try_reduce(|| 0, |a, b| Ok(a + b))?;
-        if !has_lights {
-            on_step(u64::from(iteration) + 1, total);
-            continue;
+        if world.scene.lights.is_empty() {
+            return Ok(rays);
         }
         // 2. Photon pass, in chunks of fixed size.
         let first = u64::from(iteration) * sppm.photons as u64;
@@ -341,14 +386,15 @@ pub fn render(
         // 3. Gather: cells twice the largest radius, so a ball meets at most 8 cells.
         let r_max = pixels
             .iter()
-            .filter(|p| p.vp.is_some())
-            .fold(0.0f32, |m, p| m.max(p.r));
+            .zip(&self.vps)
+            .filter(|(_, vp)| vp.is_some())
+            .fold(0.0f32, |m, (p, _)| m.max(p.r));
         if r_max > 0.0 {
             arena.grid.build(&arena.points, 2.0 * r_max);
         }
         let (grid, hits, points) = (&arena.grid, &arena.hits, &arena.points);
-        pixels.par_iter_mut().for_each(|px| {
-            let Some(vp) = px.vp else { return };
+        pixels.par_iter_mut().zip(&self.vps).for_each(|(px, vp)| {
+            let Some(vp) = vp else { return };
             let (mut phi, mut m) = (DVec3::ZERO, 0u64);
             let wo = vp.frame.to_local(vp.wo);
             grid.within(points, vp.p, px.r, |i| {
@@ -369,37 +415,6 @@ pub fn render(
                 px.n = n_new;
             }
         });
-        on_step(u64::from(iteration) + 1, total);
+        Ok(rays)
     }
-    let mut film = Film::with_aovs(s.width, s.height, s.aovs);
-    let k = f64::from(s.spp);
-    let total = k * sppm.photons as f64;
-    for (i, px) in pixels.iter().enumerate() {
-        let r2 = f64::from(px.r) * f64::from(px.r);
-        let l = px.le / k + px.tau / (total * PI * r2);
-        film.pixels[i] = l.as_vec3();
-        if let Some(a) = &mut film.albedo {
-            a[i] = px.aov.albedo / k as f32;
-        }
-        if let Some(n) = &mut film.normal {
-            n[i] = px.aov.normal.normalize_or_zero();
-        }
-        if let Some(d) = &mut film.depth {
-            d[i] = if px.hits > 0 {
-                px.aov.depth / px.hits as f32
-            } else {
-                0.0
-            };
-        }
-    }
-    Ok((
-        film,
-        RenderStats {
-            time: start.elapsed(),
-            samples: (w * h) as u64 * u64::from(s.spp),
-            rays,
-            dropped: 0,
-            lost: super::LostPaths::default(),
-        },
-    ))
 }

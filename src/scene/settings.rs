@@ -83,6 +83,8 @@ pub struct RenderSettings {
     pub bvh_auto: bool,
     /// `integrator = "sppm"`'s parameters.
     pub sppm: SppmParams,
+    /// How often `render` writes a checkpoint of the film state (None: never).
+    pub checkpoint: Option<std::time::Duration>,
 }
 
 /// `[render]`.
@@ -117,6 +119,8 @@ pub struct RenderSection {
     pub bvh: Spanned<String>,
     /// `[render.sppm]`: parameters of `integrator = "sppm"`.
     pub sppm: SppmSection,
+    /// How often `render` checkpoints the film state: a duration such as `"10m"` or `"90s"`.
+    pub checkpoint: Option<Spanned<String>>,
 }
 
 /// `[render.sppm]`: stochastic progressive photon mapping (pbrt-v4's parameters).
@@ -158,6 +162,7 @@ impl Default for RenderSection {
             accel: None,
             bvh: Spanned::new(0..0, "auto".into()),
             sppm: SppmSection::default(),
+            checkpoint: None,
         }
     }
 }
@@ -220,6 +225,13 @@ pub fn settings(loc: &Locator<'_>, r: &RenderSection) -> Result<RenderSettings, 
         return Err(loc.error(0..0, "render.exposure must be finite"));
     }
     let sppm = sppm(loc, &r.sppm)?;
+    let checkpoint = match &r.checkpoint {
+        Some(c) => Some(
+            parse_duration(c.get_ref())
+                .map_err(|e| loc.error(c.span(), format!("render.checkpoint: {e}")))?,
+        ),
+        None => None,
+    };
     Ok(RenderSettings {
         width: *r.width.get_ref(),
         height: *r.height.get_ref(),
@@ -239,7 +251,18 @@ pub fn settings(loc: &Locator<'_>, r: &RenderSection) -> Result<RenderSettings, 
         bvh: bvh.unwrap_or_default(),
         bvh_auto: bvh.is_none(),
         sppm,
+        checkpoint,
     })
+}
+
+/// Parses a duration such as `10m`, `2h`, `90s`, `1h 30m` or `0s` (`render.checkpoint`,
+/// `--checkpoint`, `--time-limit`).
+///
+/// # Errors
+/// A message saying what is expected.
+pub fn parse_duration(s: &str) -> Result<std::time::Duration, String> {
+    humantime::parse_duration(s.trim())
+        .map_err(|e| format!("{s:?} is not a duration such as 10m, 2h or 90s ({e})"))
 }
 
 /// Checks `[render.sppm]`.

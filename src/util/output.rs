@@ -206,6 +206,33 @@ impl OutputPair {
     }
 }
 
+/// Writes one file atomically (a checkpoint): what `write` puts in a temporary file beside
+/// `path`, flushed to disk, then renamed onto it with signals deferred as in
+/// [`OutputPair::commit`]; on any error the previous file stays as it was.
+///
+/// # Errors
+/// [`OutputError`] naming the file.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>,
+) -> Result<(), OutputError> {
+    let dir = directory_of(path)?;
+    let pair = OutputPair {
+        exr: path.to_owned(),
+        png: path.to_owned(),
+        dir,
+    };
+    let mut tmp = pair.write_temp(path, write)?;
+    let mut temps = registry();
+    std::fs::rename(&tmp.path, path).map_err(|e| error(path, e.to_string()))?;
+    temps.retain(|p| *p != tmp.path);
+    tmp.committed = true;
+    if let Ok(d) = File::open(&pair.dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
 /// Plans a single output file such as a log, a JSON report or a plot, before any work: it must
 /// not be a directory, its directory must exist, and it must not be one of `inputs`
 /// ([`refuse_inputs`]).
@@ -410,9 +437,35 @@ const CLEANUP_SIGNALS: [(i32, &str); 8] = {
     ]
 };
 
+/// The first SIGINT or SIGTERM received while [`defer_interrupts`] holds, or 0.
+static DEFERRED: std::sync::atomic::AtomicI32 = std::sync::atomic::AtomicI32::new(0);
+/// Whether SIGINT and SIGTERM are deferred.
+static DEFER: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// From now on, the first SIGINT or SIGTERM does not exit: it is kept for [`interrupted`],
+/// so that a render can write its checkpoint and exit by itself. A second one exits as
+/// [`install_signal_cleanup`] says.
+pub fn defer_interrupts() {
+    DEFER.store(true, Ordering::SeqCst);
+}
+
+/// The deferred SIGINT or SIGTERM, if one came (see [`defer_interrupts`]).
+pub fn interrupted() -> Option<i32> {
+    Some(DEFERRED.load(Ordering::SeqCst)).filter(|&s| s != 0)
+}
+
+/// The name of signal `sig` among [`CLEANUP_SIGNALS`].
+pub fn signal_name(sig: i32) -> &'static str {
+    CLEANUP_SIGNALS
+        .iter()
+        .find(|(s, _)| *s == sig)
+        .map_or("a signal", |(_, name)| name)
+}
+
 /// Makes SIGINT, SIGTERM and the other [`CLEANUP_SIGNALS`] remove our temporary files and exit
 /// with 128 + the signal's number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP), after any
-/// commit in progress has finished. Idempotent.
+/// commit in progress has finished; the first SIGINT or SIGTERM is only noted after
+/// [`defer_interrupts`]. Idempotent.
 ///
 /// # Errors
 /// A message when the handler cannot be installed.
@@ -426,16 +479,22 @@ pub fn install_signal_cleanup() -> Result<(), String> {
             std::thread::Builder::new()
                 .name("signals".into())
                 .spawn(move || {
-                    if let Some(sig) = signals.forever().next() {
+                    use signal_hook::consts::{SIGINT, SIGTERM};
+                    for sig in signals.forever() {
+                        if [SIGINT, SIGTERM].contains(&sig)
+                            && DEFER.load(Ordering::SeqCst)
+                            && DEFERRED
+                                .compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst)
+                                .is_ok()
+                        {
+                            continue;
+                        }
                         // Held until exit: no temporary file is created or renamed after this.
                         let temps = registry();
                         for p in temps.iter() {
                             let _ = std::fs::remove_file(p);
                         }
-                        let name = CLEANUP_SIGNALS
-                            .iter()
-                            .find(|(s, _)| *s == sig)
-                            .map_or("a signal", |(_, name)| name);
+                        let name = signal_name(sig);
                         crate::util::stdio::note(&format!("error: interrupted by {name}"));
                         signal_hook::low_level::exit(128 + sig);
                     }
