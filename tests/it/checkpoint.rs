@@ -216,6 +216,7 @@ fn a_time_limit_renders_whole_passes_and_keeps_the_checkpoint() {
     let world = crate::common::world(&d.path("s.toml"));
     let mut control = metarender::integrator::accumulation::Control::all(&|_, _| {});
     control.samples = Some(0..2);
+    control.pass_spp = Some(2);
     let (state, _, count) =
         metarender::integrator::render_passes(&world, 2, &mut control).expect("render");
     assert_eq!((count.passes, count.stop), (1, None));
@@ -244,17 +245,17 @@ fn checkpoints_of_other_settings_or_inputs_or_damaged_are_refused() {
         args.extend_from_slice(extra);
         metarender(&d.path(""), &args)
     };
-    let name = ckpt.display().to_string();
+    let name = "out.exr.checkpoint";
     // Not overwritten without --resume.
-    assert_error(&run(&[]), &[&name, "add --resume to go on from it"]);
+    assert_error(&run(&[]), &[name, "add --resume to go on from it"]);
     assert_error(
         &run(&["--resume", "--spp", "16"]),
-        &[&name, "cannot resume", "made with other settings"],
+        &[name, "cannot resume", "made with other settings"],
     );
     d.write("tri.obj", &tri(0.9));
     assert_error(
         &run(&["--resume"]),
-        &[&name, "the input tri.obj changed since it was written"],
+        &[name, "the input tri.obj changed since it was written"],
     );
     d.write("tri.obj", &tri(1.0));
     let good = std::fs::read(&ckpt).unwrap();
