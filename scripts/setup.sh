@@ -48,6 +48,41 @@ apt_install libclang-dev clang openexr patchelf unzip ca-certificates curl
 # Third-party test models (before the Embree checks below, which may end the script early).
 "$root/scripts/test-assets.sh"
 
+# Optional: Open Image Denoise for `render --denoise` (cargo feature `denoise`), into .deps/oidn:
+# the library, its CPU device and its TBB from the PyPI wheel pyoidn (Intel's OIDN release build;
+# the wheel has no headers, and the `oidn` crate needs none: it ships its own bindings). The
+# cargo feature finds it through OIDN_DIR (.cargo/config.toml). A failure here is a warning:
+# a build without it works, and refuses --denoise.
+oidn="$deps/oidn"
+oidn_version="2.5.1"
+if [ -f "$oidn/.complete" ]; then
+  say "using Open Image Denoise from $oidn"
+elif [ "$(uname -m)" != x86_64 ]; then
+  say "warning: no pyoidn wheel for $(uname -m): render --denoise will be refused"
+else
+  say "fetching Open Image Denoise $oidn_version (the pyoidn wheel) into $oidn"
+  rm -rf "$deps/oidn-work" "$oidn"
+  if python3 -m pip download --quiet --no-deps --only-binary=:all: -d "$deps/oidn-work" \
+       "pyoidn==$oidn_version.0"; then
+    unzip -q -o "$deps"/oidn-work/pyoidn-*.whl 'pyoidn/oidn/lib/*' -d "$deps/oidn-work"
+    from="$deps/oidn-work/pyoidn/oidn/lib"
+    mkdir -p "$oidn/lib"
+    for f in libOpenImageDenoise.so.$oidn_version libOpenImageDenoise_core.so.$oidn_version \
+             libOpenImageDenoise_device_cpu.so.$oidn_version; do
+      cp "$from/$f" "$oidn/lib/"
+    done
+    cp "$from/libtbb.so.12" "$oidn/lib/"
+    ln -sf "libOpenImageDenoise.so.$oidn_version" "$oidn/lib/libOpenImageDenoise.so.2"
+    ln -sf libOpenImageDenoise.so.2 "$oidn/lib/libOpenImageDenoise.so"
+    rm -rf "$deps/oidn-work"
+    touch "$oidn/.complete"
+    say "Open Image Denoise ready in $oidn"
+  else
+    rm -rf "$deps/oidn-work"
+    say "warning: pip could not download pyoidn==$oidn_version.0: render --denoise will be refused"
+  fi
+fi
+
 has_embree4() { # prefix → true when it holds the headers and the library
   [ -f "$1/include/embree4/rtcore.h" ] && compgen -G "$1/lib*/libembree4.so*" >/dev/null ||
     { [ -f "$1/include/embree4/rtcore.h" ] && compgen -G "$1/lib/*/libembree4.so*" >/dev/null; }

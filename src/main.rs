@@ -45,6 +45,9 @@ enum Command {
         /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
         #[arg(long)]
         stats: bool,
+        /// Also write an Open Image Denoise layer (EXR channels denoised.R/G/B) and OUT.denoised.png; the unbiased image stays as it is.
+        #[arg(long)]
+        denoise: bool,
     },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
@@ -211,6 +214,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             max_depth,
             opts,
             stats,
+            denoise,
         } => {
             let output = output.unwrap_or_else(|| {
                 // The stem with `.exr` appended: `my.shot.toml` gives `my.shot.exr`, where
@@ -233,6 +237,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                 accel: opts.accel,
                 overrides: opts.set,
                 stats,
+                denoise,
             })
         }
         Command::Validate { scene, opts, stats } => {

@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 use crate::accel::AccelKind;
 use crate::batch::resume::Stamp;
 use crate::budget;
+use crate::render::denoise::{self, DenoiseError};
 use crate::render::film::Film;
 use crate::scene::cache::MeshCache;
 use crate::scene::overrides::Override;
@@ -39,6 +40,8 @@ pub struct RenderConfig {
     pub overrides: Vec<Override>,
     /// Print the `--stats` line (memory per unique triangle, times) after the summary.
     pub stats: bool,
+    /// Also write a denoised layer and PNG (`crate::render::denoise`).
+    pub denoise: bool,
 }
 
 impl RenderConfig {
@@ -79,7 +82,14 @@ impl RenderConfig {
 pub fn render(cfg: &RenderConfig) -> Result<()> {
     // First, so that no temporary file (not even the writability probe) can outlive a signal.
     crate::util::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
-    let pair = OutputPair::new(&cfg.output)?;
+    anyhow::ensure!(
+        !cfg.denoise || denoise::AVAILABLE,
+        DenoiseError::Unavailable
+    );
+    let mut pair = OutputPair::new(&cfg.output)?;
+    if cfg.denoise {
+        pair = pair.with_denoised()?;
+    }
     pair.check_inputs([cfg.scene.as_path()])?;
     let started = Instant::now();
     let (mut scene, source) = crate::scene::load_with(
@@ -89,6 +99,9 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         &mut MeshCache::default(),
     )?;
     scene.print_warnings();
+    // The denoiser's guides.
+    scene.settings.aovs.albedo |= cfg.denoise;
+    scene.settings.aovs.normal |= cfg.denoise;
     let loaded = started.elapsed();
     pair.check_inputs(scene.inputs.iter().map(PathBuf::as_path))?;
     let (threads, warning) = budget::threads(cfg.threads.unwrap_or(scene.settings.threads));
@@ -98,8 +111,11 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     budget::check_memory(&scene, &cfg.scene, threads)?;
     scene.prepare_for_rendering();
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
-    let (film, stats) = crate::integrator::render(&world, threads)
+    let (mut film, stats) = crate::integrator::render(&world, threads)
         .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;
+    if cfg.denoise {
+        film.denoised = Some(denoise::denoise(&film)?);
+    }
     commit(
         &pair,
         &film,
@@ -124,7 +140,7 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     let g = &world.scene.geometry;
     note(&format!(
         "{} triangles ({} unique, {} surfaces), {} BVH built in {:.3} s; {}x{} at {} spp, {:?} integrator, \
-         max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}{dropped}{lost}",
+         max depth {}, rendered in {:.3} s ({:.3} Msamples/s, {:.3} Mrays/s); wrote {} and {}{}{dropped}{lost}",
         g.triangles(),
         g.unique_triangles(),
         g.surfaces.len(),
@@ -139,7 +155,9 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         stats.samples as f64 / secs / 1e6,
         stats.rays as f64 / secs / 1e6,
         pair.exr().display(),
-        pair.png().display()
+        pair.png().display(),
+        pair.denoised()
+            .map_or(String::new(), |d| format!(" (denoised: {})", d.display()))
     ));
     if cfg.stats {
         note(&super::stats::line(&world, loaded));
@@ -168,8 +186,13 @@ pub(crate) fn commit(
             message,
         })?;
     let stamp = Stamp::new(hash, scene, &world.scene.inputs, &png, digests);
-    pair.commit(
+    pair.commit_with(
         |w| film.encode_exr(w, |pixels| stamp.text(pixels)),
         |w| w.write_all(&png).map_err(|e| e.to_string()),
+        film.denoised.as_ref().map(|_| {
+            |w: &mut std::io::BufWriter<&std::fs::File>| {
+                film.encode_denoised_png(w, s.tonemap, s.exposure, hash)
+            }
+        }),
     )
 }

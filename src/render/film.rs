@@ -1,5 +1,6 @@
 //! The film: an RGB float image, encoded as EXR and as an sRGB PNG preview (written as one
-//! pair by `crate::util::output`).
+//! pair by `crate::util::output`), with an optional denoised layer (`crate::render::denoise`)
+//! that goes into the EXR as `denoised.R/G/B` and into a PNG of its own.
 
 use std::io::{Seek, Write};
 
@@ -62,6 +63,8 @@ pub struct Film {
     pub normal: Option<Vec<Vec3>>,
     /// Depth per pixel (when enabled).
     pub depth: Option<Vec<f32>>,
+    /// The denoised image (`render --denoise`), beside `pixels`, never in their place.
+    pub denoised: Option<Vec<Vec3>>,
 }
 
 impl Film {
@@ -80,6 +83,7 @@ impl Film {
             albedo: aovs.albedo.then(|| vec![Vec3::ZERO; n]),
             normal: aovs.normal.then(|| vec![Vec3::ZERO; n]),
             depth: aovs.depth.then(|| vec![0.0; n]),
+            denoised: None,
         }
     }
 
@@ -121,6 +125,9 @@ impl Film {
         if let Some(n) = &self.normal {
             rgb("normal.", ["X", "Y", "Z"], n);
         }
+        if let Some(d) = &self.denoised {
+            rgb("denoised.", ["R", "G", "B"], d);
+        }
         if let Some(z) = &self.depth {
             channels.push(AnyChannel::new(
                 "Z",
@@ -159,9 +166,37 @@ impl Film {
         exposure: f32,
         settings: &str,
     ) -> Result<(), String> {
+        self.encode_png_of(&self.pixels, out, (tonemap, exposure), settings)
+    }
+
+    /// As [`Film::encode_png`], of the denoised layer.
+    ///
+    /// # Errors
+    /// A message when the film has no denoised layer, or encoding or writing fails.
+    pub fn encode_denoised_png(
+        &self,
+        out: impl Write,
+        tonemap: ToneMap,
+        exposure: f32,
+        settings: &str,
+    ) -> Result<(), String> {
+        let pixels = self
+            .denoised
+            .as_deref()
+            .ok_or("the film has no denoised layer")?;
+        self.encode_png_of(pixels, out, (tonemap, exposure), settings)
+    }
+
+    /// The PNG of `pixels` (one per pixel of this film).
+    fn encode_png_of(
+        &self,
+        pixels: &[Vec3],
+        out: impl Write,
+        (tonemap, exposure): (ToneMap, f32),
+        settings: &str,
+    ) -> Result<(), String> {
         let scale = exposure.exp2();
-        let bytes: Vec<u8> = self
-            .pixels
+        let bytes: Vec<u8> = pixels
             .iter()
             .flat_map(|p| p.to_array())
             .map(|c| (255.0 * srgb_encode(tonemap.map(c * scale)) + 0.5) as u8)

@@ -7,6 +7,7 @@ pub mod bsdf;
 pub mod bump;
 pub mod camera;
 pub mod cutout;
+pub mod denoise;
 pub mod emission;
 pub mod film;
 pub mod light;

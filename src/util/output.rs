@@ -1,11 +1,14 @@
-//! The outputs of a render: an EXR and its PNG preview, committed as one pair.
+//! The outputs of a render: an EXR and its PNG preview, committed as one pair (with, for
+//! `render --denoise`, a third file: the denoised PNG, `NAME.denoised.png`).
 //!
 //! The main type is [`OutputPair`]. Its rules:
 //! - `-o NAME.exr` writes `NAME.exr` and `NAME.png`; any other extension, a directory, or a
 //!   path where either file would replace an input (by canonical path or by inode) is refused
 //!   before anything is rendered, as is a directory that does not exist or cannot be written
 //!   (checked by creating and removing a temporary file there).
-//! - Both files are written in full to temporary files beside the outputs
+//! - [`OutputPair::with_denoised`] adds `NAME.denoised.png` to the pair, checked likewise;
+//!   [`OutputPair::commit_with`] then commits the three files as one.
+//! - Both (or all three) files are written in full to temporary files beside the outputs
 //!   (`.metarender-PID-N.tmp`), flushed to disk, and only then renamed into place, one after
 //!   the other, while holding an exclusive `flock` on the directory (so two renders to the same
 //!   name commit one after the other and never end with a mixed pair) and with SIGINT and
@@ -54,13 +57,18 @@ fn error(path: &Path, message: impl Into<String>) -> OutputError {
     }
 }
 
-/// The EXR and PNG a render writes, checked and ready to be committed.
+/// The EXR and PNG a render writes (and the denoised PNG, when planned), checked and ready to
+/// be committed.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct OutputPair {
     exr: PathBuf,
     png: PathBuf,
+    denoised: Option<PathBuf>,
     dir: PathBuf,
 }
+
+/// What encodes one output file into the writer it is given.
+type Encode = fn(&mut BufWriter<&File>) -> Result<(), String>;
 
 /// The longest file name (in bytes) of Linux file systems (`NAME_MAX`).
 const MAX_NAME_BYTES: usize = 255;
@@ -100,26 +108,8 @@ impl OutputPair {
             ));
         }
         let png = exr.with_extension("png");
-        for p in [exr, png.as_path()] {
-            if let Ok(m) = std::fs::symlink_metadata(p) {
-                if !(m.is_file() || m.file_type().is_symlink()) {
-                    return Err(error(p, "exists and is not a regular file"));
-                }
-            }
-        }
-        // The temporary files are shorter: a name the directory cannot hold would fail only
-        // at the rename, after the render.
-        for p in [exr, png.as_path()] {
-            let len = p.file_name().map_or(0, |n| n.len());
-            if len > MAX_NAME_BYTES {
-                return Err(error(
-                    p,
-                    format!(
-                        "the file name has {len} bytes, more than the {MAX_NAME_BYTES} a file system allows"
-                    ),
-                ));
-            }
-        }
+        check_file(exr)?;
+        check_file(&png)?;
         let dir = directory_of(exr)?;
         drop(Temp::create(&dir).map_err(|e| {
             error(
@@ -131,8 +121,29 @@ impl OutputPair {
         Ok(OutputPair {
             exr: exr.to_owned(),
             png,
+            denoised: None,
             dir,
         })
+    }
+
+    /// Adds the denoised PNG, `NAME.denoised.png`, to the pair, checked as [`OutputPair::new`]
+    /// checks the other two.
+    ///
+    /// # Errors
+    /// [`OutputError`] for an existing file there that is not a regular file, or a name too
+    /// long for the file system.
+    pub fn with_denoised(self) -> Result<OutputPair, OutputError> {
+        let denoised = self.exr.with_extension("denoised.png");
+        check_file(&denoised)?;
+        Ok(OutputPair {
+            denoised: Some(denoised),
+            ..self
+        })
+    }
+
+    /// The denoised PNG, when planned ([`OutputPair::with_denoised`]).
+    pub fn denoised(&self) -> Option<&Path> {
+        self.denoised.as_deref()
     }
 
     /// The EXR file.
@@ -154,7 +165,9 @@ impl OutputPair {
         &self,
         inputs: impl IntoIterator<Item = &'a Path>,
     ) -> Result<(), OutputError> {
-        refuse_inputs(&[&self.exr, &self.png], "-o", inputs)
+        let mut outs = vec![self.exr.as_path(), &self.png];
+        outs.extend(self.denoised.as_deref());
+        refuse_inputs(&outs, "-o", inputs)
     }
 
     /// Writes both files to temporary files, then renames them into place together.
@@ -170,16 +183,47 @@ impl OutputPair {
         exr: impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>,
         png: impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>,
     ) -> Result<(), OutputError> {
+        self.commit_with(exr, png, None::<Encode>)
+    }
+
+    /// As [`OutputPair::commit`], with `denoised` encoding the denoised PNG: the three files
+    /// are renamed into place as one commit. `denoised` must be given exactly when the pair
+    /// was planned with [`OutputPair::with_denoised`].
+    ///
+    /// # Errors
+    /// As [`OutputPair::commit`], and [`OutputError`] when `denoised` and the plan disagree.
+    pub fn commit_with(
+        &self,
+        exr: impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>,
+        png: impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>,
+        denoised: Option<impl FnOnce(&mut BufWriter<&File>) -> Result<(), String>>,
+    ) -> Result<(), OutputError> {
+        let mut denoised_tmp = match (&self.denoised, denoised) {
+            (Some(path), Some(write)) => Some((self.write_temp(path, write)?, path)),
+            (None, None) => None,
+            (planned, _) => {
+                return Err(error(
+                    &self.exr,
+                    if planned.is_some() {
+                        "the denoised PNG was planned but not given"
+                    } else {
+                        "a denoised PNG was given but not planned (OutputPair::with_denoised)"
+                    },
+                ));
+            }
+        };
         let mut exr_tmp = self.write_temp(&self.exr, exr)?;
         let mut png_tmp = self.write_temp(&self.png, png)?;
-        // Signals wait for the registry, so both renames happen or neither does.
+        // Signals wait for the registry, so all renames happen or none does.
         let mut temps = registry();
         let dir = File::open(&self.dir).map_err(|e| error(&self.dir, e.to_string()))?;
         rustix::fs::flock(&dir, rustix::fs::FlockOperation::LockExclusive)
             .map_err(|e| error(&self.dir, format!("cannot lock: {e}")))?;
-        // The PNG first: the EXR, which records the settings hash, is renamed last, so an EXR
+        // The PNGs first: the EXR, which records the settings hash, is renamed last, so an EXR
         // with a job's hash means its PNG is in place too (what a resumed batch relies on).
-        for (tmp, path) in [(&mut png_tmp, &self.png), (&mut exr_tmp, &self.exr)] {
+        let renames = denoised_tmp.iter_mut().map(|(tmp, path)| (tmp, *path));
+        let renames = renames.chain([(&mut png_tmp, &self.png), (&mut exr_tmp, &self.exr)]);
+        for (tmp, path) in renames {
             std::fs::rename(&tmp.path, path).map_err(|e| error(path, e.to_string()))?;
             temps.retain(|p| *p != tmp.path);
             tmp.committed = true;
@@ -204,6 +248,30 @@ impl OutputPair {
         tmp.file.sync_all().map_err(|e| err(e.to_string()))?;
         Ok(tmp)
     }
+}
+
+/// Refuses an output `p` that exists and is not a regular file (or a symlink), or whose name
+/// is longer than a file system allows (the temporary files are shorter: such a name would
+/// fail only at the rename, after the render).
+///
+/// # Errors
+/// [`OutputError`] naming `p` and the cause.
+fn check_file(p: &Path) -> Result<(), OutputError> {
+    if let Ok(m) = std::fs::symlink_metadata(p) {
+        if !(m.is_file() || m.file_type().is_symlink()) {
+            return Err(error(p, "exists and is not a regular file"));
+        }
+    }
+    let len = p.file_name().map_or(0, |n| n.len());
+    if len > MAX_NAME_BYTES {
+        return Err(error(
+            p,
+            format!(
+                "the file name has {len} bytes, more than the {MAX_NAME_BYTES} a file system allows"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Plans a single output file such as a log, a JSON report or a plot, before any work: it must
