@@ -580,6 +580,49 @@ mod tests {
     }
 
     #[test]
+    fn denoised_png_commits_with_the_pair() {
+        let dir = tempfile::tempdir().unwrap();
+        let put = |s: &'static str| {
+            move |w: &mut BufWriter<&File>| w.write_all(s.as_bytes()).map_err(|e| e.to_string())
+        };
+        let plain = OutputPair::new(&dir.path().join("o.exr")).unwrap();
+        let pair = plain.clone().with_denoised().unwrap();
+        assert_eq!(
+            pair.denoised(),
+            Some(dir.path().join("o.denoised.png").as_path())
+        );
+        pair.commit_with(put("exr1"), put("png1"), Some(put("den1")))
+            .unwrap();
+        // A failing third file leaves all three as they were.
+        let e = pair
+            .commit_with(
+                put("exr2"),
+                put("png2"),
+                Some(|_: &mut BufWriter<&File>| Err("no space left".to_string())),
+            )
+            .unwrap_err();
+        assert_eq!(e.path, dir.path().join("o.denoised.png"));
+        let read = |n: &str| std::fs::read_to_string(dir.path().join(n)).unwrap();
+        assert_eq!(
+            [read("o.exr"), read("o.png"), read("o.denoised.png")],
+            ["exr1", "png1", "den1"]
+        );
+        // The plan and the call must agree.
+        assert!(pair.commit(put("exr3"), put("png3")).is_err());
+        assert!(
+            plain
+                .commit_with(put("exr3"), put("png3"), Some(put("den3")))
+                .is_err()
+        );
+        assert_eq!(read("o.exr"), "exr1");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
+        // The third name is checked as the others are.
+        let long = dir.path().join(format!("{}.exr", "n".repeat(251)));
+        let e = OutputPair::new(&long).unwrap().with_denoised().unwrap_err();
+        assert!(e.message.contains("264 bytes"), "{e}");
+    }
+
+    #[test]
     fn stale_temps_are_swept() {
         let dir = tempfile::tempdir().unwrap();
         let d = dir.path();
