@@ -45,6 +45,9 @@ enum Command {
         /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
         #[arg(long)]
         stats: bool,
+        /// Also write an Open Image Denoise layer (EXR channels denoised.R/G/B) and OUT.denoised.png; the unbiased image stays as it is.
+        #[arg(long)]
+        denoise: bool,
         #[command(flatten)]
         passes: PassOpts,
     },
@@ -247,6 +250,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             max_depth,
             opts,
             stats,
+            denoise,
             passes,
         } => {
             let output = output.unwrap_or_else(|| {
@@ -270,6 +274,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                 accel: opts.accel,
                 overrides: opts.set,
                 stats,
+                denoise,
                 checkpoint: passes.checkpoint,
                 resume: passes.resume,
                 passes: passes.passes,

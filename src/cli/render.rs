@@ -14,6 +14,7 @@ use crate::batch::shard::Shard;
 use crate::budget;
 use crate::integrator::accumulation::{Control, FilmState, PassCount, Stop};
 use crate::integrator::checkpoint::{self, Origin};
+use crate::render::denoise::{self, DenoiseError};
 use crate::render::film::{Film, ToneMap};
 use crate::scene::cache::MeshCache;
 use crate::scene::overrides::Override;
@@ -54,6 +55,8 @@ pub struct RenderConfig {
     pub time_limit: Option<Duration>,
     /// Samples per pass [default: by the clock].
     pub pass_spp: Option<u32>,
+    /// Also write a denoised layer and PNG (`crate::render::denoise`).
+    pub denoise: bool,
 }
 
 /// The exit status of a render that a signal stopped after it wrote its checkpoint: EX_TEMPFAIL
@@ -139,7 +142,14 @@ impl RenderConfig {
 pub fn render(cfg: &RenderConfig) -> Result<()> {
     // First, so that no temporary file (not even the writability probe) can outlive a signal.
     crate::util::output::install_signal_cleanup().map_err(anyhow::Error::msg)?;
-    let pair = OutputPair::new(&cfg.output)?;
+    anyhow::ensure!(
+        !cfg.denoise || denoise::AVAILABLE,
+        DenoiseError::Unavailable
+    );
+    let mut pair = OutputPair::new(&cfg.output)?;
+    if cfg.denoise {
+        pair = pair.with_denoised()?;
+    }
     pair.check_inputs([cfg.scene.as_path()])?;
     let started = Instant::now();
     let (mut scene, source) = crate::scene::load_with(
@@ -149,6 +159,9 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         &mut MeshCache::default(),
     )?;
     scene.print_warnings();
+    // The denoiser's guides.
+    scene.settings.aovs.albedo |= cfg.denoise;
+    scene.settings.aovs.normal |= cfg.denoise;
     let loaded = started.elapsed();
     pair.check_inputs(scene.inputs.iter().map(PathBuf::as_path))?;
     if cfg.passes.is_some() && scene.settings.integrator == IntegratorKind::Sppm {
@@ -213,7 +226,10 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
             checkpoint::save(share, &origin, &state)?;
         }
         (None, _) => {
-            let film = state.film(origin.photons);
+            let mut film = state.film(origin.photons);
+            if cfg.denoise {
+                film.denoised = Some(denoise::denoise(&film)?);
+            }
             commit(&pair, &film, &world, (&cfg.scene, &hash), &mut digests)?;
         }
     }
@@ -249,9 +265,11 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
             p.display()
         ),
         None => format!(
-            "wrote {} and {}",
+            "wrote {} and {}{}",
             pair.exr().display(),
-            pair.png().display()
+            pair.png().display(),
+            pair.denoised()
+                .map_or(String::new(), |d| format!(" (denoised: {})", d.display()))
         ),
     };
     let g = &world.scene.geometry;
@@ -419,8 +437,13 @@ pub(crate) fn commit_stamped(
             message,
         })?;
     let stamp = stamp(&png);
-    pair.commit(
+    pair.commit_with(
         |w| film.encode_exr(w, |pixels| stamp.text(pixels)),
         |w| w.write_all(&png).map_err(|e| e.to_string()),
+        film.denoised.as_ref().map(|_| {
+            |w: &mut std::io::BufWriter<&std::fs::File>| {
+                film.encode_denoised_png(w, tonemap, exposure, hash)
+            }
+        }),
     )
 }

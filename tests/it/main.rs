@@ -6,6 +6,7 @@ mod batch;
 mod checkpoint;
 mod cli;
 mod common;
+mod denoise;
 mod embree;
 mod fuzz;
 mod fuzz_numbers;
