@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use glam::DVec3;
 use metarender::accel::AccelKind;
 use metarender::batch::progress::Mode;
@@ -112,6 +112,18 @@ enum Command {
         /// Draw the scaling plot (throughput against triangles) as PNG.
         #[arg(long)]
         plot: Option<PathBuf>,
+    },
+    /// Print the shell's completion script, e.g. `metarender completions bash > ~/.local/share/bash-completion/completions/metarender`.
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Write the man pages (metarender.1 and one per subcommand) into a directory and list them.
+    Man {
+        /// The directory, which must exist.
+        #[arg(short, long, value_name = "DIR", default_value = ".")]
+        output: PathBuf,
     },
 }
 
@@ -293,6 +305,13 @@ fn run(args: Args) -> anyhow::Result<()> {
             json,
             plot,
         }),
+        Command::Completions { shell } => metarender::cli::completions(Args::command(), shell),
+        Command::Man { output } => {
+            for page in metarender::cli::man(Args::command(), &output)? {
+                metarender::util::stdio::print(&page.display().to_string())?;
+            }
+            Ok(())
+        }
     }
 }
 
@@ -359,6 +378,11 @@ fn global_pool() {
 fn main() -> ExitCode {
     let args = match Args::try_parse() {
         Ok(args) => args,
+        // `--version` names the libraries, which takes an Embree device: made only when asked.
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayVersion => {
+            let long = Args::command().long_version(metarender::cli::long_version());
+            return clap_exit(&long.try_get_matches().err().unwrap_or(e));
+        }
         Err(e) => return clap_exit(&e),
     };
     global_pool();

@@ -2,13 +2,19 @@
 
 mod batch;
 mod bench;
+mod completions;
+mod man;
 mod render;
 mod stats;
 mod trace;
 mod validate;
+mod version;
 
 pub use batch::{BatchConfig, JobsFailed, batch};
 pub use bench::{BenchConfig, bench};
+pub use completions::completions;
+pub use man::man;
 pub use render::{RenderConfig, render};
 pub use trace::{TraceConfig, trace};
 pub use validate::{Invalid, ValidateConfig, validate};
+pub use version::long_version;

@@ -5,6 +5,7 @@ mod backends_cutout;
 mod batch;
 mod cli;
 mod common;
+mod completions;
 mod embree;
 mod fuzz;
 mod fuzz_numbers;

@@ -32,11 +32,13 @@
 mod accel;
 mod device;
 mod filter;
+mod isa;
 mod scene;
 mod user;
 
 pub use accel::EmbreeAccel;
 pub use device::{Device, EmbreeError};
+pub use isa::isa;
 pub use scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
 
 /// Sets flush-to-zero and denormals-are-zero on the calling thread, as Embree recommends for
