@@ -7,6 +7,7 @@ mod checkpoint;
 mod cli;
 mod common;
 mod denoise;
+mod completions;
 mod embree;
 mod fuzz;
 mod fuzz_numbers;
