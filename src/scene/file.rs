@@ -44,13 +44,30 @@ pub struct SceneFile {
     pub objects: Vec<serde::de::IgnoredAny>,
 }
 
-/// Reads a scene file, applies `overrides` (see [`super::overrides`]) and parses the result.
+/// Reads a scene file, applies `overrides` (see [`super::overrides`]) and parses the result;
+/// a `.pbrt` file is translated into this format first ([`super::pbrt`]), and the warnings of
+/// that import are returned.
 ///
 /// # Errors
 /// [`SceneError`] for an unreadable file, an override that does not fit, or any syntax, key or
-/// type error (located in the file, or naming the override that caused it).
-pub fn parse(path: &Path, overrides: &[Override]) -> Result<(SceneFile, Resolved), SceneError> {
-    let source = super::overrides::resolve(path, overrides)?;
+/// type error (located in the file, or naming the override that caused it); a glTF file.
+pub fn parse(
+    path: &Path,
+    overrides: &[Override],
+) -> Result<(SceneFile, Resolved, Vec<String>), SceneError> {
+    let (source, warnings) = match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("pbrt") => super::pbrt::resolve(path, overrides)?,
+        Some(e) if e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb") => {
+            return Err(SceneError {
+                path: path.to_owned(),
+                position: None,
+                message: format!(
+                    "glTF (.{e}) scenes are not supported yet (supported: .toml, .pbrt)"
+                ),
+            });
+        }
+        _ => (super::overrides::resolve(path, overrides)?, Vec::new()),
+    };
     let text = source.text.as_str();
     let file = toml::from_str::<SceneFile>(text).map_err(|e| {
         let message = e.message().trim_end().replace('\n', "; ");
@@ -74,7 +91,7 @@ pub fn parse(path: &Path, overrides: &[Override]) -> Result<(SceneFile, Resolved
         };
         return Err(source.error(path, span, message));
     }
-    Ok((file, source))
+    Ok((file, source, warnings))
 }
 
 /// The span of the first `nan` or `inf` among `values` and everything inside them, or of a

@@ -30,6 +30,7 @@ pub mod mesh_file;
 pub mod mtl_material;
 pub mod objects;
 pub mod overrides;
+pub mod pbrt;
 pub mod settings;
 pub mod transform;
 
@@ -79,7 +80,7 @@ pub fn load_with(
     overrides: &[Override],
     cache: &mut MeshCache,
 ) -> Result<(SceneDesc, Resolved), SceneError> {
-    let (file, source) = file::parse(path, overrides)?;
+    let (file, source, import_warnings) = file::parse(path, overrides)?;
     let loc = Locator {
         path,
         source: &source,
@@ -102,7 +103,7 @@ pub fn load_with(
         meshes: HashMap::new(),
         cache,
         inputs: vec![path.to_owned()],
-        warnings: Vec::new(),
+        warnings: import_warnings,
     };
     for (kind, value) in loc.tables("materials")? {
         loader.material(&kind, &value)?;

@@ -1,0 +1,57 @@
+//! The meshes a pbrt file writes inline (`trianglemesh`, `loopsubdiv`, `bilinearmesh`), made
+//! files the scene format's `mesh` objects can name.
+//!
+//! Each is written once as a binary PLY named by the SHA-256 of its bytes, in
+//! `metarender-pbrt-meshes` under the system's temporary directory (through a temporary file
+//! renamed into place, so a reader never sees half a file). The same mesh written twice (the
+//! Killeroo `Include`d twice) is one file, which the loader then reads once and shares.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use metarender_meshio::{MeshBuffers, PlyEncoding, Positions, write_ply};
+use sha2::{Digest, Sha256};
+
+/// A mesh as pbrt gives it, in object space.
+#[derive(Debug, Default)]
+pub struct InlineMesh {
+    /// Vertex positions.
+    pub positions: Vec<[f32; 3]>,
+    /// Triangles.
+    pub indices: Vec<[u32; 3]>,
+    /// Vertex normals (`N`), if given.
+    pub normals: Option<Vec<[f32; 3]>>,
+    /// Texture coordinates (`uv`), if given.
+    pub uvs: Option<Vec<[f32; 2]>>,
+}
+
+/// The directory the meshes are written in.
+pub fn cache_dir() -> PathBuf {
+    std::env::temp_dir().join("metarender-pbrt-meshes")
+}
+
+/// Writes `mesh` (unless the same bytes are there already) and returns its path.
+///
+/// # Errors
+/// A message naming the directory or file that could not be written.
+pub fn write(mesh: InlineMesh) -> Result<PathBuf, String> {
+    let mut buffers = MeshBuffers::new(Positions::from_points(&mesh.positions), mesh.indices);
+    buffers.normals = mesh.normals;
+    buffers.uvs = mesh.uvs;
+    let mut bytes = Vec::new();
+    write_ply(&mut bytes, &buffers, PlyEncoding::BinaryLittleEndian)
+        .map_err(|e| format!("writing a mesh: {e}"))?;
+    let hash = Sha256::digest(&bytes);
+    let name: String = hash[..16].iter().map(|b| format!("{b:02x}")).collect();
+    let dir = cache_dir();
+    let path = dir.join(format!("{name}.ply"));
+    if std::fs::metadata(&path).is_ok_and(|m| m.len() == bytes.len() as u64) {
+        return Ok(path);
+    }
+    let fail = |e: std::io::Error| format!("{}: {e}", dir.display());
+    std::fs::create_dir_all(&dir).map_err(fail)?;
+    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(fail)?;
+    tmp.write_all(&bytes).map_err(fail)?;
+    tmp.persist(&path).map_err(|e| fail(e.error))?;
+    Ok(path)
+}

@@ -1,0 +1,80 @@
+//! pbrt-v4 scenes (`.pbrt`), read by translating them into the TOML scene format, so that
+//! everything downstream — `render`, `validate`, `--set`, `batch` — works on them unchanged.
+//!
+//! - [`tokenizer`]: strings, brackets, comments and words, each located;
+//! - [`parser`]: directives and their `"type name" value` parameters, `Include`/`Import`;
+//! - [`params`]: a parameter list read by name and type, marking what was read;
+//! - [`graphics_state`]: the CTM, attribute blocks, named coordinate systems;
+//! - [`spectra`]: pbrt-v4's named spectra, blackbodies and sampled spectra as RGB;
+//! - [`meshes`]: inline meshes written as PLY files the scene format can name;
+//! - [`to_scene`]: the translation, with a located warning for everything skipped or
+//!   approximated.
+//!
+//! The semantics follow pbrt-v4's own parser and scene builder (src/pbrt/parser.cpp and
+//! scene.cpp); `docs/scene-format.md` ("pbrt-v4 scenes") says what maps to what.
+
+pub mod graphics_state;
+pub mod meshes;
+pub mod params;
+pub mod parser;
+pub mod spectra;
+pub mod to_scene;
+pub mod tokenizer;
+
+use std::fmt;
+use std::path::Path;
+use std::sync::Arc;
+
+use super::error::SceneError;
+use super::overrides::{Override, Resolved};
+
+/// A position in a pbrt file: 1-based line and column (0 for the file as a whole).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Loc {
+    /// The file.
+    pub file: Arc<Path>,
+    /// 1-based line; 0 when the position is the whole file.
+    pub line: usize,
+    /// 1-based column, in characters.
+    pub col: usize,
+}
+
+impl fmt::Display for Loc {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            0 => write!(f, "{}", self.file.display()),
+            l => write!(f, "{}:{l}:{}", self.file.display(), self.col),
+        }
+    }
+}
+
+/// Whether `path` names a pbrt file (by its extension, in any case).
+pub fn is_pbrt(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"))
+}
+
+/// Reads the pbrt file `path` (and what it includes) and translates it into TOML.
+///
+/// # Errors
+/// [`SceneError`] at the file, line and column of the first problem.
+pub fn translate(path: &Path) -> Result<to_scene::Translated, SceneError> {
+    let located = |(loc, message): parser::Error| SceneError {
+        path: loc.file.to_path_buf(),
+        position: (loc.line > 0).then_some((loc.line, loc.col)),
+        message,
+    };
+    let directives = parser::parse_file(path).map_err(located)?;
+    to_scene::translate(path, &directives).map_err(located)
+}
+
+/// [`translate`], with `overrides` applied to the translated TOML as to a scene file's; also
+/// returns the import's warnings.
+///
+/// # Errors
+/// As [`translate`]; an override that does not fit.
+pub fn resolve(path: &Path, overrides: &[Override]) -> Result<(Resolved, Vec<String>), SceneError> {
+    let t = translate(path)?;
+    let resolved = super::overrides::resolve_text(path, t.toml, overrides)?;
+    Ok((resolved, t.warnings))
+}

@@ -1,0 +1,1477 @@
+//! The translation of pbrt-v4 directives into the TOML scene format (`docs/scene-format.md`,
+//! section "pbrt-v4 scenes"), which the loader then reads like any scene file.
+//!
+//! Each directive is applied to the [`GraphicsState`] or becomes tables: `[render]` and
+//! `[camera]` from `Film`, `Sampler`, `Integrator` and `Camera`; a `[[materials]]` table per
+//! `Material`, `MakeNamedMaterial` and area light; `[[lights]]` per `LightSource`;
+//! `[[objects]]` per shape, a shape inside `ObjectBegin` once with its `instances`. Whatever
+//! cannot be expressed is one located warning saying whether it was skipped or approximated,
+//! and every parameter the translation did not read is one too ([`ParamList`] marks what it
+//! reads).
+//!
+//! **Handedness.** pbrt's camera space is left-handed (`LookAt` makes `right = up × dir`), the
+//! scene format's camera right-handed (`right = dir × up`). Where the two disagree — every
+//! plain `LookAt`; not after pbrt's customary `Scale -1 1 1` — the whole world is reflected in
+//! the plane through the eye spanned by the view and up directions, which leaves the camera
+//! where it is and makes the image pbrt's.
+
+use std::collections::{HashMap, HashSet};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use glam::{DMat4, DVec3, DVec4};
+
+use super::Loc;
+use super::graphics_state::{self, GraphicsState, MaterialRef};
+use super::meshes::{self, InlineMesh};
+use super::params::{Colour, Float, ParamList, SpectrumUse};
+use super::parser::{Directive, Error, Param};
+
+/// A pbrt file translated: the TOML scene and the located warnings.
+#[derive(Debug)]
+pub struct Translated {
+    /// The scene, in the TOML format.
+    pub toml: String,
+    /// One line each: `FILE:LINE:COL: what … skipped|approximated`.
+    pub warnings: Vec<String>,
+}
+
+/// Translates the directives of a pbrt file (`path`, whose directory resolves relative file
+/// names, as pbrt's search directory).
+///
+/// # Errors
+/// The location and cause of the first error: a directive whose values make no sense (a
+/// singular transform, a mesh index out of range, an unknown named material).
+pub fn translate(path: &Path, directives: &[Directive]) -> Result<Translated, Error> {
+    let mut b = Builder {
+        dir: path.parent().map_or_else(PathBuf::new, Path::to_path_buf),
+        stem: path.file_stem().map(|s| s.to_string_lossy().into_owned()),
+        resolution: (1280, 720),
+        mirror: DMat4::IDENTITY,
+        ..Builder::default()
+    };
+    for d in directives {
+        b.directive(d)?;
+        for p in d.params.iter().filter(|p| !p.used.get()) {
+            let what = d.strs.first().map_or(String::new(), |s| format!(" {s:?}"));
+            b.warn(
+                &p.loc,
+                format!(
+                    "{}{what}: parameter \"{} {}\" skipped",
+                    d.name, p.ty, p.name
+                ),
+            );
+        }
+    }
+    let open: Vec<Loc> = b.gs.open_blocks().cloned().collect();
+    for loc in open {
+        b.warn(
+            &loc,
+            "block not closed before the end of the file: closed there".into(),
+        );
+    }
+    b.finish()
+}
+
+/// A texture reduced to the constant the scene format can take, and why it is approximate.
+#[derive(Debug, Clone)]
+struct Tex {
+    value: DVec3,
+    approximate: bool,
+}
+
+/// How a material's surfaces must be oriented (see [`Builder::orient`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Sidedness {
+    /// Two-sided: orientation does not matter.
+    Any,
+    /// Glass: its inside is opposite the normal.
+    Dielectric,
+    /// A one-sided emitter: it emits on the side of its winding normal.
+    Emitter,
+}
+
+/// A shape as the scene format places it: a mesh file, or a sphere.
+#[derive(Debug, Clone)]
+enum Placed {
+    Mesh {
+        /// The object-space mesh, or the file it is in.
+        source: MeshSource,
+        /// Levels of Loop subdivision.
+        subdivide: u32,
+        /// Flat shading (pbrt shades a mesh without normals flat).
+        flat: bool,
+        material: String,
+        sidedness: Sidedness,
+        reverse: bool,
+        /// Object to world (inside an object: to the object's space).
+        ctm: DMat4,
+        loc: Loc,
+    },
+    Sphere {
+        radius: f64,
+        material: String,
+        ctm: DMat4,
+        loc: Loc,
+    },
+}
+
+#[derive(Debug, Clone)]
+enum MeshSource {
+    /// Written inline (index into `Builder::inline`).
+    Inline(usize),
+    /// A PLY file.
+    File(PathBuf),
+}
+
+/// An `ObjectBegin` definition and its instances.
+#[derive(Debug, Default)]
+struct Object {
+    shapes: Vec<Placed>,
+    /// World from instance, for each `ObjectInstance`.
+    instances: Vec<DMat4>,
+}
+
+#[derive(Debug, Default)]
+struct Builder {
+    dir: PathBuf,
+    stem: Option<String>,
+    gs: GraphicsState,
+    warnings: Vec<String>,
+    seen: HashSet<String>,
+    /// `[render]` keys and their TOML values (a key set twice keeps its last value).
+    render: Vec<(&'static str, String)>,
+    /// `[camera]`, once `Camera` is read.
+    camera: Option<String>,
+    /// The camera's world-from-camera matrix and parameters, kept until the film's aspect
+    /// ratio is known.
+    camera_def: Option<(DMat4, f64, f64, f64)>,
+    resolution: (u32, u32),
+    /// The reflection that makes pbrt's handedness the scene format's (see the module doc).
+    mirror: DMat4,
+    in_world: bool,
+    /// `[[materials]]`, `[[lights]]` and `[[objects]]` tables.
+    materials: Vec<String>,
+    lights: Vec<String>,
+    objects: Vec<String>,
+    /// Each `Material` directive's name in the TOML and what [`Builder::material`] made of it.
+    anonymous: Vec<(String, Option<(String, Sidedness)>)>,
+    /// Named materials: what [`Builder::material`] made of them.
+    named: HashMap<String, Option<(String, Sidedness)>>,
+    /// Whether pbrt's default material has been written.
+    default_written: bool,
+    /// `AreaLightSource` emissions: radiance, two-sided, and whether written.
+    area_lights: Vec<(DVec3, bool, bool)>,
+    textures: HashMap<String, Tex>,
+    inline: Vec<InlineMesh>,
+    /// Inline meshes already written, by index and whether their winding is flipped.
+    written: HashMap<(usize, bool), PathBuf>,
+    /// Flipped copies of PLY files.
+    flipped_files: HashMap<PathBuf, PathBuf>,
+    objects_def: HashMap<String, Object>,
+    object_order: Vec<String>,
+    /// The object being defined.
+    current_object: Option<String>,
+    /// `ActiveTransform EndTime`: transforms apply to the end time only (skipped).
+    end_time_only: bool,
+}
+
+/// A number as TOML (`f32`, as the scene format reads it).
+fn num(x: f64) -> String {
+    format!("{:?}", x as f32)
+}
+
+fn vec3(v: DVec3) -> String {
+    format!("[{}, {}, {}]", num(v.x), num(v.y), num(v.z))
+}
+
+fn string(s: &str) -> String {
+    toml::Value::String(s.to_owned()).to_string()
+}
+
+/// A transform step `{ matrix = [...] }`, row-major with the last row 0 0 0 1.
+fn matrix(m: DMat4) -> String {
+    let r = m.transpose().to_cols_array();
+    let cells: Vec<String> = r[..12].iter().map(|&x| num(x)).collect();
+    format!("{{ matrix = [{}, 0.0, 0.0, 0.0, 1.0] }}", cells.join(", "))
+}
+
+fn point(m: DMat4, p: DVec3) -> DVec3 {
+    m.transform_point3(p)
+}
+
+/// Whether `m` is affine, finite and invertible (the scene format takes nothing else).
+fn usable(m: DMat4) -> bool {
+    let det = m.determinant();
+    m.row(3) == DVec4::new(0.0, 0.0, 0.0, 1.0) && det.is_finite() && det.abs() > 1e-300
+}
+
+impl Builder {
+    /// Sets `[render]` key `key` to the TOML `value`.
+    fn set(&mut self, key: &'static str, value: String) {
+        self.render.retain(|(k, _)| *k != key);
+        self.render.push((key, value));
+    }
+
+    fn warn(&mut self, loc: &Loc, message: String) {
+        let line = format!("{loc}: {message}");
+        if self.seen.insert(line.clone()) {
+            self.warnings.push(line);
+        }
+    }
+
+    fn directive(&mut self, d: &Directive) -> Result<(), Error> {
+        let loc = &d.loc;
+        let n = &d.nums;
+        let v3 = |i: usize| DVec3::new(n[i], n[i + 1], n[i + 2]);
+        let transform = match d.name.as_str() {
+            "Identity" => Some(None),
+            "Translate" => Some(Some(DMat4::from_translation(v3(0)))),
+            "Scale" => Some(Some(DMat4::from_scale(v3(0)))),
+            "Rotate" => match graphics_state::rotate(n[0], v3(1)) {
+                Some(m) => Some(Some(m)),
+                None => return Err((loc.clone(), "Rotate: the axis is zero".into())),
+            },
+            "LookAt" => match graphics_state::look_at(v3(0), v3(3), v3(6)) {
+                Some(m) => Some(Some(m)),
+                None => {
+                    return Err((
+                        loc.clone(),
+                        "LookAt: the eye is the target, or up is parallel to the view".into(),
+                    ));
+                }
+            },
+            "Transform" => Some(Some(graphics_state::from_pbrt_order(n))),
+            "ConcatTransform" => Some(Some(graphics_state::from_pbrt_order(n))),
+            _ => None,
+        };
+        if let Some(m) = transform {
+            if self.end_time_only {
+                self.warn(
+                    loc,
+                    format!("{} for the end time only (motion blur): skipped", d.name),
+                );
+                return Ok(());
+            }
+            match (d.name.as_str(), m) {
+                ("Identity", _) => self.gs.cur.ctm = DMat4::IDENTITY,
+                ("Transform", Some(m)) => self.gs.cur.ctm = m,
+                (_, Some(m)) => self.gs.concat(m),
+                (_, None) => {}
+            }
+            return Ok(());
+        }
+        match d.name.as_str() {
+            "AttributeBegin" | "TransformBegin" => {
+                self.gs.push(d.name == "TransformBegin", loc.clone());
+            }
+            "AttributeEnd" | "TransformEnd" => {
+                if let Err(why) = self.gs.pop(d.name == "TransformEnd") {
+                    self.warn(loc, format!("{} {why}", d.name));
+                }
+            }
+            "ReverseOrientation" => self.gs.cur.reverse_orientation ^= true,
+            "CoordinateSystem" => self.gs.name_coordinate_system(&d.strs[0]),
+            "CoordSysTransform" => {
+                if !self.gs.use_coordinate_system(&d.strs[0]) {
+                    self.warn(
+                        loc,
+                        format!(
+                            "CoordSysTransform: unknown coordinate system {:?}: skipped",
+                            d.strs[0]
+                        ),
+                    );
+                }
+            }
+            "ActiveTransform" => {
+                self.end_time_only = d.strs[0] == "EndTime";
+                if d.strs[0] != "StartTime" {
+                    self.warn(loc, format!("ActiveTransform {} (motion blur): approximated by the start time's transforms", d.strs[0]));
+                }
+            }
+            "TransformTimes" => self.warn(loc, "TransformTimes (motion blur) skipped".into()),
+            "Camera" => self.camera(d)?,
+            "Film" => self.film(d)?,
+            "Sampler" => {
+                if let Some(spp) = d.params.int("pixelsamples")? {
+                    self.set("spp", spp.max(1).to_string());
+                }
+                if let Some(seed) = d.params.int("seed")? {
+                    self.set("seed", seed.max(0).to_string());
+                }
+            }
+            "Integrator" => self.integrator(d)?,
+            "WorldBegin" => {
+                self.world_begin();
+            }
+            "WorldEnd" => {}
+            "Option" | "ColorSpace" | "PixelFilter" | "Accelerator" | "MakeNamedMedium"
+            | "MediumInterface" | "Attribute" => {
+                // Their parameters are not read: this warning covers them.
+                for p in &d.params {
+                    p.used.set(true);
+                }
+                let what = d.strs.first().map_or(String::new(), |s| format!(" {s:?}"));
+                let how = match d.name.as_str() {
+                    "PixelFilter" => "approximated by a box filter",
+                    _ => "skipped",
+                };
+                self.warn(loc, format!("{}{what} {how}", d.name));
+            }
+            "Texture" => self.texture(d)?,
+            "Material" => {
+                let name = format!("#{}", self.anonymous.len());
+                let made = self.material(&d.strs[0], &d.params, loc)?;
+                if let Some((body, _)) = &made {
+                    self.materials
+                        .push(format!("name = {}\n{body}", string(&name)));
+                }
+                self.anonymous.push((name, made));
+                self.gs.cur.material = MaterialRef::Anonymous(self.anonymous.len() - 1);
+            }
+            "MakeNamedMaterial" => {
+                let name = d.strs[0].clone();
+                let Some((kind, _)) = d.params.string("type")? else {
+                    return Err((
+                        loc.clone(),
+                        format!("MakeNamedMaterial {name:?}: no \"string type\""),
+                    ));
+                };
+                let made = self.material(&kind, &d.params, loc)?;
+                if self.named.contains_key(&name) {
+                    self.warn(loc, format!("MakeNamedMaterial {name:?} redefined: the first definition is kept, this one skipped"));
+                } else {
+                    if let Some((body, _)) = &made {
+                        self.materials
+                            .push(format!("name = {}\n{body}", string(&name)));
+                    }
+                    self.named.insert(name, made);
+                }
+            }
+            "NamedMaterial" => {
+                self.gs.cur.material = MaterialRef::Named(d.strs[0].clone(), loc.clone());
+            }
+            "LightSource" => self.light(d)?,
+            "AreaLightSource" => {
+                if d.strs[0] != "diffuse" {
+                    self.warn(loc, format!("AreaLightSource {:?} skipped", d.strs[0]));
+                    for p in &d.params {
+                        p.used.set(true);
+                    }
+                    self.gs.cur.area_light = None;
+                    return Ok(());
+                }
+                let l = self.emission(&d.params, "L", loc)?;
+                let two_sided = d.params.boolean("twosided")?.unwrap_or(false);
+                self.area_lights.push((l, two_sided, false));
+                self.gs.cur.area_light = Some(self.area_lights.len() - 1);
+            }
+            "Shape" => self.shape(d)?,
+            "ObjectBegin" => {
+                if let Some(open) = &self.current_object {
+                    return Err((
+                        loc.clone(),
+                        format!("ObjectBegin inside the definition of object {open:?}"),
+                    ));
+                }
+                self.gs.push(false, loc.clone());
+                let name = d.strs[0].clone();
+                if self.objects_def.contains_key(&name) {
+                    self.warn(loc, format!("ObjectBegin {name:?} redefined: its shapes are added to the first definition (approximated)"));
+                } else {
+                    self.object_order.push(name.clone());
+                    self.objects_def.insert(name.clone(), Object::default());
+                }
+                self.current_object = Some(name);
+            }
+            "ObjectEnd" => {
+                if self.current_object.take().is_none() {
+                    self.warn(loc, "ObjectEnd without ObjectBegin: skipped".into());
+                } else if let Err(why) = self.gs.pop(false) {
+                    self.warn(loc, format!("ObjectEnd {why}"));
+                }
+            }
+            "ObjectInstance" => {
+                let at = self.mirror * self.gs.cur.ctm;
+                if !usable(at) {
+                    return Err((
+                        loc.clone(),
+                        "ObjectInstance: the transform is singular or projective".into(),
+                    ));
+                }
+                match self.objects_def.get_mut(&d.strs[0]) {
+                    Some(o) => o.instances.push(at),
+                    None => {
+                        return Err((
+                            loc.clone(),
+                            format!("ObjectInstance: no object named {:?}", d.strs[0]),
+                        ));
+                    }
+                }
+            }
+            other => unreachable!("the parser knows no directive {other}"),
+        }
+        Ok(())
+    }
+
+    /// `WorldBegin`: resets the CTM, names `world`, fixes the handedness reflection.
+    fn world_begin(&mut self) {
+        self.in_world = true;
+        self.gs.cur.ctm = DMat4::IDENTITY;
+        self.gs.name_coordinate_system("world");
+        let world_from_camera = self.camera_def.map_or(DMat4::IDENTITY, |c| c.0);
+        let eye = point(world_from_camera, DVec3::ZERO);
+        let forward = world_from_camera.transform_vector3(DVec3::Z);
+        let up = world_from_camera.transform_vector3(DVec3::Y);
+        let right = world_from_camera.transform_vector3(DVec3::X);
+        let ours = forward.cross(up);
+        self.mirror = match ours.try_normalize() {
+            Some(n) if right.dot(n) < 0.0 => {
+                // p ↦ p − 2((p − eye)·n) n
+                let lin =
+                    glam::DMat3::IDENTITY - 2.0 * glam::DMat3::from_cols(n * n.x, n * n.y, n * n.z);
+                DMat4::from_translation(eye) * DMat4::from_mat3(lin) * DMat4::from_translation(-eye)
+            }
+            _ => DMat4::IDENTITY,
+        };
+        self.write_camera();
+    }
+
+    fn camera(&mut self, d: &Directive) -> Result<(), Error> {
+        let loc = &d.loc;
+        if d.strs[0] != "perspective" {
+            self.warn(
+                loc,
+                format!(
+                    "Camera {:?}: approximated by a perspective camera",
+                    d.strs[0]
+                ),
+            );
+        }
+        let world_from_camera = self.gs.cur.ctm.inverse();
+        if !usable(world_from_camera) || !usable(self.gs.cur.ctm) {
+            return Err((
+                loc.clone(),
+                "Camera: the transform is singular or projective".into(),
+            ));
+        }
+        self.gs.name_matrix("camera", world_from_camera);
+        let fov = d.params.float("fov")?.unwrap_or(90.0);
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err((loc.clone(), format!("Camera: fov {fov} is not in (0, 180)")));
+        }
+        let lens = d.params.float("lensradius")?.unwrap_or(0.0);
+        let focus = d.params.float("focaldistance")?.unwrap_or(1e6);
+        if lens < 0.0 || focus <= 0.0 {
+            return Err((
+                loc.clone(),
+                "Camera: lensradius must be ≥ 0 and focaldistance > 0".into(),
+            ));
+        }
+        self.camera_def = Some((world_from_camera, fov, lens, focus));
+        Ok(())
+    }
+
+    /// `[camera]`, from the camera and the film (pbrt's `fov` is that of the shorter side; the
+    /// scene format's is vertical).
+    fn write_camera(&mut self) {
+        let (world_from_camera, fov, lens, focus) =
+            self.camera_def.unwrap_or((DMat4::IDENTITY, 90.0, 0.0, 1e6));
+        let m = self.mirror * world_from_camera;
+        let eye = point(m, DVec3::ZERO);
+        let forward = m.transform_vector3(DVec3::Z).normalize();
+        let up = m.transform_vector3(DVec3::Y);
+        let (w, h) = self.resolution;
+        let vfov = if w < h {
+            2.0 * ((fov.to_radians() / 2.0).tan() * f64::from(h) / f64::from(w))
+                .atan()
+                .to_degrees()
+        } else {
+            fov
+        };
+        let mut c = format!(
+            "eye = {}\nlook_at = {}\nup = {}\nfov = {}\n",
+            vec3(eye),
+            vec3(eye + forward),
+            vec3(up),
+            num(vfov)
+        );
+        if lens > 0.0 {
+            let _ = write!(
+                c,
+                "lens_radius = {}\nfocus_distance = {}\n",
+                num(lens),
+                num(focus)
+            );
+        }
+        self.camera = Some(c);
+    }
+
+    fn film(&mut self, d: &Directive) -> Result<(), Error> {
+        let loc = &d.loc;
+        if d.strs[0] != "rgb" {
+            self.warn(
+                loc,
+                format!("Film {:?}: approximated by an RGB film", d.strs[0]),
+            );
+        }
+        let x = d.params.int("xresolution")?.unwrap_or(1280);
+        let y = d.params.int("yresolution")?.unwrap_or(720);
+        if x <= 0 || y <= 0 || x > i64::from(u32::MAX) || y > i64::from(u32::MAX) {
+            return Err((
+                loc.clone(),
+                format!("Film: resolution {x}×{y} is not positive"),
+            ));
+        }
+        self.resolution = (x as u32, y as u32);
+        if let Some((name, at)) = d.params.string("filename")? {
+            let default = self.stem.as_ref().map(|s| format!("{s}.exr"));
+            if Some(&name) != default.as_ref() {
+                self.warn(
+                    &at,
+                    format!("Film filename {name:?} skipped: the output is named by `render -o`"),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn integrator(&mut self, d: &Directive) -> Result<(), Error> {
+        let kind = match d.strs[0].as_str() {
+            "path" | "volpath" => "path",
+            "sppm" => "sppm",
+            other => {
+                self.warn(
+                    &d.loc,
+                    format!("Integrator {other:?}: approximated by \"path\""),
+                );
+                "path"
+            }
+        };
+        self.set("integrator", string(kind));
+        if let Some(depth) = d.params.int("maxdepth")? {
+            self.set("max_depth", depth.clamp(1, 1000).to_string());
+        }
+        if kind == "sppm" {
+            let mut sppm = Vec::new();
+            if let Some(r) = d.params.float("radius")? {
+                sppm.push(format!("radius = {}", num(r)));
+            }
+            if let Some(p) = d.params.int("photonsperiteration")?.filter(|&p| p > 0) {
+                sppm.push(format!("photons = {p}"));
+            }
+            if let Some(seed) = d.params.int("seed")? {
+                self.set("seed", seed.max(0).to_string());
+            }
+            if !sppm.is_empty() {
+                self.set("sppm", format!("{{ {} }}", sppm.join(", ")));
+            }
+        }
+        Ok(())
+    }
+
+    /// An emitter's colour `name` × `scale` (pbrt-v4: default white, RGB as it is).
+    fn emission(&mut self, params: &[Param], name: &str, loc: &Loc) -> Result<DVec3, Error> {
+        let scale = params.float("scale")?.unwrap_or(1.0);
+        let c = match params.colour(name, SpectrumUse::Illuminant)? {
+            None => DVec3::ONE,
+            Some(Colour::Rgb(c, note)) => {
+                if let Some(note) = note {
+                    self.warn(loc, format!("\"{name}\": {note}"));
+                }
+                c
+            }
+            Some(Colour::Texture(_, at)) => {
+                self.warn(
+                    &at,
+                    format!("\"texture {name}\": textured emission approximated by white"),
+                );
+                DVec3::ONE
+            }
+        };
+        Ok(c * scale)
+    }
+
+    /// A colour parameter of a material, textures reduced to constants.
+    fn colour(&mut self, params: &[Param], name: &str, default: DVec3) -> Result<DVec3, Error> {
+        Ok(match params.colour(name, SpectrumUse::Plain)? {
+            None => default,
+            Some(Colour::Rgb(c, note)) => {
+                if let Some(note) = note {
+                    let at = params.find(name, &["spectrum"]).map(|p| p.loc.clone());
+                    if let Some(at) = at {
+                        self.warn(&at, format!("\"spectrum {name}\": {note}"));
+                    }
+                }
+                c
+            }
+            Some(Colour::Texture(t, at)) => self.texture_value(&t, &at)?,
+        })
+    }
+
+    /// A float parameter of a material, textures reduced to constants.
+    fn float(&mut self, params: &[Param], name: &str, default: f64) -> Result<f64, Error> {
+        Ok(match params.float_or_texture(name)? {
+            None => default,
+            Some(Float::Value(x)) => x,
+            Some(Float::Texture(t, at)) => self.texture_value(&t, &at)?.x,
+        })
+    }
+
+    fn texture_value(&mut self, name: &str, at: &Loc) -> Result<DVec3, Error> {
+        match self.textures.get(name) {
+            Some(t) => Ok(t.value),
+            None => Err((at.clone(), format!("no texture named {name:?}"))),
+        }
+    }
+
+    /// `Texture "name" "spectrum"|"float" "class"`: reduced to the constant it is, or its mean.
+    fn texture(&mut self, d: &Directive) -> Result<(), Error> {
+        let (name, class, loc) = (&d.strs[0], d.strs[2].as_str(), &d.loc);
+        let float = match d.strs[1].as_str() {
+            "float" => true,
+            "spectrum" | "color" => false,
+            other => {
+                return Err((
+                    loc.clone(),
+                    format!(
+                        "Texture {name:?}: type {other:?} is neither \"float\" nor \"spectrum\""
+                    ),
+                ));
+            }
+        };
+        let p = &d.params;
+        // A texture parameter: a value, or another texture.
+        let arg = |b: &mut Builder, key: &str, default: f64| -> Result<(DVec3, bool), Error> {
+            if float {
+                match p.float_or_texture(key)? {
+                    None => Ok((DVec3::splat(default), false)),
+                    Some(Float::Value(x)) => Ok((DVec3::splat(x), false)),
+                    Some(Float::Texture(t, at)) => {
+                        b.texture_value(&t, &at)?;
+                        Ok((b.textures[&t].value, b.textures[&t].approximate))
+                    }
+                }
+            } else {
+                match p.colour(key, SpectrumUse::Plain)? {
+                    None => Ok((DVec3::splat(default), false)),
+                    Some(Colour::Rgb(c, note)) => Ok((c, note.is_some())),
+                    Some(Colour::Texture(t, at)) => {
+                        b.texture_value(&t, &at)?;
+                        Ok((b.textures[&t].value, b.textures[&t].approximate))
+                    }
+                }
+            }
+        };
+        let (value, approximate, why) = match class {
+            "constant" => {
+                let (v, a) = arg(self, "value", 1.0)?;
+                (v, a, "")
+            }
+            "scale" => {
+                let ((t, a), (s, b)) = (arg(self, "tex", 1.0)?, arg(self, "scale", 1.0)?);
+                (t * s, a || b, "")
+            }
+            "mix" => {
+                let ((t1, a), (t2, b)) = (arg(self, "tex1", 0.0)?, arg(self, "tex2", 1.0)?);
+                let amount = self.float(p, "amount", 0.5)?;
+                (t1.lerp(t2, amount), a || b, "")
+            }
+            "checkerboard" => {
+                let ((t1, _), (t2, _)) = (arg(self, "tex1", 1.0)?, arg(self, "tex2", 0.0)?);
+                (0.5 * (t1 + t2), true, "by the mean of its two textures")
+            }
+            "imagemap" => {
+                let scale = p.float("scale")?.unwrap_or(1.0);
+                let file = p.string("filename")?.map(|f| f.0).unwrap_or_default();
+                let why = format!(
+                    "image {file:?} approximated by grey 0.5 × scale (the scene format has no image textures on its own materials)"
+                );
+                self.warn(loc, format!("Texture {name:?} \"imagemap\": {why}"));
+                self.textures.insert(
+                    name.clone(),
+                    Tex {
+                        value: DVec3::splat(0.5 * scale),
+                        approximate: true,
+                    },
+                );
+                for q in p {
+                    q.used.set(true);
+                }
+                return Ok(());
+            }
+            other => {
+                for q in p {
+                    q.used.set(true);
+                }
+                self.warn(
+                    loc,
+                    format!("Texture {name:?} {other:?}: approximated by grey 0.5"),
+                );
+                self.textures.insert(
+                    name.clone(),
+                    Tex {
+                        value: DVec3::splat(0.5),
+                        approximate: true,
+                    },
+                );
+                return Ok(());
+            }
+        };
+        if !why.is_empty() {
+            self.warn(
+                loc,
+                format!("Texture {name:?} {class:?}: approximated {why}"),
+            );
+        }
+        self.textures
+            .insert(name.clone(), Tex { value, approximate });
+        Ok(())
+    }
+
+    /// The TOML body of a material of pbrt type `kind`, and its sidedness; `None` for
+    /// `interface`, which marks a medium's boundary and is no surface.
+    fn material(
+        &mut self,
+        kind: &str,
+        p: &[Param],
+        loc: &Loc,
+    ) -> Result<Option<(String, Sidedness)>, Error> {
+        let refl = |b: &mut Builder, key: &str, default: f64| -> Result<DVec3, Error> {
+            let c = b.colour(p, key, DVec3::splat(default))?;
+            let clamped = c.clamp(DVec3::ZERO, DVec3::ONE);
+            if clamped != c {
+                b.warn(
+                    loc,
+                    format!(
+                        "Material {kind:?}: {key} {} outside [0, 1]: approximated by clamping",
+                        vec3(c)
+                    ),
+                );
+            }
+            Ok(clamped)
+        };
+        // pbrt's roughness with `remaproughness` (α = √roughness, the scene format's meaning)
+        // or without it (α as given).
+        let roughness = |b: &mut Builder| -> Result<f64, Error> {
+            let r = b.float(p, "roughness", 0.0)?;
+            let u = b.float(p, "uroughness", r)?;
+            let v = b.float(p, "vroughness", r)?;
+            if u != v {
+                b.warn(loc, format!("Material {kind:?}: anisotropic roughness ({u}, {v}) approximated by their mean"));
+            }
+            let r = 0.5 * (u + v);
+            let remap = p.boolean("remaproughness")?.unwrap_or(true);
+            Ok(if remap {
+                r.max(0.0)
+            } else {
+                r.max(0.0).powi(2)
+            })
+        };
+        let eta = |b: &mut Builder, default: f64| -> Result<f64, Error> {
+            match p.float_or_texture("eta") {
+                Ok(Some(Float::Value(x))) => Ok(x),
+                _ => {
+                    let c = b.colour(p, "eta", DVec3::splat(default))?;
+                    if c.max_element() - c.min_element() > 1e-9 {
+                        b.warn(loc, format!("Material {kind:?}: dispersion (eta {}) approximated by the green index", vec3(c)));
+                    }
+                    Ok(c.y)
+                }
+            }
+        };
+        Ok(Some(match kind {
+            "diffuse" => (
+                format!(
+                    "type = \"diffuse\"\nreflectance = {}\n",
+                    vec3(refl(self, "reflectance", 0.5)?)
+                ),
+                Sidedness::Any,
+            ),
+            "coateddiffuse" => {
+                let r = refl(self, "reflectance", 0.5)?;
+                let rough = roughness(self)?;
+                let e = eta(self, 1.5)?;
+                (
+                    format!(
+                        "type = \"coated-diffuse\"\nreflectance = {}\nroughness = {}\neta = {}\n",
+                        vec3(r),
+                        num(rough),
+                        num(e.max(1.0))
+                    ),
+                    Sidedness::Any,
+                )
+            }
+            "conductor" | "coatedconductor" => {
+                if kind == "coatedconductor" {
+                    self.warn(loc, "Material \"coatedconductor\": approximated by its conductor without the coat".into());
+                }
+                let (eta_key, k_key, r_key) = if kind == "conductor" {
+                    ("eta", "k", "reflectance")
+                } else {
+                    ("conductor.eta", "conductor.k", "reflectance")
+                };
+                let rough = if kind == "conductor" {
+                    roughness(self)?
+                } else {
+                    self.float(p, "conductor.roughness", 0.0)?
+                };
+                let body = if p.colour(r_key, SpectrumUse::Plain)?.is_some() {
+                    format!("reflectance = {}\n", vec3(refl(self, r_key, 1.0)?))
+                } else {
+                    let cu_eta = DVec3::new(0.3188, 0.9656, 1.1574);
+                    let cu_k = DVec3::new(3.1047, 2.5776, 2.4530);
+                    let e = self.colour(p, eta_key, cu_eta)?.max(DVec3::splat(1e-4));
+                    let k = self.colour(p, k_key, cu_k)?.max(DVec3::ZERO);
+                    format!("eta = {}\nk = {}\n", vec3(e), vec3(k))
+                };
+                (
+                    format!("type = \"conductor\"\n{body}roughness = {}\n", num(rough)),
+                    Sidedness::Any,
+                )
+            }
+            "dielectric" | "thindielectric" => {
+                if kind == "thindielectric" {
+                    self.warn(loc, "Material \"thindielectric\": approximated by \"dielectric\" (a solid glass, not a thin sheet)".into());
+                }
+                let e = eta(self, 1.5)?;
+                if kind == "dielectric" && roughness(self)? > 0.0 {
+                    self.warn(
+                        loc,
+                        "Material \"dielectric\": rough glass approximated by smooth glass".into(),
+                    );
+                }
+                (
+                    format!("type = \"dielectric\"\neta = {}\n", num(e.max(1.0 + 1e-6))),
+                    Sidedness::Dielectric,
+                )
+            }
+            "diffusetransmission" => {
+                let r = refl(self, "reflectance", 0.25)?;
+                let scale = self.float(p, "scale", 1.0)?;
+                self.warn(loc, "Material \"diffusetransmission\": approximated by \"diffuse\" (its transmission is lost)".into());
+                let _ = self.colour(p, "transmittance", DVec3::splat(0.25))?;
+                (
+                    format!(
+                        "type = \"diffuse\"\nreflectance = {}\n",
+                        vec3((r * scale).min(DVec3::ONE))
+                    ),
+                    Sidedness::Any,
+                )
+            }
+            "mix" => {
+                let Some((names, at)) = p.strings("materials") else {
+                    return Err((
+                        loc.clone(),
+                        "Material \"mix\": no \"string materials\"".into(),
+                    ));
+                };
+                if names.len() != 2 {
+                    return Err((
+                        at,
+                        "Material \"mix\": \"string materials\" takes two names".into(),
+                    ));
+                }
+                let amount = self.float(p, "amount", 0.5)?;
+                let pick = &names[usize::from(amount >= 0.5)];
+                let Some(chosen) = self.named.get(pick).cloned() else {
+                    return Err((at, format!("Material \"mix\": no named material {pick:?}")));
+                };
+                self.warn(loc, format!("Material \"mix\" (amount {amount}): approximated by the likelier material {pick:?}"));
+                return Ok(chosen);
+            }
+            "interface" => return Ok(None),
+            other => {
+                for q in p {
+                    q.used.set(true);
+                }
+                self.warn(
+                    loc,
+                    format!("Material {other:?}: approximated by grey diffuse"),
+                );
+                (
+                    "type = \"diffuse\"\nreflectance = 0.5\n".into(),
+                    Sidedness::Any,
+                )
+            }
+        }))
+    }
+
+    fn light(&mut self, d: &Directive) -> Result<(), Error> {
+        let (p, loc) = (&d.params, &d.loc);
+        let m = self.mirror * self.gs.cur.ctm;
+        let v = |key: &str, default: DVec3| -> DVec3 {
+            p.nums(key, &["point3", "vector3"])
+                .map_or(default, |(n, _)| DVec3::new(n[0], n[1], n[2]))
+        };
+        let table = match d.strs[0].as_str() {
+            "point" => {
+                let mut i = self.emission(p, "I", loc)?;
+                if let Some(power) = p.float("power")?.filter(|&x| x > 0.0) {
+                    i *= power / (4.0 * std::f64::consts::PI);
+                }
+                let from = point(m, v("from", DVec3::ZERO));
+                format!(
+                    "type = \"point\"\nposition = {}\nintensity = {}\n",
+                    vec3(from),
+                    vec3(i)
+                )
+            }
+            "spot" => {
+                let mut i = self.emission(p, "I", loc)?;
+                let cone = p.float("coneangle")?.unwrap_or(30.0);
+                let delta = p.float("conedeltaangle")?.unwrap_or(5.0).clamp(0.0, cone);
+                if let Some(power) = p.float("power")?.filter(|&x| x > 0.0) {
+                    let (start, end) = ((cone - delta).to_radians().cos(), cone.to_radians().cos());
+                    i *= power / (2.0 * std::f64::consts::PI * (1.0 - 0.5 * (start + end)));
+                }
+                let from = point(m, v("from", DVec3::ZERO));
+                let to = point(m, v("to", DVec3::Z));
+                format!(
+                    "type = \"spot\"\nposition = {}\nlook_at = {}\nintensity = {}\ncone_angle = {}\ncone_delta = {}\n",
+                    vec3(from),
+                    vec3(to),
+                    vec3(i),
+                    num(cone.clamp(1e-3, 180.0)),
+                    num(delta)
+                )
+            }
+            "distant" => {
+                let mut l = self.emission(p, "L", loc)?;
+                if let Some(e) = p.float("illuminance")?.filter(|&x| x > 0.0) {
+                    l *= e;
+                }
+                let dir = m.transform_vector3(v("to", DVec3::Z) - v("from", DVec3::ZERO));
+                format!(
+                    "type = \"distant\"\ndirection = {}\nirradiance = {}\n",
+                    vec3(dir),
+                    vec3(l)
+                )
+            }
+            "infinite" => {
+                let l = self.emission(p, "L", loc)?;
+                match p.string("filename")? {
+                    None => format!("type = \"environment\"\nradiance = {}\n", vec3(l)),
+                    Some((file, at)) => {
+                        self.warn(&at, "LightSource \"infinite\": pbrt's equal-area octahedral image read as an equirectangular map: approximated".into());
+                        let up = m.transform_vector3(DVec3::Z);
+                        let path = self.dir.join(&file);
+                        format!(
+                            "type = \"environment-map\"\nfile = {}\nscale = {}\nup = {}\n",
+                            string(&path.to_string_lossy()),
+                            vec3(l),
+                            vec3(up)
+                        )
+                    }
+                }
+            }
+            other => {
+                for q in p {
+                    q.used.set(true);
+                }
+                self.warn(loc, format!("LightSource {other:?} skipped"));
+                return Ok(());
+            }
+        };
+        self.lights.push(table);
+        Ok(())
+    }
+
+    /// The TOML material name of the current state (an area light's emission where one is
+    /// on), and its sidedness; `None` for pbrt's `interface` (no surface).
+    fn current_material(&mut self, loc: &Loc) -> Result<Option<(String, Sidedness)>, Error> {
+        if let Some(i) = self.gs.cur.area_light {
+            let (l, two_sided, written) = self.area_lights[i];
+            let name = format!("area light #{i}");
+            if !written {
+                self.materials.push(format!(
+                    "name = {}\ntype = \"emissive\"\nradiance = {}\ntwo_sided = {two_sided}\n",
+                    string(&name),
+                    vec3(l)
+                ));
+                self.area_lights[i].2 = true;
+            }
+            let side = if two_sided {
+                Sidedness::Any
+            } else {
+                Sidedness::Emitter
+            };
+            return Ok(Some((name, side)));
+        }
+        let (name, made) = match self.gs.cur.material.clone() {
+            MaterialRef::Default => {
+                if !self.default_written {
+                    self.materials.push(
+                        "name = \"pbrt default\"\ntype = \"diffuse\"\nreflectance = 0.5\n".into(),
+                    );
+                    self.default_written = true;
+                }
+                ("pbrt default".to_owned(), Some(Sidedness::Any))
+            }
+            MaterialRef::Anonymous(i) => {
+                let (n, made) = &self.anonymous[i];
+                (n.clone(), made.as_ref().map(|m| m.1))
+            }
+            MaterialRef::Named(n, at) => match self.named.get(&n) {
+                Some(made) => (n.clone(), made.as_ref().map(|m| m.1)),
+                None => return Err((at, format!("NamedMaterial: no material named {n:?}"))),
+            },
+        };
+        match made {
+            Some(side) => Ok(Some((name, side))),
+            None => {
+                self.warn(loc, "Shape with material \"interface\" (a medium boundary) skipped: media are not imported".into());
+                Ok(None)
+            }
+        }
+    }
+
+    fn shape(&mut self, d: &Directive) -> Result<(), Error> {
+        let (p, loc) = (&d.params, &d.loc);
+        let kind = d.strs[0].as_str();
+        if !matches!(
+            kind,
+            "trianglemesh" | "plymesh" | "loopsubdiv" | "bilinearmesh" | "sphere"
+        ) {
+            for q in p {
+                q.used.set(true);
+            }
+            self.warn(loc, format!("Shape {kind:?} skipped"));
+            return Ok(());
+        }
+        match p.float_or_texture("alpha")? {
+            Some(Float::Value(a)) if a <= 0.0 => {
+                self.warn(
+                    loc,
+                    format!("Shape {kind:?} with alpha 0 (invisible) skipped"),
+                );
+                for q in p {
+                    q.used.set(true);
+                }
+                return Ok(());
+            }
+            Some(Float::Value(a)) if a < 1.0 => {
+                self.warn(
+                    loc,
+                    format!("Shape {kind:?}: alpha {a} approximated by opaque"),
+                );
+            }
+            Some(Float::Texture(t, at)) => {
+                self.warn(
+                    &at,
+                    format!("Shape {kind:?}: alpha texture {t:?} approximated by opaque"),
+                );
+            }
+            _ => {}
+        }
+        let Some((material, sidedness)) = self.current_material(loc)? else {
+            for q in p {
+                q.used.set(true);
+            }
+            return Ok(());
+        };
+        let ctm = self.gs.cur.ctm;
+        if !usable(ctm) {
+            return Err((
+                loc.clone(),
+                format!("Shape {kind:?}: the transform is singular or projective"),
+            ));
+        }
+        let reverse = self.gs.cur.reverse_orientation;
+        let placed = if kind == "sphere" {
+            let radius = p.float("radius")?.unwrap_or(1.0);
+            if radius <= 0.0 {
+                return Err((
+                    loc.clone(),
+                    format!("Shape \"sphere\": radius {radius} is not positive"),
+                ));
+            }
+            let r = radius;
+            let partial = p.float("zmin")?.is_some_and(|z| z > -r)
+                || p.float("zmax")?.is_some_and(|z| z < r)
+                || p.float("phimax")?.is_some_and(|f| f < 360.0);
+            if partial {
+                self.warn(loc, "Shape \"sphere\": a partial sphere (zmin, zmax, phimax) approximated by the whole sphere".into());
+            }
+            if reverse && sidedness == Sidedness::Emitter {
+                self.warn(loc, "Shape \"sphere\": ReverseOrientation (emission inwards) approximated by outward emission".into());
+            }
+            Placed::Sphere {
+                radius,
+                material,
+                ctm,
+                loc: loc.clone(),
+            }
+        } else {
+            let (source, subdivide, flat) = self.mesh_source(kind, p, loc)?;
+            Placed::Mesh {
+                source,
+                subdivide,
+                flat,
+                material,
+                sidedness,
+                reverse,
+                ctm,
+                loc: loc.clone(),
+            }
+        };
+        match &self.current_object {
+            Some(o) => {
+                let o = o.clone();
+                self.objects_def
+                    .get_mut(&o)
+                    .expect("defined at ObjectBegin")
+                    .shapes
+                    .push(placed);
+            }
+            None => {
+                let mirror = self.mirror;
+                self.place(&placed, &[mirror], loc)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The mesh of a `Shape`: inline (checked here) or a PLY file; its subdivision levels, and
+    /// whether it is shaded flat.
+    fn mesh_source(
+        &mut self,
+        kind: &str,
+        p: &[Param],
+        loc: &Loc,
+    ) -> Result<(MeshSource, u32, bool), Error> {
+        if kind == "plymesh" {
+            let Some((file, at)) = p.string("filename")? else {
+                return Err((
+                    loc.clone(),
+                    "Shape \"plymesh\": no \"string filename\"".into(),
+                ));
+            };
+            let path = self.dir.join(&file);
+            if let Err(e) = crate::util::input::check_regular(&path) {
+                return Err((
+                    at,
+                    format!("Shape \"plymesh\": {}: {}", path.display(), e.message),
+                ));
+            }
+            let flat = !ply_has_normals(&path);
+            return Ok((MeshSource::File(path), 0, flat));
+        }
+        let Some((pos, _)) = p.nums("P", &["point3"]) else {
+            return Err((loc.clone(), format!("Shape {kind:?}: no \"point3 P\"")));
+        };
+        let positions: Vec<[f32; 3]> = pos
+            .chunks(3)
+            .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32])
+            .collect();
+        let nv = positions.len();
+        let per = if kind == "bilinearmesh" { 4 } else { 3 };
+        let indices: Vec<u32> = match p.nums("indices", &["integer"]) {
+            Some((ix, at)) => {
+                if ix.len() % per != 0 {
+                    return Err((
+                        at.clone(),
+                        format!(
+                            "Shape {kind:?}: {} indices are not a multiple of {per}",
+                            ix.len()
+                        ),
+                    ));
+                }
+                if let Some(bad) = ix.iter().find(|&&i| i < 0.0 || i >= nv as f64) {
+                    return Err((
+                        at.clone(),
+                        format!(
+                            "Shape {kind:?}: index {bad} out of range (the mesh has {nv} vertices)"
+                        ),
+                    ));
+                }
+                ix.iter().map(|&i| i as u32).collect()
+            }
+            None if nv == per => (0..per as u32).collect(),
+            None => {
+                return Err((
+                    loc.clone(),
+                    format!("Shape {kind:?}: no \"integer indices\""),
+                ));
+            }
+        };
+        let per_vertex = |key: &str, types: &[&str], n: usize| -> Result<Option<Vec<f64>>, Error> {
+            match p.nums(key, types) {
+                Some((v, _)) if v.len() == n * nv => Ok(Some(v.to_vec())),
+                Some((v, at)) => Err((
+                    at.clone(),
+                    format!(
+                        "Shape {kind:?}: {} values of {key:?} for {nv} vertices",
+                        v.len()
+                    ),
+                )),
+                None => Ok(None),
+            }
+        };
+        let normals = per_vertex("N", &["normal3"], 3)?.map(|v| {
+            v.chunks(3)
+                .map(|c| [c[0] as f32, c[1] as f32, c[2] as f32])
+                .collect::<Vec<_>>()
+        });
+        let uvs = per_vertex("uv", &["point2"], 2)?.map(|v| {
+            v.chunks(2)
+                .map(|c| [c[0] as f32, c[1] as f32])
+                .collect::<Vec<_>>()
+        });
+        let (triangles, subdivide, flat) = match kind {
+            "loopsubdiv" => {
+                let levels = p.int("levels")?.unwrap_or(3);
+                if !(0..=12).contains(&levels) {
+                    return Err((
+                        loc.clone(),
+                        format!("Shape \"loopsubdiv\": levels {levels} not in 0..=12"),
+                    ));
+                }
+                (
+                    indices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect(),
+                    levels as u32,
+                    false,
+                )
+            }
+            "bilinearmesh" => {
+                self.warn(
+                    loc,
+                    "Shape \"bilinearmesh\": each bilinear patch approximated by two triangles"
+                        .into(),
+                );
+                // pbrt's patch p00 p10 p01 p11: triangles (p00, p10, p11) and (p00, p11, p01).
+                let t = indices
+                    .chunks(4)
+                    .flat_map(|q| [[q[0], q[1], q[3]], [q[0], q[3], q[2]]])
+                    .collect();
+                (t, 0, normals.is_none())
+            }
+            _ => (
+                indices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect(),
+                0,
+                normals.is_none(),
+            ),
+        };
+        self.inline.push(InlineMesh {
+            positions,
+            indices: triangles,
+            normals,
+            uvs,
+        });
+        Ok((MeshSource::Inline(self.inline.len() - 1), subdivide, flat))
+    }
+
+    /// Whether a mesh of `sidedness` placed by `world` (with `reverse`) must have its winding
+    /// flipped, and its normals negated, to face as pbrt's: pbrt flips a triangle's normal
+    /// under `ReverseOrientation` and keeps it outward under a transform that swaps
+    /// handedness; the renderer's emitters and flat-shaded glass take the winding in world
+    /// space, its vertex normals (and computed smooth ones) the object's winding moved by the
+    /// normal matrix.
+    fn orient(
+        sidedness: Sidedness,
+        world: DMat4,
+        reverse: bool,
+        flat: bool,
+        normals: bool,
+    ) -> (bool, bool) {
+        let swaps = world.determinant() < 0.0;
+        match sidedness {
+            Sidedness::Any => (false, false),
+            Sidedness::Emitter => (reverse ^ swaps, reverse),
+            Sidedness::Dielectric if normals => (false, reverse),
+            Sidedness::Dielectric if flat => (reverse ^ swaps, false),
+            Sidedness::Dielectric => (reverse, false),
+        }
+    }
+
+    /// Writes the `[[objects]]` tables of `placed`, once per placement in `at` (world from
+    /// its space: the reflection, then an instance's transform).
+    fn place(&mut self, placed: &Placed, at: &[DMat4], loc: &Loc) -> Result<(), Error> {
+        match placed {
+            Placed::Sphere {
+                radius,
+                material,
+                ctm,
+                ..
+            } => {
+                for a in at {
+                    let m = *a * *ctm;
+                    let center = point(m, DVec3::ZERO);
+                    let scales = DVec3::new(
+                        m.x_axis.truncate().length(),
+                        m.y_axis.truncate().length(),
+                        m.z_axis.truncate().length(),
+                    );
+                    if scales.max_element() - scales.min_element() > 1e-4 * scales.max_element() {
+                        self.warn(loc, "Shape \"sphere\" under a non-uniform scale approximated by a sphere of the mean radius".into());
+                    }
+                    let r = radius * (scales.x + scales.y + scales.z) / 3.0;
+                    self.objects.push(format!(
+                        "type = \"sphere\"\ncenter = {}\nradius = {}\nmaterial = {}\n",
+                        vec3(center),
+                        num(r),
+                        string(material)
+                    ));
+                }
+            }
+            Placed::Mesh {
+                source,
+                subdivide,
+                flat,
+                material,
+                sidedness,
+                reverse,
+                ctm,
+                loc,
+            } => {
+                let first = at[0] * *ctm;
+                let has_normals = match source {
+                    MeshSource::Inline(i) => self.inline[*i].normals.is_some(),
+                    MeshSource::File(_) => !*flat,
+                };
+                let (flip, negate) = Self::orient(
+                    *sidedness,
+                    first,
+                    *reverse,
+                    *flat && *subdivide == 0,
+                    has_normals,
+                );
+                let file = self.mesh_file(source, flip || negate, loc)?;
+                let mut t = format!(
+                    "type = \"mesh\"\nfile = {}\nmaterial = {}\nshading = {}\ntransform = [{}]\n",
+                    string(&file.to_string_lossy()),
+                    string(material),
+                    if *flat && *subdivide == 0 {
+                        "\"flat\""
+                    } else {
+                        "\"smooth\""
+                    },
+                    matrix(if at.len() == 1 { first } else { *ctm })
+                );
+                if *subdivide > 0 {
+                    let _ = writeln!(t, "subdivide = {subdivide}");
+                }
+                if at.len() > 1 {
+                    let list: Vec<String> =
+                        at.iter().map(|a| format!("[{}]", matrix(*a))).collect();
+                    let _ = writeln!(t, "instances = [{}]", list.join(", "));
+                }
+                self.objects.push(t);
+            }
+        }
+        Ok(())
+    }
+
+    /// The file of a mesh, written (inline meshes) or copied with its winding and normals
+    /// reversed (`flip`).
+    fn mesh_file(&mut self, source: &MeshSource, flip: bool, loc: &Loc) -> Result<PathBuf, Error> {
+        let fail = |e: String| (loc.clone(), e);
+        match source {
+            MeshSource::Inline(i) => {
+                if let Some(p) = self.written.get(&(*i, flip)) {
+                    return Ok(p.clone());
+                }
+                let m = &self.inline[*i];
+                let mesh = InlineMesh {
+                    positions: m.positions.clone(),
+                    indices: if flip {
+                        m.indices.iter().map(|&[a, b, c]| [a, c, b]).collect()
+                    } else {
+                        m.indices.clone()
+                    },
+                    normals: m.normals.as_ref().map(|n| {
+                        if flip {
+                            n.iter().map(|v| v.map(|x| -x)).collect()
+                        } else {
+                            n.clone()
+                        }
+                    }),
+                    uvs: m.uvs.clone(),
+                };
+                let path = meshes::write(mesh).map_err(fail)?;
+                self.written.insert((*i, flip), path.clone());
+                Ok(path)
+            }
+            MeshSource::File(path) if !flip => Ok(path.clone()),
+            MeshSource::File(path) => {
+                if let Some(p) = self.flipped_files.get(path) {
+                    return Ok(p.clone());
+                }
+                let b = metarender_meshio::load_ply(path).map_err(|e| fail(e.to_string()))?;
+                let mesh = InlineMesh {
+                    positions: b.positions.points().to_vec(),
+                    indices: b.indices.iter().map(|&[a, b, c]| [a, c, b]).collect(),
+                    normals: b.normals.map(|n| n.iter().map(|v| v.map(|x| -x)).collect()),
+                    uvs: b.uvs,
+                };
+                let out = meshes::write(mesh).map_err(fail)?;
+                self.flipped_files.insert(path.clone(), out.clone());
+                Ok(out)
+            }
+        }
+    }
+
+    /// The TOML scene.
+    fn finish(mut self) -> Result<Translated, Error> {
+        if !self.in_world {
+            self.world_begin();
+        }
+        for name in std::mem::take(&mut self.object_order) {
+            let o = self.objects_def.remove(&name).expect("listed");
+            if o.instances.is_empty() {
+                continue;
+            }
+            for s in &o.shapes {
+                let loc = match s {
+                    Placed::Mesh { loc, .. } | Placed::Sphere { loc, .. } => loc.clone(),
+                };
+                if let Placed::Mesh {
+                    sidedness: Sidedness::Emitter,
+                    ..
+                } = s
+                {
+                    self.warn(&loc, "area light in an object instance: approximated by a non-sampled emitter per instance".into());
+                }
+                self.place(s, &o.instances, &loc)?;
+            }
+        }
+        let mut out =
+            String::from("# Translated from pbrt-v4 by metarender (src/scene/pbrt).\n[render]\n");
+        let (w, h) = self.resolution;
+        let _ = writeln!(out, "width = {w}\nheight = {h}");
+        for (key, value) in &self.render {
+            let _ = writeln!(out, "{key} = {value}");
+        }
+        if let Some(c) = &self.camera {
+            let _ = write!(out, "\n[camera]\n{c}");
+        }
+        for (key, tables) in [
+            ("materials", &self.materials),
+            ("lights", &self.lights),
+            ("objects", &self.objects),
+        ] {
+            for t in tables {
+                let _ = write!(out, "\n[[{key}]]\n{t}");
+            }
+        }
+        Ok(Translated {
+            toml: out,
+            warnings: self.warnings,
+        })
+    }
+}
+
+/// Whether the PLY file's header declares vertex normals (pbrt shades a mesh without them
+/// flat). Reads the header only.
+fn ply_has_normals(path: &Path) -> bool {
+    use std::io::{BufRead, BufReader};
+    let Ok(f) = std::fs::File::open(path) else {
+        return false;
+    };
+    BufReader::new(f)
+        .lines()
+        .take(200)
+        .map_while(Result::ok)
+        .take_while(|l| l.trim() != "end_header")
+        .any(|l| l.split_whitespace().last() == Some("nx"))
+}
