@@ -45,8 +45,8 @@ pub struct SceneFile {
 }
 
 /// Reads a scene file, applies `overrides` (see [`super::overrides`]) and parses the result;
-/// a `.pbrt` file is translated into this format first ([`super::pbrt`]), and the warnings of
-/// that import are returned.
+/// a `.pbrt` file is translated into this format first ([`super::pbrt`]), as is a TOML
+/// file's `base` ([`super::pbrt::base`]), and the warnings of that import are returned.
 ///
 /// # Errors
 /// [`SceneError`] for an unreadable file, an override that does not fit, or any syntax, key or
@@ -66,7 +66,7 @@ pub fn parse(
                 ),
             });
         }
-        _ => (super::overrides::resolve(path, overrides)?, Vec::new()),
+        _ => super::pbrt::base::resolve(path, overrides)?,
     };
     let text = source.text.as_str();
     let file = toml::from_str::<SceneFile>(text).map_err(|e| {

@@ -43,8 +43,20 @@ pub fn is_ply(path: &Path) -> bool {
 /// # Errors
 /// [`MeshError`] naming the file (and line) for a file that is missing, unreadable or not a
 /// regular file, the first malformed line of the mesh or of an MTL library, and a mesh without
-/// triangles.
+/// triangles; a glTF file (not supported yet).
 pub fn load(path: &Path) -> Result<MeshFile, MeshError> {
+    if let Some(e) = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .filter(|e| e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb"))
+    {
+        return Err(MeshError::File {
+            path: path.to_owned(),
+            problem: metarender_meshio::Problem::Ply(format!(
+                "glTF (.{e}) meshes are not supported yet (supported: .obj, .ply)"
+            )),
+        });
+    }
     if is_ply(path) {
         return Ok(MeshFile {
             buffers: metarender_meshio::load_ply(path)?,

@@ -12,6 +12,7 @@ mod layout;
 mod lights;
 mod media_failures;
 mod media_render;
+mod pbrt;
 mod reliability;
 mod render;
 mod resume;

@@ -8,11 +8,14 @@
 //! - [`spectra`]: pbrt-v4's named spectra, blackbodies and sampled spectra as RGB;
 //! - [`meshes`]: inline meshes written as PLY files the scene format can name;
 //! - [`to_scene`]: the translation, with a located warning for everything skipped or
-//!   approximated.
+//!   approximated;
+//! - [`base`]: a TOML scene built on a pbrt one (`base = "scene.pbrt"`), which adds
+//!   metamaterials to it.
 //!
 //! The semantics follow pbrt-v4's own parser and scene builder (src/pbrt/parser.cpp and
 //! scene.cpp); `docs/scene-format.md` ("pbrt-v4 scenes") says what maps to what.
 
+pub mod base;
 pub mod graphics_state;
 pub mod meshes;
 pub mod params;

@@ -32,6 +32,12 @@ use super::parser::{Directive, Error, Param};
 pub struct Translated {
     /// The scene, in the TOML format.
     pub toml: String,
+    /// Its `[render]` keys and their values, as TOML.
+    pub render: Vec<(String, String)>,
+    /// Its `[camera]` keys and their values, as TOML.
+    pub camera: Vec<(String, String)>,
+    /// Its `[[materials]]`, `[[lights]]` and `[[objects]]` tables, as TOML.
+    pub tables: String,
     /// One line each: `FILE:LINE:COL: what … skipped|approximated`.
     pub warnings: Vec<String>,
 }
@@ -142,7 +148,7 @@ struct Builder {
     /// `[render]` keys and their TOML values (a key set twice keeps its last value).
     render: Vec<(&'static str, String)>,
     /// `[camera]`, once `Camera` is read.
-    camera: Option<String>,
+    camera: Vec<(String, String)>,
     /// The camera's world-from-camera matrix and parameters, kept until the film's aspect
     /// ratio is known.
     camera_def: Option<(DMat4, f64, f64, f64)>,
@@ -207,6 +213,13 @@ fn usable(m: DMat4) -> bool {
 }
 
 impl Builder {
+    /// A file a directive names, found as pbrt finds it (against the directory of the file
+    /// the import started from) and made absolute, so that the TOML names it from anywhere.
+    fn resolve(&self, file: &str) -> PathBuf {
+        let path = self.dir.join(file);
+        std::path::absolute(&path).unwrap_or(path)
+    }
+
     /// Sets `[render]` key `key` to the TOML `value`.
     fn set(&mut self, key: &'static str, value: String) {
         self.render.retain(|(k, _)| *k != key);
@@ -489,22 +502,16 @@ impl Builder {
         } else {
             fov
         };
-        let mut c = format!(
-            "eye = {}\nlook_at = {}\nup = {}\nfov = {}\n",
-            vec3(eye),
-            vec3(eye + forward),
-            vec3(up),
-            num(vfov)
-        );
+        let mut c = vec![
+            ("eye", vec3(eye)),
+            ("look_at", vec3(eye + forward)),
+            ("up", vec3(up)),
+            ("fov", num(vfov)),
+        ];
         if lens > 0.0 {
-            let _ = write!(
-                c,
-                "lens_radius = {}\nfocus_distance = {}\n",
-                num(lens),
-                num(focus)
-            );
+            c.extend([("lens_radius", num(lens)), ("focus_distance", num(focus))]);
         }
-        self.camera = Some(c);
+        self.camera = c.into_iter().map(|(k, v)| (k.to_owned(), v)).collect();
     }
 
     fn film(&mut self, d: &Directive) -> Result<(), Error> {
@@ -669,8 +676,10 @@ impl Builder {
                 (v, a, "")
             }
             "scale" => {
-                let ((t, a), (s, b)) = (arg(self, "tex", 1.0)?, arg(self, "scale", 1.0)?);
-                (t * s, a || b, "")
+                // `scale` is a float texture whatever the type of `tex`.
+                let (t, a) = arg(self, "tex", 1.0)?;
+                let s = self.float(p, "scale", 1.0)?;
+                (t * s, a, "")
             }
             "mix" => {
                 let ((t1, a), (t2, b)) = (arg(self, "tex1", 0.0)?, arg(self, "tex2", 1.0)?);
@@ -955,7 +964,7 @@ impl Builder {
                     Some((file, at)) => {
                         self.warn(&at, "LightSource \"infinite\": pbrt's equal-area octahedral image read as an equirectangular map: approximated".into());
                         let up = m.transform_vector3(DVec3::Z);
-                        let path = self.dir.join(&file);
+                        let path = self.resolve(&file);
                         format!(
                             "type = \"environment-map\"\nfile = {}\nscale = {}\nup = {}\n",
                             string(&path.to_string_lossy()),
@@ -1087,9 +1096,10 @@ impl Builder {
                 ));
             }
             let r = radius;
-            let partial = p.float("zmin")?.is_some_and(|z| z > -r)
-                || p.float("zmax")?.is_some_and(|z| z < r)
-                || p.float("phimax")?.is_some_and(|f| f < 360.0);
+            let (zmin, zmax, phimax) = (p.float("zmin")?, p.float("zmax")?, p.float("phimax")?);
+            let partial = zmin.is_some_and(|z| z > -r)
+                || zmax.is_some_and(|z| z < r)
+                || phimax.is_some_and(|f| f < 360.0);
             if partial {
                 self.warn(loc, "Shape \"sphere\": a partial sphere (zmin, zmax, phimax) approximated by the whole sphere".into());
             }
@@ -1147,7 +1157,7 @@ impl Builder {
                     "Shape \"plymesh\": no \"string filename\"".into(),
                 ));
             };
-            let path = self.dir.join(&file);
+            let path = self.resolve(&file);
             if let Err(e) = crate::util::input::check_regular(&path) {
                 return Err((
                     at,
@@ -1435,27 +1445,39 @@ impl Builder {
                 self.place(s, &o.instances, &loc)?;
             }
         }
-        let mut out =
-            String::from("# Translated from pbrt-v4 by metarender (src/scene/pbrt).\n[render]\n");
         let (w, h) = self.resolution;
-        let _ = writeln!(out, "width = {w}\nheight = {h}");
-        for (key, value) in &self.render {
-            let _ = writeln!(out, "{key} = {value}");
-        }
-        if let Some(c) = &self.camera {
-            let _ = write!(out, "\n[camera]\n{c}");
-        }
-        for (key, tables) in [
+        let mut render = vec![
+            ("width".to_owned(), w.to_string()),
+            ("height".to_owned(), h.to_string()),
+        ];
+        render.extend(
+            self.render
+                .iter()
+                .map(|(k, v)| ((*k).to_owned(), v.clone())),
+        );
+        let mut tables = String::new();
+        for (key, list) in [
             ("materials", &self.materials),
             ("lights", &self.lights),
             ("objects", &self.objects),
         ] {
-            for t in tables {
-                let _ = write!(out, "\n[[{key}]]\n{t}");
+            for t in list {
+                let _ = write!(tables, "\n[[{key}]]\n{t}");
             }
         }
+        let mut out = String::from("# Translated from pbrt-v4 by metarender (src/scene/pbrt).\n");
+        for (name, keys) in [("render", &render), ("camera", &self.camera)] {
+            let _ = writeln!(out, "[{name}]");
+            for (k, v) in keys {
+                let _ = writeln!(out, "{k} = {v}");
+            }
+        }
+        out.push_str(&tables);
         Ok(Translated {
             toml: out,
+            render,
+            camera: self.camera,
+            tables,
             warnings: self.warnings,
         })
     }

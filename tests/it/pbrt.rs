@@ -1,0 +1,491 @@
+//! The pbrt-v4 importer (`src/scene/pbrt/`): its tokenizer and parser to exact values, its
+//! transforms against matrices computed by hand, pbrt-v4's Killeroo scene against the hand
+//! conversion `scenes/killeroo.toml`, and its warnings and errors located.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use glam::{DMat4, DVec3, DVec4, Vec3};
+use metarender::render::light::Light;
+use metarender::scene::cache::MeshCache;
+use metarender::scene::overrides::Override;
+use metarender::scene::pbrt::graphics_state::{self, GraphicsState};
+use metarender::scene::pbrt::parser::{self, Values};
+use metarender::scene::pbrt::tokenizer::{Kind, tokenize};
+use metarender::scene::{Purpose, SceneDesc};
+
+use crate::common::{Dir, assert_error, metarender, repo};
+
+/// pbrt-v4's `killeroo-simple.pbrt`, copied into the test data with its geometry.
+fn killeroo_pbrt() -> std::path::PathBuf {
+    repo().join("tests/data/pbrt-killeroos/killeroo-simple.pbrt")
+}
+
+fn load(path: &Path, sets: &[&str]) -> SceneDesc {
+    let sets: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
+    metarender::scene::load_with(path, Purpose::Render, &sets, &mut MeshCache::default())
+        .unwrap_or_else(|e| panic!("{e}"))
+        .0
+}
+
+/// The translated TOML of `text`, written as `scene.pbrt` in `dir`, as a table.
+fn translated(dir: &Dir, text: &str) -> (toml::Table, Vec<String>) {
+    let path = dir.write("scene.pbrt", text);
+    let t = metarender::scene::pbrt::translate(&path).unwrap_or_else(|e| panic!("{e}"));
+    (
+        t.toml.parse().unwrap_or_else(|e| panic!("{e}\n{}", t.toml)),
+        t.warnings,
+    )
+}
+
+fn floats(v: &toml::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_float().unwrap())
+        .collect()
+}
+
+fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
+}
+
+#[test]
+fn tokenizer_gives_each_token_its_kind_and_position() {
+    let file: Arc<Path> = Arc::from(Path::new("t.pbrt"));
+    let text = "Shape \"sphere\" # a comment [ \"not a token\"\n  \"float radius\" [ -2.5e1 ]\n\"a\\\"b\\n\"";
+    let tokens = tokenize(&file, text).unwrap();
+    let got: Vec<(Kind, usize, usize)> = tokens
+        .into_iter()
+        .map(|t| (t.kind, t.loc.line, t.loc.col))
+        .collect();
+    let word = |w: &str| Kind::Word(w.into());
+    let string = |s: &str| Kind::Str(s.into());
+    assert_eq!(
+        got,
+        vec![
+            (word("Shape"), 1, 1),
+            (string("sphere"), 1, 7),
+            (string("float radius"), 2, 3),
+            (Kind::Open, 2, 18),
+            (word("-2.5e1"), 2, 20),
+            (Kind::Close, 2, 27),
+            (string("a\"b\n"), 3, 1),
+        ]
+    );
+    let err = tokenize(&file, "Shape\n  \"sphere").unwrap_err();
+    assert_eq!((err.0.line, err.0.col), (2, 3), "{}", err.1);
+}
+
+#[test]
+fn parser_reads_parameters_by_type_and_includes_against_the_main_files_folder() {
+    let dir = Dir::new();
+    std::fs::create_dir(dir.path("sub")).unwrap();
+    // `sub/a.pbrt` includes `sub/b.pbrt` by a path relative to the main file's folder, as
+    // pbrt's search directory resolves it.
+    dir.write("sub/a.pbrt", "Include \"sub/b.pbrt\"\nTranslate 1 2 3\n");
+    dir.write("sub/b.pbrt", "ReverseOrientation\n");
+    let main = dir.write(
+        "main.pbrt",
+        "Shape \"trianglemesh\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 2]\n\
+         \"bool flag\" \"true\" \"bool other\" false \"string name\" \"x\" \"color c\" [0.1 0.2 0.3]\n\
+         \"spectrum eta\" \"metal-Ag-eta\"\nImport \"sub/a.pbrt\"\nTransform [1 0 0 0 0 1 0 0 0 0 1 0 5 6 7 1]\n",
+    );
+    let ds = parser::parse_file(&main).unwrap();
+    let names: Vec<&str> = ds.iter().map(|d| d.name.as_str()).collect();
+    assert_eq!(
+        names,
+        ["Shape", "ReverseOrientation", "Translate", "Transform"]
+    );
+    let shape = &ds[0];
+    assert_eq!(shape.strs, ["trianglemesh"]);
+    let params: Vec<(&str, &str, &Values)> = shape
+        .params
+        .iter()
+        .map(|p| (p.ty.as_str(), p.name.as_str(), &p.values))
+        .collect();
+    assert_eq!(
+        params,
+        vec![
+            (
+                "point3",
+                "P",
+                &Values::Nums(vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0])
+            ),
+            ("integer", "indices", &Values::Nums(vec![0.0, 1.0, 2.0])),
+            ("bool", "flag", &Values::Bools(vec![true])),
+            ("bool", "other", &Values::Bools(vec![false])),
+            ("string", "name", &Values::Strs(vec!["x".into()])),
+            ("rgb", "c", &Values::Nums(vec![0.1, 0.2, 0.3])),
+            (
+                "spectrum",
+                "eta",
+                &Values::Strs(vec!["metal-Ag-eta".into()])
+            ),
+        ]
+    );
+    assert_eq!((shape.params[4].loc.line, shape.params[4].loc.col), (2, 39));
+    assert_eq!(ds[2].nums, [1.0, 2.0, 3.0]);
+    assert!(ds[1].loc.file.ends_with("sub/b.pbrt"), "{}", ds[1].loc);
+    assert_eq!(ds[3].nums[12..15], [5.0, 6.0, 7.0]);
+}
+
+/// pbrt's `LookAt` by hand: the rows of the camera-from-world rotation are right = up × dir,
+/// up' = dir × right and dir; its translation is −R·eye.
+fn look_at_by_hand(eye: [f64; 3], at: [f64; 3], up: [f64; 3]) -> DMat4 {
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let norm = |a: [f64; 3]| {
+        let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        [a[0] / l, a[1] / l, a[2] / l]
+    };
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let d = norm(sub(at, eye));
+    let r = norm(cross(norm(up), d));
+    let u = cross(d, r);
+    let row = |v: [f64; 3]| DVec4::new(v[0], v[1], v[2], -dot(v, eye));
+    DMat4::from_cols(row(r), row(u), row(d), DVec4::W).transpose()
+}
+
+#[test]
+fn transforms_compose_as_pbrt_post_multiplies_them() {
+    let mut gs = GraphicsState::default();
+    let (eye, at, up) = ([400.0, 20.0, 30.0], [0.0, 63.0, -110.0], [0.0, 0.0, 1.0]);
+    gs.concat(graphics_state::look_at(DVec3::from(eye), DVec3::from(at), DVec3::from(up)).unwrap());
+    gs.concat(graphics_state::rotate(-5.0, DVec3::Z).unwrap());
+    gs.concat(DMat4::from_scale(DVec3::new(2.0, 3.0, 4.0)));
+    // By hand: LookAt · Rz(−5°) · S, Rz written out.
+    let (s, c) = (-5f64).to_radians().sin_cos();
+    let rz = DMat4::from_cols(
+        DVec4::new(c, s, 0.0, 0.0),
+        DVec4::new(-s, c, 0.0, 0.0),
+        DVec4::Z,
+        DVec4::W,
+    );
+    let scale = DMat4::from_diagonal(DVec4::new(2.0, 3.0, 4.0, 1.0));
+    let want = look_at_by_hand(eye, at, up) * rz * scale;
+    let got = gs.cur.ctm;
+    for (g, w) in got.to_cols_array().iter().zip(want.to_cols_array()) {
+        assert!((g - w).abs() < 1e-9, "{got} vs {want}");
+    }
+    // The eye maps to the camera's origin, the target onto its +z axis.
+    let cam = look_at_by_hand(eye, at, up);
+    let t = cam.transform_point3(DVec3::from(at));
+    assert!(t.x.abs() < 1e-9 && t.y.abs() < 1e-9 && t.z > 0.0, "{t}");
+    // Transform's 16 numbers are column by column: 12, 13, 14 translate.
+    let m = graphics_state::from_pbrt_order(&[
+        1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 5.0, 6.0, 7.0, 1.0,
+    ]);
+    assert_eq!(m.transform_point3(DVec3::ZERO), DVec3::new(5.0, 6.0, 7.0));
+    // Attribute blocks restore the CTM; CoordSysTransform brings back a named one.
+    gs.name_coordinate_system("saved");
+    gs.push(false, loc());
+    gs.concat(DMat4::from_translation(DVec3::X));
+    gs.pop(false).unwrap();
+    assert_eq!(gs.cur.ctm, got);
+    gs.concat(DMat4::from_translation(DVec3::X));
+    assert!(gs.use_coordinate_system("saved"));
+    assert_eq!(gs.cur.ctm, got);
+}
+
+fn loc() -> metarender::scene::pbrt::Loc {
+    metarender::scene::pbrt::Loc {
+        file: Arc::from(Path::new("x.pbrt")),
+        line: 1,
+        col: 1,
+    }
+}
+
+#[test]
+fn handedness_a_plain_look_at_mirrors_the_world_and_scale_minus_one_does_not() {
+    let dir = Dir::new();
+    let scene = |prefix: &str| {
+        format!(
+            "{prefix}LookAt 0 0 0  0 0 -1  0 1 0\nCamera \"perspective\" \"float fov\" 45\n\
+             Film \"rgb\" \"integer xresolution\" 20 \"integer yresolution\" 40\nWorldBegin\n\
+             Translate 1 2 -5\nShape \"sphere\" \"float radius\" 0.5\n"
+        )
+    };
+    // pbrt's camera looking down −z with up +y has right = up × dir = −x: the sphere at
+    // x = +1 is on the image's left, so the import moves it to x = −1 (the plane through the
+    // eye spanned by the view and up directions is x = 0).
+    let (plain, _) = translated(&dir, &scene(""));
+    let center = floats(&plain["objects"].as_array().unwrap()[0]["center"]);
+    assert!(close(&center, &[-1.0, 2.0, -5.0], 1e-6), "{center:?}");
+    let (flipped, _) = translated(&dir, &scene("Scale -1 1 1\n"));
+    let center = floats(&flipped["objects"].as_array().unwrap()[0]["center"]);
+    assert!(close(&center, &[1.0, 2.0, -5.0], 1e-6), "{center:?}");
+    let cam = &flipped["camera"];
+    assert!(close(&floats(&cam["eye"]), &[0.0; 3], 1e-9));
+    assert!(close(&floats(&cam["look_at"]), &[0.0, 0.0, -1.0], 1e-6));
+    assert!(close(&floats(&cam["up"]), &[0.0, 1.0, 0.0], 1e-6));
+    // pbrt's fov is the shorter side's: 45° across the 20 pixels, 2·atan(2·tan 22.5°) high.
+    let vfov = 2.0 * (2.0 * 22.5f64.to_radians().tan()).atan().to_degrees();
+    let got = cam["fov"].as_float().unwrap();
+    assert!((got - vfov).abs() < 1e-4, "{got} vs {vfov}");
+}
+
+#[test]
+fn killeroo_pbrt_matches_the_hand_conversion() {
+    let sets = [
+        "render.width=40",
+        "render.height=40",
+        "render.spp=16",
+        "render.seed=1",
+    ];
+    let pbrt = load(&killeroo_pbrt(), &sets);
+    let toml = load(&repo().join("scenes/killeroo.toml"), &sets);
+    assert!(pbrt.warnings.is_empty(), "{:?}", pbrt.warnings);
+    // The camera (the TOML folded `Rotate -5 0 0 1` into the eye, to 3 decimals).
+    assert!((pbrt.camera.eye() - toml.camera.eye()).length() < 2e-3);
+    assert!((pbrt.camera.forward() - toml.camera.forward()).length() < 1e-5);
+    assert_eq!(pbrt.settings.max_depth, toml.settings.max_depth);
+    // One sphere light, the same in both (the sphere is on the mirror plane's other side:
+    // compare its distance from the eye and its height).
+    assert_eq!(pbrt.lights.len(), 1);
+    let sphere = |d: &SceneDesc| match d.lights[0] {
+        Light::Sphere {
+            center,
+            radius,
+            radiance,
+        } => (center, radius, radiance),
+        _ => panic!("not a sphere light"),
+    };
+    let ((pc, pr, pl), (tc, tr, tl)) = (sphere(&pbrt), sphere(&toml));
+    assert_eq!((pr, pl), (tr, tl));
+    assert!(((pc - pbrt.camera.eye()).length() - (tc - toml.camera.eye()).length()).abs() < 1e-2);
+    assert!((pc.z - tc.z).abs() < 1e-3);
+    // Triangles: the two Killeroos are one mesh (the Include'd cage, subdivided once: 33,264
+    // triangles), the floor and wall two triangles each, as the TOML's quads count; five
+    // surfaces with the light's sphere.
+    assert_eq!(pbrt.geometry.unique_triangles(), 33_264 + 4);
+    assert_eq!(
+        pbrt.geometry.unique_triangles(),
+        toml.geometry.unique_triangles()
+    );
+    assert_eq!(pbrt.geometry.surfaces.len(), 5);
+    assert_eq!(pbrt.geometry.surfaces.len(), toml.geometry.surfaces.len());
+    // The image is the hand conversion's mirrored (pbrt's camera is left-handed, the TOML's
+    // right-handed): each half's mean equals the other image's opposite half within noise.
+    let render = |d: SceneDesc| {
+        let world = metarender::world::World::build(d).unwrap();
+        metarender::integrator::render(&world, 0).unwrap().0
+    };
+    let (a, b) = (render(pbrt), render(toml));
+    let halves = |f: &metarender::render::film::Film, mirror: bool| {
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        for y in 0..40 {
+            for x in 0..40 {
+                let xx = if mirror { 39 - x } else { x };
+                let v = f64::from(f.get(xx, y).dot(Vec3::splat(1.0 / 3.0)));
+                if x < 20 { &mut left } else { &mut right }.push(v);
+            }
+        }
+        (left, right)
+    };
+    let stats = |xs: &[f64]| {
+        let n = xs.len() as f64;
+        let m = xs.iter().sum::<f64>() / n;
+        let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+        (m, var / n)
+    };
+    let ((al, ar), (bl, br)) = (halves(&a, false), halves(&b, true));
+    for (x, y, side) in [(&al, &bl, "left"), (&ar, &br, "right")] {
+        let ((mx, vx), (my, vy)) = (stats(x), stats(y));
+        // Pixel means are correlated with the scene's content, not only noise: 5 standard
+        // errors of the difference, plus 2% for the rounded camera.
+        let tol = 5.0 * (vx + vy).sqrt() + 0.02 * my;
+        assert!(
+            (mx - my).abs() < tol,
+            "{side} half: {mx} vs {my} (tolerance {tol})"
+        );
+    }
+    // The halves differ: without the mirror the comparison would fail.
+    let ((l, _), (r, _)) = (stats(&al), stats(&ar));
+    assert!((l - r).abs() > 0.1 * l.max(r), "halves {l} and {r}");
+}
+
+#[test]
+fn unsupported_directives_and_parameters_are_one_located_warning_each() {
+    let dir = Dir::new();
+    let path = dir.write(
+        "scene.pbrt",
+        "LookAt 0 -5 0  0 0 0  0 0 1\nCamera \"perspective\" \"float fov\" 40\n\
+         PixelFilter \"gaussian\"\nWorldBegin\n\
+         Shape \"disk\" \"float radius\" 1\n\
+         Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5] \"float sigma\" 20\n\
+         Shape \"sphere\" \"float radius\" 1 \"float zmax\" 0.5\n\
+         LightSource \"point\" \"point3 from\" [0 -3 3] \"blackbody I\" 3000\n\
+         LightSource \"goniometric\" \"string filename\" \"g.exr\"\n",
+    );
+    let desc = load(&path, &["render.width=8", "render.height=8"]);
+    let p = path.display();
+    let want = [
+        format!("{p}:3:1: PixelFilter \"gaussian\" approximated by a box filter"),
+        format!("{p}:5:1: Shape \"disk\" skipped"),
+        format!("{p}:6:52: Material \"diffuse\": parameter \"float sigma\" skipped"),
+        format!(
+            "{p}:7:1: Shape \"sphere\": a partial sphere (zmin, zmax, phimax) approximated by the whole sphere"
+        ),
+        format!("{p}:9:1: LightSource \"goniometric\" skipped"),
+    ];
+    assert_eq!(desc.warnings, want);
+    // What was read was kept: the sphere, the point light (a blackbody of luminance 1).
+    assert_eq!(desc.geometry.surfaces.len(), 1);
+    let Light::Point { intensity, .. } = desc.lights[0] else {
+        panic!("not a point light");
+    };
+    let lum = intensity.dot(Vec3::new(0.2126, 0.7152, 0.0722));
+    assert!(
+        (lum - 1.0).abs() < 1e-5 && intensity.x > intensity.z,
+        "{intensity}"
+    );
+}
+
+#[test]
+fn a_malformed_file_is_one_located_error() {
+    let dir = Dir::new();
+    let cases = [
+        (
+            "Camera \"perspective\"\n  \"float fov\" [ 40\nWorldBegin\n",
+            "bad.pbrt:2:3: parameter \"fov\": list not closed",
+        ),
+        (
+            "WorldBegin\nShap \"sphere\"\n",
+            "bad.pbrt:2:1: unknown directive `Shap`",
+        ),
+        (
+            "WorldBegin\nTranslate 1 x 3\n",
+            "bad.pbrt:2:13: expected a number, found `x`",
+        ),
+        (
+            "WorldBegin\nShape \"trianglemesh\" \"point3 P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 3]\n",
+            "bad.pbrt:2:53: Shape \"trianglemesh\": index 3 out of range (the mesh has 3 vertices)",
+        ),
+        ("WorldBegin\nInclude \"missing.pbrt\"\n", "bad.pbrt:2:1: "),
+        (
+            "WorldBegin\nNamedMaterial \"nothing\"\nShape \"sphere\"\n",
+            "bad.pbrt:2:1: NamedMaterial: no material named \"nothing\"",
+        ),
+    ];
+    for (text, want) in cases {
+        dir.write("bad.pbrt", text);
+        let out = metarender(dir.path("").as_path(), &["render", "bad.pbrt"]);
+        assert_error(&out, &[want]);
+    }
+    assert!(!dir.files().iter().any(|f| f.ends_with(".exr")));
+}
+
+#[test]
+fn gltf_scenes_and_meshes_are_refused_as_not_supported_yet() {
+    let dir = Dir::new();
+    dir.write("a.glb", "glTF");
+    let out = metarender(dir.path("").as_path(), &["render", "a.glb"]);
+    assert_error(&out, &["a.glb: glTF (.glb) scenes are not supported yet"]);
+    dir.write("m.gltf", "{}");
+    dir.write(
+        "s.toml",
+        "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n[[objects]]\ntype = \"mesh\"\nfile = \"m.gltf\"\n",
+    );
+    let out = metarender(dir.path("").as_path(), &["render", "s.toml"]);
+    assert_error(&out, &["glTF (.gltf) meshes are not supported yet"]);
+}
+
+#[test]
+fn materials_named_spectra_and_instances_translate() {
+    let dir = Dir::new();
+    let (t, warnings) = translated(
+        &dir,
+        "Scale -1 1 1\nLookAt 0 -10 0  0 0 0  0 0 1\nCamera \"perspective\"\n\
+         Sampler \"halton\" \"integer pixelsamples\" 8\nIntegrator \"sppm\" \"integer maxdepth\" 7\n\
+         WorldBegin\n\
+         MakeNamedMaterial \"silver\" \"string type\" \"conductor\" \"spectrum eta\" \"metal-Ag-eta\" \"spectrum k\" \"metal-Ag-k\" \"float roughness\" 0.01\n\
+         MakeNamedMaterial \"glass\" \"string type\" \"dielectric\" \"spectrum eta\" \"glass-BK7\"\n\
+         Texture \"t\" \"spectrum\" \"scale\" \"rgb tex\" [0.5 0.5 0.5] \"float scale\" 0.5\n\
+         Material \"coateddiffuse\" \"texture reflectance\" \"t\" \"float roughness\" 0.1\n\
+         ObjectBegin \"tri\"\nNamedMaterial \"silver\"\n\
+         Shape \"trianglemesh\" \"point3 P\" [0 0 0 1 0 0 0 1 0]\nObjectEnd\n\
+         ObjectInstance \"tri\"\nTranslate 5 0 0\nObjectInstance \"tri\"\n",
+    );
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let render = &t["render"];
+    assert_eq!(render["spp"].as_integer(), Some(8));
+    assert_eq!(render["max_depth"].as_integer(), Some(7));
+    assert_eq!(render["integrator"].as_str(), Some("sppm"));
+    let materials = t["materials"].as_array().unwrap();
+    let by_name = |n: &str| {
+        materials
+            .iter()
+            .find(|m| m["name"].as_str() == Some(n))
+            .unwrap()
+    };
+    let silver = by_name("silver");
+    assert!(close(
+        &floats(&silver["eta"]),
+        &[0.1278, 0.1252, 0.1403],
+        1e-6
+    ));
+    assert!(close(
+        &floats(&silver["k"]),
+        &[3.8129, 3.3314, 2.6043],
+        1e-6
+    ));
+    assert!((by_name("glass")["eta"].as_float().unwrap() - 1.5186).abs() < 1e-6);
+    let coated = by_name("#0");
+    assert_eq!(coated["type"].as_str(), Some("coated-diffuse"));
+    assert!(close(&floats(&coated["reflectance"]), &[0.25; 3], 1e-9));
+    // One mesh object with two instances, 5 apart along x.
+    let objects = t["objects"].as_array().unwrap();
+    assert_eq!(objects.len(), 1);
+    let instances = objects[0]["instances"].as_array().unwrap();
+    assert_eq!(instances.len(), 2);
+    let tx = |i: usize| {
+        instances[i].as_array().unwrap()[0]["matrix"]
+            .as_array()
+            .unwrap()[3]
+            .as_float()
+            .unwrap()
+    };
+    assert!((tx(1) - tx(0) - 5.0).abs() < 1e-9, "{} {}", tx(0), tx(1));
+    // And the loader shares the mesh between them.
+    let desc = load(
+        &dir.path("scene.pbrt"),
+        &["render.width=8", "render.height=8"],
+    );
+    assert_eq!(desc.geometry.surfaces.len(), 2);
+    assert_eq!(desc.geometry.meshes.len(), 1);
+}
+
+#[test]
+fn a_toml_scene_on_a_pbrt_base_adds_a_medium_and_keeps_its_own_positions() {
+    let dir = Dir::new();
+    let base = killeroo_pbrt();
+    let text = format!(
+        "base = {:?}\n[render]\nwidth = 24\n\n[[objects]]\ntype = \"medium\"\nname = \"cloak\"\n\
+         medium = \"pendry-cloak\"\ncenter = [0.0, 60.0, -100.0]\ninner_radius = 10.0\nouter_radius = 20.0\n",
+        base.display().to_string()
+    );
+    let path = dir.write("cloaked.toml", &text);
+    let with = load(&path, &["render.height=16"]);
+    let without = load(&base, &["render.height=16"]);
+    assert_eq!((with.settings.width, with.settings.height), (24, 16));
+    assert_eq!(with.settings.spp, 256, "the base's pixelsamples");
+    assert_eq!(with.media.len(), 1);
+    assert_eq!(with.lights.len(), without.lights.len());
+    assert_eq!(
+        with.geometry.surfaces.len(),
+        without.geometry.surfaces.len()
+    );
+    assert_eq!(with.camera.eye(), without.camera.eye());
+    // An error in the TOML file is still located in it.
+    dir.write("cloaked.toml", &text.replace("outer_radius", "outer_radiu"));
+    let out = metarender(dir.path("").as_path(), &["validate", "cloaked.toml"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("cloaked.toml:11:1"), "{stderr}");
+}
