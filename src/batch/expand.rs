@@ -1,20 +1,29 @@
 //! Expanding a manifest into jobs: one per job, sweep combination and frame, numbered in that
 //! order (a sweep's first key varies slowest; frames innermost, so consecutive jobs differ
 //! least and reuse the most).
+//!
+//! The expansion is lazy: an [`Expansion`] keeps, per manifest job, what its renders share (the
+//! overrides of `--set` and `set`, each sweep value's override, the keyed tracks, the output
+//! template read once), and makes a [`Job`] from its index when asked. Its memory is the
+//! manifest's plus [`Outputs`]' few bytes per job, however many bytes of overrides each job
+//! carries: a million frames of a job with 10 KB of `set` entries used to hold a copy of them
+//! per frame (2.25 GB for 100,000 frames).
 
 use std::collections::HashMap;
+use std::hash::BuildHasher;
 use std::path::{Path, PathBuf};
 
 use toml::Value;
 
-use super::keyframe::Track;
+use super::keyframe::{Interpolation, Track};
 use super::manifest::{JobSpec, Manifest, located};
+use super::shard::Shard;
 use crate::scene::error::SceneError;
 use crate::scene::overrides::Override;
 
-/// The most jobs one manifest may expand to. Expansion is eager (the jobs are numbered, their
-/// outputs checked against each other, and shards drawn from the list), so a typo such as
-/// `end = 1000000000000` is refused here instead of filling memory.
+/// The most jobs one manifest may expand to. Every job's output is made once when the
+/// manifest is expanded (to check that no two alias), so a typo such as `end = 1000000000000`
+/// is refused here instead of running for hours.
 pub const MAX_JOBS: u64 = 1_000_000;
 
 /// The widest zero padding of an output placeholder: a file name has at most 255 bytes.
@@ -37,8 +46,82 @@ pub struct Job {
     pub output: PathBuf,
 }
 
+/// A manifest's jobs, made one at a time from their index ([`Expansion::job`]).
+#[derive(Debug, Clone)]
+pub struct Expansion {
+    /// The manifest's jobs, by the index of their first render.
+    specs: Vec<Spec>,
+    /// How many renders in all.
+    count: usize,
+}
+
+/// What the renders of one manifest job share.
+#[derive(Debug, Clone)]
+struct Spec {
+    /// The index of its first render.
+    first: usize,
+    name: String,
+    scene: PathBuf,
+    /// `--set`, then the job's `set`.
+    fixed: Vec<Override>,
+    /// The sweep's keys in order, each with its values.
+    sweep: Vec<Swept>,
+    /// The keyed values, in the order their keys first appear.
+    tracks: Vec<Keyed>,
+    interpolation: Interpolation,
+    start: i64,
+    /// Frames per sweep combination.
+    frames: usize,
+    /// The manifest's directory, which relative outputs are in.
+    dir: PathBuf,
+    /// The output template, read.
+    template: Vec<Piece>,
+}
+
+/// A sweep's key and its values.
+#[derive(Debug, Clone)]
+struct Swept {
+    key: String,
+    values: Vec<SweptValue>,
+}
+
+/// One value of a sweep key.
+#[derive(Debug, Clone)]
+struct SweptValue {
+    /// As TOML, for labels.
+    shown: String,
+    /// As the output template writes it.
+    text: String,
+    /// Its override.
+    set: Override,
+}
+
+/// A keyed value: its key, split as an override's, and its track.
+#[derive(Debug, Clone)]
+struct Keyed {
+    key: String,
+    parts: Vec<String>,
+    track: Track,
+}
+
+/// A piece of an output template.
+#[derive(Debug, Clone)]
+enum Piece {
+    /// Text as written.
+    Text(String),
+    /// `{job}`, padded to this width.
+    Job(usize),
+    /// `{frame}`, padded to this width.
+    Frame(usize),
+    /// `{index}`, padded to this width.
+    Index(usize),
+    /// A sweep key, by its place in [`Spec::sweep`], padded to the width.
+    Sweep(usize, usize),
+}
+
 /// Expands `manifest` (read from `path`, text `text`), with `global` overrides first in every
-/// job. Relative paths are relative to the manifest's directory.
+/// job. Relative paths are relative to the manifest's directory. Every job's output is made
+/// here once, so [`Expansion::job`] cannot fail.
 ///
 /// # Errors
 /// [`SceneError`] located in the manifest: a bad override, key or template, or two jobs that
@@ -48,11 +131,14 @@ pub fn expand(
     text: &str,
     manifest: &Manifest,
     global: &[Override],
-) -> Result<Vec<Job>, SceneError> {
+) -> Result<Expansion, SceneError> {
     let dir = path.parent().unwrap_or(Path::new(""));
     let err = |span, m: String| located(path, text, Some(span), m);
-    let mut jobs: Vec<Job> = Vec::new();
-    let mut outputs: HashMap<PathBuf, String> = HashMap::new();
+    let mut expansion = Expansion {
+        specs: Vec::with_capacity(manifest.jobs.len()),
+        count: 0,
+    };
+    let mut outputs = Outputs::default();
     let mut names: HashMap<&str, ()> = HashMap::new();
     for spec in &manifest.jobs {
         let name = spec.name.get_ref();
@@ -82,70 +168,226 @@ pub fn expand(
             ));
         }
         let tracks = tracks(spec).map_err(|(span, m)| err(span, m))?;
-        let combos = sweep(spec).map_err(|(span, m)| err(span, m))?;
+        let (sweep, combos) = sweep(spec).map_err(|(span, m)| err(span, m))?;
         let frames = end.abs_diff(start).saturating_add(1);
-        let renders = (combos.len() as u64).saturating_mul(frames);
-        if renders.saturating_add(jobs.len() as u64) > MAX_JOBS {
+        let renders = combos.saturating_mul(frames);
+        if renders.saturating_add(expansion.count as u64) > MAX_JOBS {
             let span = spec.frames.as_ref().map_or(0..0, |f| f.end.span());
             return Err(err(
                 span,
                 format!(
-                    "job {name:?} expands to {renders} renders ({frames} frames × {} sweep \
-                     combinations), more than the {MAX_JOBS} a manifest may hold; split it",
-                    combos.len()
+                    "job {name:?} expands to {renders} renders ({frames} frames × {combos} sweep \
+                     combinations), more than the {MAX_JOBS} a manifest may hold; split it"
                 ),
             ));
         }
-        for combo in combos {
-            for frame in start..=end {
-                let mut overrides = fixed.clone();
-                for (key, value) in &combo {
-                    let origin = format!("job {name:?} sweep {key}={value}");
-                    overrides.push(Override::new(key, value, origin).map_err(|e| {
-                        err(spec.sweep.as_ref().map_or(0..0, |s| s.span()), e.message)
-                    })?);
-                }
-                let interpolation = spec.frames.as_ref().map(|f| f.interpolation);
-                for (key, (track, span)) in &tracks {
-                    let value = track.at(frame as f64, interpolation.unwrap_or_default());
-                    let origin = format!("job {name:?} frame {frame} {key}={value}");
-                    overrides.push(
-                        Override::new(key, &value, origin)
-                            .map_err(|e| err(span.clone(), e.message))?,
-                    );
-                }
-                let index = jobs.len();
-                let output = fill(spec, name, frame, index, &combo)
-                    .map_err(|m| err(spec.output.span(), m))?;
-                let output = dir.join(output);
-                let label = format!(
-                    "job {name:?} frame {frame}{}",
-                    combo
-                        .iter()
-                        .map(|(k, v)| format!(" {k}={v}"))
-                        .collect::<String>()
-                );
-                if let Some(other) = outputs.insert(alias_key(&output), label.clone()) {
-                    return Err(err(
-                        spec.output.span(),
-                        format!(
-                            "{label} and {other} both write {}: put {{frame}} or the sweep's keys in the template",
-                            output.display()
-                        ),
-                    ));
-                }
-                jobs.push(Job {
-                    index,
-                    name: name.clone(),
-                    frame,
-                    scene: dir.join(&spec.scene),
-                    overrides,
-                    output,
-                });
+        let template = template(spec, &sweep).map_err(|m| err(spec.output.span(), m))?;
+        // Within the bound, so these fit.
+        let (first, renders) = (expansion.count, renders as usize);
+        expansion.specs.push(Spec {
+            first,
+            name: name.clone(),
+            scene: dir.join(&spec.scene),
+            fixed,
+            sweep,
+            tracks,
+            interpolation: spec
+                .frames
+                .as_ref()
+                .map(|f| f.interpolation)
+                .unwrap_or_default(),
+            start,
+            frames: frames as usize,
+            dir: dir.to_owned(),
+            template,
+        });
+        expansion.count += renders;
+        outputs.reserve(renders);
+        for index in first..first + renders {
+            let output = expansion.output(index);
+            let key = alias_key(&output);
+            let hash = outputs.hash(&key);
+            let earlier = outputs.insert(hash, index, |i| alias_key(&expansion.output(i)) == key);
+            if let Some(other) = earlier {
+                return Err(err(
+                    spec.output.span(),
+                    format!(
+                        "{} and {} both write {}: put {{frame}} or the sweep's keys in the template",
+                        expansion.label(index),
+                        expansion.label(other),
+                        output.display()
+                    ),
+                ));
             }
         }
     }
-    Ok(jobs)
+    Ok(expansion)
+}
+
+impl Expansion {
+    /// How many jobs.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// The job with index `index` (`None` past the last).
+    pub fn job(&self, index: usize) -> Option<Job> {
+        let (spec, combo, frame) = self.place(index)?;
+        let mut overrides = spec.fixed.clone();
+        overrides.extend(
+            spec.sweep
+                .iter()
+                .zip(spec.digits(combo))
+                .map(|(s, d)| s.values[d].set.clone()),
+        );
+        overrides.extend(spec.tracks.iter().map(|k| {
+            let value = k.track.at(frame as f64, spec.interpolation);
+            Override {
+                key: k.parts.clone(),
+                value: value.to_string(),
+                origin: format!("job {:?} frame {frame} {}={value}", spec.name, k.key),
+            }
+        }));
+        Some(Job {
+            index,
+            name: spec.name.clone(),
+            frame,
+            scene: spec.scene.clone(),
+            overrides,
+            output: spec.output(index, combo, frame),
+        })
+    }
+
+    /// The jobs of `shard`, in order.
+    pub fn shard(&self, shard: Shard) -> impl Iterator<Item = Job> + '_ {
+        (shard.index..self.count)
+            .step_by(shard.count)
+            .filter_map(|i| self.job(i))
+    }
+
+    /// Every job's output (the EXR), in order, without making the jobs.
+    pub fn outputs(&self) -> impl Iterator<Item = PathBuf> + '_ {
+        (0..self.count).map(|i| self.output(i))
+    }
+
+    /// The scene files, each once, in the order the manifest first names them.
+    pub fn scenes(&self) -> Vec<&Path> {
+        let mut scenes: Vec<&Path> = Vec::new();
+        for s in &self.specs {
+            if !scenes.contains(&s.scene.as_path()) {
+                scenes.push(&s.scene);
+            }
+        }
+        scenes
+    }
+
+    /// The manifest job, sweep combination and frame of job `index`.
+    fn place(&self, index: usize) -> Option<(&Spec, usize, i64)> {
+        if index >= self.count {
+            return None;
+        }
+        let spec = &self.specs[self.specs.partition_point(|s| s.first <= index) - 1];
+        let local = index - spec.first;
+        let frame = spec.start + (local % spec.frames) as i64;
+        Some((spec, local / spec.frames, frame))
+    }
+
+    /// Job `index`'s output (an empty path past the last job).
+    fn output(&self, index: usize) -> PathBuf {
+        self.place(index)
+            .map(|(spec, combo, frame)| spec.output(index, combo, frame))
+            .unwrap_or_default()
+    }
+
+    /// How messages name job `index`: `job "a" frame 3 objects.b.radius=1.5`.
+    fn label(&self, index: usize) -> String {
+        let Some((spec, combo, frame)) = self.place(index) else {
+            return String::new();
+        };
+        let swept: String = spec
+            .sweep
+            .iter()
+            .zip(spec.digits(combo))
+            .map(|(s, d)| format!(" {}={}", s.key, s.values[d].shown))
+            .collect();
+        format!("job {:?} frame {frame}{swept}", spec.name)
+    }
+}
+
+impl Spec {
+    /// The value index of each sweep key in combination `combo` (the first key varies
+    /// slowest).
+    fn digits(&self, mut combo: usize) -> Vec<usize> {
+        let mut digits = vec![0; self.sweep.len()];
+        for (d, s) in digits.iter_mut().zip(&self.sweep).rev() {
+            *d = combo % s.values.len();
+            combo /= s.values.len();
+        }
+        digits
+    }
+
+    /// The output of job `index`, combination `combo`, frame `frame`: the template filled in.
+    fn output(&self, index: usize, combo: usize, frame: i64) -> PathBuf {
+        let digits = self.digits(combo);
+        let mut out = String::new();
+        for piece in &self.template {
+            let (text, width) = match piece {
+                Piece::Text(t) => {
+                    out.push_str(t);
+                    continue;
+                }
+                Piece::Job(w) => (self.name.clone(), *w),
+                Piece::Frame(w) => (frame.to_string(), *w),
+                Piece::Index(w) => (index.to_string(), *w),
+                Piece::Sweep(k, w) => (self.sweep[*k].values[digits[*k]].text.clone(), *w),
+            };
+            out.push_str(&zero_padded(&text, width));
+        }
+        self.dir.join(out)
+    }
+}
+
+/// The outputs met so far, by the hash of their [`alias_key`]: the job that first wrote each.
+/// A few bytes per job, where a map of paths would hold each job's path (and its label).
+#[derive(Debug, Default)]
+struct Outputs {
+    hasher: std::hash::RandomState,
+    /// The first job met with each hash.
+    first: HashMap<u64, usize>,
+    /// Later jobs whose hash an output that is not theirs has (rare: 64-bit collisions).
+    more: Vec<(u64, usize)>,
+}
+
+impl Outputs {
+    /// Room for `n` more jobs.
+    fn reserve(&mut self, n: usize) {
+        self.first.reserve(n);
+    }
+
+    /// The hash of alias key `key`.
+    fn hash(&self, key: &Path) -> u64 {
+        self.hasher.hash_one(key)
+    }
+
+    /// Records job `index`, whose alias key has hash `hash`; returns the earlier job with the
+    /// same key, which `same` recognises from its index.
+    fn insert(&mut self, hash: u64, index: usize, same: impl Fn(usize) -> bool) -> Option<usize> {
+        let first = *self.first.entry(hash).or_insert(index);
+        if first == index {
+            return None;
+        }
+        let mut earlier = std::iter::once(first).chain(
+            self.more
+                .iter()
+                .filter(|(h, _)| *h == hash)
+                .map(|(_, i)| *i),
+        );
+        let found = earlier.find(|&i| same(i));
+        if found.is_none() {
+            self.more.push((hash, index));
+        }
+        found
+    }
 }
 
 /// What two outputs share when they are one pair on disk: the path with `.` and `..` resolved
@@ -168,20 +410,14 @@ fn alias_key(output: &Path) -> PathBuf {
     key
 }
 
-/// A keyed value's track and the span of its first key.
-type Keyed = (Track, std::ops::Range<usize>);
-
 /// A problem at a span of the manifest.
 type Located = (std::ops::Range<usize>, String);
 
-/// One sweep combination: (key, value) pairs.
-type Combo = Vec<(String, Value)>;
-
 /// The job's keyed values by key, in the order they first appear.
-fn tracks(spec: &JobSpec) -> Result<Vec<(String, Keyed)>, Located> {
-    let mut out: Vec<(String, Keyed)> = Vec::new();
+fn tracks(spec: &JobSpec) -> Result<Vec<Keyed>, Located> {
+    let mut out: Vec<(String, (Track, std::ops::Range<usize>))> = Vec::new();
     let Some(frames) = &spec.frames else {
-        return Ok(out);
+        return Ok(Vec::new());
     };
     for key in &frames.keys {
         let span = key.span();
@@ -205,16 +441,26 @@ fn tracks(spec: &JobSpec) -> Result<Vec<(String, Keyed)>, Located> {
                 .map_err(|m| (span.clone(), format!("{k}: {m}")))?;
         }
     }
-    Ok(out)
+    // A key is checked once here: every frame's override of it has the same parts.
+    out.into_iter()
+        .map(|(key, (track, span))| {
+            let parts = Override::new(&key, &Value::Integer(0), String::new())
+                .map_err(|e| (span, e.message))?
+                .key;
+            Ok(Keyed { key, parts, track })
+        })
+        .collect()
 }
 
-/// Every combination of the sweep's values, the first key varying slowest (one empty
-/// combination without a sweep).
-fn sweep(spec: &JobSpec) -> Result<Vec<Combo>, Located> {
-    let mut combos: Vec<Combo> = vec![Vec::new()];
+/// The sweep's keys with their values and overrides, and how many combinations they make
+/// (one, the empty one, without a sweep).
+fn sweep(spec: &JobSpec) -> Result<(Vec<Swept>, u64), Located> {
+    let mut out = Vec::new();
+    let mut combos: u64 = 1;
     let Some(sweep) = &spec.sweep else {
-        return Ok(combos);
+        return Ok((out, combos));
     };
+    let name = spec.name.get_ref();
     for (key, values) in sweep.get_ref() {
         let values = match values {
             Value::Array(a) if !a.is_empty() => a,
@@ -225,39 +471,50 @@ fn sweep(spec: &JobSpec) -> Result<Vec<Combo>, Located> {
                 ));
             }
         };
-        if (combos.len() as u64).saturating_mul(values.len() as u64) > MAX_JOBS {
+        combos = combos.saturating_mul(values.len() as u64);
+        if combos > MAX_JOBS {
             return Err((
                 sweep.span(),
                 format!("sweep: more than the {MAX_JOBS} combinations a manifest may hold"),
             ));
         }
-        combos = combos
-            .into_iter()
-            .flat_map(|c| {
-                values.iter().map(move |v| {
-                    let mut c = c.clone();
-                    c.push((key.clone(), v.clone()));
-                    c
+        let values = values
+            .iter()
+            .map(|v| {
+                let origin = format!("job {name:?} sweep {key}={v}");
+                Ok(SweptValue {
+                    shown: v.to_string(),
+                    text: match v {
+                        Value::String(s) => s.clone(),
+                        v => v.to_string().replace(['[', ']', ' '], "").replace(',', "_"),
+                    },
+                    set: Override::new(key, v, origin).map_err(|e| (sweep.span(), e.message))?,
                 })
             })
-            .collect();
+            .collect::<Result<_, Located>>()?;
+        out.push(Swept {
+            key: key.clone(),
+            values,
+        });
     }
-    Ok(combos)
+    Ok((out, combos))
 }
 
-/// The output template filled in.
-fn fill(
-    spec: &JobSpec,
-    name: &str,
-    frame: i64,
-    index: usize,
-    combo: &[(String, Value)],
-) -> Result<String, String> {
+/// The job's output template, read: its placeholders known, their widths within bounds, and
+/// no value that fills one holding a `/`.
+fn template(spec: &JobSpec, sweep: &[Swept]) -> Result<Vec<Piece>, String> {
     let template = spec.output.get_ref();
-    let mut out = String::new();
+    let mut pieces = Vec::new();
     let mut rest = template.as_str();
+    let slash = |key: &str, text: &str| {
+        if text.contains('/') {
+            Err(format!("output: {{{key}}} is {text:?}, which has a /"))
+        } else {
+            Ok(())
+        }
+    };
     while let Some(open) = rest.find('{') {
-        out.push_str(&rest[..open]);
+        pieces.push(Piece::Text(rest[..open].to_owned()));
         let Some(close) = rest[open..].find('}') else {
             return Err(format!("output: unclosed {{ in {template:?}"));
         };
@@ -278,32 +535,35 @@ fn fill(
             }
             None => (field, 0),
         };
-        let text = match key {
-            "job" => name.to_owned(),
-            "frame" => frame.to_string(),
-            "index" => index.to_string(),
-            k => match combo.iter().find(|(c, _)| c == k) {
-                Some((_, Value::String(s))) => s.clone(),
-                Some((_, v)) => v.to_string().replace(['[', ']', ' '], "").replace(',', "_"),
+        pieces.push(match key {
+            "job" => {
+                slash(key, spec.name.get_ref())?;
+                Piece::Job(width)
+            }
+            "frame" => Piece::Frame(width),
+            "index" => Piece::Index(width),
+            k => match sweep.iter().position(|s| s.key == k) {
+                Some(at) => {
+                    for v in &sweep[at].values {
+                        slash(k, &v.text)?;
+                    }
+                    Piece::Sweep(at, width)
+                }
                 None => {
                     return Err(format!(
                         "output: unknown placeholder {{{k}}} (known: job, frame, index{})",
-                        combo
+                        sweep
                             .iter()
-                            .map(|(c, _)| format!(", {c}"))
+                            .map(|s| format!(", {}", s.key))
                             .collect::<String>()
                     ));
                 }
             },
-        };
-        if text.contains('/') {
-            return Err(format!("output: {{{key}}} is {text:?}, which has a /"));
-        }
-        out.push_str(&zero_padded(&text, width));
+        });
         rest = &rest[open + close + 1..];
     }
-    out.push_str(rest);
-    Ok(out)
+    pieces.push(Piece::Text(rest.to_owned()));
+    Ok(pieces)
 }
 
 /// `text` padded with zeros to `width` characters, after its sign as `{:04}` pads a number
@@ -325,7 +585,8 @@ mod tests {
     fn jobs(text: &str) -> Result<Vec<Job>, String> {
         let path = Path::new("/m/anim.toml");
         let manifest: Manifest = toml::from_str(text).map_err(|e| e.to_string())?;
-        expand(path, text, &manifest, &[]).map_err(|e| e.to_string())
+        let expansion = expand(path, text, &manifest, &[]).map_err(|e| e.to_string())?;
+        Ok(expansion.shard(Shard::ALL).collect())
     }
 
     fn job(output: &str, frames: &str) -> String {
@@ -429,7 +690,10 @@ mod tests {
             [[job]]\nname = \"b\"\nscene = \"../t.toml\"\noutput = \"{job}.exr\"\n";
         let manifest: Manifest = toml::from_str(text).unwrap();
         let global = [Override::parse("render.width=8").unwrap()];
-        let jobs = expand(Path::new("/m/anim.toml"), text, &manifest, &global).unwrap();
+        let jobs: Vec<Job> = expand(Path::new("/m/anim.toml"), text, &manifest, &global)
+            .unwrap()
+            .shard(Shard::ALL)
+            .collect();
         let got = summary(&jobs);
         // The first sweep key varies slowest, frames fastest; a frame's output is padded
         // after its sign; --set first, then the job's set, the sweep's values, the keys.
@@ -545,6 +809,47 @@ mod tests {
                 "{text}\n{e}\nwant {want}"
             );
         }
+    }
+
+    #[test]
+    fn shards_take_the_jobs_whose_index_they_hold_and_outputs_match_the_jobs() {
+        let text = "[[job]]\nname = \"a\"\nscene = \"s.toml\"\noutput = \"{render.seed}-{frame}.exr\"\n\
+            [job.frames]\nstart = 3\nend = 9\n[job.sweep]\n\"render.seed\" = [1, 2, 3]\n\
+            [[job]]\nname = \"b\"\nscene = \"t.toml\"\noutput = \"b{frame}.exr\"\n\
+            [job.frames]\nend = 4\n";
+        let manifest: Manifest = toml::from_str(text).unwrap();
+        let all = expand(Path::new("/m/anim.toml"), text, &manifest, &[]).unwrap();
+        assert_eq!(all.count(), 3 * 7 + 5);
+        let jobs: Vec<Job> = all.shard(Shard::ALL).collect();
+        assert_eq!(
+            all.outputs().collect::<Vec<_>>(),
+            jobs.iter().map(|j| j.output.clone()).collect::<Vec<_>>()
+        );
+        assert_eq!(all.job(all.count()), None);
+        assert_eq!(
+            all.scenes(),
+            [Path::new("/m/s.toml"), Path::new("/m/t.toml")]
+        );
+        for count in [1, 2, 5, 25, 26, 40] {
+            for index in 0..count {
+                let shard = Shard { index, count };
+                let want: Vec<&Job> = jobs.iter().filter(|j| shard.contains(j.index)).collect();
+                let got: Vec<Job> = all.shard(shard).collect();
+                assert_eq!(got.iter().collect::<Vec<_>>(), want, "{shard}");
+            }
+        }
+    }
+
+    #[test]
+    fn outputs_whose_hashes_collide_are_told_apart_by_their_paths() {
+        // Every key has hash 0 here: jobs 0 and 1 differ, 2 repeats 1, 3 repeats 0.
+        let paths = ["a", "b", "b", "a"];
+        let same = |i: usize, j: usize| paths[i] == paths[j];
+        let mut outputs = Outputs::default();
+        assert_eq!(outputs.insert(0, 0, |i| same(i, 0)), None);
+        assert_eq!(outputs.insert(0, 1, |i| same(i, 1)), None);
+        assert_eq!(outputs.insert(0, 2, |i| same(i, 2)), Some(1));
+        assert_eq!(outputs.insert(0, 3, |i| same(i, 3)), Some(0));
     }
 
     #[test]

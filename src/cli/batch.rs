@@ -6,19 +6,20 @@
 //! ([`crate::util::output`]): SIGINT and SIGTERM leave nothing half-written, and temporary files of
 //! a killed run are swept from every output directory before the first job.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime};
 
 use anyhow::{Context, Result};
 
-use crate::batch::expand::{Job, expand};
+use crate::batch::expand::{Expansion, Job, expand};
 use crate::batch::log::{Log, Record, Status, rfc3339};
 use crate::batch::manifest::Manifest;
 use crate::batch::progress::{Mode, Progress};
 use crate::batch::reuse::{Rebuilt, Reuse};
+use crate::batch::scenes::SceneFiles;
 use crate::batch::shard::Shard;
 use crate::budget;
-use crate::scene::overrides::{Override, resolve};
+use crate::scene::overrides::{Override, resolve, resolve_text};
 use crate::util::hash::FileDigests;
 use crate::util::output::OutputPair;
 
@@ -68,38 +69,44 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
             .map_err(anyhow::Error::msg)?
             .unwrap_or(Shard::ALL),
     };
-    let jobs: Vec<&Job> = all.iter().filter(|j| shard.contains(j.index)).collect();
     if cfg.dry_run {
-        return dry_run(&jobs, all.len(), shard);
+        return dry_run(&all, shard);
     }
     if let Some(log) = &cfg.log {
-        // The log is appended to: never onto the manifest, a scene, or an output.
-        // Each scene once: a million frames usually share one.
-        let scenes: std::collections::BTreeSet<&PathBuf> = all.iter().map(|j| &j.scene).collect();
-        let files: Vec<PathBuf> = std::iter::once(cfg.manifest.clone())
-            .chain(scenes.into_iter().cloned())
-            .chain(all.iter().map(|j| j.output.clone()))
-            .chain(all.iter().map(|j| j.output.with_extension("png")))
-            .collect();
-        crate::util::output::plan_file(log, "--log", files.iter().map(PathBuf::as_path))
-            .map_err(anyhow::Error::msg)?;
+        // The log is appended to: never onto the manifest, a scene, or an output. Each scene
+        // once (a million frames usually share one); the outputs are made one at a time.
+        let files = std::iter::once(cfg.manifest.clone())
+            .chain(all.scenes().into_iter().map(PathBuf::from))
+            .chain(all.outputs())
+            .chain(all.outputs().map(|o| o.with_extension("png")));
+        crate::util::output::plan_file(log, "--log", files).map_err(anyhow::Error::msg)?;
     }
     let mut log = Log::open(cfg.log.as_deref())
         .with_context(|| format!("{}: cannot open the log", display(cfg.log.as_ref())))?;
-    let progress = Progress::new(cfg.progress, jobs.len());
-    // Plan every output first: this creates the directories and sweeps the temporary files a
-    // killed run left in them.
-    let pairs: Vec<Result<OutputPair, String>> = jobs.iter().map(|j| plan(j)).collect();
+    let in_shard = all.shard(shard).count();
+    let progress = Progress::new(cfg.progress, in_shard);
+    // Before the first job, each output directory once: create it and sweep the temporary
+    // files a killed run left in it (an error is the job's, when it comes).
+    let mut dirs = std::collections::HashSet::new();
+    for job in all.shard(shard) {
+        let dir = directory(&job.output);
+        if !dirs.contains(&dir) {
+            let _ = std::fs::create_dir_all(&dir);
+            crate::util::output::sweep_stale(&dir);
+            dirs.insert(dir);
+        }
+    }
     let mut reuse = Reuse::default();
     // Each input file is hashed once in the run, however many jobs read it.
     let mut digests = FileDigests::default();
     // Rendered, skipped, failed.
     let mut counts = [0usize; 3];
-    for (job, pair) in jobs.iter().zip(pairs) {
+    for job in all.shard(shard) {
+        let job = &job;
         progress.start(job)?;
         let (start, clock) = (SystemTime::now(), Instant::now());
         let outcome =
-            pair.and_then(|pair| run(cfg, job, &pair, (&mut reuse, &mut digests), &progress));
+            plan(job).and_then(|pair| run(cfg, job, &pair, (&mut reuse, &mut digests), &progress));
         let (status, settings, rate, error) = match outcome {
             Ok(Outcome::Skipped(h)) => (Status::Skipped, Some(h), None, None),
             Ok(Outcome::Rendered(h, rate)) => (Status::Rendered, Some(h), Some(rate), None),
@@ -140,8 +147,8 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
     progress.note(&format!(
         "batch: {} of {} jobs (shard {shard}): {rendered} rendered, {skipped} skipped \
          (already finished), {failed} failed",
-        jobs.len(),
-        all.len()
+        in_shard,
+        all.count()
     ));
     if failed > 0 {
         return Err(JobsFailed {
@@ -161,12 +168,20 @@ enum Outcome {
     Rendered(String, f64),
 }
 
-/// Creates the job's output directory and plans its pair.
-fn plan(job: &Job) -> Result<OutputPair, String> {
-    if let Some(dir) = job.output.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+/// The directory `output` goes in (`.` for a bare name).
+fn directory(output: &Path) -> PathBuf {
+    match output.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
     }
-    OutputPair::new(&job.output).map_err(|e| e.to_string())
+}
+
+/// Creates the job's output directory and plans its pair (the directory was swept before the
+/// first job).
+fn plan(job: &Job) -> Result<OutputPair, String> {
+    let dir = directory(&job.output);
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    OutputPair::unswept(&job.output).map_err(|e| e.to_string())
 }
 
 /// Renders one job unless its output is finished; errors are one line.
@@ -215,13 +230,25 @@ fn run(
     ))
 }
 
-/// Lists the jobs, one per line, tab-separated: index, job, frame, output, whether it is
-/// finished (`done`, `todo`), then each override as `KEY=VALUE`.
-fn dry_run(jobs: &[&Job], total: usize, shard: Shard) -> Result<()> {
+/// Lists the jobs of `shard`, one per line, tab-separated: index, job, frame, output, whether
+/// it is finished (`done`, `todo`), then each override as `KEY=VALUE`; then a summary on
+/// stderr with how many scene files were parsed.
+///
+/// Each scene file is read and parsed once ([`SceneFiles`]) and each job's overrides are
+/// checked against it. Only a job whose output exists resolves its scene in full for the
+/// settings hash: checking that pair reads it whole anyway.
+fn dry_run(all: &Expansion, shard: Shard) -> Result<()> {
+    let files = SceneFiles::read(all.scenes());
+    let scenes = files.parse();
     let mut digests = FileDigests::default();
-    for job in jobs {
-        let pair_done = resolve(&job.scene, &job.overrides).map(|r| {
-            crate::batch::resume::check(&job.output, &r.hash(), &job.scene, &mut digests).is_ok()
+    let mut listed = 0;
+    for job in all.shard(shard) {
+        let pair_done = scenes.check(&job.scene, &job.overrides).and_then(|text| {
+            if !job.output.exists() {
+                return Ok(false);
+            }
+            let hash = resolve_text(&job.scene, text.to_owned(), &job.overrides)?.hash();
+            Ok(crate::batch::resume::check(&job.output, &hash, &job.scene, &mut digests).is_ok())
         });
         let state = match pair_done {
             Ok(true) => "done".to_string(),
@@ -241,10 +268,12 @@ fn dry_run(jobs: &[&Job], total: usize, shard: Shard) -> Result<()> {
             job.output.display(),
             sets.join("\t")
         ))?;
+        listed += 1;
     }
     crate::util::stdio::note(&format!(
-        "batch: {} of {total} jobs in shard {shard}",
-        jobs.len()
+        "batch: {listed} of {} jobs in shard {shard} (scene files parsed: {})",
+        all.count(),
+        scenes.parsed()
     ));
     Ok(())
 }

@@ -318,24 +318,7 @@ pub fn resolve_text(
     let Ok(doc) = DeTable::parse(&original) else {
         return Ok(unchanged(original));
     };
-    let fail = |o: &Override, message: String| SceneError {
-        path: path.to_owned(),
-        position: None,
-        message: format!("{}: {message}", o.origin),
-    };
-    let mut kept: Vec<&Override> = Vec::new();
-    for o in overrides {
-        kept.retain(|k| k.key != o.key);
-        if let Some(k) = kept.iter().find(|k| is_prefix(&k.key, &o.key)) {
-            return Err(fail(o, format!("overlaps {}", k.origin)));
-        }
-        kept.push(o);
-    }
-    let mut edits = Vec::with_capacity(kept.len());
-    for (i, o) in kept.iter().enumerate() {
-        let (at, insert) = splice(&original, doc.get_ref(), o).map_err(|m| fail(o, m))?;
-        edits.push((at, insert, i));
-    }
+    let (kept, mut edits) = edits(path, &original, doc.get_ref(), overrides)?;
     edits.sort_by_key(|(at, _, i)| (at.start, *i));
     let mut text = String::with_capacity(original.len() + 64);
     let mut parts = Vec::new();
@@ -362,6 +345,50 @@ pub fn resolve_text(
         parts,
         origins: kept.iter().map(|o| o.origin.clone()).collect(),
     })
+}
+
+/// Whether `overrides` fit the scene file `path` of text `original`, parsed once as `doc`:
+/// [`resolve_text`]'s checks without writing the text, for a batch that checks many jobs
+/// against one scene.
+///
+/// # Errors
+/// As [`resolve_text`].
+pub fn check_parsed(
+    path: &Path,
+    original: &str,
+    doc: &DeTable<'_>,
+    overrides: &[Override],
+) -> Result<(), SceneError> {
+    edits(path, original, doc, overrides).map(drop)
+}
+
+/// The overrides that apply (the last of two with the same key), and where each goes in
+/// `original` (parsed as `doc`): the range replaced, the text written, the override's place.
+fn edits<'o>(
+    path: &Path,
+    original: &str,
+    doc: &DeTable<'_>,
+    overrides: &'o [Override],
+) -> Result<(Vec<&'o Override>, Vec<(Range<usize>, String, usize)>), SceneError> {
+    let fail = |o: &Override, message: String| SceneError {
+        path: path.to_owned(),
+        position: None,
+        message: format!("{}: {message}", o.origin),
+    };
+    let mut kept: Vec<&Override> = Vec::new();
+    for o in overrides {
+        kept.retain(|k| k.key != o.key);
+        if let Some(k) = kept.iter().find(|k| is_prefix(&k.key, &o.key)) {
+            return Err(fail(o, format!("overlaps {}", k.origin)));
+        }
+        kept.push(o);
+    }
+    let mut edits = Vec::with_capacity(kept.len());
+    for (i, o) in kept.iter().enumerate() {
+        let (at, insert) = splice(original, doc, o).map_err(|m| fail(o, m))?;
+        edits.push((at, insert, i));
+    }
+    Ok((kept, edits))
 }
 
 /// Whether `a` is a proper prefix of `b` or `b` of `a`.

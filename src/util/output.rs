@@ -73,6 +73,17 @@ impl OutputPair {
     /// [`OutputError`] for a name that is a directory or does not end in `.exr`, an existing
     /// output that is not a regular file, or a directory that is missing or not writable.
     pub fn new(exr: &Path) -> Result<OutputPair, OutputError> {
+        let pair = OutputPair::unswept(exr)?;
+        sweep_stale(&pair.dir);
+        Ok(pair)
+    }
+
+    /// [`OutputPair::new`] without the sweep, for a caller that sweeps each directory once: a
+    /// batch of a million outputs in one directory would otherwise read it a million times.
+    ///
+    /// # Errors
+    /// As [`OutputPair::new`].
+    pub fn unswept(exr: &Path) -> Result<OutputPair, OutputError> {
         let as_dir = std::fs::metadata(exr).is_ok_and(|m| m.is_dir())
             || exr.file_name().is_none()
             || exr.as_os_str().to_string_lossy().ends_with('/');
@@ -127,7 +138,6 @@ impl OutputPair {
                 format!("cannot write in this directory: {}", e.kind()),
             )
         })?);
-        sweep_stale(&dir);
         Ok(OutputPair {
             exr: exr.to_owned(),
             png,
@@ -212,10 +222,10 @@ impl OutputPair {
 ///
 /// # Errors
 /// [`OutputError`] naming the file and the cause.
-pub fn plan_file<'a>(
+pub fn plan_file(
     out: &Path,
     flag: &str,
-    inputs: impl IntoIterator<Item = &'a Path>,
+    inputs: impl IntoIterator<Item = impl AsRef<Path>>,
 ) -> Result<(), OutputError> {
     if std::fs::metadata(out).is_ok_and(|m| m.is_dir()) || out.file_name().is_none() {
         return Err(error(
@@ -255,13 +265,14 @@ fn directory_of(out: &Path) -> Result<PathBuf, OutputError> {
 ///
 /// # Errors
 /// [`OutputError`] naming the output and the input it would replace.
-pub fn refuse_inputs<'a>(
+pub fn refuse_inputs(
     outs: &[&Path],
     flag: &str,
-    inputs: impl IntoIterator<Item = &'a Path>,
+    inputs: impl IntoIterator<Item = impl AsRef<Path>>,
 ) -> Result<(), OutputError> {
     let outs: Vec<(&Path, Identity)> = outs.iter().map(|&p| (p, identity(p))).collect();
     for input in inputs {
+        let input = input.as_ref();
         let id = identity(input);
         if let Some((out, _)) = outs.iter().find(|(_, out_id)| out_id.same(&id)) {
             return Err(error(

@@ -1710,8 +1710,9 @@ fn fuzz_manifests_in_process() {
             // `manifest_messages_escape_what_they_echo`).
             Err(e) => located(&metarender::util::msg::one_line(&e.to_string()), &dir),
             Ok(jobs) => {
-                prop_assert!(jobs.len() as u64 <= MAX_JOBS);
-                distinct_pairs(jobs.iter().map(|j| j.output.as_path()), &text)
+                prop_assert!(jobs.count() as u64 <= MAX_JOBS);
+                let outputs: Vec<PathBuf> = jobs.outputs().collect();
+                distinct_pairs(outputs.iter().map(PathBuf::as_path), &text)
             }
         }
     });

@@ -3,6 +3,7 @@
 mod backends;
 mod backends_cutout;
 mod batch;
+mod batch_scale;
 mod cli;
 mod common;
 mod embree;
