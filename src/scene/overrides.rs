@@ -362,14 +362,18 @@ pub fn check_parsed(
     edits(path, original, doc, overrides).map(drop)
 }
 
+/// One override's edit of a scene's text: the range replaced, the text written there, and the
+/// override's place among those that apply.
+type Edit = (Range<usize>, String, usize);
+
 /// The overrides that apply (the last of two with the same key), and where each goes in
-/// `original` (parsed as `doc`): the range replaced, the text written, the override's place.
+/// `original` (parsed as `doc`).
 fn edits<'o>(
     path: &Path,
     original: &str,
     doc: &DeTable<'_>,
     overrides: &'o [Override],
-) -> Result<(Vec<&'o Override>, Vec<(Range<usize>, String, usize)>), SceneError> {
+) -> Result<(Vec<&'o Override>, Vec<Edit>), SceneError> {
     let fail = |o: &Override, message: String| SceneError {
         path: path.to_owned(),
         position: None,
