@@ -4,6 +4,7 @@ mod backends;
 mod backends_cutout;
 mod batch;
 mod checkpoint;
+mod batch_scale;
 mod cli;
 mod common;
 mod denoise;
