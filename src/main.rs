@@ -45,6 +45,10 @@ enum Command {
         /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
         #[arg(long)]
         stats: bool,
+        /// Show the image in a running tev viewer (tev's TCP protocol; tev listens on
+        /// 127.0.0.1:14158 by default). A viewer that cannot be reached is one warning.
+        #[arg(long, value_name = "HOST:PORT", value_parser = parse_display)]
+        display: Option<String>,
     },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
@@ -140,6 +144,11 @@ fn parse_set(s: &str) -> Result<Override, String> {
     Override::parse(s).map_err(|e| e.message)
 }
 
+/// Checks `--display HOST:PORT` (connecting is the render's business).
+fn parse_display(s: &str) -> Result<String, String> {
+    metarender::util::tev::parse_address(s).map(|_| s.to_string())
+}
+
 /// Parses `--shard I/N`.
 fn parse_shard(s: &str) -> Result<Shard, String> {
     s.parse()
@@ -211,6 +220,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             max_depth,
             opts,
             stats,
+            display,
         } => {
             let output = output.unwrap_or_else(|| {
                 // The stem with `.exr` appended: `my.shot.toml` gives `my.shot.exr`, where
@@ -233,6 +243,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                 accel: opts.accel,
                 overrides: opts.set,
                 stats,
+                display,
             })
         }
         Command::Validate { scene, opts, stats } => {

@@ -16,6 +16,7 @@ use crate::scene::{IntegratorKind, Purpose};
 use crate::util::hash::FileDigests;
 use crate::util::output::OutputPair;
 use crate::util::stdio::note;
+use crate::util::tev::LiveView;
 use crate::world::World;
 
 /// A checked `render` command line.
@@ -39,6 +40,8 @@ pub struct RenderConfig {
     pub overrides: Vec<Override>,
     /// Print the `--stats` line (memory per unique triangle, times) after the summary.
     pub stats: bool,
+    /// `--display HOST:PORT`: a tev viewer to show the image in.
+    pub display: Option<String>,
 }
 
 impl RenderConfig {
@@ -100,6 +103,10 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     let world = World::build(scene).with_context(|| format!("{}", cfg.scene.display()))?;
     let (film, stats) = crate::integrator::render(&world, threads)
         .with_context(|| format!("{}: rendering failed", cfg.scene.display()))?;
+    if let Some(addr) = &cfg.display {
+        let name = pair.exr().file_name().unwrap_or_default().to_string_lossy();
+        LiveView::connect(addr, &name, &film).show(&film);
+    }
     commit(
         &pair,
         &film,

@@ -18,6 +18,7 @@ mod resume;
 mod scale;
 mod scene_errors;
 mod sppm;
+mod tev;
 mod textures;
 mod trace;
 mod transport;
