@@ -45,6 +45,10 @@ enum Command {
         /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
         #[arg(long)]
         stats: bool,
+        /// Show the image in a running tev viewer (tev's TCP protocol; tev listens on
+        /// 127.0.0.1:14158 by default). A viewer that cannot be reached is one warning.
+        #[arg(long, value_name = "HOST:PORT", value_parser = parse_display)]
+        display: Option<String>,
         /// Also write an Open Image Denoise layer (EXR channels denoised.R/G/B) and OUT.denoised.png; the unbiased image stays as it is.
         #[arg(long)]
         denoise: bool,
@@ -191,6 +195,11 @@ fn parse_set(s: &str) -> Result<Override, String> {
     Override::parse(s).map_err(|e| e.message)
 }
 
+/// Checks `--display HOST:PORT` (connecting is the render's business).
+fn parse_display(s: &str) -> Result<String, String> {
+    metarender::util::tev::parse_address(s).map(|_| s.to_string())
+}
+
 /// Parses `--shard I/N`.
 fn parse_shard(s: &str) -> Result<Shard, String> {
     s.parse()
@@ -262,6 +271,7 @@ fn run(args: Args) -> anyhow::Result<()> {
             max_depth,
             opts,
             stats,
+            display,
             denoise,
             passes,
         } => {
@@ -286,6 +296,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                 accel: opts.accel,
                 overrides: opts.set,
                 stats,
+                display,
                 denoise,
                 checkpoint: passes.checkpoint,
                 resume: passes.resume,

@@ -22,6 +22,7 @@ use crate::scene::{IntegratorKind, Purpose};
 use crate::util::hash::FileDigests;
 use crate::util::output::OutputPair;
 use crate::util::stdio::note;
+use crate::util::tev::LiveView;
 use crate::world::World;
 
 /// A checked `render` command line.
@@ -57,6 +58,8 @@ pub struct RenderConfig {
     pub pass_spp: Option<u32>,
     /// Also write a denoised layer and PNG (`crate::render::denoise`).
     pub denoise: bool,
+    /// `--display HOST:PORT`: a tev viewer to show the image in.
+    pub display: Option<String>,
 }
 
 /// The exit status of a render that a signal stopped after it wrote its checkpoint: EX_TEMPFAIL
@@ -381,9 +384,20 @@ fn render_with_checkpoints(
         bar.set_length(total);
         bar.set_position(done);
     };
+    // The live view: connected at the first pass (tev's image is made with the film's size and
+    // channels), shown after every pass.
+    let view: RefCell<Option<LiveView>> = RefCell::new(None);
+    let show = |film: &Film| {
+        if let Some(addr) = &cfg.display {
+            let name = cfg.output.file_name().unwrap_or_default().to_string_lossy();
+            view.borrow_mut()
+                .get_or_insert_with(|| LiveView::connect(addr, &name, film))
+                .show(film);
+        }
+    };
     let mut control = Control {
         on_tile: &on_tile,
-        on_pass: None,
+        on_pass: cfg.display.as_ref().map(|_| &show as &dyn Fn(&Film)),
         samples: cfg.passes.map(|p| share_range(s.spp, p)),
         pass_spp: cfg.pass_spp,
         time_limit: cfg.time_limit,
