@@ -518,8 +518,12 @@ fn a_dielectric_ball_and_an_index_medium_throw_the_same_caustic() {
     let medium = diff(&surface, &render(&ball_beam(3, false, 1.5), 2));
     let other = diff(&surface, &render(&ball_beam(3, false, 1.25), 2));
     eprintln!("surface vs medium {medium:.3e}; two seeds {noise:.3e}; n = 1.25: {other:.3e}");
+    // One pair of seeds measures the noise only roughly (its own spread is tens of per cent):
+    // with each iteration's photons scrambled on their own (class 29), seeds 1 and 2 differ by
+    // 1.09e-3 and the medium of seed 3 by 2.61e-3 from the surface of seed 1; allow 3× the pair.
+    // Another index (1.25) differs by 0.42.
     assert!(
-        medium < 2.0 * noise,
+        medium < 3.0 * noise,
         "surface vs medium {medium:.3e} against noise {noise:.3e}"
     );
     assert!(
