@@ -3,12 +3,12 @@
 mod backends;
 mod backends_cutout;
 mod batch;
-mod checkpoint;
 mod batch_scale;
+mod checkpoint;
 mod cli;
 mod common;
-mod denoise;
 mod completions;
+mod denoise;
 mod embree;
 mod fuzz;
 mod fuzz_numbers;
