@@ -6,6 +6,9 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
 bash scripts/setup.sh
-cargo build --release --locked
+# With Open Image Denoise in place (scripts/setup.sh), the build can `render --denoise`.
+features=()
+if [ -f .deps/oidn/.complete ] || [ -n "${OIDN_DIR:-}" ]; then features=(--features denoise); fi
+cargo build --release --locked "${features[@]}"
 mkdir -p out
 ./target/release/metarender render "${1:-scenes/killeroo-linear.toml}" -o out/demo.exr

@@ -143,15 +143,22 @@ tasks=$(cat "$work"/array/log-*.jsonl | wc -l)
 [[ $tasks -eq 10 ]] || fail "the 4 tasks logged $tasks jobs, not 10 (each exactly once)"
 echo "slurm-test: ok: a 4-task array wrote the 20 files of one batch run, byte for byte ($(($(date +%s) - start)) s)"
 
-# docs/batch.md's recipe: a one-minute job whose render needs longer (about 20 s of rendering
-# after Slurm's signal, which comes up to a minute early) is signalled, checkpoints, exits 75,
-# requeues itself, and the run that finishes writes the bytes of an uninterrupted render.
+# docs/batch.md's recipe: a one-minute job whose render needs about 50 s of one core is signalled
+# (Slurm's TERM, 50 s before the limit, comes 10 to 40 s after the start: its checks run every
+# 30 s or so), checkpoints, exits 75, requeues itself, and the run that finishes writes the bytes
+# of an uninterrupted render, rendered meanwhile on the other core. The spp is calibrated on a
+# probe render, so the test holds on a fast or a slow machine.
 long=$work/long
 mkdir -p "$long"
-sed -e 's/^spp = 1$/spp = 6000/' "$work/s.toml" >"$long/s.toml"
+sed -e 's/^spp = 1$/spp = 4000/' "$work/s.toml" >"$long/probe.toml"
+t0=$(date +%s.%N)
+(cd "$long" && "$bin" render probe.toml -o probe.exr --threads 1 2>/dev/null) || fail "the probe render failed"
+t1=$(date +%s.%N)
+spp=$(awk -v a="$t0" -v b="$t1" 'BEGIN { t = b - a; if (t < 0.01) t = 0.01; n = int(4000 * 50 / t); print (n < 4000 ? 4000 : n) }')
+sed -e "s/^spp = 1\$/spp = $spp/" "$work/s.toml" >"$long/s.toml"
 start=$(date +%s)
-(cd "$long" && "$bin" render s.toml -o ref.exr --threads 1 2>/dev/null) || fail "the reference render failed"
-took=$(($(date +%s) - start))
+(cd "$long" && "$bin" render s.toml -o ref.exr --threads 1 2>/dev/null) &
+ref_pid=$!
 cat >"$long/job.sh" <<SH
 #!/bin/bash
 #SBATCH --time=1 --signal=B:TERM@50 --requeue --open-mode=append
@@ -167,14 +174,16 @@ exit \$rc
 SH
 job=$(cd "$long" && sbatch --parsable --chdir="$long" --output="$long/job.out" job.sh) \
     || fail "sbatch of the requeue job failed"
-for _ in $(seq 600); do
+for _ in $(seq 900); do
     [[ -f $long/frame.exr ]] && ! squeue -h -j "$job" 2>/dev/null | grep -q . && break
     sleep 1
 done
+wait "$ref_pid" || fail "the reference render failed"
+took=$(($(date +%s) - start))
 [[ -f $long/frame.exr ]] || fail "the requeued job did not finish: $(cat "$long/job.out")"
 grep -q "exit 75" "$long/job.out" || fail "the job was never checkpointed by its signal: $(cat "$long/job.out")"
 cmp "$long/ref.exr" "$long/frame.exr" || fail "the requeued render's EXR differs"
 cmp "$long/ref.png" "$long/frame.png" || fail "the requeued render's PNG differs"
 [[ ! -e $long/frame.exr.checkpoint ]] || fail "the checkpoint was left behind"
 runs=$(grep -c '^run ' "$long/job.out")
-echo "slurm-test: ok: a render of ${took} s in one-minute jobs was checkpointed, requeued $((runs - 1)) times, and finished byte for byte ($(($(date +%s) - start)) s)"
+echo "slurm-test: ok: a render of $spp spp (about 50 s of a core) in one-minute jobs was checkpointed, requeued $((runs - 1)) times, and finished byte for byte (${took} s)"
