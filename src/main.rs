@@ -197,7 +197,7 @@ fn parse_set(s: &str) -> Result<Override, String> {
 
 /// Checks `--display HOST:PORT` (connecting is the render's business).
 fn parse_display(s: &str) -> Result<String, String> {
-    metarender::util::tev::parse_address(s).map(|_| s.to_string())
+    metarender::render::tev::parse_address(s).map(|_| s.to_string())
 }
 
 /// Parses `--shard I/N`.

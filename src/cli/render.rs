@@ -16,13 +16,13 @@ use crate::integrator::accumulation::{Control, FilmState, PassCount, Stop};
 use crate::integrator::checkpoint::{self, Origin};
 use crate::render::denoise::{self, DenoiseError};
 use crate::render::film::{Film, ToneMap};
+use crate::render::tev::LiveView;
 use crate::scene::cache::MeshCache;
 use crate::scene::overrides::Override;
 use crate::scene::{IntegratorKind, Purpose};
 use crate::util::hash::FileDigests;
 use crate::util::output::OutputPair;
 use crate::util::stdio::note;
-use crate::util::tev::LiveView;
 use crate::world::World;
 
 /// A checked `render` command line.

@@ -1,7 +1,7 @@
 //! Leaf helpers that know nothing of rendering: regular-file inputs ([`input`]), atomic output
 //! pairs and signals ([`output`]), one-line messages ([`msg`]), checked writes to stdout and
 //! stderr ([`stdio`]), the process's clocks and memory ([`sys`]), and the hash behind every
-//! random stream ([`hash`]). One knows the film: the live view in the tev viewer ([`tev`]).
+//! random stream ([`hash`]).
 
 pub mod hash;
 pub mod input;
@@ -9,4 +9,3 @@ pub mod msg;
 pub mod output;
 pub mod stdio;
 pub mod sys;
-pub mod tev;

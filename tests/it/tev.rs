@@ -1,4 +1,4 @@
-//! The live view (`metarender::util::tev`) against a small receiver written from tev's
+//! The live view (`metarender::render::tev`) against a small receiver written from tev's
 //! protocol (tev's README, "Over the Network", and `IpcPacket::set*` in its `src/Ipc.cpp`),
 //! not from the sender's code: `[u32 length, these 4 bytes included][u8 type][payload]`,
 //! little endian, NUL-terminated strings.
@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use glam::Vec3;
 use metarender::render::film::{Aovs, Film};
-use metarender::util::tev::{Display, DisplayError, LiveView, MAX_PACKET_VALUES};
+use metarender::render::tev::{Display, DisplayError, LiveView, MAX_PACKET_VALUES};
 
 use crate::common::{Dir, Rng, assert_error, metarender, repo};
 
