@@ -174,7 +174,7 @@ struct PassOpts {
     /// Continue from OUT.exr.checkpoint if it exists (same settings and inputs only).
     #[arg(long)]
     resume: bool,
-    /// Render share I of N of the samples (0 ≤ I < N) into OUT.exr.share-I-of-N, for metarender merge.
+    /// Render share I of N of the samples (0 <= I < N) into OUT.exr.share-I-of-N, for metarender merge.
     #[arg(long, value_name = "I/N", value_parser = parse_shard)]
     passes: Option<Shard>,
     /// Render only the whole passes that fit in this time (e.g. 2h), at least one.
@@ -404,7 +404,7 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
                 .collect::<Vec<_>>()
                 .join(" ")
         })
-        .unwrap_or_else(|| "a subcommand is needed (render, validate, trace or batch)".into());
+        .unwrap_or_else(|| "a subcommand is needed (render, merge, validate, trace, batch, bench, completions or man)".into());
     let usage = lines
         .iter()
         .find_map(|l| l.strip_prefix("Usage: "))

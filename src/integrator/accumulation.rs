@@ -16,7 +16,6 @@ use std::time::{Duration, Instant};
 
 use glam::{DVec3, UVec2, Vec3};
 
-use super::sppm::PixelState;
 use super::{LostPaths, TILE};
 use crate::render::film::{Aovs, Film};
 
@@ -24,6 +23,22 @@ use crate::render::film::{Aovs, Film};
 /// per-pass costs (a checkpoint check, the live view's image) are small, short enough that
 /// SIGTERM is answered within seconds (Slurm's `--signal=TERM@120` leaves two minutes).
 pub const PASS_TARGET: Duration = Duration::from_secs(2);
+
+/// What one pixel keeps across iterations ([HJ09]'s per-hit-point statistics): what a
+/// checkpoint of an `sppm` render holds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PixelState {
+    /// Gather radius.
+    pub r: f32,
+    /// Accumulated photon count N.
+    pub n: f64,
+    /// Accumulated flux τ.
+    pub tau: DVec3,
+    /// Sum of the emission the camera paths saw.
+    pub le: DVec3,
+    /// AOV sums of the first hits (`hits` counts them).
+    pub aov: AovSums,
+}
 
 /// The AOV sums of one pixel (`path`), kept only when the scene asks for an AOV.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

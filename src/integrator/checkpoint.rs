@@ -26,8 +26,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
 
-use super::accumulation::{AovSums, FilmState, Sums, TileSums};
-use super::sppm::PixelState;
+use super::accumulation::{AovSums, FilmState, PixelState, Sums, TileSums};
 use crate::batch::resume::Stamp;
 use crate::render::film::{Aovs, ToneMap};
 

@@ -533,12 +533,12 @@ pub fn medium(loc: &Locator<'_>, table: &Spanned<DeValue<'_>>) -> Result<Medium,
     })?;
     // Rays meet the medium through its bounds as the ray tracers' f32 arithmetic carries them
     // (check::MAX_COORDINATE): a ball that reaches past it is refused, not silently missed.
-    let (c, r) = medium.bounding_ball();
-    let reach = c.abs().max_element() + r;
+    let (lo, hi) = medium.bounds();
+    let reach = lo.abs().max(hi.abs()).max_element();
     if let Some(why) = check::out_of_range(reach as f32) {
         return Err(loc.error(
             table.span(),
-            format!("medium: the farthest coordinate of its bounding ball (centre {c}, radius {r:e}): {why}"),
+            format!("medium: a corner of its bounding box: {why}"),
         ));
     }
     Ok(medium)

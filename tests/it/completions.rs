@@ -7,8 +7,9 @@ use std::process::Command;
 use crate::common::{Dir, assert_error, metarender, repo};
 
 /// The subcommands, by hand (not from the clap definition, which the output comes from).
-const SUBCOMMANDS: [&str; 7] = [
+const SUBCOMMANDS: [&str; 8] = [
     "render",
+    "merge",
     "validate",
     "trace",
     "batch",
@@ -18,7 +19,7 @@ const SUBCOMMANDS: [&str; 7] = [
 ];
 
 /// `render`'s flags, by hand.
-const RENDER_FLAGS: [&str; 10] = [
+const RENDER_FLAGS: [&str; 17] = [
     "--output",
     "-o",
     "--spp",
@@ -28,6 +29,13 @@ const RENDER_FLAGS: [&str; 10] = [
     "--accel",
     "--set",
     "--stats",
+    "--checkpoint",
+    "--resume",
+    "--time-limit",
+    "--passes",
+    "--pass-spp",
+    "--display",
+    "--denoise",
     "--help",
 ];
 

@@ -486,7 +486,10 @@ fn a_huge_floor_is_hit_or_refused_at_the_key_at_fault() {
             "scale {s:e}: {pixels:?}"
         );
     }
-    let err = validate_error(&dir, &scaled_floor(1e20, 1, sun));
+    // The eye stays near: a camera past 2^40 is refused first (the next test).
+    let far_floor =
+        scaled_floor(1e20, 1, sun).replace("eye = [0.0, 0.0, 2e20]", "eye = [0.0, 0.0, 2.0]");
+    let err = validate_error(&dir, &far_floor);
     assert!(
         err.contains("bad.toml:22:10: quad: corner: -1e20 is beyond"),
         "{err}"
@@ -533,7 +536,7 @@ fn a_far_camera_and_a_far_medium_are_refused_at_their_table() {
         scaled_floor(1.0, 1, sun).replace("eye = [0.0, 0.0, 2.0]", "eye = [0.0, 0.0, 2e20]");
     let err = validate_error(&dir, &far_eye);
     assert!(
-        err.contains("bad.toml:7:1: camera: eye: 2e20 is beyond ±1.0995116e12 (2^40)"),
+        err.contains("bad.toml:8:1: camera: eye: 2e20 is beyond ±1.0995116e12 (2^40)"),
         "{err}"
     );
     let lens = |x: f64| {
@@ -544,7 +547,9 @@ fn a_far_camera_and_a_far_medium_are_refused_at_their_table() {
     };
     let err = validate_error(&dir, &lens(1e20));
     assert!(
-        err.contains("bad.toml:34:1: medium: the farthest coordinate of its bounding ball (centre [100000000000000000000, 0, 0], radius 5e-1): 1e20 is beyond ±1.0995116e12"),
+        err.contains(
+            "bad.toml:31:1: medium: a corner of its bounding box: 1e20 is beyond ±1.0995116e12"
+        ),
         "{err}"
     );
     dir.write("near.toml", &lens(1e11));
