@@ -155,3 +155,39 @@ impl Accel for Accelerator {
 pub fn prepare_thread() {
     embree::set_flush_denormals();
 }
+
+/// One line per back-end library with its version, for `metarender --version`:
+/// `Embree 4.4.0 (avx2)` (the loaded library's version, `RTC_DEVICE_PROPERTY_VERSION` of a
+/// device made for the purpose, not the headers' at build time, and the instruction set its
+/// kernels run on) and `obvhs 0.4.0` (the version Cargo.lock resolved: it is compiled in).
+/// When no Embree device can be made, its line says why.
+pub fn library_versions() -> String {
+    let embree = match embree::Device::new() {
+        Ok(device) => format!("Embree {} ({})", dotted(device.version()), embree::isa()),
+        Err(e) => format!("Embree: {e}"),
+    };
+    format!("{embree}\nobvhs {}", env!("METARENDER_OBVHS_VERSION"))
+}
+
+/// `MAJOR.MINOR.PATCH` of Embree's version number MAJOR·10000 + MINOR·100 + PATCH (the
+/// encoding of `RTC_VERSION` in `rtcore_config.h`).
+fn dotted(version: isize) -> String {
+    format!(
+        "{}.{}.{}",
+        version / 10000,
+        version / 100 % 100,
+        version % 100
+    )
+}
+
+#[cfg(test)]
+mod version_tests {
+    use super::dotted;
+
+    #[test]
+    fn dotted_splits_embree_version_numbers() {
+        assert_eq!(dotted(40303), "4.3.3");
+        assert_eq!(dotted(40400), "4.4.0");
+        assert_eq!(dotted(41012), "4.10.12");
+    }
+}
