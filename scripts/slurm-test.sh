@@ -2,7 +2,9 @@
 # A real single-node Slurm cluster on this machine, running a 4-task job array over a batch
 # manifest: the array must write exactly the outputs of one `metarender batch` run, byte for
 # byte. Then docs/batch.md's requeue recipe: a render longer than its job's time limit is
-# signalled, checkpoints, is requeued, and must finish with the bytes of an uninterrupted render. Needs root (CI is a fresh Debian 12 as root); installs slurm-wlm and munge if missing.
+# signalled, checkpoints, is requeued, and must finish with the bytes of an uninterrupted render.
+# Then one frame as a 4-task array of shares (`render --passes I/4`), merged: the shares and the
+# merged pair must be those of the same shares rendered outside Slurm. Needs root (CI is a fresh Debian 12 as root); installs slurm-wlm and munge if missing.
 # Everything (key, config, state, logs, pid files) lives in a temporary directory; the daemons
 # this script started are stopped by their pid files on exit. Fails loudly if Slurm cannot start.
 set -euo pipefail
@@ -187,3 +189,27 @@ cmp "$long/ref.png" "$long/frame.png" || fail "the requeued render's PNG differs
 [[ ! -e $long/frame.exr.checkpoint ]] || fail "the checkpoint was left behind"
 runs=$(grep -c '^run ' "$long/job.out")
 echo "slurm-test: ok: a render of $spp spp (about 50 s of a core) in one-minute jobs was checkpointed, requeued $((runs - 1)) times, and finished byte for byte (${took} s)"
+
+# docs/batch.md's shares: one frame as a 4-task array, `--passes $SLURM_ARRAY_TASK_ID/4`, then
+# `merge`. The tasks' shares and the merged pair must be byte for byte those of the same four
+# shares rendered outside Slurm and merged (that the merge equals the one-node render to float
+# rounding is tests/it/checkpoint.rs's). A missing or doubled share would fail the merge.
+shares=$work/shares
+mkdir -p "$shares/array" "$shares/local"
+sed -e 's/^spp = 1$/spp = 64/' "$work/s.toml" >"$shares/s.toml"
+start=$(date +%s)
+sbatch --wait --array=0-3 --chdir="$shares/array" --output="$tmp/share-%a.out" \
+    --wrap="'$bin' render ../s.toml -o frame.exr --threads 1 --passes \$SLURM_ARRAY_TASK_ID/4" >/dev/null \
+    || fail "the share array failed: $(cat "$tmp"/share-*.out 2>/dev/null)"
+for i in 0 1 2 3; do
+    (cd "$shares/local" && "$bin" render ../s.toml -o frame.exr --threads 1 --passes "$i/4" 2>/dev/null) \
+        || fail "the local share $i failed"
+    cmp "$shares/local/frame.exr.share-$i-of-4" "$shares/array/frame.exr.share-$i-of-4" \
+        || fail "the array's share $i differs"
+done
+for d in array local; do
+    (cd "$shares/$d" && "$bin" merge frame.exr.share-*-of-4 -o frame.exr 2>/dev/null) || fail "the $d merge failed"
+done
+cmp "$shares/local/frame.exr" "$shares/array/frame.exr" || fail "the merged EXRs differ"
+cmp "$shares/local/frame.png" "$shares/array/frame.png" || fail "the merged PNGs differ"
+echo "slurm-test: ok: one frame as a 4-task array of shares merged to the bytes of the shares rendered outside Slurm ($(($(date +%s) - start)) s)"

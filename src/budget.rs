@@ -4,7 +4,9 @@
 use std::path::Path;
 
 use crate::geometry::{BvhFlavor, SURFACE_BYTES};
+use crate::integrator::accumulation::FilmState;
 use crate::scene::SceneDesc;
+use crate::scene::IntegratorKind;
 use crate::scene::error::{SceneError, line_col};
 use crate::util::sys::{MEMORY_LIMIT_VAR, bytes, cores, memory_limit};
 
@@ -47,8 +49,8 @@ pub fn threads(requested: usize) -> (usize, Option<String>) {
 /// The memory a render of a loaded scene needs, in bytes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Estimate {
-    /// The image: tile results, the film with its extra channels, and the EXR and PNG
-    /// encoders' buffers; plus the render threads' stacks.
+    /// The image: tile results, the running sums carried across passes, the film with its
+    /// extra channels, and the EXR and PNG encoders' buffers; plus the render threads' stacks.
     pub image: u64,
     /// The loaded scene: its mesh buffers (already in memory when this is taken), the BVHs the
     /// back-end will build, and the surfaces.
@@ -84,7 +86,8 @@ impl Estimate {
             + u64::from(s.aovs.depth);
         // Film (4 B per channel), the EXR's copy of the channels and its compression
         // buffers (8 B per channel), and the PNG's bytes and their compressed copy (6 B).
-        let per_pixel = TILE_RESULT_BYTES + 12 * channels + 6;
+        let sums = FilmState::bytes_per_pixel(s.aovs, s.integrator == IntegratorKind::Sppm);
+        let per_pixel = TILE_RESULT_BYTES + sums + 12 * channels + 6;
         let threads = if threads == 0 { cores() } else { threads } as u64;
         Estimate {
             image: pixels.saturating_mul(per_pixel) + threads * THREAD_STACK_BYTES,

@@ -1,7 +1,8 @@
 //! `metarender merge SHARES... -o OUT.exr`: one frame from the shares that `render --passes
 //! I/N` wrote on several nodes.
 
-use std::path::PathBuf;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
@@ -23,6 +24,10 @@ pub struct MergeConfig {
 /// their sample ranges cover all of `0..spp` with no overlap and no gap, adds their sums in
 /// sample order and commits the EXR and PNG.
 ///
+/// The shares are read twice, so that at most two states are in memory whatever their number
+/// (a 3840×2160 share holds 200 MB): once to check each and learn its samples, then in sample
+/// order to add it to the sum. A share that changed between the two reads is refused.
+///
 /// The merged image equals the one-node render up to float rounding: a pixel's sum is the sum
 /// of the shares' sums, not the running sum of its samples in order, so its last bits may
 /// differ (the radiance sums are in f64, so the f32 image almost never does; the AOV sums are
@@ -36,19 +41,12 @@ pub fn merge(cfg: &MergeConfig) -> Result<()> {
     let pair = OutputPair::new(&cfg.output)?;
     pair.check_inputs(cfg.shares.iter().map(PathBuf::as_path))?;
     anyhow::ensure!(!cfg.shares.is_empty(), "merge needs at least one share");
-    let mut shares: Vec<(PathBuf, Origin, FilmState)> = Vec::new();
+    // First read: each share on its own, kept as its samples only.
+    let mut shares: Vec<(Range<u32>, &Path)> = Vec::new();
+    let mut first: Option<(&Path, Origin)> = None;
     for p in &cfg.shares {
-        let (origin, state) = checkpoint::read(p)?;
-        if !state.is_complete() {
-            anyhow::bail!(
-                "{}: an unfinished share ({} of its {} samples per pixel; a checkpoint?): \
-                 finish it with render --resume",
-                p.display(),
-                state.samples(),
-                state.range.len()
-            );
-        }
-        if let Some((first, o, _)) = shares.first() {
+        let (origin, state) = read_share(p)?;
+        if let Some((first, o)) = &first {
             if let Some(why) = origin.differs(o) {
                 anyhow::bail!(
                     "{}: not a share of the frame of {}: {why}",
@@ -56,25 +54,34 @@ pub fn merge(cfg: &MergeConfig) -> Result<()> {
                     first.display()
                 );
             }
+        } else {
+            first = Some((p, origin));
         }
-        shares.push((p.clone(), origin, state));
+        shares.push((state.range.clone(), p));
     }
-    shares.sort_by_key(|(_, _, s)| (s.range.start, s.range.end));
-    let mut parts = shares.into_iter();
-    let (first, origin, mut all) = parts.next().expect("one share at least");
-    if all.range.start != 0 {
+    shares.sort_by_key(|(r, _)| (r.start, r.end));
+    let (_, origin) = first.expect("one share at least");
+    let (range, p) = &shares[0];
+    if range.start != 0 {
         anyhow::bail!(
             "{}: samples 0..{} are missing (no share starts at 0)",
-            first.display(),
-            all.range.start
+            p.display(),
+            range.start
         );
     }
-    let mut n = 1;
-    for (p, _, s) in parts {
+    // Second read, in sample order.
+    let (_, mut all) = read_share(p)?;
+    for (range, p) in &shares[1..] {
+        let (o, s) = read_share(p)?;
+        anyhow::ensure!(
+            s.range == *range && o.differs(&origin).is_none(),
+            "{}: changed while it was being merged",
+            p.display()
+        );
         all.append(&s)
             .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-        n += 1;
     }
+    let n = shares.len();
     if all.range.end != all.spp {
         anyhow::bail!(
             "samples {}..{} are missing (the shares end at {})",
@@ -104,4 +111,22 @@ pub fn merge(cfg: &MergeConfig) -> Result<()> {
         pair.png().display()
     ));
     Ok(())
+}
+
+/// Reads the finished share `p`.
+///
+/// # Errors
+/// As [`checkpoint::read`], and a share with samples left to render.
+fn read_share(p: &Path) -> Result<(Origin, FilmState)> {
+    let (origin, state) = checkpoint::read(p)?;
+    if !state.is_complete() {
+        anyhow::bail!(
+            "{}: an unfinished share ({} of its {} samples per pixel; a checkpoint?): \
+             finish it with render --resume",
+            p.display(),
+            state.samples(),
+            state.range.len()
+        );
+    }
+    Ok((origin, state))
 }

@@ -432,7 +432,8 @@ pub(crate) fn commit(
 }
 
 /// Commits `film` as `pair` with the PNG's tone mapping and exposure, `hash` in the PNG and
-/// `stamp(png)` in the EXR.
+/// `stamp(png)` in the EXR. Without a denoised layer, a `NAME.denoised.png` that a render
+/// wrote is removed after the commit: it showed the image this pair replaces.
 ///
 /// # Errors
 /// As [`OutputPair::commit`].
@@ -451,6 +452,7 @@ pub(crate) fn commit_stamped(
             message,
         })?;
     let stamp = stamp(&png);
+    let stale_denoised = pair.exr().with_extension("denoised.png");
     pair.commit_with(
         |w| film.encode_exr(w, |pixels| stamp.text(pixels)),
         |w| w.write_all(&png).map_err(|e| e.to_string()),
@@ -459,5 +461,15 @@ pub(crate) fn commit_stamped(
                 film.encode_denoised_png(w, tonemap, exposure, hash)
             }
         }),
-    )
+    )?;
+    // A denoised PNG that an earlier `--denoise` render left beside this pair belongs to an
+    // image that is gone: removed, so that no output pair is shown with a foreign preview.
+    // Only a PNG that a render wrote (a file of another origin under that name is kept).
+    if pair.denoised().is_none() && crate::render::film::is_rendered_png(&stale_denoised) {
+        std::fs::remove_file(&stale_denoised).map_err(|e| crate::util::output::OutputError {
+            path: stale_denoised,
+            message: format!("cannot remove the stale denoised preview: {e}"),
+        })?;
+    }
+    Ok(())
 }

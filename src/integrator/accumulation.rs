@@ -108,6 +108,19 @@ pub struct FilmState {
 }
 
 impl FilmState {
+    /// The bytes per pixel of the running sums a render of this kind keeps in memory (`sppm`:
+    /// [`PixelState`]; else the radiance sum, and [`AovSums`] when an AOV is asked for): what
+    /// the memory estimate adds to the image's buffers (`crate::budget`).
+    pub fn bytes_per_pixel(aovs: Aovs, sppm: bool) -> u64 {
+        let any_aov = aovs.albedo || aovs.normal || aovs.depth;
+        let size = if sppm {
+            std::mem::size_of::<PixelState>()
+        } else {
+            std::mem::size_of::<DVec3>() + usize::from(any_aov) * std::mem::size_of::<AovSums>()
+        };
+        size as u64
+    }
+
     /// The empty state of samples `range` of a `width` × `height` frame at `spp`, for `path`
     /// tiles (`sppm = None`) or for `sppm` pixels starting at radius `r0`.
     pub fn new(

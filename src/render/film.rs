@@ -212,6 +212,21 @@ impl Film {
     }
 }
 
+/// Whether `path` is a PNG that a render wrote: one with a [`SETTINGS_KEY`] `tEXt` chunk before
+/// its image data (only the chunks up to the first `IDAT` are read).
+pub fn is_rendered_png(path: &std::path::Path) -> bool {
+    let Ok(file) = std::fs::File::open(path) else {
+        return false;
+    };
+    let decoder = png::Decoder::new(std::io::BufReader::new(file));
+    decoder.read_info().is_ok_and(|r| {
+        r.info()
+            .uncompressed_latin1_text
+            .iter()
+            .any(|t| t.keyword == SETTINGS_KEY)
+    })
+}
+
 /// The SHA-256 (hex) of an EXR's samples: the size, then each channel in the order given
 /// (by name, as written) with its name, sample type and little-endian values. What
 /// [`Film::encode_exr`] records, and what a reader recomputes from the decoded file.

@@ -239,3 +239,32 @@ fn denoise_refusals_are_one_line_and_write_nothing() {
     }
     assert!(dir.files().is_empty(), "{:?}", dir.files());
 }
+
+/// A render without `--denoise` removes the `NAME.denoised.png` that an earlier render wrote
+/// beside its pair (it showed the image being replaced), and keeps a file of that name that
+/// no render wrote. Works without the library: the rendered PNG stands in for a denoised one
+/// (both carry the settings chunk that marks a render's PNG).
+#[test]
+fn a_render_without_denoise_retires_a_stale_denoised_png() {
+    let dir = Dir::new();
+    render(&dir, "a", 1, &[]);
+    std::fs::copy(dir.path("a.png"), dir.path("a.denoised.png")).unwrap();
+    render(&dir, "a", 1, &[]);
+    assert!(!dir.path("a.denoised.png").exists(), "the stale preview stayed");
+    // Files that are not a render's PNG stay, byte for byte: not a PNG, and a PNG with text
+    // of another key.
+    let mut foreign = Vec::new();
+    let mut enc = png::Encoder::new(&mut foreign, 1, 1);
+    enc.set_color(png::ColorType::Grayscale);
+    enc.add_text_chunk("Software".into(), "another program".into())
+        .unwrap();
+    enc.write_header().unwrap().write_image_data(&[7]).unwrap();
+    for mine in [b"mine".as_slice(), &foreign] {
+        std::fs::write(dir.path("a.denoised.png"), mine).unwrap();
+        render(&dir, "a", 1, &[]);
+        assert_eq!(std::fs::read(dir.path("a.denoised.png")).unwrap(), mine);
+    }
+    let mut files = dir.files();
+    files.sort();
+    assert_eq!(files, ["a.denoised.png", "a.exr", "a.png"]);
+}

@@ -494,6 +494,36 @@ fn a_render_that_cannot_fit_is_refused_with_the_estimate() {
     assert_eq!(dir.files(), ["s.toml", "tri.obj"]);
 }
 
+/// The estimate counts the running sums a render keeps across passes (docs/design.md §5.5):
+/// 24 B per pixel for `path`'s radiance, 32 more with AOVs, and 96 for `sppm`'s per-pixel
+/// statistics. Before they were counted, `sppm` and `path` had the same estimate.
+#[test]
+fn the_memory_estimate_counts_the_running_sums() {
+    let dir = Dir::new();
+    let estimate = |render: &str| -> f64 {
+        scene(&dir, &format!("width = 10000\nheight = 10000\nspp = 1\n{render}"), "");
+        let out = Command::new(env!("CARGO_BIN_EXE_metarender"))
+            .current_dir(dir.path(""))
+            .args(["validate", "s.toml"])
+            .env("METARENDER_MEMORY_LIMIT", "1T")
+            .output()
+            .unwrap();
+        assert_ok(&out);
+        let err = stderr(&out);
+        let at = err.find("needs about ").expect(&err) + "needs about ".len();
+        let gb = err[at..].split_once(" GB").and_then(|(n, _)| n.parse().ok());
+        gb.unwrap_or_else(|| panic!("no GB figure in {err}"))
+    };
+    let path = estimate("");
+    let sppm = estimate("integrator = \"sppm\"");
+    let aovs = estimate("aovs = [\"albedo\"]");
+    // 10⁸ pixels; the figures are printed to 0.1 GB.
+    let close = |got: f64, want: f64| (got - want).abs() <= 0.15;
+    assert!(close(sppm - path, 7.2), "sppm {sppm} GB, path {path} GB");
+    // Albedo: 32 B of sums and 12 B of film and EXR per channel, three channels.
+    assert!(close(aovs - path, 6.8), "albedo {aovs} GB, path {path} GB");
+}
+
 #[test]
 fn too_many_threads_are_clamped_with_a_warning() {
     let dir = Dir::new();
