@@ -5,8 +5,8 @@ use std::path::Path;
 
 use crate::geometry::{BvhFlavor, SURFACE_BYTES};
 use crate::integrator::accumulation::FilmState;
-use crate::scene::SceneDesc;
 use crate::scene::IntegratorKind;
+use crate::scene::SceneDesc;
 use crate::scene::error::{SceneError, line_col};
 use crate::util::sys::{MEMORY_LIMIT_VAR, bytes, cores, memory_limit};
 

@@ -5,7 +5,8 @@
 //! primitives (the metamaterial volumes) whose intersection is Rust code
 //! ([`CustomPrimitives`]), and answers the questions of [`Accel`]. This module holds the
 //! interface and depends on geometry only; [`backend`] is the one place that names the
-//! back-ends and picks one (static dispatch, no `dyn` per ray).
+//! back-ends and picks one (static dispatch, no `dyn` per ray), and [`raw`] holds each
+//! back-end's engine alone, the baseline `bench` measures the others against.
 //!
 //! - [`embree`]: Embree 4 (the default), through a small safe wrapper: the only `unsafe` code
 //!   outside `ffi/`.
@@ -18,12 +19,14 @@ pub mod backend;
 #[allow(unsafe_code)]
 pub mod embree;
 pub mod obvhs;
+pub mod raw;
 
 use std::time::Duration;
 
 use crate::geometry::{Hit, Ray};
 
 pub use backend::{AccelKind, Accelerator};
+pub use raw::RawEngine;
 
 /// Why a ray query could not be answered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

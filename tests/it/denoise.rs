@@ -250,7 +250,10 @@ fn a_render_without_denoise_retires_a_stale_denoised_png() {
     render(&dir, "a", 1, &[]);
     std::fs::copy(dir.path("a.png"), dir.path("a.denoised.png")).unwrap();
     render(&dir, "a", 1, &[]);
-    assert!(!dir.path("a.denoised.png").exists(), "the stale preview stayed");
+    assert!(
+        !dir.path("a.denoised.png").exists(),
+        "the stale preview stayed"
+    );
     // Files that are not a render's PNG stay, byte for byte: not a PNG, and a PNG with text
     // of another key.
     let mut foreign = Vec::new();

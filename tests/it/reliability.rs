@@ -501,7 +501,11 @@ fn a_render_that_cannot_fit_is_refused_with_the_estimate() {
 fn the_memory_estimate_counts_the_running_sums() {
     let dir = Dir::new();
     let estimate = |render: &str| -> f64 {
-        scene(&dir, &format!("width = 10000\nheight = 10000\nspp = 1\n{render}"), "");
+        scene(
+            &dir,
+            &format!("width = 10000\nheight = 10000\nspp = 1\n{render}"),
+            "",
+        );
         let out = Command::new(env!("CARGO_BIN_EXE_metarender"))
             .current_dir(dir.path(""))
             .args(["validate", "s.toml"])
@@ -511,7 +515,9 @@ fn the_memory_estimate_counts_the_running_sums() {
         assert_ok(&out);
         let err = stderr(&out);
         let at = err.find("needs about ").expect(&err) + "needs about ".len();
-        let gb = err[at..].split_once(" GB").and_then(|(n, _)| n.parse().ok());
+        let gb = err[at..]
+            .split_once(" GB")
+            .and_then(|(n, _)| n.parse().ok());
         gb.unwrap_or_else(|| panic!("no GB figure in {err}"))
     };
     let path = estimate("");

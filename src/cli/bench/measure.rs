@@ -9,8 +9,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::raw::RawEngine;
-use crate::accel::{Accel, AccelKind, Accelerator};
+use crate::accel::{Accel, AccelKind, Accelerator, RawEngine};
 use crate::geometry::{CustomPrimitives, Ray, Target};
 use crate::geometry::{SceneGeometry, Shape, TriangleMesh};
 use crate::render::sampling::{Frame, cosine_hemisphere};

@@ -5,13 +5,12 @@
 //! once per repetition, in turn, so that a change in the machine's load hits all alike):
 //! build time; resident memory the first build added; closest-hit and occlusion throughput of
 //! primary rays and of cosine-diffuse rays from the primary hits (tracing time only,
-//! [`THREADS`] threads); the raw engines on the same rays ([`raw::RawEngine`]); and
+//! [`THREADS`] threads); the raw engines on the same rays ([`RawEngine`](crate::accel::RawEngine)); and
 //! `path` samples/s. Prints medians with min and max and the Embree/obvhs ratios; `--json`
 //! writes every number, `--plot` the scaling plot ([`plot`]).
 
 mod measure;
 mod plot;
-mod raw;
 mod suite;
 
 use std::path::PathBuf;

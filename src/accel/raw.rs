@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::accel::{AccelKind, BuildError, embree, obvhs};
+use super::{AccelKind, BuildError, embree, obvhs};
 use crate::geometry::{BvhFlavor, Ray, TriangleMesh};
 
 /// A back-end's engine alone over one triangle mesh, with nothing of ours in between (no
