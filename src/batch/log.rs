@@ -2,7 +2,9 @@
 //!
 //! Fields: `job`, `index`, `frame`, `output`, `settings` (the hash), `status` (`rendered`,
 //! `skipped` or `failed`), `start` and `end` (RFC 3339, UTC, milliseconds), `seconds`,
-//! `samples_per_second` (rendered jobs), `error` (failed jobs, one line, located).
+//! `samples_per_second` (rendered jobs), `lost` (rendered jobs that lost paths to rays that
+//! media could not carry, below the fraction that fails a render: [`Lost`]), `error` (failed
+//! jobs, one line, located).
 
 use std::fs::File;
 use std::io::Write;
@@ -21,6 +23,19 @@ pub enum Status {
     Skipped,
     /// It failed; `error` says why.
     Failed,
+}
+
+/// The paths a rendered job lost to rays that media could not carry (ended there, counted;
+/// past `integrator::MAX_LOST_FRACTION` the job fails instead): in the log's line and the
+/// `end` progress event, as `{"camera_paths":3,"photon_paths":0,"first":"medium …"}`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Lost {
+    /// Camera paths lost.
+    pub camera_paths: u64,
+    /// Photon paths lost (`sppm`).
+    pub photon_paths: u64,
+    /// The first loss: the medium, why, and where.
+    pub first: String,
 }
 
 /// One line of the log.
@@ -47,6 +62,9 @@ pub struct Record {
     /// Camera samples per second (rendered jobs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub samples_per_second: Option<f64>,
+    /// The paths it lost (rendered jobs that lost any).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lost: Option<Lost>,
     /// Why it failed.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,

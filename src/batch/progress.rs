@@ -5,7 +5,8 @@
 //! not a terminal). With `--progress json` ([`Mode::Json`]) each line on stdout is one event:
 //! `{"event":"start","index":3,"job":"orbit","frame":3,"output":"…"}`,
 //! `{"event":"progress","index":3,"fraction":0.5}` (at most every tenth of an image),
-//! `{"event":"end","index":3,"status":"rendered"}` and at last
+//! `{"event":"end","index":3,"status":"rendered"}` (with `"lost":{…}` when the job lost paths
+//! to rays that media could not carry, [`Lost`]) and at last
 //! `{"event":"batch","jobs":8,"rendered":6,"skipped":1,"failed":1}`.
 
 use std::sync::Mutex;
@@ -15,7 +16,7 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use super::expand::Job;
-use super::log::Status;
+use super::log::{Lost, Status};
 use crate::util::stdio::StdoutError;
 
 /// Where progress goes.
@@ -104,13 +105,17 @@ impl Progress {
         }
     }
 
-    /// A job ended with `status`.
+    /// A job ended with `status`, having lost `lost` paths.
     ///
     /// # Errors
     /// [`StdoutError`] when a JSON event cannot be written.
-    pub fn end(&self, job: &Job, status: Status) -> Result<(), StdoutError> {
+    pub fn end(&self, job: &Job, status: Status, lost: Option<&Lost>) -> Result<(), StdoutError> {
         self.overall.inc(1);
-        self.event(json!({"event": "end", "index": job.index, "status": status}))
+        let mut e = json!({"event": "end", "index": job.index, "status": status});
+        if let Some(lost) = lost {
+            e["lost"] = json!(lost);
+        }
+        self.event(e)
     }
 
     /// The batch ended: the bars go, the summary event is written.
@@ -197,14 +202,14 @@ mod tests {
         p.tiles(0, 12, 40);
         assert_eq!(*p.lock(), 10, "a late, smaller count moved the report back");
         assert_eq!((p.image.position(), p.image.length()), (12, Some(40)));
-        p.end(&job(0), Status::Rendered).unwrap();
+        p.end(&job(0), Status::Rendered, None).unwrap();
         assert_eq!(p.overall.position(), 1);
         // The next job starts from nothing; a job of no tiles divides by nothing.
         p.start(&job(1)).unwrap();
         assert_eq!(*p.lock(), 0);
         p.tiles(1, 0, 0);
         assert_eq!(*p.lock(), 0);
-        p.end(&job(1), Status::Skipped).unwrap();
+        p.end(&job(1), Status::Skipped, None).unwrap();
         p.finish([1, 1, 0]).unwrap();
         assert_eq!(p.overall.position(), 2);
         assert!(!p.closed.load(Relaxed));

@@ -12,7 +12,7 @@ use std::time::{Instant, SystemTime};
 use anyhow::{Context, Result};
 
 use crate::batch::expand::{Expansion, Job, expand};
-use crate::batch::log::{Log, Record, Status, rfc3339};
+use crate::batch::log::{Log, Lost, Record, Status, rfc3339};
 use crate::batch::manifest::Manifest;
 use crate::batch::progress::{Mode, Progress};
 use crate::batch::reuse::{Rebuilt, Reuse};
@@ -107,10 +107,12 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
         let (start, clock) = (SystemTime::now(), Instant::now());
         let outcome =
             plan(job).and_then(|pair| run(cfg, job, &pair, (&mut reuse, &mut digests), &progress));
-        let (status, settings, rate, error) = match outcome {
-            Ok(Outcome::Skipped(h)) => (Status::Skipped, Some(h), None, None),
-            Ok(Outcome::Rendered(h, rate)) => (Status::Rendered, Some(h), Some(rate), None),
-            Err(e) => (Status::Failed, None, None, Some(e)),
+        let (status, settings, rate, lost, error) = match outcome {
+            Ok(Outcome::Skipped(h)) => (Status::Skipped, Some(h), None, None, None),
+            Ok(Outcome::Rendered(h, rate, lost)) => {
+                (Status::Rendered, Some(h), Some(rate), lost, None)
+            }
+            Err(e) => (Status::Failed, None, None, None, Some(e)),
         };
         if let Some(e) = &error {
             progress.note(&format!(
@@ -129,10 +131,11 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
             end: rfc3339(SystemTime::now()),
             seconds: clock.elapsed().as_secs_f64(),
             samples_per_second: rate,
+            lost: lost.clone(),
             error,
         })
         .with_context(|| format!("{}: cannot write the log", display(cfg.log.as_ref())))?;
-        progress.end(job, status)?;
+        progress.end(job, status, lost.as_ref())?;
         counts[match status {
             Status::Rendered => 0,
             Status::Skipped => 1,
@@ -164,8 +167,8 @@ pub fn batch(cfg: &BatchConfig) -> Result<()> {
 enum Outcome {
     /// Already finished (its settings hash).
     Skipped(String),
-    /// Rendered (its settings hash, samples per second).
-    Rendered(String, f64),
+    /// Rendered (its settings hash, samples per second, the paths it lost if any).
+    Rendered(String, f64, Option<Lost>),
 }
 
 /// The directory `output` goes in (`.` for a bare name).
@@ -217,6 +220,13 @@ fn run(
     .map_err(|e| line(&format!("{}: rendering failed: {e}", job.scene.display())))?;
     super::render::commit(pair, &film, world, (&job.scene, &hash), digests)
         .map_err(|e| line(&e))?;
+    // A job that lost paths below the failing fraction says so, as `render`'s summary does.
+    if let Some(summary) = stats.lost_summary() {
+        progress.note(&format!(
+            "batch: job {:?} frame {}: {summary}",
+            job.name, job.frame
+        ));
+    }
     if rebuilt != Rebuilt::Nothing {
         progress.note(&format!(
             "batch: {} built ({rebuilt:?} rebuilt) in {:.3} s",
@@ -224,9 +234,15 @@ fn run(
             world.accel.build_stats().time.as_secs_f64()
         ));
     }
+    let lost = stats.first_loss().map(|first| Lost {
+        camera_paths: stats.lost.paths,
+        photon_paths: stats.lost_photons.paths,
+        first: first.to_owned(),
+    });
     Ok(Outcome::Rendered(
         hash,
         stats.samples as f64 / stats.time.as_secs_f64().max(1e-9),
+        lost,
     ))
 }
 

@@ -250,14 +250,9 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
         0 => String::new(),
         n => format!("; dropped {n} non-finite samples (counted as black)"),
     };
-    let lost = match &stats.lost.first {
-        None => String::new(),
-        Some(first) => format!(
-            "; lost {} of {} camera paths to rays that media could not carry (ended there, black \
-             from there on), the first: {first}",
-            stats.lost.paths, stats.samples
-        ),
-    };
+    let lost = stats
+        .lost_summary()
+        .map_or(String::new(), |l| format!("; {l}"));
     let passes = passes_summary(&state, &count, cfg.time_limit);
     let wrote = match &share {
         Some(p) => format!(

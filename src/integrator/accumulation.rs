@@ -74,13 +74,24 @@ pub struct TileSums {
     pub first: Option<FirstLoss>,
 }
 
+/// The running sums of an `sppm` render: each pixel's statistics, and the paths lost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SppmSums {
+    /// Each pixel's statistics, row-major.
+    pub pixels: Vec<PixelState>,
+    /// Camera paths lost, over the iterations summed.
+    pub lost: LostPaths,
+    /// Photon paths lost, over the iterations summed.
+    pub lost_photons: LostPaths,
+}
+
 /// The per-pixel sums of either integrator.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Sums {
     /// `path` and `direct`: the image's tiles, in row-major tile order.
     Tiles(Vec<TileSums>),
-    /// `sppm`: each pixel's statistics, row-major.
-    Sppm(Vec<PixelState>),
+    /// `sppm`: each pixel's statistics and the paths lost.
+    Sppm(SppmSums),
 }
 
 /// The film's running state: what a render has summed so far, enough to go on from there
@@ -119,13 +130,17 @@ impl FilmState {
     ) -> FilmState {
         let any_aov = aovs.albedo || aovs.normal || aovs.depth;
         let sums = match sppm_r0 {
-            Some(r) => Sums::Sppm(vec![
-                PixelState {
-                    r,
-                    ..PixelState::default()
-                };
-                width as usize * height as usize
-            ]),
+            Some(r) => Sums::Sppm(SppmSums {
+                pixels: vec![
+                    PixelState {
+                        r,
+                        ..PixelState::default()
+                    };
+                    width as usize * height as usize
+                ],
+                lost: LostPaths::default(),
+                lost_photons: LostPaths::default(),
+            }),
             None => Sums::Tiles(
                 tile_origins(width, height)
                     .map(|origin| {
@@ -176,18 +191,30 @@ impl FilmState {
         u64::from(self.width) * u64::from(self.height) * u64::from(self.samples())
     }
 
-    /// The lost camera paths (tile order, then each tile's own order).
+    /// The lost camera paths (tile order, then each tile's own order; `sppm`: iteration
+    /// order, then pixel order).
     pub fn lost(&self) -> LostPaths {
-        let mut lost = LostPaths::default();
-        if let Sums::Tiles(tiles) = &self.sums {
-            for t in tiles {
-                lost.merge(LostPaths {
-                    paths: t.lost,
-                    first: t.first.as_ref().map(|(_, f)| f.clone()),
-                });
+        match &self.sums {
+            Sums::Tiles(tiles) => {
+                let mut lost = LostPaths::default();
+                for t in tiles {
+                    lost.merge(LostPaths {
+                        paths: t.lost,
+                        first: t.first.as_ref().map(|(_, f)| f.clone()),
+                    });
+                }
+                lost
             }
+            Sums::Sppm(s) => s.lost.clone(),
         }
-        lost
+    }
+
+    /// The lost photon paths (`sppm`; none for `path`).
+    pub fn lost_photons(&self) -> LostPaths {
+        match &self.sums {
+            Sums::Tiles(_) => LostPaths::default(),
+            Sums::Sppm(s) => s.lost_photons.clone(),
+        }
     }
 
     /// The image a stop now would give: each pixel's mean over the samples summed (for
@@ -235,7 +262,7 @@ impl FilmState {
                     }
                 }
             }
-            Sums::Sppm(pixels) => {
+            Sums::Sppm(SppmSums { pixels, .. }) => {
                 let k = f64::from(n);
                 let total = k * sppm_photons as f64;
                 for (i, px) in pixels.iter().enumerate() {

@@ -6,14 +6,17 @@
 //!
 //! ```text
 //! "metarender film\n"  16 bytes
-//! version              u32 (1)
+//! version              u32 (2)
 //! header length        u64, then the header, then its CRC-32 (u32)
 //! body                 fixed size, known from the header; then its CRC-32 (u32)
 //! ```
 //!
 //! The header records what made the state (the settings hash and the digests of the input
 //! files, as [`Stamp`] records them in an EXR, the tone mapping and exposure of the PNG the
-//! state will give) and the state's frame, sample range, counts and lost paths. The body holds
+//! state will give) and the state's frame, sample range, counts and lost paths (`path`: per
+//! tile with lost paths, its count and first loss; `sppm`: the camera paths' and then the
+//! photon paths' count and first loss, since version 2, which version 1 could not hold). The
+//! body holds
 //! the per-pixel sums: `path` tile by tile (radiance as 3 × f64, then, when the scene asks for
 //! AOVs, albedo, normal as 3 × f32, depth f32 and hits u32), `sppm` pixel by pixel (radius
 //! f32, N f64, τ and emission as 3 × f64, then the AOV sums). Each part is checked against
@@ -26,12 +29,14 @@ use std::path::{Path, PathBuf};
 
 use glam::{DVec3, Vec3};
 
-use super::accumulation::{AovSums, FilmState, PixelState, Sums, TileSums};
+use super::LostPaths;
+use super::accumulation::{AovSums, FilmState, PixelState, SppmSums, Sums, TileSums};
 use crate::batch::resume::Stamp;
 use crate::render::film::{Aovs, ToneMap};
 
 const MAGIC: &[u8; 16] = b"metarender film\n";
-const VERSION: u32 = 1;
+/// 2: `sppm` states keep their lost camera and photon paths (version 1 refused them).
+const VERSION: u32 = 2;
 /// The largest header read: a header holds paths and loss messages, never megabytes.
 const MAX_HEADER: u64 = 64 << 20;
 
@@ -126,22 +131,33 @@ pub fn write(out: &mut impl Write, origin: &Origin, state: &FilmState) -> Result
     }
     h.u64(state.rays);
     h.u64(state.dropped);
-    let lost: Vec<(usize, &TileSums)> = match &state.sums {
-        Sums::Tiles(t) => t.iter().enumerate().filter(|(_, t)| t.lost > 0).collect(),
-        Sums::Sppm(_) => Vec::new(),
-    };
-    h.u32(lost.len() as u32);
-    for (i, t) in lost {
-        h.u32(i as u32);
-        h.u64(t.lost);
-        match &t.first {
-            None => h.u8(0),
-            Some(((row, sample, col), message)) => {
-                h.u8(1);
-                h.u32(*row);
-                h.u32(*sample);
-                h.u32(*col);
-                h.str(message);
+    match &state.sums {
+        Sums::Tiles(tiles) => {
+            let lost: Vec<(usize, &TileSums)> = tiles
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| t.lost > 0)
+                .collect();
+            h.u32(lost.len() as u32);
+            for (i, t) in lost {
+                h.u32(i as u32);
+                h.u64(t.lost);
+                match &t.first {
+                    None => h.u8(0),
+                    Some(((row, sample, col), message)) => {
+                        h.u8(1);
+                        h.u32(*row);
+                        h.u32(*sample);
+                        h.u32(*col);
+                        h.str(message);
+                    }
+                }
+            }
+        }
+        Sums::Sppm(s) => {
+            for lost in [&s.lost, &s.lost_photons] {
+                h.u64(lost.paths);
+                h.opt_str(lost.first.as_deref());
             }
         }
     }
@@ -169,7 +185,7 @@ pub fn write(out: &mut impl Write, origin: &Origin, state: &FilmState) -> Result
                 block(&mut b).map_err(e)?;
             }
         }
-        Sums::Sppm(pixels) => {
+        Sums::Sppm(SppmSums { pixels, .. }) => {
             for row in pixels.chunks(state.width as usize) {
                 for p in row {
                     b.f32(p.r);
@@ -228,8 +244,14 @@ pub fn read(path: &Path) -> Result<(Origin, FilmState), StateFileError> {
     let fixed = r.take(12)?;
     let version = u32::from_le_bytes(fixed[..4].try_into().unwrap_or_default());
     if version != VERSION {
+        let why = if version < VERSION {
+            " (written by an older metarender: render the frame again, or resume it with that \
+             version)"
+        } else {
+            " (written by a newer metarender)"
+        };
         return Err(err(format!(
-            "film state version {version}; this metarender reads version {VERSION}"
+            "film state version {version}; this metarender reads version {VERSION}{why}"
         )));
     }
     let header_len = u64::from_le_bytes(fixed[4..].try_into().unwrap_or_default());
@@ -273,7 +295,7 @@ pub fn read(path: &Path) -> Result<(Origin, FilmState), StateFileError> {
                 }
             }
         }
-        Sums::Sppm(pixels) => {
+        Sums::Sppm(SppmSums { pixels, .. }) => {
             for row in pixels.chunks_mut(state.width as usize) {
                 let bytes = block(row.len(), r)?;
                 let mut b = Reader::new(&bytes);
@@ -363,19 +385,28 @@ fn parse_header(header: &[u8]) -> Result<(Origin, FilmState, bool), String> {
     state.next = next;
     state.rays = h.u64()?;
     state.dropped = h.u64()?;
-    let lost = h.u32()?;
-    for _ in 0..lost {
-        let (i, paths) = (h.u32()? as usize, h.u64()?);
-        let first = match h.u8()? {
-            0 => None,
-            _ => Some(((h.u32()?, h.u32()?, h.u32()?), h.str()?)),
-        };
-        let Sums::Tiles(tiles) = &mut state.sums else {
-            return Err("lost paths in an sppm state".into());
-        };
-        let t = tiles.get_mut(i).ok_or(format!("lost paths in tile {i}"))?;
-        t.lost = paths;
-        t.first = first;
+    match &mut state.sums {
+        Sums::Tiles(tiles) => {
+            for _ in 0..h.u32()? {
+                let (i, paths) = (h.u32()? as usize, h.u64()?);
+                let first = match h.u8()? {
+                    0 => None,
+                    _ => Some(((h.u32()?, h.u32()?, h.u32()?), h.str()?)),
+                };
+                let t = tiles.get_mut(i).ok_or(format!("lost paths in tile {i}"))?;
+                t.lost = paths;
+                t.first = first;
+            }
+        }
+        Sums::Sppm(s) => {
+            for lost in [&mut s.lost, &mut s.lost_photons] {
+                let (paths, first) = (h.u64()?, h.opt_str()?);
+                if (paths > 0) != first.is_some() {
+                    return Err(format!("{paths} lost paths, first loss {first:?}"));
+                }
+                *lost = LostPaths { paths, first };
+            }
+        }
     }
     if !h.rest().is_empty() {
         return Err(format!(
@@ -583,11 +614,21 @@ mod tests {
                 tiles[3].lost = 2;
                 tiles[3].first = Some(((1, 2, 3), "medium \"m\": lost".into()));
             }
-            Sums::Sppm(px) => px.iter_mut().for_each(|p| {
-                p.r = next() as f32;
-                p.tau = DVec3::splat(next());
-                p.aov.depth = 2.0;
-            }),
+            Sums::Sppm(sums) => {
+                sums.pixels.iter_mut().for_each(|p| {
+                    p.r = next() as f32;
+                    p.tau = DVec3::splat(next());
+                    p.aov.depth = 2.0;
+                });
+                sums.lost = LostPaths {
+                    paths: 3,
+                    first: Some("medium \"eaton\": geodesic invariant drifted".into()),
+                };
+                sums.lost_photons = LostPaths {
+                    paths: 7,
+                    first: Some("medium \"m\": the ray ran out of steps".into()),
+                };
+            }
         }
         s
     }
@@ -602,6 +643,46 @@ mod tests {
             let (o2, s2) = read(&p).unwrap();
             assert_eq!((o2, s2), (o, s));
         }
+    }
+
+    #[test]
+    fn an_sppm_state_keeps_its_lost_camera_and_photon_paths() {
+        // Issue 21, class 21: a resumed sppm render counts the paths lost before the kill.
+        // Version 1 refused lost paths in an sppm state.
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("s.checkpoint");
+        let s = state(true);
+        save(&p, &origin(), &s).unwrap();
+        let (_, back) = read(&p).unwrap();
+        let (camera, photons) = (back.lost(), back.lost_photons());
+        assert_eq!((camera.paths, photons.paths), (3, 7));
+        assert_eq!(
+            camera.first.as_deref(),
+            Some("medium \"eaton\": geodesic invariant drifted")
+        );
+        assert_eq!(
+            photons.first.as_deref(),
+            Some("medium \"m\": the ray ran out of steps")
+        );
+        // none lost reads back as none lost
+        let mut none = state(true);
+        if let Sums::Sppm(sums) = &mut none.sums {
+            sums.lost = LostPaths::default();
+            sums.lost_photons = LostPaths::default();
+        }
+        save(&p, &origin(), &none).unwrap();
+        assert_eq!(read(&p).unwrap().1, none);
+        // A file of version 1 (its layout otherwise unchanged) is refused with the reason.
+        save(&p, &origin(), &s).unwrap();
+        let mut old = std::fs::read(&p).unwrap();
+        old[16..20].copy_from_slice(&1u32.to_le_bytes());
+        std::fs::write(&p, &old).unwrap();
+        let e = read(&p).unwrap_err();
+        assert_eq!(
+            e.message,
+            "film state version 1; this metarender reads version 2 (written by an older \
+             metarender: render the frame again, or resume it with that version)"
+        );
     }
 
     #[test]

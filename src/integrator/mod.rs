@@ -41,6 +41,42 @@ pub struct RenderStats {
     pub dropped: u64,
     /// Camera paths that met a ray a medium could not carry.
     pub lost: LostPaths,
+    /// Photon paths traced (`sppm`; 0 for `path` and `direct`).
+    pub photons: u64,
+    /// Photon paths that met a ray a medium could not carry (`sppm`).
+    pub lost_photons: LostPaths,
+}
+
+impl RenderStats {
+    /// The first loss (medium, cause and place): of the camera paths, else of the photons;
+    /// `None` when no path was lost.
+    pub fn first_loss(&self) -> Option<&str> {
+        self.lost
+            .first
+            .as_deref()
+            .or(self.lost_photons.first.as_deref())
+    }
+
+    /// The summary's words for the lost paths (camera paths, then photons, with the first
+    /// loss), as `render` and `batch` print them; `None` when no path was lost.
+    pub fn lost_summary(&self) -> Option<String> {
+        let part = |lost: &LostPaths, traced: u64, what: &str| {
+            (lost.paths > 0).then(|| format!("{} of {traced} {what}", lost.paths))
+        };
+        let parts: Vec<String> = [
+            part(&self.lost, self.samples, "camera paths"),
+            part(&self.lost_photons, self.photons, "photon paths"),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        let first = self.first_loss()?;
+        Some(format!(
+            "lost {} to rays that media could not carry (ended there, black from there on), \
+             the first: {first}",
+            parts.join(" and ")
+        ))
+    }
 }
 
 /// The largest fraction of the camera paths that may meet a ray a medium cannot carry: up to it
@@ -49,18 +85,21 @@ pub struct RenderStats {
 /// One path in a thousand is below the noise of a few samples per pixel.
 pub const MAX_LOST_FRACTION: f64 = 1e-3;
 
-/// The camera paths that met a ray a medium could not carry ([`crate::transport::Loss`]).
+/// The camera paths (or `sppm`'s photon paths) that met a ray a medium could not carry
+/// ([`crate::transport::Loss`]).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct LostPaths {
     /// How many.
     pub paths: u64,
     /// The first one's loss ([`crate::transport::Loss`]), in the order of the tiles and of
-    /// the samples in a tile (so the same whatever the number of threads and passes).
+    /// the samples in a tile (`sppm`: of the iterations, then of the pixels or photons), so
+    /// the same whatever the number of threads and passes.
     pub first: Option<String>,
 }
 
 impl LostPaths {
-    /// Adds the paths of `later`, counted after these.
+    /// Adds the paths of `later`, counted after these (associative, so a parallel reduce
+    /// in order gives the sequential first).
     fn merge(&mut self, later: LostPaths) {
         self.paths += later.paths;
         if self.first.is_none() {
@@ -68,14 +107,15 @@ impl LostPaths {
         }
     }
 
-    /// Fails past [`MAX_LOST_FRACTION`] of `samples` camera paths.
-    fn check(&self, samples: u64) -> Result<(), RenderError> {
-        if self.paths as f64 <= MAX_LOST_FRACTION * samples as f64 {
+    /// Fails past [`MAX_LOST_FRACTION`] of `traced` paths, named `what` ("camera paths").
+    fn check(&self, traced: u64, what: &'static str) -> Result<(), RenderError> {
+        if self.paths as f64 <= MAX_LOST_FRACTION * traced as f64 {
             return Ok(());
         }
         Err(RenderError::Lost {
+            what,
             paths: self.paths,
-            samples,
+            traced,
             first: self.first.clone().unwrap_or_default(),
         })
     }
@@ -87,16 +127,18 @@ pub enum RenderError {
     /// A ray query failed, or a medium failed on a ray.
     #[error(transparent)]
     Transport(#[from] TransportError),
-    /// Too many camera paths met a ray that a medium could not carry.
+    /// Too many camera paths (or photon paths) met a ray that a medium could not carry.
     #[error(
-        "{paths} of {samples} camera paths met a ray that a medium could not carry, more than \
+        "{paths} of {traced} {what} met a ray that a medium could not carry, more than \
          the {MAX_LOST_FRACTION:e} allowed; the first: {first}"
     )]
     Lost {
+        /// Which paths: "camera paths" or "photon paths".
+        what: &'static str,
         /// The paths lost.
         paths: u64,
-        /// The camera paths traced.
-        samples: u64,
+        /// The paths of that kind traced.
+        traced: u64,
         /// The first loss.
         first: String,
     },
@@ -121,7 +163,8 @@ pub enum RenderError {
 ///
 /// # Errors
 /// [`RenderError`] when a ray query fails, the threads cannot start, or more than
-/// [`MAX_LOST_FRACTION`] of the camera paths met a ray that a medium could not carry.
+/// [`MAX_LOST_FRACTION`] of the camera paths (or of `sppm`'s photon paths) met a ray that a
+/// medium could not carry.
 pub fn render(world: &World, threads: usize) -> Result<(Film, RenderStats), RenderError> {
     let bar = progress_bar(0);
     let result = render_observed(world, threads, &|done, total| {
@@ -211,15 +254,24 @@ pub fn render_passes(
             pool.install(|| path_pass(world, state, samples, on_tile))
         })
     }?;
-    let lost = state.lost();
+    let (lost, lost_photons) = (state.lost(), state.lost_photons());
     let samples = state.camera_samples();
-    lost.check(samples)?;
+    // The photons of the iterations summed (none without lights: `sppm::Run` skips the pass).
+    let photon_paths = if sppm && !world.scene.lights.is_empty() {
+        photons * u64::from(state.samples())
+    } else {
+        0
+    };
+    lost.check(samples, "camera paths")?;
+    lost_photons.check(photon_paths, "photon paths")?;
     let stats = RenderStats {
         time: start.elapsed(),
         samples,
         rays: state.rays,
         dropped: state.dropped,
         lost,
+        photons: photon_paths,
+        lost_photons,
     };
     Ok((state, stats, count))
 }

@@ -176,10 +176,13 @@ pub(super) struct Estimator<'a> {
 }
 
 impl<'a> Estimator<'a> {
+    /// The estimator of a render: its tracer [ends lost rays](crate::transport::Tracer::ending_lost_rays),
+    /// so that a ray a medium cannot carry ends its path (kept in `tr.lost`) instead of the
+    /// render.
     pub(super) fn new(world: &'a World) -> Estimator<'a> {
         Estimator {
             world,
-            tr: world.tracer(),
+            tr: world.tracer().ending_lost_rays(),
         }
     }
 
@@ -441,10 +444,7 @@ fn li_from(
     mut first: Option<Option<Hit>>,
     sampler: &mut Sampler,
 ) -> Result<Radiance, TransportError> {
-    let mut tr = Estimator {
-        world,
-        tr: world.tracer().ending_lost_rays(),
-    };
+    let mut tr = Estimator::new(world);
     let mut out = Radiance::default();
     let mut ray = ray;
     let mut beta = Vec3::ONE;

@@ -23,6 +23,12 @@
 //! The pixel's radiance after k iterations of P photons is L_e/k + τ / (k P π r²): consistent
 //! as r → 0 ([HJ09, §4]; [KZ11]: α = 2/3 balances the variance and the bias of the radius).
 //!
+//! A ray that a medium cannot carry ([`crate::transport::Loss`]) ends its camera path (which
+//! keeps the emission it saw before, and gathers nothing) or its photon (which keeps the hits
+//! it stored before), as it ends a `path` render's camera path: both are counted in the state
+//! ([`super::accumulation::SppmSums`]: checkpoints keep them) and the render fails only past
+//! [`super::MAX_LOST_FRACTION`] of either (docs/design.md §3.4, docs/reliability.md).
+//!
 //! Determinism: camera samples are seeded by (pixel, iteration) and photons by (iteration,
 //! index) ([`photon_sampler`]: each iteration's photons scrambled on their own), chunks of photons have fixed boundaries, and each pixel gathers its photons in the
 //! grid's sorted order, so the image does not depend on the thread count. Memory per
@@ -33,15 +39,15 @@ use std::ops::Range;
 use glam::{DVec3, Vec2, Vec3};
 use rayon::prelude::*;
 
-use super::RenderError;
 use super::accumulation::{FilmState, PixelState, Sums};
 use super::photon_grid::PhotonGrid;
 use super::radiance::{Estimator, LightChoice, Prev};
+use super::{LostPaths, RenderError};
 use crate::render::bsdf::Bsdf;
 use crate::render::ray_cone::RayCone;
 use crate::render::sampler::Sampler;
 use crate::render::sampling::Frame;
-use crate::transport::{Reach, TransportError, spawn};
+use crate::transport::{Loss, Reach, TransportError, spawn};
 use crate::world::World;
 
 /// Photons traced by one task: fixed, so chunk boundaries do not depend on the thread count.
@@ -87,6 +93,35 @@ fn importance_scale(bsdf: &Bsdf, wo: Vec3, wi: Vec3) -> f32 {
     }
 }
 
+/// What a part of a pass traced: the rays, and the paths lost (in the pass's order).
+#[derive(Debug, Default)]
+struct Traced {
+    rays: u64,
+    lost: LostPaths,
+}
+
+impl Traced {
+    /// These and then one path of `rays` rays, lost if `lost`.
+    fn and(mut self, (rays, lost): (u64, Option<Loss>)) -> Traced {
+        self.rays += rays;
+        if let Some(loss) = lost {
+            self.lost.merge(LostPaths {
+                paths: 1,
+                first: Some(loss.to_string()),
+            });
+        }
+        self
+    }
+
+    /// These and then `later` (associative: rayon's reduce keeps the order of the parts, so
+    /// the first loss is the sequential one whatever the threads).
+    fn then(mut self, later: Traced) -> Traced {
+        self.rays += later.rays;
+        self.lost.merge(later.lost);
+        self
+    }
+}
+
 /// The shared state of one render.
 struct Sppm<'a> {
     world: &'a World,
@@ -96,14 +131,15 @@ struct Sppm<'a> {
 
 impl Sppm<'_> {
     /// Follows the camera sample of pixel (x, y) in `iteration` to its visible point `vp`;
-    /// adds the emission it sees to `px` and returns the rays traced.
+    /// adds the emission it sees to `px` and returns the rays traced and, if a medium could
+    /// not carry a ray of it, the loss (the path ends there, with no visible point).
     fn camera_path(
         &self,
         (x, y): (u32, u32),
         iteration: u32,
         px: &mut PixelState,
         vp: &mut Option<VisiblePoint>,
-    ) -> Result<u64, TransportError> {
+    ) -> Result<(u64, Option<Loss>), TransportError> {
         let s = &self.world.scene.settings;
         let mut tr = Estimator::new(self.world);
         let mut sampler = Sampler::new(s.seed, x, y, iteration);
@@ -176,17 +212,18 @@ impl Sppm<'_> {
         if le.is_finite() {
             px.le += le.as_dvec3();
         }
-        Ok(tr.tr.rays)
+        Ok((tr.tr.rays, tr.tr.lost))
     }
 
     /// Traces photon `index` of `iteration`, appending its non-specular hits to `hits` and
-    /// their positions to `points`; returns the rays traced.
+    /// their positions to `points`; returns the rays traced and, if a medium could not carry
+    /// a ray of it, the loss (the photon ends there).
     fn photon(
         &self,
         (iteration, index): (u32, u64),
         hits: &mut Vec<PhotonHit>,
         points: &mut Vec<Vec3>,
-    ) -> Result<u64, TransportError> {
+    ) -> Result<(u64, Option<Loss>), TransportError> {
         let s = &self.world.scene.settings;
         let mut tr = Estimator::new(self.world);
         let mut sampler = photon_sampler(s.seed, iteration, index);
@@ -194,7 +231,7 @@ impl Sppm<'_> {
         let (u_pos, u_dir) = (sampler.next_2d(), sampler.next_2d());
         let light = &self.world.scene.lights[k];
         let Some(photon) = light.sample_le(u_pos, u_dir, &self.world.sphere) else {
-            return Ok(0);
+            return Ok((0, None));
         };
         let mut beta = photon.beta / p_light;
         let mut ray = spawn(photon.origin, photon.dir, photon.dir);
@@ -231,7 +268,7 @@ impl Sppm<'_> {
             }
             ray = spawn(si.p, sh.ng, wi);
         }
-        Ok(tr.tr.rays)
+        Ok((tr.tr.rays, tr.tr.lost))
     }
 }
 
@@ -306,59 +343,66 @@ impl<'a> Run<'a> {
     }
 
     /// Runs `iterations` (each of `render.sppm.photons` photons) on the current rayon pool,
-    /// updating the pixels of `state`; `on_step(done, spp)` after each.
+    /// updating the pixels and the lost paths of `state`; `on_step(done, spp)` after each.
     ///
     /// # Errors
-    /// [`RenderError`] when a ray query fails or a medium fails on a ray.
+    /// [`RenderError`] when a ray query fails (a ray a medium cannot carry is counted, not an
+    /// error: [`super::render_passes`] checks the counts).
     pub fn iterations(
         &mut self,
         state: &mut FilmState,
         iterations: Range<u32>,
         on_step: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<(), RenderError> {
-        let Sums::Sppm(pixels) = &mut state.sums else {
+        let Sums::Sppm(sums) = &mut state.sums else {
             unreachable!("an sppm render's state has pixels");
         };
         for iteration in iterations {
-            state.rays += self.iteration(pixels, iteration)?;
+            let (camera, photons) = self.iteration(&mut sums.pixels, iteration)?;
+            state.rays += camera.rays + photons.rays;
+            sums.lost.merge(camera.lost);
+            sums.lost_photons.merge(photons.lost);
             on_step(u64::from(iteration) + 1, u64::from(state.spp));
         }
         Ok(())
     }
 
-    /// One iteration over `pixels`; returns the rays traced.
+    /// One iteration over `pixels`; returns what its camera pass and its photon pass traced.
     fn iteration(
         &mut self,
         pixels: &mut [PixelState],
         iteration: u32,
-    ) -> Result<u64, TransportError> {
+    ) -> Result<(Traced, Traced), TransportError> {
         let (sppm, arena) = (&self.sppm, &mut self.arena);
         let world = sppm.world;
         let s = &world.scene.settings;
         let w = s.width as usize;
         // 1. Camera pass.
-        let mut rays = pixels
+        let camera = pixels
             .par_chunks_mut(w)
             .zip(self.vps.par_chunks_mut(w))
             .enumerate()
             .map(|(y, (row, vps))| {
-                row.iter_mut()
-                    .zip(vps)
-                    .enumerate()
-                    .try_fold(0, |n, (x, (px, vp))| {
-                        Ok::<_, TransportError>(
-                            n + sppm.camera_path((x as u32, y as u32), iteration, px, vp)?,
-                        )
-                    })
+                row.iter_mut().zip(vps).enumerate().try_fold(
+                    Traced::default(),
+                    |t, (x, (px, vp))| {
+                        Ok::<_, TransportError>(t.and(sppm.camera_path(
+                            (x as u32, y as u32),
+                            iteration,
+                            px,
+                            vp,
+                        )?))
+                    },
+                )
             })
-            .try_reduce(|| 0, |a, b| Ok(a + b))?;
+            .try_reduce(Traced::default, |a, b| Ok(a.then(b)))?;
         if world.scene.lights.is_empty() {
-            return Ok(rays);
+            return Ok((camera, Traced::default()));
         }
         // 2. Photon pass, in chunks of fixed size.
         let n_chunks = sppm.photons.div_ceil(CHUNK);
         arena.chunks.resize_with(n_chunks, Default::default);
-        rays += arena
+        let photons = arena
             .chunks
             .par_iter_mut()
             .enumerate()
@@ -366,11 +410,15 @@ impl<'a> Run<'a> {
                 hits.clear();
                 points.clear();
                 let end = ((c + 1) * CHUNK).min(sppm.photons);
-                (c * CHUNK..end).try_fold(0, |n, j| {
-                    Ok::<_, TransportError>(n + sppm.photon((iteration, j as u64), hits, points)?)
+                (c * CHUNK..end).try_fold(Traced::default(), |t, j| {
+                    Ok::<_, TransportError>(t.and(sppm.photon(
+                        (iteration, j as u64),
+                        hits,
+                        points,
+                    )?))
                 })
             })
-            .try_reduce(|| 0, |a, b| Ok(a + b))?;
+            .try_reduce(Traced::default, |a, b| Ok(a.then(b)))?;
         arena.hits.clear();
         arena.points.clear();
         for (hits, points) in &arena.chunks {
@@ -409,7 +457,7 @@ impl<'a> Run<'a> {
                 px.n = n_new;
             }
         });
-        Ok(rays)
+        Ok((camera, photons))
     }
 }
 

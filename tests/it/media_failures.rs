@@ -1,8 +1,9 @@
 //! Rays that media cannot carry (docs/reliability.md): a ray near a singularity is integrated
 //! again, finer; one that still cannot be carried, or that runs out of steps, ends its path,
 //! counted and named in the render's summary, without stopping the render; past
-//! `MAX_LOST_FRACTION` of the camera paths the render fails with one line. An SDF far under the
-//! distance renders as the exact one.
+//! `MAX_LOST_FRACTION` of the camera paths the render fails with one line. `sppm` does the same
+//! with its camera paths and its photons, and its checkpoints keep the counts. An SDF far under
+//! the distance renders as the exact one.
 
 use glam::{DVec3, Vec2};
 use metarender::integrator::{MAX_LOST_FRACTION, RenderStats};
@@ -281,4 +282,241 @@ fn an_sdf_far_under_the_distance_renders_as_the_exact_one() {
         .filter(|(a, b)| (**a - **b).abs().max_element() > 1e-3 * peak)
         .count();
     assert!(changed > 50, "only {changed} pixels show the ball");
+}
+
+/// [`scene`] rendered by `sppm` at `spp` iterations of `photons` photons.
+fn sppm_scene(size: u32, spp: u32, photons: u32, rest: &str) -> String {
+    scene(size, rest)
+        .replace("integrator = \"path\"", "integrator = \"sppm\"")
+        .replace("spp = 1\n", &format!("spp = {spp}\n"))
+        .replace(
+            "[camera]",
+            &format!("[render.sppm]\nphotons = {photons}\n[camera]"),
+        )
+}
+
+/// The starved lens of radius 0.03 in the sky, and a large quad behind the camera (facing
+/// it, unseen) so that the scene's bounding sphere, through which the sky's photons come,
+/// is about 75 wide and next to no photon meets the lens.
+fn starved_lens_in_a_wide_scene() -> String {
+    format!(
+        "{}[[objects]]\ntype = \"quad\"\nname = \"wall\"\ncorner = [-50.0, -50.0, -50.0]\n\
+         edge1 = [0.0, 100.0, 0.0]\nedge2 = [0.0, 0.0, 100.0]\n",
+        starved_lens(0.03)
+    )
+}
+
+/// The camera paths an `sppm` image of [`starved_lens_in_a_wide_scene`] lost: every path that
+/// is not lost escapes to the sky of radiance 1 (no surface is in view, so no photon is
+/// gathered), so a pixel is the fraction of its `spp` paths not lost.
+fn dark_paths(film: &Film, spp: u32) -> u64 {
+    film.pixels
+        .iter()
+        .map(|p| {
+            let lost = (1.0 - p.x) * spp as f32;
+            assert!(
+                (lost - lost.round()).abs() < 1e-4 && p.x == p.y && p.y == p.z,
+                "{p}"
+            );
+            lost.round() as u64
+        })
+        .sum()
+}
+
+#[test]
+fn sppm_counts_the_camera_paths_it_loses() {
+    // Regression (issue 21, class 21): one camera path of an sppm render that a medium could
+    // not carry stopped the render. It ends (black from there on) and is counted.
+    let dir = Dir::new();
+    let (_, result) = render(
+        &dir,
+        &sppm_scene(96, 2, 9216, &starved_lens_in_a_wide_scene()),
+    );
+    let (film, stats) = result.expect("below the allowed fraction");
+    let dark = dark_paths(&film, 2);
+    assert!(dark >= 2, "no camera path met the lens");
+    assert_eq!(stats.lost.paths, dark, "{:?}", stats.lost);
+    assert!(stats.lost.paths as f64 <= MAX_LOST_FRACTION * stats.samples as f64);
+    assert_eq!(stats.photons, 2 * 9216);
+    let first = stats.lost.first.clone().expect("the first loss");
+    assert!(
+        first.starts_with("medium \"starved\": the ray ran out of steps at ("),
+        "{first}"
+    );
+    // the binary's summary counts the same paths, of 96² · 2
+    let stderr = render_binary(&dir);
+    assert_eq!(lost_in_summary(&stderr), dark, "{stderr}");
+    assert!(
+        stderr.contains(&format!("lost {dark} of 18432 camera paths")),
+        "{stderr}"
+    );
+}
+
+/// A beam of radius 1 down the z axis onto a floor, through a starved lens of radius `r` on
+/// its axis, away from the camera's view (y = 20).
+fn beam_through_starved_lens(r: f64) -> String {
+    format!(
+        "[[lights]]\ntype = \"beam\"\nposition = [0.0, 20.0, 3.0]\ndirection = [0.0, 0.0, -1.0]\n\
+         radius = 1.0\nirradiance = 5.0\n\
+         [[materials]]\nname = \"white\"\ntype = \"diffuse\"\nreflectance = 0.8\n\
+         [[objects]]\ntype = \"quad\"\nname = \"floor\"\ncorner = [-30.0, -30.0, -1.0]\n\
+         edge1 = [60.0, 0.0, 0.0]\nedge2 = [0.0, 60.0, 0.0]\nmaterial = \"white\"\n\
+         [[objects]]\ntype = \"medium\"\nname = \"starved\"\nmedium = \"eaton\"\nradius = {r}\n\
+         center = [0.0, 20.0, 1.0]\nmax_steps = 3\n"
+    )
+}
+
+#[test]
+fn sppm_counts_the_photons_it_loses() {
+    // Regression (issue 21, class 21): one photon that a medium could not carry stopped the
+    // render. The beam's photons leave uniformly from its disc of radius 1, so those that
+    // meet the lens of radius 0.02 on its axis are (0.02/1)² = 4e-4 of them: 40 of 100,000,
+    // binomial σ = 6.3 (the disc is sampled stratified, closer still). Each ends and is
+    // counted; no camera path meets the lens.
+    let dir = Dir::new();
+    let (_, result) = render(
+        &dir,
+        &sppm_scene(32, 1, 100_000, &beam_through_starved_lens(0.02)),
+    );
+    let (_, stats) = result.expect("below the allowed fraction");
+    assert_eq!((stats.lost.paths, stats.photons), (0, 100_000));
+    let lost = stats.lost_photons.paths;
+    assert!((22..=58).contains(&lost), "{lost} lost, 40 ± 6.3 expected");
+    let first = stats.lost_photons.first.expect("the first loss");
+    assert!(
+        first.starts_with("medium \"starved\": the ray ran out of steps at ("),
+        "{first}"
+    );
+    let stderr = render_binary(&dir);
+    assert!(
+        stderr.contains(&format!(
+            "; lost {lost} of 100000 photon paths to rays that media could not carry"
+        )),
+        "{stderr}"
+    );
+    assert!(stderr.contains("the first: medium \"starved\""), "{stderr}");
+}
+
+#[test]
+fn too_many_lost_sppm_paths_fail_the_render_with_one_line() {
+    // Past MAX_LOST_FRACTION of the camera paths, or of the photons, an sppm render fails as
+    // a path render does, with one line, and writes nothing.
+    let dir = Dir::new();
+    for (text, what) in [
+        (
+            sppm_scene(16, 1, 256, &starved_lens(1.0)),
+            " of 256 camera paths",
+        ),
+        (
+            sppm_scene(16, 1, 10_000, &beam_through_starved_lens(0.2)),
+            " of 10000 photon paths",
+        ),
+    ] {
+        dir.write("s.toml", &text);
+        let out = metarender(dir.path("").as_path(), &["render", "s.toml", "-o", "s.exr"]);
+        assert_error(
+            &out,
+            &[
+                "s.toml: rendering failed: ",
+                &format!(
+                    "{what} met a ray that a medium could not carry, more than the 1e-3 allowed"
+                ),
+                "the first: medium \"starved\": the ray ran out of steps at (",
+            ],
+        );
+        assert!(!dir.path("s.exr").exists() && !dir.path("s.png").exists());
+    }
+}
+
+#[test]
+fn a_resumed_sppm_render_keeps_the_paths_lost_before() {
+    // The lost counts are part of sppm's state: a render stopped after its first iteration by
+    // a time limit and resumed from its checkpoint counts the same paths, and writes the same
+    // bytes, as one uninterrupted render.
+    let dir = Dir::new();
+    dir.write(
+        "s.toml",
+        &sppm_scene(96, 4, 2304, &starved_lens_in_a_wide_scene()),
+    );
+    let run = |extra: &[&str]| {
+        let mut args = vec!["render", "s.toml", "-o", "s.exr", "--pass-spp", "1"];
+        args.extend_from_slice(extra);
+        let out = metarender(dir.path("").as_path(), &args);
+        let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert_eq!(out.status.code(), Some(0), "{stderr}");
+        stderr
+    };
+    let full = lost_in_summary(&run(&[]));
+    let bytes = std::fs::read(dir.path("s.exr")).unwrap();
+    assert!(full >= 2, "{full} lost");
+    let first = lost_in_summary(&run(&["--time-limit", "0s", "--checkpoint", "1h"]));
+    assert!(dir.path("s.exr.checkpoint").exists());
+    assert!(
+        (1..full).contains(&first),
+        "the first iteration lost {first} of {full}"
+    );
+    let resumed = run(&["--resume"]);
+    assert_eq!(lost_in_summary(&resumed), full, "{resumed}");
+    assert!(resumed.contains("resumed at 1 spp"), "{resumed}");
+    assert_eq!(std::fs::read(dir.path("s.exr")).unwrap(), bytes);
+}
+
+#[test]
+fn batch_reports_the_paths_each_job_lost() {
+    // Regression: a batch job that lost paths below the failing fraction said nothing of them.
+    // Its `end` event, its log line and its note on stderr carry the counts that the same
+    // scene's render counts: camera paths (a path job) and photons (an sppm job).
+    let dir = Dir::new();
+    let path_scene = scene(96, &starved_lens(0.03));
+    let sppm_text = sppm_scene(32, 1, 100_000, &beam_through_starved_lens(0.02));
+    let (_, path_render) = render(&dir, &path_scene);
+    let (_, sppm_render) = render(&dir, &sppm_text);
+    let (path_stats, sppm_stats) = (path_render.unwrap().1, sppm_render.unwrap().1);
+    assert!(path_stats.lost.paths >= 1 && sppm_stats.lost_photons.paths >= 1);
+    dir.write("path.toml", &path_scene);
+    dir.write("sppm.toml", &sppm_text);
+    dir.write(
+        "m.toml",
+        "[[job]]\nname = \"p\"\nscene = \"path.toml\"\noutput = \"p.exr\"\n\
+         [[job]]\nname = \"q\"\nscene = \"sppm.toml\"\noutput = \"q.exr\"\n",
+    );
+    let out = metarender(
+        dir.path("").as_path(),
+        &[
+            "batch",
+            "m.toml",
+            "--progress",
+            "json",
+            "--log",
+            "log.jsonl",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let ends: Vec<serde_json::Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).expect("a JSON line"))
+        .filter(|e| e["event"] == "end")
+        .collect();
+    let log: Vec<serde_json::Value> = std::fs::read_to_string(dir.path("log.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect();
+    assert_eq!((ends.len(), log.len()), (2, 2));
+    for (k, stats) in [&path_stats, &sppm_stats].into_iter().enumerate() {
+        let want = serde_json::json!({
+            "camera_paths": stats.lost.paths,
+            "photon_paths": stats.lost_photons.paths,
+            "first": stats.first_loss().unwrap(),
+        });
+        assert_eq!(ends[k]["lost"], want, "{:?}", ends[k]);
+        assert_eq!(log[k]["lost"], want, "{:?}", log[k]);
+        let job = ["p", "q"][k];
+        let note = format!(
+            "batch: job \"{job}\" frame 0: {}",
+            stats.lost_summary().unwrap()
+        );
+        assert!(stderr.contains(&note), "{note}\n{stderr}");
+    }
 }
