@@ -398,6 +398,38 @@ fn sppm_counts_the_photons_it_loses() {
 }
 
 #[test]
+fn sppm_counts_the_photons_a_singularity_loses() {
+    // Regression (issue 21, class 21): a photon through the Eaton lens's centre drifted past
+    // `max_drift` and stopped the sppm render ("geodesic invariant g(v, v) drifted"). A needle
+    // beam (radius 1e-9) down onto the centre of a lens, beside a wide beam onto the floor:
+    // every needle photon meets the singularity and is lost, and the lights are chosen by
+    // power (the first, stratified dimension), so the lost count is the needle's share of the
+    // power, 1e5 · Pₙ/(Pₙ + P_w) = 49.975 (binomial σ = 7; stratified within a few).
+    let dir = Dir::new();
+    let (needle, wide) = (2.5e15 * 1e-18, 5.0);
+    let want = 1e5 * needle / (needle + wide);
+    let rest = "[[lights]]\ntype = \"beam\"\nposition = [0.0, 0.0, 3.0]\ndirection = [0.0, 0.0, -1.0]\n\
+        radius = 1.0\nirradiance = 5.0\n\
+        [[lights]]\ntype = \"beam\"\nposition = [0.0, 20.0, 3.0]\ndirection = [0.0, 0.0, -1.0]\n\
+        radius = 1e-9\nirradiance = 2.5e15\n\
+        [[materials]]\nname = \"white\"\ntype = \"diffuse\"\nreflectance = 0.8\n\
+        [[objects]]\ntype = \"quad\"\nname = \"floor\"\ncorner = [-30.0, -30.0, -1.0]\n\
+        edge1 = [60.0, 0.0, 0.0]\nedge2 = [0.0, 60.0, 0.0]\nmaterial = \"white\"\n\
+        [[objects]]\ntype = \"medium\"\nname = \"lens\"\nmedium = \"eaton\"\nradius = 0.5\n\
+        center = [0.0, 20.0, 1.0]\n";
+    let (_, result) = render(&dir, &sppm_scene(32, 1, 100_000, rest));
+    let (_, stats) = result.expect("below the allowed fraction");
+    assert_eq!(stats.lost.paths, 0);
+    let lost = stats.lost_photons.paths as f64;
+    assert!((lost - want).abs() <= 5.0, "{lost} lost, {want} expected");
+    let first = stats.lost_photons.first.expect("the first loss");
+    assert!(
+        first.starts_with("medium \"lens\": geodesic invariant g(v, v) drifted by "),
+        "{first}"
+    );
+}
+
+#[test]
 fn too_many_lost_sppm_paths_fail_the_render_with_one_line() {
     // Past MAX_LOST_FRACTION of the camera paths, or of the photons, an sppm render fails as
     // a path render does, with one line, and writes nothing.
