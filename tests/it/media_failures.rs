@@ -54,6 +54,24 @@ fn lost_in_summary(stderr: &str) -> u64 {
         .map_or(0, |s| s.split(' ').next().unwrap().parse().unwrap())
 }
 
+/// Runs the binary on `dir`'s scene and asserts that its summary counts `lost` of `traced`
+/// camera paths; returns its stderr.
+fn summary_counts(dir: &Dir, lost: u64, traced: u64) -> String {
+    let stderr = render_binary(dir);
+    assert_eq!(lost_in_summary(&stderr), lost, "{stderr}");
+    assert!(
+        stderr.contains(&format!("lost {lost} of {traced} camera paths")),
+        "{stderr}"
+    );
+    stderr
+}
+
+/// Asserts that there was a first loss and that it begins with `start`.
+fn assert_first_loss(first: &Option<String>, start: &str) {
+    let first = first.as_deref().expect("the first loss");
+    assert!(first.starts_with(start), "{first}");
+}
+
 /// Runs `metarender render s.toml` in `dir`, asserting exit 0; returns its stderr.
 fn render_binary(dir: &Dir) -> String {
     let out = metarender(dir.path("").as_path(), &["render", "s.toml", "-o", "s.exr"]);
@@ -150,17 +168,11 @@ fn a_path_that_runs_out_of_steps_is_counted_and_named() {
     assert!(dark >= 1, "no sample met the lens");
     assert!(film.pixels.iter().all(|p| p.x == 0.0 || p.x == 1.0));
     assert_eq!(stats.lost.paths, dark);
-    let first = stats.lost.first.expect("the first loss").to_string();
-    assert!(
-        first.starts_with("medium \"starved\": the ray ran out of steps at ("),
-        "{first}"
+    assert_first_loss(
+        &stats.lost.first,
+        "medium \"starved\": the ray ran out of steps at (",
     );
-    let stderr = render_binary(&dir);
-    assert_eq!(lost_in_summary(&stderr), dark, "{stderr}");
-    assert!(
-        stderr.contains(&format!("lost {dark} of 9216 camera paths")),
-        "{stderr}"
-    );
+    let stderr = summary_counts(&dir, dark, 9216);
     assert!(
         stderr.contains("the first: medium \"starved\": the ray ran out"),
         "{stderr}"
@@ -170,19 +182,34 @@ fn a_path_that_runs_out_of_steps_is_counted_and_named() {
 #[test]
 fn too_many_lost_paths_fail_the_render_with_one_line() {
     // Past MAX_LOST_FRACTION of the camera paths the image is wrong: the render fails, with the
-    // count, the fraction allowed and the first loss on one line, and writes nothing.
+    // count, the fraction allowed and the first loss on one line, and writes nothing. So does
+    // an sppm render past that fraction of its camera paths, or of its photons.
     let dir = Dir::new();
-    dir.write("s.toml", &scene(16, &starved_lens(1.0)));
-    let out = metarender(dir.path("").as_path(), &["render", "s.toml", "-o", "s.exr"]);
-    assert_error(
-        &out,
-        &[
-            "s.toml: rendering failed: ",
-            " of 256 camera paths met a ray that a medium could not carry, more than the 1e-3 allowed",
-            "the first: medium \"starved\": the ray ran out of steps at (",
-        ],
-    );
-    assert!(!dir.path("s.exr").exists() && !dir.path("s.png").exists());
+    for (text, what) in [
+        (scene(16, &starved_lens(1.0)), " of 256 camera paths"),
+        (
+            sppm_scene(16, 1, 256, &starved_lens(1.0)),
+            " of 256 camera paths",
+        ),
+        (
+            sppm_scene(16, 1, 10_000, &beam_through_starved_lens(0.2)),
+            " of 10000 photon paths",
+        ),
+    ] {
+        dir.write("s.toml", &text);
+        let out = metarender(dir.path("").as_path(), &["render", "s.toml", "-o", "s.exr"]);
+        assert_error(
+            &out,
+            &[
+                "s.toml: rendering failed: ",
+                &format!(
+                    "{what} met a ray that a medium could not carry, more than the 1e-3 allowed"
+                ),
+                "the first: medium \"starved\": the ray ran out of steps at (",
+            ],
+        );
+        assert!(!dir.path("s.exr").exists() && !dir.path("s.png").exists());
+    }
 }
 
 #[test]
@@ -338,18 +365,12 @@ fn sppm_counts_the_camera_paths_it_loses() {
     assert_eq!(stats.lost.paths, dark, "{:?}", stats.lost);
     assert!(stats.lost.paths as f64 <= MAX_LOST_FRACTION * stats.samples as f64);
     assert_eq!(stats.photons, 2 * 9216);
-    let first = stats.lost.first.clone().expect("the first loss");
-    assert!(
-        first.starts_with("medium \"starved\": the ray ran out of steps at ("),
-        "{first}"
+    assert_first_loss(
+        &stats.lost.first,
+        "medium \"starved\": the ray ran out of steps at (",
     );
     // the binary's summary counts the same paths, of 96² · 2
-    let stderr = render_binary(&dir);
-    assert_eq!(lost_in_summary(&stderr), dark, "{stderr}");
-    assert!(
-        stderr.contains(&format!("lost {dark} of 18432 camera paths")),
-        "{stderr}"
-    );
+    summary_counts(&dir, dark, 18432);
 }
 
 /// A beam of radius 1 down the z axis onto a floor, through a starved lens of radius `r` on
@@ -382,10 +403,9 @@ fn sppm_counts_the_photons_it_loses() {
     assert_eq!((stats.lost.paths, stats.photons), (0, 100_000));
     let lost = stats.lost_photons.paths;
     assert!((22..=58).contains(&lost), "{lost} lost, 40 ± 6.3 expected");
-    let first = stats.lost_photons.first.expect("the first loss");
-    assert!(
-        first.starts_with("medium \"starved\": the ray ran out of steps at ("),
-        "{first}"
+    assert_first_loss(
+        &stats.lost_photons.first,
+        "medium \"starved\": the ray ran out of steps at (",
     );
     let stderr = render_binary(&dir);
     assert!(
@@ -422,42 +442,10 @@ fn sppm_counts_the_photons_a_singularity_loses() {
     assert_eq!(stats.lost.paths, 0);
     let lost = stats.lost_photons.paths as f64;
     assert!((lost - want).abs() <= 5.0, "{lost} lost, {want} expected");
-    let first = stats.lost_photons.first.expect("the first loss");
-    assert!(
-        first.starts_with("medium \"lens\": geodesic invariant g(v, v) drifted by "),
-        "{first}"
+    assert_first_loss(
+        &stats.lost_photons.first,
+        "medium \"lens\": geodesic invariant g(v, v) drifted by ",
     );
-}
-
-#[test]
-fn too_many_lost_sppm_paths_fail_the_render_with_one_line() {
-    // Past MAX_LOST_FRACTION of the camera paths, or of the photons, an sppm render fails as
-    // a path render does, with one line, and writes nothing.
-    let dir = Dir::new();
-    for (text, what) in [
-        (
-            sppm_scene(16, 1, 256, &starved_lens(1.0)),
-            " of 256 camera paths",
-        ),
-        (
-            sppm_scene(16, 1, 10_000, &beam_through_starved_lens(0.2)),
-            " of 10000 photon paths",
-        ),
-    ] {
-        dir.write("s.toml", &text);
-        let out = metarender(dir.path("").as_path(), &["render", "s.toml", "-o", "s.exr"]);
-        assert_error(
-            &out,
-            &[
-                "s.toml: rendering failed: ",
-                &format!(
-                    "{what} met a ray that a medium could not carry, more than the 1e-3 allowed"
-                ),
-                "the first: medium \"starved\": the ray ran out of steps at (",
-            ],
-        );
-        assert!(!dir.path("s.exr").exists() && !dir.path("s.png").exists());
-    }
 }
 
 #[test]
