@@ -23,7 +23,7 @@ struct Args {
 enum Command {
     /// Render a scene to an EXR file (and a PNG preview beside it).
     Render {
-        /// The scene file (TOML).
+        /// The scene file (TOML, pbrt-v4 or glTF 2.0).
         scene: PathBuf,
         /// The EXR file to write [default: the scene's name with .exr, in the current directory].
         #[arg(short, long)]
@@ -64,9 +64,17 @@ enum Command {
         #[arg(short, long)]
         output: PathBuf,
     },
+    /// Write the TOML scene a pbrt-v4 or glTF 2.0 file translates to, its meshes beside it.
+    Convert {
+        /// The pbrt-v4 (.pbrt) or glTF 2.0 (.gltf, .glb) file.
+        input: PathBuf,
+        /// The TOML file to write.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Check a scene file and everything it refers to, without rendering.
     Validate {
-        /// The scene file (TOML).
+        /// The scene file (TOML, pbrt-v4 or glTF 2.0).
         scene: PathBuf,
         #[command(flatten)]
         opts: SceneOpts,
@@ -76,7 +84,7 @@ enum Command {
     },
     /// Trace one ray through the scene as the renderer does and print its path as JSON.
     Trace {
-        /// The scene file (TOML).
+        /// The scene file (TOML, pbrt-v4 or glTF 2.0).
         scene: PathBuf,
         /// Ray origin as X,Y,Z.
         #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
@@ -308,6 +316,9 @@ fn run(args: Args) -> anyhow::Result<()> {
         Command::Merge { shares, output } => {
             metarender::cli::merge(&metarender::cli::MergeConfig { shares, output })
         }
+        Command::Convert { input, output } => {
+            metarender::cli::convert(&metarender::cli::ConvertConfig { input, output })
+        }
         Command::Validate { scene, opts, stats } => {
             metarender::cli::validate(&metarender::cli::ValidateConfig {
                 scene,
@@ -404,7 +415,7 @@ fn clap_exit(e: &clap::Error) -> ExitCode {
                 .collect::<Vec<_>>()
                 .join(" ")
         })
-        .unwrap_or_else(|| "a subcommand is needed (render, merge, validate, trace, batch, bench, completions or man)".into());
+        .unwrap_or_else(|| "a subcommand is needed (render, merge, convert, validate, trace, batch, bench, completions or man)".into());
     let usage = lines
         .iter()
         .find_map(|l| l.strip_prefix("Usage: "))

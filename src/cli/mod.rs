@@ -3,6 +3,7 @@
 mod batch;
 mod bench;
 mod completions;
+mod convert;
 mod man;
 mod merge;
 mod render;
@@ -14,6 +15,7 @@ mod version;
 pub use batch::{BatchConfig, JobsFailed, batch};
 pub use bench::{BenchConfig, bench};
 pub use completions::completions;
+pub use convert::{ConvertConfig, convert};
 pub use man::man;
 pub use merge::{MergeConfig, merge};
 pub use render::{Checkpointed, EXIT_CHECKPOINTED, RenderConfig, render};

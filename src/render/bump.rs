@@ -6,7 +6,8 @@
 //!   texture's scale on the surface). The shading normal is that of the displaced surface,
 //!   ∂p'/∂u × ∂p'/∂v with ∂p'/∂u = ∂p/∂u + (∂d/∂u) n; the derivative is a forward difference
 //!   over half the filter width (at least half a texel).
-//! - **Normal** (MTL `norm`): a tangent-space normal map, n = (2 rgb − 1) in the frame of
+//! - **Normal** (MTL `norm`, glTF's `normalTexture`): a tangent-space normal map,
+//!   n = (2 rgb − 1) · (s, s, 1) with glTF's `scale` s (1 for MTL), in the frame of
 //!   ∂p/∂u (made orthogonal to the shading normal), the shading normal, and their cross
 //!   product turned towards ∂p/∂v.
 
@@ -25,7 +26,12 @@ pub enum NormalMap {
         scale: f32,
     },
     /// A tangent-space normal map (data, decoded linear).
-    Normal(ImageMap),
+    Normal {
+        /// The map.
+        map: ImageMap,
+        /// glTF's `normalTexture.scale`: the factor of the tangent-plane components.
+        scale: f32,
+    },
 }
 
 /// The surface frame a map tilts: the shading normal and the texture-coordinate tangents.
@@ -46,8 +52,9 @@ impl NormalMap {
         let n = frame.ns;
         let tilted = match self {
             NormalMap::Bump { height, scale } => bumped(height, *scale, frame, tc),
-            NormalMap::Normal(map) => {
-                let c = map.lookup(tc).truncate() * 2.0 - Vec3::ONE;
+            NormalMap::Normal { map, scale } => {
+                let c =
+                    (map.lookup(tc).truncate() * 2.0 - Vec3::ONE) * Vec3::new(*scale, *scale, 1.0);
                 let t = (frame.dpdu - n * n.dot(frame.dpdu)).normalize_or_zero();
                 let mut b = n.cross(t);
                 if b.dot(frame.dpdv) < 0.0 {
@@ -73,7 +80,7 @@ fn bumped(height: &ScalarTexture, scale: f32, frame: &Tangents, tc: &TexCoord) -
         map.texture.width().max(1) as f32,
         map.texture.height().max(1) as f32,
     );
-    let texel = Vec2::new(1.0 / w, 1.0 / h) / map.uv.scale.abs().max(Vec2::splat(1e-6));
+    let texel = Vec2::new(1.0 / w, 1.0 / h) / map.uv.stretch().max(Vec2::splat(1e-6));
     let du = (0.5 * tc.footprint).max(0.5 * texel.x);
     let dv = (0.5 * tc.footprint).max(0.5 * texel.y);
     let at = |uv: Vec2| height.eval(&TexCoord { uv, ..*tc });

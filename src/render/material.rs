@@ -222,6 +222,7 @@ impl Material {
         fn scalar(c: &ScalarTexture) -> Option<&ImageMap> {
             match c {
                 ScalarTexture::Image { map, .. } => Some(map),
+                ScalarTexture::Cutoff { texture, .. } => scalar(texture),
                 ScalarTexture::Constant(_) => None,
             }
         }
@@ -247,7 +248,7 @@ impl Material {
         out.extend(self.alpha.as_ref().and_then(scalar));
         match &self.normal_map {
             Some(NormalMap::Bump { height, .. }) => out.extend(scalar(height)),
-            Some(NormalMap::Normal(map)) => out.push(map),
+            Some(NormalMap::Normal { map, .. }) => out.push(map),
             None => {}
         }
         out

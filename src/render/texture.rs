@@ -9,7 +9,7 @@
 
 use std::sync::Arc;
 
-use glam::{Vec2, Vec3, Vec4};
+use glam::{Mat2, Vec2, Vec3, Vec4};
 pub use metarender_texture::Texture;
 
 /// Where a texture is read: the hit's texture coordinates and the filter width in texture units
@@ -37,29 +37,43 @@ impl TexCoord {
     }
 }
 
-/// MTL's `-s` and `-o`: texture coordinates scaled, then offset, before the lookup.
+/// An affine map of texture coordinates applied before the lookup: MTL's `-s` and `-o`
+/// (scale, then offset), glTF's `KHR_texture_transform` (scale, rotation, offset).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UvMap {
-    /// Scale per coordinate.
-    pub scale: Vec2,
-    /// Offset per coordinate.
+    /// The linear part (columns: the images of the u and v axes).
+    pub matrix: Mat2,
+    /// Offset, added after `matrix`.
     pub offset: Vec2,
 }
 
 impl Default for UvMap {
     fn default() -> UvMap {
         UvMap {
-            scale: Vec2::ONE,
+            matrix: Mat2::IDENTITY,
             offset: Vec2::ZERO,
         }
     }
 }
 
 impl UvMap {
+    /// Coordinates scaled per axis, then offset.
+    pub fn scale_offset(scale: Vec2, offset: Vec2) -> UvMap {
+        UvMap {
+            matrix: Mat2::from_diagonal(scale),
+            offset,
+        }
+    }
+
+    /// How far one unit along u and along v moves the looked-up coordinates.
+    pub fn stretch(&self) -> Vec2 {
+        Vec2::new(self.matrix.x_axis.length(), self.matrix.y_axis.length())
+    }
+
     fn apply(&self, tc: &TexCoord) -> TexCoord {
         TexCoord {
-            uv: tc.uv * self.scale + self.offset,
-            footprint: tc.footprint * self.scale.abs().max_element(),
+            uv: self.matrix * tc.uv + self.offset,
+            footprint: tc.footprint * self.stretch().max_element(),
         }
     }
 }
@@ -161,6 +175,13 @@ pub enum ScalarTexture {
         /// Its factor.
         scale: f32,
     },
+    /// 1 where `texture` reaches `cutoff`, else 0: glTF's alpha mode `MASK`.
+    Cutoff {
+        /// The value compared.
+        texture: Box<ScalarTexture>,
+        /// The threshold.
+        cutoff: f32,
+    },
 }
 
 impl ScalarTexture {
@@ -173,12 +194,23 @@ impl ScalarTexture {
                 channel,
                 scale,
             } => *scale * channel.of(map.lookup(tc)),
+            ScalarTexture::Cutoff { texture, cutoff } => {
+                if texture.eval(tc) >= *cutoff {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
         }
     }
 
     /// Whether it reads texture coordinates.
     pub fn is_textured(&self) -> bool {
-        matches!(self, ScalarTexture::Image { .. })
+        match self {
+            ScalarTexture::Constant(_) => false,
+            ScalarTexture::Image { .. } => true,
+            ScalarTexture::Cutoff { texture, .. } => texture.is_textured(),
+        }
     }
 }
 

@@ -45,28 +45,21 @@ pub struct SceneFile {
 }
 
 /// Reads a scene file, applies `overrides` (see [`super::overrides`]) and parses the result;
-/// a `.pbrt` file is translated into this format first ([`super::pbrt`]), as is a TOML
-/// file's `base` ([`super::pbrt::base`]), and the warnings of that import are returned.
+/// a `.pbrt`, `.gltf` or `.glb` file is translated into this format first
+/// ([`super::import`]), as is a TOML file's `base` ([`super::base`]), and the warnings of that
+/// import are returned.
 ///
 /// # Errors
 /// [`SceneError`] for an unreadable file, an override that does not fit, or any syntax, key or
-/// type error (located in the file, or naming the override that caused it); a glTF file.
+/// type error (located in the file, or naming the override that caused it); what an import
+/// fails with.
 pub fn parse(
     path: &Path,
     overrides: &[Override],
 ) -> Result<(SceneFile, Resolved, Vec<String>), SceneError> {
-    let (source, warnings) = match path.extension().and_then(|e| e.to_str()) {
-        Some(e) if e.eq_ignore_ascii_case("pbrt") => super::pbrt::resolve(path, overrides)?,
-        Some(e) if e.eq_ignore_ascii_case("gltf") || e.eq_ignore_ascii_case("glb") => {
-            return Err(SceneError {
-                path: path.to_owned(),
-                position: None,
-                message: format!(
-                    "glTF (.{e}) scenes are not supported yet (supported: .toml, .pbrt)"
-                ),
-            });
-        }
-        _ => super::pbrt::base::resolve(path, overrides)?,
+    let (source, warnings) = match super::import::format(path) {
+        Some(_) => super::import::resolve(path, overrides)?,
+        None => super::base::resolve(path, overrides)?,
     };
     let text = source.text.as_str();
     let file = toml::from_str::<SceneFile>(text).map_err(|e| {

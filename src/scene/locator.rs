@@ -61,9 +61,7 @@ impl Locator<'_> {
                     Some(k) => Ok((k.to_owned(), o.clone())),
                     None => {
                         let known = match key {
-                            "materials" => {
-                                "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive"
-                            }
+                            "materials" => super::materials::KINDS,
                             "lights" => "point, spot, sphere, quad, environment, environment-map",
                             _ => "mesh, sphere, quad, medium",
                         };

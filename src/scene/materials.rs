@@ -14,7 +14,7 @@ use crate::render::material::{Emission, Material, Scattering};
 use crate::render::texture::ColorTexture;
 
 /// The known `type`s of `[[materials]]`.
-pub const KINDS: &str = "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive";
+pub const KINDS: &str = "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive, pbr";
 
 /// The materials of a scene being loaded: each with its name where the file gave one.
 #[derive(Default)]
@@ -257,6 +257,11 @@ impl Loader<'_> {
                     s.name,
                     Material::emissive(Emission::uniform(radiance, s.two_sided)),
                 )
+            }
+            "pbr" => {
+                let s: super::pbr_material::PbrSection = loc.object(value)?;
+                let m = self.pbr(&s)?;
+                (s.name, m)
             }
             other => {
                 return Err(loc.error(

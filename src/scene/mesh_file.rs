@@ -43,7 +43,7 @@ pub fn is_ply(path: &Path) -> bool {
 /// # Errors
 /// [`MeshError`] naming the file (and line) for a file that is missing, unreadable or not a
 /// regular file, the first malformed line of the mesh or of an MTL library, and a mesh without
-/// triangles; a glTF file (not supported yet).
+/// triangles; a glTF file (a scene: see [`crate::scene::gltf`]).
 pub fn load(path: &Path) -> Result<MeshFile, MeshError> {
     if let Some(e) = path
         .extension()
@@ -53,7 +53,7 @@ pub fn load(path: &Path) -> Result<MeshFile, MeshError> {
         return Err(MeshError::File {
             path: path.to_owned(),
             problem: metarender_meshio::Problem::Ply(format!(
-                "glTF (.{e}) meshes are not supported yet (supported: .obj, .ply)"
+                "a glTF (.{e}) file is a scene, not a mesh: render it, or name it as the scene's `base` (meshes: .obj, .ply)"
             )),
         });
     }

@@ -4,7 +4,10 @@
 //! - [`locator`]: errors located at their line and column, and the arrays of tables read by
 //!   `type`;
 //! - [`settings`]: `[render]` and `[camera]`;
-//! - [`materials`], [`lights`], [`objects`]: the tables of each kind;
+//! - [`materials`], [`lights`], [`objects`]: the tables of each kind; [`pbr_material`] the
+//!   `pbr` materials, [`mtl_material`] those of MTL files, both onto [`textured`]'s model;
+//! - [`import`]: pbrt-v4 ([`pbrt`]) and glTF 2.0 ([`gltf`]) scenes translated into the TOML
+//!   format ([`translated`]), and [`base`]: a TOML scene built on one;
 //! - [`emitters`]: the triangles of emissive meshes, made lights;
 //! - [`mesh_file`], [`image`], [`transform`]: OBJ and PLY meshes (through `metarender-meshio`),
 //!   environment images, object transforms;
@@ -16,13 +19,16 @@
 //! [`crate::geometry::Mesh`]; every `mesh` object, and each of its `instances`, is a surface
 //! that places it (so the Killeroo drawn twice is stored once).
 
+pub mod base;
 pub mod cache;
 pub mod check;
 pub mod desc;
 pub mod emitters;
 pub mod error;
 pub mod file;
+pub mod gltf;
 pub mod image;
+pub mod import;
 pub mod lights;
 pub mod locator;
 pub mod materials;
@@ -30,9 +36,12 @@ pub mod mesh_file;
 pub mod mtl_material;
 pub mod objects;
 pub mod overrides;
+pub mod pbr_material;
 pub mod pbrt;
 pub mod settings;
+pub mod textured;
 pub mod transform;
+pub mod translated;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

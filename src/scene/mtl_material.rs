@@ -24,16 +24,16 @@
 //! linear. A map that cannot be found or read is one located warning and a magenta
 //! checkerboard where it would show.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use glam::{Vec2, Vec3};
 use metarender_meshio::{Material as MtlMaterial, TextureMap};
-use metarender_texture::{Encoding, Texture, TextureCache, TextureKey, Wrap};
+use metarender_texture::{Encoding, Texture, TextureCache, Wrap};
 
+use super::textured::{self, Textures, Wanted};
 use crate::render::bump::NormalMap;
-use crate::render::material::{Emission, Material, Scattering};
+use crate::render::material::{Material, Scattering};
 use crate::render::texture::{Channel, ColorTexture, ImageMap, ScalarTexture, UvMap};
 
 /// The MTL statements that name a texture, with how each is decoded.
@@ -117,62 +117,23 @@ impl Defined<'_> {
 }
 
 /// The textures of some MTL materials, loaded together (in parallel, through the loader's
-/// cache), by the statement's text, decoding and wrap.
-pub(super) struct MtlTextures {
-    loaded: HashMap<MapId, Result<Arc<Texture>, String>>,
-    /// The image files, found or (when missing) as written: inputs of the scene.
-    pub files: Vec<PathBuf>,
-}
-
-/// What identifies a loaded map: the text as written, whether it is colour, whether clamped.
-type MapId = (String, bool, bool);
+/// cache).
+pub(super) struct MtlTextures(Textures);
 
 impl MtlTextures {
     /// Loads every texture `materials` name into `cache`.
     pub(super) fn load(cache: &mut TextureCache, materials: &[Defined<'_>]) -> MtlTextures {
-        // Each map once: its id, its file if found, and the path as written (for messages).
-        let mut wanted: Vec<(MapId, Option<TextureKey>, PathBuf)> = Vec::new();
-        for d in materials {
-            let dir = d.file.parent().unwrap_or(Path::new("."));
-            for slot in Slot::ALL {
-                let Some(map) = slot.map(d.material) else {
-                    continue;
-                };
-                let id = id_of(map, slot);
-                if wanted.iter().any(|(w, ..)| *w == id) {
-                    continue;
-                }
-                let key = metarender_texture::resolve(dir, &map.path).map(|path| TextureKey {
-                    path,
-                    encoding: slot.encoding(),
-                    wrap: if map.clamp { Wrap::Clamp } else { Wrap::Repeat },
-                });
-                wanted.push((id, key, dir.join(&map.path)));
-            }
-        }
-        let keys: Vec<TextureKey> = wanted.iter().filter_map(|(_, k, _)| k.clone()).collect();
-        let files = wanted
-            .iter()
-            .map(|(_, k, written)| {
-                k.as_ref()
-                    .map_or_else(|| written.clone(), |k| k.path.clone())
-            })
-            .collect();
-        let mut results = cache.load(&keys).into_iter();
-        let loaded = wanted
-            .into_iter()
-            .map(|(id, key, written)| {
-                let result = match key {
-                    Some(_) => results
-                        .next()
-                        .unwrap_or_else(|| unreachable!("one result per key"))
-                        .map_err(|e| e.to_string()),
-                    None => Err(format!("{}: no such file", written.display())),
-                };
-                (id, result)
-            })
-            .collect();
-        MtlTextures { loaded, files }
+        let wanted = materials.iter().flat_map(|d| {
+            Slot::ALL
+                .into_iter()
+                .filter_map(|slot| slot.map(d.material).map(|map| wanted(d, slot, map)))
+        });
+        MtlTextures(Textures::load(cache, wanted))
+    }
+
+    /// The image files, found or (when missing) as written: inputs of the scene.
+    pub(super) fn files(&self) -> &[PathBuf] {
+        &self.0.files
     }
 
     /// The texture of `slot`'s map, or the placeholder (and a warning) when it failed.
@@ -183,39 +144,36 @@ impl MtlTextures {
         map: &TextureMap,
         warnings: &mut Vec<String>,
     ) -> Arc<Texture> {
-        match self.loaded.get(&id_of(map, slot)) {
-            Some(Ok(t)) => t.clone(),
-            Some(Err(e)) => {
-                warnings.push(format!(
-                    "{}: {} {:?}: {e}; shown as a magenta checkerboard",
-                    d.at(),
-                    slot.keyword(),
-                    map.path
-                ));
-                metarender_texture::placeholder()
-            }
-            None => unreachable!("every map was requested by load"),
-        }
+        self.0.get(&wanted(d, slot, map)).unwrap_or_else(|e| {
+            warnings.push(format!(
+                "{}: {} {:?}: {e}; shown as a magenta checkerboard",
+                d.at(),
+                slot.keyword(),
+                map.path
+            ));
+            metarender_texture::placeholder()
+        })
     }
 }
 
-/// The [`MapId`] of `map` read for `slot`.
-fn id_of(map: &TextureMap, slot: Slot) -> MapId {
-    (
-        map.path.clone(),
-        slot.encoding() == Encoding::Srgb,
-        map.clamp,
-    )
+/// The image `map` names, read for `slot`, in the folder of `d`'s file.
+fn wanted(d: &Defined<'_>, slot: Slot, map: &TextureMap) -> Wanted {
+    Wanted {
+        dir: textured::dir_of(d.file),
+        written: map.path.clone(),
+        encoding: slot.encoding(),
+        wrap: if map.clamp { Wrap::Clamp } else { Wrap::Repeat },
+    }
 }
 
 /// The image of `map` with its `-s`/`-o` coordinate map.
 fn image(texture: Arc<Texture>, map: &TextureMap) -> ImageMap {
     ImageMap {
         texture,
-        uv: UvMap {
-            scale: Vec2::new(map.scale[0], map.scale[1]),
-            offset: Vec2::new(map.offset[0], map.offset[1]),
-        },
+        uv: UvMap::scale_offset(
+            Vec2::new(map.scale[0], map.scale[1]),
+            Vec2::new(map.offset[0], map.offset[1]),
+        ),
     }
 }
 
@@ -279,13 +237,12 @@ pub(super) fn material(
         Some(6 | 7) => Scattering::Dielectric { eta, fresnel: true },
         Some(4 | 9) => Scattering::ThinDielectric { eta },
         _ if tinted => Scattering::ThinDielectric { eta },
-        _ if pbr => Scattering::Glossy {
+        _ if pbr => textured::metallic_roughness(
             diffuse,
-            specular: specular.unwrap_or(ColorTexture::Constant(Vec3::splat(0.04))),
-            roughness: scalar(Slot::Roughness, m.roughness, warnings)
-                .unwrap_or(ScalarTexture::Constant(1.0)),
-            metallic: scalar(Slot::Metallic, m.metallic, warnings),
-        },
+            specular,
+            scalar(Slot::Roughness, m.roughness, warnings).unwrap_or(ScalarTexture::Constant(1.0)),
+            scalar(Slot::Metallic, m.metallic, warnings),
+        ),
         _ => match specular {
             Some(specular) => Scattering::Glossy {
                 diffuse,
@@ -305,26 +262,17 @@ pub(super) fn material(
         scattering,
         Scattering::Dielectric { .. } | Scattering::ThinDielectric { .. }
     );
-    let emission = color(Slot::Emission, m.emission, warnings)
-        .filter(|e| !matches!(e, ColorTexture::Constant(c) if *c == Vec3::ZERO))
-        .map(|e| match e {
-            ColorTexture::Constant(c) => Emission::uniform(c, false),
-            ColorTexture::Image { map, scale } => Emission {
-                radiance: scale,
-                two_sided: false,
-                texture: Some(map),
-            },
-        });
+    let emission = color(Slot::Emission, m.emission, warnings).and_then(textured::emission);
     let alpha = if glass {
         None
     } else {
         alpha(d, textures, m.dissolve, warnings)
     };
     let normal_map = match (&m.normal_texture, &m.bump_texture) {
-        (Some(map), _) => Some(NormalMap::Normal(image(
-            textures.get(d, Slot::Normal, map, warnings),
-            map,
-        ))),
+        (Some(map), _) => Some(NormalMap::Normal {
+            map: image(textures.get(d, Slot::Normal, map, warnings), map),
+            scale: 1.0,
+        }),
         (None, Some(map)) => {
             let texture = textures.get(d, Slot::Bump, map, warnings);
             let channel = channel(map, &texture, Channel::Luminance);

@@ -428,7 +428,7 @@ fn material_ids(
         .filter_map(defined)
         .collect();
     let loaded = MtlTextures::load(textures, &from_mtl);
-    inputs.extend(loaded.files.iter().cloned());
+    inputs.extend(loaded.files().iter().cloned());
     cached
         .material_names
         .iter()

@@ -7,9 +7,10 @@ use std::process::Command;
 use crate::common::{Dir, assert_error, metarender, repo};
 
 /// The subcommands, by hand (not from the clap definition, which the output comes from).
-const SUBCOMMANDS: [&str; 8] = [
+const SUBCOMMANDS: [&str; 9] = [
     "render",
     "merge",
+    "convert",
     "validate",
     "trace",
     "batch",

@@ -12,6 +12,7 @@ mod denoise;
 mod embree;
 mod fuzz;
 mod fuzz_numbers;
+mod gltf;
 mod layout;
 mod lights;
 mod media_failures;

@@ -383,18 +383,15 @@ fn a_malformed_file_is_one_located_error() {
 }
 
 #[test]
-fn gltf_scenes_and_meshes_are_refused_as_not_supported_yet() {
+fn a_gltf_file_named_as_a_mesh_is_refused_as_a_scene() {
     let dir = Dir::new();
-    dir.write("a.glb", "glTF");
-    let out = metarender(dir.path("").as_path(), &["render", "a.glb"]);
-    assert_error(&out, &["a.glb: glTF (.glb) scenes are not supported yet"]);
     dir.write("m.gltf", "{}");
     dir.write(
         "s.toml",
         "[camera]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\n[[objects]]\ntype = \"mesh\"\nfile = \"m.gltf\"\n",
     );
     let out = metarender(dir.path("").as_path(), &["render", "s.toml"]);
-    assert_error(&out, &["glTF (.gltf) meshes are not supported yet"]);
+    assert_error(&out, &["a glTF (.gltf) file is a scene, not a mesh"]);
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! The meshes a pbrt file writes inline (`trianglemesh`, `loopsubdiv`, `bilinearmesh`), made
-//! files the scene format's `mesh` objects can name.
+//! files the scene format's `mesh` objects can name (the glTF importer writes its meshes and
+//! embedded images through [`write_in`] and [`store`] too).
 //!
 //! Each is written once as a binary PLY named by the SHA-256 of its bytes, in
 //! `metarender-pbrt-meshes` under the system's temporary directory (through a temporary file
@@ -7,7 +8,7 @@
 //! Killeroo `Include`d twice) is one file, which the loader then reads once and shares.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use metarender_meshio::{MeshBuffers, PlyEncoding, Positions, write_ply};
 use sha2::{Digest, Sha256};
@@ -30,28 +31,46 @@ pub fn cache_dir() -> PathBuf {
     std::env::temp_dir().join("metarender-pbrt-meshes")
 }
 
-/// Writes `mesh` (unless the same bytes are there already) and returns its path.
+/// Writes `mesh` into [`cache_dir`] (unless the same bytes are there already) and returns its
+/// path.
 ///
 /// # Errors
 /// A message naming the directory or file that could not be written.
 pub fn write(mesh: InlineMesh) -> Result<PathBuf, String> {
+    write_in(&cache_dir(), mesh)
+}
+
+/// Writes `mesh` as a binary PLY into `dir`, as [`store`] does.
+///
+/// # Errors
+/// As [`store`].
+pub fn write_in(dir: &Path, mesh: InlineMesh) -> Result<PathBuf, String> {
     let mut buffers = MeshBuffers::new(Positions::from_points(&mesh.positions), mesh.indices);
     buffers.normals = mesh.normals;
     buffers.uvs = mesh.uvs;
     let mut bytes = Vec::new();
     write_ply(&mut bytes, &buffers, PlyEncoding::BinaryLittleEndian)
         .map_err(|e| format!("writing a mesh: {e}"))?;
-    let hash = Sha256::digest(&bytes);
+    store(dir, &bytes, "ply")
+}
+
+/// Writes `bytes` as `dir/HASH.extension`, HASH the first 128 bits of their SHA-256, unless a
+/// file of that name and length is there already (written by an earlier run), through a
+/// temporary file renamed into place; returns the file's path.
+///
+/// # Errors
+/// A message naming the directory or file that could not be written.
+pub fn store(dir: &Path, bytes: &[u8], extension: &str) -> Result<PathBuf, String> {
+    let hash = Sha256::digest(bytes);
     let name: String = hash[..16].iter().map(|b| format!("{b:02x}")).collect();
-    let dir = cache_dir();
-    let path = dir.join(format!("{name}.ply"));
+    let path = dir.join(format!("{name}.{extension}"));
     if std::fs::metadata(&path).is_ok_and(|m| m.len() == bytes.len() as u64) {
         return Ok(path);
     }
     let fail = |e: std::io::Error| format!("{}: {e}", dir.display());
-    std::fs::create_dir_all(&dir).map_err(fail)?;
-    let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(fail)?;
-    tmp.write_all(&bytes).map_err(fail)?;
+    std::fs::create_dir_all(dir).map_err(fail)?;
+    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(fail)?;
+    tmp.write_all(bytes).map_err(fail)?;
     tmp.persist(&path).map_err(|e| fail(e.error))?;
     Ok(path)
 }

@@ -8,14 +8,13 @@
 //! - [`spectra`]: pbrt-v4's named spectra, blackbodies and sampled spectra as RGB;
 //! - [`meshes`]: inline meshes written as PLY files the scene format can name;
 //! - [`to_scene`]: the translation, with a located warning for everything skipped or
-//!   approximated;
-//! - [`base`]: a TOML scene built on a pbrt one (`base = "scene.pbrt"`), which adds
-//!   metamaterials to it.
+//!   approximated.
+//!
+//! A TOML scene built on a pbrt one (`base = "scene.pbrt"`) is [`crate::scene::base`]'s.
 //!
 //! The semantics follow pbrt-v4's own parser and scene builder (src/pbrt/parser.cpp and
 //! scene.cpp); `docs/scene-format.md` ("pbrt-v4 scenes") says what maps to what.
 
-pub mod base;
 pub mod graphics_state;
 pub mod meshes;
 pub mod params;
@@ -29,7 +28,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use super::error::SceneError;
-use super::overrides::{Override, Resolved};
+use super::translated::Translated;
 
 /// A position in a pbrt file: 1-based line and column (0 for the file as a whole).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -51,17 +50,11 @@ impl fmt::Display for Loc {
     }
 }
 
-/// Whether `path` names a pbrt file (by its extension, in any case).
-pub fn is_pbrt(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("pbrt"))
-}
-
 /// Reads the pbrt file `path` (and what it includes) and translates it into TOML.
 ///
 /// # Errors
 /// [`SceneError`] at the file, line and column of the first problem.
-pub fn translate(path: &Path) -> Result<to_scene::Translated, SceneError> {
+pub fn translate(path: &Path) -> Result<Translated, SceneError> {
     let located = |(loc, message): parser::Error| SceneError {
         path: loc.file.to_path_buf(),
         position: (loc.line > 0).then_some((loc.line, loc.col)),
@@ -69,15 +62,4 @@ pub fn translate(path: &Path) -> Result<to_scene::Translated, SceneError> {
     };
     let directives = parser::parse_file(path).map_err(located)?;
     to_scene::translate(path, &directives).map_err(located)
-}
-
-/// [`translate`], with `overrides` applied to the translated TOML as to a scene file's; also
-/// returns the import's warnings.
-///
-/// # Errors
-/// As [`translate`]; an override that does not fit.
-pub fn resolve(path: &Path, overrides: &[Override]) -> Result<(Resolved, Vec<String>), SceneError> {
-    let t = translate(path)?;
-    let resolved = super::overrides::resolve_text(path, t.toml, overrides)?;
-    Ok((resolved, t.warnings))
 }

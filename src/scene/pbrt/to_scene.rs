@@ -26,21 +26,7 @@ use super::graphics_state::{self, GraphicsState, MaterialRef};
 use super::meshes::{self, InlineMesh};
 use super::params::{Colour, Float, ParamList, SpectrumUse};
 use super::parser::{Directive, Error, Param};
-
-/// A pbrt file translated: the TOML scene and the located warnings.
-#[derive(Debug)]
-pub struct Translated {
-    /// The scene, in the TOML format.
-    pub toml: String,
-    /// Its `[render]` keys and their values, as TOML.
-    pub render: Vec<(String, String)>,
-    /// Its `[camera]` keys and their values, as TOML.
-    pub camera: Vec<(String, String)>,
-    /// Its `[[materials]]`, `[[lights]]` and `[[objects]]` tables, as TOML.
-    pub tables: String,
-    /// One line each: `FILE:LINE:COL: what … skipped|approximated`.
-    pub warnings: Vec<String>,
-}
+use crate::scene::translated::{Translated, matrix, num, string, vec3};
 
 /// Translates the directives of a pbrt file (`path`, whose directory resolves relative file
 /// names, as pbrt's search directory).
@@ -180,26 +166,6 @@ struct Builder {
     current_object: Option<String>,
     /// `ActiveTransform EndTime`: transforms apply to the end time only (skipped).
     end_time_only: bool,
-}
-
-/// A number as TOML (`f32`, as the scene format reads it).
-fn num(x: f64) -> String {
-    format!("{:?}", x as f32)
-}
-
-fn vec3(v: DVec3) -> String {
-    format!("[{}, {}, {}]", num(v.x), num(v.y), num(v.z))
-}
-
-fn string(s: &str) -> String {
-    toml::Value::String(s.to_owned()).to_string()
-}
-
-/// A transform step `{ matrix = [...] }`, row-major with the last row 0 0 0 1.
-fn matrix(m: DMat4) -> String {
-    let r = m.transpose().to_cols_array();
-    let cells: Vec<String> = r[..12].iter().map(|&x| num(x)).collect();
-    format!("{{ matrix = [{}, 0.0, 0.0, 0.0, 1.0] }}", cells.join(", "))
 }
 
 fn point(m: DMat4, p: DVec3) -> DVec3 {
@@ -1455,31 +1421,13 @@ impl Builder {
                 .iter()
                 .map(|(k, v)| ((*k).to_owned(), v.clone())),
         );
-        let mut tables = String::new();
-        for (key, list) in [
-            ("materials", &self.materials),
-            ("lights", &self.lights),
-            ("objects", &self.objects),
-        ] {
-            for t in list {
-                let _ = write!(tables, "\n[[{key}]]\n{t}");
-            }
-        }
-        let mut out = String::from("# Translated from pbrt-v4 by metarender (src/scene/pbrt).\n");
-        for (name, keys) in [("render", &render), ("camera", &self.camera)] {
-            let _ = writeln!(out, "[{name}]");
-            for (k, v) in keys {
-                let _ = writeln!(out, "{k} = {v}");
-            }
-        }
-        out.push_str(&tables);
-        Ok(Translated {
-            toml: out,
+        Ok(Translated::new(
+            "Translated from pbrt-v4 by metarender (src/scene/pbrt).",
             render,
-            camera: self.camera,
-            tables,
-            warnings: self.warnings,
-        })
+            self.camera,
+            [&self.materials, &self.lights, &self.objects],
+            self.warnings,
+        ))
     }
 }
 

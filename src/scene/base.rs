@@ -1,8 +1,9 @@
-//! A TOML scene built on a pbrt scene: `base = "scene.pbrt"` at the top of a scene file takes
-//! the pbrt file's camera, render settings, materials, lights and objects, and the file adds
-//! its own — a metamaterial, lights, objects — and overrides what it sets.
+//! A TOML scene built on an imported scene: `base = "scene.pbrt"` (or `.gltf`, `.glb`) at the
+//! top of a scene file takes that file's camera, render settings, materials, lights and
+//! objects, and the file adds its own — a metamaterial, lights, objects — and overrides what it
+//! sets.
 //!
-//! The pbrt file is translated ([`super::translate`]); its `[render]` and `[camera]` keys that
+//! The base is translated ([`super::import::translate`]); its `[render]` and `[camera]` keys that
 //! the TOML file does not set are added to it as overrides are (so errors still point into the
 //! TOML file where it wrote them), and its tables are appended after the file's. The `base`
 //! entry itself is blanked (same length, so every position in the file stays where it is).
@@ -11,15 +12,16 @@ use std::path::Path;
 
 use toml::de::DeTable;
 
-use super::super::error::SceneError;
-use super::super::overrides::{self, Override, Resolved};
+use super::error::SceneError;
+use super::import;
+use super::overrides::{self, Override, Resolved};
 
 /// Reads the scene file `path` with `overrides` applied; with a `base`, builds it on that
-/// pbrt file and returns the import's warnings too.
+/// imported file and returns the import's warnings too.
 ///
 /// # Errors
-/// As [`overrides::resolve`]; a `base` that is not a string naming a `.pbrt` file; what
-/// importing the base fails with.
+/// As [`overrides::resolve`]; a `base` that is not a string naming a `.pbrt`, `.gltf` or
+/// `.glb` file; what importing the base fails with.
 pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>), SceneError> {
     let first = overrides::resolve(path, sets)?;
     let Ok(doc) = DeTable::parse(&first.text) else {
@@ -30,17 +32,17 @@ pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>)
     };
     let span = base.span();
     let name = match base.get_ref().as_str() {
-        Some(n) if super::is_pbrt(Path::new(n)) => n.to_owned(),
+        Some(n) if import::format(Path::new(n)).is_some() => n.to_owned(),
         _ => {
             return Err(first.error(
                 path,
                 span,
-                "base: expected the name of a pbrt-v4 file (`base = \"scene.pbrt\"`)",
+                "base: expected the name of a pbrt-v4 or glTF 2.0 file (`base = \"scene.pbrt\"`, `\"scene.gltf\"`, `\"scene.glb\"`)",
             ));
         }
     };
     let dir = path.parent().unwrap_or(Path::new("."));
-    let t = super::translate(&dir.join(&name))?;
+    let t = import::translate(&dir.join(&name))?;
     let has = |table: &str, key: &str| {
         doc.get_ref()
             .get(table)
