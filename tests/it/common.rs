@@ -57,6 +57,22 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// Debian's `assimp-testmodels` models folder, or `None` (with a note) when it is not
+/// unpacked and not required (`METARENDER_REQUIRE_ASSETS`).
+pub fn assimp_models() -> Option<PathBuf> {
+    let root = repo().join(".deps/assimp-testmodels/usr/share/assimp/models");
+    if !root.is_dir() {
+        assert!(
+            std::env::var_os("METARENDER_REQUIRE_ASSETS").is_none(),
+            "{} is missing (run scripts/test-assets.sh)",
+            root.display()
+        );
+        eprintln!("note: {} absent; skipped", root.display());
+        return None;
+    }
+    Some(root)
+}
+
 /// Asserts a failed run: exit code 2 and exactly one stderr line containing every `needle`.
 pub fn assert_error(out: &Output, needles: &[&str]) {
     let stderr = String::from_utf8_lossy(&out.stderr);

@@ -15,20 +15,9 @@ use metarender::scene::{Purpose, SceneDesc};
 
 use crate::common::{Dir, assert_error, exr_channel, metarender};
 
-/// The glTF 2.0 samples of `assimp-testmodels`, or `None` (with a note) when they are not
-/// unpacked and not required.
+/// The glTF 2.0 samples of `assimp-testmodels` (see [`crate::common::assimp_models`]).
 fn samples() -> Option<PathBuf> {
-    let root = crate::common::repo().join(".deps/assimp-testmodels/usr/share/assimp/models/glTF2");
-    if !root.is_dir() {
-        assert!(
-            std::env::var_os("METARENDER_REQUIRE_ASSETS").is_none(),
-            "{} is missing (run scripts/test-assets.sh)",
-            root.display()
-        );
-        eprintln!("note: {} absent; skipped", root.display());
-        return None;
-    }
-    Some(root)
+    crate::common::assimp_models().map(|m| m.join("glTF2"))
 }
 
 fn load(path: &Path, sets: &[&str]) -> SceneDesc {
@@ -79,8 +68,8 @@ fn render(dir: &Dir, scene: &Path, out: &str) -> [Vec<f32>; 3] {
 fn object_mean(rgb: &[Vec<f32>; 3]) -> (Vec3, usize) {
     let mut sum = Vec3::ZERO;
     let mut n = 0;
-    for i in 0..rgb[0].len() {
-        let c = Vec3::new(rgb[0][i], rgb[1][i], rgb[2][i]);
+    for ((r, g), b) in rgb[0].iter().zip(&rgb[1]).zip(&rgb[2]) {
+        let c = Vec3::new(*r, *g, *b);
         if (c - Vec3::ONE).abs().max_element() > 1e-4 {
             sum += c;
             n += 1;
@@ -313,7 +302,9 @@ fn texture_transforms_follow_the_extension_and_the_samples_markers() {
             ((c + 0.055) / 1.055).powf(2.4)
         }
     };
-    let cases: [(&str, &str, [f32; 2], f32, [f32; 2]); 6] = [
+    // Material, image, offset, rotation, scale (the file's values).
+    type Case<'a> = (&'a str, &'a str, [f32; 2], f32, [f32; 2]);
+    let cases: [Case<'_>; 6] = [
         ("Offset U", "UV.png", [0.5, 0.0], 0.0, [1.0, 1.0]),
         ("Offset V", "UV.png", [0.0, 0.5], 0.0, [1.0, 1.0]),
         ("Offset UV", "UV.png", [0.5, 0.5], 0.0, [1.0, 1.0]),
@@ -321,7 +312,7 @@ fn texture_transforms_follow_the_extension_and_the_samples_markers() {
             "Rotation",
             "Arrow.png",
             [0.0, 0.0],
-            0.392_699_08,
+            std::f32::consts::FRAC_PI_8,
             [1.0, 1.0],
         ),
         ("Scale", "Arrow.png", [0.0, 0.0], 0.0, [1.5, 1.5]),

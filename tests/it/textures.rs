@@ -224,16 +224,7 @@ fn the_shadow_of_a_cut_out_leaf_is_the_shadow_of_its_opaque_part_on_both_back_en
 /// The OBJ models of `assimp-testmodels`, or `None` (with a note) when they are not unpacked
 /// and not required.
 fn assimp_objs() -> Option<Vec<PathBuf>> {
-    let root = repo().join(".deps/assimp-testmodels/usr/share/assimp/models");
-    if !root.is_dir() {
-        assert!(
-            std::env::var_os("METARENDER_REQUIRE_ASSETS").is_none(),
-            "{} is missing (run scripts/test-assets.sh)",
-            root.display()
-        );
-        eprintln!("note: {} absent; skipped", root.display());
-        return None;
-    }
+    let root = crate::common::assimp_models()?;
     let mut out = Vec::new();
     let mut stack = vec![root];
     while let Some(d) = stack.pop() {

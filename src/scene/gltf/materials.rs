@@ -24,8 +24,17 @@ pub struct Translated {
 struct TextureUse<'a> {
     texture: gltf::Texture<'a>,
     tex_coord: u32,
-    /// `KHR_texture_transform`: offset, rotation, scale, and the set it overrides.
-    transform: Option<([f32; 2], f32, [f32; 2], Option<u32>)>,
+    transform: Option<Transform>,
+}
+
+/// `KHR_texture_transform`.
+#[derive(Debug, Clone, Copy)]
+struct Transform {
+    offset: [f32; 2],
+    rotation: f32,
+    scale: [f32; 2],
+    /// The texture-coordinate set it overrides the reference's with.
+    tex_coord: Option<u32>,
 }
 
 impl<'a> TextureUse<'a> {
@@ -33,9 +42,12 @@ impl<'a> TextureUse<'a> {
         TextureUse {
             texture: info.texture(),
             tex_coord: info.tex_coord(),
-            transform: info
-                .texture_transform()
-                .map(|t| (t.offset(), t.rotation(), t.scale(), t.tex_coord())),
+            transform: info.texture_transform().map(|t| Transform {
+                offset: t.offset(),
+                rotation: t.rotation(),
+                scale: t.scale(),
+                tex_coord: t.tex_coord(),
+            }),
         }
     }
 
@@ -51,19 +63,19 @@ impl<'a> TextureUse<'a> {
         TextureUse {
             texture,
             tex_coord,
-            transform: ext.map(|e| {
-                (
-                    pair(e.get("offset"), [0.0; 2]),
-                    e.get("rotation").and_then(Value::as_f64).unwrap_or(0.0) as f32,
-                    pair(e.get("scale"), [1.0; 2]),
-                    e.get("texCoord").and_then(Value::as_u64).map(|s| s as u32),
-                )
+            transform: ext.map(|e| Transform {
+                offset: pair(e.get("offset"), [0.0; 2]),
+                rotation: e.get("rotation").and_then(Value::as_f64).unwrap_or(0.0) as f32,
+                scale: pair(e.get("scale"), [1.0; 2]),
+                tex_coord: e.get("texCoord").and_then(Value::as_u64).map(|s| s as u32),
             }),
         }
     }
 
     fn set(&self) -> u32 {
-        self.transform.and_then(|t| t.3).unwrap_or(self.tex_coord)
+        self.transform
+            .and_then(|t| t.tex_coord)
+            .unwrap_or(self.tex_coord)
     }
 }
 
@@ -240,7 +252,13 @@ fn texture_line(
         "{key} = {{ file = {}, wrap = \"{s}\"",
         string(&file.to_string_lossy())
     );
-    if let Some((offset, rotation, scale, _)) = u.transform {
+    if let Some(Transform {
+        offset,
+        rotation,
+        scale,
+        ..
+    }) = u.transform
+    {
         let _ = write!(
             line,
             ", offset = [{}, {}], rotation = {}, scale = [{}, {}]",
