@@ -252,6 +252,20 @@ fn texture_transforms_follow_the_extension_and_the_samples_markers() {
     assert_eq!(count(&t, "objects"), 9, "one per mesh");
     let desc = load(&path, &["render.width=8", "render.height=8"]);
     assert_eq!(desc.geometry.surfaces.len(), 12, "one per node");
+    // The quads' PLY files keep glTF's coordinates flipped to OBJ's: the corner at
+    // (−½, ½), glTF uv (0, 0) (the image's top-left), has uv (0, 1).
+    let ply = t["objects"].as_array().unwrap()[0]["file"]
+        .as_str()
+        .unwrap();
+    let b = metarender_meshio::load_ply(Path::new(ply)).unwrap_or_else(|e| panic!("{e}"));
+    let uvs = b.uvs.as_ref().unwrap();
+    let corner = b
+        .positions
+        .points()
+        .iter()
+        .position(|p| (p[0] + 0.5).abs() < 1e-6 && (p[1] - 0.5).abs() < 1e-6)
+        .unwrap();
+    assert_eq!(uvs[corner], [0.0, 1.0]);
     // The base colour: the diffuse lobe before the BSDF scaled both lobes (kd + 0.04) to
     // reflect at most 1.
     let albedo = |name: &str, uv: Vec2| -> Vec3 {
