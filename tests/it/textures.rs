@@ -15,7 +15,7 @@ use metarender::render::texture::ColorTexture;
 use metarender::scene::{Purpose, SceneDesc};
 use metarender::world::World;
 
-use crate::common::{Dir, repo};
+use crate::common::Dir;
 
 /// Writes an RGBA 8-bit PNG of `w`×`h` texels (row 0 at the top) to `path`.
 fn png(path: &Path, w: u32, h: u32, texel: impl Fn(u32, u32) -> [u8; 4]) {
