@@ -1,7 +1,9 @@
 //! [`Level`]: one image of a MIP pyramid, its texels stored as the source had them, and
 //! [`Format`], how its samples are read back as linear values.
 
-use crate::encoding::{SRGB_TABLE, encode_srgb8, unorm8};
+use rayon::prelude::*;
+
+use crate::encoding::{LINEAR8_TABLE, SRGB_TABLE, encode_srgb8, unorm8};
 
 /// How a texture's samples are stored in memory.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -29,6 +31,19 @@ impl Layout {
     /// Whether channel `c` is alpha (the last of 2 or of 4).
     fn is_alpha(self, c: usize) -> bool {
         self.has_alpha() && c + 1 == self.channels
+    }
+
+    /// The linear value of each byte, by channel, for the 8-bit formats: [`SRGB_TABLE`] for
+    /// sRGB colour channels, [`LINEAR8_TABLE`] for linear ones and alpha. (Unused for
+    /// [`SampleFormat::Float32`].)
+    pub fn tables(self) -> [&'static [f32; 256]; 4] {
+        std::array::from_fn(|c| {
+            if self.format == SampleFormat::Srgb8 && !self.is_alpha(c) {
+                &*SRGB_TABLE
+            } else {
+                &*LINEAR8_TABLE
+            }
+        })
     }
 
     /// Whether texels carry an alpha channel.
@@ -60,24 +75,34 @@ pub(crate) struct Level {
 impl Level {
     /// A level of `width` x `height` texels from linear values (`width * height * channels` of
     /// them), stored in `layout`'s format: 8-bit formats quantize (sRGB-encoding colour
-    /// channels for [`SampleFormat::Srgb8`]); [`SampleFormat::Float32`] keeps `linear` itself.
-    pub fn from_linear(width: u32, height: u32, linear: Vec<f32>, layout: Layout) -> Level {
+    /// channels for [`SampleFormat::Srgb8`]), rows in parallel; [`SampleFormat::Float32`] keeps
+    /// a copy of `linear`.
+    pub fn from_linear(width: u32, height: u32, linear: &[f32], layout: Layout) -> Level {
         let samples = match layout.format {
-            SampleFormat::Float32 => Samples::F32(linear),
-            SampleFormat::Linear8 => Samples::U8(linear.iter().map(|&v| unorm8(v)).collect()),
-            SampleFormat::Srgb8 => Samples::U8(
-                linear
-                    .iter()
-                    .enumerate()
-                    .map(|(i, &v)| {
-                        if layout.is_alpha(i % layout.channels) {
-                            unorm8(v)
-                        } else {
-                            encode_srgb8(v)
+            SampleFormat::Float32 => Samples::F32(linear.to_vec()),
+            SampleFormat::Linear8 | SampleFormat::Srgb8 => {
+                let srgb = layout.format == SampleFormat::Srgb8;
+                let row = (width as usize * layout.channels).max(1);
+                let mut bytes = vec![0u8; linear.len()];
+                bytes
+                    .par_chunks_mut(row)
+                    .zip(linear.par_chunks(row))
+                    .for_each(|(out, values)| {
+                        for (texel, texel_values) in out
+                            .chunks_exact_mut(layout.channels)
+                            .zip(values.chunks_exact(layout.channels))
+                        {
+                            for (c, (b, &v)) in texel.iter_mut().zip(texel_values).enumerate() {
+                                *b = if srgb && !layout.is_alpha(c) {
+                                    encode_srgb8(v)
+                                } else {
+                                    unorm8(v)
+                                };
+                            }
                         }
-                    })
-                    .collect(),
-            ),
+                    });
+                Samples::U8(bytes)
+            }
         };
         Level {
             width,
@@ -96,7 +121,7 @@ impl Level {
                 if layout.format == SampleFormat::Srgb8 && !layout.is_alpha(i % layout.channels) {
                     SRGB_TABLE[b]
                 } else {
-                    b as f32 / 255.0
+                    LINEAR8_TABLE[b]
                 }
             }
         }

@@ -12,7 +12,7 @@
 
 use rayon::prelude::*;
 
-use crate::level::{Layout, Level, SampleFormat};
+use crate::level::{Layout, Level, SampleFormat, Samples};
 
 /// The weights one destination texel gives the source texels: `(source index, weight)`,
 /// summing to 1.
@@ -37,13 +37,19 @@ fn axis_taps(n: u32) -> Vec<Taps> {
         .collect()
 }
 
-/// The next smaller level of a `width` x `height` image whose linear sample `i` is
-/// `read(i)`: its size and linear samples.
-fn downsample(
+/// The next smaller level of a `width` x `height` image of `channels` interleaved `samples`
+/// (row-major from the top), sample `v` of channel `c` having the linear value `linear(c, v)`:
+/// its size and linear samples.
+///
+/// Each destination sample is `sum over (sy, wy) of sum over (sx, wx) of (wy * wx) * value`,
+/// accumulated in `f32` from 0 in that order (rows outer, columns inner), so the result does not
+/// depend on how rows are split among threads.
+fn downsample<T: Copy + Sync>(
     width: u32,
     height: u32,
     channels: usize,
-    read: impl Fn(usize) -> f32 + Sync,
+    samples: &[T],
+    linear: impl Fn(usize, T) -> f32 + Sync,
 ) -> (u32, u32, Vec<f32>) {
     let (xs, ys) = (axis_taps(width), axis_taps(height));
     let (w, h) = (xs.len(), ys.len());
@@ -55,11 +61,12 @@ fn downsample(
         .for_each(|(row, y_taps)| {
             for (texel, x_taps) in row.chunks_exact_mut(channels).zip(&xs) {
                 for &(sy, wy) in y_taps {
+                    let source = samples.get(sy * source_row..).unwrap_or_default();
                     for &(sx, wx) in x_taps {
-                        let base = sy * source_row + sx * channels;
                         let weight = wy * wx;
-                        for (c, value) in texel.iter_mut().enumerate() {
-                            *value += weight * read(base + c);
+                        let from = source.get(sx * channels..).unwrap_or_default();
+                        for (c, (value, &v)) in texel.iter_mut().zip(from).enumerate() {
+                            *value += weight * linear(c, v);
                         }
                     }
                 }
@@ -70,22 +77,28 @@ fn downsample(
 
 /// The whole pyramid whose finest level is `base`, finest first.
 pub(crate) fn build(base: Level, layout: Layout) -> Vec<Level> {
+    let tables = layout.tables();
     let mut levels = vec![base];
     // For 8-bit formats, the unquantized linear samples of the last level built.
     let mut exact: Option<Vec<f32>> = None;
     while let Some(last) = levels.last().filter(|l| l.width > 1 || l.height > 1) {
-        let (w, h, linear) = match &exact {
-            Some(buffer) => downsample(last.width, last.height, layout.channels, |i| {
-                buffer.get(i).copied().unwrap_or(0.0)
-            }),
-            None => downsample(last.width, last.height, layout.channels, |i| {
-                last.linear(i, layout)
+        let (width, height, channels) = (last.width, last.height, layout.channels);
+        let (w, h, linear) = match (&exact, &last.samples) {
+            (Some(buffer), _) | (None, Samples::F32(buffer)) => {
+                downsample(width, height, channels, buffer, |_, v| v)
+            }
+            (None, Samples::U8(bytes)) => downsample(width, height, channels, bytes, |c, b| {
+                tables.get(c).map_or(0.0, |t| t[usize::from(b)])
             }),
         };
         if layout.format == SampleFormat::Float32 {
-            levels.push(Level::from_linear(w, h, linear, layout));
+            levels.push(Level {
+                width: w,
+                height: h,
+                samples: Samples::F32(linear),
+            });
         } else {
-            levels.push(Level::from_linear(w, h, linear.clone(), layout));
+            levels.push(Level::from_linear(w, h, &linear, layout));
             exact = Some(linear);
         }
     }
