@@ -5,10 +5,11 @@
 //! crate, OpenEXR through `exr`. The size is checked from the header before any texel is
 //! allocated.
 
-use std::io::Cursor;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Seek};
 use std::path::Path;
 
-use image::{DynamicImage, ImageError, ImageFormat, ImageReader, Limits};
+use image::{DynamicImage, ImageDecoder, ImageError, ImageFormat, ImageReader, Limits};
 
 use crate::encoding::{Encoding, srgb_to_linear};
 use crate::error::TextureError;
@@ -26,14 +27,18 @@ const EXR_MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
 /// and floating-point files are stored as `f32`; grey files keep one channel (two with alpha)
 /// and RGB files three. Every failure is a [`TextureError`] naming `path`; none panics.
 pub fn decode(path: &Path, encoding: Encoding, wrap: Wrap) -> Result<Texture, TextureError> {
-    let bytes = std::fs::read(path).map_err(|e| TextureError::io(path, &e))?;
+    // Streamed, not read whole: the file's bytes are not held (or page-faulted in) beside the
+    // decoded texels.
+    let file = File::open(path).map_err(|e| TextureError::io(path, &e))?;
+    let mut reader = BufReader::new(file);
+    let head = reader.fill_buf().map_err(|e| TextureError::io(path, &e))?;
     let extension = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let guessed = image::guess_format(&bytes).ok();
-    if bytes.starts_with(&EXR_MAGIC) || (guessed.is_none() && extension.as_deref() == Some("exr")) {
-        return decode_exr(path, &bytes, wrap);
+    let guessed = image::guess_format(head).ok();
+    if head.starts_with(&EXR_MAGIC) || (guessed.is_none() && extension.as_deref() == Some("exr")) {
+        return decode_exr(path, reader, wrap);
     }
     let format = match guessed {
         Some(format) => format,
@@ -50,16 +55,18 @@ pub fn decode(path: &Path, encoding: Encoding, wrap: Wrap) -> Result<Texture, Te
     ) {
         return Err(TextureError::unsupported(path, format_args!("{format:?}")));
     }
-    let (width, height) = ImageReader::with_format(Cursor::new(&bytes), format)
-        .into_dimensions()
-        .map_err(|e| image_error(path, e))?;
+    let mut reader = ImageReader::with_format(reader, format);
+    reader.no_limits();
+    let mut decoder = reader.into_decoder().map_err(|e| image_error(path, e))?;
+    let (width, height) = decoder.dimensions();
     TextureError::check_size(path, width.into(), height.into())?;
-    let mut reader = ImageReader::with_format(Cursor::new(&bytes), format);
     let mut limits = Limits::no_limits();
     limits.max_image_width = Some(crate::MAX_SIDE);
     limits.max_image_height = Some(crate::MAX_SIDE);
-    reader.limits(limits);
-    let image = reader.decode().map_err(|e| image_error(path, e))?;
+    decoder
+        .set_limits(limits)
+        .map_err(|e| image_error(path, e))?;
+    let image = DynamicImage::from_decoder(decoder).map_err(|e| image_error(path, e))?;
     // A decoder could disagree with its own header; the texels decide.
     TextureError::check_size(path, image.width().into(), image.height().into())?;
     let (level, layout) = image_level(image, encoding);
@@ -155,11 +162,15 @@ struct ExrPixels {
 
 /// An OpenEXR file's first layer with R, G and B channels (A optional, 1 when missing), at its
 /// largest resolution level. Non-finite samples are read as 0.
-fn decode_exr(path: &Path, bytes: &[u8], wrap: Wrap) -> Result<Texture, TextureError> {
+fn decode_exr(
+    path: &Path,
+    mut reader: BufReader<File>,
+    wrap: Wrap,
+) -> Result<Texture, TextureError> {
     use exr::prelude::{MetaData, ReadChannels, ReadLayers, RgbaChannels, Vec2, read};
 
-    let meta =
-        MetaData::read_from_buffered(Cursor::new(bytes), false).map_err(|e| exr_error(path, e))?;
+    let meta = MetaData::read_from_buffered(&mut reader, false).map_err(|e| exr_error(path, e))?;
+    reader.rewind().map_err(|e| TextureError::io(path, &e))?;
     for header in &meta.headers {
         TextureError::check_size(
             path,
@@ -185,7 +196,7 @@ fn decode_exr(path: &Path, bytes: &[u8], wrap: Wrap) -> Result<Texture, TextureE
         )
         .first_valid_layer()
         .all_attributes()
-        .from_buffered(Cursor::new(bytes))
+        .from_buffered(reader)
         .map_err(|e| exr_error(path, e))?;
     let size = image.layer_data.size;
     let (width, height) = (size.width() as u64, size.height() as u64);

@@ -45,37 +45,26 @@ pub static SRGB_TABLE: LazyLock<[f32; 256]> =
 pub(crate) static LINEAR8_TABLE: LazyLock<[f32; 256]> =
     LazyLock::new(|| std::array::from_fn(|b| b as f32 / 255.0));
 
-/// The sRGB-encoded byte nearest (in encoded space) to a linear value; NaN gives 0.
-///
-/// Exactly `unorm8(linear_to_srgb(linear) as f32)`, found through [`SRGB8`]'s thresholds
-/// instead of a `powf` per sample.
-pub(crate) fn encode_srgb8(linear: f32) -> u8 {
-    SRGB8.quantize(linear)
-}
-
-/// A value in [0, 1] as the nearest byte (clamped; NaN gives 0).
-///
-/// Exactly [`unorm8_reference`], found through [`UNORM8`]'s thresholds.
-pub(crate) fn unorm8(value: f32) -> u8 {
-    UNORM8.quantize(value)
-}
-
-/// The definition of [`unorm8`]: `round(clamp(value, 0, 1) * 255)`.
-fn unorm8_reference(value: f32) -> u8 {
+/// A value in [0, 1] as the nearest byte, `round(clamp(value, 0, 1) * 255)` (NaN gives 0): the
+/// definition [`UNORM8`] tabulates.
+pub(crate) fn unorm8_reference(value: f32) -> u8 {
     // `as` saturates and maps NaN to 0.
     (value.clamp(0.0, 1.0) * 255.0).round() as u8
 }
 
-/// The definition of [`encode_srgb8`]: the exact curve in `f64`, then [`unorm8_reference`].
-fn encode_srgb8_reference(linear: f32) -> u8 {
+/// The sRGB-encoded byte nearest (in encoded space) to a linear value (NaN gives 0): the exact
+/// curve in `f64`, then [`unorm8_reference`]; the definition [`SRGB8`] tabulates.
+pub(crate) fn encode_srgb8_reference(linear: f32) -> u8 {
     unorm8_reference(linear_to_srgb(f64::from(linear)) as f32)
 }
 
-/// Thresholds of [`encode_srgb8`].
-static SRGB8: LazyLock<Quantizer> = LazyLock::new(|| Quantizer::new(encode_srgb8_reference));
+/// [`encode_srgb8_reference`] as thresholds: how 8-bit sRGB MIP levels are quantized, without
+/// a `powf` per sample.
+pub(crate) static SRGB8: LazyLock<Quantizer> =
+    LazyLock::new(|| Quantizer::new(encode_srgb8_reference));
 
-/// Thresholds of [`unorm8`].
-static UNORM8: LazyLock<Quantizer> = LazyLock::new(|| Quantizer::new(unorm8_reference));
+/// [`unorm8_reference`] as thresholds: how linear 8-bit samples and alpha are quantized.
+pub(crate) static UNORM8: LazyLock<Quantizer> = LazyLock::new(|| Quantizer::new(unorm8_reference));
 
 /// Float bits dropped to index [`Quantizer::start`]: 2^7 buckets an octave, each narrower than
 /// one step of either map below 1 (so the scan after the lookup takes at most a step or two).
@@ -88,7 +77,7 @@ const BUCKET_SHIFT: u32 = 16;
 /// Built from the map itself by bisection on the bit patterns of [0, 1] (which are ordered as
 /// the values are), so it is exact wherever the map is non-decreasing; the test
 /// `quantizers_match_their_definitions_everywhere` checks every `f32` in [0, 1].
-struct Quantizer {
+pub(crate) struct Quantizer {
     /// `threshold[k]`: the least `x` in (0, 1] the map sends to `k` or more (`+inf` if none);
     /// `threshold[0]` is unused.
     threshold: [f32; 256],
@@ -134,7 +123,7 @@ impl Quantizer {
     }
 
     /// The map at `x`.
-    fn quantize(&self, x: f32) -> u8 {
+    pub(crate) fn quantize(&self, x: f32) -> u8 {
         if !(x > 0.0) {
             return self.low;
         }
@@ -179,11 +168,11 @@ mod tests {
     #[test]
     fn bytes_round_trip() {
         for b in 0..=255u8 {
-            assert_eq!(encode_srgb8(SRGB_TABLE[usize::from(b)]), b);
+            assert_eq!(SRGB8.quantize(SRGB_TABLE[usize::from(b)]), b);
         }
-        assert_eq!(encode_srgb8(f32::NAN), 0);
-        assert_eq!(encode_srgb8(2.0), 255);
-        assert_eq!(unorm8(0.5), 128);
+        assert_eq!(SRGB8.quantize(f32::NAN), 0);
+        assert_eq!(SRGB8.quantize(2.0), 255);
+        assert_eq!(UNORM8.quantize(0.5), 128);
     }
 
     /// Both quantizers against their definitions at every threshold and its neighbours, at

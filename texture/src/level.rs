@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use crate::encoding::{LINEAR8_TABLE, SRGB_TABLE, encode_srgb8, unorm8};
+use crate::encoding::{LINEAR8_TABLE, Quantizer, SRGB_TABLE, SRGB8, UNORM8};
 
 /// How a texture's samples are stored in memory.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -82,6 +82,13 @@ impl Level {
             SampleFormat::Float32 => Samples::F32(linear.to_vec()),
             SampleFormat::Linear8 | SampleFormat::Srgb8 => {
                 let srgb = layout.format == SampleFormat::Srgb8;
+                let quantizers: [&Quantizer; 4] = std::array::from_fn(|c| {
+                    if srgb && !layout.is_alpha(c) {
+                        &*SRGB8
+                    } else {
+                        &*UNORM8
+                    }
+                });
                 let row = (width as usize * layout.channels).max(1);
                 let mut bytes = vec![0u8; linear.len()];
                 bytes
@@ -92,12 +99,8 @@ impl Level {
                             .chunks_exact_mut(layout.channels)
                             .zip(values.chunks_exact(layout.channels))
                         {
-                            for (c, (b, &v)) in texel.iter_mut().zip(texel_values).enumerate() {
-                                *b = if srgb && !layout.is_alpha(c) {
-                                    encode_srgb8(v)
-                                } else {
-                                    unorm8(v)
-                                };
+                            for ((b, &v), q) in texel.iter_mut().zip(texel_values).zip(quantizers) {
+                                *b = q.quantize(v);
                             }
                         }
                     });

@@ -108,6 +108,125 @@ pub(crate) fn build(base: Level, layout: Layout) -> Vec<Level> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::encoding::{encode_srgb8_reference, unorm8_reference};
+    use crate::level::Samples;
+
+    /// The pyramid by its definition (the module documentation), one sample at a time: each
+    /// level from the unquantized linear values of the one above, `value += (wy * wx) * source`
+    /// over the taps (rows outer) in `f32`, 8-bit samples quantized by the `powf` curve.
+    fn reference(base: &Level, layout: Layout) -> Vec<Level> {
+        let c = layout.channels;
+        let mut levels = vec![base.clone()];
+        let n = base.width as usize * base.height as usize * c;
+        let mut linear: Vec<f32> = (0..n).map(|i| base.linear(i, layout)).collect();
+        let (mut width, mut height) = (base.width, base.height);
+        while width > 1 || height > 1 {
+            let (xs, ys) = (axis_taps(width), axis_taps(height));
+            let mut next = Vec::new();
+            for y_taps in &ys {
+                for x_taps in &xs {
+                    for ch in 0..c {
+                        let mut value = 0.0f32;
+                        for &(sy, wy) in y_taps {
+                            for &(sx, wx) in x_taps {
+                                value += wy * wx * linear[(sy * width as usize + sx) * c + ch];
+                            }
+                        }
+                        next.push(value);
+                    }
+                }
+            }
+            (width, height) = (xs.len() as u32, ys.len() as u32);
+            let samples = match layout.format {
+                SampleFormat::Float32 => Samples::F32(next.clone()),
+                format => Samples::U8(
+                    next.iter()
+                        .enumerate()
+                        .map(|(i, &v)| {
+                            let alpha = layout.has_alpha() && i % c == c - 1;
+                            if format == SampleFormat::Srgb8 && !alpha {
+                                encode_srgb8_reference(v)
+                            } else {
+                                unorm8_reference(v)
+                            }
+                        })
+                        .collect(),
+                ),
+            };
+            levels.push(Level {
+                width,
+                height,
+                samples,
+            });
+            linear = next;
+        }
+        levels
+    }
+
+    /// The pyramid equals its definition bit for bit on pseudo-random images of odd (and
+    /// some even) sizes, every channel count and sample format.
+    #[test]
+    fn pyramid_matches_definition_bit_for_bit() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let sizes = [
+            (1, 1),
+            (1, 7),
+            (7, 1),
+            (3, 3),
+            (5, 2),
+            (13, 9),
+            (31, 17),
+            (33, 64),
+            (97, 45),
+        ];
+        for (width, height) in sizes {
+            for channels in 1..=4 {
+                for format in [
+                    SampleFormat::Srgb8,
+                    SampleFormat::Linear8,
+                    SampleFormat::Float32,
+                ] {
+                    let layout = Layout { format, channels };
+                    let n = width as usize * height as usize * channels;
+                    let samples = match format {
+                        SampleFormat::Float32 => Samples::F32(
+                            (0..n)
+                                .map(|_| (next() >> 40) as f32 / (1u64 << 23) as f32)
+                                .collect(),
+                        ),
+                        _ => Samples::U8((0..n).map(|_| next() as u8).collect()),
+                    };
+                    let base = Level {
+                        width,
+                        height,
+                        samples,
+                    };
+                    let want = reference(&base, layout);
+                    let got = build(base, layout);
+                    assert_eq!(got.len(), want.len());
+                    for (level, (g, w)) in got.iter().zip(&want).enumerate() {
+                        let what = format!("{width}x{height} {format:?} x{channels} level {level}");
+                        assert_eq!((g.width, g.height), (w.width, w.height), "{what}");
+                        match (&g.samples, &w.samples) {
+                            (Samples::U8(g), Samples::U8(w)) => assert_eq!(g, w, "{what}"),
+                            (Samples::F32(g), Samples::F32(w)) => {
+                                let bits =
+                                    |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                                assert_eq!(bits(g), bits(w), "{what}");
+                            }
+                            _ => panic!("{what}: sample types differ"),
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     /// Taps sum to 1 for every side length, cover each source texel with total weight
     /// `m / n`, and are 0.4, 0.4, 0.2 for 5 -> 2.
