@@ -124,7 +124,7 @@ impl Quantizer {
 
     /// The map at `x`.
     pub(crate) fn quantize(&self, x: f32) -> u8 {
-        if !(x > 0.0) {
+        if x.is_nan() || x <= 0.0 {
             return self.low;
         }
         if x >= 1.0 {
@@ -175,14 +175,22 @@ mod tests {
         assert_eq!(UNORM8.quantize(0.5), 128);
     }
 
+    /// A quantizer and the definition it tabulates.
+    type Pair = (&'static Quantizer, fn(f32) -> u8);
+
+    /// Both quantizers, each with its definition.
+    fn quantizers() -> [Pair; 2] {
+        [
+            (&SRGB8, encode_srgb8_reference),
+            (&UNORM8, unorm8_reference),
+        ]
+    }
+
     /// Both quantizers against their definitions at every threshold and its neighbours, at
     /// special values, and at a million pseudo-random floats spread over [0, 1] by bit pattern.
     #[test]
     fn quantizers_match_their_definitions() {
-        let pairs: [(&Quantizer, fn(f32) -> u8); 2] = [
-            (&SRGB8, encode_srgb8_reference),
-            (&UNORM8, unorm8_reference),
-        ];
+        let pairs = quantizers();
         for (q, map) in pairs {
             let specials = [
                 0.0,
@@ -224,10 +232,7 @@ mod tests {
     #[ignore]
     fn quantizers_match_their_definitions_everywhere() {
         use rayon::prelude::*;
-        let pairs: [(&Quantizer, fn(f32) -> u8); 2] = [
-            (&SRGB8, encode_srgb8_reference),
-            (&UNORM8, unorm8_reference),
-        ];
+        let pairs = quantizers();
         for (q, map) in pairs {
             let wrong = (0..=1.0f32.to_bits())
                 .into_par_iter()
