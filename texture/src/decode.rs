@@ -30,7 +30,7 @@ pub fn decode(path: &Path, encoding: Encoding, wrap: Wrap) -> Result<Texture, Te
     // Streamed, not read whole: the file's bytes are not held (or page-faulted in) beside the
     // decoded texels.
     let file = File::open(path).map_err(|e| TextureError::io(path, &e))?;
-    let mut reader = BufReader::new(file);
+    let mut reader = BufReader::with_capacity(1 << 20, file);
     let head = reader.fill_buf().map_err(|e| TextureError::io(path, &e))?;
     let extension = path
         .extension()

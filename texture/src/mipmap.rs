@@ -60,16 +60,21 @@ fn downsample<T: Copy + Sync>(
         .zip(ys.par_iter())
         .for_each(|(row, y_taps)| {
             for (texel, x_taps) in row.chunks_exact_mut(channels).zip(&xs) {
+                // Summed here and stored once: the output's fresh pages are written before they
+                // are ever read, so each faults in once (no zero page then copy-on-write).
+                let mut sums = [0.0f32; 4];
+                let sum = &mut sums[..texel.len()];
                 for &(sy, wy) in y_taps {
                     let source = samples.get(sy * source_row..).unwrap_or_default();
                     for &(sx, wx) in x_taps {
                         let weight = wy * wx;
                         let from = source.get(sx * channels..).unwrap_or_default();
-                        for (c, (value, &v)) in texel.iter_mut().zip(from).enumerate() {
+                        for (c, (value, &v)) in sum.iter_mut().zip(from).enumerate() {
                             *value += weight * linear(c, v);
                         }
                     }
                 }
+                texel.copy_from_slice(sum);
             }
         });
     (w as u32, h as u32, out)
