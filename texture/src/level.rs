@@ -124,7 +124,7 @@ impl Level {
                 if layout.format == SampleFormat::Srgb8 && !layout.is_alpha(i % layout.channels) {
                     SRGB_TABLE[b]
                 } else {
-                    LINEAR8_TABLE[b]
+                    b as f32 / 255.0
                 }
             }
         }
