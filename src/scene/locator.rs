@@ -28,20 +28,17 @@ impl Locator<'_> {
         self.source.error(self.path, span, message)
     }
 
-    /// The `[[objects]]` tables, each with its `type`, keeping their positions in the file.
-    ///
-    /// # Errors
-    /// [`SceneError`] when an object has no string `type`.
-    pub fn objects(&self) -> Result<Vec<(String, Spanned<DeValue<'_>>)>, SceneError> {
-        self.tables("objects")
-    }
-
     /// The tables of the array `key` (`objects`, `materials`, `lights`), each with its
-    /// `type`, keeping their positions in the file.
+    /// `type`, keeping their positions in the file; `known` lists the types, for the message
+    /// of a table without one.
     ///
     /// # Errors
     /// [`SceneError`] when a table has no string `type`.
-    pub fn tables(&self, key: &str) -> Result<Vec<(String, Spanned<DeValue<'_>>)>, SceneError> {
+    pub fn tables(
+        &self,
+        key: &str,
+        known: &str,
+    ) -> Result<Vec<(String, Spanned<DeValue<'_>>)>, SceneError> {
         let doc = DeTable::parse(&self.source.text)
             .map_err(|e| self.error(e.span().unwrap_or(0..0), e.message()))?;
         let Some(objects) = doc.get_ref().get(key) else {
@@ -60,11 +57,6 @@ impl Locator<'_> {
                 match kind {
                     Some(k) => Ok((k.to_owned(), o.clone())),
                     None => {
-                        let known = match key {
-                            "materials" => super::materials::KINDS,
-                            "lights" => "point, spot, sphere, quad, environment, environment-map",
-                            _ => "mesh, sphere, quad, medium",
-                        };
                         Err(self.error(o.span(), format!("{key}: table has no `type` ({known})")))
                     }
                 }

@@ -114,14 +114,18 @@ pub fn load_with(
         inputs: vec![path.to_owned()],
         warnings: import_warnings,
     };
-    for (kind, value) in loc.tables("materials")? {
+    for (kind, value) in loc.tables("materials", materials::KINDS)? {
         loader.material(&kind, &value)?;
     }
-    for (i, (kind, value)) in loc.tables("lights")?.into_iter().enumerate() {
+    for (i, (kind, value)) in loc.tables("lights", lights::KINDS)?.into_iter().enumerate() {
         let name = object_name(&value, || format!("light #{i}"));
         loader.light(&kind, &value, name)?;
     }
-    for (i, (kind, value)) in loc.objects()?.into_iter().enumerate() {
+    for (i, (kind, value)) in loc
+        .tables("objects", objects::KINDS)?
+        .into_iter()
+        .enumerate()
+    {
         let name = object_name(&value, || format!("{kind} #{i}"));
         loader.object(&kind, &value, name)?;
     }

@@ -471,7 +471,7 @@ fn a_render_that_cannot_fit_is_refused_with_the_estimate() {
     // Refused from the estimate: allocating the 10¹⁰-pixel film would abort the process (no
     // such message, no exit status 2) and rendering it would never end.
     let out = run(&dir, &["render", "s.toml", "-o", "o.exr"]);
-    assert_error(&out, &["s.toml:2:9: render: needs about", "GB of memory"]);
+    assert_error(&out, &["s.toml:2:9: render: needs about", "TB of memory"]);
     // The limit can be set; validate reports the same estimate it checks.
     scene(&dir, SMALL, "");
     let out = run(&dir, &["validate", "s.toml"]);
