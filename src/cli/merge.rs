@@ -69,16 +69,19 @@ pub fn merge(cfg: &MergeConfig) -> Result<()> {
             range.start
         );
     }
-    // Second read, in sample order.
-    let (_, mut all) = read_share(p)?;
-    for (range, p) in &shares[1..] {
+    // Second read, in sample order; every share, the first too, must be as first read.
+    let reread = |range: &Range<u32>, p: &Path| -> Result<FilmState> {
         let (o, s) = read_share(p)?;
         anyhow::ensure!(
             s.range == *range && o.differs(&origin).is_none(),
             "{}: changed while it was being merged",
             p.display()
         );
-        all.append(&s)
+        Ok(s)
+    };
+    let mut all = reread(range, p)?;
+    for (range, p) in &shares[1..] {
+        all.append(&reread(range, p)?)
             .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
     }
     let n = shares.len();
