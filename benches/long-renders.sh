@@ -8,35 +8,14 @@
 # METARENDER names another binary; default N: 2 4 8 16).
 set -euo pipefail
 bin=$(realpath "${METARENDER:-target/release/metarender}")
+scene=$(realpath tests/data/quad-sphere.toml)
 counts=("${@:-2 4 8 16}")
 # shellcheck disable=SC2206
 counts=(${counts[*]})
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 cd "$dir"
-cat >s.toml <<'TOML'
-[render]
-width = 3840
-height = 2160
-spp = 16
-integrator = "direct"
-[camera]
-eye = [0, 1, 4]
-look_at = [0, 0.5, 0]
-[[lights]]
-type = "point"
-position = [2, 4, 3]
-intensity = 30
-[[objects]]
-type = "quad"
-corner = [-5, 0, -5]
-edge1 = [0, 0, 10]
-edge2 = [10, 0, 0]
-[[objects]]
-type = "sphere"
-center = [0, 0.5, 0]
-radius = 0.5
-TOML
+sed -e 's/^width = 16$/width = 3840/; s/^height = 12$/height = 2160/; s/^spp = 1$/spp = 16/' "$scene" >s.toml
 # "wall s, peak kB" of a command, from GNU time.
 measure() {
     /usr/bin/time -f '%e %M' -o t.txt "$@" >/dev/null 2>&1

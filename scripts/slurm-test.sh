@@ -91,30 +91,7 @@ done
 # A tiny manifest: 2 sweep values × 5 frames = 10 jobs.
 work=$tmp/work
 mkdir -p "$work/single" "$work/array"
-cat >"$work/s.toml" <<'TOML'
-[render]
-width = 16
-height = 12
-spp = 1
-integrator = "direct"
-[camera]
-eye = [0, 1, 4]
-look_at = [0, 0.5, 0]
-[[lights]]
-type = "point"
-position = [2, 4, 3]
-intensity = 30
-[[objects]]
-type = "quad"
-corner = [-5, 0, -5]
-edge1 = [0, 0, 10]
-edge2 = [10, 0, 0]
-[[objects]]
-type = "sphere"
-name = "ball"
-center = [0, 0.5, 0]
-radius = 0.5
-TOML
+cp "$repo/tests/data/quad-sphere.toml" "$work/s.toml"
 for d in single array; do
     cat >"$work/$d/m.toml" <<'TOML'
 [[job]]
