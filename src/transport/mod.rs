@@ -30,7 +30,7 @@ use metarender_media::medium::{Medium, Status};
 
 pub use crossing::{Stop, TransportError};
 pub use loss::{Loss, LossCause};
-pub use media_index::MediaIndex;
+pub use media_index::{MediaIndex, Spans};
 pub use record::{EventLog, Recorder, Silent};
 pub use volumes::Volumes;
 
@@ -265,27 +265,50 @@ impl<'a, R: Recorder> Tracer<'a, R> {
         self.follow(Line { ray, exact }, None, None)
     }
 
-    /// Whether the straight `segment` is clear of every surface and medium, or of every one
-    /// but surface `skip` (the area light a shadow ray aims at, [`Accel::occluded_except`]). A
-    /// segment that ends before it starts (a light sample nearer than the spawn offset) is
+    /// Whether the straight `segment` is clear of every surface, or of every one but surface
+    /// `skip` (the area light a shadow ray aims at, [`Accel::occluded_except`]), as the ray
+    /// carried through the media sees them, where that ray is the straight one: the parts of
+    /// the segment inside invisible media ([`MediaIndex::invisible_spans`]: a cloak with no
+    /// surface in its shell, whatever its cavity holds) are left out, and the rest is one
+    /// occlusion query per piece. Where the segment may meet any other medium, the media count
+    /// as blockers (the caller transports such segments instead: [`Tracer::may_meet_media`]).
+    /// A segment that ends before it starts (a light sample nearer than the spawn offset) is
     /// clear without a query.
     ///
     /// # Errors
     /// [`QueryError`] when a custom primitive's code panicked.
     pub fn unoccluded(&mut self, segment: &Ray, skip: Option<u32>) -> Result<bool, QueryError> {
-        self.rays += 1;
         if segment.t_max <= segment.t_min {
+            self.rays += 1;
             return Ok(true);
         }
-        Ok(!match skip {
-            Some(surface) => self.accel.occluded_except(segment, surface)?,
-            None => self.accel.occluded(segment)?,
-        })
+        let spans = self.media.invisible_spans(segment).unwrap_or_default();
+        let mut t_min = segment.t_min;
+        let ends = spans.as_slice().iter().copied();
+        for (t0, t1) in ends.chain([(segment.t_max, segment.t_max)]) {
+            if t0 > t_min {
+                self.rays += 1;
+                let piece = segment.segment(t_min, t0);
+                let blocked = match skip {
+                    Some(surface) => self.accel.occluded_except(&piece, surface)?,
+                    None => self.accel.occluded(&piece)?,
+                };
+                if blocked {
+                    return Ok(false);
+                }
+            }
+            t_min = t1;
+        }
+        Ok(true)
     }
 
-    /// Whether the straight `segment` may meet a medium ([`MediaIndex::segment_may_meet`]).
+    /// Whether the straight `segment` may meet a medium that could bend it, so that a shadow
+    /// ray along it must be transported ([`Tracer::trace`]) rather than tested with
+    /// [`Tracer::unoccluded`]: it may meet a medium's bounding ball (tested in f32 with a
+    /// rounding margin, [`MediaIndex::segment_may_meet`]) other than those of invisible media,
+    /// or starts or ends inside one of those ([`MediaIndex::invisible_spans`]).
     pub fn may_meet_media(&self, segment: &Ray) -> bool {
-        self.media.segment_may_meet(segment)
+        self.media.invisible_spans(segment).is_none()
     }
 
     /// The loop of [`Tracer::trace`] from `line`, with the first straight segment's closest hit
@@ -319,6 +342,11 @@ impl<'a, R: Recorder> Tracer<'a, R> {
                 self.rays += 1;
                 let hit = match first.take() {
                     Some(hit) => hit,
+                    // A segment that meets no medium's ball is a query of the surfaces alone:
+                    // the back-end runs no custom primitive's code on it.
+                    None if !self.media.segment_may_meet(&ray) => {
+                        self.accel.intersect_surfaces(&ray)?
+                    }
                     None => self.accel.intersect(&ray)?,
                 };
                 let t_end = hit.map_or(ray.t_max, |h| h.t);

@@ -74,6 +74,37 @@ radius = 0.45
 material = "red"
 "#;
 
+/// A unit cube (±1), which every test scene may place as `file = "cube.obj"`.
+const CUBE_OBJ: &str = "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\n\
+                        v -1 1 1\nf 1 3 2\nf 1 4 3\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n\
+                        f 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n";
+
+/// What the cloak of [`cloak`] hides besides [`HIDDEN_BALL`]: a smaller ball and a turned cube
+/// side by side in its cavity (r < 0.5 about (0, 0.6, 0)). The cube's corners reach 0.42 from
+/// the cloak's centre; the bounding balls of its triangles reach 0.52, into the shell.
+const CAVITY_SURFACES: &str = r#"
+[[objects]]
+type = "sphere"
+center = [-0.2, 0.6, 0.0]
+radius = 0.2
+material = "red"
+
+[[objects]]
+type = "mesh"
+file = "cube.obj"
+material = "white"
+transform = [{ translate = [0.22, 0.65, 0.0] }, { rotate = [30.0, 1.0, 1.0, 0.0] }, { scale = 0.12 }]
+"#;
+
+/// A small ball in the cloak's shell (0.65 < r < 0.85): it bends or stops crossings.
+const SHELL_BALL: &str = r#"
+[[objects]]
+type = "sphere"
+center = [0.0, 1.35, 0.0]
+radius = 0.1
+material = "red"
+"#;
+
 fn cloak(extra_keys: &str) -> String {
     format!(
         "\n[[objects]]\ntype = \"medium\"\nname = \"cloak\"\nmedium = \"pendry-cloak\"\n\
@@ -89,6 +120,7 @@ fn render(text: &str) -> Film {
 /// Renders a scene on back-end `kind`.
 fn render_on(kind: AccelKind, text: &str) -> Film {
     let dir = Dir::new();
+    dir.write("cube.obj", CUBE_OBJ);
     let path = dir.write("s.toml", text);
     let scene = metarender::scene::load(&path, Purpose::Render).unwrap_or_else(|e| panic!("{e}"));
     let world = World::build_with(scene, kind).unwrap_or_else(|e| panic!("{e}"));
@@ -120,6 +152,19 @@ fn a_pendry_cloak_hides_the_ball_inside_it() {
                 )),
             );
             let d = relative_difference(&empty, &cloaked);
+            assert!(
+                d < 1e-5,
+                "{kind}, {method}: cloaked image differs from the empty scene by {d:.2e}"
+            );
+            // A ball and a turned cube side by side in the cavity, crossed in closed form.
+            let cloaked = render_on(
+                kind,
+                &scene(&format!(
+                    "{CAVITY_SURFACES}{}",
+                    cloak(&format!("method = \"{method}\""))
+                )),
+            );
+            let d = relative_difference(&empty, &cloaked);
             // Different samples of this scene differ by ~10 % per pixel at 8 spp; the same
             // samples through a perfect cloak differ only by f32 rounding of the exit rays
             // (seen: 1e-7).
@@ -134,6 +179,11 @@ fn a_pendry_cloak_hides_the_ball_inside_it() {
     let ball = render(&scene(HIDDEN_BALL));
     let d = relative_difference(&empty, &ball);
     assert!(d > 2e-2, "the bare ball changes the image by only {d:.2e}");
+    let d = relative_difference(&empty, &render(&scene(CAVITY_SURFACES)));
+    assert!(
+        d > 1e-2,
+        "the bare ball and cube change the image by only {d:.2e}"
+    );
 }
 
 #[test]
@@ -326,6 +376,7 @@ fn arrivals(world: &World, o: glam::DVec3, d: glam::DVec3) -> [(Option<glam::Vec
 /// The world of [`scene`] with `extra`.
 fn world_of(extra: &str) -> World {
     let dir = Dir::new();
+    dir.write("cube.obj", CUBE_OBJ);
     crate::common::world(&dir.write("s.toml", &scene(extra)))
 }
 
@@ -442,4 +493,151 @@ fn a_camera_on_the_cloaks_outer_sphere_sees_the_room() {
     // and it sees what the camera outside sees, up to the parallax of 1e-3
     let d = relative_difference(&outside, &on);
     assert!(d < 2e-2, "on and outside differ by {d:.2e}");
+}
+
+/// Seeded rays entering the ball of radius `r` about `c` from outside: a point on its sphere,
+/// and a direction into it.
+fn entering_rays(c: glam::DVec3, r: f64, n: usize, seed: u64) -> Vec<(glam::DVec3, glam::DVec3)> {
+    let mut rng = crate::common::Rng(seed);
+    let mut unit = move || loop {
+        let v = glam::DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 2.0 - 1.0;
+        if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
+            return v.normalize();
+        }
+    };
+    (0..n)
+        .map(|_| {
+            let x = unit();
+            let d = unit();
+            (c + x * r, if d.dot(x) > 0.0 { -d } else { d })
+        })
+        .collect()
+}
+
+/// The general marcher's geometry callback over `world`: every chord a query of its surfaces.
+fn chords(world: &World) -> impl FnMut(&metarender_media::medium::Chord) -> Option<f64> + '_ {
+    use metarender::accel::Accel;
+    move |ch| {
+        let span = (ch.end - ch.start).as_vec3();
+        let ray = metarender::geometry::Ray::new(ch.start.as_vec3(), span).segment(0.0, 1.0);
+        let hit = world.accel.intersect_surfaces(&ray).expect("chord query");
+        hit.map(|h| f64::from(h.t))
+    }
+}
+
+#[test]
+fn a_cloak_is_crossed_on_the_rays_line_whatever_its_cavity_holds() {
+    // docs/design.md §3.6: no ray from outside reaches the cavity r < R1, so surfaces there
+    // cannot bend or stop a crossing; only a surface in the shell can. With a ball and a cube in
+    // the cavity, the cloak is still invisible to the media index and crossed in closed form
+    // (one step, `unbent`); 500 seeded rays entering it leave where the general marcher, querying
+    // the scene's surfaces on every chord, leaves them: on their own line, in their own
+    // direction, within 1e-9. A ball in the shell makes the cloak visible, and the marcher's
+    // chords hit it: the test can tell a surface that matters from one that does not.
+    use metarender::transport::crossing;
+    use metarender_media::medium::Status;
+    let c = glam::DVec3::new(0.0, 0.6, 0.0);
+    let hidden = world_of(&format!("{CAVITY_SURFACES}{HIDDEN_BALL}{}", cloak("")));
+    assert!(
+        hidden.media.invisible(0),
+        "the cavity's surfaces made the cloak visible: {:?}",
+        hidden.media.surfaces_near(0)
+    );
+    assert!(hidden.media.surfaces_near(0).is_empty());
+    let m = &hidden.media.media()[0];
+    let mut chord = chords(&hidden);
+    for (entry, d) in entering_rays(c, 1.0, 500, 31) {
+        let (clear, stop) =
+            crossing::enter(&hidden.accel, m, &[], (entry, d), None).expect("crossing");
+        assert_eq!(
+            (clear.status, clear.unbent, clear.steps),
+            (Status::Exited, true, 1)
+        );
+        assert_eq!(stop, None);
+        let general = m.transport(entry, d, &mut chord).expect("general crossing");
+        assert_eq!(general.status, Status::Exited, "from {entry} along {d}");
+        assert!(general.steps > 1);
+        let off_line = (general.position - entry).cross(d).length();
+        assert!(off_line < 1e-9, "{off_line:e} off the line");
+        assert!((general.position - clear.position).length() < 1e-9);
+        assert!((general.direction - d).length() < 1e-9);
+    }
+    // Negative control: a ball in the shell counts, and stops some of the same crossings.
+    let shell = world_of(&format!("{CAVITY_SURFACES}{SHELL_BALL}{}", cloak("")));
+    assert!(
+        !shell.media.invisible(0),
+        "a ball in the shell left the cloak invisible"
+    );
+    assert_eq!(shell.media.surfaces_near(0).len(), 1);
+    let m = &shell.media.media()[0];
+    let mut chord = chords(&shell);
+    let stopped = entering_rays(c, 1.0, 500, 31)
+        .into_iter()
+        .filter(|&(entry, d)| {
+            m.transport(entry, d, &mut chord).expect("crossing").status == Status::Hit
+        })
+        .count();
+    assert!(
+        stopped > 5,
+        "only {stopped} of 500 crossings met the ball in the shell"
+    );
+}
+
+#[test]
+fn shadow_rays_through_an_invisible_cloak_are_occlusion_queries() {
+    // docs/design.md §3.6: a straight shadow segment through a cloak whose shell no surface
+    // meets is tested as the segment without the cloak's ball: occlusion queries on the pieces
+    // outside it, no transport. Seeded segments between points of the room around the cloak,
+    // most crossing its ball: `may_meet_media` is false and `unoccluded` answers what the
+    // transported ray reaches (the general path: clear when it escapes straight, blocked when
+    // it meets a surface) and what the same segment answers in the room without the cloak and
+    // what it hides, with at most two queries. Segments that start or end inside the ball (in
+    // the cavity) are left to the transport.
+    use metarender::geometry::Ray;
+    use metarender::transport::Reach;
+    let c = glam::Vec3::new(0.0, 0.6, 0.0);
+    let hidden = world_of(&format!("{CAVITY_SURFACES}{HIDDEN_BALL}{}", cloak("")));
+    let empty = world_of("");
+    let mut rng = crate::common::Rng(47);
+    let mut u = move || rng.next_f64() as f32;
+    let (mut through, mut blocked, mut cavity) = (0, 0, 0);
+    for _ in 0..3000 {
+        let mut point = || c + glam::Vec3::new(u() - 0.5, u() - 0.5, u() - 0.5) * 5.0;
+        let (p, q) = (point(), point());
+        let seg = Ray::new(p, q - p).segment(0.0, 1.0);
+        let ends_inside = |x: glam::Vec3| x.distance(c) < 1.001;
+        let mut tr = hidden.tracer();
+        if ends_inside(p) || ends_inside(q) {
+            cavity += 1;
+            assert!(tr.may_meet_media(&seg), "{seg:?} ends in the cloak's ball");
+            continue;
+        }
+        let a = hidden.tracer().trace(&seg, 1.0, None).expect("trace");
+        let want = match a.reach {
+            Reach::Escaped => true,
+            Reach::Surface(_) => false,
+            r => panic!("{r:?} for {seg:?}"),
+        };
+        assert!(!a.bent);
+        let crosses = hidden.media.segment_may_meet(&seg);
+        if hidden
+            .media
+            .invisible_spans(&seg)
+            .is_some_and(|s| !s.as_slice().is_empty())
+        {
+            through += 1;
+        }
+        assert!(!tr.may_meet_media(&seg), "{seg:?} is transported");
+        let got = tr.unoccluded(&seg, None).expect("occlusion");
+        assert_eq!(got, want, "{seg:?}: through the cloak {crosses}");
+        assert!(tr.rays <= 2, "{} queries", tr.rays);
+        let bare = empty.tracer().unoccluded(&seg, None).expect("occlusion");
+        assert_eq!(got, bare, "{seg:?}: unlike the empty room");
+        blocked += usize::from(!got);
+    }
+    eprintln!("{through} segments through the cloak, {blocked} blocked, {cavity} from inside");
+    assert!(
+        through > 500 && blocked > 300 && cavity > 100,
+        "{through}, {blocked}, {cavity}"
+    );
 }
