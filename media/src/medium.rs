@@ -402,8 +402,9 @@ impl Medium {
             .map_err(|e| self.world_error(e))
     }
 
-    /// [`Medium::transport`] for a medium that no surface overlaps (the caller knows): no
-    /// chord queries, and the closed-form crossing of [`crate::exact`] when the medium has
+    /// [`Medium::transport`] for a medium whose domain Ω no surface meets (the caller knows; a
+    /// cloak's Ω is its shell, and what its cavity holds does not count, since no ray from
+    /// outside reaches it: docs/design.md §3.6): no chord queries, and the closed-form crossing of [`crate::exact`] when the medium has
     /// one (the cloak, `linear`, the Luneburg lens and Maxwell's fish-eye; under the physical
     /// law a cloak is crossed on the ray's own line, [`Transport::unbent`]); else the medium's
     /// method without chords. Agrees with `transport` to its tolerances (tests: 1e-9).
@@ -645,7 +646,8 @@ impl Medium {
             out.status = Status::Trapped;
             return Ok(out);
         }
-        // With no surface inside, an invisible medium's crossing is the ray's own line.
+        // With no surface in Ω (the shell; the cavity is out of reach), an invisible medium's
+        // crossing is the ray's own line.
         if geometry.is_none()
             && let Some(x_o) = self
                 .see_through_radius()

@@ -3,9 +3,10 @@
 //! query against the scene's *surfaces* (never the media, [`Accel::intersect_surfaces`]), so
 //! that geometry inside the medium is hit (docs/design.md §3, "Rendering through media").
 //!
-//! A medium that no surface meets ([`super::MediaIndex::surfaces_near`] is empty) is crossed
-//! without any chord query ([`Medium::transport_clear`]: the closed forms of the media crate);
-//! otherwise only chords whose box meets one of those surfaces' boxes are queried.
+//! A medium that no surface meets ([`super::MediaIndex::surfaces_near`] is empty; for a cloak,
+//! none in its shell, whatever its cavity holds) is crossed without any chord query
+//! ([`Medium::transport_clear`]: the closed forms of the media crate); otherwise only chords
+//! whose box meets one of those surfaces' boxes are queried.
 
 use glam::{DVec3, Vec3};
 use metarender_media::MediaError;

@@ -175,7 +175,10 @@ impl MediaIndex {
             let (oc, dd) = (o - c, d.length_squared());
             let b = oc.dot(d) / dd;
             let disc = b * b - (oc.length_squared() - (r + margin).powi(2)) / dd;
-            if !(disc >= 0.0) {
+            if disc.is_nan() {
+                return None; // a degenerate segment: left to the transport
+            }
+            if disc < 0.0 {
                 continue; // the line passes the ball by more than the margin
             }
             let (t0, t1) = (-b - disc.sqrt(), -b + disc.sqrt());
