@@ -143,31 +143,17 @@ fn relative_difference(a: &Film, b: &Film) -> f64 {
 fn a_pendry_cloak_hides_the_ball_inside_it() {
     for kind in AccelKind::ALL {
         let empty = render_on(kind, &scene(""));
-        for method in ["transformed-sdf", "geodesic"] {
-            let cloaked = render_on(
-                kind,
-                &scene(&format!(
-                    "{HIDDEN_BALL}{}",
-                    cloak(&format!("method = \"{method}\""))
-                )),
-            );
-            let d = relative_difference(&empty, &cloaked);
-            assert!(
-                d < 1e-5,
-                "{kind}, {method}: cloaked image differs from the empty scene by {d:.2e}"
-            );
-            // A ball and a turned cube side by side in the cavity, crossed in closed form.
-            let cloaked = render_on(
-                kind,
-                &scene(&format!(
-                    "{CAVITY_SURFACES}{}",
-                    cloak(&format!("method = \"{method}\""))
-                )),
-            );
+        // The ball, and a ball and a turned cube side by side in the cavity.
+        for (hidden, method) in [HIDDEN_BALL, CAVITY_SURFACES]
+            .into_iter()
+            .flat_map(|h| [(h, "transformed-sdf"), (h, "geodesic")])
+        {
+            let cloak = cloak(&format!("method = \"{method}\""));
+            let cloaked = render_on(kind, &scene(&format!("{hidden}{cloak}")));
             let d = relative_difference(&empty, &cloaked);
             // Different samples of this scene differ by ~10 % per pixel at 8 spp; the same
             // samples through a perfect cloak differ only by f32 rounding of the exit rays
-            // (seen: 1e-7).
+            // (seen: 0, bit for bit: the same f32 rays go on past the cloak).
             assert!(
                 d < 1e-5,
                 "{kind}, {method}: cloaked image differs from the empty scene by {d:.2e}"
