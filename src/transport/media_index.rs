@@ -323,6 +323,27 @@ mod tests {
     use super::*;
 
     #[test]
+    fn spans_stay_sorted_and_disjoint() {
+        // Invisible media along one segment, met in scene order, not in order along the ray:
+        // the spans come out sorted, overlapping ones merged, and a fifth disjoint one refused.
+        let mut s = Spans::default();
+        for span in [(5.0, 6.0), (1.0, 2.0), (3.0, 4.0), (1.5, 3.2)] {
+            assert!(s.insert(span));
+        }
+        assert_eq!(s.as_slice(), [(1.0, 4.0), (5.0, 6.0)]);
+        for span in [(7.0, 8.0), (9.0, 10.0)] {
+            assert!(s.insert(span));
+        }
+        assert_eq!(
+            s.as_slice(),
+            [(1.0, 4.0), (5.0, 6.0), (7.0, 8.0), (9.0, 10.0)]
+        );
+        assert!(!s.insert((0.0, 0.5)), "a fifth span");
+        assert!(s.insert((3.5, 9.5)), "merging makes room");
+        assert_eq!(s.as_slice(), [(1.0, 10.0)]);
+    }
+
+    #[test]
     fn a_triangles_extent_is_its_nearest_point_and_farthest_vertex() {
         // Seeded triangles and points (some near degenerate), against a dense barycentric grid
         // of the triangle: the nearest distance is at most the grid's (to 1e-12) and at least
