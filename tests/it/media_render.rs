@@ -374,9 +374,10 @@ fn rays_from_the_cloaks_outer_sphere_go_on_as_through_empty_space() {
     // path (docs/design.md §3.3, §4.3): a ray entering the cloak leaves on its own line, so it
     // reaches what the same ray reaches in the empty room. Seeded rays from within ±1e-9·R of
     // the outer sphere (R = 1, centre (0, 0.6, 0)), aimed into the ball, and rays through the
-    // centre.
+    // centre. The cavity also holds the ball and cube of [`CAVITY_SURFACES`], so that the cloak
+    // is crossed by the shortcut that holds whatever the cavity holds (docs/design.md §3.6).
     let empty = world_of("");
-    let cloaked = world_of(&format!("{HIDDEN_BALL}{}", cloak("")));
+    let cloaked = world_of(&format!("{HIDDEN_BALL}{CAVITY_SURFACES}{}", cloak("")));
     let c = glam::DVec3::new(0.0, 0.6, 0.0);
     let mut rng = crate::common::Rng(21);
     let mut u = move || rng.next_f64();
@@ -416,7 +417,7 @@ fn rays_from_the_cloaks_outer_sphere_go_on_as_through_empty_space() {
                     eprintln!("{what} from {o} along {d}: {got:?}, empty room {want:?}");
                 }
             }
-            // (the ball itself: radius 0.45 in the cavity, which the empty room lacks)
+            // (what the cavity holds, within r < 0.5, which the empty room lacks)
             hidden += usize::from(got.0.is_some_and(|p| (p.as_dvec3() - c).length() < 0.5));
         }
     }
