@@ -222,6 +222,8 @@ enum Integrator {
     Direct,
     /// Stochastic progressive photon mapping (caustics through media); --spp = iterations.
     Sppm,
+    /// `path` traced as a wavefront: queues of paths, rays in packets of 16.
+    Wavefront,
 }
 
 /// Parses a back-end name.
@@ -299,6 +301,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                     Integrator::Path => IntegratorKind::Path,
                     Integrator::Direct => IntegratorKind::Direct,
                     Integrator::Sppm => IntegratorKind::Sppm,
+                    Integrator::Wavefront => IntegratorKind::Wavefront,
                 }),
                 max_depth,
                 accel: opts.accel,

@@ -148,6 +148,19 @@ impl Accel for Accelerator {
             Accelerator::Obvhs(a) => a.intersect_packet(rays, out),
         }
     }
+
+    #[inline]
+    fn occluded_packet(
+        &self,
+        rays: &[Ray],
+        skip: &[Option<u32>],
+        out: &mut [bool],
+    ) -> Result<(), QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.occluded_packet(rays, skip, out),
+            Accelerator::Obvhs(a) => a.occluded_packet(rays, skip, out),
+        }
+    }
 }
 
 /// Prepares the calling thread for tracing rays: flush-to-zero and denormals-are-zero, as

@@ -95,6 +95,32 @@ pub trait Accel: Send + Sync {
         }
         Ok(())
     }
+
+    /// Whether each segment of a packet of shadow rays is blocked: `out[i]` is
+    /// [`Accel::occluded_except`] of `rays[i]` and `skip[i]` (or [`Accel::occluded`] where
+    /// `skip[i]` is `None`). Defaults to one query per ray, in order: the batched loop of a
+    /// back-end without packets.
+    ///
+    /// # Errors
+    /// As [`Accel::intersect`].
+    ///
+    /// # Panics
+    /// If `skip` or `out` is shorter than `rays`.
+    fn occluded_packet(
+        &self,
+        rays: &[Ray],
+        skip: &[Option<u32>],
+        out: &mut [bool],
+    ) -> Result<(), QueryError> {
+        assert!(skip.len() >= rays.len() && out.len() >= rays.len());
+        for ((ray, s), o) in rays.iter().zip(skip).zip(out.iter_mut()) {
+            *o = match *s {
+                Some(surface) => self.occluded_except(ray, surface)?,
+                None => self.occluded(ray)?,
+            };
+        }
+        Ok(())
+    }
 }
 
 /// How a back-end's build went.

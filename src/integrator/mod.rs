@@ -1,11 +1,13 @@
 //! Rendering an image: the parallel tile loop ([`render`]) over the integrators of
-//! [`radiance`], or stochastic progressive photon mapping ([`sppm`]).
+//! [`radiance`] (one path at a time, or as a [`wavefront`]), or stochastic progressive photon
+//! mapping ([`sppm`]).
 
 pub mod accumulation;
 pub mod checkpoint;
 pub mod photon_grid;
 pub mod radiance;
 pub mod sppm;
+pub mod wavefront;
 
 use std::ops::Range;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -276,7 +278,7 @@ pub fn render_passes(
     Ok((state, stats, count))
 }
 
-/// One pass of samples `samples` over every tile of `state` (`path` and `direct`).
+/// One pass of samples `samples` over every tile of `state` (`path`, `direct` and `wavefront`).
 fn path_pass(
     world: &World,
     state: &mut FilmState,
@@ -294,7 +296,11 @@ fn path_pass(
     let counts: Vec<TileCounts> = tiles
         .par_iter_mut()
         .map(|tile| {
-            let r = render_tile(world, tile, samples.clone());
+            let r = if world.scene.settings.integrator == IntegratorKind::Wavefront {
+                wavefront::render_tile(world, tile, samples.clone())
+            } else {
+                render_tile(world, tile, samples.clone())
+            };
             on_tile(done.fetch_add(n, Ordering::Relaxed) + n, total);
             r
         })
@@ -324,6 +330,59 @@ struct TileCounts {
     dropped: u64,
 }
 
+/// Camera sample `i` of pixel (`x`, `y`): its ray and the pixel sample's sampler, which has
+/// drawn the film and lens positions (dimensions 0 and 1, [`radiance::CAMERA_DIMENSIONS`]; the
+/// bounces take the rest). `pattern` is the pixel's [`Sampler::film_pattern`].
+fn camera_sample(world: &World, pattern: &Pattern, x: u32, y: u32, i: u32) -> (Ray, Sampler) {
+    let s = &world.scene.settings;
+    let camera = &world.scene.camera;
+    let size = Vec2::new(s.width as f32, s.height as f32);
+    let mut sampler = Sampler::new(s.seed, x, y, i);
+    let film = (Vec2::new(x as f32, y as f32) + sampler.film_2d(pattern)) / size;
+    let lens = if camera.is_pinhole() {
+        Vec2::splat(0.5)
+    } else {
+        sampler.next_2d()
+    };
+    (camera.ray_lens(film, lens), sampler)
+}
+
+/// Adds sample `i` of the pixel at (`row`, `col`) of `tile`, radiance `r` along camera ray
+/// `ray`, to the tile's sums and `counts`.
+fn add_sample(
+    world: &World,
+    tile: &mut TileSums,
+    (row, col): (usize, usize),
+    i: u32,
+    ray: &Ray,
+    r: radiance::Radiance,
+    counts: &mut TileCounts,
+) {
+    let at = row * tile.size.x as usize + col;
+    // A NaN or infinite sample would poison the pixel: drop it (counted as black).
+    if r.l.is_finite() {
+        tile.l[at] += r.l.as_dvec3();
+    } else {
+        counts.dropped += 1;
+    }
+    if let Some(a) = tile.aov.get_mut(at) {
+        a.albedo += r.albedo;
+        a.normal += r.normal;
+        if let Some(t) = r.t {
+            a.depth += t * ray.dir.dot(world.scene.camera.forward());
+            a.hits += 1;
+        }
+    }
+    counts.rays += r.rays;
+    if let Some(loss) = r.lost {
+        tile.lost += 1;
+        let key = (row as u32, i, col as u32);
+        if tile.first.as_ref().is_none_or(|(first, _)| key < *first) {
+            tile.first = Some((key, loss.to_string()));
+        }
+    }
+}
+
 /// Adds samples `samples` of every pixel of `tile` to its sums; returns the rays traced and
 /// the samples dropped (and counts the lost paths in the tile).
 ///
@@ -340,8 +399,6 @@ fn render_tile(
     let s = &world.scene.settings;
     let (origin, w, h) = (tile.origin, tile.size.x, tile.size.y);
     let mut counts = TileCounts::default();
-    let size = Vec2::new(s.width as f32, s.height as f32);
-    let forward = world.scene.camera.forward();
     let pinhole = world.scene.camera.is_pinhole();
     let packets = !world.has_media()
         || pinhole
@@ -354,59 +411,28 @@ fn render_tile(
     let mut hits: Vec<Option<Hit>> = vec![None; w as usize];
     let mut patterns: Vec<Pattern> = Vec::with_capacity(w as usize);
     for (row, y) in (origin.y..origin.y + h).enumerate() {
-        let row_l = &mut tile.l[row * w as usize..][..w as usize];
-        let mut row_aov = tile.aov.get_mut(row * w as usize..(row + 1) * w as usize);
         patterns.clear();
         patterns
             .extend((origin.x..origin.x + w).map(|x| Sampler::film_pattern(s.seed, x, y, s.spp)));
         for i in samples.clone() {
-            samplers.clear();
             rays.clear();
+            samplers.clear();
             for (x, pattern) in (origin.x..origin.x + w).zip(&patterns) {
-                let mut sampler = Sampler::new(s.seed, x, y, i);
-                // Dimensions 0 and 1 (radiance::CAMERA_DIMENSIONS); the bounces take the rest.
-                let film = (Vec2::new(x as f32, y as f32) + sampler.film_2d(pattern)) / size;
-                let lens = if pinhole {
-                    Vec2::splat(0.5)
-                } else {
-                    sampler.next_2d()
-                };
-                rays.push(world.scene.camera.ray_lens(film, lens));
+                let (ray, sampler) = camera_sample(world, pattern, x, y, i);
+                rays.push(ray);
                 samplers.push(sampler);
             }
             if packets {
                 world.accel.intersect_packet(&rays, &mut hits)?;
             }
-            for (k, l) in row_l.iter_mut().enumerate() {
-                let (ray, sampler) = (rays[k], &mut samplers[k]);
+            for (k, (&ray, sampler)) in rays.iter().zip(&mut samplers).enumerate() {
                 let (kind, depth) = (s.integrator, s.max_depth);
                 let r = if packets {
                     radiance::li_hit(world, kind, depth, ray, hits[k], sampler)?
                 } else {
                     radiance::li(world, kind, depth, ray, sampler)?
                 };
-                // A NaN or infinite sample would poison the pixel: drop it (counted as black).
-                if r.l.is_finite() {
-                    *l += r.l.as_dvec3();
-                } else {
-                    counts.dropped += 1;
-                }
-                if let Some(a) = row_aov.as_deref_mut().map(|a| &mut a[k]) {
-                    a.albedo += r.albedo;
-                    a.normal += r.normal;
-                    if let Some(t) = r.t {
-                        a.depth += t * ray.dir.dot(forward);
-                        a.hits += 1;
-                    }
-                }
-                counts.rays += r.rays;
-                if let Some(loss) = r.lost {
-                    tile.lost += 1;
-                    let key = (row as u32, i, k as u32);
-                    if tile.first.as_ref().is_none_or(|(first, _)| key < *first) {
-                        tile.first = Some((key, loss.to_string()));
-                    }
-                }
+                add_sample(world, tile, (row, k), i, &ray, r, &mut counts);
             }
         }
     }

@@ -19,7 +19,6 @@
 
 use glam::Vec3;
 
-use crate::accel::QueryError;
 use crate::geometry::{Hit, Ray, SurfaceInteraction};
 use crate::render::bsdf::{Bsdf, BsdfSample};
 use crate::render::bump::Tangents;
@@ -29,7 +28,7 @@ use crate::render::sampler::Sampler;
 use crate::render::sampling::{Frame, power_heuristic};
 use crate::render::texture::TexCoord;
 pub use crate::scene::IntegratorKind;
-use crate::transport::{Loss, Reach, Tracer, TransportError, shadow_t_max, spawn};
+use crate::transport::{Arrival, Loss, Reach, Tracer, TransportError, shadow_t_max, spawn};
 use crate::world::World;
 
 /// Radiance and first-hit data of one camera sample.
@@ -167,6 +166,74 @@ pub(super) struct Prev {
     pub(super) w: Vec3,
 }
 
+/// A light sample of next-event estimation at a shading point, before its shadow ray: light
+/// `k`'s sample `ls` from `p` (geometric normal `ng` on the viewer's side), with the BSDF
+/// term `f` (cosine included), the MIS weight `w` and the probability `pl` of choosing the
+/// light.
+pub(super) struct NeeSample {
+    pub(super) k: usize,
+    pub(super) ls: LightSample,
+    pub(super) p: Vec3,
+    pub(super) ng: Vec3,
+    f: Vec3,
+    w: f32,
+    pl: f32,
+}
+
+impl NeeSample {
+    /// The radiance the light sends when its straight shadow ray is `clear`.
+    pub(super) fn li_if(&self, clear: bool) -> Vec3 {
+        if clear { self.ls.li } else { Vec3::ZERO }
+    }
+
+    /// The sample's estimate when radiance `li` arrives along it (the light sampling term of
+    /// the MIS estimator, [PBR4] §13.4).
+    pub(super) fn contribution(&self, li: Vec3) -> Vec3 {
+        if li == Vec3::ZERO {
+            return Vec3::ZERO;
+        }
+        self.f * li * self.w / (self.pl * self.ls.pdf)
+    }
+}
+
+/// A camera path between vertices: its current ray, throughput, the last scattering event,
+/// the depth, the ray cone, and the radiance summed so far.
+pub(super) struct PathState {
+    pub(super) ray: Ray,
+    pub(super) beta: Vec3,
+    pub(super) specular: bool,
+    pub(super) prev: Prev,
+    pub(super) depth: u32,
+    pub(super) cone: RayCone,
+    pub(super) out: Radiance,
+}
+
+impl PathState {
+    /// The path of camera ray `ray`, before its first vertex.
+    pub(super) fn camera(est: &Estimator<'_>, ray: Ray) -> PathState {
+        PathState {
+            ray,
+            beta: Vec3::ONE,
+            specular: true,
+            prev: Prev {
+                p: ray.origin,
+                pdf: 0.0,
+                w: ray.dir,
+            },
+            depth: 0,
+            cone: est.camera_cone(),
+            out: Radiance::default(),
+        }
+    }
+}
+
+/// Where a vertex's light samples go ([`Estimator::scatter`]): given the estimator, the sample
+/// and the path's throughput at the vertex, the radiance to add to the path now, or `None`
+/// when the caller traces the shadow ray later and adds `beta · contribution` itself, in the
+/// same order.
+pub(super) type NeeSink<'s, 'a> =
+    dyn FnMut(&mut Estimator<'a>, NeeSample, Vec3) -> Result<Option<Vec3>, TransportError> + 's;
+
 /// The terms of the estimators at a path's vertices (emission, light samples, escape), over
 /// the world's one transport.
 pub(super) struct Estimator<'a> {
@@ -186,27 +253,17 @@ impl<'a> Estimator<'a> {
         }
     }
 
-    /// The radiance that light `k`'s sample `ls` delivers at `p`: `ls.li` when the straight
-    /// shadow ray is clear. Through media, what the transported ray reaches of light `k`: its
-    /// surface, the environment, or (for a point or spot light) its position, on a straight
-    /// segment or inside a medium.
-    fn arriving(
-        &mut self,
-        k: usize,
-        ls: &LightSample,
-        p: Vec3,
-        ng: Vec3,
-    ) -> Result<Vec3, TransportError> {
-        if !self.world.has_media() {
-            let clear = self.unoccluded(k, p, ng, ls.wi, ls.distance)?;
-            return Ok(if clear { ls.li } else { Vec3::ZERO });
-        }
+    /// The radiance that light sample `s` (light `k`'s sample `ls` at `p`) delivers: `ls.li`
+    /// when the straight shadow ray is clear. Through media, what the transported ray reaches
+    /// of light `k`: its surface, the environment, or (for a point or spot light) its position,
+    /// on a straight segment or inside a medium.
+    pub(super) fn arriving(&mut self, s: &NeeSample) -> Result<Vec3, TransportError> {
+        let (k, ls, p, ng) = (s.k, &s.ls, s.p, s.ng);
         // The straight segment first: one that meets no medium's bounds is a plain shadow ray.
         // Only the rest are transported.
-        let straight = spawn(p, ng, ls.wi).segment(0.0, shadow_t_max(p, ls.distance));
-        if !self.tr.may_meet_media(&straight) {
-            let clear = self.unoccluded(k, p, ng, ls.wi, ls.distance)?;
-            return Ok(if clear { ls.li } else { Vec3::ZERO });
+        if let Some(segment) = self.plain_shadow_ray(s) {
+            let clear = self.tr.unoccluded(&segment, self.world.light_surface(k))?;
+            return Ok(s.li_if(clear));
         }
         let light: &Light = &self.world.scene.lights[k];
         let target = light.delta_position();
@@ -236,19 +293,12 @@ impl<'a> Estimator<'a> {
         })
     }
 
-    /// Whether the straight shadow ray from `p` towards light `k`'s sample (direction `wi`,
-    /// distance `dist`) is clear. It stops short of the light, so the light's own surface is
-    /// left out of the query.
-    fn unoccluded(
-        &mut self,
-        k: usize,
-        p: Vec3,
-        ng: Vec3,
-        wi: Vec3,
-        dist: f32,
-    ) -> Result<bool, QueryError> {
-        let segment = spawn(p, ng, wi).segment(0.0, shadow_t_max(p, dist));
-        self.tr.unoccluded(&segment, self.world.light_surface(k))
+    /// The straight shadow ray of light sample `s`, from its point towards the light, stopping
+    /// short of the light (so that the light's own surface is left out of the query), when no
+    /// medium may meet it; `None` when the sample must be transported ([`Estimator::arriving`]).
+    pub(super) fn plain_shadow_ray(&self, s: &NeeSample) -> Option<Ray> {
+        let segment = spawn(s.p, s.ng, s.ls.wi).segment(0.0, shadow_t_max(s.p, s.ls.distance));
+        (!self.world.has_media() || !self.tr.may_meet_media(&segment)).then_some(segment)
     }
 
     /// Where `si`'s material reads its textures, for a ray of cone width `width` at the hit
@@ -337,44 +387,45 @@ impl<'a> Estimator<'a> {
         }
     }
 
-    /// One light sample for light `k` chosen with probability `pl`, MIS-weighted against
-    /// BSDF sampling.
-    fn sample_light(
-        &mut self,
+    /// One light sample for light `k` chosen with probability `pl`, MIS-weighted against BSDF
+    /// sampling, before visibility: `None` when it cannot contribute whatever it meets.
+    fn nee_sample(
+        &self,
         k: usize,
         pl: f32,
         si: &SurfaceInteraction,
         sh: &Shading,
         wo: Vec3,
         u: glam::Vec2,
-    ) -> Result<Vec3, TransportError> {
+    ) -> Option<NeeSample> {
         let light = &self.world.scene.lights[k];
-        let Some(ls) = light.sample_li(si.p, u) else {
-            return Ok(Vec3::ZERO);
-        };
+        let ls = light.sample_li(si.p, u)?;
         if ls.li == Vec3::ZERO || ls.pdf <= 0.0 {
-            return Ok(Vec3::ZERO);
+            return None;
         }
         // No light through the geometric surface for reflection-only BSDFs.
         if sh.ng.dot(ls.wi) * sh.ng.dot(wo) <= 0.0 {
-            return Ok(Vec3::ZERO);
+            return None;
         }
         let (wo_l, wi_l) = (sh.frame.to_local(wo), sh.frame.to_local(ls.wi));
         let f = sh.bsdf.f(wo_l, wi_l) * wi_l.z.abs();
         if f == Vec3::ZERO {
-            return Ok(Vec3::ZERO);
+            return None;
         }
-        let li = self.arriving(k, &ls, si.p, sh.ng)?;
-        if li == Vec3::ZERO {
-            return Ok(Vec3::ZERO);
-        }
-        let light = &self.world.scene.lights[k];
         let w = if light.is_delta() {
             1.0
         } else {
             power_heuristic(pl * ls.pdf, sh.bsdf.pdf(wo_l, wi_l))
         };
-        Ok(f * li * w / (pl * ls.pdf))
+        Some(NeeSample {
+            k,
+            ls,
+            p: si.p,
+            ng: sh.ng,
+            f,
+            w,
+            pl,
+        })
     }
 
     /// Radiance from the environment along an escaping ray arriving from `dir`, MIS-weighted
@@ -399,6 +450,130 @@ impl<'a> Estimator<'a> {
             };
         }
         l
+    }
+
+    /// The vertex where `path`'s ray arrived (`a`), by `kind` with at most `max_depth` bounces:
+    /// adds what the ray sees there (the environment, or the emission of the surface it hit,
+    /// MIS-weighted), the light samples of next-event estimation (through `nee`), and samples
+    /// the BSDF for the next ray (with Russian roulette for `Path`). Returns whether the path
+    /// goes on from `path.ray`. The one vertex of every path integrator: the scalar tracer's
+    /// loop and the wavefront's shading stage both call it.
+    ///
+    /// # Errors
+    /// What `nee` returns.
+    pub(super) fn scatter(
+        &mut self,
+        kind: IntegratorKind,
+        max_depth: u32,
+        path: &mut PathState,
+        a: Arrival,
+        sampler: &mut Sampler,
+        nee: &mut NeeSink<'_, 'a>,
+    ) -> Result<bool, TransportError> {
+        let world = self.world;
+        let us = BounceSamples::new(path.depth);
+        let n_lights = world.scene.lights.len();
+        let choice = LightChoice::of(n_lights);
+        let si = match a.reach {
+            Reach::Escaped => {
+                let dir = a.ray.dir.normalize();
+                path.out.l += path.beta * self.escaped(dir, path.specular, &path.prev, choice);
+                return Ok(false);
+            }
+            // (Camera and BSDF rays ask for no target.)
+            Reach::Absorbed | Reach::Target => return Ok(false),
+            Reach::Surface(si) => si,
+        };
+        let wo = -a.ray.dir.normalize();
+        let distance = RayCone::distance(path.ray.origin, si.p);
+        let tc = self.tex_coord(&si, wo, path.cone.width_at(distance));
+        // Emission seen by this ray.
+        let (le, pdf_light) = self.emitted(&si, wo, &tc, &path.prev, a.bent, choice);
+        if le != Vec3::ZERO {
+            let w = if path.specular || pdf_light == 0.0 {
+                1.0
+            } else {
+                power_heuristic(path.prev.pdf, pdf_light)
+            };
+            path.out.l += path.beta * le * w;
+        }
+        let sh = self.shading(&si, wo, &tc);
+        if path.depth == 0 {
+            let out = &mut path.out;
+            out.t = Some((si.p - path.ray.origin).length());
+            out.normal = sh.as_ref().map_or(si.ns, |s| s.frame.n);
+            out.albedo = sh.as_ref().map_or(Vec3::ZERO, |s| s.bsdf.albedo());
+        }
+        let Some(sh) = sh else { return Ok(false) };
+        if path.depth >= max_depth {
+            return Ok(false);
+        }
+        if !sh.bsdf.is_specular() && n_lights > 0 {
+            let u_light = us.light(sampler);
+            let mut sample = |est: &mut Self, k: usize, pl: f32, u: glam::Vec2| {
+                let Some(s) = est.nee_sample(k, pl, &si, &sh, wo, u) else {
+                    return Ok(());
+                };
+                if let Some(l) = nee(est, s, path.beta)? {
+                    path.out.l += path.beta * l;
+                }
+                Ok::<(), TransportError>(())
+            };
+            match choice {
+                LightChoice::Every => {
+                    for k in 0..n_lights {
+                        sample(self, k, 1.0, u_light)?;
+                    }
+                }
+                LightChoice::OneByPower => {
+                    let (k, pl, ux) = world.light_sampler.sample(u_light.x);
+                    sample(self, k, pl, glam::Vec2::new(ux, u_light.y))?;
+                }
+            }
+        }
+        // Sample the BSDF for the next direction.
+        let (lobe, rr) = us.lobe_and_roulette(sampler);
+        let Some((bs, wi)) = sh.sample(wo, lobe, us.bsdf(sampler)) else {
+            return Ok(false);
+        };
+        path.beta *= bs.f * bs.wi.z.abs() / bs.pdf;
+        if !path.beta.is_finite() || path.beta == Vec3::ZERO {
+            return Ok(false);
+        }
+        path.specular = bs.specular;
+        path.cone = path.cone.bounce(distance, path.specular);
+        path.prev = Prev {
+            p: si.p,
+            pdf: bs.pdf,
+            w: wi,
+        };
+        path.ray = spawn(si.p, sh.ng, wi);
+        path.depth += 1;
+        // Russian roulette once the path has `rr_depth` bounces ([PBR4] §13.4's rule for the
+        // odds). Not from the second bounce as pbrt-v4: here paths are short and most
+        // light comes in the first few bounces, where roulette adds more variance than the
+        // time it saves (measured in docs/benchmarks.md). `Direct` ends its paths at the first
+        // non-specular bounce instead.
+        let beta = path.beta.max_element();
+        if kind == IntegratorKind::Path && path.depth >= world.scene.settings.rr_depth && beta < 1.0
+        {
+            let q = (1.0 - beta).max(0.0);
+            if rr < q {
+                return Ok(false);
+            }
+            path.beta /= 1.0 - q;
+        }
+        Ok(true)
+    }
+
+    /// The radiance of a finished `path`, with the rays this estimator traced and its first
+    /// lost ray.
+    pub(super) fn finish(self, path: PathState) -> Radiance {
+        Radiance {
+            rays: self.tr.rays,
+            lost: self.tr.lost,
+            ..path.out
+        }
     }
 }
 
@@ -445,104 +620,35 @@ fn li_from(
     sampler: &mut Sampler,
 ) -> Result<Radiance, TransportError> {
     let mut tr = Estimator::new(world);
-    let mut out = Radiance::default();
-    let mut ray = ray;
-    let mut beta = Vec3::ONE;
-    let mut specular = true;
-    let mut prev = Prev {
-        p: ray.origin,
-        pdf: 0.0,
-        w: ray.dir,
+    let mut path = PathState::camera(&tr, ray);
+    // Each light sample's shadow ray traced there and then.
+    let mut now = |est: &mut Estimator<'_>, s: NeeSample, _beta: Vec3| {
+        est.arriving(&s).map(|li| Some(s.contribution(li)))
     };
-    let mut depth = 0u32;
-    let mut cone = tr.camera_cone();
-    let rr_depth = world.scene.settings.rr_depth;
-    let n_lights = world.scene.lights.len();
-    let choice = LightChoice::of(n_lights);
     loop {
-        let us = BounceSamples::new(depth);
         let a = match first.take() {
             // No medium to carry it on: the camera ray ends at its hit.
-            Some(hit) => tr.tr.trace_hit(&ray, hit)?,
-            None => tr.tr.trace(&ray, f32::INFINITY, None)?,
+            Some(hit) => tr.tr.trace_hit(&path.ray, hit)?,
+            None => tr.tr.trace(&path.ray, f32::INFINITY, None)?,
         };
-        let si = match a.reach {
-            Reach::Escaped => {
-                out.l += beta * tr.escaped(a.ray.dir.normalize(), specular, &prev, choice);
-                break;
-            }
-            // (Camera and BSDF rays ask for no target.)
-            Reach::Absorbed | Reach::Target => break,
-            Reach::Surface(si) => si,
-        };
-        let wo = -a.ray.dir.normalize();
-        let distance = RayCone::distance(ray.origin, si.p);
-        let tc = tr.tex_coord(&si, wo, cone.width_at(distance));
-        // Emission seen by this ray.
-        let (le, pdf_light) = tr.emitted(&si, wo, &tc, &prev, a.bent, choice);
-        if le != Vec3::ZERO {
-            let w = if specular || pdf_light == 0.0 {
-                1.0
-            } else {
-                power_heuristic(prev.pdf, pdf_light)
-            };
-            out.l += beta * le * w;
-        }
-        let sh = tr.shading(&si, wo, &tc);
-        if depth == 0 {
-            out.t = Some((si.p - ray.origin).length());
-            out.normal = sh.as_ref().map_or(si.ns, |s| s.frame.n);
-            out.albedo = sh.as_ref().map_or(Vec3::ZERO, |s| s.bsdf.albedo());
-        }
-        let Some(sh) = sh else { break };
-        if depth >= max_depth {
+        if !tr.scatter(kind, max_depth, &mut path, a, sampler, &mut now)? {
             break;
         }
-        if !sh.bsdf.is_specular() && n_lights > 0 {
-            let u_light = us.light(sampler);
-            match choice {
-                LightChoice::Every => {
-                    for k in 0..n_lights {
-                        out.l += beta * tr.sample_light(k, 1.0, &si, &sh, wo, u_light)?;
-                    }
-                }
-                LightChoice::OneByPower => {
-                    let (k, pl, ux) = world.light_sampler.sample(u_light.x);
-                    let u = glam::Vec2::new(ux, u_light.y);
-                    out.l += beta * tr.sample_light(k, pl, &si, &sh, wo, u)?;
-                }
-            }
-        }
-        // Sample the BSDF for the next direction.
-        let (lobe, rr) = us.lobe_and_roulette(sampler);
-        let Some((bs, wi)) = sh.sample(wo, lobe, us.bsdf(sampler)) else {
-            break;
-        };
-        beta *= bs.f * bs.wi.z.abs() / bs.pdf;
-        if !beta.is_finite() || beta == Vec3::ZERO {
-            break;
-        }
-        specular = bs.specular;
-        cone = cone.bounce(distance, specular);
-        prev = Prev {
-            p: si.p,
-            pdf: bs.pdf,
-            w: wi,
-        };
-        ray = spawn(si.p, sh.ng, wi);
-        depth += 1;
-        if kind == IntegratorKind::Direct && !specular {
+        if kind == IntegratorKind::Direct && !path.specular {
             // The BSDF strategy of direct lighting: this ray's emission only, then stop.
+            let choice = LightChoice::of(world.scene.lights.len());
+            let (ray, prev, beta) = (path.ray, &path.prev, path.beta);
             let a = tr.tr.trace(&ray, f32::INFINITY, None)?;
+            let out = &mut path.out;
             match a.reach {
                 Reach::Escaped => {
-                    out.l += beta * tr.escaped(a.ray.dir.normalize(), false, &prev, choice);
+                    out.l += beta * tr.escaped(a.ray.dir.normalize(), false, prev, choice);
                 }
                 Reach::Surface(s2) => {
                     let wo = -a.ray.dir.normalize();
-                    let width = cone.width_at(RayCone::distance(ray.origin, s2.p));
+                    let width = path.cone.width_at(RayCone::distance(ray.origin, s2.p));
                     let tc = tr.tex_coord(&s2, wo, width);
-                    let (le, pdf_light) = tr.emitted(&s2, wo, &tc, &prev, a.bent, choice);
+                    let (le, pdf_light) = tr.emitted(&s2, wo, &tc, prev, a.bent, choice);
                     let w = if pdf_light == 0.0 {
                         1.0
                     } else {
@@ -554,19 +660,6 @@ fn li_from(
             }
             break;
         }
-        // Russian roulette once the path has `rr_depth` bounces ([PBR4] §13.4's rule for the
-        // odds). Not from the second bounce as pbrt-v4: here paths are short and most
-        // light comes in the first few bounces, where roulette adds more variance than the
-        // time it saves (measured in docs/benchmarks.md).
-        if kind == IntegratorKind::Path && depth >= rr_depth && beta.max_element() < 1.0 {
-            let q = (1.0 - beta.max_element()).max(0.0);
-            if rr < q {
-                break;
-            }
-            beta /= 1.0 - q;
-        }
     }
-    out.rays = tr.tr.rays;
-    out.lost = tr.tr.lost;
-    Ok(out)
+    Ok(tr.finish(path))
 }

@@ -26,6 +26,9 @@ pub enum IntegratorKind {
     Direct,
     /// Stochastic progressive photon mapping; `spp` counts its iterations.
     Sppm,
+    /// `Path`'s estimator traced as a wavefront: queues of paths, rays in packets
+    /// (docs/design.md §3.9).
+    Wavefront,
 }
 
 /// Parameters of stochastic progressive photon mapping ([HJ09]; pbrt-v4's names).
@@ -46,6 +49,7 @@ impl IntegratorKind {
             IntegratorKind::Path => "path",
             IntegratorKind::Direct => "direct",
             IntegratorKind::Sppm => "sppm",
+            IntegratorKind::Wavefront => "wavefront",
         }
     }
 }
@@ -104,7 +108,7 @@ pub struct RenderSection {
     pub rr_depth: u32,
     /// Seed of the sample sequence.
     pub seed: u64,
-    /// `path`, `direct` or `sppm`.
+    /// `path`, `direct`, `sppm` or `wavefront`.
     pub integrator: Spanned<String>,
     /// Worker threads; 0 means one per core.
     pub threads: usize,
@@ -190,10 +194,11 @@ pub fn settings(loc: &Locator<'_>, r: &RenderSection) -> Result<RenderSettings, 
         "path" => IntegratorKind::Path,
         "direct" => IntegratorKind::Direct,
         "sppm" => IntegratorKind::Sppm,
+        "wavefront" => IntegratorKind::Wavefront,
         other => {
             return Err(loc.error(
                 r.integrator.span(),
-                format!("unknown integrator {other:?} (known: path, direct, sppm)"),
+                format!("unknown integrator {other:?} (known: path, direct, sppm, wavefront)"),
             ));
         }
     };

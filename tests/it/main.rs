@@ -29,3 +29,4 @@ mod textures;
 mod trace;
 mod transport;
 mod volume;
+mod wavefront;

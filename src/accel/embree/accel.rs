@@ -225,6 +225,16 @@ impl EmbreeAccel {
         self.stats
     }
 
+    /// The ray mask of a shadow ray that leaves out surface `skip` ([`Accel::occluded_except`]):
+    /// a mask without the surface's bit when it has a bit of its own, else every geometry.
+    #[inline]
+    fn mask_except(&self, skip: Option<u32>) -> u32 {
+        match skip.and_then(|s| self.masks.get(s as usize)) {
+            Some(&m) if m != SURFACES_MASK => !m,
+            _ => u32::MAX,
+        }
+    }
+
     /// The neutral hit of an Embree hit.
     #[inline]
     fn hit(&self, h: RawHit) -> Hit {
@@ -260,12 +270,8 @@ impl Accel for EmbreeAccel {
 
     #[inline]
     fn occluded_except(&self, ray: &Ray, skip: u32) -> Result<bool, QueryError> {
-        // A ray mask without the surface's bit skips it when it has a bit of its own.
-        let mask = match self.masks.get(skip as usize) {
-            Some(&m) if m != SURFACES_MASK => !m,
-            _ => u32::MAX,
-        };
-        self.scene.occluded_masked(ray, mask)
+        self.scene
+            .occluded_masked(ray, self.mask_except(Some(skip)))
     }
 
     #[inline]
@@ -277,12 +283,28 @@ impl Accel for EmbreeAccel {
     }
 
     fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
-        let mut raw = [None; 8];
-        for (rays, out) in rays.chunks(8).zip(out.chunks_mut(8)) {
-            self.scene.intersect8(rays, &mut raw[..rays.len()])?;
+        let mut raw = [None; 16];
+        for (rays, out) in rays.chunks(16).zip(out.chunks_mut(16)) {
+            self.scene.intersect16(rays, &mut raw[..rays.len()])?;
             for (o, h) in out.iter_mut().zip(&raw) {
                 *o = h.map(|h| self.hit(h));
             }
+        }
+        Ok(())
+    }
+
+    fn occluded_packet(
+        &self,
+        rays: &[Ray],
+        skip: &[Option<u32>],
+        out: &mut [bool],
+    ) -> Result<(), QueryError> {
+        let mut masks = [u32::MAX; 16];
+        for ((rays, skip), out) in rays.chunks(16).zip(skip.chunks(16)).zip(out.chunks_mut(16)) {
+            for (m, &s) in masks.iter_mut().zip(skip) {
+                *m = self.mask_except(s);
+            }
+            self.scene.occluded16(rays, &masks, out)?;
         }
         Ok(())
     }

@@ -1,4 +1,4 @@
-//! Scenes: building (triangles, instances, user geometry) and single-ray queries.
+//! Scenes: building (triangles, instances, user geometry), single-ray and packet queries.
 
 use std::sync::{Arc, Mutex};
 
@@ -417,6 +417,69 @@ fn occluded_args(ctx: &mut QueryCtx) -> sys::RTCOccludedArguments {
     }
 }
 
+/// The valid mask of an 8-wide packet, aligned as `rtcIntersect8` requires.
+#[repr(C, align(32))]
+struct Valid8([i32; 8]);
+
+/// The valid mask of a 16-wide packet, aligned as `rtcIntersect16`/`rtcOccluded16` require.
+#[repr(C, align(64))]
+struct Valid16([i32; 16]);
+
+/// Writes `ray` (with ray mask `mask`) into lane `i` of the packet ray `$r` (an `RTCRayN`).
+macro_rules! packet_lane {
+    ($r:expr, $i:expr, $ray:expr, $mask:expr) => {{
+        let (r, i, ray) = (&mut $r, $i, $ray);
+        (r.org_x[i], r.org_y[i], r.org_z[i]) = (ray.origin.x, ray.origin.y, ray.origin.z);
+        (r.dir_x[i], r.dir_y[i], r.dir_z[i]) = (ray.dir.x, ray.dir.y, ray.dir.z);
+        (r.tnear[i], r.tfar[i], r.mask[i]) = (ray.t_min, ray.t_max, $mask);
+    }};
+}
+
+/// The body of a packet closest-hit query of one width: the valid mask type, the
+/// `RTCRayHitN` type and Embree's `rtcIntersectN` for it.
+macro_rules! intersect_packet {
+    ($scene:expr, $rays:expr, $out:expr, $mask:expr, $valid:ident, $rayhit:ident, $query:ident) => {{
+        let (rays, out): (&[Ray], &mut [Option<RawHit>]) = ($rays, $out);
+        let mut valid = $valid(Default::default());
+        let width = valid.0.len();
+        assert!(
+            rays.len() <= width && out.len() >= rays.len(),
+            "at most {width} rays, and room for them"
+        );
+        let mut rh = sys::$rayhit::default();
+        for (i, r) in rays.iter().enumerate() {
+            valid.0[i] = -1;
+            packet_lane!(rh.ray, i, r, $mask);
+            rh.hit.geomID[i] = sys::RTC_INVALID_ID;
+            rh.hit.instID[0][i] = sys::RTC_INVALID_ID;
+        }
+        let mut ctx = QueryCtx::new();
+        let mut args = intersect_args(&mut ctx);
+        args.flags = sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT;
+        // SAFETY: the scene is committed; `valid` and `rh` (aligned to the packet's width by
+        // their types, as Embree requires), `args` and the QueryCtx it points at live for the
+        // whole call.
+        unsafe { sys::$query(valid.0.as_ptr(), $scene.inner.raw, &mut rh, &mut args) };
+        if let Some(p) = ctx.panic {
+            return Err(QueryError::CallbackPanicked(p));
+        }
+        let h = &rh.hit;
+        for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
+            let inst = h.instID[0][i];
+            *o = (h.geomID[i] != sys::RTC_INVALID_ID).then(|| RawHit {
+                t: rh.ray.tfar[i],
+                ng: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]),
+                u: h.u[i],
+                v: h.v[i],
+                prim: h.primID[i],
+                geom: h.geomID[i],
+                inst: (inst != sys::RTC_INVALID_ID).then_some(inst),
+            });
+        }
+        Ok(())
+    }};
+}
+
 impl Scene {
     /// The device the scene was built on.
     pub fn device(&self) -> &Device {
@@ -504,8 +567,8 @@ impl Scene {
         Ok(r.tfar == f32::NEG_INFINITY)
     }
 
-    /// Closest hits of up to 8 rays traced together as one `rtcIntersect8` packet (for
-    /// coherent rays such as a tile's primary rays); `out[i]` answers `rays[i]`.
+    /// Closest hits of up to 8 rays traced together as one `rtcIntersect8` packet (the
+    /// width `bench` measures against 16); `out[i]` answers `rays[i]`.
     ///
     /// # Errors
     /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
@@ -513,42 +576,66 @@ impl Scene {
     /// # Panics
     /// If `rays` holds more than 8 rays or `out` fewer than `rays`.
     pub fn intersect8(&self, rays: &[Ray], out: &mut [Option<RawHit>]) -> Result<(), QueryError> {
+        intersect_packet!(self, rays, out, u32::MAX, Valid8, RTCRayHit8, rtcIntersect8)
+    }
+
+    /// Closest hits of up to 16 rays traced together as one `rtcIntersect16` packet (a tile's
+    /// camera rays, the wavefront's bounce rays), each ray with its mask: `out[i]` answers
+    /// `rays[i]`.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    ///
+    /// # Panics
+    /// If `rays` holds more than 16 rays or `out` fewer than `rays`.
+    pub fn intersect16(&self, rays: &[Ray], out: &mut [Option<RawHit>]) -> Result<(), QueryError> {
+        intersect_packet!(
+            self,
+            rays,
+            out,
+            u32::MAX,
+            Valid16,
+            RTCRayHit16,
+            rtcIntersect16
+        )
+    }
+
+    /// Whether geometry lies on each of up to 16 segments traced together as one
+    /// `rtcOccluded16` packet, segment `i` seeing the geometry whose mask shares a bit with
+    /// `masks[i]`: `out[i]` answers `rays[i]`.
+    ///
+    /// # Errors
+    /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
+    ///
+    /// # Panics
+    /// If `rays` holds more than 16 rays, or `masks` or `out` fewer than `rays`.
+    pub fn occluded16(
+        &self,
+        rays: &[Ray],
+        masks: &[u32],
+        out: &mut [bool],
+    ) -> Result<(), QueryError> {
         assert!(
-            rays.len() <= 8 && out.len() >= rays.len(),
-            "at most 8 rays, and room for them"
+            rays.len() <= 16 && masks.len() >= rays.len() && out.len() >= rays.len(),
+            "at most 16 rays, a mask each, and room for them"
         );
-        let mut valid = [0i32; 8];
-        let mut rh = sys::RTCRayHit8::default();
-        for (i, r) in rays.iter().enumerate() {
-            valid[i] = -1;
-            let (ray, hit) = (&mut rh.ray, &mut rh.hit);
-            (ray.org_x[i], ray.org_y[i], ray.org_z[i]) = (r.origin.x, r.origin.y, r.origin.z);
-            (ray.dir_x[i], ray.dir_y[i], ray.dir_z[i]) = (r.dir.x, r.dir.y, r.dir.z);
-            (ray.tnear[i], ray.tfar[i], ray.mask[i]) = (r.t_min, r.t_max, u32::MAX);
-            hit.geomID[i] = sys::RTC_INVALID_ID;
-            hit.instID[0][i] = sys::RTC_INVALID_ID;
+        let mut valid = Valid16([0; 16]);
+        let mut r = sys::RTCRay16::default();
+        for (i, (ray, &mask)) in rays.iter().zip(masks).enumerate() {
+            valid.0[i] = -1;
+            packet_lane!(r, i, ray, mask);
         }
         let mut ctx = QueryCtx::new();
-        let mut args = intersect_args(&mut ctx);
-        args.flags = sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT;
-        // SAFETY: the scene is committed; `valid`, `rh` (32-byte aligned by its type), `args`
-        // and the QueryCtx it points at live for the whole call.
-        unsafe { sys::rtcIntersect8(valid.as_ptr(), self.inner.raw, &mut rh, &mut args) };
+        let mut args = occluded_args(&mut ctx);
+        // SAFETY: the scene is committed; `valid` and `r` (64-byte aligned by their types, as
+        // rtcOccluded16 requires), `args` and the QueryCtx it points at live for the whole
+        // call.
+        unsafe { sys::rtcOccluded16(valid.0.as_ptr(), self.inner.raw, &mut r, &mut args) };
         if let Some(p) = ctx.panic {
             return Err(QueryError::CallbackPanicked(p));
         }
-        let h = &rh.hit;
         for (i, o) in out.iter_mut().enumerate().take(rays.len()) {
-            let inst = h.instID[0][i];
-            *o = (h.geomID[i] != sys::RTC_INVALID_ID).then(|| RawHit {
-                t: rh.ray.tfar[i],
-                ng: Vec3::new(h.Ng_x[i], h.Ng_y[i], h.Ng_z[i]),
-                u: h.u[i],
-                v: h.v[i],
-                prim: h.primID[i],
-                geom: h.geomID[i],
-                inst: (inst != sys::RTC_INVALID_ID).then_some(inst),
-            });
+            *o = r.tfar[i] == f32::NEG_INFINITY;
         }
         Ok(())
     }

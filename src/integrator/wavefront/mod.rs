@@ -1,0 +1,66 @@
+//! The wavefront form of the `path` integrator (docs/design.md §3.9): a tile's camera paths
+//! advance together, one vertex at a time, as queues of structure-of-arrays state
+//! ([`queues`]) that each stage ([`stages`]) processes whole: generate the camera rays,
+//! intersect the ray queue in packets of 16, carry the rays that may meet a medium through the
+//! scalar [`Tracer`](crate::transport::Tracer) one lane at a time (the media queue), shade
+//! every arrival, and trace the shadow rays in packets of occlusion queries.
+//!
+//! The estimator is the scalar tracer's: shading is [`Estimator::scatter`], the one vertex of
+//! every path integrator, with its light samples queued instead of traced there and then, and
+//! each lane keeps its own sampler and tracer. A lane draws the same random numbers in the
+//! same order, its tracer sees the same queries in the same order, and its radiance adds up
+//! the same terms in the same order as [`radiance::li`]'s; each pixel sums its samples in
+//! sample order. So the image is the scalar `path` image up to what a packet query answers
+//! differently from a single-ray one, whatever the number of threads and passes.
+//!
+//! [`Estimator::scatter`]: super::radiance::Estimator::scatter
+//! [`radiance::li`]: super::radiance::li
+
+mod queues;
+mod stages;
+
+use std::ops::Range;
+
+use super::accumulation::TileSums;
+use super::{TileCounts, add_sample};
+use crate::transport::TransportError;
+use crate::world::World;
+use queues::Queues;
+
+/// Most camera paths a tile keeps in flight: its pixels times as many of the pass's samples as
+/// fit (at least one). Enough for full packets at every depth of a few bounces, small enough
+/// for the lanes' state to stay in the core's caches.
+const MAX_LANES: usize = 1024;
+
+/// [`super::render_tile`] as a wavefront: adds samples `samples` of every pixel of `tile` to
+/// its sums, a chunk of samples at a time; returns the rays traced and the samples dropped.
+///
+/// # Errors
+/// [`TransportError`] when a ray query fails.
+pub(super) fn render_tile(
+    world: &World,
+    tile: &mut TileSums,
+    samples: Range<u32>,
+) -> Result<TileCounts, TransportError> {
+    let pixels = (tile.size.x * tile.size.y) as usize;
+    let chunk = (MAX_LANES / pixels.max(1)).max(1) as u32;
+    let mut counts = TileCounts::default();
+    let mut queues = Queues::default();
+    let mut start = samples.start;
+    while start < samples.end {
+        let end = samples.end.min(start + chunk);
+        let mut lanes = stages::generate(world, tile, start..end);
+        queues.start(lanes.len());
+        while !queues.rays.is_empty() {
+            stages::intersect(world, &mut lanes, &mut queues)?;
+            stages::media(&mut lanes, &mut queues)?;
+            stages::shade(world, &mut lanes, &mut queues)?;
+            stages::shadow(world, &mut lanes, &mut queues)?;
+        }
+        for (pixel, camera, r) in lanes.finish() {
+            add_sample(world, tile, pixel.at, pixel.sample, &camera, r, &mut counts);
+        }
+        start = end;
+    }
+    Ok(counts)
+}

@@ -1,0 +1,198 @@
+//! The wavefront's stages, each over a whole queue ([`super`]). They stay separate functions
+//! (`inline(never)`) so that a profile tells their times apart (docs/benchmarks.md).
+
+use std::ops::Range;
+
+use super::super::IntegratorKind;
+use super::super::accumulation::TileSums;
+use super::super::camera_sample;
+use super::super::radiance::{Estimator, PathState};
+use super::queues::{Lanes, PixelSample, Queues, Shadow};
+use crate::accel::Accel;
+use crate::render::sampler::Sampler;
+use crate::transport::TransportError;
+use crate::world::World;
+
+/// The camera paths of samples `samples` of every pixel of `tile`: sample by sample, row by
+/// row, so that a packet of 16 is one row of a tile at one sample (the scalar tracer's camera
+/// packets), with their camera rays queued.
+#[inline(never)]
+pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32>) -> Lanes<'a> {
+    let s = &world.scene.settings;
+    let (origin, size) = (tile.origin, tile.size);
+    let n = samples.len() * (size.x * size.y) as usize;
+    let mut lanes = Lanes {
+        est: Vec::with_capacity(n),
+        path: Vec::with_capacity(n),
+        sampler: Vec::with_capacity(n),
+        pixel: Vec::with_capacity(n),
+        camera: Vec::with_capacity(n),
+    };
+    let patterns: Vec<_> = (0..size.y)
+        .flat_map(|r| (0..size.x).map(move |c| (origin.x + c, origin.y + r)))
+        .map(|(x, y)| Sampler::film_pattern(s.seed, x, y, s.spp))
+        .collect();
+    for i in samples {
+        for row in 0..size.y {
+            for col in 0..size.x {
+                let pattern = &patterns[(row * size.x + col) as usize];
+                let (x, y) = (origin.x + col, origin.y + row);
+                let (ray, sampler) = camera_sample(world, pattern, x, y, i);
+                let est = Estimator::new(world);
+                lanes.path.push(PathState::camera(&est, ray));
+                lanes.est.push(est);
+                lanes.sampler.push(sampler);
+                lanes.pixel.push(PixelSample {
+                    at: (row as usize, col as usize),
+                    sample: i,
+                });
+                lanes.camera.push(ray);
+            }
+        }
+    }
+    lanes
+}
+
+/// Traces the ray queue: the rays that may meet a medium go to the media queue; the rest, in
+/// queue order, to the back-end in packets ([`Accel::intersect_packet`]), each hit then ending
+/// its ray in its lane's tracer ([`Tracer::trace_hit`]).
+///
+/// # Errors
+/// [`TransportError`] when a ray query fails.
+///
+/// [`Tracer::trace_hit`]: crate::transport::Tracer::trace_hit
+#[inline(never)]
+pub(super) fn intersect(
+    world: &World,
+    lanes: &mut Lanes<'_>,
+    q: &mut Queues,
+) -> Result<(), TransportError> {
+    let media = world.has_media();
+    q.arrivals.clear();
+    q.arrivals.resize(q.rays.len(), None);
+    q.media.clear();
+    q.packet.clear();
+    for (at, &lane) in q.rays.iter().enumerate() {
+        let lane = lane as usize;
+        let ray = lanes.path[lane].ray;
+        if media && lanes.est[lane].tr.may_meet_media(&ray) {
+            q.media.push(at);
+        } else {
+            q.packet.push(ray);
+        }
+    }
+    q.hits.resize(q.packet.len(), None);
+    world.accel.intersect_packet(&q.packet, &mut q.hits)?;
+    let mut hits = q.hits.iter();
+    let mut media = q.media.iter().peekable();
+    for (at, &lane) in q.rays.iter().enumerate() {
+        if media.next_if_eq(&&at).is_some() {
+            continue;
+        }
+        let (lane, hit) = (lane as usize, hits.next().copied().flatten());
+        let ray = lanes.path[lane].ray;
+        q.arrivals[at] = Some(lanes.est[lane].tr.trace_hit(&ray, hit)?);
+    }
+    Ok(())
+}
+
+/// The media queue: each ray that may meet a medium carried through the media by its lane's
+/// tracer, one lane at a time ([`Tracer::trace`]).
+///
+/// # Errors
+/// [`TransportError`] when a ray query fails.
+///
+/// [`Tracer::trace`]: crate::transport::Tracer::trace
+#[inline(never)]
+pub(super) fn media(lanes: &mut Lanes<'_>, q: &mut Queues) -> Result<(), TransportError> {
+    for &at in &q.media {
+        let lane = q.rays[at] as usize;
+        let ray = lanes.path[lane].ray;
+        q.arrivals[at] = Some(lanes.est[lane].tr.trace(&ray, f32::INFINITY, None)?);
+    }
+    Ok(())
+}
+
+/// Shades every arrival ([`Estimator::scatter`] of `path`), queueing the light samples'
+/// shadow rays, and requeues the lanes whose paths go on.
+///
+/// # Errors
+/// [`TransportError`] when a ray query fails.
+///
+/// [`Estimator::scatter`]: super::super::radiance::Estimator::scatter
+#[inline(never)]
+pub(super) fn shade(
+    world: &World,
+    lanes: &mut Lanes<'_>,
+    q: &mut Queues,
+) -> Result<(), TransportError> {
+    let depth = world.scene.settings.max_depth;
+    q.shadows.clear();
+    let mut going_on = 0;
+    for at in 0..q.rays.len() {
+        let lane = q.rays[at];
+        let l = lane as usize;
+        let a = q.arrivals[at].expect("every queued ray was traced");
+        let shadows = &mut q.shadows;
+        let mut later = |est: &mut Estimator<'_>, nee, beta| {
+            let ray = est.plain_shadow_ray(&nee);
+            shadows.push(Shadow {
+                lane,
+                beta,
+                nee,
+                ray,
+            });
+            Ok(None)
+        };
+        let (est, path, sampler) = (&mut lanes.est[l], &mut lanes.path[l], &mut lanes.sampler[l]);
+        if est.scatter(IntegratorKind::Path, depth, path, a, sampler, &mut later)? {
+            q.rays[going_on] = lane;
+            going_on += 1;
+        }
+    }
+    q.rays.truncate(going_on);
+    Ok(())
+}
+
+/// Traces the shadow queue: the straight shadow rays in packets of occlusion queries
+/// ([`Accel::occluded_packet`]), the rest through the media by their lanes' tracers
+/// ([`Estimator::arriving`]); then adds each light sample's estimate to its path, in queue
+/// order (so in each path's sampling order).
+///
+/// # Errors
+/// [`TransportError`] when a ray query fails.
+///
+/// [`Estimator::arriving`]: super::super::radiance::Estimator::arriving
+#[inline(never)]
+pub(super) fn shadow(
+    world: &World,
+    lanes: &mut Lanes<'_>,
+    q: &mut Queues,
+) -> Result<(), TransportError> {
+    q.occlusion.clear();
+    q.skip.clear();
+    for s in &q.shadows {
+        if let Some(ray) = s.ray {
+            q.occlusion.push(ray);
+            q.skip.push(world.light_surface(s.nee.k));
+        }
+    }
+    q.blocked.resize(q.occlusion.len(), false);
+    world
+        .accel
+        .occluded_packet(&q.occlusion, &q.skip, &mut q.blocked)?;
+    let mut blocked = q.blocked.iter();
+    for s in &q.shadows {
+        let est = &mut lanes.est[s.lane as usize];
+        let li = match s.ray {
+            Some(_) => {
+                // The lane's tracer counts the packet's shadow ray as its own.
+                est.tr.rays += 1;
+                s.nee.li_if(!blocked.next().copied().unwrap_or(true))
+            }
+            None => est.arriving(&s.nee)?,
+        };
+        lanes.path[s.lane as usize].out.l += s.beta * s.nee.contribution(li);
+    }
+    Ok(())
+}

@@ -1,0 +1,199 @@
+//! The wavefront `path` integrator against the scalar `path` tracer it must equal
+//! (docs/design.md §3.9): the image statistics of shipped scenes with and without media, the
+//! white furnace of an emitting enclosure, and the determinism of the image.
+//!
+//! Tolerances come from the data: the two images share their random numbers, so a block's
+//! mean pixel difference is compared with the standard error of the differences in the block
+//! (σ̂/√64 over an 8×8 block): a block where packet and single-ray queries answer differently
+//! lets a few paths part ways, which that allows; a wavefront that drops or double-counts a
+//! term moves every pixel of the block the same way, which it does not.
+
+use std::path::Path;
+
+use glam::Vec3;
+use metarender::accel::AccelKind;
+use metarender::render::film::Film;
+use metarender::scene::{IntegratorKind, Purpose};
+use metarender::world::World;
+
+use crate::common::{Dir, repo};
+
+/// `scene` loaded at `width`×`height` and `spp` with `integrator`, on back-end `kind`.
+fn world(
+    scene: &Path,
+    (width, height, spp): (u32, u32, u32),
+    integrator: IntegratorKind,
+    kind: AccelKind,
+) -> World {
+    let mut desc =
+        metarender::scene::load(scene, Purpose::Render).unwrap_or_else(|e| panic!("{e}"));
+    let s = &mut desc.settings;
+    (s.width, s.height, s.spp, s.integrator) = (width, height, spp, integrator);
+    World::build_with(desc, kind).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn render(world: &World, threads: usize) -> Film {
+    metarender::integrator::render(world, threads)
+        .expect("render")
+        .0
+}
+
+/// The worst block of the paired comparison of `a` and `b` (same size): over 8×8 blocks of the
+/// per-pixel differences (summed over the channels), the largest |mean| / (5·σ̂/8 + 1e-6·scale),
+/// where `scale` is the block's mean of `b`. Above 1, a block differs beyond its noise. Also
+/// the fraction of pixels equal bit for bit.
+fn worst_block(a: &Film, b: &Film) -> (f64, f64) {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let (mut worst, mut equal) = (0.0f64, 0usize);
+    for by in (0..a.height).step_by(8) {
+        for bx in (0..a.width).step_by(8) {
+            let (mut d, mut scale) = (Vec::new(), 0.0);
+            for y in by..(by + 8).min(a.height) {
+                for x in bx..(bx + 8).min(a.width) {
+                    let (pa, pb) = (a.get(x, y), b.get(x, y));
+                    equal += usize::from(pa == pb);
+                    d.push(f64::from(pa.element_sum()) - f64::from(pb.element_sum()));
+                    scale += f64::from(pb.element_sum());
+                }
+            }
+            let n = d.len() as f64;
+            let mean = d.iter().sum::<f64>() / n;
+            let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+            let tolerance = 5.0 * (var / n).sqrt() + 1e-6 * (scale / n).abs();
+            worst = worst.max(if mean == 0.0 {
+                0.0
+            } else {
+                mean.abs() / tolerance
+            });
+        }
+    }
+    (worst, equal as f64 / f64::from(a.width * a.height))
+}
+
+#[test]
+fn wavefront_matches_scalar_path_on_shipped_scenes() {
+    // Every shipped scene that `path` renders, with and without media (the cloak and the
+    // lenses: their rays go through the media queue), on both back-ends: the block means of the
+    // wavefront's image equal the scalar tracer's within the noise of the block.
+    let scenes = [
+        ("scenes/killeroo.toml", false),
+        ("scenes/killeroo-cloak.toml", true),
+        ("scenes/killeroo-luneburg.toml", true),
+        ("scenes/killeroo-linear.toml", true),
+        ("scenes/killeroo-sphere.toml", false),
+        ("scenes/pbrt-killeroo-lens.toml", true),
+    ];
+    for (scene, media) in scenes {
+        for kind in [AccelKind::Embree, AccelKind::Obvhs] {
+            let path = repo().join(scene);
+            let size = (40, 32, 6);
+            let scalar = world(&path, size, IntegratorKind::Path, kind);
+            assert_eq!(scalar.has_media(), media, "{scene}");
+            let wave = world(&path, size, IntegratorKind::Wavefront, kind);
+            let (a, b) = (render(&wave, 2), render(&scalar, 2));
+            let (worst, equal) = worst_block(&a, &b);
+            eprintln!(
+                "{scene} ({kind:?}): worst block {worst:.3} of its tolerance, {:.1} % of pixels equal",
+                100.0 * equal
+            );
+            assert!(
+                worst <= 1.0,
+                "{scene} ({kind:?}): a block {worst:.2}× its tolerance"
+            );
+            let mean = |f: &Film| {
+                f.pixels
+                    .iter()
+                    .map(|p| f64::from(p.element_sum()))
+                    .sum::<f64>()
+            };
+            assert!(mean(&b) > 0.0, "{scene}: a black reference");
+        }
+    }
+}
+
+/// An axis-aligned cube of half side 1 around the origin whose twelve triangles face inwards,
+/// with the MTL material `m`.
+const INWARD_CUBE: &str = "mtllib box.mtl\nusemtl m\n\
+v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n\
+f 1 2 3\nf 1 3 4\nf 5 8 7\nf 5 7 6\nf 1 5 6\nf 1 6 2\nf 4 3 7\nf 4 7 8\nf 1 4 8\nf 1 8 5\nf 2 6 7\nf 2 7 3\n";
+
+#[test]
+fn white_furnace_enclosure_returns_emission_over_one_minus_albedo() {
+    // Inside a closed diffuse box of albedo ρ whose every wall emits Le (flat-shaded: the
+    // interpolated normals of a box's corners would not conserve energy), every ray sees
+    // L = Le + ρL, so L = Le/(1 − ρ) in every pixel: emission seen, light samples of the twelve
+    // emitting triangles (one chosen by power: more than 8 lights) MIS-weighted against BSDF
+    // sampling, bounces and Russian roulette all take part. Both integrators; 5 standard errors
+    // of the image's mean, plus the paths cut at max_depth (ρ^100, nothing).
+    let (le, rho) = (0.5f64, 0.75f64);
+    let dir = Dir::new();
+    dir.write("box.obj", INWARD_CUBE);
+    dir.write(
+        "box.mtl",
+        &format!("newmtl m\nKd {rho} {rho} {rho}\nKe {le} {le} {le}\n"),
+    );
+    let scene = dir.write(
+        "furnace.toml",
+        "[render]\nwidth = 24\nheight = 24\nspp = 16\nmax_depth = 100\nseed = 5\n\
+         [camera]\neye = [0.1, 0.2, 0.3]\nlook_at = [0.5, 0.3, -1.0]\nfov = 70.0\n\
+         [[objects]]\ntype = \"mesh\"\nfile = \"box.obj\"\nshading = \"flat\"\n",
+    );
+    let want = le / (1.0 - rho);
+    for integrator in [IntegratorKind::Path, IntegratorKind::Wavefront] {
+        let w = world(&scene, (24, 24, 16), integrator, AccelKind::Embree);
+        assert!(w.scene.lights.len() > 8, "{} lights", w.scene.lights.len());
+        let film = render(&w, 2);
+        let v: Vec<f64> = film.pixels.iter().map(|p| f64::from(p.x)).collect();
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let se = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        eprintln!("furnace {integrator:?}: {mean:.5} vs {want} (σ_mean {se:.5})");
+        assert!(
+            (mean - want).abs() < 5.0 * se + 1e-4,
+            "{integrator:?}: {mean} vs {want} (σ_mean {se})"
+        );
+    }
+}
+
+#[test]
+fn wavefront_image_is_the_same_at_one_and_two_threads() {
+    // Each tile's wavefront runs on one thread and sums each pixel's samples in order; 6 spp
+    // of 16×16 tiles is two chunks (4 + 2 samples) per tile. A media scene, so that the media
+    // queue takes part. Negative control: another seed gives another image.
+    let path = repo().join("scenes/killeroo-cloak.toml");
+    let w = world(
+        &path,
+        (40, 24, 6),
+        IntegratorKind::Wavefront,
+        AccelKind::Embree,
+    );
+    let (one, two) = (render(&w, 1), render(&w, 2));
+    assert_eq!(one.pixels, two.pixels);
+    let mut other = world(
+        &path,
+        (40, 24, 6),
+        IntegratorKind::Wavefront,
+        AccelKind::Embree,
+    );
+    other.scene.settings.seed += 1;
+    assert_ne!(render(&other, 2).pixels, two.pixels);
+}
+
+#[test]
+fn wavefront_counts_the_scalar_tracers_rays() {
+    // Every lane's tracer counts its queries as the scalar path's does (the shadow packets'
+    // rays included), so the two report the same rays where their images are equal bit for
+    // bit (Vec3 equality of every pixel is what makes the counts comparable).
+    let path = repo().join("scenes/killeroo.toml");
+    let size = (32, 16, 2);
+    let run = |k| {
+        metarender::integrator::render(&world(&path, size, k, AccelKind::Obvhs), 2).expect("render")
+    };
+    let (wave, scalar) = (run(IntegratorKind::Wavefront), run(IntegratorKind::Path));
+    assert_eq!(
+        wave.0.pixels, scalar.0.pixels,
+        "obvhs answers packets ray by ray"
+    );
+    assert_eq!(wave.1.rays, scalar.1.rays);
+    assert_eq!(wave.1.samples, scalar.1.samples);
+}
