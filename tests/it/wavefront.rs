@@ -83,7 +83,22 @@ fn wavefront_matches_scalar_path_on_shipped_scenes() {
         ("scenes/killeroo-sphere.toml", false),
         ("scenes/pbrt-killeroo-lens.toml", true),
     ];
-    for (scene, media) in scenes {
+    // And the lens with a white ball inside it: rays leaving the ball start inside the medium,
+    // which only the media queue carries out (a packet's hit would send them on straight).
+    let dir = Dir::new();
+    let lens =
+        std::fs::read_to_string(repo().join("scenes/killeroo-luneburg.toml")).expect("scene");
+    let obj = repo().join("scenes/killeroo.obj");
+    let core = dir.write(
+        "lens-core.toml",
+        &(lens.replace(
+            "\"killeroo.obj\"",
+            &format!("{:?}", obj.display().to_string()),
+        ) + "\n[[objects]]\ntype = \"sphere\"\ncenter = [160.0, 100.0, -94.0]\nradius = 25.0\n\
+               material = \"white\"\n"),
+    );
+    let core = core.to_str().expect("utf-8 path");
+    for (scene, media) in scenes.into_iter().chain([(core, true)]) {
         for kind in [AccelKind::Embree, AccelKind::Obvhs] {
             let path = repo().join(scene);
             let size = (40, 32, 6);
