@@ -5,7 +5,7 @@ use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 
-use super::{Accel, BuildError, BuildStats, QueryError, embree, obvhs};
+use super::{Accel, BuildError, BuildStats, QueryError, ShadowRay, embree, obvhs};
 use crate::geometry::{BuildList, BvhFlavor, CustomPrimitives, Hit, Ray, SceneGeometry};
 
 /// The back-ends.
@@ -150,15 +150,10 @@ impl Accel for Accelerator {
     }
 
     #[inline]
-    fn occluded_packet(
-        &self,
-        rays: &[Ray],
-        skip: &[Option<u32>],
-        out: &mut [bool],
-    ) -> Result<(), QueryError> {
+    fn occluded_packet(&self, rays: &[ShadowRay], out: &mut [bool]) -> Result<(), QueryError> {
         match self {
-            Accelerator::Embree(a) => a.occluded_packet(rays, skip, out),
-            Accelerator::Obvhs(a) => a.occluded_packet(rays, skip, out),
+            Accelerator::Embree(a) => a.occluded_packet(rays, out),
+            Accelerator::Obvhs(a) => a.occluded_packet(rays, out),
         }
     }
 }

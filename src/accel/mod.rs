@@ -97,30 +97,35 @@ pub trait Accel: Send + Sync {
     }
 
     /// Whether each segment of a packet of shadow rays is blocked: `out[i]` is
-    /// [`Accel::occluded_except`] of `rays[i]` and `skip[i]` (or [`Accel::occluded`] where
-    /// `skip[i]` is `None`). Defaults to one query per ray, in order: the batched loop of a
-    /// back-end without packets.
+    /// [`Accel::occluded_except`] of `rays[i]` (or [`Accel::occluded`] where it skips no
+    /// surface). Defaults to one query per ray, in order: the batched loop of a back-end
+    /// without packets.
     ///
     /// # Errors
     /// As [`Accel::intersect`].
     ///
     /// # Panics
-    /// If `skip` or `out` is shorter than `rays`.
-    fn occluded_packet(
-        &self,
-        rays: &[Ray],
-        skip: &[Option<u32>],
-        out: &mut [bool],
-    ) -> Result<(), QueryError> {
-        assert!(skip.len() >= rays.len() && out.len() >= rays.len());
-        for ((ray, s), o) in rays.iter().zip(skip).zip(out.iter_mut()) {
-            *o = match *s {
-                Some(surface) => self.occluded_except(ray, surface)?,
-                None => self.occluded(ray)?,
+    /// If `out` is shorter than `rays`.
+    fn occluded_packet(&self, rays: &[ShadowRay], out: &mut [bool]) -> Result<(), QueryError> {
+        assert!(out.len() >= rays.len(), "room for every answer");
+        for (r, o) in rays.iter().zip(out.iter_mut()) {
+            *o = match r.skip {
+                Some(surface) => self.occluded_except(&r.ray, surface)?,
+                None => self.occluded(&r.ray)?,
             };
         }
         Ok(())
     }
+}
+
+/// A shadow ray of a packet ([`Accel::occluded_packet`]): its segment, and the surface it may
+/// leave out, if any (the area light it aims at, [`Accel::occluded_except`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowRay {
+    /// The segment.
+    pub ray: Ray,
+    /// The surface the query may leave out.
+    pub skip: Option<u32>,
 }
 
 /// How a back-end's build went.

@@ -10,7 +10,6 @@
 
 use std::path::Path;
 
-use glam::Vec3;
 use metarender::accel::AccelKind;
 use metarender::render::film::Film;
 use metarender::scene::{IntegratorKind, Purpose};

@@ -18,7 +18,7 @@ use glam::{Mat3, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
-use crate::accel::{Accel, AccelKind, BuildError, BuildStats, QueryError};
+use crate::accel::{Accel, AccelKind, BuildError, BuildStats, QueryError, ShadowRay};
 use crate::geometry::TriangleMesh;
 use crate::geometry::build_list::{BuildList, Entry};
 use crate::geometry::shape::intersect_sphere;
@@ -293,18 +293,14 @@ impl Accel for EmbreeAccel {
         Ok(())
     }
 
-    fn occluded_packet(
-        &self,
-        rays: &[Ray],
-        skip: &[Option<u32>],
-        out: &mut [bool],
-    ) -> Result<(), QueryError> {
-        let mut masks = [u32::MAX; 16];
-        for ((rays, skip), out) in rays.chunks(16).zip(skip.chunks(16)).zip(out.chunks_mut(16)) {
-            for (m, &s) in masks.iter_mut().zip(skip) {
-                *m = self.mask_except(s);
+    fn occluded_packet(&self, rays: &[ShadowRay], out: &mut [bool]) -> Result<(), QueryError> {
+        let (mut segments, mut masks) = ([Ray::new(Vec3::ZERO, Vec3::Z); 16], [u32::MAX; 16]);
+        for (rays, out) in rays.chunks(16).zip(out.chunks_mut(16)) {
+            for ((s, m), r) in segments.iter_mut().zip(&mut masks).zip(rays) {
+                (*s, *m) = (r.ray, self.mask_except(r.skip));
             }
-            self.scene.occluded16(rays, &masks, out)?;
+            self.scene
+                .occluded16(&segments[..rays.len()], &masks, out)?;
         }
         Ok(())
     }

@@ -4,6 +4,7 @@
 use glam::Vec3;
 
 use super::super::radiance::{Estimator, NeeSample, PathState, Radiance};
+use crate::accel::ShadowRay;
 use crate::geometry::{Hit, Ray};
 use crate::render::sampler::Sampler;
 use crate::transport::Arrival;
@@ -78,9 +79,8 @@ pub(super) struct Queues {
     pub(super) hits: Vec<Option<Hit>>,
     /// Light samples waiting for their shadow rays, by lane then in sampling order.
     pub(super) shadows: Vec<Shadow>,
-    /// The straight shadow rays of `shadows`, the surface each may skip, and the answers.
-    pub(super) occlusion: Vec<Ray>,
-    pub(super) skip: Vec<Option<u32>>,
+    /// The straight shadow rays of `shadows`, and whether each is blocked.
+    pub(super) occlusion: Vec<ShadowRay>,
     pub(super) blocked: Vec<bool>,
 }
 

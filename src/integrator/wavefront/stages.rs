@@ -8,7 +8,7 @@ use super::super::accumulation::TileSums;
 use super::super::camera_sample;
 use super::super::radiance::{Estimator, PathState};
 use super::queues::{Lanes, PixelSample, Queues, Shadow};
-use crate::accel::Accel;
+use crate::accel::{Accel, ShadowRay};
 use crate::render::sampler::Sampler;
 use crate::transport::TransportError;
 use crate::world::World;
@@ -170,17 +170,14 @@ pub(super) fn shadow(
     q: &mut Queues,
 ) -> Result<(), TransportError> {
     q.occlusion.clear();
-    q.skip.clear();
     for s in &q.shadows {
         if let Some(ray) = s.ray {
-            q.occlusion.push(ray);
-            q.skip.push(world.light_surface(s.nee.k));
+            let skip = world.light_surface(s.nee.k);
+            q.occlusion.push(ShadowRay { ray, skip });
         }
     }
     q.blocked.resize(q.occlusion.len(), false);
-    world
-        .accel
-        .occluded_packet(&q.occlusion, &q.skip, &mut q.blocked)?;
+    world.accel.occluded_packet(&q.occlusion, &mut q.blocked)?;
     let mut blocked = q.blocked.iter();
     for s in &q.shadows {
         let est = &mut lanes.est[s.lane as usize];
