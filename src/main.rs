@@ -34,7 +34,7 @@ enum Command {
         /// Worker threads, 0 for one per core, at most 4 per core (overrides render.threads).
         #[arg(long)]
         threads: Option<usize>,
-        /// Light transport: path, direct or sppm (overrides render.integrator).
+        /// Light transport: path, direct, sppm or wavefront (overrides render.integrator).
         #[arg(long, value_enum)]
         integrator: Option<Integrator>,
         /// Longest path in bounces, 0 to 1000 (overrides render.max_depth).
