@@ -211,3 +211,83 @@ fn wavefront_counts_the_scalar_tracers_rays() {
     assert_eq!(wave.1.rays, scalar.1.rays);
     assert_eq!(wave.1.samples, scalar.1.samples);
 }
+
+#[test]
+fn packet_queries_answer_as_single_rays_on_both_backends() {
+    // The wavefront's packets (`rtcIntersect16`/`rtcOccluded16` on Embree, the batched loop on
+    // obvhs) against one query per ray of the same back-end: 203 rays (12 packets and a
+    // partial one) from random points of the Killeroo's room in random directions, with random
+    // ends, half of the shadow rays leaving out the sphere light's surface and a third aimed
+    // through the light (where leaving it out changes the answer), the cloak's media among
+    // the hits.
+    use glam::Vec3;
+    use metarender::accel::{Accel, ShadowRay};
+    use metarender::geometry::Ray;
+    let mut rng = crate::common::Rng(7);
+    for kind in [AccelKind::Embree, AccelKind::Obvhs] {
+        let path = repo().join("scenes/killeroo-cloak.toml");
+        let w = world(&path, (8, 8, 1), IntegratorKind::Wavefront, kind);
+        let light = w
+            .scene
+            .lights
+            .iter()
+            .position(|l| !l.is_delta())
+            .expect("an area light");
+        let surface = w.light_surface(light).expect("the light's surface");
+        let centre = Vec3::new(150.0, 120.0, 20.0);
+        let mut rays = Vec::new();
+        let mut shadows = Vec::new();
+        for i in 0..203 {
+            let mut unit = || rng.next_f64() as f32;
+            let o = Vec3::new(
+                400.0 * unit() - 200.0,
+                600.0 * unit() - 200.0,
+                200.0 * unit() - 139.0,
+            );
+            let d = if i % 3 == 0 {
+                centre - o
+            } else {
+                Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5)
+            };
+            let ray = Ray::new(o, d.normalize()).segment(0.0, 50.0 + 500.0 * unit());
+            rays.push(ray);
+            let skip = (i % 2 == 0).then_some(surface);
+            shadows.push(ShadowRay { ray, skip });
+        }
+        let mut hits = vec![None; rays.len()];
+        w.accel.intersect_packet(&rays, &mut hits).expect("packet");
+        let mut blocked = vec![false; rays.len()];
+        w.accel
+            .occluded_packet(&shadows, &mut blocked)
+            .expect("packet");
+        let (mut hit, mut skipped) = (0, 0);
+        for (i, r) in rays.iter().enumerate() {
+            assert_eq!(
+                hits[i],
+                w.accel.intersect(r).expect("ray"),
+                "{kind:?} ray {i}"
+            );
+            let alone = match shadows[i].skip {
+                Some(s) => w.accel.occluded_except(r, s).expect("ray"),
+                None => w.accel.occluded(r).expect("ray"),
+            };
+            assert_eq!(blocked[i], alone, "{kind:?} shadow ray {i}");
+            hit += usize::from(hits[i].is_some());
+            skipped += usize::from(
+                shadows[i].skip.is_some() && !alone && w.accel.occluded(r).expect("ray"),
+            );
+        }
+        // Not vacuous: many rays hit something, and on Embree leaving the light out changed
+        // some answers (obvhs tests the light too: `occluded_except`'s default).
+        eprintln!(
+            "{kind:?}: {hit} of {} rays hit, {skipped} shadow rays cleared by the skip",
+            rays.len()
+        );
+        assert!(hit > 50, "{kind:?}: {hit} hits");
+        assert_eq!(
+            skipped > 0,
+            kind == AccelKind::Embree,
+            "{kind:?}: {skipped} skipped"
+        );
+    }
+}
