@@ -9,9 +9,13 @@
 //! Both sample every light at each bounce when there are few, else one chosen by power
 //! ([`LightChoice`], docs/design.md §3.7).
 //!
+//! A path's vertex is [`Estimator::scatter`], and a light sample before its shadow ray a
+//! [`NeeSample`]: the loop here ([`li`]) and the [wavefront](super::wavefront) both run them, so
+//! the two tracers share every term of the estimator (docs/design.md §3.9).
+//!
 //! Metamaterial volumes are delta events (docs/design.md §3, "Rendering through media"): a ray
 //! that meets one is carried through it by the [`crate::transport`] and goes on from the exit
-//! with its throughput unchanged, so a ray's [`Arrival`](crate::transport::Arrival) is what it reaches after every medium
+//! with its throughput unchanged, so a ray's [`Arrival`] is what it reaches after every medium
 //! on its way. Next-event estimation evaluates the sampled light direction ω by that transported
 //! ray, and both MIS strategies weigh ω by the pdfs of sampling ω itself: the light's
 //! straight-line pdf (`Light::pdf_li_straight`) and the BSDF's. Through a perfect cloak the
