@@ -34,7 +34,7 @@ enum Command {
         /// Worker threads, 0 for one per core, at most 4 per core (overrides render.threads).
         #[arg(long)]
         threads: Option<usize>,
-        /// Light transport: path, direct or sppm (overrides render.integrator).
+        /// Light transport: path, direct, sppm or wavefront (overrides render.integrator).
         #[arg(long, value_enum)]
         integrator: Option<Integrator>,
         /// Longest path in bounces, 0 to 1000 (overrides render.max_depth).
@@ -222,6 +222,8 @@ enum Integrator {
     Direct,
     /// Stochastic progressive photon mapping (caustics through media); --spp = iterations.
     Sppm,
+    /// `path` traced as a wavefront: queues of paths, rays in packets of 16.
+    Wavefront,
 }
 
 /// Parses a back-end name.
@@ -299,6 +301,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                     Integrator::Path => IntegratorKind::Path,
                     Integrator::Direct => IntegratorKind::Direct,
                     Integrator::Sppm => IntegratorKind::Sppm,
+                    Integrator::Wavefront => IntegratorKind::Wavefront,
                 }),
                 max_depth,
                 accel: opts.accel,

@@ -5,7 +5,7 @@ use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 
-use super::{Accel, BuildError, BuildStats, QueryError, embree, obvhs};
+use super::{Accel, BuildError, BuildStats, QueryError, ShadowRay, embree, obvhs};
 use crate::geometry::{BuildList, BvhFlavor, CustomPrimitives, Hit, Ray, SceneGeometry};
 
 /// The back-ends.
@@ -146,6 +146,14 @@ impl Accel for Accelerator {
         match self {
             Accelerator::Embree(a) => a.intersect_packet(rays, out),
             Accelerator::Obvhs(a) => a.intersect_packet(rays, out),
+        }
+    }
+
+    #[inline]
+    fn occluded_packet(&self, rays: &[ShadowRay], out: &mut [bool]) -> Result<(), QueryError> {
+        match self {
+            Accelerator::Embree(a) => a.occluded_packet(rays, out),
+            Accelerator::Obvhs(a) => a.occluded_packet(rays, out),
         }
     }
 }
