@@ -7,11 +7,11 @@ use toml::Spanned;
 use toml::de::DeValue;
 
 use super::check::Rgb;
+use super::pbr_material::TextureRef;
 use super::error::SceneError;
 use super::{Loader, check};
 use crate::render::bsdf::ConductorFresnel;
 use crate::render::material::{Emission, Material, Scattering};
-use crate::render::texture::ColorTexture;
 
 /// The known `type`s of `[[materials]]`.
 pub const KINDS: &str = "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive, pbr";
@@ -78,8 +78,10 @@ pub struct DiffuseSection {
     _kind: String,
     /// The name objects refer to.
     pub name: Spanned<String>,
-    /// Albedo per channel, each in [0, 1].
+    /// Albedo per channel, each in [0, 1] (× the texture, where there is one).
     pub reflectance: Spanned<Rgb>,
+    /// Albedo image (sRGB unless its table says otherwise), scaled by `reflectance`.
+    pub reflectance_texture: Option<Spanned<TextureRef>>,
 }
 
 /// `type = "conductor"`: a metal by complex index, or by angle-independent reflectance.
@@ -142,8 +144,10 @@ pub struct CoatedDiffuseSection {
     _kind: String,
     /// The name objects refer to.
     pub name: Spanned<String>,
-    /// Base albedo, each channel in [0, 1].
+    /// Base albedo, each channel in [0, 1] (× the texture, where there is one).
     pub reflectance: Spanned<Rgb>,
+    /// Base albedo image (sRGB unless its table says otherwise), scaled by `reflectance`.
+    pub reflectance_texture: Option<Spanned<TextureRef>>,
     /// pbrt roughness of the coat (α = √roughness) [default: 0].
     #[serde(default = "zero")]
     pub roughness: Spanned<f32>,
@@ -187,7 +191,8 @@ impl Loader<'_> {
             "diffuse" => {
                 let s: DiffuseSection = loc.object(value)?;
                 let r = check::rgb(loc, &s.reflectance, "reflectance", Some(1.0))?;
-                (s.name, Material::diffuse(r))
+                let reflectance = self.albedo(r, s.reflectance_texture.as_ref())?;
+                (s.name, Scattering::Diffuse { reflectance }.into())
             }
             "conductor" => {
                 let s: ConductorSection = loc.object(value)?;
@@ -243,12 +248,10 @@ impl Loader<'_> {
             "coated-diffuse" => {
                 let s: CoatedDiffuseSection = loc.object(value)?;
                 let r = check::rgb(loc, &s.reflectance, "reflectance", Some(1.0))?;
+                let reflectance = self.albedo(r, s.reflectance_texture.as_ref())?;
                 let rough = check::roughness(loc, &s.roughness)?;
                 let eta = check::positive(loc, &s.eta, "eta")?;
-                (
-                    s.name,
-                    Material::coated_diffuse(ColorTexture::Constant(r), rough, eta),
-                )
+                (s.name, Material::coated_diffuse(reflectance, rough, eta))
             }
             "emissive" => {
                 let s: EmissiveSection = loc.object(value)?;

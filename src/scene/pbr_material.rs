@@ -77,7 +77,7 @@ pub struct PbrSection {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(
     untagged,
-    expecting = "a file name, or a table `{ file = \"…\", offset = [u, v], scale = [u, v], rotation = radians, wrap = \"repeat\" }`"
+    expecting = "a file name, or a table `{ file = \"…\", offset = [u, v], scale = [u, v], rotation = radians, wrap = \"repeat\", encoding = \"srgb\" }`"
 )]
 pub enum TextureRef {
     /// The file alone.
@@ -86,7 +86,8 @@ pub enum TextureRef {
     Table(TextureTable),
 }
 
-/// `{ file, offset, scale, rotation, wrap }`: `KHR_texture_transform` and the sampler's wrap.
+/// `{ file, offset, scale, rotation, wrap, encoding }`: `KHR_texture_transform`, the sampler's
+/// wrap, and the image's encoding.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TextureTable {
@@ -103,6 +104,8 @@ pub struct TextureTable {
     pub scale: [f32; 2],
     /// `repeat`, `clamp` or `mirror` [default: `repeat`].
     pub wrap: Option<String>,
+    /// `srgb` or `linear` [default: the slot's: sRGB for colours, linear for data].
+    pub encoding: Option<String>,
 }
 
 fn unit_scale() -> [f32; 2] {
@@ -110,10 +113,18 @@ fn unit_scale() -> [f32; 2] {
 }
 
 impl TextureRef {
-    fn parts(&self) -> (&str, [f32; 2], f32, [f32; 2], Option<&str>) {
+    /// The file, offset, rotation, scale, wrap and encoding.
+    fn parts(&self) -> (&str, [f32; 2], f32, [f32; 2], Option<&str>, Option<&str>) {
         match self {
-            TextureRef::File(f) => (f, [0.0; 2], 0.0, [1.0; 2], None),
-            TextureRef::Table(t) => (&t.file, t.offset, t.rotation, t.scale, t.wrap.as_deref()),
+            TextureRef::File(f) => (f, [0.0; 2], 0.0, [1.0; 2], None, None),
+            TextureRef::Table(t) => (
+                &t.file,
+                t.offset,
+                t.rotation,
+                t.scale,
+                t.wrap.as_deref(),
+                t.encoding.as_deref(),
+            ),
         }
     }
 }
@@ -396,14 +407,45 @@ impl Loader<'_> {
         }))
     }
 
-    /// The image `t` names (relative to the scene file), decoded with `encoding`, and its
-    /// coordinate map.
+    /// The albedo `factor` × the image `t` (sRGB unless its table says otherwise) of a
+    /// `diffuse` or `coated-diffuse` material, loaded (and made an input); errors at `t`.
+    pub(super) fn albedo(
+        &mut self,
+        factor: Vec3,
+        t: Option<&Spanned<TextureRef>>,
+    ) -> Result<ColorTexture, SceneError> {
+        let Some(t) = t else {
+            return Ok(ColorTexture::Constant(factor));
+        };
+        let (w, uv) = self.wanted(t, Encoding::Srgb)?;
+        let textures = Textures::load(&mut self.cache.textures, [w.clone()]);
+        self.inputs.extend(textures.files.iter().cloned());
+        let texture = textures.get(&w).map_err(|e| self.loc.error(t.span(), e))?;
+        Ok(ColorTexture::Image {
+            map: Tex { texture, uv }.map(),
+            scale: factor,
+        })
+    }
+
+    /// The image `t` names (relative to the scene file), decoded with its table's encoding or
+    /// else `encoding`, and its coordinate map.
     fn wanted(
         &self,
         t: &Spanned<TextureRef>,
         encoding: Encoding,
     ) -> Result<(Wanted, UvMap), SceneError> {
-        let (file, offset, rotation, scale, wrap) = t.get_ref().parts();
+        let (file, offset, rotation, scale, wrap, given) = t.get_ref().parts();
+        let encoding = match given {
+            None => encoding,
+            Some("srgb") => Encoding::Srgb,
+            Some("linear") => Encoding::Linear,
+            Some(other) => {
+                return Err(self.loc.error(
+                    t.span(),
+                    format!("unknown encoding {other:?} (known: srgb, linear)"),
+                ));
+            }
+        };
         let wrap = match wrap {
             None | Some("repeat") => Wrap::Repeat,
             Some("clamp") => Wrap::Clamp,

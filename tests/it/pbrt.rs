@@ -486,3 +486,83 @@ fn a_toml_scene_on_a_pbrt_base_adds_a_medium_and_keeps_its_own_positions() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("cloaked.toml:11:1"), "{stderr}");
 }
+
+/// The mean of the film's grey over the pixels `xs` × `ys`.
+fn region_mean(
+    f: &metarender::render::film::Film,
+    xs: std::ops::RangeInclusive<u32>,
+    ys: std::ops::RangeInclusive<u32>,
+) -> f64 {
+    let mut sum = 0.0;
+    let mut n = 0.0;
+    for y in ys {
+        for x in xs.clone() {
+            sum += f64::from(f.get(x, y).dot(Vec3::splat(1.0 / 3.0)));
+            n += 1.0;
+        }
+    }
+    sum / n
+}
+
+fn render(d: SceneDesc) -> metarender::render::film::Film {
+    let world = metarender::world::World::build(d).unwrap();
+    metarender::integrator::render(&world, 0).unwrap().0
+}
+
+#[test]
+fn an_imagemap_reflectance_is_the_image_under_pbrts_texture_coordinates() {
+    // tests/data/pbrt/imagemap: a quad filling the view under a uniform sky of radiance 1, so
+    // each pixel is its reflectance (one bounce, nothing occludes): 0.8 × the texel, sRGB
+    // decoded. pbrt's (u, v) = (0, 0) is the image's bottom-left and its camera's right is
+    // −x here, so the image's top-left block (255) shows at the film's top right.
+    let path = repo().join("tests/data/pbrt/imagemap/imagemap.pbrt");
+    let t = metarender::scene::pbrt::translate(&path).unwrap();
+    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+    let table: toml::Table = t.toml.parse().unwrap();
+    let m = &table["materials"].as_array().unwrap()[0];
+    assert!(close(&floats(&m["reflectance"]), &[0.8; 3], 1e-6), "{m}");
+    assert!(m["reflectance_texture"]["file"]
+        .as_str()
+        .unwrap()
+        .ends_with("quadrants.png"));
+    let film = render(load(&path, &[]));
+    // Pixels 6..=13 and 34..=41 see u or v in [0.66, 0.84] (x = ±0.5 is pixel 24 ± 13.6 at
+    // fov 20°), where bilinear filtering reads one 2×2 block only.
+    let (near, far) = (6..=13, 34..=41);
+    let quadrant = |xs: &std::ops::RangeInclusive<u32>, ys: &std::ops::RangeInclusive<u32>| {
+        region_mean(&film, xs.clone(), ys.clone())
+    };
+    let textures = crate::textures::srgb;
+    for (xs, ys, byte, which) in [
+        (&far, &near, 255, "top right"),
+        (&near, &near, 188, "top left"),
+        (&far, &far, 128, "bottom right"),
+        (&near, &far, 64, "bottom left"),
+    ] {
+        let want = 0.8 * textures(byte);
+        let got = quadrant(xs, ys);
+        // 2% for the noise of light sampling (16 spp, 64 pixels) and filtering.
+        assert!(
+            (got - want).abs() < 0.02 * want + 1e-3,
+            "{which}: {got} vs {want}"
+        );
+    }
+    // The old approximation, grey 0.5 × 0.8 everywhere, is outside these tolerances at
+    // every quadrant but one (188 ↦ 0.50): the top right is 2.5 times the bottom left's 0.4.
+    assert!(quadrant(&far, &near) > 2.0 * quadrant(&far, &far));
+    // pbrt's mapping (u, v) ↦ (su·u + du, sv·v + dv): vscale 0.25 and vdelta 0.625 put every
+    // row on the image's top blocks (v' in [0.66, 0.84]), the columns unchanged.
+    let dir = Dir::new();
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "\"string filename\" \"quadrants.png\"",
+        &format!(
+            "\"string filename\" {:?} \"float vscale\" 0.25 \"float vdelta\" 0.625",
+            path.with_file_name("quadrants.png").display().to_string()
+        ),
+    );
+    let film = render(load(&dir.write("shifted.pbrt", &text), &[]));
+    for (xs, ys, byte) in [(&far, &near, 255), (&far, &far, 255), (&near, &far, 188)] {
+        let (got, want) = (region_mean(&film, xs.clone(), ys.clone()), 0.8 * textures(byte));
+        assert!((got - want).abs() < 0.02 * want + 1e-3, "{got} vs {want}");
+    }
+}

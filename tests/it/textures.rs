@@ -18,7 +18,7 @@ use metarender::world::World;
 use crate::common::Dir;
 
 /// Writes an RGBA 8-bit PNG of `w`×`h` texels (row 0 at the top) to `path`.
-fn png(path: &Path, w: u32, h: u32, texel: impl Fn(u32, u32) -> [u8; 4]) {
+pub(crate) fn png(path: &Path, w: u32, h: u32, texel: impl Fn(u32, u32) -> [u8; 4]) {
     let file = std::fs::File::create(path).unwrap();
     let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
     enc.set_color(png::ColorType::Rgba);
@@ -30,7 +30,7 @@ fn png(path: &Path, w: u32, h: u32, texel: impl Fn(u32, u32) -> [u8; 4]) {
     enc.write_header().unwrap().write_image_data(&data).unwrap();
 }
 
-fn srgb(c: u8) -> f64 {
+pub(crate) fn srgb(c: u8) -> f64 {
     let c = f64::from(c) / 255.0;
     if c <= 0.04045 {
         c / 12.92

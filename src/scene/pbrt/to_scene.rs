@@ -65,11 +65,48 @@ pub fn translate(path: &Path, directives: &[Directive]) -> Result<Translated, Er
     b.finish()
 }
 
-/// A texture reduced to the constant the scene format can take, and why it is approximate.
+/// A texture as the scene format can take it: a constant, or a constant × an image.
 #[derive(Debug, Clone)]
 struct Tex {
+    /// The constant, or the image's factor.
     value: DVec3,
-    approximate: bool,
+    /// The image, where the texture is one (pbrt's `imagemap`, scaled).
+    image: Option<Image>,
+}
+
+/// A pbrt `imagemap` as a `reflectance_texture` table.
+#[derive(Debug, Clone)]
+struct Image {
+    /// The file, made absolute.
+    file: PathBuf,
+    /// pbrt's `uscale`, `vscale`, `udelta`, `vdelta`: (u, v) ↦ (su·u + du, sv·v + dv).
+    mapping: [f64; 4],
+    /// The scene format's `wrap` and `encoding`.
+    wrap: &'static str,
+    encoding: &'static str,
+    /// The texture's name and definition, for warnings.
+    name: String,
+    loc: Loc,
+}
+
+impl Image {
+    /// The `{ file, scale, offset, wrap, encoding }` table. pbrt's texture coordinates are the
+    /// mesh files' (origin at the image's bottom-left), the table's transform glTF's (origin
+    /// top-left, conjugated by v ↦ 1 − v): pbrt's (su, sv, du, dv) is scale (su, sv) and
+    /// offset (du, 1 − sv − dv) there.
+    fn table(&self) -> String {
+        let [su, sv, du, dv] = self.mapping;
+        format!(
+            "{{ file = {}, scale = [{}, {}], offset = [{}, {}], wrap = {}, encoding = {} }}",
+            string(&self.file.to_string_lossy()),
+            num(su),
+            num(sv),
+            num(du),
+            num(1.0 - sv - dv),
+            string(self.wrap),
+            string(self.encoding)
+        )
+    }
 }
 
 /// How a material's surfaces must be oriented (see [`Builder::orient`]).
@@ -567,8 +604,23 @@ impl Builder {
 
     /// A colour parameter of a material, textures reduced to constants.
     fn colour(&mut self, params: &[Param], name: &str, default: DVec3) -> Result<DVec3, Error> {
+        let (c, image) = self.albedo(params, name, default)?;
+        Ok(match image {
+            Some(i) => self.reduce(c, &i, name),
+            None => c,
+        })
+    }
+
+    /// A colour parameter of a material that may be an image: the constant (an image's
+    /// factor) and the image.
+    fn albedo(
+        &mut self,
+        params: &[Param],
+        name: &str,
+        default: DVec3,
+    ) -> Result<(DVec3, Option<Image>), Error> {
         Ok(match params.colour(name, SpectrumUse::Plain)? {
-            None => default,
+            None => (default, None),
             Some(Colour::Rgb(c, note)) => {
                 if let Some(note) = note {
                     let at = params.find(name, &["spectrum"]).map(|p| p.loc.clone());
@@ -576,9 +628,12 @@ impl Builder {
                         self.warn(&at, format!("\"spectrum {name}\": {note}"));
                     }
                 }
-                c
+                (c, None)
             }
-            Some(Colour::Texture(t, at)) => self.texture_value(&t, &at)?,
+            Some(Colour::Texture(t, at)) => {
+                let t = self.texture_named(&t, &at)?;
+                (t.value, t.image)
+            }
         })
     }
 
@@ -587,18 +642,42 @@ impl Builder {
         Ok(match params.float_or_texture(name)? {
             None => default,
             Some(Float::Value(x)) => x,
-            Some(Float::Texture(t, at)) => self.texture_value(&t, &at)?.x,
+            Some(Float::Texture(t, at)) => {
+                let t = self.texture_named(&t, &at)?;
+                self.constant(&t, name).x
+            }
         })
     }
 
-    fn texture_value(&mut self, name: &str, at: &Loc) -> Result<DVec3, Error> {
+    fn texture_named(&self, name: &str, at: &Loc) -> Result<Tex, Error> {
         match self.textures.get(name) {
-            Some(t) => Ok(t.value),
+            Some(t) => Ok(t.clone()),
             None => Err((at.clone(), format!("no texture named {name:?}"))),
         }
     }
 
-    /// `Texture "name" "spectrum"|"float" "class"`: reduced to the constant it is, or its mean.
+    /// The constant `t` is reduced to where the scene format takes no image (`what` names the
+    /// parameter): an image's factor × grey 0.5, with a warning at the image's definition.
+    fn constant(&mut self, t: &Tex, what: &str) -> DVec3 {
+        match &t.image {
+            Some(i) => self.reduce(t.value, i, what),
+            None => t.value,
+        }
+    }
+
+    fn reduce(&mut self, factor: DVec3, image: &Image, what: &str) -> DVec3 {
+        self.warn(
+            &image.loc,
+            format!(
+                "Texture {:?} \"imagemap\" read as {what:?}, which takes no image here: approximated by grey 0.5 × its scale",
+                image.name
+            ),
+        );
+        0.5 * factor
+    }
+
+    /// `Texture "name" "spectrum"|"float" "class"`: a constant, a constant × an image, or
+    /// (approximated) the constant nearest it.
     fn texture(&mut self, d: &Directive) -> Result<(), Error> {
         let (name, class, loc) = (&d.strs[0], d.strs[2].as_str(), &d.loc);
         let float = match d.strs[1].as_str() {
@@ -614,67 +693,72 @@ impl Builder {
             }
         };
         let p = &d.params;
-        // A texture parameter: a value, or another texture.
-        let arg = |b: &mut Builder, key: &str, default: f64| -> Result<(DVec3, bool), Error> {
+        // A texture parameter: a value, or another texture; `scale` and `amount` are float
+        // textures whatever the texture's type.
+        let arg = |b: &mut Builder, key: &str, default: f64, float: bool| -> Result<Tex, Error> {
+            let value = |v: DVec3| Tex {
+                value: v,
+                image: None,
+            };
             if float {
                 match p.float_or_texture(key)? {
-                    None => Ok((DVec3::splat(default), false)),
-                    Some(Float::Value(x)) => Ok((DVec3::splat(x), false)),
-                    Some(Float::Texture(t, at)) => {
-                        b.texture_value(&t, &at)?;
-                        Ok((b.textures[&t].value, b.textures[&t].approximate))
-                    }
+                    None => Ok(value(DVec3::splat(default))),
+                    Some(Float::Value(x)) => Ok(value(DVec3::splat(x))),
+                    Some(Float::Texture(t, at)) => b.texture_named(&t, &at),
                 }
             } else {
-                match p.colour(key, SpectrumUse::Plain)? {
-                    None => Ok((DVec3::splat(default), false)),
-                    Some(Colour::Rgb(c, note)) => Ok((c, note.is_some())),
-                    Some(Colour::Texture(t, at)) => {
-                        b.texture_value(&t, &at)?;
-                        Ok((b.textures[&t].value, b.textures[&t].approximate))
-                    }
-                }
+                let (c, image) = b.albedo(p, key, DVec3::splat(default))?;
+                Ok(Tex { value: c, image })
             }
         };
-        let (value, approximate, why) = match class {
-            "constant" => {
-                let (v, a) = arg(self, "value", 1.0)?;
-                (v, a, "")
-            }
+        let tex = match class {
+            "constant" => arg(self, "value", 1.0, float)?,
             "scale" => {
-                // `scale` is a float texture whatever the type of `tex`.
-                let (t, a) = arg(self, "tex", 1.0)?;
-                let s = self.float(p, "scale", 1.0)?;
-                (t * s, a, "")
+                let (t, s) = (arg(self, "tex", 1.0, float)?, arg(self, "scale", 1.0, true)?);
+                match (t.image, s.image) {
+                    (Some(i), Some(j)) => {
+                        let s = self.reduce(s.value, &j, "scale");
+                        Tex {
+                            value: t.value * s.x,
+                            image: Some(i),
+                        }
+                    }
+                    (i, j) => Tex {
+                        value: t.value * s.value.x,
+                        image: i.or(j),
+                    },
+                }
             }
             "mix" => {
-                let ((t1, a), (t2, b)) = (arg(self, "tex1", 0.0)?, arg(self, "tex2", 1.0)?);
-                let amount = self.float(p, "amount", 0.5)?;
-                (t1.lerp(t2, amount), a || b, "")
+                let (t1, t2) = (arg(self, "tex1", 0.0, float)?, arg(self, "tex2", 1.0, float)?);
+                let a = arg(self, "amount", 0.5, true)?;
+                let amount = self.constant(&a, "amount").x;
+                match amount {
+                    0.0 => t1,
+                    1.0 => t2,
+                    _ => Tex {
+                        value: self
+                            .constant(&t1, "tex1")
+                            .lerp(self.constant(&t2, "tex2"), amount),
+                        image: None,
+                    },
+                }
             }
             "checkerboard" => {
-                let ((t1, _), (t2, _)) = (arg(self, "tex1", 1.0)?, arg(self, "tex2", 0.0)?);
-                (0.5 * (t1 + t2), true, "by the mean of its two textures")
-            }
-            "imagemap" => {
-                let scale = p.float("scale")?.unwrap_or(1.0);
-                let file = p.string("filename")?.map(|f| f.0).unwrap_or_default();
-                let why = format!(
-                    "image {file:?} approximated by grey 0.5 × scale (the scene format has no image textures on its own materials)"
-                );
-                self.warn(loc, format!("Texture {name:?} \"imagemap\": {why}"));
-                self.textures.insert(
-                    name.clone(),
-                    Tex {
-                        value: DVec3::splat(0.5 * scale),
-                        approximate: true,
-                    },
+                let (t1, t2) = (arg(self, "tex1", 1.0, float)?, arg(self, "tex2", 0.0, float)?);
+                self.warn(
+                    loc,
+                    format!("Texture {name:?} \"checkerboard\": approximated by the mean of its two textures"),
                 );
                 for q in p {
                     q.used.set(true);
                 }
-                return Ok(());
+                Tex {
+                    value: 0.5 * (self.constant(&t1, "tex1") + self.constant(&t2, "tex2")),
+                    image: None,
+                }
             }
+            "imagemap" => self.imagemap(name, p, loc)?,
             other => {
                 for q in p {
                     q.used.set(true);
@@ -683,25 +767,119 @@ impl Builder {
                     loc,
                     format!("Texture {name:?} {other:?}: approximated by grey 0.5"),
                 );
-                self.textures.insert(
-                    name.clone(),
-                    Tex {
-                        value: DVec3::splat(0.5),
-                        approximate: true,
-                    },
-                );
-                return Ok(());
+                Tex {
+                    value: DVec3::splat(0.5),
+                    image: None,
+                }
             }
         };
-        if !why.is_empty() {
+        self.textures.insert(name.clone(), tex);
+        Ok(())
+    }
+
+    /// `Texture "name" … "imagemap"` (pbrt-v4's `ImageTexture` with its `UVMapping`): the
+    /// image × `scale`, or grey 0.5 × `scale` when the file is not found.
+    fn imagemap(&mut self, name: &str, p: &[Param], loc: &Loc) -> Result<Tex, Error> {
+        let scale = p.float("scale")?.unwrap_or(1.0);
+        let grey = Tex {
+            value: DVec3::splat(0.5 * scale),
+            image: None,
+        };
+        let Some((file, at)) = p.string("filename")? else {
             self.warn(
                 loc,
-                format!("Texture {name:?} {class:?}: approximated {why}"),
+                format!("Texture {name:?} \"imagemap\": no \"string filename\": approximated by grey 0.5 × scale"),
+            );
+            return Ok(grey);
+        };
+        let path = self.resolve(&file);
+        if metarender_texture::resolve(&self.dir, &file).is_none() {
+            self.warn(
+                &at,
+                format!("Texture {name:?} \"imagemap\": image {} not found: approximated by grey 0.5 × scale", path.display()),
+            );
+            for q in p {
+                q.used.set(true);
+            }
+            return Ok(grey);
+        }
+        let mut mapping = [1.0, 1.0, 0.0, 0.0];
+        for (m, key) in mapping.iter_mut().zip(["uscale", "vscale", "udelta", "vdelta"]) {
+            if let Some(x) = p.float(key)? {
+                *m = x;
+            }
+        }
+        if let Some((m, at)) = p.string("mapping")?.filter(|(m, _)| m != "uv") {
+            self.warn(
+                &at,
+                format!("Texture {name:?} \"imagemap\": mapping {m:?} approximated by \"uv\""),
             );
         }
-        self.textures
-            .insert(name.clone(), Tex { value, approximate });
-        Ok(())
+        let wrap = match p.string("wrap")? {
+            None => "repeat",
+            Some((w, at)) => match w.as_str() {
+                "repeat" => "repeat",
+                "clamp" => "clamp",
+                other => {
+                    let (ours, how) = if other == "black" {
+                        ("clamp", "\"clamp\" (the edge texels, not black)")
+                    } else {
+                        ("repeat", "\"repeat\"")
+                    };
+                    self.warn(
+                        &at,
+                        format!("Texture {name:?} \"imagemap\": wrap {other:?} approximated by {how}"),
+                    );
+                    ours
+                }
+            },
+        };
+        // pbrt-v4: sRGB for PNG files, linear for others, unless `encoding` says.
+        let png = Path::new(&file)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        let encoding = match p.string("encoding")? {
+            None if png => "srgb",
+            None => "linear",
+            Some((e, at)) => match e.as_str() {
+                "sRGB" => "srgb",
+                "linear" => "linear",
+                other => {
+                    self.warn(
+                        &at,
+                        format!("Texture {name:?} \"imagemap\": encoding {other:?} approximated by \"sRGB\""),
+                    );
+                    "srgb"
+                }
+            },
+        };
+        if let Some((f, at)) = p
+            .string("filter")?
+            .filter(|(f, _)| f != "bilinear" && f != "trilinear")
+        {
+            self.warn(
+                &at,
+                format!("Texture {name:?} \"imagemap\": filter {f:?} approximated by trilinear MIP mapping"),
+            );
+        }
+        let _ = p.float("maxanisotropy")?;
+        if p.boolean("invert")? == Some(true) {
+            self.warn(
+                loc,
+                format!("Texture {name:?} \"imagemap\": \"invert\" skipped (the image is read as it is)"),
+            );
+        }
+        Ok(Tex {
+            value: DVec3::splat(scale),
+            image: Some(Image {
+                file: path,
+                mapping,
+                wrap,
+                encoding,
+                name: name.to_owned(),
+                loc: loc.clone(),
+            }),
+        })
     }
 
     /// The TOML body of a material of pbrt type `kind`, and its sidedness; `None` for
@@ -712,8 +890,20 @@ impl Builder {
         p: &[Param],
         loc: &Loc,
     ) -> Result<Option<(String, Sidedness)>, Error> {
-        let refl = |b: &mut Builder, key: &str, default: f64| -> Result<DVec3, Error> {
-            let c = b.colour(p, key, DVec3::splat(default))?;
+        // A reflectance × `factor` as TOML keys: `reflectance` (clamped to [0, 1]) and, where
+        // it is an image and the material takes one (`images`), `reflectance_texture`.
+        let refl = |b: &mut Builder,
+                    key: &str,
+                    default: f64,
+                    factor: f64,
+                    images: bool|
+         -> Result<String, Error> {
+            let (c, image) = b.albedo(p, key, DVec3::splat(default))?;
+            let (c, image) = match image {
+                Some(i) if !images => (b.reduce(c, &i, key), None),
+                i => (c, i),
+            };
+            let c = c * factor;
             let clamped = c.clamp(DVec3::ZERO, DVec3::ONE);
             if clamped != c {
                 b.warn(
@@ -724,7 +914,11 @@ impl Builder {
                     ),
                 );
             }
-            Ok(clamped)
+            let mut keys = format!("reflectance = {}\n", vec3(clamped));
+            if let Some(i) = image {
+                let _ = writeln!(keys, "reflectance_texture = {}", i.table());
+            }
+            Ok(keys)
         };
         // pbrt's roughness with `remaproughness` (α = √roughness, the scene format's meaning)
         // or without it (α as given).
@@ -758,19 +952,18 @@ impl Builder {
         Ok(Some(match kind {
             "diffuse" => (
                 format!(
-                    "type = \"diffuse\"\nreflectance = {}\n",
-                    vec3(refl(self, "reflectance", 0.5)?)
+                    "type = \"diffuse\"\n{}",
+                    refl(self, "reflectance", 0.5, 1.0, true)?
                 ),
                 Sidedness::Any,
             ),
             "coateddiffuse" => {
-                let r = refl(self, "reflectance", 0.5)?;
+                let r = refl(self, "reflectance", 0.5, 1.0, true)?;
                 let rough = roughness(self)?;
                 let e = eta(self, 1.5)?;
                 (
                     format!(
-                        "type = \"coated-diffuse\"\nreflectance = {}\nroughness = {}\neta = {}\n",
-                        vec3(r),
+                        "type = \"coated-diffuse\"\n{r}roughness = {}\neta = {}\n",
                         num(rough),
                         num(e.max(1.0))
                     ),
@@ -792,7 +985,7 @@ impl Builder {
                     self.float(p, "conductor.roughness", 0.0)?
                 };
                 let body = if p.colour(r_key, SpectrumUse::Plain)?.is_some() {
-                    format!("reflectance = {}\n", vec3(refl(self, r_key, 1.0)?))
+                    refl(self, r_key, 1.0, 1.0, false)?
                 } else {
                     let cu_eta = DVec3::new(0.3188, 0.9656, 1.1574);
                     let cu_k = DVec3::new(3.1047, 2.5776, 2.4530);
@@ -822,17 +1015,11 @@ impl Builder {
                 )
             }
             "diffusetransmission" => {
-                let r = refl(self, "reflectance", 0.25)?;
                 let scale = self.float(p, "scale", 1.0)?;
+                let r = refl(self, "reflectance", 0.25, scale, true)?;
                 self.warn(loc, "Material \"diffusetransmission\": approximated by \"diffuse\" (its transmission is lost)".into());
                 let _ = self.colour(p, "transmittance", DVec3::splat(0.25))?;
-                (
-                    format!(
-                        "type = \"diffuse\"\nreflectance = {}\n",
-                        vec3((r * scale).min(DVec3::ONE))
-                    ),
-                    Sidedness::Any,
-                )
+                (format!("type = \"diffuse\"\n{r}"), Sidedness::Any)
             }
             "mix" => {
                 let Some((names, at)) = p.strings("materials") else {
