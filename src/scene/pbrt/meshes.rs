@@ -26,6 +26,55 @@ pub struct InlineMesh {
     pub uvs: Option<Vec<[f32; 2]>>,
 }
 
+/// Segments of a whole disk made triangles ([`disk`]).
+pub const DISK_SEGMENTS: u32 = 128;
+
+/// pbrt's `disk` (radius `radius`, hole `inner`, swept over `phimax` degrees, in the plane
+/// z = `height`, facing +z) as triangles: a fan (a ring of quads around a hole) of
+/// [`DISK_SEGMENTS`] per turn, both radii scaled by √(θ / sin θ) for segments of angle θ so
+/// that the area is the disk's (an area light keeps its power).
+pub fn disk(height: f64, radius: f64, inner: f64, phimax: f64) -> InlineMesh {
+    let turn = (phimax.clamp(1e-3, 360.0) / 360.0).min(1.0);
+    let n = ((f64::from(DISK_SEGMENTS) * turn).ceil() as u32).max(3);
+    let theta = turn * std::f64::consts::TAU / f64::from(n);
+    let k = (theta / theta.sin()).sqrt();
+    let ring = |r: f64| -> Vec<[f32; 3]> {
+        (0..=n)
+            .map(|i| {
+                let phi = theta * f64::from(i);
+                [
+                    (k * r * phi.cos()) as f32,
+                    (k * r * phi.sin()) as f32,
+                    height as f32,
+                ]
+            })
+            .collect()
+    };
+    let mut positions = ring(radius);
+    let outer = |i: u32| i;
+    let mut indices = Vec::new();
+    if inner > 0.0 {
+        positions.extend(ring(inner.min(radius)));
+        let hole = |i: u32| n + 1 + i;
+        for i in 0..n {
+            indices.push([hole(i), outer(i), outer(i + 1)]);
+            indices.push([hole(i), outer(i + 1), hole(i + 1)]);
+        }
+    } else {
+        positions.push([0.0, 0.0, height as f32]);
+        let centre = n + 1;
+        for i in 0..n {
+            indices.push([centre, outer(i), outer(i + 1)]);
+        }
+    }
+    InlineMesh {
+        positions,
+        indices,
+        normals: None,
+        uvs: None,
+    }
+}
+
 /// The directory the meshes are written in.
 pub fn cache_dir() -> PathBuf {
     std::env::temp_dir().join("metarender-pbrt-meshes")

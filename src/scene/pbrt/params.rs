@@ -20,6 +20,9 @@ pub enum Colour {
     Rgb(DVec3, Option<String>),
     /// `"texture name" "tex"`.
     Texture(String, Loc),
+    /// `"spectrum name" "file.spd"`: a spectrum file, as written (a string that is none of
+    /// pbrt-v4's named spectra).
+    File(String, Loc),
 }
 
 /// A float parameter: a number or a texture's name.
@@ -138,8 +141,7 @@ pub trait ParamList {
     /// A colour: `rgb`, `spectrum` (named or sampled), `blackbody`, or a `texture`.
     ///
     /// # Errors
-    /// An unknown named spectrum, a malformed sampled one, a bad temperature, a count that is
-    /// not one colour.
+    /// A malformed sampled spectrum, a bad temperature, a count that is not one colour.
     fn colour(&self, name: &str, usage: SpectrumUse) -> Result<Option<Colour>, Error> {
         let Some(p) = self.find(name, &["rgb", "spectrum", "blackbody", "texture"]) else {
             return Ok(None);
@@ -168,12 +170,7 @@ pub trait ParamList {
                     DVec3::ONE,
                     (!exact).then(|| format!("illuminant {:?} approximated as white", v[0])),
                 ),
-                None => {
-                    return bad(&format!(
-                        "{:?} is not one of pbrt-v4's named spectra (spectrum files are not supported)",
-                        v[0]
-                    ));
-                }
+                None => Colour::File(v[0].clone(), p.loc.clone()),
             },
             (Values::Strs(v), "texture") if v.len() == 1 => {
                 Colour::Texture(v[0].clone(), p.loc.clone())

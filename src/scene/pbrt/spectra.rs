@@ -59,6 +59,31 @@ pub fn named(name: &str) -> Option<Named> {
     }
 }
 
+/// The named spectrum a spectrum file of pbrt's older scenes stands for, by its name:
+/// `…/Au.eta.spd` is `metal-Au-eta` (pbrt-v4 ships those tables built in).
+pub fn named_for_file(file: &str) -> Option<(String, DVec3)> {
+    let stem = std::path::Path::new(file).file_stem()?.to_str()?;
+    let (metal, part) = stem.rsplit_once('.')?;
+    let name = format!("metal-{metal}-{part}");
+    match named(&name)? {
+        Named::Rgb(c) => Some((name, c)),
+        Named::Illuminant { .. } => None,
+    }
+}
+
+/// The numbers of a spectrum file (pbrt's `.spd`: wavelength–value pairs, `#` comments), read
+/// as [`sampled`]; `None` when it is not that.
+pub fn from_file_text(text: &str) -> Option<DVec3> {
+    let mut pairs = Vec::new();
+    for line in text.lines() {
+        let line = line.split('#').next().unwrap_or("");
+        for word in line.split_whitespace() {
+            pairs.push(word.parse::<f64>().ok().filter(|x| x.is_finite())?);
+        }
+    }
+    sampled(&pairs)
+}
+
 /// A sampled spectrum `[λ0 v0 λ1 v1 …]` (λ increasing) read at the three wavelengths, or
 /// `None` for an odd count or wavelengths out of order.
 pub fn sampled(pairs: &[f64]) -> Option<DVec3> {

@@ -25,6 +25,7 @@ use super::Loc;
 use super::graphics_state::{self, GraphicsState, MaterialRef};
 use super::meshes::{self, InlineMesh};
 use super::params::{Colour, Float, ParamList, SpectrumUse};
+use super::spectra;
 use super::parser::{Directive, Error, Param};
 use crate::scene::translated::{Translated, matrix, num, string, vec3};
 
@@ -145,7 +146,7 @@ enum Placed {
     },
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 enum MeshSource {
     /// Written inline (index into `Builder::inline`).
     Inline(usize),
@@ -193,10 +194,9 @@ struct Builder {
     area_lights: Vec<(DVec3, bool, bool)>,
     textures: HashMap<String, Tex>,
     inline: Vec<InlineMesh>,
-    /// Inline meshes already written, by index and whether their winding is flipped.
-    written: HashMap<(usize, bool), PathBuf>,
-    /// Flipped copies of PLY files.
-    flipped_files: HashMap<PathBuf, PathBuf>,
+    /// Meshes already written, by source and whether their winding is flipped and their
+    /// normals negated.
+    written: HashMap<(MeshSource, bool, bool), PathBuf>,
     objects_def: HashMap<String, Object>,
     object_order: Vec<String>,
     /// The object being defined.
@@ -598,8 +598,38 @@ impl Builder {
                 );
                 DVec3::ONE
             }
+            Some(Colour::File(file, at)) => self.spectrum_file(&file, &at, name, DVec3::ONE),
         };
         Ok(c * scale)
+    }
+
+    /// A spectrum file (`"spectrum name" "file.spd"`) as RGB, approximated: read at the three
+    /// wavelengths; a missing file by the named spectrum its name stands for
+    /// ([`spectra::named_for_file`]), else `default`. Each case is one warning.
+    fn spectrum_file(&mut self, file: &str, at: &Loc, name: &str, default: DVec3) -> DVec3 {
+        let path = self.resolve(file);
+        let text = std::fs::read_to_string(&path).ok();
+        if let Some(text) = &text {
+            if let Some(c) = spectra::from_file_text(text) {
+                self.warn(at, format!("\"spectrum {name}\": file {file:?} read at 611, 549 and 464 nm: approximated"));
+                return c;
+            }
+        }
+        let why = if text.is_some() {
+            "is not wavelength-value pairs"
+        } else {
+            "not found"
+        };
+        match spectra::named_for_file(file) {
+            Some((named, c)) => {
+                self.warn(at, format!("\"spectrum {name}\": file {file:?} {why}: approximated by pbrt-v4's named spectrum {named:?}"));
+                c
+            }
+            None => {
+                self.warn(at, format!("\"spectrum {name}\": file {file:?} {why}: skipped (the default {})", vec3(default)));
+                default
+            }
+        }
     }
 
     /// A colour parameter of a material, textures reduced to constants.
@@ -634,6 +664,7 @@ impl Builder {
                 let t = self.texture_named(&t, &at)?;
                 (t.value, t.image)
             }
+            Some(Colour::File(file, at)) => (self.spectrum_file(&file, &at, name, default), None),
         })
     }
 
@@ -1193,7 +1224,7 @@ impl Builder {
         let kind = d.strs[0].as_str();
         if !matches!(
             kind,
-            "trianglemesh" | "plymesh" | "loopsubdiv" | "bilinearmesh" | "sphere"
+            "trianglemesh" | "plymesh" | "loopsubdiv" | "bilinearmesh" | "sphere" | "disk"
         ) {
             for q in p {
                 q.used.set(true);
@@ -1319,6 +1350,24 @@ impl Builder {
             }
             let flat = !ply_has_normals(&path);
             return Ok((MeshSource::File(path), 0, flat));
+        }
+        if kind == "disk" {
+            let radius = p.float("radius")?.unwrap_or(1.0);
+            let inner = p.float("innerradius")?.unwrap_or(0.0);
+            let height = p.float("height")?.unwrap_or(0.0);
+            let phimax = p.float("phimax")?.unwrap_or(360.0);
+            if !(radius > 0.0 && inner >= 0.0 && inner < radius && phimax > 0.0) {
+                return Err((
+                    loc.clone(),
+                    format!("Shape \"disk\": radius {radius}, innerradius {inner}, phimax {phimax} make no disk"),
+                ));
+            }
+            self.warn(
+                loc,
+                format!("Shape \"disk\": approximated by {} triangles of its area", meshes::DISK_SEGMENTS),
+            );
+            self.inline.push(meshes::disk(height, radius, inner, phimax));
+            return Ok((MeshSource::Inline(self.inline.len() - 1), 0, true));
         }
         let Some((pos, _)) = p.nums("P", &["point3"]) else {
             return Err((loc.clone(), format!("Shape {kind:?}: no \"point3 P\"")));
@@ -1499,7 +1548,7 @@ impl Builder {
                     *flat && *subdivide == 0,
                     has_normals,
                 );
-                let file = self.mesh_file(source, flip || negate, loc)?;
+                let file = self.mesh_file(source, (flip, negate), loc)?;
                 let mut t = format!(
                     "type = \"mesh\"\nfile = {}\nmaterial = {}\nshading = {}\ntransform = [{}]\n",
                     string(&file.to_string_lossy()),
@@ -1525,53 +1574,57 @@ impl Builder {
         Ok(())
     }
 
-    /// The file of a mesh, written (inline meshes) or copied with its winding and normals
-    /// reversed (`flip`).
-    fn mesh_file(&mut self, source: &MeshSource, flip: bool, loc: &Loc) -> Result<PathBuf, Error> {
+    /// The file of a mesh, written (inline meshes) or copied with its winding reversed
+    /// (`flip`) and its vertex normals negated (`negate`), each on its own: a mesh without
+    /// normals that must only have them negated is the file as it is.
+    fn mesh_file(
+        &mut self,
+        source: &MeshSource,
+        (flip, negate): (bool, bool),
+        loc: &Loc,
+    ) -> Result<PathBuf, Error> {
         let fail = |e: String| (loc.clone(), e);
-        match source {
-            MeshSource::Inline(i) => {
-                if let Some(p) = self.written.get(&(*i, flip)) {
-                    return Ok(p.clone());
-                }
-                let m = &self.inline[*i];
-                let mesh = InlineMesh {
-                    positions: m.positions.clone(),
-                    indices: if flip {
-                        m.indices.iter().map(|&[a, b, c]| [a, c, b]).collect()
-                    } else {
-                        m.indices.clone()
-                    },
-                    normals: m.normals.as_ref().map(|n| {
-                        if flip {
-                            n.iter().map(|v| v.map(|x| -x)).collect()
-                        } else {
-                            n.clone()
-                        }
-                    }),
-                    uvs: m.uvs.clone(),
-                };
-                let path = meshes::write(mesh).map_err(fail)?;
-                self.written.insert((*i, flip), path.clone());
-                Ok(path)
-            }
-            MeshSource::File(path) if !flip => Ok(path.clone()),
-            MeshSource::File(path) => {
-                if let Some(p) = self.flipped_files.get(path) {
-                    return Ok(p.clone());
-                }
-                let b = metarender_meshio::load_ply(path).map_err(|e| fail(e.to_string()))?;
-                let mesh = InlineMesh {
-                    positions: b.positions.points().to_vec(),
-                    indices: b.indices.iter().map(|&[a, b, c]| [a, c, b]).collect(),
-                    normals: b.normals.map(|n| n.iter().map(|v| v.map(|x| -x)).collect()),
-                    uvs: b.uvs,
-                };
-                let out = meshes::write(mesh).map_err(fail)?;
-                self.flipped_files.insert(path.clone(), out.clone());
-                Ok(out)
-            }
+        let oriented = |m: InlineMesh| InlineMesh {
+            indices: if flip {
+                m.indices.iter().map(|&[a, b, c]| [a, c, b]).collect()
+            } else {
+                m.indices
+            },
+            normals: m
+                .normals
+                .map(|n| if negate { n.iter().map(|v| v.map(|x| -x)).collect() } else { n }),
+            ..m
+        };
+        let key = (source.clone(), flip, negate);
+        if let Some(p) = self.written.get(&key) {
+            return Ok(p.clone());
         }
+        let mesh = match source {
+            MeshSource::Inline(i) => {
+                let m = &self.inline[*i];
+                InlineMesh {
+                    positions: m.positions.clone(),
+                    indices: m.indices.clone(),
+                    normals: m.normals.clone(),
+                    uvs: m.uvs.clone(),
+                }
+            }
+            MeshSource::File(path) if !flip && !(negate && ply_has_normals(path)) => {
+                return Ok(path.clone());
+            }
+            MeshSource::File(path) => {
+                let b = metarender_meshio::load_ply(path).map_err(|e| fail(e.to_string()))?;
+                InlineMesh {
+                    positions: b.positions.points().to_vec(),
+                    indices: b.indices,
+                    normals: b.normals,
+                    uvs: b.uvs,
+                }
+            }
+        };
+        let path = meshes::write(oriented(mesh)).map_err(fail)?;
+        self.written.insert(key, path.clone());
+        Ok(path)
     }
 
     /// The TOML scene.
