@@ -7,8 +7,8 @@ use toml::Spanned;
 use toml::de::DeValue;
 
 use super::check::Rgb;
-use super::pbr_material::TextureRef;
 use super::error::SceneError;
+use super::pbr_material::TextureRef;
 use super::{Loader, check};
 use crate::render::bsdf::ConductorFresnel;
 use crate::render::material::{Emission, Material, Scattering};

@@ -113,18 +113,18 @@ fn unit_scale() -> [f32; 2] {
 }
 
 impl TextureRef {
-    /// The file, offset, rotation, scale, wrap and encoding.
-    fn parts(&self) -> (&str, [f32; 2], f32, [f32; 2], Option<&str>, Option<&str>) {
+    /// The table this is (a file alone has the identity transform and the slot's defaults).
+    fn table(&self) -> TextureTable {
         match self {
-            TextureRef::File(f) => (f, [0.0; 2], 0.0, [1.0; 2], None, None),
-            TextureRef::Table(t) => (
-                &t.file,
-                t.offset,
-                t.rotation,
-                t.scale,
-                t.wrap.as_deref(),
-                t.encoding.as_deref(),
-            ),
+            TextureRef::File(f) => TextureTable {
+                file: f.clone(),
+                offset: [0.0; 2],
+                rotation: 0.0,
+                scale: unit_scale(),
+                wrap: None,
+                encoding: None,
+            },
+            TextureRef::Table(t) => t.clone(),
         }
     }
 }
@@ -434,8 +434,8 @@ impl Loader<'_> {
         t: &Spanned<TextureRef>,
         encoding: Encoding,
     ) -> Result<(Wanted, UvMap), SceneError> {
-        let (file, offset, rotation, scale, wrap, given) = t.get_ref().parts();
-        let encoding = match given {
+        let table = t.get_ref().table();
+        let encoding = match table.encoding.as_deref() {
             None => encoding,
             Some("srgb") => Encoding::Srgb,
             Some("linear") => Encoding::Linear,
@@ -446,7 +446,7 @@ impl Loader<'_> {
                 ));
             }
         };
-        let wrap = match wrap {
+        let wrap = match table.wrap.as_deref() {
             None | Some("repeat") => Wrap::Repeat,
             Some("clamp") => Wrap::Clamp,
             Some("mirror") => Wrap::Mirror,
@@ -459,11 +459,11 @@ impl Loader<'_> {
         };
         let w = Wanted {
             dir: self.dir.clone(),
-            written: file.to_owned(),
+            written: table.file,
             encoding,
             wrap,
         };
-        Ok((w, gltf_uv_map(offset, rotation, scale)))
+        Ok((w, gltf_uv_map(table.offset, table.rotation, table.scale)))
     }
 }
 

@@ -273,21 +273,30 @@ fn killeroo_pbrt_matches_the_hand_conversion() {
     assert_eq!(pbrt.geometry.surfaces.len(), toml.geometry.surfaces.len());
     // The image is the hand conversion's mirrored (pbrt's camera is left-handed, the TOML's
     // right-handed): each half's mean equals the other image's opposite half within noise.
-    let render = |d: SceneDesc| {
-        let world = metarender::world::World::build(d).unwrap();
-        metarender::integrator::render(&world, 0).unwrap().0
-    };
-    let (a, b) = (render(pbrt), render(toml));
-    let halves = |f: &metarender::render::film::Film, mirror: bool| {
-        let (mut left, mut right) = (Vec::new(), Vec::new());
-        for y in 0..40 {
-            for x in 0..40 {
-                let xx = if mirror { 39 - x } else { x };
+    assert_mirrored_bands(&render(pbrt), &render(toml), 2, 0.02);
+}
+
+/// Each of `bands` vertical strips of `a` (the import) has the mean of `b`'s (the hand
+/// conversion's) mirrored strip, within 5 standard errors of the difference plus `allowance`
+/// × the mean (for what the conversion rounds), and some strip differs from its mirror image
+/// by more than 10%: an import that is not mirrored against the hand conversion fails.
+fn assert_mirrored_bands(
+    a: &metarender::render::film::Film,
+    b: &metarender::render::film::Film,
+    bands: u32,
+    allowance: f64,
+) {
+    let (w, h) = (a.width, a.height);
+    let strips = |f: &metarender::render::film::Film, mirror: bool| {
+        let mut out = vec![Vec::new(); bands as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let xx = if mirror { w - 1 - x } else { x };
                 let v = f64::from(f.get(xx, y).dot(Vec3::splat(1.0 / 3.0)));
-                if x < 20 { &mut left } else { &mut right }.push(v);
+                out[(x * bands / w) as usize].push(v);
             }
         }
-        (left, right)
+        out
     };
     let stats = |xs: &[f64]| {
         let n = xs.len() as f64;
@@ -295,20 +304,25 @@ fn killeroo_pbrt_matches_the_hand_conversion() {
         let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
         (m, var / n)
     };
-    let ((al, ar), (bl, br)) = (halves(&a, false), halves(&b, true));
-    for (x, y, side) in [(&al, &bl, "left"), (&ar, &br, "right")] {
+    let (sa, sb) = (strips(a, false), strips(b, true));
+    let mut means = Vec::new();
+    for (i, (x, y)) in sa.iter().zip(&sb).enumerate() {
         let ((mx, vx), (my, vy)) = (stats(x), stats(y));
-        // Pixel means are correlated with the scene's content, not only noise: 5 standard
-        // errors of the difference, plus 2% for the rounded camera.
-        let tol = 5.0 * (vx + vy).sqrt() + 0.02 * my;
+        // Pixel means are correlated with the scene's content, not only noise.
+        let tol = 5.0 * (vx + vy).sqrt() + allowance * my;
         assert!(
             (mx - my).abs() < tol,
-            "{side} half: {mx} vs {my} (tolerance {tol})"
+            "strip {i} of {bands}: {mx} vs {my} (tolerance {tol})"
         );
+        means.push(mx);
     }
-    // The halves differ: without the mirror the comparison would fail.
-    let ((l, _), (r, _)) = (stats(&al), stats(&ar));
-    assert!((l - r).abs() > 0.1 * l.max(r), "halves {l} and {r}");
+    // The image is not symmetric: without the mirror the comparison would fail.
+    let n = means.len();
+    let top = means.iter().copied().fold(0.0, f64::max);
+    let asymmetry = (0..n)
+        .map(|i| (means[i] - means[n - 1 - i]).abs())
+        .fold(0.0, f64::max);
+    assert!(asymmetry > 0.1 * top, "strips {means:?}");
 }
 
 #[test]
@@ -318,7 +332,7 @@ fn unsupported_directives_and_parameters_are_one_located_warning_each() {
         "scene.pbrt",
         "LookAt 0 -5 0  0 0 0  0 0 1\nCamera \"perspective\" \"float fov\" 40\n\
          PixelFilter \"gaussian\"\nWorldBegin\n\
-         Shape \"disk\" \"float radius\" 1\n\
+         Shape \"cylinder\" \"float radius\" 1\n\
          Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5] \"float sigma\" 20\n\
          Shape \"sphere\" \"float radius\" 1 \"float zmax\" 0.5\n\
          LightSource \"point\" \"point3 from\" [0 -3 3] \"blackbody I\" 3000\n\
@@ -328,7 +342,7 @@ fn unsupported_directives_and_parameters_are_one_located_warning_each() {
     let p = path.display();
     let want = [
         format!("{p}:3:1: PixelFilter \"gaussian\" approximated by a box filter"),
-        format!("{p}:5:1: Shape \"disk\" skipped"),
+        format!("{p}:5:1: Shape \"cylinder\" skipped"),
         format!("{p}:6:52: Material \"diffuse\": parameter \"float sigma\" skipped"),
         format!(
             "{p}:7:1: Shape \"sphere\": a partial sphere (zmin, zmax, phimax) approximated by the whole sphere"
@@ -521,10 +535,12 @@ fn an_imagemap_reflectance_is_the_image_under_pbrts_texture_coordinates() {
     let table: toml::Table = t.toml.parse().unwrap();
     let m = &table["materials"].as_array().unwrap()[0];
     assert!(close(&floats(&m["reflectance"]), &[0.8; 3], 1e-6), "{m}");
-    assert!(m["reflectance_texture"]["file"]
-        .as_str()
-        .unwrap()
-        .ends_with("quadrants.png"));
+    assert!(
+        m["reflectance_texture"]["file"]
+            .as_str()
+            .unwrap()
+            .ends_with("quadrants.png")
+    );
     let film = render(load(&path, &[]));
     // Pixels 6..=13 and 34..=41 see u or v in [0.66, 0.84] (x = ±0.5 is pixel 24 ± 13.6 at
     // fov 20°), where bilinear filtering reads one 2×2 block only.
@@ -562,7 +578,212 @@ fn an_imagemap_reflectance_is_the_image_under_pbrts_texture_coordinates() {
     );
     let film = render(load(&dir.write("shifted.pbrt", &text), &[]));
     for (xs, ys, byte) in [(&far, &near, 255), (&far, &far, 255), (&near, &far, 188)] {
-        let (got, want) = (region_mean(&film, xs.clone(), ys.clone()), 0.8 * textures(byte));
+        let (got, want) = (
+            region_mean(&film, xs.clone(), ys.clone()),
+            0.8 * textures(byte),
+        );
         assert!((got - want).abs() < 0.02 * want + 1e-3, "{got} vs {want}");
     }
+}
+
+/// The warnings of `desc` that do not start with `FILE:LINE:COL: ` for a line > 0.
+fn unlocated(warnings: &[String]) -> Vec<&String> {
+    warnings
+        .iter()
+        .filter(|w| {
+            let mut parts = w.split(':').skip(1);
+            !matches!(
+                (parts.next().map(str::parse::<usize>), parts.next().map(str::parse::<usize>)),
+                (Some(Ok(l)), Some(Ok(_))) if l > 0
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn killeroo_gold_pbrt_matches_its_hand_conversion() {
+    // pbrt-v4-scenes' killeroo-gold.pbrt: a disk area light (ReverseOrientation: facing
+    // down), a distant light along the view, a textured floor and walls (the image is not in
+    // the test data), a gold Killeroo of spectrum files (not there either: pbrt-v4's named
+    // metal-Au). Against tests/data/pbrt-killeroos/killeroo-gold.toml, by hand.
+    let dir = repo().join("tests/data/pbrt-killeroos");
+    let sets = [
+        "render.width=48",
+        "render.height=36",
+        "render.spp=32",
+        "render.seed=1",
+    ];
+    let pbrt = load(&dir.join("killeroo-gold.pbrt"), &sets);
+    let toml = load(&dir.join("killeroo-gold.toml"), &sets);
+    // Four warnings, each located in the file: the disk, the missing image, the two
+    // spectrum files.
+    assert_eq!(pbrt.warnings.len(), 4, "{:#?}", pbrt.warnings);
+    assert!(unlocated(&pbrt.warnings).is_empty(), "{:#?}", pbrt.warnings);
+    assert!(pbrt.warnings[0].contains("Shape \"disk\": approximated by 128 triangles"));
+    // Counts: lights (the disk's 128 triangles and the distant light; the TOML's square and
+    // the distant light), surfaces (disk, floor, two walls, Killeroo), triangles (the cage
+    // subdivided once, 33,264; the floor and walls 2 each; the disk 128), materials.
+    assert_eq!(pbrt.lights.len(), 128 + 1);
+    assert_eq!(toml.lights.len(), 2);
+    assert_eq!(pbrt.geometry.surfaces.len(), 5);
+    assert_eq!(pbrt.geometry.unique_triangles(), 33_264 + 6 + 128);
+    assert_eq!(toml.geometry.unique_triangles(), 33_264 + 8);
+    assert!((pbrt.camera.eye() - toml.camera.eye()).length() < 1e-3);
+    // The spectrum files stand for pbrt-v4's metal-Au: the hand conversion's η and k.
+    let t: toml::Table = metarender::scene::pbrt::translate(&dir.join("killeroo-gold.pbrt"))
+        .unwrap()
+        .toml
+        .parse()
+        .unwrap();
+    let gold = t["materials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["type"].as_str() == Some("conductor"))
+        .unwrap();
+    assert!(close(
+        &floats(&gold["eta"]),
+        &[0.2048, 0.3551, 1.3816],
+        1e-6
+    ));
+    assert!(close(&floats(&gold["k"]), &[3.0334, 2.6982, 1.8286], 1e-6));
+    // The image: mirrored strips within noise, plus 3% for the disk drawn as a square of its
+    // area (the floor's irradiance from 940 units away differs by < 1%).
+    assert_mirrored_bands(&render(pbrt), &render(toml), 4, 0.03);
+}
+
+#[test]
+fn killeroo_coated_gold_pbrt_is_the_gold_one_with_its_coat_approximated() {
+    let dir = repo().join("tests/data/pbrt-killeroos");
+    let gold = metarender::scene::pbrt::translate(&dir.join("killeroo-gold.pbrt")).unwrap();
+    let coated =
+        metarender::scene::pbrt::translate(&dir.join("killeroo-coated-gold.pbrt")).unwrap();
+    // The conductor under the coat is the gold one (η, k, roughness 0.002); the coat is one
+    // warning and its roughness another, both located.
+    assert_eq!(coated.tables, gold.tables);
+    let extra: Vec<&String> = coated
+        .warnings
+        .iter()
+        .filter(|w| w.contains("coatedconductor"))
+        .collect();
+    assert_eq!(extra.len(), 2, "{:#?}", coated.warnings);
+    assert!(extra[0].contains(
+        ":74:5: Material \"coatedconductor\": approximated by its conductor without the coat"
+    ));
+    assert!(extra[1].contains(
+        ":77:9: Material \"coatedconductor\": parameter \"float interface.roughness\" skipped"
+    ));
+    assert_eq!(coated.warnings.len(), gold.warnings.len() + 2);
+    assert!(unlocated(&coated.warnings).is_empty());
+}
+
+#[test]
+fn barcelona_pavilion_materials_import_with_stub_geometry() {
+    // pbrt-v4-scenes' barcelona-pavilion/materials.pbrt (19 named materials, 17 textures),
+    // included by a stub scene that places a quad of each material, with 2×2 images for the
+    // textures it names: every directive is mapped or one located warning, none refused.
+    let dir = Dir::new();
+    let data = repo().join("tests/data/pbrt/barcelona-pavilion/materials.pbrt");
+    let text = std::fs::read_to_string(&data).unwrap();
+    dir.write("materials.pbrt", &text);
+    std::fs::create_dir(dir.path("textures")).unwrap();
+    let images = [
+        "Mies-BCN_M121.png",
+        "grass_mid_seamless.png",
+        "Mies-BCN_M01.png",
+        "Mies-BCN_M11.png",
+        "Mies-BCN_M081.png",
+        "Mies-BCN_M081bump.png",
+        "rocks.png",
+        "wood.png",
+    ];
+    for f in images {
+        crate::textures::png(&dir.path(&format!("textures/{f}")), 2, 2, |x, _| {
+            [200, 150 + 50 * x as u8, 100, 255]
+        });
+    }
+    let names: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("MakeNamedMaterial \""))
+        .map(|l| l.trim_end_matches('"'))
+        .collect();
+    assert_eq!(names.len(), 19);
+    let mut scene = String::from(
+        "LookAt 0 -40 10  0 0 0  0 0 1\nCamera \"perspective\" \"float fov\" 60\n\
+         Film \"rgb\" \"integer xresolution\" 16 \"integer yresolution\" 16\nWorldBegin\n\
+         LightSource \"infinite\" \"rgb L\" [1 1 1]\nInclude \"materials.pbrt\"\n",
+    );
+    for (i, n) in names.iter().enumerate() {
+        let x = 3.0 * i as f64;
+        scene += &format!(
+            "NamedMaterial \"{n}\"\nShape \"trianglemesh\" \"point3 P\" [{x} 0 0 {} 0 0 {} 0 2 {x} 0 2] \
+             \"point2 uv\" [0 0 1 0 1 1 0 1] \"integer indices\" [0 1 2 0 2 3]\n",
+            x + 2.0,
+            x + 2.0
+        );
+    }
+    let path = dir.write("stub.pbrt", &scene);
+    let t = metarender::scene::pbrt::translate(&path).unwrap_or_else(|e| panic!("{e}"));
+    let table: toml::Table = t.toml.parse().unwrap();
+    let materials = table["materials"].as_array().unwrap();
+    let objects = table["objects"].as_array().unwrap();
+    assert_eq!(materials.len(), 19);
+    assert_eq!(objects.len(), 19);
+    let by_name = |n: &str| {
+        materials
+            .iter()
+            .find(|m| m["name"].as_str() == Some(n))
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    // The 8 materials whose reflectance is an image (concrete ×2, grass, marble, marmol
+    // verde, pavet, pebbles, wood) read it, × the `scale` textures' factors.
+    let textured: Vec<&str> = materials
+        .iter()
+        .filter(|m| m.get("reflectance_texture").is_some())
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(textured.len(), 8, "{textured:?}");
+    assert!(close(
+        &floats(&by_name("concrete")["reflectance"]),
+        &[0.64; 3],
+        1e-6
+    ));
+    assert!(close(
+        &floats(&by_name("grass")["reflectance"]),
+        &[0.3; 3],
+        1e-6
+    ));
+    assert!(close(
+        &floats(&by_name("wood")["reflectance"]),
+        &[1.0; 3],
+        1e-6
+    ));
+    assert!(close(
+        &floats(&by_name("metal")["eta"]),
+        &[1.2528, 0.9543, 0.6576],
+        1e-6
+    ));
+    // Warnings, each located in materials.pbrt: `measured` (grey diffuse, its filename read
+    // with it), the two displacement textures (skipped), the one image not written here.
+    let p = dir.path("materials.pbrt").display().to_string();
+    assert!(unlocated(&t.warnings).is_empty(), "{:#?}", t.warnings);
+    let want = [
+        format!("{p}:53:1: Material \"measured\": approximated by grey diffuse"),
+        format!(
+            "{p}:88:5: MakeNamedMaterial \"pavet\": parameter \"texture displacement\" skipped"
+        ),
+        format!(
+            "{p}:99:5: Texture \"water-bump-base\" \"imagemap\": image {} not found: approximated by grey 0.5 × scale",
+            dir.path("textures/water-raindrop.png").display()
+        ),
+        format!(
+            "{p}:105:5: MakeNamedMaterial \"water\": parameter \"texture displacement\" skipped"
+        ),
+    ];
+    assert_eq!(t.warnings, want);
+    // And it loads and renders: 19 quads, every image read.
+    let desc = load(&path, &[]);
+    assert_eq!(desc.geometry.surfaces.len(), 19);
+    let film = render(desc);
+    assert!(region_mean(&film, 0..=15, 0..=15) > 0.0);
 }

@@ -25,8 +25,8 @@ use super::Loc;
 use super::graphics_state::{self, GraphicsState, MaterialRef};
 use super::meshes::{self, InlineMesh};
 use super::params::{Colour, Float, ParamList, SpectrumUse};
-use super::spectra;
 use super::parser::{Directive, Error, Param};
+use super::spectra;
 use crate::scene::translated::{Translated, matrix, num, string, vec3};
 
 /// Translates the directives of a pbrt file (`path`, whose directory resolves relative file
@@ -626,7 +626,13 @@ impl Builder {
                 c
             }
             None => {
-                self.warn(at, format!("\"spectrum {name}\": file {file:?} {why}: skipped (the default {})", vec3(default)));
+                self.warn(
+                    at,
+                    format!(
+                        "\"spectrum {name}\": file {file:?} {why}: skipped (the default {})",
+                        vec3(default)
+                    ),
+                );
                 default
             }
         }
@@ -745,7 +751,10 @@ impl Builder {
         let tex = match class {
             "constant" => arg(self, "value", 1.0, float)?,
             "scale" => {
-                let (t, s) = (arg(self, "tex", 1.0, float)?, arg(self, "scale", 1.0, true)?);
+                let (t, s) = (
+                    arg(self, "tex", 1.0, float)?,
+                    arg(self, "scale", 1.0, true)?,
+                );
                 match (t.image, s.image) {
                     (Some(i), Some(j)) => {
                         let s = self.reduce(s.value, &j, "scale");
@@ -761,7 +770,10 @@ impl Builder {
                 }
             }
             "mix" => {
-                let (t1, t2) = (arg(self, "tex1", 0.0, float)?, arg(self, "tex2", 1.0, float)?);
+                let (t1, t2) = (
+                    arg(self, "tex1", 0.0, float)?,
+                    arg(self, "tex2", 1.0, float)?,
+                );
                 let a = arg(self, "amount", 0.5, true)?;
                 let amount = self.constant(&a, "amount").x;
                 match amount {
@@ -776,7 +788,10 @@ impl Builder {
                 }
             }
             "checkerboard" => {
-                let (t1, t2) = (arg(self, "tex1", 1.0, float)?, arg(self, "tex2", 0.0, float)?);
+                let (t1, t2) = (
+                    arg(self, "tex1", 1.0, float)?,
+                    arg(self, "tex2", 0.0, float)?,
+                );
                 self.warn(
                     loc,
                     format!("Texture {name:?} \"checkerboard\": approximated by the mean of its two textures"),
@@ -835,7 +850,10 @@ impl Builder {
             return Ok(grey);
         }
         let mut mapping = [1.0, 1.0, 0.0, 0.0];
-        for (m, key) in mapping.iter_mut().zip(["uscale", "vscale", "udelta", "vdelta"]) {
+        for (m, key) in mapping
+            .iter_mut()
+            .zip(["uscale", "vscale", "udelta", "vdelta"])
+        {
             if let Some(x) = p.float(key)? {
                 *m = x;
             }
@@ -848,22 +866,24 @@ impl Builder {
         }
         let wrap = match p.string("wrap")? {
             None => "repeat",
-            Some((w, at)) => match w.as_str() {
-                "repeat" => "repeat",
-                "clamp" => "clamp",
-                other => {
-                    let (ours, how) = if other == "black" {
-                        ("clamp", "\"clamp\" (the edge texels, not black)")
-                    } else {
-                        ("repeat", "\"repeat\"")
-                    };
-                    self.warn(
+            Some((w, at)) => {
+                match w.as_str() {
+                    "repeat" => "repeat",
+                    "clamp" => "clamp",
+                    other => {
+                        let (ours, how) = if other == "black" {
+                            ("clamp", "\"clamp\" (the edge texels, not black)")
+                        } else {
+                            ("repeat", "\"repeat\"")
+                        };
+                        self.warn(
                         &at,
                         format!("Texture {name:?} \"imagemap\": wrap {other:?} approximated by {how}"),
                     );
-                    ours
+                        ours
+                    }
                 }
-            },
+            }
         };
         // pbrt-v4: sRGB for PNG files, linear for others, unless `encoding` says.
         let png = Path::new(&file)
@@ -897,7 +917,9 @@ impl Builder {
         if p.boolean("invert")? == Some(true) {
             self.warn(
                 loc,
-                format!("Texture {name:?} \"imagemap\": \"invert\" skipped (the image is read as it is)"),
+                format!(
+                    "Texture {name:?} \"imagemap\": \"invert\" skipped (the image is read as it is)"
+                ),
             );
         }
         Ok(Tex {
@@ -1359,14 +1381,20 @@ impl Builder {
             if !(radius > 0.0 && inner >= 0.0 && inner < radius && phimax > 0.0) {
                 return Err((
                     loc.clone(),
-                    format!("Shape \"disk\": radius {radius}, innerradius {inner}, phimax {phimax} make no disk"),
+                    format!(
+                        "Shape \"disk\": radius {radius}, innerradius {inner}, phimax {phimax} make no disk"
+                    ),
                 ));
             }
             self.warn(
                 loc,
-                format!("Shape \"disk\": approximated by {} triangles of its area", meshes::DISK_SEGMENTS),
+                format!(
+                    "Shape \"disk\": approximated by {} triangles of its area",
+                    meshes::DISK_SEGMENTS
+                ),
             );
-            self.inline.push(meshes::disk(height, radius, inner, phimax));
+            self.inline
+                .push(meshes::disk(height, radius, inner, phimax));
             return Ok((MeshSource::Inline(self.inline.len() - 1), 0, true));
         }
         let Some((pos, _)) = p.nums("P", &["point3"]) else {
@@ -1590,9 +1618,13 @@ impl Builder {
             } else {
                 m.indices
             },
-            normals: m
-                .normals
-                .map(|n| if negate { n.iter().map(|v| v.map(|x| -x)).collect() } else { n }),
+            normals: m.normals.map(|n| {
+                if negate {
+                    n.iter().map(|v| v.map(|x| -x)).collect()
+                } else {
+                    n
+                }
+            }),
             ..m
         };
         let key = (source.clone(), flip, negate);
@@ -1609,7 +1641,7 @@ impl Builder {
                     uvs: m.uvs.clone(),
                 }
             }
-            MeshSource::File(path) if !flip && !(negate && ply_has_normals(path)) => {
+            MeshSource::File(path) if !(flip || negate && ply_has_normals(path)) => {
                 return Ok(path.clone());
             }
             MeshSource::File(path) => {
