@@ -9,7 +9,7 @@
 //! - [`metallic_roughness`]: the diffuse-plus-microfacet lobe of the metallic–roughness model
 //!   ([`Scattering::Glossy`] with a metalness).
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -48,8 +48,9 @@ impl Textures {
         wanted: impl IntoIterator<Item = Wanted>,
     ) -> Textures {
         let mut list: Vec<(Wanted, Option<TextureKey>)> = Vec::new();
+        let mut seen = HashSet::new();
         for w in wanted {
-            if list.iter().any(|(v, _)| *v == w) {
+            if !seen.insert(w.clone()) {
                 continue;
             }
             let key = metarender_texture::resolve(&w.dir, &w.written).map(|path| TextureKey {

@@ -273,17 +273,19 @@ fn killeroo_pbrt_matches_the_hand_conversion() {
     assert_eq!(pbrt.geometry.surfaces.len(), toml.geometry.surfaces.len());
     // The image is the hand conversion's mirrored (pbrt's camera is left-handed, the TOML's
     // right-handed): each half's mean equals the other image's opposite half within noise.
-    assert_mirrored_bands(&render(pbrt), &render(toml), 2, 0.02);
+    assert_bands(&render(pbrt), &render(toml), 2, true, 0.02);
 }
 
 /// Each of `bands` vertical strips of `a` (the import) has the mean of `b`'s (the hand
-/// conversion's) mirrored strip, within 5 standard errors of the difference plus `allowance`
-/// × the mean (for what the conversion rounds), and some strip differs from its mirror image
-/// by more than 10%: an import that is not mirrored against the hand conversion fails.
-fn assert_mirrored_bands(
+/// conversion's) strip, mirrored left to right where `mirrored`, within 5 standard errors of
+/// the difference plus `allowance` × the mean (for what the conversion rounds), and some strip
+/// differs from its mirror image by more than 10%: an import mirrored the wrong way against
+/// the hand conversion fails.
+fn assert_bands(
     a: &metarender::render::film::Film,
     b: &metarender::render::film::Film,
     bands: u32,
+    mirrored: bool,
     allowance: f64,
 ) {
     let (w, h) = (a.width, a.height);
@@ -304,14 +306,14 @@ fn assert_mirrored_bands(
         let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
         (m, var / n)
     };
-    let (sa, sb) = (strips(a, false), strips(b, true));
+    let (sa, sb) = (strips(a, false), strips(b, mirrored));
     let mut means = Vec::new();
     for (i, (x, y)) in sa.iter().zip(&sb).enumerate() {
         let ((mx, vx), (my, vy)) = (stats(x), stats(y));
         // Pixel means are correlated with the scene's content, not only noise.
         let tol = 5.0 * (vx + vy).sqrt() + allowance * my;
         assert!(
-            (mx - my).abs() < tol,
+            (mx - my).abs() <= tol,
             "strip {i} of {bands}: {mx} vs {my} (tolerance {tol})"
         );
         means.push(mx);
@@ -649,7 +651,7 @@ fn killeroo_gold_pbrt_matches_its_hand_conversion() {
     assert!(close(&floats(&gold["k"]), &[3.0334, 2.6982, 1.8286], 1e-6));
     // The image: mirrored strips within noise, plus 3% for the disk drawn as a square of its
     // area (the floor's irradiance from 940 units away differs by < 1%).
-    assert_mirrored_bands(&render(pbrt), &render(toml), 4, 0.03);
+    assert_bands(&render(pbrt), &render(toml), 4, true, 0.03);
 }
 
 #[test]
@@ -786,4 +788,93 @@ fn barcelona_pavilion_materials_import_with_stub_geometry() {
     assert_eq!(desc.geometry.surfaces.len(), 19);
     let film = render(desc);
     assert!(region_mean(&film, 0..=15, 0..=15) > 0.0);
+}
+
+#[test]
+fn an_image_where_no_image_can_go_is_grey_with_a_warning_at_its_texture() {
+    // A conductor's roughness and a mix's amount take no image: grey 0.5 × the scale, one
+    // warning at the Texture directive each; the mix is then its inputs' constants mixed.
+    let dir = Dir::new();
+    let png = repo().join("tests/data/pbrt/imagemap/quadrants.png");
+    let (t, warnings) = translated(
+        &dir,
+        &format!(
+            "WorldBegin\nTexture \"r\" \"float\" \"imagemap\" \"string filename\" {png:?} \"float scale\" 0.2\n\
+             Material \"conductor\" \"texture roughness\" \"r\"\n\
+             Texture \"m\" \"spectrum\" \"mix\" \"rgb tex1\" [0 0 0] \"rgb tex2\" [1 1 1] \"texture amount\" \"r\"\n\
+             Material \"diffuse\" \"texture reflectance\" \"m\"\n"
+        ),
+    );
+    let p = dir.path("scene.pbrt").display().to_string();
+    assert_eq!(
+        warnings,
+        [
+            format!(
+                "{p}:2:1: Texture \"r\" \"imagemap\" read as \"roughness\", which takes no image here: approximated by grey 0.5 × its scale"
+            ),
+            format!(
+                "{p}:2:1: Texture \"r\" \"imagemap\" read as \"amount\", which takes no image here: approximated by grey 0.5 × its scale"
+            ),
+        ]
+    );
+    let materials = t["materials"].as_array().unwrap();
+    assert!((materials[0]["roughness"].as_float().unwrap() - 0.1).abs() < 1e-6);
+    assert!(close(
+        &floats(&materials[1]["reflectance"]),
+        &[0.1; 3],
+        1e-6
+    ));
+    assert!(materials[1].get("reflectance_texture").is_none());
+}
+
+#[test]
+fn lte_orb_silver_pbrt_with_stub_geometry_matches_its_hand_conversion() {
+    // pbrt-v4-scenes' lte-orb-silver.pbrt: `Scale -1 1 1` before the LookAt (no mirror), a
+    // ReverseOrientation for the whole world and another in the light's block (they cancel:
+    // the quad light faces −y, down onto the orb), a named silver conductor and a coated
+    // diffuse. Its orb meshes are not in the test data: a stub of two spheres takes them.
+    let dir = Dir::new();
+    let data = repo().join("tests/data/pbrt/lte-orb/lte-orb-silver.pbrt");
+    let scene = dir.write(
+        "lte-orb-silver.pbrt",
+        &std::fs::read_to_string(data).unwrap(),
+    );
+    std::fs::create_dir(dir.path("geometry")).unwrap();
+    dir.write(
+        "geometry/geometry.pbrt",
+        "AttributeBegin\nNamedMaterial \"OuterMat\"\nShape \"sphere\" \"float radius\" 0.1\nAttributeEnd\n\
+         AttributeBegin\nNamedMaterial \"InnerMat\"\nTranslate 0.12 0.02 0\nShape \"sphere\" \"float radius\" 0.05\nAttributeEnd\n",
+    );
+    let hand = dir.write(
+        "hand.toml",
+        "[render]\nwidth = 1200\nheight = 1200\nspp = 256\n\
+         [camera]\neye = [-0.3, 0.5, -0.5]\nlook_at = [0.0, 0.075, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 37.0\n\
+         [[materials]]\nname = \"outer\"\ntype = \"conductor\"\neta = [0.1278, 0.1252, 0.1403]\nk = [3.8129, 3.3314, 2.6043]\nroughness = 0.0025\n\
+         [[materials]]\nname = \"inner\"\ntype = \"coated-diffuse\"\nreflectance = [0.2, 0.3, 0.7]\nroughness = 0.1\n\
+         [[lights]]\ntype = \"quad\"\ncorner = [-1.0, 3.204597, -0.999721]\nedge1 = [2.0, 0.0, 0.0]\nedge2 = [0.0, 0.047229, 1.999442]\nradiance = 9.5\n\
+         [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 0.1\nmaterial = \"outer\"\n\
+         [[objects]]\ntype = \"sphere\"\ncenter = [0.12, 0.02, 0.0]\nradius = 0.05\nmaterial = \"inner\"\n",
+    );
+    let sets = [
+        "render.width=32",
+        "render.height=32",
+        "render.spp=64",
+        "render.seed=1",
+    ];
+    let pbrt = load(&scene, &sets);
+    let toml = load(&hand, &sets);
+    assert!(pbrt.warnings.is_empty(), "{:#?}", pbrt.warnings);
+    // Counts: two light triangles facing down, two spheres and the light's mesh.
+    assert_eq!(pbrt.lights.len(), 2);
+    for l in &pbrt.lights {
+        let Light::Triangle { normal, .. } = l else {
+            panic!("not a triangle light");
+        };
+        assert!(normal.y < -0.99, "{normal}");
+    }
+    assert_eq!(pbrt.geometry.surfaces.len(), 3);
+    assert!((pbrt.camera.eye() - toml.camera.eye()).length() < 1e-6);
+    // Not mirrored (pbrt's `Scale -1 1 1` makes its camera right-handed): the strips' means
+    // agree as they are, within noise plus 2%.
+    assert_bands(&render(pbrt), &render(toml), 4, false, 0.02);
 }
