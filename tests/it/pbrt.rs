@@ -745,26 +745,15 @@ fn barcelona_pavilion_materials_import_with_stub_geometry() {
         .map(|m| m["name"].as_str().unwrap())
         .collect();
     assert_eq!(textured.len(), 8, "{textured:?}");
-    assert!(close(
-        &floats(&by_name("concrete")["reflectance"]),
-        &[0.64; 3],
-        1e-6
-    ));
-    assert!(close(
-        &floats(&by_name("grass")["reflectance"]),
-        &[0.3; 3],
-        1e-6
-    ));
-    assert!(close(
-        &floats(&by_name("wood")["reflectance"]),
-        &[1.0; 3],
-        1e-6
-    ));
-    assert!(close(
-        &floats(&by_name("metal")["eta"]),
-        &[1.2528, 0.9543, 0.6576],
-        1e-6
-    ));
+    for (name, key, want) in [
+        ("concrete", "reflectance", [0.64; 3]),
+        ("grass", "reflectance", [0.3; 3]),
+        ("wood", "reflectance", [1.0; 3]),
+        ("metal", "eta", [1.2528, 0.9543, 0.6576]),
+    ] {
+        let got = floats(&by_name(name)[key]);
+        assert!(close(&got, &want, 1e-6), "{name}.{key}: {got:?}");
+    }
     // Warnings, each located in materials.pbrt: `measured` (grey diffuse, its filename read
     // with it), the two displacement textures (skipped), the one image not written here.
     let p = dir.path("materials.pbrt").display().to_string();
