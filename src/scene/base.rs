@@ -5,7 +5,9 @@
 //!
 //! The base is translated ([`super::import::translate`]); its `[render]` and `[camera]` keys that
 //! the TOML file does not set are added to it as overrides are (so errors still point into the
-//! TOML file where it wrote them), and its tables are appended after the file's. The `base`
+//! TOML file where it wrote them), and its tables are appended after the file's. An override
+//! (`--set`) of a `materials`, `lights` or `objects` entry applies to the file's own entry
+//! where there is one, else to the base's. The `base`
 //! entry itself is blanked (same length, so every position in the file stays where it is).
 
 use std::path::Path;
@@ -23,13 +25,21 @@ use super::overrides::{self, Override, Resolved};
 /// As [`overrides::resolve`]; a `base` that is not a string naming a `.pbrt`, `.gltf` or
 /// `.glb` file; what importing the base fails with.
 pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>), SceneError> {
-    let first = overrides::resolve(path, sets)?;
-    let Ok(doc) = DeTable::parse(&first.text) else {
-        return Ok((first, Vec::new()));
+    // Overrides of `materials`, `lights` and `objects` entries may address the base's: the
+    // file's own are read first without them.
+    let tables = |o: &Override| matches!(o.key[0].as_str(), "materials" | "lights" | "objects");
+    let plain: Vec<Override> = sets.iter().filter(|o| !tables(o)).cloned().collect();
+    let first = overrides::resolve(path, &plain)?;
+    let based = DeTable::parse(&first.text)
+        .ok()
+        .filter(|doc| doc.get_ref().get("base").is_some());
+    let Some(doc) = based else {
+        return Ok((overrides::resolve(path, sets)?, Vec::new()));
     };
-    let Some(base) = doc.get_ref().get("base") else {
-        return Ok((first, Vec::new()));
-    };
+    let base = doc
+        .get_ref()
+        .get("base")
+        .unwrap_or_else(|| unreachable!("filtered"));
     let span = base.span();
     let name = match base.get_ref().as_str() {
         Some(n) if import::format(Path::new(n)).is_some() => n.to_owned(),
@@ -42,7 +52,28 @@ pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>)
         }
     };
     let dir = path.parent().unwrap_or(Path::new("."));
-    let t = import::translate(&dir.join(&name))?;
+    let base_path = dir.join(&name);
+    let t = import::translate(&base_path)?;
+    // Each table override applies to the file's own entry where it has one, else to the
+    // base's; one that fits neither is the file's error.
+    let (mut own, mut theirs) = (Vec::new(), Vec::new());
+    for o in sets.iter().filter(|o| tables(o)) {
+        match overrides::resolve(path, std::slice::from_ref(o)) {
+            Ok(_) => own.push(o.clone()),
+            Err(mine) => {
+                overrides::resolve_text(&base_path, t.toml.clone(), std::slice::from_ref(o))
+                    .map_err(|_| mine)?;
+                theirs.push(o.clone());
+            }
+        }
+    }
+    let base_tables = if theirs.is_empty() {
+        t.tables.clone()
+    } else {
+        let text = overrides::resolve_text(&base_path, t.toml.clone(), &theirs)?.text;
+        text.find("\n[[")
+            .map_or_else(String::new, |i| text[i..].to_owned())
+    };
     let has = |table: &str, key: &str| {
         doc.get_ref()
             .get(table)
@@ -62,7 +93,8 @@ pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>)
             all.push(o);
         }
     }
-    all.extend(sets.iter().cloned());
+    all.extend(plain);
+    all.extend(own);
     let mut resolved = overrides::resolve(path, &all)?;
     // Blank the `base = "…"` entry: from its line's start to the end of its value.
     let doc = DeTable::parse(&resolved.text).map_err(|e| first.error(path, 0..0, e.message()))?;
@@ -84,6 +116,6 @@ pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>)
         .collect();
     resolved.text.replace_range(start..span.end, &blank);
     resolved.text.push('\n');
-    resolved.text.push_str(&t.tables);
+    resolved.text.push_str(&base_tables);
     Ok((resolved, t.warnings))
 }

@@ -496,6 +496,44 @@ fn a_toml_scene_on_a_pbrt_base_adds_a_medium_and_keeps_its_own_positions() {
         without.geometry.surfaces.len()
     );
     assert_eq!(with.camera.eye(), without.camera.eye());
+    // `--set` reaches the base's tables too: its red Killeroo's coat (`#2`, roughness 0.025)
+    // made 0.3, α = √0.3; a value out of range is refused there.
+    let coat = |d: &SceneDesc| {
+        d.materials
+            .iter()
+            .filter_map(|m| match m.scattering {
+                metarender::render::material::Scattering::CoatedDiffuse { alpha, .. } => {
+                    Some(alpha)
+                }
+                _ => None,
+            })
+            .collect::<Vec<f32>>()
+    };
+    let set = load(&path, &["render.height=16", "materials.#2.roughness=0.3"]);
+    assert!(
+        (coat(&set)[0] - 0.3f32.sqrt()).abs() < 1e-6,
+        "{:?}",
+        coat(&set)
+    );
+    assert!(
+        (coat(&with)[0] - 0.025f32.sqrt()).abs() < 1e-6,
+        "{:?}",
+        coat(&with)
+    );
+    let out = metarender(
+        dir.path("").as_path(),
+        &[
+            "validate",
+            "cloaked.toml",
+            "--set",
+            "materials.#2.roughness=-3",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("roughness must be ≥ 0, not -3"),
+        "{stderr}"
+    );
     // An error in the TOML file is still located in it.
     dir.write("cloaked.toml", &text.replace("outer_radius", "outer_radiu"));
     let out = metarender(dir.path("").as_path(), &["validate", "cloaked.toml"]);
