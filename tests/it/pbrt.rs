@@ -273,21 +273,32 @@ fn killeroo_pbrt_matches_the_hand_conversion() {
     assert_eq!(pbrt.geometry.surfaces.len(), toml.geometry.surfaces.len());
     // The image is the hand conversion's mirrored (pbrt's camera is left-handed, the TOML's
     // right-handed): each half's mean equals the other image's opposite half within noise.
-    let render = |d: SceneDesc| {
-        let world = metarender::world::World::build(d).unwrap();
-        metarender::integrator::render(&world, 0).unwrap().0
-    };
-    let (a, b) = (render(pbrt), render(toml));
-    let halves = |f: &metarender::render::film::Film, mirror: bool| {
-        let (mut left, mut right) = (Vec::new(), Vec::new());
-        for y in 0..40 {
-            for x in 0..40 {
-                let xx = if mirror { 39 - x } else { x };
+    assert_bands(&render(pbrt), &render(toml), 2, true, 0.02);
+}
+
+/// Each of `bands` vertical strips of `a` (the import) has the mean of `b`'s (the hand
+/// conversion's) strip, mirrored left to right where `mirrored`, within 5 standard errors of
+/// the difference plus `allowance` × the mean (for what the conversion rounds), and some strip
+/// differs from its mirror image by more than 10%: an import mirrored the wrong way against
+/// the hand conversion fails.
+fn assert_bands(
+    a: &metarender::render::film::Film,
+    b: &metarender::render::film::Film,
+    bands: u32,
+    mirrored: bool,
+    allowance: f64,
+) {
+    let (w, h) = (a.width, a.height);
+    let strips = |f: &metarender::render::film::Film, mirror: bool| {
+        let mut out = vec![Vec::new(); bands as usize];
+        for y in 0..h {
+            for x in 0..w {
+                let xx = if mirror { w - 1 - x } else { x };
                 let v = f64::from(f.get(xx, y).dot(Vec3::splat(1.0 / 3.0)));
-                if x < 20 { &mut left } else { &mut right }.push(v);
+                out[(x * bands / w) as usize].push(v);
             }
         }
-        (left, right)
+        out
     };
     let stats = |xs: &[f64]| {
         let n = xs.len() as f64;
@@ -295,20 +306,25 @@ fn killeroo_pbrt_matches_the_hand_conversion() {
         let var = xs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
         (m, var / n)
     };
-    let ((al, ar), (bl, br)) = (halves(&a, false), halves(&b, true));
-    for (x, y, side) in [(&al, &bl, "left"), (&ar, &br, "right")] {
+    let (sa, sb) = (strips(a, false), strips(b, mirrored));
+    let mut means = Vec::new();
+    for (i, (x, y)) in sa.iter().zip(&sb).enumerate() {
         let ((mx, vx), (my, vy)) = (stats(x), stats(y));
-        // Pixel means are correlated with the scene's content, not only noise: 5 standard
-        // errors of the difference, plus 2% for the rounded camera.
-        let tol = 5.0 * (vx + vy).sqrt() + 0.02 * my;
+        // Pixel means are correlated with the scene's content, not only noise.
+        let tol = 5.0 * (vx + vy).sqrt() + allowance * my;
         assert!(
-            (mx - my).abs() < tol,
-            "{side} half: {mx} vs {my} (tolerance {tol})"
+            (mx - my).abs() <= tol,
+            "strip {i} of {bands}: {mx} vs {my} (tolerance {tol})"
         );
+        means.push(mx);
     }
-    // The halves differ: without the mirror the comparison would fail.
-    let ((l, _), (r, _)) = (stats(&al), stats(&ar));
-    assert!((l - r).abs() > 0.1 * l.max(r), "halves {l} and {r}");
+    // The image is not symmetric: without the mirror the comparison would fail.
+    let n = means.len();
+    let top = means.iter().copied().fold(0.0, f64::max);
+    let asymmetry = (0..n)
+        .map(|i| (means[i] - means[n - 1 - i]).abs())
+        .fold(0.0, f64::max);
+    assert!(asymmetry > 0.1 * top, "strips {means:?}");
 }
 
 #[test]
@@ -318,7 +334,7 @@ fn unsupported_directives_and_parameters_are_one_located_warning_each() {
         "scene.pbrt",
         "LookAt 0 -5 0  0 0 0  0 0 1\nCamera \"perspective\" \"float fov\" 40\n\
          PixelFilter \"gaussian\"\nWorldBegin\n\
-         Shape \"disk\" \"float radius\" 1\n\
+         Shape \"cylinder\" \"float radius\" 1\n\
          Material \"diffuse\" \"rgb reflectance\" [0.5 0.5 0.5] \"float sigma\" 20\n\
          Shape \"sphere\" \"float radius\" 1 \"float zmax\" 0.5\n\
          LightSource \"point\" \"point3 from\" [0 -3 3] \"blackbody I\" 3000\n\
@@ -328,7 +344,7 @@ fn unsupported_directives_and_parameters_are_one_located_warning_each() {
     let p = path.display();
     let want = [
         format!("{p}:3:1: PixelFilter \"gaussian\" approximated by a box filter"),
-        format!("{p}:5:1: Shape \"disk\" skipped"),
+        format!("{p}:5:1: Shape \"cylinder\" skipped"),
         format!("{p}:6:52: Material \"diffuse\": parameter \"float sigma\" skipped"),
         format!(
             "{p}:7:1: Shape \"sphere\": a partial sphere (zmin, zmax, phimax) approximated by the whole sphere"
@@ -480,9 +496,412 @@ fn a_toml_scene_on_a_pbrt_base_adds_a_medium_and_keeps_its_own_positions() {
         without.geometry.surfaces.len()
     );
     assert_eq!(with.camera.eye(), without.camera.eye());
+    // `--set` reaches the base's tables too: its red Killeroo's coat (`#2`, roughness 0.025)
+    // made 0.3, α = √0.3; a value out of range is refused there.
+    let coat = |d: &SceneDesc| {
+        d.materials
+            .iter()
+            .filter_map(|m| match m.scattering {
+                metarender::render::material::Scattering::CoatedDiffuse { alpha, .. } => {
+                    Some(alpha)
+                }
+                _ => None,
+            })
+            .collect::<Vec<f32>>()
+    };
+    let set = load(&path, &["render.height=16", "materials.#2.roughness=0.3"]);
+    assert!(
+        (coat(&set)[0] - 0.3f32.sqrt()).abs() < 1e-6,
+        "{:?}",
+        coat(&set)
+    );
+    assert!(
+        (coat(&with)[0] - 0.025f32.sqrt()).abs() < 1e-6,
+        "{:?}",
+        coat(&with)
+    );
+    let out = metarender(
+        dir.path("").as_path(),
+        &[
+            "validate",
+            "cloaked.toml",
+            "--set",
+            "materials.#2.roughness=-3",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !out.status.success() && stderr.contains("roughness must be ≥ 0, not -3"),
+        "{stderr}"
+    );
     // An error in the TOML file is still located in it.
     dir.write("cloaked.toml", &text.replace("outer_radius", "outer_radiu"));
     let out = metarender(dir.path("").as_path(), &["validate", "cloaked.toml"]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("cloaked.toml:11:1"), "{stderr}");
+}
+
+/// The mean of the film's grey over the pixels `xs` × `ys`.
+fn region_mean(
+    f: &metarender::render::film::Film,
+    xs: std::ops::RangeInclusive<u32>,
+    ys: std::ops::RangeInclusive<u32>,
+) -> f64 {
+    let mut sum = 0.0;
+    let mut n = 0.0;
+    for y in ys {
+        for x in xs.clone() {
+            sum += f64::from(f.get(x, y).dot(Vec3::splat(1.0 / 3.0)));
+            n += 1.0;
+        }
+    }
+    sum / n
+}
+
+fn render(d: SceneDesc) -> metarender::render::film::Film {
+    let world = metarender::world::World::build(d).unwrap();
+    metarender::integrator::render(&world, 0).unwrap().0
+}
+
+#[test]
+fn an_imagemap_reflectance_is_the_image_under_pbrts_texture_coordinates() {
+    // tests/data/pbrt/imagemap: a quad filling the view under a uniform sky of radiance 1, so
+    // each pixel is its reflectance (one bounce, nothing occludes): 0.8 × the texel, sRGB
+    // decoded. pbrt's (u, v) = (0, 0) is the image's bottom-left and its camera's right is
+    // −x here, so the image's top-left block (255) shows at the film's top right.
+    let path = repo().join("tests/data/pbrt/imagemap/imagemap.pbrt");
+    let t = metarender::scene::pbrt::translate(&path).unwrap();
+    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+    let table: toml::Table = t.toml.parse().unwrap();
+    let m = &table["materials"].as_array().unwrap()[0];
+    assert!(close(&floats(&m["reflectance"]), &[0.8; 3], 1e-6), "{m}");
+    assert!(
+        m["reflectance_texture"]["file"]
+            .as_str()
+            .unwrap()
+            .ends_with("quadrants.png")
+    );
+    let film = render(load(&path, &[]));
+    // Pixels 6..=13 and 34..=41 see u or v in [0.66, 0.84] (x = ±0.5 is pixel 24 ± 13.6 at
+    // fov 20°), where bilinear filtering reads one 2×2 block only.
+    let (near, far) = (6..=13, 34..=41);
+    let quadrant = |xs: &std::ops::RangeInclusive<u32>, ys: &std::ops::RangeInclusive<u32>| {
+        region_mean(&film, xs.clone(), ys.clone())
+    };
+    let textures = crate::textures::srgb;
+    for (xs, ys, byte, which) in [
+        (&far, &near, 255, "top right"),
+        (&near, &near, 188, "top left"),
+        (&far, &far, 128, "bottom right"),
+        (&near, &far, 64, "bottom left"),
+    ] {
+        let want = 0.8 * textures(byte);
+        let got = quadrant(xs, ys);
+        // 2% for the noise of light sampling (16 spp, 64 pixels) and filtering.
+        assert!(
+            (got - want).abs() < 0.02 * want + 1e-3,
+            "{which}: {got} vs {want}"
+        );
+    }
+    // The old approximation, grey 0.5 × 0.8 everywhere, is outside these tolerances at
+    // every quadrant but one (188 ↦ 0.50): the top right is 2.5 times the bottom left's 0.4.
+    assert!(quadrant(&far, &near) > 2.0 * quadrant(&far, &far));
+    // pbrt's mapping (u, v) ↦ (su·u + du, sv·v + dv): vscale 0.25 and vdelta 0.625 put every
+    // row on the image's top blocks (v' in [0.66, 0.84]), the columns unchanged.
+    let dir = Dir::new();
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "\"string filename\" \"quadrants.png\"",
+        &format!(
+            "\"string filename\" {:?} \"float vscale\" 0.25 \"float vdelta\" 0.625",
+            path.with_file_name("quadrants.png").display().to_string()
+        ),
+    );
+    let film = render(load(&dir.write("shifted.pbrt", &text), &[]));
+    for (xs, ys, byte) in [(&far, &near, 255), (&far, &far, 255), (&near, &far, 188)] {
+        let (got, want) = (
+            region_mean(&film, xs.clone(), ys.clone()),
+            0.8 * textures(byte),
+        );
+        assert!((got - want).abs() < 0.02 * want + 1e-3, "{got} vs {want}");
+    }
+}
+
+/// The warnings of `desc` that do not start with `FILE:LINE:COL: ` for a line > 0.
+fn unlocated(warnings: &[String]) -> Vec<&String> {
+    warnings
+        .iter()
+        .filter(|w| {
+            let mut parts = w.split(':').skip(1);
+            !matches!(
+                (parts.next().map(str::parse::<usize>), parts.next().map(str::parse::<usize>)),
+                (Some(Ok(l)), Some(Ok(_))) if l > 0
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn killeroo_gold_pbrt_matches_its_hand_conversion() {
+    // pbrt-v4-scenes' killeroo-gold.pbrt: a disk area light (ReverseOrientation: facing
+    // down), a distant light along the view, a textured floor and walls (the image is not in
+    // the test data), a gold Killeroo of spectrum files (not there either: pbrt-v4's named
+    // metal-Au). Against tests/data/pbrt-killeroos/killeroo-gold.toml, by hand.
+    let dir = repo().join("tests/data/pbrt-killeroos");
+    let sets = [
+        "render.width=48",
+        "render.height=36",
+        "render.spp=32",
+        "render.seed=1",
+    ];
+    let pbrt = load(&dir.join("killeroo-gold.pbrt"), &sets);
+    let toml = load(&dir.join("killeroo-gold.toml"), &sets);
+    // Four warnings, each located in the file: the disk, the missing image, the two
+    // spectrum files.
+    assert_eq!(pbrt.warnings.len(), 4, "{:#?}", pbrt.warnings);
+    assert!(unlocated(&pbrt.warnings).is_empty(), "{:#?}", pbrt.warnings);
+    assert!(pbrt.warnings[0].contains("Shape \"disk\": approximated by 128 triangles"));
+    // Counts: lights (the disk's 128 triangles and the distant light; the TOML's square and
+    // the distant light), surfaces (disk, floor, two walls, Killeroo), triangles (the cage
+    // subdivided once, 33,264; the floor and walls 2 each; the disk 128), materials.
+    assert_eq!(pbrt.lights.len(), 128 + 1);
+    assert_eq!(toml.lights.len(), 2);
+    assert_eq!(pbrt.geometry.surfaces.len(), 5);
+    assert_eq!(pbrt.geometry.unique_triangles(), 33_264 + 6 + 128);
+    assert_eq!(toml.geometry.unique_triangles(), 33_264 + 8);
+    assert!((pbrt.camera.eye() - toml.camera.eye()).length() < 1e-3);
+    // The spectrum files stand for pbrt-v4's metal-Au: the hand conversion's η and k.
+    let t: toml::Table = metarender::scene::pbrt::translate(&dir.join("killeroo-gold.pbrt"))
+        .unwrap()
+        .toml
+        .parse()
+        .unwrap();
+    let gold = t["materials"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["type"].as_str() == Some("conductor"))
+        .unwrap();
+    assert!(close(
+        &floats(&gold["eta"]),
+        &[0.2048, 0.3551, 1.3816],
+        1e-6
+    ));
+    assert!(close(&floats(&gold["k"]), &[3.0334, 2.6982, 1.8286], 1e-6));
+    // The image: mirrored strips within noise, plus 3% for the disk drawn as a square of its
+    // area (the floor's irradiance from 940 units away differs by < 1%).
+    assert_bands(&render(pbrt), &render(toml), 4, true, 0.03);
+}
+
+#[test]
+fn killeroo_coated_gold_pbrt_is_the_gold_one_with_its_coat_approximated() {
+    let dir = repo().join("tests/data/pbrt-killeroos");
+    let gold = metarender::scene::pbrt::translate(&dir.join("killeroo-gold.pbrt")).unwrap();
+    let coated =
+        metarender::scene::pbrt::translate(&dir.join("killeroo-coated-gold.pbrt")).unwrap();
+    // The conductor under the coat is the gold one (η, k, roughness 0.002); the coat is one
+    // warning and its roughness another, both located.
+    assert_eq!(coated.tables, gold.tables);
+    let extra: Vec<&String> = coated
+        .warnings
+        .iter()
+        .filter(|w| w.contains("coatedconductor"))
+        .collect();
+    assert_eq!(extra.len(), 2, "{:#?}", coated.warnings);
+    assert!(extra[0].contains(
+        ":74:5: Material \"coatedconductor\": approximated by its conductor without the coat"
+    ));
+    assert!(extra[1].contains(
+        ":77:9: Material \"coatedconductor\": parameter \"float interface.roughness\" skipped"
+    ));
+    assert_eq!(coated.warnings.len(), gold.warnings.len() + 2);
+    assert!(unlocated(&coated.warnings).is_empty());
+}
+
+#[test]
+fn barcelona_pavilion_materials_import_with_stub_geometry() {
+    // pbrt-v4-scenes' barcelona-pavilion/materials.pbrt (19 named materials, 17 textures),
+    // included by a stub scene that places a quad of each material, with 2×2 images for the
+    // textures it names: every directive is mapped or one located warning, none refused.
+    let dir = Dir::new();
+    let data = repo().join("tests/data/pbrt/barcelona-pavilion/materials.pbrt");
+    let text = std::fs::read_to_string(&data).unwrap();
+    dir.write("materials.pbrt", &text);
+    std::fs::create_dir(dir.path("textures")).unwrap();
+    let images = [
+        "Mies-BCN_M121.png",
+        "grass_mid_seamless.png",
+        "Mies-BCN_M01.png",
+        "Mies-BCN_M11.png",
+        "Mies-BCN_M081.png",
+        "Mies-BCN_M081bump.png",
+        "rocks.png",
+        "wood.png",
+    ];
+    for f in images {
+        crate::textures::png(&dir.path(&format!("textures/{f}")), 2, 2, |x, _| {
+            [200, 150 + 50 * x as u8, 100, 255]
+        });
+    }
+    let names: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("MakeNamedMaterial \""))
+        .map(|l| l.trim_end_matches('"'))
+        .collect();
+    assert_eq!(names.len(), 19);
+    let mut scene = String::from(
+        "LookAt 0 -40 10  0 0 0  0 0 1\nCamera \"perspective\" \"float fov\" 60\n\
+         Film \"rgb\" \"integer xresolution\" 16 \"integer yresolution\" 16\nWorldBegin\n\
+         LightSource \"infinite\" \"rgb L\" [1 1 1]\nInclude \"materials.pbrt\"\n",
+    );
+    for (i, n) in names.iter().enumerate() {
+        let x = 3.0 * i as f64;
+        scene += &format!(
+            "NamedMaterial \"{n}\"\nShape \"trianglemesh\" \"point3 P\" [{x} 0 0 {} 0 0 {} 0 2 {x} 0 2] \
+             \"point2 uv\" [0 0 1 0 1 1 0 1] \"integer indices\" [0 1 2 0 2 3]\n",
+            x + 2.0,
+            x + 2.0
+        );
+    }
+    let path = dir.write("stub.pbrt", &scene);
+    let t = metarender::scene::pbrt::translate(&path).unwrap_or_else(|e| panic!("{e}"));
+    let table: toml::Table = t.toml.parse().unwrap();
+    let materials = table["materials"].as_array().unwrap();
+    let objects = table["objects"].as_array().unwrap();
+    assert_eq!(materials.len(), 19);
+    assert_eq!(objects.len(), 19);
+    let by_name = |n: &str| {
+        materials
+            .iter()
+            .find(|m| m["name"].as_str() == Some(n))
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    // The 8 materials whose reflectance is an image (concrete ×2, grass, marble, marmol
+    // verde, pavet, pebbles, wood) read it, × the `scale` textures' factors.
+    let textured: Vec<&str> = materials
+        .iter()
+        .filter(|m| m.get("reflectance_texture").is_some())
+        .map(|m| m["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(textured.len(), 8, "{textured:?}");
+    for (name, key, want) in [
+        ("concrete", "reflectance", [0.64; 3]),
+        ("grass", "reflectance", [0.3; 3]),
+        ("wood", "reflectance", [1.0; 3]),
+        ("metal", "eta", [1.2528, 0.9543, 0.6576]),
+    ] {
+        let got = floats(&by_name(name)[key]);
+        assert!(close(&got, &want, 1e-6), "{name}.{key}: {got:?}");
+    }
+    // Warnings, each located in materials.pbrt: `measured` (grey diffuse, its filename read
+    // with it), the two displacement textures (skipped), the one image not written here.
+    let p = dir.path("materials.pbrt").display().to_string();
+    assert!(unlocated(&t.warnings).is_empty(), "{:#?}", t.warnings);
+    let want = [
+        format!("{p}:53:1: Material \"measured\": approximated by grey diffuse"),
+        format!(
+            "{p}:88:5: MakeNamedMaterial \"pavet\": parameter \"texture displacement\" skipped"
+        ),
+        format!(
+            "{p}:99:5: Texture \"water-bump-base\" \"imagemap\": image {} not found: approximated by grey 0.5 × scale",
+            dir.path("textures/water-raindrop.png").display()
+        ),
+        format!(
+            "{p}:105:5: MakeNamedMaterial \"water\": parameter \"texture displacement\" skipped"
+        ),
+    ];
+    assert_eq!(t.warnings, want);
+    // And it loads and renders: 19 quads, every image read.
+    let desc = load(&path, &[]);
+    assert_eq!(desc.geometry.surfaces.len(), 19);
+    let film = render(desc);
+    assert!(region_mean(&film, 0..=15, 0..=15) > 0.0);
+}
+
+#[test]
+fn an_image_where_no_image_can_go_is_grey_with_a_warning_at_its_texture() {
+    // A conductor's roughness and a mix's amount take no image: grey 0.5 × the scale, one
+    // warning at the Texture directive each; the mix is then its inputs' constants mixed.
+    let dir = Dir::new();
+    let png = repo().join("tests/data/pbrt/imagemap/quadrants.png");
+    let (t, warnings) = translated(
+        &dir,
+        &format!(
+            "WorldBegin\nTexture \"r\" \"float\" \"imagemap\" \"string filename\" {png:?} \"float scale\" 0.2\n\
+             Material \"conductor\" \"texture roughness\" \"r\"\n\
+             Texture \"m\" \"spectrum\" \"mix\" \"rgb tex1\" [0 0 0] \"rgb tex2\" [1 1 1] \"texture amount\" \"r\"\n\
+             Material \"diffuse\" \"texture reflectance\" \"m\"\n"
+        ),
+    );
+    let p = dir.path("scene.pbrt").display().to_string();
+    assert_eq!(
+        warnings,
+        [
+            format!(
+                "{p}:2:1: Texture \"r\" \"imagemap\" read as \"roughness\", which takes no image here: approximated by grey 0.5 × its scale"
+            ),
+            format!(
+                "{p}:2:1: Texture \"r\" \"imagemap\" read as \"amount\", which takes no image here: approximated by grey 0.5 × its scale"
+            ),
+        ]
+    );
+    let materials = t["materials"].as_array().unwrap();
+    assert!((materials[0]["roughness"].as_float().unwrap() - 0.1).abs() < 1e-6);
+    assert!(close(
+        &floats(&materials[1]["reflectance"]),
+        &[0.1; 3],
+        1e-6
+    ));
+    assert!(materials[1].get("reflectance_texture").is_none());
+}
+
+#[test]
+fn lte_orb_silver_pbrt_with_stub_geometry_matches_its_hand_conversion() {
+    // pbrt-v4-scenes' lte-orb-silver.pbrt: `Scale -1 1 1` before the LookAt (no mirror), a
+    // ReverseOrientation for the whole world and another in the light's block (they cancel:
+    // the quad light faces −y, down onto the orb), a named silver conductor and a coated
+    // diffuse. Its orb meshes are not in the test data: a stub of two spheres takes them.
+    let dir = Dir::new();
+    let data = repo().join("tests/data/pbrt/lte-orb/lte-orb-silver.pbrt");
+    let scene = dir.write(
+        "lte-orb-silver.pbrt",
+        &std::fs::read_to_string(data).unwrap(),
+    );
+    std::fs::create_dir(dir.path("geometry")).unwrap();
+    dir.write(
+        "geometry/geometry.pbrt",
+        "AttributeBegin\nNamedMaterial \"OuterMat\"\nShape \"sphere\" \"float radius\" 0.1\nAttributeEnd\n\
+         AttributeBegin\nNamedMaterial \"InnerMat\"\nTranslate 0.12 0.02 0\nShape \"sphere\" \"float radius\" 0.05\nAttributeEnd\n",
+    );
+    let hand = dir.write(
+        "hand.toml",
+        "[render]\nwidth = 1200\nheight = 1200\nspp = 256\n\
+         [camera]\neye = [-0.3, 0.5, -0.5]\nlook_at = [0.0, 0.075, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 37.0\n\
+         [[materials]]\nname = \"outer\"\ntype = \"conductor\"\neta = [0.1278, 0.1252, 0.1403]\nk = [3.8129, 3.3314, 2.6043]\nroughness = 0.0025\n\
+         [[materials]]\nname = \"inner\"\ntype = \"coated-diffuse\"\nreflectance = [0.2, 0.3, 0.7]\nroughness = 0.1\n\
+         [[lights]]\ntype = \"quad\"\ncorner = [-1.0, 3.204597, -0.999721]\nedge1 = [2.0, 0.0, 0.0]\nedge2 = [0.0, 0.047229, 1.999442]\nradiance = 9.5\n\
+         [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 0.1\nmaterial = \"outer\"\n\
+         [[objects]]\ntype = \"sphere\"\ncenter = [0.12, 0.02, 0.0]\nradius = 0.05\nmaterial = \"inner\"\n",
+    );
+    let sets = [
+        "render.width=32",
+        "render.height=32",
+        "render.spp=64",
+        "render.seed=1",
+    ];
+    let pbrt = load(&scene, &sets);
+    let toml = load(&hand, &sets);
+    assert!(pbrt.warnings.is_empty(), "{:#?}", pbrt.warnings);
+    // Counts: two light triangles facing down, two spheres and the light's mesh.
+    assert_eq!(pbrt.lights.len(), 2);
+    for l in &pbrt.lights {
+        let Light::Triangle { normal, .. } = l else {
+            panic!("not a triangle light");
+        };
+        assert!(normal.y < -0.99, "{normal}");
+    }
+    assert_eq!(pbrt.geometry.surfaces.len(), 3);
+    assert!((pbrt.camera.eye() - toml.camera.eye()).length() < 1e-6);
+    // Not mirrored (pbrt's `Scale -1 1 1` makes its camera right-handed): the strips' means
+    // agree as they are, within noise plus 2%.
+    assert_bands(&render(pbrt), &render(toml), 4, false, 0.02);
 }

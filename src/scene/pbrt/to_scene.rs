@@ -26,6 +26,7 @@ use super::graphics_state::{self, GraphicsState, MaterialRef};
 use super::meshes::{self, InlineMesh};
 use super::params::{Colour, Float, ParamList, SpectrumUse};
 use super::parser::{Directive, Error, Param};
+use super::spectra;
 use crate::scene::translated::{Translated, matrix, num, string, vec3};
 
 /// Translates the directives of a pbrt file (`path`, whose directory resolves relative file
@@ -65,11 +66,48 @@ pub fn translate(path: &Path, directives: &[Directive]) -> Result<Translated, Er
     b.finish()
 }
 
-/// A texture reduced to the constant the scene format can take, and why it is approximate.
+/// A texture as the scene format can take it: a constant, or a constant × an image.
 #[derive(Debug, Clone)]
 struct Tex {
+    /// The constant, or the image's factor.
     value: DVec3,
-    approximate: bool,
+    /// The image, where the texture is one (pbrt's `imagemap`, scaled).
+    image: Option<Image>,
+}
+
+/// A pbrt `imagemap` as a `reflectance_texture` table.
+#[derive(Debug, Clone)]
+struct Image {
+    /// The file, made absolute.
+    file: PathBuf,
+    /// pbrt's `uscale`, `vscale`, `udelta`, `vdelta`: (u, v) ↦ (su·u + du, sv·v + dv).
+    mapping: [f64; 4],
+    /// The scene format's `wrap` and `encoding`.
+    wrap: &'static str,
+    encoding: &'static str,
+    /// The texture's name and definition, for warnings.
+    name: String,
+    loc: Loc,
+}
+
+impl Image {
+    /// The `{ file, scale, offset, wrap, encoding }` table. pbrt's texture coordinates are the
+    /// mesh files' (origin at the image's bottom-left), the table's transform glTF's (origin
+    /// top-left, conjugated by v ↦ 1 − v): pbrt's (su, sv, du, dv) is scale (su, sv) and
+    /// offset (du, 1 − sv − dv) there.
+    fn table(&self) -> String {
+        let [su, sv, du, dv] = self.mapping;
+        format!(
+            "{{ file = {}, scale = [{}, {}], offset = [{}, {}], wrap = {}, encoding = {} }}",
+            string(&self.file.to_string_lossy()),
+            num(su),
+            num(sv),
+            num(du),
+            num(1.0 - sv - dv),
+            string(self.wrap),
+            string(self.encoding)
+        )
+    }
 }
 
 /// How a material's surfaces must be oriented (see [`Builder::orient`]).
@@ -108,7 +146,7 @@ enum Placed {
     },
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 enum MeshSource {
     /// Written inline (index into `Builder::inline`).
     Inline(usize),
@@ -156,10 +194,9 @@ struct Builder {
     area_lights: Vec<(DVec3, bool, bool)>,
     textures: HashMap<String, Tex>,
     inline: Vec<InlineMesh>,
-    /// Inline meshes already written, by index and whether their winding is flipped.
-    written: HashMap<(usize, bool), PathBuf>,
-    /// Flipped copies of PLY files.
-    flipped_files: HashMap<PathBuf, PathBuf>,
+    /// Meshes already written, by source and whether their winding is flipped and their
+    /// normals negated.
+    written: HashMap<(MeshSource, bool, bool), PathBuf>,
     objects_def: HashMap<String, Object>,
     object_order: Vec<String>,
     /// The object being defined.
@@ -561,14 +598,65 @@ impl Builder {
                 );
                 DVec3::ONE
             }
+            Some(Colour::File(file, at)) => self.spectrum_file(&file, &at, name, DVec3::ONE),
         };
         Ok(c * scale)
     }
 
+    /// A spectrum file (`"spectrum name" "file.spd"`) as RGB, approximated: read at the three
+    /// wavelengths; a missing file by the named spectrum its name stands for
+    /// ([`spectra::named_for_file`]), else `default`. Each case is one warning.
+    fn spectrum_file(&mut self, file: &str, at: &Loc, name: &str, default: DVec3) -> DVec3 {
+        let path = self.resolve(file);
+        let text = std::fs::read_to_string(&path).ok();
+        if let Some(text) = &text {
+            if let Some(c) = spectra::from_file_text(text) {
+                self.warn(at, format!("\"spectrum {name}\": file {file:?} read at 611, 549 and 464 nm: approximated"));
+                return c;
+            }
+        }
+        let why = if text.is_some() {
+            "is not wavelength-value pairs"
+        } else {
+            "not found"
+        };
+        match spectra::named_for_file(file) {
+            Some((named, c)) => {
+                self.warn(at, format!("\"spectrum {name}\": file {file:?} {why}: approximated by pbrt-v4's named spectrum {named:?}"));
+                c
+            }
+            None => {
+                self.warn(
+                    at,
+                    format!(
+                        "\"spectrum {name}\": file {file:?} {why}: skipped (the default {})",
+                        vec3(default)
+                    ),
+                );
+                default
+            }
+        }
+    }
+
     /// A colour parameter of a material, textures reduced to constants.
     fn colour(&mut self, params: &[Param], name: &str, default: DVec3) -> Result<DVec3, Error> {
+        let (c, image) = self.albedo(params, name, default)?;
+        Ok(match image {
+            Some(i) => self.reduce(c, &i, name),
+            None => c,
+        })
+    }
+
+    /// A colour parameter of a material that may be an image: the constant (an image's
+    /// factor) and the image.
+    fn albedo(
+        &mut self,
+        params: &[Param],
+        name: &str,
+        default: DVec3,
+    ) -> Result<(DVec3, Option<Image>), Error> {
         Ok(match params.colour(name, SpectrumUse::Plain)? {
-            None => default,
+            None => (default, None),
             Some(Colour::Rgb(c, note)) => {
                 if let Some(note) = note {
                     let at = params.find(name, &["spectrum"]).map(|p| p.loc.clone());
@@ -576,9 +664,13 @@ impl Builder {
                         self.warn(&at, format!("\"spectrum {name}\": {note}"));
                     }
                 }
-                c
+                (c, None)
             }
-            Some(Colour::Texture(t, at)) => self.texture_value(&t, &at)?,
+            Some(Colour::Texture(t, at)) => {
+                let t = self.texture_named(&t, &at)?;
+                (t.value, t.image)
+            }
+            Some(Colour::File(file, at)) => (self.spectrum_file(&file, &at, name, default), None),
         })
     }
 
@@ -587,18 +679,42 @@ impl Builder {
         Ok(match params.float_or_texture(name)? {
             None => default,
             Some(Float::Value(x)) => x,
-            Some(Float::Texture(t, at)) => self.texture_value(&t, &at)?.x,
+            Some(Float::Texture(t, at)) => {
+                let t = self.texture_named(&t, &at)?;
+                self.constant(&t, name).x
+            }
         })
     }
 
-    fn texture_value(&mut self, name: &str, at: &Loc) -> Result<DVec3, Error> {
+    fn texture_named(&self, name: &str, at: &Loc) -> Result<Tex, Error> {
         match self.textures.get(name) {
-            Some(t) => Ok(t.value),
+            Some(t) => Ok(t.clone()),
             None => Err((at.clone(), format!("no texture named {name:?}"))),
         }
     }
 
-    /// `Texture "name" "spectrum"|"float" "class"`: reduced to the constant it is, or its mean.
+    /// The constant `t` is reduced to where the scene format takes no image (`what` names the
+    /// parameter): an image's factor × grey 0.5, with a warning at the image's definition.
+    fn constant(&mut self, t: &Tex, what: &str) -> DVec3 {
+        match &t.image {
+            Some(i) => self.reduce(t.value, i, what),
+            None => t.value,
+        }
+    }
+
+    fn reduce(&mut self, factor: DVec3, image: &Image, what: &str) -> DVec3 {
+        self.warn(
+            &image.loc,
+            format!(
+                "Texture {:?} \"imagemap\" read as {what:?}, which takes no image here: approximated by grey 0.5 × its scale",
+                image.name
+            ),
+        );
+        0.5 * factor
+    }
+
+    /// `Texture "name" "spectrum"|"float" "class"`: a constant, a constant × an image, or
+    /// (approximated) the constant nearest it.
     fn texture(&mut self, d: &Directive) -> Result<(), Error> {
         let (name, class, loc) = (&d.strs[0], d.strs[2].as_str(), &d.loc);
         let float = match d.strs[1].as_str() {
@@ -614,67 +730,81 @@ impl Builder {
             }
         };
         let p = &d.params;
-        // A texture parameter: a value, or another texture.
-        let arg = |b: &mut Builder, key: &str, default: f64| -> Result<(DVec3, bool), Error> {
+        // A texture parameter: a value, or another texture; `scale` and `amount` are float
+        // textures whatever the texture's type.
+        let arg = |b: &mut Builder, key: &str, default: f64, float: bool| -> Result<Tex, Error> {
+            let value = |v: DVec3| Tex {
+                value: v,
+                image: None,
+            };
             if float {
                 match p.float_or_texture(key)? {
-                    None => Ok((DVec3::splat(default), false)),
-                    Some(Float::Value(x)) => Ok((DVec3::splat(x), false)),
-                    Some(Float::Texture(t, at)) => {
-                        b.texture_value(&t, &at)?;
-                        Ok((b.textures[&t].value, b.textures[&t].approximate))
-                    }
+                    None => Ok(value(DVec3::splat(default))),
+                    Some(Float::Value(x)) => Ok(value(DVec3::splat(x))),
+                    Some(Float::Texture(t, at)) => b.texture_named(&t, &at),
                 }
             } else {
-                match p.colour(key, SpectrumUse::Plain)? {
-                    None => Ok((DVec3::splat(default), false)),
-                    Some(Colour::Rgb(c, note)) => Ok((c, note.is_some())),
-                    Some(Colour::Texture(t, at)) => {
-                        b.texture_value(&t, &at)?;
-                        Ok((b.textures[&t].value, b.textures[&t].approximate))
-                    }
-                }
+                let (c, image) = b.albedo(p, key, DVec3::splat(default))?;
+                Ok(Tex { value: c, image })
             }
         };
-        let (value, approximate, why) = match class {
-            "constant" => {
-                let (v, a) = arg(self, "value", 1.0)?;
-                (v, a, "")
-            }
+        let tex = match class {
+            "constant" => arg(self, "value", 1.0, float)?,
             "scale" => {
-                // `scale` is a float texture whatever the type of `tex`.
-                let (t, a) = arg(self, "tex", 1.0)?;
-                let s = self.float(p, "scale", 1.0)?;
-                (t * s, a, "")
+                let (t, s) = (
+                    arg(self, "tex", 1.0, float)?,
+                    arg(self, "scale", 1.0, true)?,
+                );
+                match (t.image, s.image) {
+                    (Some(i), Some(j)) => {
+                        let s = self.reduce(s.value, &j, "scale");
+                        Tex {
+                            value: t.value * s.x,
+                            image: Some(i),
+                        }
+                    }
+                    (i, j) => Tex {
+                        value: t.value * s.value.x,
+                        image: i.or(j),
+                    },
+                }
             }
             "mix" => {
-                let ((t1, a), (t2, b)) = (arg(self, "tex1", 0.0)?, arg(self, "tex2", 1.0)?);
-                let amount = self.float(p, "amount", 0.5)?;
-                (t1.lerp(t2, amount), a || b, "")
+                let (t1, t2) = (
+                    arg(self, "tex1", 0.0, float)?,
+                    arg(self, "tex2", 1.0, float)?,
+                );
+                let a = arg(self, "amount", 0.5, true)?;
+                let amount = self.constant(&a, "amount").x;
+                match amount {
+                    0.0 => t1,
+                    1.0 => t2,
+                    _ => Tex {
+                        value: self
+                            .constant(&t1, "tex1")
+                            .lerp(self.constant(&t2, "tex2"), amount),
+                        image: None,
+                    },
+                }
             }
             "checkerboard" => {
-                let ((t1, _), (t2, _)) = (arg(self, "tex1", 1.0)?, arg(self, "tex2", 0.0)?);
-                (0.5 * (t1 + t2), true, "by the mean of its two textures")
-            }
-            "imagemap" => {
-                let scale = p.float("scale")?.unwrap_or(1.0);
-                let file = p.string("filename")?.map(|f| f.0).unwrap_or_default();
-                let why = format!(
-                    "image {file:?} approximated by grey 0.5 × scale (the scene format has no image textures on its own materials)"
+                let (t1, t2) = (
+                    arg(self, "tex1", 1.0, float)?,
+                    arg(self, "tex2", 0.0, float)?,
                 );
-                self.warn(loc, format!("Texture {name:?} \"imagemap\": {why}"));
-                self.textures.insert(
-                    name.clone(),
-                    Tex {
-                        value: DVec3::splat(0.5 * scale),
-                        approximate: true,
-                    },
+                self.warn(
+                    loc,
+                    format!("Texture {name:?} \"checkerboard\": approximated by the mean of its two textures"),
                 );
                 for q in p {
                     q.used.set(true);
                 }
-                return Ok(());
+                Tex {
+                    value: 0.5 * (self.constant(&t1, "tex1") + self.constant(&t2, "tex2")),
+                    image: None,
+                }
             }
+            "imagemap" => self.imagemap(name, p, loc)?,
             other => {
                 for q in p {
                     q.used.set(true);
@@ -683,25 +813,126 @@ impl Builder {
                     loc,
                     format!("Texture {name:?} {other:?}: approximated by grey 0.5"),
                 );
-                self.textures.insert(
-                    name.clone(),
-                    Tex {
-                        value: DVec3::splat(0.5),
-                        approximate: true,
-                    },
-                );
-                return Ok(());
+                Tex {
+                    value: DVec3::splat(0.5),
+                    image: None,
+                }
             }
         };
-        if !why.is_empty() {
+        self.textures.insert(name.clone(), tex);
+        Ok(())
+    }
+
+    /// `Texture "name" … "imagemap"` (pbrt-v4's `ImageTexture` with its `UVMapping`): the
+    /// image × `scale`, or grey 0.5 × `scale` when the file is not found.
+    fn imagemap(&mut self, name: &str, p: &[Param], loc: &Loc) -> Result<Tex, Error> {
+        let scale = p.float("scale")?.unwrap_or(1.0);
+        let grey = Tex {
+            value: DVec3::splat(0.5 * scale),
+            image: None,
+        };
+        let Some((file, at)) = p.string("filename")? else {
             self.warn(
                 loc,
-                format!("Texture {name:?} {class:?}: approximated {why}"),
+                format!("Texture {name:?} \"imagemap\": no \"string filename\": approximated by grey 0.5 × scale"),
+            );
+            return Ok(grey);
+        };
+        let path = self.resolve(&file);
+        if metarender_texture::resolve(&self.dir, &file).is_none() {
+            self.warn(
+                &at,
+                format!("Texture {name:?} \"imagemap\": image {} not found: approximated by grey 0.5 × scale", path.display()),
+            );
+            for q in p {
+                q.used.set(true);
+            }
+            return Ok(grey);
+        }
+        let mut mapping = [1.0, 1.0, 0.0, 0.0];
+        for (m, key) in mapping
+            .iter_mut()
+            .zip(["uscale", "vscale", "udelta", "vdelta"])
+        {
+            if let Some(x) = p.float(key)? {
+                *m = x;
+            }
+        }
+        if let Some((m, at)) = p.string("mapping")?.filter(|(m, _)| m != "uv") {
+            self.warn(
+                &at,
+                format!("Texture {name:?} \"imagemap\": mapping {m:?} approximated by \"uv\""),
             );
         }
-        self.textures
-            .insert(name.clone(), Tex { value, approximate });
-        Ok(())
+        let wrap = match p.string("wrap")? {
+            None => "repeat",
+            Some((w, at)) => {
+                match w.as_str() {
+                    "repeat" => "repeat",
+                    "clamp" => "clamp",
+                    other => {
+                        let (ours, how) = if other == "black" {
+                            ("clamp", "\"clamp\" (the edge texels, not black)")
+                        } else {
+                            ("repeat", "\"repeat\"")
+                        };
+                        self.warn(
+                        &at,
+                        format!("Texture {name:?} \"imagemap\": wrap {other:?} approximated by {how}"),
+                    );
+                        ours
+                    }
+                }
+            }
+        };
+        // pbrt-v4: sRGB for PNG files, linear for others, unless `encoding` says.
+        let png = Path::new(&file)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"));
+        let encoding = match p.string("encoding")? {
+            None if png => "srgb",
+            None => "linear",
+            Some((e, at)) => match e.as_str() {
+                "sRGB" => "srgb",
+                "linear" => "linear",
+                other => {
+                    self.warn(
+                        &at,
+                        format!("Texture {name:?} \"imagemap\": encoding {other:?} approximated by \"sRGB\""),
+                    );
+                    "srgb"
+                }
+            },
+        };
+        if let Some((f, at)) = p
+            .string("filter")?
+            .filter(|(f, _)| f != "bilinear" && f != "trilinear")
+        {
+            self.warn(
+                &at,
+                format!("Texture {name:?} \"imagemap\": filter {f:?} approximated by trilinear MIP mapping"),
+            );
+        }
+        let _ = p.float("maxanisotropy")?;
+        if p.boolean("invert")? == Some(true) {
+            self.warn(
+                loc,
+                format!(
+                    "Texture {name:?} \"imagemap\": \"invert\" skipped (the image is read as it is)"
+                ),
+            );
+        }
+        Ok(Tex {
+            value: DVec3::splat(scale),
+            image: Some(Image {
+                file: path,
+                mapping,
+                wrap,
+                encoding,
+                name: name.to_owned(),
+                loc: loc.clone(),
+            }),
+        })
     }
 
     /// The TOML body of a material of pbrt type `kind`, and its sidedness; `None` for
@@ -712,8 +943,20 @@ impl Builder {
         p: &[Param],
         loc: &Loc,
     ) -> Result<Option<(String, Sidedness)>, Error> {
-        let refl = |b: &mut Builder, key: &str, default: f64| -> Result<DVec3, Error> {
-            let c = b.colour(p, key, DVec3::splat(default))?;
+        // A reflectance × `factor` as TOML keys: `reflectance` (clamped to [0, 1]) and, where
+        // it is an image and the material takes one (`images`), `reflectance_texture`.
+        let refl = |b: &mut Builder,
+                    key: &str,
+                    default: f64,
+                    factor: f64,
+                    images: bool|
+         -> Result<String, Error> {
+            let (c, image) = b.albedo(p, key, DVec3::splat(default))?;
+            let (c, image) = match image {
+                Some(i) if !images => (b.reduce(c, &i, key), None),
+                i => (c, i),
+            };
+            let c = c * factor;
             let clamped = c.clamp(DVec3::ZERO, DVec3::ONE);
             if clamped != c {
                 b.warn(
@@ -724,7 +967,11 @@ impl Builder {
                     ),
                 );
             }
-            Ok(clamped)
+            let mut keys = format!("reflectance = {}\n", vec3(clamped));
+            if let Some(i) = image {
+                let _ = writeln!(keys, "reflectance_texture = {}", i.table());
+            }
+            Ok(keys)
         };
         // pbrt's roughness with `remaproughness` (α = √roughness, the scene format's meaning)
         // or without it (α as given).
@@ -758,19 +1005,18 @@ impl Builder {
         Ok(Some(match kind {
             "diffuse" => (
                 format!(
-                    "type = \"diffuse\"\nreflectance = {}\n",
-                    vec3(refl(self, "reflectance", 0.5)?)
+                    "type = \"diffuse\"\n{}",
+                    refl(self, "reflectance", 0.5, 1.0, true)?
                 ),
                 Sidedness::Any,
             ),
             "coateddiffuse" => {
-                let r = refl(self, "reflectance", 0.5)?;
+                let r = refl(self, "reflectance", 0.5, 1.0, true)?;
                 let rough = roughness(self)?;
                 let e = eta(self, 1.5)?;
                 (
                     format!(
-                        "type = \"coated-diffuse\"\nreflectance = {}\nroughness = {}\neta = {}\n",
-                        vec3(r),
+                        "type = \"coated-diffuse\"\n{r}roughness = {}\neta = {}\n",
                         num(rough),
                         num(e.max(1.0))
                     ),
@@ -792,7 +1038,7 @@ impl Builder {
                     self.float(p, "conductor.roughness", 0.0)?
                 };
                 let body = if p.colour(r_key, SpectrumUse::Plain)?.is_some() {
-                    format!("reflectance = {}\n", vec3(refl(self, r_key, 1.0)?))
+                    refl(self, r_key, 1.0, 1.0, false)?
                 } else {
                     let cu_eta = DVec3::new(0.3188, 0.9656, 1.1574);
                     let cu_k = DVec3::new(3.1047, 2.5776, 2.4530);
@@ -822,17 +1068,11 @@ impl Builder {
                 )
             }
             "diffusetransmission" => {
-                let r = refl(self, "reflectance", 0.25)?;
                 let scale = self.float(p, "scale", 1.0)?;
+                let r = refl(self, "reflectance", 0.25, scale, true)?;
                 self.warn(loc, "Material \"diffusetransmission\": approximated by \"diffuse\" (its transmission is lost)".into());
                 let _ = self.colour(p, "transmittance", DVec3::splat(0.25))?;
-                (
-                    format!(
-                        "type = \"diffuse\"\nreflectance = {}\n",
-                        vec3((r * scale).min(DVec3::ONE))
-                    ),
-                    Sidedness::Any,
-                )
+                (format!("type = \"diffuse\"\n{r}"), Sidedness::Any)
             }
             "mix" => {
                 let Some((names, at)) = p.strings("materials") else {
@@ -1006,7 +1246,7 @@ impl Builder {
         let kind = d.strs[0].as_str();
         if !matches!(
             kind,
-            "trianglemesh" | "plymesh" | "loopsubdiv" | "bilinearmesh" | "sphere"
+            "trianglemesh" | "plymesh" | "loopsubdiv" | "bilinearmesh" | "sphere" | "disk"
         ) {
             for q in p {
                 q.used.set(true);
@@ -1132,6 +1372,30 @@ impl Builder {
             }
             let flat = !ply_has_normals(&path);
             return Ok((MeshSource::File(path), 0, flat));
+        }
+        if kind == "disk" {
+            let radius = p.float("radius")?.unwrap_or(1.0);
+            let inner = p.float("innerradius")?.unwrap_or(0.0);
+            let height = p.float("height")?.unwrap_or(0.0);
+            let phimax = p.float("phimax")?.unwrap_or(360.0);
+            if !(radius > 0.0 && inner >= 0.0 && inner < radius && phimax > 0.0) {
+                return Err((
+                    loc.clone(),
+                    format!(
+                        "Shape \"disk\": radius {radius}, innerradius {inner}, phimax {phimax} make no disk"
+                    ),
+                ));
+            }
+            self.warn(
+                loc,
+                format!(
+                    "Shape \"disk\": approximated by {} triangles of its area",
+                    meshes::DISK_SEGMENTS
+                ),
+            );
+            self.inline
+                .push(meshes::disk(height, radius, inner, phimax));
+            return Ok((MeshSource::Inline(self.inline.len() - 1), 0, true));
         }
         let Some((pos, _)) = p.nums("P", &["point3"]) else {
             return Err((loc.clone(), format!("Shape {kind:?}: no \"point3 P\"")));
@@ -1312,7 +1576,7 @@ impl Builder {
                     *flat && *subdivide == 0,
                     has_normals,
                 );
-                let file = self.mesh_file(source, flip || negate, loc)?;
+                let file = self.mesh_file(source, (flip, negate), loc)?;
                 let mut t = format!(
                     "type = \"mesh\"\nfile = {}\nmaterial = {}\nshading = {}\ntransform = [{}]\n",
                     string(&file.to_string_lossy()),
@@ -1338,53 +1602,61 @@ impl Builder {
         Ok(())
     }
 
-    /// The file of a mesh, written (inline meshes) or copied with its winding and normals
-    /// reversed (`flip`).
-    fn mesh_file(&mut self, source: &MeshSource, flip: bool, loc: &Loc) -> Result<PathBuf, Error> {
+    /// The file of a mesh, written (inline meshes) or copied with its winding reversed
+    /// (`flip`) and its vertex normals negated (`negate`), each on its own: a mesh without
+    /// normals that must only have them negated is the file as it is.
+    fn mesh_file(
+        &mut self,
+        source: &MeshSource,
+        (flip, negate): (bool, bool),
+        loc: &Loc,
+    ) -> Result<PathBuf, Error> {
         let fail = |e: String| (loc.clone(), e);
-        match source {
-            MeshSource::Inline(i) => {
-                if let Some(p) = self.written.get(&(*i, flip)) {
-                    return Ok(p.clone());
+        let oriented = |m: InlineMesh| InlineMesh {
+            indices: if flip {
+                m.indices.iter().map(|&[a, b, c]| [a, c, b]).collect()
+            } else {
+                m.indices
+            },
+            normals: m.normals.map(|n| {
+                if negate {
+                    n.iter().map(|v| v.map(|x| -x)).collect()
+                } else {
+                    n
                 }
-                let m = &self.inline[*i];
-                let mesh = InlineMesh {
-                    positions: m.positions.clone(),
-                    indices: if flip {
-                        m.indices.iter().map(|&[a, b, c]| [a, c, b]).collect()
-                    } else {
-                        m.indices.clone()
-                    },
-                    normals: m.normals.as_ref().map(|n| {
-                        if flip {
-                            n.iter().map(|v| v.map(|x| -x)).collect()
-                        } else {
-                            n.clone()
-                        }
-                    }),
-                    uvs: m.uvs.clone(),
-                };
-                let path = meshes::write(mesh).map_err(fail)?;
-                self.written.insert((*i, flip), path.clone());
-                Ok(path)
-            }
-            MeshSource::File(path) if !flip => Ok(path.clone()),
-            MeshSource::File(path) => {
-                if let Some(p) = self.flipped_files.get(path) {
-                    return Ok(p.clone());
-                }
-                let b = metarender_meshio::load_ply(path).map_err(|e| fail(e.to_string()))?;
-                let mesh = InlineMesh {
-                    positions: b.positions.points().to_vec(),
-                    indices: b.indices.iter().map(|&[a, b, c]| [a, c, b]).collect(),
-                    normals: b.normals.map(|n| n.iter().map(|v| v.map(|x| -x)).collect()),
-                    uvs: b.uvs,
-                };
-                let out = meshes::write(mesh).map_err(fail)?;
-                self.flipped_files.insert(path.clone(), out.clone());
-                Ok(out)
-            }
+            }),
+            ..m
+        };
+        let key = (source.clone(), flip, negate);
+        if let Some(p) = self.written.get(&key) {
+            return Ok(p.clone());
         }
+        let mesh = match source {
+            MeshSource::Inline(i) => {
+                let m = &self.inline[*i];
+                InlineMesh {
+                    positions: m.positions.clone(),
+                    indices: m.indices.clone(),
+                    normals: m.normals.clone(),
+                    uvs: m.uvs.clone(),
+                }
+            }
+            MeshSource::File(path) if !(flip || negate && ply_has_normals(path)) => {
+                return Ok(path.clone());
+            }
+            MeshSource::File(path) => {
+                let b = metarender_meshio::load_ply(path).map_err(|e| fail(e.to_string()))?;
+                InlineMesh {
+                    positions: b.positions.points().to_vec(),
+                    indices: b.indices,
+                    normals: b.normals,
+                    uvs: b.uvs,
+                }
+            }
+        };
+        let path = meshes::write(oriented(mesh)).map_err(fail)?;
+        self.written.insert(key, path.clone());
+        Ok(path)
     }
 
     /// The TOML scene.
