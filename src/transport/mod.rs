@@ -311,6 +311,14 @@ impl<'a, R: Recorder> Tracer<'a, R> {
         self.media.invisible_spans(segment).is_none()
     }
 
+    /// Whether the straight `segment` passes through no medium's bounding ball, so that one
+    /// query of the surfaces answers for it (a packet's occlusion query): unlike a segment
+    /// that [`Tracer::may_meet_media`] lets through, it crosses no invisible medium either,
+    /// whose custom primitive would block it.
+    pub fn misses_media(&self, segment: &Ray) -> bool {
+        !self.media.segment_may_meet(segment)
+    }
+
     /// The loop of [`Tracer::trace`] from `line`, with the first straight segment's closest hit
     /// already found when `first` is `Some`.
     fn follow(

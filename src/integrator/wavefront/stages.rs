@@ -135,7 +135,9 @@ pub(super) fn shade(
         let a = q.arrivals[at].expect("every queued ray was traced");
         let shadows = &mut q.shadows;
         let mut later = |est: &mut Estimator<'_>, nee, beta| {
-            let ray = est.plain_shadow_ray(&nee);
+            // A segment through an invisible cloak is the lane's own (`Tracer::unoccluded`
+            // cuts the cloak's ball out): a packet's query would find the cloak in the way.
+            let ray = est.plain_shadow_ray(&nee).filter(|r| est.tr.misses_media(r));
             shadows.push(Shadow {
                 lane,
                 beta,
