@@ -149,15 +149,23 @@ fn a_pendry_cloak_hides_the_ball_inside_it() {
             .flat_map(|h| [(h, "transformed-sdf"), (h, "geodesic")])
         {
             let cloak = cloak(&format!("method = \"{method}\""));
-            let cloaked = render_on(kind, &scene(&format!("{hidden}{cloak}")));
-            let d = relative_difference(&empty, &cloaked);
-            // Different samples of this scene differ by ~10 % per pixel at 8 spp; the same
-            // samples through a perfect cloak differ only by f32 rounding of the exit rays
-            // (seen: 0, bit for bit: the same f32 rays go on past the cloak).
-            assert!(
-                d < 1e-5,
-                "{kind}, {method}: cloaked image differs from the empty scene by {d:.2e}"
-            );
+            // Both forms of `path`: the wavefront's shadow packets must leave to the lanes'
+            // tracers the segments through the cloak, whose primitive would block them.
+            for integrator in ["path", "wavefront"] {
+                let text = scene(&format!("{hidden}{cloak}")).replacen(
+                    "[render]\n",
+                    &format!("[render]\nintegrator = \"{integrator}\"\n"),
+                    1,
+                );
+                let d = relative_difference(&empty, &render_on(kind, &text));
+                // Different samples of this scene differ by ~10 % per pixel at 8 spp; the same
+                // samples through a perfect cloak differ only by f32 rounding of the exit rays
+                // (seen: 0, bit for bit: the same f32 rays go on past the cloak).
+                assert!(
+                    d < 1e-5,
+                    "{kind}, {method}, {integrator}: cloaked image differs from the empty scene by {d:.2e}"
+                );
+            }
         }
     }
     // Without the cloak the ball is plainly there: the oracle can fail.

@@ -137,7 +137,9 @@ pub(super) fn shade(
         let mut later = |est: &mut Estimator<'_>, nee, beta| {
             // A segment through an invisible cloak is the lane's own (`Tracer::unoccluded`
             // cuts the cloak's ball out): a packet's query would find the cloak in the way.
-            let ray = est.plain_shadow_ray(&nee).filter(|r| est.tr.misses_media(r));
+            let ray = est
+                .plain_shadow_ray(&nee)
+                .filter(|r| est.tr.misses_media(r));
             shadows.push(Shadow {
                 lane,
                 beta,
