@@ -18,6 +18,7 @@ pub mod ray;
 pub mod shape;
 pub mod vertex_normals;
 
+use std::collections::HashSet;
 use std::sync::Arc;
 
 use glam::{Affine3A, Mat3};
@@ -142,24 +143,55 @@ impl SceneGeometry {
             .sum()
     }
 
-    /// The bytes of the meshes' buffers, each mesh once.
-    pub fn buffer_bytes(&self) -> BufferBytes {
+    /// The meshes that surfaces place, each once, and each buffer of theirs once: the
+    /// variants of one file's mesh (each with its own materials, `scene::objects`) share its
+    /// triangles and texture coordinates, and a variant no surface places is not built.
+    fn placed_meshes(&self) -> impl Iterator<Item = (&Mesh, bool, bool)> {
+        let mut placed = vec![false; self.meshes.len()];
+        for s in &self.surfaces {
+            if let Shape::Mesh { mesh, .. } = s.shape {
+                placed[mesh] = true;
+            }
+        }
+        let (mut triangles, mut uvs) = (HashSet::new(), HashSet::new());
         self.meshes
             .iter()
-            .map(|m| m.buffer_bytes())
+            .zip(placed)
+            .filter(|(_, placed)| *placed)
+            .map(move |(m, _)| {
+                let new_triangles = triangles.insert(Arc::as_ptr(&m.triangles));
+                let new_uvs = m.uvs.as_ref().is_some_and(|uv| uvs.insert(uv.as_ptr()));
+                (&**m, new_triangles, new_uvs)
+            })
+    }
+
+    /// The bytes of the placed meshes' buffers, each buffer once.
+    pub fn buffer_bytes(&self) -> BufferBytes {
+        self.placed_meshes()
+            .map(|(m, new_triangles, new_uvs)| {
+                let mut b = m.buffer_bytes();
+                if !new_triangles {
+                    (b.positions, b.indices) = (0, 0);
+                }
+                if !new_uvs {
+                    b.uvs = 0;
+                }
+                b
+            })
             .fold(BufferBytes::default(), |a, b| a + b)
     }
 
-    /// Triangles stored: each mesh once, and each quad.
+    /// Triangles stored: the placed meshes' triangles, each buffer once (however many
+    /// variants share it), and each quad's two.
     pub fn unique_triangles(&self) -> usize {
         let quads = self
             .surfaces
             .iter()
             .filter(|s| matches!(s.shape, Shape::Quad { .. }))
             .count();
-        self.meshes
-            .iter()
-            .map(|m| m.triangles.triangle_count())
+        self.placed_meshes()
+            .filter(|(_, new_triangles, _)| *new_triangles)
+            .map(|(m, ..)| m.triangles.triangle_count())
             .sum::<usize>()
             + 2 * quads
     }
@@ -193,6 +225,32 @@ mod tests {
             triangle_lights: None,
             name: format!("mesh #{mesh}"),
         }
+    }
+
+    #[test]
+    fn variants_of_one_mesh_count_its_triangles_once_and_unplaced_ones_not_at_all() {
+        // Mesh 0 and its variant 1 (the same triangles with other materials) placed, variant 2
+        // of the same triangles and mesh 3 (its own) placed by no surface.
+        let base = mesh();
+        let variant = || {
+            Arc::new(Mesh {
+                materials: MeshMaterials::Uniform(1),
+                ..(*base).clone()
+            })
+        };
+        let g = SceneGeometry {
+            meshes: vec![base.clone(), variant(), variant(), mesh()],
+            surfaces: vec![
+                surface(0, Affine3A::IDENTITY),
+                surface(1, Affine3A::IDENTITY),
+            ],
+        };
+        assert_eq!(g.unique_triangles(), 1);
+        let b = g.buffer_bytes();
+        assert_eq!(b.indices, 12);
+        assert_eq!(b.positions, base.buffer_bytes().positions);
+        // Each placed variant keeps normals of its own.
+        assert_eq!(b.normals, 2 * base.buffer_bytes().normals);
     }
 
     #[test]
