@@ -1,7 +1,7 @@
 //! The wavefront form of the `path` integrator (docs/design.md §3.9): a tile's camera paths
 //! advance together, one vertex at a time, as queues of structure-of-arrays state
 //! ([`queues`]) that each stage ([`stages`]) processes whole: generate the camera rays,
-//! intersect the ray queue in packets of 16, carry the rays that may meet a medium through the
+//! intersect the ray queue (camera rays in packets of 16), carry the rays that may meet a medium through the
 //! scalar [`Tracer`](crate::transport::Tracer) one lane at a time (the media queue), shade
 //! every arrival, and trace the shadow rays in packets of occlusion queries.
 //!

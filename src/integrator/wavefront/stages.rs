@@ -54,8 +54,11 @@ pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32
 }
 
 /// Traces the ray queue: the rays that may meet a medium go to the media queue; the rest, in
-/// queue order, to the back-end in packets ([`Accel::intersect_packet`]), each hit then ending
-/// its ray in its lane's tracer ([`Tracer::trace_hit`]).
+/// queue order, to the back-end, each hit then ending its ray in its lane's tracer
+/// ([`Tracer::trace_hit`]). Camera rays (the round of depth 0: every lane of a round is at one
+/// depth) go in packets ([`Accel::intersect_packet`]); bounce rays, which diverge, one query
+/// each ([`Accel::intersect`]): Embree's 16-wide packets of incoherent rays cost more than
+/// single rays (docs/benchmarks.md, "The wavefront, first step").
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails.
@@ -82,7 +85,17 @@ pub(super) fn intersect(
         }
     }
     q.hits.resize(q.packet.len(), None);
-    world.accel.intersect_packet(&q.packet, &mut q.hits)?;
+    let coherent = q
+        .rays
+        .first()
+        .is_some_and(|&l| lanes.path[l as usize].depth == 0);
+    if coherent {
+        world.accel.intersect_packet(&q.packet, &mut q.hits)?;
+    } else {
+        for (r, h) in q.packet.iter().zip(q.hits.iter_mut()) {
+            *h = world.accel.intersect(r)?;
+        }
+    }
     let mut hits = q.hits.iter();
     let mut media = q.media.iter().peekable();
     for (at, &lane) in q.rays.iter().enumerate() {
