@@ -46,4 +46,13 @@ impl RawEngine {
             RawEngine::Obvhs(b) => b.raw_intersect_count(rays),
         }
     }
+
+    /// [`RawEngine::intersect_count`] with the rays taken 16 at a time in the engine's packets
+    /// (Embree's `rtcIntersect16`); obvhs has none, and traces them one by one.
+    pub fn intersect_packet_count(&self, rays: &[Ray]) -> usize {
+        match self {
+            RawEngine::Embree(s) => s.raw_intersect16_count(rays),
+            RawEngine::Obvhs(b) => b.raw_intersect_count(rays),
+        }
+    }
 }

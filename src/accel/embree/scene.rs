@@ -640,6 +640,33 @@ impl Scene {
         Ok(())
     }
 
+    /// Closest hits of `rays`, 16 consecutive rays at a time, through raw coherent
+    /// `rtcIntersect16` calls with no wrapper in between: the baseline the benchmark compares
+    /// the back-end's packets (the wavefront's camera rays, [`Scene::intersect16`]) against.
+    /// Returns how many hit.
+    #[doc(hidden)]
+    pub fn raw_intersect16_count(&self, rays: &[Ray]) -> usize {
+        let mut hits = 0;
+        let mut ctx = QueryCtx::new();
+        let mut args = intersect_args(&mut ctx);
+        args.flags = sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT;
+        for packet in rays.chunks(16) {
+            let mut valid = Valid16([0; 16]);
+            let mut rh = sys::RTCRayHit16::default();
+            for (i, r) in packet.iter().enumerate() {
+                valid.0[i] = -1;
+                packet_lane!(rh.ray, i, r, u32::MAX);
+                rh.hit.geomID[i] = sys::RTC_INVALID_ID;
+            }
+            // SAFETY: the scene is committed; `valid` and `rh` (64-byte aligned by their
+            // types, as rtcIntersect16 requires), `args` and `ctx` live for the whole call.
+            unsafe { sys::rtcIntersect16(valid.0.as_ptr(), self.inner.raw, &mut rh, &mut args) };
+            let geoms = &rh.hit.geomID[..packet.len()];
+            hits += geoms.iter().filter(|&&g| g != sys::RTC_INVALID_ID).count();
+        }
+        hits
+    }
+
     /// Closest hits of `rays` through raw `rtcIntersect1` calls with no wrapper in between: the
     /// baseline the benchmark compares the wrapper against. Returns how many hit.
     #[doc(hidden)]

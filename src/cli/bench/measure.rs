@@ -50,6 +50,11 @@ pub struct Runs {
     pub raw_primary_closest: Vec<f64>,
     /// The raw engine's closest hits of the diffuse rays (triangles only).
     pub raw_diffuse_closest: Vec<f64>,
+    /// Closest hits of the primary rays in packets of 16 ([`Accel::intersect_packet`], the
+    /// wavefront's camera rays).
+    pub primary_packets: Vec<f64>,
+    /// The raw engine's closest hits of the primary rays in its packets of 16.
+    pub raw_primary_packets: Vec<f64>,
     /// `path` integrator, Msamples/s.
     pub path_msamples: Vec<f64>,
     /// Primary and diffuse rays that hit something (product queries), for cross-checking.
@@ -242,6 +247,20 @@ pub fn measure(name: &str, scene: SceneDesc, kinds: &[AccelKind]) -> Result<Scen
                 .push(throughput(&pool, &primary, raw_count).0);
             r.raw_diffuse_closest
                 .push(throughput(&pool, &diffuse, raw_count).0);
+            let packets = |c: &[Ray]| {
+                let mut out = [None; 16];
+                c.chunks(16)
+                    .map(|p| match accel.intersect_packet(p, &mut out[..p.len()]) {
+                        Ok(()) => out[..p.len()].iter().flatten().count(),
+                        Err(_) => 0,
+                    })
+                    .sum()
+            };
+            r.primary_packets
+                .push(throughput(&pool, &primary, packets).0);
+            let raw_packets = |c: &[Ray]| raw.intersect_packet_count(c);
+            r.raw_primary_packets
+                .push(throughput(&pool, &primary, raw_packets).0);
 
             let world = World::new(scene, accel);
             let (_, stats) = crate::integrator::render(&world, THREADS)?;

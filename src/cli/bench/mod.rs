@@ -74,7 +74,7 @@ fn report(s: &SceneRuns) {
         AccelKind::Obvhs
     );
     type Metric = (&'static str, f64, fn(&Runs) -> Vec<f64>);
-    let metrics: [Metric; 9] = [
+    let metrics: [Metric; 11] = [
         ("build (ms)", 1e3, |r| r.build_s.clone()),
         ("primary closest (Mrays/s)", 1.0, |r| {
             r.primary_closest.clone()
@@ -93,6 +93,12 @@ fn report(s: &SceneRuns) {
         }),
         ("raw diffuse closest (Mrays/s)", 1.0, |r| {
             r.raw_diffuse_closest.clone()
+        }),
+        ("primary packets of 16 (Mrays/s)", 1.0, |r| {
+            r.primary_packets.clone()
+        }),
+        ("raw primary packets (Mrays/s)", 1.0, |r| {
+            r.raw_primary_packets.clone()
         }),
         ("path (Msamples/s)", 1.0, |r| r.path_msamples.clone()),
         ("build memory (MB, RSS)", 1e-6, |r| {
@@ -115,11 +121,12 @@ fn report(s: &SceneRuns) {
     // How much of its raw engine each back-end's query path keeps.
     for r in &s.backends {
         println!(
-            "{}: closest hits keep {:.0} % (primary) and {:.0} % (diffuse) of the raw engine; \
-             {} and {} rays hit",
+            "{}: closest hits keep {:.0} % (primary) and {:.0} % (diffuse) of the raw engine, \
+             packets of 16 {:.0} % of its packets; {} and {} rays hit",
             r.backend,
             100.0 * median(&r.primary_closest) / median(&r.raw_primary_closest),
             100.0 * median(&r.diffuse_closest) / median(&r.raw_diffuse_closest),
+            100.0 * median(&r.primary_packets) / median(&r.raw_primary_packets),
             r.hits[0],
             r.hits[1],
         );
