@@ -34,7 +34,7 @@ enum Command {
         /// Worker threads, 0 for one per core, at most 4 per core (overrides render.threads).
         #[arg(long)]
         threads: Option<usize>,
-        /// Light transport: path, direct, sppm or wavefront (overrides render.integrator).
+        /// Light transport: path, direct, sppm or path-scalar (overrides render.integrator).
         #[arg(long, value_enum)]
         integrator: Option<Integrator>,
         /// Longest path in bounces, 0 to 1000 (overrides render.max_depth).
@@ -216,14 +216,14 @@ fn parse_shard(s: &str) -> Result<Shard, String> {
 /// The `--integrator` values.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum Integrator {
-    /// Unidirectional path tracing with next-event estimation and MIS.
+    /// Unidirectional path tracing with next-event estimation and MIS, traced as a wavefront.
     Path,
     /// Direct lighting with shadow rays; specular chains followed (the paper's figures).
     Direct,
     /// Stochastic progressive photon mapping (caustics through media); --spp = iterations.
     Sppm,
-    /// `path` traced as a wavefront: queues of paths, rays in packets of 16.
-    Wavefront,
+    /// `path`'s estimator traced one path at a time (the reference the wavefront is tested against).
+    PathScalar,
 }
 
 /// Parses a back-end name.
@@ -301,7 +301,7 @@ fn run(args: Args) -> anyhow::Result<()> {
                     Integrator::Path => IntegratorKind::Path,
                     Integrator::Direct => IntegratorKind::Direct,
                     Integrator::Sppm => IntegratorKind::Sppm,
-                    Integrator::Wavefront => IntegratorKind::Wavefront,
+                    Integrator::PathScalar => IntegratorKind::PathScalar,
                 }),
                 max_depth,
                 accel: opts.accel,

@@ -296,7 +296,7 @@ fn path_pass(
     let counts: Vec<TileCounts> = tiles
         .par_iter_mut()
         .map(|tile| {
-            let r = if world.scene.settings.integrator == IntegratorKind::Wavefront {
+            let r = if world.scene.settings.integrator.is_wavefront() {
                 wavefront::render_tile(world, tile, samples.clone())
             } else {
                 render_tile(world, tile, samples.clone())
@@ -426,7 +426,7 @@ fn render_tile(
                 world.accel.intersect_packet(&rays, &mut hits)?;
             }
             for (k, (&ray, sampler)) in rays.iter().zip(&mut samplers).enumerate() {
-                let (kind, depth) = (s.integrator, s.max_depth);
+                let (kind, depth) = (s.integrator.estimator(), s.max_depth);
                 let r = if packets {
                     radiance::li_hit(world, kind, depth, ray, hits[k], sampler)?
                 } else {

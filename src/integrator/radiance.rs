@@ -2,7 +2,8 @@
 //!
 //! - [`IntegratorKind::Direct`]: direct lighting with shadow rays (light samples and one BSDF
 //!   sample combined by MIS), following specular chains — what the paper used for its figures.
-//! - [`IntegratorKind::Path`]: unidirectional path tracing with next-event estimation,
+//! - [`IntegratorKind::Path`] (traced here one path at a time as [`IntegratorKind::PathScalar`],
+//!   and as a wavefront by [`super::wavefront`]): unidirectional path tracing with next-event estimation,
 //!   multiple importance sampling (power heuristic) and Russian roulette ([PBR4] pbrt-v4
 //!   §13.4).
 //!

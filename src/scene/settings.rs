@@ -19,16 +19,17 @@ pub const MAX_DEPTH: u32 = 1000;
 /// The light transport algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum IntegratorKind {
-    /// Path tracing with NEE, MIS and Russian roulette.
+    /// Path tracing with NEE, MIS and Russian roulette, traced as a wavefront: queues of
+    /// paths, camera rays in packets (docs/design.md §3.9).
     #[default]
     Path,
     /// Direct lighting with shadow rays and specular chains.
     Direct,
     /// Stochastic progressive photon mapping; `spp` counts its iterations.
     Sppm,
-    /// `Path`'s estimator traced as a wavefront: queues of paths, rays in packets
-    /// (docs/design.md §3.9).
-    Wavefront,
+    /// `Path`'s estimator traced one path at a time: the reference the wavefront is tested
+    /// against (docs/design.md §3.9).
+    PathScalar,
 }
 
 /// Parameters of stochastic progressive photon mapping ([HJ09]; pbrt-v4's names).
@@ -49,7 +50,21 @@ impl IntegratorKind {
             IntegratorKind::Path => "path",
             IntegratorKind::Direct => "direct",
             IntegratorKind::Sppm => "sppm",
-            IntegratorKind::Wavefront => "wavefront",
+            IntegratorKind::PathScalar => "path-scalar",
+        }
+    }
+
+    /// Whether it is traced as a wavefront ([`crate::integrator::wavefront`]): `path` is,
+    /// the others trace one path at a time.
+    pub fn is_wavefront(self) -> bool {
+        self == IntegratorKind::Path
+    }
+
+    /// The estimator it runs: `path-scalar`'s is `path`'s.
+    pub fn estimator(self) -> IntegratorKind {
+        match self {
+            IntegratorKind::PathScalar => IntegratorKind::Path,
+            kind => kind,
         }
     }
 }
@@ -194,11 +209,11 @@ pub fn settings(loc: &Locator<'_>, r: &RenderSection) -> Result<RenderSettings, 
         "path" => IntegratorKind::Path,
         "direct" => IntegratorKind::Direct,
         "sppm" => IntegratorKind::Sppm,
-        "wavefront" => IntegratorKind::Wavefront,
+        "path-scalar" => IntegratorKind::PathScalar,
         other => {
             return Err(loc.error(
                 r.integrator.span(),
-                format!("unknown integrator {other:?} (known: path, direct, sppm, wavefront)"),
+                format!("unknown integrator {other:?} (known: path, direct, sppm, path-scalar)"),
             ));
         }
     };

@@ -151,7 +151,7 @@ fn a_pendry_cloak_hides_the_ball_inside_it() {
             let cloak = cloak(&format!("method = \"{method}\""));
             // Both forms of `path`: the wavefront's shadow packets must leave to the lanes'
             // tracers the segments through the cloak, whose primitive would block them.
-            for integrator in ["path", "wavefront"] {
+            for integrator in ["path-scalar", "path"] {
                 let text = scene(&format!("{hidden}{cloak}")).replacen(
                     "[render]\n",
                     &format!("[render]\nintegrator = \"{integrator}\"\n"),

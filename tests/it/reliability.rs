@@ -770,7 +770,7 @@ fn messages_are_one_short_located_line() {
         &out,
         &[
             "s.toml:5:14: unknown integrator \"pppp",
-            "…\" (known: path, direct, sppm, wavefront)",
+            "…\" (known: path, direct, sppm, path-scalar)",
         ],
     );
     assert!(out.stderr.len() < 300, "{} bytes", out.stderr.len());

@@ -99,14 +99,14 @@ fn split(film: &Film) -> (Vec<f64>, Vec<f64>) {
 #[test]
 fn white_furnace_diffuse_sphere_returns_albedo_times_environment() {
     // A convex diffuse object never sees itself: under uniform radiance L it reflects exactly
-    // ρL. Every integrator, ρ = 0.5 and 0.9, L = 2; path and wavefront with Russian roulette
+    // ρL. Every integrator, ρ = 0.5 and 0.9, L = 2; path and path-scalar with Russian roulette
     // from the first bounce (rr_depth 0) too.
     for (integrator, rr_depth) in [
         ("path", 5),
         ("path", 0),
         ("direct", 5),
-        ("wavefront", 5),
-        ("wavefront", 0),
+        ("path-scalar", 5),
+        ("path-scalar", 0),
     ] {
         for rho in [0.5, 0.9] {
             let dir = Dir::new();

@@ -178,7 +178,7 @@ fn unknown_kinds() {
     fails(
         &edit("[render]", "[render]\nintegrator = \"bdpt\""),
         Some((2, 14)),
-        &["unknown integrator \"bdpt\" (known: path, direct, sppm, wavefront)"],
+        &["unknown integrator \"bdpt\" (known: path, direct, sppm, path-scalar)"],
     );
 }
 

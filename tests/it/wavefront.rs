@@ -1,4 +1,4 @@
-//! The wavefront `path` integrator against the scalar `path` tracer it must equal
+//! The wavefront `path` integrator against the scalar `path-scalar` tracer it must equal
 //! (docs/design.md §3.9): the image statistics of shipped scenes with and without media, the
 //! white furnace of an emitting enclosure, and the determinism of the image.
 //!
@@ -101,9 +101,9 @@ fn wavefront_matches_scalar_path_on_shipped_scenes() {
         for kind in [AccelKind::Embree, AccelKind::Obvhs] {
             let path = repo().join(scene);
             let size = (40, 32, 6);
-            let scalar = world(&path, size, IntegratorKind::Path, kind);
+            let scalar = world(&path, size, IntegratorKind::PathScalar, kind);
             assert_eq!(scalar.has_media(), media, "{scene}");
-            let wave = world(&path, size, IntegratorKind::Wavefront, kind);
+            let wave = world(&path, size, IntegratorKind::Path, kind);
             let (a, b) = (render(&wave, 2), render(&scalar, 2));
             let (worst, equal) = worst_block(&a, &b);
             eprintln!(
@@ -153,7 +153,7 @@ fn white_furnace_enclosure_returns_emission_over_one_minus_albedo() {
          [[objects]]\ntype = \"mesh\"\nfile = \"box.obj\"\nshading = \"flat\"\n",
     );
     let want = le / (1.0 - rho);
-    for integrator in [IntegratorKind::Path, IntegratorKind::Wavefront] {
+    for integrator in [IntegratorKind::PathScalar, IntegratorKind::Path] {
         let w = world(&scene, (24, 24, 16), integrator, AccelKind::Embree);
         assert!(w.scene.lights.len() > 8, "{} lights", w.scene.lights.len());
         let film = render(&w, 2);
@@ -175,20 +175,10 @@ fn wavefront_image_is_the_same_at_one_and_two_threads() {
     // of 16×16 tiles is two chunks (4 + 2 samples) per tile. A media scene, so that the media
     // queue takes part. Negative control: another seed gives another image.
     let path = repo().join("scenes/killeroo-cloak.toml");
-    let w = world(
-        &path,
-        (40, 24, 6),
-        IntegratorKind::Wavefront,
-        AccelKind::Embree,
-    );
+    let w = world(&path, (40, 24, 6), IntegratorKind::Path, AccelKind::Embree);
     let (one, two) = (render(&w, 1), render(&w, 2));
     assert_eq!(one.pixels, two.pixels);
-    let mut other = world(
-        &path,
-        (40, 24, 6),
-        IntegratorKind::Wavefront,
-        AccelKind::Embree,
-    );
+    let mut other = world(&path, (40, 24, 6), IntegratorKind::Path, AccelKind::Embree);
     other.scene.settings.seed += 1;
     assert_ne!(render(&other, 2).pixels, two.pixels);
 }
@@ -203,7 +193,7 @@ fn wavefront_counts_the_scalar_tracers_rays() {
     let run = |k| {
         metarender::integrator::render(&world(&path, size, k, AccelKind::Obvhs), 2).expect("render")
     };
-    let (wave, scalar) = (run(IntegratorKind::Wavefront), run(IntegratorKind::Path));
+    let (wave, scalar) = (run(IntegratorKind::Path), run(IntegratorKind::PathScalar));
     assert_eq!(
         wave.0.pixels, scalar.0.pixels,
         "obvhs answers packets ray by ray"
@@ -226,7 +216,7 @@ fn packet_queries_answer_as_single_rays_on_both_backends() {
     let mut rng = crate::common::Rng(7);
     for kind in [AccelKind::Embree, AccelKind::Obvhs] {
         let path = repo().join("scenes/killeroo-cloak.toml");
-        let w = world(&path, (8, 8, 1), IntegratorKind::Wavefront, kind);
+        let w = world(&path, (8, 8, 1), IntegratorKind::Path, kind);
         let light = w
             .scene
             .lights
@@ -290,4 +280,21 @@ fn packet_queries_answer_as_single_rays_on_both_backends() {
             "{kind:?}: {skipped} skipped"
         );
     }
+}
+
+#[test]
+fn path_is_traced_as_a_wavefront_and_path_scalar_is_not() {
+    // The comparisons above hold trivially if `path` were traced one path at a time too: the
+    // render loop takes the wavefront exactly where `is_wavefront` says.
+    assert_eq!(IntegratorKind::default(), IntegratorKind::Path);
+    assert!(IntegratorKind::Path.is_wavefront());
+    for kind in [
+        IntegratorKind::PathScalar,
+        IntegratorKind::Direct,
+        IntegratorKind::Sppm,
+    ] {
+        assert!(!kind.is_wavefront(), "{kind:?}");
+    }
+    assert_eq!(IntegratorKind::PathScalar.estimator(), IntegratorKind::Path);
+    assert_eq!(IntegratorKind::Direct.estimator(), IntegratorKind::Direct);
 }
