@@ -33,7 +33,7 @@ use crate::render::sampler::Sampler;
 use crate::render::sampling::{Frame, power_heuristic};
 use crate::render::texture::TexCoord;
 pub use crate::scene::IntegratorKind;
-use crate::transport::{Arrival, Loss, Reach, Tracer, TransportError, shadow_t_max, spawn};
+use crate::transport::{Arrival, Loss, Reach, Spans, Tracer, TransportError, shadow_t_max, spawn};
 use crate::world::World;
 
 /// Radiance and first-hit data of one camera sample.
@@ -261,13 +261,20 @@ impl<'a> Estimator<'a> {
     /// The radiance that light sample `s` (light `k`'s sample `ls` at `p`) delivers: `ls.li`
     /// when the straight shadow ray is clear. Through media, what the transported ray reaches
     /// of light `k`: its surface, the environment, or (for a point or spot light) its position,
-    /// on a straight segment or inside a medium.
-    pub(super) fn arriving(&mut self, s: &NeeSample) -> Result<Vec3, TransportError> {
+    /// on a straight segment or inside a medium. `plain` is the sample's
+    /// [`Estimator::plain_shadow_ray`].
+    pub(super) fn arriving(
+        &mut self,
+        s: &NeeSample,
+        plain: Option<(Ray, Spans)>,
+    ) -> Result<Vec3, TransportError> {
         let (k, ls, p, ng) = (s.k, &s.ls, s.p, s.ng);
-        // The straight segment first: one that meets no medium's bounds is a plain shadow ray.
-        // Only the rest are transported.
-        if let Some(segment) = self.plain_shadow_ray(s) {
-            let clear = self.tr.unoccluded(&segment, self.world.light_surface(k))?;
+        // The straight segment first: one that meets no medium that could bend it is a plain
+        // shadow ray. Only the rest are transported.
+        if let Some((segment, spans)) = plain {
+            let clear = self
+                .tr
+                .unoccluded(&segment, &spans, self.world.light_surface(k))?;
             return Ok(s.li_if(clear));
         }
         let light: &Light = &self.world.scene.lights[k];
@@ -299,11 +306,16 @@ impl<'a> Estimator<'a> {
     }
 
     /// The straight shadow ray of light sample `s`, from its point towards the light, stopping
-    /// short of the light (so that the light's own surface is left out of the query), when no
-    /// medium may meet it; `None` when the sample must be transported ([`Estimator::arriving`]).
-    pub(super) fn plain_shadow_ray(&self, s: &NeeSample) -> Option<Ray> {
+    /// short of the light (so that the light's own surface is left out of the query), with the
+    /// spans of invisible media on it ([`Tracer::shadow_spans`]), when no medium that could
+    /// bend it may meet it; `None` when the sample must be transported
+    /// ([`Estimator::arriving`]).
+    pub(super) fn plain_shadow_ray(&self, s: &NeeSample) -> Option<(Ray, Spans)> {
         let segment = spawn(s.p, s.ng, s.ls.wi).segment(0.0, shadow_t_max(s.p, s.ls.distance));
-        (!self.world.has_media() || !self.tr.may_meet_media(&segment)).then_some(segment)
+        if !self.world.has_media() {
+            return Some((segment, Spans::default()));
+        }
+        self.tr.shadow_spans(&segment).map(|spans| (segment, spans))
     }
 
     /// Where `si`'s material reads its textures, for a ray of cone width `width` at the hit
@@ -628,7 +640,8 @@ fn li_from(
     let mut path = PathState::camera(&tr, ray);
     // Each light sample's shadow ray traced there and then.
     let mut now = |est: &mut Estimator<'_>, s: NeeSample, _beta: Vec3| {
-        est.arriving(&s).map(|li| Some(s.contribution(li)))
+        let plain = est.plain_shadow_ray(&s);
+        est.arriving(&s, plain).map(|li| Some(s.contribution(li)))
     };
     loop {
         let a = match first.take() {

@@ -268,21 +268,24 @@ impl<'a, R: Recorder> Tracer<'a, R> {
     /// Whether the straight `segment` is clear of every surface, or of every one but surface
     /// `skip` (the area light a shadow ray aims at, [`Accel::occluded_except`]), as the ray
     /// carried through the media sees them, where that ray is the straight one: the parts of
-    /// the segment inside invisible media ([`MediaIndex::invisible_spans`]: a cloak with no
-    /// surface in its shell, whatever its cavity holds) are left out, and the rest is one
-    /// occlusion query per piece. Where the segment may meet any other medium, the media count
-    /// as blockers (the caller transports such segments instead: [`Tracer::may_meet_media`]).
-    /// A segment that ends before it starts (a light sample nearer than the spawn offset) is
-    /// clear without a query.
+    /// the segment inside invisible media (`spans`, its [`Tracer::shadow_spans`]: a cloak with
+    /// no surface in its shell, whatever its cavity holds) are left out, and the rest is one
+    /// occlusion query per piece. A segment without shadow spans (it may meet another medium)
+    /// is transported instead. A segment that ends before it starts (a light sample nearer than
+    /// the spawn offset) is clear without a query.
     ///
     /// # Errors
     /// [`QueryError`] when a custom primitive's code panicked.
-    pub fn unoccluded(&mut self, segment: &Ray, skip: Option<u32>) -> Result<bool, QueryError> {
+    pub fn unoccluded(
+        &mut self,
+        segment: &Ray,
+        spans: &Spans,
+        skip: Option<u32>,
+    ) -> Result<bool, QueryError> {
         if segment.t_max <= segment.t_min {
             self.rays += 1;
             return Ok(true);
         }
-        let spans = self.media.invisible_spans(segment).unwrap_or_default();
         let mut t_min = segment.t_min;
         let ends = spans.as_slice().iter().copied();
         for (t0, t1) in ends.chain([(segment.t_max, segment.t_max)]) {
@@ -308,15 +311,16 @@ impl<'a, R: Recorder> Tracer<'a, R> {
     /// rounding margin, [`MediaIndex::segment_may_meet`]) other than those of invisible media,
     /// or starts or ends inside one of those ([`MediaIndex::invisible_spans`]).
     pub fn may_meet_media(&self, segment: &Ray) -> bool {
-        self.media.invisible_spans(segment).is_none()
+        self.shadow_spans(segment).is_none()
     }
 
-    /// Whether the straight `segment` passes through no medium's bounding ball, so that one
-    /// query of the surfaces answers for it (a packet's occlusion query): unlike a segment
-    /// that [`Tracer::may_meet_media`] lets through, it crosses no invisible medium either,
-    /// whose custom primitive would block it.
-    pub fn misses_media(&self, segment: &Ray) -> bool {
-        !self.media.segment_may_meet(segment)
+    /// Where the straight shadow `segment` passes through invisible media, for
+    /// [`Tracer::unoccluded`] to leave out ([`MediaIndex::invisible_spans`]); `None` when it
+    /// may meet a medium that could bend it, and must be transported. No spans: one occlusion
+    /// query of the whole segment answers for it (a packet's, say): no medium's primitive lies
+    /// on it.
+    pub fn shadow_spans(&self, segment: &Ray) -> Option<Spans> {
+        self.media.invisible_spans(segment)
     }
 
     /// The loop of [`Tracer::trace`] from `line`, with the first straight segment's closest hit

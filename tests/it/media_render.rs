@@ -623,10 +623,16 @@ fn shadow_rays_through_an_invisible_cloak_are_occlusion_queries() {
             through += 1;
         }
         assert!(!tr.may_meet_media(&seg), "{seg:?} is transported");
-        let got = tr.unoccluded(&seg, None).expect("occlusion");
+        let spans = tr
+            .shadow_spans(&seg)
+            .expect("the spans of a straight segment");
+        let got = tr.unoccluded(&seg, &spans, None).expect("occlusion");
         assert_eq!(got, want, "{seg:?}: through the cloak {crosses}");
         assert!(tr.rays <= 2, "{} queries", tr.rays);
-        let bare = empty.tracer().unoccluded(&seg, None).expect("occlusion");
+        let mut bare = empty.tracer();
+        let no_spans = bare.shadow_spans(&seg).expect("no media");
+        assert!(no_spans.as_slice().is_empty());
+        let bare = bare.unoccluded(&seg, &no_spans, None).expect("occlusion");
         assert_eq!(got, bare, "{seg:?}: unlike the empty room");
         blocked += usize::from(!got);
     }

@@ -7,7 +7,7 @@ use super::super::radiance::{Estimator, NeeSample, PathState, Radiance};
 use crate::accel::ShadowRay;
 use crate::geometry::{Hit, Ray};
 use crate::render::sampler::Sampler;
-use crate::transport::Arrival;
+use crate::transport::{Arrival, Spans};
 
 /// Which pixel sample a lane traces.
 #[derive(Debug, Clone, Copy)]
@@ -61,8 +61,19 @@ pub(super) struct Shadow {
     pub(super) beta: Vec3,
     /// The sample.
     pub(super) nee: NeeSample,
-    /// Its straight shadow ray, or `None` when it goes through the media queue.
-    pub(super) ray: Option<Ray>,
+    /// Its straight shadow ray and the spans of invisible media on it, or `None` when it is
+    /// transported ([`Estimator::plain_shadow_ray`]).
+    pub(super) plain: Option<(Ray, Spans)>,
+}
+
+impl Shadow {
+    /// Its shadow ray when one occlusion query of the whole segment answers for it (no
+    /// invisible medium on it either): a packet's.
+    pub(super) fn packet_ray(&self) -> Option<Ray> {
+        self.plain
+            .filter(|(_, spans)| spans.as_slice().is_empty())
+            .map(|(ray, _)| ray)
+    }
 }
 
 /// The queues between the stages, reused from chunk to chunk.

@@ -148,16 +148,12 @@ pub(super) fn shade(
         let a = q.arrivals[at].expect("every queued ray was traced");
         let shadows = &mut q.shadows;
         let mut later = |est: &mut Estimator<'_>, nee, beta| {
-            // A segment through an invisible cloak is the lane's own (`Tracer::unoccluded`
-            // cuts the cloak's ball out): a packet's query would find the cloak in the way.
-            let ray = est
-                .plain_shadow_ray(&nee)
-                .filter(|r| est.tr.misses_media(r));
+            let plain = est.plain_shadow_ray(&nee);
             shadows.push(Shadow {
                 lane,
                 beta,
                 nee,
-                ray,
+                plain,
             });
             Ok(None)
         };
@@ -171,9 +167,10 @@ pub(super) fn shade(
     Ok(())
 }
 
-/// Traces the shadow queue: the straight shadow rays in packets of occlusion queries
-/// ([`Accel::occluded_packet`]), the rest through the media by their lanes' tracers
-/// ([`Estimator::arriving`]); then adds each light sample's estimate to its path, in queue
+/// Traces the shadow queue: the straight shadow rays through no invisible medium in packets
+/// of occlusion queries ([`Accel::occluded_packet`]); the rest by their lanes' tracers
+/// ([`Estimator::arriving`]): a segment through an invisible cloak is cut around the cloak's
+/// ball (a packet's query would find the cloak in the way), any other is transported; then adds each light sample's estimate to its path, in queue
 /// order (so in each path's sampling order).
 ///
 /// # Errors
@@ -188,7 +185,7 @@ pub(super) fn shadow(
 ) -> Result<(), TransportError> {
     q.occlusion.clear();
     for s in &q.shadows {
-        if let Some(ray) = s.ray {
+        if let Some(ray) = s.packet_ray() {
             let skip = world.light_surface(s.nee.k);
             q.occlusion.push(ShadowRay { ray, skip });
         }
@@ -198,13 +195,13 @@ pub(super) fn shadow(
     let mut blocked = q.blocked.iter();
     for s in &q.shadows {
         let est = &mut lanes.est[s.lane as usize];
-        let li = match s.ray {
+        let li = match s.packet_ray() {
             Some(_) => {
                 // The lane's tracer counts the packet's shadow ray as its own.
                 est.tr.rays += 1;
                 s.nee.li_if(!blocked.next().copied().unwrap_or(true))
             }
-            None => est.arriving(&s.nee)?,
+            None => est.arriving(&s.nee, s.plain)?,
         };
         lanes.path[s.lane as usize].out.l += s.beta * s.nee.contribution(li);
     }
