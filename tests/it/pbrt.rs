@@ -441,12 +441,12 @@ fn materials_named_spectra_and_instances_translate() {
     let silver = by_name("silver");
     assert!(close(
         &floats(&silver["eta"]),
-        &[0.1278, 0.1252, 0.1403],
+        &[0.1299, 0.1229, 0.1543],
         1e-6
     ));
     assert!(close(
         &floats(&silver["k"]),
-        &[3.8129, 3.3314, 2.6043],
+        &[4.1130, 3.3260, 2.4290],
         1e-6
     ));
     assert!((by_name("glass")["eta"].as_float().unwrap() - 1.5186).abs() < 1e-6);
@@ -683,10 +683,10 @@ fn killeroo_gold_pbrt_matches_its_hand_conversion() {
         .unwrap();
     assert!(close(
         &floats(&gold["eta"]),
-        &[0.2048, 0.3551, 1.3816],
+        &[0.1239, 0.4080, 1.5675],
         1e-6
     ));
-    assert!(close(&floats(&gold["k"]), &[3.0334, 2.6982, 1.8286], 1e-6));
+    assert!(close(&floats(&gold["k"]), &[11.7270, 2.3540, 1.7160], 1e-6));
     // The image: mirrored strips within noise, plus 3% for the disk drawn as a square of its
     // area (the floor's irradiance from 940 units away differs by < 1%).
     assert_bands(&render(pbrt), &render(toml), 4, true, 0.03);
@@ -787,7 +787,7 @@ fn barcelona_pavilion_materials_import_with_stub_geometry() {
         ("concrete", "reflectance", [0.64; 3]),
         ("grass", "reflectance", [0.3; 3]),
         ("wood", "reflectance", [1.0; 3]),
-        ("metal", "eta", [1.2528, 0.9543, 0.6576]),
+        ("metal", "eta", [1.4220, 0.9249, 0.5950]),
     ] {
         let got = floats(&by_name(name)[key]);
         assert!(close(&got, &want, 1e-6), "{name}.{key}: {got:?}");
@@ -876,7 +876,7 @@ fn lte_orb_silver_pbrt_with_stub_geometry_matches_its_hand_conversion() {
         "hand.toml",
         "[render]\nwidth = 1200\nheight = 1200\nspp = 256\n\
          [camera]\neye = [-0.3, 0.5, -0.5]\nlook_at = [0.0, 0.075, 0.0]\nup = [0.0, 1.0, 0.0]\nfov = 37.0\n\
-         [[materials]]\nname = \"outer\"\ntype = \"conductor\"\neta = [0.1278, 0.1252, 0.1403]\nk = [3.8129, 3.3314, 2.6043]\nroughness = 0.0025\n\
+         [[materials]]\nname = \"outer\"\ntype = \"conductor\"\neta = [0.1299, 0.1229, 0.1543]\nk = [4.1130, 3.3260, 2.4290]\nroughness = 0.0025\n\
          [[materials]]\nname = \"inner\"\ntype = \"coated-diffuse\"\nreflectance = [0.2, 0.3, 0.7]\nroughness = 0.1\n\
          [[lights]]\ntype = \"quad\"\ncorner = [-1.0, 3.204597, -0.999721]\nedge1 = [2.0, 0.0, 0.0]\nedge2 = [0.0, 0.047229, 1.999442]\nradiance = 9.5\n\
          [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 0.1\nmaterial = \"outer\"\n\

@@ -2,10 +2,17 @@
 //!
 //! The scene format is RGB, pbrt-v4 spectral. A spectrum is read at three wavelengths, the
 //! dominant wavelengths of the sRGB primaries: 611 nm (red), 549 nm (green), 464 nm (blue).
-//! For the named spectra (pbrt-v4's measured metal indices and glasses, `src/pbrt/util/
-//! spectrum.cpp`) the values below are pbrt's tables, linearly interpolated at those
-//! wavelengths (computed once from pbrt-v4's data, not copied); a glass's single index is the
-//! green one. A sampled `spectrum [λ v λ v …]` is interpolated the same way here. A
+//! The named metals' complex indices (pbrt-v4's measured `metal-Ag`, `-Al`, `-Au`, `-Cu` and
+//! `-CuZn`) are instead what reproduces pbrt-v4's own colours: per channel, the (η, k) whose
+//! Fresnel reflectance matches, in least squares over angles of incidence from 0° to 87°, the
+//! linear-sRGB reflectance pbrt-v4 renders for a smooth plane of the metal under a white sky
+//! (`scripts/pbrt-metals.py` runs pbrt-v4 and fits them; rms error 0.0005 or less per channel,
+//! gold's red 0.004, which pbrt-v4 renders at 1.02, above any reflectance). Read at the three
+//! wavelengths instead, gold came out 8 % too green and 10 % too little red at normal
+//! incidence, against pbrt-v4's render of the Killeroo (`tests/it/reference_renders.rs`). The
+//! other named spectra (`metal-MgO`, `metal-TiO2`, the glasses) are pbrt's tables read at the
+//! three wavelengths (computed once from pbrt-v4's data, not copied); a glass's single index is
+//! the green one. A sampled `spectrum [λ v λ v …]` is interpolated the same way here. A
 //! `blackbody T` light colour is Planck's law at the three wavelengths, scaled to luminance 1,
 //! as pbrt-v4 divides an emitter's spectrum by its photometric integral. Colours of emitters
 //! given as RGB are taken as they are: pbrt-v4's RGB illuminant spectra are normalised so that
@@ -31,16 +38,16 @@ pub fn named(name: &str) -> Option<Named> {
     let rgb = |r, g, b| Some(Named::Rgb(DVec3::new(r, g, b)));
     let glass = |n| Some(Named::Rgb(DVec3::splat(n)));
     match name {
-        "metal-Ag-eta" => rgb(0.1278, 0.1252, 0.1403),
-        "metal-Ag-k" => rgb(3.8129, 3.3314, 2.6043),
-        "metal-Al-eta" => rgb(1.2528, 0.9543, 0.6576),
-        "metal-Al-k" => rgb(7.3797, 6.6744, 5.6409),
-        "metal-Au-eta" => rgb(0.2048, 0.3551, 1.3816),
-        "metal-Au-k" => rgb(3.0334, 2.6982, 1.8286),
-        "metal-Cu-eta" => rgb(0.3188, 0.9656, 1.1574),
-        "metal-Cu-k" => rgb(3.1047, 2.5776, 2.4530),
-        "metal-CuZn-eta" => rgb(0.4517, 0.5292, 0.9564),
-        "metal-CuZn-k" => rgb(3.3539, 2.7553, 1.9126),
+        "metal-Ag-eta" => rgb(0.1299, 0.1229, 0.1543),
+        "metal-Ag-k" => rgb(4.1130, 3.3260, 2.4290),
+        "metal-Al-eta" => rgb(1.4220, 0.9249, 0.5950),
+        "metal-Al-k" => rgb(7.7130, 6.5990, 5.3510),
+        "metal-Au-eta" => rgb(0.1239, 0.4080, 1.5675),
+        "metal-Au-k" => rgb(11.7270, 2.3540, 1.7160),
+        "metal-Cu-eta" => rgb(0.1513, 0.9746, 1.2135),
+        "metal-Cu-k" => rgb(3.4150, 2.6190, 2.3660),
+        "metal-CuZn-eta" => rgb(0.4428, 0.5209, 1.1255),
+        "metal-CuZn-k" => rgb(4.1370, 2.6610, 1.8100),
         "metal-MgO-eta" => rgb(1.7360, 1.7405, 1.7503),
         "metal-TiO2-eta" => rgb(2.8890, 2.9565, 3.1201),
         "metal-MgO-k" | "metal-TiO2-k" => rgb(0.0, 0.0, 0.0),
