@@ -5,7 +5,8 @@
 //!
 //! The base is translated ([`super::import::translate`]); its `[render]` and `[camera]` keys that
 //! the TOML file does not set are added to it as overrides are (so errors still point into the
-//! TOML file where it wrote them), and its tables are appended after the file's. An override
+//! TOML file where it wrote them), and its tables are appended after the file's (errors in them
+//! are located in the base, at the directive or element each came from). An override
 //! (`--set`) of a `materials`, `lights` or `objects` entry applies to the file's own entry
 //! where there is one, else to the base's. The `base`
 //! entry itself is blanked (same length, so every position in the file stays where it is).
@@ -67,13 +68,7 @@ pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>)
             }
         }
     }
-    let base_tables = if theirs.is_empty() {
-        t.tables.clone()
-    } else {
-        let text = overrides::resolve_text(&base_path, t.toml.clone(), &theirs)?.text;
-        text.find("\n[[")
-            .map_or_else(String::new, |i| text[i..].to_owned())
-    };
+    let base_tables = overrides::resolve_translated(&base_path, &t, &theirs)?;
     let has = |table: &str, key: &str| {
         doc.get_ref()
             .get(table)
@@ -115,7 +110,9 @@ pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>)
         })
         .collect();
     resolved.text.replace_range(start..span.end, &blank);
-    resolved.text.push('\n');
-    resolved.text.push_str(&base_tables);
+    // The base's tables, from the first one's header on (each begins with a line break), with
+    // where each part came from: errors in them are located in the base, or name the override.
+    let tables = base_tables.text.find("\n[[").unwrap_or(base_tables.text.len());
+    resolved.append(&base_tables, tables);
     Ok((resolved, t.warnings))
 }

@@ -43,13 +43,14 @@ pub fn translate(path: &Path) -> Result<Translated, SceneError> {
     }
 }
 
-/// [`translate`], with `overrides` applied to the translated TOML as to a scene file's; also
-/// returns the import's warnings.
+/// [`translate`], with `overrides` applied to the translated TOML as to a scene file's
+/// ([`super::overrides::resolve_translated`]: errors in its tables are located at their
+/// sources); also returns the import's warnings.
 ///
 /// # Errors
 /// As [`translate`]; an override that does not fit.
 pub fn resolve(path: &Path, overrides: &[Override]) -> Result<(Resolved, Vec<String>), SceneError> {
     let t = translate(path)?;
-    let resolved = super::overrides::resolve_text(path, t.toml, overrides)?;
+    let resolved = super::overrides::resolve_translated(path, &t, overrides)?;
     Ok((resolved, t.warnings))
 }

@@ -9,7 +9,9 @@
 //! table of its path that exists. The resulting text is then read like any scene file, so every
 //! check applies; [`Resolved::error`] maps a position back to the file, or names the override
 //! when the position lies in text an override wrote:
-//! `scene.toml: --set render.spp=0: render.spp must be positive`.
+//! `scene.toml: --set render.spp=0: render.spp must be positive`, or, in a table an importer
+//! translated ([`resolve_translated`], [`Resolved::append`]), locates it at the directive or
+//! element it came from: `scene.pbrt:7:1: Texture "t" "spectrum" "imagemap": … corrupt image`.
 //!
 //! [`Resolved::hash`] hashes the resolved document's values (not its layout or comments), the
 //! settings hash that outputs record.
@@ -28,6 +30,7 @@ use sha2::{Digest, Sha256};
 use toml::de::{DeTable, DeValue};
 
 use super::error::{SceneError, line_col};
+use super::translated::{Source, Translated};
 
 /// The arrays of tables whose elements a key addresses by name, with the noun for one element.
 const NAMED: [(&str, &str); 3] = [
@@ -142,6 +145,8 @@ pub struct Resolved {
     parts: Vec<Part>,
     /// The overrides' names, indexed by [`Origin::Set`].
     origins: Vec<String>,
+    /// Where the translated tables came from, indexed by [`Origin::Translated`].
+    sources: Vec<Source>,
 }
 
 /// A stretch of the resolved text.
@@ -159,6 +164,8 @@ enum Origin {
     File(usize),
     /// The override with this index.
     Set(usize),
+    /// A translated table (or a part of one) from the source with this index.
+    Translated(usize),
 }
 
 impl Resolved {
@@ -167,7 +174,8 @@ impl Resolved {
     ///
     /// A span that holds text an override wrote (a whole table, as in "camera: eye, look_at
     /// and up must span a frame") names the overrides in it rather than the table's line: the
-    /// file alone was not what was read there.
+    /// file alone was not what was read there. A span in a translated table is located at its
+    /// source, in that file, after the phrase naming what was translated.
     pub fn error(&self, path: &Path, span: Range<usize>, message: impl Into<String>) -> SceneError {
         let message = message.into();
         let at = span.start;
@@ -193,6 +201,14 @@ impl Resolved {
             _ if span.end == 0 => (None, message),
             Some((_, Origin::Set(i))) => (None, format!("{}: {message}", self.origins[i])),
             _ if !within.is_empty() => (None, format!("{}: {message}", within.join(", "))),
+            Some((_, Origin::Translated(k))) => {
+                let s = &self.sources[k];
+                return SceneError {
+                    path: s.file.clone(),
+                    position: s.position,
+                    message: format!("{}: {message}", s.what),
+                };
+            }
             Some((start, Origin::File(o))) => {
                 (Some(line_col(&self.original, o + at - start)), message)
             }
@@ -203,6 +219,28 @@ impl Resolved {
             position,
             message,
         }
+    }
+
+    /// Appends `other.text[from..]` (a translation's tables, overrides applied: text that is
+    /// all translated or written by overrides), keeping where each part of it came from.
+    pub fn append(&mut self, other: &Resolved, from: usize) {
+        let shift = self.text.len();
+        self.text.push_str(&other.text[from..]);
+        let (sets, sources) = (self.origins.len(), self.sources.len());
+        for p in other.parts.iter().filter(|p| p.range.end > from) {
+            let origin = match p.origin {
+                Origin::Set(i) => Origin::Set(sets + i),
+                Origin::Translated(k) => Origin::Translated(sources + k),
+                // None past `from`: a translation's tables are translated throughout.
+                Origin::File(_) => continue,
+            };
+            self.parts.push(Part {
+                range: shift + p.range.start.max(from) - from..shift + p.range.end - from,
+                origin,
+            });
+        }
+        self.origins.extend(other.origins.iter().cloned());
+        self.sources.extend(other.sources.iter().cloned());
     }
 
     /// The extent of the table of the resolved text whose span is `span`, from its header to
@@ -313,6 +351,7 @@ pub fn resolve_text(
         text: original.clone(),
         original,
         origins: Vec::new(),
+        sources: Vec::new(),
     };
     // A file that does not parse gets its syntax error from the reader, at its position.
     let Ok(doc) = DeTable::parse(&original) else {
@@ -344,7 +383,50 @@ pub fn resolve_text(
         original,
         parts,
         origins: kept.iter().map(|o| o.origin.clone()).collect(),
+        sources: Vec::new(),
     })
+}
+
+/// [`resolve_text`] on the translation `t` of the file `path` of an imported format: its
+/// tables are parts of [`Origin::Translated`], so that errors in them are located at their
+/// [`Source`]s.
+///
+/// # Errors
+/// As [`resolve_text`].
+pub fn resolve_translated(
+    path: &Path,
+    t: &Translated,
+    overrides: &[Override],
+) -> Result<Resolved, SceneError> {
+    let mut r = resolve_text(path, t.toml.clone(), overrides)?;
+    // Each stretch of the file's text split where a source's range begins or ends.
+    let mut parts = Vec::with_capacity(r.parts.len() + t.sources.len());
+    for p in std::mem::take(&mut r.parts) {
+        let Origin::File(o) = p.origin else {
+            parts.push(p);
+            continue;
+        };
+        let (mut at, end) = (o, o + p.range.len());
+        let mut k = t.sources.partition_point(|(range, _)| range.end <= at);
+        while at < end {
+            let (stop, origin) = match t.sources.get(k) {
+                Some((range, _)) if range.start <= at => (range.end.min(end), Origin::Translated(k)),
+                Some((range, _)) => (range.start.min(end), Origin::File(at)),
+                None => (end, Origin::File(at)),
+            };
+            parts.push(Part {
+                range: p.range.start + at - o..p.range.start + stop - o,
+                origin,
+            });
+            if stop == t.sources.get(k).map_or(usize::MAX, |(range, _)| range.end) {
+                k += 1;
+            }
+            at = stop;
+        }
+    }
+    r.parts = parts;
+    r.sources = t.sources.iter().map(|(_, s)| s.clone()).collect();
+    Ok(r)
 }
 
 /// Whether `overrides` fit the scene file `path` of text `original`, parsed once as `doc`:

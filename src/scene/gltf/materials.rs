@@ -18,6 +18,8 @@ pub struct Translated {
     pub table: String,
     /// The texture-coordinate set its textures read (the base colour's, else the first's).
     pub uv_set: u32,
+    /// The material as messages name it: `materials[3] "name"`.
+    pub what: String,
 }
 
 /// A texture reference: the image, its coordinate set, its transform.
@@ -217,7 +219,11 @@ pub fn translate(
             t.push_str(&line);
         }
     }
-    Translated { table: t, uv_set }
+    Translated {
+        table: t,
+        uv_set,
+        what: at,
+    }
 }
 
 /// `key = { file = …, … }`, or none (and a warning) for an image that is skipped.

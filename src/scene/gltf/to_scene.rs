@@ -5,6 +5,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::Path;
 
 use glam::{DMat4, DVec3};
 use gltf::khr_lights_punctual::Kind;
@@ -14,7 +15,7 @@ use super::meshes::{self, NotWritten};
 use super::nodes::{self, Placed};
 use super::{images, materials};
 use crate::scene::error::SceneError;
-use crate::scene::translated::{Translated, matrix, num, string, vec3};
+use crate::scene::translated::{Source, Table, Translated, matrix, num, string, vec3};
 
 /// The extensions the translation reads.
 pub const SUPPORTED: [&str; 5] = [
@@ -44,6 +45,11 @@ pub fn translate(doc: &Document) -> Result<Translated, SceneError> {
         position: None,
         message: m,
     };
+    let source = |what: String| Source {
+        file: path.clone(),
+        position: None,
+        what,
+    };
     let mut warnings = Vec::new();
     for e in doc.gltf.extensions_used() {
         if !SUPPORTED.contains(&e) {
@@ -63,7 +69,7 @@ pub fn translate(doc: &Document) -> Result<Translated, SceneError> {
     let mut uv_sets = Vec::new();
     for (m, name) in doc.gltf.materials().zip(&names) {
         let t = materials::translate(&m, name, &images, &mut warnings);
-        material_tables.push(t.table);
+        material_tables.push(Table::new(t.table, source(t.what)));
         uv_sets.push(t.uv_set);
     }
     // Each mesh with the world transforms of the nodes that place it.
@@ -146,13 +152,16 @@ pub fn translate(doc: &Document) -> Result<Translated, SceneError> {
                     hi = hi.max(p);
                 }
             }
-            objects.push(t);
+            objects.push(Table::new(t, source(prim_at)));
         }
     }
     if default_material {
-        material_tables.push(materials::default_table());
+        material_tables.push(Table::new(
+            materials::default_table(),
+            source("glTF's default material".into()),
+        ));
     }
-    let lights = lights(&placed, &mut warnings);
+    let lights = lights(path, &placed, &mut warnings);
     let (camera, aspect) = camera(&placed, (lo, hi), &mut warnings);
     let width = (f64::from(HEIGHT) * aspect).round().max(1.0) as u32;
     let render = vec![
@@ -242,10 +251,10 @@ fn camera(
     }
 }
 
-/// `[[lights]]` tables of the `KHR_lights_punctual` lights the nodes place. glTF's
-/// photometric intensities (candela for point and spot lights, lux for directional ones) are
-/// read as this format's radiometric ones (W/sr, W/m²) without a factor.
-fn lights(placed: &[Placed<'_>], warnings: &mut Vec<String>) -> Vec<String> {
+/// `[[lights]]` tables of the `KHR_lights_punctual` lights the nodes of the file `path` place.
+/// glTF's photometric intensities (candela for point and spot lights, lux for directional
+/// ones) are read as this format's radiometric ones (W/sr, W/m²) without a factor.
+fn lights(path: &Path, placed: &[Placed<'_>], warnings: &mut Vec<String>) -> Vec<Table> {
     let mut out = Vec::new();
     for p in placed {
         let Some(l) = p.node.light() else { continue };
@@ -285,7 +294,12 @@ fn lights(placed: &[Placed<'_>], warnings: &mut Vec<String>) -> Vec<String> {
                 vec3(colour)
             ),
         };
-        out.push(table);
+        let source = Source {
+            file: path.to_owned(),
+            position: None,
+            what: at,
+        };
+        out.push(Table::new(table, source));
     }
     out
 }

@@ -18,6 +18,7 @@
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DMat4, DVec3, DVec4};
 
@@ -27,7 +28,7 @@ use super::meshes::{self, InlineMesh};
 use super::params::{Colour, Float, ParamList, SpectrumUse};
 use super::parser::{Directive, Error, Param};
 use super::spectra;
-use crate::scene::translated::{Translated, matrix, num, string, vec3};
+use crate::scene::translated::{Source, Table, Translated, matrix, num, string, vec3};
 
 /// Translates the directives of a pbrt file (`path`, whose directory resolves relative file
 /// names, as pbrt's search directory).
@@ -44,6 +45,13 @@ pub fn translate(path: &Path, directives: &[Directive]) -> Result<Translated, Er
         ..Builder::default()
     };
     for d in directives {
+        if !d.strs.is_empty() {
+            let what: Vec<String> = d.strs.iter().map(|s| format!("{s:?}")).collect();
+            b.what.insert(
+                (d.loc.file.clone(), d.loc.line, d.loc.col),
+                format!("{} {}", d.name, what.join(" ")),
+            );
+        }
         b.directive(d)?;
         for p in d.params.iter().filter(|p| !p.used.get()) {
             let what = d.strs.first().map_or(String::new(), |s| format!(" {s:?}"));
@@ -181,17 +189,23 @@ struct Builder {
     mirror: DMat4,
     in_world: bool,
     /// `[[materials]]`, `[[lights]]` and `[[objects]]` tables.
-    materials: Vec<String>,
-    lights: Vec<String>,
-    objects: Vec<String>,
+    materials: Vec<Table>,
+    lights: Vec<Table>,
+    objects: Vec<Table>,
+    /// Each directive with strings, as its tables' sources name it (`Texture "t" "spectrum"
+    /// "imagemap"`), by position.
+    what: HashMap<(Arc<Path>, usize, usize), String>,
+    /// The `Texture` that made each image table (its text, as in a material), for the
+    /// material's [`Table::within`].
+    images: HashMap<String, Loc>,
     /// Each `Material` directive's name in the TOML and what [`Builder::material`] made of it.
     anonymous: Vec<(String, Option<(String, Sidedness)>)>,
     /// Named materials: what [`Builder::material`] made of them.
     named: HashMap<String, Option<(String, Sidedness)>>,
     /// Whether pbrt's default material has been written.
     default_written: bool,
-    /// `AreaLightSource` emissions: radiance, two-sided, and whether written.
-    area_lights: Vec<(DVec3, bool, bool)>,
+    /// `AreaLightSource` emissions: radiance, two-sided, whether written, and where.
+    area_lights: Vec<(DVec3, bool, bool, Loc)>,
     textures: HashMap<String, Tex>,
     inline: Vec<InlineMesh>,
     /// Meshes already written, by source and whether their winding is flipped and their
@@ -227,6 +241,34 @@ impl Builder {
     fn set(&mut self, key: &'static str, value: String) {
         self.render.retain(|(k, _)| *k != key);
         self.render.push((key, value));
+    }
+
+    /// Where the directive at `loc` is, as a table's source.
+    fn source(&self, loc: &Loc) -> Source {
+        let key = (loc.file.clone(), loc.line, loc.col);
+        Source {
+            file: loc.file.to_path_buf(),
+            position: (loc.line > 0).then_some((loc.line, loc.col)),
+            what: self.what.get(&key).cloned().unwrap_or_default(),
+        }
+    }
+
+    /// The `[[materials]]` table of `body`, made by the directive at `loc`, its images
+    /// located at their textures.
+    fn material_table(&self, body: String, loc: &Loc) -> Table {
+        let mut within = Vec::new();
+        let mut from = 0;
+        while let Some(i) = body[from..].find("{ file = ").map(|i| from + i) {
+            let end = body[i..].find(" }").map_or(body.len(), |j| i + j + 2);
+            if let Some(at) = self.images.get(&body[i..end]) {
+                within.push((i..end, self.source(at)));
+            }
+            from = end;
+        }
+        Table {
+            within,
+            ..Table::new(body, self.source(loc))
+        }
     }
 
     fn warn(&mut self, loc: &Loc, message: String) {
@@ -339,8 +381,8 @@ impl Builder {
                 let name = format!("#{}", self.anonymous.len());
                 let made = self.material(&d.strs[0], &d.params, loc)?;
                 if let Some((body, _)) = &made {
-                    self.materials
-                        .push(format!("name = {}\n{body}", string(&name)));
+                    let t = self.material_table(format!("name = {}\n{body}", string(&name)), loc);
+                    self.materials.push(t);
                 }
                 self.anonymous.push((name, made));
                 self.gs.cur.material = MaterialRef::Anonymous(self.anonymous.len() - 1);
@@ -358,8 +400,9 @@ impl Builder {
                     self.warn(loc, format!("MakeNamedMaterial {name:?} redefined: the first definition is kept, this one skipped"));
                 } else {
                     if let Some((body, _)) = &made {
-                        self.materials
-                            .push(format!("name = {}\n{body}", string(&name)));
+                        let t =
+                            self.material_table(format!("name = {}\n{body}", string(&name)), loc);
+                        self.materials.push(t);
                     }
                     self.named.insert(name, made);
                 }
@@ -379,7 +422,7 @@ impl Builder {
                 }
                 let l = self.emission(&d.params, "L", loc)?;
                 let two_sided = d.params.boolean("twosided")?.unwrap_or(false);
-                self.area_lights.push((l, two_sided, false));
+                self.area_lights.push((l, two_sided, false, loc.clone()));
                 self.gs.cur.area_light = Some(self.area_lights.len() - 1);
             }
             "Shape" => self.shape(d)?,
@@ -819,6 +862,9 @@ impl Builder {
                 }
             }
         };
+        if let Some(i) = &tex.image {
+            self.images.entry(i.table()).or_insert_with(|| i.loc.clone());
+        }
         self.textures.insert(name.clone(), tex);
         Ok(())
     }
@@ -1188,7 +1234,7 @@ impl Builder {
                 return Ok(());
             }
         };
-        self.lights.push(table);
+        self.lights.push(Table::new(table, self.source(loc)));
         Ok(())
     }
 
@@ -1196,13 +1242,16 @@ impl Builder {
     /// on), and its sidedness; `None` for pbrt's `interface` (no surface).
     fn current_material(&mut self, loc: &Loc) -> Result<Option<(String, Sidedness)>, Error> {
         if let Some(i) = self.gs.cur.area_light {
-            let (l, two_sided, written) = self.area_lights[i];
+            let (l, two_sided, written, _) = self.area_lights[i];
             let name = format!("area light #{i}");
             if !written {
-                self.materials.push(format!(
-                    "name = {}\ntype = \"emissive\"\nradiance = {}\ntwo_sided = {two_sided}\n",
-                    string(&name),
-                    vec3(l)
+                self.materials.push(Table::new(
+                    format!(
+                        "name = {}\ntype = \"emissive\"\nradiance = {}\ntwo_sided = {two_sided}\n",
+                        string(&name),
+                        vec3(l)
+                    ),
+                    self.source(&self.area_lights[i].3),
                 ));
                 self.area_lights[i].2 = true;
             }
@@ -1216,9 +1265,14 @@ impl Builder {
         let (name, made) = match self.gs.cur.material.clone() {
             MaterialRef::Default => {
                 if !self.default_written {
-                    self.materials.push(
+                    self.materials.push(Table::new(
                         "name = \"pbrt default\"\ntype = \"diffuse\"\nreflectance = 0.5\n".into(),
-                    );
+                        Source {
+                            position: None,
+                            what: "pbrt's default material".into(),
+                            ..self.source(loc)
+                        },
+                    ));
                     self.default_written = true;
                 }
                 ("pbrt default".to_owned(), Some(Sidedness::Any))
@@ -1546,12 +1600,13 @@ impl Builder {
                         self.warn(loc, "Shape \"sphere\" under a non-uniform scale approximated by a sphere of the mean radius".into());
                     }
                     let r = radius * (scales.x + scales.y + scales.z) / 3.0;
-                    self.objects.push(format!(
+                    let t = format!(
                         "type = \"sphere\"\ncenter = {}\nradius = {}\nmaterial = {}\n",
                         vec3(center),
                         num(r),
                         string(material)
-                    ));
+                    );
+                    self.objects.push(Table::new(t, self.source(loc)));
                 }
             }
             Placed::Mesh {
@@ -1596,7 +1651,7 @@ impl Builder {
                         at.iter().map(|a| format!("[{}]", matrix(*a))).collect();
                     let _ = writeln!(t, "instances = [{}]", list.join(", "));
                 }
-                self.objects.push(t);
+                self.objects.push(Table::new(t, self.source(loc)));
             }
         }
         Ok(())
