@@ -5,8 +5,9 @@
 //!
 //! The base is translated ([`super::import::translate`]); its `[render]` and `[camera]` keys that
 //! the TOML file does not set are added to it as overrides are (so errors still point into the
-//! TOML file where it wrote them), and its tables are appended after the file's (errors in them
-//! are located in the base, at the directive or element each came from). An override
+//! TOML file where it wrote them, and those in a base's key name the base), and its tables are
+//! appended after the file's (errors in them are located in the base, at the directive or
+//! element each came from). An override
 //! (`--set`) of a `materials`, `lights` or `objects` entry applies to the file's own entry
 //! where there is one, else to the base's. The `base`
 //! entry itself is blanked (same length, so every position in the file stays where it is).
@@ -80,7 +81,7 @@ pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>)
     };
     let mut all = Vec::new();
     for (table, keys) in [("render", &t.render), ("camera", &t.camera)] {
-        for (k, v) in keys.iter().filter(|(k, _)| !has(table, k)) {
+        for (k, v, _) in keys.iter().filter(|(k, ..)| !has(table, k)) {
             let value =
                 overrides::parse_value(v).map_err(|m| first.error(path, span.clone(), m))?;
             let o = Override::new(&format!("{table}.{k}"), &value, format!("base {name}"))
@@ -112,7 +113,10 @@ pub fn resolve(path: &Path, sets: &[Override]) -> Result<(Resolved, Vec<String>)
     resolved.text.replace_range(start..span.end, &blank);
     // The base's tables, from the first one's header on (each begins with a line break), with
     // where each part came from: errors in them are located in the base, or name the override.
-    let tables = base_tables.text.find("\n[[").unwrap_or(base_tables.text.len());
+    let tables = base_tables
+        .text
+        .find("\n[[")
+        .unwrap_or(base_tables.text.len());
     resolved.append(&base_tables, tables);
     Ok((resolved, t.warnings))
 }

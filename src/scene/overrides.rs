@@ -184,30 +184,37 @@ impl Resolved {
             .iter()
             .find(|p| p.range.contains(&at))
             .or(self.parts.last());
-        // The overrides whose text lies within the span (a table's: its header and body), as
-        // messages name them.
+        // The overrides, and then the translations, whose text lies within the span (a
+        // table's: its header and body), as messages name them.
         let reach = self.table_extent(&span).unwrap_or(span.clone());
-        let within: Vec<&str> = self
-            .parts
-            .iter()
-            .filter_map(|p| match p.origin {
-                Origin::Set(i) if reach.start <= p.range.start && p.range.end <= reach.end => {
-                    Some(self.origins[i].as_str())
+        let (mut sets, mut translated): (Vec<&str>, Vec<&Source>) = (Vec::new(), Vec::new());
+        for p in &self.parts {
+            if reach.start <= p.range.start && p.range.end <= reach.end {
+                match p.origin {
+                    Origin::Set(i) if !sets.contains(&self.origins[i].as_str()) => {
+                        sets.push(&self.origins[i]);
+                    }
+                    Origin::Translated(k) if !translated.contains(&&self.sources[k]) => {
+                        translated.push(&self.sources[k]);
+                    }
+                    _ => {}
                 }
-                _ => None,
-            })
-            .collect();
+            }
+        }
+        let at_source = |s: &Source| SceneError {
+            path: s.file.clone(),
+            position: s.position,
+            message: format!("{}: {message}", s.what),
+        };
         let (position, message) = match part.map(|p| (p.range.start, p.origin)) {
             _ if span.end == 0 => (None, message),
             Some((_, Origin::Set(i))) => (None, format!("{}: {message}", self.origins[i])),
-            _ if !within.is_empty() => (None, format!("{}: {message}", within.join(", "))),
-            Some((_, Origin::Translated(k))) => {
-                let s = &self.sources[k];
-                return SceneError {
-                    path: s.file.clone(),
-                    position: s.position,
-                    message: format!("{}: {message}", s.what),
-                };
+            _ if !sets.is_empty() => (None, format!("{}: {message}", sets.join(", "))),
+            Some((_, Origin::Translated(k))) => return at_source(&self.sources[k]),
+            _ if translated.len() == 1 => return at_source(translated[0]),
+            _ if !translated.is_empty() => {
+                let names: Vec<String> = translated.iter().map(ToString::to_string).collect();
+                (None, format!("{}: {message}", names.join(", ")))
             }
             Some((start, Origin::File(o))) => {
                 (Some(line_col(&self.original, o + at - start)), message)
@@ -410,7 +417,9 @@ pub fn resolve_translated(
         let mut k = t.sources.partition_point(|(range, _)| range.end <= at);
         while at < end {
             let (stop, origin) = match t.sources.get(k) {
-                Some((range, _)) if range.start <= at => (range.end.min(end), Origin::Translated(k)),
+                Some((range, _)) if range.start <= at => {
+                    (range.end.min(end), Origin::Translated(k))
+                }
                 Some((range, _)) => (range.start.min(end), Origin::File(at)),
                 None => (end, Origin::File(at)),
             };
@@ -783,6 +792,50 @@ mod tests {
             e.to_string(),
             "s.toml: --set render.spq=3: unknown field `spq`"
         );
+    }
+
+    #[test]
+    fn errors_in_translated_tables_are_located_at_their_sources() {
+        use crate::scene::translated::{Source, Table, Translated};
+        let src = |what: &str, line| Source {
+            file: "in.pbrt".into(),
+            position: Some((line, 1)),
+            what: what.into(),
+        };
+        let body = "name = \"m\"\ntex = { file = \"x\" }\n";
+        let image = body.find('{').unwrap()..body.len() - 1;
+        let m = Table {
+            within: vec![(image, src("Texture", 2))],
+            ..Table::new(body.into(), src("Material", 3))
+        };
+        let render = vec![("spp".into(), "4".into(), src("Sampler", 1))];
+        let t = Translated::new("test", render, Vec::new(), [&[m], &[], &[]], Vec::new());
+        let set = Override::parse("materials.m.x=1").unwrap();
+        let r = resolve_translated(Path::new("in.pbrt"), &t, &[set]).unwrap();
+        let error = |r: &Resolved, path: &str, needle: &str| {
+            let i = r.text.rfind(needle).unwrap();
+            r.error(Path::new(path), i..i + needle.len(), "bad")
+                .to_string()
+        };
+        let cases = [
+            ("spp = 4", "in.pbrt:1:1: Sampler: bad"),
+            ("name", "in.pbrt:3:1: Material: bad"),
+            ("{ file", "in.pbrt:2:1: Texture: bad"),
+            ("}\n", "in.pbrt:2:1: Texture: bad"),
+            ("x = 1", "in.pbrt: --set materials.m.x=1: bad"),
+        ];
+        for (needle, want) in cases {
+            assert_eq!(error(&r, "in.pbrt", needle), want, "{needle:?}");
+        }
+        // Appended after a TOML file's own text, as a base's tables are: the file's text keeps
+        // its positions, the tables their sources.
+        let mut own = resolve_text(Path::new("s.toml"), "[render]\nspp = 2\n".into(), &[]).unwrap();
+        own.append(&r, r.text.find("\n[[").unwrap());
+        assert_eq!(error(&own, "s.toml", "spp = 2"), "s.toml:2:1: bad");
+        for (needle, want) in &cases[1..] {
+            let want = want.replace("in.pbrt: --set", "s.toml: --set");
+            assert_eq!(error(&own, "s.toml", needle), want, "{needle:?}");
+        }
     }
 
     #[test]

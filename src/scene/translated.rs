@@ -2,9 +2,10 @@
 //! the importers ([`super::pbrt`], [`super::gltf`]) produce and [`super::import`] and
 //! [`super::base`] read.
 //!
-//! Every table of the translation carries its [`Source`] — the file and position of the pbrt
-//! directive, or the glTF element, it was made from — so that an error the loader finds in it
-//! is located there, not in the generated text ([`super::overrides::Resolved::error`]).
+//! Every table and `[render]`/`[camera]` key of the translation carries its [`Source`] — the
+//! file and position of the pbrt directive, or the glTF element, it was made from — so that an
+//! error the loader finds in it is located there, not in the generated text
+//! ([`super::overrides::Resolved::error`]).
 
 use std::fmt;
 use std::ops::Range;
@@ -58,19 +59,23 @@ impl Table {
     }
 }
 
+/// A `[render]` or `[camera]` key of a translation: its name, its value as TOML, and where it
+/// came from.
+pub type Key = (String, String, Source);
+
 /// A scene file translated: the TOML scene, its parts, and the located warnings.
 #[derive(Debug)]
 pub struct Translated {
     /// The scene, in the TOML format.
     pub toml: String,
-    /// Its `[render]` keys and their values, as TOML.
-    pub render: Vec<(String, String)>,
-    /// Its `[camera]` keys and their values, as TOML.
-    pub camera: Vec<(String, String)>,
+    /// Its `[render]` keys.
+    pub render: Vec<Key>,
+    /// Its `[camera]` keys.
+    pub camera: Vec<Key>,
     /// Its `[[materials]]`, `[[lights]]` and `[[objects]]` tables, as TOML: the end of `toml`.
     pub tables: String,
-    /// Where each stretch of the tables in `toml` came from: ranges of `toml`, in order,
-    /// covering `tables`.
+    /// Where each stretch of `toml` but its comment and table headers came from: ranges of
+    /// `toml`, in order and disjoint, covering the keys' lines and `tables`.
     pub sources: Vec<(Range<usize>, Source)>,
     /// One line each: `FILE[:LINE:COL]: what … skipped|approximated`.
     pub warnings: Vec<String>,
@@ -81,21 +86,23 @@ impl Translated {
     /// tables, with a first comment line naming the importer (`header`).
     pub fn new(
         header: &str,
-        render: Vec<(String, String)>,
-        camera: Vec<(String, String)>,
+        render: Vec<Key>,
+        camera: Vec<Key>,
         [materials, lights, objects]: [&[Table]; 3],
         warnings: Vec<String>,
     ) -> Translated {
         use std::fmt::Write as _;
         let mut toml = format!("# {header}\n");
+        let mut sources = Vec::new();
         for (name, keys) in [("render", &render), ("camera", &camera)] {
             let _ = writeln!(toml, "[{name}]");
-            for (k, v) in keys {
+            for (k, v, source) in keys {
+                let from = toml.len();
                 let _ = writeln!(toml, "{k} = {v}");
+                sources.push((from..toml.len(), source.clone()));
             }
         }
         let start = toml.len();
-        let mut sources = Vec::new();
         for (key, list) in [
             ("materials", materials),
             ("lights", lights),

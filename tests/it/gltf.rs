@@ -513,6 +513,42 @@ fn a_toml_scene_on_a_gltf_base_adds_to_it() {
     assert!((distrib.alpha - 0.0625).abs() < 1e-6, "{}", distrib.alpha);
 }
 
+/// An error the loader finds in a translated table is located at the glTF element it came
+/// from, imported directly and as a base; an override's still names the override.
+#[test]
+fn errors_in_translated_tables_name_the_gltf_element() {
+    let Some(root) = samples() else { return };
+    let dir = Dir::new();
+    let sample = root.join("BoxTextured-glTF");
+    for f in ["BoxTextured.gltf", "BoxTextured0.bin"] {
+        std::fs::copy(sample.join(f), dir.path(f)).unwrap();
+    }
+    dir.write("CesiumLogoFlat.png", "garbage\n");
+    dir.write("s.toml", "base = \"BoxTextured.gltf\"\n");
+    let png = dir.path("CesiumLogoFlat.png");
+    let want = format!(
+        "BoxTextured.gltf: materials[0] \"Texture\": {}: corrupt image",
+        png.display()
+    );
+    for file in ["BoxTextured.gltf", "s.toml"] {
+        let out = metarender(dir.path("").as_path(), &["validate", file]);
+        assert_error(&out, &[]);
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(e.starts_with(&format!("error: {want}")), "{file}: {e}");
+    }
+    std::fs::copy(sample.join("CesiumLogoFlat.png"), &png).unwrap();
+    for file in ["BoxTextured.gltf", "s.toml"] {
+        let set = "materials.Texture.roughness=2";
+        let out = metarender(dir.path("").as_path(), &["validate", file, "--set", set]);
+        assert_error(
+            &out,
+            &[&format!(
+                "error: {file}: --set {set}: roughness must be in [0, 1], not 2"
+            )],
+        );
+    }
+}
+
 /// A `pbr` material's errors are located at the key at fault.
 #[test]
 fn pbr_material_errors_are_located_at_the_key() {

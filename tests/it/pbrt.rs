@@ -905,3 +905,115 @@ fn lte_orb_silver_pbrt_with_stub_geometry_matches_its_hand_conversion() {
     // agree as they are, within noise plus 2%.
     assert_bands(&render(pbrt), &render(toml), 4, false, 0.02);
 }
+
+/// The one line of a failed run's stderr, without `error: `.
+fn error_line(out: &std::process::Output) -> String {
+    assert_error(out, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    stderr.trim_end().trim_start_matches("error: ").to_owned()
+}
+
+#[test]
+fn errors_in_translated_tables_are_located_at_their_directives_directly_and_through_a_base() {
+    let dir = Dir::new();
+    let at = |args: &[&str]| error_line(&metarender(dir.path("").as_path(), args));
+    dir.write("bad.png", "garbage\n");
+    dir.write("broken.ply", "garbage\n");
+    // The texture's directive is in an included file: its errors are located there.
+    dir.write(
+        "tex.pbrt",
+        "# textures\n  Texture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"bad.png\"\n",
+    );
+    let scene = "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 45\n\
+                 Film \"rgb\" \"integer xresolution\" 32 \"integer yresolution\" 32\nWorldBegin\n\
+                 LightSource \"point\" \"rgb I\" [10 10 10] \"point3 from\" [0 0 5]\n\n\
+                 Texture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"bad.png\"\n\
+                 Material \"diffuse\" \"texture reflectance\" \"t\"\nShape \"sphere\" \"float radius\" 1\n";
+    dir.write("t3.pbrt", scene);
+    dir.write("b3.toml", "base = \"t3.pbrt\"\n");
+    let corrupt = dir.path("bad.png");
+    let want = format!(
+        "t3.pbrt:7:1: Texture \"t\" \"spectrum\" \"imagemap\": {}: corrupt image",
+        corrupt.display()
+    );
+    for file in ["t3.pbrt", "b3.toml"] {
+        let e = at(&["validate", file]);
+        assert!(e.starts_with(&want), "{file}: {e}");
+    }
+    let included = scene.replace(
+        "Texture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"bad.png\"",
+        "Include \"tex.pbrt\"",
+    );
+    dir.write("t3.pbrt", &included);
+    for file in ["t3.pbrt", "b3.toml"] {
+        let e = at(&["validate", file]);
+        assert!(
+            e.starts_with("tex.pbrt:2:3: Texture \"t\" \"spectrum\" \"imagemap\": "),
+            "{file}: {e}"
+        );
+    }
+    // A material's own error is at its directive (a roughness beyond f32's range is written
+    // as `inf`), a mesh file that does not load at its shape's.
+    let plain = scene.replace(
+        "\"texture reflectance\" \"t\"",
+        "\"rgb reflectance\" [0.5 0.5 0.5]",
+    );
+    dir.write(
+        "t3.pbrt",
+        &plain.replace("\"diffuse\"", "\"coateddiffuse\" \"float roughness\" 1e39"),
+    );
+    for file in ["t3.pbrt", "b3.toml"] {
+        let e = at(&["validate", file]);
+        assert_eq!(
+            e, "t3.pbrt:8:1: Material \"coateddiffuse\": not a finite number",
+            "{file}"
+        );
+    }
+    dir.write(
+        "t3.pbrt",
+        &plain.replace(
+            "Shape \"sphere\" \"float radius\" 1",
+            "AttributeBegin\n  Shape \"plymesh\" \"string filename\" \"broken.ply\"\nAttributeEnd",
+        ),
+    );
+    let broken = dir.path("broken.ply");
+    for file in ["t3.pbrt", "b3.toml"] {
+        let e = at(&["validate", file]);
+        assert!(
+            e.starts_with(&format!(
+                "t3.pbrt:10:3: Shape \"plymesh\": {}: ",
+                broken.display()
+            )),
+            "{file}: {e}"
+        );
+    }
+    dir.write(
+        "t3.pbrt",
+        &format!("Integrator \"sppm\" \"float radius\" -1\n{plain}"),
+    );
+    let e = at(&["validate", "t3.pbrt"]);
+    assert_eq!(
+        e,
+        "t3.pbrt:1:1: Integrator \"sppm\": render.sppm.radius must be positive, not -1"
+    );
+    // Through a base, the `[render]` key is written into the TOML file: it names the base.
+    let e = at(&["validate", "b3.toml"]);
+    assert_eq!(
+        e,
+        "b3.toml: base t3.pbrt: render.sppm.radius must be positive, not -1"
+    );
+    // An override's error names the override, in the base's tables as in the TOML file's;
+    // the TOML file's own text keeps its positions.
+    dir.write("t3.pbrt", &plain);
+    for (file, set) in [
+        ("t3.pbrt", "materials.#0.reflectance=-1"),
+        ("b3.toml", "materials.#0.reflectance=-1"),
+        ("b3.toml", "render.spp=0"),
+    ] {
+        let e = at(&["validate", file, "--set", set]);
+        assert!(e.starts_with(&format!("{file}: --set {set}: ")), "{e}");
+    }
+    dir.write("b3.toml", "base = \"t3.pbrt\"\n[render]\nspq = 3\n");
+    let e = at(&["validate", "b3.toml"]);
+    assert!(e.starts_with("b3.toml:3:1: unknown field `spq`"), "{e}");
+}

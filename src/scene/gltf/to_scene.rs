@@ -162,12 +162,20 @@ pub fn translate(doc: &Document) -> Result<Translated, SceneError> {
         ));
     }
     let lights = lights(path, &placed, &mut warnings);
-    let (camera, aspect) = camera(&placed, (lo, hi), &mut warnings);
+    let (camera, aspect, view) = camera(&placed, (lo, hi), &mut warnings);
     let width = (f64::from(HEIGHT) * aspect).round().max(1.0) as u32;
+    let size = source(format!(
+        "the image size (height {HEIGHT}, the aspect ratio of {view})"
+    ));
     let render = vec![
-        ("width".to_owned(), width.to_string()),
-        ("height".to_owned(), HEIGHT.to_string()),
+        ("width".to_owned(), width.to_string(), size.clone()),
+        ("height".to_owned(), HEIGHT.to_string(), size),
     ];
+    let view = source(view);
+    let camera = camera
+        .into_iter()
+        .map(|(k, v)| (k, v, view.clone()))
+        .collect();
     let file = path.display().to_string();
     let warnings = warnings
         .into_iter()
@@ -193,20 +201,27 @@ fn corners((lo, hi): (DVec3, DVec3)) -> [DVec3; 8] {
     })
 }
 
-/// `[camera]` keys and the aspect ratio: the first node with a perspective camera (glTF
-/// cameras look along their −z with +y up), else a view along −z of the whole scene's bounds
-/// `(lo, hi)` (its bounding sphere filling the vertical field of view of 40°).
+/// `[camera]` keys, the aspect ratio and what they came from: the first node with a
+/// perspective camera (glTF cameras look along their −z with +y up), else a view along −z of
+/// the whole scene's bounds `(lo, hi)` (its bounding sphere filling the vertical field of view
+/// of 40°).
 fn camera(
     placed: &[Placed<'_>],
     (lo, hi): (DVec3, DVec3),
     warnings: &mut Vec<String>,
-) -> (Vec<(String, String)>, f64) {
+) -> (Vec<(String, String)>, f64, String) {
     let mut found = None;
     for p in placed {
         let Some(c) = p.node.camera() else { continue };
         match c.projection() {
             gltf::camera::Projection::Perspective(q) if found.is_none() => {
-                found = Some((p.world, f64::from(q.yfov()).to_degrees(), q.aspect_ratio()));
+                let at = format!("nodes[{}]: camera {}", p.node.index(), c.index());
+                found = Some((
+                    p.world,
+                    f64::from(q.yfov()).to_degrees(),
+                    q.aspect_ratio(),
+                    at,
+                ));
             }
             gltf::camera::Projection::Perspective(_) => {
                 warnings.push(format!(
@@ -231,12 +246,16 @@ fn camera(
         ]
     };
     match found {
-        Some((m, fov, aspect)) => {
+        Some((m, fov, aspect, at)) => {
             let eye = m.transform_point3(DVec3::ZERO);
             let forward = m.transform_vector3(-DVec3::Z).normalize();
             let up = m.transform_vector3(DVec3::Y);
             let aspect = aspect.map_or(16.0 / 9.0, f64::from);
-            (keys(eye, eye + forward, up, fov.clamp(1e-3, 179.0)), aspect)
+            (
+                keys(eye, eye + forward, up, fov.clamp(1e-3, 179.0)),
+                aspect,
+                at,
+            )
         }
         None => {
             let (center, radius) = if lo.cmple(hi).all() {
@@ -246,7 +265,11 @@ fn camera(
             };
             let distance = radius / (DEFAULT_FOV / 2.0).to_radians().sin();
             let eye = center + DVec3::Z * distance;
-            (keys(eye, center, DVec3::Y, DEFAULT_FOV), 16.0 / 9.0)
+            (
+                keys(eye, center, DVec3::Y, DEFAULT_FOV),
+                16.0 / 9.0,
+                "the view of the whole scene (no perspective camera)".into(),
+            )
         }
     }
 }

@@ -38,6 +38,7 @@ use crate::scene::translated::{Source, Table, Translated, matrix, num, string, v
 /// singular transform, a mesh index out of range, an unknown named material).
 pub fn translate(path: &Path, directives: &[Directive]) -> Result<Translated, Error> {
     let mut b = Builder {
+        path: path.to_path_buf(),
         dir: path.parent().map_or_else(PathBuf::new, Path::to_path_buf),
         stem: path.file_stem().map(|s| s.to_string_lossy().into_owned()),
         resolution: (1280, 720),
@@ -172,15 +173,21 @@ struct Object {
 
 #[derive(Debug, Default)]
 struct Builder {
+    /// The file the import started from.
+    path: PathBuf,
     dir: PathBuf,
     stem: Option<String>,
     gs: GraphicsState,
     warnings: Vec<String>,
     seen: HashSet<String>,
-    /// `[render]` keys and their TOML values (a key set twice keeps its last value).
-    render: Vec<(&'static str, String)>,
+    /// `[render]` keys, their TOML values and the directives that set them (a key set twice
+    /// keeps its last value).
+    render: Vec<(&'static str, String, Loc)>,
     /// `[camera]`, once `Camera` is read.
     camera: Vec<(String, String)>,
+    /// The `Camera` and `Film` directives, once read.
+    camera_at: Option<Loc>,
+    film_at: Option<Loc>,
     /// The camera's world-from-camera matrix and parameters, kept until the film's aspect
     /// ratio is known.
     camera_def: Option<(DMat4, f64, f64, f64)>,
@@ -237,10 +244,22 @@ impl Builder {
         std::path::absolute(&path).unwrap_or(path)
     }
 
-    /// Sets `[render]` key `key` to the TOML `value`.
-    fn set(&mut self, key: &'static str, value: String) {
-        self.render.retain(|(k, _)| *k != key);
-        self.render.push((key, value));
+    /// Sets `[render]` key `key` to the TOML `value`, as the directive at `at` says.
+    fn set(&mut self, key: &'static str, value: String, at: &Loc) {
+        self.render.retain(|(k, ..)| *k != key);
+        self.render.push((key, value, at.clone()));
+    }
+
+    /// Where the directive at `at` is, or the file with `default` where there is none.
+    fn source_or(&self, at: Option<&Loc>, default: &str) -> Source {
+        at.map_or_else(
+            || Source {
+                file: self.path.clone(),
+                position: None,
+                what: default.into(),
+            },
+            |loc| self.source(loc),
+        )
     }
 
     /// Where the directive at `loc` is, as a table's source.
@@ -352,10 +371,10 @@ impl Builder {
             "Film" => self.film(d)?,
             "Sampler" => {
                 if let Some(spp) = d.params.int("pixelsamples")? {
-                    self.set("spp", spp.max(1).to_string());
+                    self.set("spp", spp.max(1).to_string(), loc);
                 }
                 if let Some(seed) = d.params.int("seed")? {
-                    self.set("seed", seed.max(0).to_string());
+                    self.set("seed", seed.max(0).to_string(), loc);
                 }
             }
             "Integrator" => self.integrator(d)?,
@@ -528,6 +547,7 @@ impl Builder {
             ));
         }
         self.camera_def = Some((world_from_camera, fov, lens, focus));
+        self.camera_at = Some(loc.clone());
         Ok(())
     }
 
@@ -577,6 +597,7 @@ impl Builder {
             ));
         }
         self.resolution = (x as u32, y as u32);
+        self.film_at = Some(loc.clone());
         if let Some((name, at)) = d.params.string("filename")? {
             let default = self.stem.as_ref().map(|s| format!("{s}.exr"));
             if Some(&name) != default.as_ref() {
@@ -601,9 +622,9 @@ impl Builder {
                 "path"
             }
         };
-        self.set("integrator", string(kind));
+        self.set("integrator", string(kind), &d.loc);
         if let Some(depth) = d.params.int("maxdepth")? {
-            self.set("max_depth", depth.clamp(1, 1000).to_string());
+            self.set("max_depth", depth.clamp(1, 1000).to_string(), &d.loc);
         }
         if kind == "sppm" {
             let mut sppm = Vec::new();
@@ -614,10 +635,10 @@ impl Builder {
                 sppm.push(format!("photons = {p}"));
             }
             if let Some(seed) = d.params.int("seed")? {
-                self.set("seed", seed.max(0).to_string());
+                self.set("seed", seed.max(0).to_string(), &d.loc);
             }
             if !sppm.is_empty() {
-                self.set("sppm", format!("{{ {} }}", sppm.join(", ")));
+                self.set("sppm", format!("{{ {} }}", sppm.join(", ")), &d.loc);
             }
         }
         Ok(())
@@ -863,7 +884,9 @@ impl Builder {
             }
         };
         if let Some(i) = &tex.image {
-            self.images.entry(i.table()).or_insert_with(|| i.loc.clone());
+            self.images
+                .entry(i.table())
+                .or_insert_with(|| i.loc.clone());
         }
         self.textures.insert(name.clone(), tex);
         Ok(())
@@ -1267,11 +1290,7 @@ impl Builder {
                 if !self.default_written {
                     self.materials.push(Table::new(
                         "name = \"pbrt default\"\ntype = \"diffuse\"\nreflectance = 0.5\n".into(),
-                        Source {
-                            position: None,
-                            what: "pbrt's default material".into(),
-                            ..self.source(loc)
-                        },
+                        self.source_or(None, "pbrt's default material"),
                     ));
                     self.default_written = true;
                 }
@@ -1739,19 +1758,26 @@ impl Builder {
             }
         }
         let (w, h) = self.resolution;
+        let film = self.source_or(self.film_at.as_ref(), "pbrt's default film (1280×720)");
         let mut render = vec![
-            ("width".to_owned(), w.to_string()),
-            ("height".to_owned(), h.to_string()),
+            ("width".to_owned(), w.to_string(), film.clone()),
+            ("height".to_owned(), h.to_string(), film),
         ];
         render.extend(
             self.render
                 .iter()
-                .map(|(k, v)| ((*k).to_owned(), v.clone())),
+                .map(|(k, v, at)| ((*k).to_owned(), v.clone(), self.source(at))),
         );
+        let camera = self.source_or(self.camera_at.as_ref(), "pbrt's default camera");
+        let camera = self
+            .camera
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone(), camera.clone()))
+            .collect();
         Ok(Translated::new(
             "Translated from pbrt-v4 by metarender (src/scene/pbrt).",
             render,
-            self.camera,
+            camera,
             [&self.materials, &self.lights, &self.objects],
             self.warnings,
         ))
