@@ -531,7 +531,7 @@ fn errors_in_translated_tables_name_the_gltf_element() {
         png.display()
     );
     for file in ["BoxTextured.gltf", "s.toml"] {
-        let out = metarender(dir.path("").as_path(), &["validate", file]);
+        let out = metarender(dir.path("").as_path(), &["render", file]);
         assert_error(&out, &[]);
         let e = String::from_utf8_lossy(&out.stderr);
         assert!(e.starts_with(&format!("error: {want}")), "{file}: {e}");
@@ -539,7 +539,7 @@ fn errors_in_translated_tables_name_the_gltf_element() {
     std::fs::copy(sample.join("CesiumLogoFlat.png"), &png).unwrap();
     for file in ["BoxTextured.gltf", "s.toml"] {
         let set = "materials.Texture.roughness=2";
-        let out = metarender(dir.path("").as_path(), &["validate", file, "--set", set]);
+        let out = metarender(dir.path("").as_path(), &["render", file, "--set", set]);
         assert_error(
             &out,
             &[&format!(

@@ -937,7 +937,7 @@ fn errors_in_translated_tables_are_located_at_their_directives_directly_and_thro
         corrupt.display()
     );
     for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["validate", file]);
+        let e = at(&["render", file]);
         assert!(e.starts_with(&want), "{file}: {e}");
     }
     let included = scene.replace(
@@ -946,28 +946,46 @@ fn errors_in_translated_tables_are_located_at_their_directives_directly_and_thro
     );
     dir.write("t3.pbrt", &included);
     for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["validate", file]);
+        let e = at(&["render", file]);
         assert!(
             e.starts_with("tex.pbrt:2:3: Texture \"t\" \"spectrum\" \"imagemap\": "),
             "{file}: {e}"
         );
     }
-    // A material's own error is at its directive (a roughness beyond f32's range is written
-    // as `inf`), a mesh file that does not load at its shape's.
+    // A material's own error is at its directive (a roughness whose square is beyond f32's
+    // range is written as `inf`), an environment map's at its light's, a mesh file that does
+    // not load at its shape's.
     let plain = scene.replace(
         "\"texture reflectance\" \"t\"",
         "\"rgb reflectance\" [0.5 0.5 0.5]",
     );
     dir.write(
         "t3.pbrt",
-        &plain.replace("\"diffuse\"", "\"coateddiffuse\" \"float roughness\" 1e39"),
+        &plain.replace(
+            "\"diffuse\"",
+            "\"coateddiffuse\" \"float roughness\" 1e30 \"bool remaproughness\" false",
+        ),
     );
     for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["validate", file]);
+        let e = at(&["render", file]);
         assert_eq!(
             e, "t3.pbrt:8:1: Material \"coateddiffuse\": not a finite number",
             "{file}"
         );
+    }
+    dir.write("bad.exr", "garbage\n");
+    dir.write(
+        "t3.pbrt",
+        &plain.replace(
+            "LightSource \"point\" \"rgb I\" [10 10 10] \"point3 from\" [0 0 5]",
+            "LightSource \"infinite\" \"string filename\" \"bad.exr\"",
+        ),
+    );
+    let exr = dir.path("bad.exr");
+    for file in ["t3.pbrt", "b3.toml"] {
+        let e = at(&["render", file]);
+        let want = format!("t3.pbrt:5:1: LightSource \"infinite\": {}: ", exr.display());
+        assert!(e.starts_with(&want), "{file}: {e}");
     }
     dir.write(
         "t3.pbrt",
@@ -978,7 +996,7 @@ fn errors_in_translated_tables_are_located_at_their_directives_directly_and_thro
     );
     let broken = dir.path("broken.ply");
     for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["validate", file]);
+        let e = at(&["render", file]);
         assert!(
             e.starts_with(&format!(
                 "t3.pbrt:10:3: Shape \"plymesh\": {}: ",
@@ -991,13 +1009,13 @@ fn errors_in_translated_tables_are_located_at_their_directives_directly_and_thro
         "t3.pbrt",
         &format!("Integrator \"sppm\" \"float radius\" -1\n{plain}"),
     );
-    let e = at(&["validate", "t3.pbrt"]);
+    let e = at(&["render", "t3.pbrt"]);
     assert_eq!(
         e,
         "t3.pbrt:1:1: Integrator \"sppm\": render.sppm.radius must be positive, not -1"
     );
     // Through a base, the `[render]` key is written into the TOML file: it names the base.
-    let e = at(&["validate", "b3.toml"]);
+    let e = at(&["render", "b3.toml"]);
     assert_eq!(
         e,
         "b3.toml: base t3.pbrt: render.sppm.radius must be positive, not -1"
@@ -1010,10 +1028,10 @@ fn errors_in_translated_tables_are_located_at_their_directives_directly_and_thro
         ("b3.toml", "materials.#0.reflectance=-1"),
         ("b3.toml", "render.spp=0"),
     ] {
-        let e = at(&["validate", file, "--set", set]);
+        let e = at(&["render", file, "--set", set]);
         assert!(e.starts_with(&format!("{file}: --set {set}: ")), "{e}");
     }
     dir.write("b3.toml", "base = \"t3.pbrt\"\n[render]\nspq = 3\n");
-    let e = at(&["validate", "b3.toml"]);
+    let e = at(&["render", "b3.toml"]);
     assert!(e.starts_with("b3.toml:3:1: unknown field `spq`"), "{e}");
 }
