@@ -917,93 +917,70 @@ fn error_line(out: &std::process::Output) -> String {
 fn errors_in_translated_tables_are_located_at_their_directives_directly_and_through_a_base() {
     let dir = Dir::new();
     let at = |args: &[&str]| error_line(&metarender(dir.path("").as_path(), args));
-    dir.write("bad.png", "garbage\n");
-    dir.write("broken.ply", "garbage\n");
-    // The texture's directive is in an included file: its errors are located there.
+    for f in ["bad.png", "bad.exr", "broken.ply"] {
+        dir.write(f, "garbage\n");
+    }
+    let abs = |f: &str| dir.path(f).display().to_string();
     dir.write(
         "tex.pbrt",
         "# textures\n  Texture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"bad.png\"\n",
     );
-    let scene = "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 45\n\
-                 Film \"rgb\" \"integer xresolution\" 32 \"integer yresolution\" 32\nWorldBegin\n\
-                 LightSource \"point\" \"rgb I\" [10 10 10] \"point3 from\" [0 0 5]\n\n\
-                 Texture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"bad.png\"\n\
-                 Material \"diffuse\" \"texture reflectance\" \"t\"\nShape \"sphere\" \"float radius\" 1\n";
-    dir.write("t3.pbrt", scene);
+    let texture = "Texture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"bad.png\"";
+    let scene = format!(
+        "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 45\n\
+         Film \"rgb\" \"integer xresolution\" 32 \"integer yresolution\" 32\nWorldBegin\n\
+         LightSource \"point\" \"rgb I\" [10 10 10] \"point3 from\" [0 0 5]\n\n{texture}\n\
+         Material \"diffuse\" \"texture reflectance\" \"t\"\nShape \"sphere\" \"float radius\" 1\n"
+    );
     dir.write("b3.toml", "base = \"t3.pbrt\"\n");
-    let corrupt = dir.path("bad.png");
-    let want = format!(
-        "t3.pbrt:7:1: Texture \"t\" \"spectrum\" \"imagemap\": {}: corrupt image",
-        corrupt.display()
-    );
-    for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["render", file]);
-        assert!(e.starts_with(&want), "{file}: {e}");
-    }
-    let included = scene.replace(
-        "Texture \"t\" \"spectrum\" \"imagemap\" \"string filename\" \"bad.png\"",
-        "Include \"tex.pbrt\"",
-    );
-    dir.write("t3.pbrt", &included);
-    for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["render", file]);
-        assert!(
-            e.starts_with("tex.pbrt:2:3: Texture \"t\" \"spectrum\" \"imagemap\": "),
-            "{file}: {e}"
-        );
-    }
-    // A material's own error is at its directive (a roughness whose square is beyond f32's
-    // range is written as `inf`), an environment map's at its light's, a mesh file that does
-    // not load at its shape's.
     let plain = scene.replace(
         "\"texture reflectance\" \"t\"",
         "\"rgb reflectance\" [0.5 0.5 0.5]",
     );
-    dir.write(
-        "t3.pbrt",
-        &plain.replace(
-            "\"diffuse\"",
-            "\"coateddiffuse\" \"float roughness\" 1e30 \"bool remaproughness\" false",
+    // Each scene, and the start of its error: an image's at its texture's directive (in an
+    // included file: there), a material's own at its directive (a roughness whose square is
+    // beyond f32's range is written as `inf`), an environment map's at its light's, a mesh
+    // file that does not load at its shape's.
+    let cases = [
+        (
+            scene.clone(),
+            format!(
+                "t3.pbrt:7:1: Texture \"t\" \"spectrum\" \"imagemap\": {}: corrupt image",
+                abs("bad.png")
+            ),
         ),
-    );
-    for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["render", file]);
-        assert_eq!(
-            e, "t3.pbrt:8:1: Material \"coateddiffuse\": not a finite number",
-            "{file}"
-        );
-    }
-    dir.write("bad.exr", "garbage\n");
-    dir.write(
-        "t3.pbrt",
-        &plain.replace(
-            "LightSource \"point\" \"rgb I\" [10 10 10] \"point3 from\" [0 0 5]",
-            "LightSource \"infinite\" \"string filename\" \"bad.exr\"",
+        (
+            scene.replace(texture, "Include \"tex.pbrt\""),
+            "tex.pbrt:2:3: Texture \"t\" \"spectrum\" \"imagemap\": ".into(),
         ),
-    );
-    let exr = dir.path("bad.exr");
-    for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["render", file]);
-        let want = format!("t3.pbrt:5:1: LightSource \"infinite\": {}: ", exr.display());
-        assert!(e.starts_with(&want), "{file}: {e}");
-    }
-    dir.write(
-        "t3.pbrt",
-        &plain.replace(
-            "Shape \"sphere\" \"float radius\" 1",
-            "AttributeBegin\n  Shape \"plymesh\" \"string filename\" \"broken.ply\"\nAttributeEnd",
+        (
+            plain.replace(
+                "\"diffuse\"",
+                "\"coateddiffuse\" \"float roughness\" 1e30 \"bool remaproughness\" false",
+            ),
+            "t3.pbrt:8:1: Material \"coateddiffuse\": not a finite number".into(),
         ),
-    );
-    let broken = dir.path("broken.ply");
-    for file in ["t3.pbrt", "b3.toml"] {
-        let e = at(&["render", file]);
-        assert!(
-            e.starts_with(&format!(
-                "t3.pbrt:10:3: Shape \"plymesh\": {}: ",
-                broken.display()
-            )),
-            "{file}: {e}"
-        );
+        (
+            plain.replace(
+                "LightSource \"point\" \"rgb I\" [10 10 10] \"point3 from\" [0 0 5]",
+                "LightSource \"infinite\" \"string filename\" \"bad.exr\"",
+            ),
+            format!("t3.pbrt:5:1: LightSource \"infinite\": {}: ", abs("bad.exr")),
+        ),
+        (
+            plain.replace(
+                "Shape \"sphere\" \"float radius\" 1",
+                "AttributeBegin\n  Shape \"plymesh\" \"string filename\" \"broken.ply\"\nAttributeEnd",
+            ),
+            format!("t3.pbrt:10:3: Shape \"plymesh\": {}: ", abs("broken.ply")),
+        ),
+    ];
+    for (text, want) in cases {
+        dir.write("t3.pbrt", &text);
+        for file in ["t3.pbrt", "b3.toml"] {
+            let e = at(&["render", file]);
+            assert!(e.starts_with(&want), "{file}: {e}\nwant: {want}");
+        }
     }
     dir.write(
         "t3.pbrt",
