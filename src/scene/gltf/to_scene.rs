@@ -5,6 +5,7 @@
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
+use std::path::Path;
 
 use glam::{DMat4, DVec3};
 use gltf::khr_lights_punctual::Kind;
@@ -14,7 +15,7 @@ use super::meshes::{self, NotWritten};
 use super::nodes::{self, Placed};
 use super::{images, materials};
 use crate::scene::error::SceneError;
-use crate::scene::translated::{Translated, matrix, num, string, vec3};
+use crate::scene::translated::{Source, Table, Translated, matrix, num, string, vec3};
 
 /// The extensions the translation reads.
 pub const SUPPORTED: [&str; 5] = [
@@ -44,6 +45,11 @@ pub fn translate(doc: &Document) -> Result<Translated, SceneError> {
         position: None,
         message: m,
     };
+    let source = |what: String| Source {
+        file: path.clone(),
+        position: None,
+        what,
+    };
     let mut warnings = Vec::new();
     for e in doc.gltf.extensions_used() {
         if !SUPPORTED.contains(&e) {
@@ -63,7 +69,7 @@ pub fn translate(doc: &Document) -> Result<Translated, SceneError> {
     let mut uv_sets = Vec::new();
     for (m, name) in doc.gltf.materials().zip(&names) {
         let t = materials::translate(&m, name, &images, &mut warnings);
-        material_tables.push(t.table);
+        material_tables.push(Table::new(t.table, source(t.what)));
         uv_sets.push(t.uv_set);
     }
     // Each mesh with the world transforms of the nodes that place it.
@@ -146,19 +152,30 @@ pub fn translate(doc: &Document) -> Result<Translated, SceneError> {
                     hi = hi.max(p);
                 }
             }
-            objects.push(t);
+            objects.push(Table::new(t, source(prim_at)));
         }
     }
     if default_material {
-        material_tables.push(materials::default_table());
+        material_tables.push(Table::new(
+            materials::default_table(),
+            source("glTF's default material".into()),
+        ));
     }
-    let lights = lights(&placed, &mut warnings);
-    let (camera, aspect) = camera(&placed, (lo, hi), &mut warnings);
+    let lights = lights(path, &placed, &mut warnings);
+    let (camera, aspect, view) = camera(&placed, (lo, hi), &mut warnings);
     let width = (f64::from(HEIGHT) * aspect).round().max(1.0) as u32;
+    let size = source(format!(
+        "the image size (height {HEIGHT}, the aspect ratio of {view})"
+    ));
     let render = vec![
-        ("width".to_owned(), width.to_string()),
-        ("height".to_owned(), HEIGHT.to_string()),
+        ("width".to_owned(), width.to_string(), size.clone()),
+        ("height".to_owned(), HEIGHT.to_string(), size),
     ];
+    let view = source(view);
+    let camera = camera
+        .into_iter()
+        .map(|(k, v)| (k, v, view.clone()))
+        .collect();
     let file = path.display().to_string();
     let warnings = warnings
         .into_iter()
@@ -184,20 +201,27 @@ fn corners((lo, hi): (DVec3, DVec3)) -> [DVec3; 8] {
     })
 }
 
-/// `[camera]` keys and the aspect ratio: the first node with a perspective camera (glTF
-/// cameras look along their −z with +y up), else a view along −z of the whole scene's bounds
-/// `(lo, hi)` (its bounding sphere filling the vertical field of view of 40°).
+/// `[camera]` keys, the aspect ratio and what they came from: the first node with a
+/// perspective camera (glTF cameras look along their −z with +y up), else a view along −z of
+/// the whole scene's bounds `(lo, hi)` (its bounding sphere filling the vertical field of view
+/// of 40°).
 fn camera(
     placed: &[Placed<'_>],
     (lo, hi): (DVec3, DVec3),
     warnings: &mut Vec<String>,
-) -> (Vec<(String, String)>, f64) {
+) -> (Vec<(String, String)>, f64, String) {
     let mut found = None;
     for p in placed {
         let Some(c) = p.node.camera() else { continue };
         match c.projection() {
             gltf::camera::Projection::Perspective(q) if found.is_none() => {
-                found = Some((p.world, f64::from(q.yfov()).to_degrees(), q.aspect_ratio()));
+                let at = format!("nodes[{}]: camera {}", p.node.index(), c.index());
+                found = Some((
+                    p.world,
+                    f64::from(q.yfov()).to_degrees(),
+                    q.aspect_ratio(),
+                    at,
+                ));
             }
             gltf::camera::Projection::Perspective(_) => {
                 warnings.push(format!(
@@ -222,12 +246,16 @@ fn camera(
         ]
     };
     match found {
-        Some((m, fov, aspect)) => {
+        Some((m, fov, aspect, at)) => {
             let eye = m.transform_point3(DVec3::ZERO);
             let forward = m.transform_vector3(-DVec3::Z).normalize();
             let up = m.transform_vector3(DVec3::Y);
             let aspect = aspect.map_or(16.0 / 9.0, f64::from);
-            (keys(eye, eye + forward, up, fov.clamp(1e-3, 179.0)), aspect)
+            (
+                keys(eye, eye + forward, up, fov.clamp(1e-3, 179.0)),
+                aspect,
+                at,
+            )
         }
         None => {
             let (center, radius) = if lo.cmple(hi).all() {
@@ -237,15 +265,19 @@ fn camera(
             };
             let distance = radius / (DEFAULT_FOV / 2.0).to_radians().sin();
             let eye = center + DVec3::Z * distance;
-            (keys(eye, center, DVec3::Y, DEFAULT_FOV), 16.0 / 9.0)
+            (
+                keys(eye, center, DVec3::Y, DEFAULT_FOV),
+                16.0 / 9.0,
+                "the view of the whole scene (no perspective camera)".into(),
+            )
         }
     }
 }
 
-/// `[[lights]]` tables of the `KHR_lights_punctual` lights the nodes place. glTF's
-/// photometric intensities (candela for point and spot lights, lux for directional ones) are
-/// read as this format's radiometric ones (W/sr, W/m²) without a factor.
-fn lights(placed: &[Placed<'_>], warnings: &mut Vec<String>) -> Vec<String> {
+/// `[[lights]]` tables of the `KHR_lights_punctual` lights the nodes of the file `path` place.
+/// glTF's photometric intensities (candela for point and spot lights, lux for directional
+/// ones) are read as this format's radiometric ones (W/sr, W/m²) without a factor.
+fn lights(path: &Path, placed: &[Placed<'_>], warnings: &mut Vec<String>) -> Vec<Table> {
     let mut out = Vec::new();
     for p in placed {
         let Some(l) = p.node.light() else { continue };
@@ -285,7 +317,12 @@ fn lights(placed: &[Placed<'_>], warnings: &mut Vec<String>) -> Vec<String> {
                 vec3(colour)
             ),
         };
-        out.push(table);
+        let source = Source {
+            file: path.to_owned(),
+            position: None,
+            what: at,
+        };
+        out.push(Table::new(table, source));
     }
     out
 }

@@ -18,6 +18,7 @@
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use glam::{DMat4, DVec3, DVec4};
 
@@ -27,7 +28,7 @@ use super::meshes::{self, InlineMesh};
 use super::params::{Colour, Float, ParamList, SpectrumUse};
 use super::parser::{Directive, Error, Param};
 use super::spectra;
-use crate::scene::translated::{Translated, matrix, num, string, vec3};
+use crate::scene::translated::{Source, Table, Translated, matrix, num, string, vec3};
 
 /// Translates the directives of a pbrt file (`path`, whose directory resolves relative file
 /// names, as pbrt's search directory).
@@ -37,6 +38,7 @@ use crate::scene::translated::{Translated, matrix, num, string, vec3};
 /// singular transform, a mesh index out of range, an unknown named material).
 pub fn translate(path: &Path, directives: &[Directive]) -> Result<Translated, Error> {
     let mut b = Builder {
+        path: path.to_path_buf(),
         dir: path.parent().map_or_else(PathBuf::new, Path::to_path_buf),
         stem: path.file_stem().map(|s| s.to_string_lossy().into_owned()),
         resolution: (1280, 720),
@@ -44,6 +46,13 @@ pub fn translate(path: &Path, directives: &[Directive]) -> Result<Translated, Er
         ..Builder::default()
     };
     for d in directives {
+        if !d.strs.is_empty() {
+            let what: Vec<String> = d.strs.iter().map(|s| format!("{s:?}")).collect();
+            b.what.insert(
+                (d.loc.file.clone(), d.loc.line, d.loc.col),
+                format!("{} {}", d.name, what.join(" ")),
+            );
+        }
         b.directive(d)?;
         for p in d.params.iter().filter(|p| !p.used.get()) {
             let what = d.strs.first().map_or(String::new(), |s| format!(" {s:?}"));
@@ -164,15 +173,21 @@ struct Object {
 
 #[derive(Debug, Default)]
 struct Builder {
+    /// The file the import started from.
+    path: PathBuf,
     dir: PathBuf,
     stem: Option<String>,
     gs: GraphicsState,
     warnings: Vec<String>,
     seen: HashSet<String>,
-    /// `[render]` keys and their TOML values (a key set twice keeps its last value).
-    render: Vec<(&'static str, String)>,
+    /// `[render]` keys, their TOML values and the directives that set them (a key set twice
+    /// keeps its last value).
+    render: Vec<(&'static str, String, Loc)>,
     /// `[camera]`, once `Camera` is read.
     camera: Vec<(String, String)>,
+    /// The `Camera` and `Film` directives, once read.
+    camera_at: Option<Loc>,
+    film_at: Option<Loc>,
     /// The camera's world-from-camera matrix and parameters, kept until the film's aspect
     /// ratio is known.
     camera_def: Option<(DMat4, f64, f64, f64)>,
@@ -181,17 +196,23 @@ struct Builder {
     mirror: DMat4,
     in_world: bool,
     /// `[[materials]]`, `[[lights]]` and `[[objects]]` tables.
-    materials: Vec<String>,
-    lights: Vec<String>,
-    objects: Vec<String>,
+    materials: Vec<Table>,
+    lights: Vec<Table>,
+    objects: Vec<Table>,
+    /// Each directive with strings, as its tables' sources name it (`Texture "t" "spectrum"
+    /// "imagemap"`), by position.
+    what: HashMap<(Arc<Path>, usize, usize), String>,
+    /// The `Texture` that made each image table (its text, as in a material), for the
+    /// material's [`Table::within`].
+    images: HashMap<String, Loc>,
     /// Each `Material` directive's name in the TOML and what [`Builder::material`] made of it.
     anonymous: Vec<(String, Option<(String, Sidedness)>)>,
     /// Named materials: what [`Builder::material`] made of them.
     named: HashMap<String, Option<(String, Sidedness)>>,
     /// Whether pbrt's default material has been written.
     default_written: bool,
-    /// `AreaLightSource` emissions: radiance, two-sided, and whether written.
-    area_lights: Vec<(DVec3, bool, bool)>,
+    /// `AreaLightSource` emissions: radiance, two-sided, whether written, and where.
+    area_lights: Vec<(DVec3, bool, bool, Loc)>,
     textures: HashMap<String, Tex>,
     inline: Vec<InlineMesh>,
     /// Meshes already written, by source and whether their winding is flipped and their
@@ -223,10 +244,50 @@ impl Builder {
         std::path::absolute(&path).unwrap_or(path)
     }
 
-    /// Sets `[render]` key `key` to the TOML `value`.
-    fn set(&mut self, key: &'static str, value: String) {
-        self.render.retain(|(k, _)| *k != key);
-        self.render.push((key, value));
+    /// Sets `[render]` key `key` to the TOML `value`, as the directive at `at` says.
+    fn set(&mut self, key: &'static str, value: String, at: &Loc) {
+        self.render.retain(|(k, ..)| *k != key);
+        self.render.push((key, value, at.clone()));
+    }
+
+    /// Where the directive at `at` is, or the file with `default` where there is none.
+    fn source_or(&self, at: Option<&Loc>, default: &str) -> Source {
+        at.map_or_else(
+            || Source {
+                file: self.path.clone(),
+                position: None,
+                what: default.into(),
+            },
+            |loc| self.source(loc),
+        )
+    }
+
+    /// Where the directive at `loc` is, as a table's source.
+    fn source(&self, loc: &Loc) -> Source {
+        let key = (loc.file.clone(), loc.line, loc.col);
+        Source {
+            file: loc.file.to_path_buf(),
+            position: (loc.line > 0).then_some((loc.line, loc.col)),
+            what: self.what.get(&key).cloned().unwrap_or_default(),
+        }
+    }
+
+    /// The `[[materials]]` table of `body`, made by the directive at `loc`, its images
+    /// located at their textures.
+    fn material_table(&self, body: String, loc: &Loc) -> Table {
+        let mut within = Vec::new();
+        let mut from = 0;
+        while let Some(i) = body[from..].find("{ file = ").map(|i| from + i) {
+            let end = body[i..].find(" }").map_or(body.len(), |j| i + j + 2);
+            if let Some(at) = self.images.get(&body[i..end]) {
+                within.push((i..end, self.source(at)));
+            }
+            from = end;
+        }
+        Table {
+            within,
+            ..Table::new(body, self.source(loc))
+        }
     }
 
     fn warn(&mut self, loc: &Loc, message: String) {
@@ -310,10 +371,10 @@ impl Builder {
             "Film" => self.film(d)?,
             "Sampler" => {
                 if let Some(spp) = d.params.int("pixelsamples")? {
-                    self.set("spp", spp.max(1).to_string());
+                    self.set("spp", spp.max(1).to_string(), loc);
                 }
                 if let Some(seed) = d.params.int("seed")? {
-                    self.set("seed", seed.max(0).to_string());
+                    self.set("seed", seed.max(0).to_string(), loc);
                 }
             }
             "Integrator" => self.integrator(d)?,
@@ -339,8 +400,8 @@ impl Builder {
                 let name = format!("#{}", self.anonymous.len());
                 let made = self.material(&d.strs[0], &d.params, loc)?;
                 if let Some((body, _)) = &made {
-                    self.materials
-                        .push(format!("name = {}\n{body}", string(&name)));
+                    let t = self.material_table(format!("name = {}\n{body}", string(&name)), loc);
+                    self.materials.push(t);
                 }
                 self.anonymous.push((name, made));
                 self.gs.cur.material = MaterialRef::Anonymous(self.anonymous.len() - 1);
@@ -358,8 +419,9 @@ impl Builder {
                     self.warn(loc, format!("MakeNamedMaterial {name:?} redefined: the first definition is kept, this one skipped"));
                 } else {
                     if let Some((body, _)) = &made {
-                        self.materials
-                            .push(format!("name = {}\n{body}", string(&name)));
+                        let t =
+                            self.material_table(format!("name = {}\n{body}", string(&name)), loc);
+                        self.materials.push(t);
                     }
                     self.named.insert(name, made);
                 }
@@ -379,7 +441,7 @@ impl Builder {
                 }
                 let l = self.emission(&d.params, "L", loc)?;
                 let two_sided = d.params.boolean("twosided")?.unwrap_or(false);
-                self.area_lights.push((l, two_sided, false));
+                self.area_lights.push((l, two_sided, false, loc.clone()));
                 self.gs.cur.area_light = Some(self.area_lights.len() - 1);
             }
             "Shape" => self.shape(d)?,
@@ -485,6 +547,7 @@ impl Builder {
             ));
         }
         self.camera_def = Some((world_from_camera, fov, lens, focus));
+        self.camera_at = Some(loc.clone());
         Ok(())
     }
 
@@ -534,6 +597,7 @@ impl Builder {
             ));
         }
         self.resolution = (x as u32, y as u32);
+        self.film_at = Some(loc.clone());
         if let Some((name, at)) = d.params.string("filename")? {
             let default = self.stem.as_ref().map(|s| format!("{s}.exr"));
             if Some(&name) != default.as_ref() {
@@ -558,9 +622,9 @@ impl Builder {
                 "path"
             }
         };
-        self.set("integrator", string(kind));
+        self.set("integrator", string(kind), &d.loc);
         if let Some(depth) = d.params.int("maxdepth")? {
-            self.set("max_depth", depth.clamp(1, 1000).to_string());
+            self.set("max_depth", depth.clamp(1, 1000).to_string(), &d.loc);
         }
         if kind == "sppm" {
             let mut sppm = Vec::new();
@@ -571,10 +635,10 @@ impl Builder {
                 sppm.push(format!("photons = {p}"));
             }
             if let Some(seed) = d.params.int("seed")? {
-                self.set("seed", seed.max(0).to_string());
+                self.set("seed", seed.max(0).to_string(), &d.loc);
             }
             if !sppm.is_empty() {
-                self.set("sppm", format!("{{ {} }}", sppm.join(", ")));
+                self.set("sppm", format!("{{ {} }}", sppm.join(", ")), &d.loc);
             }
         }
         Ok(())
@@ -819,6 +883,11 @@ impl Builder {
                 }
             }
         };
+        if let Some(i) = &tex.image {
+            self.images
+                .entry(i.table())
+                .or_insert_with(|| i.loc.clone());
+        }
         self.textures.insert(name.clone(), tex);
         Ok(())
     }
@@ -1188,7 +1257,7 @@ impl Builder {
                 return Ok(());
             }
         };
-        self.lights.push(table);
+        self.lights.push(Table::new(table, self.source(loc)));
         Ok(())
     }
 
@@ -1196,13 +1265,16 @@ impl Builder {
     /// on), and its sidedness; `None` for pbrt's `interface` (no surface).
     fn current_material(&mut self, loc: &Loc) -> Result<Option<(String, Sidedness)>, Error> {
         if let Some(i) = self.gs.cur.area_light {
-            let (l, two_sided, written) = self.area_lights[i];
+            let (l, two_sided, written, _) = self.area_lights[i];
             let name = format!("area light #{i}");
             if !written {
-                self.materials.push(format!(
-                    "name = {}\ntype = \"emissive\"\nradiance = {}\ntwo_sided = {two_sided}\n",
-                    string(&name),
-                    vec3(l)
+                self.materials.push(Table::new(
+                    format!(
+                        "name = {}\ntype = \"emissive\"\nradiance = {}\ntwo_sided = {two_sided}\n",
+                        string(&name),
+                        vec3(l)
+                    ),
+                    self.source(&self.area_lights[i].3),
                 ));
                 self.area_lights[i].2 = true;
             }
@@ -1216,9 +1288,10 @@ impl Builder {
         let (name, made) = match self.gs.cur.material.clone() {
             MaterialRef::Default => {
                 if !self.default_written {
-                    self.materials.push(
+                    self.materials.push(Table::new(
                         "name = \"pbrt default\"\ntype = \"diffuse\"\nreflectance = 0.5\n".into(),
-                    );
+                        self.source_or(None, "pbrt's default material"),
+                    ));
                     self.default_written = true;
                 }
                 ("pbrt default".to_owned(), Some(Sidedness::Any))
@@ -1546,12 +1619,13 @@ impl Builder {
                         self.warn(loc, "Shape \"sphere\" under a non-uniform scale approximated by a sphere of the mean radius".into());
                     }
                     let r = radius * (scales.x + scales.y + scales.z) / 3.0;
-                    self.objects.push(format!(
+                    let t = format!(
                         "type = \"sphere\"\ncenter = {}\nradius = {}\nmaterial = {}\n",
                         vec3(center),
                         num(r),
                         string(material)
-                    ));
+                    );
+                    self.objects.push(Table::new(t, self.source(loc)));
                 }
             }
             Placed::Mesh {
@@ -1596,7 +1670,7 @@ impl Builder {
                         at.iter().map(|a| format!("[{}]", matrix(*a))).collect();
                     let _ = writeln!(t, "instances = [{}]", list.join(", "));
                 }
-                self.objects.push(t);
+                self.objects.push(Table::new(t, self.source(loc)));
             }
         }
         Ok(())
@@ -1684,19 +1758,26 @@ impl Builder {
             }
         }
         let (w, h) = self.resolution;
+        let film = self.source_or(self.film_at.as_ref(), "pbrt's default film (1280×720)");
         let mut render = vec![
-            ("width".to_owned(), w.to_string()),
-            ("height".to_owned(), h.to_string()),
+            ("width".to_owned(), w.to_string(), film.clone()),
+            ("height".to_owned(), h.to_string(), film),
         ];
         render.extend(
             self.render
                 .iter()
-                .map(|(k, v)| ((*k).to_owned(), v.clone())),
+                .map(|(k, v, at)| ((*k).to_owned(), v.clone(), self.source(at))),
         );
+        let camera = self.source_or(self.camera_at.as_ref(), "pbrt's default camera");
+        let camera = self
+            .camera
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone(), camera.clone()))
+            .collect();
         Ok(Translated::new(
             "Translated from pbrt-v4 by metarender (src/scene/pbrt).",
             render,
-            self.camera,
+            camera,
             [&self.materials, &self.lights, &self.objects],
             self.warnings,
         ))
