@@ -6,6 +6,9 @@
 //!   texture's scale on the surface). The shading normal is that of the displaced surface,
 //!   ∂p'/∂u × ∂p'/∂v with ∂p'/∂u = ∂p/∂u + (∂d/∂u) n; the derivative is a forward difference
 //!   over half the filter width (at least half a texel).
+//! - **Displacement** (pbrt-v4's `displacement` of a material, `BumpMap` in its
+//!   `materials.h`): the same with d = scale · h(u, v) in world units, no texel length
+//!   (pbrt's own term d · ∂n/∂u, which curved smooth meshes have, is left out).
 //! - **Normal** (MTL `norm`, glTF's `normalTexture`): a tangent-space normal map,
 //!   n = (2 rgb − 1) · (s, s, 1) with glTF's `scale` s (1 for MTL), in the frame of
 //!   ∂p/∂u (made orthogonal to the shading normal), the shading normal, and their cross
@@ -22,8 +25,11 @@ pub enum NormalMap {
     Bump {
         /// Heights (data, decoded linear).
         height: ScalarTexture,
-        /// MTL's `-bm` multiplier.
+        /// MTL's `-bm` multiplier, or pbrt's factor of world units.
         scale: f32,
+        /// How the height is measured: in texels' world lengths (MTL), else in world units
+        /// (pbrt-v4).
+        per_texel: bool,
     },
     /// A tangent-space normal map (data, decoded linear).
     Normal {
@@ -51,7 +57,11 @@ impl NormalMap {
     pub fn shading_normal(&self, frame: &Tangents, tc: &TexCoord) -> Vec3 {
         let n = frame.ns;
         let tilted = match self {
-            NormalMap::Bump { height, scale } => bumped(height, *scale, frame, tc),
+            NormalMap::Bump {
+                height,
+                scale,
+                per_texel,
+            } => bumped(height, *scale, *per_texel, frame, tc),
             NormalMap::Normal { map, scale } => {
                 let c =
                     (map.lookup(tc).truncate() * 2.0 - Vec3::ONE) * Vec3::new(*scale, *scale, 1.0);
@@ -70,8 +80,15 @@ impl NormalMap {
     }
 }
 
-/// The normal of the surface displaced by `height`.
-fn bumped(height: &ScalarTexture, scale: f32, frame: &Tangents, tc: &TexCoord) -> Vec3 {
+/// The normal of the surface displaced by `height` × `scale` (× a texel's world length where
+/// `per_texel`).
+fn bumped(
+    height: &ScalarTexture,
+    scale: f32,
+    per_texel: bool,
+    frame: &Tangents,
+    tc: &TexCoord,
+) -> Vec3 {
     let ScalarTexture::Image { map, .. } = height else {
         // A constant height moves the surface but does not tilt it.
         return frame.ns;
@@ -88,8 +105,12 @@ fn bumped(height: &ScalarTexture, scale: f32, frame: &Tangents, tc: &TexCoord) -
     let dhdu = (at(tc.uv + Vec2::new(du, 0.0)) - h0) / du;
     let dhdv = (at(tc.uv + Vec2::new(0.0, dv)) - h0) / dv;
     let n = frame.ns;
-    // World length of one texel along u and v.
-    let (lu, lv) = (frame.dpdu.length() * texel.x, frame.dpdv.length() * texel.y);
+    // World length of one texel along u and v (MTL), or world units as they are (pbrt).
+    let (lu, lv) = if per_texel {
+        (frame.dpdu.length() * texel.x, frame.dpdv.length() * texel.y)
+    } else {
+        (1.0, 1.0)
+    };
     let su = frame.dpdu + n * (scale * dhdu * lu);
     let sv = frame.dpdv + n * (scale * dhdv * lv);
     let m = su.cross(sv);

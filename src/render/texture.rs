@@ -159,6 +159,8 @@ pub enum Channel {
     A,
     /// Rec. 709 luminance of RGB.
     Luminance,
+    /// The mean of R, G and B (pbrt-v4's float image texture of an RGB image).
+    Mean,
 }
 
 /// A number: a constant, or a constant times one channel of an image.
@@ -223,6 +225,7 @@ impl Channel {
             Channel::B => texel.z,
             Channel::A => texel.w,
             Channel::Luminance => texel.truncate().dot(Vec3::new(0.2126, 0.7152, 0.0722)),
+            Channel::Mean => texel.truncate().dot(Vec3::splat(1.0 / 3.0)),
         }
     }
 }

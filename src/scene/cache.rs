@@ -65,8 +65,9 @@ pub struct CachedMesh {
     pub warnings: Vec<String>,
     /// The mesh's own BVH flavour.
     pub bvh: Option<BvhFlavor>,
-    /// The mesh made last, with the material of each `usemtl` name it was made for.
-    pub last: Option<(Vec<u32>, Arc<Mesh>)>,
+    /// The mesh made last, with the material of each `usemtl` name and of the unnamed
+    /// triangles it was made for.
+    pub last: Option<(Vec<u32>, Option<u32>, Arc<Mesh>)>,
 }
 
 impl CachedMesh {
@@ -87,8 +88,10 @@ impl CachedMesh {
             &MeshMaterials,
         ) -> Option<Arc<dyn AlphaMask>>,
     ) -> Arc<Mesh> {
-        if let Some((last, mesh)) = &self.last {
-            if *last == ids && mesh.uvs.is_some() == (textured && self.uvs.is_some()) {
+        if let Some((last, last_default, mesh)) = &self.last {
+            if (last, *last_default) == (&ids, default)
+                && mesh.uvs.is_some() == (textured && self.uvs.is_some())
+            {
                 return mesh.clone();
             }
         }
@@ -102,7 +105,7 @@ impl CachedMesh {
             materials,
             bvh: self.bvh,
         });
-        self.last = Some((ids, mesh.clone()));
+        self.last = Some((ids, default, mesh.clone()));
         mesh
     }
 

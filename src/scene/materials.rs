@@ -9,6 +9,7 @@ use toml::de::DeValue;
 use super::check::Rgb;
 use super::error::SceneError;
 use super::pbr_material::TextureRef;
+use super::surface_maps::{self, SurfaceMaps};
 use super::{Loader, check};
 use crate::render::bsdf::ConductorFresnel;
 use crate::render::material::{Emission, Material, Scattering};
@@ -187,6 +188,15 @@ impl Loader<'_> {
         value: &Spanned<DeValue<'_>>,
     ) -> Result<(), SceneError> {
         let loc = self.loc;
+        // The scattering materials' alpha and displacement keys, read on their own.
+        let (value, maps) = match kind {
+            "diffuse" | "conductor" | "mirror" | "dielectric" | "coated-diffuse" => {
+                let (rest, keys) = surface_maps::split(value);
+                (rest, Some(loc.object::<SurfaceMaps>(&keys)?))
+            }
+            _ => (value.clone(), None),
+        };
+        let value = &value;
         let (name, m) = match kind {
             "diffuse" => {
                 let s: DiffuseSection = loc.object(value)?;
@@ -282,6 +292,10 @@ impl Loader<'_> {
                 format!("material {:?} is defined twice", name.get_ref()),
             ));
         }
+        let m = match &maps {
+            Some(s) => self.surface_maps(m, s)?,
+            None => m,
+        };
         self.materials.push(m, Some(name.into_inner()));
         Ok(())
     }

@@ -39,6 +39,7 @@ pub mod overrides;
 pub mod pbr_material;
 pub mod pbrt;
 pub mod settings;
+pub mod surface_maps;
 pub mod textured;
 pub mod transform;
 pub mod translated;

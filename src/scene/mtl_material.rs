@@ -287,6 +287,7 @@ pub(super) fn material(
                     scale: 1.0,
                 },
                 scale: map.bump_multiplier,
+                per_texel: true,
             })
         }
         (None, None) => None,

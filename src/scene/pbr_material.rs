@@ -150,7 +150,7 @@ pub struct Tex {
 }
 
 impl Tex {
-    fn map(&self) -> ImageMap {
+    pub(super) fn map(&self) -> ImageMap {
         ImageMap {
             texture: self.texture.clone(),
             uv: self.uv,
@@ -293,7 +293,7 @@ pub fn material(p: &Pbr) -> Material {
 }
 
 /// A number in [0, 1], or `default` when not given.
-fn unit(
+pub(super) fn unit(
     loc: &Locator<'_>,
     v: Option<&Spanned<f32>>,
     what: &str,
@@ -417,14 +417,24 @@ impl Loader<'_> {
         let Some(t) = t else {
             return Ok(ColorTexture::Constant(factor));
         };
-        let (w, uv) = self.wanted(t, Encoding::Srgb)?;
+        Ok(ColorTexture::Image {
+            map: self.image(t, Encoding::Srgb)?.map(),
+            scale: factor,
+        })
+    }
+
+    /// The image `t` names, decoded with its table's encoding or else `encoding`, loaded (and
+    /// made an input); errors at `t`.
+    pub(super) fn image(
+        &mut self,
+        t: &Spanned<TextureRef>,
+        encoding: Encoding,
+    ) -> Result<Tex, SceneError> {
+        let (w, uv) = self.wanted(t, encoding)?;
         let textures = Textures::load(&mut self.cache.textures, [w.clone()]);
         self.inputs.extend(textures.files.iter().cloned());
         let texture = textures.get(&w).map_err(|e| self.loc.error(t.span(), e))?;
-        Ok(ColorTexture::Image {
-            map: Tex { texture, uv }.map(),
-            scale: factor,
-        })
+        Ok(Tex { texture, uv })
     }
 
     /// The image `t` names (relative to the scene file), decoded with its table's encoding or

@@ -18,6 +18,7 @@ mod lights;
 mod media_failures;
 mod media_render;
 mod pbrt;
+mod pbrt_surfaces;
 mod reliability;
 mod render;
 mod resume;

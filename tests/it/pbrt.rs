@@ -21,7 +21,7 @@ fn killeroo_pbrt() -> std::path::PathBuf {
     repo().join("tests/data/pbrt-killeroos/killeroo-simple.pbrt")
 }
 
-fn load(path: &Path, sets: &[&str]) -> SceneDesc {
+pub(crate) fn load(path: &Path, sets: &[&str]) -> SceneDesc {
     let sets: Vec<Override> = sets.iter().map(|s| Override::parse(s).unwrap()).collect();
     metarender::scene::load_with(path, Purpose::Render, &sets, &mut MeshCache::default())
         .unwrap_or_else(|e| panic!("{e}"))
@@ -542,7 +542,7 @@ fn a_toml_scene_on_a_pbrt_base_adds_a_medium_and_keeps_its_own_positions() {
 }
 
 /// The mean of the film's grey over the pixels `xs` × `ys`.
-fn region_mean(
+pub(crate) fn region_mean(
     f: &metarender::render::film::Film,
     xs: std::ops::RangeInclusive<u32>,
     ys: std::ops::RangeInclusive<u32>,
@@ -558,7 +558,7 @@ fn region_mean(
     sum / n
 }
 
-fn render(d: SceneDesc) -> metarender::render::film::Film {
+pub(crate) fn render(d: SceneDesc) -> metarender::render::film::Film {
     let world = metarender::world::World::build(d).unwrap();
     metarender::integrator::render(&world, 0).unwrap().0
 }
@@ -792,21 +792,24 @@ fn barcelona_pavilion_materials_import_with_stub_geometry() {
         let got = floats(&by_name(name)[key]);
         assert!(close(&got, &want, 1e-6), "{name}.{key}: {got:?}");
     }
+    // pavet's displacement is its image, a bump map in world units; water's is a constant
+    // (its image is missing), which tilts nothing.
+    assert!(
+        by_name("pavet")["displacement_texture"]["file"]
+            .as_str()
+            .unwrap()
+            .ends_with("Mies-BCN_M081bump.png")
+    );
+    assert!(by_name("water").get("displacement_texture").is_none());
     // Warnings, each located in materials.pbrt: `measured` (grey diffuse, its filename read
-    // with it), the two displacement textures (skipped), the one image not written here.
+    // with it), the one image not written here.
     let p = dir.path("materials.pbrt").display().to_string();
     assert!(unlocated(&t.warnings).is_empty(), "{:#?}", t.warnings);
     let want = [
         format!("{p}:53:1: Material \"measured\": approximated by grey diffuse"),
         format!(
-            "{p}:88:5: MakeNamedMaterial \"pavet\": parameter \"texture displacement\" skipped"
-        ),
-        format!(
             "{p}:99:5: Texture \"water-bump-base\" \"imagemap\": image {} not found: approximated by grey 0.5 × scale",
             dir.path("textures/water-raindrop.png").display()
-        ),
-        format!(
-            "{p}:105:5: MakeNamedMaterial \"water\": parameter \"texture displacement\" skipped"
         ),
     ];
     assert_eq!(t.warnings, want);

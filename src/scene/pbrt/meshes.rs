@@ -32,7 +32,9 @@ pub const DISK_SEGMENTS: u32 = 128;
 /// pbrt's `disk` (radius `radius`, hole `inner`, swept over `phimax` degrees, in the plane
 /// z = `height`, facing +z) as triangles: a fan (a ring of quads around a hole) of
 /// [`DISK_SEGMENTS`] per turn, both radii scaled by √(θ / sin θ) for segments of angle θ so
-/// that the area is the disk's (an area light keeps its power).
+/// that the area is the disk's (an area light keeps its power). Its texture coordinates are
+/// pbrt-v4's (`Disk::Intersect`): u = φ / φmax, v = (radius − r) / (radius − inner), so 0 on
+/// the rim and 1 at the hole or the centre, which is a vertex per triangle at its middle φ.
 pub fn disk(height: f64, radius: f64, inner: f64, phimax: f64) -> InlineMesh {
     let turn = (phimax.clamp(1e-3, 360.0) / 360.0).min(1.0);
     let n = ((f64::from(DISK_SEGMENTS) * turn).ceil() as u32).max(3);
@@ -50,20 +52,28 @@ pub fn disk(height: f64, radius: f64, inner: f64, phimax: f64) -> InlineMesh {
             })
             .collect()
     };
+    let uv_ring = |v: f32| -> Vec<[f32; 2]> {
+        (0..=n)
+            .map(|i| [(f64::from(i) / f64::from(n)) as f32, v])
+            .collect()
+    };
     let mut positions = ring(radius);
+    let mut uvs = uv_ring(0.0);
     let outer = |i: u32| i;
     let mut indices = Vec::new();
     if inner > 0.0 {
         positions.extend(ring(inner.min(radius)));
+        uvs.extend(uv_ring(1.0));
         let hole = |i: u32| n + 1 + i;
         for i in 0..n {
             indices.push([hole(i), outer(i), outer(i + 1)]);
             indices.push([hole(i), outer(i + 1), hole(i + 1)]);
         }
     } else {
-        positions.push([0.0, 0.0, height as f32]);
-        let centre = n + 1;
         for i in 0..n {
+            let centre = n + 1 + i;
+            positions.push([0.0, 0.0, height as f32]);
+            uvs.push([((f64::from(i) + 0.5) / f64::from(n)) as f32, 1.0]);
             indices.push([centre, outer(i), outer(i + 1)]);
         }
     }
@@ -71,7 +81,7 @@ pub fn disk(height: f64, radius: f64, inner: f64, phimax: f64) -> InlineMesh {
         positions,
         indices,
         normals: None,
-        uvs: None,
+        uvs: Some(uvs),
     }
 }
 

@@ -29,6 +29,8 @@ use super::parser::{Directive, Error, Param};
 use super::spectra;
 use crate::scene::translated::{Translated, matrix, num, string, vec3};
 
+mod surface;
+
 /// Translates the directives of a pbrt file (`path`, whose directory resolves relative file
 /// names, as pbrt's search directory).
 ///
@@ -198,6 +200,8 @@ struct Builder {
     /// normals negated.
     written: HashMap<(MeshSource, bool, bool), PathBuf>,
     objects_def: HashMap<String, Object>,
+    /// The materials with a shape's alpha written so far, by material and alpha keys.
+    alpha_variants: HashMap<(String, String), String>,
     object_order: Vec<String>,
     /// The object being defined.
     current_object: Option<String>,
@@ -1002,7 +1006,7 @@ impl Builder {
                 }
             }
         };
-        Ok(Some(match kind {
+        let (body, sidedness) = match kind {
             "diffuse" => (
                 format!(
                     "type = \"diffuse\"\n{}",
@@ -1109,7 +1113,8 @@ impl Builder {
                     Sidedness::Any,
                 )
             }
-        }))
+        };
+        Ok(Some((body + &self.displacement(p)?, sidedness)))
     }
 
     fn light(&mut self, d: &Directive) -> Result<(), Error> {
@@ -1254,36 +1259,26 @@ impl Builder {
             self.warn(loc, format!("Shape {kind:?} skipped"));
             return Ok(());
         }
-        match p.float_or_texture("alpha")? {
-            Some(Float::Value(a)) if a <= 0.0 => {
-                self.warn(
-                    loc,
-                    format!("Shape {kind:?} with alpha 0 (invisible) skipped"),
-                );
-                for q in p {
-                    q.used.set(true);
-                }
-                return Ok(());
+        let alpha = self.alpha(p)?;
+        if alpha == surface::Alpha::Hole {
+            self.warn(
+                loc,
+                format!("Shape {kind:?} with alpha 0 (invisible) skipped"),
+            );
+            for q in p {
+                q.used.set(true);
             }
-            Some(Float::Value(a)) if a < 1.0 => {
-                self.warn(
-                    loc,
-                    format!("Shape {kind:?}: alpha {a} approximated by opaque"),
-                );
-            }
-            Some(Float::Texture(t, at)) => {
-                self.warn(
-                    &at,
-                    format!("Shape {kind:?}: alpha texture {t:?} approximated by opaque"),
-                );
-            }
-            _ => {}
+            return Ok(());
         }
         let Some((material, sidedness)) = self.current_material(loc)? else {
             for q in p {
                 q.used.set(true);
             }
             return Ok(());
+        };
+        let material = match &alpha {
+            surface::Alpha::Keys(keys) => self.with_alpha(&material, keys, kind, loc),
+            _ => material,
         };
         let ctm = self.gs.cur.ctm;
         if !usable(ctm) {

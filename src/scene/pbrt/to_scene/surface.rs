@@ -1,0 +1,118 @@
+//! A shape's `alpha` and a material's `displacement`: pbrt-v4's float textures as the scene
+//! format's `alpha`/`alpha_texture` and `displacement`/`displacement_texture` keys
+//! ([`crate::scene::surface_maps`], which reads images as pbrt-v4's `FloatImageTexture`).
+//!
+//! pbrt-v4 tests a shape's alpha at every hit (`GeometricPrimitive::Intersect`): alpha 0 is a
+//! hole, a fraction a keeps the hit with probability a, the same for the same ray — what the
+//! scene format's cut-outs do. The alpha is the shape's, the material the material's, so each
+//! (material, alpha) pair of shapes becomes a material of its own: the material's table with
+//! the alpha keys added, written once.
+
+use std::fmt::Write as _;
+
+use super::{Builder, Tex};
+use crate::scene::pbrt::Loc;
+use crate::scene::pbrt::params::{Float, ParamList};
+use crate::scene::pbrt::parser::{Error, Param};
+use crate::scene::translated::{num, string};
+
+/// What a shape's `alpha` asks.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) enum Alpha {
+    /// 1, or no `alpha`.
+    Opaque,
+    /// 0: every ray passes.
+    Hole,
+    /// The TOML keys of a fraction or a texture.
+    Keys(String),
+}
+
+impl Builder {
+    /// The shape's `alpha` (`"float alpha"` or `"texture alpha"`).
+    pub(super) fn alpha(&mut self, p: &[Param]) -> Result<Alpha, Error> {
+        let tex = match p.float_or_texture("alpha")? {
+            None => return Ok(Alpha::Opaque),
+            Some(Float::Value(a)) => Tex {
+                value: glam::DVec3::splat(a),
+                image: None,
+            },
+            Some(Float::Texture(t, at)) => self.texture_named(&t, &at)?,
+        };
+        let a = tex.value.x;
+        Ok(match &tex.image {
+            None if a <= 0.0 => Alpha::Hole,
+            None if a >= 1.0 => Alpha::Opaque,
+            None => Alpha::Keys(format!("alpha = {}\n", num(a))),
+            Some(image) => {
+                if !(0.0..=1.0).contains(&a) {
+                    self.warn(
+                        &image.loc,
+                        format!("Texture {:?}: alpha scale {a} outside [0, 1]: approximated by clamping", image.name),
+                    );
+                }
+                Alpha::Keys(format!(
+                    "alpha = {}\nalpha_texture = {}\n",
+                    num(a.clamp(0.0, 1.0)),
+                    image.table()
+                ))
+            }
+        })
+    }
+
+    /// The TOML material of a `kind` shape of `material` with alpha `keys`: a variant of the
+    /// material with them, written the first time; the material itself (with a warning) where
+    /// the scene format takes no alpha (spheres, emitters).
+    pub(super) fn with_alpha(
+        &mut self,
+        material: &str,
+        keys: &str,
+        kind: &str,
+        loc: &Loc,
+    ) -> String {
+        let id = (material.to_owned(), keys.to_owned());
+        if let Some(v) = self.alpha_variants.get(&id) {
+            return v.clone();
+        }
+        let head = format!("name = {}\n", string(material));
+        let body = self
+            .materials
+            .iter()
+            .find_map(|t| t.strip_prefix(&head))
+            .map(str::to_owned);
+        let body = match body {
+            Some(b) if kind != "sphere" && !b.contains("type = \"emissive\"") => b,
+            _ => {
+                let what = if kind == "sphere" {
+                    "a sphere"
+                } else {
+                    "an area light"
+                };
+                self.warn(
+                    loc,
+                    format!("Shape {kind:?}: alpha on {what} approximated by opaque"),
+                );
+                return material.to_owned();
+            }
+        };
+        let variant = format!("{material} alpha #{}", self.alpha_variants.len());
+        self.materials
+            .push(format!("name = {}\n{body}{keys}", string(&variant)));
+        self.alpha_variants.insert(id, variant.clone());
+        variant
+    }
+
+    /// The TOML keys of a material's `displacement`: an image's, as a bump map in world units
+    /// (pbrt-v4's `BumpMap`); a constant displaces without tilting, so it adds none.
+    pub(super) fn displacement(&mut self, p: &[Param]) -> Result<String, Error> {
+        let tex = match p.float_or_texture("displacement")? {
+            Some(Float::Texture(t, at)) => self.texture_named(&t, &at)?,
+            _ => return Ok(String::new()),
+        };
+        let mut keys = String::new();
+        if let Some(image) = &tex.image {
+            let _ = writeln!(keys, "displacement = {}", num(tex.value.x));
+            let _ = writeln!(keys, "displacement_texture = {}", image.table());
+        }
+        Ok(keys)
+    }
+}

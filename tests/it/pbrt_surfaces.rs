@@ -1,0 +1,197 @@
+//! What real pbrt-v4 scenes put on surfaces besides a material (`src/scene/pbrt/to_scene/
+//! surface.rs`, `src/scene/surface_maps.rs`): a shape's `alpha` (constant or a float image
+//! texture, read by pbrt-v4's channel rule), a material's `displacement` (a bump map in world
+//! units) and the disk's texture coordinates, each against a closed form.
+
+use glam::{Vec2, Vec3};
+use metarender::render::bump::Tangents;
+use metarender::render::texture::TexCoord;
+
+use crate::common::{Dir, repo};
+use crate::pbrt::{load, region_mean, render};
+
+/// A 48×48 view, 16 samples per pixel, one bounce, under a uniform sky of radiance 1: a
+/// surface nothing occludes shows its reflectance, the sky behind a hole 1.
+const VIEW: &str = "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 20\n\
+    Film \"rgb\" \"integer xresolution\" 48 \"integer yresolution\" 48\n\
+    Sampler \"halton\" \"integer pixelsamples\" 16\nIntegrator \"path\" \"integer maxdepth\" 1\n\
+    WorldBegin\nLightSource \"infinite\" \"rgb L\" [1 1 1]\n";
+
+/// The quad that fills the view (pbrt's uv 0..1 over it).
+const QUAD: &str = "\"point3 P\" [ -1 -1 0  1 -1 0  1 1 0  -1 1 0 ] \
+    \"point2 uv\" [ 0 0  1 0  1 1  0 1 ] \"integer indices\" [ 0 1 2  0 2 3 ]";
+
+/// Writes an 8-bit PNG of `kind` (`w` × `h`, rows from the top) with `texel` per pixel.
+fn png(path: &std::path::Path, kind: png::ColorType, w: u32, texels: &[&[u8]]) {
+    let file = std::fs::File::create(path).unwrap();
+    let h = (texels.len() as u32) / w;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+    enc.set_color(kind);
+    enc.set_depth(png::BitDepth::Eight);
+    let data: Vec<u8> = texels.iter().flat_map(|t| t.iter().copied()).collect();
+    enc.write_header().unwrap().write_image_data(&data).unwrap();
+}
+
+/// 4×4 texels in 2×2 blocks: `on` top-left and bottom-right, `off` elsewhere.
+fn checker<'a>(on: &'a [u8], off: &'a [u8]) -> Vec<&'a [u8]> {
+    (0..16)
+        .map(|i| {
+            let (x, y) = (i % 4, i / 4);
+            if (x < 2) == (y < 2) { on } else { off }
+        })
+        .collect()
+}
+
+#[test]
+fn shape_alpha_is_a_stochastic_cut_out_read_as_pbrt_reads_a_float_image() {
+    // A quad of reflectance 0.2 over the sky: where alpha is a, a pixel is a·0.2 + (1 − a)·1
+    // (pbrt-v4 keeps a hit with probability a; 0 is a hole).
+    let dir = Dir::new();
+    let grey = dir.path("grey.png");
+    png(&grey, png::ColorType::Grayscale, 4, &checker(&[255], &[0]));
+    let rgba = dir.path("rgba.png");
+    png(
+        &rgba,
+        png::ColorType::Rgba,
+        4,
+        &checker(&[255, 255, 255, 255], &[255, 255, 255, 0]),
+    );
+    let red = dir.path("red.png");
+    png(&red, png::ColorType::Rgb, 1, &[&[255, 0, 0]]);
+    let scene = |textures: &str, alpha: &str| {
+        let text = format!(
+            "{VIEW}{textures}\nMaterial \"diffuse\" \"rgb reflectance\" [0.2 0.2 0.2]\n\
+             Shape \"trianglemesh\" {alpha} {QUAD}\n"
+        );
+        let path = dir.write("scene.pbrt", &text);
+        let desc = load(&path, &[]);
+        assert!(desc.warnings.is_empty(), "{:?}", desc.warnings);
+        render(desc)
+    };
+    let seen = |a: f64| a * 0.2 + (1.0 - a);
+    // Constant alpha: the whole quad's mean; 36,864 samples make its noise 0.002.
+    let all = 6..=41;
+    for a in [0.25, 1.0] {
+        let film = scene("", &format!("\"float alpha\" {a}"));
+        let got = region_mean(&film, all.clone(), all.clone());
+        assert!(
+            (got - seen(a)).abs() < 0.01,
+            "alpha {a}: {got} vs {}",
+            seen(a)
+        );
+    }
+    // Images: a grey one is read as it is (sRGB 0 and 255: 0 and 1), an RGBA one by its
+    // alpha (its colour, white, would be opaque), an RGB one by the mean of R, G and B (red:
+    // 1/3; its red channel would be 1, its luminance 0.21).
+    let (near, far) = (6..=13, 34..=41);
+    for (file, extra) in [(&grey, ""), (&rgba, "")] {
+        let film = scene(
+            &format!(
+                "Texture \"mask\" \"float\" \"imagemap\" \"string filename\" {:?}{extra}",
+                file.display().to_string()
+            ),
+            "\"texture alpha\" \"mask\"",
+        );
+        // The image's top-left block shows at the film's top right (pbrt's camera, right =
+        // −x here, and its v up): opaque there and at the bottom left.
+        for (xs, ys, a, which) in [
+            (&far, &near, 1.0, "top right"),
+            (&near, &near, 0.0, "top left"),
+            (&far, &far, 0.0, "bottom right"),
+            (&near, &far, 1.0, "bottom left"),
+        ] {
+            let got = region_mean(&film, xs.clone(), ys.clone());
+            assert!(
+                (got - seen(a)).abs() < 0.01,
+                "{}: {which}: {got} vs {}",
+                file.display(),
+                seen(a)
+            );
+        }
+    }
+    let film = scene(
+        &format!(
+            "Texture \"mask\" \"float\" \"imagemap\" \"string filename\" {:?} \"string encoding\" \"linear\"",
+            red.display().to_string()
+        ),
+        "\"texture alpha\" \"mask\"",
+    );
+    let got = region_mean(&film, all.clone(), all.clone());
+    assert!((got - seen(1.0 / 3.0)).abs() < 0.01, "{got}");
+}
+
+#[test]
+fn a_displacement_ramp_tilts_the_shading_normal_by_its_slope_in_world_units() {
+    // A 4×1 ramp (linear 0, 1/3, 2/3, 1 at texel centres: dh/du = 4/3 between them) × scale
+    // 1.5 on a quad 2 wide per unit of u: the displacement d rises 2 world units per unit of
+    // u, so the displaced surface's ∂p/∂u = (2, 0, 0) + 2·n, and the normal leans 45°
+    // towards −u (pbrt-v4's BumpMap; MTL's texel-length unit would make it atan(1/2)).
+    let dir = Dir::new();
+    let ramp = dir.path("ramp.png");
+    png(
+        &ramp,
+        png::ColorType::Grayscale,
+        4,
+        &[&[0], &[85], &[170], &[255]],
+    );
+    let text = format!(
+        "{VIEW}Texture \"ramp\" \"float\" \"imagemap\" \"string filename\" {:?} \
+         \"string encoding\" \"linear\" \"float scale\" 1.5\n\
+         Material \"diffuse\" \"texture displacement\" \"ramp\"\nShape \"trianglemesh\" {QUAD}\n",
+        ramp.display().to_string()
+    );
+    let path = dir.write("scene.pbrt", &text);
+    let t = metarender::scene::pbrt::translate(&path).unwrap();
+    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+    let desc = load(&path, &[]);
+    let i = desc.material_names.iter().position(|n| n == "#0").unwrap();
+    let map = desc.materials[i].normal_map.as_ref().expect("a bump map");
+    let frame = Tangents {
+        ns: Vec3::Z,
+        dpdu: 2.0 * Vec3::X,
+        dpdv: 2.0 * Vec3::Y,
+    };
+    for u in [0.4, 0.45] {
+        let n = map.shading_normal(
+            &frame,
+            &TexCoord {
+                uv: Vec2::new(u, 0.5),
+                footprint: 0.0,
+            },
+        );
+        let want = Vec3::new(-1.0, 0.0, 1.0).normalize();
+        assert!(n.angle_between(want) < 1e-3, "u {u}: {n} vs {want}");
+    }
+}
+
+#[test]
+fn a_disk_has_pbrts_texture_coordinates() {
+    // tests/data/pbrt/imagemap's quadrants.png (2×2 blocks, sRGB 255 top-left, 188 top-right,
+    // 128 bottom-left, 64 bottom-right) on a disk of radius 1 facing the camera: u = φ/2π
+    // puts the image's left half on the upper half disk (φ near 90°), its right half on the
+    // lower; v = 1 − r its bottom (v < ½) on the outer ring, its top on the inner disk.
+    let dir = Dir::new();
+    let image = repo().join("tests/data/pbrt/imagemap/quadrants.png");
+    let text = format!(
+        "{VIEW}Texture \"q\" \"spectrum\" \"imagemap\" \"string filename\" {:?}\n\
+         Material \"diffuse\" \"texture reflectance\" \"q\"\nShape \"disk\" \"float radius\" 1\n",
+        image.display().to_string()
+    );
+    let film = render(load(&dir.write("scene.pbrt", &text), &[]));
+    // Pixel rows are y = (23.5 − row)/27.2 (fov 20° at distance 5); columns 22..=25 are
+    // |x| < 0.06, within 20° of the vertical at r > 0.16.
+    let cols = 22..=25;
+    for (rows, byte, which) in [
+        (2..=5, 128, "upper outer ring (r 0.68..0.79)"),
+        (15..=19, 255, "upper inner disk (r 0.17..0.31)"),
+        (28..=32, 188, "lower inner disk"),
+        (42..=45, 64, "lower outer ring"),
+    ] {
+        let want = crate::textures::srgb(byte);
+        let got = region_mean(&film, cols.clone(), rows);
+        assert!(
+            (got - want).abs() < 0.02 * want + 2e-3,
+            "{which}: {got} vs {want}"
+        );
+    }
+}
