@@ -28,6 +28,7 @@ use crate::geometry::{Hit, Ray, SurfaceInteraction};
 use crate::render::bsdf::{Bsdf, BsdfSample};
 use crate::render::bump::Tangents;
 use crate::render::light::{Light, LightSample};
+use crate::render::material;
 use crate::render::ray_cone::RayCone;
 use crate::render::sampler::Sampler;
 use crate::render::sampling::{Frame, power_heuristic};
@@ -321,7 +322,7 @@ impl<'a> Estimator<'a> {
     /// Where `si`'s material reads its textures, for a ray of cone width `width` at the hit
     /// arriving from `wo` ([`RayCone`]).
     pub(super) fn tex_coord(&self, si: &SurfaceInteraction, wo: Vec3, width: f32) -> TexCoord {
-        if !self.world.is_textured(si.material) {
+        if !self.world.is_textured(self.material_at(si, wo)) {
             return TexCoord {
                 uv: si.uv,
                 footprint: 0.0,
@@ -336,13 +337,18 @@ impl<'a> Estimator<'a> {
         RayCone::camera(scene.camera.pixel_angle(scene.settings.height))
     }
 
+    /// The material of `si` seen from `wo`: its own, or the one a mix chooses there.
+    fn material_at(&self, si: &SurfaceInteraction, wo: Vec3) -> u32 {
+        material::chosen(&self.world.scene.materials, si.material, si.p, wo)
+    }
+
     pub(super) fn shading(
         &self,
         si: &SurfaceInteraction,
         wo: Vec3,
         tc: &TexCoord,
     ) -> Option<Shading> {
-        let material = &self.world.scene.materials[si.material as usize];
+        let material = &self.world.scene.materials[self.material_at(si, wo) as usize];
         let bsdf = material.bsdf(tc)?;
         let (mut ng, mut ns) = (si.ng, si.ns);
         if let Some(map) = &material.normal_map {

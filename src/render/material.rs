@@ -13,6 +13,8 @@ use super::bsdf::{Bsdf, ConductorFresnel};
 use super::bump::NormalMap;
 use super::microfacet::{TrowbridgeReitz, fresnel_diffuse_reflectance, roughness_to_alpha};
 use super::texture::{ColorTexture, ImageMap, ScalarTexture, TexCoord};
+use crate::geometry::Ray;
+use crate::geometry::cutout::hit_uniform;
 
 /// Light a surface emits.
 #[derive(Debug, Clone, PartialEq)]
@@ -117,6 +119,46 @@ pub struct Material {
     pub alpha: Option<ScalarTexture>,
     /// A bump or normal map that tilts the shading normal.
     pub normal_map: Option<NormalMap>,
+    /// Where it is one of two other materials at each hit ([`chosen`]; its own scattering
+    /// is then [`Scattering::None`], never read).
+    pub mix: Option<Mix>,
+}
+
+/// pbrt-v4's `mix` material: one of two materials of the scene at each hit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mix {
+    /// The two, by index (defined before the mix, so a chain of mixes ends).
+    pub materials: [u32; 2],
+    /// The probability of the second, in [0, 1].
+    pub amount: f32,
+    /// Whether either reads texture coordinates.
+    pub textured: bool,
+}
+
+impl Mix {
+    /// pbrt-v4's `MixMaterial::ChooseMaterial`: the second material with probability
+    /// `amount`, by a uniform number hashed from the point `p`, the direction `wo` and the
+    /// mix's own index `id`, so the same for every look-up of one hit.
+    pub fn choose(&self, id: u32, p: Vec3, wo: Vec3) -> u32 {
+        let [first, second] = self.materials;
+        if self.amount <= 0.0 {
+            return first;
+        }
+        if self.amount >= 1.0 {
+            return second;
+        }
+        let u = hit_uniform(&Ray::new(p, wo), id, 0.0, 0.0);
+        if self.amount < u { first } else { second }
+    }
+}
+
+/// The material `id` of `materials` is at a hit at `p` seen from `wo`: itself, or for a mix
+/// the one it chooses there (again, where that is a mix).
+pub fn chosen(materials: &[Material], mut id: u32, p: Vec3, wo: Vec3) -> u32 {
+    while let Some(m) = &materials[id as usize].mix {
+        id = m.choose(id, p, wo);
+    }
+    id
 }
 
 impl From<Scattering> for Material {
@@ -126,6 +168,7 @@ impl From<Scattering> for Material {
             emission: None,
             alpha: None,
             normal_map: None,
+            mix: None,
         }
     }
 }
@@ -256,6 +299,6 @@ impl Material {
 
     /// Whether any of its properties reads texture coordinates (then its meshes keep theirs).
     pub fn is_textured(&self) -> bool {
-        !self.images().is_empty()
+        self.mix.is_some_and(|m| m.textured) || !self.images().is_empty()
     }
 }

@@ -8,14 +8,15 @@ use toml::de::DeValue;
 
 use super::check::Rgb;
 use super::error::SceneError;
-use super::pbr_material::TextureRef;
+use super::pbr_material::{TextureRef, unit};
 use super::surface_maps::{self, SurfaceMaps};
 use super::{Loader, check};
 use crate::render::bsdf::ConductorFresnel;
-use crate::render::material::{Emission, Material, Scattering};
+use crate::render::material::{Emission, Material, Mix, Scattering};
 
 /// The known `type`s of `[[materials]]`.
-pub const KINDS: &str = "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive, pbr";
+pub const KINDS: &str =
+    "diffuse, conductor, mirror, dielectric, coated-diffuse, emissive, pbr, mix";
 
 /// The materials of a scene being loaded: each with its name where the file gave one.
 #[derive(Default)]
@@ -172,6 +173,20 @@ pub struct EmissiveSection {
     pub two_sided: bool,
 }
 
+/// `type = "mix"`: pbrt-v4's `mix`, one of two materials defined before it at each hit.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MixSection {
+    #[serde(rename = "type")]
+    _kind: String,
+    /// The name objects refer to.
+    pub name: Spanned<String>,
+    /// The two materials' names.
+    pub materials: Spanned<Vec<Spanned<String>>>,
+    /// The probability of the second, in [0, 1] [default: 0.5].
+    pub amount: Option<Spanned<f32>>,
+}
+
 fn zero() -> Spanned<f32> {
     Spanned::new(0..0, 0.0)
 }
@@ -275,6 +290,28 @@ impl Loader<'_> {
                 let s: super::pbr_material::PbrSection = loc.object(value)?;
                 let m = self.pbr(&s)?;
                 (s.name, m)
+            }
+            "mix" => {
+                let s: MixSection = loc.object(value)?;
+                let [a, b] = s.materials.get_ref().as_slice() else {
+                    return Err(loc.error(s.materials.span(), "a mix takes two material names"));
+                };
+                let materials = [self.lookup(Some(a))?, self.lookup(Some(b))?];
+                let textured = materials
+                    .iter()
+                    .any(|&i| self.materials.list[i as usize].is_textured());
+                let mix = Mix {
+                    materials,
+                    amount: unit(loc, s.amount.as_ref(), "amount", 0.5)?,
+                    textured,
+                };
+                (
+                    s.name,
+                    Material {
+                        mix: Some(mix),
+                        ..Scattering::None.into()
+                    },
+                )
             }
             other => {
                 return Err(loc.error(

@@ -297,6 +297,7 @@ pub(super) fn material(
         emission,
         alpha,
         normal_map,
+        mix: None,
     }
 }
 

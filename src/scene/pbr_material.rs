@@ -289,6 +289,7 @@ pub fn material(p: &Pbr) -> Material {
             map: t.map(),
             scale: p.normal_scale,
         }),
+        mix: None,
     }
 }
 

@@ -195,3 +195,26 @@ fn a_disk_has_pbrts_texture_coordinates() {
         );
     }
 }
+
+#[test]
+fn a_mix_material_is_its_second_material_with_probability_amount() {
+    // Two diffuse materials, 0.2 and 0.8, mixed with amount a on the quad under the sky:
+    // pbrt-v4 chooses the second at a hit with probability a, so the mean is
+    // (1 − a)·0.2 + a·0.8 (36,864 samples: noise 0.003); the likelier material alone, the
+    // old approximation, is 0.2 at a = 0.25.
+    let dir = Dir::new();
+    for a in [0.25, 0.6] {
+        let text = format!(
+            "{VIEW}MakeNamedMaterial \"dark\" \"string type\" \"diffuse\" \"rgb reflectance\" [0.2 0.2 0.2]\n\
+             MakeNamedMaterial \"light\" \"string type\" \"diffuse\" \"rgb reflectance\" [0.8 0.8 0.8]\n\
+             Material \"mix\" \"string materials\" [\"dark\" \"light\"] \"float amount\" {a}\n\
+             Shape \"trianglemesh\" {QUAD}\n"
+        );
+        let desc = load(&dir.write("scene.pbrt", &text), &[]);
+        assert!(desc.warnings.is_empty(), "{:?}", desc.warnings);
+        let film = render(desc);
+        let want = (1.0 - a) * 0.2 + a * 0.8;
+        let got = region_mean(&film, 6..=41, 6..=41);
+        assert!((got - want).abs() < 0.015, "amount {a}: {got} vs {want}");
+    }
+}

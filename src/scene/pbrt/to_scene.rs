@@ -1092,12 +1092,7 @@ impl Builder {
                     ));
                 }
                 let amount = self.float(p, "amount", 0.5)?;
-                let pick = &names[usize::from(amount >= 0.5)];
-                let Some(chosen) = self.named.get(pick).cloned() else {
-                    return Err((at, format!("Material \"mix\": no named material {pick:?}")));
-                };
-                self.warn(loc, format!("Material \"mix\" (amount {amount}): approximated by the likelier material {pick:?}"));
-                return Ok(chosen);
+                return self.mix(&names, amount, &at, loc);
             }
             "interface" => return Ok(None),
             other => {

@@ -10,7 +10,7 @@
 
 use std::fmt::Write as _;
 
-use super::{Builder, Tex};
+use super::{Builder, Sidedness, Tex};
 use crate::scene::pbrt::Loc;
 use crate::scene::pbrt::params::{Float, ParamList};
 use crate::scene::pbrt::parser::{Error, Param};
@@ -79,13 +79,19 @@ impl Builder {
             .iter()
             .find_map(|t| t.strip_prefix(&head))
             .map(str::to_owned);
+        // The scene format's emitters and mixes take no alpha (a mix's materials may).
+        let takes = |b: &str| {
+            !["emissive", "mix"]
+                .iter()
+                .any(|t| b.starts_with(&format!("type = \"{t}\"")))
+        };
         let body = match body {
-            Some(b) if kind != "sphere" && !b.contains("type = \"emissive\"") => b,
-            _ => {
-                let what = if kind == "sphere" {
-                    "a sphere"
-                } else {
-                    "an area light"
+            Some(b) if kind != "sphere" && takes(&b) => b,
+            other => {
+                let what = match other {
+                    _ if kind == "sphere" => "a sphere",
+                    Some(b) if b.starts_with("type = \"mix\"") => "a mix material",
+                    _ => "an area light",
                 };
                 self.warn(
                     loc,
@@ -114,5 +120,51 @@ impl Builder {
             let _ = writeln!(keys, "displacement_texture = {}", image.table());
         }
         Ok(keys)
+    }
+}
+
+impl Builder {
+    /// `Material "mix"` of the named materials `names` with `amount` (pbrt-v4's
+    /// `MixMaterial`: the second chosen with probability `amount` at each hit): the scene
+    /// format's `mix`; the one material itself for an amount of 0 or 1. Its orientation is the
+    /// likelier material's; where either is `interface` (no surface), the likelier material
+    /// stands for the mix (approximated).
+    pub(super) fn mix(
+        &mut self,
+        names: &[String],
+        amount: f64,
+        at: &Loc,
+        loc: &Loc,
+    ) -> Result<Option<(String, Sidedness)>, Error> {
+        let mut made = Vec::new();
+        for n in names {
+            match self.named.get(n) {
+                Some(m) => made.push(m.clone()),
+                None => {
+                    return Err((
+                        at.clone(),
+                        format!("Material \"mix\": no named material {n:?}"),
+                    ));
+                }
+            }
+        }
+        let likelier = usize::from(amount >= 0.5);
+        if amount <= 0.0 || amount >= 1.0 {
+            return Ok(made[usize::from(amount >= 1.0)].clone());
+        }
+        let (Some(first), Some(second)) = (&made[0], &made[1]) else {
+            self.warn(loc, format!("Material \"mix\" (amount {amount}) of an \"interface\": approximated by the likelier material {:?}", names[likelier]));
+            return Ok(made[likelier].clone());
+        };
+        let side = [first.1, second.1][likelier];
+        Ok(Some((
+            format!(
+                "type = \"mix\"\nmaterials = [{}, {}]\namount = {}\n",
+                string(&names[0]),
+                string(&names[1]),
+                num(amount)
+            ),
+            side,
+        )))
     }
 }
