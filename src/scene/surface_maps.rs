@@ -59,8 +59,11 @@ pub fn split<'a>(value: &Spanned<DeValue<'a>>) -> (Spanned<DeValue<'a>>, Spanned
 /// else the mean of R, G and B (a grey image's value; a grey image's alpha is dropped).
 pub fn pbrt_channel(texture: &Texture) -> Channel {
     let (w, h) = (i64::from(texture.width()), i64::from(texture.height()));
-    let translucent =
-        texture.channels() == 4 && (0..h).any(|y| (0..w).any(|x| texture.texel(0, x, y).w < 1.0));
+    // An average alpha (the coarsest MIP level's one texel) clearly below 1 settles it; else
+    // the full-resolution texels are looked at.
+    let average = texture.texel(texture.levels().saturating_sub(1), 0, 0).w;
+    let translucent = texture.channels() == 4
+        && (average < 0.999 || (0..h).any(|y| (0..w).any(|x| texture.texel(0, x, y).w < 1.0)));
     if translucent {
         Channel::A
     } else {
@@ -104,5 +107,32 @@ impl Loader<'_> {
             map: tex.map(),
             scale,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use metarender_texture::Wrap;
+
+    use super::*;
+
+    #[test]
+    fn pbrts_channel_is_the_alpha_of_an_rgba_image_with_any_alpha_below_one_else_the_mean() {
+        let rgba = |alpha: &dyn Fn(usize) -> f32| {
+            let texels = (0..256).map(|i| [1.0, 0.0, 0.0, alpha(i)]).collect();
+            Texture::from_rgba(16, 16, texels, Wrap::Repeat)
+        };
+        // Half clear: the average says so.
+        assert_eq!(pbrt_channel(&rgba(&|i| (i % 2) as f32)), Channel::A);
+        // One texel of 256 at 0.9: the average (0.9996) does not, the texels do.
+        assert_eq!(
+            pbrt_channel(&rgba(&|i| if i == 77 { 0.9 } else { 1.0 })),
+            Channel::A
+        );
+        // Opaque: the colour's mean (here 1/3 of red).
+        let opaque = rgba(&|_| 1.0);
+        assert_eq!(pbrt_channel(&opaque), Channel::Mean);
+        let texel = opaque.texel(0, 3, 3);
+        assert!((Channel::Mean.of(texel) - 1.0 / 3.0).abs() < 1e-6);
     }
 }
