@@ -30,6 +30,8 @@ use super::parser::{Directive, Error, Param};
 use super::spectra;
 use crate::scene::translated::{Source, Table, Translated, matrix, num, string, vec3};
 
+mod surface;
+
 /// Translates the directives of a pbrt file (`path`, whose directory resolves relative file
 /// names, as pbrt's search directory).
 ///
@@ -219,6 +221,8 @@ struct Builder {
     /// normals negated.
     written: HashMap<(MeshSource, bool, bool), PathBuf>,
     objects_def: HashMap<String, Object>,
+    /// The materials with a shape's alpha written so far, by material and alpha keys.
+    alpha_variants: HashMap<(String, String), String>,
     object_order: Vec<String>,
     /// The object being defined.
     current_object: Option<String>,
@@ -1071,7 +1075,7 @@ impl Builder {
                 }
             }
         };
-        Ok(Some(match kind {
+        let (body, sidedness) = match kind {
             "diffuse" => (
                 format!(
                     "type = \"diffuse\"\n{}",
@@ -1157,12 +1161,7 @@ impl Builder {
                     ));
                 }
                 let amount = self.float(p, "amount", 0.5)?;
-                let pick = &names[usize::from(amount >= 0.5)];
-                let Some(chosen) = self.named.get(pick).cloned() else {
-                    return Err((at, format!("Material \"mix\": no named material {pick:?}")));
-                };
-                self.warn(loc, format!("Material \"mix\" (amount {amount}): approximated by the likelier material {pick:?}"));
-                return Ok(chosen);
+                return self.mix(&names, amount, &at, loc);
             }
             "interface" => return Ok(None),
             other => {
@@ -1178,7 +1177,8 @@ impl Builder {
                     Sidedness::Any,
                 )
             }
-        }))
+        };
+        Ok(Some((body + &self.displacement(p)?, sidedness)))
     }
 
     fn light(&mut self, d: &Directive) -> Result<(), Error> {
@@ -1327,36 +1327,26 @@ impl Builder {
             self.warn(loc, format!("Shape {kind:?} skipped"));
             return Ok(());
         }
-        match p.float_or_texture("alpha")? {
-            Some(Float::Value(a)) if a <= 0.0 => {
-                self.warn(
-                    loc,
-                    format!("Shape {kind:?} with alpha 0 (invisible) skipped"),
-                );
-                for q in p {
-                    q.used.set(true);
-                }
-                return Ok(());
+        let alpha = self.alpha(p)?;
+        if alpha == surface::Alpha::Hole {
+            self.warn(
+                loc,
+                format!("Shape {kind:?} with alpha 0 (invisible) skipped"),
+            );
+            for q in p {
+                q.used.set(true);
             }
-            Some(Float::Value(a)) if a < 1.0 => {
-                self.warn(
-                    loc,
-                    format!("Shape {kind:?}: alpha {a} approximated by opaque"),
-                );
-            }
-            Some(Float::Texture(t, at)) => {
-                self.warn(
-                    &at,
-                    format!("Shape {kind:?}: alpha texture {t:?} approximated by opaque"),
-                );
-            }
-            _ => {}
+            return Ok(());
         }
         let Some((material, sidedness)) = self.current_material(loc)? else {
             for q in p {
                 q.used.set(true);
             }
             return Ok(());
+        };
+        let material = match &alpha {
+            surface::Alpha::Keys(keys) => self.with_alpha(&material, keys, kind, loc),
+            _ => material,
         };
         let ctm = self.gs.cur.ctm;
         if !usable(ctm) {
