@@ -77,7 +77,7 @@ impl Builder {
         let body = self
             .materials
             .iter()
-            .find_map(|t| t.strip_prefix(&head))
+            .find_map(|t| t.body.strip_prefix(&head))
             .map(str::to_owned);
         // The scene format's emitters and mixes take no alpha (a mix's materials may).
         let takes = |b: &str| {
@@ -101,8 +101,8 @@ impl Builder {
             }
         };
         let variant = format!("{material} alpha #{}", self.alpha_variants.len());
-        self.materials
-            .push(format!("name = {}\n{body}{keys}", string(&variant)));
+        let table = self.material_table(format!("name = {}\n{body}{keys}", string(&variant)), loc);
+        self.materials.push(table);
         self.alpha_variants.insert(id, variant.clone());
         variant
     }
