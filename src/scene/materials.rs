@@ -132,6 +132,11 @@ pub struct DielectricSection {
     /// those totally reflected, like a medium's interface.
     #[serde(default = "default_true")]
     pub fresnel: bool,
+    /// A thin sheet of the glass [default: false]: Fresnel reflection with the
+    /// inter-reflections inside the sheet, the rest let through undeviated (pbrt-v4's
+    /// `thindielectric`; [`Scattering::ThinDielectric`]).
+    #[serde(default)]
+    pub thin: Option<Spanned<bool>>,
 }
 
 fn default_true() -> bool {
@@ -261,14 +266,19 @@ impl Loader<'_> {
             "dielectric" => {
                 let s: DielectricSection = loc.object(value)?;
                 let eta = check::positive(loc, &s.eta, "eta")?;
-                (
-                    s.name,
-                    Scattering::Dielectric {
-                        eta,
-                        fresnel: s.fresnel,
+                let thin = s.thin.as_ref().filter(|t| *t.get_ref());
+                let scattering = match (thin, s.fresnel) {
+                    (None, fresnel) => Scattering::Dielectric { eta, fresnel },
+                    (Some(_), true) => Scattering::ThinDielectric { eta },
+                    (Some(t), false) => {
+                        return Err(loc.error(
+                            t.span(),
+                            "thin: a thin sheet always reflects by Fresnel (fresnel = false \
+                             is for a solid glass only)",
+                        ));
                     }
-                    .into(),
-                )
+                };
+                (s.name, scattering.into())
             }
             "coated-diffuse" => {
                 let s: CoatedDiffuseSection = loc.object(value)?;

@@ -218,3 +218,32 @@ fn a_mix_material_is_its_second_material_with_probability_amount() {
         assert!((got - want).abs() < 0.015, "amount {a}: {got} vs {want}");
     }
 }
+
+#[test]
+fn a_thindielectric_pane_passes_what_its_two_faces_do_not_reflect() {
+    // A pane of η = 1.5 in front of a white emitter, nothing else lit: at (near) normal
+    // incidence each face reflects R = ((η − 1)/(η + 1))² = 0.04, and the sheet with its
+    // inter-reflections R' = 2R/(1 + R); the camera sees the emitter through it at 1 − R'
+    // (0.9231). Solid glass, the old approximation, lets 1 − R = 0.96 in and none out.
+    let dir = Dir::new();
+    let text = "LookAt 0 0 5  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 20\n\
+        Film \"rgb\" \"integer xresolution\" 48 \"integer yresolution\" 48\n\
+        Sampler \"halton\" \"integer pixelsamples\" 4\nIntegrator \"path\" \"integer maxdepth\" 3\n\
+        WorldBegin\n\
+        AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 1 1] \"bool twosided\" true\n\
+        Shape \"trianglemesh\" \"point3 P\" [ -3 -3 -1  3 -3 -1  3 3 -1  -3 3 -1 ] \
+        \"integer indices\" [ 0 1 2  0 2 3 ]\nAttributeEnd\n\
+        Material \"thindielectric\" \"float eta\" 1.5\n";
+    let desc = load(
+        &dir.write(
+            "scene.pbrt",
+            &format!("{text}Shape \"trianglemesh\" {QUAD}\n"),
+        ),
+        &[],
+    );
+    assert!(desc.warnings.is_empty(), "{:?}", desc.warnings);
+    let r = 0.04;
+    let want = 1.0 - 2.0 * r / (1.0 + r);
+    let got = region_mean(&render(desc), 10..=37, 10..=37);
+    assert!((got - want).abs() < 2e-3, "{got} vs {want}");
+}

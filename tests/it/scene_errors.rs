@@ -300,3 +300,15 @@ fn an_error_caused_by_set_names_the_set_not_the_file() {
     assert_error(&out, &["error: s.toml:6:1: camera: eye, look_at and up"]);
     assert_eq!(dir.files(), ["s.toml"]);
 }
+
+#[test]
+fn a_thin_sheet_without_fresnel_is_refused_at_its_key() {
+    fails(
+        &edit(
+            "type = \"diffuse\"\nreflectance = 0.8",
+            "type = \"dielectric\"\nthin = true\nfresnel = false",
+        ),
+        Some((14, 8)),
+        &["thin: a thin sheet always reflects by Fresnel"],
+    );
+}

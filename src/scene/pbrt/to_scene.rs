@@ -1125,9 +1125,6 @@ impl Builder {
                 )
             }
             "dielectric" | "thindielectric" => {
-                if kind == "thindielectric" {
-                    self.warn(loc, "Material \"thindielectric\": approximated by \"dielectric\" (a solid glass, not a thin sheet)".into());
-                }
                 let e = eta(self, 1.5)?;
                 if kind == "dielectric" && roughness(self)? > 0.0 {
                     self.warn(
@@ -1135,8 +1132,16 @@ impl Builder {
                         "Material \"dielectric\": rough glass approximated by smooth glass".into(),
                     );
                 }
+                let thin = if kind == "thindielectric" {
+                    "thin = true\n"
+                } else {
+                    ""
+                };
                 (
-                    format!("type = \"dielectric\"\neta = {}\n", num(e.max(1.0 + 1e-6))),
+                    format!(
+                        "type = \"dielectric\"\neta = {}\n{thin}",
+                        num(e.max(1.0 + 1e-6))
+                    ),
                     Sidedness::Dielectric,
                 )
             }
