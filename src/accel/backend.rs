@@ -141,6 +141,13 @@ impl Accel for Accelerator {
         }
     }
 
+    fn packet_width(&self) -> usize {
+        match self {
+            Accelerator::Embree(a) => a.packet_width(),
+            Accelerator::Obvhs(a) => a.packet_width(),
+        }
+    }
+
     #[inline]
     fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
         match self {

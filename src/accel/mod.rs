@@ -81,6 +81,13 @@ pub trait Accel: Send + Sync {
     /// As [`Accel::intersect`] (analytic surfaces run Rust code too).
     fn intersect_surfaces(&self, ray: &Ray) -> Result<Option<Hit>, QueryError>;
 
+    /// How many rays the back-end traces together in [`Accel::intersect_packet`] and
+    /// [`Accel::occluded_packet`]: longer slices go as consecutive packets of this many, the
+    /// last one partial (1 for a back-end without packets, the default).
+    fn packet_width(&self) -> usize {
+        1
+    }
+
     /// Closest hits of a packet of rays (coherent camera rays); `out[i]` answers `rays[i]`.
     /// Defaults to one [`Accel::intersect`] per ray.
     ///

@@ -290,6 +290,9 @@ pub fn render(cfg: &RenderConfig) -> Result<()> {
     ));
     if cfg.stats {
         note(&super::stats::line(&world, loaded));
+        if let Some(p) = &stats.wavefront {
+            note(&super::stats::wavefront_line(p));
+        }
     }
     Ok(())
 }

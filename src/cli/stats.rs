@@ -3,10 +3,13 @@
 //! One line on stderr: the unique and instanced triangle counts; the bytes of the mesh buffers
 //! (positions, indices, normals, texture coordinates, per-triangle materials), of the textures, of the back-end's BVHs (Embree: what
 //! its device's memory monitor counts) and the process's peak resident memory (`VmHWM`), each
-//! per unique triangle and in total; and the load and build times.
+//! per unique triangle and in total; and the load and build times. After a wavefront render
+//! (`path`), a second line: each stage's share of the time in stages, and the queries of each
+//! kind with the lanes occupied per packet (docs/design.md §3.9).
 
 use std::time::Duration;
 
+use crate::integrator::wavefront::{Profile, Stage};
 use crate::util::sys::{bytes, peak_rss};
 use crate::world::World;
 
@@ -39,5 +42,31 @@ pub fn line(world: &World, load: Duration) -> String {
         build
             .cpu
             .map_or_else(na, |c| format!("{:.2} s", c.as_secs_f64())),
+    )
+}
+
+/// The `--stats` line of a wavefront render's [`Profile`]: `wavefront: generate 3.1 %, …
+/// of 2.951 s in stages (threads summed); packets of 16: camera 10000 × 16.0 lanes, …`.
+pub fn wavefront_line(p: &Profile) -> String {
+    let total: Duration = p.time.iter().sum();
+    let share = |s: Stage| 100.0 * p.stage(s).as_secs_f64() / total.as_secs_f64().max(1e-12);
+    let stages: Vec<String> = Stage::ALL
+        .iter()
+        .map(|&s| format!("{} {:.1} %", s.name(), share(s)))
+        .collect();
+    format!(
+        "wavefront: {} of {:.3} s in stages (threads summed); packets of {}: camera {} × {:.1} \
+         lanes, shadow {} × {:.1} lanes; single queries: {} bounce rays; by the lanes' tracers: \
+         {} rays of the media queue, {} shadow rays",
+        stages.join(", "),
+        total.as_secs_f64(),
+        p.width,
+        p.camera.packets,
+        p.camera.occupancy(),
+        p.shadow.packets,
+        p.shadow.occupancy(),
+        p.bounce,
+        p.media,
+        p.carried_shadows,
     )
 }

@@ -47,6 +47,9 @@ pub struct RenderStats {
     pub photons: u64,
     /// Photon paths that met a ray a medium could not carry (`sppm`).
     pub lost_photons: LostPaths,
+    /// The wavefront's stage times and queries, summed over threads (`path`; `None` for the
+    /// other integrators).
+    pub wavefront: Option<wavefront::Profile>,
 }
 
 impl RenderStats {
@@ -245,6 +248,7 @@ pub fn render_passes(
     let start = Instant::now();
     let photons = sppm::photons(world);
     let on_tile = control.on_tile;
+    let mut profile = wavefront::Profile::default();
     // The passes run on `pool`; the hooks between them on this thread.
     let count = if sppm {
         let mut run = sppm::Run::new(world);
@@ -253,7 +257,7 @@ pub fn render_passes(
         })
     } else {
         run_passes(&mut state, control, photons, |state, samples| {
-            pool.install(|| path_pass(world, state, samples, on_tile))
+            pool.install(|| path_pass(world, state, samples, on_tile, &mut profile))
         })
     }?;
     let (lost, lost_photons) = (state.lost(), state.lost_photons());
@@ -274,16 +278,19 @@ pub fn render_passes(
         lost,
         photons: photon_paths,
         lost_photons,
+        wavefront: s.integrator.is_wavefront().then_some(profile),
     };
     Ok((state, stats, count))
 }
 
-/// One pass of samples `samples` over every tile of `state` (`path`, `direct` and `wavefront`).
+/// One pass of samples `samples` over every tile of `state` (`path`, `direct` and
+/// `path-scalar`), adding the wavefront's counters to `profile`.
 fn path_pass(
     world: &World,
     state: &mut FilmState,
     samples: Range<u32>,
     on_tile: &(dyn Fn(u64, u64) + Sync),
+    profile: &mut wavefront::Profile,
 ) -> Result<(), RenderError> {
     let Sums::Tiles(tiles) = &mut state.sums else {
         unreachable!("a path render's state has tiles");
@@ -308,6 +315,7 @@ fn path_pass(
     for n in counts {
         state.rays += n.rays;
         state.dropped += n.dropped;
+        *profile += &n.profile;
     }
     Ok(())
 }
@@ -328,6 +336,8 @@ pub fn progress_bar(len: u64) -> ProgressBar {
 struct TileCounts {
     rays: u64,
     dropped: u64,
+    /// The wavefront's (zero for the scalar tile loop).
+    profile: wavefront::Profile,
 }
 
 /// Camera sample `i` of pixel (`x`, `y`): its ray and the pixel sample's sampler, which has

@@ -298,3 +298,86 @@ fn path_is_traced_as_a_wavefront_and_path_scalar_is_not() {
     assert_eq!(IntegratorKind::PathScalar.estimator(), IntegratorKind::Path);
     assert_eq!(IntegratorKind::Direct.estimator(), IntegratorKind::Direct);
 }
+
+#[test]
+fn wavefront_profile_counts_every_query_and_times_the_stages_that_ran() {
+    // The render's wavefront profile (`render --stats`): on a scene without media every ray the
+    // tracers count is a lane of a camera or shadow packet or a single bounce query, the
+    // camera rays are the samples, and the media stage never runs; the packet counts are those
+    // of cutting each tile's queue into packets of the back-end's width (35×19 at 3 spp: tiles
+    // of 16×16, 16×3, 3×16 and 3×3 pixels, in one pass of one chunk each, partial packets
+    // included). A scalar render has no profile.
+    use metarender::integrator::accumulation::Control;
+    use metarender::integrator::wavefront::Stage;
+    use std::time::Duration;
+    let one_pass = |world: &World| {
+        let mut control = Control {
+            pass_spp: Some(world.scene.settings.spp),
+            ..Control::all(&|_, _| {})
+        };
+        let (_, stats, count) =
+            metarender::integrator::render_passes(world, 2, &mut control).expect("render");
+        assert_eq!(count.passes, 1);
+        stats
+    };
+    let path = repo().join("scenes/killeroo.toml");
+    let (w, h, spp) = (35u32, 19u32, 3u32);
+    let side = |n: u32| [16, 16, n - 32];
+    let tile_packets = |width: u64| {
+        let mut n = 0;
+        for tw in side(w) {
+            for th in [16, h - 16] {
+                n += (u64::from(tw * th * spp)).div_ceil(width);
+            }
+        }
+        n
+    };
+    for (kind, width) in [(AccelKind::Embree, 16), (AccelKind::Obvhs, 1)] {
+        let wave = world(&path, (w, h, spp), IntegratorKind::Path, kind);
+        assert!(!wave.has_media());
+        let stats = one_pass(&wave);
+        let p = stats.wavefront.expect("a wavefront profile");
+        eprintln!("{kind:?}: {p:?}");
+        assert_eq!(p.width, width, "{kind:?}");
+        assert_eq!(p.camera.lanes, stats.samples, "{kind:?}");
+        assert_eq!(p.camera.packets, tile_packets(width as u64), "{kind:?}");
+        assert_eq!(
+            p.camera.lanes + p.bounce + p.shadow.lanes,
+            stats.rays,
+            "{kind:?}: every ray counted once"
+        );
+        assert_eq!((p.media, p.carried_shadows), (0, 0), "{kind:?}");
+        assert!(p.bounce > 0 && p.shadow.lanes > 0, "{kind:?}");
+        let occupancy = p.shadow.occupancy();
+        assert!(
+            occupancy <= width as f64 && p.shadow.packets * width as u64 >= p.shadow.lanes,
+            "{kind:?}: {occupancy} lanes per packet"
+        );
+        assert_eq!(p.stage(Stage::Media), Duration::ZERO, "{kind:?}");
+        for s in [
+            Stage::Generate,
+            Stage::Intersect,
+            Stage::Shade,
+            Stage::Shadow,
+        ] {
+            assert!(p.stage(s) > Duration::ZERO, "{kind:?}: {s:?} not timed");
+        }
+    }
+    // With a medium: the rays that may meet the lens go to the media queue, which their
+    // tracers carry (one query at least each), and the media stage is timed.
+    let lens = repo().join("scenes/killeroo-luneburg.toml");
+    let lensed = world(&lens, (w, h, spp), IntegratorKind::Path, AccelKind::Embree);
+    let stats = one_pass(&lensed);
+    let p = stats.wavefront.expect("a wavefront profile");
+    eprintln!("lens: {p:?}, {} rays", stats.rays);
+    assert!(p.media > 0 && p.stage(Stage::Media) > Duration::ZERO);
+    assert!(p.camera.lanes <= stats.samples);
+    assert!(p.camera.lanes + p.bounce + p.shadow.lanes + p.media + p.carried_shadows <= stats.rays);
+    let scalar = world(
+        &path,
+        (w, h, spp),
+        IntegratorKind::PathScalar,
+        AccelKind::Embree,
+    );
+    assert_eq!(one_pass(&scalar).wavefront, None);
+}

@@ -34,6 +34,9 @@ const SURFACES_MASK: u32 = !CUSTOM_MASK;
 /// so that a shadow ray can leave out the light it aims at ([`Accel::occluded_except`]).
 const FIRST_LIGHT_BIT: u32 = 2;
 
+/// The rays of a packet query: `rtcIntersect16` and `rtcOccluded16`.
+const PACKET: usize = 16;
+
 /// The geometry mask of each surface (`area_lights`: per surface, whether it is an area
 /// light): a bit of its own from [`FIRST_LIGHT_BIT`] on for the first area lights,
 /// [`SURFACES_MASK`] for the rest. Every surface mask shares a bit with `SURFACES_MASK` and
@@ -282,9 +285,13 @@ impl Accel for EmbreeAccel {
             .map(|h| self.hit(h)))
     }
 
+    fn packet_width(&self) -> usize {
+        PACKET
+    }
+
     fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
-        let mut raw = [None; 16];
-        for (rays, out) in rays.chunks(16).zip(out.chunks_mut(16)) {
+        let mut raw = [None; PACKET];
+        for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
             self.scene.intersect16(rays, &mut raw[..rays.len()])?;
             for (o, h) in out.iter_mut().zip(&raw) {
                 *o = h.map(|h| self.hit(h));
@@ -294,8 +301,9 @@ impl Accel for EmbreeAccel {
     }
 
     fn occluded_packet(&self, rays: &[ShadowRay], out: &mut [bool]) -> Result<(), QueryError> {
-        let (mut segments, mut masks) = ([Ray::new(Vec3::ZERO, Vec3::Z); 16], [u32::MAX; 16]);
-        for (rays, out) in rays.chunks(16).zip(out.chunks_mut(16)) {
+        let (mut segments, mut masks) =
+            ([Ray::new(Vec3::ZERO, Vec3::Z); PACKET], [u32::MAX; PACKET]);
+        for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
             for ((s, m), r) in segments.iter_mut().zip(&mut masks).zip(rays) {
                 (*s, *m) = (r.ray, self.mask_except(r.skip));
             }

@@ -13,18 +13,25 @@
 //! sample order. So the image is the scalar `path` image up to what a packet query answers
 //! differently from a single-ray one, whatever the number of threads and passes.
 //!
+//! Each stage call is timed, and the queries of each kind counted, in a [`Profile`] that the
+//! render's statistics sum over tiles and threads (`render --stats`).
+//!
 //! [`Estimator::scatter`]: super::radiance::Estimator::scatter
 //! [`radiance::li`]: super::radiance::li
 
+mod profile;
 mod queues;
 mod stages;
 
 use std::ops::Range;
+use std::time::Instant;
 
 use super::accumulation::TileSums;
 use super::{TileCounts, add_sample};
+use crate::accel::Accel;
 use crate::transport::TransportError;
 use crate::world::World;
+pub use profile::{Packets, Profile, Stage};
 use queues::Queues;
 
 /// Most camera paths a tile keeps in flight: its pixels times as many of the pass's samples as
@@ -33,7 +40,8 @@ use queues::Queues;
 const MAX_LANES: usize = 1024;
 
 /// [`super::render_tile`] as a wavefront: adds samples `samples` of every pixel of `tile` to
-/// its sums, a chunk of samples at a time; returns the rays traced and the samples dropped.
+/// its sums, a chunk of samples at a time; returns the rays traced, the samples dropped and
+/// the stages' [`Profile`].
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails.
@@ -45,22 +53,36 @@ pub(super) fn render_tile(
     let pixels = (tile.size.x * tile.size.y) as usize;
     let chunk = (MAX_LANES / pixels.max(1)).max(1) as u32;
     let mut counts = TileCounts::default();
+    let p = &mut Profile::new(world.accel.packet_width());
     let mut queues = Queues::default();
     let mut start = samples.start;
     while start < samples.end {
         let end = samples.end.min(start + chunk);
+        let t = Instant::now();
         let mut lanes = stages::generate(world, tile, start..end);
+        p.spent(Stage::Generate, t);
         queues.start(lanes.len());
         while !queues.rays.is_empty() {
-            stages::intersect(world, &mut lanes, &mut queues)?;
-            stages::media(&mut lanes, &mut queues)?;
+            let t = Instant::now();
+            stages::intersect(world, &mut lanes, &mut queues, p)?;
+            p.spent(Stage::Intersect, t);
+            if !queues.media.is_empty() {
+                let t = Instant::now();
+                stages::media(&mut lanes, &mut queues)?;
+                p.spent(Stage::Media, t);
+            }
+            let t = Instant::now();
             stages::shade(world, &mut lanes, &mut queues)?;
-            stages::shadow(world, &mut lanes, &mut queues)?;
+            p.spent(Stage::Shade, t);
+            let t = Instant::now();
+            stages::shadow(world, &mut lanes, &mut queues, p)?;
+            p.spent(Stage::Shadow, t);
         }
         for (pixel, camera, r) in lanes.finish() {
             add_sample(world, tile, pixel.at, pixel.sample, &camera, r, &mut counts);
         }
         start = end;
     }
+    counts.profile = p.clone();
     Ok(counts)
 }

@@ -7,6 +7,7 @@ use super::super::IntegratorKind;
 use super::super::accumulation::TileSums;
 use super::super::camera_sample;
 use super::super::radiance::{Estimator, PathState};
+use super::profile::Profile;
 use super::queues::{Lanes, PixelSample, Queues, Shadow};
 use crate::accel::{Accel, ShadowRay};
 use crate::render::sampler::Sampler;
@@ -58,7 +59,7 @@ pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32
 /// ([`Tracer::trace_hit`]). Camera rays (the round of depth 0: every lane of a round is at one
 /// depth) go in packets ([`Accel::intersect_packet`]); bounce rays, which diverge, one query
 /// each ([`Accel::intersect`]): Embree's 16-wide packets of incoherent rays cost more than
-/// single rays (docs/benchmarks.md, "The wavefront, first step").
+/// single rays (docs/benchmarks.md, "The wavefront, first step"). Counts the queries in `p`.
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails.
@@ -69,6 +70,7 @@ pub(super) fn intersect(
     world: &World,
     lanes: &mut Lanes<'_>,
     q: &mut Queues,
+    p: &mut Profile,
 ) -> Result<(), TransportError> {
     let media = world.has_media();
     q.arrivals.clear();
@@ -89,9 +91,12 @@ pub(super) fn intersect(
         .rays
         .first()
         .is_some_and(|&l| lanes.path[l as usize].depth == 0);
+    p.media += q.media.len() as u64;
     if coherent {
+        p.camera_packets(q.packet.len());
         world.accel.intersect_packet(&q.packet, &mut q.hits)?;
     } else {
+        p.bounce += q.packet.len() as u64;
         for (r, h) in q.packet.iter().zip(q.hits.iter_mut()) {
             *h = world.accel.intersect(r)?;
         }
@@ -171,7 +176,7 @@ pub(super) fn shade(
 /// of occlusion queries ([`Accel::occluded_packet`]); the rest by their lanes' tracers
 /// ([`Estimator::arriving`]): a segment through an invisible cloak is cut around the cloak's
 /// ball (a packet's query would find the cloak in the way), any other is transported; then adds each light sample's estimate to its path, in queue
-/// order (so in each path's sampling order).
+/// order (so in each path's sampling order). Counts the queries in `p`.
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails.
@@ -182,6 +187,7 @@ pub(super) fn shadow(
     world: &World,
     lanes: &mut Lanes<'_>,
     q: &mut Queues,
+    p: &mut Profile,
 ) -> Result<(), TransportError> {
     q.occlusion.clear();
     for s in &q.shadows {
@@ -191,6 +197,8 @@ pub(super) fn shadow(
         }
     }
     q.blocked.resize(q.occlusion.len(), false);
+    p.shadow_packets(q.occlusion.len());
+    p.carried_shadows += (q.shadows.len() - q.occlusion.len()) as u64;
     world.accel.occluded_packet(&q.occlusion, &mut q.blocked)?;
     let mut blocked = q.blocked.iter();
     for s in &q.shadows {
