@@ -7,7 +7,7 @@ use super::super::radiance::{Estimator, NeeSample, PathState, Radiance};
 use crate::accel::ShadowRay;
 use crate::geometry::{Hit, Ray};
 use crate::render::sampler::Sampler;
-use crate::transport::{Arrival, Spans};
+use crate::transport::{Arrival, Reach, Spans};
 
 /// Which pixel sample a lane traces.
 #[derive(Debug, Clone, Copy)]
@@ -88,7 +88,13 @@ pub(super) struct Queues {
     /// The packet queue's rays, and their closest hits.
     pub(super) packet: Vec<Ray>,
     pub(super) hits: Vec<Option<Hit>>,
-    /// Light samples waiting for their shadow rays, by lane then in sampling order.
+    /// The shading order: positions in `rays` binned by what their ray reached
+    /// ([`Queues::bin_by_material`]), and each bin's count then start.
+    pub(super) order: Vec<usize>,
+    pub(super) bins: Vec<usize>,
+    /// Whether each queued lane's path goes on (parallel to `rays`).
+    pub(super) going_on: Vec<bool>,
+    /// Light samples waiting for their shadow rays, each lane's in sampling order.
     pub(super) shadows: Vec<Shadow>,
     /// The straight shadow rays of `shadows`, and whether each is blocked.
     pub(super) occlusion: Vec<ShadowRay>,
@@ -100,5 +106,84 @@ impl Queues {
     pub(super) fn start(&mut self, lanes: usize) {
         self.rays.clear();
         self.rays.extend(0..lanes as u32);
+    }
+
+    /// Sets `order` to the positions of `arrivals` binned by the material of the surface each
+    /// reached (a counting sort over the scene's `materials`; first the rays that reached no
+    /// surface), in queue order within a bin, so that the shade stage runs each material's
+    /// code over consecutive lanes.
+    pub(super) fn bin_by_material(&mut self, materials: usize) {
+        let bin = |a: &Option<Arrival>| match a.map(|a| a.reach) {
+            Some(Reach::Surface(si)) => si.material as usize + 1,
+            _ => 0,
+        };
+        self.bins.clear();
+        self.bins.resize(materials + 2, 0);
+        for a in &self.arrivals {
+            self.bins[bin(a) + 1] += 1;
+        }
+        for b in 1..self.bins.len() {
+            self.bins[b] += self.bins[b - 1];
+        }
+        self.order.clear();
+        self.order.resize(self.arrivals.len(), 0);
+        for (at, a) in self.arrivals.iter().enumerate() {
+            let next = &mut self.bins[bin(a)];
+            self.order[*next] = at;
+            *next += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{Vec2, Vec3};
+
+    use super::Queues;
+    use crate::geometry::Ray;
+    use crate::geometry::shape::SurfaceInteraction;
+    use crate::transport::{Arrival, Reach};
+
+    #[test]
+    fn binning_is_a_stable_sort_by_material_after_the_rays_that_met_no_surface() {
+        // Materials of 12 arrivals (None: escaped): the order must list each position once,
+        // the escaped first, then material 0, 1, 2, each bin in queue order.
+        let materials = [
+            Some(2),
+            None,
+            Some(0),
+            Some(2),
+            Some(1),
+            None,
+            Some(0),
+            Some(2),
+            Some(1),
+            Some(0),
+            None,
+            Some(2),
+        ];
+        let arrival = |m: Option<u32>| Arrival {
+            reach: m.map_or(Reach::Escaped, |material| {
+                Reach::Surface(SurfaceInteraction {
+                    p: Vec3::ZERO,
+                    ng: Vec3::Z,
+                    ns: Vec3::Z,
+                    uv: Vec2::ZERO,
+                    dpdu: Vec3::X,
+                    dpdv: Vec3::Y,
+                    material,
+                    light: None,
+                })
+            }),
+            ray: Ray::new(Vec3::ZERO, Vec3::Z),
+            bent: false,
+        };
+        let mut q = Queues::default();
+        // Twice, so that the reused buffers start from the first call's contents.
+        for _ in 0..2 {
+            q.arrivals = materials.iter().map(|&m| Some(arrival(m))).collect();
+            q.bin_by_material(3);
+            assert_eq!(q.order, [1, 5, 10, 2, 6, 9, 4, 8, 0, 3, 7, 11]);
+        }
     }
 }

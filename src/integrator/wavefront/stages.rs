@@ -131,8 +131,10 @@ pub(super) fn media(lanes: &mut Lanes<'_>, q: &mut Queues) -> Result<(), Transpo
     Ok(())
 }
 
-/// Shades every arrival ([`Estimator::scatter`] of `path`), queueing the light samples'
-/// shadow rays, and requeues the lanes whose paths go on.
+/// Shades every arrival ([`Estimator::scatter`] of `path`) material by material
+/// ([`Queues::bin_by_material`]), queueing the light samples' shadow rays, and requeues the
+/// lanes whose paths go on, in lane order. Each lane's shading reads and writes only its own
+/// state (its sampler, tracer and path), so the order changes nothing in its path.
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails.
@@ -146,8 +148,10 @@ pub(super) fn shade(
 ) -> Result<(), TransportError> {
     let depth = world.scene.settings.max_depth;
     q.shadows.clear();
-    let mut going_on = 0;
-    for at in 0..q.rays.len() {
+    q.bin_by_material(world.scene.materials.len());
+    q.going_on.clear();
+    q.going_on.resize(q.rays.len(), false);
+    for &at in &q.order {
         let lane = q.rays[at];
         let l = lane as usize;
         let a = q.arrivals[at].expect("every queued ray was traced");
@@ -163,12 +167,10 @@ pub(super) fn shade(
             Ok(None)
         };
         let (est, path, sampler) = (&mut lanes.est[l], &mut lanes.path[l], &mut lanes.sampler[l]);
-        if est.scatter(IntegratorKind::Path, depth, path, a, sampler, &mut later)? {
-            q.rays[going_on] = lane;
-            going_on += 1;
-        }
+        q.going_on[at] = est.scatter(IntegratorKind::Path, depth, path, a, sampler, &mut later)?;
     }
-    q.rays.truncate(going_on);
+    let mut going_on = q.going_on.iter();
+    q.rays.retain(|_| going_on.next().copied().unwrap_or(false));
     Ok(())
 }
 
