@@ -42,7 +42,8 @@ enum Command {
         max_depth: Option<u32>,
         #[command(flatten)]
         opts: SceneOpts,
-        /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times.
+        /// Also print memory per unique triangle (buffers, BVH, peak RSS) and load/build times,
+        /// and after a `path` render the wavefront's stage shares and packet occupancy.
         #[arg(long)]
         stats: bool,
         /// Show the image in a running tev viewer (tev's TCP protocol; tev listens on

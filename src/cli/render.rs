@@ -44,7 +44,8 @@ pub struct RenderConfig {
     pub accel: Option<AccelKind>,
     /// `--set KEY=VALUE` overrides, applied before the options above.
     pub overrides: Vec<Override>,
-    /// Print the `--stats` line (memory per unique triangle, times) after the summary.
+    /// Print the `--stats` line (memory per unique triangle, times) after the summary, and the
+    /// wavefront's stages and packets after a `path` render.
     pub stats: bool,
     /// Overrides `render.checkpoint`: how often to write the checkpoint.
     pub checkpoint: Option<Duration>,

@@ -381,3 +381,46 @@ fn wavefront_profile_counts_every_query_and_times_the_stages_that_ran() {
     );
     assert_eq!(one_pass(&scalar).wavefront, None);
 }
+
+#[test]
+fn render_stats_print_the_wavefront_line_for_path_only() {
+    // `render --stats` of a 32×16 Killeroo at 2 spp: 1,024 camera rays, in 64 full packets of
+    // 16 on Embree; `path-scalar` has no wavefront and prints no such line.
+    let dir = Dir::new();
+    let scene = repo().join("scenes/killeroo.toml");
+    let scene = scene.to_str().expect("utf-8 path");
+    let run = |integrator: &str| {
+        let out = crate::common::metarender(
+            &dir.path(""),
+            &[
+                "render",
+                scene,
+                "-o",
+                "out.exr",
+                "--spp",
+                "2",
+                "--set",
+                "render.width=32",
+                "--set",
+                "render.height=16",
+                "--integrator",
+                integrator,
+                "--stats",
+            ],
+        );
+        let err = String::from_utf8_lossy(&out.stderr).into_owned();
+        assert!(out.status.success(), "{err}");
+        err
+    };
+    let wave = run("path");
+    let line = wave
+        .lines()
+        .find(|l| l.starts_with("wavefront: generate "))
+        .unwrap_or_else(|| panic!("no wavefront line in:\n{wave}"));
+    assert!(line.contains("media 0.0 %"), "{line}");
+    assert!(
+        line.contains("packets of 16: camera 64 × 16.0 lanes"),
+        "{line}"
+    );
+    assert!(!run("path-scalar").contains("wavefront:"));
+}
