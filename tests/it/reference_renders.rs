@@ -32,7 +32,7 @@ type Blocks = Vec<[f64; 3]>;
 fn reference_blocks(path: &Path) -> Blocks {
     let channels: Vec<Vec<f32>> = ["R", "G", "B"]
         .iter()
-        .map(|c| exr_channel(&path, c))
+        .map(|c| exr_channel(path, c))
         .collect();
     assert_eq!(
         channels[0].len(),
