@@ -1,9 +1,10 @@
 //! The keys every scattering material table may have besides its own (`diffuse`,
 //! `coated-diffuse`, `conductor`, `mirror`, `dielectric`; `docs/scene-format.md`, "Alpha and
-//! displacement"): `alpha` × `alpha_texture`, a cut-out, and `displacement` ×
-//! `displacement_texture`, a bump map in world units. They are what pbrt-v4's shape `alpha`
-//! and material `displacement` are, and their images are read as its `FloatImageTexture`
-//! reads one ([`pbrt_channel`]).
+//! displacement"): `alpha` × `alpha_texture`, a cut-out, `displacement` ×
+//! `displacement_texture`, a bump map in world units, and `normal_texture`, a tangent-space
+//! normal map (which wins over a displacement, as in pbrt-v4). They are what pbrt-v4's shape
+//! `alpha` and material `displacement` and `normalmap` are, and the float images are read as
+//! its `FloatImageTexture` reads one ([`pbrt_channel`]).
 
 use metarender_texture::{Encoding, Texture};
 use serde::Deserialize;
@@ -18,11 +19,12 @@ use crate::render::material::Material;
 use crate::render::texture::{Channel, ScalarTexture};
 
 /// The keys [`split`] takes out of a material table.
-const KEYS: [&str; 4] = [
+const KEYS: [&str; 5] = [
     "alpha",
     "alpha_texture",
     "displacement",
     "displacement_texture",
+    "normal_texture",
 ];
 
 /// The surface keys of a material table.
@@ -37,6 +39,9 @@ pub struct SurfaceMaps {
     pub displacement: Option<Spanned<f32>>,
     /// Displacement image along the normal (linear unless its table says otherwise).
     pub displacement_texture: Option<Spanned<TextureRef>>,
+    /// Tangent-space normal map (linear unless its table says otherwise), as `pbr`'s
+    /// `normal_texture` at scale 1; it wins over a displacement.
+    pub normal_texture: Option<Spanned<TextureRef>>,
 }
 
 /// The material table `value` without the surface keys, and a table of those.
@@ -72,7 +77,7 @@ pub fn pbrt_channel(texture: &Texture) -> Channel {
 }
 
 impl Loader<'_> {
-    /// `m` with the alpha and displacement of `s`, their images loaded (and made inputs);
+    /// `m` with the alpha, displacement and normal map of `s`, their images loaded (and made inputs);
     /// errors at the key at fault.
     pub(super) fn surface_maps(
         &mut self,
@@ -90,6 +95,12 @@ impl Loader<'_> {
                 height: self.float_texture(t, 1.0)?,
                 scale,
                 per_texel: false,
+            });
+        }
+        if let Some(t) = &s.normal_texture {
+            m.normal_map = Some(NormalMap::Normal {
+                map: self.image(t, Encoding::Linear)?.map(),
+                scale: 1.0,
             });
         }
         Ok(m)

@@ -247,3 +247,55 @@ fn a_thindielectric_pane_passes_what_its_two_faces_do_not_reflect() {
     let got = region_mean(&render(desc), 10..=37, 10..=37);
     assert!((got - want).abs() < 2e-3, "{got} vs {want}");
 }
+
+#[test]
+fn a_normalmap_tilts_the_shading_normal_in_pbrts_texture_coordinates() {
+    // A 1×2 normal map, linear: the top texel (191, 128, 238) encodes (0.5, 0, 0.866), 30°
+    // towards ∂p/∂u; the bottom one (64, 128, 238) 30° away from it. pbrt-v4 looks the map up
+    // at (u, 1 − v), so v = 0.75 reads the top texel and v = 0.25 the bottom one (with v read
+    // as the image's rows, they swap).
+    let dir = Dir::new();
+    let map = dir.path("normals.png");
+    png(
+        &map,
+        png::ColorType::Rgb,
+        1,
+        &[&[191, 128, 238], &[64, 128, 238]],
+    );
+    let text = format!(
+        "{VIEW}Material \"diffuse\" \"string normalmap\" {:?}\nShape \"trianglemesh\" {QUAD}\n",
+        map.display().to_string()
+    );
+    let path = dir.write("scene.pbrt", &text);
+    let t = metarender::scene::pbrt::translate(&path).unwrap();
+    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+    let desc = load(&path, &[]);
+    let i = desc.material_names.iter().position(|n| n == "#0").unwrap();
+    let normal_map = desc.materials[i].normal_map.as_ref().expect("a normal map");
+    let frame = Tangents {
+        ns: Vec3::Z,
+        dpdu: 2.0 * Vec3::X,
+        dpdv: 2.0 * Vec3::Y,
+    };
+    for (v, sign) in [(0.75, 1.0), (0.25, -1.0)] {
+        let n = normal_map.shading_normal(
+            &frame,
+            &TexCoord {
+                uv: Vec2::new(0.5, v),
+                footprint: 0.0,
+            },
+        );
+        let want = Vec3::new(sign * 0.5, 0.0, 0.75f32.sqrt());
+        assert!(n.angle_between(want) < 0.01, "v {v}: {n} vs {want}");
+    }
+    // A missing image is one located warning and no map.
+    let text = format!("{VIEW}Material \"diffuse\" \"string normalmap\" \"gone.png\"\n");
+    let t = metarender::scene::pbrt::translate(&dir.write("gone.pbrt", &text)).unwrap();
+    assert_eq!(t.warnings.len(), 1, "{:?}", t.warnings);
+    assert!(
+        t.warnings[0].contains("gone.pbrt:8:20: normalmap: image")
+            && t.warnings[0].ends_with("gone.png not found: skipped"),
+        "{:?}",
+        t.warnings
+    );
+}

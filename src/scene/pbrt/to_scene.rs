@@ -1183,7 +1183,10 @@ impl Builder {
                 )
             }
         };
-        Ok(Some((body + &self.displacement(p)?, sidedness)))
+        // pbrt-v4 tilts the shading normal by the normal map where a material has both.
+        let (bump, normal) = (self.displacement(p)?, self.normal_map(p)?);
+        let tilt = if normal.is_empty() { bump } else { normal };
+        Ok(Some((body + &tilt, sidedness)))
     }
 
     fn light(&mut self, d: &Directive) -> Result<(), Error> {

@@ -1,4 +1,4 @@
-//! A shape's `alpha` and a material's `displacement`: pbrt-v4's float textures as the scene
+//! A shape's `alpha`, a material's `displacement` and `normalmap`: pbrt-v4's float textures as the scene
 //! format's `alpha`/`alpha_texture` and `displacement`/`displacement_texture` keys
 //! ([`crate::scene::surface_maps`], which reads images as pbrt-v4's `FloatImageTexture`).
 //!
@@ -120,6 +120,34 @@ impl Builder {
             let _ = writeln!(keys, "displacement_texture = {}", image.table());
         }
         Ok(keys)
+    }
+
+    /// The TOML key of a material's `normalmap`: its image as a tangent-space normal map
+    /// (pbrt-v4's `NormalMap`: read linear, repeated, in pbrt's texture coordinates, in the
+    /// frame of ∂p/∂u and the shading normal, as the scene format's `normal_texture` is); a
+    /// missing image is skipped with a warning.
+    pub(super) fn normal_map(&mut self, p: &[Param]) -> Result<String, Error> {
+        let Some((file, at)) = p.string("normalmap")? else {
+            return Ok(String::new());
+        };
+        let path = self.resolve(&file);
+        if metarender_texture::resolve(&self.dir, &file).is_none() {
+            self.warn(
+                &at,
+                format!("normalmap: image {} not found: skipped", path.display()),
+            );
+            return Ok(String::new());
+        }
+        let image = super::Image {
+            file: path,
+            mapping: [1.0, 1.0, 0.0, 0.0],
+            wrap: "repeat",
+            encoding: "linear",
+            name: file,
+            loc: at.clone(),
+        };
+        self.images.entry(image.table()).or_insert(at);
+        Ok(format!("normal_texture = {}\n", image.table()))
     }
 }
 
