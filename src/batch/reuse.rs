@@ -11,8 +11,13 @@
 //! - anything else: the back-end is built anew, still from the meshes in the cache
 //!   ([`Rebuilt::All`]).
 //!
-//! A back-end reads only the surfaces' shapes and the media, never materials or lights, so the
-//! first case is exact: a job renders the same image as a fresh `render` of its scene.
+//! A back-end reads only the surfaces' shapes, their meshes' alpha cut-outs and the media,
+//! never materials or lights otherwise, so the first case is exact: a job renders the same
+//! image as a fresh `render` of its scene. A cut-out is made of its materials' alpha, which a
+//! `materials` change may alter: the mesh cache then makes a new mesh ([`MadeFor`]), and the
+//! first case also needs the meshes to be the very ones the kept back-end was built over.
+//!
+//! [`MadeFor`]: crate::scene::cache::MadeFor
 //!
 //! A mesh placed once by a transform is traced in world space, as a `render` traces it
 //! ([`crate::geometry::SceneGeometry::bake_single_placements`]). Its moved copy is kept
@@ -141,7 +146,13 @@ impl Reuse {
         let doc: Table = toml::from_str(&source.text).unwrap_or_default();
         let last = self.last.take();
         let rebuilt = match &last {
-            Some(l) if l.scene == scene => change(&l.doc, &doc),
+            // The kept back-end must have been built over these very meshes: their cut-outs
+            // read the materials' alpha, which a job's `materials` may change (the cache then
+            // makes a new mesh).
+            Some(l) if l.scene == scene => match change(&l.doc, &doc) {
+                Rebuilt::Nothing if !same_meshes(&l.world.scene, &desc) => Rebuilt::All,
+                r => r,
+            },
             _ => Rebuilt::All,
         };
         let world = match (rebuilt, last) {
@@ -158,6 +169,12 @@ impl Reuse {
         });
         Ok((&last.world, source, rebuilt))
     }
+}
+
+/// Whether `a` and `b` hold the same meshes (the very ones, in the same order).
+fn same_meshes(a: &SceneDesc, b: &SceneDesc) -> bool {
+    let (a, b) = (&a.geometry.meshes, &b.geometry.meshes);
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| Arc::ptr_eq(x, y))
 }
 
 /// What going from document `a` to `b` (the same scene file) needs rebuilt.

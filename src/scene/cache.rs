@@ -15,6 +15,7 @@ use rayon::prelude::*;
 use crate::geometry::BvhFlavor;
 use crate::geometry::cutout::AlphaMask;
 use crate::geometry::{Mesh, MeshMaterials, OctNormal, TriangleMesh};
+use crate::render::texture::ScalarTexture;
 
 /// What identifies a loaded mesh: the same file with other settings is another mesh.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
@@ -65,22 +66,39 @@ pub struct CachedMesh {
     pub warnings: Vec<String>,
     /// The mesh's own BVH flavour.
     pub bvh: Option<BvhFlavor>,
-    /// The mesh made last, with the material of each `usemtl` name and of the unnamed
-    /// triangles it was made for.
-    pub last: Option<(Vec<u32>, Option<u32>, Arc<Mesh>)>,
+    /// The meshes made most recently (at most [`MADE_KEPT`], the latest last), each with what
+    /// it was made for: a load that makes the same ones again (a batch's next job) gets the
+    /// very same meshes, so a back-end built over them can be kept.
+    pub made: Vec<(MadeFor, Arc<Mesh>)>,
+}
+
+/// How many meshes made from one file a [`CachedMesh`] keeps: a load makes at most two per
+/// object of the file (its materials' and the object's own), and a few objects share a file.
+const MADE_KEPT: usize = 8;
+
+/// What a mesh of a file is made for: the material of each `usemtl` name (`ids`) and of the
+/// unnamed triangles (`default`), and those materials' alpha (`alphas`, in the order of `ids`
+/// then `default`), which its cut-out is made of. Material ids alone do not say it: a batch's
+/// job may give the same material another alpha (`--set materials.NAME.alpha=…`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MadeFor {
+    /// The material of each `usemtl` name.
+    pub ids: Vec<u32>,
+    /// The material of the triangles under no name.
+    pub default: Option<u32>,
+    /// Those materials' alpha.
+    pub alphas: Vec<Option<ScalarTexture>>,
 }
 
 impl CachedMesh {
-    /// The mesh whose `usemtl` names have materials `ids` and whose unnamed triangles have
-    /// `default`, keeping the texture coordinates when `textured`: the last one made if that
-    /// is the same, else a new one sharing the triangles.
+    /// The mesh made for `made_for`, keeping the texture coordinates when `textured`: one
+    /// made recently if it is the same, else a new one sharing the triangles.
     ///
     /// `cutout` makes the alpha mask of the new mesh's triangles, texture coordinates and
     /// materials, if its materials have one.
     pub fn mesh(
         &mut self,
-        ids: Vec<u32>,
-        default: Option<u32>,
+        made_for: MadeFor,
         textured: bool,
         cutout: impl FnOnce(
             &Arc<TriangleMesh>,
@@ -88,15 +106,19 @@ impl CachedMesh {
             &MeshMaterials,
         ) -> Option<Arc<dyn AlphaMask>>,
     ) -> Arc<Mesh> {
-        if let Some((last, last_default, mesh)) = &self.last {
-            if (last, *last_default) == (&ids, default)
-                && mesh.uvs.is_some() == (textured && self.uvs.is_some())
-            {
-                return mesh.clone();
-            }
+        let keeps_uvs = textured && self.uvs.is_some();
+        if let Some(i) = self
+            .made
+            .iter()
+            .position(|(f, m)| *f == made_for && m.uvs.is_some() == keeps_uvs)
+        {
+            let entry = self.made.remove(i);
+            let mesh = entry.1.clone();
+            self.made.push(entry);
+            return mesh;
         }
         let uvs = self.uvs.clone().filter(|_| textured);
-        let materials = self.materials(&ids, default);
+        let materials = self.materials(&made_for.ids, made_for.default);
         let mesh = Arc::new(Mesh {
             cutout: cutout(&self.triangles, uvs.as_ref(), &materials),
             triangles: self.triangles.clone(),
@@ -105,7 +127,10 @@ impl CachedMesh {
             materials,
             bvh: self.bvh,
         });
-        self.last = Some((ids, default, mesh.clone()));
+        if self.made.len() == MADE_KEPT {
+            self.made.remove(0);
+        }
+        self.made.push((made_for, mesh.clone()));
         mesh
     }
 

@@ -12,7 +12,7 @@ use metarender_meshio::NO_MATERIAL;
 use metarender_texture::TextureCache;
 use rayon::prelude::*;
 
-use super::cache::{CachedMesh, MeshKey};
+use super::cache::{CachedMesh, MadeFor, MeshKey};
 use super::error::SceneError;
 use super::locator::Locator;
 use super::materials::Materials;
@@ -294,7 +294,17 @@ impl Loader<'_> {
             ));
         }
         let list = &self.materials.list;
-        let mesh = cached.mesh(ids, default, textured, |triangles, uvs, materials| {
+        let alphas = ids
+            .iter()
+            .chain(&default)
+            .map(|&i| list[i as usize].alpha.clone())
+            .collect();
+        let made_for = MadeFor {
+            ids,
+            default,
+            alphas,
+        };
+        let mesh = cached.mesh(made_for, textured, |triangles, uvs, materials| {
             let used = match materials {
                 MeshMaterials::Uniform(m) => *m as usize,
                 MeshMaterials::PerTriangle(ids) => ids.iter().copied().max().unwrap_or(0) as usize,
@@ -396,7 +406,7 @@ fn read_mesh(
         mtl_files,
         warnings,
         bvh: key.bvh,
-        last: None,
+        made: Vec::new(),
     })
 }
 

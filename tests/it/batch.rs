@@ -463,3 +463,48 @@ proptest! {
         prop_assert!(hi - lo <= 1);
     }
 }
+
+/// A batch's later job whose override changes a mesh material's alpha gets that cut-out: the
+/// cache's mesh made for an earlier job (the same materials, by index) is not reused with the
+/// old one. The gem under `materials.red.alpha=0` is a hole in the batch as in a render.
+#[test]
+fn a_batch_job_that_changes_a_mesh_materials_alpha_gets_its_cut_out() {
+    let d = Dir::new();
+    d.write("gem.obj", OCTAHEDRON);
+    d.write("s.toml", &scene_with_mesh("[0.0, 1.0, 4.0]", "0.5"));
+    d.write(
+        "m.toml",
+        "[[job]]\nname = \"a\"\nscene = \"s.toml\"\noutput = \"a.exr\"\n\n\
+         [[job]]\nname = \"b\"\nscene = \"s.toml\"\noutput = \"b.exr\"\n\
+         set = [\"materials.red.alpha=0.0\"]\n",
+    );
+    let out = metarender(d.path("").as_path(), &["batch", "m.toml"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let args = [
+        "render",
+        "s.toml",
+        "-o",
+        "r.exr",
+        "--set",
+        "materials.red.alpha=0.0",
+    ];
+    let out = metarender(d.path("").as_path(), &args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let file = |name: &str| std::fs::read(d.path(name)).expect(name);
+    assert!(
+        file("b.exr") == file("r.exr"),
+        "the batch's job b differs from its render"
+    );
+    assert!(
+        file("a.exr") != file("b.exr"),
+        "the cut-out changed nothing"
+    );
+}
