@@ -248,10 +248,18 @@ impl<'a, R: Recorder> Tracer<'a, R> {
     pub fn trace_hit(&mut self, ray: &Ray, hit: Option<Hit>) -> Result<Arrival, TransportError> {
         debug_assert!(self.media.containing(ray.origin.as_dvec3()).is_none());
         if !self.has_media() {
-            self.rays += 1;
-            return Ok(self.straight(&Line::of(*ray), hit, false));
+            return Ok(self.straight_hit(ray, hit));
         }
         self.follow(Line::of(*ray), None, Some(hit))
+    }
+
+    /// [`Tracer::trace_hit`] for a tracer without media ([`Tracer::has_media`] false), where
+    /// the ray is its straight segment and nothing can fail: the arrival itself, not wrapped in
+    /// a `Result` that a caller's loop over many rays would copy it through.
+    pub fn straight_hit(&mut self, ray: &Ray, hit: Option<Hit>) -> Arrival {
+        debug_assert!(!self.has_media());
+        self.rays += 1;
+        self.straight(&Line::of(*ray), hit, false)
     }
 
     /// [`Tracer::trace`] of the exact line `origin + s·dir` (`dir` unit length, f64): the

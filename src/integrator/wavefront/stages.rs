@@ -56,7 +56,8 @@ pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32
 
 /// Traces the ray queue: the rays that may meet a medium go to the media queue; the rest, in
 /// queue order, to the back-end, each hit then ending its ray in its lane's tracer
-/// ([`Tracer::trace_hit`]). Camera rays (the round of depth 0: every lane of a round is at one
+/// ([`Tracer::trace_hit`]; in a world without media [`Tracer::straight_hit`], which cannot
+/// fail, so that no `Result` of each arrival is copied through). Camera rays (the round of depth 0: every lane of a round is at one
 /// depth) go in packets ([`Accel::intersect_packet`]); bounce rays, which diverge, one query
 /// each ([`Accel::intersect`]): Embree's 16-wide packets of incoherent rays cost more than
 /// single rays (docs/benchmarks.md, "The wavefront, first step"). Counts the queries in `p`.
@@ -65,6 +66,7 @@ pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32
 /// [`TransportError`] when a ray query fails.
 ///
 /// [`Tracer::trace_hit`]: crate::transport::Tracer::trace_hit
+/// [`Tracer::straight_hit`]: crate::transport::Tracer::straight_hit
 #[inline(never)]
 pub(super) fn intersect(
     world: &World,
@@ -73,8 +75,6 @@ pub(super) fn intersect(
     p: &mut Profile,
 ) -> Result<(), TransportError> {
     let media = world.has_media();
-    q.arrivals.clear();
-    q.arrivals.resize(q.rays.len(), None);
     q.media.clear();
     q.packet.clear();
     for (at, &lane) in q.rays.iter().enumerate() {
@@ -101,6 +101,16 @@ pub(super) fn intersect(
             *h = world.accel.intersect(r)?;
         }
     }
+    q.arrivals.clear();
+    if !media {
+        // Every ray went to the back-end, in queue order, and its hit ends it.
+        for (&lane, (ray, &hit)) in q.rays.iter().zip(q.packet.iter().zip(&q.hits)) {
+            q.arrivals
+                .push(Some(lanes.est[lane as usize].tr.straight_hit(ray, hit)));
+        }
+        return Ok(());
+    }
+    q.arrivals.resize(q.rays.len(), None);
     let mut hits = q.hits.iter();
     let mut media = q.media.iter().peekable();
     for (at, &lane) in q.rays.iter().enumerate() {
