@@ -431,14 +431,15 @@ impl<'a> Estimator<'a> {
             return None;
         }
         let (wo_l, wi_l) = (sh.frame.to_local(wo), sh.frame.to_local(ls.wi));
-        let f = sh.bsdf.f(wo_l, wi_l) * wi_l.z.abs();
+        let (f, pdf) = sh.bsdf.f_pdf(wo_l, wi_l);
+        let f = f * wi_l.z.abs();
         if f == Vec3::ZERO {
             return None;
         }
         let w = if light.is_delta() {
             1.0
         } else {
-            power_heuristic(pl * ls.pdf, sh.bsdf.pdf(wo_l, wi_l))
+            power_heuristic(pl * ls.pdf, pdf)
         };
         Some(NeeSample {
             k,

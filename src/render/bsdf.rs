@@ -12,7 +12,7 @@ use std::f32::consts::FRAC_1_PI;
 
 use glam::{Vec2, Vec3};
 
-use super::microfacet::{TrowbridgeReitz, fr_complex, fr_dielectric, refract};
+use super::microfacet::{PairTerms, TrowbridgeReitz, fr_complex, fr_dielectric, refract};
 use super::sampling::{cosine_hemisphere, cosine_hemisphere_pdf};
 
 /// How a conductor's Fresnel reflectance is given.
@@ -160,34 +160,54 @@ impl Bsdf {
 
     /// The BSDF value for the pair of directions.
     pub fn f(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        self.f_pdf(wo, wi).0
+    }
+
+    /// The BSDF value and the pdf with which `sample_f` returns `wi` (zero for delta lobes),
+    /// evaluated together: what both need of a lobe (the half vector, the distribution's D
+    /// and Λ(wo), the coat's Fresnel reflectance at `wo`) is computed once. [`Bsdf::f`] and
+    /// [`Bsdf::pdf`] are its two halves (inlined, each keeps only its own arithmetic).
+    #[inline(always)]
+    pub fn f_pdf(&self, wo: Vec3, wi: Vec3) -> (Vec3, f32) {
+        const NONE: (Vec3, f32) = (Vec3::ZERO, 0.0);
         match *self {
             Bsdf::Diffuse { reflectance } => {
                 if same_hemisphere(wo, wi) {
-                    reflectance * FRAC_1_PI
+                    (reflectance * FRAC_1_PI, cosine_hemisphere_pdf(wi.z.abs()))
                 } else {
-                    Vec3::ZERO
+                    NONE
                 }
             }
             Bsdf::Conductor { fresnel, alpha } => {
                 if alpha == 0.0 || !same_hemisphere(wo, wi) {
-                    return Vec3::ZERO;
+                    return NONE;
                 }
                 let Some(wm) = half_vector(wo, wi) else {
-                    return Vec3::ZERO;
+                    return NONE;
                 };
-                let d = TrowbridgeReitz { alpha };
-                fresnel.eval(wo.dot(wm).abs()) * d.d(wm) * d.g(wo, wi)
-                    / (4.0 * wo.z.abs() * wi.z.abs())
+                let t = TrowbridgeReitz { alpha }.pair(wo, wi, wm);
+                (
+                    fresnel.eval(wo.dot(wm).abs()) * t.d * t.g() / (4.0 * wo.z.abs() * wi.z.abs()),
+                    t.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs()),
+                )
             }
-            Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. } => Vec3::ZERO,
+            Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. } => NONE,
             Bsdf::Glossy { kd, ks, distrib } => {
                 if !same_hemisphere(wo, wi) {
-                    return Vec3::ZERO;
+                    return NONE;
                 }
-                let spec = half_vector(wo, wi).map_or(0.0, |wm| {
-                    distrib.d(wm) * distrib.g(wo, wi) / (4.0 * wo.z.abs() * wi.z.abs())
+                let (spec_f, spec_pdf) = half_vector(wo, wi).map_or((0.0, 0.0), |wm| {
+                    let t = distrib.pair(wo, wi, wm);
+                    (
+                        t.d * t.g() / (4.0 * wo.z.abs() * wi.z.abs()),
+                        t.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs()),
+                    )
                 });
-                kd * FRAC_1_PI + ks * spec
+                let p_spec = Self::glossy_probability(kd, ks);
+                (
+                    kd * FRAC_1_PI + ks * spec_f,
+                    p_spec * spec_pdf + (1.0 - p_spec) * cosine_hemisphere_pdf(wi.z.abs()),
+                )
             }
             Bsdf::CoatedDiffuse {
                 reflectance,
@@ -195,24 +215,44 @@ impl Bsdf {
                 eta,
                 fdr_internal,
             } => {
-                if !same_hemisphere(wo, wi) || wo.z < 0.0 {
-                    return Vec3::ZERO;
+                let has_f = !(!same_hemisphere(wo, wi) || wo.z < 0.0);
+                let has_pdf = !(wo.z <= 0.0 || wi.z <= 0.0);
+                if !has_f && !has_pdf {
+                    return NONE;
                 }
-                coat_specular(distrib, eta, wo, wi)
-                    + coat_diffuse(reflectance, eta, fdr_internal, wo, wi)
+                // Either needs wo.z > 0, so |wo.z| = wo.z.
+                let fr_o = fr_dielectric(wo.z, eta);
+                let coat = half_vector(wo, wi).map(|wm| (wm, distrib.pair(wo, wi, wm)));
+                let f = if has_f {
+                    coat_specular(eta, wo, wi, coat)
+                        + coat_diffuse(reflectance, eta, fdr_internal, fr_o, wi)
+                } else {
+                    Vec3::ZERO
+                };
+                let pdf = if has_pdf {
+                    let p_spec = Self::coat_probability(reflectance, fr_o);
+                    let spec = coat.map_or(0.0, |(wm, t)| {
+                        t.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
+                    });
+                    p_spec * spec + (1.0 - p_spec) * cosine_hemisphere_pdf(wi.z)
+                } else {
+                    0.0
+                };
+                (f, pdf)
             }
         }
     }
 
     /// The sample of a non-delta lobe that chose `wi` for `wo`: its value and this BSDF's pdf
     /// of it, or `None` when it leaves the hemisphere of `wo` or has no density.
+    #[inline(always)]
     fn glossy_sample(&self, wo: Vec3, wi: Vec3) -> Option<BsdfSample> {
         if !same_hemisphere(wo, wi) {
             return None;
         }
-        let pdf = self.pdf(wo, wi);
-        (pdf > 0.0).then(|| BsdfSample {
-            f: self.f(wo, wi),
+        let (f, pdf) = self.f_pdf(wo, wi);
+        (pdf > 0.0).then_some(BsdfSample {
+            f,
             wi,
             pdf,
             specular: false,
@@ -230,9 +270,9 @@ impl Bsdf {
         }
     }
 
-    /// The probability of choosing the specular coat in [`Bsdf::CoatedDiffuse`].
-    fn coat_probability(reflectance: Vec3, eta: f32, wo: Vec3) -> f32 {
-        let fs = fr_dielectric(wo.z.abs(), eta);
+    /// The probability of choosing the specular coat in [`Bsdf::CoatedDiffuse`], from the
+    /// coat's Fresnel reflectance `fs` at |cos θo|.
+    fn coat_probability(reflectance: Vec3, fs: f32) -> f32 {
         let fd = (1.0 - fs) * reflectance.max_element();
         (fs / (fs + fd).max(1e-6)).clamp(0.1, 1.0)
     }
@@ -334,7 +374,7 @@ impl Bsdf {
                 if wo.z <= 0.0 {
                     return None;
                 }
-                let p_spec = Self::coat_probability(reflectance, eta, wo);
+                let p_spec = Self::coat_probability(reflectance, fr_dielectric(wo.z, eta));
                 let wi = if uc < p_spec {
                     reflect(wo, distrib.sample_wm(wo, u))
                 } else {
@@ -347,52 +387,7 @@ impl Bsdf {
 
     /// The pdf with which `sample_f` returns `wi` (zero for delta lobes).
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
-        match *self {
-            Bsdf::Diffuse { .. } => {
-                if same_hemisphere(wo, wi) {
-                    cosine_hemisphere_pdf(wi.z.abs())
-                } else {
-                    0.0
-                }
-            }
-            Bsdf::Conductor { alpha, .. } => {
-                if alpha == 0.0 || !same_hemisphere(wo, wi) {
-                    return 0.0;
-                }
-                let Some(wm) = half_vector(wo, wi) else {
-                    return 0.0;
-                };
-                let wm = if wm.z < 0.0 { -wm } else { wm };
-                let d = TrowbridgeReitz { alpha };
-                d.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
-            }
-            Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. } => 0.0,
-            Bsdf::Glossy { kd, ks, distrib } => {
-                if !same_hemisphere(wo, wi) {
-                    return 0.0;
-                }
-                let p_spec = Self::glossy_probability(kd, ks);
-                let spec = half_vector(wo, wi).map_or(0.0, |wm| {
-                    distrib.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
-                });
-                p_spec * spec + (1.0 - p_spec) * cosine_hemisphere_pdf(wi.z.abs())
-            }
-            Bsdf::CoatedDiffuse {
-                reflectance,
-                distrib,
-                eta,
-                ..
-            } => {
-                if wo.z <= 0.0 || wi.z <= 0.0 {
-                    return 0.0;
-                }
-                let p_spec = Self::coat_probability(reflectance, eta, wo);
-                let spec = half_vector(wo, wi).map_or(0.0, |wm| {
-                    distrib.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
-                });
-                p_spec * spec + (1.0 - p_spec) * cosine_hemisphere_pdf(wi.z)
-            }
-        }
+        self.f_pdf(wo, wi).1
     }
 }
 
@@ -418,20 +413,22 @@ fn thin_reflectance(cos: f32, eta: f32) -> (f32, f32) {
     (r, 1.0 - r)
 }
 
-/// The coat's microfacet reflection: D F G / (4 cos θo cos θi).
-fn coat_specular(d: TrowbridgeReitz, eta: f32, wo: Vec3, wi: Vec3) -> Vec3 {
-    let Some(wm) = half_vector(wo, wi) else {
+/// The coat's microfacet reflection: D F G / (4 cos θo cos θi), from the half vector and the
+/// distribution's terms there (`None`: no half vector, no reflection).
+fn coat_specular(eta: f32, wo: Vec3, wi: Vec3, coat: Option<(Vec3, PairTerms)>) -> Vec3 {
+    let Some((wm, t)) = coat else {
         return Vec3::ZERO;
     };
-    Vec3::splat(fr_dielectric(wo.dot(wm), eta) * d.d(wm) * d.g(wo, wi) / (4.0 * wo.z * wi.z))
+    Vec3::splat(fr_dielectric(wo.dot(wm), eta) * t.d * t.g() / (4.0 * wo.z * wi.z))
 }
 
 /// The base seen through the coat: light enters with 1 − F(θi), bounces between the base
 /// (albedo ρ) and the coat's underside (diffuse reflectance F_int) — a geometric series,
 /// 1/(1 − ρ F_int) — and leaves with 1 − F(θo), compressed into the outer hemisphere by 1/η².
 /// For ρ = 1 the outgoing energy is exactly 1 − F(θi).
-fn coat_diffuse(rho: Vec3, eta: f32, fdr_internal: f32, wo: Vec3, wi: Vec3) -> Vec3 {
-    let t = (1.0 - fr_dielectric(wi.z, eta)) * (1.0 - fr_dielectric(wo.z, eta));
+/// `fr_o` is the coat's Fresnel reflectance at wo, F(θo).
+fn coat_diffuse(rho: Vec3, eta: f32, fdr_internal: f32, fr_o: f32, wi: Vec3) -> Vec3 {
+    let t = (1.0 - fr_dielectric(wi.z, eta)) * (1.0 - fr_o);
     rho * (t * FRAC_1_PI / (eta * eta)) / (Vec3::ONE - rho * fdr_internal)
 }
 

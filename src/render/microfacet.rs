@@ -143,20 +143,28 @@ impl TrowbridgeReitz {
 
     /// Smith's masking function G₁.
     pub fn g1(&self, w: Vec3) -> f32 {
-        1.0 / (1.0 + self.lambda(w))
+        g1_of(self.lambda(w))
     }
 
     /// Height-correlated masking-shadowing G.
     pub fn g(&self, wo: Vec3, wi: Vec3) -> f32 {
-        1.0 / (1.0 + self.lambda(wo) + self.lambda(wi))
+        g_of(self.lambda(wo), self.lambda(wi))
     }
 
     /// [PBR4, Eq. 9.23]: the density of normals visible from `w`.
     pub fn d_visible(&self, w: Vec3, wm: Vec3) -> f32 {
-        if w.z == 0.0 {
-            return 0.0;
+        d_visible_of(w, wm, self.g1(w), self.d(wm))
+    }
+
+    /// The terms at the pair (`wo`, `wi`) with half vector `wm` that a lobe's value (D, G)
+    /// and its pdf (D, Λ(wo)) share, each computed once ([`PairTerms`]).
+    #[inline(always)]
+    pub fn pair(&self, wo: Vec3, wi: Vec3, wm: Vec3) -> PairTerms {
+        PairTerms {
+            d: self.d(wm),
+            lambda_o: self.lambda(wo),
+            lambda_i: self.lambda(wi),
         }
-        self.g1(w) / w.z.abs() * self.d(wm) * w.dot(wm).abs()
     }
 
     /// [Heitz18]: samples a normal visible from `w` (w.z may be negative).
@@ -182,6 +190,48 @@ impl TrowbridgeReitz {
         let nh = p.x * t1 + p.y * t2 + pz * wh;
         // Back to the ellipsoid configuration.
         Vec3::new(self.alpha * nh.x, self.alpha * nh.y, nh.z.max(1e-6)).normalize()
+    }
+}
+
+/// G₁ from Λ(w).
+fn g1_of(lambda: f32) -> f32 {
+    1.0 / (1.0 + lambda)
+}
+
+/// G from Λ(wo) and Λ(wi).
+fn g_of(lambda_o: f32, lambda_i: f32) -> f32 {
+    1.0 / (1.0 + lambda_o + lambda_i)
+}
+
+/// [PBR4, Eq. 9.23] from G₁(w) and D(wm).
+fn d_visible_of(w: Vec3, wm: Vec3, g1: f32, d: f32) -> f32 {
+    if w.z == 0.0 {
+        return 0.0;
+    }
+    g1 / w.z.abs() * d * w.dot(wm).abs()
+}
+
+/// A distribution's terms at one pair of directions (wo, wi) and their half vector wm
+/// ([`TrowbridgeReitz::pair`]): the same numbers as [`TrowbridgeReitz::d`],
+/// [`TrowbridgeReitz::g`] and [`TrowbridgeReitz::d_visible`] give, for a BSDF's value and pdf
+/// evaluated together.
+#[derive(Debug, Clone, Copy)]
+pub struct PairTerms {
+    /// D(wm).
+    pub d: f32,
+    lambda_o: f32,
+    lambda_i: f32,
+}
+
+impl PairTerms {
+    /// G(wo, wi).
+    pub fn g(&self) -> f32 {
+        g_of(self.lambda_o, self.lambda_i)
+    }
+
+    /// The density of normals visible from `wo` at `wm` (the pair's).
+    pub fn d_visible(&self, wo: Vec3, wm: Vec3) -> f32 {
+        d_visible_of(wo, wm, g1_of(self.lambda_o), self.d)
     }
 }
 
