@@ -53,27 +53,29 @@ impl<'a> Lanes<'a> {
     }
 }
 
-/// A light sample waiting for its shadow ray.
+/// A light sample waiting for its shadow ray, in the order its lane sampled it.
 pub(super) struct Shadow {
     /// The lane whose path sampled it.
     pub(super) lane: u32,
     /// The path's throughput at the vertex.
     pub(super) beta: Vec3,
-    /// The sample.
-    pub(super) nee: NeeSample,
-    /// Its straight shadow ray and the spans of invisible media on it, or `None` when it is
-    /// transported ([`Estimator::plain_shadow_ray`]).
-    pub(super) plain: Option<(Ray, Spans)>,
+    /// How its shadow ray is traced.
+    pub(super) ray: ShadowKind,
 }
 
-impl Shadow {
-    /// Its shadow ray when one occlusion query of the whole segment answers for it (no
-    /// invisible medium on it either): a packet's.
-    pub(super) fn packet_ray(&self) -> Option<Ray> {
-        self.plain
-            .filter(|(_, spans)| spans.as_slice().is_empty())
-            .map(|(ray, _)| ray)
-    }
+/// How a [`Shadow`]'s ray is traced.
+pub(super) enum ShadowKind {
+    /// In the packets of occlusion queries: its straight ray is the next one of
+    /// [`Queues::occlusion`] (no invisible medium on it), and `estimate` is its light sample's
+    /// contribution if that ray is clear ([`NeeSample::contribution`] of its `li`).
+    Packet {
+        /// The contribution when unblocked.
+        estimate: Vec3,
+    },
+    /// By its lane's tracer ([`Estimator::arriving`]): the sample and its straight shadow ray
+    /// with the spans of invisible media on it, or `None` when it is transported
+    /// ([`Estimator::plain_shadow_ray`]), at this index of [`Queues::carried`].
+    Carried(u32),
 }
 
 /// The queues between the stages, reused from chunk to chunk.
@@ -96,9 +98,13 @@ pub(super) struct Queues {
     pub(super) going_on: Vec<bool>,
     /// Light samples waiting for their shadow rays, each lane's in sampling order.
     pub(super) shadows: Vec<Shadow>,
-    /// The straight shadow rays of `shadows`, and whether each is blocked.
+    /// The straight shadow rays of the [`ShadowKind::Packet`] shadows, in their order, and
+    /// whether each is blocked.
     pub(super) occlusion: Vec<ShadowRay>,
     pub(super) blocked: Vec<bool>,
+    /// The [`ShadowKind::Carried`] shadows' samples, with their
+    /// [`Estimator::plain_shadow_ray`].
+    pub(super) carried: Vec<(NeeSample, Option<(Ray, Spans)>)>,
 }
 
 impl Queues {

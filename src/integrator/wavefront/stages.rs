@@ -3,12 +3,14 @@
 
 use std::ops::Range;
 
+use glam::Vec3;
+
 use super::super::IntegratorKind;
 use super::super::accumulation::TileSums;
 use super::super::camera_sample;
-use super::super::radiance::{Estimator, PathState};
+use super::super::radiance::{Estimator, NeeSample, PathState};
 use super::profile::Profile;
-use super::queues::{Lanes, PixelSample, Queues, Shadow};
+use super::queues::{Lanes, PixelSample, Queues, Shadow, ShadowKind};
 use crate::accel::{Accel, ShadowRay};
 use crate::render::sampler::Sampler;
 use crate::transport::TransportError;
@@ -158,6 +160,8 @@ pub(super) fn shade(
 ) -> Result<(), TransportError> {
     let depth = world.scene.settings.max_depth;
     q.shadows.clear();
+    q.occlusion.clear();
+    q.carried.clear();
     q.bin_by_material(world.scene.materials.len());
     q.going_on.clear();
     q.going_on.resize(q.rays.len(), false);
@@ -165,15 +169,23 @@ pub(super) fn shade(
         let lane = q.rays[at];
         let l = lane as usize;
         let a = q.arrivals[at].expect("every queued ray was traced");
-        let shadows = &mut q.shadows;
-        let mut later = |est: &mut Estimator<'_>, nee, beta| {
-            let plain = est.plain_shadow_ray(&nee);
-            shadows.push(Shadow {
-                lane,
-                beta,
-                nee,
-                plain,
-            });
+        let (shadows, occlusion, carried) = (&mut q.shadows, &mut q.occlusion, &mut q.carried);
+        let mut later = |est: &mut Estimator<'_>, nee: NeeSample, beta| {
+            let ray = match est.plain_shadow_ray(&nee) {
+                // One occlusion query of the whole segment answers for it: a packet's.
+                Some((ray, spans)) if spans.as_slice().is_empty() => {
+                    let skip = world.light_surface(nee.k);
+                    occlusion.push(ShadowRay { ray, skip });
+                    ShadowKind::Packet {
+                        estimate: nee.contribution(nee.li_if(true)),
+                    }
+                }
+                plain => {
+                    carried.push((nee, plain));
+                    ShadowKind::Carried((carried.len() - 1) as u32)
+                }
+            };
+            shadows.push(Shadow { lane, beta, ray });
             Ok(None)
         };
         let (est, path, sampler) = (&mut lanes.est[l], &mut lanes.path[l], &mut lanes.sampler[l]);
@@ -201,29 +213,26 @@ pub(super) fn shadow(
     q: &mut Queues,
     p: &mut Profile,
 ) -> Result<(), TransportError> {
-    q.occlusion.clear();
-    for s in &q.shadows {
-        if let Some(ray) = s.packet_ray() {
-            let skip = world.light_surface(s.nee.k);
-            q.occlusion.push(ShadowRay { ray, skip });
-        }
-    }
     q.blocked.resize(q.occlusion.len(), false);
     p.shadow_packets(q.occlusion.len());
-    p.carried_shadows += (q.shadows.len() - q.occlusion.len()) as u64;
+    p.carried_shadows += q.carried.len() as u64;
     world.accel.occluded_packet(&q.occlusion, &mut q.blocked)?;
     let mut blocked = q.blocked.iter();
     for s in &q.shadows {
         let est = &mut lanes.est[s.lane as usize];
-        let li = match s.packet_ray() {
-            Some(_) => {
+        let estimate = match s.ray {
+            ShadowKind::Packet { estimate } => {
                 // The lane's tracer counts the packet's shadow ray as its own.
                 est.tr.rays += 1;
-                s.nee.li_if(!blocked.next().copied().unwrap_or(true))
+                let clear = !blocked.next().copied().unwrap_or(true);
+                if clear { estimate } else { Vec3::ZERO }
             }
-            None => est.arriving(&s.nee, s.plain)?,
+            ShadowKind::Carried(i) => {
+                let (nee, plain) = &q.carried[i as usize];
+                nee.contribution(est.arriving(nee, *plain)?)
+            }
         };
-        lanes.path[s.lane as usize].out.l += s.beta * s.nee.contribution(li);
+        lanes.path[s.lane as usize].out.l += s.beta * estimate;
     }
     Ok(())
 }
