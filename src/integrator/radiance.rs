@@ -591,12 +591,12 @@ impl<'a> Estimator<'a> {
     }
 
     /// The radiance of a finished `path`, with the rays this estimator traced and its first
-    /// lost ray.
-    pub(super) fn finish(self, path: PathState) -> Radiance {
+    /// lost ray, taken out of both (in place: the wavefront's lanes stay where they are).
+    pub(super) fn finish(&mut self, path: &mut PathState) -> Radiance {
         Radiance {
             rays: self.tr.rays,
-            lost: self.tr.lost,
-            ..path.out
+            lost: self.tr.lost.take(),
+            ..std::mem::take(&mut path.out)
         }
     }
 }
@@ -686,5 +686,5 @@ fn li_from(
             break;
         }
     }
-    Ok(tr.finish(path))
+    Ok(tr.finish(&mut path))
 }

@@ -32,7 +32,7 @@ use crate::accel::Accel;
 use crate::transport::TransportError;
 use crate::world::World;
 pub use profile::{Packets, Profile, Stage};
-use queues::Queues;
+use queues::{Lanes, Queues};
 
 /// Most camera paths a tile keeps in flight: its pixels times as many of the pass's samples as
 /// fit (at least one). Enough for full packets at every depth of a few bounces, small enough
@@ -55,11 +55,12 @@ pub(super) fn render_tile(
     let mut counts = TileCounts::default();
     let p = &mut Profile::new(world.accel.packet_width());
     let mut queues = Queues::default();
+    let mut lanes = Lanes::default();
     let mut start = samples.start;
     while start < samples.end {
         let end = samples.end.min(start + chunk);
         let t = Instant::now();
-        let mut lanes = stages::generate(world, tile, start..end);
+        stages::generate(world, tile, start..end, &mut lanes);
         p.spent(Stage::Generate, t);
         queues.start(lanes.len());
         while !queues.rays.is_empty() {
@@ -78,8 +79,9 @@ pub(super) fn render_tile(
             stages::shadow(world, &mut lanes, &mut queues, p)?;
             p.spent(Stage::Shadow, t);
         }
-        for (pixel, camera, r) in lanes.finish() {
-            add_sample(world, tile, pixel.at, pixel.sample, &camera, r, &mut counts);
+        for l in 0..lanes.len() {
+            let (pixel, r) = (lanes.pixel[l], lanes.radiance(l));
+            add_sample(world, tile, pixel.at, pixel.sample, &lanes.camera[l], r, &mut counts);
         }
         start = end;
     }

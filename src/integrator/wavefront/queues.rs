@@ -18,7 +18,8 @@ pub(super) struct PixelSample {
     pub(super) sample: u32,
 }
 
-/// The camera paths of a chunk, one lane each, column by column.
+/// The camera paths of a chunk, one lane each, column by column; reused from chunk to chunk.
+#[derive(Default)]
 pub(super) struct Lanes<'a> {
     /// Each path's estimator: its tracer, with its rays and first lost ray.
     pub(super) est: Vec<Estimator<'a>>,
@@ -32,24 +33,25 @@ pub(super) struct Lanes<'a> {
     pub(super) camera: Vec<Ray>,
 }
 
-impl<'a> Lanes<'a> {
+impl Lanes<'_> {
     /// How many lanes.
     pub(super) fn len(&self) -> usize {
         self.path.len()
     }
 
-    /// Each lane's pixel sample, camera ray and radiance, in lane order.
-    pub(super) fn finish(self) -> impl Iterator<Item = (PixelSample, Ray, Radiance)> + 'a {
-        let radiance = self
-            .est
-            .into_iter()
-            .zip(self.path)
-            .map(|(e, p)| e.finish(p));
-        self.pixel
-            .into_iter()
-            .zip(self.camera)
-            .zip(radiance)
-            .map(|((p, c), r)| (p, c, r))
+    /// No lanes (the buffers kept).
+    pub(super) fn clear(&mut self) {
+        self.est.clear();
+        self.path.clear();
+        self.sampler.clear();
+        self.pixel.clear();
+        self.camera.clear();
+    }
+
+    /// Lane `l`'s radiance, once its path has ended, taken out of the lane
+    /// ([`Estimator::finish`]).
+    pub(super) fn radiance(&mut self, l: usize) -> Radiance {
+        self.est[l].finish(&mut self.path[l])
     }
 }
 

@@ -18,19 +18,17 @@ use crate::world::World;
 
 /// The camera paths of samples `samples` of every pixel of `tile`: sample by sample, row by
 /// row, so that a packet of 16 is one row of a tile at one sample (the scalar tracer's camera
-/// packets), with their camera rays queued.
+/// packets), in `lanes` (emptied first).
 #[inline(never)]
-pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32>) -> Lanes<'a> {
+pub(super) fn generate<'a>(
+    world: &'a World,
+    tile: &TileSums,
+    samples: Range<u32>,
+    lanes: &mut Lanes<'a>,
+) {
     let s = &world.scene.settings;
     let (origin, size) = (tile.origin, tile.size);
-    let n = samples.len() * (size.x * size.y) as usize;
-    let mut lanes = Lanes {
-        est: Vec::with_capacity(n),
-        path: Vec::with_capacity(n),
-        sampler: Vec::with_capacity(n),
-        pixel: Vec::with_capacity(n),
-        camera: Vec::with_capacity(n),
-    };
+    lanes.clear();
     let patterns: Vec<_> = (0..size.y)
         .flat_map(|r| (0..size.x).map(move |c| (origin.x + c, origin.y + r)))
         .map(|(x, y)| Sampler::film_pattern(s.seed, x, y, s.spp))
@@ -53,7 +51,6 @@ pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32
             }
         }
     }
-    lanes
 }
 
 /// Traces the ray queue: the rays that may meet a medium go to the media queue; the rest, in
