@@ -215,7 +215,7 @@ impl Bsdf {
                 eta,
                 fdr_internal,
             } => {
-                let has_f = !(!same_hemisphere(wo, wi) || wo.z < 0.0);
+                let has_f = same_hemisphere(wo, wi) && wo.z >= 0.0;
                 let has_pdf = !(wo.z <= 0.0 || wi.z <= 0.0);
                 if !has_f && !has_pdf {
                     return NONE;

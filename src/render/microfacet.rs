@@ -254,6 +254,30 @@ mod tests {
     }
 
     #[test]
+    fn pair_terms_give_the_bits_of_d_g_and_d_visible() {
+        // 10,000 random pairs of directions in the upper hemisphere (and some below it), three
+        // widths: the shared terms must equal the single-purpose functions bit for bit, since
+        // Bsdf::f_pdf computes the BSDFs' values and pdfs from them.
+        let mut u = crate::util::hash::seeded_uniform(0x9e37_79b9_7f4a_7c15);
+        let mut dir = |lift: f32| {
+            let v = Vec3::new(2.0 * u() - 1.0, 2.0 * u() - 1.0, u() - lift);
+            v.normalize()
+        };
+        for alpha in [0.05, 0.3, 1.0] {
+            let d = TrowbridgeReitz { alpha };
+            for k in 0..10_000 {
+                let (wo, wi) = (dir(0.0), dir(if k % 10 == 0 { 0.3 } else { 0.0 }));
+                let wm = (wo + wi).normalize();
+                let t = d.pair(wo, wi, wm);
+                assert_eq!(t.d.to_bits(), d.d(wm).to_bits(), "D at {wm}");
+                assert_eq!(t.g().to_bits(), d.g(wo, wi).to_bits(), "G at {wo}, {wi}");
+                let (a, b) = (t.d_visible(wo, wm), d.d_visible(wo, wm));
+                assert_eq!(a.to_bits(), b.to_bits(), "D_wo at {wo}, {wm}");
+            }
+        }
+    }
+
+    #[test]
     fn visible_normals_integrate_to_one_and_d_projects_to_one() {
         let d = TrowbridgeReitz { alpha: 0.3 };
         // ∫ D(wm) cos θm dωm = 1 over the hemisphere (midpoint rule in θ, φ-symmetric).

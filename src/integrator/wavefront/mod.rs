@@ -81,7 +81,15 @@ pub(super) fn render_tile(
         }
         for l in 0..lanes.len() {
             let (pixel, r) = (lanes.pixel[l], lanes.radiance(l));
-            add_sample(world, tile, pixel.at, pixel.sample, &lanes.camera[l], r, &mut counts);
+            add_sample(
+                world,
+                tile,
+                pixel.at,
+                pixel.sample,
+                &lanes.camera[l],
+                r,
+                &mut counts,
+            );
         }
         start = end;
     }
