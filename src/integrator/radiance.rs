@@ -431,14 +431,15 @@ impl<'a> Estimator<'a> {
             return None;
         }
         let (wo_l, wi_l) = (sh.frame.to_local(wo), sh.frame.to_local(ls.wi));
-        let f = sh.bsdf.f(wo_l, wi_l) * wi_l.z.abs();
+        let (f, pdf) = sh.bsdf.f_pdf(wo_l, wi_l);
+        let f = f * wi_l.z.abs();
         if f == Vec3::ZERO {
             return None;
         }
         let w = if light.is_delta() {
             1.0
         } else {
-            power_heuristic(pl * ls.pdf, sh.bsdf.pdf(wo_l, wi_l))
+            power_heuristic(pl * ls.pdf, pdf)
         };
         Some(NeeSample {
             k,
@@ -590,12 +591,12 @@ impl<'a> Estimator<'a> {
     }
 
     /// The radiance of a finished `path`, with the rays this estimator traced and its first
-    /// lost ray.
-    pub(super) fn finish(self, path: PathState) -> Radiance {
+    /// lost ray, taken out of both (in place: the wavefront's lanes stay where they are).
+    pub(super) fn finish(&mut self, path: &mut PathState) -> Radiance {
         Radiance {
             rays: self.tr.rays,
-            lost: self.tr.lost,
-            ..path.out
+            lost: self.tr.lost.take(),
+            ..std::mem::take(&mut path.out)
         }
     }
 }
@@ -685,5 +686,5 @@ fn li_from(
             break;
         }
     }
-    Ok(tr.finish(path))
+    Ok(tr.finish(&mut path))
 }

@@ -143,20 +143,28 @@ impl TrowbridgeReitz {
 
     /// Smith's masking function G₁.
     pub fn g1(&self, w: Vec3) -> f32 {
-        1.0 / (1.0 + self.lambda(w))
+        g1_of(self.lambda(w))
     }
 
     /// Height-correlated masking-shadowing G.
     pub fn g(&self, wo: Vec3, wi: Vec3) -> f32 {
-        1.0 / (1.0 + self.lambda(wo) + self.lambda(wi))
+        g_of(self.lambda(wo), self.lambda(wi))
     }
 
     /// [PBR4, Eq. 9.23]: the density of normals visible from `w`.
     pub fn d_visible(&self, w: Vec3, wm: Vec3) -> f32 {
-        if w.z == 0.0 {
-            return 0.0;
+        d_visible_of(w, wm, self.g1(w), self.d(wm))
+    }
+
+    /// The terms at the pair (`wo`, `wi`) with half vector `wm` that a lobe's value (D, G)
+    /// and its pdf (D, Λ(wo)) share, each computed once ([`PairTerms`]).
+    #[inline(always)]
+    pub fn pair(&self, wo: Vec3, wi: Vec3, wm: Vec3) -> PairTerms {
+        PairTerms {
+            d: self.d(wm),
+            lambda_o: self.lambda(wo),
+            lambda_i: self.lambda(wi),
         }
-        self.g1(w) / w.z.abs() * self.d(wm) * w.dot(wm).abs()
     }
 
     /// [Heitz18]: samples a normal visible from `w` (w.z may be negative).
@@ -185,6 +193,48 @@ impl TrowbridgeReitz {
     }
 }
 
+/// G₁ from Λ(w).
+fn g1_of(lambda: f32) -> f32 {
+    1.0 / (1.0 + lambda)
+}
+
+/// G from Λ(wo) and Λ(wi).
+fn g_of(lambda_o: f32, lambda_i: f32) -> f32 {
+    1.0 / (1.0 + lambda_o + lambda_i)
+}
+
+/// [PBR4, Eq. 9.23] from G₁(w) and D(wm).
+fn d_visible_of(w: Vec3, wm: Vec3, g1: f32, d: f32) -> f32 {
+    if w.z == 0.0 {
+        return 0.0;
+    }
+    g1 / w.z.abs() * d * w.dot(wm).abs()
+}
+
+/// A distribution's terms at one pair of directions (wo, wi) and their half vector wm
+/// ([`TrowbridgeReitz::pair`]): the same numbers as [`TrowbridgeReitz::d`],
+/// [`TrowbridgeReitz::g`] and [`TrowbridgeReitz::d_visible`] give, for a BSDF's value and pdf
+/// evaluated together.
+#[derive(Debug, Clone, Copy)]
+pub struct PairTerms {
+    /// D(wm).
+    pub d: f32,
+    lambda_o: f32,
+    lambda_i: f32,
+}
+
+impl PairTerms {
+    /// G(wo, wi).
+    pub fn g(&self) -> f32 {
+        g_of(self.lambda_o, self.lambda_i)
+    }
+
+    /// The density of normals visible from `wo` at `wm` (the pair's).
+    pub fn d_visible(&self, wo: Vec3, wm: Vec3) -> f32 {
+        d_visible_of(wo, wm, g1_of(self.lambda_o), self.d)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,6 +250,30 @@ mod tests {
         // A complex index with k = 0 equals the dielectric formula.
         for c in [0.1, 0.5, 0.9] {
             assert!((fr_complex(c, 1.5, 0.0) - fr_dielectric(c, 1.5)).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn pair_terms_give_the_bits_of_d_g_and_d_visible() {
+        // 10,000 random pairs of directions in the upper hemisphere (and some below it), three
+        // widths: the shared terms must equal the single-purpose functions bit for bit, since
+        // Bsdf::f_pdf computes the BSDFs' values and pdfs from them.
+        let mut u = crate::util::hash::seeded_uniform(0x9e37_79b9_7f4a_7c15);
+        let mut dir = |lift: f32| {
+            let v = Vec3::new(2.0 * u() - 1.0, 2.0 * u() - 1.0, u() - lift);
+            v.normalize()
+        };
+        for alpha in [0.05, 0.3, 1.0] {
+            let d = TrowbridgeReitz { alpha };
+            for k in 0..10_000 {
+                let (wo, wi) = (dir(0.0), dir(if k % 10 == 0 { 0.3 } else { 0.0 }));
+                let wm = (wo + wi).normalize();
+                let t = d.pair(wo, wi, wm);
+                assert_eq!(t.d.to_bits(), d.d(wm).to_bits(), "D at {wm}");
+                assert_eq!(t.g().to_bits(), d.g(wo, wi).to_bits(), "G at {wo}, {wi}");
+                let (a, b) = (t.d_visible(wo, wm), d.d_visible(wo, wm));
+                assert_eq!(a.to_bits(), b.to_bits(), "D_wo at {wo}, {wm}");
+            }
         }
     }
 

@@ -18,7 +18,8 @@ pub(super) struct PixelSample {
     pub(super) sample: u32,
 }
 
-/// The camera paths of a chunk, one lane each, column by column.
+/// The camera paths of a chunk, one lane each, column by column; reused from chunk to chunk.
+#[derive(Default)]
 pub(super) struct Lanes<'a> {
     /// Each path's estimator: its tracer, with its rays and first lost ray.
     pub(super) est: Vec<Estimator<'a>>,
@@ -32,48 +33,51 @@ pub(super) struct Lanes<'a> {
     pub(super) camera: Vec<Ray>,
 }
 
-impl<'a> Lanes<'a> {
+impl Lanes<'_> {
     /// How many lanes.
     pub(super) fn len(&self) -> usize {
         self.path.len()
     }
 
-    /// Each lane's pixel sample, camera ray and radiance, in lane order.
-    pub(super) fn finish(self) -> impl Iterator<Item = (PixelSample, Ray, Radiance)> + 'a {
-        let radiance = self
-            .est
-            .into_iter()
-            .zip(self.path)
-            .map(|(e, p)| e.finish(p));
-        self.pixel
-            .into_iter()
-            .zip(self.camera)
-            .zip(radiance)
-            .map(|((p, c), r)| (p, c, r))
+    /// No lanes (the buffers kept).
+    pub(super) fn clear(&mut self) {
+        self.est.clear();
+        self.path.clear();
+        self.sampler.clear();
+        self.pixel.clear();
+        self.camera.clear();
+    }
+
+    /// Lane `l`'s radiance, once its path has ended, taken out of the lane
+    /// ([`Estimator::finish`]).
+    pub(super) fn radiance(&mut self, l: usize) -> Radiance {
+        self.est[l].finish(&mut self.path[l])
     }
 }
 
-/// A light sample waiting for its shadow ray.
+/// A light sample waiting for its shadow ray, in the order its lane sampled it.
 pub(super) struct Shadow {
     /// The lane whose path sampled it.
     pub(super) lane: u32,
     /// The path's throughput at the vertex.
     pub(super) beta: Vec3,
-    /// The sample.
-    pub(super) nee: NeeSample,
-    /// Its straight shadow ray and the spans of invisible media on it, or `None` when it is
-    /// transported ([`Estimator::plain_shadow_ray`]).
-    pub(super) plain: Option<(Ray, Spans)>,
+    /// How its shadow ray is traced.
+    pub(super) ray: ShadowKind,
 }
 
-impl Shadow {
-    /// Its shadow ray when one occlusion query of the whole segment answers for it (no
-    /// invisible medium on it either): a packet's.
-    pub(super) fn packet_ray(&self) -> Option<Ray> {
-        self.plain
-            .filter(|(_, spans)| spans.as_slice().is_empty())
-            .map(|(ray, _)| ray)
-    }
+/// How a [`Shadow`]'s ray is traced.
+pub(super) enum ShadowKind {
+    /// In the packets of occlusion queries: its straight ray is the next one of
+    /// [`Queues::occlusion`] (no invisible medium on it), and `estimate` is its light sample's
+    /// contribution if that ray is clear ([`NeeSample::contribution`] of its `li`).
+    Packet {
+        /// The contribution when unblocked.
+        estimate: Vec3,
+    },
+    /// By its lane's tracer ([`Estimator::arriving`]): the sample and its straight shadow ray
+    /// with the spans of invisible media on it, or `None` when it is transported
+    /// ([`Estimator::plain_shadow_ray`]), at this index of [`Queues::carried`].
+    Carried(u32),
 }
 
 /// The queues between the stages, reused from chunk to chunk.
@@ -96,9 +100,13 @@ pub(super) struct Queues {
     pub(super) going_on: Vec<bool>,
     /// Light samples waiting for their shadow rays, each lane's in sampling order.
     pub(super) shadows: Vec<Shadow>,
-    /// The straight shadow rays of `shadows`, and whether each is blocked.
+    /// The straight shadow rays of the [`ShadowKind::Packet`] shadows, in their order, and
+    /// whether each is blocked.
     pub(super) occlusion: Vec<ShadowRay>,
     pub(super) blocked: Vec<bool>,
+    /// The [`ShadowKind::Carried`] shadows' samples, with their
+    /// [`Estimator::plain_shadow_ray`].
+    pub(super) carried: Vec<(NeeSample, Option<(Ray, Spans)>)>,
 }
 
 impl Queues {

@@ -3,12 +3,14 @@
 
 use std::ops::Range;
 
+use glam::Vec3;
+
 use super::super::IntegratorKind;
 use super::super::accumulation::TileSums;
 use super::super::camera_sample;
-use super::super::radiance::{Estimator, PathState};
+use super::super::radiance::{Estimator, NeeSample, PathState};
 use super::profile::Profile;
-use super::queues::{Lanes, PixelSample, Queues, Shadow};
+use super::queues::{Lanes, PixelSample, Queues, Shadow, ShadowKind};
 use crate::accel::{Accel, ShadowRay};
 use crate::render::sampler::Sampler;
 use crate::transport::TransportError;
@@ -16,19 +18,17 @@ use crate::world::World;
 
 /// The camera paths of samples `samples` of every pixel of `tile`: sample by sample, row by
 /// row, so that a packet of 16 is one row of a tile at one sample (the scalar tracer's camera
-/// packets), with their camera rays queued.
+/// packets), in `lanes` (emptied first).
 #[inline(never)]
-pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32>) -> Lanes<'a> {
+pub(super) fn generate<'a>(
+    world: &'a World,
+    tile: &TileSums,
+    samples: Range<u32>,
+    lanes: &mut Lanes<'a>,
+) {
     let s = &world.scene.settings;
     let (origin, size) = (tile.origin, tile.size);
-    let n = samples.len() * (size.x * size.y) as usize;
-    let mut lanes = Lanes {
-        est: Vec::with_capacity(n),
-        path: Vec::with_capacity(n),
-        sampler: Vec::with_capacity(n),
-        pixel: Vec::with_capacity(n),
-        camera: Vec::with_capacity(n),
-    };
+    lanes.clear();
     let patterns: Vec<_> = (0..size.y)
         .flat_map(|r| (0..size.x).map(move |c| (origin.x + c, origin.y + r)))
         .map(|(x, y)| Sampler::film_pattern(s.seed, x, y, s.spp))
@@ -51,12 +51,12 @@ pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32
             }
         }
     }
-    lanes
 }
 
 /// Traces the ray queue: the rays that may meet a medium go to the media queue; the rest, in
 /// queue order, to the back-end, each hit then ending its ray in its lane's tracer
-/// ([`Tracer::trace_hit`]). Camera rays (the round of depth 0: every lane of a round is at one
+/// ([`Tracer::trace_hit`]; in a world without media [`Tracer::straight_hit`], which cannot
+/// fail, so that no `Result` of each arrival is copied through). Camera rays (the round of depth 0: every lane of a round is at one
 /// depth) go in packets ([`Accel::intersect_packet`]); bounce rays, which diverge, one query
 /// each ([`Accel::intersect`]): Embree's 16-wide packets of incoherent rays cost more than
 /// single rays (docs/benchmarks.md, "The wavefront, first step"). Counts the queries in `p`.
@@ -65,6 +65,7 @@ pub(super) fn generate<'a>(world: &'a World, tile: &TileSums, samples: Range<u32
 /// [`TransportError`] when a ray query fails.
 ///
 /// [`Tracer::trace_hit`]: crate::transport::Tracer::trace_hit
+/// [`Tracer::straight_hit`]: crate::transport::Tracer::straight_hit
 #[inline(never)]
 pub(super) fn intersect(
     world: &World,
@@ -73,8 +74,6 @@ pub(super) fn intersect(
     p: &mut Profile,
 ) -> Result<(), TransportError> {
     let media = world.has_media();
-    q.arrivals.clear();
-    q.arrivals.resize(q.rays.len(), None);
     q.media.clear();
     q.packet.clear();
     for (at, &lane) in q.rays.iter().enumerate() {
@@ -101,6 +100,16 @@ pub(super) fn intersect(
             *h = world.accel.intersect(r)?;
         }
     }
+    q.arrivals.clear();
+    if !media {
+        // Every ray went to the back-end, in queue order, and its hit ends it.
+        for (&lane, (ray, &hit)) in q.rays.iter().zip(q.packet.iter().zip(&q.hits)) {
+            q.arrivals
+                .push(Some(lanes.est[lane as usize].tr.straight_hit(ray, hit)));
+        }
+        return Ok(());
+    }
+    q.arrivals.resize(q.rays.len(), None);
     let mut hits = q.hits.iter();
     let mut media = q.media.iter().peekable();
     for (at, &lane) in q.rays.iter().enumerate() {
@@ -148,6 +157,8 @@ pub(super) fn shade(
 ) -> Result<(), TransportError> {
     let depth = world.scene.settings.max_depth;
     q.shadows.clear();
+    q.occlusion.clear();
+    q.carried.clear();
     q.bin_by_material(world.scene.materials.len());
     q.going_on.clear();
     q.going_on.resize(q.rays.len(), false);
@@ -155,15 +166,23 @@ pub(super) fn shade(
         let lane = q.rays[at];
         let l = lane as usize;
         let a = q.arrivals[at].expect("every queued ray was traced");
-        let shadows = &mut q.shadows;
-        let mut later = |est: &mut Estimator<'_>, nee, beta| {
-            let plain = est.plain_shadow_ray(&nee);
-            shadows.push(Shadow {
-                lane,
-                beta,
-                nee,
-                plain,
-            });
+        let (shadows, occlusion, carried) = (&mut q.shadows, &mut q.occlusion, &mut q.carried);
+        let mut later = |est: &mut Estimator<'_>, nee: NeeSample, beta| {
+            let ray = match est.plain_shadow_ray(&nee) {
+                // One occlusion query of the whole segment answers for it: a packet's.
+                Some((ray, spans)) if spans.as_slice().is_empty() => {
+                    let skip = world.light_surface(nee.k);
+                    occlusion.push(ShadowRay { ray, skip });
+                    ShadowKind::Packet {
+                        estimate: nee.contribution(nee.li_if(true)),
+                    }
+                }
+                plain => {
+                    carried.push((nee, plain));
+                    ShadowKind::Carried((carried.len() - 1) as u32)
+                }
+            };
+            shadows.push(Shadow { lane, beta, ray });
             Ok(None)
         };
         let (est, path, sampler) = (&mut lanes.est[l], &mut lanes.path[l], &mut lanes.sampler[l]);
@@ -191,29 +210,26 @@ pub(super) fn shadow(
     q: &mut Queues,
     p: &mut Profile,
 ) -> Result<(), TransportError> {
-    q.occlusion.clear();
-    for s in &q.shadows {
-        if let Some(ray) = s.packet_ray() {
-            let skip = world.light_surface(s.nee.k);
-            q.occlusion.push(ShadowRay { ray, skip });
-        }
-    }
     q.blocked.resize(q.occlusion.len(), false);
     p.shadow_packets(q.occlusion.len());
-    p.carried_shadows += (q.shadows.len() - q.occlusion.len()) as u64;
+    p.carried_shadows += q.carried.len() as u64;
     world.accel.occluded_packet(&q.occlusion, &mut q.blocked)?;
     let mut blocked = q.blocked.iter();
     for s in &q.shadows {
         let est = &mut lanes.est[s.lane as usize];
-        let li = match s.packet_ray() {
-            Some(_) => {
+        let estimate = match s.ray {
+            ShadowKind::Packet { estimate } => {
                 // The lane's tracer counts the packet's shadow ray as its own.
                 est.tr.rays += 1;
-                s.nee.li_if(!blocked.next().copied().unwrap_or(true))
+                let clear = !blocked.next().copied().unwrap_or(true);
+                if clear { estimate } else { Vec3::ZERO }
             }
-            None => est.arriving(&s.nee, s.plain)?,
+            ShadowKind::Carried(i) => {
+                let (nee, plain) = &q.carried[i as usize];
+                nee.contribution(est.arriving(nee, *plain)?)
+            }
         };
-        lanes.path[s.lane as usize].out.l += s.beta * s.nee.contribution(li);
+        lanes.path[s.lane as usize].out.l += s.beta * estimate;
     }
     Ok(())
 }
