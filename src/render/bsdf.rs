@@ -188,7 +188,7 @@ impl Bsdf {
                 let t = TrowbridgeReitz { alpha }.pair(wo, wi, wm);
                 (
                     fresnel.eval(wo.dot(wm).abs()) * t.d * t.g() / (4.0 * wo.z.abs() * wi.z.abs()),
-                    t.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs()),
+                    t.reflection_pdf(wo, wm),
                 )
             }
             Bsdf::Dielectric { .. } | Bsdf::ThinDielectric { .. } => NONE,
@@ -200,7 +200,7 @@ impl Bsdf {
                     let t = distrib.pair(wo, wi, wm);
                     (
                         t.d * t.g() / (4.0 * wo.z.abs() * wi.z.abs()),
-                        t.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs()),
+                        t.reflection_pdf(wo, wm),
                     )
                 });
                 let p_spec = Self::glossy_probability(kd, ks);
@@ -231,9 +231,7 @@ impl Bsdf {
                 };
                 let pdf = if has_pdf {
                     let p_spec = Self::coat_probability(reflectance, fr_o);
-                    let spec = coat.map_or(0.0, |(wm, t)| {
-                        t.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
-                    });
+                    let spec = coat.map_or(0.0, |(wm, t)| t.reflection_pdf(wo, wm));
                     p_spec * spec + (1.0 - p_spec) * cosine_hemisphere_pdf(wi.z)
                 } else {
                     0.0

@@ -141,21 +141,6 @@ impl TrowbridgeReitz {
         ((1.0 + alpha2_tan2).sqrt() - 1.0) / 2.0
     }
 
-    /// Smith's masking function G₁.
-    pub fn g1(&self, w: Vec3) -> f32 {
-        g1_of(self.lambda(w))
-    }
-
-    /// Height-correlated masking-shadowing G.
-    pub fn g(&self, wo: Vec3, wi: Vec3) -> f32 {
-        g_of(self.lambda(wo), self.lambda(wi))
-    }
-
-    /// [PBR4, Eq. 9.23]: the density of normals visible from `w`.
-    pub fn d_visible(&self, w: Vec3, wm: Vec3) -> f32 {
-        d_visible_of(w, wm, self.g1(w), self.d(wm))
-    }
-
     /// The terms at the pair (`wo`, `wi`) with half vector `wm` that a lobe's value (D, G)
     /// and its pdf (D, Λ(wo)) share, each computed once ([`PairTerms`]).
     #[inline(always)]
@@ -193,28 +178,8 @@ impl TrowbridgeReitz {
     }
 }
 
-/// G₁ from Λ(w).
-fn g1_of(lambda: f32) -> f32 {
-    1.0 / (1.0 + lambda)
-}
-
-/// G from Λ(wo) and Λ(wi).
-fn g_of(lambda_o: f32, lambda_i: f32) -> f32 {
-    1.0 / (1.0 + lambda_o + lambda_i)
-}
-
-/// [PBR4, Eq. 9.23] from G₁(w) and D(wm).
-fn d_visible_of(w: Vec3, wm: Vec3, g1: f32, d: f32) -> f32 {
-    if w.z == 0.0 {
-        return 0.0;
-    }
-    g1 / w.z.abs() * d * w.dot(wm).abs()
-}
-
 /// A distribution's terms at one pair of directions (wo, wi) and their half vector wm
-/// ([`TrowbridgeReitz::pair`]): the same numbers as [`TrowbridgeReitz::d`],
-/// [`TrowbridgeReitz::g`] and [`TrowbridgeReitz::d_visible`] give, for a BSDF's value and pdf
-/// evaluated together.
+/// ([`TrowbridgeReitz::pair`]), from which a lobe's value and its pdf are both evaluated.
 #[derive(Debug, Clone, Copy)]
 pub struct PairTerms {
     /// D(wm).
@@ -224,14 +189,24 @@ pub struct PairTerms {
 }
 
 impl PairTerms {
-    /// G(wo, wi).
+    /// The height-correlated masking-shadowing G(wo, wi) = 1 / (1 + Λ(wo) + Λ(wi)).
     pub fn g(&self) -> f32 {
-        g_of(self.lambda_o, self.lambda_i)
+        1.0 / (1.0 + self.lambda_o + self.lambda_i)
     }
 
-    /// The density of normals visible from `wo` at `wm` (the pair's).
+    /// [PBR4, Eq. 9.23]: the density of normals visible from `wo` at `wm` (the pair's), with
+    /// Smith's G₁(wo) = 1 / (1 + Λ(wo)).
     pub fn d_visible(&self, wo: Vec3, wm: Vec3) -> f32 {
-        d_visible_of(wo, wm, g1_of(self.lambda_o), self.d)
+        if wo.z == 0.0 {
+            return 0.0;
+        }
+        1.0 / (1.0 + self.lambda_o) / wo.z.abs() * self.d * wo.dot(wm).abs()
+    }
+
+    /// The density of `wi` when `wm` is sampled from the normals visible from `wo` and `wo`
+    /// reflected about it: the visible density times the reflection's Jacobian 1 / (4|wo·wm|).
+    pub fn reflection_pdf(&self, wo: Vec3, wm: Vec3) -> f32 {
+        self.d_visible(wo, wm) / (4.0 * wo.dot(wm).abs())
     }
 }
 
@@ -256,8 +231,8 @@ mod tests {
     #[test]
     fn pair_terms_give_the_bits_of_d_g_and_d_visible() {
         // 10,000 random pairs of directions in the upper hemisphere (and some below it), three
-        // widths: the shared terms must equal the single-purpose functions bit for bit, since
-        // Bsdf::f_pdf computes the BSDFs' values and pdfs from them.
+        // widths: the shared terms must equal the definitions written out from D and Λ bit for
+        // bit, since Bsdf::f_pdf computes the BSDFs' values and pdfs from them.
         let mut u = crate::util::hash::seeded_uniform(0x9e37_79b9_7f4a_7c15);
         let mut dir = |lift: f32| {
             let v = Vec3::new(2.0 * u() - 1.0, 2.0 * u() - 1.0, u() - lift);
@@ -269,10 +244,20 @@ mod tests {
                 let (wo, wi) = (dir(0.0), dir(if k % 10 == 0 { 0.3 } else { 0.0 }));
                 let wm = (wo + wi).normalize();
                 let t = d.pair(wo, wi, wm);
+                let g = 1.0 / (1.0 + d.lambda(wo) + d.lambda(wi));
+                let g1 = 1.0 / (1.0 + d.lambda(wo));
+                let d_visible = if wo.z == 0.0 {
+                    0.0
+                } else {
+                    g1 / wo.z.abs() * d.d(wm) * wo.dot(wm).abs()
+                };
                 assert_eq!(t.d.to_bits(), d.d(wm).to_bits(), "D at {wm}");
-                assert_eq!(t.g().to_bits(), d.g(wo, wi).to_bits(), "G at {wo}, {wi}");
-                let (a, b) = (t.d_visible(wo, wm), d.d_visible(wo, wm));
-                assert_eq!(a.to_bits(), b.to_bits(), "D_wo at {wo}, {wm}");
+                assert_eq!(t.g().to_bits(), g.to_bits(), "G at {wo}, {wi}");
+                let a = t.d_visible(wo, wm);
+                assert_eq!(a.to_bits(), d_visible.to_bits(), "D_wo at {wo}, {wm}");
+                let pdf = d_visible / (4.0 * wo.dot(wm).abs());
+                let p = t.reflection_pdf(wo, wm);
+                assert_eq!(p.to_bits(), pdf.to_bits(), "pdf at {wo}, {wm}");
             }
         }
     }
