@@ -42,6 +42,29 @@ fn checker<'a>(on: &'a [u8], off: &'a [u8]) -> Vec<&'a [u8]> {
         .collect()
 }
 
+/// The shading normal at each of `uvs` on the view's quad whose material is what `material`
+/// (pbrt directives, a `Material` last) defines, imported with no warning: the normal map of
+/// the import's material `#0` in the quad's frame (n = z, ∂p/∂u = 2x, ∂p/∂v = 2y).
+fn quad_shading_normals(dir: &Dir, material: &str, uvs: &[Vec2]) -> Vec<Vec3> {
+    let path = dir.write(
+        "scene.pbrt",
+        &format!("{VIEW}{material}\nShape \"trianglemesh\" {QUAD}\n"),
+    );
+    let t = metarender::scene::pbrt::translate(&path).unwrap();
+    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+    let desc = load(&path, &[]);
+    let i = desc.material_names.iter().position(|n| n == "#0").unwrap();
+    let map = desc.materials[i].normal_map.as_ref().expect("a normal map");
+    let frame = Tangents {
+        ns: Vec3::Z,
+        dpdu: 2.0 * Vec3::X,
+        dpdv: 2.0 * Vec3::Y,
+    };
+    uvs.iter()
+        .map(|&uv| map.shading_normal(&frame, &TexCoord { uv, footprint: 0.0 }))
+        .collect()
+}
+
 #[test]
 fn shape_alpha_is_a_stochastic_cut_out_read_as_pbrt_reads_a_float_image() {
     // A quad of reflectance 0.2 over the sky: where alpha is a, a pixel is a·0.2 + (1 − a)·1
@@ -134,31 +157,15 @@ fn a_displacement_ramp_tilts_the_shading_normal_by_its_slope_in_world_units() {
         4,
         &[&[0], &[85], &[170], &[255]],
     );
-    let text = format!(
-        "{VIEW}Texture \"ramp\" \"float\" \"imagemap\" \"string filename\" {:?} \
+    let material = format!(
+        "Texture \"ramp\" \"float\" \"imagemap\" \"string filename\" {:?} \
          \"string encoding\" \"linear\" \"float scale\" 1.5\n\
-         Material \"diffuse\" \"texture displacement\" \"ramp\"\nShape \"trianglemesh\" {QUAD}\n",
+         Material \"diffuse\" \"texture displacement\" \"ramp\"",
         ramp.display().to_string()
     );
-    let path = dir.write("scene.pbrt", &text);
-    let t = metarender::scene::pbrt::translate(&path).unwrap();
-    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
-    let desc = load(&path, &[]);
-    let i = desc.material_names.iter().position(|n| n == "#0").unwrap();
-    let map = desc.materials[i].normal_map.as_ref().expect("a bump map");
-    let frame = Tangents {
-        ns: Vec3::Z,
-        dpdu: 2.0 * Vec3::X,
-        dpdv: 2.0 * Vec3::Y,
-    };
-    for u in [0.4, 0.45] {
-        let n = map.shading_normal(
-            &frame,
-            &TexCoord {
-                uv: Vec2::new(u, 0.5),
-                footprint: 0.0,
-            },
-        );
+    let us = [0.4, 0.45];
+    let uvs = us.map(|u| Vec2::new(u, 0.5));
+    for (u, n) in us.iter().zip(quad_shading_normals(&dir, &material, &uvs)) {
         let want = Vec3::new(-1.0, 0.0, 1.0).normalize();
         assert!(n.angle_between(want) < 1e-3, "u {u}: {n} vs {want}");
     }
@@ -262,29 +269,16 @@ fn a_normalmap_tilts_the_shading_normal_in_pbrts_texture_coordinates() {
         1,
         &[&[191, 128, 238], &[64, 128, 238]],
     );
-    let text = format!(
-        "{VIEW}Material \"diffuse\" \"string normalmap\" {:?}\nShape \"trianglemesh\" {QUAD}\n",
+    let material = format!(
+        "Material \"diffuse\" \"string normalmap\" {:?}",
         map.display().to_string()
     );
-    let path = dir.write("scene.pbrt", &text);
-    let t = metarender::scene::pbrt::translate(&path).unwrap();
-    assert!(t.warnings.is_empty(), "{:?}", t.warnings);
-    let desc = load(&path, &[]);
-    let i = desc.material_names.iter().position(|n| n == "#0").unwrap();
-    let normal_map = desc.materials[i].normal_map.as_ref().expect("a normal map");
-    let frame = Tangents {
-        ns: Vec3::Z,
-        dpdu: 2.0 * Vec3::X,
-        dpdv: 2.0 * Vec3::Y,
-    };
-    for (v, sign) in [(0.75, 1.0), (0.25, -1.0)] {
-        let n = normal_map.shading_normal(
-            &frame,
-            &TexCoord {
-                uv: Vec2::new(0.5, v),
-                footprint: 0.0,
-            },
-        );
+    let cases = [(0.75, 1.0), (0.25, -1.0)];
+    let uvs = cases.map(|(v, _)| Vec2::new(0.5, v));
+    for ((v, sign), n) in cases
+        .iter()
+        .zip(quad_shading_normals(&dir, &material, &uvs))
+    {
         let want = Vec3::new(sign * 0.5, 0.0, 0.75f32.sqrt());
         assert!(n.angle_between(want) < 0.01, "v {v}: {n} vs {want}");
     }
