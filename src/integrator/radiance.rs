@@ -83,11 +83,17 @@ impl Shading {
 pub(super) const CAMERA_DIMENSIONS: u32 = 2;
 
 /// The random numbers of one bounce, each drawn from a fixed dimension of the bounce's own
-/// range (so a dimension always serves the same purpose) and only when the bounce needs it: a
+/// range (so a dimension always serves the same purpose) and only when the bounce needs them: a
 /// path that escapes draws nothing for its last segment.
-struct BounceSamples {
-    /// The bounce's first dimension.
-    first: u32,
+#[derive(Debug, Clone, Copy)]
+pub(super) struct BounceSamples {
+    /// The light sample's point; its first coordinate also chooses the light (see
+    /// [`LightChoice::OneByPower`]).
+    light: glam::Vec2,
+    /// The point that samples the BSDF's direction.
+    bsdf: glam::Vec2,
+    /// The number that picks the BSDF's lobe, and the one for Russian roulette.
+    lobe_and_roulette: glam::Vec2,
 }
 
 impl BounceSamples {
@@ -95,32 +101,46 @@ impl BounceSamples {
     /// roulette.
     const DIMENSIONS: u32 = 3;
 
-    fn new(depth: u32) -> BounceSamples {
+    /// The first dimension of the bounce at `depth`.
+    fn first(depth: u32) -> u32 {
+        CAMERA_DIMENSIONS + depth * Self::DIMENSIONS
+    }
+
+    /// The numbers of the bounce at `depth` of `s`'s stream.
+    pub(super) fn draw(s: &mut Sampler, depth: u32) -> BounceSamples {
+        s.set_dimension(Self::first(depth));
         BounceSamples {
-            first: CAMERA_DIMENSIONS + depth * Self::DIMENSIONS,
+            light: s.next_2d(),
+            bsdf: s.next_2d(),
+            lobe_and_roulette: s.next_2d(),
         }
     }
 
-    fn draw(&self, s: &mut Sampler, slot: u32) -> glam::Vec2 {
-        s.set_dimension(self.first + slot);
-        s.next_2d()
-    }
-
-    /// The light sample's point; its first coordinate also chooses the light (see
-    /// [`LightChoice::OneByPower`]).
-    fn light(&self, s: &mut Sampler) -> glam::Vec2 {
-        self.draw(s, 0)
-    }
-
-    /// The point that samples the BSDF's direction.
-    fn bsdf(&self, s: &mut Sampler) -> glam::Vec2 {
-        self.draw(s, 1)
-    }
-
-    /// The number that picks the BSDF's lobe, and the one for Russian roulette.
-    fn lobe_and_roulette(&self, s: &mut Sampler) -> (f32, f32) {
-        let u = self.draw(s, 2);
-        (u.x, u.y)
+    /// [`BounceSamples::draw`] of each of `streams` at `depth`, all at once
+    /// ([`Sampler::points_2d`], over lanes) into `out`; `scratch` holds one dimension's points.
+    pub(super) fn draw_lanes(
+        streams: &[Sampler],
+        depth: u32,
+        scratch: &mut [Vec<glam::Vec2>; 3],
+        out: &mut Vec<BounceSamples>,
+    ) {
+        let first = Self::first(depth);
+        for (d, points) in (first..).zip(scratch.iter_mut()) {
+            Sampler::points_2d(streams, d, points);
+        }
+        let [light, bsdf, lobe] = &*scratch;
+        out.clear();
+        out.extend(
+            light
+                .iter()
+                .zip(bsdf)
+                .zip(lobe)
+                .map(|((&l, &b), &r)| BounceSamples {
+                    light: l,
+                    bsdf: b,
+                    lobe_and_roulette: r,
+                }),
+        );
     }
 }
 
@@ -479,9 +499,12 @@ impl<'a> Estimator<'a> {
     /// The vertex where `path`'s ray arrived (`a`), by `kind` with at most `max_depth` bounces:
     /// adds what the ray sees there (the environment, or the emission of the surface it hit,
     /// MIS-weighted), the light samples of next-event estimation (through `nee`), and samples
-    /// the BSDF for the next ray (with Russian roulette for `Path`). Returns whether the path
-    /// goes on from `path.ray`. The one vertex of every path integrator: the scalar tracer's
-    /// loop and the wavefront's shading stage both call it.
+    /// the BSDF for the next ray (with Russian roulette for `Path`), with the bounce's random
+    /// numbers from `draws`, called once and only if the vertex scatters (a surface that
+    /// shades, before `max_depth`). Returns whether the path goes on from `path.ray`. The one
+    /// vertex of every path integrator: the scalar tracer's loop (drawing from its sampler
+    /// there and then) and the wavefront's shading stage (drawing over its lanes beforehand,
+    /// [`BounceSamples::draw_lanes`]) both call it.
     ///
     /// # Errors
     /// What `nee` returns.
@@ -491,11 +514,10 @@ impl<'a> Estimator<'a> {
         max_depth: u32,
         path: &mut PathState,
         a: Arrival,
-        sampler: &mut Sampler,
+        draws: impl FnOnce() -> BounceSamples,
         nee: &mut NeeSink<'_, 'a>,
     ) -> Result<bool, TransportError> {
         let world = self.world;
-        let us = BounceSamples::new(path.depth);
         let n_lights = world.scene.lights.len();
         let choice = LightChoice::of(n_lights);
         let si = match a.reach {
@@ -532,8 +554,9 @@ impl<'a> Estimator<'a> {
         if path.depth >= max_depth {
             return Ok(false);
         }
+        let us = draws();
         if !sh.bsdf.is_specular() && n_lights > 0 {
-            let u_light = us.light(sampler);
+            let u_light = us.light;
             let mut sample = |est: &mut Self, k: usize, pl: f32, u: glam::Vec2| {
                 let Some(s) = est.nee_sample(k, pl, &si, &sh, wo, u) else {
                     return Ok(());
@@ -556,8 +579,8 @@ impl<'a> Estimator<'a> {
             }
         }
         // Sample the BSDF for the next direction.
-        let (lobe, rr) = us.lobe_and_roulette(sampler);
-        let Some((bs, wi)) = sh.sample(wo, lobe, us.bsdf(sampler)) else {
+        let (lobe, rr) = (us.lobe_and_roulette.x, us.lobe_and_roulette.y);
+        let Some((bs, wi)) = sh.sample(wo, lobe, us.bsdf) else {
             return Ok(false);
         };
         path.beta *= bs.f * bs.wi.z.abs() / bs.pdf;
@@ -656,7 +679,9 @@ fn li_from(
             Some(hit) => tr.tr.trace_hit(&path.ray, hit)?,
             None => tr.tr.trace(&path.ray, f32::INFINITY, None)?,
         };
-        if !tr.scatter(kind, max_depth, &mut path, a, sampler, &mut now)? {
+        let depth = path.depth;
+        let draws = || BounceSamples::draw(sampler, depth);
+        if !tr.scatter(kind, max_depth, &mut path, a, draws, &mut now)? {
             break;
         }
         if kind == IntegratorKind::Direct && !path.specular {

@@ -24,6 +24,7 @@ use crate::util::hash::{ONE_MINUS_EPSILON, mix};
 
 /// [Burley20, Listing 2]: the Laine–Karras permutation, where each bit depends only on the
 /// bits below it.
+#[inline]
 fn laine_karras(mut x: u32, seed: u32) -> u32 {
     x = x.wrapping_add(seed);
     x ^= x.wrapping_mul(0x6c50_b47c);
@@ -36,6 +37,7 @@ fn laine_karras(mut x: u32, seed: u32) -> u32 {
 /// The second Sobol dimension (the first is the bit-reversed index), bit-reversed: the XOR of
 /// the reversed direction numbers of the set bits of `i`, a byte at a time from
 /// [`SOBOL_1_REVERSED`]. Reversed because Owen scrambling ([Burley20, Listing 3]) reverses its input first.
+#[inline]
 fn sobol_1_reversed(i: u32) -> u32 {
     let t = &SOBOL_1_REVERSED;
     t[0][(i & 0xff) as usize]
@@ -145,22 +147,19 @@ impl Sampler {
         self.dim = dim;
     }
 
-    /// Two 32-bit seeds for the current dimension, and the sample's shuffled index
-    /// ([Burley20, §4]): a permutation of the pixel's samples of its own per dimension.
-    /// Advances the dimension.
+    /// The seed and shuffled index of the current dimension ([`shuffled`]); advances the
+    /// dimension.
     #[inline]
-    fn shuffled(&mut self) -> (u32, u32) {
-        let h = mix(self.pixel ^ dim_hash(self.dim));
+    fn next_shuffled(&mut self) -> (u32, u32) {
+        let dh = dim_hash(self.dim);
         self.dim += 1;
-        let (s0, s1) = (h as u32, (h >> 32) as u32);
-        // owen_scramble(index, s0), with the index's reversal done once in `new`.
-        (laine_karras(self.index_reversed, s0).reverse_bits(), s1)
+        shuffled(self.pixel, self.index_reversed, dh)
     }
 
     /// A stratified number in [0, 1).
     #[inline]
     pub fn next_1d(&mut self) -> f32 {
-        let (i, s1) = self.shuffled();
+        let (i, s1) = self.next_shuffled();
         // The radical inverse of i, scrambled: owen_scramble(i.reverse_bits(), s1).
         to_unit(laine_karras(i, s1).reverse_bits())
     }
@@ -187,13 +186,52 @@ impl Sampler {
     /// A point in [0, 1)², stratified as a (0,2)-sequence over the pixel's samples.
     #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
-        let (i, s1) = self.shuffled();
-        // The Sobol point of the shuffled index, each coordinate scrambled on its own:
-        // owen_scramble(i.reverse_bits(), s1) and owen_scramble(sobol_1(i), s1 ^ …).
-        let x = laine_karras(i, s1).reverse_bits();
-        let y = laine_karras(sobol_1_reversed(i), s1 ^ 0x5bd1_e995).reverse_bits();
-        Vec2::new(to_unit(x), to_unit(y))
+        let dh = dim_hash(self.dim);
+        self.dim += 1;
+        point_2d(self.pixel, self.index_reversed, dh)
     }
+
+    /// What [`Sampler::next_2d`] of each of `streams` draws at dimension `dim`, all at once
+    /// into `out` (resized to them), leaving the streams as they are: the wavefront's draws
+    /// of one dimension over its lanes. The same maths ([`point_2d`]) as a loop over the
+    /// streams that the compiler vectorizes, compiled also for AVX2 and SSE4.1 and chosen by
+    /// the CPU at run time (the `multiversion` crate; the release target is baseline x86-64,
+    /// whose SSE2 has no 32-bit vector multiply): 2.4× the scalar draws on AVX2
+    /// (docs/benchmarks.md, "The sampler over lanes").
+    pub fn points_2d(streams: &[Sampler], dim: u32, out: &mut Vec<Vec2>) {
+        out.resize(streams.len(), Vec2::ZERO);
+        points_2d_lanes(streams, dim_hash(dim), out);
+    }
+}
+
+/// [`Sampler::points_2d`]'s loop, for the dimension hashed `dh`.
+#[multiversion::multiversion(targets("x86_64+avx2+fma", "x86_64+sse4.1"))]
+fn points_2d_lanes(streams: &[Sampler], dh: u64, out: &mut [Vec2]) {
+    for (o, s) in out.iter_mut().zip(streams) {
+        *o = point_2d(s.pixel, s.index_reversed, dh);
+    }
+}
+
+/// Two 32-bit seeds for the dimension hashed `dh` ([`dim_hash`]) of the stream of pixel hash
+/// `pixel`, and the sample's shuffled index ([Burley20, §4]): a permutation of the pixel's
+/// samples of its own per dimension.
+#[inline(always)]
+fn shuffled(pixel: u64, index_reversed: u32, dh: u64) -> (u32, u32) {
+    let h = mix(pixel ^ dh);
+    let (s0, s1) = (h as u32, (h >> 32) as u32);
+    // owen_scramble(index, s0), with the index's reversal done once in `Sampler::new`.
+    (laine_karras(index_reversed, s0).reverse_bits(), s1)
+}
+
+/// The point of the dimension hashed `dh` of a stream ([`Sampler::next_2d`]): the Sobol point
+/// of the shuffled index, each coordinate scrambled on its own: owen_scramble(i.reverse_bits(),
+/// s1) and owen_scramble(sobol_1(i), s1 ^ …).
+#[inline(always)]
+fn point_2d(pixel: u64, index_reversed: u32, dh: u64) -> Vec2 {
+    let (i, s1) = shuffled(pixel, index_reversed, dh);
+    let x = laine_karras(i, s1).reverse_bits();
+    let y = laine_karras(sobol_1_reversed(i), s1 ^ 0x5bd1_e995).reverse_bits();
+    Vec2::new(to_unit(x), to_unit(y))
 }
 
 /// A 32-bit fixed-point fraction as an f32 in [0, 1).
@@ -209,6 +247,29 @@ mod tests {
     /// [Burley20, Listing 3]: nested uniform (Owen) scrambling of a 32-bit fixed-point number.
     fn owen_scramble(x: u32, seed: u32) -> u32 {
         laine_karras(x.reverse_bits(), seed).reverse_bits()
+    }
+
+    #[test]
+    fn lane_draws_equal_each_streams_own_draw() {
+        // 37 streams (not a multiple of any vector width) over pixels and indices of every
+        // size, at dimensions inside and past the table of dimension hashes: bit for bit.
+        let streams: Vec<Sampler> = (0..37u32)
+            .map(|k| Sampler::new(7, k * 31, k * k, k.wrapping_mul(0x9e37_79b9)))
+            .collect();
+        let mut out = Vec::new();
+        for dim in [0, 1, 5, 63, 64, 200] {
+            Sampler::points_2d(&streams, dim, &mut out);
+            assert_eq!(out.len(), streams.len());
+            for (s, &p) in streams.iter().zip(&out) {
+                let mut own = s.clone();
+                own.set_dimension(dim);
+                let q = own.next_2d();
+                assert_eq!(
+                    (p.x.to_bits(), p.y.to_bits()),
+                    (q.x.to_bits(), q.y.to_bits())
+                );
+            }
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 
-use super::super::radiance::{Estimator, NeeSample, PathState, Radiance};
+use super::super::radiance::{BounceSamples, Estimator, NeeSample, PathState, Radiance};
 use crate::accel::ShadowRay;
 use crate::geometry::{Hit, Ray};
 use crate::render::sampler::Sampler;
@@ -96,6 +96,13 @@ pub(super) struct Queues {
     /// ([`Queues::bin_by_material`]), and each bin's count then start.
     pub(super) order: Vec<usize>,
     pub(super) bins: Vec<usize>,
+    /// The samplers of the queued lanes that may scatter, and their bounce's random numbers
+    /// ([`BounceSamples::draw_lanes`], through `points`); `drawn_for[at]` is the index in
+    /// `draws` of the numbers of `rays[at]`'s lane (parallel to `rays`).
+    pub(super) streams: Vec<Sampler>,
+    pub(super) points: [Vec<glam::Vec2>; 3],
+    pub(super) draws: Vec<BounceSamples>,
+    pub(super) drawn_for: Vec<u32>,
     /// Whether each queued lane's path goes on (parallel to `rays`).
     pub(super) going_on: Vec<bool>,
     /// Light samples waiting for their shadow rays, each lane's in sampling order.

@@ -8,12 +8,12 @@ use glam::Vec3;
 use super::super::IntegratorKind;
 use super::super::accumulation::TileSums;
 use super::super::camera_sample;
-use super::super::radiance::{Estimator, NeeSample, PathState};
+use super::super::radiance::{BounceSamples, Estimator, NeeSample, PathState};
 use super::profile::Profile;
 use super::queues::{Lanes, PixelSample, Queues, Shadow, ShadowKind};
 use crate::accel::{Accel, ShadowRay};
 use crate::render::sampler::Sampler;
-use crate::transport::TransportError;
+use crate::transport::{Reach, TransportError};
 use crate::world::World;
 
 /// The camera paths of samples `samples` of every pixel of `tile`: sample by sample, row by
@@ -162,6 +162,7 @@ pub(super) fn shade(
     q.bin_by_material(world.scene.materials.len());
     q.going_on.clear();
     q.going_on.resize(q.rays.len(), false);
+    draw_bounce_samples(depth, lanes, q);
     for &at in &q.order {
         let lane = q.rays[at];
         let l = lane as usize;
@@ -185,12 +186,35 @@ pub(super) fn shade(
             shadows.push(Shadow { lane, beta, ray });
             Ok(None)
         };
-        let (est, path, sampler) = (&mut lanes.est[l], &mut lanes.path[l], &mut lanes.sampler[l]);
-        q.going_on[at] = est.scatter(IntegratorKind::Path, depth, path, a, sampler, &mut later)?;
+        let draws = || q.draws[q.drawn_for[at] as usize];
+        let (est, path) = (&mut lanes.est[l], &mut lanes.path[l]);
+        q.going_on[at] = est.scatter(IntegratorKind::Path, depth, path, a, draws, &mut later)?;
     }
     let mut going_on = q.going_on.iter();
     q.rays.retain(|_| going_on.next().copied().unwrap_or(false));
     Ok(())
+}
+
+/// The bounce's random numbers of every queued lane whose path may scatter where its ray
+/// arrived (at a surface, before `max_depth`), drawn over the lanes at once
+/// ([`BounceSamples::draw_lanes`]) into `q.draws`, at `q.drawn_for` of each queued ray. Every
+/// lane of a round is at one depth, so the lanes draw the same dimensions.
+fn draw_bounce_samples(max_depth: u32, lanes: &Lanes<'_>, q: &mut Queues) {
+    let Some(&first) = q.rays.first() else {
+        return;
+    };
+    let depth = lanes.path[first as usize].depth;
+    q.streams.clear();
+    q.drawn_for.clear();
+    for (&lane, a) in q.rays.iter().zip(&q.arrivals) {
+        let path = &lanes.path[lane as usize];
+        debug_assert_eq!(path.depth, depth, "a round's lanes share their depth");
+        q.drawn_for.push(q.streams.len() as u32);
+        if matches!(a.map(|a| a.reach), Some(Reach::Surface(_))) && depth < max_depth {
+            q.streams.push(lanes.sampler[lane as usize].clone());
+        }
+    }
+    BounceSamples::draw_lanes(&q.streams, depth, &mut q.points, &mut q.draws);
 }
 
 /// Traces the shadow queue: the straight shadow rays through no invisible medium in packets
