@@ -302,9 +302,9 @@ fn path_pass(
     let done = AtomicU64::new(before);
     let counts: Vec<TileCounts> = tiles
         .par_iter_mut()
-        .map(|tile| {
+        .map_init(wavefront::Workspace::default, |ws, tile| {
             let r = if world.scene.settings.integrator.is_wavefront() {
-                wavefront::render_tile(world, tile, samples.clone())
+                wavefront::render_tile(world, ws, tile, samples.clone())
             } else {
                 render_tile(world, tile, samples.clone())
             };

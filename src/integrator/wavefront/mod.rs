@@ -39,14 +39,23 @@ use queues::{Lanes, Queues};
 /// for the lanes' state to stay in the core's caches.
 const MAX_LANES: usize = 1024;
 
+/// The lanes and queues of a thread's tiles: their buffers, kept from tile to tile so that a
+/// tile allocates nothing once they have grown.
+#[derive(Default)]
+pub(super) struct Workspace<'a> {
+    lanes: Lanes<'a>,
+    queues: Queues,
+}
+
 /// [`super::render_tile`] as a wavefront: adds samples `samples` of every pixel of `tile` to
-/// its sums, a chunk of samples at a time; returns the rays traced, the samples dropped and
-/// the stages' [`Profile`].
+/// its sums, a chunk of samples at a time, in the buffers of `ws`; returns the rays traced,
+/// the samples dropped and the stages' [`Profile`].
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails.
-pub(super) fn render_tile(
-    world: &World,
+pub(super) fn render_tile<'a>(
+    world: &'a World,
+    ws: &mut Workspace<'a>,
     tile: &mut TileSums,
     samples: Range<u32>,
 ) -> Result<TileCounts, TransportError> {
@@ -54,29 +63,28 @@ pub(super) fn render_tile(
     let chunk = (MAX_LANES / pixels.max(1)).max(1) as u32;
     let mut counts = TileCounts::default();
     let p = &mut Profile::new(world.accel.packet_width());
-    let mut queues = Queues::default();
-    let mut lanes = Lanes::default();
+    let Workspace { lanes, queues } = ws;
     let mut start = samples.start;
     while start < samples.end {
         let end = samples.end.min(start + chunk);
         let t = Instant::now();
-        stages::generate(world, tile, start..end, &mut lanes);
+        stages::generate(world, tile, start..end, lanes);
         p.spent(Stage::Generate, t);
         queues.start(lanes.len());
         while !queues.rays.is_empty() {
             let t = Instant::now();
-            stages::intersect(world, &mut lanes, &mut queues, p)?;
+            stages::intersect(world, lanes, queues, p)?;
             p.spent(Stage::Intersect, t);
             if !queues.media.is_empty() {
                 let t = Instant::now();
-                stages::media(&mut lanes, &mut queues)?;
+                stages::media(lanes, queues)?;
                 p.spent(Stage::Media, t);
             }
             let t = Instant::now();
-            stages::shade(world, &mut lanes, &mut queues)?;
+            stages::shade(world, lanes, queues)?;
             p.spent(Stage::Shade, t);
             let t = Instant::now();
-            stages::shadow(world, &mut lanes, &mut queues, p)?;
+            stages::shadow(world, lanes, queues, p)?;
             p.spent(Stage::Shadow, t);
         }
         for l in 0..lanes.len() {
