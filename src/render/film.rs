@@ -204,6 +204,10 @@ impl Film {
         let mut enc = png::Encoder::new(out, self.width, self.height);
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
+        // fdeflate's PNG-tuned deflate: a 1920×1080 PNG written in about 0.5 s less than by
+        // the default level, for a file 15–35 % larger (docs/benchmarks.md, "The sampler over
+        // lanes"). The PNG is the preview; the EXR is the render's record.
+        enc.set_compression(png::Compression::Fast);
         enc.add_text_chunk(SETTINGS_KEY.into(), settings.into())
             .map_err(|e| e.to_string())?;
         let mut w = enc.write_header().map_err(|e| e.to_string())?;
