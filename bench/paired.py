@@ -6,7 +6,7 @@ each of its renders, the other processes used less than 5 % of a core: the machi
 in /proc/stat over the render, less the render's own CPU (user + system, `/usr/bin/time`).
 Prints every render, then per scene the median and range of the pairs' ratios (CPU old/new,
 Msamples/s new/old: above 1 is faster), the fastest of each, and whether the last EXRs of the
-two binaries are byte-identical.
+two binaries are byte-identical but for the provenance in their header (which hashes the PNG).
 
     bench/paired.py PAIRS OLD_BINARY NEW_BINARY [SCENE.toml …]
     (default scenes: scenes/killeroo.toml scenes/bench-dragon.toml; --threads 2)
@@ -27,6 +27,24 @@ def busy_ticks():
     """The machine's non-idle clock ticks since boot (/proc/stat's first line)."""
     v = [int(x) for x in open("/proc/stat").readline().split()[1:9]]
     return sum(v) - v[3] - v[4]
+
+
+def exr_without_provenance(path):
+    """The bytes of an EXR less the value of its `metarenderSettings` attribute: the render's
+    provenance, which holds the hashes of its outputs (the PNG's among them), so that two
+    renders of the same pixels compare equal whatever their PNG encoder did."""
+    data = open(path, "rb").read()
+    at, kept = 8, [data[:8]]
+    while data[at] != 0:
+        name_end = data.index(b"\0", at)
+        type_end = data.index(b"\0", name_end + 1)
+        size = int.from_bytes(data[type_end + 1:type_end + 5], "little")
+        end = type_end + 5 + size
+        if data[at:name_end] != b"metarenderSettings":
+            kept.append(data[at:end])
+        at = end
+    kept.append(data[at:])
+    return b"".join(kept)
 
 
 def render(binary, scene, out):
@@ -73,12 +91,12 @@ def main():
         rate = [p[new][1] / p[old][1] for p in pairs]
         fast = [min(p[b][0] for p in pairs) for b in (old, new)]
         best = [max(p[b][1] for p in pairs) for b in (old, new)]
-        same = subprocess.run(["cmp", "-s", exr[old], exr[new]]).returncode == 0
+        same = exr_without_provenance(exr[old]) == exr_without_provenance(exr[new])
         print(f"{name}: {len(pairs)} quiet pairs of {tries}; CPU old/new median "
               f"{statistics.median(cpu):.3f} [{min(cpu):.3f}, {max(cpu):.3f}]; Msamples/s new/old "
               f"median {statistics.median(rate):.3f} [{min(rate):.3f}, {max(rate):.3f}]; fastest "
               f"CPU {fast[0]:.2f} -> {fast[1]:.2f} s; best {best[0]:.3f} -> {best[1]:.3f} "
-              f"Msamples/s; EXRs {'byte-identical' if same else 'DIFFER'}", flush=True)
+              f"Msamples/s; EXRs {'byte-identical but the provenance' if same else 'DIFFER'}", flush=True)
     print("end", time.strftime("%H:%M:%S UTC", time.gmtime()),
           "load", " ".join(open("/proc/loadavg").read().split()[:3]))
 
