@@ -83,8 +83,8 @@ impl Shading {
 pub(super) const CAMERA_DIMENSIONS: u32 = 2;
 
 /// The random numbers of one bounce, each drawn from a fixed dimension of the bounce's own
-/// range (so a dimension always serves the same purpose) and only when the bounce needs them: a
-/// path that escapes draws nothing for its last segment.
+/// range (so a dimension always serves the same purpose), and only for a vertex that scatters:
+/// a path that escapes draws nothing for its last segment.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct BounceSamples {
     /// The light sample's point; its first coordinate also chooses the light (see

@@ -147,8 +147,8 @@ impl Sampler {
         self.dim = dim;
     }
 
-    /// The seed and shuffled index of the current dimension ([`shuffled`]); advances the
-    /// dimension.
+    /// The shuffled index and the second seed of the current dimension ([`shuffled`]);
+    /// advances the dimension.
     #[inline]
     fn next_shuffled(&mut self) -> (u32, u32) {
         let dh = dim_hash(self.dim);

@@ -18,7 +18,8 @@ pub(super) struct PixelSample {
     pub(super) sample: u32,
 }
 
-/// The camera paths of a chunk, one lane each, column by column; reused from chunk to chunk.
+/// The camera paths of a chunk, one lane each, column by column; reused from chunk to chunk
+/// and tile to tile ([`super::Workspace`]).
 #[derive(Default)]
 pub(super) struct Lanes<'a> {
     /// Each path's estimator: its tracer, with its rays and first lost ray.
@@ -80,7 +81,8 @@ pub(super) enum ShadowKind {
     Carried(u32),
 }
 
-/// The queues between the stages, reused from chunk to chunk.
+/// The queues between the stages, reused from chunk to chunk and tile to tile
+/// ([`super::Workspace`]).
 #[derive(Default)]
 pub(super) struct Queues {
     /// Lanes whose ray is to be traced, in lane order.
@@ -98,7 +100,8 @@ pub(super) struct Queues {
     pub(super) bins: Vec<usize>,
     /// The samplers of the queued lanes that may scatter, and their bounce's random numbers
     /// ([`BounceSamples::draw_lanes`], through `points`); `drawn_for[at]` is the index in
-    /// `draws` of the numbers of `rays[at]`'s lane (parallel to `rays`).
+    /// `draws` of the numbers of `rays[at]`'s lane, past its end for a lane that does not
+    /// scatter (parallel to `rays`).
     pub(super) streams: Vec<Sampler>,
     pub(super) points: [Vec<glam::Vec2>; 3],
     pub(super) draws: Vec<BounceSamples>,

@@ -197,8 +197,9 @@ pub(super) fn shade(
 
 /// The bounce's random numbers of every queued lane whose path may scatter where its ray
 /// arrived (at a surface, before `max_depth`), drawn over the lanes at once
-/// ([`BounceSamples::draw_lanes`]) into `q.draws`, at `q.drawn_for` of each queued ray. Every
-/// lane of a round is at one depth, so the lanes draw the same dimensions.
+/// ([`BounceSamples::draw_lanes`]) into `q.draws`, at `q.drawn_for` of each queued ray (past
+/// the end for the others). Every lane of a round is at one depth, so the lanes draw the same
+/// dimensions.
 fn draw_bounce_samples(max_depth: u32, lanes: &Lanes<'_>, q: &mut Queues) {
     let Some(&first) = q.rays.first() else {
         return;
@@ -209,9 +210,12 @@ fn draw_bounce_samples(max_depth: u32, lanes: &Lanes<'_>, q: &mut Queues) {
     for (&lane, a) in q.rays.iter().zip(&q.arrivals) {
         let path = &lanes.path[lane as usize];
         debug_assert_eq!(path.depth, depth, "a round's lanes share their depth");
-        q.drawn_for.push(q.streams.len() as u32);
         if matches!(a.map(|a| a.reach), Some(Reach::Surface(_))) && depth < max_depth {
+            q.drawn_for.push(q.streams.len() as u32);
             q.streams.push(lanes.sampler[lane as usize].clone());
+        } else {
+            // Past the draws: `scatter` asks no numbers of a lane that does not scatter.
+            q.drawn_for.push(u32::MAX);
         }
     }
     BounceSamples::draw_lanes(&q.streams, depth, &mut q.points, &mut q.draws);
