@@ -115,32 +115,30 @@ impl BounceSamples {
             lobe_and_roulette: s.next_2d(),
         }
     }
+}
 
-    /// [`BounceSamples::draw`] of each of `streams` at `depth`, all at once
-    /// ([`Sampler::points_2d`], over lanes) into `out`; `scratch` holds one dimension's points.
-    pub(super) fn draw_lanes(
-        streams: &[Sampler],
-        depth: u32,
-        scratch: &mut [Vec<glam::Vec2>; 3],
-        out: &mut Vec<BounceSamples>,
-    ) {
-        let first = Self::first(depth);
-        for (d, points) in (first..).zip(scratch.iter_mut()) {
+/// The bounce numbers of many lanes at once, one column of points per dimension: what
+/// [`BounceSamples::draw`] gives each of them, drawn over the lanes ([`Sampler::points_2d`]).
+#[derive(Default)]
+pub(super) struct LaneDraws([Vec<glam::Vec2>; BounceSamples::DIMENSIONS as usize]);
+
+impl LaneDraws {
+    /// The numbers of the bounce at `depth` of each of `streams`, in their order.
+    pub(super) fn draw(&mut self, streams: &[Sampler], depth: u32) {
+        let first = BounceSamples::first(depth);
+        for (d, points) in (first..).zip(self.0.iter_mut()) {
             Sampler::points_2d(streams, d, points);
         }
-        let [light, bsdf, lobe] = &*scratch;
-        out.clear();
-        out.extend(
-            light
-                .iter()
-                .zip(bsdf)
-                .zip(lobe)
-                .map(|((&l, &b), &r)| BounceSamples {
-                    light: l,
-                    bsdf: b,
-                    lobe_and_roulette: r,
-                }),
-        );
+    }
+
+    /// The numbers of the `i`-th stream of the last [`LaneDraws::draw`].
+    pub(super) fn get(&self, i: usize) -> BounceSamples {
+        let [light, bsdf, lobe] = &self.0;
+        BounceSamples {
+            light: light[i],
+            bsdf: bsdf[i],
+            lobe_and_roulette: lobe[i],
+        }
     }
 }
 
@@ -504,7 +502,7 @@ impl<'a> Estimator<'a> {
     /// shades, before `max_depth`). Returns whether the path goes on from `path.ray`. The one
     /// vertex of every path integrator: the scalar tracer's loop (drawing from its sampler
     /// there and then) and the wavefront's shading stage (drawing over its lanes beforehand,
-    /// [`BounceSamples::draw_lanes`]) both call it.
+    /// [`LaneDraws`]) both call it.
     ///
     /// # Errors
     /// What `nee` returns.

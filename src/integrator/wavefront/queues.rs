@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 
-use super::super::radiance::{BounceSamples, Estimator, NeeSample, PathState, Radiance};
+use super::super::radiance::{Estimator, LaneDraws, NeeSample, PathState, Radiance};
 use crate::accel::ShadowRay;
 use crate::geometry::{Hit, Ray};
 use crate::render::sampler::Sampler;
@@ -99,12 +99,10 @@ pub(super) struct Queues {
     pub(super) order: Vec<usize>,
     pub(super) bins: Vec<usize>,
     /// The samplers of the queued lanes that may scatter, and their bounce's random numbers
-    /// ([`BounceSamples::draw_lanes`], through `points`); `drawn_for[at]` is the index in
-    /// `draws` of the numbers of `rays[at]`'s lane, past its end for a lane that does not
-    /// scatter (parallel to `rays`).
+    /// ([`LaneDraws`]); `drawn_for[at]` is the index in `draws` of the numbers of `rays[at]`'s
+    /// lane, past its end for a lane that does not scatter (parallel to `rays`).
     pub(super) streams: Vec<Sampler>,
-    pub(super) points: [Vec<glam::Vec2>; 3],
-    pub(super) draws: Vec<BounceSamples>,
+    pub(super) draws: LaneDraws,
     pub(super) drawn_for: Vec<u32>,
     /// Whether each queued lane's path goes on (parallel to `rays`).
     pub(super) going_on: Vec<bool>,

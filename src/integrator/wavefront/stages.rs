@@ -8,7 +8,7 @@ use glam::Vec3;
 use super::super::IntegratorKind;
 use super::super::accumulation::TileSums;
 use super::super::camera_sample;
-use super::super::radiance::{BounceSamples, Estimator, NeeSample, PathState};
+use super::super::radiance::{Estimator, NeeSample, PathState};
 use super::profile::Profile;
 use super::queues::{Lanes, PixelSample, Queues, Shadow, ShadowKind};
 use crate::accel::{Accel, ShadowRay};
@@ -186,7 +186,7 @@ pub(super) fn shade(
             shadows.push(Shadow { lane, beta, ray });
             Ok(None)
         };
-        let draws = || q.draws[q.drawn_for[at] as usize];
+        let draws = || q.draws.get(q.drawn_for[at] as usize);
         let (est, path) = (&mut lanes.est[l], &mut lanes.path[l]);
         q.going_on[at] = est.scatter(IntegratorKind::Path, depth, path, a, draws, &mut later)?;
     }
@@ -197,9 +197,9 @@ pub(super) fn shade(
 
 /// The bounce's random numbers of every queued lane whose path may scatter where its ray
 /// arrived (at a surface, before `max_depth`), drawn over the lanes at once
-/// ([`BounceSamples::draw_lanes`]) into `q.draws`, at `q.drawn_for` of each queued ray (past
-/// the end for the others). Every lane of a round is at one depth, so the lanes draw the same
-/// dimensions.
+/// ([`LaneDraws`](super::super::radiance::LaneDraws)) into `q.draws`, at `q.drawn_for` of each
+/// queued ray (past the end for the others). Every lane of a round is at one depth, so the
+/// lanes draw the same dimensions.
 fn draw_bounce_samples(max_depth: u32, lanes: &Lanes<'_>, q: &mut Queues) {
     let Some(&first) = q.rays.first() else {
         return;
@@ -218,7 +218,7 @@ fn draw_bounce_samples(max_depth: u32, lanes: &Lanes<'_>, q: &mut Queues) {
             q.drawn_for.push(u32::MAX);
         }
     }
-    BounceSamples::draw_lanes(&q.streams, depth, &mut q.points, &mut q.draws);
+    q.draws.draw(&q.streams, depth);
 }
 
 /// Traces the shadow queue: the straight shadow rays through no invisible medium in packets
