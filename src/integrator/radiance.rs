@@ -131,6 +131,12 @@ impl LaneDraws {
         }
     }
 
+    /// The light samples' points of the streams of the last [`LaneDraws::draw`], in their
+    /// order.
+    pub(super) fn light_points(&self) -> &[glam::Vec2] {
+        &self.0[0]
+    }
+
     /// The numbers of the `i`-th stream of the last [`LaneDraws::draw`].
     pub(super) fn get(&self, i: usize) -> BounceSamples {
         let [light, bsdf, lobe] = &self.0;
@@ -139,6 +145,35 @@ impl LaneDraws {
             bsdf: bsdf[i],
             lobe_and_roulette: lobe[i],
         }
+    }
+}
+
+/// Where the random numbers and light samples of a path's vertex come from
+/// ([`Estimator::scatter`]): drawn and sampled there and then ([`Drawing`], the scalar
+/// tracer's), or over the lanes beforehand (the wavefront's, [`LaneDraws`] and
+/// [`Light::samples_li`]). Either way the same numbers and the same samples.
+pub(super) trait VertexSamples {
+    /// The bounce's random numbers; asked once, and only of a vertex that scatters.
+    fn bounce(&mut self) -> BounceSamples;
+
+    /// Light `k`'s sample ([`Light::sample_li`]) from `p` with the numbers `u`.
+    fn light(&mut self, world: &World, k: usize, p: Vec3, u: glam::Vec2) -> Option<LightSample>;
+}
+
+/// A vertex's numbers drawn from the path's `sampler` when asked, at the bounce of `depth`,
+/// and its light samples sampled when asked.
+pub(super) struct Drawing<'s> {
+    pub(super) sampler: &'s mut Sampler,
+    pub(super) depth: u32,
+}
+
+impl VertexSamples for Drawing<'_> {
+    fn bounce(&mut self) -> BounceSamples {
+        BounceSamples::draw(self.sampler, self.depth)
+    }
+
+    fn light(&mut self, world: &World, k: usize, p: Vec3, u: glam::Vec2) -> Option<LightSample> {
+        world.scene.lights[k].sample_li(p, u)
     }
 }
 
@@ -165,7 +200,7 @@ pub(super) enum LightChoice {
 
 impl LightChoice {
     /// The choice for a scene of `n_lights` lights.
-    fn of(n_lights: usize) -> LightChoice {
+    pub(super) fn of(n_lights: usize) -> LightChoice {
         if n_lights <= EVERY_LIGHT_UP_TO {
             LightChoice::Every
         } else {
@@ -428,19 +463,20 @@ impl<'a> Estimator<'a> {
         }
     }
 
-    /// One light sample for light `k` chosen with probability `pl`, MIS-weighted against BSDF
-    /// sampling, before visibility: `None` when it cannot contribute whatever it meets.
+    /// Light `k`'s sample `ls` (from `si`'s point), the light chosen with probability `pl`,
+    /// MIS-weighted against BSDF sampling, before visibility: `None` when it cannot contribute
+    /// whatever it meets.
     fn nee_sample(
         &self,
         k: usize,
         pl: f32,
+        ls: Option<LightSample>,
         si: &SurfaceInteraction,
         sh: &Shading,
         wo: Vec3,
-        u: glam::Vec2,
     ) -> Option<NeeSample> {
         let light = &self.world.scene.lights[k];
-        let ls = light.sample_li(si.p, u)?;
+        let ls = ls?;
         if ls.li == Vec3::ZERO || ls.pdf <= 0.0 {
             return None;
         }
@@ -498,11 +534,11 @@ impl<'a> Estimator<'a> {
     /// adds what the ray sees there (the environment, or the emission of the surface it hit,
     /// MIS-weighted), the light samples of next-event estimation (through `nee`), and samples
     /// the BSDF for the next ray (with Russian roulette for `Path`), with the bounce's random
-    /// numbers from `draws`, called once and only if the vertex scatters (a surface that
-    /// shades, before `max_depth`). Returns whether the path goes on from `path.ray`. The one
-    /// vertex of every path integrator: the scalar tracer's loop (drawing from its sampler
-    /// there and then) and the wavefront's shading stage (drawing over its lanes beforehand,
-    /// [`LaneDraws`]) both call it.
+    /// numbers and its light samples from `samples`, asked only if the vertex scatters (a
+    /// surface that shades, before `max_depth`). Returns whether the path goes on from
+    /// `path.ray`. The one vertex of every path integrator: the scalar tracer's loop (drawing
+    /// and sampling there and then, [`Drawing`]) and the wavefront's shading stage (over its
+    /// lanes beforehand) both call it.
     ///
     /// # Errors
     /// What `nee` returns.
@@ -512,7 +548,7 @@ impl<'a> Estimator<'a> {
         max_depth: u32,
         path: &mut PathState,
         a: Arrival,
-        draws: impl FnOnce() -> BounceSamples,
+        samples: &mut impl VertexSamples,
         nee: &mut NeeSink<'_, 'a>,
     ) -> Result<bool, TransportError> {
         let world = self.world;
@@ -552,11 +588,12 @@ impl<'a> Estimator<'a> {
         if path.depth >= max_depth {
             return Ok(false);
         }
-        let us = draws();
+        let us = samples.bounce();
         if !sh.bsdf.is_specular() && n_lights > 0 {
             let u_light = us.light;
             let mut sample = |est: &mut Self, k: usize, pl: f32, u: glam::Vec2| {
-                let Some(s) = est.nee_sample(k, pl, &si, &sh, wo, u) else {
+                let ls = samples.light(world, k, si.p, u);
+                let Some(s) = est.nee_sample(k, pl, ls, &si, &sh, wo) else {
                     return Ok(());
                 };
                 if let Some(l) = nee(est, s, path.beta)? {
@@ -677,9 +714,11 @@ fn li_from(
             Some(hit) => tr.tr.trace_hit(&path.ray, hit)?,
             None => tr.tr.trace(&path.ray, f32::INFINITY, None)?,
         };
-        let depth = path.depth;
-        let draws = || BounceSamples::draw(sampler, depth);
-        if !tr.scatter(kind, max_depth, &mut path, a, draws, &mut now)? {
+        let samples = &mut Drawing {
+            sampler,
+            depth: path.depth,
+        };
+        if !tr.scatter(kind, max_depth, &mut path, a, samples, &mut now)? {
             break;
         }
         if kind == IntegratorKind::Direct && !path.specular {

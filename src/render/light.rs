@@ -12,7 +12,8 @@ use std::sync::Arc;
 
 use glam::{DVec3, Vec2, Vec3};
 
-use super::sampling::{Distribution2D, Frame, uniform_cone, uniform_sphere, uniform_triangle};
+use super::sampling::{Distribution2D, Frame, uniform_sphere, uniform_triangle};
+use super::sphere_light::{ConeLanes, ConeSample, cone_pdf, sample_cone, sphere_cone};
 use super::texture::{ImageMap, TexCoord};
 
 /// An equirectangular (latitude–longitude) environment image in linear RGB.
@@ -258,38 +259,14 @@ impl Light {
                 center,
                 radius,
                 radiance,
-            } => {
-                let Some(h) = sphere_cone(*center, *radius, p) else {
-                    // Inside (or on) the sphere: sample its surface uniformly by area.
-                    let n = uniform_sphere(u);
-                    let q = *center + *radius * n;
-                    let (wi, dist2) = direction_to(p, q)?;
-                    let pdf = sphere_area_pdf(*radius, dist2, n.dot(-wi));
-                    return (pdf.is_finite() && pdf > 0.0).then(|| LightSample {
-                        li: *radiance,
-                        wi,
-                        pdf,
-                        distance: dist2.sqrt() as f32,
-                    });
-                };
-                // Outside: sample the cone the sphere subtends ([PBR4, §6.2.4]).
-                let to = (*center - p).as_dvec3();
-                let frame = Frame::from_z(to.normalize().as_vec3());
-                let wi = frame.from_local(uniform_cone(u, h as f32));
-                // Distance to the sphere along wi (the near root), from the closest approach
-                // f² = |to − b wi|², which has no cancellation.
-                let w = wi.as_dvec3();
-                let b = w.dot(to);
-                let r = f64::from(*radius);
-                let disc = (r * r - (to - b * w).length_squared()).max(0.0);
-                let pdf = cone_pdf(h);
-                (pdf.is_finite()).then(|| LightSample {
-                    li: *radiance,
-                    wi,
-                    pdf,
-                    distance: (b - disc.sqrt()) as f32,
-                })
-            }
+            } => sphere_sample(
+                *center,
+                *radius,
+                *radiance,
+                sample_cone(*center, *radius, p, u),
+                p,
+                u,
+            ),
             Light::Quad {
                 corner,
                 edge1,
@@ -356,6 +333,34 @@ impl Light {
                     distance: f32::INFINITY,
                 })
             }
+        }
+    }
+
+    /// [`Light::sample_li`] from each of `points` with the numbers `u` of the same index, into
+    /// `out` (emptied first): the wavefront's light samples of its lanes. A sphere light's
+    /// cones are sampled over the lanes at once, in `cones` ([`ConeLanes`]); the other lights,
+    /// cheap or rare in the profile, one point at a time.
+    pub fn samples_li(
+        &self,
+        points: &[Vec3],
+        u: &[Vec2],
+        cones: &mut ConeLanes,
+        out: &mut Vec<Option<LightSample>>,
+    ) {
+        out.clear();
+        let lanes = points.iter().zip(u);
+        if let Light::Sphere {
+            center,
+            radius,
+            radiance,
+        } = self
+        {
+            cones.sample(*center, *radius, points, u);
+            out.extend(lanes.enumerate().map(|(i, (&p, &u))| {
+                sphere_sample(*center, *radius, *radiance, cones.get(i), p, u)
+            }));
+        } else {
+            out.extend(lanes.map(|(&p, &u)| self.sample_li(p, u)));
         }
     }
 
@@ -609,22 +614,37 @@ fn direction_to(p: Vec3, q: Vec3) -> Option<(Vec3, f64)> {
     (dist2 > 0.0).then(|| ((v / dist2.sqrt()).as_vec3(), dist2))
 }
 
-/// 1 − cos θmax of the cone the sphere of `center` and `radius` subtends from `p`, in f64
-/// (sin²θmax / (1 + cos θmax), without the cancellation of 1 − cos θmax); `None` from inside
-/// or on the sphere, which is sampled by area instead.
-pub(super) fn sphere_cone(center: Vec3, radius: f32, p: Vec3) -> Option<f64> {
-    let d2 = (center - p).as_dvec3().length_squared();
-    let r2 = f64::from(radius) * f64::from(radius);
-    if d2 <= r2 * 1.0001 {
-        return None;
+/// Light sample of the sphere light of `center`, `radius` and `radiance` from `p` with the
+/// numbers `u`, given its [`ConeSample`] `cone` (from `p` with `u`): the cone's direction when
+/// `p` is outside the sphere ([PBR4, §6.2.4]), else a point of the sphere sampled uniformly by
+/// area.
+fn sphere_sample(
+    center: Vec3,
+    radius: f32,
+    radiance: Vec3,
+    cone: ConeSample,
+    p: Vec3,
+    u: Vec2,
+) -> Option<LightSample> {
+    if cone.outside {
+        return cone.pdf.is_finite().then_some(LightSample {
+            li: radiance,
+            wi: cone.wi,
+            pdf: cone.pdf,
+            distance: cone.distance,
+        });
     }
-    let sin2 = r2 / d2;
-    Some(sin2 / (1.0 + (1.0 - sin2).sqrt()))
-}
-
-/// The solid-angle pdf of the cone of [`sphere_cone`] `h`: 1 / (2π h).
-fn cone_pdf(h: f64) -> f32 {
-    (1.0 / (2.0 * std::f64::consts::PI * h)) as f32
+    // Inside (or on) the sphere: sample its surface uniformly by area.
+    let n = uniform_sphere(u);
+    let q = center + radius * n;
+    let (wi, dist2) = direction_to(p, q)?;
+    let pdf = sphere_area_pdf(radius, dist2, n.dot(-wi));
+    (pdf.is_finite() && pdf > 0.0).then_some(LightSample {
+        li: radiance,
+        wi,
+        pdf,
+        distance: dist2.sqrt() as f32,
+    })
 }
 
 /// The solid-angle pdf of a point sampled uniformly by area on the sphere of `radius`, at

@@ -19,6 +19,7 @@
 
 use glam::Vec2;
 
+use crate::render::lanes::over_lanes;
 use crate::render::multijitter::Pattern;
 use crate::util::hash::{ONE_MINUS_EPSILON, mix};
 
@@ -194,10 +195,8 @@ impl Sampler {
     /// What [`Sampler::next_2d`] of each of `streams` draws at dimension `dim`, all at once
     /// into `out` (resized to them), leaving the streams as they are: the wavefront's draws
     /// of one dimension over its lanes. The same maths ([`point_2d`]) as a loop over the
-    /// streams that the compiler vectorizes, compiled also for AVX-512 (whose 64-bit multiply
-    /// serves the hash), AVX2 and SSE4.1 and chosen by the CPU at run time (the `multiversion`
-    /// crate; the release target is baseline x86-64, whose SSE2 has no 32-bit vector
-    /// multiply): 2.2–3.2× the scalar draws with AVX2, 3.4–4.0× with AVX-512
+    /// streams that the compiler vectorizes ([`over_lanes!`]; AVX-512's 64-bit multiply
+    /// serves the hash): 2.2–3.2× the scalar draws with AVX2, 3.4–4.0× with AVX-512
     /// (docs/benchmarks.md, "The sampler over lanes").
     pub fn points_2d(streams: &[Sampler], dim: u32, out: &mut Vec<Vec2>) {
         out.resize(streams.len(), Vec2::ZERO);
@@ -205,15 +204,12 @@ impl Sampler {
     }
 }
 
-/// [`Sampler::points_2d`]'s loop, for the dimension hashed `dh`.
-#[multiversion::multiversion(targets(
-    "x86_64+avx512f+avx512bw+avx512dq+avx512vl+avx2+fma",
-    "x86_64+avx2+fma",
-    "x86_64+sse4.1"
-))]
-fn points_2d_lanes(streams: &[Sampler], dh: u64, out: &mut [Vec2]) {
-    for (o, s) in out.iter_mut().zip(streams) {
-        *o = point_2d(s.pixel, s.index_reversed, dh);
+over_lanes! {
+    /// [`Sampler::points_2d`]'s loop, for the dimension hashed `dh`.
+    fn points_2d_lanes(streams: &[Sampler], dh: u64, out: &mut [Vec2]) {
+        for (o, s) in out.iter_mut().zip(streams) {
+            *o = point_2d(s.pixel, s.index_reversed, dh);
+        }
     }
 }
 

@@ -19,6 +19,7 @@ pub struct Frame {
 
 impl Frame {
     /// A frame with `n` as its z axis [Duff et al. 2017, "Building an orthonormal basis, revisited"].
+    #[inline(always)]
     pub fn from_z(n: Vec3) -> Frame {
         debug_assert!(n.is_normalized(), "{n}");
         let (s, t) = n.any_orthonormal_pair();
@@ -31,6 +32,7 @@ impl Frame {
     }
 
     /// Local → world.
+    #[inline(always)]
     pub fn from_local(&self, v: Vec3) -> Vec3 {
         v.x * self.s + v.y * self.t + v.z * self.n
     }
@@ -65,8 +67,8 @@ pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
 pub fn uniform_sphere(u: Vec2) -> Vec3 {
     let z = 1.0 - 2.0 * u.x;
     let r = (1.0 - z * z).max(0.0).sqrt();
-    let phi = 2.0 * PI * u.y;
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    let (sin_phi, cos_phi) = sin_cos_2pi(u.y);
+    Vec3::new(r * cos_phi, r * sin_phi, z)
 }
 
 /// A uniform direction in the cone about +z whose half-angle θ has `1 − cos θ = h`.
@@ -74,12 +76,42 @@ pub fn uniform_sphere(u: Vec2) -> Vec3 {
 /// Given as `h`, not cos θ: a narrow cone (a small or distant sphere light, θ below 3·10⁻⁴
 /// rad) has a cos θ that rounds to 1 in f32, where `h` keeps its digits; and
 /// sin² = h′(2 − h′) for h′ = u·h has no cancellation, where 1 − cos² would.
+#[inline(always)]
 pub fn uniform_cone(u: Vec2, h: f32) -> Vec3 {
     let one_minus_cos = u.x * h;
     let cos_theta = 1.0 - one_minus_cos;
     let sin_theta = (one_minus_cos * (2.0 - one_minus_cos)).max(0.0).sqrt();
-    let phi = 2.0 * PI * u.y;
-    Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta)
+    let (sin_phi, cos_phi) = sin_cos_2pi(u.y);
+    Vec3::new(sin_theta * cos_phi, sin_theta * sin_phi, cos_theta)
+}
+
+/// (sin 2πu, cos 2πu), for the azimuth φ = 2πu of a sampled direction, to 1.1·10⁻⁷ (absolute)
+/// over [0, 1): the unit test measures it against f64.
+///
+/// Written out so that a loop over lanes vectorizes through it: LLVM has no vector form of
+/// libm's `sincosf`, which a lane loop would call lane by lane (docs/benchmarks.md, "Light
+/// sampling over lanes"). The reduction is in u itself, and exact: u − q/4 with q = round(4u)
+/// loses no bit (Sterbenz), where libm reduces 2πu, already rounded once; the remainder's
+/// |2π(u − q/4)| ≤ π/4 goes to the minimax polynomials of Cephes' `sinf` and `cosf`
+/// (S. L. Moshier, Cephes Math Library), and the quadrant q swaps and negates them.
+#[inline(always)]
+pub fn sin_cos_2pi(u: f32) -> (f32, f32) {
+    let q = (4.0 * u).round();
+    let x = (u - 0.25 * q) * (2.0 * PI);
+    let z = x * x;
+    let sin = x + x * z * (-1.666_665_5e-1 + z * (8.332_161e-3 + z * -1.951_529_6e-4));
+    let cos = 1.0 - 0.5 * z + z * z * (4.166_664_6e-2 + z * (-1.388_731_6e-3 + z * 2.443_315_7e-5));
+    let quadrant = q as i32;
+    let (sin, cos) = if quadrant & 1 == 0 {
+        (sin, cos)
+    } else {
+        (cos, -sin)
+    };
+    if quadrant & 2 == 0 {
+        (sin, cos)
+    } else {
+        (-sin, -cos)
+    }
 }
 
 /// [PBR4, §6.5.4] (`SampleUniformTriangle`): barycentric coordinates (b0, b1, b2) of a
@@ -241,6 +273,30 @@ mod tests {
             let (p, pdf) = d.sample(u);
             assert!((pdf - d.pdf(p)).abs() < 1e-4 * pdf.max(1.0), "{p} {pdf}");
         }
+    }
+
+    #[test]
+    fn sin_cos_2pi_is_within_1_2e_7_of_f64_over_the_unit_interval() {
+        // Every 2⁻²⁰ of [0, 1) and the quadrants' edges on both sides: within 1.2·10⁻⁷ of
+        // the f64 functions, and at least as close as libm's f32 sin and cos of 2πu.
+        let edges = (0..=4).flat_map(|q| {
+            let e = q as f32 / 4.0;
+            [e.next_down(), e, e.next_up()]
+        });
+        let grid = (0..1 << 20).map(|i| i as f32 / (1 << 20) as f32);
+        let (mut worst, mut libm) = (0.0f64, 0.0f64);
+        for u in grid.chain(edges).filter(|u| (0.0..1.0).contains(u)) {
+            let (s, c) = sin_cos_2pi(u);
+            let a = std::f64::consts::TAU * f64::from(u);
+            let err = |x: f32, y: f64| (f64::from(x) - y).abs();
+            worst = worst.max(err(s, a.sin())).max(err(c, a.cos()));
+            let phi = 2.0 * PI * u;
+            libm = libm
+                .max(err(phi.sin(), a.sin()))
+                .max(err(phi.cos(), a.cos()));
+        }
+        assert!(worst < 1.2e-7, "worst {worst:e}");
+        assert!(worst <= libm, "worst {worst:e}, libm's {libm:e}");
     }
 
     #[test]

@@ -6,7 +6,9 @@ use glam::Vec3;
 use super::super::radiance::{Estimator, LaneDraws, NeeSample, PathState, Radiance};
 use crate::accel::ShadowRay;
 use crate::geometry::{Hit, Ray};
+use crate::render::light::LightSample;
 use crate::render::sampler::Sampler;
+use crate::render::sphere_light::ConeLanes;
 use crate::transport::{Arrival, Reach, Spans};
 
 /// Which pixel sample a lane traces.
@@ -104,6 +106,15 @@ pub(super) struct Queues {
     pub(super) streams: Vec<Sampler>,
     pub(super) draws: LaneDraws,
     pub(super) drawn_for: Vec<u32>,
+    /// The surface points of those lanes (in `draws`' order), and when next-event estimation
+    /// samples every light, each light's samples from them ([`Light::samples_li`]), a column
+    /// per light in the scene's order (none otherwise), with the buffers of the sphere lights'
+    /// cones.
+    ///
+    /// [`Light::samples_li`]: crate::render::light::Light::samples_li
+    pub(super) points: Vec<Vec3>,
+    pub(super) lit: Vec<Vec<Option<LightSample>>>,
+    pub(super) cones: ConeLanes,
     /// Whether each queued lane's path goes on (parallel to `rays`).
     pub(super) going_on: Vec<bool>,
     /// Light samples waiting for their shadow rays, each lane's in sampling order.

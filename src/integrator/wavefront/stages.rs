@@ -3,15 +3,18 @@
 
 use std::ops::Range;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::super::IntegratorKind;
 use super::super::accumulation::TileSums;
 use super::super::camera_sample;
-use super::super::radiance::{Estimator, NeeSample, PathState};
+use super::super::radiance::{
+    BounceSamples, Estimator, LaneDraws, LightChoice, NeeSample, PathState, VertexSamples,
+};
 use super::profile::Profile;
 use super::queues::{Lanes, PixelSample, Queues, Shadow, ShadowKind};
 use crate::accel::{Accel, ShadowRay};
+use crate::render::light::LightSample;
 use crate::render::sampler::Sampler;
 use crate::transport::{Reach, TransportError};
 use crate::world::World;
@@ -163,6 +166,7 @@ pub(super) fn shade(
     q.going_on.clear();
     q.going_on.resize(q.rays.len(), false);
     draw_bounce_samples(depth, lanes, q);
+    sample_lights(world, q);
     for &at in &q.order {
         let lane = q.rays[at];
         let l = lane as usize;
@@ -186,9 +190,13 @@ pub(super) fn shade(
             shadows.push(Shadow { lane, beta, ray });
             Ok(None)
         };
-        let draws = || q.draws.get(q.drawn_for[at] as usize);
+        let samples = &mut Drawn {
+            draws: &q.draws,
+            lit: &q.lit,
+            i: q.drawn_for[at] as usize,
+        };
         let (est, path) = (&mut lanes.est[l], &mut lanes.path[l]);
-        q.going_on[at] = est.scatter(IntegratorKind::Path, depth, path, a, draws, &mut later)?;
+        q.going_on[at] = est.scatter(IntegratorKind::Path, depth, path, a, samples, &mut later)?;
     }
     let mut going_on = q.going_on.iter();
     q.rays.retain(|_| going_on.next().copied().unwrap_or(false));
@@ -198,8 +206,8 @@ pub(super) fn shade(
 /// The bounce's random numbers of every queued lane whose path may scatter where its ray
 /// arrived (at a surface, before `max_depth`), drawn over the lanes at once
 /// ([`LaneDraws`](super::super::radiance::LaneDraws)) into `q.draws`, at `q.drawn_for` of each
-/// queued ray (past the end for the others). Every lane of a round is at one depth, so the
-/// lanes draw the same dimensions.
+/// queued ray (past the end for the others), and the surface points in `q.points`. Every
+/// lane of a round is at one depth, so the lanes draw the same dimensions.
 fn draw_bounce_samples(max_depth: u32, lanes: &Lanes<'_>, q: &mut Queues) {
     let Some(&first) = q.rays.first() else {
         return;
@@ -207,18 +215,72 @@ fn draw_bounce_samples(max_depth: u32, lanes: &Lanes<'_>, q: &mut Queues) {
     let depth = lanes.path[first as usize].depth;
     q.streams.clear();
     q.drawn_for.clear();
+    q.points.clear();
     for (&lane, a) in q.rays.iter().zip(&q.arrivals) {
         let path = &lanes.path[lane as usize];
         debug_assert_eq!(path.depth, depth, "a round's lanes share their depth");
-        if matches!(a.map(|a| a.reach), Some(Reach::Surface(_))) && depth < max_depth {
+        if let Some(Reach::Surface(si)) = a.map(|a| a.reach)
+            && depth < max_depth
+        {
             q.drawn_for.push(q.streams.len() as u32);
             q.streams.push(lanes.sampler[lane as usize].clone());
+            q.points.push(si.p);
         } else {
             // Past the draws: `scatter` asks no numbers of a lane that does not scatter.
             q.drawn_for.push(u32::MAX);
         }
     }
     q.draws.draw(&q.streams, depth);
+}
+
+/// The light samples of the lanes drawn for ([`draw_bounce_samples`]) when next-event
+/// estimation samples every light ([`LightChoice::Every`]): each light's from every lane's
+/// point with the lane's light numbers, over the lanes ([`Light::samples_li`]), into `q.lit`.
+/// Lanes whose vertex then samples no light (a specular BSDF) cost a sample each; a choice of
+/// one light by power draws its light per lane, so those lanes sample in `scatter` itself.
+///
+/// [`Light::samples_li`]: crate::render::light::Light::samples_li
+fn sample_lights(world: &World, q: &mut Queues) {
+    let lights = &world.scene.lights;
+    if LightChoice::of(lights.len()) != LightChoice::Every {
+        q.lit.clear();
+        return;
+    }
+    q.lit.resize_with(lights.len(), Vec::new);
+    for (light, lit) in lights.iter().zip(&mut q.lit) {
+        light.samples_li(&q.points, q.draws.light_points(), &mut q.cones, lit);
+    }
+}
+
+/// A queued lane's bounce numbers and light samples, drawn and sampled over the lanes
+/// ([`draw_bounce_samples`], [`sample_lights`]): the `i`-th of the draws.
+struct Drawn<'q> {
+    draws: &'q LaneDraws,
+    lit: &'q [Vec<Option<LightSample>>],
+    i: usize,
+}
+
+impl VertexSamples for Drawn<'_> {
+    fn bounce(&mut self) -> BounceSamples {
+        self.draws.get(self.i)
+    }
+
+    /// The sample taken over the lanes; sampled here when there is none (one light chosen
+    /// by power, whose `u` is the lane's own).
+    fn light(&mut self, world: &World, k: usize, p: Vec3, u: Vec2) -> Option<LightSample> {
+        let light = &world.scene.lights[k];
+        match self.lit.get(k) {
+            Some(column) => {
+                debug_assert_eq!(
+                    column[self.i],
+                    light.sample_li(p, u),
+                    "light {k}'s lane sample"
+                );
+                column[self.i]
+            }
+            None => light.sample_li(p, u),
+        }
+    }
 }
 
 /// Traces the shadow queue: the straight shadow rays through no invisible medium in packets
