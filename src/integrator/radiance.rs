@@ -151,7 +151,7 @@ impl LaneDraws {
 /// Where the random numbers and light samples of a path's vertex come from
 /// ([`Estimator::scatter`]): drawn and sampled there and then ([`Drawing`], the scalar
 /// tracer's), or over the lanes beforehand (the wavefront's, [`LaneDraws`] and
-/// [`Light::samples_li`]). Either way the same numbers and the same samples.
+/// [`Light::sample_lanes`]). Either way the same numbers and the same samples.
 pub(super) trait VertexSamples {
     /// The bounce's random numbers; asked once, and only of a vertex that scatters.
     fn bounce(&mut self) -> BounceSamples;
@@ -540,8 +540,12 @@ impl<'a> Estimator<'a> {
     /// and sampling there and then, [`Drawing`]) and the wavefront's shading stage (over its
     /// lanes beforehand) both call it.
     ///
+    /// Inlined into both callers: as a call from the wavefront's shade stage it cost 2–3 % of
+    /// the samples/s (docs/benchmarks.md, "Light sampling over lanes").
+    ///
     /// # Errors
     /// What `nee` returns.
+    #[inline(always)]
     pub(super) fn scatter(
         &mut self,
         kind: IntegratorKind,

@@ -192,6 +192,15 @@ pub enum Light {
     Map(Box<EnvMap>),
 }
 
+/// What [`Light::sample_lanes`] took over the lanes for one light: a sphere light's cones
+/// (`cones_of` its centre and radius), or nothing. Kept from call to call so that its buffers
+/// are allocated once.
+#[derive(Debug, Default)]
+pub struct LaneSamples {
+    cones: ConeLanes,
+    cones_of: Option<(Vec3, f32)>,
+}
+
 /// A direction sampled towards a light.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LightSample {
@@ -336,31 +345,39 @@ impl Light {
         }
     }
 
-    /// [`Light::sample_li`] from each of `points` with the numbers `u` of the same index, into
-    /// `out` (emptied first): the wavefront's light samples of its lanes. A sphere light's
-    /// cones are sampled over the lanes at once, in `cones` ([`ConeLanes`]); the other lights,
-    /// cheap or rare in the profile, one point at a time.
-    pub fn samples_li(
+    /// Prepares the light samples from each of `points` with the numbers `u` of the same
+    /// index, over the lanes at once, in `lanes`: a sphere light's cones ([`ConeLanes`]); the
+    /// other lights, cheap or rare in the profile, have nothing to take over lanes. Then
+    /// [`Light::lane_sample`] gives each lane's.
+    pub fn sample_lanes(&self, points: &[Vec3], u: &[Vec2], lanes: &mut LaneSamples) {
+        lanes.cones_of = None;
+        if let Light::Sphere { center, radius, .. } = self {
+            lanes.cones.sample(*center, *radius, points, u);
+            lanes.cones_of = Some((*center, *radius));
+        }
+    }
+
+    /// Lane `i`'s light sample of the last [`Light::sample_lanes`] of this light, whose point
+    /// and numbers were `p` and `u`: [`Light::sample_li`]`(p, u)`, bit for bit.
+    #[inline]
+    pub fn lane_sample(
         &self,
-        points: &[Vec3],
-        u: &[Vec2],
-        cones: &mut ConeLanes,
-        out: &mut Vec<Option<LightSample>>,
-    ) {
-        out.clear();
-        let lanes = points.iter().zip(u);
-        if let Light::Sphere {
-            center,
-            radius,
-            radiance,
-        } = self
-        {
-            cones.sample(*center, *radius, points, u);
-            out.extend(lanes.enumerate().map(|(i, (&p, &u))| {
-                sphere_sample(*center, *radius, *radiance, cones.get(i), p, u)
-            }));
-        } else {
-            out.extend(lanes.map(|(&p, &u)| self.sample_li(p, u)));
+        lanes: &LaneSamples,
+        i: usize,
+        p: Vec3,
+        u: Vec2,
+    ) -> Option<LightSample> {
+        match self {
+            Light::Sphere {
+                center,
+                radius,
+                radiance,
+            } if lanes.cones_of == Some((*center, *radius)) => {
+                let ls = sphere_sample(*center, *radius, *radiance, lanes.cones.get(i), p, u);
+                debug_assert_eq!(ls, self.sample_li(p, u), "lane {i}");
+                ls
+            }
+            _ => self.sample_li(p, u),
         }
     }
 
@@ -618,6 +635,7 @@ fn direction_to(p: Vec3, q: Vec3) -> Option<(Vec3, f64)> {
 /// numbers `u`, given its [`ConeSample`] `cone` (from `p` with `u`): the cone's direction when
 /// `p` is outside the sphere ([PBR4, §6.2.4]), else a point of the sphere sampled uniformly by
 /// area.
+#[inline(always)]
 fn sphere_sample(
     center: Vec3,
     radius: f32,
@@ -741,6 +759,64 @@ mod tests {
     /// At every scale the loader allows (its coordinates up to 2⁴⁰, and small ones): the
     /// normal equations of the quad multiply four lengths, which overflowed f32 for edges of
     /// 10¹⁰ and underflowed for 10⁻¹⁵, so the pdf read 0 where the light was.
+    #[test]
+    fn lane_samples_are_each_lanes_sample_li_bit_for_bit() {
+        let sphere = Light::Sphere {
+            center: Vec3::new(0.0, 3.0, 0.0),
+            radius: 0.7,
+            radiance: Vec3::splat(2.0),
+        };
+        let quad = Light::Quad {
+            corner: Vec3::new(-0.5, 2.0, -0.3),
+            edge1: Vec3::X,
+            edge2: Vec3::Z,
+            normal: Vec3::NEG_Y,
+            radiance: Vec3::ONE,
+            two_sided: false,
+        };
+        // 23 lanes: most outside the sphere, every fourth inside it (sampled by area).
+        let points: Vec<Vec3> = (0..23)
+            .map(|i| match i % 4 {
+                0 => Vec3::new(0.1, 3.2, -0.1),
+                _ => Vec3::new(i as f32 * 0.3 - 3.0, -0.5, 0.2 * i as f32),
+            })
+            .collect();
+        let u: Vec<Vec2> = (0..23)
+            .map(|i| Vec2::new((i as f32 * 0.754_878) % 1.0, (i as f32 * 0.569_840) % 1.0))
+            .collect();
+        let key = |s: Option<LightSample>| {
+            s.map(|s| {
+                let [li, wi] = [s.li, s.wi].map(|v| v.to_array().map(f32::to_bits));
+                (li, wi, s.pdf.to_bits(), s.distance.to_bits())
+            })
+        };
+        let mut lanes = LaneSamples::default();
+        for light in [&sphere, &quad] {
+            light.sample_lanes(&points, &u, &mut lanes);
+            for (i, (&p, &u)) in points.iter().zip(&u).enumerate() {
+                let (lane, own) = (light.lane_sample(&lanes, i, p, u), light.sample_li(p, u));
+                assert_eq!(key(lane), key(own), "{light:?} lane {i}");
+                assert!(
+                    own.is_some() || light == &quad,
+                    "the sphere's lane {i} has a sample"
+                );
+            }
+        }
+        // The lanes of another light are not the sphere's: it samples each lane itself.
+        let mut other = LaneSamples::default();
+        let moved = Light::Sphere {
+            center: Vec3::new(1.0, 3.0, 0.0),
+            radius: 0.7,
+            radiance: Vec3::ONE,
+        };
+        moved.sample_lanes(&points, &u, &mut other);
+        let (p, u0) = (points[1], u[1]);
+        assert_eq!(
+            key(sphere.lane_sample(&other, 1, p, u0)),
+            key(sphere.sample_li(p, u0))
+        );
+    }
+
     #[test]
     fn straight_line_pdf_matches_the_sampled_pdf_and_is_zero_off_the_light() {
         for scale in [1.0, 1e10, 1e-15] {

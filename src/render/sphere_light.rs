@@ -116,6 +116,7 @@ impl ConeLanes {
     }
 
     /// Lane `i`'s sample of the last [`ConeLanes::sample`].
+    #[inline(always)]
     pub fn get(&self, i: usize) -> ConeSample {
         let [x, y, z] = &self.wi;
         ConeSample {

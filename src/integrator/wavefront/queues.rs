@@ -6,9 +6,8 @@ use glam::Vec3;
 use super::super::radiance::{Estimator, LaneDraws, NeeSample, PathState, Radiance};
 use crate::accel::ShadowRay;
 use crate::geometry::{Hit, Ray};
-use crate::render::light::LightSample;
+use crate::render::light::LaneSamples;
 use crate::render::sampler::Sampler;
-use crate::render::sphere_light::ConeLanes;
 use crate::transport::{Arrival, Reach, Spans};
 
 /// Which pixel sample a lane traces.
@@ -107,14 +106,12 @@ pub(super) struct Queues {
     pub(super) draws: LaneDraws,
     pub(super) drawn_for: Vec<u32>,
     /// The surface points of those lanes (in `draws`' order), and when next-event estimation
-    /// samples every light, each light's samples from them ([`Light::samples_li`]), a column
-    /// per light in the scene's order (none otherwise), with the buffers of the sphere lights'
-    /// cones.
+    /// samples every light, what each light's samples from them took over the lanes
+    /// ([`Light::sample_lanes`]), in the scene's order of lights (none otherwise).
     ///
-    /// [`Light::samples_li`]: crate::render::light::Light::samples_li
+    /// [`Light::sample_lanes`]: crate::render::light::Light::sample_lanes
     pub(super) points: Vec<Vec3>,
-    pub(super) lit: Vec<Vec<Option<LightSample>>>,
-    pub(super) cones: ConeLanes,
+    pub(super) lit: Vec<LaneSamples>,
     /// Whether each queued lane's path goes on (parallel to `rays`).
     pub(super) going_on: Vec<bool>,
     /// Light samples waiting for their shadow rays, each lane's in sampling order.

@@ -14,7 +14,7 @@ use super::super::radiance::{
 use super::profile::Profile;
 use super::queues::{Lanes, PixelSample, Queues, Shadow, ShadowKind};
 use crate::accel::{Accel, ShadowRay};
-use crate::render::light::LightSample;
+use crate::render::light::{LaneSamples, LightSample};
 use crate::render::sampler::Sampler;
 use crate::transport::{Reach, TransportError};
 use crate::world::World;
@@ -234,21 +234,22 @@ fn draw_bounce_samples(max_depth: u32, lanes: &Lanes<'_>, q: &mut Queues) {
 }
 
 /// The light samples of the lanes drawn for ([`draw_bounce_samples`]) when next-event
-/// estimation samples every light ([`LightChoice::Every`]): each light's from every lane's
-/// point with the lane's light numbers, over the lanes ([`Light::samples_li`]), into `q.lit`.
-/// Lanes whose vertex then samples no light (a specular BSDF) cost a sample each; a choice of
-/// one light by power draws its light per lane, so those lanes sample in `scatter` itself.
+/// estimation samples every light ([`LightChoice::Every`]): what each light's samples from
+/// every lane's point with the lane's light numbers take over the lanes
+/// ([`Light::sample_lanes`]), into `q.lit`. Lanes whose vertex then samples no light (a
+/// specular BSDF) cost a sample each; a choice of one light by power draws its light per
+/// lane, so those lanes sample in `scatter` itself.
 ///
-/// [`Light::samples_li`]: crate::render::light::Light::samples_li
+/// [`Light::sample_lanes`]: crate::render::light::Light::sample_lanes
 fn sample_lights(world: &World, q: &mut Queues) {
     let lights = &world.scene.lights;
     if LightChoice::of(lights.len()) != LightChoice::Every {
         q.lit.clear();
         return;
     }
-    q.lit.resize_with(lights.len(), Vec::new);
+    q.lit.resize_with(lights.len(), LaneSamples::default);
     for (light, lit) in lights.iter().zip(&mut q.lit) {
-        light.samples_li(&q.points, q.draws.light_points(), &mut q.cones, lit);
+        light.sample_lanes(&q.points, q.draws.light_points(), lit);
     }
 }
 
@@ -256,7 +257,7 @@ fn sample_lights(world: &World, q: &mut Queues) {
 /// ([`draw_bounce_samples`], [`sample_lights`]): the `i`-th of the draws.
 struct Drawn<'q> {
     draws: &'q LaneDraws,
-    lit: &'q [Vec<Option<LightSample>>],
+    lit: &'q [LaneSamples],
     i: usize,
 }
 
@@ -265,19 +266,12 @@ impl VertexSamples for Drawn<'_> {
         self.draws.get(self.i)
     }
 
-    /// The sample taken over the lanes; sampled here when there is none (one light chosen
-    /// by power, whose `u` is the lane's own).
+    /// The sample from what was taken over the lanes; sampled here when nothing was (one
+    /// light chosen by power, whose `u` is the lane's own).
     fn light(&mut self, world: &World, k: usize, p: Vec3, u: Vec2) -> Option<LightSample> {
         let light = &world.scene.lights[k];
         match self.lit.get(k) {
-            Some(column) => {
-                debug_assert_eq!(
-                    column[self.i],
-                    light.sample_li(p, u),
-                    "light {k}'s lane sample"
-                );
-                column[self.i]
-            }
+            Some(lanes) => light.lane_sample(lanes, self.i, p, u),
             None => light.sample_li(p, u),
         }
     }
