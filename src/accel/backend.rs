@@ -5,7 +5,7 @@ use std::fmt;
 use std::str::FromStr;
 use std::sync::Arc;
 
-use super::{Accel, BuildError, BuildStats, QueryError, ShadowRay, embree, obvhs};
+use super::{Accel, BuildError, BuildStats, Coherence, QueryError, ShadowRay, embree, obvhs};
 use crate::geometry::{BuildList, BvhFlavor, CustomPrimitives, Hit, Ray, SceneGeometry};
 
 /// The back-ends.
@@ -149,10 +149,15 @@ impl Accel for Accelerator {
     }
 
     #[inline]
-    fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+    fn intersect_packet(
+        &self,
+        rays: &[Ray],
+        out: &mut [Option<Hit>],
+        coherence: Coherence,
+    ) -> Result<(), QueryError> {
         match self {
-            Accelerator::Embree(a) => a.intersect_packet(rays, out),
-            Accelerator::Obvhs(a) => a.intersect_packet(rays, out),
+            Accelerator::Embree(a) => a.intersect_packet(rays, out, coherence),
+            Accelerator::Obvhs(a) => a.intersect_packet(rays, out, coherence),
         }
     }
 

@@ -88,15 +88,21 @@ pub trait Accel: Send + Sync {
         1
     }
 
-    /// Closest hits of a packet of rays (coherent camera rays); `out[i]` answers `rays[i]`.
-    /// Defaults to one [`Accel::intersect`] per ray.
+    /// Closest hits of a packet of rays, which the back-end may trace as `coherence` says they
+    /// are; `out[i]` answers `rays[i]`, as [`Accel::intersect`] would. Defaults to one
+    /// [`Accel::intersect`] per ray.
     ///
     /// # Errors
     /// As [`Accel::intersect`].
     ///
     /// # Panics
     /// If `out` is shorter than `rays`.
-    fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+    fn intersect_packet(
+        &self,
+        rays: &[Ray],
+        out: &mut [Option<Hit>],
+        _coherence: Coherence,
+    ) -> Result<(), QueryError> {
         for (ray, o) in rays.iter().zip(out.iter_mut()) {
             *o = self.intersect(ray)?;
         }
@@ -123,6 +129,21 @@ pub trait Accel: Send + Sync {
         }
         Ok(())
     }
+}
+
+/// How alike the rays of a packet are ([`Accel::intersect_packet`]): what Embree's packet
+/// traversal is told (`RTC_RAY_QUERY_FLAG_COHERENT` or `_INCOHERENT`), which changes how it
+/// traverses, never what it answers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Coherence {
+    /// Neighbouring rays from one point or nearby points in nearby directions: camera rays,
+    /// traversed as a packet together.
+    Coherent,
+    /// Rays that diverge (bounce rays): Embree traces the packet's lanes apart where they part.
+    /// For the wavefront's bounce rays 1.07× the samples/s of single-ray queries on the
+    /// Killeroo, where the packet traversal of coherent rays costs more than single rays
+    /// (docs/benchmarks.md, "Bounce rays in incoherent packets").
+    Incoherent,
 }
 
 /// A shadow ray of a packet ([`Accel::occluded_packet`]): its segment, and the surface it may

@@ -56,16 +56,17 @@ pub fn wavefront_line(p: &Profile) -> String {
         .collect();
     format!(
         "wavefront: {} of {:.3} s in stages (threads summed); packets of {}: camera {} × {:.1} \
-         lanes, shadow {} × {:.1} lanes; single queries: {} bounce rays; by the lanes' tracers: \
-         {} rays of the media queue, {} shadow rays",
+         lanes, bounce {} × {:.1} lanes, shadow {} × {:.1} lanes; by the lanes' tracers: {} rays \
+         of the media queue, {} shadow rays",
         stages.join(", "),
         total.as_secs_f64(),
         p.width,
         p.camera.packets,
         p.camera.occupancy(),
+        p.bounce.packets,
+        p.bounce.occupancy(),
         p.shadow.packets,
         p.shadow.occupancy(),
-        p.bounce,
         p.media,
         p.carried_shadows,
     )

@@ -17,7 +17,7 @@ use glam::Vec2;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::accel::Accel;
+use crate::accel::{Accel, Coherence};
 use crate::geometry::{Hit, Ray};
 use crate::render::film::Film;
 use crate::render::multijitter::Pattern;
@@ -433,7 +433,9 @@ fn render_tile(
                 samplers.push(sampler);
             }
             if packets {
-                world.accel.intersect_packet(&rays, &mut hits)?;
+                world
+                    .accel
+                    .intersect_packet(&rays, &mut hits, Coherence::Coherent)?;
             }
             for (k, (&ray, sampler)) in rays.iter().zip(&mut samplers).enumerate() {
                 let (kind, depth) = (s.integrator.estimator(), s.max_depth);

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use glam::{Affine3A, Quat, Vec3};
-use metarender::accel::{Accel, AccelKind, Accelerator, QueryError};
+use metarender::accel::{Accel, AccelKind, Accelerator, Coherence, QueryError};
 use metarender::geometry::build_list::Entry;
 use metarender::geometry::{AlphaMask, BuildList, BvhFlavor, Ray, Target, hit_uniform};
 use metarender::geometry::{Mesh, MeshMaterials, SceneGeometry, Shape, Surface, TriangleMesh};
@@ -207,19 +207,22 @@ fn rays_through_a_transparent_triangle_hit_what_is_behind_on_both_backends() {
                 }
             }
         }
-        // Packets (Embree's 8-wide queries call the filter with 8 lanes) answer alike.
+        // Packets answer alike (Embree's 16-wide queries call the filter with their lanes,
+        // together when coherent, lane by lane where the rays part when not).
         for a in &accels {
             for (surface, m) in placements(placing) {
                 let rays: Vec<Ray> = grid(m).into_iter().map(|(r, _)| r).collect();
-                let mut out = vec![None; rays.len()];
-                a.intersect_packet(&rays, &mut out).unwrap();
-                for (r, h) in rays.iter().zip(&out) {
-                    assert_eq!(
-                        *h,
-                        a.intersect(r).unwrap(),
-                        "{}, surface {surface}",
-                        a.kind()
-                    );
+                for coherence in [Coherence::Coherent, Coherence::Incoherent] {
+                    let mut out = vec![None; rays.len()];
+                    a.intersect_packet(&rays, &mut out, coherence).unwrap();
+                    for (r, h) in rays.iter().zip(&out) {
+                        assert_eq!(
+                            *h,
+                            a.intersect(r).unwrap(),
+                            "{}, surface {surface}, {coherence:?}",
+                            a.kind()
+                        );
+                    }
                 }
             }
         }

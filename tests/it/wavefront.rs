@@ -209,9 +209,9 @@ fn packet_queries_answer_as_single_rays_on_both_backends() {
     // partial one) from random points of the Killeroo's room in random directions, with random
     // ends, half of the shadow rays leaving out the sphere light's surface and a third aimed
     // through the light (where leaving it out changes the answer), the cloak's media among
-    // the hits.
+    // the hits; the closest hits in packets flagged coherent and incoherent.
     use glam::Vec3;
-    use metarender::accel::{Accel, ShadowRay};
+    use metarender::accel::{Accel, Coherence, ShadowRay};
     use metarender::geometry::Ray;
     let mut rng = crate::common::Rng(7);
     for kind in [AccelKind::Embree, AccelKind::Obvhs] {
@@ -245,7 +245,17 @@ fn packet_queries_answer_as_single_rays_on_both_backends() {
             shadows.push(ShadowRay { ray, skip });
         }
         let mut hits = vec![None; rays.len()];
-        w.accel.intersect_packet(&rays, &mut hits).expect("packet");
+        let mut incoherent = vec![None; rays.len()];
+        w.accel
+            .intersect_packet(&rays, &mut hits, Coherence::Coherent)
+            .expect("packet");
+        w.accel
+            .intersect_packet(&rays, &mut incoherent, Coherence::Incoherent)
+            .expect("packet");
+        assert_eq!(
+            hits, incoherent,
+            "{kind:?}: coherent and incoherent packets"
+        );
         let mut blocked = vec![false; rays.len()];
         w.accel
             .occluded_packet(&shadows, &mut blocked)
@@ -342,17 +352,19 @@ fn wavefront_profile_counts_every_query_and_times_the_stages_that_ran() {
         assert_eq!(p.camera.lanes, stats.samples, "{kind:?}");
         assert_eq!(p.camera.packets, tile_packets(width as u64), "{kind:?}");
         assert_eq!(
-            p.camera.lanes + p.bounce + p.shadow.lanes,
+            p.camera.lanes + p.bounce.lanes + p.shadow.lanes,
             stats.rays,
             "{kind:?}: every ray counted once"
         );
         assert_eq!((p.media, p.carried_shadows), (0, 0), "{kind:?}");
-        assert!(p.bounce > 0 && p.shadow.lanes > 0, "{kind:?}");
-        let occupancy = p.shadow.occupancy();
-        assert!(
-            occupancy <= width as f64 && p.shadow.packets * width as u64 >= p.shadow.lanes,
-            "{kind:?}: {occupancy} lanes per packet"
-        );
+        assert!(p.bounce.lanes > 0 && p.shadow.lanes > 0, "{kind:?}");
+        for (what, packets) in [("bounce", p.bounce), ("shadow", p.shadow)] {
+            let occupancy = packets.occupancy();
+            assert!(
+                occupancy <= width as f64 && packets.packets * width as u64 >= packets.lanes,
+                "{kind:?}: {occupancy} lanes per {what} packet"
+            );
+        }
         assert_eq!(p.stage(Stage::Media), Duration::ZERO, "{kind:?}");
         for s in [
             Stage::Generate,
@@ -372,7 +384,10 @@ fn wavefront_profile_counts_every_query_and_times_the_stages_that_ran() {
     eprintln!("lens: {p:?}, {} rays", stats.rays);
     assert!(p.media > 0 && p.stage(Stage::Media) > Duration::ZERO);
     assert!(p.camera.lanes <= stats.samples);
-    assert!(p.camera.lanes + p.bounce + p.shadow.lanes + p.media + p.carried_shadows <= stats.rays);
+    assert!(
+        p.camera.lanes + p.bounce.lanes + p.shadow.lanes + p.media + p.carried_shadows
+            <= stats.rays
+    );
     let scalar = world(
         &path,
         (w, h, spp),

@@ -18,7 +18,7 @@ use glam::{Mat3, Vec3};
 
 use super::device::{Device, EmbreeError};
 use super::scene::{BuildQuality, RawHit, Scene, SceneBuilder, SceneFlags};
-use crate::accel::{Accel, AccelKind, BuildError, BuildStats, QueryError, ShadowRay};
+use crate::accel::{Accel, AccelKind, BuildError, BuildStats, Coherence, QueryError, ShadowRay};
 use crate::geometry::TriangleMesh;
 use crate::geometry::build_list::{BuildList, Entry};
 use crate::geometry::shape::intersect_sphere;
@@ -289,10 +289,16 @@ impl Accel for EmbreeAccel {
         PACKET
     }
 
-    fn intersect_packet(&self, rays: &[Ray], out: &mut [Option<Hit>]) -> Result<(), QueryError> {
+    fn intersect_packet(
+        &self,
+        rays: &[Ray],
+        out: &mut [Option<Hit>],
+        coherence: Coherence,
+    ) -> Result<(), QueryError> {
         let mut raw = [None; PACKET];
         for (rays, out) in rays.chunks(PACKET).zip(out.chunks_mut(PACKET)) {
-            self.scene.intersect16(rays, &mut raw[..rays.len()])?;
+            self.scene
+                .intersect16(rays, &mut raw[..rays.len()], coherence)?;
             for (o, h) in out.iter_mut().zip(&raw) {
                 *o = h.map(|h| self.hit(h));
             }

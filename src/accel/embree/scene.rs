@@ -10,7 +10,7 @@ use super::filter::{CutoutSlot, cutout_filter};
 use super::user::{
     QueryCtx, UserSlot, bounds_trampoline, intersect_trampoline, occluded_trampoline, user_ptr,
 };
-use crate::accel::QueryError;
+use crate::accel::{Coherence, QueryError};
 use crate::geometry::TriangleMesh;
 use crate::geometry::{AlphaMask, CustomPrimitives, Ray};
 
@@ -438,7 +438,7 @@ macro_rules! packet_lane {
 /// The body of a packet closest-hit query of one width: the valid mask type, the
 /// `RTCRayHitN` type and Embree's `rtcIntersectN` for it.
 macro_rules! intersect_packet {
-    ($scene:expr, $rays:expr, $out:expr, $mask:expr, $valid:ident, $rayhit:ident, $query:ident) => {{
+    ($scene:expr, $rays:expr, $out:expr, $mask:expr, $flags:expr, $valid:ident, $rayhit:ident, $query:ident) => {{
         let (rays, out): (&[Ray], &mut [Option<RawHit>]) = ($rays, $out);
         let mut valid = $valid(Default::default());
         let width = valid.0.len();
@@ -455,7 +455,7 @@ macro_rules! intersect_packet {
         }
         let mut ctx = QueryCtx::new();
         let mut args = intersect_args(&mut ctx);
-        args.flags = sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT;
+        args.flags = $flags;
         // SAFETY: the scene is committed; `valid` and `rh` (aligned to the packet's width by
         // their types, as Embree requires), `args` and the QueryCtx it points at live for the
         // whole call.
@@ -576,24 +576,43 @@ impl Scene {
     /// # Panics
     /// If `rays` holds more than 8 rays or `out` fewer than `rays`.
     pub fn intersect8(&self, rays: &[Ray], out: &mut [Option<RawHit>]) -> Result<(), QueryError> {
-        intersect_packet!(self, rays, out, u32::MAX, Valid8, RTCRayHit8, rtcIntersect8)
+        intersect_packet!(
+            self,
+            rays,
+            out,
+            u32::MAX,
+            sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT,
+            Valid8,
+            RTCRayHit8,
+            rtcIntersect8
+        )
     }
 
-    /// Closest hits of up to 16 rays traced together as one `rtcIntersect16` packet (a tile's
-    /// camera rays, the wavefront's bounce rays), each ray with its mask: `out[i]` answers
-    /// `rays[i]`.
+    /// Closest hits of up to 16 rays traced together as one `rtcIntersect16` packet, flagged
+    /// by their `coherence` (a tile's camera rays coherent, the wavefront's bounce rays not):
+    /// `out[i]` answers `rays[i]`.
     ///
     /// # Errors
     /// [`QueryError::CallbackPanicked`] when a user callback panicked during the query.
     ///
     /// # Panics
     /// If `rays` holds more than 16 rays or `out` fewer than `rays`.
-    pub fn intersect16(&self, rays: &[Ray], out: &mut [Option<RawHit>]) -> Result<(), QueryError> {
+    pub fn intersect16(
+        &self,
+        rays: &[Ray],
+        out: &mut [Option<RawHit>],
+        coherence: Coherence,
+    ) -> Result<(), QueryError> {
+        let flags = match coherence {
+            Coherence::Coherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT,
+            Coherence::Incoherent => sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_INCOHERENT,
+        };
         intersect_packet!(
             self,
             rays,
             out,
             u32::MAX,
+            flags,
             Valid16,
             RTCRayHit16,
             rtcIntersect16

@@ -9,7 +9,7 @@ use glam::{Vec2, Vec3};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::accel::{Accel, AccelKind, Accelerator, RawEngine};
+use crate::accel::{Accel, AccelKind, Accelerator, Coherence, RawEngine};
 use crate::geometry::{CustomPrimitives, Ray, Target};
 use crate::geometry::{SceneGeometry, Shape, TriangleMesh};
 use crate::render::sampling::{Frame, cosine_hemisphere};
@@ -55,6 +55,9 @@ pub struct Runs {
     pub primary_packets: Vec<f64>,
     /// The raw engine's closest hits of the primary rays in its packets of 16.
     pub raw_primary_packets: Vec<f64>,
+    /// Closest hits of the diffuse rays in packets of 16 flagged incoherent (the wavefront's
+    /// bounce rays), against `diffuse_closest`'s single rays.
+    pub diffuse_packets: Vec<f64>,
     /// `path` integrator, Msamples/s.
     pub path_msamples: Vec<f64>,
     /// Primary and diffuse rays that hit something (product queries), for cross-checking.
@@ -247,17 +250,24 @@ pub fn measure(name: &str, scene: SceneDesc, kinds: &[AccelKind]) -> Result<Scen
                 .push(throughput(&pool, &primary, raw_count).0);
             r.raw_diffuse_closest
                 .push(throughput(&pool, &diffuse, raw_count).0);
-            let packets = |c: &[Ray]| {
-                let mut out = [None; 16];
-                c.chunks(16)
-                    .map(|p| match accel.intersect_packet(p, &mut out[..p.len()]) {
-                        Ok(()) => out[..p.len()].iter().flatten().count(),
-                        Err(_) => 0,
-                    })
-                    .sum()
+            let accel_ref = &accel;
+            let packets = |coherence| {
+                move |c: &[Ray]| {
+                    let mut out = [None; 16];
+                    c.chunks(16)
+                        .map(|p| {
+                            match accel_ref.intersect_packet(p, &mut out[..p.len()], coherence) {
+                                Ok(()) => out[..p.len()].iter().flatten().count(),
+                                Err(_) => 0,
+                            }
+                        })
+                        .sum()
+                }
             };
             r.primary_packets
-                .push(throughput(&pool, &primary, packets).0);
+                .push(throughput(&pool, &primary, packets(Coherence::Coherent)).0);
+            r.diffuse_packets
+                .push(throughput(&pool, &diffuse, packets(Coherence::Incoherent)).0);
             let raw_packets = |c: &[Ray]| raw.intersect_packet_count(c);
             r.raw_primary_packets
                 .push(throughput(&pool, &primary, raw_packets).0);

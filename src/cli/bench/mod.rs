@@ -74,7 +74,7 @@ fn report(s: &SceneRuns) {
         AccelKind::Obvhs
     );
     type Metric = (&'static str, f64, fn(&Runs) -> Vec<f64>);
-    let metrics: [Metric; 11] = [
+    let metrics: [Metric; 12] = [
         ("build (ms)", 1e3, |r| r.build_s.clone()),
         ("primary closest (Mrays/s)", 1.0, |r| {
             r.primary_closest.clone()
@@ -100,6 +100,9 @@ fn report(s: &SceneRuns) {
         ("raw primary packets (Mrays/s)", 1.0, |r| {
             r.raw_primary_packets.clone()
         }),
+        ("diffuse packets of 16 (Mrays/s)", 1.0, |r| {
+            r.diffuse_packets.clone()
+        }),
         ("path (Msamples/s)", 1.0, |r| r.path_msamples.clone()),
         ("build memory (MB, RSS)", 1e-6, |r| {
             vec![r.build_rss_bytes as f64]
@@ -122,11 +125,13 @@ fn report(s: &SceneRuns) {
     for r in &s.backends {
         println!(
             "{}: closest hits keep {:.0} % (primary) and {:.0} % (diffuse) of the raw engine, \
-             packets of 16 {:.0} % of its packets; {} and {} rays hit",
+             packets of 16 {:.0} % of its packets; diffuse rays in incoherent packets of 16 \
+             {:.2}× its single rays; {} and {} rays hit",
             r.backend,
             100.0 * median(&r.primary_closest) / median(&r.raw_primary_closest),
             100.0 * median(&r.diffuse_closest) / median(&r.raw_diffuse_closest),
             100.0 * median(&r.primary_packets) / median(&r.raw_primary_packets),
+            median(&r.diffuse_packets) / median(&r.diffuse_closest),
             r.hits[0],
             r.hits[1],
         );

@@ -84,8 +84,8 @@ pub struct Profile {
     pub camera: Packets,
     /// Straight shadow rays in packets of occlusion queries.
     pub shadow: Packets,
-    /// Bounce rays, one closest-hit query each.
-    pub bounce: u64,
+    /// Bounce rays in packets of closest-hit queries, flagged incoherent.
+    pub bounce: Packets,
     /// Rays of the ray queue that went to the media queue (camera and bounce rays), whose
     /// queries their lanes' tracers make and count.
     pub media: u64,
@@ -116,6 +116,11 @@ impl Profile {
     /// Counts a packet query of `rays` camera rays.
     pub(super) fn camera_packets(&mut self, rays: usize) {
         self.camera.add(rays, self.width);
+    }
+
+    /// Counts a packet query of `rays` bounce rays.
+    pub(super) fn bounce_packets(&mut self, rays: usize) {
+        self.bounce.add(rays, self.width);
     }
 
     /// Counts a packet query of `rays` shadow rays.

@@ -13,7 +13,7 @@ use super::super::radiance::{
 };
 use super::profile::Profile;
 use super::queues::{Lanes, PixelSample, Queues, Shadow, ShadowKind};
-use crate::accel::{Accel, ShadowRay};
+use crate::accel::{Accel, Coherence, ShadowRay};
 use crate::render::light::{LaneSamples, LightSample};
 use crate::render::sampler::Sampler;
 use crate::transport::{Reach, TransportError};
@@ -59,10 +59,11 @@ pub(super) fn generate<'a>(
 /// Traces the ray queue: the rays that may meet a medium go to the media queue; the rest, in
 /// queue order, to the back-end, each hit then ending its ray in its lane's tracer
 /// ([`Tracer::trace_hit`]; in a world without media [`Tracer::straight_hit`], which cannot
-/// fail, so that no `Result` of each arrival is copied through). Camera rays (the round of depth 0: every lane of a round is at one
-/// depth) go in packets ([`Accel::intersect_packet`]); bounce rays, which diverge, one query
-/// each ([`Accel::intersect`]): Embree's 16-wide packets of incoherent rays cost more than
-/// single rays (docs/benchmarks.md, "The wavefront, first step"). Counts the queries in `p`.
+/// fail, so that no `Result` of each arrival is copied through). All go in packets
+/// ([`Accel::intersect_packet`]): camera rays (the round of depth 0: every lane of a round is
+/// at one depth) flagged coherent, bounce rays, which diverge, incoherent (Embree's coherent
+/// traversal of them cost more than single rays, its incoherent one less: docs/benchmarks.md,
+/// "Bounce rays in incoherent packets"). Counts the queries in `p`.
 ///
 /// # Errors
 /// [`TransportError`] when a ray query fails.
@@ -94,15 +95,16 @@ pub(super) fn intersect(
         .first()
         .is_some_and(|&l| lanes.path[l as usize].depth == 0);
     p.media += q.media.len() as u64;
-    if coherent {
+    let coherence = if coherent {
         p.camera_packets(q.packet.len());
-        world.accel.intersect_packet(&q.packet, &mut q.hits)?;
+        Coherence::Coherent
     } else {
-        p.bounce += q.packet.len() as u64;
-        for (r, h) in q.packet.iter().zip(q.hits.iter_mut()) {
-            *h = world.accel.intersect(r)?;
-        }
-    }
+        p.bounce_packets(q.packet.len());
+        Coherence::Incoherent
+    };
+    world
+        .accel
+        .intersect_packet(&q.packet, &mut q.hits, coherence)?;
     q.arrivals.clear();
     if !media {
         // Every ray went to the back-end, in queue order, and its hit ends it.
