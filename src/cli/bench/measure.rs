@@ -107,6 +107,21 @@ fn count(chunk: &[Ray], q: impl Fn(&Ray) -> bool) -> usize {
     chunk.iter().filter(|r| q(r)).count()
 }
 
+/// The rays of `chunk` that hit something, traced as closest-hit queries in packets of 16
+/// flagged `coherence` ([`Accel::intersect_packet`]); a failed query counts none of its packet.
+fn packet_hits(accel: &Accelerator, chunk: &[Ray], coherence: Coherence) -> usize {
+    let mut out = [None; 16];
+    chunk
+        .chunks(16)
+        .map(
+            |p| match accel.intersect_packet(p, &mut out[..p.len()], coherence) {
+                Ok(()) => out[..p.len()].iter().flatten().count(),
+                Err(_) => 0,
+            },
+        )
+        .sum()
+}
+
 /// The primary rays: pixel centres of a square grid through the scene's camera.
 fn primary_rays(scene: &SceneDesc) -> Vec<Ray> {
     let n = RAYS_SIDE;
@@ -250,24 +265,12 @@ pub fn measure(name: &str, scene: SceneDesc, kinds: &[AccelKind]) -> Result<Scen
                 .push(throughput(&pool, &primary, raw_count).0);
             r.raw_diffuse_closest
                 .push(throughput(&pool, &diffuse, raw_count).0);
-            let accel_ref = &accel;
-            let packets = |coherence| {
-                move |c: &[Ray]| {
-                    let mut out = [None; 16];
-                    c.chunks(16)
-                        .map(|p| {
-                            match accel_ref.intersect_packet(p, &mut out[..p.len()], coherence) {
-                                Ok(()) => out[..p.len()].iter().flatten().count(),
-                                Err(_) => 0,
-                            }
-                        })
-                        .sum()
-                }
-            };
+            let coherent = |c: &[Ray]| packet_hits(&accel, c, Coherence::Coherent);
             r.primary_packets
-                .push(throughput(&pool, &primary, packets(Coherence::Coherent)).0);
+                .push(throughput(&pool, &primary, coherent).0);
+            let incoherent = |c: &[Ray]| packet_hits(&accel, c, Coherence::Incoherent);
             r.diffuse_packets
-                .push(throughput(&pool, &diffuse, packets(Coherence::Incoherent)).0);
+                .push(throughput(&pool, &diffuse, incoherent).0);
             let raw_packets = |c: &[Ray]| raw.intersect_packet_count(c);
             r.raw_primary_packets
                 .push(throughput(&pool, &primary, raw_packets).0);
