@@ -756,9 +756,6 @@ mod tests {
         );
     }
 
-    /// At every scale the loader allows (its coordinates up to 2⁴⁰, and small ones): the
-    /// normal equations of the quad multiply four lengths, which overflowed f32 for edges of
-    /// 10¹⁰ and underflowed for 10⁻¹⁵, so the pdf read 0 where the light was.
     #[test]
     fn lane_samples_are_each_lanes_sample_li_bit_for_bit() {
         let sphere = Light::Sphere {
@@ -817,6 +814,9 @@ mod tests {
         );
     }
 
+    /// At every scale the loader allows (its coordinates up to 2⁴⁰, and small ones): the
+    /// normal equations of the quad multiply four lengths, which overflowed f32 for edges of
+    /// 10¹⁰ and underflowed for 10⁻¹⁵, so the pdf read 0 where the light was.
     #[test]
     fn straight_line_pdf_matches_the_sampled_pdf_and_is_zero_off_the_light() {
         for scale in [1.0, 1e10, 1e-15] {

@@ -7,18 +7,19 @@
 //!
 //! [PBR4] Pharr, Jakob, Humphreys, Physically Based Rendering, 4th ed. (pbrt-v4).
 
-use glam::{Vec2, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
 use super::lanes::over_lanes;
 use super::sampling::{Frame, uniform_cone};
 
-/// Whether `p` is outside the sphere of `center` and `radius` (by a relative margin of 10⁻⁴
-/// in d², so that points on its surface count as inside), and 1 − cos θmax of the cone the
-/// sphere subtends from there in f64, sin²θmax / (1 + cos θmax) without the cancellation of
-/// 1 − cos θmax (meaningless from inside). Branch-free, for [`ConeLanes`].
+/// Whether the point `to` away from the centre of a sphere of `radius` is outside it (by a
+/// relative margin of 10⁻⁴ in d², so that points on its surface count as inside), and
+/// 1 − cos θmax of the cone the sphere subtends from there in f64, sin²θmax / (1 + cos θmax)
+/// without the cancellation of 1 − cos θmax (meaningless from inside). Branch-free, for
+/// [`ConeLanes`].
 #[inline(always)]
-fn cone_of(center: Vec3, radius: f32, p: Vec3) -> (bool, f64) {
-    let d2 = (center - p).as_dvec3().length_squared();
+fn cone_of(to: DVec3, radius: f32) -> (bool, f64) {
+    let d2 = to.length_squared();
     let r2 = f64::from(radius) * f64::from(radius);
     let sin2 = r2 / d2;
     (d2 > r2 * 1.0001, sin2 / (1.0 + (1.0 - sin2).sqrt()))
@@ -27,7 +28,7 @@ fn cone_of(center: Vec3, radius: f32, p: Vec3) -> (bool, f64) {
 /// 1 − cos θmax of the cone the sphere of `center` and `radius` subtends from `p`; `None` from
 /// inside or on the sphere, which is sampled by area instead.
 pub fn sphere_cone(center: Vec3, radius: f32, p: Vec3) -> Option<f64> {
-    let (outside, h) = cone_of(center, radius, p);
+    let (outside, h) = cone_of((center - p).as_dvec3(), radius);
     outside.then_some(h)
 }
 
@@ -56,8 +57,8 @@ pub struct ConeSample {
 /// θ by `u.x` in the cone's 1 − cos θ, the azimuth by `u.y` ([`uniform_cone`]).
 #[inline(always)]
 pub fn sample_cone(center: Vec3, radius: f32, p: Vec3, u: Vec2) -> ConeSample {
-    let (outside, h) = cone_of(center, radius, p);
     let to = (center - p).as_dvec3();
+    let (outside, h) = cone_of(to, radius);
     // Inside, the frame's axis is any unit vector: the lane's numbers are unused.
     let axis = if outside {
         to.normalize().as_vec3()
@@ -92,8 +93,9 @@ pub struct ConeLanes {
 
 impl ConeLanes {
     /// [`sample_cone`] of the sphere of `center` and `radius` from each of `points` with the
-    /// numbers `u` of the same index, over the lanes at once ([`over_lanes!`]): 3.6× the
-    /// scalar samples with AVX-512 (docs/benchmarks.md, "Light sampling over lanes").
+    /// numbers `u` of the same index, over the lanes at once ([`over_lanes!`]): 7.1–7.3× the
+    /// scalar samples with AVX-512 (`cargo bench --bench lanes`; docs/benchmarks.md, "Light
+    /// sampling over lanes").
     pub fn sample(&mut self, center: Vec3, radius: f32, points: &[Vec3], u: &[Vec2]) {
         let n = points.len().min(u.len());
         for column in [&mut self.pdf, &mut self.distance]
@@ -103,16 +105,7 @@ impl ConeLanes {
             column.resize(n, 0.0);
         }
         self.outside.resize(n, false);
-        let [x, y, z] = &mut self.wi;
-        let columns = Columns {
-            outside: &mut self.outside,
-            x,
-            y,
-            z,
-            pdf: &mut self.pdf,
-            distance: &mut self.distance,
-        };
-        cone_lanes(center, radius, &points[..n], &u[..n], columns);
+        cone_lanes(center, radius, &points[..n], &u[..n], self);
     }
 
     /// Lane `i`'s sample of the last [`ConeLanes::sample`].
@@ -128,22 +121,14 @@ impl ConeLanes {
     }
 }
 
-/// The columns of [`ConeLanes`] as the lane loop writes them, all of one length.
-struct Columns<'c> {
-    outside: &'c mut [bool],
-    x: &'c mut [f32],
-    y: &'c mut [f32],
-    z: &'c mut [f32],
-    pdf: &'c mut [f32],
-    distance: &'c mut [f32],
-}
-
 over_lanes! {
-    /// [`ConeLanes::sample`]'s loop.
-    fn cone_lanes<'c>(center: Vec3, radius: f32, points: &[Vec3], u: &[Vec2], out: Columns<'c>) {
+    /// [`ConeLanes::sample`]'s loop, into `out`'s columns (each as long as `points`).
+    fn cone_lanes(center: Vec3, radius: f32, points: &[Vec3], u: &[Vec2], out: &mut ConeLanes) {
         let n = points.len();
-        let (u, outside, x, y, z) = (&u[..n], &mut out.outside[..n], &mut out.x[..n], &mut out.y[..n], &mut out.z[..n]);
-        let (pdf, distance) = (&mut out.pdf[..n], &mut out.distance[..n]);
+        let [x, y, z] = &mut out.wi;
+        let (u, x, y, z) = (&u[..n], &mut x[..n], &mut y[..n], &mut z[..n]);
+        let (outside, pdf) = (&mut out.outside[..n], &mut out.pdf[..n]);
+        let distance = &mut out.distance[..n];
         for i in 0..n {
             let s = sample_cone(center, radius, points[i], u[i]);
             outside[i] = s.outside;
